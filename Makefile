@@ -1,0 +1,25 @@
+# The two commands of the workspace are `make demo` and `make test`; both install what is
+# missing first (scripts/setup.sh: apt, .venv, pinned PyPI packages, catkin_make).
+SHELL := /bin/bash
+ENV := scripts/with-env.sh
+PYTEST_ARGS ?=
+
+.PHONY: all setup build demo test bench clean
+all: demo
+
+setup:
+	@scripts/setup.sh
+
+build: setup
+
+demo: setup
+	@$(ENV) python -m cgras.demo
+
+test: setup
+	@$(ENV) python -m pytest $(PYTEST_ARGS)
+
+bench: setup
+	@$(ENV) python bench/run_all.py
+
+clean:
+	rm -rf build devel runs/* bench/results/*.json .pytest_cache build.log

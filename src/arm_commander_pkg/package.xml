@@ -1,0 +1,35 @@
+<?xml version="1.0"?>
+<package format="3">
+  <name>arm_commander_pkg</name>
+  <version>0.1.0</version>
+  <description>
+    Robot layer and general commander of the workspace: the PyBullet UR10 driver node with
+    FollowJointTrajectory semantics, the ROS-free planning library (Pinocchio, OMPL), the
+    MoveIt-like commander node and the GeneralCommander Python API (module arm_commander).
+  </description>
+  <maintainer email="dev@example.com">CGRAS developers</maintainer>
+  <license>BSD-3-Clause</license>
+
+  <buildtool_depend>catkin</buildtool_depend>
+  <build_depend>message_generation</build_depend>
+  <build_depend>python3-setuptools</build_depend>
+
+  <depend>actionlib_msgs</depend>
+  <depend>geometry_msgs</depend>
+  <depend>sensor_msgs</depend>
+  <depend>std_msgs</depend>
+  <exec_depend>std_srvs</exec_depend>
+  <depend>trajectory_msgs</depend>
+
+  <exec_depend>message_runtime</exec_depend>
+  <exec_depend>rospy</exec_depend>
+  <exec_depend>actionlib</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>robot_state_publisher</exec_depend>
+  <exec_depend>tf2_ros</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <!-- pybullet, pin (Pinocchio), ompl and toppra come from PyPI (requirements.txt). -->
+
+  <test_depend>rostest</test_depend>
+</package>

@@ -1,0 +1,1 @@
+"""General commander, planning library and robot driver of the workspace."""

@@ -1,0 +1,1 @@
+"""The CGRAS underwater-imaging application."""

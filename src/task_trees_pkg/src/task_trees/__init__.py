@@ -1,0 +1,1 @@
+"""Behaviour-tree task execution for arm applications (py_trees 2.x)."""
