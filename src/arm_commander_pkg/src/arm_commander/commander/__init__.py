@@ -1,0 +1,1 @@
+"""GeneralCommander: states, the API and its interchangeable cores (ROS, in-process)."""
