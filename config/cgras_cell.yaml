@@ -33,6 +33,7 @@ tank:
     family: tag36h11
     size: 0.06                     # black-square edge length
     plate_size: 0.08               # white plate the tag is printed on (quiet zone)
+    plate_thickness: 0.005         # the plate's underside rests on the rim (z = wall_height)
     # id and centre [x, y] in the tank frame, on plates resting on the rim corners (z = wall_height)
     markers:
       - {id: 0, xy: [-0.29, -0.39]}
