@@ -1,0 +1,177 @@
+"""A private ROS master on a free port plus roslaunch processes, for runners and benchmarks.
+
+`make demo`, the benchmarks and some tests need a whole ROS graph that they own: their own
+roscore (so nothing clashes with a master a user already runs) and launch files started and
+stopped by the program. `RosSession` does that with subprocesses and timeouts everywhere:
+
+    with RosSession() as ros:                  # roscore on a free port, ROS_MASTER_URI set
+        ros.launch("launch/sim.launch", use_sim_time="true", real_time_factor="4")
+        ros.wait_for_topic("/joint_states", timeout=60)
+        ...                                    # rospy.init_node(...) in this process is fine now
+
+On exit every launched process group gets SIGINT, then SIGTERM/SIGKILL if it does not end.
+"""
+from __future__ import annotations
+
+import os
+import pathlib
+import signal
+import socket
+import subprocess
+import time
+from typing import Dict, List, Optional
+
+
+def free_port() -> int:
+    """A TCP port that was free a moment ago (the kernel's choice)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as sock:
+        sock.bind(("127.0.0.1", 0))
+        return sock.getsockname()[1]
+
+
+class RosSessionError(RuntimeError):
+    """The master or a launched process could not be started or did not come up in time."""
+
+
+class RosSession:
+    """Owns a roscore on a free port and the roslaunch processes started through it."""
+
+    def __init__(self, log_dir: Optional[os.PathLike] = None, port: Optional[int] = None,
+                 startup_timeout: float = 30.0):
+        self.port = port or free_port()
+        self.master_uri = f"http://127.0.0.1:{self.port}"
+        self.log_dir = pathlib.Path(log_dir) if log_dir else None
+        self.startup_timeout = startup_timeout
+        self._procs: List[subprocess.Popen] = []
+        self._logs = []
+        self._saved_env: Dict[str, Optional[str]] = {}
+
+    # -- lifecycle -----------------------------------------------------------------------
+    def __enter__(self) -> "RosSession":
+        self.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.shutdown()
+
+    def start(self) -> None:
+        """Start roscore and point this process (and its children) at it."""
+        for key, value in (("ROS_MASTER_URI", self.master_uri), ("ROS_IP", "127.0.0.1")):
+            self._saved_env[key] = os.environ.get(key)
+            os.environ[key] = value
+        os.environ.pop("ROS_HOSTNAME", None)
+        if self.log_dir:
+            self.log_dir.mkdir(parents=True, exist_ok=True)
+            os.environ.setdefault("ROS_LOG_DIR", str(self.log_dir / "ros_log"))
+        self._spawn(["roscore", "-p", str(self.port)], "roscore")
+        deadline = time.monotonic() + self.startup_timeout
+        while not self.master_is_up():
+            if time.monotonic() > deadline:
+                self.shutdown()
+                raise RosSessionError(f"roscore on port {self.port} did not come up within "
+                                      f"{self.startup_timeout} s")
+            if self._procs[0].poll() is not None:
+                raise RosSessionError(f"roscore exited with code {self._procs[0].returncode}")
+            time.sleep(0.1)
+
+    def master_is_up(self) -> bool:
+        """True once the master answers getSystemState."""
+        import xmlrpc.client
+        try:
+            code, _, _ = xmlrpc.client.ServerProxy(self.master_uri).getSystemState("/ros_session")
+            return code == 1
+        except OSError:
+            return False
+
+    def launch(self, launch_file: os.PathLike, name: Optional[str] = None, **args: str) -> subprocess.Popen:
+        """Start `roslaunch <file> key:=value ...` against this session's master."""
+        path = pathlib.Path(launch_file)
+        if not path.is_file():
+            raise RosSessionError(f"launch file {str(path)!r} does not exist")
+        cmd = ["roslaunch", "--wait", str(path)] + [f"{k}:={v}" for k, v in args.items()]
+        return self._spawn(cmd, name or path.stem)
+
+    def run(self, cmd: List[str], name: str) -> subprocess.Popen:
+        """Start any other command (rosbag record, rosrun ...) as part of the session."""
+        return self._spawn(cmd, name)
+
+    def stop(self, proc: subprocess.Popen, timeout: float = 15.0) -> Optional[int]:
+        """Stop one process group: SIGINT (clean ROS shutdown, rosbag closes its bag), then harder."""
+        if proc.poll() is not None:
+            return proc.returncode
+        for sig, wait in ((signal.SIGINT, timeout), (signal.SIGTERM, 5.0), (signal.SIGKILL, 5.0)):
+            try:
+                os.killpg(proc.pid, sig)
+            except ProcessLookupError:
+                break
+            try:
+                return proc.wait(timeout=wait)
+            except subprocess.TimeoutExpired:
+                continue
+        return proc.poll()
+
+    def shutdown(self) -> None:
+        """Stop every process of the session, newest first (roscore last), and restore env."""
+        for proc in reversed(self._procs):
+            self.stop(proc)
+        self._procs.clear()
+        for log in self._logs:
+            log.close()
+        self._logs.clear()
+        for key, value in self._saved_env.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
+        self._saved_env.clear()
+
+    # -- waiting -------------------------------------------------------------------------
+    def wait_for_topic(self, topic: str, timeout: float) -> None:
+        """Block until some node publishes `topic` (raises RosSessionError after `timeout`)."""
+        import xmlrpc.client
+        proxy = xmlrpc.client.ServerProxy(self.master_uri)
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            self._check_alive()
+            code, _, state = proxy.getSystemState("/ros_session")
+            if code == 1 and any(t == topic and pubs for t, pubs in state[0]):
+                return
+            time.sleep(0.2)
+        raise RosSessionError(f"no publisher of {topic!r} within {timeout} s")
+
+    def wait_for_service(self, service: str, timeout: float) -> None:
+        """Block until `service` is advertised (raises RosSessionError after `timeout`)."""
+        import xmlrpc.client
+        proxy = xmlrpc.client.ServerProxy(self.master_uri)
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            self._check_alive()
+            code, _, uri = proxy.lookupService("/ros_session", service)
+            if code == 1 and uri:
+                return
+            time.sleep(0.2)
+        raise RosSessionError(f"service {service!r} not advertised within {timeout} s")
+
+    # -- internals -----------------------------------------------------------------------
+    def _spawn(self, cmd: List[str], name: str) -> subprocess.Popen:
+        if self.log_dir:
+            log = open(self.log_dir / f"{name}.log", "ab")
+            self._logs.append(log)
+            out = err = log
+        else:
+            out, err = subprocess.DEVNULL, subprocess.DEVNULL
+        env = dict(os.environ)
+        try:
+            proc = subprocess.Popen(cmd, stdout=out, stderr=err, stdin=subprocess.DEVNULL, env=env,
+                                    start_new_session=True)
+        except FileNotFoundError as exc:
+            raise RosSessionError(f"cannot run {cmd[0]!r}: {exc}") from exc
+        proc.session_name = name  # type: ignore[attr-defined]
+        self._procs.append(proc)
+        return proc
+
+    def _check_alive(self) -> None:
+        for proc in self._procs:
+            if proc.poll() is not None:
+                raise RosSessionError(f"{getattr(proc, 'session_name', proc.args[0])} exited with "
+                                      f"code {proc.returncode}")
