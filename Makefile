@@ -13,7 +13,7 @@ setup:
 build: setup
 
 demo: setup
-	@$(ENV) python -m cgras.demo
+	@$(ENV) python -m cgras.ros_cell_demo
 
 test: setup
 	@$(ENV) python -m pytest $(PYTEST_ARGS)
