@@ -6,9 +6,20 @@ find_package(catkin REQUIRED COMPONENTS
 
 catkin_python_setup()
 
-add_message_files(FILES JointTolerance.msg RobotStatus.msg)
-add_service_files(FILES CaptureImage.srv)
-add_action_files(FILES FollowJointTrajectory.action)
+add_message_files(FILES JointTolerance.msg RobotStatus.msg
+  # commander node
+  SceneObject.msg NamedPose.msg CustomFrame.msg JointConstraint.msg OrientationConstraint.msg
+  PositionConstraint.msg PathConstraints.msg MoveTarget.msg FrameRegistry.msg ServoTwist.msg)
+add_service_files(FILES CaptureImage.srv
+  # commander node
+  AddSceneObject.srv MoveSceneObject.srv RemoveSceneObject.srv ListSceneObjects.srv
+  GetSceneObject.srv AttachSceneObject.srv DetachSceneObject.srv SetWorkspaceWalls.srv
+  ListNamedPoses.srv AddNamedPose.srv RemoveNamedPose.srv SaveNamedPoses.srv LoadNamedPoses.srv
+  AddCustomFrame.srv UpdateCustomFrame.srv RemoveCustomFrame.srv ListCustomFrames.srv GetFramePose.srv
+  ComputeFK.srv ComputeIK.srv CheckStateValidity.srv GetRobotInfo.srv)
+add_action_files(FILES FollowJointTrajectory.action
+  # commander node
+  Move.action Servo.action)
 generate_messages(DEPENDENCIES actionlib_msgs geometry_msgs sensor_msgs std_msgs trajectory_msgs)
 
 catkin_package(CATKIN_DEPENDS message_runtime actionlib_msgs geometry_msgs sensor_msgs std_msgs
@@ -16,4 +27,6 @@ catkin_package(CATKIN_DEPENDS message_runtime actionlib_msgs geometry_msgs senso
 
 catkin_install_python(PROGRAMS
   nodes/sim_driver
+  nodes/commander_node
+  nodes/setup_assistant
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

@@ -9,3 +9,8 @@ add_action_files(FILES Task.action)
 generate_messages(DEPENDENCIES actionlib_msgs std_msgs)
 
 catkin_package(CATKIN_DEPENDS message_runtime actionlib_msgs std_msgs)
+
+catkin_install_python(PROGRAMS
+  nodes/task_server
+  nodes/task_client
+  DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

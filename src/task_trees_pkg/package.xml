@@ -16,13 +16,18 @@
 
   <depend>actionlib_msgs</depend>
   <depend>std_msgs</depend>
+  <exec_depend>sensor_msgs</exec_depend>
 
   <exec_depend>message_runtime</exec_depend>
   <exec_depend>rospy</exec_depend>
   <exec_depend>actionlib</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
   <exec_depend>arm_commander_pkg</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <!-- py_trees 2.x comes from PyPI (requirements.txt). -->
+
+  <!-- graphviz (the dot program) renders tree snapshots as PNG; it is a Debian package of
+       scripts/apt-packages.txt, not a rosdep key, so it is not listed here. -->
 
   <test_depend>rostest</test_depend>
 </package>

@@ -7,6 +7,7 @@ returns from a final state to READY. Only one command is active at a time.
 """
 from __future__ import annotations
 
+import dataclasses
 import enum
 import time
 from dataclasses import dataclass, field
@@ -65,9 +66,42 @@ class CommandOutcome:
     error_code: CommanderErrorCode = CommanderErrorCode.SUCCESS
     message: str = ""
     planning_time: float = 0.0
+    execution_time: float = 0.0
     started_wall: float = field(default_factory=time.monotonic)
     ended_wall: Optional[float] = None
 
     @property
     def done(self) -> bool:
         return self.state.is_final
+
+    def copy(self) -> "CommandOutcome":
+        """A snapshot of this record (callers get snapshots, so nobody mutates the commander's)."""
+        return dataclasses.replace(self)
+
+    def __str__(self) -> str:
+        code = self.error_code.name
+        return f"command #{self.command_id} {self.description!r}: {self.state.name} [{code}] {self.message}".rstrip()
+
+
+class CommanderError(Exception):
+    """Base class of the errors the GeneralCommander raises (bad input raises ValueError)."""
+
+
+class CommanderBusyError(CommanderError):
+    """A command was issued while the commander was not READY (BUSY with another command, still
+    INIT, or in a final state that `reset_state()` has not cleared). Nothing was started.
+
+    Attributes:
+        state: the commander state at the time of the call.
+        active: the outcome record of the command in progress or last finished (or None).
+    """
+
+    def __init__(self, message: str, state: GeneralCommanderStates,
+                 active: Optional[CommandOutcome] = None):
+        super().__init__(message)
+        self.state = state
+        self.active = active
+
+
+class CommanderTimeoutError(CommanderError):
+    """A wait of the commander (ready, busy end) ran out of time."""

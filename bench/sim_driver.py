@@ -1,0 +1,212 @@
+"""Benchmark of the PyBullet UR10 driver, measured through ROS.
+
+Starts its own roscore on a free port and runs launch/sim.launch (driver + robot_state_publisher,
+use_sim_time) twice:
+
+1. real_time_factor 1: the /joint_states rate in sim time (target 125 Hz within 1 %), the rate
+   in wall time, messages lost (gaps longer than one period), and the real-time factor reached.
+2. real_time_factor 0 (as fast as possible, headless): the real-time factor reached (/clock
+   against the wall clock) and the /joint_states rate in sim time; then the latency of the
+   CaptureImage service (640x480 rgb8 round trip) and, in-process, the render time alone.
+
+Usage: scripts/with-env.sh python bench/sim_driver.py [--seconds S]
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import pathlib
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+
+HERE = pathlib.Path(__file__).resolve().parent
+ROOT = HERE.parent
+sys.path.insert(0, str(HERE))
+
+from benchlib import percentile, print_table, write_result  # noqa: E402
+
+JOINT_STATE_RATE = 125.0
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def wait(predicate, timeout: float, what: str) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return
+        time.sleep(0.02)
+    raise RuntimeError(f"timed out after {timeout} s waiting for {what}")
+
+
+class Recorder:
+    """Joint-state stamps and /clock samples with their wall arrival times."""
+
+    def __init__(self):
+        self.lock = threading.Lock()
+        self.joint_stamps = []
+        self.clock = []   # (wall, sim)
+        self.recording = False
+
+    def on_joint_state(self, msg):
+        if self.recording:
+            with self.lock:
+                self.joint_stamps.append(msg.header.stamp.to_sec())
+
+    def on_clock(self, msg):
+        if self.recording:
+            with self.lock:
+                self.clock.append((time.monotonic(), msg.clock.to_sec()))
+
+    def take(self, seconds: float):
+        with self.lock:
+            self.joint_stamps, self.clock = [], []
+        self.recording = True
+        time.sleep(seconds)
+        self.recording = False
+        with self.lock:
+            return list(self.joint_stamps), list(self.clock)
+
+
+def rates(stamps, clock):
+    """(sim-time rate, wall rate, lost messages, real-time factor) of one recording."""
+    if len(stamps) < 3 or len(clock) < 3:
+        raise RuntimeError(f"too few messages recorded ({len(stamps)} joint states, {len(clock)} clocks)")
+    sim_span = stamps[-1] - stamps[0]
+    sim_rate = (len(stamps) - 1) / sim_span
+    period = 1.0 / JOINT_STATE_RATE
+    gaps = [b - a for a, b in zip(stamps, stamps[1:])]
+    lost = sum(max(0, round(g / period) - 1) for g in gaps)
+    (w0, s0), (w1, s1) = clock[0], clock[-1]
+    rtf = (s1 - s0) / (w1 - w0)
+    wall_rate = sim_rate * rtf
+    return sim_rate, wall_rate, lost, rtf
+
+
+def launch(env, real_time_factor: float, log_path: pathlib.Path) -> subprocess.Popen:
+    log = open(log_path, "w")
+    return subprocess.Popen(
+        ["roslaunch", str(ROOT / "launch" / "sim.launch"), "use_sim_time:=true",
+         f"real_time_factor:={real_time_factor}"],
+        cwd=ROOT, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+
+
+def stop(proc: subprocess.Popen) -> None:
+    if proc.poll() is None:
+        os.killpg(proc.pid, signal.SIGINT)
+        try:
+            proc.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait(timeout=10)
+
+
+def render_only_ms(samples: int = 10):
+    """Camera render time in-process, without ROS (median, ms)."""
+    from arm_commander.description import load_cell
+    from arm_commander.sim.config import SimDriverConfig
+    from arm_commander.sim.driver import SimDriver
+
+    driver = SimDriver(SimDriverConfig(), (ROOT / "urdf" / "ur10_cgras.urdf").read_text(),
+                       cell=load_cell(ROOT / "config" / "cgras_cell.yaml"))
+    try:
+        driver.run_for(0.05)
+        times = []
+        for _ in range(samples):
+            t0 = time.perf_counter()
+            driver.camera.render()
+            times.append((time.perf_counter() - t0) * 1000.0)
+        return percentile(times, 50)
+    finally:
+        driver.close()
+
+
+def main(argv=None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=6.0, help="wall seconds recorded per run")
+    parser.add_argument("--captures", type=int, default=10)
+    args = parser.parse_args(argv if argv is not None else [])
+
+    port = free_port()
+    env = dict(os.environ)
+    env["ROS_MASTER_URI"] = f"http://127.0.0.1:{port}"
+    env.setdefault("ROS_HOME", str(ROOT / "build" / "ros_home"))
+    log_dir = ROOT / "build" / "bench_logs"
+    log_dir.mkdir(parents=True, exist_ok=True)
+    os.environ["ROS_MASTER_URI"] = env["ROS_MASTER_URI"]
+    master = subprocess.Popen(["roscore", "-p", str(port)], env=env, stdout=open(log_dir / "roscore.log", "w"),
+                              stderr=subprocess.STDOUT, start_new_session=True)
+    driver = None
+    try:
+        import rosgraph
+        wait(lambda: rosgraph.is_master_online(env["ROS_MASTER_URI"]), 30, "roscore")
+        import rospy
+        from rosgraph_msgs.msg import Clock
+        from sensor_msgs.msg import JointState
+
+        from arm_commander_pkg.srv import CaptureImage
+
+        # This node keeps wall time (it needs it to measure); the driver follows /use_sim_time.
+        rospy.init_node("bench_sim_driver", anonymous=True, disable_signals=True)
+        rec = Recorder()
+        rospy.Subscriber("/joint_states", JointState, rec.on_joint_state, queue_size=1000)
+        rospy.Subscriber("/clock", Clock, rec.on_clock, queue_size=1000)
+
+        figures = {}
+        for label, factor in (("rtf_1", 1.0), ("unlimited", 0.0)):
+            driver = launch(env, factor, log_dir / f"sim_{label}.log")
+            rospy.wait_for_service("/camera/capture", timeout=60.0)
+            time.sleep(1.0)  # past start-up
+            stamps, clock = rec.take(args.seconds)
+            sim_rate, wall_rate, lost, rtf = rates(stamps, clock)
+            figures[f"{label}.joint_states_rate_sim_hz"] = sim_rate
+            figures[f"{label}.joint_states_rate_wall_hz"] = wall_rate
+            figures[f"{label}.joint_states_lost"] = lost
+            figures[f"{label}.real_time_factor"] = rtf
+            if label == "unlimited":
+                capture = rospy.ServiceProxy("/camera/capture", CaptureImage)
+                latencies = []
+                for _ in range(args.captures):
+                    t0 = time.perf_counter()
+                    response = capture()
+                    latencies.append((time.perf_counter() - t0) * 1000.0)
+                    if not response.success or (response.image.width, response.image.height) != (640, 480):
+                        raise RuntimeError(f"capture failed: {response.message}")
+                figures["capture_service_ms_p50"] = percentile(latencies, 50)
+                figures["capture_service_ms_p95"] = percentile(latencies, 95)
+            stop(driver)
+            driver = None
+        figures["render_only_ms_p50"] = render_only_ms()
+        rospy.signal_shutdown("benchmark done")
+    finally:
+        if driver is not None:
+            stop(driver)
+        stop(master)
+
+    rows = [
+        ("/joint_states rate, sim time, rtf 1 (Hz)", figures["rtf_1.joint_states_rate_sim_hz"], "125 +- 1 %"),
+        ("/joint_states rate, wall time, rtf 1 (Hz)", figures["rtf_1.joint_states_rate_wall_hz"], "125"),
+        ("/joint_states lost, rtf 1", figures["rtf_1.joint_states_lost"], "0"),
+        ("real-time factor reached, rtf 1", figures["rtf_1.real_time_factor"], "1.0"),
+        ("real-time factor reached, unlimited", figures["unlimited.real_time_factor"], "> 1"),
+        ("/joint_states rate, sim time, unlimited (Hz)", figures["unlimited.joint_states_rate_sim_hz"], "125 +- 1 %"),
+        ("/joint_states lost, unlimited", figures["unlimited.joint_states_lost"], "0"),
+        ("capture service 640x480, p50 (ms)", figures["capture_service_ms_p50"], None),
+        ("capture service 640x480, p95 (ms)", figures["capture_service_ms_p95"], None),
+        ("render only 640x480, p50 (ms)", figures["render_only_ms_p50"], None),
+    ]
+    write_result("sim_driver", figures)
+    print_table("sim_driver", rows)
+    return figures
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])

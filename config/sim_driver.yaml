@@ -1,0 +1,91 @@
+# Parameters of the PyBullet UR10 driver (node sim_driver), loaded into its private namespace by
+# launch/sim.launch. Every key is optional; these are the defaults of
+# arm_commander.sim.config.SimDriverConfig (a unit test keeps the two equal). Unknown keys are
+# errors. Units: s, Hz of simulated time, rad, rad/s, rad/s^2, m.
+
+robot_description_param: robot_description  # param holding the URDF (resolved in the node's ns)
+cell_config: ""             # path of cgras_cell.yaml; "" = robot alone (launch/sim.launch sets it)
+texture_dir: ""             # generated tile/AprilTag textures; "" = <tmp>/cgras_cell_textures
+use_true_cell_pose: true    # build the tank at nominal_pose * true_offset (only the simulator may)
+gui: false                  # PyBullet GUI window instead of DIRECT
+real_time_factor: 1.0       # 1 = wall clock; > 1 faster than real time; <= 0 as fast as possible
+publish_clock: true         # publish /clock when /use_sim_time is true (one driver per master!)
+physics_rate: 500.0         # fixed physics step 1/500 s
+joint_state_rate: 125.0     # like the CB-series controller; must divide physics_rate
+clock_rate: 500.0           # /clock messages per sim second
+feedback_rate: 25.0         # trajectory action feedback
+status_rate: 2.0            # robot_status is also re-published on every change
+gravity: [0.0, 0.0, -9.81]
+
+joints:
+  names: [shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint, wrist_2_joint, wrist_3_joint]
+  # Arm up over the pedestal, forearm towards the tank, camera looking down; clear of the cell.
+  initial_positions:
+    shoulder_pan_joint: 0.0
+    shoulder_lift_joint: -1.5708
+    elbow_joint: 1.5708
+    wrist_1_joint: -1.5708
+    wrist_2_joint: -1.5708
+    wrist_3_joint: 0.0
+  # Braking limits of the stop ramps (the URDF has none); within the UR10's rated torques.
+  acceleration_limits:
+    shoulder_pan_joint: 5.0
+    shoulder_lift_joint: 5.0
+    elbow_joint: 7.0
+    wrist_1_joint: 10.0
+    wrist_2_joint: 10.0
+    wrist_3_joint: 10.0
+
+control:                    # PyBullet POSITION_CONTROL motors (velocity feed-forward)
+  position_gain: 0.3
+  velocity_gain: 1.0
+
+tolerances:                 # defaults where a goal's JointTolerance is 0; 0 here = not checked
+  start_position: 0.01      # point 0 at time 0 vs the measured position
+  path_position: 0.1
+  path_velocity: 0.0
+  goal_position: 0.005
+  goal_velocity: 0.01
+  goal_time: 1.0            # used when goal_time_tolerance is 0
+  stopped_velocity: 0.001   # all joints below this = at rest (results of stopped goals wait for it)
+
+stop:
+  cancel_deceleration_scale: 0.5   # cancel, empty command, path tolerance abort
+  hard_deceleration_scale: 1.0     # stop service, e-stop, protective stop
+  settle_timeout: 1.0              # after the ramp, wait at most this long for rest
+
+safety:
+  check_self_collision: true
+  contact_distance: 0.0     # contacts at or below this distance count (negative = penetration)
+  allowed_contacts: []      # extra [link_or_body, link_or_body] pairs never checked
+  reset_depth_margin: 0.002 # after reset, a still-touching pair may get this much deeper
+
+range_finder:
+  frame: range_finder_frame # beam along its x axis
+  rate: 20.0
+  min_range: 0.02
+  max_range: 2.0
+  field_of_view: 0.01
+
+camera:
+  frame: camera_optical_frame
+  width: 640
+  height: 480
+  vertical_fov_deg: 60.0
+  near: 0.01
+  far: 5.0
+  water_attenuation_per_m: 1.5   # image fades to the water colour by 1 - exp(-k * path in water)
+
+topics:                     # relative names resolve in the node's namespace
+  joint_states: joint_states
+  command: command
+  command_status: command_status
+  trajectory_action: follow_joint_trajectory
+  robot_status: robot_status
+  estop: estop
+  stop_service: stop
+  reset_service: reset
+  range: range_finder
+  image: camera/image_raw
+  camera_info: camera/camera_info
+  capture_service: camera/capture

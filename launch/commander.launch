@@ -1,0 +1,39 @@
+<?xml version="1.0"?>
+<!--
+  The commander node (MoveIt move_group-like): planning scene, named poses, custom frames,
+  FK/IK/validity services, the move action; plans in a worker process and executes through the
+  driver's trajectory action (launch/sim.launch or a real driver with the same interface).
+
+    roslaunch launch/commander.launch                          # next to a running sim.launch
+    roslaunch launch/commander.launch namespace:=arm1 robot_config:=/path/to/panda.yaml
+
+  The arm is chosen by robot_config (written by the setup assistant: URDF, planning joints,
+  end-effector link, limits, allowed collisions, default named poses). Interfaces live under the
+  node's private namespace (<namespace>/commander/...); see arm_commander.commander.ros_node.
+-->
+<launch>
+  <arg name="namespace" default="/" doc="group namespace (the driver's, so relative topic names meet)"/>
+  <arg name="robot_config" default="$(dirname)/../config/robots/ur10_cgras.yaml" doc="setup-assistant robot config"/>
+  <arg name="scene_config" default="$(dirname)/../config/cgras_cell.yaml" doc="cell config loaded as the baseline scene; empty = none"/>
+  <arg name="named_poses_file" default="" doc="YAML of named poses loaded at start and written by the save service; empty = the robot config's poses only"/>
+  <arg name="use_sim_time" default="true"/>
+  <arg name="node_name" default="commander"/>
+  <arg name="joint_states_topic" default="joint_states"/>
+  <arg name="trajectory_action" default="follow_joint_trajectory" doc="the driver's FollowJointTrajectory action"/>
+  <arg name="planning_timeout" default="5.0" doc="default planning time limit [s]"/>
+  <arg name="tf_rate" default="10.0" doc="/tf broadcast rate of scene objects and custom frames [Hz]"/>
+
+  <param name="/use_sim_time" value="$(arg use_sim_time)"/>
+
+  <group ns="$(arg namespace)">
+    <node name="$(arg node_name)" pkg="arm_commander_pkg" type="commander_node" output="screen" required="true">
+      <param name="robot_config" value="$(arg robot_config)"/>
+      <param name="scene_config" value="$(arg scene_config)"/>
+      <param name="named_poses_file" value="$(arg named_poses_file)"/>
+      <param name="joint_states_topic" value="$(arg joint_states_topic)"/>
+      <param name="trajectory_action" value="$(arg trajectory_action)"/>
+      <param name="planning_timeout" value="$(arg planning_timeout)"/>
+      <param name="tf_rate" value="$(arg tf_rate)"/>
+    </node>
+  </group>
+</launch>

@@ -1,0 +1,41 @@
+<?xml version="1.0"?>
+<!--
+  The simulated CGRAS cell: the PyBullet UR10 driver and robot_state_publisher.
+
+    roslaunch launch/sim.launch                                   # headless, wall clock
+    roslaunch launch/sim.launch gui:=true real_time_factor:=2.0 use_sim_time:=true
+    roslaunch launch/sim.launch namespace:=arm1 use_sim_time:=false
+
+  With use_sim_time the driver is the clock source (it publishes /clock); only one driver per
+  master may do so. Topics, services and the action live in the group namespace.
+-->
+<launch>
+  <arg name="gui" default="false" doc="PyBullet GUI window instead of headless DIRECT mode"/>
+  <arg name="real_time_factor" default="1.0" doc="1 = wall clock, > 1 faster, &lt;= 0 as fast as possible"/>
+  <arg name="use_sim_time" default="true" doc="the driver publishes /clock and every node follows it"/>
+  <arg name="namespace" default="/" doc="group namespace of the driver and robot_state_publisher"/>
+  <arg name="urdf_file" default="$(dirname)/../urdf/ur10_cgras.urdf"/>
+  <arg name="cell_config" default="$(dirname)/../config/cgras_cell.yaml"/>
+  <arg name="driver_config" default="$(dirname)/../config/sim_driver.yaml" doc="sim_driver parameters"/>
+  <arg name="texture_dir" default="" doc="where generated textures go; empty: a temporary directory"/>
+  <arg name="tf_publish_frequency" default="50.0"/>
+
+  <param name="/use_sim_time" value="$(arg use_sim_time)"/>
+
+  <group ns="$(arg namespace)">
+    <param name="robot_description" textfile="$(arg urdf_file)"/>
+
+    <node name="sim_driver" pkg="arm_commander_pkg" type="sim_driver" output="screen" required="true">
+      <rosparam command="load" file="$(arg driver_config)"/>
+      <!-- launch arguments override the config file -->
+      <param name="gui" value="$(arg gui)"/>
+      <param name="real_time_factor" value="$(arg real_time_factor)"/>
+      <param name="cell_config" value="$(arg cell_config)"/>
+      <param name="texture_dir" value="$(arg texture_dir)"/>
+    </node>
+
+    <node name="robot_state_publisher" pkg="robot_state_publisher" type="robot_state_publisher">
+      <param name="publish_frequency" value="$(arg tf_publish_frequency)"/>
+    </node>
+  </group>
+</launch>

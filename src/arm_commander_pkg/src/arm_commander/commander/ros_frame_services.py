@@ -1,0 +1,82 @@
+"""Custom-frame services of the commander node (add, update, remove, list) and the frame-pose
+query (any frame in any reference frame, at the current joint state or at given joints).
+
+Custom frames are broadcast on /tf by the node's FrameBroadcaster, so moves and other nodes can
+use them; the cell's frames (``tank``) are custom frames that cannot be changed here.
+"""
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+import rospy
+
+from arm_commander_pkg.msg import CustomFrame
+from arm_commander_pkg.srv import (AddCustomFrame, AddCustomFrameResponse, GetFramePose, GetFramePoseResponse,
+                                   ListCustomFrames, ListCustomFramesResponse, RemoveCustomFrame,
+                                   RemoveCustomFrameResponse, UpdateCustomFrame, UpdateCustomFrameResponse)
+
+from .ros_convert import finite_list, matrix_from_pose, pose_stamped
+from .ros_errors import service_handler
+
+
+class FrameServices:
+    """The frame services over one MoveGroup (see SceneServices for the arguments)."""
+
+    def __init__(self, names: dict, group, current_q: Callable[[], np.ndarray], lock, changed: Callable[[], None]):
+        self.group = group
+        self.current_q = current_q
+        self.lock = lock
+        self.changed = changed
+        self.services = [
+            rospy.Service(names["add_frame"], AddCustomFrame, self.add_frame),
+            rospy.Service(names["update_frame"], UpdateCustomFrame, self.update_frame),
+            rospy.Service(names["remove_frame"], RemoveCustomFrame, self.remove_frame),
+            rospy.Service(names["list_frames"], ListCustomFrames, self.list_frames),
+            rospy.Service(names["get_frame_pose"], GetFramePose, self.get_frame_pose),
+        ]
+
+    @service_handler(AddCustomFrameResponse, "add custom frame")
+    def add_frame(self, req):
+        f = req.frame
+        pose = matrix_from_pose(f.pose.pose, f"custom frame {f.name!r} pose")
+        with self.lock:
+            self.group.add_custom_frame(f.name, pose, f.pose.header.frame_id or None)
+        self.changed()
+        return {"message": f"custom frame {f.name!r} added"}
+
+    @service_handler(UpdateCustomFrameResponse, "update custom frame")
+    def update_frame(self, req):
+        pose = matrix_from_pose(req.pose, f"custom frame {req.name!r} pose") if req.set_pose else None
+        with self.lock:
+            self.group.update_custom_frame(req.name, pose, req.parent_frame or None)
+        self.changed()
+        return {"message": f"custom frame {req.name!r} updated"}
+
+    @service_handler(RemoveCustomFrameResponse, "remove custom frame")
+    def remove_frame(self, req):
+        with self.lock:
+            self.group.remove_custom_frame(req.name)
+        self.changed()
+        return {"message": f"custom frame {req.name!r} removed"}
+
+    @service_handler(ListCustomFramesResponse, "list custom frames")
+    def list_frames(self, _req):
+        with self.lock:
+            own = self.group.custom_frame_names()
+            frames = []
+            for name in own:
+                parent, pose = self.group.custom_frame(name)
+                frames.append(CustomFrame(name=name, pose=pose_stamped(pose, parent)))
+            cell = [n for n in self.group.frames.custom_names() if n not in own]
+            everything = list(self.group.frame_names())
+        return {"frames": frames, "cell_frames": cell, "all_frames": everything}
+
+    @service_handler(GetFramePoseResponse, "frame pose")
+    def get_frame_pose(self, req):
+        q = (np.array(finite_list(req.joint_positions, "joint_positions"))
+             if len(req.joint_positions) else self.current_q())
+        reference = req.reference_frame or None
+        T = self.group.frame_pose(req.frame, reference, q)
+        return {"pose": pose_stamped(T, reference or self.group.planning_frame, rospy.Time.now()),
+                "joint_positions": [float(v) for v in q]}

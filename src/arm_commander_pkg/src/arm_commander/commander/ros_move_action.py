@@ -1,0 +1,247 @@
+"""The move action of the commander node (arm_commander_pkg/Move): plan with the move group in
+its worker process, execute through the driver's trajectory action.
+
+actionlib's ActionServer (not the Simple one) gives every goal its own handle: results go to the
+goal they belong to (matched by goal id), a goal from one client never ends another client's.
+Callbacks only validate, accept and start a thread; every wait happens in the goal's thread.
+
+Per goal:
+
+* malformed goals (unknown kind, NaN, wrong list lengths, ...) are rejected with the reason;
+  a goal arriving while another move or servo session runs is rejected as busy (nothing is
+  queued, preempted or re-planned silently);
+* PLANNING: :meth:`MoveGroup.plan_move` from the current joint state; a cancel sets the plan's
+  CancelToken, which cancels the worker's plan;
+* EXECUTING: the trajectory goes to the driver; a cancel cancels the driver goal and the goal
+  ends once the driver has reported the arm stopped (bounded by timeouts);
+* the result (state, error code, message naming the value, planning time, executed trajectory)
+  follows the in-process core's rules exactly, so GeneralCommander behaves the same over both.
+"""
+from __future__ import annotations
+
+import threading
+import time
+from typing import Callable, Dict, Optional
+
+import actionlib
+import rospy
+
+from arm_commander_pkg.msg import JointTolerance, MoveAction, MoveFeedback, MoveResult as MoveResultMsg
+
+from .backends import CancelToken
+from .core import MoveResult
+from .move_group import MoveGroup, MovePlan
+from .resolve import MoveError, error_from_exception
+from .ros_convert import trajectory_to_msg
+from .ros_joint_states import JointStateMonitor, StaleStateError
+from .ros_move_convert import request_from_goal
+from .ros_trajectory_client import ExecutionStatus, TrajectoryExecutor
+from .states import CommanderErrorCode, GeneralCommanderStates
+from .targets import MoveRequest, TargetError
+
+S, C = GeneralCommanderStates, CommanderErrorCode
+
+
+class MotionArbiter:
+    """At most one motion (move or servo goal) at a time across the node's capabilities."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._active: Optional[tuple] = None  # (goal id, description)
+
+    def acquire(self, goal_id: str, description: str) -> Optional[str]:
+        """None when ``goal_id`` may move now; otherwise why not (naming the active goal)."""
+        with self._lock:
+            if self._active is not None:
+                return (f"the commander node is busy with goal {self._active[0]} ({self._active[1]}); "
+                        "cancel it or wait for its result")
+            self._active = (goal_id, description)
+            return None
+
+    def release(self, goal_id: str) -> None:
+        with self._lock:
+            if self._active is not None and self._active[0] == goal_id:
+                self._active = None
+
+    @property
+    def active(self) -> Optional[str]:
+        with self._lock:
+            return None if self._active is None else self._active[0]
+
+
+def result_msg(result: MoveResult, trajectory=None) -> MoveResultMsg:
+    """The action result of a core MoveResult."""
+    msg = MoveResultMsg(state=result.state.name, error_code=int(result.error_code), message=result.message,
+                        moved=bool(result.moved), planning_time=float(result.planning_time),
+                        execution_time=float(result.execution_time))
+    if trajectory is not None:
+        msg.trajectory = trajectory
+    if result.final_positions is not None:
+        msg.final_joint_positions = [float(v) for v in result.final_positions]
+    return msg
+
+
+def send_result(handle: actionlib.ServerGoalHandle, result: MoveResult, trajectory=None) -> None:
+    """End the goal with the status matching the result: SUCCEEDED, PREEMPTED (cancelled on
+    request) or ABORTED (everything else, the error code saying why)."""
+    msg = result_msg(result, trajectory)
+    text = f"{result.error_code.name}: {result.message}" if result.message else result.error_code.name
+    if result.state is S.SUCCEEDED:
+        handle.set_succeeded(msg, text)
+    elif result.error_code is C.CANCELLED:
+        handle.set_canceled(msg, text)
+    else:
+        handle.set_aborted(msg, text)
+
+
+class _MoveRun:
+    """One accepted move goal, run in its own thread."""
+
+    def __init__(self, cap: "MoveActionServer", handle: actionlib.ServerGoalHandle, request: MoveRequest):
+        self.cap = cap
+        self.handle = handle
+        self.goal_id = handle.get_goal_id().id
+        self.request = request
+        self.token = CancelToken()
+        self.lock = threading.Lock()
+        self.executing = False
+
+    def cancel(self) -> None:
+        self.token.set()
+
+    def feedback(self, phase: int, progress: float, state: str) -> None:
+        self.handle.publish_feedback(MoveFeedback(phase=phase, progress=progress, state=state))
+
+    def run(self) -> None:
+        trajectory_msg = None
+        try:
+            result, trajectory_msg = self._run()
+        except Exception as exc:  # never leave a goal without a result
+            rospy.logerr(f"commander: move goal {self.goal_id} failed: {type(exc).__name__}: {exc}")
+            result = self.cap.result(S.ERROR, C.INTERNAL, f"{type(exc).__name__}: {exc}")
+        finally:
+            self.cap.finished(self)
+        send_result(self.handle, result, trajectory_msg)
+
+    def _run(self):
+        cap, request = self.cap, self.request
+        t0 = time.perf_counter()
+        self.feedback(MoveFeedback.PLANNING, 0.0, f"planning {request.description}")
+        try:
+            q = cap.state.current_q(cap.state_timeout)
+            plan = cap.group.plan_move(request, q, self.token)
+        except StaleStateError as exc:
+            return cap.result(S.ERROR, C.NOT_READY, str(exc), planning_time=time.perf_counter() - t0), None
+        except MoveError as exc:
+            st = S.ABORTED if exc.code is C.CANCELLED else S.ERROR
+            return cap.result(st, exc.code, exc.message, planning_time=time.perf_counter() - t0), None
+        except Exception as exc:
+            err = error_from_exception(exc)
+            if err.code is C.INTERNAL:
+                rospy.logerr(f"commander: planning goal {self.goal_id} failed: {err.message}")
+            return cap.result(S.ERROR, err.code, err.message, planning_time=time.perf_counter() - t0), None
+        return self._execute(plan)
+
+    def _execute(self, plan: MovePlan):
+        cap, request = self.cap, self.request
+        planning_time = plan.planning_time
+        traj = plan.trajectory
+        if len(traj) < 2:
+            note = f" ({plan.message})" if plan.message else ""
+            return cap.result(S.SUCCEEDED, C.SUCCESS, "already at the target" + note,
+                              planning_time=planning_time), None
+        msg = trajectory_to_msg(traj)
+        tolerance = request.goal_joint_tolerance
+        goal_tolerance = [JointTolerance(name=n, position=tolerance) for n in traj.joint_names] if tolerance > 0 else []
+        if self.token.is_set():
+            return cap.result(S.ABORTED, C.CANCELLED, "cancelled before execution", planning_time=planning_time), msg
+        self.feedback(MoveFeedback.EXECUTING, 0.0, f"executing a {traj.duration:.2f} s trajectory")
+        last = [0.0]
+
+        def progress(fraction: float) -> None:
+            if fraction - last[0] >= 0.02 or fraction >= 1.0:
+                last[0] = fraction
+                self.feedback(MoveFeedback.EXECUTING, fraction, f"executing: {fraction:.0%}")
+
+        outcome = cap.executor.execute(msg, self.token, progress, goal_tolerance=goal_tolerance)
+        elapsed = outcome.execution_time
+        status = outcome.status
+        if status is ExecutionStatus.SUCCEEDED:
+            q_final = cap.state.latest()
+            error = cap.group.goal_error(plan, request, q_final.position) if q_final is not None else None
+            if error:
+                return cap.result(S.ABORTED, C.EXECUTION_FAILED, error, True, planning_time, elapsed), msg
+            return cap.result(S.SUCCEEDED, C.SUCCESS, plan.message, True, planning_time, elapsed), msg
+        if status is ExecutionStatus.CANCELLED:
+            return cap.result(S.ABORTED, C.CANCELLED, "aborted: the arm was stopped", True, planning_time, elapsed), msg
+        if status is ExecutionStatus.REJECTED:
+            return cap.result(S.ERROR, C.EXECUTION_FAILED, f"the robot refused the trajectory: {outcome.message}",
+                              planning_time=planning_time), msg
+        if status is ExecutionStatus.UNAVAILABLE:
+            return cap.result(S.ERROR, C.NOT_READY, outcome.message, planning_time=planning_time), msg
+        if status is ExecutionStatus.TIMEOUT:
+            return cap.result(S.ABORTED, C.TIMEOUT, outcome.message, True, planning_time, elapsed), msg
+        return cap.result(S.ABORTED, C.EXECUTION_FAILED, f"execution aborted: {outcome.message}", True,
+                          planning_time, elapsed), msg
+
+
+class MoveActionServer:
+    """The ``move`` action of the node (see the module docstring)."""
+
+    def __init__(self, name: str, group: MoveGroup, state: JointStateMonitor, executor: TrajectoryExecutor,
+                 arbiter: MotionArbiter, *, state_timeout: float,
+                 on_goal_end: Optional[Callable[[str], None]] = None):
+        self.group = group
+        self.state = state
+        self.executor = executor
+        self.arbiter = arbiter
+        self.state_timeout = state_timeout
+        self._on_goal_end = on_goal_end
+        self._runs: Dict[str, _MoveRun] = {}
+        self._lock = threading.Lock()
+        self.server = actionlib.ActionServer(name, MoveAction, self._on_goal, self._on_cancel, auto_start=False)
+        self.server.start()
+
+    def result(self, state, code, message: str, moved: bool = False, planning_time: float = 0.0,
+               execution_time: float = 0.0) -> MoveResult:
+        s = self.state.latest()
+        return MoveResult(state, code, message, planning_time, execution_time, moved,
+                          None if s is None else tuple(s.position))
+
+    # ------------------------------------------------------------------ callbacks (never block)
+    def _on_goal(self, handle: actionlib.ServerGoalHandle) -> None:
+        goal_id = handle.get_goal_id().id
+        try:
+            request = request_from_goal(handle.get_goal())
+        except (TargetError, ValueError) as exc:
+            rospy.logwarn(f"commander: move goal {goal_id} rejected: {exc}")
+            handle.set_rejected(result_msg(self.result(S.ERROR, C.INVALID_INPUT, str(exc))), str(exc))
+            return
+        busy = self.arbiter.acquire(goal_id, request.description)
+        if busy is not None:
+            handle.set_rejected(result_msg(self.result(S.ERROR, C.NOT_READY, busy)), busy)
+            return
+        run = _MoveRun(self, handle, request)
+        with self._lock:
+            self._runs[goal_id] = run
+        handle.set_accepted(f"planning {request.description}")
+        threading.Thread(target=run.run, name=f"move-goal-{goal_id[-12:]}", daemon=True).start()
+
+    def _on_cancel(self, handle: actionlib.ServerGoalHandle) -> None:
+        with self._lock:
+            run = self._runs.get(handle.get_goal_id().id)
+        if run is not None:
+            run.cancel()
+
+    def finished(self, run: _MoveRun) -> None:
+        with self._lock:
+            self._runs.pop(run.goal_id, None)
+        self.arbiter.release(run.goal_id)
+        if self._on_goal_end is not None:
+            self._on_goal_end(run.goal_id)
+
+    def cancel_all(self) -> None:
+        with self._lock:
+            runs = list(self._runs.values())
+        for run in runs:
+            run.cancel()

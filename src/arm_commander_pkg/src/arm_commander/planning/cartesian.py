@@ -1,0 +1,212 @@
+"""Cartesian (straight-line) paths of a link through a list of waypoint poses.
+
+:func:`compute_cartesian_path` interpolates the link's pose from the start configuration's
+pose through each waypoint (positions linearly, orientations by slerp) in steps of at most
+``eef_step`` metres and ``rotation_step`` radians, and follows the steps with inverse
+kinematics seeded by the previous state (the kinematics engineer's ``solve_ik``, which returns
+the solution nearest the seed). The path stops at the first step that
+
+* has no IK solution (``unreachable``) or only outside the joint limits (``joint limit``),
+* jumps in joint space by more than ``jump_threshold`` (a branch switch or a singularity),
+* collides, along the joint-space motion from the previous state, checked densely
+  (``collision``, naming the object),
+* violates a path constraint (``path constraint``),
+
+and the result gives the fraction achieved and why it stopped. Every state of the returned
+path, and every densely interpolated state between consecutive ones, is valid.
+"""
+from __future__ import annotations
+
+import dataclasses
+import enum
+import math
+import time
+from typing import Sequence, Tuple
+
+import numpy as np
+
+from .constraints import ConstraintChecker, PathConstraints
+from .errors import InvalidInputError
+from .planner import CancelSource, StateChecker, _cancel_fn, collision_phrase
+
+__all__ = ["CartesianStatus", "CartesianResult", "compute_cartesian_path", "interpolate_poses"]
+
+
+class CartesianStatus(str, enum.Enum):
+    """Why a cartesian path ended."""
+
+    COMPLETE = "complete"
+    COLLISION = "collision"
+    JOINT_LIMIT = "joint limit"
+    JUMP = "jump"
+    UNREACHABLE = "unreachable"
+    CONSTRAINT = "path constraint"
+    CANCELLED = "cancelled"
+
+
+@dataclasses.dataclass(frozen=True)
+class CartesianResult:
+    """Result of :func:`compute_cartesian_path`.
+
+    Attributes:
+        path: (N, nq) states from the start configuration to the last state reached.
+        fraction: share of the interpolation steps achieved, 0..1 (1.0: all waypoints reached).
+        status: why it ended (COMPLETE when fraction is 1).
+        stop_reason: "" when complete, else e.g. "collision with object tank_wall_east
+            (camera_housing with tank_wall_east) at step 12 of 40".
+        colliding: the bodies that collided when status is COLLISION.
+        waypoints_reached: how many of the given waypoints were reached.
+        joint_names: order of the columns of ``path``.
+        planning_time: wall time [s].
+    """
+
+    path: np.ndarray
+    fraction: float
+    status: CartesianStatus
+    stop_reason: str = ""
+    colliding: Tuple[str, ...] = ()
+    waypoints_reached: int = 0
+    joint_names: Tuple[str, ...] = ()
+    planning_time: float = 0.0
+
+    @property
+    def success(self) -> bool:
+        return self.status is CartesianStatus.COMPLETE
+
+    def __bool__(self) -> bool:
+        return self.success
+
+
+def _slerp(R0: np.ndarray, R1: np.ndarray, t: float) -> np.ndarray:
+    import pinocchio as pin
+
+    return R0 @ pin.exp3(t * pin.log3(R0.T @ R1))
+
+
+def interpolate_poses(T0: np.ndarray, T1: np.ndarray, eef_step: float, rotation_step: float) -> list[np.ndarray]:
+    """Poses after ``T0`` up to and including ``T1``: straight translation, slerp rotation, each
+    step moving at most ``eef_step`` [m] and rotating at most ``rotation_step`` [rad]."""
+    import pinocchio as pin
+
+    distance = float(np.linalg.norm(T1[:3, 3] - T0[:3, 3]))
+    angle = float(np.linalg.norm(pin.log3(T0[:3, :3].T @ T1[:3, :3])))
+    n = max(1, int(math.ceil(distance / eef_step)), int(math.ceil(angle / rotation_step)))
+    out = []
+    for k in range(1, n + 1):
+        t = k / n
+        T = np.eye(4)
+        T[:3, 3] = (1 - t) * T0[:3, 3] + t * T1[:3, 3]
+        T[:3, :3] = _slerp(T0[:3, :3], T1[:3, :3], t)
+        out.append(T)
+    return out
+
+
+def _positive(value, name: str) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"{name}: {value!r} is not a number") from None
+    if not math.isfinite(v) or v <= 0:
+        raise InvalidInputError(f"{name}: {value!r} must be a positive number")
+    return v
+
+
+def compute_cartesian_path(scene, start, waypoints: Sequence, *, link: str | None = None,
+                           eef_step: float = 0.01, rotation_step: float = 0.05,
+                           jump_threshold: float | None = 0.5,
+                           constraints: PathConstraints | None = None,
+                           dense_joint_step: float = 0.01, cancel: CancelSource = None) -> CartesianResult:
+    """Follow straight lines of ``link``'s pose from the start through ``waypoints``.
+
+    Args:
+        scene: the planning scene (collision checking, robot model).
+        start: start configuration.
+        waypoints: poses of ``link`` in the scene frame (4x4, xyzrpy or xyz+qxyzw), at least one.
+        link: the moving link (default: the end-effector link).
+        eef_step: max translation between IK steps [m].
+        rotation_step: max rotation between IK steps [rad].
+        jump_threshold: max change of any joint between consecutive steps [rad]; None disables.
+        constraints: path constraints each state must satisfy.
+        dense_joint_step: joint step of the collision/constraint check between IK steps [rad].
+        cancel: Event or callable; when set the path stops with status CANCELLED.
+
+    Raises:
+        InvalidInputError / UnknownNameError: malformed start, waypoint, step or link.
+    """
+    from . import kinematics
+    from .scene import pose_matrix
+
+    t0 = time.perf_counter()
+    robot = scene.robot
+    q = robot.check_configuration(start, "start")
+    link = robot.end_effector_link if link is None else link
+    robot.frame_id(link)
+    eef_step = _positive(eef_step, "eef_step")
+    rotation_step = _positive(rotation_step, "rotation_step")
+    if jump_threshold is not None:
+        jump_threshold = _positive(jump_threshold, "jump_threshold")
+    dense_joint_step = _positive(dense_joint_step, "dense_joint_step")
+    if isinstance(waypoints, np.ndarray) and waypoints.shape == (4, 4):
+        waypoints = [waypoints]
+    targets = [pose_matrix(w, f"waypoints[{i}]") for i, w in enumerate(waypoints)]
+    if not targets:
+        raise InvalidInputError("waypoints: at least one waypoint pose is needed")
+    checker = ConstraintChecker(robot, constraints)
+    cancelled = _cancel_fn(cancel)
+    states = StateChecker(scene, checker, dense_joint_step, eef_step, ee_link=link)
+
+    def finish(path, done, total, status, reason="", colliding=(), reached=0):
+        fraction = 1.0 if status is CartesianStatus.COMPLETE else (done / total if total else 0.0)
+        return CartesianResult(np.array(path, dtype=float).reshape(-1, robot.nq), float(fraction), status,
+                               reason, tuple(colliding), reached, tuple(robot.joint_names),
+                               time.perf_counter() - t0)
+
+    steps: list[Tuple[int, np.ndarray]] = []  # (waypoint index, pose) of every interpolation step
+    previous = robot.frame_pose(q, link)
+    for i, T in enumerate(targets):
+        steps.extend((i, P) for P in interpolate_poses(previous, T, eef_step, rotation_step))
+        previous = T
+    total = len(steps)
+
+    path = [q]
+    start_validity = scene.is_state_valid(q)
+    if not start_validity:
+        status = CartesianStatus.JOINT_LIMIT if start_validity.limit_violations else CartesianStatus.COLLISION
+        return finish(path, 0, total, status, "start state " + states.explain(q),
+                      start_validity.colliding_objects)
+    bad = checker.violations(q)
+    if bad:
+        return finish(path, 0, total, CartesianStatus.CONSTRAINT,
+                      "start state violates path constraint: " + "; ".join(bad))
+    reached = 0
+    rng = np.random.default_rng(0)
+    for k, (wp, T) in enumerate(steps):
+        where = f"at step {k + 1} of {total} (towards waypoint {wp})"
+        if cancelled():
+            return finish(path, k, total, CartesianStatus.CANCELLED, "cancelled", reached=reached)
+        ik = kinematics.solve_ik(robot, T, link, q, None, rng=rng)
+        if not ik.success:
+            status = CartesianStatus.JOINT_LIMIT if str(ik.reason) == "joint limits" else CartesianStatus.UNREACHABLE
+            return finish(path, k, total, status, f"{status.value} {where}: {ik.message}", reached=reached)
+        q_next = np.clip(ik.q, robot.lower, robot.upper)
+        jump = float(np.max(np.abs(q_next - q)))
+        if jump_threshold is not None and jump > jump_threshold:
+            joint = robot.joint_names[int(np.argmax(np.abs(q_next - q)))]
+            return finish(path, k, total, CartesianStatus.JUMP,
+                          f"jump {where}: {joint} would move {jump:.3f} rad > jump_threshold {jump_threshold}",
+                          reached=reached)
+        bad_state = states.first_invalid_on_segment(q, q_next)
+        if bad_state is not None:
+            validity = scene.is_state_valid(bad_state)
+            if validity.colliding_pairs:
+                return finish(path, k, total, CartesianStatus.COLLISION,
+                              f"{collision_phrase(scene, validity.colliding_pairs)} {where}",
+                              validity.colliding_objects, reached)
+            return finish(path, k, total, CartesianStatus.CONSTRAINT,
+                          f"violates path constraint {where}: " + "; ".join(checker.violations(bad_state)),
+                          reached=reached)
+        q = q_next
+        path.append(q)
+        if k + 1 == total or steps[k + 1][0] != wp:
+            reached = wp + 1
+    return finish(path, total, total, CartesianStatus.COMPLETE, reached=reached)

@@ -1,0 +1,351 @@
+"""Planning in a persistent worker process, so the caller's threads keep running while it plans.
+
+Why: ``solve()`` of the OMPL bindings holds the GIL for the whole search and calls back into
+Python for every state, so in-process planning starves every other thread of the process (a ROS
+node's callbacks, timers, action feedback) for the duration of the plan. ``bench/planning.py``
+measures it: how late a 1 ms timer thread gets while planning runs in-process vs in a worker.
+
+:class:`PlanningWorker` starts one process (``spawn`` by default: no forked ROS/thread state)
+that builds the robot model from a picklable :class:`RobotSpec` and holds a planning scene and a
+:class:`~.planner.MotionPlanner`. The parent sends scene snapshots (only when the scene's version
+changed) and plan / cartesian-path requests over a pipe; the reply is the planner's own result
+dataclass. Cancellation is a shared ``multiprocessing.Event`` polled by the planner's
+termination condition. Every wait has a timeout; a worker that dies or stops answering is
+replaced by a new one and the call raises :class:`PlanningWorkerError` saying what happened.
+"""
+from __future__ import annotations
+
+import dataclasses
+import multiprocessing
+import os
+import threading
+import time
+import traceback
+from typing import Any, Mapping, Sequence, Tuple
+
+import numpy as np
+
+from .errors import InvalidInputError, PlanningError
+
+__all__ = ["RobotSpec", "PlanningWorker", "PlanningWorkerError"]
+
+
+class PlanningWorkerError(PlanningError):
+    """The worker process failed (did not start, died, or did not answer in time)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class RobotSpec:
+    """Everything needed to rebuild the same ``RobotModel`` in another process."""
+
+    urdf_path: str
+    joint_names: Tuple[str, ...]
+    end_effector_link: str
+    acceleration_limits: Tuple[float, ...]
+    velocity_limits: Tuple[float, ...]
+    position_limits: Tuple[Tuple[float, float], ...]
+    locked_joints: Tuple[Tuple[str, float], ...] = ()
+
+    @classmethod
+    def from_robot(cls, robot) -> "RobotSpec":
+        if not robot.urdf_path:
+            raise InvalidInputError("RobotSpec: the robot model was built from a URDF string; a worker needs a file")
+        return cls(os.path.abspath(robot.urdf_path), tuple(robot.joint_names), robot.end_effector_link,
+                   tuple(float(a) for a in robot.acceleration_limits),
+                   tuple(float(v) for v in robot.velocity_limits),
+                   tuple((float(lo), float(hi)) for lo, hi in zip(robot.lower, robot.upper)),
+                   tuple(sorted(robot.locked_joints.items())))
+
+    def build(self):
+        """The RobotModel (same limits as the original)."""
+        from .robot_model import RobotModel
+
+        return RobotModel.from_urdf(
+            self.urdf_path, list(self.joint_names), self.end_effector_link, list(self.acceleration_limits),
+            velocity_limits=dict(zip(self.joint_names, self.velocity_limits)),
+            position_limits=dict(zip(self.joint_names, self.position_limits)),
+            locked_positions=dict(self.locked_joints))
+
+
+# ----------------------------------------------------------------------------------------------
+# Worker side
+# ----------------------------------------------------------------------------------------------
+
+def _worker_main(conn, cancel_event, spec: RobotSpec, snapshot, options) -> None:
+    """Entry point of the worker process: build, report ready, serve requests until 'stop'."""
+    try:
+        from .planner import MotionPlanner
+        from .scene import PlanningScene
+
+        robot = spec.build()
+        scene = PlanningScene.from_snapshot(robot, snapshot)
+        planner = MotionPlanner(scene, options)
+    except BaseException as exc:  # report why the worker cannot start, then exit
+        conn.send(("failed", f"{type(exc).__name__}: {exc}\n{traceback.format_exc()}"))
+        return
+    conn.send(("ready", os.getpid()))
+    while True:
+        try:
+            message = conn.recv()
+        except (EOFError, OSError):
+            return  # the parent went away
+        kind, request_id = message[0], message[1]
+        try:
+            if kind == "stop":
+                conn.send(("stopped", request_id, None))
+                return
+            if kind == "scene":
+                scene.apply_snapshot(message[2])
+                reply = scene.version
+            elif kind == "plan":
+                start, goal, constraints, overrides = message[2:]
+                reply = planner.plan(start, goal, constraints, cancel=cancel_event, **overrides)
+            elif kind == "cartesian":
+                from .cartesian import compute_cartesian_path
+
+                start, waypoints, kwargs = message[2:]
+                reply = compute_cartesian_path(scene, start, waypoints, cancel=cancel_event, **kwargs)
+            elif kind == "ping":
+                reply = os.getpid()
+            else:
+                raise InvalidInputError(f"planning worker: unknown request {kind!r}")
+            conn.send(("ok", request_id, reply))
+        except Exception as exc:
+            # Exceptions with custom constructors do not unpickle reliably: send type and text.
+            conn.send(("error", request_id, (isinstance(exc, InvalidInputError), type(exc).__name__, str(exc))))
+
+
+# ----------------------------------------------------------------------------------------------
+# Parent side
+# ----------------------------------------------------------------------------------------------
+
+class PlanningWorker:
+    """A planning process serving one caller at a time (requests are serialised by a lock).
+
+    Typical use::
+
+        worker = PlanningWorker(robot, scene)      # starts the process (about a second)
+        result = worker.plan(q_start, PoseGoal(T)) # scene changes are sent first, if any
+        worker.cancel()                            # from another thread: the plan ends 'cancelled'
+        worker.close()
+    """
+
+    def __init__(self, robot, scene=None, *, options=None, start_method: str = "spawn",
+                 start_timeout: float = 120.0, reply_margin: float = 10.0, cancel_grace: float = 5.0) -> None:
+        """Args:
+            robot: the RobotModel (rebuilt in the worker from its :class:`RobotSpec`).
+            scene: the PlanningScene to mirror (its snapshot is sent whenever its version
+                changes); None: an empty scene with no ACM.
+            options: PlannerOptions of the worker's planner.
+            start_method: multiprocessing start method, "spawn" (default) or "forkserver".
+            start_timeout: seconds to wait for the worker to build its model and scene.
+            reply_margin: seconds a reply may take beyond the request's own time limit.
+            cancel_grace: seconds to wait after cancelling a late request before killing it.
+        """
+        if start_method not in ("spawn", "forkserver"):
+            raise InvalidInputError(f"start_method: {start_method!r} (use 'spawn' or 'forkserver': fork would "
+                                    "copy the parent's threads and ROS state)")
+        from .planner import PlannerOptions
+
+        self._robot = robot
+        self._spec = RobotSpec.from_robot(robot)
+        self._scene = scene
+        self._options = (options or PlannerOptions()).validated()
+        self._ctx = multiprocessing.get_context(start_method)
+        self._cancel = self._ctx.Event()
+        self._lock = threading.Lock()
+        self._start_timeout = float(start_timeout)
+        self._reply_margin = float(reply_margin)
+        self._cancel_grace = float(cancel_grace)
+        self._process = None
+        self._conn = None
+        self._synced_version: int | None = None
+        self._next_id = 0
+        self.restarts = 0
+        self._start()
+
+    # -- lifecycle -----------------------------------------------------------------------------
+
+    def _snapshot(self):
+        from .scene import PlanningScene
+
+        scene = self._scene if self._scene is not None else PlanningScene(self._robot)
+        return scene.snapshot()
+
+    def _start(self) -> None:
+        parent, child = self._ctx.Pipe()
+        snapshot = self._snapshot()
+        process = self._ctx.Process(target=_worker_main, name="planning-worker", daemon=True,
+                                    args=(child, self._cancel, self._spec, snapshot, self._options))
+        process.start()
+        child.close()
+        deadline = time.monotonic() + self._start_timeout
+        while True:
+            if parent.poll(0.05):
+                try:
+                    message = parent.recv()
+                except (EOFError, OSError):
+                    message = ("failed", f"the process exited with code {process.exitcode}")
+                break
+            if not process.is_alive():
+                message = ("failed", f"the process exited with code {process.exitcode}")
+                break
+            if time.monotonic() > deadline:
+                message = ("failed", f"not ready within start_timeout {self._start_timeout} s")
+                break
+        if message[0] != "ready":
+            process.kill()
+            process.join(1.0)
+            parent.close()
+            raise PlanningWorkerError(f"planning worker did not start: {message[1]}")
+        self._process, self._conn = process, parent
+        self._synced_version = snapshot.version
+
+    def _stop_process(self, kill: bool) -> None:
+        process, conn = self._process, self._conn
+        self._process = self._conn = None
+        if process is None:
+            return
+        if not kill and process.is_alive():
+            try:
+                conn.send(("stop", -1))
+                process.join(2.0)
+            except (OSError, ValueError, BrokenPipeError):
+                pass
+        if process.is_alive():
+            process.kill()
+            process.join(2.0)
+        try:
+            conn.close()
+        except OSError:
+            pass
+
+    def restart(self) -> None:
+        """Replace the worker process by a new one (the scene is sent again)."""
+        with self._lock:
+            self._restart_locked()
+
+    def _restart_locked(self) -> None:
+        self._stop_process(kill=True)
+        self.restarts += 1
+        self._start()
+
+    def close(self) -> None:
+        """Stop the worker process (idempotent)."""
+        with self._lock:
+            self._stop_process(kill=False)
+
+    def __enter__(self) -> "PlanningWorker":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def __del__(self) -> None:
+        try:
+            self._stop_process(kill=True)
+        except Exception:
+            pass
+
+    @property
+    def pid(self) -> int | None:
+        return self._process.pid if self._process is not None else None
+
+    @property
+    def is_alive(self) -> bool:
+        return self._process is not None and self._process.is_alive()
+
+    # -- requests ------------------------------------------------------------------------------
+
+    def set_scene(self, scene) -> None:
+        """Mirror another PlanningScene from now on (sent with the next request)."""
+        self._scene = scene
+        self._synced_version = None
+
+    def cancel(self) -> None:
+        """Stop the request in progress (its result has status CANCELLED); safe from any thread."""
+        self._cancel.set()
+
+    def plan(self, start, goal, constraints=None, *, timeout: float | None = None, **overrides):
+        """Plan in the worker; returns the :class:`~.planner.PlanResult`.
+
+        ``overrides`` are PlannerOptions fields; ``timeout`` (default: the time limit plus
+        ``reply_margin``) bounds the wait for the reply.
+        """
+        time_limit = float(overrides.get("time_limit", self._options.time_limit))
+        start = self._robot.check_configuration(start, "start")
+        return self._request("plan", (start, goal, constraints, dict(overrides)),
+                             time_limit + self._reply_margin if timeout is None else timeout)
+
+    def cartesian_path(self, start, waypoints, *, timeout: float = 30.0, **kwargs):
+        """compute_cartesian_path in the worker; returns the CartesianResult."""
+        start = self._robot.check_configuration(start, "start")
+        return self._request("cartesian", (start, list(waypoints), dict(kwargs)), timeout)
+
+    def ping(self, timeout: float = 10.0) -> int:
+        """The worker's pid, once it answers (a liveness check)."""
+        return self._request("ping", (), timeout)
+
+    def _request(self, kind: str, payload: tuple, timeout: float):
+        with self._lock:
+            if not self.is_alive:
+                self._restart_locked()
+            self._sync_scene(timeout)
+            self._cancel.clear()
+            return self._exchange(kind, payload, timeout)
+
+    def _sync_scene(self, timeout: float) -> None:
+        if self._scene is None or self._scene.version == self._synced_version:
+            return
+        snapshot = self._scene.snapshot()
+        self._exchange("scene", (snapshot,), timeout)
+        self._synced_version = snapshot.version
+
+    def _exchange(self, kind: str, payload: tuple, timeout: float):
+        self._next_id += 1
+        request_id = self._next_id
+        try:
+            self._conn.send((kind, request_id) + payload)
+        except (OSError, BrokenPipeError, ValueError) as exc:
+            code = self._process.exitcode if self._process is not None else None
+            self._restart_locked()
+            raise PlanningWorkerError(f"planning worker unreachable ({exc}, exit code {code}); restarted") from None
+        deadline = time.monotonic() + timeout
+        cancelled_at = None
+        while True:
+            # Short polls: the wait itself releases the GIL, and a dead worker is noticed quickly.
+            if self._conn.poll(0.02):
+                try:
+                    status, reply_id, reply = self._conn.recv()
+                except (EOFError, OSError):
+                    status = None
+                if status is None:
+                    code = self._process.exitcode
+                    self._restart_locked()
+                    raise PlanningWorkerError(f"planning worker died during the {kind} request "
+                                              f"(exit code {code}); restarted")
+                if reply_id != request_id:
+                    continue  # a late reply to a request that timed out earlier
+                if status == "error":
+                    is_input, name, text = reply
+                    raise (InvalidInputError if is_input else PlanningError)(f"{text} (raised by {name} in the worker)")
+                if cancelled_at is not None and getattr(reply, "status", None) == "cancelled":
+                    # We cancelled it because the reply deadline passed, not the caller.
+                    from .planner import PlanStatus
+
+                    reply = dataclasses.replace(reply, status=PlanStatus.TIMEOUT,
+                                                reason=f"timeout (no reply within {timeout:.3g} s)")
+                return reply
+            if not self._process.is_alive():
+                code = self._process.exitcode
+                self._restart_locked()
+                raise PlanningWorkerError(f"planning worker died during the {kind} request (exit code {code}); "
+                                          "restarted")
+            now = time.monotonic()
+            if cancelled_at is None and now > deadline:
+                self._cancel.set()  # ask politely first: the planner stops within an iteration
+                cancelled_at = now
+            elif cancelled_at is not None and now > cancelled_at + self._cancel_grace:
+                self._restart_locked()
+                raise PlanningWorkerError(f"planning worker did not answer the {kind} request within "
+                                          f"{timeout:.3g} s (+{self._cancel_grace:.3g} s after cancelling); restarted")

@@ -1,0 +1,17 @@
+"""The GeneralCommander contract suite (commander_contract.py) against the in-process core:
+planning library + planning worker process + PyBullet SimDriver in a thread, no ROS master.
+
+The simulation runs paced at 5x real time (the contract needs PyBullet stepping faster than
+real time; pacing rather than "as fast as possible" leaves CPU to the planner and to others)."""
+import pytest
+
+from arm_commander.commander.inprocess_core import InProcessCore
+
+from commander_contract import *  # noqa: F401,F403 - the contract tests and the `commander` fixture
+
+
+@pytest.fixture(scope="module")
+def commander_core():
+    core = InProcessCore(real_time_factor=5.0)
+    yield core
+    core.shutdown()

@@ -1,0 +1,218 @@
+"""The full CGRAS tree over the real in-process commander core (planning library + PyBullet
+SimDriver in this process, tank at its true pose in the simulation): every task from every start
+state, the calibration trap, bad parameters, cancel, range-finder collision detection.
+
+One core and one task manager serve the module (tests run in file order and leave the arm where
+the next test's start state expects it or set it up themselves). After every test the arm must
+not be in a protective stop: the end-effector never touched the tank.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+
+import numpy as np
+import pybullet
+import pytest
+
+from arm_commander.description import transforms as tf
+from arm_commander.sim.safety import SafetyMode
+from cgras.calibration import pose_error
+from cgras.inprocess import inprocess_sensors
+from cgras.tasks import CalibrateTask, CaptureAllTask, CaptureTask, MoveNamedPoseTask
+from cgras.tree import build_cgras_manager
+from task_trees.task import Task, TaskStates
+
+TIMEOUT = 240.0
+
+
+@pytest.fixture(scope="module")
+def rig(tmp_path_factory):
+    from arm_commander.commander.general_commander import GeneralCommander
+    from arm_commander.commander.inprocess_core import InProcessCore
+    core = InProcessCore(real_time_factor=0, planning_backend="local")
+    commander = GeneralCommander(core)
+    out = str(tmp_path_factory.mktemp("images"))
+    camera, _ = inprocess_sensors(core, commander, "/cgras_test")
+    manager = build_cgras_manager(commander, camera, output_dir=out, name="cgras_test")
+    manager.start()
+    rig = type("Rig", (), dict(core=core, commander=commander, manager=manager, scene=manager.scene, out=out,
+                               c=manager.cgras.c))
+    yield rig
+    manager.shutdown()
+    core.shutdown()
+
+
+@pytest.fixture(autouse=True)
+def never_touches_the_tank(rig):
+    yield
+    status = rig.core.driver.status
+    assert status.mode is SafetyMode.NORMAL, f"protective stop: {status.message}"
+
+
+def run(rig, task, timeout=TIMEOUT):
+    rig.manager.submit_task(task)
+    assert task.wait_for_completion(timeout), f"{task} did not complete"
+    return task
+
+
+def joints(rig):
+    return np.array(rig.commander.current_joint_positions_as_list())
+
+
+def put_arm(rig, tile, z_level, rotation):
+    """Set up a start state directly with the commander (the manager is idle)."""
+    pose = rig.scene.tile_pose_in_tank(*tile, z_level, rotation)
+    world = tf.matrix_to_xyzrpy(rig.scene.tank_to_world(pose)).tolist()
+    outcome = rig.commander.move_to_pose(world, wait=True)
+    assert outcome.state.name == "SUCCEEDED", outcome
+    rig.commander.reset_state()
+
+
+def test_init_branch_brings_the_arm_to_stow(rig):
+    assert rig.manager.wait_for_ticks(5, 30)
+    from task_trees.tree_skeleton import Skeleton  # noqa: F401
+    import time
+    deadline = time.monotonic() + TIMEOUT
+    while not rig.manager.skeleton.init_branch.done and time.monotonic() < deadline:
+        rig.manager.wait_for_ticks(5, 10)
+    assert rig.c.at_a_named_pose("stow")
+
+
+def test_capture_before_calibration_is_refused_and_nothing_moves(rig):
+    before = joints(rig)
+    for task in (CaptureTask(1, 1), CaptureAllTask()):
+        run(rig, task)
+        assert task.state is TaskStates.INVALID
+        assert "tank pose is not calibrated" in task.result and "run CalibrateTask first" in task.result
+    assert np.allclose(joints(rig), before, atol=1e-4)
+
+
+@pytest.mark.parametrize("parameters", [{"tile_x": 3, "tile_y": 0}, {"tile_x": 0}, {"tile": [1, 2, 3]},
+                                        {"tile_x": "1", "tile_y": 0}, {"tile_x": 1, "tile_y": 1, "speed": 2}])
+def test_bad_capture_parameters_are_invalid(rig, parameters):
+    before = joints(rig)
+    task = run(rig, Task("CaptureTask", parameters))
+    assert task.state is TaskStates.INVALID and "invalid parameters for CaptureTask" in task.result
+    assert np.allclose(joints(rig), before, atol=1e-4)
+
+
+@pytest.mark.parametrize("task", [Task("MoveNamedPoseTask", {"named_pose": "zero"}),
+                                  Task("MoveNamedPoseTask", {}), Task("CalibrateTask", {"fast": True}),
+                                  Task("NoSuchTask", {})])
+def test_bad_task_parameters_and_names_are_invalid(rig, task):
+    before = joints(rig)
+    run(rig, task)
+    assert task.state is TaskStates.INVALID, task.result
+    assert np.allclose(joints(rig), before, atol=1e-4)
+
+
+def test_calibrate_from_stow_finds_the_true_tank_pose(rig):
+    task = run(rig, CalibrateTask())
+    assert task.state is TaskStates.SUCCEEDED, task.result
+    dp, dr = pose_error(rig.scene.tank_pose(), rig.scene.cell.tank_true_pose())
+    assert rig.scene.is_calibrated and dp < 0.005 and math.degrees(dr) < 0.5
+    assert rig.c.at_a_named_pose("home")
+    frame = rig.commander.core.frame_pose(rig.scene.tank_frame)
+    assert np.allclose(frame, rig.scene.tank_pose(), atol=1e-9)   # /tf follows
+
+
+def test_capture_from_home(rig):
+    task = run(rig, CaptureTask(0, 0))
+    assert task.state is TaskStates.SUCCEEDED, task.result
+    with open(os.path.join(rig.out, task.id, "tile_0_0.json"), encoding="utf-8") as f:
+        meta = json.load(f)
+    assert meta["tile"] == {"tile_x": 0, "tile_y": 0} and meta["task_id"] == task.id
+    assert os.path.getsize(os.path.join(rig.out, task.id, "tile_0_0.png")) > 1000
+    x, y, z = meta["ee_pose_in_tank_xyzrpy"][:3]
+    origin = rig.scene.tile(0, 0).origin_position
+    assert abs(x - origin[0]) < 0.01 and abs(y - origin[1]) < 0.01 and abs(z - 0.10) < 0.01
+    assert rig.c.at_angle("delta") and rig.c.in_a_region("water")
+
+
+def test_capture_from_submerged_at_another_tile_with_another_rotation(rig):
+    task = run(rig, CaptureTask(2, 3))       # from (0, 0) alpha, submerged, to beta
+    assert task.state is TaskStates.SUCCEEDED, task.result
+    assert not rig.c.wrong_orientation() and not rig.c.wrong_xy_at_tank()
+
+
+def test_capture_from_hovering_over_another_tile_with_another_rotation(rig):
+    put_arm(rig, (1, 3), "hover", "beta")
+    assert rig.c.at_hover_level() and not rig.c.below_hover_level()
+    task = run(rig, CaptureTask(1, 0))       # alpha
+    assert task.state is TaskStates.SUCCEEDED, task.result
+
+
+def test_reset_to_stow_from_under_water_then_capture_from_stow(rig):
+    assert rig.c.below_hover_level()
+    task = run(rig, MoveNamedPoseTask("stow"))
+    assert task.state is TaskStates.SUCCEEDED, task.result
+    assert rig.c.at_a_named_pose("stow") and not rig.c.in_a_region("work")
+    task = run(rig, CaptureTask(1, 2))
+    assert task.state is TaskStates.SUCCEEDED, task.result
+
+
+def test_reset_to_home_from_under_water(rig):
+    task = run(rig, MoveNamedPoseTask("home"))
+    assert task.state is TaskStates.SUCCEEDED, task.result
+    assert rig.c.at_a_named_pose("home")
+
+
+def test_cancel_in_the_middle_stops_the_arm_and_the_next_task_succeeds(rig):
+    import time
+    task = CaptureAllTask()
+    rig.manager.submit_task(task)
+    deadline = time.monotonic() + TIMEOUT
+    while rig.manager.cgras.context.cursor() < 2 and time.monotonic() < deadline and not task.is_complete():
+        time.sleep(0.05)
+    assert task.state is TaskStates.WORKING
+    task.cancel()
+    assert task.wait_for_completion(60) and task.state is TaskStates.CANCELLED
+    assert rig.core.wait_until_at_rest(30)
+    assert rig.commander.get_commander_state().name != "BUSY"
+    nxt = run(rig, CaptureTask(2, 2))
+    assert nxt.state is TaskStates.SUCCEEDED, nxt.result
+
+
+def add_sim_box(core, size, T_world):
+    """A box in the SIMULATED world only (planning does not know it). Queued into the driver's
+    step like its own requests, so PyBullet is only touched from the simulation thread."""
+    from concurrent.futures import Future
+    done: Future = Future()
+    client = core.driver.world.client
+
+    def make():
+        shape = client.createCollisionShape(pybullet.GEOM_BOX, halfExtents=[s / 2 for s in size])
+        visual = client.createVisualShape(pybullet.GEOM_BOX, halfExtents=[s / 2 for s in size],
+                                          rgbaColor=[0.9, 0.3, 0.1, 1])
+        q = tf.matrix_to_quaternion(T_world[:3, :3])
+        done.set_result(client.createMultiBody(0, shape, visual, T_world[:3, 3].tolist(), q.tolist()))
+    core.driver._requests.put(make)   # TODO: public SimDriver.add_body() requested from the sim engineer
+    return done.result(timeout=30)
+
+
+def remove_sim_body(core, body):
+    from concurrent.futures import Future
+    done: Future = Future()
+    core.driver._requests.put(lambda: done.set_result(core.driver.world.client.removeBody(body)))
+    done.result(timeout=30)
+
+
+def test_raised_object_on_the_tank_floor_trips_the_range_finder_abort(rig):
+    truth = rig.scene.cell.tank_true_pose()
+    centre = rig.scene.tile_centre_in_tank(0, 1)
+    body = add_sim_box(rig.core, (0.12, 0.12, 0.07), truth @ tf.make_transform((centre[0], centre[1], 0.035)))
+    try:
+        task = run(rig, CaptureTask(0, 1))
+        assert task.state is TaskStates.FAILED
+        assert "RANGE-FINDER COLLISION DETECTION" in task.result and "distance" in task.result, task.result
+        assert not os.path.exists(os.path.join(rig.out, task.id, "tile_0_1.png"))
+        # The move stopped before the housing (lowest edge 0.017 below the tilted tip) reached the
+        # object; the fixture checks there was no contact (no protective stop).
+        z = rig.c.ee_xyzrpy_in_tank()[2]
+        assert z > 0.07 + 0.017
+    finally:
+        remove_sim_body(rig.core, body)
+    task = run(rig, MoveNamedPoseTask("home"))
+    assert task.state is TaskStates.SUCCEEDED, task.result

@@ -1,0 +1,217 @@
+#!/usr/bin/env python3
+"""rostest node for task_server.test: the Task action server with the real simulation.
+
+Drives the server through actionlib's ActionClient (goal handles, so each goal is followed by
+its own id), checks feedback, results, rejections, cancel (the arm stops: joint velocities on
+/joint_states below 1e-3 rad/s right after the CANCELLED result), the introspection topics and
+services, the task status topic and the task_client CLI (exit codes, SIGINT -> cancel).
+"""
+import importlib.util
+import json
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import threading
+import time
+import unittest
+
+
+def _run_in_workspace_venv() -> None:
+    if importlib.util.find_spec("py_trees") is not None:
+        return
+    venv = pathlib.Path(__file__).resolve().parents[3] / ".venv"
+    venv_python = venv / "bin" / "python3"
+    if venv_python.exists() and pathlib.Path(sys.prefix).resolve() != venv.resolve():
+        os.execv(str(venv_python), [str(venv_python), str(pathlib.Path(__file__).resolve()), *sys.argv[1:]])
+
+
+_run_in_workspace_venv()
+
+import actionlib  # noqa: E402
+import rospy  # noqa: E402
+import rostest  # noqa: E402
+from actionlib_msgs.msg import GoalStatus  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+from std_msgs.msg import String  # noqa: E402
+from std_srvs.srv import Trigger  # noqa: E402
+
+from task_trees_pkg.msg import TaskAction, TaskGoal  # noqa: E402
+
+WAIT = 120.0
+CLIENT = pathlib.Path(__file__).resolve().parents[1] / "nodes" / "task_client"
+START_PAN_OFFSET = 2.5
+
+
+def wait_for(predicate, timeout=WAIT, interval=0.05):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(interval)
+    return predicate()
+
+
+class Goal:
+    """One goal sent with actionlib.ActionClient: its transitions, feedback and result."""
+
+    def __init__(self, client, name, parameters):
+        self.feedback = []
+        self.done = threading.Event()
+        self.handle = client.send_goal(TaskGoal(name=name, parameters_json=parameters),
+                                       transition_cb=self._on_transition, feedback_cb=self._on_feedback)
+
+    def _on_transition(self, handle):
+        if handle.get_comm_state() == actionlib.CommState.DONE:
+            self.done.set()
+
+    def _on_feedback(self, _handle, feedback):
+        self.feedback.append(feedback)
+
+    def wait(self, timeout=WAIT):
+        assert self.done.wait(timeout), "no result in time"
+        return self.handle.get_goal_status(), self.handle.get_result(), self.handle.get_goal_status_text()
+
+
+class TestTaskServer(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node("rostest_task_server")
+        cls.server = rospy.get_param("~server", "task")
+        node = rospy.get_param("~node", "task_server")
+        cls.tree_prefix = f"/{node}/tree"
+        cls.snapshot_dir = rospy.get_param("~snapshot_dir")
+        cls.client = actionlib.ActionClient(cls.server, TaskAction)
+        assert cls.client.wait_for_server(rospy.Duration(WAIT)), f"no task server at {cls.server}"
+        cls.status = []
+        cls.joint_states = []
+        cls.lock = threading.Lock()
+        rospy.Subscriber("task_status", String, lambda m: cls._append(cls.status, json.loads(m.data)))
+        rospy.Subscriber("joint_states", JointState, lambda m: cls._append(cls.joint_states, m))
+        assert wait_for(lambda: cls.joint_states), "no joint states from the server's simulation"
+
+    @classmethod
+    def _append(cls, store, item):
+        with cls.lock:
+            store.append(item)
+            del store[:-500]
+
+    def latest_joint_state(self):
+        with self.lock:
+            return self.joint_states[-1]
+
+    def joint_states_after(self, stamp_wall):
+        """Wait for a joint state received after `stamp_wall` (time.monotonic) and return it."""
+        with self.lock:
+            count = len(self.joint_states)
+        assert wait_for(lambda: len(self.joint_states) > count + 2, 10.0)
+        return self.latest_joint_state()
+
+    def speed(self):
+        return max(abs(v) for v in self.latest_joint_state().velocity)
+
+    # -- results ---------------------------------------------------------------------------
+    def test_1_goal_reports_feedback_and_succeeds(self):
+        goal = Goal(self.client, "MoveNamedPoseTask", '{"named_pose": "home"}')
+        status, result, text = goal.wait()
+        self.assertEqual(status, GoalStatus.SUCCEEDED, text)
+        self.assertEqual(result.state, "SUCCEEDED")
+        self.assertIn("WORKING", [f.state for f in goal.feedback])
+        self.assertIn("move_to_named_pose", [f.running_behaviour for f in goal.feedback])
+        goal_id = goal.handle.comm_state_machine.action_goal.goal_id.id
+        self.assertTrue(wait_for(lambda: any(s["goal_id"] == goal_id and s["state"] == "SUCCEEDED"
+                                             for s in list(self.status)), 10.0))
+
+    def test_2_unknown_task_and_malformed_json_are_rejected_naming_the_problem(self):
+        status, result, text = Goal(self.client, "FlyTask", "{}").wait()
+        self.assertEqual(status, GoalStatus.REJECTED)
+        self.assertEqual(result.state, "INVALID")
+        self.assertIn("unknown task 'FlyTask'", result.result)
+        self.assertIn("MoveNamedPoseTask", result.result)   # the known ones are listed
+        status, result, text = Goal(self.client, "MoveNamedPoseTask", '{"named_pose": home}').wait()
+        self.assertEqual(status, GoalStatus.REJECTED)
+        self.assertEqual(result.state, "INVALID")
+        self.assertIn("malformed parameters_json", result.result)
+        self.assertIn("line 1 column 15", result.result)
+
+    def test_3_invalid_parameters_abort_the_goal_with_the_reason(self):
+        status, result, text = Goal(self.client, "MoveNamedPoseTask", '{"named_pose": "nowhere"}').wait()
+        self.assertEqual(status, GoalStatus.ABORTED, text)
+        self.assertEqual(result.state, "INVALID")
+        self.assertIn("unknown named pose 'nowhere'", result.result)
+
+    def test_4_a_second_goal_is_refused_and_cancel_stops_the_arm(self):
+        q = list(self.latest_joint_state().position)
+        target = list(q)
+        target[0] += START_PAN_OFFSET
+        first = Goal(self.client, "MoveJointTask", json.dumps({"joints": target}))
+        self.assertTrue(wait_for(lambda: self.speed() > 0.1), "the arm did not start moving")
+        status, result, text = Goal(self.client, "MoveNamedPoseTask", '{"named_pose": "home"}').wait()
+        self.assertEqual(status, GoalStatus.REJECTED)
+        self.assertEqual(result.state, "REFUSED")
+        self.assertIn("is WORKING", result.result)
+        self.assertFalse(first.done.is_set())            # the first goal is untouched
+        self.assertEqual(first.handle.get_goal_status(), GoalStatus.ACTIVE)
+        first.handle.cancel()
+        status, result, text = first.wait()
+        self.assertEqual(status, GoalStatus.PREEMPTED, text)
+        self.assertEqual(result.state, "CANCELLED")
+        after = self.joint_states_after(time.monotonic())
+        self.assertLess(max(abs(v) for v in after.velocity), 1e-3)
+        self.assertGreater(abs(after.position[0] - target[0]), 0.1)   # stopped on the way
+
+    # -- introspection ---------------------------------------------------------------------
+    def test_5_introspection_topics_and_services(self):
+        ascii_msgs, tip_msgs = [], []
+        rospy.Subscriber(f"{self.tree_prefix}/ascii", String, lambda m: ascii_msgs.append(m.data))
+        rospy.Subscriber(f"{self.tree_prefix}/tip", String, lambda m: tip_msgs.append(m.data))
+        self.assertTrue(wait_for(lambda: ascii_msgs and tip_msgs, 20.0), "latched tree topics not received")
+        self.assertIn("task_MoveNamedPoseTask", ascii_msgs[-1])
+        self.assertIn("idle", tip_msgs[-1])               # nothing running: the idle leaf is the tip
+        for name, needle in (("dot", "digraph"), ("table", "DoMoveNamedPose")):
+            rospy.wait_for_service(f"{self.tree_prefix}/{name}", 20.0)
+            reply = rospy.ServiceProxy(f"{self.tree_prefix}/{name}", Trigger)()
+            self.assertTrue(reply.success, reply.message)
+            self.assertIn(needle, reply.message)
+        reply = rospy.ServiceProxy(f"{self.tree_prefix}/snapshot", Trigger)()
+        self.assertTrue(reply.success, reply.message)
+        paths = json.loads(reply.message)
+        for ext in ("dot", "png", "txt", "md"):
+            self.assertTrue(os.path.getsize(paths[ext]) > 0, paths[ext])
+            self.assertTrue(paths[ext].startswith(self.snapshot_dir))
+        with open(paths["md"], encoding="utf-8") as f:
+            self.assertIn("| Node Names | Behaviour Classes | Conditions | Parameters |", f.read())
+
+    # -- the CLI ---------------------------------------------------------------------------
+    def _client(self, *args):
+        return subprocess.Popen([sys.executable, str(CLIENT), *args, "--timeout", "120"], stdout=subprocess.PIPE,
+                                stderr=subprocess.STDOUT, text=True)
+
+    def test_6_cli_exit_codes_and_ctrl_c_cancels(self):
+        proc = self._client("MoveNamedPoseTask", '{"named_pose": "home"}')
+        out, _ = proc.communicate(timeout=WAIT)
+        self.assertEqual(proc.returncode, 0, out)
+        self.assertIn("result: SUCCEEDED", out)
+        proc = self._client("FlyTask")
+        out, _ = proc.communicate(timeout=WAIT)
+        self.assertEqual(proc.returncode, 2, out)
+        self.assertIn("unknown task 'FlyTask'", out)
+        proc = self._client("MoveNamedPoseTask", "{oops")
+        out, _ = proc.communicate(timeout=WAIT)
+        self.assertEqual(proc.returncode, 2, out)
+        self.assertIn("malformed parameters JSON", out)
+        target = list(self.latest_joint_state().position)
+        target[0] -= START_PAN_OFFSET
+        proc = self._client("MoveJointTask", json.dumps({"joints": target}))
+        self.assertTrue(wait_for(lambda: self.speed() > 0.1), "the arm did not start moving")
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=WAIT)
+        self.assertEqual(proc.returncode, 130, out)
+        self.assertIn("result: CANCELLED", out)
+        after = self.joint_states_after(time.monotonic())
+        self.assertLess(max(abs(v) for v in after.velocity), 1e-3)
+
+
+if __name__ == "__main__":
+    rostest.rosrun("task_trees_pkg", "rostest_task_server", TestTaskServer)
