@@ -20,7 +20,6 @@
   <arg name="node_name" default="commander"/>
   <arg name="joint_states_topic" default="joint_states"/>
   <arg name="trajectory_action" default="follow_joint_trajectory" doc="the driver's FollowJointTrajectory action"/>
-  <arg name="planning_timeout" default="5.0" doc="default planning time limit [s]"/>
   <arg name="tf_rate" default="10.0" doc="/tf broadcast rate of scene objects and custom frames [Hz]"/>
 
   <param name="/use_sim_time" value="$(arg use_sim_time)"/>
@@ -32,7 +31,6 @@
       <param name="named_poses_file" value="$(arg named_poses_file)"/>
       <param name="joint_states_topic" value="$(arg joint_states_topic)"/>
       <param name="trajectory_action" value="$(arg trajectory_action)"/>
-      <param name="planning_timeout" value="$(arg planning_timeout)"/>
       <param name="tf_rate" value="$(arg tf_rate)"/>
     </node>
   </group>

@@ -179,14 +179,15 @@ def test_joint_and_pose_queries(commander):
     xyzq = commander.pose_in_frame_as_xyzq()
     xyzrpy = commander.pose_in_frame_as_xyzrpy()
     assert len(xyzq) == 7 and len(xyzrpy) == 6
-    assert np.allclose(tf.pose_to_matrix(xyzq[:3], xyzq[3:]), tf.xyzrpy_to_matrix(xyzrpy), atol=1e-9)
+    # Two reads of a live state: the arm at rest still jitters by micrometres under its servo.
+    assert np.allclose(tf.pose_to_matrix(xyzq[:3], xyzq[3:]), tf.xyzrpy_to_matrix(xyzrpy), atol=1e-4)
     stamped = commander.pose_in_frame()
     assert isinstance(stamped, PoseStamped) and stamped.header.frame_id == "world"
-    assert np.allclose(stamped.pose.as_xyzq(), xyzq)
+    assert np.allclose(stamped.pose.as_xyzq(), xyzq, atol=1e-4)
     # The same pose seen from the tank: the transform of the world pose.
     in_tank = commander.pose_in_frame_as_xyzrpy(reference_frame="tank")
-    assert np.allclose(in_tank[:3], np.array(xyzrpy[:3]) - [0.75, 0.0, 0.5], atol=1e-6)
-    assert np.allclose(commander.pose_in_frame_as_xyzq("tool0"), _xyzq(_fk(commander, as_list, "tool0")), atol=1e-6)
+    assert np.allclose(in_tank[:3], np.array(xyzrpy[:3]) - [0.75, 0.0, 0.5], atol=1e-4)
+    assert np.allclose(commander.pose_in_frame_as_xyzq("tool0"), _xyzq(_fk(commander, as_list, "tool0")), atol=1e-4)
 
 
 def _xyzq(T) -> List[float]:
@@ -213,7 +214,9 @@ def test_transform_pose_keeps_the_format(commander):
 def test_set_end_effector_link(commander):
     commander.set_end_effector_link("tool0")
     assert commander.get_end_effector_link() == "tool0"
-    assert np.allclose(commander.pose_in_frame_as_xyzq(), commander.pose_in_frame_as_xyzq("tool0"))
+    assert np.allclose(commander.pose_in_frame_as_xyzq(), commander.pose_in_frame_as_xyzq("tool0"), atol=1e-4)
+    assert not np.allclose(commander.pose_in_frame_as_xyzq()[:3], commander.pose_in_frame_as_xyzq("ee_tip")[:3],
+                           atol=0.1)
     with pytest.raises(ValueError, match="no_such_link"):
         commander.set_end_effector_link("no_such_link")
     assert commander.get_end_effector_link() == "tool0"
@@ -442,19 +445,24 @@ def test_target_inside_an_obstacle_is_an_error_naming_it(commander):
 
 def test_workspace_walls_block(commander):
     start = commander.pose_in_frame_as_xyzrpy()
-    # Every moving link must stay inside: the walls enclose the arm but stop the tool at z = 1.7.
-    commander.set_workspace_walls(-0.6, -0.8, 0.5, 1.2, 0.8, 1.7)
+    # Every moving link must stay inside the walls (the wrist is above the downward camera).
+    commander.set_workspace_walls(-0.6, -0.8, 0.5, 1.2, 0.8, 1.8)
     before = commander.current_joint_positions_as_list()
-    _expect_error(commander.move_to_position(z=start[2] + 0.45), "workspace", code=C.UNREACHABLE)
+    # The target itself outside the walls.
+    _expect_error(commander.move_to_position(z=start[2] + 0.6), "workspace walls", code=C.UNREACHABLE)
     _still(commander, before)
     commander.reset_state()
-    _expect_error(commander.move_displacement(dz=0.45), "workspace")
+    _expect_error(commander.move_displacement(dz=0.6), "workspace walls")
+    _still(commander, before)
+    commander.reset_state()
+    # The target inside, but the wrist would have to leave through the top wall.
+    _expect_error(commander.move_to_position(z=start[2] + 0.35), "workspace_bounds[z_max]")
     _still(commander, before)
     commander.reset_state()
     assert commander.move_displacement(dz=0.1).state is S.SUCCEEDED   # inside the walls: fine
     commander.reset_state()
-    commander.reset_world()
-    assert commander.move_to_position(z=start[2] + 0.45).state is S.SUCCEEDED
+    commander.reset_world()                                           # clears the walls too
+    assert commander.move_to_position(z=start[2] + 0.35).state is S.SUCCEEDED
 
 
 def test_orientation_constraint_holds_on_the_executed_path(commander):

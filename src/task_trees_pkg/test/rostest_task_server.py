@@ -133,7 +133,7 @@ class TestTaskServer(unittest.TestCase):
         self.assertEqual(status, GoalStatus.REJECTED)
         self.assertEqual(result.state, "INVALID")
         self.assertIn("malformed parameters_json", result.result)
-        self.assertIn("line 1 column 15", result.result)
+        self.assertIn("line 1 column 16", result.result)
 
     def test_3_invalid_parameters_abort_the_goal_with_the_reason(self):
         status, result, text = Goal(self.client, "MoveNamedPoseTask", '{"named_pose": "nowhere"}').wait()

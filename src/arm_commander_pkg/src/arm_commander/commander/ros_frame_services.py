@@ -63,12 +63,13 @@ class FrameServices:
     @service_handler(ListCustomFramesResponse, "list custom frames")
     def list_frames(self, _req):
         with self.lock:
-            own = self.group.custom_frame_names()
-            frames = []
-            for name in own:
+            own = set(self.group.custom_frame_names())
+            frames, cell = [], []
+            for name in self.group.frames.custom_names():
                 parent, pose = self.group.custom_frame(name)
                 frames.append(CustomFrame(name=name, pose=pose_stamped(pose, parent)))
-            cell = [n for n in self.group.frames.custom_names() if n not in own]
+                if name not in own:
+                    cell.append(name)
             everything = list(self.group.frame_names())
         return {"frames": frames, "cell_frames": cell, "all_frames": everything}
 
