@@ -768,3 +768,82 @@ def test_servo(commander):
     assert "deadman" in commander.get_latest_outcome().message
     assert commander.core.wait_until_at_rest(10.0)
     del outcome
+
+
+def test_servo_updates_then_abort(commander):
+    y0 = commander.pose_in_frame_as_xyzrpy()[1]
+    outcome = commander.servo_robot([0.0, -0.03, 0.0, 0.0, 0.0, 0.0], wait=False, deadman_timeout=1.0)
+    assert outcome.state is S.BUSY
+    deadline = time.monotonic() + 30.0
+    while commander.pose_in_frame_as_xyzrpy()[1] > y0 - 0.02 and time.monotonic() < deadline:
+        commander.servo_update([0.0, -0.03, 0.0, 0.0, 0.0, 0.0])     # keeps the deadman happy
+        time.sleep(0.05)
+    assert commander.get_commander_state() is S.BUSY, commander.get_latest_outcome()
+    assert commander.abort_move(wait=True, timeout=20.0) is True
+    latest = commander.get_latest_outcome()
+    assert latest.state is S.ABORTED and latest.error_code is C.CANCELLED, latest
+    assert commander.pose_in_frame_as_xyzrpy()[1] < y0 - 0.015
+    with pytest.raises(ValueError, match="servo"):
+        commander.servo_update([0.0] * 6)                                  # no servo command any more
+    commander.reset_state()
+    _expect_error(commander.servo_robot([0.0, 0.0, 0.01], time=1.0), "twist")
+    commander.reset_state()
+    _expect_error(commander.servo_robot([0.0, 0.0, 0.01, 0.0, 0.0, 0.0], frame="no_such_frame", time=1.0),
+                  "no_such_frame")
+
+
+def _cube_stl(path, half: float) -> str:
+    """An ASCII STL cube of edge 2 * half centred on its origin."""
+    v = [[x, y, z] for x in (-half, half) for y in (-half, half) for z in (-half, half)]
+    faces = [(0, 1, 3), (0, 3, 2), (4, 6, 7), (4, 7, 5), (0, 4, 5), (0, 5, 1),
+             (2, 3, 7), (2, 7, 6), (0, 2, 6), (0, 6, 4), (1, 5, 7), (1, 7, 3)]
+    lines = ["solid cube"]
+    for a, b, c in faces:
+        n = np.cross(np.subtract(v[b], v[a]), np.subtract(v[c], v[a]))
+        n = n / np.linalg.norm(n)
+        lines += [f"facet normal {n[0]} {n[1]} {n[2]}", "outer loop"]
+        lines += [f"vertex {v[i][0]} {v[i][1]} {v[i][2]}" for i in (a, b, c)]
+        lines += ["endloop", "endfacet"]
+    lines.append("endsolid cube")
+    path.write_text("\n".join(lines) + "\n")
+    return str(path)
+
+
+def test_remaining_scene_and_query_functions(commander, tmp_path):
+    # Meshes and cylinders are obstacles like boxes: a target inside one is refused, naming it.
+    ee = commander.pose_in_frame_as_xyzrpy()
+    mesh = _cube_stl(tmp_path / "cube.stl", 0.05)
+    name = P + "mesh"
+    commander.add_object_to_scene(name, mesh, [2.0, 2.0, 2.0], [ee[0], ee[1] - 0.25, ee[2] - 0.1], [0.0, 0.0, 0.3])
+    pose = commander.get_object_pose(name)
+    assert isinstance(pose, Pose) and np.allclose(pose.as_xyzrpy(), [ee[0], ee[1] - 0.25, ee[2] - 0.1, 0, 0, 0.3])
+    _expect_error(commander.move_to_position(ee[0], ee[1] - 0.25 + 0.08, ee[2] - 0.1), name, code=C.COLLISION)
+    commander.reset_state()
+    cyl = P + "cylinder"
+    commander.add_cylinder_to_scene(cyl, 0.05, 0.3, [0.0, 0.0, 0.5], reference_frame="tank")
+    assert np.allclose(commander.get_object_pose_as_xyzrpy(cyl)[:3], [0.75, 0.0, 1.0])
+    commander.add_sphere_to_scene(P + "ball", 0.04, [0.3, -0.5, 1.2])
+    assert set(commander.list_object_names()) == {name, cyl, P + "ball"}
+    commander.remove_object(cyl)
+    assert cyl not in commander.list_object_names()
+    commander.set_workspace_walls(-1.0, -1.0, 0.0, 1.5, 1.0, 2.5)
+    commander.clear_workspace_walls()
+    # Published query names and error-code access.
+    assert commander.pose_of_robot_link().pose.as_xyzq() == pytest.approx(commander.pose_in_frame_as_xyzq(), abs=1e-4)
+    assert commander.xyzrpy_of_robot_link("tool0") == pytest.approx(commander.pose_in_frame_as_xyzrpy("tool0"),
+                                                                     abs=1e-4)
+    assert commander.rpy_of_robot_link() == pytest.approx(ee[3:], abs=1e-3)
+    assert commander.get_error_code() is C.COLLISION
+    assert commander.get_latest_moveit_feedback() == commander.get_latest_outcome()
+    # Path constraints can be disabled and enabled again.
+    commander.add_path_constraints(JointConstraintSpec("shoulder_pan_joint", -0.2, 0.2))
+    commander.disable_path_constraints()
+    commander.enable_path_constraints()
+    _expect_error(commander.move_to_joint_pose(FAR), "shoulder_pan_joint")
+    commander.reset_state()
+    with pytest.raises(ValueError):
+        commander.add_path_constraints("keep it level")
+    commander.set_scaling(velocity=0.5)
+    assert commander.get_scaling() == (0.5, 1.0)
+    commander.spin()                                           # published startup call: returns at once
+    commander.spin(spin_in_thread=False, timeout=0.2)          # blocks while the core runs (bounded here)

@@ -104,6 +104,7 @@ def plan_ok(motion_planner, start, goal, constraints=None, **kw):
 def test_available_planners_and_unknown_name(planner):
     names = available_planners()
     assert "RRTConnect" in names and len(names) > 3
+    assert "PRM" not in names  # its solver thread deadlocks on the GIL with Python callbacks
     with pytest.raises(UnknownNameError, match="RRTConect"):
         planner.plan(Q_OVER_TANK, JointGoal(Q_OVER_TANK), planner="RRTConect")
 
@@ -286,10 +287,10 @@ def test_timeout(planner):
     assert result.attempts == 2
 
 
-@pytest.mark.parametrize("name", ["PRM", "KPIECE1", "BITstar"])
+@pytest.mark.parametrize("name", ["KPIECE1", "BKPIECE1", "BITstar"])
 def test_other_planners(planner, scene, robot, cell, name):
     qa, qb = _blocked_hover_pair(planner, scene, robot, cell)
-    result = plan_ok(planner, qa, JointGoal(qb), planner=name, time_limit=5.0)
+    result = plan_ok(planner, qa, JointGoal(qb), planner=name, time_limit=3.0)
     assert result.planner == name
 
 

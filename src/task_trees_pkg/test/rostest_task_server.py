@@ -88,8 +88,15 @@ class TestTaskServer(unittest.TestCase):
         cls.joint_states = []
         cls.lock = threading.Lock()
         rospy.Subscriber("task_status", String, lambda m: cls._append(cls.status, json.loads(m.data)))
-        rospy.Subscriber("joint_states", JointState, lambda m: cls._append(cls.joint_states, m))
+        cls.joint_state_count = 0
+        rospy.Subscriber("joint_states", JointState, cls._on_joint_state)
         assert wait_for(lambda: cls.joint_states), "no joint states from the server's simulation"
+
+    @classmethod
+    def _on_joint_state(cls, msg):
+        cls._append(cls.joint_states, msg)
+        with cls.lock:
+            cls.joint_state_count += 1
 
     @classmethod
     def _append(cls, store, item):
@@ -101,11 +108,11 @@ class TestTaskServer(unittest.TestCase):
         with self.lock:
             return self.joint_states[-1]
 
-    def joint_states_after(self, stamp_wall):
-        """Wait for a joint state received after `stamp_wall` (time.monotonic) and return it."""
+    def next_joint_state(self):
+        """The third joint state received from now on (so certainly one measured after the call)."""
         with self.lock:
-            count = len(self.joint_states)
-        assert wait_for(lambda: len(self.joint_states) > count + 2, 10.0)
+            count = self.joint_state_count
+        assert wait_for(lambda: self.joint_state_count > count + 2, 10.0), "joint states stopped coming"
         return self.latest_joint_state()
 
     def speed(self):
@@ -157,7 +164,7 @@ class TestTaskServer(unittest.TestCase):
         status, result, text = first.wait()
         self.assertEqual(status, GoalStatus.PREEMPTED, text)
         self.assertEqual(result.state, "CANCELLED")
-        after = self.joint_states_after(time.monotonic())
+        after = self.next_joint_state()
         self.assertLess(max(abs(v) for v in after.velocity), 1e-3)
         self.assertGreater(abs(after.position[0] - target[0]), 0.1)   # stopped on the way
 
@@ -209,9 +216,11 @@ class TestTaskServer(unittest.TestCase):
         out, _ = proc.communicate(timeout=WAIT)
         self.assertEqual(proc.returncode, 130, out)
         self.assertIn("result: CANCELLED", out)
-        after = self.joint_states_after(time.monotonic())
+        after = self.next_joint_state()
         self.assertLess(max(abs(v) for v in after.velocity), 1e-3)
 
 
 if __name__ == "__main__":
-    rostest.rosrun("task_trees_pkg", "rostest_task_server", TestTaskServer)
+    # `rostest --text` makes rosunit print instead of writing the JUnit file (and rostest then
+    # reports success whatever happened); the workspace runner reads the file, so always write it.
+    rostest.rosrun("task_trees_pkg", "rostest_task_server", TestTaskServer, [a for a in sys.argv if a != "--text"])

@@ -355,3 +355,22 @@ def test_cancel_of_a_moving_task_stops_the_arm(commander, core):
         assert task.cancel(wait=True, timeout=WAIT) is TaskStates.CANCELLED
         assert commander.wait_for_busy_end(WAIT) is S.ABORTED
         assert_stopped(core, recording, target)
+
+
+def test_functions_may_return_constants_or_scene_names(commander):
+    scene = TaskSceneModel(SCENE)
+    heights = iter([1.25, 1.10])
+
+    def subtree():
+        return py_trees.composites.Sequence("by_function", memory=True, children=[
+            DoMovePose("to_beside", arm_commander=commander, pose=lambda: "beside"),
+            DoMoveXYZ("to_height", arm_commander=commander, position=lambda: [None, None, next(heights)]),
+        ])
+
+    with manager_running(commander, {"T": subtree}, scene=scene) as manager:
+        task = manager.submit_task(Task("T"))
+        assert task.wait_for_completion(WAIT) and task.get_state() is TaskStates.SUCCEEDED, task.result
+        assert np.max(np.abs(xyz(commander) - [0.60, 0.25, 1.25])) < POS_TOL
+        task = manager.submit_task(Task("T"))
+        assert task.wait_for_completion(WAIT) and task.get_state() is TaskStates.SUCCEEDED, task.result
+        assert np.max(np.abs(xyz(commander) - [0.60, 0.25, 1.10])) < POS_TOL

@@ -9,7 +9,8 @@ A thin adapter over `task_trees.task_service.TaskService`:
   the result text and the status text. Nothing moves for a rejected goal.
 * cancel callback: `task.cancel()` (non-blocking); the task's branch is stopped on the next tick,
   which aborts the running command; the goal ends PREEMPTED with result state CANCELLED once
-  the commander has finished braking (bounded by `stop_timeout`).
+  the arm has stopped (commander not BUSY, every joint below 1e-3 rad/s; bounded by
+  `stop_timeout`).
 * the monitor thread of TaskService publishes feedback (state, message, running behaviour) and
   the task status topic (std_msgs/String JSON: task_id, name, state, result, message,
   running_behaviour, goal_id, stamp) whenever they change, and ends the goal: SUCCEEDED ->
@@ -36,7 +37,6 @@ from .task_manager import TaskManager
 from .task_service import GoalRejected, TaskService, TaskStatus
 
 
-
 class RosTaskServer:
     """Serves the Task action for a started TaskManager (see the module docstring)."""
 
@@ -53,6 +53,7 @@ class RosTaskServer:
         self._status_pub = rospy.Publisher(status_topic, String, queue_size=20, latch=True)
         self._server = actionlib.ActionServer(action_name, TaskAction, self._on_goal, self._on_cancel,
                                               auto_start=False)
+        self._estop_topic = rospy.resolve_name(estop_topic) if estop_topic else ""
         self._estop_sub = rospy.Subscriber(estop_topic, Bool, self._on_estop, queue_size=5) if estop_topic else None
         self._reset_srv = rospy.Service(reset_guard_service, Trigger, self._on_reset_guard)
         self.action_name = rospy.resolve_name(action_name)
@@ -63,7 +64,12 @@ class RosTaskServer:
         rospy.loginfo(f"task server: action {self.action_name}, tasks: {', '.join(self.service.known_tasks())}")
 
     def shutdown(self, timeout: float = 5.0) -> None:
-        """Stop the monitor; active goals end ABORTED when the manager is shut down by the caller."""
+        """Report what the monitor has not reported yet (shut the manager down first: its active
+        task ends ABORTED) and stop the monitor."""
+        try:
+            self.service.poll()
+        except Exception as exc:  # noqa: BLE001 - shutting down regardless
+            rospy.logwarn(f"task server: last status report failed: {exc}")
         self.service.shutdown(timeout)
         self._reset_srv.shutdown("task server shut down")
         if self._estop_sub is not None:
@@ -102,7 +108,7 @@ class RosTaskServer:
 
     def _on_estop(self, message: Bool) -> None:
         if message.data:
-            self.manager.trip_guard(f"e-stop message on {self._estop_sub.resolved_name}")
+            self.manager.trip_guard(f"e-stop message on {self._estop_topic}")
         self.manager.set_estop_flag(bool(message.data))
 
     def _on_reset_guard(self, _request) -> TriggerResponse:
@@ -233,9 +239,9 @@ def main() -> int:
                            estop_topic=rospy.get_param("~estop_topic", ""))
     server.start()
     rospy.spin()
+    manager.shutdown()
     server.shutdown()
     introspection.shutdown()
-    manager.shutdown()
     if joint_states is not None:
         joint_states.stop()
     shutdown_core = getattr(getattr(commander, "core", None), "shutdown", None)

@@ -136,6 +136,15 @@ class GeneralCommander:
         self._refresh_init()
         return ok
 
+    def spin(self, spin_in_thread: bool = True, timeout: Optional[float] = None) -> None:
+        """Published API: the cores run their own threads, so ``spin()`` (in a thread) returns at
+        once; ``spin(spin_in_thread=False)`` blocks while the core is alive (or ``timeout`` s)."""
+        if spin_in_thread:
+            return
+        deadline = None if timeout is None else time.monotonic() + _float(timeout, "timeout")
+        while self.core.is_ready() and (deadline is None or time.monotonic() < deadline):
+            time.sleep(0.2)
+
     def reset_state(self) -> GeneralCommanderStates:
         """Leave a final state (SUCCEEDED, ABORTED, ERROR) for READY; the outcome records stay
         readable. Raises CommanderBusyError while a command is BUSY."""
@@ -662,8 +671,8 @@ class GeneralCommander:
         """Remove an object (ValueError naming it if there is none)."""
         self.core.remove_object(object_name)
 
-    def get_object_pose(self, object_name: str, reference_frame: Optional[str] = None,
-                        print: bool = False) -> Pose:  # noqa: A002
+    def get_object_pose(self, object_name: str, print: bool = False,  # noqa: A002 (published order)
+                        reference_frame: Optional[str] = None) -> Pose:
         """Current pose of an object (cell objects too) in ``reference_frame`` (default: planning frame)."""
         T = self.core.frame_pose(self.core.get_object(object_name).name, reference_frame)
         pose = pose_from_matrix(T)
@@ -671,9 +680,9 @@ class GeneralCommander:
             _log.info("%s: %s", object_name, pose)
         return pose
 
-    def get_object_pose_as_xyzrpy(self, object_name: str, reference_frame: Optional[str] = None,
-                                  print: bool = False) -> List[float]:  # noqa: A002
-        out = self.get_object_pose(object_name, reference_frame).as_xyzrpy()
+    def get_object_pose_as_xyzrpy(self, object_name: str, print: bool = False,  # noqa: A002
+                                  reference_frame: Optional[str] = None) -> List[float]:
+        out = self.get_object_pose(object_name, reference_frame=reference_frame).as_xyzrpy()
         if print:
             _log.info("%s: %s", object_name, out)
         return out

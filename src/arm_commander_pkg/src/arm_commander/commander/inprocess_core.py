@@ -24,7 +24,7 @@ import logging
 import os
 import threading
 import time
-from typing import Any, Callable, Dict, Hashable, List, Optional, Sequence, Tuple
+from typing import Any, Dict, Hashable, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -260,6 +260,15 @@ class InProcessCore(CommanderCore):
     def robot_status(self):
         """The driver's latest status (safety mode, message, moving)."""
         return self.driver.status
+
+    def reset_robot(self, timeout: float = 10.0) -> Tuple[bool, str]:
+        """Leave the driver's PROTECTIVE_STOP (as the teach pendant's reset would): (ok, message)."""
+        from concurrent.futures import TimeoutError as FutureTimeout
+
+        try:
+            return self.driver.reset().result(timeout)
+        except FutureTimeout:
+            return False, f"the driver did not answer the reset within {timeout} s"
 
     # ================================================================== state and frames
     def _q(self) -> np.ndarray:

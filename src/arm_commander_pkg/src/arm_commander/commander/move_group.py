@@ -23,7 +23,6 @@ long planning call runs outside it on a snapshot).
 from __future__ import annotations
 
 import dataclasses
-import math
 import threading
 import time
 from typing import Any, Dict, Iterable, List, Optional, Sequence, Tuple
@@ -295,6 +294,16 @@ class MoveGroup:
     def workspace_walls(self):
         b = self.scene.workspace_bounds
         return None if b is None else (tuple(b.minimum), tuple(b.maximum))
+
+    def locked(self):
+        """The move group's lock (a context manager) for callers that read ``scene`` or
+        ``frames`` directly: the planning scene itself is not thread-safe."""
+        return self._lock
+
+    def scene_copy(self) -> PlanningScene:
+        """An independent copy of the planning scene (e.g. for an IK query with collisions)."""
+        with self._lock:
+            return self.scene.copy()
 
     def state_validity(self, q):
         """The planning scene's verdict on configuration ``q`` (colliding pairs named)."""

@@ -41,8 +41,6 @@ class ExecutionResult:
     execution_time: float = 0.0      # ROS time from sending to the end [s]
 
 
-_TERMINAL = {GoalStatus.SUCCEEDED, GoalStatus.ABORTED, GoalStatus.REJECTED, GoalStatus.PREEMPTED,
-             GoalStatus.RECALLED, GoalStatus.LOST}
 
 
 class TrajectoryExecutor:
@@ -90,7 +88,8 @@ class TrajectoryExecutor:
         start_ros = rospy.get_time()
 
         def on_transition(handle):
-            if handle.get_goal_status() in _TERMINAL:
+            # DONE = the result has arrived (a terminal status alone may precede it).
+            if handle.get_comm_state() == actionlib.CommState.DONE:
                 done.set()
 
         def on_feedback(_handle, feedback):

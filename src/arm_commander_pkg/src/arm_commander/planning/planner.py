@@ -50,11 +50,14 @@ __all__ = ["JointGoal", "PoseGoal", "PositionGoal", "OrientationGoal", "Goal", "
 
 DEFAULT_PLANNER = "RRTConnect"
 
-# OMPL geometric planners the bindings may expose, with the constructor to use. Asymptotically
-# optimal ones run until the time limit (that is what they are for).
+# OMPL geometric planners the bindings may expose. Asymptotically optimal ones run until the time
+# limit (that is what they are for). PRM and PRMstar are left out on purpose: their solve()
+# checks for a solution in a second C++ thread that calls our Python validity checker, which
+# needs the GIL that the bindings' solve() keeps holding while it joins that thread: a deadlock
+# (observed with the bindings of ompl 2.0.1).
 _PLANNER_NAMES = ("RRTConnect", "RRT", "RRTstar", "InformedRRTstar", "SORRTstar", "AORRTC", "BITstar",
-                  "PRM", "PRMstar", "FMT", "BFMT", "KPIECE1", "BKPIECE1", "LBKPIECE1")
-_OPTIMIZING = {"RRTstar", "InformedRRTstar", "SORRTstar", "AORRTC", "BITstar", "PRMstar", "PRM"}
+                  "FMT", "BFMT", "KPIECE1", "BKPIECE1", "LBKPIECE1")
+_OPTIMIZING = {"RRTstar", "InformedRRTstar", "SORRTstar", "AORRTC", "BITstar"}
 
 
 def _ompl():
@@ -612,6 +615,8 @@ class MotionPlanner:
                 raise _Failure(PlanStatus.TIMEOUT, "timeout")
             counters["attempts"] += 1
             budget = remaining / (opts.attempts - attempt)
+            if opts.planner in _OPTIMIZING:
+                budget *= 0.8  # they use all they get: leave time to simplify, check and repair
             pdef = ob.ProblemDefinition(si)
             pdef.addStartState(start)
             pdef.setGoal(goal)
@@ -690,8 +695,8 @@ class MotionPlanner:
 # Planners that only call the two-argument checkMotion(s1, s2), which the batched validator
 # below implements; the KPIECE family also asks for the last valid state of a motion, so they
 # keep OMPL's own discrete motion validator (one Python validity call per state).
-_BATCH_MOTION_PLANNERS = {"RRTConnect", "RRT", "RRTstar", "InformedRRTstar", "SORRTstar", "PRM", "PRMstar",
-                          "FMT", "BFMT", "BITstar", "AORRTC"}
+_BATCH_MOTION_PLANNERS = {"RRTConnect", "RRT", "RRTstar", "InformedRRTstar", "SORRTstar", "FMT", "BFMT",
+                          "BITstar", "AORRTC"}
 
 
 def _make_motion_validator(ob, si, state_checker: StateChecker, resolution: float):

@@ -1,0 +1,59 @@
+<?xml version="1.0"?>
+<!--
+  The CGRAS application: the simulated UR10 cell (PyBullet driver, robot_state_publisher), the
+  commander node (launch/arm.launch) and the generic task server serving the CGRAS tree
+  (factory cgras.ros_task_factory:build_cgras_task_manager: camera over camera/capture + tf2,
+  range finder subscriber, calibration topic), all in one namespace.
+
+    roslaunch launch/cgras.launch                                  # headless, sim time
+    roslaunch launch/cgras.launch gui:=true real_time_factor:=1.0 output_dir:=/tmp/cgras
+    rosrun task_trees_pkg task_client CalibrateTask
+    rosrun task_trees_pkg task_client CaptureTask '{"tile_x": 1, "tile_y": 2}'
+    rosrun task_trees_pkg task_client CaptureAllTask
+    rosrun task_trees_pkg task_client MoveNamedPoseTask '{"named_pose": "stow"}'
+
+  The mission runner (`make demo`, cgras.ros_mission) starts this file on a private master.
+-->
+<launch>
+  <arg name="namespace" default="/" doc="group namespace of the arm and its task server"/>
+  <arg name="use_sim_time" default="true" doc="the driver publishes /clock and every node follows it"/>
+  <arg name="real_time_factor" default="1.0" doc="1 = wall clock, > 1 faster, &lt;= 0 as fast as possible"/>
+  <arg name="gui" default="false" doc="PyBullet GUI window"/>
+  <arg name="output_dir" default="$(optenv ROS_HOME /tmp)/cgras" doc="images go to OUTPUT_DIR/images, tree snapshots to OUTPUT_DIR/tree"/>
+  <arg name="scene_config" default="$(dirname)/../config/cgras_scene.yaml" doc="CGRAS task scene"/>
+  <arg name="cell_config" default="$(dirname)/../config/cgras_cell.yaml" doc="the cell (sim, planning and scene share it)"/>
+  <arg name="robot_config" default="$(dirname)/../config/robots/ur10_cgras.yaml"/>
+  <arg name="task_server_name" default="task_server"/>
+  <arg name="action_name" default="task"/>
+  <arg name="status_topic" default="task_status"/>
+  <arg name="range_topic" default="range_finder" doc="the driver's sensor_msgs/Range topic"/>
+  <arg name="capture_service" default="camera/capture" doc="the driver's CaptureImage service"/>
+  <arg name="calibration_topic" default="tank_calibration" doc="latched JSON of the current tank pose"/>
+  <arg name="tick_rate_hz" default="20.0"/>
+  <arg name="initial_pose" default="stow" doc="named pose the arm converges to when the server starts"/>
+  <arg name="commander_ready_timeout" default="120.0"/>
+  <arg name="required" default="true" doc="the task server's death ends the launch"/>
+
+  <include file="$(dirname)/arm.launch">
+    <arg name="namespace" value="$(arg namespace)"/>
+    <arg name="gui" value="$(arg gui)"/>
+    <arg name="real_time_factor" value="$(arg real_time_factor)"/>
+    <arg name="use_sim_time" value="$(arg use_sim_time)"/>
+    <arg name="robot_config" value="$(arg robot_config)"/>
+    <arg name="scene_config" value="$(arg cell_config)"/>
+  </include>
+
+  <include file="$(dirname)/task_server.launch">
+    <arg name="namespace" value="$(arg namespace)"/>
+    <arg name="node_name" value="$(arg task_server_name)"/>
+    <arg name="factory" value="cgras.ros_task_factory:build_cgras_task_manager"/>
+    <arg name="factory_args" value="{scene_config: '$(arg scene_config)', output_dir: '$(arg output_dir)/images', tick_rate_hz: $(arg tick_rate_hz), initial_pose: '$(arg initial_pose)', range_topic: '$(arg range_topic)', capture_service: '$(arg capture_service)', calibration_topic: '$(arg calibration_topic)'}"/>
+    <arg name="commander_factory" value="task_trees.ros_commanders:ros_commander"/>
+    <arg name="commander_args" value="{commander_ns: commander}"/>
+    <arg name="commander_ready_timeout" value="$(arg commander_ready_timeout)"/>
+    <arg name="action_name" value="$(arg action_name)"/>
+    <arg name="status_topic" value="$(arg status_topic)"/>
+    <arg name="snapshot_dir" value="$(arg output_dir)/tree"/>
+    <arg name="required" value="$(arg required)"/>
+  </include>
+</launch>

@@ -1,0 +1,119 @@
+"""Planning in a worker process: plans, follows scene changes, cancels, survives a crash."""
+from __future__ import annotations
+
+import os
+import signal
+import threading
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from arm_commander.description.transforms import make_transform
+from arm_commander.planning.errors import InvalidInputError
+from arm_commander.planning.planner import JointGoal, MotionPlanner, PlanStatus, PoseGoal
+from arm_commander.planning.setup_assistant import RobotConfig
+from arm_commander.planning.worker import PlanningWorker, PlanningWorkerError, RobotSpec
+
+REPO = Path(__file__).resolve().parents[3]
+DOWN = np.diag([1.0, -1.0, -1.0])
+Q_OVER_TANK = np.array([0.0, -1.9, 1.9, -1.57, -1.57, 0.0])
+TARGET = make_transform((0.75, 0.1, 0.85), DOWN)  # camera over the tank, looking down
+
+
+@pytest.fixture(scope="module")
+def config():
+    return RobotConfig.load(REPO / "config" / "robots" / "ur10_cgras.yaml")
+
+
+@pytest.fixture(scope="module")
+def robot(config):
+    return config.robot_model()
+
+
+@pytest.fixture()
+def scene(config, robot):
+    s = config.planning_scene(robot)
+    s.add_box("floor", (4.0, 4.0, 0.02), make_transform((0, 0, -0.01)))
+    return s
+
+
+@pytest.fixture()
+def worker(robot, scene):
+    w = PlanningWorker(robot, scene)
+    yield w
+    w.close()
+
+
+def disconnected_goal():
+    q = Q_OVER_TANK.copy()
+    q[1] += 2 * np.pi  # another connected component of free space: the search cannot succeed
+    return q
+
+
+def test_robot_spec_rebuilds_the_same_model(robot):
+    again = RobotSpec.from_robot(robot).build()
+    assert again.joint_names == robot.joint_names and again.end_effector_link == robot.end_effector_link
+    np.testing.assert_array_equal(again.lower, robot.lower)
+    np.testing.assert_array_equal(again.acceleration_limits, robot.acceleration_limits)
+
+
+def test_worker_plans_like_the_library(worker, scene, robot):
+    assert worker.is_alive and worker.ping() == worker.pid != os.getpid()
+    result = worker.plan(Q_OVER_TANK, PoseGoal(TARGET))
+    assert result.success, result.reason
+    np.testing.assert_allclose(robot.frame_pose(result.path[-1]), TARGET, atol=1e-6)
+    local = MotionPlanner(scene).plan(Q_OVER_TANK, PoseGoal(TARGET))
+    np.testing.assert_allclose(result.path[-1], local.path[-1], atol=1e-9)  # same IK, same goal choice
+
+
+def test_worker_follows_scene_changes(worker, scene):
+    assert worker.plan(Q_OVER_TANK, PoseGoal(TARGET)).success
+    scene.add_sphere("buoy", 0.08, TARGET[:3, 3])
+    result = worker.plan(Q_OVER_TANK, PoseGoal(TARGET))
+    assert result.status is PlanStatus.INVALID_GOAL and "buoy" in result.reason
+    scene.remove_object("buoy")
+    assert worker.plan(Q_OVER_TANK, PoseGoal(TARGET)).success
+
+
+def test_cartesian_path_in_the_worker(worker, robot):
+    q = worker.plan(Q_OVER_TANK, PoseGoal(TARGET)).path[-1]
+    result = worker.cartesian_path(q, [TARGET @ make_transform((0.0, 0.0, 0.1))])
+    assert result.success and result.fraction == 1.0
+
+
+def test_cancel_from_another_thread(worker, scene):
+    assert scene.is_state_valid(disconnected_goal()).valid
+    timer = threading.Timer(0.3, worker.cancel)
+    timer.start()
+    result = worker.plan(Q_OVER_TANK, JointGoal(disconnected_goal()), time_limit=120.0)
+    timer.cancel()
+    assert result.status is PlanStatus.CANCELLED and result.reason == "cancelled"
+    assert worker.plan(Q_OVER_TANK, PoseGoal(TARGET)).success  # the next request is not cancelled
+
+
+def test_reply_deadline_turns_into_timeout(worker):
+    result = worker.plan(Q_OVER_TANK, JointGoal(disconnected_goal()), time_limit=60.0, timeout=0.5)
+    assert result.status is PlanStatus.TIMEOUT and "no reply within" in result.reason
+
+
+def test_crash_during_a_request_is_reported_and_the_worker_restarts(worker):
+    pid = worker.pid
+    threading.Timer(0.3, os.kill, (pid, signal.SIGKILL)).start()
+    with pytest.raises(PlanningWorkerError, match="died"):
+        worker.plan(Q_OVER_TANK, JointGoal(disconnected_goal()), time_limit=60.0)
+    assert worker.restarts == 1 and worker.pid != pid
+    assert worker.plan(Q_OVER_TANK, PoseGoal(TARGET)).success
+
+
+def test_bad_input_is_raised_in_the_parent(worker):
+    with pytest.raises(InvalidInputError, match="expected 6"):
+        worker.plan([0.0, 1.0], PoseGoal(TARGET))
+    with pytest.raises(InvalidInputError, match="gripper"):
+        worker.plan(Q_OVER_TANK, PoseGoal(TARGET, link="gripper"))
+    assert worker.plan(Q_OVER_TANK, PoseGoal(TARGET)).success
+
+
+def test_fork_is_refused(robot):
+    with pytest.raises(InvalidInputError, match="fork"):
+        PlanningWorker(robot, start_method="fork")

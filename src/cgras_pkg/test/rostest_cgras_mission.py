@@ -1,0 +1,162 @@
+#!/usr/bin/env python3
+"""rostest node for cgras_mission.test: the CGRAS application over ROS with the real simulation.
+
+Ordered cases over one launch of launch/cgras.launch (the arm keeps its state between them):
+bad goals are rejected with a reason and nothing moves; capture before calibration is refused;
+calibration finds the injected tank offset within 5 mm and 0.5 deg; a tile out of range is
+refused after calibration too; cancel in the middle of CaptureAllTask stops the arm (joint
+velocities < 1e-3 rad/s) and the next task succeeds; the whole mission (every tile, then stow).
+After every case: no PROTECTIVE_STOP (or ESTOP) on robot_status, i.e. the end-effector never
+touched the tank.
+"""
+import importlib.util
+import os
+import pathlib
+import re
+import sys
+import time
+import unittest
+
+
+def _run_in_workspace_venv() -> None:
+    if importlib.util.find_spec("py_trees") is not None:
+        return
+    venv = pathlib.Path(__file__).resolve().parents[3] / ".venv"
+    venv_python = venv / "bin" / "python3"
+    if venv_python.exists() and pathlib.Path(sys.prefix).resolve() != venv.resolve():
+        os.execv(str(venv_python), [str(venv_python), str(pathlib.Path(__file__).resolve()), *sys.argv[1:]])
+
+
+_run_in_workspace_venv()
+
+import numpy as np  # noqa: E402
+import rospy  # noqa: E402
+import rostest  # noqa: E402
+from actionlib_msgs.msg import GoalStatus  # noqa: E402
+
+from cgras.ros_mission import MissionObserver, TaskClient, calibration_error, wait_for  # noqa: E402
+from cgras.scene import CGRASSceneModel  # noqa: E402
+
+STARTUP = 240.0        # wall s: sim, commander, task server up and the arm at stow
+TASK_TIMEOUT = 400.0   # wall s per task
+NOTHING_MOVED = 1e-4   # rad: joint change allowed across a rejected goal
+
+
+class TestCGRASMission(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node("rostest_cgras_mission")
+        cls.output_dir = pathlib.Path(rospy.get_param("~output_dir"))
+        cls.cell_config = pathlib.Path(rospy.get_param("~cell_config"))
+        cls.scene = CGRASSceneModel.load()
+        cls.stow = np.asarray(cls.scene.named_pose("stow"), dtype=float)
+        cls.observer = MissionObserver()
+        cls.client = TaskClient(rospy.get_param("~action", "task"))
+        assert cls.client.wait_for_server(STARTUP), "no task server"
+        assert wait_for(lambda: cls.observer.joint_positions() is not None and cls.observer.at_rest()
+                        and np.max(np.abs(cls.observer.joint_positions() - cls.stow)) < 0.02, STARTUP, 0.1), \
+            "the arm did not come to rest at stow (init branch)"
+
+    def tearDown(self):
+        stops = self.observer.protective_stops()
+        self.assertEqual(stops, [], f"the robot left NORMAL mode (end-effector touched something): {stops}")
+
+    # -- helpers ------------------------------------------------------------------------------
+    def assert_refused_and_still(self, name, parameters, *reason_parts):
+        """The goal ends INVALID (rejected, or accepted then invalidated by the validator) with a
+        reason containing every part, and no trajectory is sent and no joint moves."""
+        before_q = self.observer.joint_positions()
+        before = self.observer.snapshot()
+        goal = self.client.run(name, parameters, timeout=60.0)
+        self.assertTrue(goal.done.is_set(), f"{name} {parameters}: no result")
+        self.assertIn(goal.status, (GoalStatus.REJECTED, GoalStatus.ABORTED), f"{name} {parameters}: {goal.text}")
+        self.assertEqual(goal.state, "INVALID", f"{name} {parameters}: {goal.state}: {goal.text}")
+        for part in reason_parts:
+            self.assertIn(part, goal.text, f"{name} {parameters}: reason {goal.text!r} lacks {part!r}")
+        rospy.sleep(0.5)   # sim time: a move that started would show by now
+        moved = MissionObserver.difference(before, self.observer.snapshot())
+        self.assertEqual(moved["trajectories"], 0, f"{name} {parameters} sent a trajectory")
+        self.assertLess(float(np.max(np.abs(self.observer.joint_positions() - before_q))), NOTHING_MOVED)
+        return goal
+
+    def run_task(self, name, parameters=None):
+        goal = self.client.run(name, parameters or {}, timeout=TASK_TIMEOUT)
+        self.assertTrue(goal.done.is_set(), f"{name}: no result within {TASK_TIMEOUT} s")
+        return goal
+
+    def images_of(self, goal):
+        match = re.search(r"task (\S+) SUCCEEDED", goal.handle.get_goal_status_text())
+        self.assertIsNotNone(match, f"no task id in {goal.handle.get_goal_status_text()!r}")
+        return sorted((self.output_dir / "images" / match.group(1)).glob("tile_*.png"))
+
+    # -- cases, in order ------------------------------------------------------------------------
+    def test_01_bad_goals_are_rejected_with_a_reason_and_nothing_moves(self):
+        self.assert_refused_and_still("FlyToTheMoonTask", {}, "unknown task", "FlyToTheMoonTask")
+        self.assert_refused_and_still("CaptureTask", '{"tile_x": 1, "tile_y": ', "malformed parameters_json")
+        self.assert_refused_and_still("CaptureTask", "[1, 2]", "JSON object")
+        self.assert_refused_and_still("CaptureTask", {"tile_x": 9, "tile_y": 0}, "9")
+        self.assert_refused_and_still("CaptureTask", {"tile_x": "one", "tile_y": 0}, "one")
+        self.assert_refused_and_still("CaptureTask", {"tile_x": 1}, "tile_y")
+        self.assert_refused_and_still("MoveNamedPoseTask", {"named_pose": "moon"}, "moon")
+        self.assert_refused_and_still("CalibrateTask", {"speed": 3}, "speed")
+
+    def test_02_capture_before_calibration_is_refused_with_a_clear_reason(self):
+        self.assert_refused_and_still("CaptureTask", {"tile_x": 1, "tile_y": 1}, "not calibrated", "CalibrateTask")
+        self.assert_refused_and_still("CaptureAllTask", {}, "not calibrated")
+
+    def test_03_calibration_finds_the_injected_tank_offset(self):
+        goal = self.run_task("CalibrateTask")
+        self.assertEqual(goal.state, "SUCCEEDED", goal.text)
+        self.assertTrue(wait_for(lambda: bool((self.observer.calibration or {}).get("calibrated")), 30.0),
+                        "no calibrated tank pose on the calibration topic")
+        estimate = np.asarray(self.observer.calibration["tank_pose_matrix"])
+        error = calibration_error(estimate, self.cell_config)
+        self.assertLessEqual(error["position_error_m"], 0.005, error)
+        self.assertLessEqual(error["rotation_error_deg"], 0.5, error)
+        nominal = calibration_error(self.scene.cell.tank_nominal_pose(), self.cell_config)
+        # The injected offset is a few cm: the nominal pose itself would fail the tolerance.
+        self.assertGreater(nominal["position_error_m"], 0.02, nominal)
+
+    def test_04_tile_out_of_range_is_refused_after_calibration_too(self):
+        rows, cols = self.scene.grid_shape()
+        self.assert_refused_and_still("CaptureTask", {"tile_x": rows, "tile_y": 0}, str(rows))
+        self.assert_refused_and_still("CaptureTask", {"tile_x": 0, "tile_y": -1}, "-1")
+
+    def test_05_cancel_in_the_middle_stops_the_arm_and_the_next_task_succeeds(self):
+        before = self.observer.snapshot()
+        goal = self.client.send("CaptureAllTask", {})
+        # The middle of the task: several moves done and the arm moving.
+        self.assertTrue(wait_for(lambda: MissionObserver.difference(before, self.observer.snapshot())["trajectories"]
+                                 >= 4 and not self.observer.at_rest(), TASK_TIMEOUT), "CaptureAllTask did not get going")
+        self.assertFalse(goal.done.is_set(), goal.text)
+        goal.cancel()
+        self.assertTrue(goal.wait(60.0), "no result within 60 s of the cancel")
+        self.assertEqual(goal.status, GoalStatus.PREEMPTED, goal.text)
+        self.assertEqual(goal.state, "CANCELLED", goal.text)
+        # The server ends a cancelled goal only once the arm has stopped: the next joint state says so.
+        stamp = self.observer.latest_joint_state.header.stamp
+        self.assertTrue(wait_for(lambda: self.observer.latest_joint_state.header.stamp > stamp, 10.0))
+        self.assertLess(self.observer.max_joint_speed(), 1e-3)
+        nxt = self.run_task("CaptureTask", {"tile_x": 2, "tile_y": 2})
+        self.assertEqual(nxt.state, "SUCCEEDED", nxt.text)
+        self.assertEqual([p.name for p in self.images_of(nxt)], ["tile_2_2.png"])
+
+    def test_06_the_whole_mission_captures_every_tile_and_stows(self):
+        calibrate = self.run_task("CalibrateTask")
+        self.assertEqual(calibrate.state, "SUCCEEDED", calibrate.text)
+        capture_all = self.run_task("CaptureAllTask")
+        self.assertEqual(capture_all.state, "SUCCEEDED", capture_all.text)
+        images = self.images_of(capture_all)
+        rows, cols = self.scene.grid_shape()
+        self.assertEqual(sorted(p.name for p in images),
+                         sorted(f"tile_{x}_{y}.png" for x in range(rows) for y in range(cols)))
+        for png in images:
+            self.assertTrue(png.with_suffix(".json").is_file(), f"no metadata for {png}")
+        stow = self.run_task("MoveNamedPoseTask", {"named_pose": "stow"})
+        self.assertEqual(stow.state, "SUCCEEDED", stow.text)
+        self.assertTrue(wait_for(lambda: self.observer.at_rest(), 30.0))
+        self.assertLess(float(np.max(np.abs(self.observer.joint_positions() - self.stow))), 0.02)
+
+
+if __name__ == "__main__":
+    rostest.rosrun("cgras_pkg", "rostest_cgras_mission", TestCGRASMission)
