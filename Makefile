@@ -13,7 +13,7 @@ setup:
 build: setup
 
 demo: setup
-	@$(ENV) python -m cgras.ros_cell_demo
+	@$(ENV) python -m cgras.ros_mission
 
 test: setup
 	@$(ENV) python -m pytest $(PYTEST_ARGS)

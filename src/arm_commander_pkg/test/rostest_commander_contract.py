@@ -11,7 +11,6 @@ Private parameters: ``~commander`` (the commander node's namespace, default ``co
 ``-k abort``).
 """
 import os
-import shlex
 import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -35,32 +34,7 @@ def commander_core():
     core.shutdown()
 
 
-def junit_path(argv):
-    """The result file rostest passes as --gtest_output=xml:<path> (None when run by hand)."""
-    for arg in argv:
-        if arg.startswith("--gtest_output=xml:"):
-            return arg[len("--gtest_output=xml:"):]
-    return None
-
-
-def main(argv) -> int:
-    import rospy
-
-    rospy.init_node("rostest_commander_contract", anonymous=True)
-    args = [os.path.abspath(__file__), "-p", "no:cacheprovider", "-o", "junit_family=xunit1",
-            "-W", "ignore::DeprecationWarning"]
-    args += shlex.split(rospy.get_param("~pytest_args", "") or "")
-    xml = junit_path(argv)
-    if xml is None:
-        # Run by hand: extra pytest arguments on the command line (not ROS remappings).
-        args += [a for a in argv if ":=" not in a]
-    if xml:
-        os.makedirs(os.path.dirname(xml) or ".", exist_ok=True)
-        args.append(f"--junitxml={xml}")
-    code = pytest.main(args)
-    rospy.signal_shutdown("contract suite done")
-    return int(code)
-
-
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))
+    from rostest_commander_runner import run_pytest_node
+
+    sys.exit(run_pytest_node(__file__, "rostest_commander_contract", sys.argv[1:]))

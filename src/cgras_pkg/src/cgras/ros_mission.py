@@ -274,7 +274,7 @@ def _rest_at(observer: MissionObserver, target: np.ndarray, timeout: float, tole
 
 def run_mission(run_dir: pathlib.Path, *, real_time_factor: float = 4.0, gui: bool = False,
                 task_timeout: float = 900.0, startup_timeout: float = 180.0, mission=MISSION,
-                log: Callable[[str], None] = print) -> dict:
+                tick_rate_hz: float = 20.0, log: Callable[[str], None] = print) -> dict:
     """Run the mission in a private ROS graph; the summary (also written to run_dir/summary.json)."""
     from arm_commander.ros_session import RosSession, RosSessionError
     from .scene import CGRASSceneModel
@@ -282,7 +282,8 @@ def run_mission(run_dir: pathlib.Path, *, real_time_factor: float = 4.0, gui: bo
     run_dir.mkdir(parents=True, exist_ok=True)
     scene = CGRASSceneModel.load()
     stow = np.asarray(scene.named_pose("stow"), dtype=float)
-    summary: dict = {"run_dir": str(run_dir), "real_time_factor": real_time_factor, "mission": [],
+    summary: dict = {"run_dir": str(run_dir), "real_time_factor": real_time_factor, "tick_rate_hz": tick_rate_hz,
+                     "mission": [{"name": n, "parameters": p} for n, p in mission],
                      "tasks": [], "succeeded": False, "errors": []}
     wall0 = time.monotonic()
     try:
@@ -290,7 +291,7 @@ def run_mission(run_dir: pathlib.Path, *, real_time_factor: float = 4.0, gui: bo
             log(f"cgras mission: ROS master {ros.master_uri}; starting launch/cgras.launch (real-time factor "
                 f"{real_time_factor:g}, {'GUI' if gui else 'headless'}); logs in {run_dir / 'logs'}")
             ros.launch(CGRAS_LAUNCH, use_sim_time="true", real_time_factor=str(real_time_factor),
-                       gui=str(gui).lower(), output_dir=str(run_dir))
+                       gui=str(gui).lower(), output_dir=str(run_dir), tick_rate_hz=str(tick_rate_hz))
             ros.wait_for_topic("/joint_states", timeout=startup_timeout)
             bag = ros.run(["rosbag", "record", "-O", str(run_dir / "mission.bag")]
                           + ["/" + t.lstrip("/") for t in BAG_TOPICS], "rosbag")
@@ -376,11 +377,12 @@ def main(argv=None) -> int:
     parser.add_argument("--run-dir", default="", help="exact output directory (default: RUNS_DIR/<timestamp>)")
     parser.add_argument("--gui", action="store_true")
     parser.add_argument("--task-timeout", type=float, default=900.0, help="wall s per task")
+    parser.add_argument("--tick-rate-hz", type=float, default=20.0, help="tick rate of the CGRAS tree")
     args = parser.parse_args(argv)
     run_dir = pathlib.Path(args.run_dir) if args.run_dir else pathlib.Path(args.runs_dir) / time.strftime("%Y%m%d-%H%M%S")
     print(f"cgras mission: output in {run_dir}", flush=True)
     summary = run_mission(run_dir, real_time_factor=args.real_time_factor, gui=args.gui,
-                          task_timeout=args.task_timeout, log=lambda s: print(s, flush=True))
+                          task_timeout=args.task_timeout, tick_rate_hz=args.tick_rate_hz, log=lambda s: print(s, flush=True))
     cal = summary.get("calibration")
     print(f"cgras mission: {'SUCCEEDED' if summary['succeeded'] else 'FAILED'}; "
           f"{len(summary['images'])} images, {len(summary['tree_picture'])} tree files, bag "

@@ -1,0 +1,463 @@
+#!/usr/bin/env python3
+"""Tests of the commander node's own ROS interface (run by commander_ros_node.test, which
+launches the sim driver, robot_state_publisher and the commander node with sim time, 4x real
+time): the scene, frame, named-pose and kinematics services, the /tf frames of scene objects,
+the scene markers, the move action's goal handling (malformed goals, busy, cancel while planning
+and while executing, goals of other clients) and that the node answers services while it plans.
+
+Clients are plain rospy/actionlib clients (no GeneralCommander) except where a GeneralCommander
+over the ROS core is the subject. Every wait is bounded in wall time; no assertion is about
+how long something took.
+"""
+import math
+import os
+import sys
+import threading
+import time
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+import actionlib  # noqa: E402
+import rospy  # noqa: E402
+import tf2_ros  # noqa: E402
+import yaml  # noqa: E402
+from actionlib_msgs.msg import GoalStatus  # noqa: E402
+from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+from std_srvs.srv import Trigger  # noqa: E402
+from visualization_msgs.msg import Marker, MarkerArray  # noqa: E402
+
+from arm_commander_pkg.msg import (CustomFrame, FrameRegistry, MoveAction, MoveFeedback, MoveGoal,  # noqa: E402
+                                   NamedPose, SceneObject)
+from arm_commander_pkg.srv import (AddCustomFrame, AddNamedPose, AddSceneObject, AttachSceneObject,  # noqa: E402
+                                   CheckStateValidity, ComputeFK, ComputeIK, DetachSceneObject, GetRobotInfo,
+                                   GetSceneObject, ListCustomFrames, ListNamedPoses, ListSceneObjects,
+                                   LoadNamedPoses, RemoveCustomFrame, RemoveNamedPose, RemoveSceneObject,
+                                   SaveNamedPoses)
+
+from arm_commander.commander.ros_move_convert import goal_from_request  # noqa: E402
+from arm_commander.commander.states import CommanderErrorCode as C  # noqa: E402
+from arm_commander.commander.states import GeneralCommanderStates as S  # noqa: E402
+from arm_commander.commander.targets import MoveRequest  # noqa: E402
+from arm_commander.description import transforms as tf  # noqa: E402
+
+WALL = 60.0                      # s: bound of every wait (a loaded machine; never asserted on)
+START = [0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0]
+FAR = [-1.0, -1.3, 1.3, -1.5708, -1.5708, 0.0]
+P = "node_test_"
+NS = "/commander"
+
+
+def srv(name, srv_type):
+    rospy.wait_for_service(f"{NS}/{name}", timeout=WALL)
+    return rospy.ServiceProxy(f"{NS}/{name}", srv_type)
+
+
+def wait_for(predicate, what, timeout=WALL):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(0.01)
+    raise AssertionError(f"timed out after {timeout} s (wall) waiting for {what}")
+
+
+def pose_msg(xyz, rpy=(0.0, 0.0, 0.0)):
+    q = tf.rpy_to_quaternion(rpy)
+    return Pose(position=Point(*xyz), orientation=Quaternion(*q))
+
+
+def stamped(xyz, rpy=(0.0, 0.0, 0.0), frame=""):
+    msg = PoseStamped(pose=pose_msg(xyz, rpy))
+    msg.header.frame_id = frame
+    return msg
+
+
+def matrix(pose):
+    p, o = pose.position, pose.orientation
+    return tf.pose_to_matrix([p.x, p.y, p.z], [o.x, o.y, o.z, o.w])
+
+
+class Joints:
+    """The latest /joint_states message."""
+
+    def __init__(self):
+        self.lock = threading.Lock()
+        self.msg = None
+        self.sub = rospy.Subscriber("/joint_states", JointState, self._on, queue_size=50)
+
+    def _on(self, msg):
+        with self.lock:
+            self.msg = msg
+
+    def latest(self):
+        wait_for(lambda: self.msg is not None, "a joint state")
+        with self.lock:
+            return self.msg
+
+    def positions(self):
+        return np.array(self.latest().position)
+
+    def speed(self):
+        return float(np.max(np.abs(self.latest().velocity)))
+
+
+class Goal:
+    """One move goal sent through an actionlib ActionClient: its feedback, status and result."""
+
+    def __init__(self, client, goal):
+        self.feedback = []
+        self.done = threading.Event()
+        self.handle = client.send_goal(goal, transition_cb=self._on_transition, feedback_cb=self._on_feedback)
+
+    def _on_transition(self, gh):
+        if gh.get_comm_state() == actionlib.CommState.DONE:
+            self.done.set()
+
+    def _on_feedback(self, _gh, fb):
+        self.feedback.append(fb)
+
+    def phases(self):
+        return [f.phase for f in list(self.feedback)]
+
+    def wait(self, timeout=WALL):
+        assert self.done.wait(timeout), f"no result within {timeout} s; feedback {self.phases()[-3:]}"
+        return self.handle.get_goal_status(), self.handle.get_result()
+
+
+@pytest.fixture(scope="module")
+def joints():
+    return Joints()
+
+
+@pytest.fixture(scope="module")
+def mover():
+    client = actionlib.ActionClient(f"{NS}/move", MoveAction)
+    assert client.wait_for_server(rospy.Duration(WALL))
+    return client
+
+
+@pytest.fixture(scope="module")
+def tf_buffer():
+    buf = tf2_ros.Buffer()
+    listener = tf2_ros.TransformListener(buf)
+    yield buf
+    del listener
+
+
+def move(mover, request, timeout=WALL):
+    return Goal(mover, goal_from_request(request)).wait(timeout)
+
+
+@pytest.fixture
+def at_start(mover, joints):
+    status, result = move(mover, MoveRequest.joint(START))
+    assert status == GoalStatus.SUCCEEDED, result
+    yield
+    srv("scene/clear", Trigger)()
+    for f in srv("frames/list", ListCustomFrames)().frames:
+        if f.name.startswith(P):
+            srv("frames/remove", RemoveCustomFrame)(name=f.name)
+
+
+def box(name, size, xyz, rpy=(0.0, 0.0, 0.0), frame=""):
+    return SceneObject(name=name, type=SceneObject.BOX, dimensions=list(size), pose=stamped(xyz, rpy, frame))
+
+
+# ================================================================================== scene services
+def test_scene_services_add_list_get_attach_remove(at_start, tmp_path):
+    add = srv("scene/add_object", AddSceneObject)
+    listing = srv("scene/list_objects", ListSceneObjects)
+    baseline = {o.name for o in listing().objects if o.baseline}
+    assert {"tank_floor", "tank_wall_x_pos", "floor"} <= baseline
+    mesh_file = tmp_path / "tetra.obj"
+    mesh_file.write_text("v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nv 0 0 0.1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n")
+    objects = [
+        box(P + "box", [0.1, 0.2, 0.3], [0.0, 0.1, 0.4], [0.0, 0.0, 0.3], frame="tank"),
+        SceneObject(name=P + "ball", type=SceneObject.SPHERE, dimensions=[0.05], pose=stamped([0.3, -0.5, 1.0])),
+        SceneObject(name=P + "can", type=SceneObject.CYLINDER, dimensions=[0.04, 0.2], pose=stamped([0.3, 0.5, 1.0])),
+        SceneObject(name=P + "mesh", type=SceneObject.MESH, mesh_path=str(mesh_file), mesh_scale=[1.0, 1.0, 1.0],
+                    pose=stamped([-0.4, 0.4, 1.0])),
+    ]
+    for obj in objects:
+        r = add(object=obj)
+        assert r.success, r.message
+    listed = {o.name: o for o in listing().objects if not o.baseline}
+    assert set(listed) == {o.name for o in objects}
+    assert list(listed[P + "box"].dimensions) == [0.1, 0.2, 0.3] and listed[P + "box"].type == SceneObject.BOX
+    assert listed[P + "mesh"].mesh_path == str(mesh_file)
+    # Given in the tank frame, listed in the planning frame: tank at (0.75, 0, 0.5).
+    assert listed[P + "box"].pose.header.frame_id == "world"
+    assert np.allclose(matrix(listed[P + "box"].pose.pose)[:3, 3], [0.75, 0.1, 0.9], atol=1e-9)
+    got = srv("scene/get_object", GetSceneObject)(name=P + "box", frame="tank")
+    assert got.success and got.object.pose.header.frame_id == "tank"
+    assert np.allclose(matrix(got.object.pose.pose), tf.xyzrpy_to_matrix([0.0, 0.1, 0.4, 0.0, 0.0, 0.3]), atol=1e-9)
+
+    # A name already used: an error naming it; the scene is unchanged.
+    r = add(object=box(P + "box", [0.5, 0.5, 0.5], [0.0, 0.0, 2.0]))
+    assert not r.success and r.error_code == C.INVALID_INPUT and P + "box" in r.message
+    r = add(object=box(P + "nan", [0.1, 0.1, 0.1], [0.0, float("nan"), 1.0]))
+    assert not r.success and "nan" in r.message.lower()
+    r = add(object=box(P + "short", [0.1, 0.1], [0.0, 0.0, 1.0]))
+    assert not r.success and r.error_code == C.INVALID_INPUT and "box size" in r.message
+    r = add(object=box(P + "far", [0.1, 0.1, 0.1], [0.0, 0.0, 0.0], frame="no_such_frame"))
+    assert not r.success and r.error_code == C.UNKNOWN_NAME and "no_such_frame" in r.message
+    r = add(object=SceneObject(name=P + "odd", type=9, dimensions=[1.0], pose=stamped([0, 0, 1])))
+    assert not r.success and "type 9" in r.message
+    after = {o.name: o for o in listing().objects if not o.baseline}
+    assert set(after) == set(listed) and after[P + "box"].pose == listed[P + "box"].pose
+
+    # Attach to the end-effector, detach, remove, reset.
+    r = srv("scene/attach_object", AttachSceneObject)(name=P + "ball", link="", touch_links=[])
+    assert r.success, r.message
+    attached = {o.name: o for o in listing().objects}[P + "ball"]
+    assert attached.attached_link == "ee_tip" and "ee_tip" in attached.touch_links
+    r = srv("scene/attach_object", AttachSceneObject)(name="tank_floor", link="", touch_links=[])
+    assert not r.success and "tank_floor" in r.message
+    assert srv("scene/detach_object", DetachSceneObject)(name=P + "ball").success
+    assert {o.name: o for o in listing().objects}[P + "ball"].attached_link == ""
+    r = srv("scene/remove_object", RemoveSceneObject)(name="no_such_object")
+    assert not r.success and r.error_code == C.UNKNOWN_NAME and "no_such_object" in r.message
+    assert srv("scene/remove_object", RemoveSceneObject)(name=P + "can").success
+    assert P + "can" not in {o.name for o in listing().objects}
+    assert srv("scene/clear", Trigger)().success
+    remaining = listing().objects
+    assert all(o.baseline for o in remaining) and {o.name for o in remaining} == baseline
+
+
+def test_scene_objects_and_custom_frames_on_tf_and_registry(at_start, tf_buffer):
+    registry = []
+    sub = rospy.Subscriber(f"{NS}/frames/registry", FrameRegistry, registry.append, queue_size=20)
+    try:
+        assert srv("scene/add_object", AddSceneObject)(
+            object=box(P + "tf_box", [0.1, 0.1, 0.1], [0.1, -0.2, 0.3], [0.0, 0.0, 0.4], frame="tank")).success
+        r = srv("frames/add", AddCustomFrame)(frame=CustomFrame(name=P + "probe",
+                                                                pose=stamped([0.0, 0.0, 0.2], frame=P + "tf_box")))
+        assert r.success, r.message
+
+        def lookup(parent, child):
+            try:
+                return tf_buffer.lookup_transform(parent, child, rospy.Time(0))
+            except (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException):
+                return None
+
+        t = wait_for(lambda: lookup("tank", P + "probe"), "the custom frame on /tf")
+        T = tf.pose_to_matrix([t.transform.translation.x, t.transform.translation.y, t.transform.translation.z],
+                              [t.transform.rotation.x, t.transform.rotation.y, t.transform.rotation.z,
+                               t.transform.rotation.w])
+        expected = tf.xyzrpy_to_matrix([0.1, -0.2, 0.3, 0.0, 0.0, 0.4]) @ tf.xyzrpy_to_matrix([0, 0, 0.2, 0, 0, 0])
+        assert np.allclose(T, expected, atol=1e-6)
+        tank = wait_for(lambda: lookup("world", "tank"), "the tank frame on /tf")
+        assert np.allclose([tank.transform.translation.x, tank.transform.translation.y,
+                            tank.transform.translation.z], [0.75, 0.0, 0.5], atol=1e-9)
+        latest = wait_for(lambda: registry and P + "probe" in registry[-1].custom_frames and registry[-1],
+                          "the registry listing the custom frame")
+        assert P + "tf_box" in latest.objects and "tank" in latest.custom_frames
+        assert latest.custom_parents[latest.custom_frames.index(P + "probe")] == P + "tf_box"
+        version = latest.version
+        assert srv("frames/remove", RemoveCustomFrame)(name=P + "probe").success
+        wait_for(lambda: registry[-1].version > version and P + "probe" not in registry[-1].custom_frames,
+                 "the registry without the removed frame")
+        r = srv("frames/remove", RemoveCustomFrame)(name="tank")
+        assert not r.success and "tank" in r.message
+    finally:
+        sub.unregister()
+
+
+def test_scene_markers(at_start):
+    arrays = []
+    sub = rospy.Subscriber(f"{NS}/scene_markers", MarkerArray, arrays.append, queue_size=10)
+    try:
+        assert srv("scene/add_object", AddSceneObject)(object=box(P + "marked", [0.1, 0.2, 0.3], [0.3, -0.5, 1.0])).success
+
+        def marker_of(name):
+            if not arrays:
+                return None
+            return next((m for m in arrays[-1].markers if m.text == name), None)
+
+        m = wait_for(lambda: marker_of(P + "marked"), "a marker of the new object")
+        assert m.type == Marker.CUBE and (m.scale.x, m.scale.y, m.scale.z) == (0.1, 0.2, 0.3)
+        assert m.header.frame_id == "world" and np.allclose([m.pose.position.x, m.pose.position.y], [0.3, -0.5])
+        assert arrays[-1].markers[0].action == Marker.DELETEALL
+        assert marker_of("tank_wall_x_pos") is not None
+        srv("scene/remove_object", RemoveSceneObject)(name=P + "marked")
+        wait_for(lambda: arrays and marker_of(P + "marked") is None and marker_of("tank_floor") is not None,
+                 "markers without the removed object")
+    finally:
+        sub.unregister()
+
+
+# ============================================================================== named poses, FK/IK
+def test_named_poses_save_and_load_yaml(at_start, tmp_path):
+    add = srv("named_poses/add", AddNamedPose)
+    names = lambda: [p.name for p in srv("named_poses/list", ListNamedPoses)().poses]  # noqa: E731
+    r = add(pose=NamedPose(name=P + "far", joint_names=[], positions=FAR), overwrite=False)
+    assert r.success, r.message
+    r = add(pose=NamedPose(name=P + "here", joint_names=[], positions=[]), overwrite=False)
+    assert r.success, r.message                                   # empty positions = the current ones
+    r = add(pose=NamedPose(name=P + "far", joint_names=[], positions=START), overwrite=False)
+    assert not r.success and P + "far" in r.message                # no silent overwrite
+    r = add(pose=NamedPose(name=P + "bad", joint_names=[], positions=[0.0, 0.0, 9.0, 0.0, 0.0, 0.0]), overwrite=True)
+    assert not r.success and "elbow_joint" in r.message
+    r = add(pose=NamedPose(name=P + "short", joint_names=[], positions=[0.0] * 5), overwrite=True)
+    assert not r.success and "6" in r.message
+    path = tmp_path / "poses.yaml"
+    r = srv("named_poses/save", SaveNamedPoses)(path=str(path))
+    assert r.success and r.path == str(path), r.message
+    doc = yaml.safe_load(path.read_text())
+    assert np.allclose([doc["named_poses"][P + "far"][j] for j in doc["joint_names"]], FAR)
+    assert np.allclose(list(doc["named_poses"][P + "here"].values()), START, atol=2e-3)
+    for name in (P + "far", P + "here"):
+        assert srv("named_poses/remove", RemoveNamedPose)(name=name).success
+    assert P + "far" not in names()
+    r = srv("named_poses/load", LoadNamedPoses)(path=str(path), replace=False)
+    assert r.success and {P + "far", P + "here"} <= set(r.names), r.message
+    assert {P + "far", "home"} <= set(names())
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("named_poses:\n  " + P + "x: {shoulder_pan_joint: 1.0}\n")
+    before = names()
+    r = srv("named_poses/load", LoadNamedPoses)(path=str(bad), replace=True)
+    assert not r.success and P + "x" in r.message and names() == before
+    for name in (P + "far", P + "here"):
+        srv("named_poses/remove", RemoveNamedPose)(name=name)
+
+
+def test_fk_ik_and_state_validity(at_start):
+    fk = srv("kinematics/compute_fk", ComputeFK)
+    ik = srv("kinematics/compute_ik", ComputeIK)
+    r = fk(joint_names=[], positions=FAR, link="", frame="")
+    assert r.success and r.pose.header.frame_id == "world", r.message
+    target = r.pose
+    sol = ik(pose=target, link="", seed=START, avoid_collisions=True)
+    assert sol.success, sol.message
+    back = fk(joint_names=[], positions=list(sol.positions), link="", frame="")
+    assert np.allclose(matrix(back.pose.pose), matrix(target.pose), atol=1e-6)
+    in_tank = fk(joint_names=[], positions=FAR, link="", frame="tank")
+    assert np.allclose(matrix(in_tank.pose.pose)[:3, 3], matrix(target.pose)[:3, 3] - [0.75, 0.0, 0.5], atol=1e-9)
+    r = fk(joint_names=["no_such_joint"], positions=[0.0], link="", frame="")
+    assert not r.success and "no_such_joint" in r.message
+    r = fk(joint_names=[], positions=FAR, link="no_such_link", frame="")
+    assert not r.success and r.error_code == C.UNKNOWN_NAME and "no_such_link" in r.message
+    r = ik(pose=stamped([3.0, 0.0, 1.0]), link="", seed=[], avoid_collisions=False)
+    assert not r.success and r.error_code == C.UNREACHABLE, r.message
+    validity = srv("kinematics/check_state_validity", CheckStateValidity)
+    ok = validity(joint_names=[], positions=[])
+    assert ok.success and ok.valid, ok.message
+    # Shoulder lift down: the arm goes through the floor / pedestal.
+    bad = validity(joint_names=[], positions=[0.0, 1.2, 0.0, 0.0, 0.0, 0.0])
+    assert bad.success and not bad.valid and bad.colliding_pairs and "collision" in bad.message
+    r = validity(joint_names=[], positions=[0.0, float("nan"), 0.0, 0.0, 0.0, 0.0])
+    assert not r.success and r.error_code == C.INVALID_INPUT and "nan" in r.message.lower()
+    info = srv("get_robot_info", GetRobotInfo)()
+    assert info.end_effector_link == "ee_tip" and len(info.joint_names) == 6 and info.planning_frame == "world"
+
+
+# ================================================================================== the move action
+def test_malformed_goals_are_rejected_with_the_reason(at_start, mover, joints):
+    before = joints.positions()
+    cases = [(MoveGoal(), "kind"),
+             (MoveGoal(kind=MoveGoal.MULTI_POSE), "no waypoints"),
+             (MoveGoal(kind=MoveGoal.JOINT, joint_positions=[0.0, float("nan"), 0.0, 0.0, 0.0, 0.0]), "nan"),
+             (MoveGoal(kind=MoveGoal.JOINT, joint_positions=[0.0] * 6, joint_given=[True] * 5), "joint_given"),
+             (MoveGoal(kind=MoveGoal.DISPLACEMENT, displacement=[0.0, 0.1]), "displacement"),
+             (MoveGoal(kind=MoveGoal.NAMED, named_pose="home", velocity_scaling=2.0), "velocity_scaling")]
+    for goal, needle in cases:
+        status, result = Goal(mover, goal).wait()
+        assert status == GoalStatus.REJECTED, (goal.kind, needle, status)
+        assert result.error_code == C.INVALID_INPUT and needle in result.message.lower(), result.message
+    status, result = move(mover, MoveRequest.named("no_such_pose"))
+    assert status == GoalStatus.ABORTED and result.state == "ERROR" and result.error_code == C.UNKNOWN_NAME
+    assert "no_such_pose" in result.message and not result.moved
+    assert np.max(np.abs(joints.positions() - before)) < 1e-3
+
+
+def _long_planning_request(mover, joints):
+    """A move whose planning takes its whole (long) budget: the straight joint path to FAR is
+    blocked by a box at the midpoint of the free path, and RRTstar optimises until the limit."""
+    from arm_commander.planning.robot_model import RobotModel  # noqa: F401 (the planning library is importable)
+
+    fk = srv("kinematics/compute_fk", ComputeFK)
+    mid = [(a + b) / 2 for a, b in zip(START, FAR)]
+    centre = matrix(fk(joint_names=[], positions=mid, link="", frame="").pose.pose)[:3, 3]
+    assert srv("scene/add_object", AddSceneObject)(object=box(P + "wall", [0.14] * 3, list(centre))).success
+    return MoveRequest.joint(FAR, planner="RRTstar", planning_time=60.0)
+
+
+def test_services_are_answered_while_planning_and_cancel_stops_the_plan(at_start, mover, joints):
+    request = _long_planning_request(mover, joints)
+    before = joints.positions()
+    goal = Goal(mover, goal_from_request(request))
+    wait_for(lambda: MoveFeedback.PLANNING in goal.phases(), "the PLANNING feedback")
+    # While the worker plans, the node answers a service (and a scene query) at once.
+    info = srv("get_robot_info", GetRobotInfo)()
+    listing = srv("scene/list_objects", ListSceneObjects)()
+    assert info.end_effector_link == "ee_tip" and any(o.name == P + "wall" for o in listing.objects)
+    assert not goal.done.is_set() and MoveFeedback.EXECUTING not in goal.phases(), \
+        "the plan ended before the service answers arrived: this test needs a longer plan"
+    goal.handle.cancel()
+    status, result = goal.wait()
+    assert status == GoalStatus.PREEMPTED, (status, result)
+    assert result.state == "ABORTED" and result.error_code == C.CANCELLED and not result.moved, result
+    assert MoveFeedback.EXECUTING not in goal.phases()
+    assert np.max(np.abs(joints.positions() - before)) < 1e-3
+
+
+def test_cancel_during_execution_stops_the_arm(at_start, mover, joints):
+    goal = Goal(mover, goal_from_request(MoveRequest.joint(FAR)))
+    wait_for(lambda: MoveFeedback.EXECUTING in goal.phases() and joints.speed() > 0.05, "the arm moving")
+    goal.handle.cancel()
+    status, result = goal.wait()
+    assert status == GoalStatus.PREEMPTED, (status, result)
+    assert result.state == "ABORTED" and result.error_code == C.CANCELLED and result.moved, result
+    assert len(result.trajectory.points) > 1
+    # The result comes once the driver has stopped the arm.
+    assert joints.speed() < 1e-3
+    assert not np.allclose(joints.positions(), FAR, atol=0.01)
+
+
+def test_a_second_goal_while_one_runs_is_rejected_as_busy(at_start, mover, joints):
+    first = Goal(mover, goal_from_request(MoveRequest.joint(FAR)))
+    wait_for(lambda: MoveFeedback.EXECUTING in first.phases(), "the first goal executing")
+    status, result = Goal(mover, goal_from_request(MoveRequest.named("home"))).wait()
+    assert status == GoalStatus.REJECTED and result.error_code == C.NOT_READY and "busy" in result.message
+    status, result = first.wait()
+    assert status == GoalStatus.SUCCEEDED and result.state == "SUCCEEDED", result
+    assert np.allclose(joints.positions(), FAR, atol=0.01)
+
+
+def test_another_clients_goals_do_not_change_this_commanders_state(at_start, mover, joints):
+    from arm_commander.commander.general_commander import GeneralCommander
+    from arm_commander.commander.ros_core import RosCore
+
+    core = RosCore("commander")
+    try:
+        mine = GeneralCommander(core, name="mine")
+        assert mine.wait_for_ready_to_move(WALL)
+        # Another client's goal runs and succeeds; this commander stays READY with no outcome.
+        other = Goal(mover, goal_from_request(MoveRequest.joint(FAR)))
+        wait_for(lambda: MoveFeedback.EXECUTING in other.phases(), "the other client's goal executing")
+        assert mine.get_commander_state() is S.READY
+        # Meanwhile this commander's own move is refused by the node (busy): its own outcome.
+        refused = mine.move_to_named_pose("home")
+        assert refused.state is S.ERROR and refused.error_code is C.NOT_READY and "busy" in refused.message
+        mine.reset_state()
+        status, result = other.wait()
+        assert status == GoalStatus.SUCCEEDED, result
+        assert mine.get_commander_state() is S.READY
+        assert mine.get_latest_outcome().command_id == refused.command_id
+        assert mine.get_latest_outcome().state is S.ERROR
+        # And this commander's own move still works, with its own result.
+        done = mine.move_to_joint_pose(START)
+        assert done.state is S.SUCCEEDED and done.command_id != refused.command_id
+    finally:
+        core.shutdown()
+
+
+if __name__ == "__main__":
+    from rostest_commander_runner import run_pytest_node
+
+    sys.exit(run_pytest_node(__file__, "rostest_commander_node", sys.argv[1:]))
