@@ -49,6 +49,8 @@ def test_python_imports_are_declared(package):
     """Every ROS package a package's Python code imports is declared in its package.xml."""
     manifest = parse_package(str(ROOT / "src" / package / "package.xml"))
     declared = {d.name for d in manifest.build_depends + manifest.exec_depends} | {package}
+    # Test nodes may also use what the manifest declares for tests only.
+    declared_for_tests = declared | {d.name for d in manifest.test_depends}
     ros_packages = set(subprocess.run(["rospack", "list-names"], capture_output=True, text=True,
                                       timeout=60).stdout.split())
     missing = set()
@@ -68,6 +70,7 @@ def test_python_imports_are_declared(package):
                 names = [node.module]
             for name in names:
                 top = name.split(".")[0]
-                if top in ros_packages and top not in declared:
+                allowed = declared_for_tests if "test" in py.relative_to(ROOT / "src" / package).parts else declared
+                if top in ros_packages and top not in allowed:
                     missing.add(f"{py.relative_to(ROOT)} imports {top}")
     assert not missing, f"{package}/package.xml lacks dependencies: " + "; ".join(sorted(missing))
