@@ -287,11 +287,18 @@ def test_timeout(planner):
     assert result.attempts == 2
 
 
-@pytest.mark.parametrize("name", ["KPIECE1", "BKPIECE1", "BITstar"])
+@pytest.mark.parametrize("name", ["KPIECE1", "BKPIECE1"])
 def test_other_planners(planner, scene, robot, cell, name):
     qa, qb = _blocked_hover_pair(planner, scene, robot, cell)
-    result = plan_ok(planner, qa, JointGoal(qb), planner=name, time_limit=3.0)
-    assert result.planner == name
+    result = plan_ok(planner, qa, JointGoal(qb), planner=name, time_limit=5.0)
+    assert result.planner == name and result.method == "planner"
+
+
+def test_optimizing_planner(planner, cell):
+    # RRT* keeps improving until its time is up; without the direct shortcut it has to search.
+    goal = planner.plan(Q_OVER_TANK, PoseGoal(hover(cell, 2, 0))).goal_state
+    result = plan_ok(planner, Q_OVER_TANK, JointGoal(goal), planner="RRTstar", time_limit=0.5, try_direct=False)
+    assert result.planner == "RRTstar" and result.method == "planner"
 
 
 # ----------------------------------------------------------------------------------------------

@@ -118,7 +118,7 @@ class TestCGRASMission(unittest.TestCase):
         self.assertGreater(nominal["position_error_m"], 0.02, nominal)
 
     def test_04_tile_out_of_range_is_refused_after_calibration_too(self):
-        rows, cols = self.scene.grid_shape()
+        rows, cols = self.scene.grid_shape
         self.assert_refused_and_still("CaptureTask", {"tile_x": rows, "tile_y": 0}, str(rows))
         self.assert_refused_and_still("CaptureTask", {"tile_x": 0, "tile_y": -1}, "-1")
 
@@ -147,7 +147,7 @@ class TestCGRASMission(unittest.TestCase):
         capture_all = self.run_task("CaptureAllTask")
         self.assertEqual(capture_all.state, "SUCCEEDED", capture_all.text)
         images = self.images_of(capture_all)
-        rows, cols = self.scene.grid_shape()
+        rows, cols = self.scene.grid_shape
         self.assertEqual(sorted(p.name for p in images),
                          sorted(f"tile_{x}_{y}.png" for x in range(rows) for y in range(cols)))
         for png in images:

@@ -81,7 +81,7 @@ class RosCore(CommanderCore):
     def __init__(self, commander_ns: str = "commander", *, joint_states_topic: str = "joint_states",
                  names: Optional[Dict[str, str]] = None, connect_timeout: float = 60.0,
                  service_timeout: float = 30.0, tf_timeout: float = 1.0,
-                 lost_node_timeout: float = 10.0) -> None:
+                 lost_node_timeout: float = 10.0, state_sync_timeout: float = 5.0) -> None:
         """Connect to the commander node.
 
         Args:
@@ -93,6 +93,8 @@ class RosCore(CommanderCore):
             service_timeout: longest wait for a service answer [wall s].
             tf_timeout: wait for tf data of a frame before asking the node [wall s].
             lost_node_timeout: a move whose action server has been gone this long ends ABORTED.
+            state_sync_timeout: after a move, wait at most this long for the joint state of
+                its end to arrive here [wall s].
         """
         super().__init__()
         self.core_id = f"ros{next(self._ids)}"
@@ -101,6 +103,7 @@ class RosCore(CommanderCore):
         self.service_timeout = float(service_timeout)
         self.tf_timeout = float(tf_timeout)
         self.lost_node_timeout = float(lost_node_timeout)
+        self.state_sync_timeout = float(state_sync_timeout)
         self._pool = concurrent.futures.ThreadPoolExecutor(max_workers=8, thread_name_prefix=f"{self.core_id}-srv")
         self._closed = False
         self._lock = threading.Lock()
@@ -588,24 +591,39 @@ class RosCore(CommanderCore):
         return MoveResult(state, code, message, planning_time, execution_time, moved, final)
 
     def _finish(self, rid: str, handle: MoveHandle, gh) -> None:
-        """Turn the terminal status and result of goal ``gh`` into the handle's MoveResult."""
+        """Turn the terminal status and result of goal ``gh`` into the handle's MoveResult, once
+        this core's joint state is as new as the node's final one (so that what the caller reads
+        right after a move is the state the move ended in). Runs off the actionlib thread."""
         with self._lock:
-            self._handles.pop(rid, None)
-        status = gh.get_goal_status()
+            if self._handles.pop(rid, None) is None and handle.done():
+                return
         result = gh.get_result()
+        final_time = float(getattr(result, "final_time", 0.0) or 0.0) if result is not None else 0.0
+
+        def finish() -> None:
+            if final_time > 0.0:
+                if self.joint_states.wait_for_sample(final_time - 1e-6, self.state_sync_timeout) is None:
+                    latest = self.joint_states.latest()
+                    rospy.logwarn(f"RosCore: joint state still at t = {latest.time if latest else None} "
+                                  f"after the move ended at t = {final_time:.3f}")
+            handle._finish(self._move_result(gh, result))
+
+        threading.Thread(target=finish, name=f"{rid}-finish", daemon=True).start()
+
+    def _move_result(self, gh, result) -> MoveResult:
+        status = gh.get_goal_status()
         text = gh.get_goal_status_text()
         if result is not None and result.state in ("SUCCEEDED", "ABORTED", "ERROR"):
-            handle._finish(self._result(S[result.state], C(int(result.error_code)), result.message, bool(result.moved),
-                                        float(getattr(result, "planning_time", 0.0)),
-                                        float(getattr(result, "execution_time", 0.0)),
-                                        tuple(result.final_joint_positions) or None))
-        elif status == GoalStatus.RECALLED:
-            handle._finish(self._result(S.ABORTED, C.CANCELLED, "cancelled before the node started it"))
-        elif status == GoalStatus.REJECTED:
-            handle._finish(self._result(S.ERROR, C.INVALID_INPUT, text or "rejected by the commander node"))
-        else:
-            handle._finish(self._result(S.ABORTED, C.INTERNAL,
-                                        f"the commander node ended the goal (status {status}) without a result: {text}"))
+            return self._result(S[result.state], C(int(result.error_code)), result.message, bool(result.moved),
+                                float(getattr(result, "planning_time", 0.0)),
+                                float(getattr(result, "execution_time", 0.0)),
+                                tuple(result.final_joint_positions) or None)
+        if status == GoalStatus.RECALLED:
+            return self._result(S.ABORTED, C.CANCELLED, "cancelled before the node started it")
+        if status == GoalStatus.REJECTED:
+            return self._result(S.ERROR, C.INVALID_INPUT, text or "rejected by the commander node")
+        return self._result(S.ABORTED, C.INTERNAL,
+                            f"the commander node ended the goal (status {status}) without a result: {text}")
 
     def _watch_moves(self) -> None:
         """End moves whose node has gone away (their result can never arrive)."""

@@ -69,8 +69,9 @@ class MotionArbiter:
             return None if self._active is None else self._active[0]
 
 
-def result_msg(result: MoveResult, trajectory=None) -> MoveResultMsg:
-    """The action result of a core MoveResult."""
+def result_msg(result: MoveResult, trajectory=None, final_time: float = 0.0) -> MoveResultMsg:
+    """The action result of a core MoveResult (``final_time``: robot time of its final joint
+    state, so that clients can wait until their own joint state is as new)."""
     msg = MoveResultMsg(state=result.state.name, error_code=int(result.error_code), message=result.message,
                         moved=bool(result.moved), planning_time=float(result.planning_time),
                         execution_time=float(result.execution_time))
@@ -78,13 +79,15 @@ def result_msg(result: MoveResult, trajectory=None) -> MoveResultMsg:
         msg.trajectory = trajectory
     if result.final_positions is not None:
         msg.final_joint_positions = [float(v) for v in result.final_positions]
+    msg.final_time = float(final_time)
     return msg
 
 
-def send_result(handle: actionlib.ServerGoalHandle, result: MoveResult, trajectory=None) -> None:
+def send_result(handle: actionlib.ServerGoalHandle, result: MoveResult, trajectory=None,
+                final_time: float = 0.0) -> None:
     """End the goal with the status matching the result: SUCCEEDED, PREEMPTED (cancelled on
     request) or ABORTED (everything else, the error code saying why)."""
-    msg = result_msg(result, trajectory)
+    msg = result_msg(result, trajectory, final_time)
     text = f"{result.error_code.name}: {result.message}" if result.message else result.error_code.name
     if result.state is S.SUCCEEDED:
         handle.set_succeeded(msg, text)
@@ -121,7 +124,8 @@ class _MoveRun:
             result = self.cap.result(S.ERROR, C.INTERNAL, f"{type(exc).__name__}: {exc}")
         finally:
             self.cap.finished(self)
-        send_result(self.handle, result, trajectory_msg)
+        latest = self.cap.state.latest()
+        send_result(self.handle, result, trajectory_msg, 0.0 if latest is None else latest.time)
 
     def _run(self):
         cap, request = self.cap, self.request

@@ -53,9 +53,9 @@ def servo_goal_from_request(request: ServoRequest):
                      collision_lookahead=float(request.collision_lookahead), description=request.description)
 
 
-def servo_result_msg(result: MoveResult) -> ServoResult:
+def servo_result_msg(result: MoveResult, final_time: float = 0.0) -> ServoResult:
     msg = ServoResult(state=result.state.name, error_code=int(result.error_code), message=result.message,
-                      moved=bool(result.moved))
+                      moved=bool(result.moved), final_time=float(final_time))
     if result.final_positions is not None:
         msg.final_joint_positions = [float(v) for v in result.final_positions]
     return msg
@@ -154,7 +154,8 @@ class ServoActionServer:
         with self._lock:
             self._sessions.pop(goal_id, None)
         self.arbiter.release(goal_id)
-        msg = servo_result_msg(result)
+        latest = self.buffer.latest()
+        msg = servo_result_msg(result, 0.0 if latest is None else latest.time)
         text = f"{result.error_code.name}: {result.message}"
         if result.state is S.SUCCEEDED:
             gh.set_succeeded(msg, text)

@@ -397,7 +397,7 @@ class MotionPlanner:
             cancel: a ``threading.Event`` / ``multiprocessing.Event`` or a callable; when it is
                 set the search stops and the result has status CANCELLED, reason "cancelled".
             options: replaces the planner's default options for this call.
-            **overrides: individual option fields (``planner="PRM"``, ``time_limit=0.5`` ...).
+            **overrides: individual option fields (``planner="KPIECE1"``, ``time_limit=0.5`` ...).
 
         Raises:
             InvalidInputError / UnknownNameError: malformed start, goal, constraints or options
@@ -423,6 +423,7 @@ class MotionPlanner:
 
         try:
             self._check_start(q_start, state_checker, checker)
+            q_start = np.clip(q_start, robot.lower, robot.upper)  # rounding beyond a limit (<= 1e-9)
             goals = goal_fn(q_start, state_checker, checker, opts)
             counters["goals"] = len(goals)
             if cancelled():
@@ -446,7 +447,7 @@ class MotionPlanner:
         if violations:
             raise _Failure(PlanStatus.INVALID_START,
                            "start state outside joint limits: " + ", ".join(map(str, violations)))
-        validity = self.scene.is_state_valid(np.clip(q, self.robot.lower, self.robot.upper))
+        validity = self.scene.is_state_valid(q)
         if validity.colliding_pairs:
             raise _Failure(PlanStatus.INVALID_START,
                            "start state in " + collision_phrase(self.scene, validity.colliding_pairs))
@@ -518,15 +519,14 @@ class MotionPlanner:
         from . import kinematics
 
         robot = self.robot
-        rejections: list[str] = []
+        rejected: list[np.ndarray] = []  # explained only if every solution is rejected
 
         def validity(q):
             if state_checker.valid(q):
-                return True, ()
-            why = state_checker.explain(q)
-            if len(rejections) < 8:
-                rejections.append(why)
-            return False, (why,)
+                return True
+            if len(rejected) < 8:
+                rejected.append(np.array(q))
+            return False
 
         solutions: list[np.ndarray] = []
         rng = np.random.default_rng(0)  # reproducible goal sets for the same query
@@ -550,7 +550,8 @@ class MotionPlanner:
                         break
         if solutions:
             return [np.clip(q, robot.lower, robot.upper) for q in solutions]
-        if rejections:
+        if rejected:
+            rejections = [state_checker.explain(q) for q in rejected]
             collision = next((r for r in rejections if r.startswith("collision") or r.startswith("self")), None)
             if collision is not None:
                 raise _Failure(PlanStatus.INVALID_GOAL, "goal in " + collision)
