@@ -152,18 +152,22 @@ def main(argv=None) -> dict:
         from rosgraph_msgs.msg import Clock
         from sensor_msgs.msg import JointState
 
+        from arm_commander.sim.config import SimDriverConfig
         from arm_commander_pkg.srv import CaptureImage
+
+        topics = SimDriverConfig().topics  # the names config/sim_driver.yaml gives, in the root ns
+        joint_states, capture_service = "/" + topics.joint_states, "/" + topics.capture_service
 
         # This node keeps wall time (it needs it to measure); the driver follows /use_sim_time.
         rospy.init_node("bench_sim_driver", anonymous=True, disable_signals=True)
         rec = Recorder()
-        rospy.Subscriber("/joint_states", JointState, rec.on_joint_state, queue_size=1000)
+        rospy.Subscriber(joint_states, JointState, rec.on_joint_state, queue_size=1000)
         rospy.Subscriber("/clock", Clock, rec.on_clock, queue_size=1000)
 
         figures = {}
         for label, factor in (("rtf_1", 1.0), ("unlimited", 0.0)):
             driver = launch(env, factor, log_dir / f"sim_{label}.log")
-            rospy.wait_for_service("/camera/capture", timeout=60.0)
+            rospy.wait_for_service(capture_service, timeout=60.0)
             time.sleep(1.0)  # past start-up
             stamps, clock = rec.take(args.seconds)
             sim_rate, wall_rate, lost, rtf = rates(stamps, clock)
@@ -172,7 +176,7 @@ def main(argv=None) -> dict:
             figures[f"{label}.joint_states_lost"] = lost
             figures[f"{label}.real_time_factor"] = rtf
             if label == "unlimited":
-                capture = rospy.ServiceProxy("/camera/capture", CaptureImage)
+                capture = rospy.ServiceProxy(capture_service, CaptureImage)
                 latencies = []
                 for _ in range(args.captures):
                     t0 = time.perf_counter()

@@ -319,26 +319,33 @@ class RosCore(CommanderCore):
                 return None
             time.sleep(0.005)
 
-    def _pose_in_planning(self, frame: str, q: np.ndarray, depth: int = 0) -> Optional[np.ndarray]:
-        """Pose of ``frame`` in the planning frame at the current state, None: ask the node.
+    def _pose_in_planning(self, frame: str, q: np.ndarray) -> Optional[np.ndarray]:
+        """Pose of ``frame`` in the planning frame at the current state; None: ask the node.
 
-        Robot frames: FK of the latest joint state (local model). Objects and custom frames: their
-        transform to their parent from tf2 (a fixed relative pose, so its stamp does not matter
-        beyond the fence), composed with the parent's pose. Attached objects thus follow the
-        measured joint state exactly as in the node."""
+        Robot frames: FK of this core's latest joint state (the one current_joint_positions
+        gives). Objects and custom frames hanging (through other such frames) from the planning
+        frame: their transforms to their parents from tf2, composed. Frames carried by the robot
+        (attached objects, custom frames on links) are computed by the node from its joint state,
+        as it does when it detaches or plans, so both agree exactly."""
         if frame == self._planning_frame:
             return np.eye(4)
-        if depth > 64:
-            return None
         registry = self._registry_frames()
-        if frame in registry:
-            parent = registry[frame]
-            T_parent = self._pose_in_planning(parent, q, depth + 1)
-            T_rel = self._tf_transform(parent, frame) if T_parent is not None else None
-            return None if T_rel is None else T_parent @ T_rel
-        if self.robot is not None:
-            return self.robot.frame_pose(q, frame) if self.robot.has_frame(frame) else None
-        return self._tf_transform(self._planning_frame, frame) if frame in self._links else None
+        if frame not in registry:
+            if self.robot is not None:
+                return self.robot.frame_pose(q, frame) if self.robot.has_frame(frame) else None
+            return self._tf_transform(self._planning_frame, frame) if frame in self._links else None
+        chain = [frame]
+        while chain[-1] in registry and len(chain) <= 64:
+            chain.append(registry[chain[-1]])
+        if chain[-1] != self._planning_frame:
+            return None
+        T = np.eye(4)
+        for parent, child in reversed(list(zip(chain[1:], chain[:-1]))):
+            T_rel = self._tf_transform(parent, child)
+            if T_rel is None:
+                return None
+            T = T @ T_rel
+        return T
 
     def frame_pose(self, frame: str, reference_frame: Optional[str] = None,
                    joint_positions: Optional[Sequence[float]] = None) -> np.ndarray:

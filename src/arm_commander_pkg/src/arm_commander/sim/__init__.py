@@ -11,7 +11,8 @@ Modules, bottom to top:
 - `tolerances`     path / goal tolerance resolution and checks (control_msgs semantics)
 - `motion`         the reference the joints follow: trajectory, stop ramp or hold, and outcomes
 - `safety`         NORMAL / PROTECTIVE_STOP / ESTOP latch and its reset rules
-- `world`          the PyBullet world: robot, cell, stepping, joint motors and measurements
+- `world`          the PyBullet world: robot, stepping, joint motors and measurements
+- `cell_bodies`    the static cell's PyBullet bodies (floor, stand, tank, tiles, tags, water)
 - `contacts`       protective-stop contact detection (robot vs cell, non-adjacent self pairs)
 - `range_finder`   ray-cast distance sensor
 - `camera`         pinhole camera model (K, P) and rendering with an underwater tint

@@ -226,6 +226,9 @@ def main() -> int:
     except (ConfigError, RobotDescriptionError, CellConfigError, KeyError, OSError) as exc:
         rospy.logfatal(f"sim_driver cannot start: {exc}")
         return 1
+    except Exception as exc:  # e.g. pybullet.error: no display for gui:=true
+        rospy.logfatal(f"sim_driver cannot start: {type(exc).__name__}: {exc}")
+        return 1
     node.spin()
     return 0
 

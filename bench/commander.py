@@ -1,0 +1,306 @@
+"""Benchmark of the commander node through the ROS core (GeneralCommander(RosCore)).
+
+Starts its own ROS master and launch/arm.launch (sim driver, robot_state_publisher, commander
+node) on a free port, with sim time at ``--rtf`` times real time (default 1: the figures in
+wall time are then what a real cell sees), and measures:
+
+* abort latency: from the abort_move() call during a joint move (arm at speed) to the first
+  joint state with every joint velocity below 1e-3 rad/s, in sim time (stamp of that state minus
+  the sim time of the call) and wall time (arrival of that state);
+* command overhead: from the move call to the first joint state showing motion (any velocity
+  above 1e-3 rad/s), minus the planning time the result reports: what the node, the actions and
+  the driver add to a move (wall and sim time);
+* callback latency: round trip of a node service (kinematics/check_state_validity) while the
+  node is idle and while it plans a long RRTstar plan (the plan runs in the worker process, so
+  the node's callbacks are served meanwhile).
+
+Run: scripts/with-env.sh python bench/commander.py [--rtf 1.0] [--repeats 5]
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import pathlib
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+
+import numpy as np
+
+HERE = pathlib.Path(__file__).resolve().parent
+ROOT = HERE.parent
+sys.path.insert(0, str(HERE))
+
+from benchlib import percentile, print_table, write_result  # noqa: E402
+
+START = [0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0]
+FAR = [-1.0, -1.3, 1.3, -1.5708, -1.5708, 0.0]
+REST = 1e-3
+WALL_TIMEOUT = 120.0
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("localhost", 0))
+        return s.getsockname()[1]
+
+
+class Launch:
+    """roslaunch launch/arm.launch on its own master (a process group this benchmark owns)."""
+
+    def __init__(self, rtf: float):
+        self.port = free_port()
+        self.uri = f"http://localhost:{self.port}"
+        self.home = tempfile.mkdtemp(prefix="bench_commander_")
+        env = dict(os.environ, ROS_MASTER_URI=self.uri, ROS_HOME=self.home, ROS_LOG_DIR=f"{self.home}/log")
+        self.log = open(f"{self.home}/launch.log", "w")
+        self.proc = subprocess.Popen(["roslaunch", "-p", str(self.port), str(ROOT / "launch/arm.launch"),
+                                      f"real_time_factor:={rtf}", "use_sim_time:=true"],
+                                     cwd=ROOT, env=env, stdout=self.log, stderr=subprocess.STDOUT,
+                                     start_new_session=True)
+
+    def stop(self) -> None:
+        if self.proc.poll() is None:
+            os.killpg(self.proc.pid, signal.SIGINT)
+            try:
+                self.proc.wait(30)
+            except subprocess.TimeoutExpired:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+                self.proc.wait(10)
+        self.log.close()
+
+
+def wait_until(predicate, timeout=WALL_TIMEOUT, what="condition"):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(0.002)
+    raise RuntimeError(f"timed out waiting for {what}")
+
+
+class Watch:
+    """Arrival (wall) of the core's joint states, to time events."""
+
+    def __init__(self, core):
+        self.samples = []
+        self.lock = threading.Lock()
+        self.remove = core.joint_states.add_listener(self._on)
+
+    def _on(self, sample):
+        with self.lock:
+            self.samples.append((time.monotonic(), sample))
+
+    def first_after(self, wall: float, predicate):
+        with self.lock:
+            for arrived, s in self.samples:
+                if arrived >= wall and predicate(s):
+                    return arrived, s
+        return None
+
+    def clear(self):
+        with self.lock:
+            self.samples.clear()
+
+
+def _param(master, name):
+    try:
+        return master.getParam(name)
+    except Exception:  # master not up yet, or the parameter not set yet
+        return None
+
+
+def moving(s) -> bool:
+    return max(abs(v) for v in s.velocity) > REST
+
+
+def at_rest(s) -> bool:
+    return max(abs(v) for v in s.velocity) < REST
+
+
+def ok(outcome, what):
+    from arm_commander.commander.states import GeneralCommanderStates as S
+
+    if outcome.state is not S.SUCCEEDED:
+        raise RuntimeError(f"{what}: {outcome}")
+
+
+def measure_abort(gc, core, watch, repeats):
+    import rospy
+
+    sim, wall = [], []
+    for i in range(repeats):
+        target = FAR if i % 2 == 0 else START
+        gc.reset_state()
+        gc.move_to_joint_pose(target, wait=False)
+        wait_until(lambda: (core.joint_states.latest() is not None and
+                            max(abs(v) for v in core.joint_states.latest().velocity) > 0.3), what="the arm at speed")
+        watch.clear()
+        t_wall, t_sim = time.monotonic(), rospy.get_time()
+        gc.abort_move(wait=False)
+        arrived, s = wait_until(lambda: watch.first_after(t_wall, at_rest), what="the arm at rest")
+        sim.append(s.time - t_sim)
+        wall.append(arrived - t_wall)
+        gc.wait_for_busy_end(60.0)
+        core.wait_until_at_rest(20.0)
+    gc.reset_state()
+    return sim, wall
+
+
+def measure_overhead(gc, core, watch, repeats):
+    import rospy
+
+    sim, wall, planning = [], [], []
+    for i in range(repeats):
+        target = FAR if i % 2 == 0 else START
+        gc.reset_state()
+        core.wait_until_at_rest(20.0)
+        watch.clear()
+        t_wall, t_sim = time.monotonic(), rospy.get_time()
+        outcome = gc.move_to_joint_pose(target, wait=True)
+        ok(outcome, "overhead move")
+        found = watch.first_after(t_wall, moving)
+        if found is None:
+            continue
+        arrived, s = found
+        planning.append(outcome.planning_time)
+        wall.append(arrived - t_wall - outcome.planning_time)
+        sim.append(s.time - t_sim - outcome.planning_time)
+    gc.reset_state()
+    return sim, wall, planning
+
+
+def round_trips(call, n):
+    out = []
+    for _ in range(n):
+        t = time.perf_counter()
+        call()
+        out.append(time.perf_counter() - t)
+    return out
+
+
+def measure_callbacks(gc, core, n):
+    import rospy
+    from arm_commander_pkg.srv import CheckStateValidity
+
+    name = core.names["check_state_validity"]
+    rospy.wait_for_service(name, 30.0)
+    proxy = rospy.ServiceProxy(name, CheckStateValidity, persistent=True)
+
+    def call():
+        r = proxy(joint_names=[], positions=[])
+        if not r.success:
+            raise RuntimeError(r.message)
+
+    gc.reset_state()
+    ok(gc.move_to_joint_pose(START), "back to START")
+    core.wait_until_at_rest(20.0)
+    round_trips(call, 5)
+    idle = round_trips(call, n)
+    # A long plan: the straight path to FAR blocked by a box, RRTstar optimising for 30 s.
+    mid = [(a + b) / 2 for a, b in zip(START, FAR)]
+    centre = core.forward_kinematics(mid)[:3, 3]
+    gc.add_box_to_scene("bench_wall", [0.14, 0.14, 0.14], list(centre))
+    gc.set_planner("RRTstar")
+    gc.set_planning_time(30.0)
+    gc.reset_state()
+    gc.move_to_joint_pose(FAR, wait=False)
+    from arm_commander.commander.states import GeneralCommanderStates as S
+
+    # BUSY with the arm at rest = still planning (the trajectory has not started).
+    def planning_now() -> bool:
+        s = core.joint_states.latest()
+        return gc.get_commander_state() is S.BUSY and s is not None and at_rest(s)
+
+    time.sleep(0.5)
+    planning = []
+    for _ in range(n):
+        if not planning_now():
+            break
+        planning.extend(round_trips(call, 1))
+    still_planning = planning_now()
+    if not planning:
+        print(f"bench commander: no round trip during planning: state {gc.get_commander_state()}, "
+              f"{gc.get_latest_outcome()}, speed {max(abs(v) for v in core.joint_states.latest().velocity):.2e}")
+    gc.abort_move(wait=True, timeout=30.0)
+    gc.reset_state()
+    gc.set_planner(None)
+    gc.set_planning_time(5.0)
+    gc.reset_world()
+    proxy.close()
+    return idle, planning, still_planning
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--rtf", type=float, default=1.0, help="real_time_factor of the simulation")
+    parser.add_argument("--repeats", type=int, default=5, help="moves per latency figure")
+    parser.add_argument("--calls", type=int, default=50, help="service round trips per callback figure")
+    args = parser.parse_args(argv or [])
+
+    launch = Launch(args.rtf)
+    os.environ["ROS_MASTER_URI"] = launch.uri
+    try:
+        import rospy
+
+        from arm_commander.commander.general_commander import GeneralCommander
+        from arm_commander.commander.ros_core import RosCore
+
+        # rospy follows /clock only if /use_sim_time is set when the node starts.
+        import rosgraph
+
+        master = rosgraph.Master("/bench_commander")
+        wait_until(lambda: _param(master, "/use_sim_time"), what="roslaunch to set /use_sim_time")
+        rospy.init_node("bench_commander", anonymous=True, disable_signals=True)
+        core = RosCore("commander", connect_timeout=WALL_TIMEOUT)
+        gc = GeneralCommander(core, name="bench")
+        if not gc.wait_for_ready_to_move(WALL_TIMEOUT):
+            raise RuntimeError("the commander did not become ready")
+        ok(gc.move_to_joint_pose(START), "start")
+        watch = Watch(core)
+        abort_sim, abort_wall = measure_abort(gc, core, watch, args.repeats)
+        over_sim, over_wall, plan_times = measure_overhead(gc, core, watch, args.repeats)
+        idle, planning, still = measure_callbacks(gc, core, args.calls)
+        core.shutdown()
+    finally:
+        launch.stop()
+
+    def stats(values):
+        return {"median": percentile(values, 50), "p95": percentile(values, 95), "max": max(values) if values else math.nan,
+                "n": len(values)}
+
+    figures = {
+        "real_time_factor": args.rtf,
+        "abort_latency_sim_s": stats(abort_sim),
+        "abort_latency_wall_s": stats(abort_wall),
+        "command_overhead_wall_s": stats(over_wall),
+        "command_overhead_sim_s": stats(over_sim),
+        "planning_time_of_those_moves_s": stats(plan_times),
+        "service_round_trip_idle_s": stats(idle),
+        "service_round_trip_while_planning_s": stats(planning),
+        "plan_still_running_after_the_calls": bool(still),
+    }
+    write_result("commander", figures)
+    rows = [
+        ("real_time_factor", args.rtf, ""),
+        ("abort latency, sim s (median / max)", f"{percentile(abort_sim, 50):.3f} / {max(abort_sim):.3f}", "< 0.5"),
+        ("abort latency, wall s (median / max)", f"{percentile(abort_wall, 50):.3f} / {max(abort_wall):.3f}", "< 0.5 x 1/rtf"),
+        ("command overhead, wall s (median / max)", f"{percentile(over_wall, 50):.3f} / {max(over_wall):.3f}", "< 0.1"),
+        ("command overhead, sim s (median)", f"{percentile(over_sim, 50):.3f}", ""),
+        ("service round trip idle, ms (median / p95)", f"{1e3 * percentile(idle, 50):.2f} / {1e3 * percentile(idle, 95):.2f}", ""),
+        ("service round trip planning, ms (median / p95)",
+         f"{1e3 * percentile(planning, 50):.2f} / {1e3 * percentile(planning, 95):.2f} (n={len(planning)})",
+         "same order as idle"),
+    ]
+    print_table("commander", rows)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
