@@ -1,6 +1,6 @@
 """Runs every rostest file of the workspace (src/<pkg>/test/*.test) as one pytest test each.
 
-rostest starts its own ROS master on a free port, launches the nodes of the .test file and the
+rostest (in XML mode) starts its own ROS master on a free port, launches the nodes of the .test file and the
 <test> nodes, and writes JUnit XML results. pytest reports each .test file as one test, so that
 `make test` ends with a single summary line for all tests; a failing file shows the failing
 test cases and the tail of rostest's output.
@@ -44,7 +44,9 @@ def test_rostest_file(test_file: pathlib.Path, tmp_path: pathlib.Path):
     env["ROS_HOME"] = str(tmp_path / "ros_home")
     env["ROS_LOG_DIR"] = str(tmp_path / "ros_home" / "log")
     results = tmp_path / "results"
-    cmd = ["rostest", "--text", f"--results-base-dir={results}", package, test_file.name]
+    # Not --text: in text mode rostest writes no JUnit files and exits 0 even when test nodes
+    # fail; in XML mode it exits non-zero on failures and leaves per-case results to read.
+    cmd = ["rostest", f"--results-base-dir={results}", package, test_file.name]
     try:
         proc = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=840)
     except subprocess.TimeoutExpired as exc:
