@@ -51,7 +51,7 @@ def run(real_time_factor: float, tick_rate_hz: float) -> dict:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--real-time-factor", type=float, default=4.0)
-    parser.add_argument("--tick-rate-hz", type=float, default=20.0)
+    parser.add_argument("--tick-rate-hz", type=float, default=50.0)
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     s = run(args.real_time_factor, args.tick_rate_hz)
     sim = s.get("mission_sim_duration")

@@ -30,8 +30,6 @@ import tempfile
 import threading
 import time
 
-import numpy as np
-
 HERE = pathlib.Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(HERE))

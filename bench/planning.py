@@ -91,8 +91,11 @@ def make_queries(config, robot, cell, scene):
     tiles = cell.tank.tiles.indices()
 
     def q_at(T, seed=READY):
-        result = solve_ik(robot, T, seed=seed)
-        return result.q if result.success and scene.is_state_valid(result.q).valid else None
+        for s in (seed, READY, home):  # the valid IK solution nearest the first seed that has one
+            result = solve_ik(robot, T, seed=s, validity_fn=lambda q: scene.is_state_valid(q).valid)
+            if result.success:
+                return result.q
+        return None
 
     queries = []
     for tx, ty in tiles:                                        # ready -> over each tile
@@ -226,37 +229,40 @@ def timer_lateness(run, period=0.001):
     stop.set()
     thread.join()
     return {"max_ms": max(late) * 1e3, "p99_ms": percentile(late, 99) * 1e3, "median_ms": percentile(late, 50) * 1e3,
-            "ticks": len(late), "expected_ticks_at_1ms": elapsed / period, "run_s": elapsed}
+            "mean_ms": float(np.mean(late)) * 1e3, "ticks": len(late), "ticks_if_never_late": elapsed / period,
+            "run_s": elapsed}
 
 
 def bench_starvation(config, robot, scene, queries):
-    hard = [(s, g) for _, s, g in queries if not isinstance(g, JointGoal)][:12]
-    # A search that cannot succeed (the upper arm cannot swing down past the pedestal), cut at
-    # 0.5 s: the longest stretch the planner holds the process.
+    """1 ms timer lateness while the same plans run in-process and in a worker process."""
+    searched = [(s, g) for _, s, g in queries if MotionPlanner(scene).plan(s, g).method == "planner"]
+    # Plus a search that cannot succeed (the upper arm cannot swing down past the pedestal), cut
+    # at 1 s: the longest stretch the planner holds the process.
     blocked = READY.copy()
     blocked[1] += 2 * math.pi
     planner = MotionPlanner(scene)
 
     def in_process():
-        for start, goal in hard:
+        for start, goal in searched:
             planner.plan(start, goal)
-        planner.plan(READY, JointGoal(blocked), time_limit=0.5)
+        planner.plan(READY, JointGoal(blocked), time_limit=1.0)
 
     worker = PlanningWorker(robot, scene)
     try:
-        worker.plan(*hard[0])  # warm-up
+        worker.plan(*searched[0])  # warm-up
 
         def in_worker():
-            for start, goal in hard:
+            for start, goal in searched:
                 worker.plan(start, goal)
-            worker.plan(READY, JointGoal(blocked), time_limit=0.5)
+            worker.plan(READY, JointGoal(blocked), time_limit=1.0)
 
-        idle = timer_lateness(lambda: time.sleep(1.0))
+        idle = timer_lateness(lambda: time.sleep(1.5))
         local = timer_lateness(in_process)
         remote = timer_lateness(in_worker)
     finally:
         worker.close()
-    return {"idle": idle, "in_process": local, "worker": remote}
+    return {"searched_queries": len(searched), "python_switch_interval_ms": sys.getswitchinterval() * 1e3,
+            "idle": idle, "in_process": local, "worker": remote}
 
 
 def bench_durations(robot, paths, limit=20):
@@ -309,6 +315,9 @@ def main():
         ("1 ms timer max lateness, worker plan [ms]", starvation["worker"]["max_ms"], None),
         ("1 ms timer p99 lateness in-process / worker [ms]",
          f"{starvation['in_process']['p99_ms']:.2f} / {starvation['worker']['p99_ms']:.2f}", None),
+        ("1 ms timer mean lateness idle / in-process / worker [ms]",
+         f"{starvation['idle']['mean_ms']:.2f} / {starvation['in_process']['mean_ms']:.2f} / "
+         f"{starvation['worker']['mean_ms']:.2f}", None),
         ("TOPP-RA duration / optimal, median", durations["median_ratio"], None),
         ("TOPP-RA duration / optimal, max", durations["max_ratio"], "<= 1.05"),
     ])

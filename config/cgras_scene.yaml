@@ -89,9 +89,24 @@ tolerances:
   angle: 0.035            # rad: "at the rotation"
   joint: 0.02             # rad: "at the named pose" (max over the joints)
 
-# Range-finder collision detection on moves in the water: abort when the beam reads less.
+# Range-finder collision detection on moves into and in the tank (cgras.behaviours.TankMoveBehaviour).
+# A move aborts when the reading d (m along the beam from the lens to the first surface) is
+#   d < min_distance + max_cartesian_speed * reaction_time   (the arm keeps closing in until at rest), or,
+#   descending, d - remaining descent along the beam < min_distance (the planned end would be too close).
+# min_distance: tilted by delta the housing's lowest edge is 0.017 below the lens (0.018 along the
+#   beam to a flat surface); 0.05 keeps >= 0.03 of water between the housing and what the beam sees.
+#   The submerged level reads about 0.106 over the tiles.
+# reaction_time (robot time): range reading period 0.05 + one tree tick (0.02 at 50 Hz, times the
+#   real-time factor) + the abort reaching the driver + the 0.5-deceleration stop ramp (< 0.05 at
+#   0.1 m/s), with margin: valid up to a real-time factor of about 3 at 50 Hz.
 range_finder:
   min_distance: 0.05      # m from the range-finder frame (the lens) to the first surface
+  reaction_time: 0.25     # s
+
+# Speed cap of the end-effector tip on moves that end below the rim or move below it (not on the
+# way up and out): keeps the stopping allowance of the range check small (0.1 * 0.25 = 0.025 m).
+water_motion:
+  max_cartesian_speed: 0.1   # m/s
 
 # Calibration acceptance (cgras.calibration).
 calibration:

@@ -29,7 +29,7 @@
   <arg name="range_topic" default="range_finder" doc="the driver's sensor_msgs/Range topic"/>
   <arg name="capture_service" default="camera/capture" doc="the driver's CaptureImage service"/>
   <arg name="calibration_topic" default="tank_calibration" doc="latched JSON of the current tank pose"/>
-  <arg name="tick_rate_hz" default="20.0"/>
+  <arg name="tick_rate_hz" default="50.0"/>
   <arg name="initial_pose" default="stow" doc="named pose the arm converges to when the server starts"/>
   <arg name="commander_ready_timeout" default="120.0"/>
   <arg name="required" default="true" doc="the task server's death ends the launch"/>

@@ -9,7 +9,6 @@ Clients are plain rospy/actionlib clients (no GeneralCommander) except where a G
 over the ROS core is the subject. Every wait is bounded in wall time; no assertion is about
 how long something took.
 """
-import math
 import os
 import sys
 import threading
@@ -378,8 +377,6 @@ def test_malformed_goals_are_rejected_with_the_reason(at_start, mover, joints):
 def _long_planning_request(mover, joints):
     """A move whose planning takes its whole (long) budget: the straight joint path to FAR is
     blocked by a box at the midpoint of the free path, and RRTstar optimises until the limit."""
-    from arm_commander.planning.robot_model import RobotModel  # noqa: F401 (the planning library is importable)
-
     fk = srv("kinematics/compute_fk", ComputeFK)
     mid = [(a + b) / 2 for a, b in zip(START, FAR)]
     centre = matrix(fk(joint_names=[], positions=mid, link="", frame="").pose.pose)[:3, 3]
@@ -455,6 +452,40 @@ def test_another_clients_goals_do_not_change_this_commanders_state(at_start, mov
         assert done.state is S.SUCCEEDED and done.command_id != refused.command_id
     finally:
         core.shutdown()
+
+
+def test_servo_twist_updates_keep_the_session_alive_and_cancel_stops_it(at_start, joints):
+    from arm_commander.commander.general_commander import GeneralCommander
+    from arm_commander.commander.ros_core import RosCore
+    from arm_commander_pkg.msg import ServoAction, ServoGoal
+
+    core = RosCore("commander")
+    try:
+        gc = GeneralCommander(core, name="servo")
+        assert gc.wait_for_ready_to_move(WALL)
+        z0 = gc.pose_in_frame_as_xyzrpy()[2]
+        outcome = gc.servo_robot([0.0, 0.0, 0.02, 0.0, 0.0, 0.0], wait=False, deadman_timeout=0.5)
+        assert outcome.state is S.BUSY
+        # Updates more often than the deadman keep it running well past the deadman timeout.
+        deadline = time.monotonic() + 1.5
+        while time.monotonic() < deadline:
+            gc.servo_update([0.0, 0.0, 0.02, 0.0, 0.0, 0.0])
+            time.sleep(0.1)
+        assert gc.get_commander_state() is S.BUSY, gc.get_latest_outcome()
+        with pytest.raises(ValueError, match="twist"):
+            gc.servo_update([0.0, 0.0])
+        assert gc.abort_move(wait=True, timeout=WALL) is True
+        latest = gc.get_latest_outcome()
+        assert latest.state is S.ABORTED and latest.error_code is C.CANCELLED, latest
+        assert gc.pose_in_frame_as_xyzrpy()[2] > z0 + 0.005
+        assert joints.speed() < 1e-3
+    finally:
+        core.shutdown()
+    # A malformed servo goal from another client is rejected with the reason.
+    client = actionlib.ActionClient(f"{NS}/servo", ServoAction)
+    assert client.wait_for_server(rospy.Duration(WALL))
+    status, result = Goal(client, ServoGoal(twist=[0.0, 0.0, 0.1])).wait()
+    assert status == GoalStatus.REJECTED and "twist" in result.message and result.error_code == C.INVALID_INPUT
 
 
 if __name__ == "__main__":

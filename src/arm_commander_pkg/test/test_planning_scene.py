@@ -16,7 +16,6 @@ from arm_commander.description.transforms import make_transform, xyzrpy_to_matri
 from arm_commander.planning.acm import AllowedCollisionMatrix, adjacent_link_pairs, sample_allowed_collisions
 from arm_commander.planning.collision import Box, CoalBackend, Cylinder, Mesh, PyBulletBackend, Sphere
 from arm_commander.planning.errors import InvalidInputError, UnknownNameError
-from arm_commander.planning.robot_model import RobotModel
 from arm_commander.planning.scene import PlanningScene, pose_matrix
 from arm_commander.planning.setup_assistant import RobotConfig
 

@@ -92,6 +92,14 @@ def test_cancel_from_another_thread(worker, scene):
     assert worker.plan(Q_OVER_TANK, PoseGoal(TARGET)).success  # the next request is not cancelled
 
 
+def test_per_request_cancel_set_before_the_request(worker):
+    event = threading.Event()
+    event.set()  # already set: this request ends at once, the next one is unaffected
+    result = worker.plan(Q_OVER_TANK, JointGoal(disconnected_goal()), time_limit=120.0, cancel=event)
+    assert result.status is PlanStatus.CANCELLED
+    assert worker.plan(Q_OVER_TANK, PoseGoal(TARGET)).success
+
+
 def test_reply_deadline_turns_into_timeout(worker):
     result = worker.plan(Q_OVER_TANK, JointGoal(disconnected_goal()), time_limit=60.0, timeout=0.5)
     assert result.status is PlanStatus.TIMEOUT and "no reply within" in result.reason

@@ -25,13 +25,16 @@ from cgras.tree import build_cgras_manager
 from task_trees.task import Task, TaskStates
 
 TIMEOUT = 240.0
+# Paced simulation: the range-finder check runs on ticks (wall clock), so its reaction in robot
+# time scales with the real-time factor; the scene's reaction_time budget assumes about 1-2.
+REAL_TIME_FACTOR = 2.0
 
 
 @pytest.fixture(scope="module")
 def rig(tmp_path_factory):
     from arm_commander.commander.general_commander import GeneralCommander
     from arm_commander.commander.inprocess_core import InProcessCore
-    core = InProcessCore(real_time_factor=0, planning_backend="local")
+    core = InProcessCore(real_time_factor=REAL_TIME_FACTOR, planning_backend="local")
     commander = GeneralCommander(core)
     out = str(tmp_path_factory.mktemp("images"))
     camera, _ = inprocess_sensors(core, commander, "/cgras_test")
@@ -170,7 +173,9 @@ def test_cancel_in_the_middle_stops_the_arm_and_the_next_task_succeeds(rig):
     task.cancel()
     assert task.wait_for_completion(60) and task.state is TaskStates.CANCELLED
     assert rig.core.wait_until_at_rest(30)
-    assert rig.commander.get_commander_state().name != "BUSY"
+    # The abort is asynchronous: a command cancelled while planning (the arm at rest) ends when
+    # the planner notices, possibly after the task was already CANCELLED.
+    assert rig.commander.wait_for_busy_end(30).name != "BUSY"
     nxt = run(rig, CaptureTask(2, 2))
     assert nxt.state is TaskStates.SUCCEEDED, nxt.result
 
@@ -200,18 +205,37 @@ def remove_sim_body(core, body):
 
 
 def test_raised_object_on_the_tank_floor_trips_the_range_finder_abort(rig):
+    """An object on tile (0, 1) the planning scene does not know, 0.09 high, under the whole
+    housing: at the submerged level the housing's lowest edge (0.083, on the +y side of the
+    tip) would touch it. From the hover level the tilted beam passes beyond it (the beam meets
+    z = 0.09 at 0.095 towards -y from the tip; the object reaches 0.076), so the range finder
+    sees it only once the descent is under way: the abort must stop the arm mid-move, well above
+    the object and with the lens still at least min_distance from it. Without the detection the
+    descent ends in contact (protective stop)."""
     truth = rig.scene.cell.tank_true_pose()
-    centre = rig.scene.tile_centre_in_tank(0, 1)
-    body = add_sim_box(rig.core, (0.12, 0.12, 0.07), truth @ tf.make_transform((centre[0], centre[1], 0.035)))
+    origin = rig.scene.tile(0, 1).origin_position            # the tip's x, y; the camera looks to -y
+    height = 0.09
+    y_min, y_max = origin[1] - 0.0764, origin[1] + 0.0636
+    box = truth @ tf.make_transform((origin[0], (y_min + y_max) / 2, height / 2))
+    hover, submerged = (rig.scene.lookup_z_level_pose(n) for n in ("hover", "submerged"))
+    # Start from home, whatever the earlier tests left: the object must not appear on the arm.
+    start = run(rig, MoveNamedPoseTask("home"))
+    assert start.state is TaskStates.SUCCEEDED, start.result
+    body = add_sim_box(rig.core, (0.12, y_max - y_min, height), box)
     try:
         task = run(rig, CaptureTask(0, 1))
-        assert task.state is TaskStates.FAILED
+        assert task.state is TaskStates.FAILED, task.result
         assert "RANGE-FINDER COLLISION DETECTION" in task.result and "distance" in task.result, task.result
+        assert "cap_submerge" in task.result, task.result
         assert not os.path.exists(os.path.join(rig.out, task.id, "tile_0_1.png"))
-        # The move stopped before the housing (lowest edge 0.017 below the tilted tip) reached the
-        # object; the fixture checks there was no contact (no protective stop).
+        assert rig.core.wait_until_at_rest(30)
         z = rig.c.ee_xyzrpy_in_tank()[2]
-        assert z > 0.07 + 0.017
+        # Stopped during the descent (it had started: the beam only sees the object below
+        # z = 0.30), far above the level where the housing would touch the object ...
+        assert submerged + 0.05 < z < hover - 0.02, z
+        # ... and the lens is still at least min_distance from it (no contact: the fixture).
+        reading = rig.manager.cgras.context.range_reading()
+        assert reading is not None and reading >= rig.scene.range_min_distance, reading
     finally:
         remove_sim_body(rig.core, body)
     task = run(rig, MoveNamedPoseTask("home"))

@@ -16,9 +16,11 @@ the base class follows the command to SUCCESS / FAILURE):
 Targets are computed in the tank frame with the scene's current tank pose and sent as complete
 world poses, so the moves follow a calibration even before /tf does. Every tank move carries
 range-finder collision detection (the behaviour exception pattern, report A.2): while the arm
-goes down or moves below the rim, a reading under ``range_finder.min_distance`` of the scene
-aborts the command and fails the behaviour (and the task) with the distance in the message. The
-reading comes from the blackboard, never from ROS.
+goes down or moves below the rim, a reading under ``range_finder.min_distance`` plus the stopping
+allowance (capped speed x reaction time), or a descent whose planned end would bring the lens
+within ``min_distance`` of the surface the beam sees, aborts the command and fails the behaviour
+(and the task) with the distance in the message. Moves into and in the tank are capped at
+``water_motion.max_cartesian_speed``. The reading comes from the blackboard, never from ROS.
 
 Sensing (ConditionalBehaviour subclasses, non-blocking: RUNNING while the camera future or the
 worker thread is busy, each bounded by a timeout):
@@ -74,6 +76,7 @@ class TankMoveBehaviour(ConditionalCommanderBehaviour):
         self.range_check = range_check
         self._parameters: dict[str, Any] = {}
         self._descending = False
+        self._target_z: Optional[float] = None
         self.range_alert: Optional[float] = None
 
     def describe_parameters(self) -> dict[str, str]:
@@ -82,38 +85,90 @@ class TankMoveBehaviour(ConditionalCommanderBehaviour):
     def initialise(self) -> None:
         super().initialise()
         self._descending = False
+        self._target_z = None
         self.range_alert = None
 
     def current_in_tank(self) -> list:
         return self.conditions.ee_xyzrpy_in_tank()
 
     def send(self, pose_in_tank: list, cartesian: bool) -> Status:
-        """Issue the move to `pose_in_tank` (complete xyzrpy, tank frame) as a world pose."""
+        """Issue the move to `pose_in_tank` (complete xyzrpy, tank frame) as a world pose.
+
+        A move that ends below the rim, or starts below it without going up, is capped at the
+        scene's ``water_motion.max_cartesian_speed``: the range check's stopping allowance is
+        computed with that speed. Going up out of the tank is not capped (it is the way out)."""
         current = self.current_in_tank()
         self._descending = pose_in_tank[2] < current[2] - 1e-3
-        world = self.tank_scene.tank_to_world(pose_in_tank)
-        self.arm_commander.move_to_pose(tf.matrix_to_xyzrpy(world).tolist(), cartesian=cartesian, wait=False)
+        self._target_z = float(pose_in_tank[2])
+        rim = self.tank_scene.cell.tank.wall_height
+        capped = pose_in_tank[2] < rim or (current[2] < rim and pose_in_tank[2] <= current[2] + 1e-3)
+        world = tf.matrix_to_xyzrpy(self.tank_scene.tank_to_world(pose_in_tank)).tolist()
+        if capped:
+            self._move_with_speed_cap(world, cartesian, self.tank_scene.water_max_speed)
+        else:
+            self.arm_commander.move_to_pose(world, cartesian=cartesian, wait=False)
         self.feedback_message = (f"moving to {np.round(pose_in_tank, 4).tolist()} (tank frame"
-                                 f"{', straight line' if cartesian else ''})")
+                                 f"{', straight line' if cartesian else ''}"
+                                 f"{f', <= {self.tank_scene.water_max_speed:g} m/s' if capped else ''})")
         return Status.RUNNING
+
+    def _move_with_speed_cap(self, world_pose: list, cartesian: bool, cap: float) -> None:
+        # The commander copies its settings into the request when the command is issued (inside
+        # move_to_pose), so the cap applies to this command only; the previous cap is restored.
+        previous = self.arm_commander.get_max_cartesian_speed()
+        self.arm_commander.set_max_cartesian_speed(cap if previous is None else min(cap, previous))
+        try:
+            self.arm_commander.move_to_pose(world_pose, cartesian=cartesian, wait=False)
+        finally:
+            self.arm_commander.set_max_cartesian_speed(previous)
 
     def _in_tank(self) -> bool:
         return self.current_in_tank()[2] < self.tank_scene.cell.tank.wall_height
 
-    def range_error(self) -> Optional[str]:
+    def range_error(self, moving: bool = True) -> Optional[str]:
         """The behaviour exception of report A.2: too close to a surface below while moving down
-        or inside the tank. Moving up is never stopped (it is the way out)."""
+        or inside the tank. Moving up is never stopped (it is the way out).
+
+        Two tests on the latest reading d (metres along the beam), either aborts:
+
+        * reactive: d < min_distance + stopping allowance (while moving: the arm still closes in
+          at up to the capped speed for the reaction time before it is at rest);
+        * predictive, while descending: d - (remaining descent along the beam) < min_distance:
+          a flat surface the beam sees now would end closer than min_distance at the planned
+          end of the descent, so the descent stops as soon as the beam sees the obstacle.
+        """
         if not self.range_check:
             return None
         distance = self.context.range_reading()
         if distance is None or not self.range_applies():
             return None
         limit = self.tank_scene.range_min_distance
-        if distance < limit:   # -inf (closer than the sensor's minimum range) included
+        allowance = self.tank_scene.range_stop_allowance if moving else 0.0
+        if distance < limit + allowance:   # -inf (closer than the sensor's minimum range) included
             self.range_alert = distance
             return (f"INTERRUPTED BY RANGE-FINDER COLLISION DETECTION: distance to the surface below "
-                    f"{distance:.3f} m is less than {limit:.3f} m")
+                    f"{distance:.3f} m is less than {limit:.3f} m"
+                    + (f" + {allowance:.3f} m stopping allowance" if allowance else ""))
+        predicted = self.predicted_end_distance(distance)
+        if moving and predicted is not None and predicted < limit:
+            self.range_alert = distance
+            return (f"INTERRUPTED BY RANGE-FINDER COLLISION DETECTION: distance to the surface below "
+                    f"{distance:.3f} m; the remaining descent would end {predicted:.3f} m from it, "
+                    f"less than {limit:.3f} m")
         return None
+
+    def predicted_end_distance(self, distance: float) -> Optional[float]:
+        """The reading expected at the end of the descent in progress if the beam keeps hitting
+        the same (flat, level) surface: `distance` minus the remaining drop measured along the
+        beam. None when not descending, for a beam near horizontal or without a finite reading."""
+        if not self._descending or self._target_z is None or not math.isfinite(distance):
+            return None
+        T = self.conditions.ee_in_tank()
+        down = -float(T[2, 2])          # the beam is the tip's z axis: its downward component
+        if down < 0.2:
+            return None
+        remaining = max(0.0, float(T[2, 3]) - self._target_z)
+        return distance - remaining / down
 
     def range_applies(self) -> bool:
         """Whether the check is on: going down, or moving with the tip below the rim."""
@@ -126,7 +181,7 @@ class TankMoveBehaviour(ConditionalCommanderBehaviour):
         status = super().update_when_satisfied()
         if status == Status.SUCCESS and self._descending:
             # A reading that came in after the last busy tick still counts: the arm stopped too close.
-            error = self.range_error()
+            error = self.range_error(moving=False)
             if error:
                 return self.fail(error)
         return status

@@ -274,7 +274,7 @@ def _rest_at(observer: MissionObserver, target: np.ndarray, timeout: float, tole
 
 def run_mission(run_dir: pathlib.Path, *, real_time_factor: float = 4.0, gui: bool = False,
                 task_timeout: float = 900.0, startup_timeout: float = 180.0, mission=MISSION,
-                tick_rate_hz: float = 20.0, log: Callable[[str], None] = print) -> dict:
+                tick_rate_hz: float = 50.0, log: Callable[[str], None] = print) -> dict:
     """Run the mission in a private ROS graph; the summary (also written to run_dir/summary.json)."""
     from arm_commander.ros_session import RosSession, RosSessionError
     from .scene import CGRASSceneModel
@@ -377,7 +377,7 @@ def main(argv=None) -> int:
     parser.add_argument("--run-dir", default="", help="exact output directory (default: RUNS_DIR/<timestamp>)")
     parser.add_argument("--gui", action="store_true")
     parser.add_argument("--task-timeout", type=float, default=900.0, help="wall s per task")
-    parser.add_argument("--tick-rate-hz", type=float, default=20.0, help="tick rate of the CGRAS tree")
+    parser.add_argument("--tick-rate-hz", type=float, default=50.0, help="tick rate of the CGRAS tree")
     args = parser.parse_args(argv)
     run_dir = pathlib.Path(args.run_dir) if args.run_dir else pathlib.Path(args.runs_dir) / time.strftime("%Y%m%d-%H%M%S")
     print(f"cgras mission: output in {run_dir}", flush=True)

@@ -87,7 +87,7 @@ class CalibrationPublisher:
 
 
 def build_cgras_task_manager(arm_commander: Any, *, scene_config: str = "", output_dir: str = "",
-                             name: str = "cgras", tick_rate_hz: float = 20.0, initial_pose: Optional[str] = "stow",
+                             name: str = "cgras", tick_rate_hz: float = 50.0, initial_pose: Optional[str] = "stow",
                              idle_timeout: Optional[float] = None, require_calibration: bool = True,
                              capture_service: str = "camera/capture", range_topic: str = "range_finder",
                              calibration_topic: str = "tank_calibration", world_frame: str = "",

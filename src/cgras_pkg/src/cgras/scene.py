@@ -9,7 +9,8 @@ logical entities of the application, read from `config/cgras_scene.yaml`:
 * ``z_level_poses``: heights of the end-effector tip in the tank frame (``hover``, ``submerged``).
 * ``ee_rotation_poses``: [roll, pitch, yaw] in the tank frame, ``null`` = current value at use.
 * ``tiles``: the report's list of ``{tile_x, tile_y, origin_position: [x, y], ee_rotation}``.
-* ``middle_position``, ``tilt_rotation``, ``tolerances``, ``range_finder``, ``calibration``.
+* ``middle_position``, ``tilt_rotation``, ``tolerances``, ``range_finder`` (``min_distance``,
+  ``reaction_time``), ``water_motion`` (``max_cartesian_speed``), ``calibration``.
 
 Regions of the scene are boxes of the end-effector tip in the tank frame.
 
@@ -114,6 +115,8 @@ class CGRASSceneModel(TaskSceneModel):
         self.tiles = self._tiles()
         self.tolerances = self._tolerances()
         self.range_min_distance = self._positive_key("range_finder", "min_distance", 0.05)
+        self.range_reaction_time = self._positive_key("range_finder", "reaction_time", 0.25)
+        self.water_max_speed = self._positive_key("water_motion", "max_cartesian_speed", 0.1)
         self.calibration_min_tags = int(self._positive_key("calibration", "min_tags", 3))
         self.calibration_max_error_px = self._positive_key("calibration", "max_reprojection_error_px", 2.0)
         for name in ("work",):
@@ -318,6 +321,13 @@ class CGRASSceneModel(TaskSceneModel):
 
     def water_depth(self) -> float:
         return self.cell.tank.water_depth
+
+    @property
+    def range_stop_allowance(self) -> float:
+        """How much closer (m) the lens may still come after a reading, before the arm is at
+        rest: the capped tip speed in the tank times the reaction time (reading period, tick
+        period, abort and stop ramp). The range check aborts `min_distance` + this early."""
+        return self.water_max_speed * self.range_reaction_time
 
     # ================================================================ the tank pose
     def tank_pose(self) -> np.ndarray:

@@ -156,7 +156,7 @@ class CGRASTreeBuilder:
 
 def build_cgras_manager(arm_commander: Any, camera: Any = None,
                         scene: Union[CGRASSceneModel, str, None] = None, output_dir: Optional[str] = None, *,
-                        name: str = "cgras", tick_rate_hz: float = 20.0, initial_pose: Optional[str] = "stow",
+                        name: str = "cgras", tick_rate_hz: float = 50.0, initial_pose: Optional[str] = "stow",
                         idle_timeout: Optional[float] = None, require_calibration: bool = True,
                         estop: Any = None) -> TaskManager:
     """The CGRAS TaskManager (unstarted): see the module docstring.

@@ -7,7 +7,6 @@ the field that holds it (``what``), because a message can carry anything.
 """
 from __future__ import annotations
 
-import math
 from typing import Iterable, Sequence
 
 import numpy as np
@@ -88,16 +87,6 @@ def transform_stamped(T: np.ndarray, parent: str, child: str, stamp) -> Transfor
     return msg
 
 
-def point_from_msg(p: Point, what: str = "position") -> np.ndarray:
-    return _finite([p.x, p.y, p.z], what)
-
-
-def xyzq(T: np.ndarray) -> list[float]:
-    """[x, y, z, qx, qy, qz, qw] of a 4x4 transform."""
-    T = np.asarray(T, dtype=float)
-    return T[:3, 3].tolist() + matrix_to_quaternion(T[:3, :3]).tolist()
-
-
 # ---------------------------------------------------------------------------------- trajectories
 
 def trajectory_msg(joint_names: Sequence[str], times: Sequence[float], positions, velocities=None,
@@ -124,14 +113,6 @@ def trajectory_to_msg(trajectory) -> JointTrajectory:
                           trajectory.velocities, trajectory.accelerations)
 
 
-def trajectory_arrays(msg: JointTrajectory) -> tuple[list[str], np.ndarray, np.ndarray]:
-    """(joint_names, times (N,), positions (N, n)) of a JointTrajectory message."""
-    n = len(msg.joint_names)
-    times = np.array([p.time_from_start.to_sec() for p in msg.points], dtype=float)
-    positions = np.array([list(p.positions) for p in msg.points], dtype=float).reshape(len(msg.points), n)
-    return list(msg.joint_names), times, positions
-
-
 # ------------------------------------------------------------------------------------ joint maps
 
 def joint_vector(names: Sequence[str], values: Sequence[float], order: Sequence[str],
@@ -153,10 +134,3 @@ def joint_vector(names: Sequence[str], values: Sequence[float], order: Sequence[
 def finite_list(values: Iterable[float], what: str) -> list[float]:
     """The values as floats; NaN/inf raise InvalidInputError naming ``what``."""
     return _finite(list(values), what).tolist()
-
-
-def is_finite_number(value) -> bool:
-    try:
-        return math.isfinite(float(value))
-    except (TypeError, ValueError):
-        return False

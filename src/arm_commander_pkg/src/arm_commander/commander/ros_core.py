@@ -63,6 +63,7 @@ from .ros_move_convert import goal_from_request
 from .ros_names import merged, under
 from .ros_scene_services import SHAPE_TYPES
 from .ros_servo_action import servo_goal_from_request
+from .ros_trajectory_client import action_server_connected, wait_for_action_server
 from .states import CommanderErrorCode, GeneralCommanderStates
 from .targets import MoveRequest, ServoRequest, TargetError, parse_twist
 
@@ -112,6 +113,7 @@ class RosCore(CommanderCore):
         self._registry: Optional[FrameRegistry] = None
         self._registry_cond = threading.Condition()
         self._fence = rospy.Time(0)
+        self._proxies: Dict[str, rospy.ServiceProxy] = {}
 
         deadline = time.monotonic() + connect_timeout
         try:
@@ -137,9 +139,9 @@ class RosCore(CommanderCore):
         self._servo_client = actionlib.ActionClient(self.names["servo"], ServoAction)
         self._twist_pub = rospy.Publisher(self.names["servo_twist"], ServoTwist, queue_size=10)
         remaining = max(0.1, deadline - time.monotonic())
-        if not self._move_client.wait_for_server(rospy.Duration.from_sec(remaining)):
+        if not wait_for_action_server(self._move_client, remaining):
             raise CommanderNodeError(f"the move action {self.names['move']} is not available")
-        self._servo_client.wait_for_server(rospy.Duration.from_sec(max(0.1, deadline - time.monotonic())))
+        wait_for_action_server(self._servo_client, max(0.1, deadline - time.monotonic()))
         self._watchdog = threading.Thread(target=self._watch_moves, name=f"{self.core_id}-watchdog", daemon=True)
         self._watchdog.start()
 
@@ -163,7 +165,9 @@ class RosCore(CommanderCore):
         """Call the node's service ``key`` (bounded by service_timeout); errors of the answer are
         raised as the exception class of their error code."""
         name = self.names[key]
-        proxy = rospy.ServiceProxy(name, srv_type)
+        proxy = self._proxies.get(key)
+        if proxy is None:
+            proxy = self._proxies[key] = rospy.ServiceProxy(name, srv_type)
         future = self._pool.submit(proxy.call, srv_type._request_class(**fields))
         try:
             response = future.result(timeout=self.service_timeout)
@@ -234,7 +238,7 @@ class RosCore(CommanderCore):
         with self._registry_cond:
             have_registry = self._registry is not None
         return (not self._closed and self.joint_states.latest() is not None and have_registry
-                and self._move_client.wait_for_server(rospy.Duration.from_sec(0.001)))
+                and action_server_connected(self._move_client))
 
     def shutdown(self, timeout: float = 5.0) -> None:
         if self._closed:
@@ -559,7 +563,7 @@ class RosCore(CommanderCore):
         except (TargetError, ValueError) as exc:
             handle._finish(self._result(S.ERROR, C.INVALID_INPUT, str(exc)))
             return handle
-        if self._closed or not client.wait_for_server(rospy.Duration.from_sec(0.001)):
+        if self._closed or not action_server_connected(client):
             handle._finish(self._result(S.ERROR, C.NOT_READY, f"the commander node's action at {self.ns} is not available"))
             return handle
         handle._set_phase(MovePhase.PLANNING if not servo else MovePhase.EXECUTING)
@@ -642,7 +646,7 @@ class RosCore(CommanderCore):
             if not active:
                 lost_since = None
                 continue
-            if self._move_client.wait_for_server(rospy.Duration.from_sec(0.01)):
+            if action_server_connected(self._move_client):
                 lost_since = None
                 continue
             lost_since = lost_since or time.monotonic()

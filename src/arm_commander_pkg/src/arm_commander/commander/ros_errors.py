@@ -14,8 +14,8 @@ from typing import Any, Callable
 
 import rospy
 
-from ..planning.errors import (CollisionError, InvalidInputError, JointLimitError, PlanningError,
-                               PlanningFailedError, UnknownNameError, UnreachableError)
+from ..planning.errors import (CollisionError, InvalidInputError, JointLimitError, PlanningFailedError,
+                               UnknownNameError, UnreachableError)
 from .states import CommanderErrorCode
 from .targets import TargetError
 

@@ -37,7 +37,7 @@ from .ros_joint_states import JointStateMonitor, StaleStateError
 from .ros_move_convert import request_from_goal
 from .ros_trajectory_client import ExecutionStatus, TrajectoryExecutor
 from .states import CommanderErrorCode, GeneralCommanderStates
-from .targets import MoveRequest, TargetError
+from .targets import MoveRequest
 
 S, C = GeneralCommanderStates, CommanderErrorCode
 
@@ -170,6 +170,8 @@ class _MoveRun:
         outcome = cap.executor.execute(msg, self.token, progress, goal_tolerance=goal_tolerance)
         elapsed = outcome.execution_time
         status = outcome.status
+        if status in (ExecutionStatus.SUCCEEDED, ExecutionStatus.CANCELLED, ExecutionStatus.ABORTED):
+            cap.settle()
         if status is ExecutionStatus.SUCCEEDED:
             q_final = cap.state.latest()
             error = cap.group.goal_error(plan, request, q_final.position) if q_final is not None else None
@@ -193,8 +195,10 @@ class MoveActionServer:
     """The ``move`` action of the node (see the module docstring)."""
 
     def __init__(self, name: str, group: MoveGroup, state: JointStateMonitor, executor: TrajectoryExecutor,
-                 arbiter: MotionArbiter, *, state_timeout: float,
-                 on_goal_end: Optional[Callable[[str], None]] = None):
+                 arbiter: MotionArbiter, *, state_timeout: float, settle_tolerance: float = 1e-10,
+                 settle_timeout: float = 1.0, on_goal_end: Optional[Callable[[str], None]] = None):
+        self.settle_tolerance = settle_tolerance
+        self.settle_timeout = settle_timeout
         self.group = group
         self.state = state
         self.executor = executor
@@ -205,6 +209,25 @@ class MoveActionServer:
         self._lock = threading.Lock()
         self.server = actionlib.ActionServer(name, MoveAction, self._on_goal, self._on_cancel, auto_start=False)
         self.server.start()
+
+    def settle(self) -> bool:
+        """After the driver's result: wait (at most settle_timeout wall s) until two consecutive
+        joint states differ by at most settle_tolerance rad, so that the result, and what a client
+        reads right after it, is the state the arm stays in (the driver reports success within
+        its goal tolerance while the position controller still converges for a few cycles;
+        MoveIt's execution manager waits for the robot to stop likewise)."""
+        if self.settle_timeout <= 0:
+            return True
+        deadline = time.monotonic() + self.settle_timeout
+        prev = self.state.latest()
+        while prev is not None and time.monotonic() < deadline:
+            s = self.state.buffer.wait_for_sample(prev.time, max(0.0, deadline - time.monotonic()))
+            if s is None:
+                break
+            if max(abs(a - b) for a, b in zip(s.position, prev.position)) <= self.settle_tolerance:
+                return True
+            prev = s
+        return False
 
     def result(self, state, code, message: str, moved: bool = False, planning_time: float = 0.0,
                execution_time: float = 0.0) -> MoveResult:
@@ -217,9 +240,10 @@ class MoveActionServer:
         goal_id = handle.get_goal_id().id
         try:
             request = request_from_goal(handle.get_goal())
-        except (TargetError, ValueError) as exc:
-            rospy.logwarn(f"commander: move goal {goal_id} rejected: {exc}")
-            handle.set_rejected(result_msg(self.result(S.ERROR, C.INVALID_INPUT, str(exc))), str(exc))
+        except Exception as exc:  # TargetError (a ValueError) for a malformed goal; never raise into actionlib
+            message = str(exc) if isinstance(exc, ValueError) else f"malformed goal: {type(exc).__name__}: {exc}"
+            rospy.logwarn(f"commander: move goal {goal_id} rejected: {message}")
+            handle.set_rejected(result_msg(self.result(S.ERROR, C.INVALID_INPUT, message)), message)
             return
         busy = self.arbiter.acquire(goal_id, request.description)
         if busy is not None:

@@ -36,6 +36,10 @@ Parameters (private):
   goal_time_tolerance (0.0) of the driver goals [s]; 0 = the driver's default
   worker_start_timeout (120.0) planning worker start [s]
   startup_timeout (60.0)   wait for the driver (joint states, action server) at start [wall s]
+  settle_tolerance (1e-10), settle_timeout (1.0)  after the driver's result, a move ends once two
+                           consecutive joint states differ by at most settle_tolerance [rad] (or
+                           after settle_timeout wall s): the reported final state is the one the
+                           arm stays in
 
 Plans run in the planning worker process, so the node's callbacks keep being served while a plan
 is computed (bench/commander.py measures it).
@@ -84,6 +88,8 @@ class NodeParams:
     goal_time_tolerance: float = 0.0
     worker_start_timeout: float = 120.0
     startup_timeout: float = 60.0
+    settle_tolerance: float = 1e-10
+    settle_timeout: float = 1.0
     names: Dict[str, str] = dataclasses.field(default_factory=dict)   # overrides of DEFAULT_NAMES
 
     @classmethod
@@ -164,7 +170,8 @@ class CommanderNode:
             KinematicsServices(names, group, current_q, self.scene_lock, self.info),
         ]
         self.move = MoveActionServer(names["move"], group, self.state, self.executor, self.arbiter,
-                                     state_timeout=p.state_timeout)
+                                     state_timeout=p.state_timeout, settle_tolerance=p.settle_tolerance,
+                                     settle_timeout=p.settle_timeout)
         self.servo = ServoActionServer(names["servo"], names["servo_twist"],
                                        rospy.resolve_name(p.command_topic), group, self.state.buffer, self.arbiter)
         self.markers.publish_now()

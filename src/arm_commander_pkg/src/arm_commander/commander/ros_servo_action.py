@@ -9,17 +9,15 @@ from __future__ import annotations
 
 import threading
 import time
-from typing import Callable, Dict, Optional, Sequence
+from typing import Dict, Sequence
 
 import actionlib
-import numpy as np
 import rospy
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from arm_commander_pkg.msg import ServoAction, ServoFeedback, ServoResult, ServoTwist
 
 from .core import MoveHandle, MovePhase, MoveResult
-from .resolve import error_from_exception
 from .servo import ServoIO, ServoSession
 from .states import CommanderErrorCode, GeneralCommanderStates
 from .targets import ServoRequest, TargetError

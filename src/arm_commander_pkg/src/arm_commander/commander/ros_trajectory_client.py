@@ -24,6 +24,31 @@ from actionlib_msgs.msg import GoalStatus
 from arm_commander_pkg.msg import FollowJointTrajectoryAction, FollowJointTrajectoryGoal
 
 
+def action_server_connected(client: actionlib.ActionClient) -> bool:
+    """Whether ``client`` is connected to its action server now (never blocks).
+
+    actionlib's ``wait_for_server(timeout)`` measures the timeout in ROS time, so with sim time
+    and a stopped clock (the simulator died) it never returns; this is the same check without
+    the loop."""
+    status = client.last_status_msg
+    if not status:
+        return False
+    server = status._connection_header.get("callerid")
+    return bool(client.pub_goal.impl.has_connection(server) and client.pub_cancel.impl.has_connection(server)
+                and any(c.callerid_pub == server for c in client.result_sub.impl.connections)
+                and any(c.callerid_pub == server for c in client.feedback_sub.impl.connections))
+
+
+def wait_for_action_server(client: actionlib.ActionClient, timeout: float) -> bool:
+    """Wait at most ``timeout`` wall seconds for ``client`` to connect to its server."""
+    deadline = time.monotonic() + timeout
+    while not action_server_connected(client):
+        if time.monotonic() >= deadline or rospy.is_shutdown():
+            return False
+        time.sleep(0.01)
+    return True
+
+
 class ExecutionStatus(enum.Enum):
     SUCCEEDED = "succeeded"
     CANCELLED = "cancelled"          # we cancelled it and the driver confirmed the stop
@@ -65,10 +90,10 @@ class TrajectoryExecutor:
 
     def wait_for_server(self, timeout: float) -> bool:
         """True when the driver's action server is connected (waits at most ``timeout`` s)."""
-        return self._client.wait_for_server(rospy.Duration.from_sec(timeout))
+        return wait_for_action_server(self._client, timeout)
 
     def server_connected(self) -> bool:
-        return self._client.wait_for_server(rospy.Duration.from_sec(0.001))
+        return action_server_connected(self._client)
 
     def execute(self, trajectory_msg, cancel, on_progress: Optional[Callable[[float], None]] = None,
                 goal_tolerance=()) -> ExecutionResult:

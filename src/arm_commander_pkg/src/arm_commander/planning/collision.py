@@ -28,7 +28,7 @@ import abc
 import dataclasses
 import math
 import os
-from typing import Iterable, Mapping, Sequence, Tuple, Union
+from typing import Mapping, Sequence, Tuple, Union
 
 import numpy as np
 

@@ -37,7 +37,7 @@ import enum
 import math
 import threading
 import time
-from typing import Callable, Iterable, Sequence, Tuple, Union
+from typing import Callable, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -186,6 +186,10 @@ class PlannerOptions:
         goal_samples: distinct IK goal states to collect for Cartesian goals.
         ik_attempts: IK calls (seeds) spent collecting them for position/orientation goals.
         try_direct: try the straight joint-space segment before searching.
+        planner_range: longest tree extension [rad] of planners that have one (RRT family,
+            KPIECE family). OMPL's default, a fifth of the space's extent, is 5.8 rad for the
+            UR10's +-2 pi joints; 1 rad gave 1.07x instead of 1.7x path lengths and shorter
+            planning times on the CGRAS queries (bench/planning.py). None: OMPL's default.
         constrained_range: planner step [rad] when orientation/position constraints apply
             (short extensions stay inside the constraint band).
     """
@@ -200,14 +204,18 @@ class PlannerOptions:
     goal_samples: int = 6
     ik_attempts: int = 12
     try_direct: bool = True
+    planner_range: float | None = 1.0
     constrained_range: float = 0.15
 
     def validated(self) -> "PlannerOptions":
         names = available_planners()
         if self.planner not in names:
             raise UnknownNameError("planner", self.planner, names)
-        for field in ("time_limit", "resolution", "dense_joint_step", "dense_ee_step", "constrained_range"):
+        for field in ("time_limit", "resolution", "dense_joint_step", "dense_ee_step", "constrained_range",
+                      "planner_range"):
             v = getattr(self, field)
+            if field == "planner_range" and v is None:
+                continue
             if not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
                 raise InvalidInputError(f"planner option {field}: {v!r} must be a positive number")
         for field in ("attempts", "goal_samples", "ik_attempts"):
@@ -622,10 +630,11 @@ class MotionPlanner:
             pdef.addStartState(start)
             pdef.setGoal(goal)
             planner = getattr(og, opts.planner)(si)
-            if (not checker.constraints.orientation and not checker.constraints.position) or not hasattr(planner, "setRange"):
-                pass
-            else:
-                planner.setRange(opts.constrained_range)
+            if hasattr(planner, "setRange"):
+                if checker.has_cartesian:
+                    planner.setRange(opts.constrained_range)
+                elif opts.planner_range is not None:
+                    planner.setRange(opts.planner_range)
             planner.setProblemDefinition(pdef)
             planner.setup()
             ptc = ob.plannerOrTerminationCondition(ob.timedPlannerTerminationCondition(budget), cancel_ptc)

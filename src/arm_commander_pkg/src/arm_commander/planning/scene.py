@@ -29,8 +29,9 @@ Pinocchio model instead of two kinematic models that must agree.
 from __future__ import annotations
 
 import dataclasses
-import math
-from typing import Iterable, Mapping, Sequence, Tuple
+import itertools
+import threading
+from typing import Iterable, Sequence, Tuple
 
 import numpy as np
 
@@ -42,6 +43,17 @@ from .robot_model import check_pose
 
 __all__ = ["PlanningScene", "SceneSnapshot", "StateValidity", "pose_matrix",
            "Box", "Sphere", "Cylinder", "Mesh", "WorkspaceBounds"]
+
+
+# Scene versions are drawn from one process-wide counter, so two different scenes never share a
+# version number: "same version" means "same content" (a snapshot and the scene rebuilt from it).
+_VERSIONS = itertools.count(1)
+_VERSIONS_LOCK = threading.Lock()
+
+
+def _next_version() -> int:
+    with _VERSIONS_LOCK:
+        return next(_VERSIONS)
 
 
 def pose_matrix(value, name: str = "pose") -> np.ndarray:
@@ -158,7 +170,7 @@ class PlanningScene:
         self._objects: dict[str, WorldBody] = {}
         self._attached: dict[str, AttachedBody] = {}
         self._bounds = bounds
-        self._version = 0
+        self._version = _next_version()
         self._link_names = set(robot.link_names)
         if bounds is not None:
             self._backend.rebuild((), (), bounds, self._acm)
@@ -190,7 +202,8 @@ class PlanningScene:
 
     @property
     def version(self) -> int:
-        """Incremented by every successful change (workers compare it to stay in sync)."""
+        """Changes with every successful change; unique among the scenes of a process, and
+        copied by snapshots (workers compare it to stay in sync)."""
         return self._version
 
     @property
@@ -232,7 +245,7 @@ class PlanningScene:
                                   self._bounds, self._acm)
             raise
         self._objects, self._attached, self._bounds, self._acm = objects, attached, bounds, acm
-        self._version += 1
+        self._version = _next_version()
 
     def _check_new_name(self, name: object) -> str:
         if not isinstance(name, str) or not name.strip():

@@ -21,9 +21,7 @@ import os
 import threading
 import time
 import traceback
-from typing import Any, Mapping, Sequence, Tuple
-
-import numpy as np
+from typing import Tuple
 
 from .errors import InvalidInputError, PlanningError
 
@@ -266,33 +264,38 @@ class PlanningWorker:
         """Stop the request in progress (its result has status CANCELLED); safe from any thread."""
         self._cancel.set()
 
-    def plan(self, start, goal, constraints=None, *, timeout: float | None = None, **overrides):
+    def plan(self, start, goal, constraints=None, *, timeout: float | None = None, cancel=None, **overrides):
         """Plan in the worker; returns the :class:`~.planner.PlanResult`.
 
         ``overrides`` are PlannerOptions fields; ``timeout`` (default: the time limit plus
-        ``reply_margin``) bounds the wait for the reply.
+        ``reply_margin``) bounds the wait for the reply. ``cancel`` (an Event-like with
+        ``is_set`` or a callable) cancels this request only, even if it was set before the
+        request started; :meth:`cancel` stops whatever request is in progress.
         """
         time_limit = float(overrides.get("time_limit", self._options.time_limit))
         start = self._robot.check_configuration(start, "start")
         return self._request("plan", (start, goal, constraints, dict(overrides)),
-                             time_limit + self._reply_margin if timeout is None else timeout)
+                             time_limit + self._reply_margin if timeout is None else timeout, cancel)
 
-    def cartesian_path(self, start, waypoints, *, timeout: float = 30.0, **kwargs):
+    def cartesian_path(self, start, waypoints, *, timeout: float = 30.0, cancel=None, **kwargs):
         """compute_cartesian_path in the worker; returns the CartesianResult."""
         start = self._robot.check_configuration(start, "start")
-        return self._request("cartesian", (start, list(waypoints), dict(kwargs)), timeout)
+        return self._request("cartesian", (start, list(waypoints), dict(kwargs)), timeout, cancel)
 
     def ping(self, timeout: float = 10.0) -> int:
         """The worker's pid, once it answers (a liveness check)."""
         return self._request("ping", (), timeout)
 
-    def _request(self, kind: str, payload: tuple, timeout: float):
+    def _request(self, kind: str, payload: tuple, timeout: float, cancel=None):
+        from .planner import _cancel_fn
+
+        cancelled = _cancel_fn(cancel)
         with self._lock:
             if not self.is_alive:
                 self._restart_locked()
             self._sync_scene(timeout)
             self._cancel.clear()
-            return self._exchange(kind, payload, timeout)
+            return self._exchange(kind, payload, timeout, cancelled)
 
     def _sync_scene(self, timeout: float) -> None:
         if self._scene is None or self._scene.version == self._synced_version:
@@ -301,7 +304,7 @@ class PlanningWorker:
         self._exchange("scene", (snapshot,), timeout)
         self._synced_version = snapshot.version
 
-    def _exchange(self, kind: str, payload: tuple, timeout: float):
+    def _exchange(self, kind: str, payload: tuple, timeout: float, cancelled=lambda: False):
         self._next_id += 1
         request_id = self._next_id
         try:
@@ -313,6 +316,8 @@ class PlanningWorker:
         deadline = time.monotonic() + timeout
         cancelled_at = None
         while True:
+            if cancelled() and not self._cancel.is_set():
+                self._cancel.set()  # forwarded within one poll period (20 ms)
             # Short polls: the wait itself releases the GIL, and a dead worker is noticed quickly.
             if self._conn.poll(0.02):
                 try:
