@@ -187,11 +187,13 @@ def bench_planning(scene, queries, repeats=3):
             rows.append((name, result))
     results = [r for _, r in rows]
     ok = [r for r in results if r.success]
-    ratios = []
+    ratios, searched_ratios = [], []
     for r in ok:
         straight = float(np.linalg.norm(r.path[-1] - r.path[0]))
         if straight > 1e-6:
             ratios.append(r.path_length() / straight)
+            if r.method == "planner":
+                searched_ratios.append(ratios[-1])
     failures = sum(dense_failures(scene, r.path) for r in ok)
     times = [r.planning_time for r in results]
     failed = sorted({f"{n}: {r.reason}" for n, r in rows if not r.success})
@@ -204,6 +206,8 @@ def bench_planning(scene, queries, repeats=3):
         "planner_median_ms": percentile([r.planning_time for r in ok if r.method == "planner"], 50) * 1e3,
         "path_length_ratio_median": percentile(ratios, 50), "path_length_ratio_p90": percentile(ratios, 90),
         "path_length_ratio_max": max(ratios) if ratios else math.nan,
+        "path_length_ratio_searched_median": percentile(searched_ratios, 50),
+        "path_length_ratio_searched_max": max(searched_ratios) if searched_ratios else math.nan,
         "dense_recheck_failures": failures, "repaired_segments": sum(r.repaired_segments for r in ok),
         "failures": failed,
     }, [r for r in ok]
@@ -309,6 +313,8 @@ def main():
         ("direct (straight joint path) share", planning["direct_fraction"], None),
         ("path length / straight, median", planning["path_length_ratio_median"], None),
         ("path length / straight, p90", planning["path_length_ratio_p90"], None),
+        ("path length / straight, searched paths median / max",
+         f"{planning['path_length_ratio_searched_median']:.3f} / {planning['path_length_ratio_searched_max']:.3f}", None),
         ("paths failing dense re-check", planning["dense_recheck_failures"], "0"),
         ("1 ms timer max lateness idle [ms]", starvation["idle"]["max_ms"], None),
         ("1 ms timer max lateness, in-process plan [ms]", starvation["in_process"]["max_ms"], None),

@@ -717,8 +717,12 @@ def test_attach_and_detach(commander):
     commander.reset_state()
     commander.detach_object_from_end_effector(name)
     assert name not in commander.list_attached_object_names()
+    # Detached, the object is fixed in the world where it was at the moment of detach ...
+    at_detach = np.array(commander.get_object_pose_as_xyzrpy(name))
+    assert np.allclose(at_detach[:3], moved[:3], atol=POS_TOL)
     assert commander.move_displacement(dy=0.1).state is S.SUCCEEDED
-    assert np.allclose(commander.get_object_pose_as_xyzrpy(name)[:3], moved[:3], atol=1e-9)
+    # ... exactly, whatever the arm does afterwards (its pose is frozen, not recomputed).
+    assert np.allclose(commander.get_object_pose_as_xyzrpy(name), at_detach, atol=1e-9)
     commander.reset_state()
     commander.attach_object_to_end_effector(name)
     commander.detach_all_from_end_effector()

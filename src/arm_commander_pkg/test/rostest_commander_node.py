@@ -104,6 +104,14 @@ class Joints:
     def speed(self):
         return float(np.max(np.abs(self.latest().velocity)))
 
+    def at_or_after(self, stamp):
+        """The first joint state this test received stamped at or after robot time ``stamp``
+        (under load this process may still hold older messages when a result arrives)."""
+        def newer():
+            with self.lock:
+                return self.msg if self.msg is not None and self.msg.header.stamp.to_sec() >= stamp - 1e-9 else None
+        return wait_for(newer, f"a joint state stamped at or after t = {stamp:.3f} s")
+
 
 class Goal:
     """One move goal sent through an actionlib ActionClient: its feedback, status and result."""
@@ -411,9 +419,12 @@ def test_cancel_during_execution_stops_the_arm(at_start, mover, joints):
     assert status == GoalStatus.PREEMPTED, (status, result)
     assert result.state == "ABORTED" and result.error_code == C.CANCELLED and result.moved, result
     assert len(result.trajectory.points) > 1
-    # The result comes once the driver has stopped the arm.
-    assert joints.speed() < 1e-3
-    assert not np.allclose(joints.positions(), FAR, atol=0.01)
+    # The result comes once the driver has stopped the arm: the state the result was measured
+    # in (final_time), and every one after it, is at rest.
+    assert result.final_time > 0.0, result
+    after = joints.at_or_after(result.final_time)
+    assert float(np.max(np.abs(after.velocity))) < 1e-3, (after.header.stamp.to_sec(), after.velocity)
+    assert not np.allclose(after.position, FAR, atol=0.01)
 
 
 def test_a_second_goal_while_one_runs_is_rejected_as_busy(at_start, mover, joints):
@@ -423,7 +434,7 @@ def test_a_second_goal_while_one_runs_is_rejected_as_busy(at_start, mover, joint
     assert status == GoalStatus.REJECTED and result.error_code == C.NOT_READY and "busy" in result.message
     status, result = first.wait()
     assert status == GoalStatus.SUCCEEDED and result.state == "SUCCEEDED", result
-    assert np.allclose(joints.positions(), FAR, atol=0.01)
+    assert np.allclose(joints.at_or_after(result.final_time).position, FAR, atol=0.01)
 
 
 def test_another_clients_goals_do_not_change_this_commanders_state(at_start, mover, joints):
@@ -478,7 +489,9 @@ def test_servo_twist_updates_keep_the_session_alive_and_cancel_stops_it(at_start
         latest = gc.get_latest_outcome()
         assert latest.state is S.ABORTED and latest.error_code is C.CANCELLED, latest
         assert gc.pose_in_frame_as_xyzrpy()[2] > z0 + 0.005
-        assert joints.speed() < 1e-3
+        # This test's own subscriber may lag the commander's: compare states of the same time.
+        rest = joints.at_or_after(core.robot_time())
+        assert float(np.max(np.abs(rest.velocity))) < 1e-3, rest.velocity
     finally:
         core.shutdown()
     # A malformed servo goal from another client is rejected with the reason.

@@ -208,10 +208,15 @@ class TestTaskServer(unittest.TestCase):
         out, _ = proc.communicate(timeout=WAIT)
         self.assertEqual(proc.returncode, 2, out)
         self.assertIn("malformed parameters JSON", out)
-        target = list(self.latest_joint_state().position)
+        # A joint state measured after the home move (the latest received may be older under load).
+        target = list(self.next_joint_state().position)
         target[0] -= START_PAN_OFFSET
         proc = self._client("MoveJointTask", json.dumps({"joints": target}))
-        self.assertTrue(wait_for(lambda: self.speed() > 0.1), "the arm did not start moving")
+        moving = wait_for(lambda: self.speed() > 0.1 or proc.poll() is not None)
+        if proc.poll() is not None:  # the task ended without moving: say why
+            out, _ = proc.communicate(timeout=WAIT)
+            self.fail(f"the task client exited ({proc.returncode}) before the arm moved:\n{out}")
+        self.assertTrue(moving, "the arm did not start moving")
         proc.send_signal(signal.SIGINT)
         out, _ = proc.communicate(timeout=WAIT)
         self.assertEqual(proc.returncode, 130, out)

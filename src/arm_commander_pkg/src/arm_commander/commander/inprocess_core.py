@@ -37,6 +37,11 @@ from .servo import ServoIO, ServoSession
 from .states import CommanderErrorCode, GeneralCommanderStates
 from .targets import MoveRequest, ServoRequest, TargetError
 
+# A move ends once every joint is slower than this [rad/s] (the ROS node's rest_velocity) ...
+REST_VELOCITY = 1e-3
+# ... in a joint state after the driver's result, within this many wall seconds (x 1/rtf if slow).
+REST_TIMEOUT = 5.0
+
 __all__ = ["InProcessCore", "default_paths"]
 
 _log = logging.getLogger(__name__)
@@ -470,6 +475,17 @@ class InProcessCore(CommanderCore):
                 return
             outcome = ex.outcome
             status = getattr(outcome.status, "name", str(outcome.status))
+            # As over ROS: the move ends once a joint state after the driver's result shows every
+            # joint below REST_VELOCITY; otherwise that is the (error) result, never a silent success.
+            rest_budget = REST_TIMEOUT * slow
+            if not self.wait_until_at_rest(rest_budget, REST_VELOCITY):
+                s = self.joint_states.latest()
+                speed = max(abs(v) for v in s.velocity) if s is not None else float("nan")
+                finish(S.ERROR, C.EXECUTION_FAILED,
+                       f"the arm did not come to rest within {rest_budget:g} s after the driver's result: "
+                       f"joint speed {speed:.3g} rad/s (at rest: below {REST_VELOCITY:g} rad/s) "
+                       f"(driver outcome: {status}: {outcome.message})", True, planning_time, elapsed)
+                return
             if status == "SUCCEEDED":
                 error = self.move_group.goal_error(plan, request, self._q())
                 if error:
@@ -523,14 +539,15 @@ class InProcessCore(CommanderCore):
         validity = self.move_group.state_validity(q)
         return "" if validity.valid else validity.describe()
 
-    def _stream(self, names, positions, velocities, t: float) -> None:
+    def _stream(self, names, positions, velocities, t: float, start_time=None) -> None:
         from ..sim.trajectory import TrajectoryCommand, TrajectoryPoint
 
         if positions is None:
             self.driver.stream(TrajectoryCommand(tuple(names), (), None))
             return
         point = TrajectoryPoint(float(t), tuple(map(float, positions)), tuple(map(float, velocities)))
-        self.driver.stream(TrajectoryCommand(tuple(names), (point,), None))
+        self.driver.stream(TrajectoryCommand(tuple(names), (point,),
+                                             None if start_time is None else float(start_time)))
 
 
 def _shape(name: str, cls, *args):

@@ -12,8 +12,12 @@ Per goal:
   queued, preempted or re-planned silently);
 * PLANNING: :meth:`MoveGroup.plan_move` from the current joint state; a cancel sets the plan's
   CancelToken, which cancels the worker's plan;
+* PLANNING starts from a joint state stamped at or after the goal's arrival and the end of the
+  previous move (robot time; under load the latest state received may be older);
 * EXECUTING: the trajectory goes to the driver; a cancel cancels the driver goal and the goal
-  ends once the driver has reported the arm stopped (bounded by timeouts);
+  ends once the driver has reported the arm stopped *and* a joint state measured after that
+  shows every joint below rest_velocity (1e-3 rad/s); if that does not happen within
+  rest_timeout, the result is an ERROR saying so (never a silent early success);
 * the result (state, error code, message naming the value, planning time, executed trajectory)
   follows the in-process core's rules exactly, so GeneralCommander behaves the same over both.
 """
@@ -24,6 +28,7 @@ import time
 from typing import Callable, Dict, Optional
 
 import actionlib
+import numpy as np
 import rospy
 
 from arm_commander_pkg.msg import JointTolerance, MoveAction, MoveFeedback, MoveResult as MoveResultMsg
@@ -108,6 +113,9 @@ class _MoveRun:
         self.token = CancelToken()
         self.lock = threading.Lock()
         self.executing = False
+        # Robot (ROS) time when the goal arrived: the plan starts from a joint state at least this new.
+        self.request_time = rospy.get_time()
+        self.plan_state_time = 0.0
 
     def cancel(self) -> None:
         self.token.set()
@@ -132,7 +140,9 @@ class _MoveRun:
         t0 = time.perf_counter()
         self.feedback(MoveFeedback.PLANNING, 0.0, f"planning {request.description}")
         try:
-            q = cap.state.current_q(cap.state_timeout)
+            sample = cap.fresh_q(self.request_time)
+            self.plan_state_time = sample.time
+            q = np.array(sample.position, dtype=float)
             plan = cap.group.plan_move(request, q, self.token)
         except StaleStateError as exc:
             return cap.result(S.ERROR, C.NOT_READY, str(exc), planning_time=time.perf_counter() - t0), None
@@ -170,8 +180,15 @@ class _MoveRun:
         outcome = cap.executor.execute(msg, self.token, progress, goal_tolerance=goal_tolerance)
         elapsed = outcome.execution_time
         status = outcome.status
-        if status in (ExecutionStatus.SUCCEEDED, ExecutionStatus.CANCELLED, ExecutionStatus.ABORTED):
-            cap.settle()
+        if status in (ExecutionStatus.SUCCEEDED, ExecutionStatus.CANCELLED, ExecutionStatus.ABORTED,
+                      ExecutionStatus.TIMEOUT):
+            # The move ends only once a joint state measured after the driver's result shows the
+            # arm at rest; if it does not come to rest in time, that is the result (an error).
+            rest = cap.wait_for_rest()
+            if rest is not None:
+                return cap.result(S.ERROR, C.EXECUTION_FAILED,
+                                  f"{rest} (driver outcome: {status.value}: {outcome.message})",
+                                  True, planning_time, elapsed), msg
         if status is ExecutionStatus.SUCCEEDED:
             q_final = cap.state.latest()
             error = cap.group.goal_error(plan, request, q_final.position) if q_final is not None else None
@@ -181,7 +198,11 @@ class _MoveRun:
         if status is ExecutionStatus.CANCELLED:
             return cap.result(S.ABORTED, C.CANCELLED, "aborted: the arm was stopped", True, planning_time, elapsed), msg
         if status is ExecutionStatus.REJECTED:
-            return cap.result(S.ERROR, C.EXECUTION_FAILED, f"the robot refused the trajectory: {outcome.message}",
+            s0 = cap.state.latest()
+            return cap.result(S.ERROR, C.EXECUTION_FAILED,
+                              f"the robot refused the trajectory: {outcome.message} (planned from the joint "
+                              f"state at t = {self.plan_state_time:.3f} s; latest "
+                              f"t = {0.0 if s0 is None else s0.time:.3f} s; not re-planned)",
                               planning_time=planning_time), msg
         if status is ExecutionStatus.UNAVAILABLE:
             return cap.result(S.ERROR, C.NOT_READY, outcome.message, planning_time=planning_time), msg
@@ -195,39 +216,65 @@ class MoveActionServer:
     """The ``move`` action of the node (see the module docstring)."""
 
     def __init__(self, name: str, group: MoveGroup, state: JointStateMonitor, executor: TrajectoryExecutor,
-                 arbiter: MotionArbiter, *, state_timeout: float, settle_tolerance: float = 1e-10,
-                 settle_timeout: float = 1.0, on_goal_end: Optional[Callable[[str], None]] = None):
-        self.settle_tolerance = settle_tolerance
-        self.settle_timeout = settle_timeout
+                 arbiter: MotionArbiter, *, state_sync_timeout: float = 5.0, rest_velocity: float = 1e-3,
+                 rest_timeout: float = 5.0, on_goal_end: Optional[Callable[[str], None]] = None):
+        self.state_sync_timeout = state_sync_timeout
+        self.rest_velocity = rest_velocity
+        self.rest_timeout = rest_timeout
+        self.last_end_time = -float("inf")   # robot time of the at-rest state that ended the last move
         self.group = group
         self.state = state
         self.executor = executor
         self.arbiter = arbiter
-        self.state_timeout = state_timeout
         self._on_goal_end = on_goal_end
         self._runs: Dict[str, _MoveRun] = {}
         self._lock = threading.Lock()
         self.server = actionlib.ActionServer(name, MoveAction, self._on_goal, self._on_cancel, auto_start=False)
         self.server.start()
 
-    def settle(self) -> bool:
-        """After the driver's result: wait (at most settle_timeout wall s) until two consecutive
-        joint states differ by at most settle_tolerance rad, so that the result, and what a client
-        reads right after it, is the state the arm stays in (the driver reports success within
-        its goal tolerance while the position controller still converges for a few cycles;
-        MoveIt's execution manager waits for the robot to stop likewise)."""
-        if self.settle_timeout <= 0:
-            return True
-        deadline = time.monotonic() + self.settle_timeout
+    def fresh_q(self, request_time: float):
+        """The configuration to plan from: a joint state stamped at or after ``request_time``
+        (robot time of the goal's arrival) and after the end of the previous move (message stamps,
+        sim time under /use_sim_time), waiting at most ``state_sync_timeout`` wall s for it.
+
+        Under load joint states arrive late; the latest one received may have been measured
+        during the previous move (the driver then refuses the plan's start point). Raises
+        StaleStateError naming both times when no such state arrives."""
+        need = max(request_time, self.last_end_time)
+        s = self.state.buffer.wait_for_sample(need - 1e-9, self.state_sync_timeout)
+        if s is None:
+            latest = self.state.latest()
+            if latest is None:
+                raise StaleStateError(f"no joint state received on {self.state.topic} within "
+                                      f"{self.state_sync_timeout:g} s: is the driver running?")
+            raise StaleStateError(f"no joint state on {self.state.topic} stamped at or after t = {need:.3f} s "
+                                  f"(the request / the end of the previous move) within {self.state_sync_timeout:g} s; "
+                                  f"the latest is from t = {latest.time:.3f} s: is the driver running?")
+        return s
+
+    def wait_for_rest(self) -> Optional[str]:
+        """After the driver's result: wait (at most rest_timeout wall s) for a joint state received
+        after it in which every joint is slower than rest_velocity [rad/s]. None when at rest
+        (and the time of that state becomes the end of the move); otherwise why not."""
+        deadline = time.monotonic() + self.rest_timeout
         prev = self.state.latest()
-        while prev is not None and time.monotonic() < deadline:
-            s = self.state.buffer.wait_for_sample(prev.time, max(0.0, deadline - time.monotonic()))
-            if s is None:
+        after = -float("inf") if prev is None else prev.time
+        last = None
+        while True:
+            s = self.state.buffer.wait_for_sample(after, max(0.0, min(0.5, deadline - time.monotonic())))
+            if s is not None:
+                after, last = s.time, s
+                if max(abs(v) for v in s.velocity) < self.rest_velocity:
+                    self.last_end_time = max(self.last_end_time, s.time)
+                    return None
+            if time.monotonic() >= deadline:
                 break
-            if max(abs(a - b) for a, b in zip(s.position, prev.position)) <= self.settle_tolerance:
-                return True
-            prev = s
-        return False
+        if last is None:
+            return (f"no joint state after the driver's result within {self.rest_timeout:g} s, so the arm "
+                    f"is not known to be at rest")
+        return (f"the arm did not come to rest within {self.rest_timeout:g} s after the driver's result: "
+                f"joint speed {max(abs(v) for v in last.velocity):.3g} rad/s at t = {last.time:.3f} s "
+                f"(at rest: below {self.rest_velocity:g} rad/s)")
 
     def result(self, state, code, message: str, moved: bool = False, planning_time: float = 0.0,
                execution_time: float = 0.0) -> MoveResult:

@@ -27,7 +27,7 @@ Parameters (private):
   named_poses_file ("")    loaded at start (after the robot config's poses), default of save/load
   joint_states_topic (joint_states), trajectory_action (follow_joint_trajectory),
   command_topic (command)  the driver's interfaces
-  state_timeout (1.0)      a move needs a joint state at most this old [wall s]
+  state_timeout (1.0)      lower bound of state_sync_timeout (kept for compatibility) [wall s]
   tf_rate (10.0)           /tf re-broadcast of the frames [Hz of ROS time]
   marker_period (1.0)      re-publication of the markers [s]; 0 = on change only
   cancel_timeout (5.0)     wait for the driver to confirm a stop [wall s]
@@ -36,10 +36,11 @@ Parameters (private):
   goal_time_tolerance (0.0) of the driver goals [s]; 0 = the driver's default
   worker_start_timeout (120.0) planning worker start [s]
   startup_timeout (60.0)   wait for the driver (joint states, action server) at start [wall s]
-  settle_tolerance (1e-10), settle_timeout (1.0)  after the driver's result, a move ends once two
-                           consecutive joint states differ by at most settle_tolerance [rad] (or
-                           after settle_timeout wall s): the reported final state is the one the
-                           arm stays in
+  state_sync_timeout (5.0) a plan starts from a joint state stamped at or after the goal's
+                           arrival and the end of the previous move; wait at most this long [wall s]
+  rest_velocity (1e-3), rest_timeout (5.0)  after the driver's result, a move ends once a joint
+                           state received after it shows every joint below rest_velocity [rad/s];
+                           not within rest_timeout [wall s]: the move ends with an ERROR
 
 Plans run in the planning worker process, so the node's callbacks keep being served while a plan
 is computed (bench/commander.py measures it).
@@ -88,8 +89,9 @@ class NodeParams:
     goal_time_tolerance: float = 0.0
     worker_start_timeout: float = 120.0
     startup_timeout: float = 60.0
-    settle_tolerance: float = 1e-10
-    settle_timeout: float = 1.0
+    state_sync_timeout: float = 5.0
+    rest_velocity: float = 1e-3
+    rest_timeout: float = 5.0
     names: Dict[str, str] = dataclasses.field(default_factory=dict)   # overrides of DEFAULT_NAMES
 
     @classmethod
@@ -170,8 +172,8 @@ class CommanderNode:
             KinematicsServices(names, group, current_q, self.scene_lock, self.info),
         ]
         self.move = MoveActionServer(names["move"], group, self.state, self.executor, self.arbiter,
-                                     state_timeout=p.state_timeout, settle_tolerance=p.settle_tolerance,
-                                     settle_timeout=p.settle_timeout)
+                                     state_sync_timeout=max(p.state_sync_timeout, p.state_timeout),
+                                     rest_velocity=p.rest_velocity, rest_timeout=p.rest_timeout)
         self.servo = ServoActionServer(names["servo"], names["servo_twist"],
                                        rospy.resolve_name(p.command_topic), group, self.state.buffer, self.arbiter)
         self.markers.publish_now()

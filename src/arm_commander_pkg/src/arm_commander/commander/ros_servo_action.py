@@ -89,9 +89,11 @@ class ServoActionServer:
         self.server.start()
 
     # ------------------------------------------------------------------ ServoIO
-    def _stream(self, names: Sequence[str], positions, velocities, t: float) -> None:
+    def _stream(self, names: Sequence[str], positions, velocities, t: float, start_time=None) -> None:
         msg = JointTrajectory(joint_names=list(names))
         if positions is not None:
+            if start_time is not None:
+                msg.header.stamp = rospy.Time.from_sec(start_time)  # robot time, like the joint states
             msg.points.append(JointTrajectoryPoint(positions=[float(v) for v in positions],
                                                    velocities=[float(v) for v in velocities],
                                                    time_from_start=rospy.Duration.from_sec(t)))

@@ -11,8 +11,9 @@ time, driven by the arriving joint states) it
 3. stops (ABORTED) when the smallest singular value of the Jacobian falls below the
    singularity threshold, when the configuration ``collision_lookahead`` seconds ahead is in
    collision (naming what), outside the joint limits or outside the workspace walls;
-4. otherwise streams one point ``horizon`` seconds ahead, so the arm moves smoothly and stops by
-   itself within the horizon if the stream ends.
+4. otherwise streams one point ``horizon`` seconds after the sample's robot time (the command's
+   stamp), so the arm moves smoothly at the commanded speed whatever the loop's latency (up to
+   the horizon) and stops by itself within the horizon if the stream ends.
 
 The session ends SUCCEEDED after ``duration``; ABORTED on cancel, deadman (no twist update for
 ``deadman_timeout`` wall seconds when no duration is given) or a stop condition. It always ends
@@ -47,14 +48,15 @@ class ServoIO:
 
     def __init__(self, *, robot, joint_states, frame_pose: Callable[[str, np.ndarray], np.ndarray],
                  state_problem: Callable[[np.ndarray], Optional[str]],
-                 stream: Callable[[Sequence[str], Optional[np.ndarray], Optional[np.ndarray], float], None],
+                 stream: Callable[..., None],
                  wait_until_at_rest: Callable[[float], bool]) -> None:
         """Args:
             robot: RobotModel. joint_states: the core's JointStateBuffer.
             frame_pose(frame, q): pose of a frame in the planning frame at q.
             state_problem(q): why q must not be reached ("" / None if it may).
-            stream(names, positions, velocities, t): stream one point t seconds ahead; None
-                positions: an empty command (brake to rest).
+            stream(names, positions, velocities, t, start_time=None): stream one point t seconds
+                after robot time start_time (None: after its arrival); None positions: an empty
+                command (brake to rest).
             wait_until_at_rest(timeout): block until the arm is at rest.
         """
         self.robot = robot
@@ -128,7 +130,11 @@ class ServoSession:
                     self._brake_and_end(S.ABORTED, C.COLLISION if "collision" in problem else C.UNREACHABLE,
                                         f"servo stopped: {problem}", moved)
                     return
-                io.stream(names, q + qd * HORIZON, qd, HORIZON)
+                # The point is HORIZON after the *sample's* robot time (not after its arrival at
+                # the driver): the command is anchored on that sample's position, so the loop's
+                # latency (large in sim seconds at high real-time factors) does not shorten the
+                # step and slow the arm down; the arm still stops within HORIZON if the stream ends.
+                io.stream(names, q + qd * HORIZON, qd, HORIZON, sample.time)
                 moved = moved or bool(np.any(qd != 0))
         except Exception as exc:  # never leave the arm streaming without a stop
             self._brake_and_end(S.ERROR, C.INTERNAL, f"servo failed: {type(exc).__name__}: {exc}", moved)

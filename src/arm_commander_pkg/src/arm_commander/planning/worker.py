@@ -3,7 +3,10 @@
 Why: ``solve()`` of the OMPL bindings holds the GIL for the whole search and calls back into
 Python for every state, so in-process planning starves every other thread of the process (a ROS
 node's callbacks, timers, action feedback) for the duration of the plan. ``bench/planning.py``
-measures it: how late a 1 ms timer thread gets while planning runs in-process vs in a worker.
+measures it: while plans ran in-process, a 1 ms timer thread of the parent was late by 0.3-0.7 s
+at the 99th percentile (up to 1 s: the bindings stay in C++ with the GIL for long stretches, e.g.
+while the nearest-neighbour structure of a large tree is rebuilt); while the same plans ran in a
+worker it was late by 1-3 ms at the 99th percentile, like an idle process on the shared machine.
 
 :class:`PlanningWorker` starts one process (``spawn`` by default: no forked ROS/thread state)
 that builds the robot model from a picklable :class:`RobotSpec` and holds a planning scene and a
