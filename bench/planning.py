@@ -39,6 +39,7 @@ sys.path.insert(0, str(HERE))
 
 from benchlib import percentile, print_table, write_result  # noqa: E402
 
+from arm_commander.commander.cell_scene import cell_objects  # noqa: E402
 from arm_commander.description import load_cell  # noqa: E402
 from arm_commander.description.transforms import make_transform  # noqa: E402
 from arm_commander.planning.kinematics import solve_ik  # noqa: E402
@@ -55,25 +56,12 @@ HOVER = 0.30                                # camera above the tile [m]
 SUBMERGED = 0.08                            # below the rim (0.25) and the water surface (0.18)
 
 
-def cell_boxes(cell):
-    """(name, size, pose) of the cell's collision boxes (the robot brings its pedestal)."""
-    t, T = cell.tank, cell.tank_pose(False)
-    (ox, oy), (ix, iy) = t.outer_size, t.inner_size
-    wt, wh, ft = t.wall_thickness, t.wall_height, t.floor_thickness
-    parts = [("tank_floor", (0, 0, -ft / 2), (ox, oy, ft)),
-             ("tank_wall_east", ((ix + wt) / 2, 0, wh / 2), (wt, oy, wh)),
-             ("tank_wall_west", (-(ix + wt) / 2, 0, wh / 2), (wt, oy, wh)),
-             ("tank_wall_north", (0, (iy + wt) / 2, wh / 2), (ix, wt, wh)),
-             ("tank_wall_south", (0, -(iy + wt) / 2, wh / 2), (ix, wt, wh)),
-             ("tank_stand", (0, 0, -ft - t.stand.height / 2), (ox, oy, t.stand.height))]
-    out = [("floor", tuple(cell.floor.size), make_transform((0, 0, -cell.floor.size[2] / 2)))]
-    return out + [(n, s, T @ make_transform(c)) for n, c, s in parts]
-
-
 def build_scene(config, robot, cell, backend="coal"):
+    """The robot in the cell: the commander's cell objects without the AprilTag plates."""
     scene = PlanningScene(robot, config.acm(), backend=backend)
-    for name, size, pose in cell_boxes(cell):
-        scene.add_box(name, size, pose)
+    for name, box, pose in cell_objects(cell):
+        if not name.startswith("apriltag_"):
+            scene.add_object(name, box, pose)
     return scene
 
 

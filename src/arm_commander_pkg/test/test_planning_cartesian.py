@@ -2,61 +2,17 @@
 every returned state (and the motion between states) is valid."""
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
-from arm_commander.description import load_cell
 from arm_commander.description.transforms import make_transform
 from arm_commander.planning.cartesian import CartesianStatus, compute_cartesian_path
 from arm_commander.planning.constraints import ConstraintChecker, PathConstraints, PositionConstraint
 from arm_commander.planning.errors import InvalidInputError, UnknownNameError
 from arm_commander.planning.kinematics import solve_ik
-from arm_commander.planning.scene import PlanningScene
-from arm_commander.planning.setup_assistant import RobotConfig
 
-REPO = Path(__file__).resolve().parents[3]
 DOWN = np.diag([1.0, -1.0, -1.0])
 Q_OVER_TANK = np.array([0.0, -1.9, 1.9, -1.57, -1.57, 0.0])
-
-
-def cell_boxes(cell):
-    """(name, size, pose) of the CGRAS cell's collision boxes (floor, tank walls/floor, stand)."""
-    t, T = cell.tank, cell.tank_pose(False)
-    (ox, oy), (ix, iy) = t.outer_size, t.inner_size
-    wt, wh, ft = t.wall_thickness, t.wall_height, t.floor_thickness
-    parts = [("tank_floor", (0, 0, -ft / 2), (ox, oy, ft)),
-             ("tank_wall_east", ((ix + wt) / 2, 0, wh / 2), (wt, oy, wh)),
-             ("tank_wall_west", (-(ix + wt) / 2, 0, wh / 2), (wt, oy, wh)),
-             ("tank_wall_north", (0, (iy + wt) / 2, wh / 2), (ix, wt, wh)),
-             ("tank_wall_south", (0, -(iy + wt) / 2, wh / 2), (ix, wt, wh)),
-             ("tank_stand", (0, 0, -ft - t.stand.height / 2), (ox, oy, t.stand.height))]
-    out = [("floor", tuple(cell.floor.size), make_transform((0, 0, -cell.floor.size[2] / 2)))]
-    return out + [(n, s, T @ make_transform(c)) for n, c, s in parts]
-
-
-@pytest.fixture(scope="module")
-def config():
-    return RobotConfig.load(REPO / "config" / "robots" / "ur10_cgras.yaml")
-
-
-@pytest.fixture(scope="module")
-def robot(config):
-    return config.robot_model()
-
-
-@pytest.fixture(scope="module")
-def cell():
-    return load_cell(REPO / "config" / "cgras_cell.yaml")
-
-
-@pytest.fixture()
-def scene(config, robot, cell):
-    s = PlanningScene(robot, config.acm())
-    for name, size, pose in cell_boxes(cell):
-        s.add_box(name, size, pose)
-    return s
 
 
 def camera_at(robot, cell, tx, ty, height):
@@ -123,7 +79,7 @@ def test_tank_wall_stops_a_sideways_move(scene, robot, cell):
     target = T @ make_transform((0.3, 0.0, 0.0))  # through the east wall
     result = compute_cartesian_path(scene, q, [target])
     assert result.status is CartesianStatus.COLLISION and result.fraction < 1.0
-    assert "tank_wall_east" in result.stop_reason
+    assert "tank_wall_x_pos" in result.stop_reason
     assert_valid_states(scene, result.path)
 
 

@@ -4,12 +4,10 @@ planner, at a finer step than the planner's own)."""
 from __future__ import annotations
 
 import threading
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from arm_commander.description import load_cell
 from arm_commander.description.transforms import make_transform
 from arm_commander.planning.collision import Box
 from arm_commander.planning.constraints import (ConstraintChecker, JointConstraint, OrientationConstraint,
@@ -17,50 +15,9 @@ from arm_commander.planning.constraints import (ConstraintChecker, JointConstrai
 from arm_commander.planning.errors import InvalidInputError, UnknownNameError
 from arm_commander.planning.planner import (JointGoal, MotionPlanner, OrientationGoal, PlanStatus, PoseGoal,
                                             PositionGoal, available_planners)
-from arm_commander.planning.scene import PlanningScene
-from arm_commander.planning.setup_assistant import RobotConfig
 
-REPO = Path(__file__).resolve().parents[3]
 DOWN = np.diag([1.0, -1.0, -1.0])  # camera looking down, image x along world x
 Q_OVER_TANK = np.array([0.0, -1.9, 1.9, -1.57, -1.57, 0.0])
-
-
-def cell_boxes(cell):
-    """(name, size, pose) of the CGRAS cell's collision boxes (floor, tank walls/floor, stand)."""
-    t, T = cell.tank, cell.tank_pose(False)
-    (ox, oy), (ix, iy) = t.outer_size, t.inner_size
-    wt, wh, ft = t.wall_thickness, t.wall_height, t.floor_thickness
-    parts = [("tank_floor", (0, 0, -ft / 2), (ox, oy, ft)),
-             ("tank_wall_east", ((ix + wt) / 2, 0, wh / 2), (wt, oy, wh)),
-             ("tank_wall_west", (-(ix + wt) / 2, 0, wh / 2), (wt, oy, wh)),
-             ("tank_wall_north", (0, (iy + wt) / 2, wh / 2), (ix, wt, wh)),
-             ("tank_wall_south", (0, -(iy + wt) / 2, wh / 2), (ix, wt, wh)),
-             ("tank_stand", (0, 0, -ft - t.stand.height / 2), (ox, oy, t.stand.height))]
-    out = [("floor", tuple(cell.floor.size), make_transform((0, 0, -cell.floor.size[2] / 2)))]
-    return out + [(n, s, T @ make_transform(c)) for n, c, s in parts]
-
-
-@pytest.fixture(scope="module")
-def config():
-    return RobotConfig.load(REPO / "config" / "robots" / "ur10_cgras.yaml")
-
-
-@pytest.fixture(scope="module")
-def robot(config):
-    return config.robot_model()
-
-
-@pytest.fixture(scope="module")
-def cell():
-    return load_cell(REPO / "config" / "cgras_cell.yaml")
-
-
-@pytest.fixture()
-def scene(config, robot, cell):
-    s = PlanningScene(robot, config.acm())
-    for name, size, pose in cell_boxes(cell):
-        s.add_box(name, size, pose)
-    return s
 
 
 @pytest.fixture()
@@ -166,12 +123,12 @@ def test_goal_inside_an_object_fails_naming_it(planner, robot, cell):
     target = make_transform(wall[:3, 3], DOWN)
     result = planner.plan(Q_OVER_TANK, PoseGoal(target))
     assert not result.success and result.status is PlanStatus.INVALID_GOAL
-    assert "goal in collision with object tank_wall_east" in result.reason
+    assert "goal in collision with object tank_wall_x_pos" in result.reason
     assert len(result.path) == 0
     from arm_commander.planning.kinematics import solve_ik
     q_in_wall = solve_ik(robot, target, seed=Q_OVER_TANK).q
     joint = planner.plan(Q_OVER_TANK, JointGoal(q_in_wall))
-    assert joint.status is PlanStatus.INVALID_GOAL and "tank_wall_east" in joint.reason
+    assert joint.status is PlanStatus.INVALID_GOAL and "tank_wall_x_pos" in joint.reason
 
 
 def test_start_in_collision_is_named(planner, scene, robot):

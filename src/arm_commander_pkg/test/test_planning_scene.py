@@ -6,55 +6,18 @@ obstacles are the CGRAS cell's boxes (config/cgras_cell.yaml) or objects placed 
 from __future__ import annotations
 
 import pickle
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from arm_commander.description import load_cell
 from arm_commander.description.transforms import make_transform, xyzrpy_to_matrix
 from arm_commander.planning.acm import AllowedCollisionMatrix, adjacent_link_pairs, sample_allowed_collisions
 from arm_commander.planning.collision import Box, CoalBackend, Cylinder, Mesh, PyBulletBackend, Sphere
 from arm_commander.planning.errors import InvalidInputError, UnknownNameError
 from arm_commander.planning.scene import PlanningScene, pose_matrix
-from arm_commander.planning.setup_assistant import RobotConfig
 
-REPO = Path(__file__).resolve().parents[3]
 # A reachable, collision-free configuration with the camera over the tank, pointing down.
 Q_OVER_TANK = np.array([0.0, -1.9, 1.9, -1.57, -1.57, 0.0])
-
-
-def cell_boxes(cell):
-    """(name, size, pose) of the CGRAS cell's collision boxes (floor, tank walls/floor, stand)."""
-    t, T = cell.tank, cell.tank_pose(False)
-    (ox, oy), (ix, iy) = t.outer_size, t.inner_size
-    wt, wh, ft = t.wall_thickness, t.wall_height, t.floor_thickness
-    parts = [("tank_floor", (0, 0, -ft / 2), (ox, oy, ft)),
-             ("tank_wall_east", ((ix + wt) / 2, 0, wh / 2), (wt, oy, wh)),
-             ("tank_wall_west", (-(ix + wt) / 2, 0, wh / 2), (wt, oy, wh)),
-             ("tank_wall_north", (0, (iy + wt) / 2, wh / 2), (ix, wt, wh)),
-             ("tank_wall_south", (0, -(iy + wt) / 2, wh / 2), (ix, wt, wh)),
-             ("tank_stand", (0, 0, -ft - t.stand.height / 2), (ox, oy, t.stand.height))]
-    out = [("floor", tuple(cell.floor.size), make_transform((0, 0, -cell.floor.size[2] / 2)))]
-    return out + [(n, s, T @ make_transform(c)) for n, c, s in parts]
-
-
-@pytest.fixture(scope="module")
-def config():
-    return RobotConfig.load(REPO / "config" / "robots" / "ur10_cgras.yaml")
-
-
-@pytest.fixture(scope="module")
-def robot(config):
-    return config.robot_model()
-
-
-@pytest.fixture()
-def scene(config, robot):
-    s = PlanningScene(robot, config.acm())
-    for name, size, pose in cell_boxes(load_cell(REPO / "config" / "cgras_cell.yaml")):
-        s.add_box(name, size, pose)
-    return s
 
 
 def random_states(robot, n, seed=0):
@@ -106,8 +69,8 @@ def test_cell_scene_names_the_colliding_object(scene, robot):
     q = camera_down_at(robot, [1.01, 0.0, 0.70])  # inside the east wall of the tank
     validity = scene.is_state_valid(q)
     assert not validity.valid
-    assert "tank_wall_east" in validity.colliding_objects, validity
-    assert "tank_wall_east" in validity.describe()
+    assert "tank_wall_x_pos" in validity.colliding_objects, validity
+    assert "tank_wall_x_pos" in validity.describe()
 
 
 def test_distance_and_contacts(scene, robot):
@@ -188,7 +151,7 @@ def test_attached_object_collides_where_the_robot_alone_does_not(scene, robot):
     (lambda s: s.add_box("b", (0.1, -0.2, 0.1), np.eye(4)), "-0.2"),
     (lambda s: s.add_sphere("b", 0.0, [0, 0, 1]), "0.0"),
     (lambda s: s.add_cylinder("b", 0.1, -1, np.eye(4)), "-1"),
-    (lambda s: s.add_box("tank_wall_east", (0.1, 0.1, 0.1), np.eye(4)), "tank_wall_east"),
+    (lambda s: s.add_box("tank_wall_x_pos", (0.1, 0.1, 0.1), np.eye(4)), "tank_wall_x_pos"),
     (lambda s: s.add_box("forearm_link", (0.1, 0.1, 0.1), np.eye(4)), "forearm_link"),
     (lambda s: s.add_box("", (0.1, 0.1, 0.1), np.eye(4)), "''"),
     (lambda s: s.add_mesh("m", "/no/such/mesh.stl", np.eye(4)), "/no/such/mesh.stl"),
@@ -232,8 +195,8 @@ def test_snapshot_roundtrip_through_pickle(scene, robot):
     assert copy.acm == scene.acm and copy.workspace_bounds == scene.workspace_bounds
     for q in random_states(robot, 200, seed=3):
         assert copy.is_state_valid(q) == scene.is_state_valid(q)
-    copy.remove_object("tank_wall_east")
-    assert "tank_wall_east" in scene.object_names()  # copies are independent
+    copy.remove_object("tank_wall_x_pos")
+    assert "tank_wall_x_pos" in scene.object_names()  # copies are independent
 
 
 # ----------------------------------------------------------------------------------------------
@@ -254,12 +217,8 @@ def test_broadphase_batch_and_pair_queries_agree(scene, robot):
     assert scene.first_collision(free) == -1
 
 
-def test_pybullet_backend_agrees_with_coal(config, robot):
-    cell = load_cell(REPO / "config" / "cgras_cell.yaml")
-    scenes = [PlanningScene(robot, config.acm(), backend=b) for b in ("coal", "pybullet")]
-    for s in scenes:
-        for name, size, pose in cell_boxes(cell):
-            s.add_box(name, size, pose)
+def test_pybullet_backend_agrees_with_coal(make_cell_scene, robot):
+    scenes = [make_cell_scene(backend=b) for b in ("coal", "pybullet")]
     assert isinstance(scenes[1].backend, PyBulletBackend)
     states = random_states(robot, 300, seed=2)
     agree = [scenes[0].in_collision(q) == scenes[1].in_collision(q) for q in states]
@@ -267,7 +226,7 @@ def test_pybullet_backend_agrees_with_coal(config, robot):
     assert np.mean(agree) > 0.95
     q = camera_down_at(robot, [1.01, 0.0, 0.70])
     for s in scenes:
-        assert "tank_wall_east" in s.is_state_valid(q).colliding_objects, s.backend_name
+        assert "tank_wall_x_pos" in s.is_state_valid(q).colliding_objects, s.backend_name
 
 
 # ----------------------------------------------------------------------------------------------

@@ -4,7 +4,6 @@ from __future__ import annotations
 import os
 import signal
 import threading
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,27 +11,16 @@ import pytest
 from arm_commander.description.transforms import make_transform
 from arm_commander.planning.errors import InvalidInputError
 from arm_commander.planning.planner import JointGoal, MotionPlanner, PlanStatus, PoseGoal
-from arm_commander.planning.setup_assistant import RobotConfig
 from arm_commander.planning.worker import PlanningWorker, PlanningWorkerError, RobotSpec
 
-REPO = Path(__file__).resolve().parents[3]
 DOWN = np.diag([1.0, -1.0, -1.0])
 Q_OVER_TANK = np.array([0.0, -1.9, 1.9, -1.57, -1.57, 0.0])
 TARGET = make_transform((0.75, 0.1, 0.85), DOWN)  # camera over the tank, looking down
 
 
-@pytest.fixture(scope="module")
-def config():
-    return RobotConfig.load(REPO / "config" / "robots" / "ur10_cgras.yaml")
-
-
-@pytest.fixture(scope="module")
-def robot(config):
-    return config.robot_model()
-
-
 @pytest.fixture()
 def scene(config, robot):
+    """A floor only, not the conftest's cell scene."""
     s = config.planning_scene(robot)
     s.add_box("floor", (4.0, 4.0, 0.02), make_transform((0, 0, -0.01)))
     return s
