@@ -537,12 +537,11 @@ def test_abort_during_execution_stops_the_arm(commander):
 def test_abort_during_planning(commander):
     # Block the straight joint-space path with a box, then plan with an optimising planner that
     # uses its whole (long) planning time: the abort must cancel the planning itself.
-    with _rec(commander) as rec:
-        assert commander.move_to_joint_pose(FAR).state is S.SUCCEEDED
-    mid = _midpoint_of(_ee_path(commander, rec.samples()))
-    commander.reset_state()
+    # The box sits at the end-effector's position at the joint-space midpoint of START -> FAR
+    # (computed, not taken from a recorded move, whose samples may be thinned out under load).
     assert commander.move_to_joint_pose(START).state is S.SUCCEEDED
     commander.reset_state()
+    mid = _fk(commander, [(a + b) / 2 for a, b in zip(START, FAR)])[:3, 3]
     commander.add_box_to_scene(P + "wall", [0.14, 0.14, 0.14], list(mid))
     commander.set_planner("RRTstar")
     commander.set_planning_time(60.0)

@@ -412,8 +412,11 @@ def test_services_are_answered_while_planning_and_cancel_stops_the_plan(at_start
 
 
 def test_cancel_during_execution_stops_the_arm(at_start, mover, joints):
-    goal = Goal(mover, goal_from_request(MoveRequest.joint(FAR)))
-    wait_for(lambda: MoveFeedback.EXECUTING in goal.phases() and joints.speed() > 0.05, "the arm moving")
+    # Slow (several sim seconds, so still running when this process gets to cancel it under load).
+    goal = Goal(mover, goal_from_request(MoveRequest.joint(FAR, velocity_scaling=0.1)))
+    wait_for(lambda: goal.done.is_set() or (MoveFeedback.EXECUTING in goal.phases() and joints.speed() > 0.05),
+             "the arm moving")
+    assert not goal.done.is_set(), f"the move ended before it could be cancelled: {goal.handle.get_result()}"
     goal.handle.cancel()
     status, result = goal.wait()
     assert status == GoalStatus.PREEMPTED, (status, result)

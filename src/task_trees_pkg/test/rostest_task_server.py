@@ -89,7 +89,9 @@ class TestTaskServer(unittest.TestCase):
         cls.lock = threading.Lock()
         rospy.Subscriber("task_status", String, lambda m: cls._append(cls.status, json.loads(m.data)))
         cls.joint_state_count = 0
-        rospy.Subscriber("joint_states", JointState, cls._on_joint_state)
+        # queue_size: when this process falls behind, rospy drops the backlog instead of handing
+        # out ever older messages (speed() should be about now).
+        rospy.Subscriber("joint_states", JointState, cls._on_joint_state, queue_size=10)
         assert wait_for(lambda: cls.joint_states), "no joint states from the server's simulation"
 
     @classmethod
@@ -109,11 +111,24 @@ class TestTaskServer(unittest.TestCase):
             return self.joint_states[-1]
 
     def next_joint_state(self):
-        """The third joint state received from now on (so certainly one measured after the call)."""
-        with self.lock:
-            count = self.joint_state_count
-        assert wait_for(lambda: self.joint_state_count > count + 2, 10.0), "joint states stopped coming"
-        return self.latest_joint_state()
+        """A joint state certainly measured after the call: the first one on a new subscription.
+
+        Not "the next one the long-lived subscriber gets": under load that subscriber falls
+        behind the 250 msg/s stream and its next message may be seconds old; a new connection
+        starts at the messages published after it was made."""
+        got = []
+        done = threading.Event()
+
+        def first(msg):
+            if not got:
+                got.append(msg)
+                done.set()
+        sub = rospy.Subscriber("joint_states", JointState, first, queue_size=1)
+        try:
+            assert done.wait(WAIT), "no joint state on a new subscription"
+        finally:
+            sub.unregister()
+        return got[0]
 
     def speed(self):
         return max(abs(v) for v in self.latest_joint_state().velocity)
@@ -149,7 +164,7 @@ class TestTaskServer(unittest.TestCase):
         self.assertIn("unknown named pose 'nowhere'", result.result)
 
     def test_4_a_second_goal_is_refused_and_cancel_stops_the_arm(self):
-        q = list(self.latest_joint_state().position)
+        q = list(self.next_joint_state().position)
         target = list(q)
         target[0] += START_PAN_OFFSET
         first = Goal(self.client, "MoveJointTask", json.dumps({"joints": target}))
@@ -192,7 +207,8 @@ class TestTaskServer(unittest.TestCase):
 
     # -- the CLI ---------------------------------------------------------------------------
     def _client(self, *args):
-        return subprocess.Popen([sys.executable, str(CLIENT), *args, "--timeout", "120"], stdout=subprocess.PIPE,
+        return subprocess.Popen([sys.executable, str(CLIENT), *args, "--timeout", "120",
+                                 "--connect-timeout", "120"], stdout=subprocess.PIPE,
                                 stderr=subprocess.STDOUT, text=True)
 
     def test_6_cli_exit_codes_and_ctrl_c_cancels(self):

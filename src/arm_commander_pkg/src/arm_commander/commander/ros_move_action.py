@@ -184,7 +184,7 @@ class _MoveRun:
                       ExecutionStatus.TIMEOUT):
             # The move ends only once a joint state measured after the driver's result shows the
             # arm at rest; if it does not come to rest in time, that is the result (an error).
-            rest = cap.wait_for_rest()
+            rest = cap.wait_for_rest(outcome.result_stamp)
             if rest is not None:
                 return cap.result(S.ERROR, C.EXECUTION_FAILED,
                                   f"{rest} (driver outcome: {status.value}: {outcome.message})",
@@ -252,10 +252,11 @@ class MoveActionServer:
                                   f"the latest is from t = {latest.time:.3f} s: is the driver running?")
         return s
 
-    def wait_for_rest(self) -> Optional[str]:
+    def wait_for_rest(self, result_stamp: float = 0.0) -> Optional[str]:
         """After the driver's result: wait (at most rest_timeout wall s) for a joint state received
-        after it in which every joint is slower than rest_velocity [rad/s]. None when at rest
-        (and the time of that state becomes the end of the move); otherwise why not."""
+        after it, stamped no earlier than the result (``result_stamp``, robot time; 0 = unknown),
+        in which every joint is slower than rest_velocity [rad/s]. None when at rest (and the
+        time of that state becomes the end of the move); otherwise why not."""
         deadline = time.monotonic() + self.rest_timeout
         prev = self.state.latest()
         after = -float("inf") if prev is None else prev.time
@@ -264,7 +265,7 @@ class MoveActionServer:
             s = self.state.buffer.wait_for_sample(after, max(0.0, min(0.5, deadline - time.monotonic())))
             if s is not None:
                 after, last = s.time, s
-                if max(abs(v) for v in s.velocity) < self.rest_velocity:
+                if s.time >= result_stamp - 1e-9 and max(abs(v) for v in s.velocity) < self.rest_velocity:
                     self.last_end_time = max(self.last_end_time, s.time)
                     return None
             if time.monotonic() >= deadline:

@@ -64,6 +64,7 @@ class ExecutionResult:
     message: str
     driver_error_code: int = 0
     execution_time: float = 0.0      # ROS time from sending to the end [s]
+    result_stamp: float = 0.0        # header stamp of the driver's result (its ROS time), 0 = none
 
 
 
@@ -169,16 +170,21 @@ class TrajectoryExecutor:
         code = int(result.error_code) if result is not None else 0
         text = (result.error_string if result is not None else "") or handle.get_goal_status_text()
         elapsed = rospy.get_time() - start_ros
+        action_result = getattr(handle.comm_state_machine, "latest_result", None)
+        stamp = action_result.header.stamp.to_sec() if action_result is not None else 0.0
+
+        def res(st, message, c=code, t=elapsed):
+            return ExecutionResult(st, message, c, t, stamp)
         if timed_out:
-            return ExecutionResult(ExecutionStatus.TIMEOUT, f"{timed_out}; the driver goal was cancelled", code, elapsed)
+            return res(ExecutionStatus.TIMEOUT, f"{timed_out}; the driver goal was cancelled")
         if status == GoalStatus.SUCCEEDED:
-            return ExecutionResult(ExecutionStatus.SUCCEEDED, text or "trajectory executed", code, elapsed)
+            return res(ExecutionStatus.SUCCEEDED, text or "trajectory executed")
         if status in (GoalStatus.PREEMPTED, GoalStatus.RECALLED):
             if cancel.is_set():
-                return ExecutionResult(ExecutionStatus.CANCELLED, f"stopped by the driver: {text}", code, elapsed)
-            return ExecutionResult(ExecutionStatus.ABORTED, f"preempted by the driver: {text}", code, elapsed)
+                return res(ExecutionStatus.CANCELLED, f"stopped by the driver: {text}")
+            return res(ExecutionStatus.ABORTED, f"preempted by the driver: {text}")
         if status == GoalStatus.REJECTED:
-            return ExecutionResult(ExecutionStatus.REJECTED, text or "rejected", code, 0.0)
+            return res(ExecutionStatus.REJECTED, text or "rejected", t=0.0)
         if status == GoalStatus.LOST:
-            return ExecutionResult(ExecutionStatus.ABORTED, "the driver lost the trajectory goal", code, elapsed)
-        return ExecutionResult(ExecutionStatus.ABORTED, text or "aborted by the driver", code, elapsed)
+            return res(ExecutionStatus.ABORTED, "the driver lost the trajectory goal")
+        return res(ExecutionStatus.ABORTED, text or "aborted by the driver")
