@@ -21,6 +21,7 @@ from __future__ import annotations
 import dataclasses
 import multiprocessing
 import os
+import signal
 import threading
 import time
 import traceback
@@ -74,6 +75,9 @@ class RobotSpec:
 
 def _worker_main(conn, cancel_event, spec: RobotSpec, snapshot, options) -> None:
     """Entry point of the worker process: build, report ready, serve requests until 'stop'."""
+    # The parent owns shutdown (it sends 'stop' or closes the pipe); a SIGINT sent to the whole
+    # process group by roslaunch or a terminal must not raise KeyboardInterrupt in here.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
         from .planner import MotionPlanner
         from .scene import PlanningScene
