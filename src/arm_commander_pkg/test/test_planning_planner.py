@@ -3,7 +3,10 @@ cancellation, and the dense re-check of every returned path (done here independe
 planner, at a finer step than the planner's own)."""
 from __future__ import annotations
 
+import os
+import random
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -13,8 +16,8 @@ from arm_commander.planning.collision import Box
 from arm_commander.planning.constraints import (ConstraintChecker, JointConstraint, OrientationConstraint,
                                                 PathConstraints, PositionConstraint)
 from arm_commander.planning.errors import InvalidInputError, UnknownNameError
-from arm_commander.planning.planner import (JointGoal, MotionPlanner, OrientationGoal, PlanStatus, PoseGoal,
-                                            PositionGoal, available_planners)
+from arm_commander.planning.planner import (JointGoal, MotionPlanner, OrientationGoal, PlannerOptions, PlanStatus,
+                                            PoseGoal, PositionGoal, StateChecker, available_planners)
 
 DOWN = np.diag([1.0, -1.0, -1.0])  # camera looking down, image x along world x
 Q_OVER_TANK = np.array([0.0, -1.9, 1.9, -1.57, -1.57, 0.0])
@@ -22,7 +25,11 @@ Q_OVER_TANK = np.array([0.0, -1.9, 1.9, -1.57, -1.57, 0.0])
 
 @pytest.fixture()
 def planner(scene):
-    return MotionPlanner(scene)
+    """A planner whose OMPL searches are seeded: a random seed per test (printed, so a failure
+    shows it) or ``PLANNING_TEST_SEED`` to replay one."""
+    seed = int(os.environ.get("PLANNING_TEST_SEED", "0")) or random.randrange(1, 2 ** 31)
+    print(f"OMPL seed {seed} (replay: PLANNING_TEST_SEED={seed})")
+    return MotionPlanner(scene, PlannerOptions(seed=seed))
 
 
 def hover(cell, tx, ty, height=0.3):
@@ -168,6 +175,35 @@ def test_orientation_constraint_holds_on_every_state(planner, scene, robot, cell
     constraints = PathConstraints(orientation=[OrientationConstraint(DOWN, (0.2, 0.2, 0.3))])
     result = plan_ok(planner, qa, JointGoal(qb), constraints, time_limit=10.0)
     assert result.method == "planner"
+
+
+@pytest.mark.parametrize("seed", [5, 8])
+def test_smoothing_never_returns_an_unchecked_waypoint(planner, scene, robot, cell, seed):
+    # With these seeds (ompl 2.0.1) the B-spline smoothing's subdivide() midpoint of a segment
+    # that the coarse search validated lay inside the ball; the step must be undone.
+    qa, qb = _blocked_hover_pair(planner, scene, robot, cell)
+    constraints = PathConstraints(orientation=[OrientationConstraint(DOWN, (0.2, 0.2, 0.3))])
+    plan_ok(planner, qa, JointGoal(qb), constraints, time_limit=10.0, seed=seed)
+
+
+def test_dense_recheck_bridges_an_invalid_waypoint(planner, scene, robot, cell):
+    qa, qb = _blocked_hover_pair(planner, scene, robot, cell)
+    middle = 0.5 * (qa + qb)  # inside the ball
+    checker = ConstraintChecker(robot, None)
+    state_checker = StateChecker(scene, checker)
+    counters = {"attempts": 0, "repaired": 0, "goals": 1}
+    path = planner._dense_validate(np.array([qa, middle, qb]), checker, state_checker, planner.options,
+                                   time.perf_counter() + 5.0, lambda: False, counters)
+    assert counters["repaired"] == 1
+    np.testing.assert_allclose(path[0], qa)
+    np.testing.assert_allclose(path[-1], qb)
+    assert_dense_valid(scene, path)
+
+
+def test_seed_and_dense_retries_options_are_validated(planner):
+    for bad in ({"seed": 0}, {"seed": 1.5}, {"seed": True}, {"dense_retries": -1}, {"dense_retries": 1.0}):
+        with pytest.raises(InvalidInputError, match=next(iter(bad))):
+            planner.plan(Q_OVER_TANK, JointGoal(Q_OVER_TANK), **bad)
 
 
 def test_position_constraint_holds_on_every_state(planner, scene, robot, cell):

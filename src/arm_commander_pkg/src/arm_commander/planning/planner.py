@@ -20,11 +20,14 @@ Pipeline of :meth:`MotionPlanner.plan` (every step can end it with a reason):
 3. otherwise run the OMPL planner (RRTConnect by default, any of :func:`available_planners`)
    with a termination condition that fires on the time limit or on the cancel event/callable;
    ``attempts`` restarts share the time limit;
-4. simplify (OMPL's shortcutting + B-spline smoothing), then re-validate;
+4. simplify (OMPL's shortcutting + B-spline smoothing), each step re-checked at the dense
+   resolution and undone if it made the path worse (see :meth:`MotionPlanner._simplify`);
 5. re-check the path densely: every segment is interpolated so that no joint moves more than
    ``dense_joint_step`` and the end-effector no more than ``dense_ee_step`` between checked
    states, and each of them must be collision free and satisfy the constraints. A segment that
-   fails is re-planned locally at the dense resolution; if that fails too the plan fails
+   fails is re-planned locally at the dense resolution (across any invalid waypoint, to the
+   next valid one); if that fails, the planner runs again (``attempts``, plus up to
+   ``dense_retries`` runs while time remains), and if no run's path passes, the plan fails
    ("path failed dense re-check ..."); a bad path is never returned.
 
 ``solve()`` of the bindings holds the GIL for the whole search (the validity checker is a Python
@@ -186,6 +189,11 @@ class PlannerOptions:
         goal_samples: distinct IK goal states to collect for Cartesian goals.
         ik_attempts: IK calls (seeds) spent collecting them for position/orientation goals.
         try_direct: try the straight joint-space segment before searching.
+        dense_retries: extra planner runs (time limit permitting) when every run's path failed
+            the dense re-check and could not be repaired; each run samples anew.
+        seed: seed OMPL's random number generator at the start of each plan call, making it
+            reproducible (tests, debugging). OMPL's generator is process-global: it affects every
+            planner of the process. None (default): not seeded, OMPL's random seed.
         planner_range: longest tree extension [rad] of planners that have one (RRT family,
             KPIECE family). OMPL's default, a fifth of the space's extent, is 5.8 rad for the
             UR10's +-2 pi joints; 1 rad gave 1.07x instead of 1.7x path lengths and shorter
@@ -204,6 +212,8 @@ class PlannerOptions:
     goal_samples: int = 6
     ik_attempts: int = 12
     try_direct: bool = True
+    dense_retries: int = 2
+    seed: int | None = None
     planner_range: float | None = 1.0
     constrained_range: float = 0.15
 
@@ -222,7 +232,26 @@ class PlannerOptions:
             v = getattr(self, field)
             if not isinstance(v, (int, np.integer)) or isinstance(v, bool) or v < 1:
                 raise InvalidInputError(f"planner option {field}: {v!r} must be a positive integer")
+        v = self.dense_retries
+        if not isinstance(v, (int, np.integer)) or isinstance(v, bool) or v < 0:
+            raise InvalidInputError(f"planner option dense_retries: {v!r} must be a non-negative integer")
+        v = self.seed
+        if v is not None and (not isinstance(v, (int, np.integer)) or isinstance(v, bool) or not 0 < v < 2 ** 32):
+            raise InvalidInputError(f"planner option seed: {v!r} must be None or an integer in [1, 2**32)")
         return self
+
+
+def _seed_ompl(seed: int) -> None:
+    """Re-seed OMPL's global seed generator: the random generators created afterwards (planner,
+    samplers, simplifier) draw the same seeds, so the same query replays the same search. OMPL
+    logs an error when seeds were drawn before; the re-seeding works all the same."""
+    from ompl import util as ou
+
+    ou.setLogLevel(ou.LogLevel.LOG_NONE)
+    try:
+        ou.RNG.setSeed(int(seed))
+    finally:
+        ou.setLogLevel(ou.LogLevel.LOG_WARN)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -421,6 +450,8 @@ class MotionPlanner:
         cancelled = _cancel_fn(cancel)
         state_checker = StateChecker(self.scene, checker, opts.dense_joint_step, opts.dense_ee_step)
         deadline = t0 + opts.time_limit
+        if opts.seed is not None:
+            _seed_ompl(opts.seed)
         counters = {"attempts": 0, "repaired": 0, "goals": 0}
 
         def result(success, path, reason="", status=PlanStatus.SUCCESS, method=""):
@@ -442,8 +473,11 @@ class MotionPlanner:
                         return result(True, [q_start, q_goal], method="direct")
                     if time.perf_counter() > deadline:
                         raise _Failure(PlanStatus.TIMEOUT, "timeout")
-            path = self._search(q_start, goals, checker, state_checker, opts, deadline, cancelled, counters)
-            path = self._dense_validate(path, checker, state_checker, opts, deadline, cancelled, counters)
+            def dense(path):
+                return self._dense_validate(path, checker, state_checker, opts, deadline, cancelled, counters)
+
+            path = self._search(q_start, goals, checker, state_checker, opts, deadline, cancelled, counters,
+                                finish=dense)
             return result(True, path, method="planner")
         except _Failure as failure:
             return result(False, np.zeros((0, robot.nq)), failure.reason, failure.status)
@@ -605,7 +639,12 @@ class MotionPlanner:
         return s
 
     def _search(self, q_start, goals, checker, state_checker, opts, deadline, cancelled, counters,
-                resolution=None) -> np.ndarray:
+                resolution=None, finish=None) -> np.ndarray:
+        """Run the planner (``opts.attempts`` runs sharing the time left) and return the first
+        path found, simplified if asked. With ``finish`` (the dense re-check), a run's path is
+        passed through it; when it fails (FAILED), the next run is tried, and up to
+        ``opts.dense_retries`` extra runs are added, while time remains; the last such failure
+        is raised if no run succeeds."""
         ob, og = self._ob, self._og
         n = self.robot.nq
         space, si, _keep = self._space(checker, state_checker, resolution or opts.resolution, opts.planner)
@@ -618,12 +657,18 @@ class MotionPlanner:
             for q in goals:
                 goal.addState(self._state(si, q))
         cancel_ptc = ob.PlannerTerminationCondition(cancelled)
-        for attempt in range(opts.attempts):
+        runs, retries, attempt = opts.attempts, 0, 0
+        rejected: _Failure | None = None  # the last path that failed ``finish``
+        status = None
+        while attempt < runs:
             remaining = deadline - time.perf_counter()
             if remaining <= 0:
+                if rejected is not None:
+                    raise rejected
                 raise _Failure(PlanStatus.TIMEOUT, "timeout")
             counters["attempts"] += 1
-            budget = remaining / (opts.attempts - attempt)
+            budget = remaining / (runs - attempt)
+            attempt += 1
             if opts.planner in _OPTIMIZING:
                 budget *= 0.8  # they use all they get: leave time to simplify, check and repair
             pdef = ob.ProblemDefinition(si)
@@ -644,30 +689,70 @@ class MotionPlanner:
             if cancelled():
                 raise _Failure(PlanStatus.CANCELLED, "cancelled")
             if pdef.hasExactSolution():
-                path = pdef.getSolutionPath()
+                solution = pdef.getSolutionPath()
                 if opts.simplify:
-                    self._simplify(si, path, deadline)
-                return np.array([s[0:n] for s in path.getStates()], dtype=float)
+                    path = self._simplify(si, solution, state_checker, deadline)
+                else:
+                    path = _path_array(solution, n)
+                if finish is None:
+                    return path
+                try:
+                    return finish(path)
+                except _Failure as failure:
+                    if failure.status is not PlanStatus.FAILED:
+                        raise  # cancelled
+                    rejected = failure
+                    if attempt >= runs and retries < opts.dense_retries:
+                        retries += 1
+                        runs += 1
+        if rejected is not None:
+            if runs > 1:
+                raise _Failure(rejected.status, f"{rejected.reason} (last of {attempt} planner runs)")
+            raise rejected
         if time.perf_counter() >= deadline:
             raise _Failure(PlanStatus.TIMEOUT, "timeout")
         raise _Failure(PlanStatus.FAILED, f"no path found ({opts.planner} status {status.asString()})")
 
-    def _simplify(self, si, path, deadline: float) -> None:
-        """Shortcut, then smooth, in place. Each OMPL step keeps only changes whose motions it
-        re-validated (through the scene's motion validator); the dense re-check follows.
+    def _simplify(self, si, path, state_checker: StateChecker, deadline: float) -> np.ndarray:
+        """Shortcut, then smooth; returns the waypoints (the OMPL ``path`` is modified).
 
         A fixed sequence rather than ``PathSimplifier.simplify(time)``, which keeps iterating
         for its whole budget: on the UR10 in the CGRAS cell this sequence takes ~8 ms and
-        leaves paths ~10 % longer than 35 ms of ``simplify`` (bench/planning.py)."""
-        if time.perf_counter() >= deadline:
-            return
+        leaves paths ~10 % longer than 35 ms of ``simplify`` (bench/planning.py).
+
+        OMPL validates the motions it changes at the search resolution only, and the B-spline
+        smoothing also keeps states it never checks: its ``subdivide()`` inserts the midpoint
+        of every segment, which can lie between the states the search checked, inside an
+        obstacle (a small sphere) or outside a constraint band. So each step's result is
+        checked at the dense resolution and kept only if it is no worse than what it
+        replaces: densely valid, or (when the input already failed densely, to be repaired
+        segment-wise) with every waypoint valid. Otherwise the step is undone.
+        """
+        n = self.robot.nq
         simplifier = self._og.PathSimplifier(si)
-        simplifier.reduceVertices(path)
-        simplifier.partialShortcutPath(path)
-        simplifier.reduceVertices(path)
-        if time.perf_counter() < deadline:
-            simplifier.collapseCloseVertices(path)
-            simplifier.smoothBSpline(path, 3)
+        og = self._og
+
+        def quality(states: np.ndarray) -> int:  # 2 densely valid, 1 valid waypoints, 0 neither
+            if state_checker.check_path(states)[0] < 0:
+                return 2
+            return 1 if all(state_checker.valid(q) for q in states) else 0
+
+        best = _path_array(path, n)
+        best_quality = quality(best)
+        steps = (simplifier.reduceVertices, simplifier.partialShortcutPath, simplifier.reduceVertices,
+                 simplifier.collapseCloseVertices, lambda p: simplifier.smoothBSpline(p, 3))
+        for step in steps:
+            if time.perf_counter() >= deadline:
+                break
+            backup = og.PathGeometric(path)
+            step(path)
+            states = _path_array(path, n)
+            q = quality(states)
+            if q == 2 or (q >= best_quality and q >= 1):
+                best, best_quality = states, q
+            else:
+                path.assign(backup)  # undo the step; the next one starts from the kept path
+        return best
 
     # -- dense re-check ------------------------------------------------------------------------
 
@@ -676,12 +761,19 @@ class MotionPlanner:
         """Return ``path`` if every densely interpolated state is valid; re-plan failing segments
         locally at the dense resolution; fail rather than return a bad path."""
         out = [path[0]]
-        for k in range(len(path) - 1):
+        k = 0
+        while k < len(path) - 1:
             a, b = out[-1], path[k + 1]
             bad = state_checker.first_invalid_on_segment(a, b)
+            k += 1
             if bad is None:
                 out.append(b)
                 continue
+            # An invalid waypoint is bridged: re-plan to the next valid one (the last waypoint is
+            # a validated goal state).
+            while k < len(path) - 1 and not state_checker.valid(path[k]):
+                k += 1
+            b = path[k]
             if not state_checker.valid(b):
                 raise _Failure(PlanStatus.FAILED, "path failed dense re-check: waypoint " + state_checker.explain(b))
             counters["repaired"] += 1
@@ -724,6 +816,11 @@ def _make_motion_validator(ob, si, state_checker: StateChecker, resolution: floa
             return state_checker.first_invalid(states) < 0
 
     return BatchMotionValidator(si)
+
+
+def _path_array(path, n: int) -> np.ndarray:
+    """The waypoints of an OMPL ``PathGeometric`` as an (N, n) array."""
+    return np.array([s[0:n] for s in path.getStates()], dtype=float).reshape(-1, n)
 
 
 def _numeric(value) -> bool:
