@@ -13,7 +13,6 @@ import math
 import os
 
 import numpy as np
-import pybullet
 import pytest
 
 from arm_commander.description import transforms as tf
@@ -180,28 +179,15 @@ def test_cancel_in_the_middle_stops_the_arm_and_the_next_task_succeeds(rig):
     assert nxt.state is TaskStates.SUCCEEDED, nxt.result
 
 
-def add_sim_box(core, size, T_world):
-    """A box in the SIMULATED world only (planning does not know it). Queued into the driver's
-    step like its own requests, so PyBullet is only touched from the simulation thread."""
-    from concurrent.futures import Future
-    done: Future = Future()
-    client = core.driver.world.client
-
-    def make():
-        shape = client.createCollisionShape(pybullet.GEOM_BOX, halfExtents=[s / 2 for s in size])
-        visual = client.createVisualShape(pybullet.GEOM_BOX, halfExtents=[s / 2 for s in size],
-                                          rgbaColor=[0.9, 0.3, 0.1, 1])
-        q = tf.matrix_to_quaternion(T_world[:3, :3])
-        done.set_result(client.createMultiBody(0, shape, visual, T_world[:3, 3].tolist(), q.tolist()))
-    core.driver._requests.put(make)   # TODO: public SimDriver.add_body() requested from the sim engineer
-    return done.result(timeout=30)
+def add_sim_box(core, name, size, T_world):
+    """A box in the SIMULATED world only (planning does not know it), through the driver's
+    public thread-safe API (built on the simulation thread)."""
+    core.sim_driver.add_box(name, size, T_world).result(timeout=30)
+    return name
 
 
-def remove_sim_body(core, body):
-    from concurrent.futures import Future
-    done: Future = Future()
-    core.driver._requests.put(lambda: done.set_result(core.driver.world.client.removeBody(body)))
-    done.result(timeout=30)
+def remove_sim_body(core, name):
+    core.sim_driver.remove_body(name).result(timeout=30)
 
 
 def test_raised_object_on_the_tank_floor_trips_the_range_finder_abort(rig):
@@ -221,7 +207,7 @@ def test_raised_object_on_the_tank_floor_trips_the_range_finder_abort(rig):
     # Start from home, whatever the earlier tests left: the object must not appear on the arm.
     start = run(rig, MoveNamedPoseTask("home"))
     assert start.state is TaskStates.SUCCEEDED, start.result
-    body = add_sim_box(rig.core, (0.12, y_max - y_min, height), box)
+    body = add_sim_box(rig.core, "raised_object", (0.12, y_max - y_min, height), box)
     try:
         task = run(rig, CaptureTask(0, 1))
         assert task.state is TaskStates.FAILED, task.result

@@ -14,7 +14,16 @@ Threads of an :class:`InProcessCore`:
 
 The planning scene lives in the move group; the PyBullet world has the cell's real bodies (with
 the tank at its *true* pose) but not the objects clients add to the planning scene: those are
-planning obstacles only, as in MoveIt.
+planning obstacles only, as in MoveIt. Conversely, :attr:`InProcessCore.sim_driver`'s
+``add_box`` / ``remove_body`` put objects into the simulated world only (the planner does not
+know them).
+
+Robot agnostic: the arm is the robot config's (setup assistant). When the driver config's
+``joints`` section is the default one (the CGRAS UR10's) and the robot is another, the driver's
+joints come from the robot config: its planning joints, its ``home`` pose (else ``zero``) as
+the start configuration and its acceleration limits; sensors whose frames the robot lacks are
+disabled by the driver. Link pairs the robot config found always in contact are not checked
+by the driver's protective stop either.
 """
 from __future__ import annotations
 
@@ -144,6 +153,7 @@ class InProcessCore(CommanderCore):
         """
         super().__init__()
         from ..description import load_cell
+        from ..planning.setup_assistant import RobotConfig
         from ..sim.config import SimDriverConfig
         from ..sim.driver import SimDriver
 
@@ -154,13 +164,17 @@ class InProcessCore(CommanderCore):
         if real_time_factor is not None:
             config = config.replace(real_time_factor=float(real_time_factor))
         self.core_id = f"inprocess{next(self._ids)}"
-        self.move_group = MoveGroup.from_robot_config(robot_config, cell_obj, backend=planning_backend,
+        robot_cfg = robot_config if isinstance(robot_config, RobotConfig) else RobotConfig.load(robot_config)
+        self.robot_config = robot_cfg
+        self.move_group = MoveGroup.from_robot_config(robot_cfg, cell_obj, backend=planning_backend,
                                                       worker_options=worker_options,
                                                       planner_options=planner_options)
         robot = self.move_group.robot
-        if tuple(config.joints.names) != tuple(robot.joint_names):
-            raise ValueError(f"driver joints {list(config.joints.names)} differ from the planning group "
-                             f"{list(robot.joint_names)}")
+        try:
+            config = _driver_joints_for(config, robot_cfg, robot)
+        except Exception:
+            self.move_group.close()
+            raise
         if initial_positions is not None:
             q0 = robot.check_configuration(initial_positions, "initial_positions")
             config = config.replace(joints=dataclasses.replace(config.joints, initial_positions=dict(
@@ -175,8 +189,9 @@ class InProcessCore(CommanderCore):
         self._stop = threading.Event()
         self._closed = False
         self._sim_error: Optional[str] = None
+        urdf_dir = os.path.dirname(os.path.abspath(robot.urdf_path))
         try:
-            self.driver = SimDriver(config, urdf_text, _DriverEvents(self), cell=cell_obj)
+            self.driver = SimDriver(config, urdf_text, _DriverEvents(self), cell=cell_obj, urdf_dir=urdf_dir)
         except Exception:
             self.move_group.close()
             raise
@@ -261,6 +276,17 @@ class InProcessCore(CommanderCore):
                "driver_status": None if self._status is None else f"{self._status.mode.name}: {self._status.message}"}
         out.update(self.move_group.info())
         return out
+
+    @property
+    def sim_driver(self):
+        """The SimDriver of this core (thread-safe API: ``add_box``, ``remove_body``,
+        ``sim_body_names``, ``capture``, ``status``, ...), e.g. to put an object the planner does
+        not know into the simulated world."""
+        return self.driver
+
+    def range_reading(self) -> Optional[Tuple[float, float]]:
+        """The latest (sim time, distance) of the range finder, or None (none yet or no range finder)."""
+        return self._range
 
     def robot_status(self):
         """The driver's latest status (safety mode, message, moving)."""
@@ -548,6 +574,37 @@ class InProcessCore(CommanderCore):
         point = TrajectoryPoint(float(t), tuple(map(float, positions)), tuple(map(float, velocities)))
         self.driver.stream(TrajectoryCommand(tuple(names), (point,),
                                              None if start_time is None else float(start_time)))
+
+
+def _driver_joints_for(config, robot_config, robot):
+    """The driver config with the robot's joints (see the module docstring); ValueError when the
+    driver config gives its own joints and they are not the planning group's."""
+    from ..sim.config import JointsConfig
+
+    names = tuple(robot.joint_names)
+    # Link pairs in contact in every sampled configuration (the Panda's closed fingers) cannot
+    # be checked by the protective stop either.
+    always = tuple((a, b) for a, b, *rest in robot_config.allowed_collisions if rest and rest[-1] == "always")
+    known = {frozenset(p) for p in config.safety.allowed_contacts}
+    extra = tuple(p for p in always if frozenset(p) not in known)
+    if extra:
+        config = config.replace(safety=dataclasses.replace(config.safety,
+                                                           allowed_contacts=config.safety.allowed_contacts + extra))
+    if tuple(config.joints.names) == names:
+        return config
+    if config.joints != JointsConfig():
+        raise ValueError(f"driver joints {list(config.joints.names)} differ from the planning group "
+                         f"{list(names)} of {robot_config.source}")
+    for pose in ("home", "zero"):
+        if pose in robot_config.named_poses:
+            q0 = robot_config.named_pose(pose)
+            break
+    else:  # no named pose: mid-range, where every joint is within its limits
+        q0 = (np.asarray(robot.lower, dtype=float) + np.asarray(robot.upper, dtype=float)) / 2.0
+    accel = np.asarray(robot.acceleration_limits, dtype=float)
+    joints = JointsConfig(names=names, initial_positions={n: float(v) for n, v in zip(names, q0)},
+                          acceleration_limits={n: float(a) for n, a in zip(names, accel)})
+    return config.replace(joints=joints)
 
 
 def _shape(name: str, cls, *args):

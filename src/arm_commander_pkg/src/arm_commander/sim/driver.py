@@ -8,7 +8,17 @@ joints, checks for contacts (protective stop) and tolerances, and emits what is 
 goal feedback and results, and the safety status.
 
 Every public method except `step`, `run` and `run_for` is thread-safe and never blocks: it
-queues the request for the next step. `reset()` and `capture()` return a Future.
+queues the request for the next step. `reset()`, `capture()`, `add_box()` and `remove_body()`
+return a Future.
+
+Simulated-only bodies (`add_box` / `remove_body`): objects in the PyBullet world that the
+planner does not know (an unexpected obstacle for the range finder, or to collide with). They
+are named; contacts with them cause a protective stop naming them like the cell's bodies.
+
+Sensors: the range finder and the camera are attached to robot links (`range_finder.frame`,
+`camera.frame`). An empty frame disables the sensor; so does a robot without the *default*
+frame (a robot other than the CGRAS UR10), with a log message. A non-default frame the robot
+lacks is a ConfigError naming it.
 
     driver = SimDriver(config, urdf_text, listener, cell=load_cell("config/cgras_cell.yaml"))
     driver.submit_goal("g1", TrajectoryGoal(trajectory))
@@ -19,16 +29,18 @@ from __future__ import annotations
 import math
 import os
 import queue
+import re
 import tempfile
+import threading
 import traceback
 from concurrent.futures import Future
 from dataclasses import dataclass
-from typing import Callable, Hashable, Optional, Tuple
+from typing import Callable, Dict, Hashable, Optional, Set, Tuple
 
 import numpy as np
 
 from .camera import Camera, PinholeModel, WaterVolume
-from .config import ConfigError, SimDriverConfig
+from .config import CameraConfig, ConfigError, RangeFinderConfig, SimDriverConfig
 from .contacts import ContactMonitor, describe_contacts
 from .interpolation import State
 from .joint_limits import JointLimits, limits_from_urdf
@@ -94,13 +106,20 @@ class SimDriver:
 
     def __init__(self, config: SimDriverConfig, urdf_text: str, listener: Optional[DriverListener] = None,
                  cell=None, package_resolver: Optional[Callable[[str], str]] = None,
-                 add_bodies: Optional[Callable[[SimWorld], None]] = None):
+                 add_bodies: Optional[Callable[[SimWorld], None]] = None, urdf_dir: Optional[str] = None):
         """Build the world: robot from `urdf_text`, the cell from `cell` (an
         arm_commander.description.Cell, or None for the robot alone), then `add_bodies(world)`
-        (extra named bodies, e.g. for tests). Raises ConfigError / RobotDescriptionError naming
-        the problem, including an initial configuration outside the limits or in contact."""
+        (extra named bodies, e.g. for tests). `urdf_dir`: directory that relative mesh paths of
+        the URDF are relative to. Raises ConfigError / RobotDescriptionError naming the problem,
+        including an initial configuration outside the limits or in contact."""
         self.config = config
         self.listener = listener or DriverListener()
+        # Simulated-only bodies: name -> PyBullet id (sim thread), and the names taken or being
+        # added/removed (any thread, under the lock) so that names are checked when called.
+        self._sim_bodies: Dict[str, int] = {}
+        self._body_names_lock = threading.Lock()
+        self._reserved_body_names: Set[str] = set()
+        self._removing: Set[str] = set()
         names = config.joints.names
         self.limits: JointLimits = limits_from_urdf(urdf_text, names, config.joints.acceleration_limits)
         q0 = np.array([config.joints.initial_positions[n] for n in names])
@@ -110,7 +129,7 @@ class SimDriver:
                                   f"[{self.limits.lower[j]}, {self.limits.upper[j]}]")
         self.world = SimWorld(urdf_text, names, config.physics_dt, config.gravity, gui=config.gui,
                               package_resolver=package_resolver,
-                              self_collision=config.safety.check_self_collision)
+                              self_collision=config.safety.check_self_collision, urdf_dir=urdf_dir)
         try:
             self._build_world(cell, add_bodies, q0)
         except Exception:
@@ -158,10 +177,29 @@ class SimDriver:
         if touching:
             raise ConfigError(f"joints.initial_positions: the arm starts in contact: {describe_contacts(touching)}")
         rf = config.range_finder
-        self.range_finder = RangeFinder(world, rf.frame, rf.min_range, rf.max_range)
+        self.range_finder: Optional[RangeFinder] = None
+        if self._sensor_frame("range_finder", rf.frame, RangeFinderConfig.frame):
+            self.range_finder = RangeFinder(world, rf.frame, rf.min_range, rf.max_range)
         cam = config.camera
-        self.camera = Camera(world, cam.frame, PinholeModel(cam.width, cam.height, cam.vertical_fov_deg,
-                                                            cam.near, cam.far), water)
+        self.camera: Optional[Camera] = None
+        if self._sensor_frame("camera", cam.frame, CameraConfig.frame):
+            self.camera = Camera(world, cam.frame, PinholeModel(cam.width, cam.height, cam.vertical_fov_deg,
+                                                                cam.near, cam.far), water)
+        with self._body_names_lock:
+            self._reserved_body_names.update(world.body_names.values())
+
+    def _sensor_frame(self, sensor: str, frame: str, default: str) -> bool:
+        """Whether the sensor is enabled (see the module docstring)."""
+        if not frame:
+            return False
+        if frame in self.world.link_index:
+            return True
+        if frame == default:
+            self.listener.on_log("info", f"{sensor} disabled: the robot has no link {frame!r} "
+                                         f"(set {sensor}.frame to one of its links to enable it)")
+            return False
+        raise ConfigError(f"{sensor}.frame: the robot has no link {frame!r} (links: "
+                          f"{', '.join(sorted(self.world.link_index))}; \"\" disables the {sensor})")
 
     # ------------------------------------------------------------------ thread-safe requests
 
@@ -195,8 +233,12 @@ class SimDriver:
         return future
 
     def capture(self) -> "Future[CapturedImage]":
-        """Render one camera frame at the next step."""
+        """Render one camera frame at the next step (the Future fails if there is no camera)."""
         future: Future = Future()
+        if self.camera is None:
+            future.set_exception(RuntimeError(f"no camera: camera.frame {self.config.camera.frame!r} "
+                                              "is empty or not a link of the robot"))
+            return future
 
         def render():
             if future.set_running_or_notify_cancel():
@@ -207,6 +249,91 @@ class SimDriver:
                     future.set_exception(exc)
         self._requests.put(render)
         return future
+
+    def add_box(self, name: str, size, pose, rgba=(0.9, 0.3, 0.1, 1.0)) -> "Future[int]":
+        """Add a static box of `size` (x, y, z; m) at `pose` (4x4 world transform of its centre)
+        to the simulated world only, at the next step; the Future gives its PyBullet id.
+
+        Raises ValueError naming the value for a bad or taken name, size, pose or colour. The
+        arm touching the box causes a protective stop naming `name`."""
+        name = _check_body_name(name)
+        size = _check_vector("size", size, 3, positive=True)
+        rgba = _check_vector("rgba", rgba, 4)
+        if not all(0.0 <= c <= 1.0 for c in rgba):
+            raise ValueError(f"add_box {name!r}: rgba {list(rgba)} must be in [0, 1]")
+        position, quaternion = _check_pose(pose, name)
+        with self._body_names_lock:
+            if name in self._reserved_body_names:
+                raise ValueError(f"add_box: a body named {name!r} already exists")
+            self._reserved_body_names.add(name)
+        future: Future = Future()
+
+        def make():
+            if not future.set_running_or_notify_cancel():
+                with self._body_names_lock:
+                    self._reserved_body_names.discard(name)
+                return
+            try:
+                c = self.world.client
+                half = [s / 2.0 for s in size]
+                shape = c.createCollisionShape(c.GEOM_BOX, halfExtents=half)
+                visual = c.createVisualShape(c.GEOM_BOX, halfExtents=half, rgbaColor=list(rgba))
+                body = c.createMultiBody(0.0, shape, visual, list(position), list(quaternion))
+                self.world.add_body_name(body, name)
+                self._sim_bodies[name] = body
+            except Exception as exc:
+                with self._body_names_lock:
+                    self._reserved_body_names.discard(name)
+                future.set_exception(exc)
+                return
+            self.listener.on_log("info", f"simulated-only box {name!r} added (size {list(size)} m)")
+            future.set_result(body)
+        self._requests.put(make)
+        return future
+
+    def remove_body(self, name: str) -> "Future[None]":
+        """Remove a body added by `add_box`, at the next step. Raises ValueError naming `name`
+        if no such simulated-only body exists (or it is already being removed); the cell's
+        bodies cannot be removed."""
+        name = _check_body_name(name)
+        with self._body_names_lock:
+            if name not in self._reserved_body_names or name in self._removing:
+                raise ValueError(f"remove_body: no simulated-only body named {name!r} "
+                                 f"(added: {sorted(self._reserved_body_names - self._cell_body_names())})")
+            if name in self._cell_body_names():
+                raise ValueError(f"remove_body: {name!r} is a body of the cell, not a simulated-only body")
+            self._removing.add(name)
+        future: Future = Future()
+
+        def remove():
+            try:
+                body = self._sim_bodies.pop(name, None)
+                if body is None:  # still being added: queued before us, so this cannot happen
+                    raise ValueError(f"remove_body: no simulated-only body named {name!r}")
+                self.world.client.removeBody(body)
+                self.world.body_names.pop(body, None)
+            except Exception as exc:
+                with self._body_names_lock:
+                    self._removing.discard(name)
+                if future.set_running_or_notify_cancel():
+                    future.set_exception(exc)
+                return
+            with self._body_names_lock:
+                self._removing.discard(name)
+                self._reserved_body_names.discard(name)
+            self.listener.on_log("info", f"simulated-only body {name!r} removed")
+            if future.set_running_or_notify_cancel():
+                future.set_result(None)
+        self._requests.put(remove)
+        return future
+
+    def sim_body_names(self) -> Tuple[str, ...]:
+        """Names of the simulated-only bodies added (or being added) and not removed."""
+        with self._body_names_lock:
+            return tuple(sorted(self._reserved_body_names - self._cell_body_names()))
+
+    def _cell_body_names(self) -> Set[str]:
+        return set() if self.cell_bodies is None else set(self.cell_bodies.bodies)
 
     @property
     def status(self) -> DriverStatus:
@@ -379,10 +506,56 @@ class SimDriver:
             listener.on_clock(self.time)
         if steps % self._joint_state_steps == 0:
             listener.on_joint_state(self.time, self.limits.names, m)
-        if steps % self._range_steps == 0:
+        if self.range_finder is not None and steps % self._range_steps == 0:
             listener.on_range(self.time, self.range_finder.measure())
         goal = self.motion.active_goal_id
         if goal is not None and steps % self._feedback_steps == 0:
             listener.on_goal_feedback(goal, Feedback(self.time, self.time - self._goal_start, self.limits.names,
                                                      self.motion.desired(self.time), m.position, m.velocity))
         self._publish_status()
+
+
+# ---------------------------------------------------------------------- argument checks
+
+_BODY_NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.\-/]*$")
+
+
+def _check_body_name(name) -> str:
+    if not isinstance(name, str) or not _BODY_NAME.match(name):
+        raise ValueError(f"body name {name!r}: expected a non-empty string of letters, digits, '_', '-', '.', '/'")
+    return name
+
+
+def _check_vector(what: str, value, n: int, positive: bool = False) -> Tuple[float, ...]:
+    try:
+        out = tuple(float(v) for v in value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{what} {value!r}: expected {n} numbers") from None
+    if len(out) != n or not all(math.isfinite(v) for v in out):
+        raise ValueError(f"{what} {value!r}: expected {n} finite numbers")
+    if positive and not all(v > 0 for v in out):
+        raise ValueError(f"{what} {value!r}: every value must be > 0")
+    return out
+
+
+def _check_pose(pose, name: str) -> Tuple[Tuple[float, ...], Tuple[float, ...]]:
+    """(position, quaternion xyzw) of a 4x4 homogeneous transform."""
+    try:
+        T = np.asarray(pose, dtype=float)
+    except (TypeError, ValueError):
+        T = None
+    if T is None or T.shape != (4, 4) or not np.all(np.isfinite(T)):
+        raise ValueError(f"pose of {name!r}: expected a 4x4 homogeneous transform, got {pose!r}")
+    R = T[:3, :3]
+    if not np.allclose(T[3], (0, 0, 0, 1)) or not np.allclose(R @ R.T, np.eye(3), atol=1e-6) \
+            or np.linalg.det(R) <= 0:
+        raise ValueError(f"pose of {name!r}: not a rigid transform (rotation not orthonormal or last row "
+                         f"not 0 0 0 1): {T.tolist()}")
+    # Quaternion (x, y, z, w) from the rotation matrix (Shepperd's method).
+    w = math.sqrt(max(0.0, 1.0 + R[0, 0] + R[1, 1] + R[2, 2])) / 2.0
+    x = math.copysign(math.sqrt(max(0.0, 1.0 + R[0, 0] - R[1, 1] - R[2, 2])) / 2.0, R[2, 1] - R[1, 2])
+    y = math.copysign(math.sqrt(max(0.0, 1.0 - R[0, 0] + R[1, 1] - R[2, 2])) / 2.0, R[0, 2] - R[2, 0])
+    z = math.copysign(math.sqrt(max(0.0, 1.0 - R[0, 0] - R[1, 1] + R[2, 2])) / 2.0, R[1, 0] - R[0, 1])
+    q = np.array([x, y, z, w])
+    q /= np.linalg.norm(q)
+    return tuple(float(v) for v in T[:3, 3]), tuple(float(v) for v in q)

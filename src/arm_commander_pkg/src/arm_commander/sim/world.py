@@ -50,6 +50,30 @@ def resolve_package_uris(urdf_text: str, resolver: Optional[Callable[[str], str]
     return urdf_text
 
 
+def resolve_relative_paths(urdf_text: str, urdf_dir: Optional[str]) -> str:
+    """Make relative ``filename="..."`` paths absolute against `urdf_dir` (the URDF is loaded
+    from a temporary copy); ``package://<dir>/`` where `urdf_dir`/<dir> exists is resolved the
+    same way (PyBullet's own convention, e.g. the Panda of pybullet_data). Unchanged when
+    `urdf_dir` is None."""
+    if urdf_dir is None:
+        return urdf_text
+    base = os.path.abspath(urdf_dir)
+
+    def package(match):
+        pkg = match.group(1)
+        return os.path.join(base, pkg) + "/" if os.path.isdir(os.path.join(base, pkg)) else match.group(0)
+
+    urdf_text = re.sub(r"package://([^/\"']+)/", package, urdf_text)
+
+    def relative(match):
+        path = match.group(2)
+        if os.path.isabs(path) or "://" in path:
+            return match.group(0)
+        return f"{match.group(1)}{os.path.join(base, path)}{match.group(3)}"
+
+    return re.sub(r"""(filename\s*=\s*["'])([^"']+)(["'])""", relative, urdf_text)
+
+
 class SimWorld:
     """PyBullet client with the robot loaded; other bodies are added by the cell builder.
 
@@ -59,7 +83,7 @@ class SimWorld:
     def __init__(self, urdf_text: str, joint_names: Sequence[str], physics_dt: float,
                  gravity: Sequence[float] = (0.0, 0.0, -9.81), gui: bool = False,
                  package_resolver: Optional[Callable[[str], str]] = None,
-                 self_collision: bool = True):
+                 self_collision: bool = True, urdf_dir: Optional[str] = None):
         self.client = BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
         self.client_id = self.client._client
         self.physics_dt = float(physics_dt)
@@ -68,7 +92,7 @@ class SimWorld:
         c.setGravity(*gravity)
         # A fixed step: no substeps, so one stepSimulation() is exactly physics_dt.
         c.setPhysicsEngineParameter(numSubSteps=0, deterministicOverlappingPairs=1)
-        text = resolve_package_uris(urdf_text, package_resolver)
+        text = resolve_package_uris(resolve_relative_paths(urdf_text, urdf_dir), package_resolver)
         flags = c.URDF_USE_INERTIA_FROM_FILE
         if self_collision:
             flags |= c.URDF_USE_SELF_COLLISION

@@ -1,0 +1,252 @@
+"""Robot agnostic: the in-process core (planning library + PyBullet SimDriver) on a second arm,
+the Franka Panda of pybullet_data, from the robot config the setup assistant generates for it.
+No CGRAS cell; the driver's joints, start pose and acceleration limits come from that config,
+and the UR10's sensors (range finder, camera), whose frames the Panda lacks, are disabled.
+
+Only the GeneralCommander API, the joint-state recorder and forward kinematics are used to check
+what the arm did. No test asserts on durations.
+"""
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+import pybullet_data
+import pytest
+
+from arm_commander.commander.general_commander import GeneralCommander
+from arm_commander.commander.inprocess_core import InProcessCore
+from arm_commander.commander.states import CommanderErrorCode, GeneralCommanderStates
+from arm_commander.description import transforms as tf
+from arm_commander.planning.setup_assistant import RobotConfig, main
+
+S, C = GeneralCommanderStates, CommanderErrorCode
+PANDA = Path(pybullet_data.getDataPath()) / "franka_panda" / "panda.urdf"
+JOINTS = tuple(f"panda_joint{i}" for i in range(1, 8))
+REST = 1e-3        # rad/s
+POS_TOL = 0.005    # m
+TRACKING = 0.01    # m
+
+
+@pytest.fixture(scope="module")
+def panda_config(tmp_path_factory):
+    out = tmp_path_factory.mktemp("robots") / "panda.yaml"
+    assert main(["--urdf", str(PANDA), "--samples", "1500", "--accel-limits", "10", "--output", str(out)]) == 0
+    return RobotConfig.load(str(out))
+
+
+@pytest.fixture(scope="module")
+def core(panda_config):
+    core = InProcessCore(panda_config.source, cell=None, real_time_factor=5.0, planning_backend="local")
+    yield core
+    core.shutdown()
+
+
+@pytest.fixture
+def commander(core, panda_config):
+    gc = GeneralCommander(core, name="panda")
+    assert gc.wait_for_ready_to_move(60.0)
+    gc.reset_world()
+    outcome = gc.move_to_named_pose("home")
+    assert outcome.state is S.SUCCEEDED, outcome
+    gc.reset_state()
+    yield gc
+    gc.abort_move(wait=True, timeout=20.0)
+    gc.reset_world()
+
+
+def _ee_path(commander, samples) -> np.ndarray:
+    return np.array([commander.core.forward_kinematics(list(s.position))[:3, 3] for s in samples])
+
+
+def _assert_at(commander, xyz, rpy=None, tol=POS_TOL):
+    pose = commander.pose_in_frame_as_xyzrpy()
+    assert np.allclose(pose[:3], xyz, atol=tol), f"position {pose[:3]} != {list(xyz)}"
+    if rpy is not None:
+        err = tf.rotation_angle(tf.rpy_to_matrix(pose[3:]), tf.rpy_to_matrix(rpy))
+        assert err < 0.01, f"orientation {pose[3:]} is {err:.4f} rad from {list(rpy)}"
+
+
+def test_the_robot_config_chooses_the_arm(core, panda_config):
+    assert core.joint_names() == JOINTS
+    assert core.end_effector_link() == panda_config.end_effector_link
+    joints = core.sim_config.joints
+    assert joints.names == JOINTS
+    # Start configuration: the config's home pose; braking limits: the config's acceleration limits.
+    assert np.allclose([joints.initial_positions[n] for n in JOINTS], panda_config.named_pose("home"))
+    assert np.allclose([joints.acceleration_limits[n] for n in JOINTS], core.move_group.robot.acceleration_limits)
+    assert np.allclose(core.driver.limits.acceleration, core.move_group.robot.acceleration_limits)
+    # The UR10's sensor frames do not exist on the Panda: both sensors are off, not broken.
+    assert core.sim_driver.range_finder is None and core.sim_driver.camera is None
+    assert core.range_reading() is None
+    with pytest.raises(RuntimeError, match="no camera"):
+        core.sim_driver.capture().result(timeout=10)
+    assert core.driver.status.mode.name == "NORMAL", core.driver.status
+
+
+def test_named_pose_and_joint_pose(commander, panda_config):
+    home = panda_config.named_pose("home")
+    target = list(home)
+    target[0] += 0.4
+    target[6] -= 0.3
+    outcome = commander.move_to_joint_pose(target)
+    assert outcome.state is S.SUCCEEDED, outcome
+    assert np.allclose(commander.current_joint_positions_as_list(), target, atol=0.01)
+    commander.reset_state()
+    outcome = commander.move_to_joint_pose({"panda_joint7": target[6] + 0.3})
+    assert outcome.state is S.SUCCEEDED, outcome
+    now = commander.current_joint_positions_as_list()
+    assert abs(now[6] - target[6] - 0.3) < 0.01 and np.allclose(now[:6], target[:6], atol=0.01)
+    commander.reset_state()
+    # The named poses are the generated config's.
+    assert set(commander.list_named_poses()) >= {"home", "zero"}
+    outcome = commander.move_to_named_pose("home")
+    assert outcome.state is S.SUCCEEDED, outcome
+    assert np.allclose(commander.current_joint_positions_as_list(), home, atol=0.01)
+
+
+def test_position_moves_planned_and_cartesian(commander):
+    start = commander.pose_in_frame_as_xyzrpy()
+    outcome = commander.move_to_position(z=start[2] - 0.1)
+    assert outcome.state is S.SUCCEEDED, outcome
+    _assert_at(commander, [start[0], start[1], start[2] - 0.1], start[3:])
+    commander.reset_state()
+    outcome = commander.move_to_position(y=start[1] + 0.08, cartesian=True)
+    assert outcome.state is S.SUCCEEDED, outcome
+    _assert_at(commander, [start[0], start[1] + 0.08, start[2] - 0.1], start[3:])
+    commander.reset_state()
+    begin = np.array(commander.pose_in_frame_as_xyzrpy())
+    with commander.core.record_joint_states() as rec:
+        outcome = commander.move_displacement(dx=0.06, dz=0.05)
+    assert outcome.state is S.SUCCEEDED, outcome
+    end = begin[:3] + [0.06, 0.0, 0.05]
+    _assert_at(commander, end, begin[3:])
+    path = _ee_path(commander, rec.samples()) - begin[:3]
+    direction = (end - begin[:3]) / np.linalg.norm(end - begin[:3])
+    deviation = np.linalg.norm(path - np.outer(path @ direction, direction), axis=1)
+    assert deviation.max() < TRACKING, f"left the straight line by {deviation.max():.4f} m"
+
+
+def _far(panda_config):
+    q = list(panda_config.named_pose("home"))
+    q[0] += 1.6
+    return q
+
+
+def test_an_obstacle_changes_the_path(commander, panda_config):
+    far = _far(panda_config)
+    with commander.core.record_joint_states() as rec:
+        assert commander.move_to_joint_pose(far).state is S.SUCCEEDED
+    free = _ee_path(commander, rec.samples())
+    arc = np.concatenate(([0.0], np.cumsum(np.linalg.norm(np.diff(free, axis=0), axis=1))))
+    mid = free[int(np.searchsorted(arc, arc[-1] / 2))]
+    assert min(np.linalg.norm(mid - free[0]), np.linalg.norm(mid - free[-1])) > 0.2
+    commander.reset_state()
+    assert commander.move_to_named_pose("home").state is S.SUCCEEDED
+    commander.reset_state()
+    half = 0.06
+    commander.add_box_to_scene("panda_obstacle", [2 * half] * 3, list(mid))
+    with commander.core.record_joint_states() as rec:
+        outcome = commander.move_to_joint_pose(far)
+    assert outcome.state is S.SUCCEEDED, outcome
+    path = _ee_path(commander, rec.samples())
+    assert np.all(np.abs(free - mid) < half, axis=1).any(), "the free path did not cross the box region"
+    assert not np.all(np.abs(path - mid) < half, axis=1).any(), "the end-effector went through the obstacle"
+
+
+def test_abort_during_execution_stops_the_arm(commander, panda_config):
+    far = _far(panda_config)
+    with commander.core.record_joint_states() as rec:
+        outcome = commander.move_to_joint_pose(far, wait=False)
+        deadline = time.monotonic() + 60.0
+        while True:
+            s = rec.samples()
+            if s and max(abs(v) for v in s[-1].velocity) > 0.05:
+                break
+            assert commander.get_commander_state() is S.BUSY, commander.get_latest_outcome()
+            assert time.monotonic() < deadline, "the arm never started moving"
+            time.sleep(0.005)
+        assert commander.abort_move(wait=True, timeout=20.0) is True
+    latest = commander.get_latest_outcome()
+    assert latest.command_id == outcome.command_id
+    assert latest.state is S.ABORTED and latest.error_code is C.CANCELLED, latest
+    assert max(abs(v) for v in rec.samples()[-1].velocity) < REST, "abort_move returned while the arm moved"
+    with commander.core.record_joint_states() as after:
+        time.sleep(0.3)
+        deadline = time.monotonic() + 10.0
+        while len(after.samples()) < 3 and time.monotonic() < deadline:
+            time.sleep(0.02)
+    assert len(after.samples()) >= 3
+    assert max(max(abs(v) for v in s.velocity) for s in after.samples()) < REST
+    assert not np.allclose(commander.current_joint_positions_as_list(), far, atol=0.01), "it was not stopped"
+
+
+@pytest.mark.parametrize("run, needles, code", [
+    (lambda gc: gc.move_to_named_pose("no_such_pose"), ["no_such_pose"], C.UNKNOWN_NAME),
+    (lambda gc: gc.move_to_joint_pose([0.0] * 6), ["6"], None),
+    (lambda gc: gc.move_to_joint_pose([0.0] * 8), ["8"], None),
+    (lambda gc: gc.move_to_joint_pose({"shoulder_pan_joint": 0.0}), ["shoulder_pan_joint"], None),
+    (lambda gc: gc.move_to_joint_pose([0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0]), ["panda_joint4"], None),
+], ids=["unknown-named-pose", "6-joints", "8-joints", "ur10-joint-name", "joint4-out-of-limits"])
+def test_bad_input_ends_in_error_naming_the_value(commander, run, needles, code):
+    before = commander.current_joint_positions_as_list()
+    outcome = run(commander)
+    assert outcome.state is S.ERROR, outcome
+    for needle in needles:
+        assert needle in outcome.message, f"{needle!r} not named in: {outcome.message}"
+    if code is not None:
+        assert outcome.error_code is code, outcome
+    assert commander.get_commander_state() is S.ERROR
+    commander.reset_state()
+    assert np.allclose(commander.current_joint_positions_as_list(), before, atol=1e-3)
+
+
+def _panda_driver_config(**sensors):
+    import dataclasses
+
+    from arm_commander.sim.config import JointsConfig, SimDriverConfig
+
+    joints = JointsConfig(names=JOINTS, initial_positions={n: 0.0 for n in JOINTS},
+                          acceleration_limits={n: 10.0 for n in JOINTS})
+    joints.initial_positions.update(panda_joint4=-1.5, panda_joint6=1.5)
+    config = SimDriverConfig().replace(joints=joints)
+    # The closed fingers always touch (the core takes such pairs from the robot config).
+    config = config.replace(safety=dataclasses.replace(
+        config.safety, allowed_contacts=(("panda_leftfinger", "panda_rightfinger"),)))
+    return config.replace(**sensors)
+
+
+def test_sensor_frames_the_robot_lacks(panda_config):
+    """The default frames are simply absent on the Panda (sensors off); a frame that is asked for
+    and missing is a configuration error naming it; an empty frame disables the sensor."""
+    import dataclasses
+
+    from arm_commander.sim.config import ConfigError
+    from arm_commander.sim.driver import SimDriver
+
+    urdf = PANDA.read_text()
+    base = _panda_driver_config()
+    d = SimDriver(base, urdf, urdf_dir=str(PANDA.parent))
+    try:
+        assert d.range_finder is None and d.camera is None
+    finally:
+        d.close()
+    bad = base.replace(range_finder=dataclasses.replace(base.range_finder, frame="panda_laser"))
+    with pytest.raises(ConfigError, match="'panda_laser'"):
+        SimDriver(bad, urdf, urdf_dir=str(PANDA.parent))
+    on_hand = base.replace(range_finder=dataclasses.replace(base.range_finder, frame="panda_hand"),
+                           camera=dataclasses.replace(base.camera, frame=""))
+    d = SimDriver(on_hand, urdf, urdf_dir=str(PANDA.parent))
+    try:
+        assert d.range_finder is not None and d.range_finder.frame == "panda_hand" and d.camera is None
+    finally:
+        d.close()
+
+
+def test_driver_joints_that_are_not_the_robots_are_refused(panda_config):
+    with pytest.raises(ValueError, match="shoulder_pan_joint"):
+        InProcessCore(panda_config.source, cell=None, planning_backend="local",
+                      sim_config={"joints": {"initial_positions": {
+                          "shoulder_pan_joint": 0.1, "shoulder_lift_joint": -1.5708, "elbow_joint": 1.5708,
+                          "wrist_1_joint": -1.5708, "wrist_2_joint": -1.5708, "wrist_3_joint": 0.0}}})
