@@ -9,7 +9,7 @@ rospy node, so it never clashes with other benchmarks), then reads its summary.j
 * wall time at the real-time factor used;
 * per-task sim and wall durations, trajectory counts and times.
 
-    scripts/with-env.sh python bench/cgras_mission.py [--real-time-factor 4] [--tick-rate-hz 20]
+    scripts/with-env.sh python bench/cgras_mission.py [--real-time-factor 1 4] [--tick-rate-hz 50]
 
 Writes bench/results/cgras_mission.json and prints a table.
 """
@@ -48,25 +48,20 @@ def run(real_time_factor: float, tick_rate_hz: float) -> dict:
     return summary
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--real-time-factor", type=float, default=4.0)
-    parser.add_argument("--tick-rate-hz", type=float, default=50.0)
-    args = parser.parse_args(sys.argv[1:] if argv is None else argv)
-    s = run(args.real_time_factor, args.tick_rate_hz)
+def _figures(s: dict) -> dict:
     sim = s.get("mission_sim_duration")
-    traj = s.get("trajectory_time")
     ratio = s.get("overhead_ratio")
     cal = s.get("calibration") or {}
-    figures = {
+    wall = s.get("mission_wall_duration")
+    return {
         "succeeded": s["succeeded"], "errors": s["errors"], "run_dir": s["run_dir"],
         "real_time_factor": s["real_time_factor"], "tick_rate_hz": s.get("tick_rate_hz"),
-        "mission_sim_duration_s": sim, "trajectory_time_s": traj, "motion_time_s": s.get("motion_time"),
+        "mission_sim_duration_s": sim, "trajectory_time_s": s.get("trajectory_time"),
+        "motion_time_s": s.get("motion_time"),
         "overhead_ratio": ratio, "overhead_ratio_target": TARGET_OVERHEAD,
         "overhead_ratio_met": ratio is not None and ratio <= TARGET_OVERHEAD,
-        "mission_wall_duration_s": s.get("mission_wall_duration"),
-        "effective_real_time_factor": (sim / s["mission_wall_duration"]) if sim and s.get("mission_wall_duration")
-        else None,
+        "mission_wall_duration_s": wall,
+        "effective_real_time_factor": (sim / wall) if sim and wall else None,
         "total_wall_duration_s": s.get("total_wall_duration"),
         "calibration_position_error_mm": cal.get("position_error_m", float("nan")) * 1000 if cal else None,
         "calibration_rotation_error_deg": cal.get("rotation_error_deg") if cal else None,
@@ -74,23 +69,41 @@ def main(argv=None) -> int:
         "tasks": [{k: t.get(k) for k in ("name", "state", "sim_duration", "wall_duration", "trajectories",
                                          "trajectory_time", "motion_time")} for t in s["tasks"]],
     }
-    write_result(NAME, figures)
-    rows = [("mission sim duration [s]", sim, None), ("sum of trajectory durations [s]", traj, None),
-            ("overhead ratio (sim / trajectories)", ratio, f"<= {TARGET_OVERHEAD}"),
-            ("arm moving per /joint_states [s]", s.get("motion_time"), None),
-            ("mission wall duration [s]", s.get("mission_wall_duration"), None),
-            ("real-time factor requested / achieved", f"{s['real_time_factor']:g} / "
-             f"{figures['effective_real_time_factor']:.2f}" if figures["effective_real_time_factor"] else "-", None),
-            ("calibration error [mm / deg]", f"{figures['calibration_position_error_mm']:.2f} / "
-             f"{figures['calibration_rotation_error_deg']:.3f}" if cal else "-", "<= 5 / 0.5"),
-            ("images", figures["images"], None), ("succeeded", s["succeeded"], True)]
-    for t in s["tasks"]:
-        rows.append((f"{t['name']} sim / wall [s] ({t['trajectories']} traj, {t['trajectory_time']:.1f} s)",
+
+
+def _rows(f: dict) -> list:
+    tag = f"rtf {f['real_time_factor']:g}"
+    eff = f["effective_real_time_factor"]
+    rows = [(f"{tag}: mission sim duration [s]", f["mission_sim_duration_s"], None),
+            (f"{tag}: sum of trajectory durations [s]", f["trajectory_time_s"], None),
+            (f"{tag}: overhead ratio (sim / trajectories)", f["overhead_ratio"], f"<= {TARGET_OVERHEAD}"),
+            (f"{tag}: arm moving per /joint_states [s]", f["motion_time_s"], None),
+            (f"{tag}: mission wall duration [s]", f["mission_wall_duration_s"], None),
+            (f"{tag}: real-time factor achieved", eff, None),
+            (f"{tag}: calibration error [mm / deg]",
+             f"{f['calibration_position_error_mm']:.2f} / {f['calibration_rotation_error_deg']:.3f}"
+             if f["calibration_position_error_mm"] is not None else "-", "<= 5 / 0.5"),
+            (f"{tag}: images", f["images"], None), (f"{tag}: succeeded", f["succeeded"], True)]
+    for t in f["tasks"]:
+        rows.append((f"{tag}: {t['name']} sim / wall [s] ({t['trajectories']} traj, {t['trajectory_time']:.1f} s)",
                      f"{t['sim_duration']:.2f} / {t['wall_duration']:.2f}" if t.get("sim_duration") is not None
                      else t["state"], None))
-    print_table(NAME, rows)
-    if not s["succeeded"]:
-        raise RuntimeError(f"{NAME}: the mission failed: {s['errors']} {[t['state'] for t in s['tasks']]}")
+    return rows
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    # 1.0 is how the real robot runs (the overhead target applies there); a faster factor shows
+    # what tests see: each wall second of planning then costs `factor` seconds of sim time.
+    parser.add_argument("--real-time-factor", type=float, nargs="+", default=[1.0, 4.0])
+    parser.add_argument("--tick-rate-hz", type=float, default=50.0)
+    args = parser.parse_args(sys.argv[1:] if argv is None else argv)
+    runs = [_figures(run(rtf, args.tick_rate_hz)) for rtf in args.real_time_factor]
+    write_result(NAME, {f"rtf_{f['real_time_factor']:g}": f for f in runs})
+    print_table(NAME, [row for f in runs for row in _rows(f)])
+    failed = [f for f in runs if not f["succeeded"]]
+    if failed:
+        raise RuntimeError(f"{NAME}: the mission failed: {[(f['real_time_factor'], f['errors']) for f in failed]}")
     return 0
 
 
