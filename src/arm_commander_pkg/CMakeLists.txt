@@ -16,6 +16,7 @@ add_service_files(FILES CaptureImage.srv
   GetSceneObject.srv AttachSceneObject.srv DetachSceneObject.srv SetWorkspaceWalls.srv
   ListNamedPoses.srv AddNamedPose.srv RemoveNamedPose.srv SaveNamedPoses.srv LoadNamedPoses.srv
   AddCustomFrame.srv UpdateCustomFrame.srv RemoveCustomFrame.srv ListCustomFrames.srv GetFramePose.srv
+  SetCellFramePose.srv
   ComputeFK.srv ComputeIK.srv CheckStateValidity.srv GetRobotInfo.srv)
 add_action_files(FILES FollowJointTrajectory.action
   # commander node

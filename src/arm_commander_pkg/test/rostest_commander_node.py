@@ -35,7 +35,7 @@ from arm_commander_pkg.srv import (AddCustomFrame, AddNamedPose, AddSceneObject,
                                    CheckStateValidity, ComputeFK, ComputeIK, DetachSceneObject, GetRobotInfo,
                                    GetSceneObject, ListCustomFrames, ListNamedPoses, ListSceneObjects,
                                    LoadNamedPoses, RemoveCustomFrame, RemoveNamedPose, RemoveSceneObject,
-                                   SaveNamedPoses)
+                                   SaveNamedPoses, SetCellFramePose)
 
 from arm_commander.commander.ros_move_convert import goal_from_request  # noqa: E402
 from arm_commander.commander.states import CommanderErrorCode as C  # noqa: E402
@@ -273,6 +273,36 @@ def test_scene_objects_and_custom_frames_on_tf_and_registry(at_start, tf_buffer)
         assert not r.success and "tank" in r.message
     finally:
         sub.unregister()
+
+
+def test_moving_the_cell_tank_frame_moves_its_objects_and_tf(at_start, tf_buffer):
+    move = srv("frames/set_cell_frame", SetCellFramePose)
+    get = srv("scene/get_object", GetSceneObject)
+    floor_before = matrix(get(name="tank_floor", frame="").object.pose.pose)
+    calibrated = [0.78, -0.01, 0.5]
+
+    def tank_on_tf():
+        try:
+            t = tf_buffer.lookup_transform("world", "tank", rospy.Time(0)).transform.translation
+        except (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException):
+            return None
+        return np.allclose([t.x, t.y, t.z], calibrated, atol=1e-6) or None
+
+    try:
+        r = move(name="tank", pose=stamped(calibrated, (0.0, 0.0, 0.035)))
+        assert r.success, r.message
+        wait_for(tank_on_tf, "the moved tank frame on /tf")
+        floor = matrix(get(name="tank_floor", frame="tank").object.pose.pose)
+        nominal = tf.xyzrpy_to_matrix([0.75, 0.0, 0.5, 0, 0, 0])
+        assert np.allclose(floor, np.linalg.inv(nominal) @ floor_before, atol=1e-6)   # rigidly with the tank
+        floor_world = matrix(get(name="tank_floor", frame="").object.pose.pose)
+        assert not np.allclose(floor_world, floor_before, atol=1e-4)
+        assert np.allclose(floor_world[:3, 3] - floor_before[:3, 3], [0.03, -0.01, 0.0], atol=1e-6)
+        r = move(name="tonk", pose=stamped(calibrated))
+        assert not r.success and "tonk" in r.message
+    finally:
+        assert move(name="tank", pose=stamped([0.75, 0.0, 0.5])).success
+    assert np.allclose(matrix(get(name="tank_floor", frame="").object.pose.pose), floor_before, atol=1e-9)
 
 
 def test_scene_markers(at_start):

@@ -72,6 +72,52 @@ def test_object_names_are_unique_across_frames(mg):
         mg.add_custom_frame("cup", np.eye(4), None)
 
 
+def _scene_poses(mg):
+    return {n: mg.get_object(n, START).pose for n in mg.baseline_object_names()}
+
+
+def test_moving_the_tank_frame_moves_the_tank_objects(mg):
+    before = _scene_poses(mg)
+    nominal = mg.frame_pose("tank", None, START)
+    assert mg.cell_frame_names() == ["tank"]
+    calibrated = nominal @ tf.xyzrpy_to_matrix([0.03, -0.01, 0.0, 0.0, 0.0, math.radians(2.0)])
+    mg.set_cell_frame_pose("tank", calibrated, None, START)
+    assert np.allclose(mg.frame_pose("tank", None, START), calibrated, atol=1e-12)
+    after = _scene_poses(mg)
+    assert np.allclose(after["floor"], before["floor"])                 # the cell's floor stays
+    moved = [n for n in before if n != "floor"]
+    assert {"tank_stand", "tank_floor", "tank_wall_x_pos", "apriltag_0"} <= set(moved)
+    for n in moved:                                                     # rigidly with the tank
+        assert not np.allclose(after[n], before[n]), n
+        assert np.allclose(np.linalg.inv(calibrated) @ after[n], np.linalg.inv(nominal) @ before[n], atol=1e-9), n
+    # Relative to another frame: the tank just above the wrist makes the start state invalid.
+    assert mg.state_validity(START).valid
+    mg.set_cell_frame_pose("tank", tf.xyzrpy_to_matrix([0.0, 0.0, 0.01, 0, 0, 0]), "wrist_3_link", START)
+    wrist = mg.frame_pose("wrist_3_link", None, START)
+    assert np.allclose(mg.frame_pose("tank", None, START), wrist @ tf.xyzrpy_to_matrix([0, 0, 0.01, 0, 0, 0]))
+    validity = mg.state_validity(START)
+    assert not validity.valid and any("tank_floor" in pair for pair in validity.colliding_pairs)
+    mg.set_cell_frame_pose("tank", nominal, "world", START)
+    assert mg.state_validity(START).valid
+    assert all(np.allclose(_scene_poses(mg)[n], before[n], atol=1e-9) for n in before)
+
+
+@pytest.mark.parametrize("name, pose, reference, needle", [
+    ("tonk", np.eye(4), None, "tonk"),
+    ("floor", np.eye(4), None, "floor"),                  # an object, not a cell frame
+    ("tank", np.full((4, 4), np.nan), None, "cell frame 'tank' pose"),
+    ("tank", np.diag([2.0, 1.0, 1.0, 1.0]), None, "cell frame 'tank' pose"),
+    ("tank", np.eye(4), "nowhere", "nowhere"),
+])
+def test_bad_cell_frame_moves_name_the_value_and_change_nothing(mg, name, pose, reference, needle):
+    before, tank = _scene_poses(mg), mg.frame_pose("tank", None, START)
+    with pytest.raises((InvalidInputError, KeyError, ValueError)) as exc:
+        mg.set_cell_frame_pose(name, pose, reference, START)
+    assert needle in str(exc.value)
+    assert np.allclose(mg.frame_pose("tank", None, START), tank)
+    assert all(np.allclose(_scene_poses(mg)[n], before[n]) for n in before)
+
+
 # ------------------------------------------------------------------ resolution
 def test_partial_position_in_a_frame_keeps_the_rest(mg):
     before = _ee(mg, START, "tank")

@@ -113,6 +113,23 @@ class TestCGRASMission(unittest.TestCase):
         error = calibration_error(estimate, self.cell_config)
         self.assertLessEqual(error["position_error_m"], 0.005, error)
         self.assertLessEqual(error["rotation_error_deg"], 0.5, error)
+        # The commander's planning scene follows: its cell frame `tank` on /tf is the estimate.
+        import tf2_ros
+        from arm_commander.description import transforms as tf
+        buffer = tf2_ros.Buffer()
+        listener = tf2_ros.TransformListener(buffer)  # noqa: F841 (keeps the subscription)
+
+        def commander_tank():
+            try:
+                t = buffer.lookup_transform("world", "tank", rospy.Time(0)).transform
+            except (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException):
+                return None
+            T = tf.pose_to_matrix([t.translation.x, t.translation.y, t.translation.z],
+                                  [t.rotation.x, t.rotation.y, t.rotation.z, t.rotation.w])
+            return T if np.allclose(T, estimate, atol=1e-6) else None
+
+        self.assertTrue(wait_for(lambda: commander_tank() is not None, 30.0),
+                        "the commander's tank frame on /tf is not the calibrated pose")
         nominal = calibration_error(self.scene.cell.tank_nominal_pose(), self.cell_config)
         # The injected offset is a few cm: the nominal pose itself would fail the tolerance.
         self.assertGreater(nominal["position_error_m"], 0.02, nominal)

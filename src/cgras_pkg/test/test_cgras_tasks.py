@@ -110,6 +110,11 @@ def test_bad_task_parameters_and_names_are_invalid(rig, task):
     assert np.allclose(joints(rig), before, atol=1e-4)
 
 
+def _nominal_object(name, rig):
+    from arm_commander.commander.cell_scene import cell_objects
+    return next(pose for n, _, pose in cell_objects(rig.scene.cell) if n == name)
+
+
 def test_calibrate_from_stow_finds_the_true_tank_pose(rig):
     task = run(rig, CalibrateTask())
     assert task.state is TaskStates.SUCCEEDED, task.result
@@ -118,6 +123,12 @@ def test_calibrate_from_stow_finds_the_true_tank_pose(rig):
     assert rig.c.at_a_named_pose("home")
     frame = rig.commander.core.frame_pose(rig.scene.tank_frame)
     assert np.allclose(frame, rig.scene.tank_pose(), atol=1e-9)   # /tf follows
+    cell_tank = rig.commander.core.frame_pose("tank")           # the commander's cell frame and
+    assert np.allclose(cell_tank, rig.scene.tank_pose(), atol=1e-9)   # its tank objects follow
+    nominal = rig.scene.cell.tank_nominal_pose()
+    floor = rig.commander.core.get_object("tank_floor").pose
+    assert np.allclose(np.linalg.inv(cell_tank) @ floor, np.linalg.inv(nominal) @ _nominal_object("tank_floor", rig),
+                       atol=1e-9)
 
 
 def test_capture_from_home(rig):

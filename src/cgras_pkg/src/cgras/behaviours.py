@@ -26,7 +26,8 @@ Sensing (ConditionalBehaviour subclasses, non-blocking: RUNNING while the camera
 worker thread is busy, each bounded by a timeout):
 
 * `DoCalibrate`: capture at home, detect the AprilTags, estimate the tank pose in a worker
-  thread; SUCCESS after updating the scene's tank pose and the commander's tank frame; FAILURE
+  thread; SUCCESS after updating the scene's tank pose and the commander's tank (cell frame,
+  collision objects, custom frame); FAILURE
   with the calibration's reason.
 * `DoCapture`: capture an image of the target tile and write PNG + JSON metadata.
 * `BroadcastAbort`: writes the abort signal (blackboard) and fails with the reason.
@@ -373,16 +374,28 @@ class _AsyncSensing(ConditionalBehaviour):
         return Status.SUCCESS
 
 
+#: The commander's cell frame of the tank (arm_commander.commander.cell_scene.TANK_FRAME).
+CELL_TANK_FRAME = "tank"
+
+
 def apply_tank_pose(arm_commander: Any, scene: CGRASSceneModel) -> str:
-    """Give the commander the scene's tank pose: its custom frame `scene.tank_frame` (added or
-    updated), so /tf and frame-relative queries follow. Returns a note on what was done."""
+    """Give the commander the scene's tank pose: the cell's ``tank`` frame and the tank's
+    collision objects (walls, floor, tag plates) of its planning scene, when the commander knows
+    the cell, and the app's custom frame `scene.tank_frame` (added or updated), so planning, /tf
+    and frame-relative queries follow. Returns a note on what was done."""
     xyzrpy = scene.tank_pose_xyzrpy()
+    notes = []
+    if CELL_TANK_FRAME in arm_commander.list_cell_frames():
+        arm_commander.set_cell_frame_pose(CELL_TANK_FRAME, scene.tank_pose())
+        notes.append(f"cell frame '{CELL_TANK_FRAME}' and its collision objects moved")
     frame = scene.tank_frame
     if frame in arm_commander.list_custom_transforms():
         arm_commander.update_custom_transform_pose(frame, xyzrpy[:3], xyzrpy[3:])
-        return f"custom frame '{frame}' updated"
-    arm_commander.add_custom_transform(frame, xyzrpy[:3], xyzrpy[3:])
-    return f"custom frame '{frame}' added"
+        notes.append(f"custom frame '{frame}' updated")
+    elif frame != CELL_TANK_FRAME:
+        arm_commander.add_custom_transform(frame, xyzrpy[:3], xyzrpy[3:])
+        notes.append(f"custom frame '{frame}' added")
+    return "; ".join(notes)
 
 
 class DoCalibrate(_AsyncSensing):

@@ -5,7 +5,9 @@ true offset is the simulator's secret that calibration has to find (see the cell
 geometry matches the PyBullet bodies of ``arm_commander.sim.cell_bodies`` part for part: the
 floor slab, the stand, the tank floor and its four walls, and the AprilTag plates on the rim.
 The robot pedestal is a link of the URDF and needs no object. A ``tank`` frame (the tank frame of
-the cell config: centre of the inner floor's top surface) is returned for the frame tree.
+the cell config: centre of the inner floor's top surface) is returned for the frame tree, with the
+objects that belong to the tank (all but the floor slab): they follow the frame when calibration
+moves it (``MoveGroup.set_cell_frame_pose``).
 """
 from __future__ import annotations
 
@@ -50,13 +52,20 @@ def cell_objects(cell) -> List[Tuple[str, Box, np.ndarray]]:
     return out
 
 
-def add_cell_to_scene(scene, cell) -> Tuple[Tuple[str, ...], Dict[str, Tuple[str, np.ndarray]]]:
+#: Cell objects that stay where they are when the tank frame moves.
+_FIXED_OBJECTS = ("floor",)
+
+
+def add_cell_to_scene(scene, cell) -> Tuple[Tuple[str, ...], Dict[str, Tuple[str, np.ndarray]],
+                                            Dict[str, Tuple[str, ...]]]:
     """Add the cell's objects to ``scene`` (whose frame must be the cell's frame); returns their
-    names and the cell's frames (name -> (parent, pose)) for the frame tree."""
+    names, the cell's frames (name -> (parent, pose)) for the frame tree and the objects that
+    belong to each frame (name -> object names)."""
     if scene.frame != cell.frame:
         raise ValueError(f"cell {cell.source}: frame {cell.frame!r} differs from the planning frame {scene.frame!r}")
     names = []
     for name, box, pose in cell_objects(cell):
         scene.add_object(name, box, pose)
         names.append(name)
-    return tuple(names), {TANK_FRAME: (scene.frame, cell.tank_pose(use_true_pose=False))}
+    members = {TANK_FRAME: tuple(n for n in names if n not in _FIXED_OBJECTS)}
+    return tuple(names), {TANK_FRAME: (scene.frame, cell.tank_pose(use_true_pose=False))}, members

@@ -494,6 +494,16 @@ class CommanderCore(abc.ABC):
     def custom_frame(self, name: str) -> Tuple[str, np.ndarray]:
         """(parent frame, 4x4 pose relative to it) of a custom frame (UnknownNameError if none)."""
 
+    @abc.abstractmethod
+    def cell_frame_names(self) -> List[str]:
+        """Names of the cell's frames (e.g. ``tank``), which are not custom frames."""
+
+    @abc.abstractmethod
+    def set_cell_frame_pose(self, name: str, pose: np.ndarray, reference_frame: Optional[str] = None) -> None:
+        """Move a cell frame (e.g. ``tank`` after a calibration) to ``pose`` (4x4) in
+        ``reference_frame`` (default: planning frame), with the cell objects that belong to it;
+        UnknownNameError / InvalidInputError on bad input, nothing changed then."""
+
     # -------------------------------------------------------------- named poses
     @abc.abstractmethod
     def named_pose_names(self) -> List[str]:

@@ -387,6 +387,12 @@ class InProcessCore(CommanderCore):
     def custom_frame(self, name) -> Tuple[str, np.ndarray]:
         return self.move_group.custom_frame(name)
 
+    def cell_frame_names(self) -> List[str]:
+        return self.move_group.cell_frame_names()
+
+    def set_cell_frame_pose(self, name, pose, reference_frame=None) -> None:
+        self.move_group.set_cell_frame_pose(name, pose, reference_frame, self._q())
+
     # ================================================================== named poses
     def named_pose_names(self) -> List[str]:
         return self.move_group.named_poses.names()

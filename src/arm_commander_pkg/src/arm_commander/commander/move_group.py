@@ -88,13 +88,16 @@ class MoveGroup:
 
     def __init__(self, robot, scene: PlanningScene, named_poses: NamedPoses,
                  backend: Optional[PlanningBackend] = None, *, baseline_objects: Iterable[str] = (),
-                 baseline_frames: Optional[Dict[str, Tuple[str, np.ndarray]]] = None) -> None:
+                 baseline_frames: Optional[Dict[str, Tuple[str, np.ndarray]]] = None,
+                 baseline_frame_objects: Optional[Dict[str, Sequence[str]]] = None) -> None:
         """Args:
             robot: the RobotModel. scene: its PlanningScene (owned from now on).
             named_poses: the group's named poses.
             backend: where plans run (default: a LocalBackend in the calling thread).
             baseline_objects: objects of the cell (not listed, not removed by clear_objects).
             baseline_frames: custom frames of the cell, name -> (parent, pose) (e.g. ``tank``).
+            baseline_frame_objects: baseline objects that belong to a cell frame, frame -> names
+                (they move with it in :meth:`set_cell_frame_pose`).
         """
         self.robot = robot
         self.scene = scene
@@ -108,6 +111,15 @@ class MoveGroup:
         for name, (parent, pose) in (baseline_frames or {}).items():
             self.frames.add_custom(name, pose, parent)
         self._baseline_frames = set(baseline_frames or {})
+        self._frame_objects: Dict[str, Tuple[str, ...]] = {}
+        for frame, members in (baseline_frame_objects or {}).items():
+            if frame not in self._baseline_frames:
+                raise InvalidInputError(f"baseline frame objects: {frame!r} is not a baseline frame "
+                                        f"(known: {sorted(self._baseline_frames)})")
+            stray = [n for n in members if n not in self._baseline]
+            if stray:
+                raise InvalidInputError(f"baseline frame {frame!r}: objects {stray} are not baseline objects")
+            self._frame_objects[frame] = tuple(members)
         self.backend = backend if backend is not None else LocalBackend(robot)
         self._ee = robot.end_effector_link
 
@@ -126,19 +138,20 @@ class MoveGroup:
         robot = config.robot_model()
         scene = config.planning_scene(robot)
         named = NamedPoses(robot.joint_names, robot.lower, robot.upper, dict(config.named_poses), config.source)
-        baseline, frames = (), {}
+        baseline, frames, members = (), {}, {}
         if cell is not None:
             if isinstance(cell, str):
                 from ..description import load_cell
                 cell = load_cell(cell)
-            baseline, frames = add_cell_to_scene(scene, cell)
+            baseline, frames, members = add_cell_to_scene(scene, cell)
         if backend == "worker":
             back: PlanningBackend = WorkerBackend(robot, scene.snapshot(), planner_options, **(worker_options or {}))
         elif backend == "local":
             back = LocalBackend(robot, planner_options)
         else:
             raise InvalidInputError(f"backend: {backend!r} (use 'worker' or 'local')")
-        return cls(robot, scene, named, back, baseline_objects=baseline, baseline_frames=frames)
+        return cls(robot, scene, named, back, baseline_objects=baseline, baseline_frames=frames,
+                   baseline_frame_objects=members)
 
     def close(self) -> None:
         self.backend.close()
@@ -206,6 +219,35 @@ class MoveGroup:
     def custom_frame_names(self) -> List[str]:
         with self._lock:
             return [n for n in self.frames.custom_names() if n not in self._baseline_frames]
+
+    def cell_frame_names(self) -> List[str]:
+        """The cell's frames (e.g. ``tank``): not listed as custom frames, moved only by
+        :meth:`set_cell_frame_pose`."""
+        return sorted(self._baseline_frames)
+
+    def set_cell_frame_pose(self, name: str, pose, reference: Optional[str], q) -> None:
+        """Move cell frame ``name`` to ``pose`` (4x4) in ``reference`` (None: the planning frame)
+        and the cell objects that belong to it rigidly with it (e.g. the tank's walls, floor and
+        tag plates after a calibration). Bad input (an unknown frame, a non-rigid or non-finite
+        pose) raises naming the value and changes nothing."""
+        from ..planning.robot_model import check_pose
+
+        with self._lock:
+            if not isinstance(name, str) or name not in self._baseline_frames:
+                raise UnknownNameError("cell frame", name, tuple(sorted(self._baseline_frames)))
+            T = check_pose(pose, f"cell frame {name!r} pose")
+            if reference is not None and not self.frames.has(reference):
+                raise self.frames._unknown(reference, f"reference frame of cell frame {name!r}")
+            target = self.frames.to_planning(T, reference, q)
+            parent, _ = self.frames.custom(name)
+            old = self.frames.pose(name, q)
+            relative = np.linalg.inv(self.frames.pose(parent, q)) @ target
+            delta = target @ np.linalg.inv(old)
+            members = self._frame_objects.get(name, ())
+            new_poses = {n: delta @ np.asarray(self.scene.objects[n].pose, dtype=float) for n in members}
+            self.frames.update_custom(name, relative)
+            for n, P in new_poses.items():
+                self.scene.move_object(n, P)
 
     def _check_not_baseline_frame(self, name: str) -> None:
         if name in self._baseline_frames:

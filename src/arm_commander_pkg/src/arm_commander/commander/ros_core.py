@@ -49,7 +49,8 @@ from arm_commander_pkg.srv import (AddCustomFrame, AddNamedPose, AddSceneObject,
                                    DetachSceneObject, GetFramePose, GetRobotInfo, GetSceneObject,
                                    ListCustomFrames, ListNamedPoses, ListSceneObjects, LoadNamedPoses,
                                    RemoveCustomFrame, RemoveNamedPose, RemoveSceneObject, SaveNamedPoses,
-                                   SetWorkspaceWalls, UpdateCustomFrame, ComputeFK)
+                                   SetWorkspaceWalls, UpdateCustomFrame, ComputeFK,
+                                   SetCellFramePose)
 
 from ..planning.collision import Box, Cylinder, Mesh, Sphere
 from ..planning.errors import InvalidInputError, UnknownNameError
@@ -481,6 +482,15 @@ class RosCore(CommanderCore):
             if f.name == name:
                 return f.pose.header.frame_id, matrix_from_pose(f.pose.pose)
         raise UnknownNameError("custom frame", name, tuple(f.name for f in r.frames))
+
+    def cell_frame_names(self) -> List[str]:
+        return list(self._frames().cell_frames)
+
+    def set_cell_frame_pose(self, name, pose, reference_frame=None) -> None:
+        T = check_pose(pose, f"cell frame {name!r} pose")
+        msg = PoseStampedMsg(pose=pose_from_matrix(T))
+        msg.header.frame_id = reference_frame or ""
+        self._changing_call("set_cell_frame", SetCellFramePose, "set cell frame pose", name=_name(name), pose=msg)
 
     # ================================================================== named poses
     def _named(self) -> Dict[str, Dict[str, float]]:

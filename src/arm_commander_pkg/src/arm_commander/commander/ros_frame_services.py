@@ -2,7 +2,8 @@
 query (any frame in any reference frame, at the current joint state or at given joints).
 
 Custom frames are broadcast on /tf by the node's FrameBroadcaster, so moves and other nodes can
-use them; the cell's frames (``tank``) are custom frames that cannot be changed here.
+use them; the cell's frames (``tank``) cannot be changed as custom frames: ``~frames/set_cell_frame``
+moves one with the cell objects that belong to it (calibration).
 """
 from __future__ import annotations
 
@@ -14,7 +15,8 @@ import rospy
 from arm_commander_pkg.msg import CustomFrame
 from arm_commander_pkg.srv import (AddCustomFrame, AddCustomFrameResponse, GetFramePose, GetFramePoseResponse,
                                    ListCustomFrames, ListCustomFramesResponse, RemoveCustomFrame,
-                                   RemoveCustomFrameResponse, UpdateCustomFrame, UpdateCustomFrameResponse)
+                                   RemoveCustomFrameResponse, SetCellFramePose, SetCellFramePoseResponse,
+                                   UpdateCustomFrame, UpdateCustomFrameResponse)
 
 from .ros_convert import finite_list, matrix_from_pose, pose_stamped
 from .ros_errors import service_handler
@@ -34,6 +36,7 @@ class FrameServices:
             rospy.Service(names["remove_frame"], RemoveCustomFrame, self.remove_frame),
             rospy.Service(names["list_frames"], ListCustomFrames, self.list_frames),
             rospy.Service(names["get_frame_pose"], GetFramePose, self.get_frame_pose),
+            rospy.Service(names["set_cell_frame"], SetCellFramePose, self.set_cell_frame),
         ]
 
     @service_handler(AddCustomFrameResponse, "add custom frame")
@@ -59,6 +62,14 @@ class FrameServices:
             self.group.remove_custom_frame(req.name)
         self.changed()
         return {"message": f"custom frame {req.name!r} removed"}
+
+    @service_handler(SetCellFramePoseResponse, "set cell frame pose")
+    def set_cell_frame(self, req):
+        pose = matrix_from_pose(req.pose.pose, f"cell frame {req.name!r} pose")
+        with self.lock:
+            self.group.set_cell_frame_pose(req.name, pose, req.pose.header.frame_id or None, self.current_q())
+        self.changed()
+        return {"message": f"cell frame {req.name!r} moved"}
 
     @service_handler(ListCustomFramesResponse, "list custom frames")
     def list_frames(self, _req):

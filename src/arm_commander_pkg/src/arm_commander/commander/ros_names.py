@@ -18,6 +18,7 @@ DEFAULT_NAMES: Dict[str, str] = {
     "set_workspace_walls": "scene/set_workspace_walls", "clear_workspace_walls": "scene/clear_workspace_walls",
     "add_frame": "frames/add", "update_frame": "frames/update", "remove_frame": "frames/remove",
     "list_frames": "frames/list", "get_frame_pose": "frames/get_pose", "frame_registry": "frames/registry",
+    "set_cell_frame": "frames/set_cell_frame",
     "list_named_poses": "named_poses/list", "add_named_pose": "named_poses/add",
     "remove_named_pose": "named_poses/remove", "save_named_poses": "named_poses/save",
     "load_named_poses": "named_poses/load",

@@ -8,7 +8,8 @@ process) and hands it to separate capabilities, each in its own module:
   ros_servo_action.ServoActionServer   action  ~servo (Servo), topic ~servo/twist (ServoTwist)
   ros_scene_services.SceneServices     ~scene/{add,move,remove,get,list}_object(s), ~scene/clear,
                                        ~scene/{attach,detach}_object, ~scene/{set,clear}_workspace_walls
-  ros_frame_services.FrameServices     ~frames/{add,update,remove,list}, ~frames/get_pose
+  ros_frame_services.FrameServices     ~frames/{add,update,remove,list}, ~frames/get_pose,
+                                       ~frames/set_cell_frame
   ros_named_pose_services.NamedPoseServices  ~named_poses/{list,add,remove,save,load}
   ros_kinematics_services.KinematicsServices ~kinematics/{compute_fk,compute_ik,check_state_validity},
                                        ~get_robot_info
