@@ -7,7 +7,6 @@ moves one with the cell objects that belong to it (calibration).
 """
 from __future__ import annotations
 
-from typing import Callable
 
 import numpy as np
 import rospy
@@ -19,18 +18,15 @@ from arm_commander_pkg.srv import (AddCustomFrame, AddCustomFrameResponse, GetFr
                                    UpdateCustomFrame, UpdateCustomFrameResponse)
 
 from .ros_convert import finite_list, matrix_from_pose, pose_stamped
+from .ros_group_services import GroupServices
 from .ros_errors import service_handler
 
 
-class FrameServices:
-    """The frame services over one MoveGroup (see SceneServices for the arguments)."""
+class FrameServices(GroupServices):
+    """The frame services over one MoveGroup (see GroupServices for the arguments)."""
 
-    def __init__(self, names: dict, group, current_q: Callable[[], np.ndarray], lock, changed: Callable[[], None]):
-        self.group = group
-        self.current_q = current_q
-        self.lock = lock
-        self.changed = changed
-        self.services = [
+    def _advertise(self, names: dict) -> list:
+        return [
             rospy.Service(names["add_frame"], AddCustomFrame, self.add_frame),
             rospy.Service(names["update_frame"], UpdateCustomFrame, self.update_frame),
             rospy.Service(names["remove_frame"], RemoveCustomFrame, self.remove_frame),
@@ -43,32 +39,25 @@ class FrameServices:
     def add_frame(self, req):
         f = req.frame
         pose = matrix_from_pose(f.pose.pose, f"custom frame {f.name!r} pose")
-        with self.lock:
-            self.group.add_custom_frame(f.name, pose, f.pose.header.frame_id or None)
-        self.changed()
+        self._change(self.group.add_custom_frame, f.name, pose, f.pose.header.frame_id or None)
         return {"message": f"custom frame {f.name!r} added"}
 
     @service_handler(UpdateCustomFrameResponse, "update custom frame")
     def update_frame(self, req):
         pose = matrix_from_pose(req.pose, f"custom frame {req.name!r} pose") if req.set_pose else None
-        with self.lock:
-            self.group.update_custom_frame(req.name, pose, req.parent_frame or None)
-        self.changed()
+        self._change(self.group.update_custom_frame, req.name, pose, req.parent_frame or None)
         return {"message": f"custom frame {req.name!r} updated"}
 
     @service_handler(RemoveCustomFrameResponse, "remove custom frame")
     def remove_frame(self, req):
-        with self.lock:
-            self.group.remove_custom_frame(req.name)
-        self.changed()
+        self._change(self.group.remove_custom_frame, req.name)
         return {"message": f"custom frame {req.name!r} removed"}
 
     @service_handler(SetCellFramePoseResponse, "set cell frame pose")
     def set_cell_frame(self, req):
         pose = matrix_from_pose(req.pose.pose, f"cell frame {req.name!r} pose")
-        with self.lock:
-            self.group.set_cell_frame_pose(req.name, pose, req.pose.header.frame_id or None, self.current_q())
-        self.changed()
+        self._change(self.group.set_cell_frame_pose, req.name, pose, req.pose.header.frame_id or None,
+                     self.current_q())
         return {"message": f"cell frame {req.name!r} moved"}
 
     @service_handler(ListCustomFramesResponse, "list custom frames")

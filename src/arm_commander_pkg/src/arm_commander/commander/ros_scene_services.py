@@ -8,7 +8,6 @@ re-broadcasts /tf, the frame registry and the markers.
 """
 from __future__ import annotations
 
-from typing import Callable
 
 import numpy as np
 import rospy
@@ -26,6 +25,7 @@ from ..planning.collision import Box, Cylinder, Mesh, Sphere
 from ..planning.errors import InvalidInputError
 from .core import SceneObjectInfo
 from .ros_convert import matrix_from_pose, pose_stamped
+from .ros_group_services import GroupServices
 from .ros_errors import service_handler
 
 SHAPE_TYPES = {SceneObject.BOX: "box", SceneObject.SPHERE: "sphere", SceneObject.CYLINDER: "cylinder",
@@ -84,16 +84,11 @@ def object_msg(info: SceneObjectInfo, pose: np.ndarray, frame: str, touch_links=
     return msg
 
 
-class SceneServices:
-    """The scene services over one MoveGroup. ``current_q()`` gives the configuration to use
-    for link-relative frames and attaching; ``lock`` serialises changes with the broadcasters."""
+class SceneServices(GroupServices):
+    """The scene services over one MoveGroup (see GroupServices for the arguments)."""
 
-    def __init__(self, names: dict, group, current_q: Callable[[], np.ndarray], lock, changed: Callable[[], None]):
-        self.group = group
-        self.current_q = current_q
-        self.lock = lock
-        self.changed = changed
-        self.services = [
+    def _advertise(self, names: dict) -> list:
+        return [
             rospy.Service(names["add_object"], AddSceneObject, self.add_object),
             rospy.Service(names["move_object"], MoveSceneObject, self.move_object),
             rospy.Service(names["remove_object"], RemoveSceneObject, self.remove_object),
@@ -105,11 +100,6 @@ class SceneServices:
             rospy.Service(names["set_workspace_walls"], SetWorkspaceWalls, self.set_workspace_walls),
             rospy.Service(names["clear_workspace_walls"], Trigger, self.clear_workspace_walls),
         ]
-
-    def _change(self, fn, *args) -> None:
-        with self.lock:
-            fn(*args)
-        self.changed()
 
     @service_handler(AddSceneObjectResponse, "add object")
     def add_object(self, req):
