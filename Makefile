@@ -4,7 +4,7 @@ SHELL := /bin/bash
 ENV := scripts/with-env.sh
 PYTEST_ARGS ?=
 
-.PHONY: all setup build demo test bench clean
+.PHONY: all setup build demo test test-fast lint bench clean
 all: demo
 
 setup:
@@ -13,10 +13,19 @@ setup:
 build: setup
 
 demo: setup
-	@$(ENV) python -m cgras.ros_mission
+	@$(ENV) python -m cgras.ros.mission
 
 test: setup
 	@$(ENV) python -m pytest $(PYTEST_ARGS)
+
+# The tests that need no ROS master (no rostest files): the developer's inner loop.
+test-fast: setup
+	@$(ENV) python -m pytest -m "not ros" $(PYTEST_ARGS)
+
+# ruff (style, bugs, import order, complexity) on everything; mypy on the ROS-free packages.
+lint: setup
+	@$(ENV) ruff check .
+	@$(ENV) mypy
 
 bench: setup
 	@$(ENV) python bench/run_all.py

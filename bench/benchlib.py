@@ -49,7 +49,7 @@ def print_table(name: str, rows: Iterable[tuple], headers=("figure", "value", "t
               for i, h in enumerate(headers)]
     line = "  ".join("-" * w for w in widths)
     print(f"\n== {name} ==")
-    print("  ".join(str(h).ljust(w) for h, w in zip(headers, widths)))
+    print("  ".join(str(h).ljust(w) for h, w in zip(headers, widths, strict=False)))
     print(line)
     for r in rows:
-        print("  ".join(c.ljust(w) for c, w in zip(r, widths)))
+        print("  ".join(c.ljust(w) for c, w in zip(r, widths, strict=False)))

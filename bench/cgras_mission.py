@@ -1,6 +1,6 @@
 """Benchmark of the CGRAS mission over ROS (launch/cgras.launch): calibrate, capture every tile, stow.
 
-Runs the mission runner (`python -m cgras.ros_mission`) in a subprocess (its own ROS master and
+Runs the mission runner (`python -m cgras.ros.mission`) in a subprocess (its own ROS master and
 rospy node, so it never clashes with other benchmarks), then reads its summary.json:
 
 * mission duration in sim time against the sum of the durations of the trajectories the driver
@@ -34,7 +34,7 @@ WALL_LIMIT = 1800.0   # s for the whole subprocess
 
 def run(real_time_factor: float, tick_rate_hz: float) -> dict:
     run_dir = pathlib.Path(tempfile.mkdtemp(prefix="bench_cgras_mission_"))
-    cmd = [sys.executable, "-m", "cgras.ros_mission", "--run-dir", str(run_dir),
+    cmd = [sys.executable, "-m", "cgras.ros.mission", "--run-dir", str(run_dir),
            "--real-time-factor", str(real_time_factor), "--tick-rate-hz", str(tick_rate_hz)]
     try:
         proc = subprocess.run(cmd, capture_output=True, text=True, timeout=WALL_LIMIT, env=dict(os.environ))

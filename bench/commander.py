@@ -123,7 +123,7 @@ def at_rest(s) -> bool:
 
 
 def ok(outcome, what):
-    from arm_commander.commander.states import GeneralCommanderStates as S
+    from arm_commander.api.states import GeneralCommanderStates as S
 
     if outcome.state is not S.SUCCEEDED:
         raise RuntimeError(f"{what}: {outcome}")
@@ -202,14 +202,14 @@ def measure_callbacks(gc, core, n):
     round_trips(call, 5)
     idle = round_trips(call, n)
     # A long plan: the straight path to FAR blocked by a box, RRTstar optimising for 30 s.
-    mid = [(a + b) / 2 for a, b in zip(START, FAR)]
+    mid = [(a + b) / 2 for a, b in zip(START, FAR, strict=False)]
     centre = core.forward_kinematics(mid)[:3, 3]
     gc.add_box_to_scene("bench_wall", [0.14, 0.14, 0.14], list(centre))
     gc.set_planner("RRTstar")
     gc.set_planning_time(30.0)
     gc.reset_state()
     gc.move_to_joint_pose(FAR, wait=False)
-    from arm_commander.commander.states import GeneralCommanderStates as S
+    from arm_commander.api.states import GeneralCommanderStates as S
 
     # BUSY with the arm at rest = still planning (the trajectory has not started).
     def planning_now() -> bool:
@@ -245,13 +245,12 @@ def main(argv=None) -> int:
     launch = Launch(args.rtf)
     os.environ["ROS_MASTER_URI"] = launch.uri
     try:
-        import rospy
-
-        from arm_commander.commander.general_commander import GeneralCommander
-        from arm_commander.commander.ros_core import RosCore
-
         # rospy follows /clock only if /use_sim_time is set when the node starts.
         import rosgraph
+        import rospy
+
+        from arm_commander.api.general_commander import GeneralCommander
+        from arm_commander.ros.client_core import RosCore
 
         master = rosgraph.Master("/bench_commander")
         wait_until(lambda: _param(master, "/use_sim_time"), what="roslaunch to set /use_sim_time")

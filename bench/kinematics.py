@@ -31,12 +31,10 @@ HERE = pathlib.Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
 
-from benchlib import percentile, print_table, write_result  # noqa: E402
-
-from arm_commander.planning.kinematics import (solve_ik, solve_orientation_ik,  # noqa: E402
-                                               solve_position_ik, solver_for)
+from arm_commander.planning.kinematics import solve_ik, solve_orientation_ik, solve_position_ik, solver_for  # noqa: E402
 from arm_commander.planning.robot_model import RobotModel  # noqa: E402
 from arm_commander.planning.time_parameterization import time_parameterize  # noqa: E402
+from benchlib import percentile, print_table, write_result  # noqa: E402
 
 ERD_UR10 = (ROOT / ".venv/lib/python3.11/site-packages/cmeel.prefix/share/example-robot-data/"
             "robots/ur_description/urdf/ur10_robot.urdf")
@@ -71,7 +69,7 @@ def bench_ur_ik():
     targets = [robot.frame_pose(robot.random_configuration(rng), frame, data) for _ in range(N_IK)]
     seeds = [robot.random_configuration(rng) if i % 2 == 0 else HOME for i in range(N_IK)]
     times, ok, max_err = [], 0, 0.0
-    for T, seed in zip(targets, seeds):
+    for T, seed in zip(targets, seeds, strict=False):
         t0 = time.perf_counter()
         res = solve_ik(robot, T, frame, seed)
         times.append((time.perf_counter() - t0) * 1e6)

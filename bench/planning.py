@@ -37,16 +37,15 @@ HERE = pathlib.Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
 
-from benchlib import percentile, print_table, write_result  # noqa: E402
-
-from arm_commander.commander.cell_scene import cell_objects  # noqa: E402
-from arm_commander.description import load_cell  # noqa: E402
-from arm_commander.description.transforms import make_transform  # noqa: E402
+from arm_commander.cell import load_cell  # noqa: E402
+from arm_commander.cell.planning_scene import cell_objects  # noqa: E402
+from arm_commander.geometry.transforms import make_transform  # noqa: E402
 from arm_commander.planning.kinematics import solve_ik  # noqa: E402
 from arm_commander.planning.planner import JointGoal, MotionPlanner, PoseGoal  # noqa: E402
 from arm_commander.planning.scene import PlanningScene  # noqa: E402
 from arm_commander.planning.setup_assistant import RobotConfig  # noqa: E402
 from arm_commander.planning.worker import PlanningWorker  # noqa: E402
+from benchlib import percentile, print_table, write_result  # noqa: E402
 
 CONFIG = ROOT / "config" / "robots" / "ur10_cgras.yaml"
 CELL = ROOT / "config" / "cgras_cell.yaml"
@@ -155,7 +154,7 @@ def bench_backends(config, robot, cell, queries):
 
 
 def dense_failures(scene, path, step=0.004):
-    for a, b in zip(path[:-1], path[1:]):
+    for a, b in zip(path[:-1], path[1:], strict=False):
         n = max(1, int(math.ceil(float(np.max(np.abs(b - a))) / step)))
         for t in np.linspace(0.0, 1.0, n + 1):
             if not scene.is_state_valid(a + t * (b - a)).valid:
@@ -258,9 +257,8 @@ def bench_starvation(config, robot, scene, queries):
 
 
 def bench_durations(robot, paths, limit=20):
-    from kinematics import reference_duration  # bench/kinematics.py, the kinematics engineer's reference
-
     from arm_commander.planning.time_parameterization import time_parameterize
+    from kinematics import reference_duration  # bench/kinematics.py, the kinematics engineer's reference
 
     ratios = []
     for path in paths[:limit]:

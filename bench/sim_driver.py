@@ -83,7 +83,7 @@ def rates(stamps, clock):
     sim_span = stamps[-1] - stamps[0]
     sim_rate = (len(stamps) - 1) / sim_span
     period = 1.0 / JOINT_STATE_RATE
-    gaps = [b - a for a, b in zip(stamps, stamps[1:])]
+    gaps = [b - a for a, b in zip(stamps, stamps[1:], strict=False)]
     lost = sum(max(0, round(g / period) - 1) for g in gaps)
     (w0, s0), (w1, s1) = clock[0], clock[-1]
     rtf = (s1 - s0) / (w1 - w0)
@@ -111,7 +111,7 @@ def stop(proc: subprocess.Popen) -> None:
 
 def render_only_ms(samples: int = 10):
     """Camera render time in-process, without ROS (median, ms)."""
-    from arm_commander.description import load_cell
+    from arm_commander.cell import load_cell
     from arm_commander.sim.config import SimDriverConfig
     from arm_commander.sim.driver import SimDriver
 
@@ -149,11 +149,11 @@ def main(argv=None) -> dict:
         import rosgraph
         wait(lambda: rosgraph.is_master_online(env["ROS_MASTER_URI"]), 30, "roscore")
         import rospy
+        from arm_commander_pkg.srv import CaptureImage
         from rosgraph_msgs.msg import Clock
         from sensor_msgs.msg import JointState
 
         from arm_commander.sim.config import SimDriverConfig
-        from arm_commander_pkg.srv import CaptureImage
 
         topics = SimDriverConfig().topics  # the names config/sim_driver.yaml gives, in the root ns
         joint_states, capture_service = "/" + topics.joint_states, "/" + topics.capture_service

@@ -8,7 +8,7 @@ Figures:
     * Tick cost of the same tree inside the A.3 skeleton of a TaskManager (guard branch, task
       branch, handlers), i.e. what one tick of a manager with that task costs (median).
     * Submit-to-WORKING latency: TaskManager.submit_task() to the task's WORKING transition, for
-      a demo task over the REAL in-process GeneralCommander (task_trees.demo_tasks), manager
+      a demo task over the REAL in-process GeneralCommander (task_trees.demo.tasks), manager
       ticking at 20 Hz, submitted at a random phase of the tick (so about half a period plus
       the tick itself on average; target: median <= 60 ms).
     * Cancel-to-arm-stopped latency: Task.cancel() of a WORKING MoveJointTask while the arm moves
@@ -46,10 +46,10 @@ def _import_task_trees_package():
     if __name__ == "task_trees":
         del sys.modules["task_trees"]
     try:
-        import task_trees.behaviours_base  # noqa: F401
-        import task_trees.demo_tasks  # noqa: F401
-        import task_trees.task  # noqa: F401
-        import task_trees.task_manager  # noqa: F401
+        import task_trees.behaviours.base  # noqa: F401
+        import task_trees.demo.tasks  # noqa: F401
+        import task_trees.manager.task  # noqa: F401
+        import task_trees.manager.task_manager  # noqa: F401
         package = sys.modules["task_trees"]
     finally:
         sys.path[:] = saved_path
@@ -59,11 +59,11 @@ def _import_task_trees_package():
 
 
 _TASK_TREES = _import_task_trees_package()
-ConditionalBehaviour = sys.modules["task_trees.behaviours_base"].ConditionalBehaviour
-Task = sys.modules["task_trees.task"].Task
-TaskStates = sys.modules["task_trees.task"].TaskStates
-TaskManager = sys.modules["task_trees.task_manager"].TaskManager
-build_demo_manager = sys.modules["task_trees.demo_tasks"].build_demo_manager
+ConditionalBehaviour = sys.modules["task_trees.behaviours.base"].ConditionalBehaviour
+Task = sys.modules["task_trees.manager.task"].Task
+TaskStates = sys.modules["task_trees.manager.task"].TaskStates
+TaskManager = sys.modules["task_trees.manager.task_manager"].TaskManager
+build_demo_manager = sys.modules["task_trees.demo.tasks"].build_demo_manager
 
 N_TICKS = 3000
 REAL_TIME_FACTOR = 4.0
@@ -154,8 +154,8 @@ TARGETS = {"tick_100_nodes_median_us": "<= 5000 (10 % of a 20 Hz tick)", "submit
 
 
 def bench_commander() -> dict:
-    from arm_commander.commander.general_commander import GeneralCommander
-    from arm_commander.commander.inprocess_core import InProcessCore
+    from arm_commander.api.general_commander import GeneralCommander
+    from arm_commander.inprocess.core import InProcessCore
 
     start = [0.0, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2, 0.0]
     core = InProcessCore(real_time_factor=REAL_TIME_FACTOR, initial_positions=start)

@@ -2,7 +2,7 @@
 <!--
   The CGRAS application: the simulated UR10 cell (PyBullet driver, robot_state_publisher), the
   commander node (launch/arm.launch) and the generic task server serving the CGRAS tree
-  (factory cgras.ros_task_factory:build_cgras_task_manager: camera over camera/capture + tf2,
+  (factory cgras.ros.task_factory:build_cgras_task_manager: camera over camera/capture + tf2,
   range finder subscriber, calibration topic), all in one namespace.
 
     roslaunch launch/cgras.launch                                  # headless, sim time
@@ -12,7 +12,7 @@
     rosrun task_trees_pkg task_client CaptureAllTask
     rosrun task_trees_pkg task_client MoveNamedPoseTask '{"named_pose": "stow"}'
 
-  The mission runner (`make demo`, cgras.ros_mission) starts this file on a private master.
+  The mission runner (`make demo`, cgras.ros.mission) starts this file on a private master.
 -->
 <launch>
   <arg name="namespace" default="/" doc="group namespace of the arm and its task server"/>
@@ -46,9 +46,9 @@
   <include file="$(dirname)/task_server.launch">
     <arg name="namespace" value="$(arg namespace)"/>
     <arg name="node_name" value="$(arg task_server_name)"/>
-    <arg name="factory" value="cgras.ros_task_factory:build_cgras_task_manager"/>
+    <arg name="factory" value="cgras.ros.task_factory:build_cgras_task_manager"/>
     <arg name="factory_args" value="{scene_config: '$(arg scene_config)', output_dir: '$(arg output_dir)/images', tick_rate_hz: $(arg tick_rate_hz), initial_pose: '$(arg initial_pose)', range_topic: '$(arg range_topic)', capture_service: '$(arg capture_service)', calibration_topic: '$(arg calibration_topic)'}"/>
-    <arg name="commander_factory" value="task_trees.ros_commanders:ros_commander"/>
+    <arg name="commander_factory" value="task_trees.ros.commanders:ros_commander"/>
     <arg name="commander_args" value="{commander_ns: commander}"/>
     <arg name="commander_ready_timeout" value="$(arg commander_ready_timeout)"/>
     <arg name="action_name" value="$(arg action_name)"/>

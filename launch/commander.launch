@@ -9,7 +9,7 @@
 
   The arm is chosen by robot_config (written by the setup assistant: URDF, planning joints,
   end-effector link, limits, allowed collisions, default named poses). Interfaces live under the
-  node's private namespace (<namespace>/commander/...); see arm_commander.commander.ros_node.
+  node's private namespace (<namespace>/commander/...); see arm_commander.ros.node.commander_node.
 -->
 <launch>
   <arg name="namespace" default="/" doc="group namespace (the driver's, so relative topic names meet)"/>

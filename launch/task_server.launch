@@ -11,17 +11,17 @@
 
   or hosting its own in-process commander and simulator (no commander node):
 
-    roslaunch launch/task_server.launch commander_factory:=task_trees.ros_commanders:inprocess_commander
+    roslaunch launch/task_server.launch commander_factory:=task_trees.ros.commanders:inprocess_commander
 
   Any application reuses it with its own factory: factory:=cgras.tasks:build_task_manager.
 -->
 <launch>
   <arg name="namespace" default="/" doc="group namespace (the arm's)"/>
   <arg name="node_name" default="task_server"/>
-  <arg name="factory" default="task_trees.demo_tasks:build_demo_manager"
+  <arg name="factory" default="task_trees.demo.tasks:build_demo_manager"
        doc="module:function(arm_commander, **factory_args) returning an unstarted TaskManager"/>
   <arg name="factory_args" default="{}" doc="YAML dict of keyword arguments of the factory"/>
-  <arg name="commander_factory" default="task_trees.ros_commanders:ros_commander"
+  <arg name="commander_factory" default="task_trees.ros.commanders:ros_commander"
        doc="module:function(**commander_args) returning a GeneralCommander"/>
   <arg name="commander_args" default="{}" doc="YAML dict of keyword arguments of the commander factory"/>
   <arg name="commander_ready_timeout" default="60.0"/>

@@ -2,7 +2,6 @@
 import ast
 import importlib.util
 import pathlib
-import re
 import subprocess
 
 import pytest

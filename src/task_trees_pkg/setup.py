@@ -1,5 +1,5 @@
 """Installs the Python package `task_trees` and its subpackages (catkin_python_setup)."""
-from setuptools import find_packages, setup
 from catkin_pkg.python_setup import generate_distutils_setup
+from setuptools import find_packages, setup
 
 setup(**generate_distutils_setup(packages=find_packages("src"), package_dir={"": "src"}))

@@ -32,11 +32,16 @@ from typing import List
 import numpy as np
 import pytest
 
-from arm_commander.commander.general_commander import GeneralCommander
-from arm_commander.commander.states import CommanderBusyError, CommanderErrorCode, GeneralCommanderStates
-from arm_commander.commander.targets import (JointConstraintSpec, OrientationConstraintSpec, Pose, PoseStamped,
-                                             PositionConstraintSpec)
-from arm_commander.description import transforms as tf
+from arm_commander.api.general_commander import GeneralCommander
+from arm_commander.api.states import CommanderBusyError, CommanderErrorCode, GeneralCommanderStates
+from arm_commander.api.targets import (
+    JointConstraintSpec,
+    OrientationConstraintSpec,
+    Pose,
+    PoseStamped,
+    PositionConstraintSpec,
+)
+from arm_commander.geometry import transforms as tf
 
 S = GeneralCommanderStates
 C = CommanderErrorCode
@@ -298,7 +303,7 @@ def test_move_to_pose_formats(commander):
         ("xyzq", [0.62, 0.05, 1.15] + list(tf.rpy_to_quaternion([math.pi, 0.1, -1.4]))),
         ("Pose", types.SimpleNamespace(position=types.SimpleNamespace(x=0.64, y=0.12, z=1.18),
                                        orientation=types.SimpleNamespace(**dict(zip("xyzw", tf.rpy_to_quaternion(
-                                           [math.pi, 0.0, -1.5708])))))),
+                                           [math.pi, 0.0, -1.5708]), strict=False))))),
     ]
     for label, target in targets:
         outcome = commander.move_to_pose(target)
@@ -330,7 +335,7 @@ def test_move_to_pose_formats(commander):
 
 
 def _parse(target):
-    from arm_commander.commander.targets import parse_pose
+    from arm_commander.api.targets import parse_pose
 
     return parse_pose(target)
 
@@ -541,7 +546,7 @@ def test_abort_during_planning(commander):
     # (computed, not taken from a recorded move, whose samples may be thinned out under load).
     assert commander.move_to_joint_pose(START).state is S.SUCCEEDED
     commander.reset_state()
-    mid = _fk(commander, [(a + b) / 2 for a, b in zip(START, FAR)])[:3, 3]
+    mid = _fk(commander, [(a + b) / 2 for a, b in zip(START, FAR, strict=False)])[:3, 3]
     commander.add_box_to_scene(P + "wall", [0.14, 0.14, 0.14], list(mid))
     commander.set_planner("RRTstar")
     commander.set_planning_time(60.0)

@@ -11,8 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from arm_commander.commander.cell_scene import cell_objects
-from arm_commander.description import load_cell
+from arm_commander.cell import load_cell
+from arm_commander.cell.planning_scene import cell_objects
 from arm_commander.planning.scene import PlanningScene
 from arm_commander.planning.setup_assistant import RobotConfig
 

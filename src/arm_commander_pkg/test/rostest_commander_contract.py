@@ -25,7 +25,7 @@ from commander_contract import *  # noqa: F401,F403,E402 - the contract tests an
 def commander_core():
     import rospy
 
-    from arm_commander.commander.ros_core import RosCore
+    from arm_commander.ros.client_core import RosCore
 
     core = RosCore(rospy.get_param("~commander", "commander"),
                    joint_states_topic=rospy.get_param("~joint_states", "joint_states"), connect_timeout=120.0)

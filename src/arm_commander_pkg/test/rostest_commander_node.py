@@ -24,24 +24,38 @@ import rospy  # noqa: E402
 import tf2_ros  # noqa: E402
 import yaml  # noqa: E402
 from actionlib_msgs.msg import GoalStatus  # noqa: E402
+from arm_commander_pkg.msg import CustomFrame, FrameRegistry, MoveAction, MoveFeedback, MoveGoal, NamedPose, SceneObject  # noqa: E402
+from arm_commander_pkg.srv import (  # noqa: E402
+    AddCustomFrame,
+    AddNamedPose,
+    AddSceneObject,
+    AttachSceneObject,
+    CheckStateValidity,
+    ComputeFK,
+    ComputeIK,
+    DetachSceneObject,
+    GetRobotInfo,
+    GetSceneObject,
+    ListCustomFrames,
+    ListNamedPoses,
+    ListSceneObjects,
+    LoadNamedPoses,
+    RemoveCustomFrame,
+    RemoveNamedPose,
+    RemoveSceneObject,
+    SaveNamedPoses,
+    SetCellFramePose,
+)
 from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 from visualization_msgs.msg import Marker, MarkerArray  # noqa: E402
 
-from arm_commander_pkg.msg import (CustomFrame, FrameRegistry, MoveAction, MoveFeedback, MoveGoal,  # noqa: E402
-                                   NamedPose, SceneObject)
-from arm_commander_pkg.srv import (AddCustomFrame, AddNamedPose, AddSceneObject, AttachSceneObject,  # noqa: E402
-                                   CheckStateValidity, ComputeFK, ComputeIK, DetachSceneObject, GetRobotInfo,
-                                   GetSceneObject, ListCustomFrames, ListNamedPoses, ListSceneObjects,
-                                   LoadNamedPoses, RemoveCustomFrame, RemoveNamedPose, RemoveSceneObject,
-                                   SaveNamedPoses, SetCellFramePose)
-
-from arm_commander.commander.ros_move_convert import goal_from_request  # noqa: E402
-from arm_commander.commander.states import CommanderErrorCode as C  # noqa: E402
-from arm_commander.commander.states import GeneralCommanderStates as S  # noqa: E402
-from arm_commander.commander.targets import MoveRequest  # noqa: E402
-from arm_commander.description import transforms as tf  # noqa: E402
+from arm_commander.api.states import CommanderErrorCode as C  # noqa: E402
+from arm_commander.api.states import GeneralCommanderStates as S  # noqa: E402
+from arm_commander.api.targets import MoveRequest  # noqa: E402
+from arm_commander.geometry import transforms as tf  # noqa: E402
+from arm_commander.ros.move_convert import goal_from_request  # noqa: E402
 
 WALL = 60.0                      # s: bound of every wait (a loaded machine; never asserted on)
 START = [0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0]
@@ -416,7 +430,7 @@ def _long_planning_request(mover, joints):
     """A move whose planning takes its whole (long) budget: the straight joint path to FAR is
     blocked by a box at the midpoint of the free path, and RRTstar optimises until the limit."""
     fk = srv("kinematics/compute_fk", ComputeFK)
-    mid = [(a + b) / 2 for a, b in zip(START, FAR)]
+    mid = [(a + b) / 2 for a, b in zip(START, FAR, strict=False)]
     centre = matrix(fk(joint_names=[], positions=mid, link="", frame="").pose.pose)[:3, 3]
     assert srv("scene/add_object", AddSceneObject)(object=box(P + "wall", [0.14] * 3, list(centre))).success
     return MoveRequest.joint(FAR, planner="RRTstar", planning_time=60.0)
@@ -471,8 +485,8 @@ def test_a_second_goal_while_one_runs_is_rejected_as_busy(at_start, mover, joint
 
 
 def test_another_clients_goals_do_not_change_this_commanders_state(at_start, mover, joints):
-    from arm_commander.commander.general_commander import GeneralCommander
-    from arm_commander.commander.ros_core import RosCore
+    from arm_commander.api.general_commander import GeneralCommander
+    from arm_commander.ros.client_core import RosCore
 
     core = RosCore("commander")
     try:
@@ -499,9 +513,10 @@ def test_another_clients_goals_do_not_change_this_commanders_state(at_start, mov
 
 
 def test_servo_twist_updates_keep_the_session_alive_and_cancel_stops_it(at_start, joints):
-    from arm_commander.commander.general_commander import GeneralCommander
-    from arm_commander.commander.ros_core import RosCore
     from arm_commander_pkg.msg import ServoAction, ServoGoal
+
+    from arm_commander.api.general_commander import GeneralCommander
+    from arm_commander.ros.client_core import RosCore
 
     core = RosCore("commander")
     try:

@@ -21,16 +21,20 @@ import actionlib  # noqa: E402
 import rospy  # noqa: E402
 import rostest  # noqa: E402
 from actionlib_msgs.msg import GoalStatus  # noqa: E402
+from arm_commander_pkg.msg import (  # noqa: E402
+    FollowJointTrajectoryAction,
+    FollowJointTrajectoryGoal,
+    FollowJointTrajectoryResult,
+    RobotStatus,
+)
+from arm_commander_pkg.srv import CaptureImage  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from sensor_msgs.msg import Image, JointState, Range  # noqa: E402
 from std_msgs.msg import Bool, String  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint  # noqa: E402
 
-from arm_commander.description import load_cell  # noqa: E402
-from arm_commander_pkg.msg import (FollowJointTrajectoryAction, FollowJointTrajectoryGoal,  # noqa: E402
-                                   FollowJointTrajectoryResult, RobotStatus)
-from arm_commander_pkg.srv import CaptureImage  # noqa: E402
+from arm_commander.cell import load_cell  # noqa: E402
 from sim_test_helpers import Kinematics, camera_over_tile, travel_time  # noqa: E402
 
 WALL_TIMEOUT = 60.0  # s: generous, for a loaded machine; the .test time-limit bounds the whole run

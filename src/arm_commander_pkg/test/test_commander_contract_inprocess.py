@@ -5,8 +5,7 @@ The simulation runs paced at 5x real time (the contract needs PyBullet stepping 
 real time; pacing rather than "as fast as possible" leaves CPU to the planner and to others)."""
 import pytest
 
-from arm_commander.commander.inprocess_core import InProcessCore
-
+from arm_commander.inprocess.core import InProcessCore
 from commander_contract import *  # noqa: F401,F403 - the contract tests and the `commander` fixture
 
 

@@ -4,9 +4,9 @@ import pathlib
 import numpy as np
 import pytest
 
-from arm_commander.commander.frames import FrameTree
-from arm_commander.commander.named_poses import NamedPoses
-from arm_commander.description import transforms as tf
+from arm_commander.geometry import transforms as tf
+from arm_commander.moves.frames import FrameTree
+from arm_commander.moves.named_poses import NamedPoses
 from arm_commander.planning.collision import Box
 from arm_commander.planning.errors import InvalidInputError, UnknownNameError
 from arm_commander.planning.setup_assistant import RobotConfig
@@ -111,7 +111,7 @@ def test_named_poses_from_the_robot_config(poses, config):
 
 def test_add_replace_remove(poses):
     poses.add("p", [0.1] * 6)
-    poses.add("p", dict(zip(poses.joint_names, [0.2] * 6)))
+    poses.add("p", dict(zip(poses.joint_names, [0.2] * 6, strict=False)))
     assert np.allclose(poses.values("p"), 0.2)
     poses.remove("p")
     with pytest.raises(UnknownNameError, match="'p'"):

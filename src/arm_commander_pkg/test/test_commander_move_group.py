@@ -1,4 +1,4 @@
-"""The ROS-free MoveIt-like pipeline (arm_commander.commander.move_group, resolve, cell_scene).
+"""The ROS-free MoveIt-like pipeline (arm_commander.moves.move_group, resolve, cell_scene).
 
 Planning runs in the test's thread (LocalBackend) on the real robot config and cell; the
 in-process core's tests run the same pipeline through the worker process.
@@ -10,14 +10,21 @@ import threading
 import numpy as np
 import pytest
 
-from arm_commander.commander.backends import CancelToken
-from arm_commander.commander.cell_scene import cell_objects
-from arm_commander.commander.move_group import MoveError, MoveGroup
-from arm_commander.commander.states import CommanderErrorCode as C
-from arm_commander.commander.targets import (JointConstraintSpec, MoveRequest, OrientationConstraintSpec, Pose,
-                                             PoseStamped, Header, PositionConstraintSpec)
-from arm_commander.description import load_cell
-from arm_commander.description import transforms as tf
+from arm_commander.api.states import CommanderErrorCode as C
+from arm_commander.api.targets import (
+    Header,
+    JointConstraintSpec,
+    MoveRequest,
+    OrientationConstraintSpec,
+    Pose,
+    PoseStamped,
+    PositionConstraintSpec,
+)
+from arm_commander.cell import load_cell
+from arm_commander.cell.planning_scene import cell_objects
+from arm_commander.geometry import transforms as tf
+from arm_commander.moves.backends import CancelToken
+from arm_commander.moves.move_group import MoveError, MoveGroup
 from arm_commander.planning.collision import Box
 from arm_commander.planning.errors import InvalidInputError
 from arm_commander.planning.planner import JointGoal, PoseGoal, PositionGoal

@@ -7,21 +7,32 @@ import math
 
 import numpy as np
 import pytest
-
 from arm_commander_pkg.msg import MoveGoal, MoveTarget, SceneObject
 
-from arm_commander.commander import ros_move_convert as conv
-from arm_commander.commander.ros_errors import error_code_of, raise_for
-from arm_commander.commander.ros_names import DEFAULT_NAMES, merged, under
-from arm_commander.commander.ros_node import NodeParams
-from arm_commander.commander.ros_scene_services import shape_from_msg
-from arm_commander.commander.ros_servo_action import request_from_servo_goal, servo_goal_from_request
-from arm_commander.commander.states import CommanderErrorCode as C
-from arm_commander.commander.targets import (JointConstraintSpec, MoveKind, MoveRequest, OrientationConstraintSpec,
-                                             PositionConstraintSpec, ServoRequest, TargetError)
+from arm_commander.api.states import CommanderErrorCode as C
+from arm_commander.api.targets import (
+    JointConstraintSpec,
+    MoveKind,
+    MoveRequest,
+    OrientationConstraintSpec,
+    PositionConstraintSpec,
+    ServoRequest,
+    TargetError,
+)
 from arm_commander.planning.collision import Box, Cylinder, Sphere
-from arm_commander.planning.errors import (CollisionError, InvalidInputError, PlanningFailedError, UnknownNameError,
-                                           UnreachableError)
+from arm_commander.planning.errors import (
+    CollisionError,
+    InvalidInputError,
+    PlanningFailedError,
+    UnknownNameError,
+    UnreachableError,
+)
+from arm_commander.ros import move_convert as conv
+from arm_commander.ros.errors import error_code_of, raise_for
+from arm_commander.ros.names import DEFAULT_NAMES, merged, under
+from arm_commander.ros.node.commander_node import NodeParams
+from arm_commander.ros.node.scene_services import shape_from_msg
+from arm_commander.ros.node.servo_action import request_from_servo_goal, servo_goal_from_request
 
 
 def _requests():

@@ -15,10 +15,10 @@ import numpy as np
 import pybullet_data
 import pytest
 
-from arm_commander.commander.general_commander import GeneralCommander
-from arm_commander.commander.inprocess_core import InProcessCore
-from arm_commander.commander.states import CommanderErrorCode, GeneralCommanderStates
-from arm_commander.description import transforms as tf
+from arm_commander.api.general_commander import GeneralCommander
+from arm_commander.api.states import CommanderErrorCode, GeneralCommanderStates
+from arm_commander.geometry import transforms as tf
+from arm_commander.inprocess.core import InProcessCore
 from arm_commander.planning.setup_assistant import RobotConfig, main
 
 S, C = GeneralCommanderStates, CommanderErrorCode

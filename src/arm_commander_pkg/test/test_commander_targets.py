@@ -1,4 +1,4 @@
-"""Move requests and pose-format parsing of the GeneralCommander (arm_commander.commander.targets)."""
+"""Move requests and pose-format parsing of the GeneralCommander (arm_commander.api.targets)."""
 import math
 import pickle
 import types
@@ -6,10 +6,24 @@ import types
 import numpy as np
 import pytest
 
-from arm_commander.commander.targets import (
-    Header, JointConstraintSpec, MoveKind, MoveRequest, OrientationConstraintSpec, Pose, PoseSpec, PoseStamped,
-    PositionConstraintSpec, ServoRequest, TargetError, format_like, parse_pose, parse_twist, pose_from_matrix)
-from arm_commander.description import transforms as tf
+from arm_commander.api.targets import (
+    Header,
+    JointConstraintSpec,
+    MoveKind,
+    MoveRequest,
+    OrientationConstraintSpec,
+    Pose,
+    PoseSpec,
+    PoseStamped,
+    PositionConstraintSpec,
+    ServoRequest,
+    TargetError,
+    format_like,
+    parse_pose,
+    parse_twist,
+    pose_from_matrix,
+)
+from arm_commander.geometry import transforms as tf
 
 XYZRPY = [0.5, -0.2, 1.1, 0.3, -0.4, 1.2]
 T_REF = tf.xyzrpy_to_matrix(XYZRPY)

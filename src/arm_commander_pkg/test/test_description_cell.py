@@ -1,4 +1,4 @@
-"""Tests of the cell config loader (arm_commander.description.cell) and the cell URDF writer."""
+"""Tests of the cell config loader (arm_commander.cell.model) and the cell URDF writer."""
 from __future__ import annotations
 
 import copy
@@ -10,10 +10,10 @@ import pinocchio as pin
 import pytest
 import yaml
 
-from arm_commander.description import CellConfigError, cell_from_dict, load_cell
-from arm_commander.description import transforms as tf
-from arm_commander.description.cell_urdf import main as cell_urdf_main
-from arm_commander.description.cell_urdf import write_cell_urdf
+from arm_commander.cell import CellConfigError, cell_from_dict, load_cell
+from arm_commander.cell.urdf_writer import main as cell_urdf_main
+from arm_commander.cell.urdf_writer import write_cell_urdf
+from arm_commander.geometry import transforms as tf
 
 REPO = Path(__file__).resolve().parents[3]
 CONFIG = REPO / "config" / "cgras_cell.yaml"

@@ -8,9 +8,14 @@ import cv2
 import numpy as np
 import pytest
 
-from arm_commander.description import load_cell
-from arm_commander.description.textures import (apriltag_image, generate_cell_textures, tile_image,
-                                                write_textured_plate_obj, write_textured_quad_obj)
+from arm_commander.cell import load_cell
+from arm_commander.cell.textures import (
+    apriltag_image,
+    generate_cell_textures,
+    tile_image,
+    write_textured_plate_obj,
+    write_textured_quad_obj,
+)
 
 REPO = Path(__file__).resolve().parents[3]
 CONFIG = REPO / "config" / "cgras_cell.yaml"

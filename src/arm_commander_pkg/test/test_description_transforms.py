@@ -1,11 +1,11 @@
-"""Tests of arm_commander.description.transforms against scipy's Rotation as the reference."""
+"""Tests of arm_commander.geometry.transforms against scipy's Rotation as the reference."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from arm_commander.description import transforms as tf
+from arm_commander.geometry import transforms as tf
 
 RNG_SEED = 7
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from arm_commander.description.transforms import make_transform
+from arm_commander.geometry.transforms import make_transform
 from arm_commander.planning.cartesian import CartesianStatus, compute_cartesian_path
 from arm_commander.planning.constraints import ConstraintChecker, PathConstraints, PositionConstraint
 from arm_commander.planning.errors import InvalidInputError, UnknownNameError
@@ -27,7 +27,7 @@ def camera_at(robot, cell, tx, ty, height):
 
 def assert_valid_states(scene, path, constraints=None, step=0.004):
     checker = ConstraintChecker(scene.robot, constraints)
-    for a, b in zip(path[:-1], path[1:]):
+    for a, b in zip(path[:-1], path[1:], strict=False):
         n = max(1, int(np.ceil(np.max(np.abs(b - a)) / step)))
         for t in np.linspace(0.0, 1.0, n + 1):
             q = a + t * (b - a)

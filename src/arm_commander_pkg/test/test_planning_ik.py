@@ -7,14 +7,26 @@ import pathlib
 import numpy as np
 import pytest
 
-from arm_commander.planning.errors import (CollisionError, InvalidInputError, JointLimitError,
-                                           UnknownNameError, UnreachableError,
-                                           UnsupportedKinematicsError)
+from arm_commander.planning.errors import (
+    CollisionError,
+    InvalidInputError,
+    JointLimitError,
+    UnknownNameError,
+    UnreachableError,
+    UnsupportedKinematicsError,
+)
 from arm_commander.planning.ik_numeric import IkMode, NumericIkOptions
 from arm_commander.planning.ik_ur import URKinematics, nearest_equivalent, nearest_equivalents
-from arm_commander.planning.kinematics import (IkStatus, KinematicsSolver, ik_solutions,
-                                               rotation_from, solve_ik, solve_orientation_ik,
-                                               solve_position_ik, solver_for)
+from arm_commander.planning.kinematics import (
+    IkStatus,
+    KinematicsSolver,
+    ik_solutions,
+    rotation_from,
+    solve_ik,
+    solve_orientation_ik,
+    solve_position_ik,
+    solver_for,
+)
 from arm_commander.planning.robot_model import RobotModel
 
 ROOT = pathlib.Path(__file__).resolve().parents[3]
@@ -388,7 +400,7 @@ def test_panda_unreachable_and_joint_limits(panda):
     qa = np.array([0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.8])
     qb = np.array([1.5, 0.4, 0.5, -1.2, 0.3, 1.2, -0.5])
     boxed = panda.with_limits(position_limits={n: (v - 0.05, v + 0.05)
-                                               for n, v in zip(PANDA_ARM, qa)})
+                                               for n, v in zip(PANDA_ARM, qa, strict=False)})
     res = solve_ik(boxed, panda.frame_pose(qb), options=fast)
     assert res.reason == "joint limits" and "outside" in res.message
 

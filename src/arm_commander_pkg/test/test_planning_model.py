@@ -7,10 +7,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from arm_commander.planning.errors import (InvalidInputError, ModelError, PlanningError,
-                                           UnknownNameError)
-from arm_commander.planning.robot_model import (DEFAULT_ACCELERATION_RAMP_TIME, RobotModel,
-                                                check_pose)
+from arm_commander.planning.errors import InvalidInputError, ModelError, PlanningError, UnknownNameError
+from arm_commander.planning.robot_model import DEFAULT_ACCELERATION_RAMP_TIME, RobotModel, check_pose
 
 ROOT = pathlib.Path(__file__).resolve().parents[3]
 ERD = ROOT / ".venv/lib/python3.11/site-packages/cmeel.prefix/share/example-robot-data/robots"

@@ -11,13 +11,27 @@ import time
 import numpy as np
 import pytest
 
-from arm_commander.description.transforms import make_transform
+from arm_commander.geometry.transforms import make_transform
 from arm_commander.planning.collision import Box
-from arm_commander.planning.constraints import (ConstraintChecker, JointConstraint, OrientationConstraint,
-                                                PathConstraints, PositionConstraint)
+from arm_commander.planning.constraints import (
+    ConstraintChecker,
+    JointConstraint,
+    OrientationConstraint,
+    PathConstraints,
+    PositionConstraint,
+)
 from arm_commander.planning.errors import InvalidInputError, UnknownNameError
-from arm_commander.planning.planner import (JointGoal, MotionPlanner, OrientationGoal, PlannerOptions, PlanStatus,
-                                            PoseGoal, PositionGoal, StateChecker, available_planners)
+from arm_commander.planning.planner import (
+    JointGoal,
+    MotionPlanner,
+    OrientationGoal,
+    PlannerOptions,
+    PlanStatus,
+    PoseGoal,
+    PositionGoal,
+    StateChecker,
+    available_planners,
+)
 
 DOWN = np.diag([1.0, -1.0, -1.0])  # camera looking down, image x along world x
 Q_OVER_TANK = np.array([0.0, -1.9, 1.9, -1.57, -1.57, 0.0])
@@ -44,7 +58,7 @@ def assert_dense_valid(scene, path, constraints=None, step=0.004):
     """Every state of ``path`` and of its joint-space interpolation at ``step`` rad is valid."""
     checker = ConstraintChecker(scene.robot, constraints)
     assert len(path) >= 2
-    for a, b in zip(path[:-1], path[1:]):
+    for a, b in zip(path[:-1], path[1:], strict=False):
         n = max(1, int(np.ceil(np.max(np.abs(b - a)) / step)))
         for t in np.linspace(0.0, 1.0, n + 1):
             q = a + t * (b - a)
@@ -77,7 +91,7 @@ def test_joint_goal(planner, robot, cell):
     q_goal = planner.plan(Q_OVER_TANK, PoseGoal(hover(cell, 2, 3))).goal_state
     result = plan_ok(planner, Q_OVER_TANK, JointGoal(q_goal))
     np.testing.assert_allclose(result.path[-1], q_goal, atol=1e-12)
-    named = plan_ok(planner, Q_OVER_TANK, JointGoal(dict(zip(robot.joint_names, q_goal))))
+    named = plan_ok(planner, Q_OVER_TANK, JointGoal(dict(zip(robot.joint_names, q_goal, strict=False))))
     np.testing.assert_allclose(named.path[-1], q_goal, atol=1e-12)
 
 

@@ -10,7 +10,7 @@ import pickle
 import numpy as np
 import pytest
 
-from arm_commander.description.transforms import make_transform, xyzrpy_to_matrix
+from arm_commander.geometry.transforms import make_transform, xyzrpy_to_matrix
 from arm_commander.planning.acm import AllowedCollisionMatrix, adjacent_link_pairs, sample_allowed_collisions
 from arm_commander.planning.collision import Box, CoalBackend, Cylinder, Mesh, PyBulletBackend, Sphere
 from arm_commander.planning.errors import InvalidInputError, UnknownNameError
@@ -213,7 +213,7 @@ def test_broadphase_batch_and_pair_queries_agree(scene, robot):
     assert flags == [bool(scene.is_state_valid(q).colliding_pairs) for q in states]
     first = next(i for i, f in enumerate(flags) if f)
     assert scene.first_collision(np.array(states)) == first
-    free = np.array([q for q, f in zip(states, flags) if not f])
+    free = np.array([q for q, f in zip(states, flags, strict=False) if not f])
     assert scene.first_collision(free) == -1
 
 

@@ -7,10 +7,15 @@ import pytest
 
 from arm_commander.planning.errors import InvalidInputError, TrajectoryError
 from arm_commander.planning.robot_model import RobotModel
-from arm_commander.planning.time_parameterization import (TimingMethod, Trajectory,
-                                                          parameterize_path, remove_duplicates,
-                                                          retime, time_parameterize,
-                                                          trapezoid_duration)
+from arm_commander.planning.time_parameterization import (
+    TimingMethod,
+    Trajectory,
+    parameterize_path,
+    remove_duplicates,
+    retime,
+    time_parameterize,
+    trapezoid_duration,
+)
 
 ROOT = pathlib.Path(__file__).resolve().parents[3]
 ERD_UR10 = (ROOT / ".venv/lib/python3.11/site-packages/cmeel.prefix/share/example-robot-data/"
@@ -67,7 +72,7 @@ def test_toppra_respects_scaled_limits_and_passes_the_waypoints(ur10, seed, n, s
                                        ur10.acceleration_limits * as_)
     check_endpoints_and_waypoints(traj, path)
     assert len(traj.waypoint_times) == len(path)
-    for tw, w in zip(traj.waypoint_times, path):
+    for tw, w in zip(traj.waypoint_times, path, strict=False):
         np.testing.assert_allclose(traj.sample(tw)[0], w, atol=1e-6)
 
 
@@ -115,9 +120,9 @@ def test_trapezoidal_method_stops_at_every_waypoint(ur10):
     check_endpoints_and_waypoints(traj, path, tol=1e-12)
     expected = sum(trapezoid_duration(b - a, ur10.velocity_limits * 0.8,
                                       ur10.acceleration_limits * 0.6)[0]
-                   for a, b in zip(path[:-1], path[1:]))
+                   for a, b in zip(path[:-1], path[1:], strict=False))
     assert traj.duration == pytest.approx(expected, rel=1e-12)
-    for tw, w in zip(traj.waypoint_times, path):
+    for tw, w in zip(traj.waypoint_times, path, strict=False):
         i = int(np.argmin(np.abs(traj.times - tw)))
         assert traj.times[i] == pytest.approx(tw)
         np.testing.assert_allclose(traj.positions[i], w, atol=1e-12)
@@ -125,7 +130,7 @@ def test_trapezoidal_method_stops_at_every_waypoint(ur10):
     # Straight segments: every sample lies on its segment (collinear with its end points).
     k = np.searchsorted(traj.waypoint_times, traj.times, side="right") - 1
     k = np.clip(k, 0, len(path) - 2)
-    for qi, ki in zip(traj.positions, k):
+    for qi, ki in zip(traj.positions, k, strict=False):
         d = path[ki + 1] - path[ki]
         u = float((qi - path[ki]) @ d / (d @ d))
         np.testing.assert_allclose(qi, path[ki] + u * d, atol=1e-12)

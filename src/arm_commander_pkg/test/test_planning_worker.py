@@ -8,7 +8,7 @@ import threading
 import numpy as np
 import pytest
 
-from arm_commander.description.transforms import make_transform
+from arm_commander.geometry.transforms import make_transform
 from arm_commander.planning.errors import InvalidInputError
 from arm_commander.planning.planner import JointGoal, MotionPlanner, PlanStatus, PoseGoal
 from arm_commander.planning.worker import PlanningWorker, PlanningWorkerError, RobotSpec

@@ -11,8 +11,7 @@ import yaml
 
 from arm_commander.planning.acm import adjacent_link_pairs
 from arm_commander.planning.collision import CoalBackend
-from arm_commander.planning.setup_assistant import (RobotConfig, RobotConfigError, auto_end_effector, chain_joints,
-                                                    main)
+from arm_commander.planning.setup_assistant import RobotConfig, RobotConfigError, auto_end_effector, chain_joints, main
 
 REPO = Path(__file__).resolve().parents[3]
 UR10 = REPO / "urdf" / "ur10_cgras.urdf"

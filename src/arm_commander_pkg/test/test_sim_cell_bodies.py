@@ -9,8 +9,8 @@ import numpy as np
 import pybullet
 import pytest
 
-from arm_commander.description import load_cell
-from arm_commander.description import transforms as tf
+from arm_commander.cell import load_cell
+from arm_commander.geometry import transforms as tf
 from arm_commander.sim.cell_bodies import TILE_LIFT, build_cell
 
 REPO = Path(__file__).resolve().parents[3]
@@ -73,7 +73,7 @@ def detect_tags(rgb: np.ndarray):
     corners, ids, _ = detector.detectMarkers(cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY))
     if ids is None:
         return {}
-    return {int(i): c.reshape(4, 2) for i, c in zip(ids.ravel(), corners)}
+    return {int(i): c.reshape(4, 2) for i, c in zip(ids.ravel(), corners, strict=False)}
 
 
 @pytest.mark.parametrize("use_true_pose", [False, True])

@@ -11,13 +11,12 @@ from typing import List
 import numpy as np
 import pytest
 
-from arm_commander.description import load_cell
+from arm_commander.cell import load_cell
 from arm_commander.sim.config import ConfigError, SimDriverConfig
 from arm_commander.sim.driver import DriverListener, SimDriver
 from arm_commander.sim.motion import GoalStatus
 from arm_commander.sim.safety import SafetyMode
-from arm_commander.sim.trajectory import (ErrorCode, JointTolerance, TrajectoryCommand, TrajectoryGoal,
-                                          TrajectoryPoint)
+from arm_commander.sim.trajectory import ErrorCode, JointTolerance, TrajectoryCommand, TrajectoryGoal, TrajectoryPoint
 from sim_test_helpers import CELL_CONFIG, HOME, JOINTS, URDF, Kinematics, camera_over_tile, travel_time
 
 

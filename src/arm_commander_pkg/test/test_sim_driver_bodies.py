@@ -14,7 +14,7 @@ import threading
 import numpy as np
 import pytest
 
-from arm_commander.description import load_cell
+from arm_commander.cell import load_cell
 from arm_commander.sim.config import SimDriverConfig
 from arm_commander.sim.driver import SimDriver
 from arm_commander.sim.motion import GoalStatus

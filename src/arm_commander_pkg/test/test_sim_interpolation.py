@@ -2,8 +2,7 @@
 import numpy as np
 import pytest
 
-from arm_commander.sim.interpolation import (build_trajectory, cubic_segment, linear_segment, order_of,
-                                             quintic_segment)
+from arm_commander.sim.interpolation import build_trajectory, cubic_segment, linear_segment, order_of, quintic_segment
 
 RNG = np.random.default_rng(7)
 
@@ -36,7 +35,7 @@ def test_quintic_segment_matches_all_boundary_states():
     q0, v0, a0, q1, v1, a1 = (RNG.normal(size=2) for _ in range(6))
     seg = quintic_segment(0.0, q0, v0, a0, 1.7, q1, v1, a1)
     for t, s in ((0.0, (q0, v0, a0)), (1.7, (q1, v1, a1))):
-        for got, want in zip(seg.sample(t), s):
+        for got, want in zip(seg.sample(t), s, strict=False):
             np.testing.assert_allclose(got, want, atol=1e-10)
     np.testing.assert_allclose(seg.sample(0.9)[2], numeric_derivative(lambda t: seg.sample(t)[1], 0.9), atol=1e-5)
 
@@ -60,7 +59,7 @@ def test_piecewise_trajectory_through_points_with_splice_and_hold():
     assert spliced and len(traj.segments) == 3
     np.testing.assert_allclose(traj.sample(0.0)[0], start[0])
     np.testing.assert_allclose(traj.sample(0.0)[1], start[1])
-    for t, q, v in zip(times, pos, vel):
+    for t, q, v in zip(times, pos, vel, strict=False):
         qs, vs, _ = traj.sample(t - 1e-12)
         np.testing.assert_allclose(qs, q, atol=1e-9)
         np.testing.assert_allclose(vs, v, atol=1e-9)

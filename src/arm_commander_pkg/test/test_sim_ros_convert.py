@@ -3,14 +3,14 @@ import math
 
 import numpy as np
 import rospy
+from arm_commander_pkg.msg import FollowJointTrajectoryGoal, JointTolerance, RobotStatus
 from sensor_msgs.msg import Range
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from arm_commander.sim import ros_convert as convert
 from arm_commander.sim.camera import PinholeModel
 from arm_commander.sim.driver import CapturedImage, DriverStatus
+from arm_commander.sim.ros import convert
 from arm_commander.sim.safety import SafetyMode
-from arm_commander_pkg.msg import FollowJointTrajectoryGoal, JointTolerance, RobotStatus
 
 
 def test_trajectory_and_goal_from_messages():

@@ -90,7 +90,7 @@ def max_fk_errors(ours: pin.Model, ref: pin.Model, n: int, seed: int) -> tuple[f
     upper = np.array([ours.upperPositionLimit[ours.joints[ours.getJointId(j)].idx_q] for j in ARM_JOINTS])
     worst_pos = worst_rot = 0.0
     for _ in range(n):
-        angles = dict(zip(ARM_JOINTS, rng.uniform(lower, upper)))
+        angles = dict(zip(ARM_JOINTS, rng.uniform(lower, upper), strict=False))
         a = tool0_in_base(ours, config_in_model(ours, angles))
         b = tool0_in_base(ref, config_in_model(ref, angles))
         worst_pos = max(worst_pos, float(np.linalg.norm(a.translation - b.translation)))

@@ -14,7 +14,6 @@ import os
 import pathlib
 import re
 import sys
-import time
 import unittest
 
 
@@ -34,7 +33,7 @@ import rospy  # noqa: E402
 import rostest  # noqa: E402
 from actionlib_msgs.msg import GoalStatus  # noqa: E402
 
-from cgras.ros_mission import MissionObserver, TaskClient, calibration_error, wait_for  # noqa: E402
+from cgras.ros.mission import MissionObserver, TaskClient, calibration_error, wait_for  # noqa: E402
 from cgras.scene import CGRASSceneModel  # noqa: E402
 
 STARTUP = 240.0        # wall s: sim, commander, task server up and the arm at stow
@@ -115,7 +114,8 @@ class TestCGRASMission(unittest.TestCase):
         self.assertLessEqual(error["rotation_error_deg"], 0.5, error)
         # The commander's planning scene follows: its cell frame `tank` on /tf is the estimate.
         import tf2_ros
-        from arm_commander.description import transforms as tf
+
+        from arm_commander.geometry import transforms as tf
         buffer = tf2_ros.Buffer()
         listener = tf2_ros.TransformListener(buffer)  # noqa: F841 (keeps the subscription)
 

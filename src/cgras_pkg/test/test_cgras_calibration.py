@@ -10,7 +10,7 @@ import os
 import numpy as np
 import pytest
 
-from arm_commander.description import transforms as tf
+from arm_commander.geometry import transforms as tf
 from arm_commander.planning.robot_model import RobotModel
 from arm_commander.sim.config import SimDriverConfig
 from arm_commander.sim.driver import SimDriver
@@ -29,7 +29,7 @@ def scene():
 def render_at(scene, joints, tmp_path_factory, cell=None):
     """One camera image of a SimDriver built with the arm at `joints`; (rgb, K, T_world_camera)."""
     config = SimDriverConfig()
-    joints_cfg = dataclasses.replace(config.joints, initial_positions=dict(zip(config.joints.names, joints)))
+    joints_cfg = dataclasses.replace(config.joints, initial_positions=dict(zip(config.joints.names, joints, strict=False)))
     config = config.replace(joints=joints_cfg, texture_dir=str(tmp_path_factory.getbasetemp() / "textures"))
     with open(URDF, encoding="utf-8") as f:
         driver = SimDriver(config, f.read(), cell=cell or scene.cell)
@@ -68,8 +68,9 @@ def test_finds_the_injected_tank_offset_within_5mm_and_half_a_degree(scene, home
 
 
 def test_a_moved_tank_is_found_from_the_config_change(scene, tmp_path_factory):
-    from arm_commander.description.cell import cell_from_dict
     import yaml
+
+    from arm_commander.cell.model import cell_from_dict
     with open(scene.cell_source, encoding="utf-8") as f:
         data = yaml.safe_load(f)
     data["tank"]["true_offset"] = [-0.02, 0.03, 0.005, 0.01, -0.008, -0.05]

@@ -2,13 +2,12 @@
 from __future__ import annotations
 
 import copy
-import math
 
 import numpy as np
 import pytest
 import yaml
 
-from arm_commander.description import transforms as tf
+from arm_commander.geometry import transforms as tf
 from cgras.scene import DEFAULT_SCENE_PATH, CGRASSceneModel, SceneConfigError, SceneLookupError
 
 
@@ -86,9 +85,9 @@ def test_capture_order_is_serpentine_with_one_rotation_change(scene):
     order = scene.capture_order()
     assert sorted(order) == scene.tile_indices()
     rotations = [scene.tile(*t).ee_rotation for t in order]
-    assert sum(a != b for a, b in zip(rotations, rotations[1:])) == 1
+    assert sum(a != b for a, b in zip(rotations, rotations[1:], strict=False)) == 1
     # neighbours in the order are neighbours on the grid (serpentine) within a rotation group
-    for a, b in zip(order, order[1:]):
+    for a, b in zip(order, order[1:], strict=False):
         if scene.tile(*a).ee_rotation == scene.tile(*b).ee_rotation:
             assert abs(a[0] - b[0]) + abs(a[1] - b[1]) == 1
 

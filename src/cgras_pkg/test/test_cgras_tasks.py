@@ -15,13 +15,13 @@ import os
 import numpy as np
 import pytest
 
-from arm_commander.description import transforms as tf
+from arm_commander.geometry import transforms as tf
 from arm_commander.sim.safety import SafetyMode
 from cgras.calibration import pose_error
 from cgras.inprocess import inprocess_sensors
 from cgras.tasks import CalibrateTask, CaptureAllTask, CaptureTask, MoveNamedPoseTask
 from cgras.tree import build_cgras_manager
-from task_trees.task import Task, TaskStates
+from task_trees.manager.task import Task, TaskStates
 
 TIMEOUT = 240.0
 # Paced simulation: the range-finder check runs on ticks (wall clock), so its reaction in robot
@@ -31,8 +31,8 @@ REAL_TIME_FACTOR = 2.0
 
 @pytest.fixture(scope="module")
 def rig(tmp_path_factory):
-    from arm_commander.commander.general_commander import GeneralCommander
-    from arm_commander.commander.inprocess_core import InProcessCore
+    from arm_commander.api.general_commander import GeneralCommander
+    from arm_commander.inprocess.core import InProcessCore
     core = InProcessCore(real_time_factor=REAL_TIME_FACTOR, planning_backend="local")
     commander = GeneralCommander(core)
     out = str(tmp_path_factory.mktemp("images"))
@@ -74,8 +74,9 @@ def put_arm(rig, tile, z_level, rotation):
 
 def test_init_branch_brings_the_arm_to_stow(rig):
     assert rig.manager.wait_for_ticks(5, 30)
-    from task_trees.tree_skeleton import Skeleton  # noqa: F401
     import time
+
+    from task_trees.manager.tree_skeleton import Skeleton  # noqa: F401
     deadline = time.monotonic() + TIMEOUT
     while not rig.manager.skeleton.init_branch.done and time.monotonic() < deadline:
         rig.manager.wait_for_ticks(5, 10)
@@ -111,7 +112,7 @@ def test_bad_task_parameters_and_names_are_invalid(rig, task):
 
 
 def _nominal_object(name, rig):
-    from arm_commander.commander.cell_scene import cell_objects
+    from arm_commander.cell.planning_scene import cell_objects
     return next(pose for n, _, pose in cell_objects(rig.scene.cell) if n == name)
 
 

@@ -21,14 +21,14 @@ import py_trees
 import pytest
 from py_trees.common import Access
 
-from arm_commander.description import transforms as tf
+from arm_commander.geometry import transforms as tf
 from arm_commander.sim.safety import SafetyMode
 from cgras.conditions import ABORT_SIGNAL_KEY, CGRASConditions, TaskContext
 from cgras.inprocess import inprocess_sensors
 from cgras.tasks import CalibrateTask, CaptureTask, MoveNamedPoseTask
 from cgras.tree import build_cgras_manager
-from task_trees import blackboard_keys as keys
-from task_trees.task import TaskStates
+from task_trees.manager import blackboard_keys as keys
+from task_trees.manager.task import TaskStates
 
 TIMEOUT = 240.0
 REAL_TIME_FACTOR = 2.0          # as test_cgras_tasks.py: the range check's reaction budget assumes 1-2
@@ -38,8 +38,8 @@ IDLE_TIMEOUT = 2.0              # s of wall time
 # -- the rig -----------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def core():
-    from arm_commander.commander.general_commander import GeneralCommander
-    from arm_commander.commander.inprocess_core import InProcessCore
+    from arm_commander.api.general_commander import GeneralCommander
+    from arm_commander.inprocess.core import InProcessCore
     core = InProcessCore(real_time_factor=REAL_TIME_FACTOR, planning_backend="local")
     commander = GeneralCommander(core)
     rig = type("Core", (), dict(core=core, commander=commander))

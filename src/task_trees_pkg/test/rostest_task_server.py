@@ -36,7 +36,6 @@ from actionlib_msgs.msg import GoalStatus  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
-
 from task_trees_pkg.msg import TaskAction, TaskGoal  # noqa: E402
 
 WAIT = 120.0

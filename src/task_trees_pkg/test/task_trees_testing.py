@@ -11,7 +11,7 @@ from typing import Callable, Optional
 import py_trees
 from py_trees.common import Status
 
-from task_trees.behaviours_base import ConditionalBehaviour
+from task_trees.behaviours.base import ConditionalBehaviour
 
 
 class Work(ConditionalBehaviour):

@@ -4,10 +4,9 @@ import py_trees
 import pytest
 from py_trees.common import Access, Status
 
-from task_trees import blackboard_keys as keys
-from task_trees.behaviours_base import ConditionalBehaviour, Policy
-from task_trees.task import Task
-
+from task_trees.behaviours.base import ConditionalBehaviour, Policy
+from task_trees.manager import blackboard_keys as keys
+from task_trees.manager.task import Task
 from task_trees_testing import Work, tick
 
 

@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from task_trees import binding
-from task_trees.scene_model import SceneLookupError, TaskSceneModel
+from task_trees.behaviours import binding
+from task_trees.scene.model import SceneLookupError, TaskSceneModel
 
 SCENE = TaskSceneModel({"positions": {"hover": [None, None, 1.2]}, "rotations": {"alpha": [-3.14, 0, 0]}})
 

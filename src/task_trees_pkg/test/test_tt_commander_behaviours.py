@@ -18,16 +18,24 @@ import py_trees
 import pytest
 from py_trees.common import Status
 
-from arm_commander.commander.general_commander import GeneralCommander
-from arm_commander.commander.inprocess_core import InProcessCore
-from arm_commander.commander.states import CommanderErrorCode, GeneralCommanderStates
-
-from task_trees.behaviours_move import (DoMoveDisplaceXYZ, DoMoveJointPose, DoMoveMultiPose, DoMoveMultiXYZ,
-                                        DoMoveNamedPose, DoMovePose, DoMoveXYZ, DoMoveXYZRPY, DoRotate, DoServo)
-from task_trees.scene_model import TaskSceneModel
-from task_trees.task import Task, TaskStates
-from task_trees.task_manager import TaskManager
-
+from arm_commander.api.general_commander import GeneralCommander
+from arm_commander.api.states import CommanderErrorCode, GeneralCommanderStates
+from arm_commander.inprocess.core import InProcessCore
+from task_trees.behaviours.move import (
+    DoMoveDisplaceXYZ,
+    DoMoveJointPose,
+    DoMoveMultiPose,
+    DoMoveMultiXYZ,
+    DoMoveNamedPose,
+    DoMovePose,
+    DoMoveXYZ,
+    DoMoveXYZRPY,
+    DoRotate,
+    DoServo,
+)
+from task_trees.manager.task import Task, TaskStates
+from task_trees.manager.task_manager import TaskManager
+from task_trees.scene.model import TaskSceneModel
 from task_trees_testing import wait_until
 
 WAIT = 60.0
@@ -338,7 +346,7 @@ def test_guard_trip_aborts_a_running_move_and_refuses_tasks_until_reset(commande
         assert "test e-stop" in task.result
         assert commander.wait_for_busy_end(WAIT) is S.ABORTED
         assert_stopped(core, recording, target)
-        from task_trees.task_manager import TaskRefused
+        from task_trees.manager.task_manager import TaskRefused
         with pytest.raises(TaskRefused, match="global guard tripped"):
             manager.submit_task(Task("Long"))
         assert manager.reset_guard()

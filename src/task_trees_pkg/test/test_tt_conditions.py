@@ -4,7 +4,7 @@ import copy
 import numpy as np
 import pytest
 
-from task_trees.conditions import Condition, ConditionEvaluationError, ConditionFormError, describe_condition
+from task_trees.behaviours.conditions import Condition, ConditionEvaluationError, ConditionFormError, describe_condition
 
 
 class Robot:

@@ -1,4 +1,4 @@
-"""The demo task set (task_trees.demo_tasks) and the task service over the REAL in-process
+"""The demo task set (task_trees.demo.tasks) and the task service over the REAL in-process
 commander: parameters bound at tick time, validators naming bad values with nothing moved, and
 a cancelled task reported only once the arm is at rest."""
 from __future__ import annotations
@@ -9,14 +9,13 @@ import threading
 import numpy as np
 import pytest
 
-from arm_commander.commander.general_commander import GeneralCommander
-from arm_commander.commander.inprocess_core import InProcessCore
-from arm_commander.commander.states import GeneralCommanderStates
-
-from task_trees import demo_tasks, tabulate
-from task_trees.task import TaskStates
-from task_trees.task_service import TaskService
-
+from arm_commander.api.general_commander import GeneralCommander
+from arm_commander.api.states import GeneralCommanderStates
+from arm_commander.inprocess.core import InProcessCore
+from task_trees.demo import tasks as demo_tasks
+from task_trees.manager.task import TaskStates
+from task_trees.manager.task_service import TaskService
+from task_trees.views import tabulate
 from task_trees_testing import wait_until
 
 WAIT = 60.0

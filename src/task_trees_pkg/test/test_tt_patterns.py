@@ -3,11 +3,10 @@ import py_trees
 import pytest
 from py_trees.common import Status
 
-from task_trees import patterns
-from task_trees.behaviours_base import ConditionalBehaviour
-from task_trees.task import Task, TaskStates
-from task_trees.task_manager import TaskManager
-
+from task_trees.behaviours import patterns
+from task_trees.behaviours.base import ConditionalBehaviour
+from task_trees.manager.task import Task, TaskStates
+from task_trees.manager.task_manager import TaskManager
 from task_trees_testing import Work, tick
 
 

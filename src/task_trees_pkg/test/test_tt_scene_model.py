@@ -3,7 +3,7 @@ import textwrap
 
 import pytest
 
-from task_trees.scene_model import SceneConfigError, SceneLookupError, TaskSceneModel
+from task_trees.scene.model import SceneConfigError, SceneLookupError, TaskSceneModel
 
 SCENE = """
 named_poses:

@@ -1,10 +1,9 @@
 """Tabulated view of a subtree (generated from the tree) beside dot/PNG and ascii pictures."""
 import py_trees
 
-from task_trees import display, tabulate
-from task_trees.behaviours_base import Policy
-from task_trees.task_manager import TaskManager
-
+from task_trees.behaviours.base import Policy
+from task_trees.manager.task_manager import TaskManager
+from task_trees.views import display, tabulate
 from task_trees_testing import Work
 
 

@@ -3,7 +3,7 @@ import threading
 
 import pytest
 
-from task_trees.task import COMPLETION_STATES, Task, TaskStates
+from task_trees.manager.task import COMPLETION_STATES, Task, TaskStates
 
 
 class CalibrateTask(Task):

@@ -6,11 +6,10 @@ import py_trees
 import pytest
 from py_trees.common import Status
 
-from task_trees import blackboard_keys as keys
-from task_trees.behaviours_flow import ConditionCheck
-from task_trees.task import Task, TaskStates
-from task_trees.task_manager import TaskManager, TaskRefused
-
+from task_trees.behaviours.flow import ConditionCheck
+from task_trees.manager import blackboard_keys as keys
+from task_trees.manager.task import Task, TaskStates
+from task_trees.manager.task_manager import TaskManager, TaskRefused
 from task_trees_testing import Boom, Work, wait_until
 
 WAIT = 10.0

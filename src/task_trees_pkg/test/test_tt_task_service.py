@@ -8,11 +8,19 @@ import threading
 
 import pytest
 
-from task_trees.task import TaskStates
-from task_trees.task_manager import TaskManager
-from task_trees.task_service import (INVALID, REFUSED, FactoryError, GoalRejected, TaskService, build_manager,
-                                     load_factory, parse_goal, parse_parameters)
-
+from task_trees.manager.task import TaskStates
+from task_trees.manager.task_manager import TaskManager
+from task_trees.manager.task_service import (
+    INVALID,
+    REFUSED,
+    FactoryError,
+    GoalRejected,
+    TaskService,
+    build_manager,
+    load_factory,
+    parse_goal,
+    parse_parameters,
+)
 from task_trees_testing import Work, wait_until
 
 WAIT = 10.0
@@ -48,10 +56,10 @@ def test_parse_goal_rejects_unknown_and_empty_names_listing_the_known_ones():
 
 
 def test_load_factory_errors_name_the_spec():
-    assert load_factory("task_trees.demo_tasks:build_demo_manager").__name__ == "build_demo_manager"
+    assert load_factory("task_trees.demo.tasks:build_demo_manager").__name__ == "build_demo_manager"
     for spec, fragment in [("no_colon", "expected 'package.module:function'"),
                            ("task_trees.nope:f", "cannot import 'task_trees.nope'"),
-                           ("task_trees.demo_tasks:nope", "has no callable 'nope'"),
+                           ("task_trees.demo.tasks:nope", "has no callable 'nope'"),
                            (":f", "expected")]:
         with pytest.raises(FactoryError, match=fragment):
             load_factory(spec)

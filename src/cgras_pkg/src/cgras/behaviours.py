@@ -44,14 +44,13 @@ from typing import Any, Callable, Optional, Union
 import numpy as np
 from py_trees.common import Status
 
-from arm_commander.description import transforms as tf
-from task_trees import binding
-from task_trees.behaviours_base import ConditionalBehaviour, ConditionalCommanderBehaviour, Policy
-from task_trees.conditions import Condition, ConditionForm
-
-from .calibration import CalibrationResult, estimate_tank_pose
-from .conditions import CGRASConditions, TaskContext
-from .scene import CGRASSceneModel, TileSpec
+from arm_commander.geometry import transforms as tf
+from cgras.calibration import CalibrationResult, estimate_tank_pose
+from cgras.conditions import CGRASConditions, TaskContext
+from cgras.scene import CGRASSceneModel, TileSpec
+from task_trees.behaviours import binding
+from task_trees.behaviours.base import ConditionalBehaviour, ConditionalCommanderBehaviour, Policy
+from task_trees.behaviours.conditions import Condition, ConditionForm
 
 __all__ = ["TankMoveBehaviour", "DoMoveUpDown", "DoMovePoseAtTank", "DoMoveXYAtTankFixedYOrientation",
            "DoRotateAtTankFixedPosition", "DoCalibrate", "DoCapture", "BroadcastAbort", "apply_tank_pose"]
@@ -374,7 +373,7 @@ class _AsyncSensing(ConditionalBehaviour):
         return Status.SUCCESS
 
 
-#: The commander's cell frame of the tank (arm_commander.commander.cell_scene.TANK_FRAME).
+#: The commander's cell frame of the tank (arm_commander.cell.planning_scene.TANK_FRAME).
 CELL_TANK_FRAME = "tank"
 
 

@@ -22,8 +22,8 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from arm_commander.description import transforms as tf
-from arm_commander.description.cell import Cell
+from arm_commander.cell.model import Cell
+from arm_commander.geometry import transforms as tf
 
 __all__ = ["CalibrationResult", "TagDetection", "detect_tags", "marker_object_points", "estimate_tank_pose",
            "pose_error"]
@@ -97,13 +97,13 @@ def detect_tags(rgb: np.ndarray, family: str = "tag36h11") -> list[TagDetection]
     corners, ids, _ = detector.detectMarkers(gray)
     if ids is None:
         return []
-    found = [TagDetection(int(i), np.asarray(c, dtype=float).reshape(4, 2)) for c, i in zip(corners, ids.ravel())]
+    found = [TagDetection(int(i), np.asarray(c, dtype=float).reshape(4, 2)) for c, i in zip(corners, ids.ravel(), strict=False)]
     return sorted(found, key=lambda d: d.tag_id)
 
 
 def marker_object_points(cell: Cell, tag_id: int) -> np.ndarray:
     """Corners (4x3, tank frame) of a tag's black square in OpenCV's order. The tag image is
-    printed top edge towards tank +y, right edge towards +x (arm_commander.description.cell), so
+    printed top edge towards tank +y, right edge towards +x (arm_commander.cell.model), so
     top-left is (-s, +s), top-right (+s, +s), bottom-right (+s, -s), bottom-left (-s, -s)."""
     tank = cell.tank
     centre = tank.marker_pose(tag_id)[:3, 3]
@@ -162,7 +162,7 @@ def estimate_tank_pose(rgb: np.ndarray, K: Sequence[float], camera_pose_in_world
     except cv2.error as exc:
         return CalibrationResult(False, f"PnP failed: {exc}", tag_ids=tuple(d.tag_id for d in used),
                                  detected_ids=detected_ids)
-    for rvec, tvec in zip(rvecs[:count], tvecs[:count]):
+    for rvec, tvec in zip(rvecs[:count], tvecs[:count], strict=False):
         rvec, tvec = cv2.solvePnPRefineLM(obj_plane, img, K, None, rvec.copy(), tvec.copy())
         error = _reprojection_rms(cv2, obj_plane, img, rvec, tvec, K)
         R, _ = cv2.Rodrigues(rvec)

@@ -12,19 +12,17 @@ the tree. `TaskContext` gives the predicates and behaviours the current task and
 """
 from __future__ import annotations
 
-import math
 import threading
 import time
-from typing import Any, Callable, Optional
+from typing import Any, Optional
 
 import numpy as np
 import py_trees
 from py_trees.common import Access
 
-from arm_commander.description import transforms as tf
-from task_trees import blackboard_keys as keys
-
-from .scene import CGRASSceneModel, angle_difference
+from arm_commander.geometry import transforms as tf
+from cgras.scene import CGRASSceneModel, angle_difference
+from task_trees.manager import blackboard_keys as keys
 
 __all__ = ["TaskContext", "CGRASConditions", "RANGE_FINDER_KEY", "ABORT_SIGNAL_KEY", "CALIBRATION_KEY",
            "parse_tile_parameters"]
@@ -221,7 +219,7 @@ class CGRASConditions:
         """Every joint is within the joint tolerance of the named pose."""
         target = self.scene.named_pose(named_pose)
         current = self.arm_commander.current_joint_positions_as_list()
-        return max(abs(a - b) for a, b in zip(current, target)) <= self.scene.tolerance("joint")
+        return max(abs(a - b) for a, b in zip(current, target, strict=False)) <= self.scene.tolerance("joint")
 
     def is_tilted(self) -> bool:
         """The end-effector is at the scene's tilt rotation (delta)."""

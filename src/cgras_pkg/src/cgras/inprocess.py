@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from .sensors import RangeFinderBlackboardWriter, SimDriverCamera, commander_link_pose
+from cgras.sensors import RangeFinderBlackboardWriter, SimDriverCamera, commander_link_pose
 
 __all__ = ["inprocess_sensors", "RangeTee"]
 

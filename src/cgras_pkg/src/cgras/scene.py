@@ -29,9 +29,9 @@ from typing import Any, Mapping, Optional, Sequence
 
 import numpy as np
 
-from arm_commander.description import transforms as tf
-from arm_commander.description.cell import Cell, CellConfigError, load_cell
-from task_trees.scene_model import SceneConfigError, SceneLookupError, TaskSceneModel
+from arm_commander.cell.model import Cell, CellConfigError, load_cell
+from arm_commander.geometry import transforms as tf
+from task_trees.scene.model import SceneConfigError, SceneLookupError, TaskSceneModel
 
 __all__ = ["CGRASSceneModel", "TileSpec", "TankPoseRecord", "DEFAULT_SCENE_PATH", "SceneConfigError",
            "SceneLookupError"]
@@ -374,7 +374,7 @@ class CGRASSceneModel(TaskSceneModel):
         face, in OpenCV's ArUco order: top-left, top-right, bottom-right, bottom-left as seen
         looking at the tag (its local +x right, +y up in the tag image = tank -y ... see
         cgras.calibration.marker_object_points for the orientation used)."""
-        from .calibration import marker_object_points
+        from cgras.calibration import marker_object_points
         return {m.id: marker_object_points(self.cell, m.id) for m in self.cell.tank.apriltags.markers}
 
 

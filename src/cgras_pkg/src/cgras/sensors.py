@@ -15,15 +15,14 @@ from __future__ import annotations
 import math
 from concurrent.futures import Future
 from dataclasses import dataclass, field
-from typing import Any, Callable, Optional, Protocol, runtime_checkable
+from typing import Any, Callable, Protocol, runtime_checkable
 
 import numpy as np
 import py_trees
 from py_trees.common import Access
 
-from arm_commander.description import transforms as tf
-
-from .conditions import RANGE_FINDER_KEY
+from arm_commander.geometry import transforms as tf
+from cgras.conditions import RANGE_FINDER_KEY
 
 __all__ = ["CameraFrame", "Camera", "SimDriverCamera", "commander_link_pose", "RangeFinderBlackboardWriter"]
 

@@ -21,10 +21,9 @@ from __future__ import annotations
 
 from typing import Any, Callable, Mapping, Optional
 
-from task_trees.task import Task
-
-from .conditions import parse_tile_parameters
-from .scene import CGRASSceneModel
+from cgras.conditions import parse_tile_parameters
+from cgras.scene import CGRASSceneModel
+from task_trees.manager.task import Task
 
 __all__ = ["CalibrateTask", "MoveNamedPoseTask", "CaptureTask", "CaptureAllTask", "TASK_NAMES",
            "RESET_POSES", "validator_for"]

@@ -1,7 +1,7 @@
 """The full CGRAS behaviour tree on the task manager (report appendix A.3) and its factory.
 
 `build_cgras_manager(arm_commander, camera, scene, output_dir, ...)` returns an unstarted
-`TaskManager` whose tree (task_trees.tree_skeleton) has:
+`TaskManager` whose tree (task_trees.manager.tree_skeleton) has:
 
 * ``init_once``: the arm converges to the initial named pose (stow by default) from anywhere;
 * ``do_work``: one branch per task (CalibrateTask, MoveNamedPoseTask, CaptureTask, CaptureAllTask),
@@ -21,15 +21,22 @@ from typing import Any, Optional, Union
 
 import py_trees
 
-from task_trees.behaviours_move import DoMoveNamedPose
-from task_trees.patterns import convergence
-from task_trees.task_manager import TaskManager
-
-from .behaviours import (BroadcastAbort, DoCalibrate, DoCapture, DoMovePoseAtTank, DoMoveUpDown,
-                         DoMoveXYAtTankFixedYOrientation, DoRotateAtTankFixedPosition, apply_tank_pose)
-from .conditions import CGRASConditions, TaskContext
-from .scene import CGRASSceneModel, DEFAULT_SCENE_PATH
-from .tasks import TASK_NAMES, validator_for
+from cgras.behaviours import (
+    BroadcastAbort,
+    DoCalibrate,
+    DoCapture,
+    DoMovePoseAtTank,
+    DoMoveUpDown,
+    DoMoveXYAtTankFixedYOrientation,
+    DoRotateAtTankFixedPosition,
+    apply_tank_pose,
+)
+from cgras.conditions import CGRASConditions, TaskContext
+from cgras.scene import DEFAULT_SCENE_PATH, CGRASSceneModel
+from cgras.tasks import TASK_NAMES, validator_for
+from task_trees.behaviours.move import DoMoveNamedPose
+from task_trees.behaviours.patterns import convergence
+from task_trees.manager.task_manager import TaskManager
 
 __all__ = ["CGRASTreeBuilder", "build_cgras_manager"]
 
@@ -133,7 +140,7 @@ class CGRASTreeBuilder:
     def capture_all_task(self) -> py_trees.behaviour.Behaviour:
         """Every tile in the scene's capture order: reset the cursor, then [converge and capture,
         advance] until all tiles are done."""
-        from task_trees.behaviours_flow import CycleUntil
+        from task_trees.behaviours.flow import CycleUntil
         context = self.context
 
         class _ResetCursor(py_trees.behaviour.Behaviour):

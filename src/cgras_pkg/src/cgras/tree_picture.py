@@ -9,16 +9,15 @@ from __future__ import annotations
 import os
 import sys
 
-from task_trees import display, tabulate
-
-from .tree import build_cgras_manager
+from cgras.tree import build_cgras_manager
+from task_trees.views import display, tabulate
 
 
 def write_pictures(out_dir: str) -> list:
     """Build the tree and write its views into `out_dir`; the paths written."""
     os.makedirs(out_dir, exist_ok=True)
-    from arm_commander.commander.general_commander import GeneralCommander
-    from arm_commander.commander.inprocess_core import InProcessCore
+    from arm_commander.api.general_commander import GeneralCommander
+    from arm_commander.inprocess.core import InProcessCore
     core = InProcessCore(real_time_factor=1.0, planning_backend="local")
     try:
         manager = build_cgras_manager(GeneralCommander(core), None, output_dir=os.path.join(out_dir, "images"),

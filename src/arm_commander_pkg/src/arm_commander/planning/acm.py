@@ -20,7 +20,7 @@ from typing import Iterable, Iterator, Mapping, Sequence, Tuple
 
 import numpy as np
 
-from .errors import InvalidInputError
+from arm_commander.planning.errors import InvalidInputError
 
 __all__ = ["AllowedCollisionMatrix", "AcmSamplingReport", "REASONS", "adjacent_link_pairs",
            "sample_allowed_collisions"]
@@ -159,7 +159,7 @@ def sample_allowed_collisions(robot, backend=None, *, samples: int = 10000, seed
     if not 0.0 < float(always_fraction) <= 1.0:
         raise InvalidInputError(f"always_fraction: {always_fraction!r} must be in (0, 1]")
     if backend is None:
-        from .collision import CoalBackend
+        from arm_commander.planning.collision import CoalBackend
 
         backend = CoalBackend(robot)
     links = backend.robot_links

@@ -25,9 +25,9 @@ from typing import Sequence, Tuple
 
 import numpy as np
 
-from .constraints import ConstraintChecker, PathConstraints
-from .errors import InvalidInputError
-from .planner import CancelSource, StateChecker, _cancel_fn, collision_phrase
+from arm_commander.planning.constraints import ConstraintChecker, PathConstraints
+from arm_commander.planning.errors import InvalidInputError
+from arm_commander.planning.planner import CancelSource, StateChecker, _cancel_fn, collision_phrase
 
 __all__ = ["CartesianStatus", "CartesianResult", "compute_cartesian_path", "interpolate_poses"]
 
@@ -133,8 +133,8 @@ def compute_cartesian_path(scene, start, waypoints: Sequence, *, link: str | Non
     Raises:
         InvalidInputError / UnknownNameError: malformed start, waypoint, step or link.
     """
-    from . import kinematics
-    from .scene import pose_matrix
+    from arm_commander.planning import kinematics
+    from arm_commander.planning.scene import pose_matrix
 
     t0 = time.perf_counter()
     robot = scene.robot

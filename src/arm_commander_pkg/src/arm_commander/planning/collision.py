@@ -32,7 +32,7 @@ from typing import Mapping, Sequence, Tuple, Union
 
 import numpy as np
 
-from .errors import InvalidInputError, ModelError, UnknownNameError
+from arm_commander.planning.errors import InvalidInputError, ModelError, UnknownNameError
 
 __all__ = [
     "Box", "Sphere", "Cylinder", "Mesh", "Shape", "validate_shape",
@@ -209,7 +209,7 @@ class WorkspaceBounds:
         if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
             raise InvalidInputError(
                 f"workspace bounds: minimum {lo.tolist()} / maximum {hi.tolist()} must be finite")
-        bad = [axis for axis, a, b in zip("xyz", lo, hi) if a >= b]
+        bad = [axis for axis, a, b in zip("xyz", lo, hi, strict=False) if a >= b]
         if bad:
             raise InvalidInputError(
                 f"workspace bounds: minimum {lo.tolist()} is not below maximum {hi.tolist()} on axis {', '.join(bad)}")
@@ -474,7 +474,7 @@ class CoalBackend(CollisionBackend):
                 n[axis] = 1.0
                 walls.append((coal.Halfspace(n, lo[axis])))        # x_axis <= min
                 walls.append((coal.Halfspace(-n, -hi[axis])))      # x_axis >= max
-            for name, geometry in zip(bound_body_names(), walls):
+            for name, geometry in zip(bound_body_names(), walls, strict=False):
                 gm.addGeometryObject(pin.GeometryObject(name, 0, 0, pin.SE3.Identity(), geometry))
                 owners.append(name)
                 kinds.append("bound")
@@ -621,7 +621,7 @@ class CoalBackend(CollisionBackend):
         if not self._self_pairs:
             return set()
         pin.computeCollisions(self.robot.model, self._data, self._self_gm, self._self_gd, q, False)
-        return {pair for pair, result in zip(self._self_pairs, self._self_gd.collisionResults)
+        return {pair for pair, result in zip(self._self_pairs, self._self_gd.collisionResults, strict=False)
                 if result.isCollision()}
 
 

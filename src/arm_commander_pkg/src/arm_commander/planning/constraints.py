@@ -23,7 +23,7 @@ from typing import Tuple
 
 import numpy as np
 
-from .errors import InvalidInputError, UnknownNameError
+from arm_commander.planning.errors import InvalidInputError, UnknownNameError
 
 __all__ = ["OrientationConstraint", "PositionConstraint", "JointConstraint", "PathConstraints",
            "ConstraintChecker", "rotation_matrix"]
@@ -107,14 +107,14 @@ class PositionConstraint:
     def __post_init__(self) -> None:
         lo = _vector3(self.minimum, "position constraint: minimum")
         hi = _vector3(self.maximum, "position constraint: maximum")
-        bad = [axis for axis, a, b in zip("xyz", lo, hi) if a > b]
+        bad = [axis for axis, a, b in zip("xyz", lo, hi, strict=False) if a > b]
         if bad:
             raise InvalidInputError(f"position constraint: minimum {list(lo)} exceeds maximum {list(hi)} "
                                     f"on axis {', '.join(bad)}")
         object.__setattr__(self, "minimum", lo)
         object.__setattr__(self, "maximum", hi)
         if self.box_pose is not None:
-            from .robot_model import check_pose
+            from arm_commander.planning.robot_model import check_pose
 
             T = check_pose(self.box_pose, "position constraint: box_pose")
             T.setflags(write=False)

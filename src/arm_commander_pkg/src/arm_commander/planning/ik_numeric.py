@@ -26,9 +26,8 @@ from typing import Iterator
 import numpy as np
 import pinocchio as pin
 
-from .errors import InvalidInputError
-from .robot_model import RobotModel
-
+from arm_commander.planning.errors import InvalidInputError
+from arm_commander.planning.robot_model import RobotModel
 
 #: Gain of the residual-dependent damping (lambda = DAMPING_GAIN * |r|^2 + lambda_min).
 DAMPING_GAIN = 0.1

@@ -40,8 +40,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .errors import InvalidInputError, UnsupportedKinematicsError
-from .robot_model import RobotModel
+from arm_commander.planning.errors import InvalidInputError, UnsupportedKinematicsError
+from arm_commander.planning.robot_model import RobotModel
 
 TWO_PI = 2.0 * math.pi
 
@@ -417,7 +417,7 @@ def nearest_equivalent(q: list[float], seed: list[float], lower: list[float],
     """
     out = []
     floor, ceil = math.floor, math.ceil
-    for v, s, lo, hi in zip(q, seed, lower, upper):
+    for v, s, lo, hi in zip(q, seed, lower, upper, strict=False):
         k = round((s - v) / TWO_PI)
         kmin = ceil((lo - tol - v) / TWO_PI)
         kmax = floor((hi + tol - v) / TWO_PI)

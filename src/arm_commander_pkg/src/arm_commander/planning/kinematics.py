@@ -30,11 +30,16 @@ from typing import Any, Callable
 import numpy as np
 import pinocchio as pin
 
-from .errors import (CollisionError, InvalidInputError, JointLimitError, UnreachableError,
-                     UnsupportedKinematicsError)
-from .ik_numeric import IkMode, NumericIkOptions, attempts, solve_from
-from .ik_ur import URKinematics, nearest_equivalents
-from .robot_model import RobotModel, check_pose
+from arm_commander.planning.errors import (
+    CollisionError,
+    InvalidInputError,
+    JointLimitError,
+    UnreachableError,
+    UnsupportedKinematicsError,
+)
+from arm_commander.planning.ik_numeric import IkMode, NumericIkOptions, attempts, solve_from
+from arm_commander.planning.ik_ur import URKinematics, nearest_equivalents
+from arm_commander.planning.robot_model import RobotModel, check_pose
 
 ValidityFn = Callable[[np.ndarray], Any]
 

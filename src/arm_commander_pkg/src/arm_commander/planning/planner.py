@@ -44,8 +44,8 @@ from typing import Callable, Sequence, Tuple, Union
 
 import numpy as np
 
-from .constraints import ConstraintChecker, PathConstraints, rotation_matrix
-from .errors import InvalidInputError, UnknownNameError
+from arm_commander.planning.constraints import ConstraintChecker, PathConstraints, rotation_matrix
+from arm_commander.planning.errors import InvalidInputError, UnknownNameError
 
 __all__ = ["JointGoal", "PoseGoal", "PositionGoal", "OrientationGoal", "Goal", "PlanStatus",
            "PlanResult", "PlannerOptions", "MotionPlanner", "StateChecker", "available_planners",
@@ -64,7 +64,9 @@ _OPTIMIZING = {"RRTstar", "InformedRRTstar", "SORRTstar", "AORRTC", "BITstar"}
 
 
 def _ompl():
-    from ompl import base as ob, geometric as og, util as ou
+    from ompl import base as ob
+    from ompl import geometric as og
+    from ompl import util as ou
 
     # OMPL logs every solve at INFO level to stdout; keep it to warnings and errors.
     ou.setLogLevel(ou.LogLevel.LOG_WARN)
@@ -503,7 +505,7 @@ class MotionPlanner:
             q_goal = self._joint_goal_vector(goal)
             return lambda q0, sc, ck, opts: self._joint_goal(q_goal, sc, ck)
         if isinstance(goal, PoseGoal):
-            from .scene import pose_matrix
+            from arm_commander.planning.scene import pose_matrix
 
             T = pose_matrix(goal.pose, "pose goal")
             link = self._goal_link(goal.link)
@@ -558,7 +560,7 @@ class MotionPlanner:
     def _ik_goals(self, mode: str, T: np.ndarray, link: str, q_start: np.ndarray,
                   state_checker: StateChecker, checker: ConstraintChecker, opts: PlannerOptions) -> list:
         """Distinct valid IK solutions for a Cartesian goal, nearest the start first."""
-        from . import kinematics
+        from arm_commander.planning import kinematics
 
         robot = self.robot
         rejected: list[np.ndarray] = []  # explained only if every solution is rejected

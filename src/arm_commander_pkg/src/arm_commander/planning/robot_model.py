@@ -26,7 +26,7 @@ from typing import Mapping, Sequence, Union
 import numpy as np
 import pinocchio as pin
 
-from .errors import InvalidInputError, ModelError, UnknownNameError
+from arm_commander.planning.errors import InvalidInputError, ModelError, UnknownNameError
 
 #: Range given to URDF ``continuous`` joints (which Pinocchio would otherwise model with a
 #: 2-dimensional unit-complex configuration): ±2π, like the UR joints, so that every joint of a

@@ -39,11 +39,24 @@ from typing import Iterable, Sequence, Tuple
 
 import numpy as np
 
-from .acm import AllowedCollisionMatrix
-from .collision import (AttachedBody, Box, Contact, Cylinder, DistanceResult, Mesh, Shape, Sphere,
-                        WorkspaceBounds, WorldBody, bound_body_names, make_backend, validate_shape)
-from .errors import InvalidInputError, UnknownNameError
-from .robot_model import check_pose
+from arm_commander.planning.acm import AllowedCollisionMatrix
+from arm_commander.planning.collision import (
+    AttachedBody,
+    Box,
+    Contact,
+    Cylinder,
+    DistanceResult,
+    Mesh,
+    Shape,
+    Sphere,
+    WorkspaceBounds,
+    WorldBody,
+    bound_body_names,
+    make_backend,
+    validate_shape,
+)
+from arm_commander.planning.errors import InvalidInputError, UnknownNameError
+from arm_commander.planning.robot_model import check_pose
 
 __all__ = ["PlanningScene", "SceneSnapshot", "StateValidity", "pose_matrix",
            "Box", "Sphere", "Cylinder", "Mesh", "WorkspaceBounds"]

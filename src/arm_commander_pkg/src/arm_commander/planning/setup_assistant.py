@@ -33,8 +33,8 @@ from typing import Any, Mapping, Sequence, Tuple
 
 import numpy as np
 
-from .acm import REASONS, AllowedCollisionMatrix, sample_allowed_collisions
-from .errors import InvalidInputError, ModelError
+from arm_commander.planning.acm import REASONS, AllowedCollisionMatrix, sample_allowed_collisions
+from arm_commander.planning.errors import InvalidInputError, ModelError
 
 __all__ = ["RobotConfig", "RobotConfigError", "generate_robot_config", "write_robot_config",
            "auto_end_effector", "chain_joints", "compute_home_pose", "compute_zero_pose", "main",
@@ -123,7 +123,7 @@ def chain_joints(urdf_path: str, end_effector_link: str) -> list[str]:
     """Movable joints from the root to ``end_effector_link``, root first."""
     tree = _tree(urdf_path)
     if end_effector_link not in tree.links:
-        from .errors import UnknownNameError
+        from arm_commander.planning.errors import UnknownNameError
 
         raise UnknownNameError(f"link (end effector) of {urdf_path}", end_effector_link, tree.links)
     out, link = [], end_effector_link
@@ -282,8 +282,8 @@ def generate_robot_config(urdf_path: str, joints: str | Sequence[str] = "auto",
 
     ``output`` is only used to express the URDF path relative to where the file will be.
     """
-    from .robot_model import RobotModel
-    from .scene import PlanningScene
+    from arm_commander.planning.robot_model import RobotModel
+    from arm_commander.planning.scene import PlanningScene
 
     urdf_path = os.fspath(urdf_path)
     if not os.path.isfile(urdf_path):
@@ -302,7 +302,7 @@ def generate_robot_config(urdf_path: str, joints: str | Sequence[str] = "auto",
     name = ET.parse(urdf_path).getroot().get("name") or os.path.splitext(os.path.basename(urdf_path))[0]
 
     def pose_dict(q):
-        return {j: round(float(v), 6) for j, v in zip(robot.joint_names, q)}
+        return {j: round(float(v), 6) for j, v in zip(robot.joint_names, q, strict=False)}
 
     return {
         "config_version": CONFIG_VERSION,
@@ -315,7 +315,7 @@ def generate_robot_config(urdf_path: str, joints: str | Sequence[str] = "auto",
             j: {"lower": float(lo), "upper": float(hi), "max_velocity": float(v), "max_acceleration": float(a),
                 "acceleration_source": src}
             for j, lo, hi, v, a, src in zip(robot.joint_names, robot.lower, robot.upper, robot.velocity_limits,
-                                            robot.acceleration_limits, robot.acceleration_limit_sources)},
+                                            robot.acceleration_limits, robot.acceleration_limit_sources, strict=False)},
         "allowed_collisions": {
             "samples": int(report.samples),
             "seed": int(report.seed),
@@ -506,13 +506,13 @@ class RobotConfig:
 
     def robot_model(self):
         """The RobotModel of the planning group, with the config's limits."""
-        from .robot_model import RobotModel
+        from arm_commander.planning.robot_model import RobotModel
 
         return RobotModel.from_urdf(
             self.urdf_path, list(self.joint_names), self.end_effector_link,
-            dict(zip(self.joint_names, self.acceleration_limits)),
-            velocity_limits=dict(zip(self.joint_names, self.velocity_limits)),
-            position_limits=dict(zip(self.joint_names, zip(self.lower, self.upper))))
+            dict(zip(self.joint_names, self.acceleration_limits, strict=False)),
+            velocity_limits=dict(zip(self.joint_names, self.velocity_limits, strict=False)),
+            position_limits=dict(zip(self.joint_names, zip(self.lower, self.upper, strict=False), strict=False)))
 
     def acm(self) -> AllowedCollisionMatrix:
         """The allowed-collision matrix of the robot."""
@@ -523,13 +523,13 @@ class RobotConfig:
         try:
             return np.array(self.named_poses[name], dtype=float)
         except KeyError:
-            from .errors import UnknownNameError
+            from arm_commander.planning.errors import UnknownNameError
 
             raise UnknownNameError(f"named pose (in {self.source})", name, tuple(self.named_poses)) from None
 
     def planning_scene(self, robot=None, backend: str = "coal"):
         """An empty PlanningScene of this robot with the config's ACM."""
-        from .scene import PlanningScene
+        from arm_commander.planning.scene import PlanningScene
 
         return PlanningScene(robot if robot is not None else self.robot_model(), self.acm(), backend=backend)
 

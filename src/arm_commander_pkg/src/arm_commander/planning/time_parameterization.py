@@ -31,8 +31,8 @@ from typing import Sequence
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from .errors import InvalidInputError, TrajectoryError
-from .robot_model import RobotModel
+from arm_commander.planning.errors import InvalidInputError, TrajectoryError
+from arm_commander.planning.robot_model import RobotModel
 
 #: Consecutive waypoints closer than this (max-abs over joints) are merged.
 DUPLICATE_TOLERANCE = 1e-9
@@ -456,7 +456,7 @@ def trapezoid_duration(distance: np.ndarray, vmax: np.ndarray, amax: np.ndarray
 def _trapezoidal(waypoints, vmax, amax, joint_names, period, common, reason) -> Trajectory:
     segs = []
     t0 = 0.0
-    for a, b in zip(waypoints[:-1], waypoints[1:]):
+    for a, b in zip(waypoints[:-1], waypoints[1:], strict=False):
         T, V, A = trapezoid_duration(b - a, vmax, amax)
         segs.append((t0, T, V, A, a, b - a))
         t0 += T
@@ -466,7 +466,7 @@ def _trapezoidal(waypoints, vmax, amax, joint_names, period, common, reason) -> 
     qd = np.empty_like(q)
     qdd = np.empty_like(q)
     k = np.clip(np.searchsorted(knot_times, ts, side="right") - 1, 0, len(segs) - 1)
-    for i, (t, seg) in enumerate(zip(ts, k)):
+    for i, (t, seg) in enumerate(zip(ts, k, strict=False)):
         start, T, V, A, a, delta = segs[seg]
         u, ud, udd = _trapezoid_eval(t - start, T, V, A)
         q[i], qd[i], qdd[i] = a + u * delta, ud * delta, udd * delta

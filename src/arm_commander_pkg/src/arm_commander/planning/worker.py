@@ -27,7 +27,7 @@ import time
 import traceback
 from typing import Tuple
 
-from .errors import InvalidInputError, PlanningError
+from arm_commander.planning.errors import InvalidInputError, PlanningError
 
 __all__ = ["RobotSpec", "PlanningWorker", "PlanningWorkerError"]
 
@@ -55,17 +55,17 @@ class RobotSpec:
         return cls(os.path.abspath(robot.urdf_path), tuple(robot.joint_names), robot.end_effector_link,
                    tuple(float(a) for a in robot.acceleration_limits),
                    tuple(float(v) for v in robot.velocity_limits),
-                   tuple((float(lo), float(hi)) for lo, hi in zip(robot.lower, robot.upper)),
+                   tuple((float(lo), float(hi)) for lo, hi in zip(robot.lower, robot.upper, strict=False)),
                    tuple(sorted(robot.locked_joints.items())))
 
     def build(self):
         """The RobotModel (same limits as the original)."""
-        from .robot_model import RobotModel
+        from arm_commander.planning.robot_model import RobotModel
 
         return RobotModel.from_urdf(
             self.urdf_path, list(self.joint_names), self.end_effector_link, list(self.acceleration_limits),
-            velocity_limits=dict(zip(self.joint_names, self.velocity_limits)),
-            position_limits=dict(zip(self.joint_names, self.position_limits)),
+            velocity_limits=dict(zip(self.joint_names, self.velocity_limits, strict=False)),
+            position_limits=dict(zip(self.joint_names, self.position_limits, strict=False)),
             locked_positions=dict(self.locked_joints))
 
 
@@ -79,8 +79,8 @@ def _worker_main(conn, cancel_event, spec: RobotSpec, snapshot, options) -> None
     # process group by roslaunch or a terminal must not raise KeyboardInterrupt in here.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
-        from .planner import MotionPlanner
-        from .scene import PlanningScene
+        from arm_commander.planning.planner import MotionPlanner
+        from arm_commander.planning.scene import PlanningScene
 
         robot = spec.build()
         scene = PlanningScene.from_snapshot(robot, snapshot)
@@ -106,7 +106,7 @@ def _worker_main(conn, cancel_event, spec: RobotSpec, snapshot, options) -> None
                 start, goal, constraints, overrides = message[2:]
                 reply = planner.plan(start, goal, constraints, cancel=cancel_event, **overrides)
             elif kind == "cartesian":
-                from .cartesian import compute_cartesian_path
+                from arm_commander.planning.cartesian import compute_cartesian_path
 
                 start, waypoints, kwargs = message[2:]
                 reply = compute_cartesian_path(scene, start, waypoints, cancel=cancel_event, **kwargs)
@@ -150,7 +150,7 @@ class PlanningWorker:
         if start_method not in ("spawn", "forkserver"):
             raise InvalidInputError(f"start_method: {start_method!r} (use 'spawn' or 'forkserver': fork would "
                                     "copy the parent's threads and ROS state)")
-        from .planner import PlannerOptions
+        from arm_commander.planning.planner import PlannerOptions
 
         self._robot = robot
         self._spec = RobotSpec.from_robot(robot)
@@ -172,7 +172,7 @@ class PlanningWorker:
     # -- lifecycle -----------------------------------------------------------------------------
 
     def _snapshot(self):
-        from .scene import PlanningScene
+        from arm_commander.planning.scene import PlanningScene
 
         scene = self._scene if self._scene is not None else PlanningScene(self._robot)
         return scene.snapshot()
@@ -294,7 +294,7 @@ class PlanningWorker:
         return self._request("ping", (), timeout)
 
     def _request(self, kind: str, payload: tuple, timeout: float, cancel=None):
-        from .planner import _cancel_fn
+        from arm_commander.planning.planner import _cancel_fn
 
         cancelled = _cancel_fn(cancel)
         with self._lock:
@@ -343,7 +343,7 @@ class PlanningWorker:
                     raise (InvalidInputError if is_input else PlanningError)(f"{text} (raised by {name} in the worker)")
                 if cancelled_at is not None and getattr(reply, "status", None) == "cancelled":
                     # We cancelled it because the reply deadline passed, not the caller.
-                    from .planner import PlanStatus
+                    from arm_commander.planning.planner import PlanStatus
 
                     reply = dataclasses.replace(reply, status=PlanStatus.TIMEOUT,
                                                 reason=f"timeout (no reply within {timeout:.3g} s)")

@@ -14,7 +14,7 @@ from typing import Optional, Sequence, Tuple
 
 import numpy as np
 
-from .world import SimWorld
+from arm_commander.sim.world import SimWorld
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,6 @@
 """PyBullet bodies of the static CGRAS cell: floor, tank stand, tank, tiles, AprilTags, water.
 
-`build_cell` creates them in a given client from a validated `Cell` (arm_commander.description)
+`build_cell` creates them in a given client from a validated `Cell` (arm_commander.cell)
 and returns their body ids by name, so the driver can test robot contacts against each, and the
 world height of the water surface (for the range finder and camera tint).
 
@@ -35,9 +35,9 @@ from typing import Optional, Sequence
 import numpy as np
 import pybullet
 
-from ..description.cell import Cell
-from ..description.textures import CellTextures, generate_cell_textures
-from ..description.transforms import make_transform, matrix_to_pose
+from arm_commander.cell.model import Cell
+from arm_commander.cell.textures import CellTextures, generate_cell_textures
+from arm_commander.geometry.transforms import make_transform, matrix_to_pose
 
 __all__ = ["CellBodies", "build_cell", "TILE_LIFT", "WATER_SURFACE_THICKNESS"]
 

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from itertools import combinations
 from typing import Dict, FrozenSet, Iterable, List, Sequence, Set, Tuple
 
-from .world import SimWorld
+from arm_commander.sim.world import SimWorld
 
 Pair = Tuple[str, str]
 

@@ -39,19 +39,19 @@ from typing import Callable, Dict, Hashable, Optional, Set, Tuple
 
 import numpy as np
 
-from .camera import Camera, PinholeModel, WaterVolume
-from .config import CameraConfig, ConfigError, RangeFinderConfig, SimDriverConfig
-from .contacts import ContactMonitor, describe_contacts
-from .interpolation import State
-from .joint_limits import JointLimits, limits_from_urdf
-from .motion import GoalSpec, GoalStatus, MotionController, Outcome
-from .pacing import Pacer
-from .range_finder import RangeFinder
-from .safety import SafetyMode, SafetyState
-from .tolerances import resolve_tolerances
-from .trajectory import ErrorCode, TrajectoryCommand, TrajectoryGoal, TrajectoryRejected
-from .validation import validate_trajectory
-from .world import JointMeasurement, SimWorld
+from arm_commander.sim.camera import Camera, PinholeModel, WaterVolume
+from arm_commander.sim.config import CameraConfig, ConfigError, RangeFinderConfig, SimDriverConfig
+from arm_commander.sim.contacts import ContactMonitor, describe_contacts
+from arm_commander.sim.interpolation import State
+from arm_commander.sim.joint_limits import JointLimits, limits_from_urdf
+from arm_commander.sim.motion import GoalSpec, GoalStatus, MotionController, Outcome
+from arm_commander.sim.pacing import Pacer
+from arm_commander.sim.range_finder import RangeFinder
+from arm_commander.sim.safety import SafetyMode, SafetyState
+from arm_commander.sim.tolerances import resolve_tolerances
+from arm_commander.sim.trajectory import ErrorCode, TrajectoryCommand, TrajectoryGoal, TrajectoryRejected
+from arm_commander.sim.validation import validate_trajectory
+from arm_commander.sim.world import JointMeasurement, SimWorld
 
 
 @dataclass(frozen=True)
@@ -108,7 +108,7 @@ class SimDriver:
                  cell=None, package_resolver: Optional[Callable[[str], str]] = None,
                  add_bodies: Optional[Callable[[SimWorld], None]] = None, urdf_dir: Optional[str] = None):
         """Build the world: robot from `urdf_text`, the cell from `cell` (an
-        arm_commander.description.Cell, or None for the robot alone), then `add_bodies(world)`
+        arm_commander.cell.Cell, or None for the robot alone), then `add_bodies(world)`
         (extra named bodies, e.g. for tests). `urdf_dir`: directory that relative mesh paths of
         the URDF are relative to. Raises ConfigError / RobotDescriptionError naming the problem,
         including an initial configuration outside the limits or in contact."""
@@ -155,7 +155,7 @@ class SimDriver:
         water = None
         self.cell_bodies = None
         if cell is not None:
-            from .cell_bodies import build_cell  # the cell's bodies are another module's business
+            from arm_commander.sim.cell_bodies import build_cell  # the cell's bodies are another module's business
             texture_dir = config.texture_dir or os.path.join(tempfile.gettempdir(), "cgras_cell_textures")
             bodies = self.cell_bodies = build_cell(world.client_id, cell, texture_dir,
                                                    use_true_pose=config.use_true_cell_pose)

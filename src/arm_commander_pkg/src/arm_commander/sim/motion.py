@@ -29,13 +29,13 @@ from typing import Hashable, List, Optional
 
 import numpy as np
 
-from .config import StopConfig, TolerancesConfig
-from .interpolation import PiecewiseTrajectory, State, build_trajectory
-from .joint_limits import JointLimits
-from .stop_ramp import StopRamp, plan_stop
-from .tolerances import Tolerances, violations
-from .trajectory import ErrorCode, TrajectoryRejected
-from .validation import LIMIT_EPSILON, ValidTrajectory
+from arm_commander.sim.config import StopConfig, TolerancesConfig
+from arm_commander.sim.interpolation import PiecewiseTrajectory, State, build_trajectory
+from arm_commander.sim.joint_limits import JointLimits
+from arm_commander.sim.stop_ramp import StopRamp, plan_stop
+from arm_commander.sim.tolerances import Tolerances, violations
+from arm_commander.sim.trajectory import ErrorCode, TrajectoryRejected
+from arm_commander.sim.validation import LIMIT_EPSILON, ValidTrajectory
 
 # Cubic/quintic segments between points may overshoot the point velocities a little; planners
 # time-parameterise at the limits, so the interpolated velocity gets this much headroom.

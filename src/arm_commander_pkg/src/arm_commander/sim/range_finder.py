@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 
-from .world import SimWorld
+from arm_commander.sim.world import SimWorld
 
 # How far past a hit on the robot itself the beam is restarted (m).
 _SELF_SKIP = 1e-4

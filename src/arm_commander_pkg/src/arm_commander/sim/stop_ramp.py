@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .interpolation import State
+from arm_commander.sim.interpolation import State
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,7 @@ from typing import List, Sequence
 
 import numpy as np
 
-from .trajectory import ErrorCode, JointTolerance, TrajectoryRejected
+from arm_commander.sim.trajectory import ErrorCode, JointTolerance, TrajectoryRejected
 
 
 @dataclass(frozen=True)

@@ -17,8 +17,8 @@ from typing import Optional
 
 import numpy as np
 
-from .joint_limits import JointLimits
-from .trajectory import ErrorCode, TrajectoryCommand, TrajectoryRejected
+from arm_commander.sim.joint_limits import JointLimits
+from arm_commander.sim.trajectory import ErrorCode, TrajectoryCommand, TrajectoryRejected
 
 # Numbers at a limit up to rounding (planners emit values exactly at the limit) are accepted.
 LIMIT_EPSILON = 1e-9

@@ -20,7 +20,7 @@ import numpy as np
 import pybullet
 from pybullet_utils.bullet_client import BulletClient
 
-from .joint_limits import RobotDescriptionError
+from arm_commander.sim.joint_limits import RobotDescriptionError
 
 
 @dataclass(frozen=True)
@@ -158,7 +158,7 @@ class SimWorld:
 
     def reset_joints(self, positions: Sequence[float]) -> None:
         """Teleport the joints to `positions` at rest (start-up only)."""
-        for j, q in zip(self.joints, positions):
+        for j, q in zip(self.joints, positions, strict=False):
             self.client.resetJointState(self.robot, j, float(q), 0.0)
 
     def command(self, positions, velocities, position_gain: float, velocity_gain: float) -> None:

@@ -1,1 +1,0 @@
-"""GeneralCommander: states, the API and its interchangeable cores (ROS, in-process)."""

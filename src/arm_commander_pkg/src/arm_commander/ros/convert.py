@@ -1,0 +1,136 @@
+"""Conversions between ROS messages and the plain types of the commander (4x4 poses, numpy
+arrays, planning-library shapes and trajectories). Pure functions; no node state.
+
+Poses are 4x4 homogeneous numpy arrays ``T_parent_child``; quaternions in messages are
+(x, y, z, w) like everywhere in ROS. Every ``*_from_msg`` function checks for NaN/inf and names
+the field that holds it (``what``), because a message can carry anything.
+"""
+from __future__ import annotations
+
+from typing import Iterable, Sequence
+
+import numpy as np
+import rospy
+from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion, Transform, TransformStamped, Vector3
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+from arm_commander.geometry.transforms import matrix_to_quaternion, quaternion_to_matrix
+from arm_commander.planning.errors import InvalidInputError
+
+
+def _finite(values: Sequence[float], what: str) -> np.ndarray:
+    arr = np.asarray(values, dtype=float)
+    if not np.all(np.isfinite(arr)):
+        raise InvalidInputError(f"{what}: contains NaN or inf: {arr.tolist()}")
+    return arr
+
+
+# ---------------------------------------------------------------------------------------- poses
+
+def quaternion_from_msg(q: Quaternion, what: str = "orientation") -> np.ndarray:
+    """(x, y, z, w) of a Quaternion message, normalised; a zero or non-finite one is an error."""
+    arr = _finite([q.x, q.y, q.z, q.w], what)
+    norm = float(np.linalg.norm(arr))
+    if norm < 1e-9:
+        raise InvalidInputError(f"{what}: quaternion {arr.tolist()} has zero norm")
+    if abs(norm - 1.0) > 1e-3:
+        raise InvalidInputError(f"{what}: quaternion {arr.tolist()} is not unit length (norm {norm:.6g})")
+    return arr / norm
+
+
+def matrix_from_pose(pose: Pose, what: str = "pose") -> np.ndarray:
+    """4x4 transform of a geometry_msgs/Pose."""
+    p = _finite([pose.position.x, pose.position.y, pose.position.z], f"{what}.position")
+    T = np.eye(4)
+    T[:3, :3] = quaternion_to_matrix(quaternion_from_msg(pose.orientation, f"{what}.orientation"))
+    T[:3, 3] = p
+    return T
+
+
+def matrix_from_transform(tf: Transform, what: str = "transform") -> np.ndarray:
+    """4x4 transform of a geometry_msgs/Transform."""
+    p = _finite([tf.translation.x, tf.translation.y, tf.translation.z], f"{what}.translation")
+    T = np.eye(4)
+    T[:3, :3] = quaternion_to_matrix(quaternion_from_msg(tf.rotation, f"{what}.rotation"))
+    T[:3, 3] = p
+    return T
+
+
+def pose_from_matrix(T: np.ndarray) -> Pose:
+    """geometry_msgs/Pose of a 4x4 transform."""
+    T = np.asarray(T, dtype=float)
+    q = matrix_to_quaternion(T[:3, :3])
+    return Pose(position=Point(*T[:3, 3].tolist()), orientation=Quaternion(*q.tolist()))
+
+
+def transform_from_matrix(T: np.ndarray) -> Transform:
+    """geometry_msgs/Transform of a 4x4 transform."""
+    T = np.asarray(T, dtype=float)
+    q = matrix_to_quaternion(T[:3, :3])
+    return Transform(translation=Vector3(*T[:3, 3].tolist()), rotation=Quaternion(*q.tolist()))
+
+
+def pose_stamped(T: np.ndarray, frame: str, stamp=None) -> PoseStamped:
+    """PoseStamped of a 4x4 transform in ``frame``."""
+    msg = PoseStamped(pose=pose_from_matrix(T))
+    msg.header.frame_id = frame
+    msg.header.stamp = stamp if stamp is not None else rospy.Time(0)
+    return msg
+
+
+def transform_stamped(T: np.ndarray, parent: str, child: str, stamp) -> TransformStamped:
+    """TransformStamped parent -> child of a 4x4 transform ``T_parent_child``."""
+    msg = TransformStamped(transform=transform_from_matrix(T))
+    msg.header.frame_id = parent
+    msg.header.stamp = stamp
+    msg.child_frame_id = child
+    return msg
+
+
+# ---------------------------------------------------------------------------------- trajectories
+
+def trajectory_msg(joint_names: Sequence[str], times: Sequence[float], positions, velocities=None,
+                   accelerations=None) -> JointTrajectory:
+    """JointTrajectory with header stamp 0 (= start when received) from sample arrays."""
+    msg = JointTrajectory(joint_names=list(joint_names))
+    positions = np.asarray(positions, dtype=float)
+    vel = None if velocities is None else np.asarray(velocities, dtype=float)
+    acc = None if accelerations is None else np.asarray(accelerations, dtype=float)
+    for i, t in enumerate(times):
+        point = JointTrajectoryPoint(positions=positions[i].tolist(),
+                                     time_from_start=rospy.Duration.from_sec(float(t)))
+        if vel is not None:
+            point.velocities = vel[i].tolist()
+        if acc is not None:
+            point.accelerations = acc[i].tolist()
+        msg.points.append(point)
+    return msg
+
+
+def trajectory_to_msg(trajectory) -> JointTrajectory:
+    """JointTrajectory of a planning-library Trajectory (time_parameterization.Trajectory)."""
+    return trajectory_msg(trajectory.joint_names, trajectory.times, trajectory.positions,
+                          trajectory.velocities, trajectory.accelerations)
+
+
+# ------------------------------------------------------------------------------------ joint maps
+
+def joint_vector(names: Sequence[str], values: Sequence[float], order: Sequence[str],
+                 what: str = "joint positions") -> np.ndarray:
+    """Reorder ``values`` named by ``names`` into ``order``; every joint of ``order`` must be there.
+
+    Raises InvalidInputError naming the missing/unknown joint or a length mismatch.
+    """
+    names, values = list(names), list(values)
+    if len(names) != len(values):
+        raise InvalidInputError(f"{what}: {len(values)} values for {len(names)} joint names")
+    by_name = dict(zip(names, values, strict=False))
+    missing = [j for j in order if j not in by_name]
+    if missing:
+        raise InvalidInputError(f"{what}: missing joint(s) {missing} (have {names})")
+    return _finite([by_name[j] for j in order], what)
+
+
+def finite_list(values: Iterable[float], what: str) -> list[float]:
+    """The values as floats; NaN/inf raise InvalidInputError naming ``what``."""
+    return _finite(list(values), what).tolist()

@@ -1,0 +1,132 @@
+"""Errors across the commander node's services: exception -> (error code, message) in the node,
+(error code, message) -> the same exception class in the ROS core.
+
+The error codes are :class:`~.states.CommanderErrorCode` (the move action's result codes), so a
+client sees one code table for moves and services. The core re-raises the class the in-process
+core would raise (UnknownNameError, InvalidInputError, UnreachableError, ...), all ValueErrors
+for bad input, with the node's message, which names the offending value.
+"""
+from __future__ import annotations
+
+import functools
+import traceback
+from typing import Any, Callable
+
+import rospy
+
+from arm_commander.api.states import CommanderErrorCode
+from arm_commander.api.targets import TargetError
+from arm_commander.planning.errors import (
+    CollisionError,
+    InvalidInputError,
+    JointLimitError,
+    PlanningFailedError,
+    UnknownNameError,
+    UnreachableError,
+)
+
+Code = CommanderErrorCode
+
+
+def error_code_of(exc: BaseException) -> CommanderErrorCode:
+    """The error code that describes an exception raised by the move group / planning library."""
+    from arm_commander.moves.resolve import MoveError
+    from arm_commander.ros.joint_states import StaleStateError
+
+    if isinstance(exc, MoveError):
+        return exc.code
+    if isinstance(exc, StaleStateError):
+        return Code.NOT_READY
+    if isinstance(exc, UnknownNameError):
+        return Code.UNKNOWN_NAME
+    if isinstance(exc, (UnreachableError, JointLimitError)):
+        return Code.UNREACHABLE
+    if isinstance(exc, CollisionError):
+        return Code.COLLISION
+    if isinstance(exc, PlanningFailedError):
+        return Code.PLANNING_FAILED
+    if isinstance(exc, (TargetError, InvalidInputError, ValueError, TypeError, KeyError)):
+        return Code.INVALID_INPUT
+    if isinstance(exc, TimeoutError):
+        return Code.TIMEOUT
+    return Code.INTERNAL
+
+
+class RemoteUnknownNameError(UnknownNameError):
+    """UnknownNameError re-raised by the ROS core with the node's message."""
+
+    def __init__(self, message: str):  # noqa: D107 (the parent's constructor formats a message)
+        Exception.__init__(self, message)
+        self.kind, self.name, self.known = "name", None, ()
+
+
+class RemoteCollisionError(CollisionError):
+    def __init__(self, message: str):
+        Exception.__init__(self, message)
+        self.contacts = ()
+
+
+class CommanderNodeError(RuntimeError):
+    """The commander node failed internally or could not be reached (not a bad-input error)."""
+
+
+def raise_for(code: int, message: str) -> None:
+    """Raise the exception class of ``code`` with ``message`` (nothing for SUCCESS)."""
+    try:
+        code = Code(int(code))
+    except ValueError:
+        raise CommanderNodeError(f"unknown error code {code}: {message}") from None
+    if code is Code.SUCCESS:
+        return
+    if code is Code.UNKNOWN_NAME:
+        raise RemoteUnknownNameError(message)
+    if code is Code.INVALID_INPUT:
+        raise InvalidInputError(message)
+    if code is Code.UNREACHABLE:
+        raise UnreachableError(message)
+    if code is Code.COLLISION:
+        raise RemoteCollisionError(message)
+    if code is Code.PLANNING_FAILED:
+        raise PlanningFailedError(message)
+    if code is Code.TIMEOUT:
+        raise TimeoutError(message)
+    if code is Code.NOT_READY:
+        raise ValueError(message)
+    raise CommanderNodeError(f"{code.name}: {message}")
+
+
+def service_handler(response_cls, what: str) -> Callable:
+    """Decorator of a service callback ``fn([self,] request) -> dict of response fields``.
+
+    The dict gets ``success=True, error_code=0`` unless it says otherwise; an exception becomes
+    ``success=False`` with its error code and message (unexpected ones are logged with the
+    traceback). Response classes without success/error_code fields get the dict as is.
+    """
+    fields = set(response_cls.__slots__)
+
+    def decorate(fn: Callable[[Any], dict]) -> Callable[[Any], Any]:
+        @functools.wraps(fn)
+        def handler(*args):  # (request) or (self, request)
+            try:
+                values = fn(*args) or {}
+                if "success" in fields:
+                    values.setdefault("success", True)
+                if "error_code" in fields:
+                    values.setdefault("error_code", int(Code.SUCCESS))
+                if "message" in fields:
+                    values.setdefault("message", "")
+                return response_cls(**values)
+            except Exception as exc:  # every failure is an answer, never an exception in rospy
+                code = error_code_of(exc)
+                if code is Code.INTERNAL:
+                    rospy.logerr(f"commander: {what} failed: {exc}\n{traceback.format_exc()}")
+                values = {}
+                if "success" in fields:
+                    values["success"] = False
+                if "error_code" in fields:
+                    values["error_code"] = int(code)
+                if "message" in fields:
+                    values["message"] = f"{what}: {exc}" if code is Code.INTERNAL else str(exc)
+                return response_cls(**values)
+        return handler
+    return decorate

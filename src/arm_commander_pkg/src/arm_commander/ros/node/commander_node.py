@@ -1,0 +1,248 @@
+"""The commander node (``rosrun arm_commander_pkg commander_node``): MoveIt move_group-like.
+
+A small dispatcher: it builds one :class:`~.move_group.MoveGroup` (robot model of the robot
+config, planning scene with the cell as baseline, frame tree, named poses, planning worker
+process) and hands it to separate capabilities, each in its own module:
+
+  ros_move_action.MoveActionServer     action  ~move (Move)
+  ros_servo_action.ServoActionServer   action  ~servo (Servo), topic ~servo/twist (ServoTwist)
+  ros_scene_services.SceneServices     ~scene/{add,move,remove,get,list}_object(s), ~scene/clear,
+                                       ~scene/{attach,detach}_object, ~scene/{set,clear}_workspace_walls
+  ros_frame_services.FrameServices     ~frames/{add,update,remove,list}, ~frames/get_pose,
+                                       ~frames/set_cell_frame
+  ros_named_pose_services.NamedPoseServices  ~named_poses/{list,add,remove,save,load}
+  ros_kinematics_services.KinematicsServices ~kinematics/{compute_fk,compute_ik,check_state_validity},
+                                       ~get_robot_info
+  ros_tf_broadcast.FrameBroadcaster    /tf (objects, attached objects, custom frames incl. tank),
+                                       ~frames/registry (FrameRegistry, latched)
+  ros_markers.SceneMarkerPublisher     ~scene_markers (visualization_msgs/MarkerArray, latched)
+
+It subscribes to the driver's joint states and uses its trajectory action and streaming command
+topic. Every name above is a parameter (``~names/<key>``, defaults in
+:data:`.ros_names.DEFAULT_NAMES`); relative names resolve in the node's private namespace, the
+driver's names in the node's namespace.
+
+Parameters (private):
+  robot_config (required)  setup-assistant robot config (URDF, joints, end-effector, limits, ACM)
+  scene_config ("")        cell config loaded as the baseline scene ("" = robot alone)
+  named_poses_file ("")    loaded at start (after the robot config's poses), default of save/load
+  joint_states_topic (joint_states), trajectory_action (follow_joint_trajectory),
+  command_topic (command)  the driver's interfaces
+  state_timeout (1.0)      lower bound of state_sync_timeout (kept for compatibility) [wall s]
+  tf_rate (10.0)           /tf re-broadcast of the frames [Hz of ROS time]
+  marker_period (1.0)      re-publication of the markers [s]; 0 = on change only
+  cancel_timeout (5.0)     wait for the driver to confirm a stop [wall s]
+  deadline_margin (5.0)    ROS seconds after a trajectory's end before it counts as hung
+  clock_stall_timeout (5.0) wall seconds without ROS time advancing during execution
+  goal_time_tolerance (0.0) of the driver goals [s]; 0 = the driver's default
+  worker_start_timeout (120.0) planning worker start [s]
+  startup_timeout (60.0)   wait for the driver (joint states, action server) at start [wall s]
+  state_sync_timeout (5.0) a plan starts from a joint state stamped at or after the goal's
+                           arrival and the end of the previous move; wait at most this long [wall s]
+  rest_velocity (1e-3), rest_timeout (5.0)  after the driver's result, a move ends once a joint
+                           state received after it shows every joint below rest_velocity [rad/s];
+                           not within rest_timeout [wall s]: the move ends with an ERROR
+
+Plans run in the planning worker process, so the node's callbacks keep being served while a plan
+is computed (bench/commander.py measures it).
+"""
+from __future__ import annotations
+
+import dataclasses
+import os
+import sys
+import threading
+import time
+from typing import Dict
+
+import rospy
+
+from arm_commander.moves.move_group import MoveGroup
+from arm_commander.ros.errors import CommanderNodeError
+from arm_commander.ros.joint_states import JointStateMonitor
+from arm_commander.ros.names import merged, under
+from arm_commander.ros.node.frame_services import FrameServices
+from arm_commander.ros.node.kinematics_services import KinematicsServices
+from arm_commander.ros.node.markers import SceneMarkerPublisher
+from arm_commander.ros.node.move_action import MotionArbiter, MoveActionServer
+from arm_commander.ros.node.named_pose_services import NamedPoseServices
+from arm_commander.ros.node.scene_services import SceneServices
+from arm_commander.ros.node.servo_action import ServoActionServer
+from arm_commander.ros.node.tf_broadcast import FrameBroadcaster
+from arm_commander.ros.trajectory_client import TrajectoryExecutor
+
+
+@dataclasses.dataclass(frozen=True)
+class NodeParams:
+    """The node's private parameters (see the module docstring)."""
+
+    robot_config: str
+    scene_config: str = ""
+    named_poses_file: str = ""
+    joint_states_topic: str = "joint_states"
+    trajectory_action: str = "follow_joint_trajectory"
+    command_topic: str = "command"
+    state_timeout: float = 1.0
+    tf_rate: float = 10.0
+    marker_period: float = 1.0
+    cancel_timeout: float = 5.0
+    deadline_margin: float = 5.0
+    clock_stall_timeout: float = 5.0
+    goal_time_tolerance: float = 0.0
+    worker_start_timeout: float = 120.0
+    startup_timeout: float = 60.0
+    state_sync_timeout: float = 5.0
+    rest_velocity: float = 1e-3
+    rest_timeout: float = 5.0
+    names: Dict[str, str] = dataclasses.field(default_factory=dict)   # overrides of DEFAULT_NAMES
+
+    @classmethod
+    def from_mapping(cls, params: dict, source: str) -> "NodeParams":
+        """Validated parameters; ValueError naming ``source``, the key and the value."""
+        fields = {f.name: f for f in dataclasses.fields(cls)}
+        unknown = sorted(set(params) - set(fields))
+        if unknown:
+            raise ValueError(f"{source}: unknown parameter(s) {unknown} (known: {sorted(fields)})")
+        if not params.get("robot_config"):
+            raise ValueError(f"{source}: robot_config is required (the setup assistant's robot config YAML)")
+        values = {}
+        for key, value in params.items():
+            if key == "names":
+                if not isinstance(value, dict):
+                    raise ValueError(f"{source}: names must be a mapping of interface keys to names, got {value!r}")
+                merged(value, f"{source}: names")
+                values[key] = dict(value)
+                continue
+            default = fields[key].default
+            if isinstance(default, float):
+                try:
+                    value = float(value)
+                except (TypeError, ValueError):
+                    raise ValueError(f"{source}: {key} = {value!r} is not a number") from None
+                if not value >= 0:
+                    raise ValueError(f"{source}: {key} = {value!r} must be >= 0")
+            elif not isinstance(value, str):
+                raise ValueError(f"{source}: {key} = {value!r} must be a string")
+            values[key] = value
+        params = cls(**values)
+        for path_key in ("robot_config", "scene_config"):
+            path = getattr(params, path_key)
+            if path and not os.path.isfile(path):
+                raise ValueError(f"{source}: {path_key} = {path!r}: no such file")
+        if params.tf_rate <= 0:
+            raise ValueError(f"{source}: tf_rate = {params.tf_rate} must be > 0")
+        return params
+
+
+class CommanderNode:
+    """The capabilities of the node over one shared move group (see the module docstring)."""
+
+    def __init__(self, params: NodeParams):
+        self.params = p = params
+        names = under(rospy.get_name(), merged(p.names, "names"))
+        self.names = names
+        self.group = MoveGroup.from_robot_config(p.robot_config, p.scene_config or None, backend="worker",
+                                                 worker_options={"start_timeout": p.worker_start_timeout})
+        try:
+            self._build(p, names)
+        except Exception:
+            self.group.close()
+            raise
+
+    def _build(self, p: NodeParams, names: Dict[str, str]) -> None:
+        group = self.group
+        if p.named_poses_file and os.path.isfile(p.named_poses_file):
+            loaded = group.named_poses.load(p.named_poses_file)
+            rospy.loginfo(f"commander: named poses {loaded} from {p.named_poses_file}")
+        # Serialises scene/frame changes with the /tf and marker publishers (the move group has
+        # its own lock for its consistency; this one keeps a broadcast from seeing half a change).
+        self.scene_lock = threading.RLock()
+        self.state = JointStateMonitor(p.joint_states_topic, group.robot.joint_names)
+        self.executor = TrajectoryExecutor(p.trajectory_action, goal_time_tolerance=p.goal_time_tolerance,
+                                           deadline_margin=p.deadline_margin,
+                                           clock_stall_timeout=p.clock_stall_timeout,
+                                           cancel_timeout=p.cancel_timeout)
+        self.frames = FrameBroadcaster(group, self.scene_lock, names["frame_registry"], p.tf_rate)
+        self.markers = SceneMarkerPublisher(names["scene_markers"], lambda: group.scene, p.marker_period,
+                                            scene_lock=self.scene_lock)
+        self.arbiter = MotionArbiter()
+        current_q = self.current_q
+        self.capabilities = [
+            SceneServices(names, group, current_q, self.scene_lock, self.changed),
+            FrameServices(names, group, current_q, self.scene_lock, self.changed),
+            NamedPoseServices(names, group, current_q, p.named_poses_file),
+            KinematicsServices(names, group, current_q, self.scene_lock, self.info),
+        ]
+        self.move = MoveActionServer(names["move"], group, self.state, self.executor, self.arbiter,
+                                     state_sync_timeout=max(p.state_sync_timeout, p.state_timeout),
+                                     rest_velocity=p.rest_velocity, rest_timeout=p.rest_timeout)
+        self.servo = ServoActionServer(names["servo"], names["servo_twist"],
+                                       rospy.resolve_name(p.command_topic), group, self.state.buffer, self.arbiter)
+        self.markers.publish_now()
+
+    # ------------------------------------------------------------------ shared helpers
+    def current_q(self):
+        """The latest measured configuration (any age: scene services work while the arm rests)."""
+        s = self.state.latest()
+        if s is None:
+            raise ValueError(f"no joint state received on {self.state.topic} yet")
+        import numpy as np
+
+        return np.array(s.position, dtype=float)
+
+    def changed(self) -> None:
+        """The scene or the frames changed: re-broadcast /tf, the registry and the markers."""
+        self.frames.changed()
+        self.markers.publish_now()
+
+    def info(self) -> dict:
+        age = self.state.age_wall()
+        return {"node": rospy.get_name(), "joint_states": self.state.topic,
+                "joint_state_age_s": None if age is None else round(age, 3),
+                "trajectory_action": self.executor.action_name,
+                "driver_connected": self.executor.server_connected(),
+                "active_motion_goal": self.arbiter.active, "interfaces": self.names}
+
+    def wait_for_driver(self, timeout: float) -> bool:
+        """Block (in the main thread, the callbacks keep running) until the driver is up."""
+        deadline = time.monotonic() + timeout
+        state_ok = self.state.wait_for_state(timeout) is not None
+        action_ok = self.executor.wait_for_server(max(0.1, deadline - time.monotonic()))
+        if not state_ok:
+            rospy.logwarn(f"commander: no joint state on {self.state.topic} within {timeout:g} s; moves wait for it")
+        if not action_ok:
+            rospy.logwarn(f"commander: the driver's action {self.executor.action_name} is not up within "
+                          f"{timeout:g} s; moves fail until it is")
+        return state_ok and action_ok
+
+    def shutdown(self) -> None:
+        self.move.cancel_all()
+        self.servo.cancel_all()
+        self.frames.shutdown()
+        self.markers.shutdown()
+        self.group.close()
+
+
+def main() -> int:
+    """Entry point of nodes/commander_node."""
+    rospy.init_node("commander")
+    source = f"{rospy.get_name()} private parameters"
+    try:
+        params = NodeParams.from_mapping(rospy.get_param("~", {}), source)
+        node = CommanderNode(params)
+    except (ValueError, OSError, CommanderNodeError) as exc:
+        rospy.logfatal(f"commander cannot start: {exc}")
+        return 1
+    rospy.on_shutdown(node.shutdown)
+    ready = node.wait_for_driver(params.startup_timeout)
+    g = node.group
+    rospy.loginfo(f"commander: {g.robot.model.name}, {len(g.robot.joint_names)} joints, end-effector "
+                  f"{g.end_effector_link}, planning frame {g.planning_frame}, cell objects "
+                  f"{len(g.baseline_object_names())}, named poses {g.named_poses.names()}; "
+                  f"{'driver connected' if ready else 'driver NOT connected yet'}; move action {node.names['move']}")
+    rospy.spin()
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,187 @@
+"""The servo action of the commander node (arm_commander_pkg/Servo): a
+:class:`~.servo.ServoSession` (ROS-free) streaming short joint commands to the driver's streaming
+command topic, with twist updates from the ServoTwist topic (addressed by goal id).
+
+Same goal rules as the move action: malformed goals are rejected with the reason, a goal while
+another motion runs is rejected as busy, every result goes to its own goal handle.
+"""
+from __future__ import annotations
+
+import threading
+import time
+from typing import Dict, Sequence
+
+import actionlib
+import rospy
+from arm_commander_pkg.msg import ServoAction, ServoFeedback, ServoResult, ServoTwist
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+from arm_commander.api.core import MoveHandle, MovePhase, MoveResult
+from arm_commander.api.states import CommanderErrorCode, GeneralCommanderStates
+from arm_commander.api.targets import ServoRequest, TargetError
+from arm_commander.moves.servo import ServoIO, ServoSession
+
+S, C = GeneralCommanderStates, CommanderErrorCode
+
+_DEFAULTS = {"deadman_timeout": 0.5, "max_linear_speed": 0.25, "max_angular_speed": 0.8,
+             "singularity_threshold": 0.02, "collision_lookahead": 0.15}
+
+
+def request_from_servo_goal(goal) -> ServoRequest:
+    """The validated ServoRequest of a Servo goal (TargetError naming the bad field)."""
+    settings = {k: (float(getattr(goal, k)) or v) for k, v in _DEFAULTS.items()}
+    if len(goal.twist) != 6:
+        raise TargetError(f"twist: expected 6 numbers [vx, vy, vz, wx, wy, wz], got {list(goal.twist)}")
+    return ServoRequest.of(list(goal.twist), frame=goal.frame or None,
+                           duration=float(goal.duration) if goal.duration != 0.0 else None,
+                           link=goal.link or None, description=goal.description or "servo", **settings)
+
+
+def servo_goal_from_request(request: ServoRequest):
+    """The Servo goal carrying every field of ``request``."""
+    from arm_commander_pkg.msg import ServoGoal
+
+    return ServoGoal(twist=[float(v) for v in request.twist], frame=request.frame or "", link=request.link or "",
+                     duration=0.0 if request.duration is None else float(request.duration),
+                     deadman_timeout=float(request.deadman_timeout),
+                     max_linear_speed=float(request.max_linear_speed),
+                     max_angular_speed=float(request.max_angular_speed),
+                     singularity_threshold=float(request.singularity_threshold),
+                     collision_lookahead=float(request.collision_lookahead), description=request.description)
+
+
+def servo_result_msg(result: MoveResult, final_time: float = 0.0) -> ServoResult:
+    msg = ServoResult(state=result.state.name, error_code=int(result.error_code), message=result.message,
+                      moved=bool(result.moved), final_time=float(final_time))
+    if result.final_positions is not None:
+        msg.final_joint_positions = [float(v) for v in result.final_positions]
+    return msg
+
+
+def wait_until_at_rest(buffer, timeout: float, threshold: float = 1e-3) -> bool:
+    """Block until a fresh joint state of ``buffer`` shows every velocity below ``threshold``."""
+    deadline = time.monotonic() + max(0.0, timeout)
+    latest = buffer.latest()
+    last = -float("inf") if latest is None else latest.time
+    while True:
+        s = buffer.wait_for_sample(last, max(0.0, min(deadline - time.monotonic(), 0.5)))
+        if s is not None:
+            last = s.time
+            if max(abs(v) for v in s.velocity) < threshold:
+                return True
+        if time.monotonic() >= deadline or rospy.is_shutdown():
+            return False
+
+
+class ServoActionServer:
+    """The ``servo`` action of the node plus its twist-update topic."""
+
+    def __init__(self, name: str, twist_topic: str, command_topic: str, group, buffer, arbiter):
+        self.group = group
+        self.buffer = buffer
+        self.arbiter = arbiter
+        self._sessions: Dict[str, ServoSession] = {}
+        self._lock = threading.Lock()
+        self._command_pub = rospy.Publisher(command_topic, JointTrajectory, queue_size=10, tcp_nodelay=True)
+        self._twist_sub = rospy.Subscriber(twist_topic, ServoTwist, self._on_twist, queue_size=20)
+        self.server = actionlib.ActionServer(name, ServoAction, self._on_goal, self._on_cancel, auto_start=False)
+        self.server.start()
+
+    # ------------------------------------------------------------------ ServoIO
+    def _stream(self, names: Sequence[str], positions, velocities, t: float, start_time=None) -> None:
+        msg = JointTrajectory(joint_names=list(names))
+        if positions is not None:
+            if start_time is not None:
+                msg.header.stamp = rospy.Time.from_sec(start_time)  # robot time, like the joint states
+            msg.points.append(JointTrajectoryPoint(positions=[float(v) for v in positions],
+                                                   velocities=[float(v) for v in velocities],
+                                                   time_from_start=rospy.Duration.from_sec(t)))
+        self._command_pub.publish(msg)
+
+    def _state_problem(self, q) -> str:
+        validity = self.group.state_validity(q)
+        return "" if validity.valid else validity.describe()
+
+    def _io(self) -> ServoIO:
+        return ServoIO(robot=self.group.robot, joint_states=self.buffer,
+                       frame_pose=lambda frame, q: self.group.frame_pose(frame, None, q),
+                       state_problem=self._state_problem, stream=self._stream,
+                       wait_until_at_rest=lambda timeout: wait_until_at_rest(self.buffer, timeout))
+
+    # ------------------------------------------------------------------ callbacks (never block)
+    def _on_goal(self, gh: actionlib.ServerGoalHandle) -> None:
+        goal_id = gh.get_goal_id().id
+        try:
+            request = request_from_servo_goal(gh.get_goal())
+            link = request.link or self.group.end_effector_link
+            if link not in self.group.robot.link_names:
+                raise TargetError(f"servo: unknown link {link!r}")
+            if request.frame is not None and not self.group.has_frame(request.frame):
+                raise TargetError(f"servo: unknown frame {request.frame!r}")
+        except (TargetError, ValueError) as exc:
+            code = C.UNKNOWN_NAME if "unknown" in str(exc) else C.INVALID_INPUT
+            gh.set_rejected(servo_result_msg(MoveResult(S.ERROR, code, str(exc))), str(exc))
+            return
+        busy = self.arbiter.acquire(goal_id, request.description)
+        if busy is not None:
+            gh.set_rejected(servo_result_msg(MoveResult(S.ERROR, C.NOT_READY, busy)), busy)
+            return
+        if request.link is None:
+            import dataclasses
+            request = dataclasses.replace(request, link=link)
+        handle = MoveHandle(goal_id, request)
+        session = ServoSession(handle, request, self._io())
+        with self._lock:
+            self._sessions[goal_id] = session
+        last_phase = [None]
+
+        def phase_watch() -> None:
+            # MoveHandle has no phase callback: forward phase changes as feedback until done.
+            while not handle.done():
+                phase = handle.phase
+                if phase is not last_phase[0] and phase in (MovePhase.EXECUTING, MovePhase.STOPPING):
+                    last_phase[0] = phase
+                    gh.publish_feedback(ServoFeedback(phase=phase.name))
+                handle.wait(0.05)
+
+        handle.add_done_callback(lambda result: self._finish(gh, goal_id, result))
+        gh.set_accepted("servoing")
+        threading.Thread(target=phase_watch, name=f"servo-feedback-{goal_id[-12:]}", daemon=True).start()
+        session.start()
+
+    def _finish(self, gh, goal_id: str, result: MoveResult) -> None:
+        with self._lock:
+            self._sessions.pop(goal_id, None)
+        self.arbiter.release(goal_id)
+        latest = self.buffer.latest()
+        msg = servo_result_msg(result, 0.0 if latest is None else latest.time)
+        text = f"{result.error_code.name}: {result.message}"
+        if result.state is S.SUCCEEDED:
+            gh.set_succeeded(msg, text)
+        elif result.error_code is C.CANCELLED:
+            gh.set_canceled(msg, text)
+        else:
+            gh.set_aborted(msg, text)
+
+    def _on_cancel(self, gh: actionlib.ServerGoalHandle) -> None:
+        with self._lock:
+            session = self._sessions.get(gh.get_goal_id().id)
+        if session is not None:
+            session.cancel()
+
+    def _on_twist(self, msg: ServoTwist) -> None:
+        with self._lock:
+            session = self._sessions.get(msg.goal_id)
+        if session is None:
+            rospy.logwarn_throttle(5.0, f"commander: twist for {msg.goal_id!r}, which is not a running servo goal")
+            return
+        try:
+            session.update_twist(list(msg.twist))
+        except ValueError as exc:
+            rospy.logwarn_throttle(5.0, f"commander: servo twist ignored: {exc}")
+
+    def cancel_all(self) -> None:
+        with self._lock:
+            sessions = list(self._sessions.values())
+        for s in sessions:
+            s.cancel()

@@ -1,0 +1,236 @@
+"""The ROS wrapper of the simulated UR10 driver (`rosrun arm_commander_pkg sim_driver`).
+
+It reads the private parameters (see config/sim_driver.yaml and `SimDriverConfig`), builds a
+`SimDriver` and connects it to ROS; the simulation loop runs in the main thread and owns time.
+With /use_sim_time true the node publishes /clock (it is the clock source) and stamps
+everything with sim time; otherwise stamps are wall-clock ROS time.
+
+Interfaces (names are parameters under ~topics, resolved in the node's namespace):
+
+  publishes   joint_states (sensor_msgs/JointState, 125 Hz sim time), /clock (rosgraph_msgs/Clock),
+              range_finder (sensor_msgs/Range, 20 Hz), robot_status (RobotStatus, latched + periodic),
+              command_status (std_msgs/String: accepted / rejected streamed commands),
+              camera/image_raw + camera/camera_info (on each capture)
+  subscribes  command (trajectory_msgs/JointTrajectory: streaming input), estop (std_msgs/Bool)
+  services    stop, reset (std_srvs/Trigger), camera/capture (CaptureImage)
+  action      follow_joint_trajectory (FollowJointTrajectory)
+
+ROS callbacks only queue requests for the simulation thread; the services that need an answer
+(reset, capture) wait for it with a wall-clock timeout.
+"""
+from __future__ import annotations
+
+import concurrent.futures
+import sys
+import threading
+from typing import Dict, Optional
+
+import actionlib
+import rospkg
+import rospy
+from arm_commander_pkg.msg import FollowJointTrajectoryAction, FollowJointTrajectoryResult, RobotStatus
+from arm_commander_pkg.srv import CaptureImage, CaptureImageResponse
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import CameraInfo, Image, JointState, Range
+from std_msgs.msg import Bool, String
+from std_srvs.srv import Trigger, TriggerResponse
+from trajectory_msgs.msg import JointTrajectory
+
+from arm_commander.cell import CellConfigError, load_cell
+from arm_commander.sim.config import ConfigError, SimDriverConfig
+from arm_commander.sim.driver import DriverListener, DriverStatus, Feedback, SimDriver
+from arm_commander.sim.joint_limits import RobotDescriptionError
+from arm_commander.sim.motion import GoalStatus, Outcome
+from arm_commander.sim.ros import convert
+from arm_commander.sim.trajectory import ErrorCode
+
+# Wall-clock time a service waits for the simulation thread (a capture renders 640x480).
+SERVICE_TIMEOUT = 10.0
+
+
+class SimDriverNode(DriverListener):
+    """Publishers, subscribers, services and the action server around one SimDriver."""
+
+    def __init__(self):
+        params = rospy.get_param("~", {})
+        source = f"{rospy.get_name()} private parameters"
+        self.config = config = SimDriverConfig.from_mapping(params, source)
+        self.use_sim_time = bool(rospy.get_param("/use_sim_time", False))
+        self.publish_clock = self.use_sim_time and config.publish_clock
+        urdf = self._robot_description(config.robot_description_param)
+        cell = load_cell(config.cell_config) if config.cell_config else None
+        self._lock = threading.Lock()
+        self._handles: Dict[str, actionlib.ServerGoalHandle] = {}
+        self.driver = SimDriver(config, urdf, self, cell=cell, package_resolver=rospkg.RosPack().get_path)
+
+        t = config.topics
+        self.joint_pub = rospy.Publisher(t.joint_states, JointState, queue_size=20)
+        # /clock goes out every physics step: a queued publisher wakes a writer thread per message
+        # and the GIL hand-offs cost more than the physics (real-time factor 3 instead of 9 when
+        # unlimited). Clock subscribers only read 8 bytes; the socket buffer absorbs a slow one.
+        self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=None) if self.publish_clock else None
+        self.range_pub = rospy.Publisher(t.range, Range, queue_size=5)
+        self.status_pub = rospy.Publisher(t.robot_status, RobotStatus, queue_size=5, latch=True)
+        self.command_status_pub = rospy.Publisher(t.command_status, String, queue_size=10)
+        self.image_pub = rospy.Publisher(t.image, Image, queue_size=2)
+        self.info_pub = rospy.Publisher(t.camera_info, CameraInfo, queue_size=2)
+        self.server = actionlib.ActionServer(t.trajectory_action, FollowJointTrajectoryAction,
+                                             self._on_goal, self._on_cancel, auto_start=False)
+        self.server.start()
+        rospy.Subscriber(t.command, JointTrajectory, self._on_command, queue_size=10)
+        rospy.Subscriber(t.estop, Bool, self._on_estop, queue_size=10)
+        rospy.Service(t.stop_service, Trigger, self._on_stop)
+        rospy.Service(t.reset_service, Trigger, self._on_reset)
+        rospy.Service(t.capture_service, CaptureImage, self._on_capture)
+        rospy.loginfo(f"sim_driver: {len(config.joints.names)} joints, physics {config.physics_rate:g} Hz, "
+                      f"real_time_factor {config.real_time_factor:g}, "
+                      f"{'publishing /clock' if self.publish_clock else 'wall-clock time'}, "
+                      f"cell {config.cell_config or '(none)'}")
+
+    @staticmethod
+    def _robot_description(param: str) -> str:
+        if not rospy.has_param(param):
+            raise RobotDescriptionError(f"parameter {rospy.resolve_name(param)!r} (the URDF) is not set; "
+                                        "load it first (launch/sim.launch does)")
+        text = rospy.get_param(param)
+        if not isinstance(text, str) or not text.strip():
+            raise RobotDescriptionError(f"parameter {rospy.resolve_name(param)!r} does not hold a URDF")
+        return text
+
+    def spin(self) -> None:
+        """Run the simulation in this thread until ROS shuts down."""
+        try:
+            self.driver.run(rospy.is_shutdown)
+        finally:
+            self.driver.close()
+
+    # ------------------------------------------------------------------ time
+
+    def _stamp(self, sim_time: float) -> rospy.Time:
+        return rospy.Time.from_sec(sim_time) if self.use_sim_time else rospy.Time.now()
+
+    def _stamp_to_sim(self, stamp: rospy.Time) -> Optional[float]:
+        if stamp.is_zero():
+            return None
+        if self.use_sim_time:
+            return stamp.to_sec()
+        # Wall-clock stamps: the offset from now, scaled into sim seconds.
+        factor = self.config.real_time_factor if self.config.real_time_factor > 0 else 1.0
+        return self.driver.time + (stamp - rospy.Time.now()).to_sec() * factor
+
+    # ------------------------------------------------------------------ ROS callbacks (queue only)
+
+    def _on_goal(self, handle: actionlib.ServerGoalHandle) -> None:
+        goal_id = handle.get_goal_id().id
+        with self._lock:
+            self._handles[goal_id] = handle
+        self.driver.submit_goal(goal_id, convert.goal_from_msg(handle.get_goal(), self._stamp_to_sim))
+
+    def _on_cancel(self, handle: actionlib.ServerGoalHandle) -> None:
+        self.driver.cancel_goal(handle.get_goal_id().id)
+
+    def _on_command(self, msg: JointTrajectory) -> None:
+        self.driver.stream(convert.trajectory_from_msg(msg, self._stamp_to_sim))
+
+    def _on_estop(self, msg: Bool) -> None:
+        self.driver.set_estop(msg.data)
+
+    def _on_stop(self, _request) -> TriggerResponse:
+        self.driver.request_stop("stopped by the stop service")
+        return TriggerResponse(success=True, message="stopping: motion halts and goals are refused until reset")
+
+    def _on_reset(self, _request) -> TriggerResponse:
+        try:
+            ok, message = self.driver.reset().result(timeout=SERVICE_TIMEOUT)
+        except concurrent.futures.TimeoutError:
+            return TriggerResponse(success=False, message=f"the simulation did not answer within {SERVICE_TIMEOUT} s")
+        return TriggerResponse(success=ok, message=message)
+
+    def _on_capture(self, _request) -> CaptureImageResponse:
+        try:
+            image = self.driver.capture().result(timeout=SERVICE_TIMEOUT)
+        except concurrent.futures.TimeoutError:
+            return CaptureImageResponse(success=False,
+                                        message=f"the simulation did not render within {SERVICE_TIMEOUT} s")
+        except Exception as exc:  # a render failure is reported, not raised into rospy
+            return CaptureImageResponse(success=False, message=f"render failed: {exc}")
+        img, info = convert.image_msgs(self._stamp(image.time), image.frame, image)
+        self.image_pub.publish(img)
+        self.info_pub.publish(info)
+        return CaptureImageResponse(success=True, message=f"{img.width}x{img.height} rgb8 at t = {image.time:.3f} s",
+                                    image=img, camera_info=info)
+
+    # ------------------------------------------------------------------ driver output (sim thread)
+
+    def _handle(self, goal_id, drop: bool = False) -> Optional[actionlib.ServerGoalHandle]:
+        with self._lock:
+            return self._handles.pop(goal_id, None) if drop else self._handles.get(goal_id)
+
+    def on_goal_accepted(self, goal_id) -> None:
+        handle = self._handle(goal_id)
+        if handle is not None:
+            handle.set_accepted("trajectory accepted")
+
+    def on_goal_rejected(self, goal_id, code: ErrorCode, message: str) -> None:
+        handle = self._handle(goal_id, drop=True)
+        rospy.logwarn(f"trajectory goal {goal_id} rejected ({code.name}): {message}")
+        if handle is not None:
+            handle.set_rejected(FollowJointTrajectoryResult(error_code=int(code), error_string=message), message)
+
+    def on_goal_finished(self, outcome: Outcome) -> None:
+        handle = self._handle(outcome.goal_id, drop=True)
+        if handle is None:
+            return
+        result = FollowJointTrajectoryResult(error_code=int(outcome.error_code), error_string=outcome.message)
+        if outcome.status is GoalStatus.SUCCEEDED:
+            handle.set_succeeded(result, outcome.message)
+        elif outcome.status is GoalStatus.PREEMPTED:
+            handle.set_canceled(result, outcome.message)
+        else:
+            rospy.logwarn(f"trajectory goal {outcome.goal_id} aborted ({outcome.error_code.name}): {outcome.message}")
+            handle.set_aborted(result, outcome.message)
+
+    def on_goal_feedback(self, goal_id, feedback: Feedback) -> None:
+        handle = self._handle(goal_id)
+        if handle is not None:
+            handle.publish_feedback(convert.feedback_msg(self._stamp(feedback.time), feedback))
+
+    def on_joint_state(self, time, names, measurement) -> None:
+        self.joint_pub.publish(convert.joint_state_msg(self._stamp(time), names, measurement))
+
+    def on_clock(self, time: float) -> None:
+        if self.clock_pub is not None:
+            self.clock_pub.publish(Clock(clock=rospy.Time.from_sec(time)))
+
+    def on_range(self, time: float, distance: float) -> None:
+        rf = self.config.range_finder
+        self.range_pub.publish(convert.range_msg(self._stamp(time), rf.frame, distance, rf.min_range,
+                                                 rf.max_range, rf.field_of_view))
+
+    def on_status(self, time: float, status: DriverStatus) -> None:
+        self.status_pub.publish(convert.status_msg(self._stamp(time), status))
+
+    def on_command_status(self, time: float, accepted: bool, message: str) -> None:
+        self.command_status_pub.publish(String(data=message))
+
+    def on_log(self, level: str, message: str) -> None:
+        {"error": rospy.logerr, "warn": rospy.logwarn}.get(level, rospy.loginfo)(f"sim_driver: {message}")
+
+
+def main() -> int:
+    """Entry point of nodes/sim_driver (remapping arguments are read from sys.argv)."""
+    rospy.init_node("sim_driver")
+    try:
+        node = SimDriverNode()
+    except (ConfigError, RobotDescriptionError, CellConfigError, KeyError, OSError) as exc:
+        rospy.logfatal(f"sim_driver cannot start: {exc}")
+        return 1
+    except Exception as exc:  # e.g. pybullet.error: no display for gui:=true
+        rospy.logfatal(f"sim_driver cannot start: {type(exc).__name__}: {exc}")
+        return 1
+    node.spin()
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

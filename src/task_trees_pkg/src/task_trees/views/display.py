@@ -1,0 +1,57 @@
+"""Pictures of a tree: graphviz dot text, a PNG rendered with `dot -Tpng`, an ascii tree, and a
+snapshot that writes them beside the tabulated view."""
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+from typing import Optional
+
+import py_trees
+
+from task_trees.views import tabulate
+
+
+def dot_text(root: py_trees.behaviour.Behaviour, *, with_qualified_names: bool = True) -> str:
+    """The graphviz dot source of the tree (py_trees.display.dot_tree)."""
+    graph = py_trees.display.dot_tree(root, with_qualified_names=with_qualified_names)
+    return graph.to_string()
+
+
+def ascii_tree(root: py_trees.behaviour.Behaviour, *, show_status: bool = False) -> str:
+    """The tree as ascii art (py_trees.display.ascii_tree)."""
+    return py_trees.display.ascii_tree(root, show_status=show_status)
+
+
+def render_png(dot_source: str, path: str, *, timeout: float = 60.0) -> str:
+    """Render dot source to a PNG file with graphviz `dot` (bounded by `timeout` s). Returns path."""
+    dot = shutil.which("dot")
+    if dot is None:
+        raise RuntimeError("graphviz 'dot' is not on PATH; cannot render a PNG")
+    proc = subprocess.run([dot, "-Tpng", "-o", path], input=dot_source.encode(), capture_output=True,
+                          timeout=timeout)
+    if proc.returncode != 0:
+        raise RuntimeError(f"dot -Tpng failed ({proc.returncode}): {proc.stderr.decode(errors='replace')[:500]}")
+    return path
+
+
+def snapshot(root: py_trees.behaviour.Behaviour, directory: str, name: Optional[str] = None, *,
+             png: bool = True) -> dict[str, str]:
+    """Write <name>.dot, <name>.png (if `png`), <name>.txt (ascii tree) and <name>.md (table) to
+    `directory`. Returns the paths by extension."""
+    os.makedirs(directory, exist_ok=True)
+    base = os.path.join(directory, py_trees.utilities.get_valid_filename(name or root.name))
+    paths: dict[str, str] = {}
+    source = dot_text(root)
+    with open(base + ".dot", "w", encoding="utf-8") as f:
+        f.write(source)
+    paths["dot"] = base + ".dot"
+    if png:
+        paths["png"] = render_png(source, base + ".png")
+    with open(base + ".txt", "w", encoding="utf-8") as f:
+        f.write(ascii_tree(root))
+    paths["txt"] = base + ".txt"
+    with open(base + ".md", "w", encoding="utf-8") as f:
+        f.write(f"# {root.name}\n\n" + tabulate.as_markdown(root))
+    paths["md"] = base + ".md"
+    return paths
