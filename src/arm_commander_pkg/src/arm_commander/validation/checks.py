@@ -1,0 +1,123 @@
+"""Checks of user input that every layer shares: finite numbers, vectors, names.
+
+Every check returns the clean value or raises ``error`` (``ValueError`` by default, or any
+subclass the caller's layer uses, e.g. ``InvalidInputError`` or ``TargetError``) with a message
+that names the argument and echoes the bad value, cut to a readable length.
+"""
+from __future__ import annotations
+
+import math
+import numbers
+from typing import Any, Iterable, Optional, Sequence, Type
+
+import numpy as np
+
+__all__ = ["short_repr", "is_number", "finite_float", "optional_float", "finite_vector",
+           "is_sequence", "check_name", "unique_names"]
+
+#: Longest echo of a bad value in an error message (a 1M-element list must not become a 5 MB text).
+ECHO_LIMIT = 200
+
+
+def short_repr(value: Any, limit: int = ECHO_LIMIT) -> str:
+    """``repr(value)`` cut to ``limit`` characters (with the total length when cut)."""
+    if isinstance(value, np.ndarray) and value.size > 64:
+        text = f"array(shape={value.shape}, dtype={value.dtype})"
+    else:
+        text = repr(value)
+    if len(text) <= limit:
+        return text
+    return f"{text[:limit]}... ({len(text)} characters)"
+
+
+def is_number(value: Any) -> bool:
+    """True for real numbers (Python, numpy), False for bool and everything else."""
+    return not isinstance(value, bool) and isinstance(value, (numbers.Real, np.floating, np.integer))
+
+
+def is_sequence(value: Any) -> bool:
+    """True for lists, tuples and numpy arrays (not for strings or bytes)."""
+    return isinstance(value, (list, tuple, np.ndarray)) and not isinstance(value, (str, bytes))
+
+
+def finite_float(value: Any, name: str, *, error: Type[Exception] = ValueError,
+                 positive: bool = False, non_negative: bool = False,
+                 minimum: Optional[float] = None, maximum: Optional[float] = None) -> float:
+    """``value`` as a finite float within the given bounds, or ``error`` naming ``name``.
+
+    Bools are refused (``True`` is not a speed). ``minimum``/``maximum`` are inclusive.
+    """
+    if not is_number(value):
+        raise error(f"{name}: expected a number, got {short_repr(value)}")
+    v = float(value)
+    if not math.isfinite(v):
+        raise error(f"{name}: expected a finite number, got {short_repr(value)}")
+    if positive and v <= 0.0:
+        raise error(f"{name}: must be > 0, got {v:g}")
+    if non_negative and v < 0.0:
+        raise error(f"{name}: must be >= 0, got {v:g}")
+    if minimum is not None and v < minimum:
+        raise error(f"{name}: must be >= {minimum:g}, got {v:g}")
+    if maximum is not None and v > maximum:
+        raise error(f"{name}: must be <= {maximum:g}, got {v:g}")
+    return v
+
+
+def optional_float(value: Any, name: str, *, error: Type[Exception] = ValueError, **bounds: Any) -> Optional[float]:
+    """None stays None; anything else goes through :func:`finite_float`."""
+    return None if value is None else finite_float(value, name, error=error, **bounds)
+
+
+def finite_vector(value: Any, length: Optional[int], name: str, *,
+                  error: Type[Exception] = ValueError, what: str = "numbers") -> np.ndarray:
+    """``value`` as a 1-D float array of ``length`` finite entries (any length when None)."""
+    if isinstance(value, (str, bytes)) or value is None:
+        raise error(f"{name}: expected {length if length is not None else 'a list of'} {what}, "
+                    f"got {short_repr(value)}")
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise error(f"{name}: expected {length if length is not None else 'a list of'} {what}, "
+                    f"got {short_repr(value)}") from None
+    if arr.ndim != 1 or (length is not None and arr.shape[0] != length):
+        raise error(f"{name}: expected {length if length is not None else 'a list of'} {what}, "
+                    f"got {short_repr(value)}")
+    if not np.all(np.isfinite(arr)):
+        raise error(f"{name}: expected finite numbers, got {short_repr(value)}")
+    return arr
+
+
+def check_name(value: Any, name: str, *, error: Type[Exception] = ValueError,
+               known: Optional[Iterable[str]] = None, max_length: int = 256) -> str:
+    """A non-empty string (of at most ``max_length`` characters), optionally one of ``known``."""
+    if not isinstance(value, str) or not value.strip():
+        raise error(f"{name}: expected a non-empty string, got {short_repr(value)}")
+    if len(value) > max_length:
+        raise error(f"{name}: longer than {max_length} characters: {short_repr(value)}")
+    if known is not None:
+        known = list(known)
+        if value not in known:
+            shown = ", ".join(known[:12]) + (", ..." if len(known) > 12 else "")
+            raise error(f"{name}: unknown name {short_repr(value)} (known: {shown})")
+    return value
+
+
+def unique_names(values: Sequence[Any], name: str, *, error: Type[Exception] = ValueError,
+                 known: Optional[Iterable[str]] = None) -> list[str]:
+    """A list of distinct non-empty names (each one of ``known`` when given).
+
+    Raises ``error`` naming the first duplicate: a joint named twice in one command must never
+    reach the driver with "the last value wins".
+    """
+    if not is_sequence(values):
+        raise error(f"{name}: expected a list of names, got {short_repr(values)}")
+    known_list = list(known) if known is not None else None
+    out: list[str] = []
+    seen: set[str] = set()
+    for i, v in enumerate(values):
+        n = check_name(v, f"{name}[{i}]", error=error, known=known_list)
+        if n in seen:
+            raise error(f"{name}: {n!r} is named more than once")
+        seen.add(n)
+        out.append(n)
+    return out
