@@ -112,29 +112,42 @@ def _build(cls: Any, data: Any, path: str, ctx: _Ctx) -> Any:
 
 def _convert(value: Any, tp: Any, where: str, ctx: _Ctx, meta: Mapping[str, Any]) -> Any:
     origin = typing.get_origin(tp)
-    args = typing.get_args(tp)
     if tp is Any:
         return value
     if origin in (Union, types.UnionType):
-        if value is None and type(None) in args:
-            return None
-        rest = [a for a in args if a is not type(None)]
-        if len(rest) == 1:
-            return _convert(value, rest[0], where, ctx, meta)
-        for a in rest:
-            try:
-                return _convert(value, a, where, ctx, meta)
-            except ctx.error:
-                continue
-        raise ctx.fail(where, f"expected one of {rest}, got {short_repr(value)}")
+        return _union(value, typing.get_args(tp), where, ctx, meta)
     if origin is typing.Literal:
-        if value not in args:
-            raise ctx.fail(where, f"expected one of {list(args)}, got {short_repr(value)}")
+        if value not in typing.get_args(tp):
+            raise ctx.fail(where, f"expected one of {list(typing.get_args(tp))}, got {short_repr(value)}")
         return value
     if dataclasses.is_dataclass(tp):
         return _build(tp, value, where, ctx)
     if isinstance(tp, type) and issubclass(tp, enum.Enum):
         return _enum(value, tp, where, ctx)
+    if tp in (bool, int, float, str):
+        return _scalar(value, tp, where, ctx, meta)
+    if origin in (tuple, list):
+        return _sequence(value, origin, typing.get_args(tp), where, ctx, meta)
+    if origin in (dict, Mapping, typing.Mapping) or tp is dict:
+        return _mapping(value, typing.get_args(tp), where, ctx, meta)
+    raise ctx.fail(where, f"unsupported field type {tp!r}")  # a mistake in the config class
+
+
+def _union(value: Any, args: tuple, where: str, ctx: _Ctx, meta: Mapping[str, Any]) -> Any:
+    if value is None and type(None) in args:
+        return None
+    rest = [a for a in args if a is not type(None)]
+    if len(rest) == 1:
+        return _convert(value, rest[0], where, ctx, meta)
+    for a in rest:
+        try:
+            return _convert(value, a, where, ctx, meta)
+        except ctx.error:
+            continue
+    raise ctx.fail(where, f"expected one of {rest}, got {short_repr(value)}")
+
+
+def _scalar(value: Any, tp: type, where: str, ctx: _Ctx, meta: Mapping[str, Any]) -> Any:
     if tp is bool:
         if not isinstance(value, bool):
             raise ctx.fail(where, f"expected true or false, got {short_repr(value)}")
@@ -145,22 +158,20 @@ def _convert(value: Any, tp: Any, where: str, ctx: _Ctx, meta: Mapping[str, Any]
         return int(_bounded(value, where, ctx, meta))
     if tp is float:
         return _bounded(_number(value, where, ctx), where, ctx, meta)
-    if tp is str:
-        if not isinstance(value, str):
-            raise ctx.fail(where, f"expected a string, got {short_repr(value)}")
-        if meta.get("non_empty") and not value:
-            raise ctx.fail(where, "must not be empty")
-        return value
-    if origin in (tuple, list):
-        return _sequence(value, origin, args, where, ctx, meta)
-    if origin in (dict, Mapping, typing.Mapping) or tp is dict:
-        if not isinstance(value, Mapping):
-            raise ctx.fail(where, f"expected a mapping, got {short_repr(value)}")
-        if meta.get("non_empty") and not value:
-            raise ctx.fail(where, "must not be empty")
-        vt = args[1] if len(args) == 2 else Any
-        return {str(k): _convert(v, vt, key_path(where, str(k)), ctx, meta) for k, v in value.items()}
-    raise ctx.fail(where, f"unsupported field type {tp!r}")  # a mistake in the config class
+    if not isinstance(value, str):
+        raise ctx.fail(where, f"expected a string, got {short_repr(value)}")
+    if meta.get("non_empty") and not value:
+        raise ctx.fail(where, "must not be empty")
+    return value
+
+
+def _mapping(value: Any, args: tuple, where: str, ctx: _Ctx, meta: Mapping[str, Any]) -> dict:
+    if not isinstance(value, Mapping):
+        raise ctx.fail(where, f"expected a mapping, got {short_repr(value)}")
+    if meta.get("non_empty") and not value:
+        raise ctx.fail(where, "must not be empty")
+    vt = args[1] if len(args) == 2 else Any
+    return {str(k): _convert(v, vt, key_path(where, str(k)), ctx, meta) for k, v in value.items()}
 
 
 def _sequence(value: Any, origin: Any, args: tuple, where: str, ctx: _Ctx, meta: Mapping[str, Any]) -> Any:
@@ -171,7 +182,8 @@ def _sequence(value: Any, origin: Any, args: tuple, where: str, ctx: _Ctx, meta:
     if origin is tuple and args and args[-1] is not Ellipsis:
         if len(value) != len(args):
             raise ctx.fail(where, f"expected {len(args)} values, got {short_repr(value)}")
-        return tuple(_convert(v, a, key_path(where, i), ctx, meta) for i, (v, a) in enumerate(zip(value, args, strict=True)))
+        pairs = enumerate(zip(value, args, strict=True))
+        return tuple(_convert(v, a, key_path(where, i), ctx, meta) for i, (v, a) in pairs)
     et = args[0] if args else Any
     items = [_convert(v, et, key_path(where, i), ctx, meta) for i, v in enumerate(value)]
     return tuple(items) if origin is tuple else items
