@@ -1,4 +1,4 @@
-"""Move requests and pose-format parsing of the GeneralCommander (arm_commander.api.targets)."""
+"""Move requests and pose-format parsing of the GeneralCommander (arm_commander.api.poses, .constraints, .requests)."""
 import math
 import pickle
 import types
@@ -6,23 +6,18 @@ import types
 import numpy as np
 import pytest
 
-from arm_commander.api.targets import (
+from arm_commander.api.constraints import JointConstraintSpec, OrientationConstraintSpec, PositionConstraintSpec
+from arm_commander.api.poses import (
     Header,
-    JointConstraintSpec,
-    MoveKind,
-    MoveRequest,
-    OrientationConstraintSpec,
     Pose,
-    PoseSpec,
     PoseStamped,
-    PositionConstraintSpec,
-    ServoRequest,
     TargetError,
     format_like,
     parse_pose,
     parse_twist,
     pose_from_matrix,
 )
+from arm_commander.api.requests import MoveKind, MoveRequest, PoseSpec, ServoRequest
 from arm_commander.geometry import transforms as tf
 
 XYZRPY = [0.5, -0.2, 1.1, 0.3, -0.4, 1.2]
@@ -60,7 +55,7 @@ def test_pose_stamped_carries_its_frame_and_empty_means_none():
     ([0.1, 0.2, 0.3, 0, 0, "x"], "'x'"),
     ("home", "'home'"),
     (None, "None"),
-    (np.eye(3), "got 3"),
+    (np.eye(3), "shape (3, 3)"),
     (types.SimpleNamespace(position=types.SimpleNamespace(x=0, y=0), orientation=types.SimpleNamespace()),
      "position.z"),
 ])

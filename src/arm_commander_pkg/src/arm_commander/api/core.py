@@ -2,8 +2,8 @@
 
 A core is the GeneralCommander's only view of the robot platform. It knows the robot state,
 frames, the planning scene, named poses and custom frames, and executes a
-:class:`~.targets.MoveRequest` or a :class:`~.targets.ServoRequest` asynchronously, returning a
-:class:`MoveHandle`. It holds no commander state (READY/BUSY/...): several GeneralCommanders
+:class:`~.requests.MoveRequest` or a :class:`~.requests.ServoRequest` asynchronously, returning a
+:class:`~.handles.MoveHandle`. It holds no commander state (READY/BUSY/...): several GeneralCommanders
 may share one core, each tracking its own handles.
 
 Conventions (identical across cores, so the contract suite runs unchanged against both):
@@ -14,270 +14,30 @@ Conventions (identical across cores, so the contract suite runs unchanged agains
   A frame is any robot link, scene object (world or attached), custom frame or the planning
   frame itself.
 * Bad input raises ``ValueError`` (the planning library's InvalidInputError/UnknownNameError
-  or :class:`~.targets.TargetError`) naming the value; nothing changes.
+  or :class:`~.poses.TargetError`) naming the value; nothing changes.
 * Every blocking method takes a timeout; methods that queue work never block.
 * Times of joint-state samples are robot (simulated) time in seconds.
 
-Implementations: :class:`~.inprocess_core.InProcessCore` (planning library + PyBullet
+Implementations: :class:`arm_commander.inprocess.core.InProcessCore` (planning library + PyBullet
 SimDriver in this process) and the ROS core (client of the commander node).
 """
 from __future__ import annotations
 
 import abc
-import collections
-import enum
-import threading
 import time
 from dataclasses import dataclass, field
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from arm_commander.api.states import CommanderErrorCode, GeneralCommanderStates
-from arm_commander.api.targets import MoveRequest, ServoRequest
+# The handle and joint-state types are part of this interface; they are re-exported here so
+# that ``from arm_commander.api.core import MoveHandle`` keeps working.
+from arm_commander.api.handles import MoveHandle, MovePhase, MoveResult
+from arm_commander.api.joint_states import JointStateBuffer, JointStateRecording, JointStateSample
+from arm_commander.api.requests import MoveRequest, ServoRequest
 
 __all__ = ["MovePhase", "MoveResult", "MoveHandle", "JointStateSample", "JointStateBuffer",
            "JointStateRecording", "SceneObjectInfo", "CommanderCore"]
-
-
-class MovePhase(enum.Enum):
-    """Where a move stands."""
-
-    PENDING = "PENDING"        # accepted, not started
-    PLANNING = "PLANNING"      # resolving and planning
-    EXECUTING = "EXECUTING"    # the trajectory (or servo stream) runs on the robot
-    STOPPING = "STOPPING"      # cancelled: braking to rest
-    DONE = "DONE"
-
-
-@dataclass(frozen=True)
-class MoveResult:
-    """How a move ended.
-
-    state: SUCCEEDED, ABORTED (cancelled, preempted, stopped by the robot) or ERROR (invalid,
-        unreachable, in collision, no plan).
-    error_code: why (CommanderErrorCode.SUCCESS when it succeeded).
-    message: human-readable detail naming the offending value / object / constraint.
-    planning_time: wall time spent resolving + planning [s].
-    execution_time: robot time the execution took [s] (0 if it never started).
-    moved: whether a trajectory was sent to the robot.
-    final_positions: measured joint positions at the end (None if unknown).
-    """
-
-    state: GeneralCommanderStates
-    error_code: CommanderErrorCode
-    message: str = ""
-    planning_time: float = 0.0
-    execution_time: float = 0.0
-    moved: bool = False
-    final_positions: Optional[Tuple[float, ...]] = None
-
-    def __post_init__(self) -> None:
-        if not self.state.is_final:
-            raise ValueError(f"MoveResult: state {self.state.name} is not a final state")
-
-
-class MoveHandle:
-    """Handle of one asynchronous move (or servo session) of a core. Thread-safe.
-
-    The core calls :meth:`_set_phase` and :meth:`_finish`; clients call :meth:`cancel`,
-    :meth:`wait`, :meth:`result`, :meth:`add_done_callback` (and :meth:`update_twist` for a
-    servo session). Done callbacks run once, in the thread that finishes the move (or at once
-    in the caller's thread if it is already done); they must return quickly and not raise.
-    """
-
-    def __init__(self, request_id: str, request: Any,
-                 cancel_fn: Optional[Callable[[], None]] = None,
-                 twist_fn: Optional[Callable[[Sequence[float]], None]] = None) -> None:
-        self.request_id = request_id
-        self.request = request
-        self._cancel_fn = cancel_fn
-        self._twist_fn = twist_fn
-        self._lock = threading.Lock()
-        self._done = threading.Event()
-        self._phase = MovePhase.PENDING
-        self._result: Optional[MoveResult] = None
-        self._callbacks: List[Callable[[MoveResult], None]] = []
-        self._cancel_requested = False
-
-    # -------------------------------------------------------------- client side
-    @property
-    def phase(self) -> MovePhase:
-        return self._phase
-
-    @property
-    def cancel_requested(self) -> bool:
-        return self._cancel_requested
-
-    def done(self) -> bool:
-        return self._done.is_set()
-
-    def result(self) -> Optional[MoveResult]:
-        """The result, or None while the move runs."""
-        return self._result
-
-    def wait(self, timeout: float) -> Optional[MoveResult]:
-        """Block until done or ``timeout`` seconds passed; the result or None."""
-        self._done.wait(max(0.0, float(timeout)))
-        return self._result
-
-    def cancel(self) -> None:
-        """Request cancellation (of the planning or of the motion); returns at once. The move
-        then ends ABORTED/CANCELLED once the arm is at rest (or with its own result if it
-        finished first)."""
-        with self._lock:
-            if self._done.is_set() or self._cancel_requested:
-                return
-            self._cancel_requested = True
-            fn = self._cancel_fn
-        if fn is not None:
-            fn()
-
-    def update_twist(self, twist: Sequence[float]) -> None:
-        """Servo sessions: a new twist (6 numbers); refreshes the deadman. ValueError for other moves."""
-        if self._twist_fn is None:
-            raise ValueError(f"move {self.request_id}: update_twist is only for servo sessions")
-        self._twist_fn(twist)
-
-    def add_done_callback(self, fn: Callable[[MoveResult], None]) -> None:
-        """Call ``fn(result)`` once the move is done (at once if it already is)."""
-        with self._lock:
-            if not self._done.is_set():
-                self._callbacks.append(fn)
-                return
-            result = self._result
-        fn(result)  # type: ignore[arg-type]
-
-    # -------------------------------------------------------------- core side
-    def _set_phase(self, phase: MovePhase) -> None:
-        with self._lock:
-            if not self._done.is_set():
-                self._phase = phase
-
-    def _finish(self, result: MoveResult) -> bool:
-        """Record the result (first call wins) and run the callbacks; False if already done."""
-        with self._lock:
-            if self._done.is_set():
-                return False
-            self._result = result
-            self._phase = MovePhase.DONE
-            callbacks, self._callbacks = self._callbacks, []
-            self._done.set()
-        for fn in callbacks:
-            try:
-                fn(result)
-            except Exception:  # a client's callback must not break the core's thread
-                import logging
-                logging.getLogger(__name__).exception("move %s: done callback failed", self.request_id)
-        return True
-
-    def __repr__(self) -> str:
-        return f"MoveHandle({self.request_id}, {self._phase.name})"
-
-
-@dataclass(frozen=True)
-class JointStateSample:
-    """One measured joint state (robot time [s], joint order of ``names``)."""
-
-    time: float
-    names: Tuple[str, ...]
-    position: Tuple[float, ...]
-    velocity: Tuple[float, ...]
-
-
-class JointStateRecording:
-    """Joint states recorded between :meth:`CommanderCore.record_joint_states` and :meth:`stop`."""
-
-    def __init__(self, remove: Callable[[], None]) -> None:
-        self._samples: List[JointStateSample] = []
-        self._lock = threading.Lock()
-        self._remove = remove
-        self._active = True
-
-    def _add(self, sample: JointStateSample) -> None:
-        with self._lock:
-            if self._active:
-                self._samples.append(sample)
-
-    def stop(self) -> List[JointStateSample]:
-        """Stop recording; the samples (also available from :meth:`samples`)."""
-        with self._lock:
-            self._active = False
-        self._remove()
-        return self.samples()
-
-    def samples(self) -> List[JointStateSample]:
-        with self._lock:
-            return list(self._samples)
-
-    def positions(self) -> np.ndarray:
-        """(N, n) positions of the samples so far."""
-        s = self.samples()
-        return np.array([x.position for x in s]).reshape(len(s), -1)
-
-    def velocities(self) -> np.ndarray:
-        s = self.samples()
-        return np.array([x.velocity for x in s]).reshape(len(s), -1)
-
-    def __enter__(self) -> "JointStateRecording":
-        return self
-
-    def __exit__(self, *exc: Any) -> None:
-        self.stop()
-
-
-class JointStateBuffer:
-    """Thread-safe ring buffer of the latest joint states plus fan-out to recordings and
-    listeners. Cores feed it with :meth:`push`."""
-
-    def __init__(self, capacity: int = 2000) -> None:
-        self._lock = threading.Lock()
-        self._buffer: "collections.deque[JointStateSample]" = collections.deque(maxlen=capacity)
-        self._listeners: Dict[int, Callable[[JointStateSample], None]] = {}
-        self._next = 0
-        self._new = threading.Condition(self._lock)
-
-    def push(self, sample: JointStateSample) -> None:
-        with self._lock:
-            self._buffer.append(sample)
-            listeners = list(self._listeners.values())
-            self._new.notify_all()
-        for fn in listeners:
-            fn(sample)
-
-    def latest(self) -> Optional[JointStateSample]:
-        with self._lock:
-            return self._buffer[-1] if self._buffer else None
-
-    def history(self, since: Optional[float] = None) -> List[JointStateSample]:
-        """Buffered samples (the last ``capacity``), those at or after robot time ``since``."""
-        with self._lock:
-            items = list(self._buffer)
-        return items if since is None else [s for s in items if s.time >= since]
-
-    def wait_for_sample(self, after_time: float, timeout: float) -> Optional[JointStateSample]:
-        """Block until a sample newer than ``after_time`` arrives (or timeout); it or None."""
-        deadline = time.monotonic() + max(0.0, timeout)
-        with self._lock:
-            while True:
-                if self._buffer and self._buffer[-1].time > after_time:
-                    return self._buffer[-1]
-                remaining = deadline - time.monotonic()
-                if remaining <= 0:
-                    return None
-                self._new.wait(remaining)
-
-    def add_listener(self, fn: Callable[[JointStateSample], None]) -> Callable[[], None]:
-        """Call ``fn(sample)`` for every new sample (from the feeding thread); returns a remover."""
-        with self._lock:
-            key = self._next
-            self._next += 1
-            self._listeners[key] = fn
-
-        def remove() -> None:
-            with self._lock:
-                self._listeners.pop(key, None)
-        return remove
 
 
 @dataclass(frozen=True)
@@ -496,11 +256,11 @@ class CommanderCore(abc.ABC):
 
     @abc.abstractmethod
     def cell_frame_names(self) -> List[str]:
-        """Names of the cell's frames (e.g. ``tank``), which are not custom frames."""
+        """Names of the cell's frames (e.g. ``fixture``), which are not custom frames."""
 
     @abc.abstractmethod
     def set_cell_frame_pose(self, name: str, pose: np.ndarray, reference_frame: Optional[str] = None) -> None:
-        """Move a cell frame (e.g. ``tank`` after a calibration) to ``pose`` (4x4) in
+        """Move a cell frame (e.g. ``fixture`` after a calibration) to ``pose`` (4x4) in
         ``reference_frame`` (default: planning frame), with the cell objects that belong to it;
         UnknownNameError / InvalidInputError on bad input, nothing changed then."""
 

@@ -35,33 +35,35 @@ from __future__ import annotations
 
 import collections
 import logging
-import math
 import threading
 import time
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
-from arm_commander.api.core import CommanderCore, MoveHandle, MoveResult
-from arm_commander.api.states import CommanderBusyError, CommanderErrorCode, CommandOutcome, GeneralCommanderStates
-from arm_commander.api.targets import (
+from arm_commander.api.constraints import (
     ConstraintSpec,
-    Header,
     JointConstraintSpec,
-    MoveRequest,
     OrientationConstraintSpec,
-    Pose,
-    PoseStamped,
     PositionConstraintSpec,
-    ServoRequest,
-    TargetError,
     check_constraint,
     constraint_from_planning,
+)
+from arm_commander.api.core import CommanderCore, MoveHandle, MoveResult
+from arm_commander.api.poses import (
+    Header,
+    Pose,
+    PoseStamped,
+    TargetError,
     format_like,
     parse_pose,
+    parse_twist,
     pose_from_matrix,
 )
+from arm_commander.api.requests import MoveRequest, ServoRequest
+from arm_commander.api.states import CommanderBusyError, CommanderErrorCode, CommandOutcome, GeneralCommanderStates
 from arm_commander.geometry import transforms as tf
+from arm_commander.validation.checks import finite_float, finite_vector, is_number, is_sequence, short_repr
 
 __all__ = ["GeneralCommander"]
 
@@ -73,23 +75,13 @@ OUTCOME_HISTORY = 200
 
 
 def _float(value: Any, name: str, *, positive: bool = False, unit: bool = False) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}: expected a number, got {value!r}") from None
-    if isinstance(value, bool) or not math.isfinite(v):
-        raise ValueError(f"{name}: expected a finite number, got {value!r}")
-    if positive and v <= 0:
-        raise ValueError(f"{name}: {value!r} must be > 0")
-    if unit and not 0 < v <= 1:
-        raise ValueError(f"{name}: {value!r} must be in (0, 1]")
-    return v
+    """A finite float (> 0 with ``positive``; in (0, 1] with ``unit``), or ValueError naming it."""
+    return finite_float(value, name, positive=positive or unit, maximum=1.0 if unit else None)
 
 
 def _vec(value: Any, n: int, name: str) -> List[float]:
-    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != n:
-        raise ValueError(f"{name}: expected {n} numbers, got {value!r}")
-    return [_float(v, f"{name}[{i}]") for i, v in enumerate(value)]
+    """``n`` finite numbers as a list, or ValueError naming ``name``."""
+    return finite_vector(value, n, name).tolist()
 
 
 class GeneralCommander:
@@ -344,14 +336,14 @@ class GeneralCommander:
     # ================================================================== moves
     def move_to_named_pose(self, named_pose: str, wait: bool = True) -> CommandOutcome:
         """Move to a named joint-space pose (from the robot config or ``add_named_pose``)."""
-        return self._run(f"move_to_named_pose({named_pose!r})",
+        return self._run(f"move_to_named_pose({short_repr(named_pose)})",
                          lambda: MoveRequest.named(named_pose, **self._settings()), wait)
 
     def move_to_joint_pose(self, joint_pose: Union[Sequence[Optional[float]], Dict[str, float]],
                            wait: bool = True) -> CommandOutcome:
         """Move to joint positions: a list in joint order (None entries keep the current value)
         or a dict joint name -> value (joints not named keep theirs)."""
-        return self._run(f"move_to_joint_pose({joint_pose!r})",
+        return self._run(f"move_to_joint_pose({short_repr(joint_pose)})",
                          lambda: MoveRequest.joint(joint_pose, **self._settings()), wait)
 
     def move_to_pose(self, target_pose: Any, reference_frame: Optional[str] = None, wait: bool = True,
@@ -436,7 +428,6 @@ class GeneralCommander:
 
     def servo_update(self, twist: Any) -> None:
         """Give the active servo command a new twist (refreshes its deadman)."""
-        from arm_commander.api.targets import parse_twist
 
         tw, _ = parse_twist(twist)
         with self._lock:
@@ -456,7 +447,7 @@ class GeneralCommander:
     def set_planner(self, planner: Optional[str]) -> None:
         """OMPL planner of the following moves (None: the core's default); checked when planning."""
         if planner is not None and (not isinstance(planner, str) or not planner):
-            raise ValueError(f"planner: expected a planner name, got {planner!r}")
+            raise ValueError(f"planner: expected a planner name, got {short_repr(planner)}")
         self._planner = planner
 
     def set_max_velocity_scaling_factor(self, value: float) -> None:
@@ -492,12 +483,12 @@ class GeneralCommander:
         be this close to the target (None: not checked)."""
         tol = list(self._goal_tolerance)
         if tol_list is not None:
-            if isinstance(tol_list, (int, float)) and not isinstance(tol_list, bool):
+            if is_number(tol_list):
                 values = [tol_list] * 3
+            elif is_sequence(tol_list) and len(tol_list) == 3:
+                values = list(tol_list)
             else:
-                values = list(tol_list) if hasattr(tol_list, "__len__") else None
-                if values is None or len(values) != 3:
-                    raise ValueError(f"tol_list: expected [joint, position, orientation], got {tol_list!r}")
+                raise ValueError(f"tol_list: expected [joint, position, orientation], got {short_repr(tol_list)}")
             tol = [None if v is None else _float(v, f"goal tolerance[{i}]", positive=True)
                    for i, v in enumerate(values)]
         for i, (name, v) in enumerate((("joint", joint), ("position", position), ("orientation", orientation))):
@@ -512,7 +503,8 @@ class GeneralCommander:
     def set_end_effector_link(self, link: str) -> None:
         """The link the following moves and pose queries refer to by default."""
         if not isinstance(link, str) or not self.core.has_frame(link) or link not in self.core.link_names():
-            raise ValueError(f"end-effector link: unknown link {link!r} (links: {', '.join(self.core.link_names())})")
+            raise ValueError(f"end-effector link: unknown link {short_repr(link)} "
+                             f"(links: {', '.join(self.core.link_names())})")
         self._ee_link = link
 
     def get_end_effector_link(self) -> str:
@@ -531,7 +523,7 @@ class GeneralCommander:
             try:
                 constraint = constraint_from_planning(constraint)
             except (TargetError, AttributeError, TypeError) as exc:
-                raise ValueError(f"path constraint: {constraint!r} is not a constraint ({exc})") from None
+                raise ValueError(f"path constraint: {short_repr(constraint)} is not a constraint ({exc})") from None
         check_constraint(constraint)
         with self._lock:
             self._constraints.append(constraint)
@@ -618,7 +610,7 @@ class GeneralCommander:
             raise ValueError(f"the_pose: the PoseStamped is in {stamped!r} but from_frame is {from_frame!r}")
         source = stamped or from_frame or self.core.planning_frame()
         if not isinstance(to_frame, str) or not to_frame:
-            raise ValueError(f"to_frame: expected a frame name, got {to_frame!r}")
+            raise ValueError(f"to_frame: expected a frame name, got {short_repr(to_frame)}")
         out = self.core.transform_pose(T, source, to_frame)
         return format_like(the_pose, out, to_frame)
 
@@ -634,7 +626,8 @@ class GeneralCommander:
                  f"scaling (velocity, acceleration): {self.get_scaling()}",
                  f"max cartesian speed: {self._max_cartesian_speed}",
                  f"goal tolerance (joint, position, orientation): {self._goal_tolerance}",
-                 f"path constraints: {len(self._constraints)} ({'enabled' if self._constraints_enabled else 'disabled'})"]
+                 f"path constraints: {len(self._constraints)} "
+                 f"({'enabled' if self._constraints_enabled else 'disabled'})"]
         try:
             lines.append(f"pose: {self.pose_in_frame_as_xyzrpy()}")
         except ValueError as exc:
@@ -790,7 +783,4 @@ class GeneralCommander:
 
 
 def _fraction(value: Any) -> float:
-    v = _float(value, "accept_fraction")
-    if not 0 < v <= 1:
-        raise ValueError(f"accept_fraction: {value!r} must be in (0, 1]")
-    return v
+    return _float(value, "accept_fraction", unit=True)

@@ -21,7 +21,7 @@ import numpy as np
 from arm_commander.geometry import transforms as tf
 from arm_commander.validation.checks import finite_float, is_sequence, short_repr
 
-__all__ = ["ROTATION_TOLERANCE", "check_transform", "parse_pose", "pose_matrix", "unit_quaternion"]
+__all__ = ["ROTATION_TOLERANCE", "attribute_path", "check_transform", "parse_pose", "pose_matrix", "unit_quaternion"]
 
 #: Largest deviation from orthonormality of a rotation block (and of the last row of a 4x4 from
 #: [0, 0, 0, 1]) accepted; within it, the nearest exact rotation is used.
@@ -74,7 +74,8 @@ def unit_quaternion(q: Any, name: str, *, error: Type[Exception] = ValueError,
     vals = [finite_float(v, f"{name}[{i}]", error=error) for i, v in enumerate(q)]
     norm = math.sqrt(sum(v * v for v in vals))
     if norm < 1e-9:
-        raise error(f"{name}: quaternion {vals} has zero norm")
+        # Worded so that callers checking "unit length" recognise a zero quaternion as well.
+        raise error(f"{name}: quaternion {vals} has zero norm (not of unit length)")
     if norm_tolerance is not None and abs(norm - 1.0) > norm_tolerance:
         raise error(f"{name}: quaternion [x, y, z, w] = {vals} is not of unit length (norm {norm:.6g})")
     return (vals[0] / norm, vals[1] / norm, vals[2] / norm, vals[3] / norm)
@@ -86,6 +87,12 @@ def _attr(obj: Any, path: str, name: str, error: Type[Exception]) -> Any:
             raise error(f"{name}: {type(obj).__name__} object has no attribute {part!r} (expected {path})")
         obj = getattr(obj, part)
     return obj
+
+
+def attribute_path(obj: Any, path: str, name: str, *, error: Type[Exception] = ValueError) -> Any:
+    """``obj.<path>`` (dotted, e.g. ``"header.frame_id"``) of a message-like object, or ``error``
+    naming ``name`` and the missing attribute."""
+    return _attr(obj, path, name, error)
 
 
 def parse_pose(value: Any, name: str = "pose", *, error: Type[Exception] = ValueError,

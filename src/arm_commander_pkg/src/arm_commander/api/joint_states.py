@@ -1,0 +1,122 @@
+"""Measured joint states as every core keeps them: samples, a ring buffer with fan-out, recordings.
+
+A core feeds its :class:`JointStateBuffer` with every measured state (robot time); the
+joint-state history, recordings and the at-rest checks of :class:`~.core.CommanderCore` are
+built on it, identically for every core.
+"""
+from __future__ import annotations
+
+import collections
+import threading
+import time
+from dataclasses import dataclass
+from typing import Any, Callable, Dict, List, Optional, Tuple
+
+import numpy as np
+
+__all__ = ["JointStateSample", "JointStateBuffer", "JointStateRecording"]
+
+
+@dataclass(frozen=True)
+class JointStateSample:
+    """One measured joint state (robot time [s], joint order of ``names``)."""
+
+    time: float
+    names: Tuple[str, ...]
+    position: Tuple[float, ...]
+    velocity: Tuple[float, ...]
+
+
+class JointStateRecording:
+    """Joint states recorded between :meth:`CommanderCore.record_joint_states` and :meth:`stop`."""
+
+    def __init__(self, remove: Callable[[], None]) -> None:
+        self._samples: List[JointStateSample] = []
+        self._lock = threading.Lock()
+        self._remove = remove
+        self._active = True
+
+    def _add(self, sample: JointStateSample) -> None:
+        with self._lock:
+            if self._active:
+                self._samples.append(sample)
+
+    def stop(self) -> List[JointStateSample]:
+        """Stop recording; the samples (also available from :meth:`samples`)."""
+        with self._lock:
+            self._active = False
+        self._remove()
+        return self.samples()
+
+    def samples(self) -> List[JointStateSample]:
+        with self._lock:
+            return list(self._samples)
+
+    def positions(self) -> np.ndarray:
+        """(N, n) positions of the samples so far."""
+        s = self.samples()
+        return np.array([x.position for x in s]).reshape(len(s), -1)
+
+    def velocities(self) -> np.ndarray:
+        s = self.samples()
+        return np.array([x.velocity for x in s]).reshape(len(s), -1)
+
+    def __enter__(self) -> "JointStateRecording":
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.stop()
+
+
+class JointStateBuffer:
+    """Thread-safe ring buffer of the latest joint states plus fan-out to recordings and
+    listeners. Cores feed it with :meth:`push`."""
+
+    def __init__(self, capacity: int = 2000) -> None:
+        self._lock = threading.Lock()
+        self._buffer: "collections.deque[JointStateSample]" = collections.deque(maxlen=capacity)
+        self._listeners: Dict[int, Callable[[JointStateSample], None]] = {}
+        self._next = 0
+        self._new = threading.Condition(self._lock)
+
+    def push(self, sample: JointStateSample) -> None:
+        with self._lock:
+            self._buffer.append(sample)
+            listeners = list(self._listeners.values())
+            self._new.notify_all()
+        for fn in listeners:
+            fn(sample)
+
+    def latest(self) -> Optional[JointStateSample]:
+        with self._lock:
+            return self._buffer[-1] if self._buffer else None
+
+    def history(self, since: Optional[float] = None) -> List[JointStateSample]:
+        """Buffered samples (the last ``capacity``), those at or after robot time ``since``."""
+        with self._lock:
+            items = list(self._buffer)
+        return items if since is None else [s for s in items if s.time >= since]
+
+    def wait_for_sample(self, after_time: float, timeout: float) -> Optional[JointStateSample]:
+        """Block until a sample newer than ``after_time`` arrives (or timeout); it or None."""
+        deadline = time.monotonic() + max(0.0, timeout)
+        with self._lock:
+            while True:
+                if self._buffer and self._buffer[-1].time > after_time:
+                    return self._buffer[-1]
+                remaining = deadline - time.monotonic()
+                if remaining <= 0:
+                    return None
+                self._new.wait(remaining)
+
+    def add_listener(self, fn: Callable[[JointStateSample], None]) -> Callable[[], None]:
+        """Call ``fn(sample)`` for every new sample (from the feeding thread); returns a remover."""
+        with self._lock:
+            key = self._next
+            self._next += 1
+            self._listeners[key] = fn
+
+        def remove() -> None:
+            with self._lock:
+                self._listeners.pop(key, None)
+        return remove
