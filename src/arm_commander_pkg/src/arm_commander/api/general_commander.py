@@ -748,15 +748,15 @@ class GeneralCommander:
         return self.core.custom_frame_names()
 
     def list_cell_frames(self) -> List[str]:
-        """The cell's frames (e.g. ``tank``): fixed by the cell config, moved only by
+        """The cell's frames (e.g. ``fixture``): fixed by the cell config, moved only by
         :meth:`set_cell_frame_pose`."""
         return self.core.cell_frame_names()
 
     def set_cell_frame_pose(self, frame_name: str, pose, reference_frame: Optional[str] = None) -> None:
-        """Move cell frame ``frame_name`` (e.g. ``tank``, after a calibration) to ``pose`` (4x4 or
+        """Move cell frame ``frame_name`` (e.g. ``fixture``, after a calibration) to ``pose`` (4x4 or
         xyzrpy) in ``reference_frame`` (default: planning frame). The cell objects that belong to
-        it (tank walls, floor, tag plates) move with it in the planning scene, and /tf follows."""
-        if not isinstance(pose, (str, bytes)) and hasattr(pose, "__len__") and len(pose) == 6:
+        it (e.g. the fixture's walls and markers) move with it in the planning scene, and /tf follows."""
+        if is_sequence(pose) and len(pose) == 6:
             pose = tf.xyzrpy_to_matrix(_vec(pose, 6, f"cell frame {frame_name!r} pose"))
         self.core.set_cell_frame_pose(frame_name, pose, reference_frame)
 

@@ -19,12 +19,13 @@ Not thread-safe by itself: the move group serialises access with its lock.
 """
 from __future__ import annotations
 
-from typing import Dict, List, Optional, Tuple
+from typing import Any, Dict, List, Optional, Tuple
 
 import numpy as np
 
+from arm_commander.geometry.poses import check_transform
 from arm_commander.planning.errors import InvalidInputError, UnknownNameError
-from arm_commander.planning.robot_model import check_pose
+from arm_commander.validation.checks import check_name
 
 __all__ = ["FrameTree"]
 
@@ -35,7 +36,7 @@ MAX_DEPTH = 64
 class FrameTree:
     """Frames over one robot model and one planning scene (see the module docstring)."""
 
-    def __init__(self, robot, scene) -> None:
+    def __init__(self, robot: Any, scene: Any) -> None:
         self.robot = robot
         self.scene = scene
         self._custom: Dict[str, Tuple[str, np.ndarray]] = {}
@@ -73,8 +74,7 @@ class FrameTree:
 
     def check_name_free(self, name: object, what: str) -> str:
         """``name`` if no frame uses it yet, else InvalidInputError naming what uses it."""
-        if not isinstance(name, str) or not name.strip():
-            raise InvalidInputError(f"{what} name: {name!r} must be a non-empty string")
+        name = check_name(name, f"{what} name", error=InvalidInputError)
         kind = self.kind(name)
         if kind is not None:
             used = {"planning": "the planning frame", "robot": "a frame of the robot model",
@@ -100,17 +100,17 @@ class FrameTree:
             raise UnknownNameError("custom frame", name, tuple(self._custom)) from None
         return parent, pose.copy()
 
-    def add_custom(self, name: str, pose, parent: Optional[str] = None) -> None:
+    def add_custom(self, name: str, pose: Any, parent: Optional[str] = None) -> None:
         """Add custom frame ``name`` at ``pose`` (4x4) relative to ``parent`` (default: the
         planning frame)."""
         self.check_name_free(name, "custom frame")
         parent = self.planning_frame if parent is None else parent
         if not self.has(parent):
             raise self._unknown(parent, f"parent frame of custom frame {name!r}")
-        T = check_pose(pose, f"custom frame {name!r} pose")
+        T = check_transform(pose, f"custom frame {name!r} pose", error=InvalidInputError)
         self._custom[name] = (parent, T)
 
-    def update_custom(self, name: str, pose=None, parent: Optional[str] = None) -> None:
+    def update_custom(self, name: str, pose: Any = None, parent: Optional[str] = None) -> None:
         """New pose and/or parent of a custom frame (None: unchanged); a cycle is refused."""
         old_parent, old_pose = self.custom(name)
         new_parent = old_parent if parent is None else parent
@@ -120,7 +120,8 @@ class FrameTree:
             if self._would_cycle(name, parent):
                 raise InvalidInputError(f"custom frame {name!r}: parent {parent!r} would make a cycle "
                                         f"({' -> '.join(self._chain(parent))} -> {name})")
-        new_pose = old_pose if pose is None else check_pose(pose, f"custom frame {name!r} pose")
+        new_pose = old_pose if pose is None else check_transform(pose, f"custom frame {name!r} pose",
+                                                                 error=InvalidInputError)
         self._custom[name] = (new_parent, new_pose)
 
     def remove_custom(self, name: str) -> None:
@@ -138,7 +139,7 @@ class FrameTree:
         return name == parent or name in self._chain(parent)
 
     # -------------------------------------------------------------- poses
-    def pose(self, name: str, q) -> np.ndarray:
+    def pose(self, name: str, q: Any) -> np.ndarray:
         """Pose (4x4) of frame ``name`` in the planning frame at configuration ``q``."""
         chain: List[Tuple[str, np.ndarray]] = []
         current = name
@@ -161,7 +162,7 @@ class FrameTree:
             base = base @ T
         return base
 
-    def _leaf_pose(self, name: str, kind: str, q) -> np.ndarray:
+    def _leaf_pose(self, name: str, kind: str, q: Any) -> np.ndarray:
         if kind == "planning":
             return np.eye(4)
         if kind == "object":
@@ -170,14 +171,14 @@ class FrameTree:
             return np.asarray(self.scene.attached_object_pose(name, q), dtype=float)
         return self.robot.frame_pose(q, name)
 
-    def relative(self, frame: str, reference: Optional[str], q) -> np.ndarray:
+    def relative(self, frame: str, reference: Optional[str], q: Any) -> np.ndarray:
         """Pose of ``frame`` in ``reference`` (None: the planning frame) at ``q``."""
         T = self.pose(frame, q)
         if reference is None or reference == self.planning_frame:
             return T
         return np.linalg.inv(self.pose(reference, q)) @ T
 
-    def to_planning(self, T_in_frame, frame: Optional[str], q) -> np.ndarray:
+    def to_planning(self, T_in_frame: Any, frame: Optional[str], q: Any) -> np.ndarray:
         """A pose given in ``frame`` (None: planning frame) expressed in the planning frame."""
         T = np.asarray(T_in_frame, dtype=float)
         if frame is None or frame == self.planning_frame:

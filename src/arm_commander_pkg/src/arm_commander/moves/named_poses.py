@@ -23,6 +23,8 @@ from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
 import numpy as np
 
 from arm_commander.planning.errors import InvalidInputError, UnknownNameError
+from arm_commander.validation.checks import check_name, is_number, is_sequence, short_repr
+from arm_commander.validation.config_loader import read_yaml_file
 
 __all__ = ["NamedPoses"]
 
@@ -43,9 +45,7 @@ class NamedPoses:
     # -------------------------------------------------------------- validation
     @staticmethod
     def _check_name(name: Any, where: str) -> str:
-        if not isinstance(name, str) or not name.strip():
-            raise InvalidInputError(f"{where}: pose name {name!r} must be a non-empty string")
-        return name
+        return check_name(name, f"{where}: pose name", error=InvalidInputError)
 
     def _check_values(self, values: Any, where: str) -> np.ndarray:
         n = len(self.joint_names)
@@ -57,18 +57,18 @@ class NamedPoses:
             if missing:
                 raise InvalidInputError(f"{where}: no value for joints {missing}")
             seq = [values[j] for j in self.joint_names]
-        elif isinstance(values, (list, tuple, np.ndarray)):
+        elif is_sequence(values):
             seq = list(values)
             if len(seq) != n:
                 raise InvalidInputError(f"{where}: expected {n} joint values {list(self.joint_names)}, "
-                                        f"got {len(seq)}: {list(seq)}")
+                                        f"got {len(seq)}: {short_repr(list(seq))}")
         else:
             raise InvalidInputError(f"{where}: expected a list of {n} joint values or a mapping joint -> "
-                                    f"value, got {values!r}")
+                                    f"value, got {short_repr(values)}")
         out = np.empty(n)
         for i, (j, v) in enumerate(zip(self.joint_names, seq, strict=False)):
-            if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
-                raise InvalidInputError(f"{where}: {j} = {v!r} is not a number")
+            if not is_number(v):
+                raise InvalidInputError(f"{where}: {j} = {short_repr(v)} is not a number")
             v = float(v)
             if not math.isfinite(v):
                 raise InvalidInputError(f"{where}: {j} = {v} is not finite")
@@ -138,16 +138,8 @@ class NamedPoses:
 
     def read(self, path: str) -> Dict[str, np.ndarray]:
         """The validated poses of a YAML file, without adding them."""
-        import yaml
-
         path = os.fspath(path)
-        try:
-            with open(path, "r", encoding="utf-8") as fh:
-                doc = yaml.safe_load(fh)
-        except OSError as exc:
-            raise InvalidInputError(f"named poses file {path!r}: cannot read: {exc}") from None
-        except yaml.YAMLError as exc:
-            raise InvalidInputError(f"named poses file {path!r}: not valid YAML: {exc}") from None
+        doc = read_yaml_file(path, error=InvalidInputError, what="named poses file")
         if isinstance(doc, Mapping) and "named_poses" in doc:
             doc = doc["named_poses"]
         if doc is None:

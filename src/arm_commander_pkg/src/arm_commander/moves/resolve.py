@@ -2,7 +2,7 @@
 
 :func:`resolve_request` reads the current configuration ``q`` once and fills every ``None``
 component of the request from it, *in the request's reference frame*: ``move_to_position(z=0.1,
-reference_frame="tank")`` keeps the current x and y as seen from the tank, and the current
+reference_frame="fixture")`` keeps the current x and y as seen from the fixture, and the current
 orientation. Frames are resolved through the :class:`~.frames.FrameTree` (links, scene
 objects, custom frames). The result is a :class:`PlanningProblem` in the planning frame: either
 a planner goal (joint / pose / position / orientation) or cartesian waypoints, plus the path
@@ -13,20 +13,14 @@ Errors are :class:`MoveError` with a CommanderErrorCode and a message naming the
 from __future__ import annotations
 
 import dataclasses
-from typing import Optional, Sequence, Tuple
+from typing import Any, List, Optional, Sequence, Tuple, cast
 
 import numpy as np
 
+from arm_commander.api.constraints import JointConstraintSpec, OrientationConstraintSpec, PositionConstraintSpec
+from arm_commander.api.poses import TargetError
+from arm_commander.api.requests import MoveKind, MoveRequest, PoseSpec
 from arm_commander.api.states import CommanderErrorCode
-from arm_commander.api.targets import (
-    JointConstraintSpec,
-    MoveKind,
-    MoveRequest,
-    OrientationConstraintSpec,
-    PoseSpec,
-    PositionConstraintSpec,
-    TargetError,
-)
 from arm_commander.geometry import transforms as tf
 from arm_commander.planning.constraints import (
     JointConstraint,
@@ -95,14 +89,18 @@ def _fill_pose(spec: PoseSpec, current: np.ndarray) -> np.ndarray:
     if spec.quaternion is not None:
         T[:3, :3] = tf.quaternion_to_matrix(spec.quaternion)
     elif any(v is not None for v in spec.rpy):
-        rpy = tf.matrix_to_rpy(current[:3, :3])
-        rpy = [c if v is None else v for c, v in zip(rpy, spec.rpy, strict=False)]
+        now = tf.matrix_to_rpy(current[:3, :3])
+        rpy = [float(c) if v is None else v for c, v in zip(now, spec.rpy, strict=True)]
         T[:3, :3] = tf.rpy_to_matrix(rpy)
     # All angles None: the current rotation as is (no rpy round trip at gimbal lock).
     return T
 
 
-def _joint_goal(request: MoveRequest, q: np.ndarray, robot, named_poses) -> np.ndarray:
+def _xyz(values: Sequence[float]) -> Tuple[float, float, float]:
+    return (float(values[0]), float(values[1]), float(values[2]))
+
+
+def _joint_goal(request: MoveRequest, q: np.ndarray, robot: Any, named_poses: Any) -> np.ndarray:
     names = robot.joint_names
     if request.kind is MoveKind.NAMED:
         return named_poses.values(request.named_pose)
@@ -121,8 +119,10 @@ def _joint_goal(request: MoveRequest, q: np.ndarray, robot, named_poses) -> np.n
     return np.array([q[i] if v is None else float(v) for i, v in enumerate(values)])
 
 
-def _constraints(request: MoveRequest, q: np.ndarray, frames, link: str) -> PathConstraints:
-    orient, pos, joints = [], [], []
+def _constraints(request: MoveRequest, q: np.ndarray, frames: Any, link: str) -> PathConstraints:
+    orient: List[OrientationConstraint] = []
+    pos: List[PositionConstraint] = []
+    joints: List[JointConstraint] = []
     robot = frames.robot
     for i, c in enumerate(request.constraints):
         where = f"path constraint [{i}]"
@@ -135,12 +135,12 @@ def _constraints(request: MoveRequest, q: np.ndarray, frames, link: str) -> Path
                 R_local = (tf.rpy_to_matrix(c.orientation) if len(c.orientation) == 3
                            else tf.quaternion_to_matrix(c.orientation))
                 R = frames.to_planning(tf.make_transform((0, 0, 0), R_local), c.frame, q)[:3, :3]
-            orient.append(OrientationConstraint(R, tuple(c.tolerance), c_link))
+            orient.append(OrientationConstraint(R, _xyz(c.tolerance), c_link))
         elif isinstance(c, PositionConstraintSpec):
             c_link = c.link or link
             robot.frame_id(c_link)
             box = None if c.frame is None else frames.pose(c.frame, q)
-            pos.append(PositionConstraint(tuple(c.minimum), tuple(c.maximum), c_link, box))
+            pos.append(PositionConstraint(_xyz(c.minimum), _xyz(c.maximum), c_link, box))
         elif isinstance(c, JointConstraintSpec):
             if c.joint not in robot.joint_names:
                 raise UnknownNameError(f"joint ({where})", c.joint, robot.joint_names)
@@ -150,7 +150,7 @@ def _constraints(request: MoveRequest, q: np.ndarray, frames, link: str) -> Path
     return PathConstraints(tuple(orient), tuple(pos), tuple(joints))
 
 
-def resolve_request(request: MoveRequest, q: Sequence[float], frames, named_poses) -> PlanningProblem:
+def resolve_request(request: MoveRequest, q: Sequence[float], frames: Any, named_poses: Any) -> PlanningProblem:
     """The planning problem of ``request`` at configuration ``q`` (see the module docstring).
 
     Raises MoveError (UNKNOWN_NAME for unknown frames, links, joints and named poses,
@@ -159,46 +159,77 @@ def resolve_request(request: MoveRequest, q: Sequence[float], frames, named_pose
     robot = frames.robot
     try:
         request = request.validated()
-        q = robot.check_configuration(q, "current joint positions")
+        q0 = np.asarray(robot.check_configuration(q, "current joint positions"), dtype=float)
         link = request.link or robot.end_effector_link
         if not robot.has_frame(link):
             raise UnknownNameError("end-effector link", link, robot.link_names)
-        constraints = _constraints(request, q, frames, link)
+        constraints = _constraints(request, q0, frames, link)
         kind = request.kind
         if kind in (MoveKind.NAMED, MoveKind.JOINT):
-            goal = _joint_goal(request, q, robot, named_poses)
-            return PlanningProblem(kind, link, q, JointGoal(goal), (), constraints, None)
-        frame = request.frame
-        T_frame = frames.pose(frame, q) if frame is not None else np.eye(4)
-        T_link = robot.frame_pose(q, link)                    # planning frame
+            goal = _joint_goal(request, q0, robot, named_poses)
+            return PlanningProblem(kind, link, q0, JointGoal(cast(Sequence[float], goal)), (), constraints, None)
+        move = _CartesianMove(request, q0, frames, link, constraints)
         if kind is MoveKind.DISPLACEMENT:
-            goal_T = T_link.copy()
-            goal_T[:3, 3] += T_frame[:3, :3] @ np.asarray(request.displacement, dtype=float)
-            if request.cartesian:
-                return PlanningProblem(kind, link, q, None, (goal_T,), constraints, goal_T)
-            return PlanningProblem(kind, link, q, PoseGoal(goal_T, link), (), constraints, goal_T)
+            return move.displacement()
         if kind in (MoveKind.MULTI_POSE, MoveKind.MULTI_POSITION):
-            waypoints = []
-            previous = np.linalg.inv(T_frame) @ T_link              # in the request frame
-            for spec in request.targets:
-                if spec.frame is not None and spec.frame != frame:
-                    T_spec = frames.pose(spec.frame, q)
-                    local = _fill_pose(spec, np.linalg.inv(T_spec) @ T_frame @ previous)
-                    world = T_spec @ local
-                else:
-                    local = _fill_pose(spec, previous)
-                    world = T_frame @ local
-                waypoints.append(world)
-                previous = np.linalg.inv(T_frame) @ world
-            return PlanningProblem(kind, link, q, None, tuple(waypoints), constraints, waypoints[-1])
+            return move.waypoints()
+        return move.single_target()
+    except MoveError:
+        raise
+    except (UnknownNameError, InvalidInputError, TargetError, ValueError) as exc:
+        raise error_from_exception(exc) from None
+
+
+class _CartesianMove:
+    """The pose-space kinds of one request at one configuration (planning frame throughout)."""
+
+    def __init__(self, request: MoveRequest, q: np.ndarray, frames: Any, link: str,
+                 constraints: PathConstraints) -> None:
+        self.request, self.q, self.frames, self.link, self.constraints = request, q, frames, link, constraints
+        self.frame = request.frame
+        self.T_frame = frames.pose(self.frame, q) if self.frame is not None else np.eye(4)
+        self.T_link = frames.robot.frame_pose(q, link)
+
+    def _problem(self, goal: object, waypoints: Tuple[np.ndarray, ...], target: np.ndarray,
+                 check_position: bool = True, check_orientation: bool = True) -> PlanningProblem:
+        return PlanningProblem(self.request.kind, self.link, self.q, goal, waypoints, self.constraints, target,
+                               check_position, check_orientation)
+
+    def displacement(self) -> PlanningProblem:
+        """The current link pose moved along the axes of the request's frame."""
+        goal_T = self.T_link.copy()
+        goal_T[:3, 3] += self.T_frame[:3, :3] @ np.asarray(self.request.displacement, dtype=float)
+        if self.request.cartesian:
+            return self._problem(None, (goal_T,), goal_T)
+        return self._problem(PoseGoal(goal_T, self.link), (), goal_T)
+
+    def waypoints(self) -> PlanningProblem:
+        """Cartesian waypoints; None components come from the previous waypoint (the first: now)."""
+        q, frames, T_frame = self.q, self.frames, self.T_frame
+        waypoints = []
+        previous = np.linalg.inv(T_frame) @ self.T_link              # in the request frame
+        for spec in self.request.targets:
+            if spec.frame is not None and spec.frame != self.frame:
+                T_spec = frames.pose(spec.frame, q)
+                world = T_spec @ _fill_pose(spec, np.linalg.inv(T_spec) @ T_frame @ previous)
+            else:
+                world = T_frame @ _fill_pose(spec, previous)
+            waypoints.append(world)
+            previous = np.linalg.inv(T_frame) @ world
+        return self._problem(None, tuple(waypoints), waypoints[-1])
+
+    def single_target(self) -> PlanningProblem:
+        """POSE / POSITION / ORIENTATION: one target, None components read in its frame."""
+        request, link = self.request, self.link
         spec = request.targets[0]
-        spec_frame = spec.frame or frame
-        T_ref = frames.pose(spec_frame, q) if spec_frame is not None else np.eye(4)
-        goal_T = T_ref @ _fill_pose(spec, np.linalg.inv(T_ref) @ T_link)
+        spec_frame = spec.frame or self.frame
+        T_ref = self.frames.pose(spec_frame, self.q) if spec_frame is not None else np.eye(4)
+        goal_T = T_ref @ _fill_pose(spec, np.linalg.inv(T_ref) @ self.T_link)
         check_p, check_o = True, True
-        if kind is MoveKind.POSITION and request.free_orientation:
+        goal: object
+        if request.kind is MoveKind.POSITION and request.free_orientation:
             goal, check_o = PositionGoal(goal_T[:3, 3].copy(), link), False
-        elif kind is MoveKind.ORIENTATION and request.free_position:
+        elif request.kind is MoveKind.ORIENTATION and request.free_position:
             goal, check_p = OrientationGoal(goal_T[:3, :3].copy(), link), False
         else:
             goal = PoseGoal(goal_T, link)
@@ -206,9 +237,5 @@ def resolve_request(request: MoveRequest, q: Sequence[float], frames, named_pose
             if not (check_p and check_o):
                 raise InvalidInputError("a cartesian move needs a complete target pose "
                                         "(free_orientation/free_position are for planned moves)")
-            return PlanningProblem(kind, link, q, None, (goal_T,), constraints, goal_T)
-        return PlanningProblem(kind, link, q, goal, (), constraints, goal_T, check_p, check_o)
-    except MoveError:
-        raise
-    except (UnknownNameError, InvalidInputError, TargetError, ValueError) as exc:
-        raise error_from_exception(exc) from None
+            return self._problem(None, (goal_T,), goal_T)
+        return self._problem(goal, (), goal_T, check_p, check_o)

@@ -1,6 +1,6 @@
 """Servoing: a twist of the end-effector turned into a stream of short joint commands.
 
-One :class:`ServoSession` per :class:`~.targets.ServoRequest`. Each cycle (``period`` of robot
+One :class:`ServoSession` per :class:`arm_commander.api.requests.ServoRequest`. Each cycle (``period`` of robot
 time, driven by the arriving joint states) it
 
 1. expresses the twist (given along the axes of the request's frame, re-read every cycle, so a
@@ -27,9 +27,10 @@ from typing import Callable, Optional, Sequence
 
 import numpy as np
 
-from arm_commander.api.core import MoveHandle, MovePhase, MoveResult
+from arm_commander.api.handles import MoveHandle, MovePhase, MoveResult
+from arm_commander.api.poses import parse_twist
+from arm_commander.api.requests import ServoRequest
 from arm_commander.api.states import CommanderErrorCode, GeneralCommanderStates
-from arm_commander.api.targets import ServoRequest, parse_twist
 
 __all__ = ["ServoSession", "ServoIO"]
 

@@ -2,7 +2,7 @@
 query (any frame in any reference frame, at the current joint state or at given joints).
 
 Custom frames are broadcast on /tf by the node's FrameBroadcaster, so moves and other nodes can
-use them; the cell's frames (``tank``) cannot be changed as custom frames: ``~frames/set_cell_frame``
+use them; the cell's frames (e.g. ``fixture``) cannot be changed as custom frames: ``~frames/set_cell_frame``
 moves one with the cell objects that belong to it (calibration).
 """
 from __future__ import annotations

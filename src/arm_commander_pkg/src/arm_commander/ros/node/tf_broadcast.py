@@ -1,7 +1,7 @@
 """Broadcasts the commander's frames on /tf (every scene object, attached object and custom
-frame, the cell's ``tank`` included) and latches the FrameRegistry that lists them.
+frame, the cell's frames included) and latches the FrameRegistry that lists them.
 
-A move can then be given relative to ``tank`` or any other object, by this commander or by any
+A move can then be given relative to a cell frame or any object, by this commander or by any
 node through tf2. Frames are re-broadcast periodically on /tf (not /tf_static): attached objects
 move with the arm, and a removed frame must stop being published (a static transform would stay
 latched forever). After every change the node calls :meth:`FrameBroadcaster.changed`, which
