@@ -14,46 +14,37 @@ import rospy
 from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion, Transform, TransformStamped, Vector3
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from arm_commander.geometry.transforms import matrix_to_quaternion, quaternion_to_matrix
+from arm_commander.geometry.poses import parse_pose, unit_quaternion
+from arm_commander.geometry.transforms import matrix_to_quaternion, pose_to_matrix
 from arm_commander.planning.errors import InvalidInputError
+from arm_commander.validation.checks import finite_vector, unique_names
+
+#: Largest deviation from unit length of a quaternion in a message: a message is written by a
+#: program (float32 at worst), so this is tighter than for hand-typed API values.
+MSG_QUATERNION_NORM_TOLERANCE = 1e-3
 
 
 def _finite(values: Sequence[float], what: str) -> np.ndarray:
-    arr = np.asarray(values, dtype=float)
-    if not np.all(np.isfinite(arr)):
-        raise InvalidInputError(f"{what}: contains NaN or inf: {arr.tolist()}")
-    return arr
+    return finite_vector(list(values), None, what, error=InvalidInputError)
 
 
 # ---------------------------------------------------------------------------------------- poses
 
 def quaternion_from_msg(q: Quaternion, what: str = "orientation") -> np.ndarray:
     """(x, y, z, w) of a Quaternion message, normalised; a zero or non-finite one is an error."""
-    arr = _finite([q.x, q.y, q.z, q.w], what)
-    norm = float(np.linalg.norm(arr))
-    if norm < 1e-9:
-        raise InvalidInputError(f"{what}: quaternion {arr.tolist()} has zero norm")
-    if abs(norm - 1.0) > 1e-3:
-        raise InvalidInputError(f"{what}: quaternion {arr.tolist()} is not unit length (norm {norm:.6g})")
-    return arr / norm
+    return np.array(unit_quaternion([q.x, q.y, q.z, q.w], what, error=InvalidInputError,
+                                    norm_tolerance=MSG_QUATERNION_NORM_TOLERANCE))
 
 
 def matrix_from_pose(pose: Pose, what: str = "pose") -> np.ndarray:
     """4x4 transform of a geometry_msgs/Pose."""
-    p = _finite([pose.position.x, pose.position.y, pose.position.z], f"{what}.position")
-    T = np.eye(4)
-    T[:3, :3] = quaternion_to_matrix(quaternion_from_msg(pose.orientation, f"{what}.orientation"))
-    T[:3, 3] = p
-    return T
+    return parse_pose(pose, what, error=InvalidInputError, quaternion_norm_tolerance=MSG_QUATERNION_NORM_TOLERANCE)[0]
 
 
 def matrix_from_transform(tf: Transform, what: str = "transform") -> np.ndarray:
     """4x4 transform of a geometry_msgs/Transform."""
     p = _finite([tf.translation.x, tf.translation.y, tf.translation.z], f"{what}.translation")
-    T = np.eye(4)
-    T[:3, :3] = quaternion_to_matrix(quaternion_from_msg(tf.rotation, f"{what}.rotation"))
-    T[:3, 3] = p
-    return T
+    return pose_to_matrix(p, quaternion_from_msg(tf.rotation, f"{what}.rotation"))
 
 
 def pose_from_matrix(T: np.ndarray) -> Pose:
@@ -119,12 +110,14 @@ def joint_vector(names: Sequence[str], values: Sequence[float], order: Sequence[
                  what: str = "joint positions") -> np.ndarray:
     """Reorder ``values`` named by ``names`` into ``order``; every joint of ``order`` must be there.
 
-    Raises InvalidInputError naming the missing/unknown joint or a length mismatch.
+    Raises InvalidInputError naming the missing, unknown or repeated joint or a length mismatch.
     """
     names, values = list(names), list(values)
     if len(names) != len(values):
         raise InvalidInputError(f"{what}: {len(values)} values for {len(names)} joint names")
-    by_name = dict(zip(names, values, strict=False))
+    # A joint named twice must not be resolved with "the last value wins".
+    unique_names(names, f"{what}: joint names", error=InvalidInputError, known=order)
+    by_name = dict(zip(names, values, strict=True))
     missing = [j for j in order if j not in by_name]
     if missing:
         raise InvalidInputError(f"{what}: missing joint(s) {missing} (have {names})")

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from typing import Dict, Mapping, Optional
 
+from arm_commander.validation.checks import check_name
+
 #: key -> name relative to the commander's namespace.
 DEFAULT_NAMES: Dict[str, str] = {
     "move": "move", "servo": "servo", "servo_twist": "servo/twist",
@@ -34,7 +36,8 @@ def merged(overrides: Optional[Mapping[str, str]], source: str) -> Dict[str, str
     unknown = sorted(set(overrides) - set(DEFAULT_NAMES))
     if unknown:
         raise ValueError(f"{source}: unknown interface name key(s) {unknown} (known: {sorted(DEFAULT_NAMES)})")
-    return {**DEFAULT_NAMES, **{k: str(v) for k, v in overrides.items()}}
+    # An empty name would only fail later, inside rospy, without saying which key it was.
+    return {**DEFAULT_NAMES, **{k: check_name(str(v), f"{source}: names.{k}") for k, v in overrides.items()}}
 
 
 def under(namespace: str, names: Mapping[str, str]) -> Dict[str, str]:

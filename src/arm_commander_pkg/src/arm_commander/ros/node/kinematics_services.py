@@ -25,8 +25,9 @@ from arm_commander_pkg.srv import (
 
 from arm_commander.planning.errors import InvalidInputError
 from arm_commander.planning.kinematics import solve_ik
-from arm_commander.ros.convert import finite_list, joint_vector, matrix_from_pose, pose_stamped
+from arm_commander.ros.convert import joint_vector, matrix_from_pose, pose_stamped
 from arm_commander.ros.errors import service_handler
+from arm_commander.validation.checks import finite_vector
 
 
 class KinematicsServices:
@@ -49,15 +50,9 @@ class KinematicsServices:
         if len(positions) == 0:
             return self.current_q()
         if len(joint_names) == 0:
-            values = finite_list(positions, "positions")
-            if len(values) != self.robot.nq:
-                raise InvalidInputError(f"positions: expected {self.robot.nq} values "
-                                        f"{list(self.robot.joint_names)}, got {len(values)}: {values}")
-            return np.array(values)
-        unknown = [j for j in joint_names if j not in self.robot.joint_names]
-        if unknown:
-            raise InvalidInputError(f"joint_names: unknown joint(s) {unknown} (planning group: "
-                                    f"{list(self.robot.joint_names)})")
+            return finite_vector(list(positions), self.robot.nq, "positions", error=InvalidInputError,
+                                 what=f"joint values {list(self.robot.joint_names)}")
+        # Refuses unknown, repeated and missing joints, naming them.
         return joint_vector(joint_names, positions, self.robot.joint_names, "positions")
 
     @service_handler(ComputeFKResponse, "forward kinematics")
@@ -72,9 +67,8 @@ class KinematicsServices:
         T_in = matrix_from_pose(req.pose.pose, "pose")
         frame = req.pose.header.frame_id or None
         q_now = self.current_q()
-        seed = np.array(finite_list(req.seed, "seed")) if len(req.seed) else q_now
-        if len(seed) != self.robot.nq:
-            raise InvalidInputError(f"seed: expected {self.robot.nq} values, got {len(seed)}")
+        seed = (finite_vector(list(req.seed), self.robot.nq, "seed", error=InvalidInputError)
+                if len(req.seed) else q_now)
         with self.lock:
             T = self.group.frames.to_planning(T_in, frame, q_now) if frame else T_in
             scene = self.group.scene.copy() if req.avoid_collisions else None

@@ -63,11 +63,8 @@ class NamedPoseServices:
         elif len(p.joint_names) == 0:
             values = [float(v) for v in p.positions]
         else:
+            # Refuses unknown, repeated and missing joints, naming them.
             values = joint_vector(p.joint_names, p.positions, self.joint_names, f"named pose {p.name!r}")
-            unknown = [j for j in p.joint_names if j not in self.joint_names]
-            if unknown:
-                raise InvalidInputError(f"named pose {p.name!r}: unknown joint(s) {unknown} "
-                                        f"(planning group: {list(self.joint_names)})")
         if not req.overwrite and p.name in self.poses:
             raise InvalidInputError(f"named pose {p.name!r} already exists (set overwrite to replace it)")
         self.poses.add(p.name, list(values))

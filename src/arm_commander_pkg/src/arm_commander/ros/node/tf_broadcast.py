@@ -22,6 +22,7 @@ import tf2_ros
 from arm_commander_pkg.msg import FrameRegistry
 
 from arm_commander.ros.convert import transform_stamped
+from arm_commander.validation.checks import finite_float
 
 FrameList = List[Tuple[str, str, np.ndarray]]
 
@@ -62,8 +63,7 @@ class FrameBroadcaster:
 
     def __init__(self, group, lock, registry_topic: str, rate: float,
                  frames: Callable[[object], FrameList] = move_group_frames):
-        if not rate > 0:
-            raise ValueError(f"tf_rate: {rate!r} must be > 0 Hz")
+        rate = finite_float(rate, "tf_rate [Hz]", positive=True)
         self._group = group
         self._lock = lock
         self._frames = frames
