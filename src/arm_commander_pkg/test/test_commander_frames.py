@@ -156,3 +156,25 @@ def test_save_and_load_round_trip_all_or_nothing(poses, tmp_path):
         other.load(str(tmp_path / "missing.yaml"))
     other.load(str(path), replace=True)
     assert set(other.names()) == set(poses.names())
+
+
+# ------------------------------------------------------------------ kernel checks in frames and named poses
+def test_custom_frame_poses_go_through_the_kernel_check(tree):
+    nearly = tf.xyzrpy_to_matrix([0.1, 0.2, 0.3, 0.0, 0.0, 0.4])
+    nearly[:3, :3] *= 1.0 + 1e-8                 # within the rotation tolerance: made exact
+    tree.add_custom("probe", nearly, "crate")
+    _, stored = tree.custom("probe")
+    assert np.allclose(stored[:3, :3].T @ stored[:3, :3], np.eye(3), atol=1e-12)
+    for bad, needle in [(np.eye(3), "4x4"), (np.diag([1.0, 1.0, -1.0, 1.0]), "proper rotation")]:
+        with pytest.raises(InvalidInputError, match=needle):
+            tree.update_custom("probe", bad)
+    with pytest.raises(InvalidInputError, match="non-empty string"):
+        tree.add_custom("   ", np.eye(4))
+
+
+def test_named_poses_refuse_a_directory_and_bools(poses, tmp_path):
+    with pytest.raises(InvalidInputError, match="not a regular file"):
+        poses.load(str(tmp_path))
+    with pytest.raises(InvalidInputError, match="shoulder_pan_joint = True is not a number"):
+        poses.add("flag", [True, 0.0, 0.0, 0.0, 0.0, 0.0])
+    assert "flag" not in poses.names()

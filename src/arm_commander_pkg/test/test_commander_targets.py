@@ -203,3 +203,51 @@ def test_servo_request_validation():
         ServoRequest.of([0] * 6, None, None, deadman_timeout=0.0)
     with pytest.raises(TargetError, match="nan"):
         ServoRequest.of([0, 0, float("nan"), 0, 0, 0])
+
+
+# ------------------------------------------------------------------ module split and kernel checks
+def test_the_targets_module_re_exports_the_split_modules():
+    from arm_commander.api import constraints, core, handles, joint_states, poses, requests, targets
+    assert targets.MoveRequest is requests.MoveRequest and targets.ServoRequest is requests.ServoRequest
+    assert targets.Pose is poses.Pose and targets.TargetError is poses.TargetError
+    assert targets.check_constraint is constraints.check_constraint
+    assert core.MoveHandle is handles.MoveHandle and core.JointStateBuffer is joint_states.JointStateBuffer
+    assert set(targets.__all__) <= set(dir(targets))
+
+
+def test_repeated_joint_names_are_refused():
+    with pytest.raises(TargetError, match="'elbow_joint' is named more than once"):
+        MoveRequest(MoveKind.JOINT, joint_positions=(1.0, 2.0), joint_names=("elbow_joint", "elbow_joint")).validated()
+
+
+def test_long_bad_values_are_echoed_cut():
+    with pytest.raises(TargetError) as info:
+        parse_pose(list(range(5000)))
+    assert len(str(info.value)) < 600 and "characters" in str(info.value)
+    with pytest.raises(TargetError) as info:
+        MoveRequest.multi_positions([[1.0] * 4000])
+    assert len(str(info.value)) < 600
+
+
+def test_constraint_numbers_refuse_bools_and_strings():
+    with pytest.raises(TargetError, match="orientation"):
+        MoveRequest.position(z=1.0, constraints=(OrientationConstraintSpec((True, 0.0, 0.0)),))
+    with pytest.raises(TargetError, match="minimum"):
+        MoveRequest.position(z=1.0, constraints=(PositionConstraintSpec(("0", 0, 0), (1, 1, 1)),))
+
+
+def test_twist_stamped_frame_must_be_a_name():
+    twist = types.SimpleNamespace(linear=types.SimpleNamespace(x=0, y=0, z=0),
+                                  angular=types.SimpleNamespace(x=0, y=0, z=0))
+    with pytest.raises(TargetError, match="frame_id"):
+        parse_twist(types.SimpleNamespace(header=types.SimpleNamespace(frame_id=3), twist=twist))
+    with pytest.raises(TargetError, match="linear.y"):
+        parse_twist(types.SimpleNamespace(linear=types.SimpleNamespace(x=0), angular=twist.angular))
+
+
+def test_settings_bounds_come_from_the_kernel():
+    assert MoveRequest.position(z=1.0, velocity_scaling=1.0, accept_fraction=1.0).velocity_scaling == 1.0
+    with pytest.raises(TargetError, match="goal_joint_tolerance"):
+        MoveRequest.position(z=1.0, goal_joint_tolerance=-0.1)
+    with pytest.raises(TargetError, match="planner"):
+        MoveRequest.position(z=1.0, planner="  ")
