@@ -307,6 +307,19 @@ class MoveRequest:
             raise TargetError(f"named_pose: expected a pose name, got {short_repr(self.named_pose)}")
         if k is MoveKind.JOINT:
             self._check_joint_target()
+        self._check_pose_targets()
+        if k is MoveKind.DISPLACEMENT:
+            if not is_sequence(self.displacement) or len(self.displacement) != 3:
+                raise TargetError(f"displacement: expected (dx, dy, dz), got {short_repr(self.displacement)}")
+            for a, v in zip(("dx", "dy", "dz"), self.displacement, strict=True):
+                finite_float(v, a, error=TargetError)
+        if self.free_orientation and k is not MoveKind.POSITION:
+            raise TargetError("free_orientation applies to position moves only")
+        if self.free_position and k is not MoveKind.ORIENTATION:
+            raise TargetError("free_position applies to orientation moves only")
+
+    def _check_pose_targets(self) -> None:
+        k = self.kind
         if k in _SINGLE_TARGET and len(self.targets) != 1:
             raise TargetError(f"{k.value} move: expected exactly one target, got {len(self.targets)}")
         if k in _MULTI_TARGET:
@@ -318,15 +331,6 @@ class MoveRequest:
             if not isinstance(t, PoseSpec):
                 raise TargetError(f"targets[{i}]: {short_repr(t)} is not a PoseSpec")
             t.check(f"targets[{i}]")
-        if k is MoveKind.DISPLACEMENT:
-            if not is_sequence(self.displacement) or len(self.displacement) != 3:
-                raise TargetError(f"displacement: expected (dx, dy, dz), got {short_repr(self.displacement)}")
-            for a, v in zip(("dx", "dy", "dz"), self.displacement, strict=True):
-                finite_float(v, a, error=TargetError)
-        if self.free_orientation and k is not MoveKind.POSITION:
-            raise TargetError("free_orientation applies to position moves only")
-        if self.free_position and k is not MoveKind.ORIENTATION:
-            raise TargetError("free_position applies to orientation moves only")
 
     def _check_joint_target(self) -> None:
         if not self.joint_positions:
