@@ -1,7 +1,7 @@
 """Broadcasts the commander's frames on /tf (every scene object, attached object and custom
-frame, the cell's ``tank`` included) and latches the FrameRegistry that lists them.
+frame, the cell's frames included) and latches the FrameRegistry that lists them.
 
-A move can then be given relative to ``tank`` or any other object, by this commander or by any
+A move can then be given relative to a cell frame or any object, by this commander or by any
 node through tf2. Frames are re-broadcast periodically on /tf (not /tf_static): attached objects
 move with the arm, and a removed frame must stop being published (a static transform would stay
 latched forever). After every change the node calls :meth:`FrameBroadcaster.changed`, which
@@ -22,6 +22,7 @@ import tf2_ros
 from arm_commander_pkg.msg import FrameRegistry
 
 from arm_commander.ros.convert import transform_stamped
+from arm_commander.validation.checks import finite_float
 
 FrameList = List[Tuple[str, str, np.ndarray]]
 
@@ -62,8 +63,7 @@ class FrameBroadcaster:
 
     def __init__(self, group, lock, registry_topic: str, rate: float,
                  frames: Callable[[object], FrameList] = move_group_frames):
-        if not rate > 0:
-            raise ValueError(f"tf_rate: {rate!r} must be > 0 Hz")
+        rate = finite_float(rate, "tf_rate [Hz]", positive=True)
         self._group = group
         self._lock = lock
         self._frames = frames
