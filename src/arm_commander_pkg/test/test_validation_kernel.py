@@ -44,7 +44,7 @@ def test_finite_float_bounds():
 
 def test_finite_vector():
     assert finite_vector([1, 2, 3], 3, "v").tolist() == [1.0, 2.0, 3.0]
-    for bad in ([1, 2], [1, 2, math.nan], "abc", None, [[1, 2, 3]]):
+    for bad in ([1, 2], [1, 2, math.nan], "abc", None, [[1, 2, 3]], [1, True, 3], ["1", 2, 3]):
         with pytest.raises(ValueError, match="v:"):
             finite_vector(bad, 3, "v")
     assert finite_vector([1.0] * 5, None, "v").shape == (5,)

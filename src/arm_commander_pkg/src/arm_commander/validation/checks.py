@@ -74,7 +74,14 @@ def finite_vector(value: Any, length: Optional[int], name: str, *,
     if isinstance(value, (str, bytes)) or value is None:
         raise error(f"{name}: expected {length if length is not None else 'a list of'} {what}, "
                     f"got {short_repr(value)}")
+    # Element by element: np.asarray(dtype=float) would take True for 1.0 and "2" for 2.0.
+    if isinstance(value, np.ndarray):
+        ok = value.dtype.kind in "fiu"
+    else:
+        ok = is_sequence(value) and all(is_number(v) for v in value)
     try:
+        if not ok:
+            raise TypeError("not numbers")
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
         raise error(f"{name}: expected {length if length is not None else 'a list of'} {what}, "
