@@ -371,7 +371,7 @@ class TestSimDriver(unittest.TestCase):
             self.assertEqual((info.width, info.height), (640, 480))
             self.assertAlmostEqual(info.K[2], 319.5)
             self.assertEqual(image.header.frame_id, info.header.frame_id)
-            wait_for(lambda: len(self.obs.images) > count, what="the image on its topic")
+            wait_for(lambda count=count: len(self.obs.images) > count, what="the image on its topic")
             frames.append(np.frombuffer(image.data, np.uint8).reshape(480, 640, 3).astype(float))
         self.assertGreater(np.abs(frames[0] - frames[1]).mean(), 20.0, "images of two tiles look alike")
 

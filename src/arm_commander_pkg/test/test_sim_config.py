@@ -27,22 +27,34 @@ def test_fixed_rates_fit_the_physics_step():
 
 @pytest.mark.parametrize("change, fragment", [
     ({"no_such_key": 1}, "no_such_key"),
-    ({"tolerances": {"goal_postion": 0.1}}, "tolerances.goal_postion"),
+    ({"tolerances": {"goal_postion": 0.1}}, "tolerances: unknown key(s) goal_postion"),
     ({"tolerances": {"goal_position": "abc"}}, "tolerances.goal_position: expected a number, got 'abc'"),
     ({"gui": "yes"}, "gui: expected true or false"),
     ({"camera": {"width": 640.5}}, "camera.width: expected an integer"),
     ({"joint_state_rate": 130.0}, "joint_state_rate: 130.0 Hz must divide physics_rate"),
     ({"physics_rate": -5.0}, "physics_rate: must be > 0"),
     ({"range_finder": {"max_range": 0.01}}, "range_finder.max_range: must exceed min_range"),
-    ({"stop": {"hard_deceleration_scale": 1.5}}, "stop.hard_deceleration_scale: must be in (0, 1]"),
-    ({"gravity": [0.0, -9.81]}, "gravity: expected 3 numbers"),
-    ({"safety": {"allowed_contacts": [["forearm_link"]]}}, "safety.allowed_contacts[0]: expected a pair"),
+    ({"stop": {"hard_deceleration_scale": 1.5}}, "stop.hard_deceleration_scale: must be <= 1"),
+    ({"gravity": [0.0, -9.81]}, "gravity: expected 3 values"),
+    ({"safety": {"allowed_contacts": [["forearm_link"]]}}, "safety.allowed_contacts[0]: expected 2 values"),
+    ({"joints": {"names": []}}, "joints.names: must not be empty"),
+    ({"joints": {"names": ["elbow_joint", "elbow_joint"]}}, "joints.names: duplicate joint names"),
+    ({"joints": {"acceleration_limits": {"elbow_joint": 0.0}}}, "joints.acceleration_limits.elbow_joint: must be > 0"),
+    ({"tolerances": {"goal_time": -1.0}}, "tolerances.goal_time: must be >= 0"),
+    ({"camera": {"vertical_fov_deg": 180.0}}, "camera.vertical_fov_deg: must be in (0, 180)"),
+    ({"camera": {"far": 0.005}}, "camera.far: must exceed camera.near"),
+    ({"camera": {"water_attenuation_per_m": -1.0}}, "camera.water_attenuation_per_m: must be >= 0"),
+    ({"range_finder": {"rate": 0}}, "range_finder.rate: must be > 0"),
 ])
 def test_bad_parameter_is_named(defaults_file, change, fragment):
     params = copy.deepcopy(defaults_file)
     for key, value in change.items():
         if isinstance(value, dict) and isinstance(params.get(key), dict):
-            params[key].update(value)
+            for sub, v in value.items():
+                if isinstance(v, dict) and isinstance(params[key].get(sub), dict):
+                    params[key][sub].update(v)
+                else:
+                    params[key][sub] = v
         else:
             params[key] = value
     with pytest.raises(ConfigError) as err:
@@ -65,3 +77,15 @@ def test_joint_tables_must_cover_the_joints(defaults_file):
 def test_integer_values_are_accepted_for_floats():
     # roslaunch passes real_time_factor:=4 as an int.
     assert SimDriverConfig.from_mapping({"real_time_factor": 4}).real_time_factor == 4.0
+
+
+def test_replace_checks_the_rules_across_fields():
+    c = SimDriverConfig()
+    assert c.replace(real_time_factor=0.0).real_time_factor == 0.0
+    with pytest.raises(ConfigError, match=r"^replace\(\): clock_rate: 300.0 Hz must divide physics_rate"):
+        c.replace(clock_rate=300.0)
+
+
+def test_config_error_is_the_kernel_one():
+    from arm_commander.validation import config_loader
+    assert ConfigError is config_loader.ConfigError

@@ -193,7 +193,8 @@ def test_invalid_goal_is_rejected_without_motion(driver, kind):
     d, rec = driver
     q0 = position(d)
     q1 = q0 + 0.3
-    names, points = list(JOINTS), [TrajectoryPoint(0.0, tuple(q0), (0.0,) * 6), TrajectoryPoint(2.0, tuple(q1), (0.0,) * 6)]
+    names = list(JOINTS)
+    points = [TrajectoryPoint(0.0, tuple(q0), (0.0,) * 6), TrajectoryPoint(2.0, tuple(q1), (0.0,) * 6)]
     path_tolerance = ()
     expected_code, fragment = ErrorCode.INVALID_GOAL, ""
     if kind == "names":
@@ -469,7 +470,7 @@ def test_images_over_two_tiles_differ_and_are_tinted_under_water(driver, kin, ce
     for tile in ((0, 0), (2, 3)):
         q = target_over_tile(kin, cell, tile, 0.10)
         d.submit_goal(tile, TrajectoryGoal(move(position(d), q, 3.0)))
-        assert run_until(d, lambda: rec.outcome(tile) is not None, 5.0)
+        assert run_until(d, lambda tile=tile: rec.outcome(tile) is not None, 5.0)
         future = d.capture()
         d.step()
         images.append(future.result(timeout=0).rgb.astype(float))

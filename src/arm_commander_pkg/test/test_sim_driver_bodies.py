@@ -39,7 +39,8 @@ def kin():
 @pytest.fixture
 def driver(cell, tmp_path):
     rec = Recorder()
-    d = SimDriver(SimDriverConfig().replace(texture_dir=str(tmp_path), real_time_factor=0.0), URDF.read_text(), rec, cell=cell)
+    config = SimDriverConfig().replace(texture_dir=str(tmp_path), real_time_factor=0.0)
+    d = SimDriver(config, URDF.read_text(), rec, cell=cell)
     d.run_for(0.05)
     yield d, rec
     d.close()

@@ -26,7 +26,8 @@ def test_violations_name_the_joint_and_values():
 @pytest.mark.parametrize("entries, code, fragment", [
     ([JointTolerance("z", 0.1)], ErrorCode.INVALID_JOINTS, "goal_tolerance[0] names unknown joint 'z'"),
     ([JointTolerance("a", 0.1), JointTolerance("a", 0.2)], ErrorCode.INVALID_JOINTS, "a second time"),
-    ([JointTolerance("c", math.nan)], ErrorCode.INVALID_GOAL, "goal_tolerance[0] (c): position tolerance is nan"),
+    ([JointTolerance("c", math.nan)], ErrorCode.INVALID_GOAL,
+     "goal_tolerance[0] (c): position tolerance: expected a finite number, got nan"),
 ])
 def test_bad_entries(entries, code, fragment):
     with pytest.raises(TrajectoryRejected) as err:

@@ -26,15 +26,12 @@ lacks is a ConfigError naming it.
 """
 from __future__ import annotations
 
-import math
 import os
 import queue
-import re
 import tempfile
 import threading
 import traceback
 from concurrent.futures import Future
-from dataclasses import dataclass
 from typing import Callable, Dict, Hashable, Optional, Set, Tuple
 
 import numpy as np
@@ -42,67 +39,26 @@ import numpy as np
 from arm_commander.sim.camera import Camera, PinholeModel, WaterVolume
 from arm_commander.sim.config import CameraConfig, ConfigError, RangeFinderConfig, SimDriverConfig
 from arm_commander.sim.contacts import ContactMonitor, describe_contacts
-from arm_commander.sim.interpolation import State
 from arm_commander.sim.joint_limits import JointLimits, limits_from_urdf
+from arm_commander.sim.listener import CapturedImage, DriverListener, DriverStatus, Feedback
 from arm_commander.sim.motion import GoalSpec, GoalStatus, MotionController, Outcome
 from arm_commander.sim.pacing import Pacer
 from arm_commander.sim.range_finder import RangeFinder
 from arm_commander.sim.safety import SafetyMode, SafetyState
+from arm_commander.sim.sim_bodies import SimOnlyBodies
 from arm_commander.sim.tolerances import resolve_tolerances
-from arm_commander.sim.trajectory import ErrorCode, TrajectoryCommand, TrajectoryGoal, TrajectoryRejected
+from arm_commander.sim.trajectory import ErrorCode, InvalidGoal, TrajectoryCommand, TrajectoryGoal, TrajectoryRejected
 from arm_commander.sim.validation import validate_trajectory
 from arm_commander.sim.world import JointMeasurement, SimWorld
+from arm_commander.validation.checks import finite_float
+
+# The listener's types are part of the driver's interface: importable from here too.
+__all__ = ["SimDriver", "DriverListener", "DriverStatus", "Feedback", "CapturedImage"]
 
 
-@dataclass(frozen=True)
-class Feedback:
-    """Desired, measured and error state of the joints during a goal (sim time `time`)."""
-
-    time: float
-    time_from_start: float
-    joint_names: Tuple[str, ...]
-    desired: State
-    actual_position: np.ndarray
-    actual_velocity: np.ndarray
-
-
-@dataclass(frozen=True)
-class DriverStatus:
-    """What the status topic reports."""
-
-    mode: SafetyMode
-    message: str
-    moving: bool
-
-
-@dataclass(frozen=True)
-class CapturedImage:
-    """One rendered frame: RGB (height, width, 3) uint8 at sim time `time`."""
-
-    time: float
-    rgb: np.ndarray
-    model: PinholeModel
-    frame: str
-
-
-class DriverListener:
-    """Receives the driver's output, from the simulation thread. Override what you need;
-    handlers must return quickly (they run inside the physics loop)."""
-
-    def on_goal_accepted(self, goal_id: Hashable) -> None: ...
-    def on_goal_rejected(self, goal_id: Hashable, code: ErrorCode, message: str) -> None: ...
-    def on_goal_finished(self, outcome: Outcome) -> None: ...
-    def on_goal_feedback(self, goal_id: Hashable, feedback: Feedback) -> None: ...
-    def on_joint_state(self, time: float, names: Tuple[str, ...], measurement: JointMeasurement) -> None: ...
-    def on_clock(self, time: float) -> None: ...
-    def on_range(self, time: float, distance: float) -> None: ...
-    def on_status(self, time: float, status: DriverStatus) -> None: ...
-    def on_command_status(self, time: float, accepted: bool, message: str) -> None: ...
-    def on_log(self, level: str, message: str) -> None: ...
-
-
-class SimDriver:
-    """The simulated robot controller (see the module docstring)."""
+class SimDriver(SimOnlyBodies):
+    """The simulated robot controller (see the module docstring); its simulated-only bodies are
+    `SimOnlyBodies`'s (`add_box`, `remove_body`, `sim_body_names`)."""
 
     def __init__(self, config: SimDriverConfig, urdf_text: str, listener: Optional[DriverListener] = None,
                  cell=None, package_resolver: Optional[Callable[[str], str]] = None,
@@ -210,8 +166,7 @@ class SimDriver:
 
     def cancel_goal(self, goal_id: Hashable) -> None:
         """Brake goal `goal_id` to rest and report it PREEMPTED (ignored if it is not active)."""
-        self._requests.put(lambda: self.motion.cancel(goal_id, self.time, self.measurement.position,
-                                                      self.measurement.velocity))
+        self._requests.put(lambda: self._cancel(goal_id))
 
     def stream(self, command: TrajectoryCommand) -> None:
         """Replace the motion in progress by `command` (the streaming command input); an empty
@@ -249,88 +204,6 @@ class SimDriver:
                     future.set_exception(exc)
         self._requests.put(render)
         return future
-
-    def add_box(self, name: str, size, pose, rgba=(0.9, 0.3, 0.1, 1.0)) -> "Future[int]":
-        """Add a static box of `size` (x, y, z; m) at `pose` (4x4 world transform of its centre)
-        to the simulated world only, at the next step; the Future gives its PyBullet id.
-
-        Raises ValueError naming the value for a bad or taken name, size, pose or colour. The
-        arm touching the box causes a protective stop naming `name`."""
-        name = _check_body_name(name)
-        size = _check_vector("size", size, 3, positive=True)
-        rgba = _check_vector("rgba", rgba, 4)
-        if not all(0.0 <= c <= 1.0 for c in rgba):
-            raise ValueError(f"add_box {name!r}: rgba {list(rgba)} must be in [0, 1]")
-        position, quaternion = _check_pose(pose, name)
-        with self._body_names_lock:
-            if name in self._reserved_body_names:
-                raise ValueError(f"add_box: a body named {name!r} already exists")
-            self._reserved_body_names.add(name)
-        future: Future = Future()
-
-        def make():
-            if not future.set_running_or_notify_cancel():
-                with self._body_names_lock:
-                    self._reserved_body_names.discard(name)
-                return
-            try:
-                c = self.world.client
-                half = [s / 2.0 for s in size]
-                shape = c.createCollisionShape(c.GEOM_BOX, halfExtents=half)
-                visual = c.createVisualShape(c.GEOM_BOX, halfExtents=half, rgbaColor=list(rgba))
-                body = c.createMultiBody(0.0, shape, visual, list(position), list(quaternion))
-                self.world.add_body_name(body, name)
-                self._sim_bodies[name] = body
-            except Exception as exc:
-                with self._body_names_lock:
-                    self._reserved_body_names.discard(name)
-                future.set_exception(exc)
-                return
-            self.listener.on_log("info", f"simulated-only box {name!r} added (size {list(size)} m)")
-            future.set_result(body)
-        self._requests.put(make)
-        return future
-
-    def remove_body(self, name: str) -> "Future[None]":
-        """Remove a body added by `add_box`, at the next step. Raises ValueError naming `name`
-        if no such simulated-only body exists (or it is already being removed); the cell's
-        bodies cannot be removed."""
-        name = _check_body_name(name)
-        with self._body_names_lock:
-            if name not in self._reserved_body_names or name in self._removing:
-                raise ValueError(f"remove_body: no simulated-only body named {name!r} "
-                                 f"(added: {sorted(self._reserved_body_names - self._cell_body_names())})")
-            if name in self._cell_body_names():
-                raise ValueError(f"remove_body: {name!r} is a body of the cell, not a simulated-only body")
-            self._removing.add(name)
-        future: Future = Future()
-
-        def remove():
-            try:
-                body = self._sim_bodies.pop(name, None)
-                if body is None:  # still being added: queued before us, so this cannot happen
-                    raise ValueError(f"remove_body: no simulated-only body named {name!r}")
-                self.world.client.removeBody(body)
-                self.world.body_names.pop(body, None)
-            except Exception as exc:
-                with self._body_names_lock:
-                    self._removing.discard(name)
-                if future.set_running_or_notify_cancel():
-                    future.set_exception(exc)
-                return
-            with self._body_names_lock:
-                self._removing.discard(name)
-                self._reserved_body_names.discard(name)
-            self.listener.on_log("info", f"simulated-only body {name!r} removed")
-            if future.set_running_or_notify_cancel():
-                future.set_result(None)
-        self._requests.put(remove)
-        return future
-
-    def sim_body_names(self) -> Tuple[str, ...]:
-        """Names of the simulated-only bodies added (or being added) and not removed."""
-        with self._body_names_lock:
-            return tuple(sorted(self._reserved_body_names - self._cell_body_names()))
 
     def _cell_body_names(self) -> Set[str]:
         return set() if self.cell_bodies is None else set(self.cell_bodies.bodies)
@@ -403,9 +276,7 @@ class SimDriver:
                                       "path_tolerance")
             final = resolve_tolerances(goal.goal_tolerance, names, tol.goal_position, tol.goal_velocity,
                                        "goal_tolerance")
-            gtt = goal.goal_time_tolerance
-            if not math.isfinite(gtt) or gtt < 0:
-                raise TrajectoryRejected(ErrorCode.INVALID_GOAL, f"goal_time_tolerance {gtt} s must be >= 0")
+            gtt = finite_float(goal.goal_time_tolerance, "goal_time_tolerance", error=InvalidGoal, non_negative=True)
             reference = self.motion.plan(self.time, valid, self.measurement.position)
         except TrajectoryRejected as exc:
             self.listener.on_goal_rejected(goal_id, exc.code, exc.message)
@@ -420,6 +291,9 @@ class SimDriver:
         for outcome in self.motion.start(self.time, reference, spec, f"preempted by a new goal ({goal_id})"):
             self._emit_outcome(outcome)
         self._publish_status(force=True)
+
+    def _cancel(self, goal_id: Hashable) -> None:
+        self.motion.cancel(goal_id, self.time, self.measurement.position, self.measurement.velocity)
 
     def _start_stream(self, command: TrajectoryCommand) -> None:
         topic = self.config.topics.command
@@ -513,49 +387,3 @@ class SimDriver:
             listener.on_goal_feedback(goal, Feedback(self.time, self.time - self._goal_start, self.limits.names,
                                                      self.motion.desired(self.time), m.position, m.velocity))
         self._publish_status()
-
-
-# ---------------------------------------------------------------------- argument checks
-
-_BODY_NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.\-/]*$")
-
-
-def _check_body_name(name) -> str:
-    if not isinstance(name, str) or not _BODY_NAME.match(name):
-        raise ValueError(f"body name {name!r}: expected a non-empty string of letters, digits, '_', '-', '.', '/'")
-    return name
-
-
-def _check_vector(what: str, value, n: int, positive: bool = False) -> Tuple[float, ...]:
-    try:
-        out = tuple(float(v) for v in value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{what} {value!r}: expected {n} numbers") from None
-    if len(out) != n or not all(math.isfinite(v) for v in out):
-        raise ValueError(f"{what} {value!r}: expected {n} finite numbers")
-    if positive and not all(v > 0 for v in out):
-        raise ValueError(f"{what} {value!r}: every value must be > 0")
-    return out
-
-
-def _check_pose(pose, name: str) -> Tuple[Tuple[float, ...], Tuple[float, ...]]:
-    """(position, quaternion xyzw) of a 4x4 homogeneous transform."""
-    try:
-        T = np.asarray(pose, dtype=float)
-    except (TypeError, ValueError):
-        T = None
-    if T is None or T.shape != (4, 4) or not np.all(np.isfinite(T)):
-        raise ValueError(f"pose of {name!r}: expected a 4x4 homogeneous transform, got {pose!r}")
-    R = T[:3, :3]
-    if not np.allclose(T[3], (0, 0, 0, 1)) or not np.allclose(R @ R.T, np.eye(3), atol=1e-6) \
-            or np.linalg.det(R) <= 0:
-        raise ValueError(f"pose of {name!r}: not a rigid transform (rotation not orthonormal or last row "
-                         f"not 0 0 0 1): {T.tolist()}")
-    # Quaternion (x, y, z, w) from the rotation matrix (Shepperd's method).
-    w = math.sqrt(max(0.0, 1.0 + R[0, 0] + R[1, 1] + R[2, 2])) / 2.0
-    x = math.copysign(math.sqrt(max(0.0, 1.0 + R[0, 0] - R[1, 1] - R[2, 2])) / 2.0, R[2, 1] - R[1, 2])
-    y = math.copysign(math.sqrt(max(0.0, 1.0 - R[0, 0] + R[1, 1] - R[2, 2])) / 2.0, R[0, 2] - R[2, 0])
-    z = math.copysign(math.sqrt(max(0.0, 1.0 - R[0, 0] - R[1, 1] + R[2, 2])) / 2.0, R[1, 0] - R[0, 1])
-    q = np.array([x, y, z, w])
-    q /= np.linalg.norm(q)
-    return tuple(float(v) for v in T[:3, 3]), tuple(float(v) for v in q)

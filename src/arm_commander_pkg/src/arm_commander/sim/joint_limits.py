@@ -64,24 +64,26 @@ def limits_from_urdf(urdf_text: str, joint_names: Sequence[str],
         limit = joint.find("limit")
         if limit is None:
             raise RobotDescriptionError(f"joint {name!r} has no <limit> in the robot description")
-
-        def attr(key: str) -> float:
-            text = limit.get(key)
-            if text is None:
-                raise RobotDescriptionError(f"joint {name!r}: <limit> lacks {key!r}")
-            try:
-                return float(text)
-            except ValueError:
-                raise RobotDescriptionError(f"joint {name!r}: <limit {key}={text!r}> is not a number") from None
-
         if kind == "continuous":
             lower.append(-math.inf)
             upper.append(math.inf)
         else:
-            lower.append(attr("lower"))
-            upper.append(attr("upper"))
-        velocity.append(attr("velocity"))
-        effort.append(attr("effort"))
+            lower.append(_limit_value(limit, name, "lower"))
+            upper.append(_limit_value(limit, name, "upper"))
+        velocity.append(_limit_value(limit, name, "velocity"))
+        effort.append(_limit_value(limit, name, "effort"))
         accel.append(float(acceleration[name]))
     return JointLimits(tuple(joint_names), np.array(lower), np.array(upper), np.array(velocity),
                        np.array(effort), np.array(accel))
+
+
+def _limit_value(limit, joint: str, key: str) -> float:
+    """The number `key` of a joint's <limit> element, or RobotDescriptionError naming it."""
+    text = limit.get(key)
+    if text is None:
+        raise RobotDescriptionError(f"joint {joint!r}: <limit> lacks {key!r}")
+    try:
+        value = float(text)
+    except ValueError:
+        raise RobotDescriptionError(f"joint {joint!r}: <limit {key}={text!r}> is not a number") from None
+    return value

@@ -25,7 +25,7 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import dataclass
-from typing import Hashable, List, Optional
+from typing import Hashable, List, Optional, Union
 
 import numpy as np
 
@@ -114,7 +114,7 @@ class MotionController:
         self.limits = limits
         self.tolerances = tolerances
         self.stop_config = stop
-        self.reference = Hold(initial_positions)
+        self.reference: Union[Hold, StopRamp, PiecewiseTrajectory, Spliced] = Hold(initial_positions)
         self.mode = MotionMode.HOLD
         self.goal: Optional[GoalSpec] = None
         self.streaming = False            # the trajectory in progress came from the command topic

@@ -8,7 +8,7 @@ ahead of the factor afterwards. f <= 0 means as fast as possible (no sleeping).
 from __future__ import annotations
 
 import time
-from typing import Callable
+from typing import Callable, Optional
 
 # Behind by more than this much wall time: re-anchor instead of catching up.
 MAX_LAG = 0.1
@@ -22,7 +22,7 @@ class Pacer:
         self.factor = float(real_time_factor)
         self._clock = clock
         self._sleep = sleep
-        self._wall0 = None
+        self._wall0: Optional[float] = None
         self._sim0 = 0.0
 
     @property

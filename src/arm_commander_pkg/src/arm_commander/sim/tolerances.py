@@ -13,7 +13,8 @@ from typing import List, Sequence
 
 import numpy as np
 
-from arm_commander.sim.trajectory import ErrorCode, JointTolerance, TrajectoryRejected
+from arm_commander.sim.trajectory import ErrorCode, InvalidGoal, JointTolerance, TrajectoryRejected
+from arm_commander.validation.checks import finite_float
 
 
 @dataclass(frozen=True)
@@ -55,10 +56,8 @@ def resolve_tolerances(entries: Sequence[JointTolerance], joint_names: Sequence[
         seen.add(entry.name)
         j = names.index(entry.name)
         for field, table in (("position", position), ("velocity", velocity), ("acceleration", None)):
-            value = getattr(entry, field)
-            if not math.isfinite(value):
-                raise TrajectoryRejected(ErrorCode.INVALID_GOAL,
-                                         f"{what}[{k}] ({entry.name}): {field} tolerance is {value}")
+            value = finite_float(getattr(entry, field), f"{what}[{k}] ({entry.name}): {field} tolerance",
+                                 error=InvalidGoal)
             if table is None or value == 0:
                 continue
             table[j] = math.inf if value < 0 else value

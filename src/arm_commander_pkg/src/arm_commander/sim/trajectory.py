@@ -30,6 +30,14 @@ class TrajectoryRejected(ValueError):
         super().__init__(message)
 
 
+class InvalidGoal(TrajectoryRejected):
+    """TrajectoryRejected(INVALID_GOAL) made from a message alone, so that the validation
+    kernel's checks (``finite_float(..., error=InvalidGoal)``) raise it directly."""
+
+    def __init__(self, message: str):
+        super().__init__(ErrorCode.INVALID_GOAL, message)
+
+
 @dataclass(frozen=True)
 class TrajectoryPoint:
     """One waypoint; velocities / accelerations are empty when not given."""

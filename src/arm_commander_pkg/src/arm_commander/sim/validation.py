@@ -10,15 +10,15 @@ ros_control's joint_trajectory_controller does.
 """
 from __future__ import annotations
 
-import math
 from collections import Counter
 from dataclasses import dataclass
-from typing import Optional
+from typing import Optional, Sequence, Tuple
 
 import numpy as np
 
 from arm_commander.sim.joint_limits import JointLimits
-from arm_commander.sim.trajectory import ErrorCode, TrajectoryCommand, TrajectoryRejected
+from arm_commander.sim.trajectory import ErrorCode, InvalidGoal, TrajectoryCommand, TrajectoryPoint, TrajectoryRejected
+from arm_commander.validation.checks import finite_float
 
 # Numbers at a limit up to rounding (planners emit values exactly at the limit) are accepted.
 LIMIT_EPSILON = 1e-9
@@ -69,10 +69,21 @@ def validate_joint_names(names, limits: JointLimits) -> np.ndarray:
 def validate_trajectory(command: TrajectoryCommand, limits: JointLimits, now: float) -> ValidTrajectory:
     """Check `command` against `limits` at sim time `now` (see the module docstring)."""
     order = validate_joint_names(command.joint_names, limits)
-    n = len(order)
     points = command.points
     if not points:
         raise TrajectoryRejected(ErrorCode.INVALID_GOAL, "trajectory has no points")
+    has_vel, has_acc = _check_point_lengths(points, len(order))
+    _check_finite(points, command.joint_names)
+    times = _check_times(points)
+    positions = np.array([p.positions for p in points])[:, order]
+    velocities = np.array([p.velocities for p in points])[:, order] if has_vel else None
+    accelerations = np.array([p.accelerations for p in points])[:, order] if has_acc else None
+    _check_limits(positions, velocities, limits)
+    return _in_sim_time(command, now, times, positions, velocities, accelerations)
+
+
+def _check_point_lengths(points: Sequence[TrajectoryPoint], n: int) -> Tuple[bool, bool]:
+    """(has velocities, has accelerations): every point gives n of each, or none does."""
     has_vel = bool(points[0].velocities)
     has_acc = bool(points[0].accelerations)
     for i, p in enumerate(points):
@@ -91,18 +102,20 @@ def validate_trajectory(command: TrajectoryCommand, limits: JointLimits, now: fl
                                          f"(every point must give {field} or none)")
     if has_acc and not has_vel:
         raise TrajectoryRejected(ErrorCode.INVALID_GOAL, "accelerations given without velocities")
+    return has_vel, has_acc
 
-    names = command.joint_names
+
+def _check_finite(points: Sequence[TrajectoryPoint], names: Sequence[str]) -> None:
     for i, p in enumerate(points):
-        if not math.isfinite(p.time_from_start):
-            raise TrajectoryRejected(ErrorCode.INVALID_GOAL,
-                                     f"point {i}: time_from_start is {p.time_from_start}")
+        finite_float(p.time_from_start, f"point {i}: time_from_start", error=InvalidGoal)
         for field in ("positions", "velocities", "accelerations"):
             for j, value in enumerate(getattr(p, field)):
-                if not math.isfinite(value):
-                    raise TrajectoryRejected(ErrorCode.INVALID_GOAL,
-                                             f"point {i}: {field} of {names[j]} is {value}")
-    times = np.array([p.time_from_start for p in points])
+                finite_float(value, f"point {i}: {field} of {names[j]}", error=InvalidGoal)
+
+
+def _check_times(points: Sequence[TrajectoryPoint]) -> np.ndarray:
+    """The times from start, refused unless non-negative and strictly increasing."""
+    times = np.array([p.time_from_start for p in points], dtype=float)
     if times[0] < 0:
         raise TrajectoryRejected(ErrorCode.INVALID_GOAL,
                                  f"point 0: time_from_start {times[0]} s is negative")
@@ -111,11 +124,11 @@ def validate_trajectory(command: TrajectoryCommand, limits: JointLimits, now: fl
             raise TrajectoryRejected(ErrorCode.INVALID_GOAL,
                                      f"time_from_start must increase strictly: point {i} at {times[i]} s "
                                      f"follows point {i - 1} at {times[i - 1]} s")
+    return times
 
-    positions = np.array([p.positions for p in points])[:, order]
-    velocities = np.array([p.velocities for p in points])[:, order] if has_vel else None
-    accelerations = np.array([p.accelerations for p in points])[:, order] if has_acc else None
-    for i in range(len(points)):
+
+def _check_limits(positions: np.ndarray, velocities: Optional[np.ndarray], limits: JointLimits) -> None:
+    for i in range(positions.shape[0]):
         for j, name in enumerate(limits.names):
             q = positions[i, j]
             if q < limits.lower[j] - LIMIT_EPSILON or q > limits.upper[j] + LIMIT_EPSILON:
@@ -127,6 +140,11 @@ def validate_trajectory(command: TrajectoryCommand, limits: JointLimits, now: fl
                                          f"point {i}: velocity of {name} {velocities[i, j]:.6g} rad/s exceeds "
                                          f"its limit {limits.velocity[j]:.6g} rad/s")
 
+
+def _in_sim_time(command: TrajectoryCommand, now: float, times: np.ndarray, positions: np.ndarray,
+                 velocities: Optional[np.ndarray], accelerations: Optional[np.ndarray]) -> ValidTrajectory:
+    """The points at absolute sim times, those already past dropped (OLD_HEADER_TIMESTAMP when
+    the whole trajectory is)."""
     start = now if command.start_time is None else float(command.start_time)
     absolute = start + times
     if absolute[-1] < now - LIMIT_EPSILON:
