@@ -39,10 +39,12 @@ def run(real_time_factor: float, tick_rate_hz: float) -> dict:
     try:
         proc = subprocess.run(cmd, capture_output=True, text=True, timeout=WALL_LIMIT, env=dict(os.environ))
     except subprocess.TimeoutExpired:
-        raise RuntimeError(f"{NAME}: the mission did not finish within {WALL_LIMIT:g} s (output in {run_dir})")
+        raise RuntimeError(f"{NAME}: the mission did not finish within {WALL_LIMIT:g} s "
+                           f"(output in {run_dir})") from None
     summary_path = run_dir / "summary.json"
     if not summary_path.exists():
-        raise RuntimeError(f"{NAME}: no summary.json (exit {proc.returncode}):\n{proc.stdout[-3000:]}{proc.stderr[-3000:]}")
+        output = proc.stdout[-3000:] + proc.stderr[-3000:]
+        raise RuntimeError(f"{NAME}: no summary.json (exit {proc.returncode}):\n{output}")
     summary = json.loads(summary_path.read_text())
     summary["exit_code"] = proc.returncode
     return summary

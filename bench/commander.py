@@ -142,7 +142,7 @@ def measure_abort(gc, core, watch, repeats):
         watch.clear()
         t_wall, t_sim = time.monotonic(), rospy.get_time()
         gc.abort_move(wait=False)
-        arrived, s = wait_until(lambda: watch.first_after(t_wall, at_rest), what="the arm at rest")
+        arrived, s = wait_until(lambda t_wall=t_wall: watch.first_after(t_wall, at_rest), what="the arm at rest")
         sim.append(s.time - t_sim)
         wall.append(arrived - t_wall)
         gc.wait_for_busy_end(60.0)
@@ -269,8 +269,8 @@ def main(argv=None) -> int:
         launch.stop()
 
     def stats(values):
-        return {"median": percentile(values, 50), "p95": percentile(values, 95), "max": max(values) if values else math.nan,
-                "n": len(values)}
+        return {"median": percentile(values, 50), "p95": percentile(values, 95),
+                "max": max(values) if values else math.nan, "n": len(values)}
 
     figures = {
         "real_time_factor": args.rtf,
@@ -287,10 +287,12 @@ def main(argv=None) -> int:
     rows = [
         ("real_time_factor", args.rtf, ""),
         ("abort latency, sim s (median / max)", f"{percentile(abort_sim, 50):.3f} / {max(abort_sim):.3f}", "< 0.5"),
-        ("abort latency, wall s (median / max)", f"{percentile(abort_wall, 50):.3f} / {max(abort_wall):.3f}", "< 0.5 x 1/rtf"),
+        ("abort latency, wall s (median / max)", f"{percentile(abort_wall, 50):.3f} / {max(abort_wall):.3f}",
+         "< 0.5 x 1/rtf"),
         ("command overhead, wall s (median / max)", f"{percentile(over_wall, 50):.3f} / {max(over_wall):.3f}", "< 0.1"),
         ("command overhead, sim s (median)", f"{percentile(over_sim, 50):.3f}", ""),
-        ("service round trip idle, ms (median / p95)", f"{1e3 * percentile(idle, 50):.2f} / {1e3 * percentile(idle, 95):.2f}", ""),
+        ("service round trip idle, ms (median / p95)",
+         f"{1e3 * percentile(idle, 50):.2f} / {1e3 * percentile(idle, 95):.2f}", ""),
         ("service round trip planning, ms (median / p95)",
          f"{1e3 * percentile(planning, 50):.2f} / {1e3 * percentile(planning, 95):.2f} (n={len(planning)})",
          "same order as idle"),

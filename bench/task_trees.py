@@ -149,7 +149,8 @@ def main() -> None:
     print_table("task_trees", rows)
 
 
-TARGETS = {"tick_100_nodes_median_us": "<= 5000 (10 % of a 20 Hz tick)", "submit_to_working_median_s": "<= 0.06 (20 Hz tick)",
+TARGETS = {"tick_100_nodes_median_us": "<= 5000 (10 % of a 20 Hz tick)",
+           "submit_to_working_median_s": "<= 0.06 (20 Hz tick)",
            "cancel_to_arm_stopped_median_robot_s": "<= 1.0"}
 
 

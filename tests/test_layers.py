@@ -23,7 +23,7 @@ ROS_EDGE_PARTS = ("ros", "node", "nodes")
 
 def _ros_free_modules():
     modules = []
-    for package, path in SRC_DIRS.items():
+    for path in SRC_DIRS.values():
         for py in sorted(path.rglob("*.py")):
             rel = py.relative_to(path.parent).with_suffix("")
             parts = rel.parts

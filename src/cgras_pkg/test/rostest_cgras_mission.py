@@ -143,8 +143,10 @@ class TestCGRASMission(unittest.TestCase):
         before = self.observer.snapshot()
         goal = self.client.send("CaptureAllTask", {})
         # The middle of the task: several moves done and the arm moving.
-        self.assertTrue(wait_for(lambda: MissionObserver.difference(before, self.observer.snapshot())["trajectories"]
-                                 >= 4 and not self.observer.at_rest(), TASK_TIMEOUT), "CaptureAllTask did not get going")
+        def going() -> bool:
+            moves = MissionObserver.difference(before, self.observer.snapshot())["trajectories"]
+            return moves >= 4 and not self.observer.at_rest()
+        self.assertTrue(wait_for(going, TASK_TIMEOUT), "CaptureAllTask did not get going")
         self.assertFalse(goal.done.is_set(), goal.text)
         goal.cancel()
         self.assertTrue(goal.wait(60.0), "no result within 60 s of the cancel")

@@ -29,7 +29,8 @@ def scene():
 def render_at(scene, joints, tmp_path_factory, cell=None):
     """One camera image of a SimDriver built with the arm at `joints`; (rgb, K, T_world_camera)."""
     config = SimDriverConfig()
-    joints_cfg = dataclasses.replace(config.joints, initial_positions=dict(zip(config.joints.names, joints, strict=False)))
+    initial = dict(zip(config.joints.names, joints, strict=False))
+    joints_cfg = dataclasses.replace(config.joints, initial_positions=initial)
     config = config.replace(joints=joints_cfg, texture_dir=str(tmp_path_factory.getbasetemp() / "textures"))
     with open(URDF, encoding="utf-8") as f:
         driver = SimDriver(config, f.read(), cell=cell or scene.cell)

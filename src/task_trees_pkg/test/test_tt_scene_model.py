@@ -102,7 +102,8 @@ def test_frames_come_parents_first_and_objects_are_parsed(scene):
     ("rotations:\n  alpha: [a, 0, 0]\n", "rotations.alpha[0]", "expected a number or null, got 'a'"),
     ("positions:\n  hover: [true, 0, 1]\n", "positions.hover[0]", "expected a number or null, got True"),
     ("regions: [1, 2]\n", "regions", "expected a mapping of names, got [1, 2]"),
-    ("objects:\n  t: {type: pyramid}\n", "objects.t.type", "expected one of box, sphere, cylinder, mesh, got 'pyramid'"),
+    ("objects:\n  t: {type: pyramid}\n", "objects.t.type",
+     "expected one of box, sphere, cylinder, mesh, got 'pyramid'"),
     ("objects:\n  t: {type: box, size: [1, 1, 1], colour: red}\n", "objects.t.colour", "unknown key (known: "),
     ("objects:\n  t: {type: box, size: [1, 0, 1]}\n", "objects.t.size", "dimensions must be > 0"),
     ("objects:\n  b: {type: sphere}\n", "objects.b.radius", "expected a number > 0, got None"),
@@ -120,9 +121,9 @@ def test_validation_errors_name_file_key_path_and_problem(tmp_path, text, where,
 
 
 def test_file_level_errors(tmp_path):
-    with pytest.raises(SceneConfigError, match="no such task scene file"):
+    with pytest.raises(SceneConfigError, match="missing.yaml: cannot read task scene file: No such file"):
         TaskSceneModel.load(str(tmp_path / "missing.yaml"))
-    with pytest.raises(SceneConfigError, match="not valid YAML"):
+    with pytest.raises(SceneConfigError, match="malformed YAML"):
         TaskSceneModel.load(write(tmp_path, "regions: [1, 2\n"))
     with pytest.raises(SceneConfigError, match="expected a mapping at the top level, got list"):
         TaskSceneModel.load(write(tmp_path, "- 1\n- 2\n"))
@@ -132,7 +133,8 @@ def test_file_level_errors(tmp_path):
 def test_mesh_paths_are_relative_to_the_scene_file(tmp_path):
     (tmp_path / "meshes").mkdir()
     (tmp_path / "meshes" / "tank.stl").write_text("solid tank\nendsolid tank\n")
-    scene = TaskSceneModel.load(write(tmp_path, "objects:\n  tank: {type: mesh, file: meshes/tank.stl, scale: [1, 1, 1]}\n"))
+    text = "objects:\n  tank: {type: mesh, file: meshes/tank.stl, scale: [1, 1, 1]}\n"
+    scene = TaskSceneModel.load(write(tmp_path, text))
     assert scene.objects["tank"].file == str(tmp_path / "meshes" / "tank.stl")
 
 

@@ -34,7 +34,8 @@ def task_subtree():
 def test_rows_come_from_the_tree():
     rows = tabulate.tabulate(task_subtree())
     by_name = {r.name: r for r in rows}
-    assert [r.name for r in rows] == ["move_named_pose_task", "move_up_if_in_water", "move_home_first", "move_task_pose"]
+    assert [r.name for r in rows] == ["move_named_pose_task", "move_up_if_in_water", "move_home_first",
+                                      "move_task_pose"]
     assert by_name["move_named_pose_task"].condition == tabulate.NIL
     assert by_name["move_named_pose_task"].parameters == "memory=True"
     assert by_name["move_up_if_in_water"].behaviour_class == "Work"
@@ -66,7 +67,8 @@ def test_skeleton_nodes_are_described():
     manager.set_idle_timeout(30.0, Work("go_stow"))
     skeleton = manager.build()
     rows = {r.name: r for r in tabulate.tabulate(skeleton.root)}
-    assert rows["is_MoveNamedPoseTask"].parameters == "check=task.name == 'MoveNamedPoseTask' and task.state == SUBMITTED"
+    assert (rows["is_MoveNamedPoseTask"].parameters
+            == "check=task.name == 'MoveNamedPoseTask' and task.state == SUBMITTED")
     assert rows["guard_MoveNamedPoseTask"].condition == "task working and not cancelled"
     assert rows["idle_for_timeout"].parameters == "timeout=30 s"
     assert rows["validate_MoveNamedPoseTask"].parameters == "validator=<lambda>()"

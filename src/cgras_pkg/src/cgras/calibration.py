@@ -97,7 +97,8 @@ def detect_tags(rgb: np.ndarray, family: str = "tag36h11") -> list[TagDetection]
     corners, ids, _ = detector.detectMarkers(gray)
     if ids is None:
         return []
-    found = [TagDetection(int(i), np.asarray(c, dtype=float).reshape(4, 2)) for c, i in zip(corners, ids.ravel(), strict=False)]
+    found = [TagDetection(int(i), np.asarray(c, dtype=float).reshape(4, 2))
+             for c, i in zip(corners, ids.ravel(), strict=False)]
     return sorted(found, key=lambda d: d.tag_id)
 
 

@@ -87,15 +87,7 @@ class CGRASSceneModel(TaskSceneModel):
     @classmethod
     def load(cls, path: str = DEFAULT_SCENE_PATH, cell: Optional[Cell] = None) -> "CGRASSceneModel":
         """Read and validate a CGRAS scene file (default: config/cgras_scene.yaml)."""
-        import yaml
-        try:
-            with open(path, "r", encoding="utf-8") as stream:
-                data = yaml.safe_load(stream)
-        except FileNotFoundError:
-            raise SceneConfigError(f"{path}: no such task scene file") from None
-        except yaml.YAMLError as exc:
-            raise SceneConfigError(f"{path}: not valid YAML: {exc}") from None
-        return cls(data if data is not None else {}, source=path, cell=cell)
+        return cls(cls.read_file(path), source=path, cell=cell)
 
     # ================================================================ validation
     def validate(self) -> None:
@@ -165,7 +157,8 @@ class CGRASSceneModel(TaskSceneModel):
             levels[name] = z
         for name in ("hover", "submerged"):
             if name not in levels:
-                raise self.error("z_level_poses", f"z-level {name!r} is required (known: {', '.join(levels) or 'none'})")
+                known = ", ".join(levels) or "none"
+                raise self.error("z_level_poses", f"z-level {name!r} is required (known: {known})")
         if levels["hover"] <= tank.wall_height + tank.apriltags.plate_thickness:
             raise self.error("z_level_poses.hover", f"{levels['hover']:g} m does not clear the rim "
                                                     f"({tank.wall_height:g} m + the AprilTag plates)")

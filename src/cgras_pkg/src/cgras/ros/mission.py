@@ -382,10 +382,12 @@ def main(argv=None) -> int:
     parser.add_argument("--task-timeout", type=float, default=900.0, help="wall s per task")
     parser.add_argument("--tick-rate-hz", type=float, default=50.0, help="tick rate of the CGRAS tree")
     args = parser.parse_args(argv)
-    run_dir = pathlib.Path(args.run_dir) if args.run_dir else pathlib.Path(args.runs_dir) / time.strftime("%Y%m%d-%H%M%S")
+    run_dir = (pathlib.Path(args.run_dir) if args.run_dir
+               else pathlib.Path(args.runs_dir) / time.strftime("%Y%m%d-%H%M%S"))
     print(f"cgras mission: output in {run_dir}", flush=True)
     summary = run_mission(run_dir, real_time_factor=args.real_time_factor, gui=args.gui,
-                          task_timeout=args.task_timeout, tick_rate_hz=args.tick_rate_hz, log=lambda s: print(s, flush=True))
+                          task_timeout=args.task_timeout, tick_rate_hz=args.tick_rate_hz,
+                          log=lambda s: print(s, flush=True))
     cal = summary.get("calibration")
     print(f"cgras mission: {'SUCCEEDED' if summary['succeeded'] else 'FAILED'}; "
           f"{len(summary['images'])} images, {len(summary['tree_picture'])} tree files, bag "

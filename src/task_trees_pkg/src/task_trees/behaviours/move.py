@@ -336,7 +336,8 @@ def _check_waypoints(behaviour: MoveBehaviour, value: Any, lengths: Sequence[int
     if binding.is_function(value):
         return
     if isinstance(value, (str, bytes)) or not isinstance(value, (list, tuple)) or not value:
-        raise ValueError(f"{behaviour._what(what)}: expected a non-empty list of waypoints or a function, got {value!r}")
+        raise ValueError(f"{behaviour._what(what)}: expected a non-empty list of waypoints or a function, "
+                         f"got {value!r}")
     for i, item in enumerate(value):
         if not isinstance(item, str) and not binding.is_function(item):
             binding.float_list(item, lengths, f"{behaviour._what(what)}[{i}]")

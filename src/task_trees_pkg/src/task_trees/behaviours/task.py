@@ -228,8 +228,11 @@ class FailureHandler(TaskBehaviour):
         if not message:
             branch = self.branches().get(task.name)
             leaf = failed_leaf(branch) if branch is not None else None
-            message = (f"behaviour '{leaf.name}' failed" + (f": {leaf.feedback_message}" if leaf.feedback_message else "")
-                       if leaf is not None else "the task branch failed")
+            if leaf is None:
+                message = "the task branch failed"
+            else:
+                detail = f": {leaf.feedback_message}" if leaf.feedback_message else ""
+                message = f"behaviour '{leaf.name}' failed{detail}"
         if task.complete_if(frozenset({TaskStates.WORKING}), TaskStates.FAILED, message):
             return Status.SUCCESS
         return Status.FAILURE

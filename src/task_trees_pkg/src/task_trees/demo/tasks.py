@@ -20,11 +20,11 @@ moves (the task becomes INVALID).
 from __future__ import annotations
 
 import math
-from numbers import Real
 from typing import Any, Mapping, Optional
 
 import py_trees
 
+from arm_commander.validation.checks import is_number
 from task_trees.behaviours.move import DoMoveJointPose, DoMoveNamedPose, DoMoveXYZ
 from task_trees.manager.task_manager import TaskManager
 from task_trees.scene.model import TaskSceneModel
@@ -54,7 +54,7 @@ class TaskParameter:
 
 
 def _is_number(x: Any) -> bool:
-    return isinstance(x, Real) and not isinstance(x, bool) and math.isfinite(float(x))
+    return is_number(x) and math.isfinite(float(x))
 
 
 def _check_vector(value: Any, length: int, what: str, allow_null: bool = True) -> Optional[str]:
@@ -64,7 +64,8 @@ def _check_vector(value: Any, length: int, what: str, allow_null: bool = True) -
         if x is None and allow_null:
             continue
         if not _is_number(x):
-            return f"{what}[{i}]: expected a finite number{' or null' if allow_null else ''}, got {x!r} (in {value!r})"
+            allowed = "a finite number or null" if allow_null else "a finite number"
+            return f"{what}[{i}]: expected {allowed}, got {x!r} (in {value!r})"
     return None
 
 
@@ -90,31 +91,50 @@ def build_demo_manager(arm_commander: Any, *, name: str = "demo", tick_rate_hz: 
     if velocity_scaling is not None:
         arm_commander.set_max_velocity_scaling_factor(velocity_scaling)
     manager = TaskManager(name, tick_rate_hz=tick_rate_hz, arm_commander=arm_commander, scene=scene)
-    n_joints = len(arm_commander.current_joint_positions_as_list())
+    tasks = _DemoTasks(manager, arm_commander, scene, ready_timeout)
+    manager.register_task("MoveNamedPoseTask", tasks.named_subtree, tasks.validate_named)
+    manager.register_task("MoveJointTask", tasks.joints_subtree, tasks.validate_joints)
+    manager.register_task("MoveXYZTask", tasks.xyz_subtree, tasks.validate_xyz)
+    manager.register_task("MoveSequenceTask", tasks.sequence_subtree, tasks.validate_sequence)
+    return manager
 
-    def known_pose_names() -> list:
-        names = set(arm_commander.list_named_poses())
-        if scene is not None:
-            names |= set(scene.named_poses)
+
+class _DemoTasks:
+    """The validators and subtree factories of the demo task set over one manager."""
+
+    def __init__(self, manager: TaskManager, arm_commander: Any, scene: Optional[TaskSceneModel],
+                 ready_timeout: float) -> None:
+        self.manager = manager
+        self.arm_commander = arm_commander
+        self.scene = scene
+        self.ready_timeout = ready_timeout
+        self.n_joints = len(arm_commander.current_joint_positions_as_list())
+
+    # ---------------------------------------------------------------- validators
+    def known_pose_names(self) -> list:
+        names = set(self.arm_commander.list_named_poses())
+        if self.scene is not None:
+            names |= set(self.scene.named_poses)
         return sorted(names)
 
-    def pose_name_problem(value: Any, what: str) -> Optional[str]:
+    def pose_name_problem(self, value: Any, what: str) -> Optional[str]:
         if not isinstance(value, str) or not value:
             return f"{what}: expected a pose name, got {value!r}"
-        if scene is not None and scene.has_named_pose(value):
+        if self.scene is not None and self.scene.has_named_pose(value):
             return None
-        known = known_pose_names()
+        known = self.known_pose_names()
         if value not in known:
             return f"{what}: unknown named pose {value!r} (known: {', '.join(known)})"
         return None
 
-    def validate_named(parameters: Mapping[str, Any]) -> Optional[str]:
-        return _check_keys(parameters, ("named_pose",)) or pose_name_problem(parameters["named_pose"], "named_pose")
+    def validate_named(self, parameters: Mapping[str, Any]) -> Optional[str]:
+        return (_check_keys(parameters, ("named_pose",))
+                or self.pose_name_problem(parameters["named_pose"], "named_pose"))
 
-    def validate_joints(parameters: Mapping[str, Any]) -> Optional[str]:
-        return _check_keys(parameters, ("joints",)) or _check_vector(parameters["joints"], n_joints, "joints")
+    def validate_joints(self, parameters: Mapping[str, Any]) -> Optional[str]:
+        return _check_keys(parameters, ("joints",)) or _check_vector(parameters["joints"], self.n_joints, "joints")
 
-    def validate_xyz(parameters: Mapping[str, Any]) -> Optional[str]:
+    def validate_xyz(self, parameters: Mapping[str, Any]) -> Optional[str]:
         problem = _check_keys(parameters, ("position",), ("cartesian", "reference_frame"))
         problem = problem or _check_vector(parameters["position"], 3, "position")
         if problem:
@@ -126,7 +146,7 @@ def build_demo_manager(arm_commander: Any, *, name: str = "demo", tick_rate_hz: 
             return f"reference_frame: expected a frame name, got {frame!r}"
         return None
 
-    def validate_sequence(parameters: Mapping[str, Any]) -> Optional[str]:
+    def validate_sequence(self, parameters: Mapping[str, Any]) -> Optional[str]:
         problem = _check_keys(parameters, ("named_poses",))
         if problem:
             return problem
@@ -134,44 +154,48 @@ def build_demo_manager(arm_commander: Any, *, name: str = "demo", tick_rate_hz: 
         if not isinstance(poses, list) or not 1 <= len(poses) <= MAX_SEQUENCE:
             return f"named_poses: expected a list of 1 to {MAX_SEQUENCE} pose names, got {poses!r}"
         for i, pose in enumerate(poses):
-            problem = pose_name_problem(pose, f"named_poses[{i}]")
+            problem = self.pose_name_problem(pose, f"named_poses[{i}]")
             if problem:
                 return problem
         return None
 
-    def xyz_subtree() -> py_trees.behaviour.Behaviour:
+    # ---------------------------------------------------------------- subtrees
+    def named_subtree(self) -> py_trees.behaviour.Behaviour:
+        return DoMoveNamedPose("move_to_named_pose", arm_commander=self.arm_commander,
+                               named_pose=TaskParameter(self.manager, "named_pose"),
+                               ready_timeout=self.ready_timeout)
+
+    def joints_subtree(self) -> py_trees.behaviour.Behaviour:
+        return DoMoveJointPose("move_to_joints", arm_commander=self.arm_commander,
+                               joint_pose=TaskParameter(self.manager, "joints"), ready_timeout=self.ready_timeout)
+
+    def xyz_subtree(self) -> py_trees.behaviour.Behaviour:
         # cartesian is fixed per behaviour, so the task's flag selects one of two behaviours; the
         # conditions exclude each other, so a failed linear move does not fall back to a free one.
+        manager = self.manager
+
         def wants_cartesian() -> bool:
             return bool(TaskParameter(manager, "cartesian", default=False)())
 
         frame = TaskParameter(manager, "reference_frame")
-        linear = DoMoveXYZ("move_xyz_linear", wants_cartesian, arm_commander=arm_commander,
+        linear = DoMoveXYZ("move_xyz_linear", wants_cartesian, arm_commander=self.arm_commander,
                            position=TaskParameter(manager, "position"), cartesian=True, reference_frame=frame,
-                           ready_timeout=ready_timeout)
-        free = DoMoveXYZ("move_xyz", lambda: not wants_cartesian(), arm_commander=arm_commander, position=TaskParameter(manager, "position"),
-                         reference_frame=frame, ready_timeout=ready_timeout)
+                           ready_timeout=self.ready_timeout)
+        free = DoMoveXYZ("move_xyz", lambda: not wants_cartesian(), arm_commander=self.arm_commander,
+                         position=TaskParameter(manager, "position"), reference_frame=frame,
+                         ready_timeout=self.ready_timeout)
         return py_trees.composites.Selector("move_xyz_by_mode", memory=True, children=[linear, free])
 
-    def sequence_subtree() -> py_trees.behaviour.Behaviour:
+    def sequence_subtree(self) -> py_trees.behaviour.Behaviour:
+        manager = self.manager
         steps = []
         for i in range(MAX_SEQUENCE):
             def present(i: int = i) -> bool:
                 return i < len(TaskParameter(manager, "named_poses", default=[])())
-            steps.append(DoMoveNamedPose(f"move_to_pose_{i}", present, arm_commander=arm_commander,
+            steps.append(DoMoveNamedPose(f"move_to_pose_{i}", present, arm_commander=self.arm_commander,
                                          named_pose=TaskParameter(manager, "named_poses", index=i),
-                                         ready_timeout=ready_timeout))
+                                         ready_timeout=self.ready_timeout))
         return py_trees.composites.Sequence("move_through_named_poses", memory=True, children=steps)
-
-    manager.register_task("MoveNamedPoseTask", lambda: DoMoveNamedPose(
-        "move_to_named_pose", arm_commander=arm_commander, named_pose=TaskParameter(manager, "named_pose"),
-        ready_timeout=ready_timeout), validate_named)
-    manager.register_task("MoveJointTask", lambda: DoMoveJointPose(
-        "move_to_joints", arm_commander=arm_commander, joint_pose=TaskParameter(manager, "joints"),
-        ready_timeout=ready_timeout), validate_joints)
-    manager.register_task("MoveXYZTask", xyz_subtree, validate_xyz)
-    manager.register_task("MoveSequenceTask", sequence_subtree, validate_sequence)
-    return manager
 
 
 MAX_SEQUENCE = 4   # MoveSequenceTask: the tree holds this many steps; each runs if the list is long enough

@@ -88,7 +88,8 @@ class TaskManager:
         if task_name in self._registrations:
             raise ValueError(f"task manager {self.name!r}: task {task_name!r} is already registered")
         if validator is not None and not callable(validator):
-            raise TypeError(f"task manager {self.name!r}: validator of {task_name!r} must be callable, got {validator!r}")
+            raise TypeError(f"task manager {self.name!r}: validator of {task_name!r} must be callable, "
+                            f"got {validator!r}")
         self._registrations[task_name] = TaskRegistration(task_name, subtree, validator, guard_condition)
 
     def add_priority_branch(self, name: str, subtree: SubtreeSource) -> None:
@@ -292,7 +293,8 @@ class TaskManager:
             return
         if self.guard.tripped:
             # The guard branch preempted the trunk in this tick, so the task's branch has stopped.
-            task.complete_if(ACTIVE_STATES, TaskStates.GUARD_ABORTED, f"aborted by the global guard: {self.guard.reason}")
+            task.complete_if(ACTIVE_STATES, TaskStates.GUARD_ABORTED,
+                             f"aborted by the global guard: {self.guard.reason}")
             return
         skeleton = self.skeleton
         assert skeleton is not None

@@ -7,8 +7,8 @@ physical values. Recognised top-level sections::
     regions:      {work: [xmin, xmax, ymin, ymax]}         2-D, or 3-D [.., zmin, zmax]
     positions:    {hover: [null, null, 1.2]}               null = the current value at use time
     rotations:    {alpha: [-3.14, 0, 0], delta: [-2.8, 0, null]}
-    poses:        {above_tank: [0.7, 0, 1.2, 3.14, 0, null]}   xyzrpy, null allowed
-    frames:       {tank: {parent: world, xyz: [..], rpy: [..]}}
+    poses:        {above_box: [0.7, 0, 1.2, 3.14, 0, null]}    xyzrpy, null allowed
+    frames:       {fixture: {parent: world, xyz: [..], rpy: [..]}}
     objects:      {table: {type: box, size: [x, y, z], xyz: [..], rpy: [..], frame: world},
                    ball: {type: sphere, radius: r, xyz: [..]},
                    post: {type: cylinder, radius: r, height: h, xyz: [..]},
@@ -24,12 +24,13 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass
-from numbers import Real
-from typing import Any, Iterable, Mapping, Optional, Sequence
+from typing import Any, Iterable, Mapping, Optional, Sequence, Type, TypeVar
 
-import yaml
+from arm_commander.validation.checks import is_number
+from arm_commander.validation.config_loader import read_yaml_file
 
 _MISSING = object()
+_Model = TypeVar("_Model", bound="TaskSceneModel")
 RESERVED_SECTIONS = ("named_poses", "regions", "positions", "rotations", "poses", "frames", "objects")
 OBJECT_TYPES = ("box", "sphere", "cylinder", "mesh")
 
@@ -64,7 +65,8 @@ class Region:
     def contains(self, xyz: Sequence[float]) -> bool:
         """True if the point (x, y[, z]) is inside, bounds included. A 3-D region needs z."""
         if len(xyz) < 2 or (self.is_3d and len(xyz) < 3):
-            raise ValueError(f"region '{self.name}': point {list(xyz)!r} needs {'3' if self.is_3d else '2'} coordinates")
+            raise ValueError(f"region '{self.name}': point {list(xyz)!r} needs "
+                             f"{'3' if self.is_3d else '2'} coordinates")
         x, y = float(xyz[0]), float(xyz[1])
         inside = self.xmin <= x <= self.xmax and self.ymin <= y <= self.ymax
         if inside and self.is_3d:
@@ -100,7 +102,8 @@ class ObjectSpec:
 
 
 def _is_number(x: Any) -> bool:
-    return isinstance(x, Real) and not isinstance(x, bool) and math.isfinite(float(x))
+    """A finite real number (the validation kernel's notion; bools are not numbers)."""
+    return is_number(x) and math.isfinite(float(x))
 
 
 class TaskSceneModel:
@@ -126,16 +129,17 @@ class TaskSceneModel:
         self.validate()
 
     @classmethod
-    def load(cls, path: str) -> "TaskSceneModel":
-        """Read and validate a YAML task scene file."""
-        try:
-            with open(path, "r", encoding="utf-8") as stream:
-                data = yaml.safe_load(stream)
-        except FileNotFoundError:
-            raise SceneConfigError(f"{path}: no such task scene file") from None
-        except yaml.YAMLError as exc:
-            raise SceneConfigError(f"{path}: not valid YAML: {exc}") from None
-        return cls(data if data is not None else {}, source=path)
+    def load(cls: Type[_Model], path: str, **options: Any) -> _Model:
+        """Read and validate a YAML task scene file; `options` go to the constructor (a
+        subclass's extra arguments)."""
+        return cls(cls.read_file(path), source=path, **options)
+
+    @staticmethod
+    def read_file(path: str) -> Any:
+        """The parsed YAML of a task scene file ({} for an empty one); SceneConfigError naming
+        the path for a missing, unreadable, oversized or malformed file."""
+        data = read_yaml_file(path, error=SceneConfigError, what="task scene file")
+        return {} if data is None else data
 
     # -- validation --------------------------------------------------------------------------
     def error(self, key_path: str, problem: str) -> SceneConfigError:
@@ -172,7 +176,7 @@ class TaskSceneModel:
         if not isinstance(value, (list, tuple)) or (lengths is not None and len(value) not in lengths) or not value:
             want = f"a list of {' or '.join(map(str, lengths))} numbers" if lengths else "a non-empty list of numbers"
             raise self.error(path, f"expected {want}, got {value!r}")
-        out = []
+        out: list[Optional[float]] = []
         for i, x in enumerate(value):
             if x is None and allow_null:
                 out.append(None)
@@ -272,7 +276,8 @@ class TaskSceneModel:
             if not os.path.isfile(resolved):
                 raise self.error(f"{path}.file", f"mesh file not found: {resolved}")
             fields["file"] = resolved
-            fields["scale"] = tuple(self._numbers(spec.get("scale", [1, 1, 1]), f"{path}.scale", (3,), allow_null=False))
+            scale = spec.get("scale", [1, 1, 1])
+            fields["scale"] = tuple(self._numbers(scale, f"{path}.scale", (3,), allow_null=False))
         return ObjectSpec(name, kind, xyz, rpy, frame, **fields)
 
     def _positive(self, value: Any, path: str) -> float:
@@ -285,7 +290,7 @@ class TaskSceneModel:
         return SceneLookupError(f"{self.source}: unknown {kind} {name!r} (known: {', '.join(sorted(known)) or 'none'})")
 
     def query_config(self, key_path: str, default: Any = _MISSING) -> Any:
-        """The value at a dotted key path ('tank.tiles.rows'; list items by index: 'tiles.0.x').
+        """The value at a dotted key path ('fixture.slots.rows'; list items by index: 'slots.0.x').
         Returns `default` if a key is missing, or raises SceneLookupError when no default is given."""
         if not isinstance(key_path, str) or not key_path:
             raise ValueError(f"query_config: key path must be a non-empty string, got {key_path!r}")
@@ -354,6 +359,7 @@ class TaskSceneModel:
         for obj in self.objects.values():
             xyz, rpy = list(obj.xyz), list(obj.rpy)
             if obj.type == "box":
+                assert obj.size is not None  # validated: a box has a size
                 _method(commander, "add_box_to_scene")(obj.name, list(obj.size), xyz, rpy, obj.frame)
             elif obj.type == "sphere":
                 _method(commander, "add_sphere_to_scene")(obj.name, obj.radius, xyz, obj.frame)
