@@ -213,7 +213,7 @@ def test_invalid_goal_is_rejected_without_motion(driver, kind):
         fragment = "must increase strictly"
     elif kind == "nan":
         points[1] = TrajectoryPoint(2.0, tuple(q1[:5]) + (math.nan,), (0.0,) * 6)
-        fragment = "positions of wrist_3_joint is nan"
+        fragment = "positions of wrist_3_joint: expected a finite number, got nan"
     elif kind == "start":
         points[0] = TrajectoryPoint(0.0, tuple(q0 + np.array([0, 0, 0.2, 0, 0, 0])), (0.0,) * 6)
         fragment = "start point differs from the current state: elbow_joint"

@@ -138,7 +138,7 @@ def estimate_tank_pose(rgb: np.ndarray, K: Sequence[float], camera_pose_in_world
     nominal_pose: if given, an estimate further than `max_deviation_*` from it fails.
     """
     cv2 = _cv2()
-    K = np.asarray(K, dtype=float).reshape(3, 3)
+    K_mat = np.asarray(K, dtype=float).reshape(3, 3)
     T_world_camera = np.asarray(camera_pose_in_world, dtype=float)
     tags = cell.tank.apriltags
     detections = detect_tags(rgb, tags.family)
@@ -159,13 +159,13 @@ def estimate_tank_pose(rgb: np.ndarray, K: Sequence[float], camera_pose_in_world
     obj_plane = obj - np.array([0.0, 0.0, plane_z])
     best = None
     try:
-        count, rvecs, tvecs, _ = cv2.solvePnPGeneric(obj_plane, img, K, None, flags=cv2.SOLVEPNP_IPPE)
+        count, rvecs, tvecs, _ = cv2.solvePnPGeneric(obj_plane, img, K_mat, None, flags=cv2.SOLVEPNP_IPPE)
     except cv2.error as exc:
         return CalibrationResult(False, f"PnP failed: {exc}", tag_ids=tuple(d.tag_id for d in used),
                                  detected_ids=detected_ids)
     for rvec, tvec in zip(rvecs[:count], tvecs[:count], strict=False):
-        rvec, tvec = cv2.solvePnPRefineLM(obj_plane, img, K, None, rvec.copy(), tvec.copy())
-        error = _reprojection_rms(cv2, obj_plane, img, rvec, tvec, K)
+        rvec, tvec = cv2.solvePnPRefineLM(obj_plane, img, K_mat, None, rvec.copy(), tvec.copy())
+        error = _reprojection_rms(cv2, obj_plane, img, rvec, tvec, K_mat)
         R, _ = cv2.Rodrigues(rvec)
         in_front = (R @ obj_plane.T + tvec.reshape(3, 1))[2].min() > 0
         if in_front and (best is None or error < best[0]):

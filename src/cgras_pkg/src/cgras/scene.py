@@ -85,9 +85,10 @@ class CGRASSceneModel(TaskSceneModel):
         super().__init__(data, source)
 
     @classmethod
-    def load(cls, path: str = DEFAULT_SCENE_PATH, cell: Optional[Cell] = None) -> "CGRASSceneModel":
-        """Read and validate a CGRAS scene file (default: config/cgras_scene.yaml)."""
-        return cls(cls.read_file(path), source=path, cell=cell)
+    def load(cls, path: str = DEFAULT_SCENE_PATH, **options: Any) -> "CGRASSceneModel":
+        """Read and validate a CGRAS scene file (default: config/cgras_scene.yaml); `options`:
+        `cell` (a Cell instead of the scene's cell_config)."""
+        return cls(cls.read_file(path), source=path, **options)
 
     # ================================================================ validation
     def validate(self) -> None:
@@ -344,7 +345,7 @@ class CGRASSceneModel(TaskSceneModel):
         """Replace the tank pose (T_world_tank, 4x4 or xyzrpy), e.g. with a calibration result."""
         values = np.asarray(matrix, dtype=float)
         if values.shape == (6,):
-            values = tf.xyzrpy_to_matrix(values)
+            values = tf.xyzrpy_to_matrix(values.tolist())
         T = tf.compose(np.eye(4), values)  # validates a proper rigid transform
         with self._tank_lock:
             self._tank = TankPoseRecord(T, source, bool(calibrated), time.time())

@@ -35,7 +35,7 @@ from cgras.conditions import CGRASConditions, TaskContext
 from cgras.scene import DEFAULT_SCENE_PATH, CGRASSceneModel
 from cgras.tasks import TASK_NAMES, validator_for
 from task_trees.behaviours.move import DoMoveNamedPose
-from task_trees.behaviours.patterns import convergence
+from task_trees.behaviours.patterns import Step, convergence
 from task_trees.manager.task_manager import TaskManager
 
 __all__ = ["CGRASTreeBuilder", "build_cgras_manager"]
@@ -108,7 +108,7 @@ class CGRASTreeBuilder:
         tile, then capture."""
         c = self.c
         in_work, not_in_work = self._in_work(), self._in_work(negate=True)
-        steps = [
+        steps: list[Step] = [
             ([in_work, c.below_hover_level],
              self._tank(DoMoveUpDown, f"{prefix}_move_up_if_in_water", z_level_pose="hover")),
             ([not_in_work, {"_not_fn": c.at_a_named_pose, "named_pose": "home"}],
@@ -161,11 +161,18 @@ class CGRASTreeBuilder:
         ])
 
 
+class CGRASTaskManager(TaskManager):
+    """The generic TaskManager with a handle on its CGRAS tree builder (`cgras`: the context,
+    the conditions and the subtree factories, for tests, tools and the ROS edge)."""
+
+    cgras: "CGRASTreeBuilder"
+
+
 def build_cgras_manager(arm_commander: Any, camera: Any = None,
                         scene: Union[CGRASSceneModel, str, None] = None, output_dir: Optional[str] = None, *,
                         name: str = "cgras", tick_rate_hz: float = 50.0, initial_pose: Optional[str] = "stow",
                         idle_timeout: Optional[float] = None, require_calibration: bool = True,
-                        estop: Any = None) -> TaskManager:
+                        estop: Any = None) -> "CGRASTaskManager":
     """The CGRAS TaskManager (unstarted): see the module docstring.
 
     arm_commander: a GeneralCommander (in-process or ROS core).
@@ -185,7 +192,8 @@ def build_cgras_manager(arm_commander: Any, camera: Any = None,
         raise ValueError(f"build_cgras_manager: initial_pose {initial_pose!r} is not a named pose of "
                          f"{scene.source} (known: {', '.join(scene.named_poses)})")
     output_dir = output_dir or os.path.join(tempfile.gettempdir(), "cgras_images")
-    manager = TaskManager(name, tick_rate_hz=tick_rate_hz, arm_commander=arm_commander, scene=scene, estop=estop)
+    manager = CGRASTaskManager(name, tick_rate_hz=tick_rate_hz, arm_commander=arm_commander, scene=scene,
+                               estop=estop)
     context = TaskContext(manager.namespace, scene)
     builder = CGRASTreeBuilder(arm_commander, scene, context, camera, output_dir)
     apply_tank_pose(arm_commander, scene)

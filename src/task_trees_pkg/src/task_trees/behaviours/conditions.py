@@ -92,7 +92,7 @@ class Condition:
     """A compiled condition form: the AND of its predicate terms.
 
     `evaluate()` short-circuits on the first false term, so later terms may rely on earlier ones
-    (e.g. `[self.tank_known, self.in_tank]`).
+    (e.g. `[self.fixture_known, self.in_fixture]`).
     """
 
     def __init__(self, form: ConditionForm = True, *, owner: str = "") -> None:

@@ -161,6 +161,7 @@ def failed_leaf(node: py_trees.behaviour.Behaviour) -> py_trees.behaviour.Behavi
     """The deepest node on the FAILURE path under `node` (composites keep their failed child)."""
     current = node
     while True:
+        nxt: Optional[py_trees.behaviour.Behaviour]
         if isinstance(current, py_trees.decorators.Decorator):
             nxt = current.decorated
         elif isinstance(current, py_trees.composites.Composite):

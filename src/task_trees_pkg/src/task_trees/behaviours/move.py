@@ -114,7 +114,7 @@ class DoMoveJointPose(MoveBehaviour):
 
     def update_when_ready(self) -> Status:
         target = binding.resolve(self.joint_pose, self._scene_lookup("named_pose"), self._what("joint_pose"))
-        joints = binding.float_list(target, range(1, 64), self._what("joint_pose"))
+        joints: Sequence[Optional[float]] = binding.float_list(target, range(1, 64), self._what("joint_pose"))
         if any(j is None for j in joints):
             joints = binding.fill_none(joints, self.arm_commander.current_joint_positions_as_list(),
                                        self._what("joint_pose"))
@@ -202,7 +202,7 @@ class DoRotate(MoveBehaviour):
 
 class DoMoveXYZRPY(MoveBehaviour):
     """Move to a position and a rotation given separately (each a list with None = current value,
-    a scene name or a function), e.g. `position='above_tile', rotation='alpha'`."""
+    a scene name or a function), e.g. `position='above_box', rotation='alpha'`."""
 
     def __init__(self, name: str, condition_fn: Union[ConditionForm, Condition] = True,
                  policy: Optional[Policy] = None, *, arm_commander: Any, position: Any = None,
@@ -365,6 +365,7 @@ class DoServo(MoveBehaviour):
         twist = binding.float_list(binding.evaluate(self.twist), (6,), self._what("twist"), allow_none=False)
         (duration,) = binding.float_list([binding.evaluate(self.duration)], (1,), self._what("duration"),
                                          allow_none=False)
+        assert duration is not None  # allow_none=False
         if duration <= 0:
             return self.fail(f"duration: expected > 0 s, got {duration}")
         self.arm_commander.servo_robot(twist, frame=frame, time=duration, wait=False)

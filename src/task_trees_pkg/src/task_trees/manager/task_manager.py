@@ -200,7 +200,7 @@ class TaskManager:
         self._client.set(keys.ESTOP, bool(value))
 
     def set_scene(self, scene: Any) -> None:
-        """Replace the task scene model on the blackboard (e.g. after a calibration moved the tank)."""
+        """Replace the task scene model on the blackboard (e.g. after a calibration moved a fixture)."""
         self.scene = scene
         if self._client is not None:
             self._client.set(keys.SCENE, scene)
@@ -271,6 +271,7 @@ class TaskManager:
         with self._lock:
             task, self._pending = self._pending, None
         if task is not None:
+            assert self._client is not None  # set up by build() before the first tick
             self._client.set(keys.TASK, task)
 
     def _handle_tick_exception(self, exc: Exception) -> None:
@@ -280,6 +281,7 @@ class TaskManager:
         try:
             # The generator chain was broken mid-tick: stop everything so the next tick starts
             # from a clean tree; running commander behaviours abort their commands.
+            assert self.tree is not None  # ticking: built
             self.tree.root.stop(Status.INVALID)
         except Exception as stop_exc:  # noqa: BLE001
             self.tick_errors.append(f"stopping the tree after an exception: {type(stop_exc).__name__}: {stop_exc}")
@@ -303,6 +305,7 @@ class TaskManager:
             by = f"branch '{winner.name}'" if winner is not None else "the tree"
             task.complete_if(frozenset({TaskStates.WORKING}), TaskStates.ABORTED, f"preempted by {by}")
             return
+        assert self.tree is not None  # ticking: built
         tip = self.tree.root.tip()
         if tip is not None:
             task.set_feedback(tip.feedback_message, tip.name)

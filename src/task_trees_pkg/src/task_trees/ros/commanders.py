@@ -25,8 +25,8 @@ def inprocess_commander(*, robot_config: str = "", cell: str = "default", sim_co
                         name: str = "arm", command_timeout: float = 600.0, ready_timeout: float = 120.0
                         ) -> GeneralCommander:
     """A GeneralCommander over a new InProcessCore. Empty `robot_config` / `sim_config` take the
-    workspace defaults (config/robots/ur10_cgras.yaml, config/sim_driver.yaml); `cell` is
-    'default' (config/cgras_cell.yaml), a cell YAML path, or '' for the robot alone."""
+    in-process core's defaults (its robot config and config/sim_driver.yaml); `cell` is 'default'
+    (the core's default cell description), a cell YAML path, or '' for the robot alone."""
     from arm_commander.inprocess.core import InProcessCore
 
     core = InProcessCore(robot_config or None, cell or None, sim_config=sim_config or None,

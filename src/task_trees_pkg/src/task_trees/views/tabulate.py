@@ -87,7 +87,8 @@ def parameters_text(node: py_trees.behaviour.Behaviour) -> str:
         params["max_cycles"] = str(node.max_cycles)
     elif isinstance(node, py_trees.behaviours.CheckBlackboardVariableValue):
         check = node.check
-        params["check"] = f"{check.variable} {callable_name(check.operator)} {check.value!r}"
+        # py_trees 2.2 keeps the compared value as a generator (there is no `value` attribute).
+        params["check"] = f"{check.variable} {callable_name(check.operator)} {check.value_generator()!r}"
     elif isinstance(node, py_trees.behaviours.SetBlackboardVariable):
         params["set"] = node.variable_name
     elif isinstance(node, (py_trees.composites.Sequence, py_trees.composites.Selector)):
