@@ -236,6 +236,7 @@ def measure_callbacks(gc, core, n):
 
 
 def main(argv=None) -> int:
+    # long: the benchmark script: arguments, the measurements in order, and the report table.
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rtf", type=float, default=1.0, help="real_time_factor of the simulation")
     parser.add_argument("--repeats", type=int, default=5, help="moves per latency figure")

@@ -130,6 +130,7 @@ def render_only_ms(samples: int = 10):
 
 
 def main(argv=None) -> dict:
+    # long: the benchmark script: arguments, the measurements in order, and the report table.
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=6.0, help="wall seconds recorded per run")
     parser.add_argument("--captures", type=int, default=10)

@@ -137,6 +137,7 @@ def estimate_tank_pose(rgb: np.ndarray, K: Sequence[float], camera_pose_in_world
     camera_pose_in_world: T_world_camera of the optical frame (z forward, REP-103) at capture.
     nominal_pose: if given, an estimate further than `max_deviation_*` from it fails.
     """
+    # long: one estimation read top to bottom: detect, solve PnP, pick the solution, check it.
     cv2 = _cv2()
     K_mat = np.asarray(K, dtype=float).reshape(3, 3)
     T_world_camera = np.asarray(camera_pose_in_world, dtype=float)

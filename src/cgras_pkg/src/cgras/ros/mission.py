@@ -279,6 +279,7 @@ def run_mission(run_dir: pathlib.Path, *, real_time_factor: float = 4.0, gui: bo
                 task_timeout: float = 900.0, startup_timeout: float = 180.0, mission=MISSION,
                 tick_rate_hz: float = 50.0, log: Callable[[str], None] = print) -> dict:
     """Run the mission in a private ROS graph; the summary (also written to run_dir/summary.json)."""
+    # long: the mission script, read top to bottom: start the graph, run the tasks, record each.
     from arm_commander.ros.session import RosSession, RosSessionError
     from cgras.scene import CGRASSceneModel
     run_dir = pathlib.Path(run_dir)

@@ -195,42 +195,16 @@ def main() -> int:
       joint_states_topic (str)     with a commander whose core runs in this process (the node owns
                                    the sim): publish its joint states there ('' = none)
     """
-    from task_trees.manager.task_service import FactoryError, build_manager, load_factory
-    from task_trees.ros.commanders import JointStatePublisher
-    from task_trees.ros.introspection import TreeIntrospection
+    from task_trees.manager.task_service import FactoryError
 
     rospy.init_node("task_server")
     try:
-        factory = _require(rospy.get_param("~factory", ""), "~factory")
-        factory_args = rospy.get_param("~factory_args", {}) or {}
-        commander_spec = rospy.get_param("~commander_factory", "task_trees.ros.commanders:ros_commander")
-        commander_args = rospy.get_param("~commander_args", {}) or {}
-        if not isinstance(factory_args, dict) or not isinstance(commander_args, dict):
-            raise ValueError(f"task_server: ~factory_args and ~commander_args must be dicts, got "
-                             f"{factory_args!r} and {commander_args!r}")
-        commander = load_factory(commander_spec)(**commander_args)
-        ready_timeout = float(rospy.get_param("~commander_ready_timeout", 60.0))
-        if not commander.wait_for_ready_to_move(ready_timeout):
-            raise RuntimeError(f"task_server: the commander ({commander_spec}) was not ready within "
-                               f"{ready_timeout:g} s")
-        manager = build_manager(factory, commander, factory_args)
-        joint_states_topic = rospy.get_param("~joint_states_topic", "")
-        joint_states = JointStatePublisher(commander.core, joint_states_topic) if joint_states_topic else None
+        commander, manager, joint_states = _commander_and_manager()
     except (ValueError, FactoryError, RuntimeError) as exc:
         rospy.logfatal(str(exc))
         return 2
     manager.start()
-    snapshot_dir = rospy.get_param("~snapshot_dir", "")
-    introspection = TreeIntrospection(manager.tree, prefix=rospy.get_param("~tree_prefix", "~tree"),
-                                      rate_hz=float(rospy.get_param("~introspection_rate", 2.0)),
-                                      snapshot_dir=snapshot_dir,
-                                      snapshot_png=bool(rospy.get_param("~snapshot_png", True)))
-    if snapshot_dir and rospy.get_param("~snapshot_at_start", True):
-        try:
-            paths = introspection.write_snapshot()
-            rospy.loginfo(f"task server: tree snapshot written: {paths}")
-        except Exception as exc:  # noqa: BLE001 - a missing graphviz must not stop the server
-            rospy.logwarn(f"task server: snapshot into {snapshot_dir!r} failed: {exc}")
+    introspection = _introspection(manager)
     server = RosTaskServer(manager, action_name=rospy.get_param("~action_name", "task"),
                            status_topic=rospy.get_param("~status_topic", "task_status"),
                            monitor_rate_hz=float(rospy.get_param("~monitor_rate", 20.0)),
@@ -247,3 +221,45 @@ def main() -> int:
     if shutdown_core is not None:
         shutdown_core(5.0)
     return 0
+
+
+def _commander_and_manager() -> tuple:
+    """(commander, unstarted manager, joint-state publisher or None) from the private params;
+    ValueError / FactoryError / RuntimeError naming the problem."""
+    from task_trees.manager.task_service import build_manager, load_factory
+    from task_trees.ros.commanders import JointStatePublisher
+
+    factory = _require(rospy.get_param("~factory", ""), "~factory")
+    factory_args = rospy.get_param("~factory_args", {}) or {}
+    commander_spec = rospy.get_param("~commander_factory", "task_trees.ros.commanders:ros_commander")
+    commander_args = rospy.get_param("~commander_args", {}) or {}
+    if not isinstance(factory_args, dict) or not isinstance(commander_args, dict):
+        raise ValueError(f"task_server: ~factory_args and ~commander_args must be dicts, got "
+                         f"{factory_args!r} and {commander_args!r}")
+    commander = load_factory(commander_spec)(**commander_args)
+    ready_timeout = float(rospy.get_param("~commander_ready_timeout", 60.0))
+    if not commander.wait_for_ready_to_move(ready_timeout):
+        raise RuntimeError(f"task_server: the commander ({commander_spec}) was not ready within "
+                           f"{ready_timeout:g} s")
+    manager = build_manager(factory, commander, factory_args)
+    joint_states_topic = rospy.get_param("~joint_states_topic", "")
+    joint_states = JointStatePublisher(commander.core, joint_states_topic) if joint_states_topic else None
+    return commander, manager, joint_states
+
+
+def _introspection(manager: Any) -> Any:
+    """The tree's introspection topics and services, with the start snapshot when asked for."""
+    from task_trees.ros.introspection import TreeIntrospection
+
+    snapshot_dir = rospy.get_param("~snapshot_dir", "")
+    introspection = TreeIntrospection(manager.tree, prefix=rospy.get_param("~tree_prefix", "~tree"),
+                                      rate_hz=float(rospy.get_param("~introspection_rate", 2.0)),
+                                      snapshot_dir=snapshot_dir,
+                                      snapshot_png=bool(rospy.get_param("~snapshot_png", True)))
+    if snapshot_dir and rospy.get_param("~snapshot_at_start", True):
+        try:
+            paths = introspection.write_snapshot()
+            rospy.loginfo(f"task server: tree snapshot written: {paths}")
+        except Exception as exc:  # noqa: BLE001 - a missing graphviz must not stop the server
+            rospy.logwarn(f"task server: snapshot into {snapshot_dir!r} failed: {exc}")
+    return introspection
