@@ -178,9 +178,11 @@ def test_cancel_in_the_middle_stops_the_arm_and_the_next_task_succeeds(rig):
     task = CaptureAllTask()
     rig.manager.submit_task(task)
     deadline = time.monotonic() + TIMEOUT
-    while rig.manager.cgras.context.cursor() < 2 and time.monotonic() < deadline and not task.is_complete():
+    # One tile captured and the next under way is the middle of the task (waiting for a second
+    # capture cost another converge-and-capture cycle and asserted nothing more).
+    while rig.manager.cgras.context.cursor() < 1 and time.monotonic() < deadline and not task.is_complete():
         time.sleep(0.05)
-    assert task.state is TaskStates.WORKING
+    assert task.state is TaskStates.WORKING and rig.manager.cgras.context.cursor() >= 1
     task.cancel()
     assert task.wait_for_completion(60) and task.state is TaskStates.CANCELLED
     assert rig.core.wait_until_at_rest(30)

@@ -87,3 +87,11 @@ def test_dot_png_ascii_and_snapshot(tmp_path):
     assert sorted(paths) == ["dot", "md", "png", "txt"]
     with open(paths["md"], encoding="utf-8") as f:
         assert "in_a_region(logical_region='work') and below_hover_level()" in f.read()
+
+
+def test_blackboard_check_shows_variable_operator_and_value():
+    # py_trees keeps the compared value as a generator; the table shows the value itself.
+    import operator
+    check = py_trees.common.ComparisonExpression("/demo/abort_signal", None, operator.eq)
+    node = py_trees.behaviours.CheckBlackboardVariableValue("no_abort", check=check)
+    assert tabulate.parameters_text(node) == "check=/demo/abort_signal eq None"

@@ -10,7 +10,7 @@ from arm_commander_pkg.msg import FollowJointTrajectoryFeedback, RobotStatus
 from sensor_msgs.msg import CameraInfo, Image, JointState, Range
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from arm_commander.sim.driver import CapturedImage, DriverStatus, Feedback
+from arm_commander.sim.listener import CapturedImage, DriverStatus, Feedback
 from arm_commander.sim.trajectory import JointTolerance, TrajectoryCommand, TrajectoryGoal, TrajectoryPoint
 from arm_commander.sim.world import JointMeasurement
 
