@@ -34,7 +34,8 @@ def task_subtree():
 def test_rows_come_from_the_tree():
     rows = tabulate.tabulate(task_subtree())
     by_name = {r.name: r for r in rows}
-    assert [r.name for r in rows] == ["move_named_pose_task", "move_up_if_in_water", "move_home_first", "move_task_pose"]
+    assert [r.name for r in rows] == ["move_named_pose_task", "move_up_if_in_water", "move_home_first",
+                                      "move_task_pose"]
     assert by_name["move_named_pose_task"].condition == tabulate.NIL
     assert by_name["move_named_pose_task"].parameters == "memory=True"
     assert by_name["move_up_if_in_water"].behaviour_class == "Work"
@@ -66,7 +67,8 @@ def test_skeleton_nodes_are_described():
     manager.set_idle_timeout(30.0, Work("go_stow"))
     skeleton = manager.build()
     rows = {r.name: r for r in tabulate.tabulate(skeleton.root)}
-    assert rows["is_MoveNamedPoseTask"].parameters == "check=task.name == 'MoveNamedPoseTask' and task.state == SUBMITTED"
+    assert (rows["is_MoveNamedPoseTask"].parameters
+            == "check=task.name == 'MoveNamedPoseTask' and task.state == SUBMITTED")
     assert rows["guard_MoveNamedPoseTask"].condition == "task working and not cancelled"
     assert rows["idle_for_timeout"].parameters == "timeout=30 s"
     assert rows["validate_MoveNamedPoseTask"].parameters == "validator=<lambda>()"
@@ -85,3 +87,11 @@ def test_dot_png_ascii_and_snapshot(tmp_path):
     assert sorted(paths) == ["dot", "md", "png", "txt"]
     with open(paths["md"], encoding="utf-8") as f:
         assert "in_a_region(logical_region='work') and below_hover_level()" in f.read()
+
+
+def test_blackboard_check_shows_variable_operator_and_value():
+    # py_trees keeps the compared value as a generator; the table shows the value itself.
+    import operator
+    check = py_trees.common.ComparisonExpression("/demo/abort_signal", None, operator.eq)
+    node = py_trees.behaviours.CheckBlackboardVariableValue("no_abort", check=check)
+    assert tabulate.parameters_text(node) == "check=/demo/abort_signal eq None"

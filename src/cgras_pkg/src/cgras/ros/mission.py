@@ -279,6 +279,7 @@ def run_mission(run_dir: pathlib.Path, *, real_time_factor: float = 4.0, gui: bo
                 task_timeout: float = 900.0, startup_timeout: float = 180.0, mission=MISSION,
                 tick_rate_hz: float = 50.0, log: Callable[[str], None] = print) -> dict:
     """Run the mission in a private ROS graph; the summary (also written to run_dir/summary.json)."""
+    # long: the mission script, read top to bottom: start the graph, run the tasks, record each.
     from arm_commander.ros.session import RosSession, RosSessionError
     from cgras.scene import CGRASSceneModel
     run_dir = pathlib.Path(run_dir)
@@ -382,10 +383,12 @@ def main(argv=None) -> int:
     parser.add_argument("--task-timeout", type=float, default=900.0, help="wall s per task")
     parser.add_argument("--tick-rate-hz", type=float, default=50.0, help="tick rate of the CGRAS tree")
     args = parser.parse_args(argv)
-    run_dir = pathlib.Path(args.run_dir) if args.run_dir else pathlib.Path(args.runs_dir) / time.strftime("%Y%m%d-%H%M%S")
+    run_dir = (pathlib.Path(args.run_dir) if args.run_dir
+               else pathlib.Path(args.runs_dir) / time.strftime("%Y%m%d-%H%M%S"))
     print(f"cgras mission: output in {run_dir}", flush=True)
     summary = run_mission(run_dir, real_time_factor=args.real_time_factor, gui=args.gui,
-                          task_timeout=args.task_timeout, tick_rate_hz=args.tick_rate_hz, log=lambda s: print(s, flush=True))
+                          task_timeout=args.task_timeout, tick_rate_hz=args.tick_rate_hz,
+                          log=lambda s: print(s, flush=True))
     cal = summary.get("calibration")
     print(f"cgras mission: {'SUCCEEDED' if summary['succeeded'] else 'FAILED'}; "
           f"{len(summary['images'])} images, {len(summary['tree_picture'])} tree files, bag "
