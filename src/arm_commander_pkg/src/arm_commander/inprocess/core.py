@@ -4,26 +4,22 @@ running in its own thread of this process. No ROS master.
 Threads of an :class:`InProcessCore`:
 
 * ``sim``: ``SimDriver.run`` (paced by the real-time factor: 0 = as fast as possible). Its
-  listener (:class:`_DriverEvents`) feeds the joint-state buffer and routes goal events to the
-  move that owns the goal id (ids are unique per core, so outcomes never cross between moves).
-* one ``move-<id>`` thread per move: resolve + plan (in the worker process, cancellable) + time
-  parameterization, then ``submit_goal`` and the wait for the goal's outcome. Cancelling a move
-  cancels its plan if it is planning and ``cancel_goal`` if it executes; the driver reports the
-  cancelled goal only once the arm is at rest, so the handle ends when the arm has stopped.
-* one ``servo-<id>`` thread per servo session (see :mod:`.servo`).
+  listener (:class:`~.driver_events.DriverEvents`) feeds the joint-state buffer and routes goal
+  events to the :class:`~.sim_executor.SimTrajectoryExecutor` (goal ids are unique, so outcomes
+  never cross between moves).
+* one ``move-<id>`` thread per move, running the shared pipeline
+  (:class:`arm_commander.moves.pipeline.MoveRun`): plan (in the worker process, cancellable),
+  then execute through the SimDriver. Cancelling a move cancels its plan if it is planning and
+  brakes the arm if it executes; the move ends once a joint state shows the arm at rest.
+* one ``servo-<id>`` thread per servo session (see :mod:`arm_commander.moves.servo`).
 
-The planning scene lives in the move group; the PyBullet world has the cell's real bodies (with
-the tank at its *true* pose) but not the objects clients add to the planning scene: those are
-planning obstacles only, as in MoveIt. Conversely, :attr:`InProcessCore.sim_driver`'s
-``add_box`` / ``remove_body`` put objects into the simulated world only (the planner does not
-know them).
+The planning scene lives in the move group; the PyBullet world has the cell's real bodies (at
+their *true* poses) but not the objects clients add to the planning scene: those are planning
+obstacles only, as in MoveIt. Conversely, :attr:`InProcessCore.sim_driver`'s ``add_box`` /
+``remove_body`` put objects into the simulated world only (the planner does not know them).
 
-Robot agnostic: the arm is the robot config's (setup assistant). When the driver config's
-``joints`` section is the default one (the CGRAS UR10's) and the robot is another, the driver's
-joints come from the robot config: its planning joints, its ``home`` pose (else ``zero``) as
-the start configuration and its acceleration limits; sensors whose frames the robot lacks are
-disabled by the driver. Link pairs the robot config found always in contact are not checked
-by the driver's protective stop either.
+Robot agnostic: the arm is the robot config's (setup assistant); see
+:func:`~.driver_setup.driver_joints_for` for how the driver gets the robot's joints.
 """
 from __future__ import annotations
 
@@ -33,15 +29,18 @@ import logging
 import os
 import threading
 import time
-from typing import Any, Dict, Hashable, List, Optional, Sequence, Tuple
+from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from arm_commander.api.core import CommanderCore, JointStateSample, MoveHandle, MovePhase, MoveResult, SceneObjectInfo
+from arm_commander.api.core import CommanderCore, MoveHandle, MoveResult, SceneObjectInfo
 from arm_commander.api.states import CommanderErrorCode, GeneralCommanderStates
 from arm_commander.api.targets import MoveRequest, ServoRequest, TargetError
-from arm_commander.moves.backends import CancelToken
-from arm_commander.moves.move_group import MoveGroup, MovePlan
+from arm_commander.inprocess.driver_setup import driver_joints_for, load_sim_config
+from arm_commander.inprocess.sim_executor import ExecutionBudget, SimTrajectoryExecutor
+from arm_commander.moves.execution import StateSync
+from arm_commander.moves.move_group import MoveGroup
+from arm_commander.moves.pipeline import MoveContext, MoveRun
 from arm_commander.moves.resolve import MoveError, error_from_exception
 from arm_commander.moves.servo import ServoIO, ServoSession
 from arm_commander.planning.collision import Box, Cylinder, Mesh, Sphere
@@ -50,6 +49,8 @@ from arm_commander.planning.collision import Box, Cylinder, Mesh, Sphere
 REST_VELOCITY = 1e-3
 # ... in a joint state after the driver's result, within this many wall seconds (x 1/rtf if slow).
 REST_TIMEOUT = 5.0
+# A move plans from a joint state at least as new as its request, waiting this long (x 1/rtf).
+STATE_SYNC_TIMEOUT = 5.0
 
 __all__ = ["InProcessCore", "default_paths"]
 
@@ -64,69 +65,6 @@ def default_paths() -> Dict[str, str]:
     return {"robot_config": os.path.join(_ROOT, "config", "robots", "ur10_cgras.yaml"),
             "cell": os.path.join(_ROOT, "config", "cgras_cell.yaml"),
             "sim_config": os.path.join(_ROOT, "config", "sim_driver.yaml")}
-
-
-class _Execution:
-    """The driver-side state of one submitted goal."""
-
-    def __init__(self) -> None:
-        self.accepted = threading.Event()
-        self.finished = threading.Event()
-        self.rejection: Optional[str] = None
-        self.outcome = None
-        self.started_time = 0.0
-
-
-class _DriverEvents:
-    """DriverListener of the core (runs in the sim thread: every handler returns at once)."""
-
-    def __init__(self, core: "InProcessCore") -> None:
-        self.core = core
-
-    def on_goal_accepted(self, goal_id: Hashable) -> None:
-        ex = self.core._executions.get(goal_id)
-        if ex is not None:
-            ex.started_time = self.core.robot_time()
-            ex.accepted.set()
-
-    def on_goal_rejected(self, goal_id: Hashable, code, message: str) -> None:
-        ex = self.core._executions.get(goal_id)
-        if ex is not None:
-            ex.rejection = f"{getattr(code, 'name', code)}: {message}"
-            ex.accepted.set()
-            ex.finished.set()
-
-    def on_goal_finished(self, outcome) -> None:
-        ex = self.core._executions.get(outcome.goal_id)
-        if ex is not None:
-            ex.outcome = outcome
-            ex.accepted.set()
-            ex.finished.set()
-
-    def on_goal_feedback(self, goal_id, feedback) -> None:
-        pass
-
-    def on_joint_state(self, time_: float, names, measurement) -> None:
-        self.core.joint_states.push(JointStateSample(float(time_), tuple(names),
-                                                     tuple(float(v) for v in measurement.position),
-                                                     tuple(float(v) for v in measurement.velocity)))
-
-    def on_clock(self, time_: float) -> None:
-        pass
-
-    def on_range(self, time_: float, distance: float) -> None:
-        self.core._range = (time_, distance)
-
-    def on_status(self, time_: float, status) -> None:
-        self.core._status = status
-
-    def on_command_status(self, time_: float, accepted: bool, message: str) -> None:
-        if not accepted:
-            _log.warning("stream command rejected: %s", message)
-
-    def on_log(self, level: str, message: str) -> None:
-        # The driver logs every streamed command at info level: keep those to debug.
-        getattr(_log, {"warn": "warning", "info": "debug"}.get(level, level), _log.debug)("sim driver: %s", message)
 
 
 class InProcessCore(CommanderCore):
@@ -154,13 +92,11 @@ class InProcessCore(CommanderCore):
         super().__init__()
         from arm_commander.cell import load_cell
         from arm_commander.planning.setup_assistant import RobotConfig
-        from arm_commander.sim.config import SimDriverConfig
-        from arm_commander.sim.driver import SimDriver
 
         paths = default_paths()
         robot_config = robot_config or paths["robot_config"]
         cell_obj = load_cell(paths["cell"] if cell == "default" else cell) if cell is not None else None
-        config = self._sim_config(sim_config if sim_config is not None else paths["sim_config"], SimDriverConfig)
+        config = load_sim_config(sim_config if sim_config is not None else paths["sim_config"])
         if real_time_factor is not None:
             config = config.replace(real_time_factor=float(real_time_factor))
         self.core_id = f"inprocess{next(self._ids)}"
@@ -169,29 +105,15 @@ class InProcessCore(CommanderCore):
         self.move_group = MoveGroup.from_robot_config(robot_cfg, cell_obj, backend=planning_backend,
                                                       worker_options=worker_options,
                                                       planner_options=planner_options)
-        robot = self.move_group.robot
-        try:
-            config = _driver_joints_for(config, robot_cfg, robot)
-        except Exception:
-            self.move_group.close()
-            raise
-        if initial_positions is not None:
-            q0 = robot.check_configuration(initial_positions, "initial_positions")
-            config = config.replace(joints=dataclasses.replace(config.joints, initial_positions=dict(
-                zip(robot.joint_names, (float(v) for v in q0), strict=False))))
-        with open(robot.urdf_path, "r", encoding="utf-8") as fh:
-            urdf_text = fh.read()
-        self.sim_config = config
-        self._executions: Dict[str, _Execution] = {}
         self._status = None
         self._range: Optional[Tuple[float, float]] = None
         self._moves = itertools.count(1)
         self._stop = threading.Event()
         self._closed = False
         self._sim_error: Optional[str] = None
-        urdf_dir = os.path.dirname(os.path.abspath(robot.urdf_path))
         try:
-            self.driver = SimDriver(config, urdf_text, _DriverEvents(self), cell=cell_obj, urdf_dir=urdf_dir)
+            self.sim_config = config = self._robot_driver_config(config, robot_cfg, initial_positions)
+            self.driver = self._start_driver(config, cell_obj)
         except Exception:
             self.move_group.close()
             raise
@@ -199,18 +121,45 @@ class InProcessCore(CommanderCore):
         self._sim_thread.start()
         if not self.wait_until_ready(ready_timeout):
             self.shutdown()
-            raise RuntimeError(f"in-process core not ready within {ready_timeout} s: {self._sim_error or 'no joint state'}")
+            why = self._sim_error or "no joint state"
+            raise RuntimeError(f"in-process core not ready within {ready_timeout} s: {why}")
 
-    @staticmethod
-    def _sim_config(value, cls):
-        if isinstance(value, cls):
-            return value
-        if isinstance(value, dict):
-            return cls.from_mapping(value, "sim_config")
-        import yaml
+    def _robot_driver_config(self, config, robot_cfg, initial_positions):
+        robot = self.move_group.robot
+        config = driver_joints_for(config, robot_cfg, robot)
+        if initial_positions is not None:
+            q0 = robot.check_configuration(initial_positions, "initial_positions")
+            config = config.replace(joints=dataclasses.replace(config.joints, initial_positions=dict(
+                zip(robot.joint_names, (float(v) for v in q0), strict=True))))
+        return config
 
-        with open(value, "r", encoding="utf-8") as fh:
-            return cls.from_mapping(yaml.safe_load(fh) or {}, str(value))
+    def _start_driver(self, config, cell_obj):
+        """The SimDriver, its listener, the executor and the move context (the sim thread is not
+        started yet)."""
+        from arm_commander.inprocess.driver_events import DriverEvents
+        from arm_commander.sim.driver import SimDriver
+
+        robot = self.move_group.robot
+        with open(robot.urdf_path, "r", encoding="utf-8") as fh:
+            urdf_text = fh.read()
+        events = DriverEvents(self.joint_states, lambda reading: setattr(self, "_range", reading),
+                              lambda status: setattr(self, "_status", status))
+        driver = SimDriver(config, urdf_text, events, cell=cell_obj,
+                           urdf_dir=os.path.dirname(os.path.abspath(robot.urdf_path)))
+        budget = ExecutionBudget(real_time_factor=config.real_time_factor,
+                                 margin=config.tolerances.goal_time + config.stop.settle_timeout + 2.0)
+        self.executor = events.executor = SimTrajectoryExecutor(driver, self.robot_time, budget,
+                                                                name=f"{self.core_id} sim driver")
+        self.states = StateSync(self.joint_states, "the simulated driver",
+                                sync_timeout=STATE_SYNC_TIMEOUT * budget.slow, rest_velocity=REST_VELOCITY,
+                                rest_timeout=REST_TIMEOUT * budget.slow)
+        self.move_context = MoveContext(self.move_group, self.executor, self.states, self._not_ready)
+        return driver
+
+    def _not_ready(self) -> Optional[str]:
+        if self.is_ready():
+            return None
+        return f"the in-process core is not ready ({self._sim_error or 'no robot state'})"
 
     def _run_sim(self) -> None:
         try:
@@ -218,10 +167,7 @@ class InProcessCore(CommanderCore):
         except Exception as exc:  # the robot is gone: every waiting move must learn it
             self._sim_error = f"simulation stopped: {type(exc).__name__}: {exc}"
             _log.exception("in-process core: the simulation thread failed")
-            for ex in list(self._executions.values()):
-                ex.rejection = self._sim_error
-                ex.accepted.set()
-                ex.finished.set()
+            self.executor.fail_all(self._sim_error)
 
     # ================================================================== lifecycle
     def wait_until_ready(self, timeout: float) -> bool:
@@ -418,119 +364,12 @@ class InProcessCore(CommanderCore):
 
     def execute(self, request: MoveRequest) -> MoveHandle:
         rid = self._new_id("move")
-        token = CancelToken()
-        state: Dict[str, Any] = {"goal": None}
-        lock = threading.Lock()
-
-        def cancel() -> None:
-            token.set()
-            with lock:
-                goal = state["goal"]
-            if goal is not None:
-                self.driver.cancel_goal(goal)
-
-        handle = MoveHandle(rid, request, cancel_fn=cancel)
-        threading.Thread(target=self._run_move, args=(handle, request, token, state, lock),
-                         name=f"move-{rid}", daemon=True).start()
+        # The handle's phase follows the run's feedback (PLANNING, EXECUTING).
+        run = MoveRun(self.move_context, request, self.robot_time(), name=f"move {rid}",
+                      on_feedback=lambda phase, _progress, _text: handle._set_phase(phase))
+        handle = MoveHandle(rid, request, cancel_fn=run.cancel)
+        threading.Thread(target=lambda: handle._finish(run.run().result), name=f"move-{rid}", daemon=True).start()
         return handle
-
-    def _run_move(self, handle: MoveHandle, request: MoveRequest, token: CancelToken,
-                  state: Dict[str, Any], lock: threading.Lock) -> None:
-        t0 = time.perf_counter()
-
-        def finish(st, code, message, moved=False, planning_time=0.0, execution_time=0.0):
-            s = self.joint_states.latest()
-            handle._finish(MoveResult(st, code, message, planning_time, execution_time, moved,
-                                      None if s is None else tuple(s.position)))
-
-        try:
-            if not isinstance(request, MoveRequest):
-                raise MoveError(C.INVALID_INPUT, f"execute: expected a MoveRequest, got {type(request).__name__}")
-            if not self.is_ready():
-                raise MoveError(C.NOT_READY, f"the in-process core is not ready ({self._sim_error or 'no robot state'})")
-            handle._set_phase(MovePhase.PLANNING)
-            plan = self.move_group.plan_move(request, self._q(), token)
-        except MoveError as exc:
-            st = S.ABORTED if exc.code is C.CANCELLED else S.ERROR
-            finish(st, exc.code, exc.message, planning_time=time.perf_counter() - t0)
-            return
-        except Exception as exc:
-            err = error_from_exception(exc)
-            _log.exception("move %s failed", handle.request_id)
-            finish(S.ERROR, err.code, err.message, planning_time=time.perf_counter() - t0)
-            return
-        planning_time = plan.planning_time
-        self._execute_plan(handle, request, plan, token, state, lock, planning_time, finish)
-
-    def _execute_plan(self, handle, request: MoveRequest, plan: MovePlan, token: CancelToken, state, lock,
-                      planning_time: float, finish) -> None:
-        from arm_commander.sim.trajectory import JointTolerance, TrajectoryCommand, TrajectoryGoal, TrajectoryPoint
-
-        traj = plan.trajectory
-        names = traj.joint_names
-        if len(traj) < 2:
-            finish(S.SUCCEEDED, C.SUCCESS, "already at the target" + (f" ({plan.message})" if plan.message else ""),
-                   planning_time=planning_time)
-            return
-        points = tuple(TrajectoryPoint(float(t), tuple(map(float, p)), tuple(map(float, v)), tuple(map(float, a)))
-                       for t, p, v, a in zip(traj.times, traj.positions, traj.velocities, traj.accelerations, strict=False))
-        tol = request.goal_joint_tolerance
-        goal = TrajectoryGoal(TrajectoryCommand(tuple(names), points, None),
-                              goal_tolerance=tuple(JointTolerance(n, position=tol) for n in names) if tol > 0 else ())
-        goal_id = self._new_id("goal")
-        ex = _Execution()
-        self._executions[goal_id] = ex
-        try:
-            with lock:
-                if token.is_set():
-                    finish(S.ABORTED, C.CANCELLED, "cancelled before execution", planning_time=planning_time)
-                    return
-                state["goal"] = goal_id
-                handle._set_phase(MovePhase.EXECUTING)
-                self.driver.submit_goal(goal_id, goal)
-            start_time = self.robot_time()
-            # Wall-clock bound of the wait: generous, as the real-time factor may be below 1.
-            rtf = self.sim_config.real_time_factor
-            slow = 1.0 / rtf if 0 < rtf < 1 else 1.0
-            budget = 30.0 + 3.0 * slow * (traj.duration + self.sim_config.tolerances.goal_time
-                                          + self.sim_config.stop.settle_timeout + 2.0)
-            if not ex.finished.wait(budget):
-                self.driver.cancel_goal(goal_id)
-                ex.finished.wait(30.0)
-                finish(S.ABORTED, C.TIMEOUT, f"no result from the driver within {budget:.0f} s; goal cancelled",
-                       moved=True, planning_time=planning_time)
-                return
-            elapsed = self.robot_time() - (ex.started_time or start_time)
-            if ex.rejection is not None:
-                finish(S.ERROR, C.EXECUTION_FAILED, f"the robot refused the trajectory: {ex.rejection}",
-                       planning_time=planning_time)
-                return
-            outcome = ex.outcome
-            status = getattr(outcome.status, "name", str(outcome.status))
-            # As over ROS: the move ends once a joint state after the driver's result shows every
-            # joint below REST_VELOCITY; otherwise that is the (error) result, never a silent success.
-            rest_budget = REST_TIMEOUT * slow
-            if not self.wait_until_at_rest(rest_budget, REST_VELOCITY):
-                s = self.joint_states.latest()
-                speed = max(abs(v) for v in s.velocity) if s is not None else float("nan")
-                finish(S.ERROR, C.EXECUTION_FAILED,
-                       f"the arm did not come to rest within {rest_budget:g} s after the driver's result: "
-                       f"joint speed {speed:.3g} rad/s (at rest: below {REST_VELOCITY:g} rad/s) "
-                       f"(driver outcome: {status}: {outcome.message})", True, planning_time, elapsed)
-                return
-            if status == "SUCCEEDED":
-                error = self.move_group.goal_error(plan, request, self._q())
-                if error:
-                    finish(S.ABORTED, C.EXECUTION_FAILED, error, True, planning_time, elapsed)
-                    return
-                finish(S.SUCCEEDED, C.SUCCESS, plan.message, True, planning_time, elapsed)
-            elif status == "PREEMPTED" and token.is_set():
-                finish(S.ABORTED, C.CANCELLED, "aborted: the arm was stopped", True, planning_time, elapsed)
-            else:
-                finish(S.ABORTED, C.EXECUTION_FAILED, f"execution {status.lower()}: {outcome.message}", True,
-                       planning_time, elapsed)
-        finally:
-            self._executions.pop(goal_id, None)
 
     # ================================================================== servo
     def servo(self, request: ServoRequest) -> MoveHandle:
@@ -580,37 +419,6 @@ class InProcessCore(CommanderCore):
         point = TrajectoryPoint(float(t), tuple(map(float, positions)), tuple(map(float, velocities)))
         self.driver.stream(TrajectoryCommand(tuple(names), (point,),
                                              None if start_time is None else float(start_time)))
-
-
-def _driver_joints_for(config, robot_config, robot):
-    """The driver config with the robot's joints (see the module docstring); ValueError when the
-    driver config gives its own joints and they are not the planning group's."""
-    from arm_commander.sim.config import JointsConfig
-
-    names = tuple(robot.joint_names)
-    # Link pairs in contact in every sampled configuration (the Panda's closed fingers) cannot
-    # be checked by the protective stop either.
-    always = tuple((a, b) for a, b, *rest in robot_config.allowed_collisions if rest and rest[-1] == "always")
-    known = {frozenset(p) for p in config.safety.allowed_contacts}
-    extra = tuple(p for p in always if frozenset(p) not in known)
-    if extra:
-        config = config.replace(safety=dataclasses.replace(config.safety,
-                                                           allowed_contacts=config.safety.allowed_contacts + extra))
-    if tuple(config.joints.names) == names:
-        return config
-    if config.joints != JointsConfig():
-        raise ValueError(f"driver joints {list(config.joints.names)} differ from the planning group "
-                         f"{list(names)} of {robot_config.source}")
-    for pose in ("home", "zero"):
-        if pose in robot_config.named_poses:
-            q0 = robot_config.named_pose(pose)
-            break
-    else:  # no named pose: mid-range, where every joint is within its limits
-        q0 = (np.asarray(robot.lower, dtype=float) + np.asarray(robot.upper, dtype=float)) / 2.0
-    accel = np.asarray(robot.acceleration_limits, dtype=float)
-    joints = JointsConfig(names=names, initial_positions={n: float(v) for n, v in zip(names, q0, strict=False)},
-                          acceleration_limits={n: float(a) for n, a in zip(names, accel, strict=False)})
-    return config.replace(joints=joints)
 
 
 def _shape(name: str, cls, *args):

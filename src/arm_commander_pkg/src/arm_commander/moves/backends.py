@@ -134,7 +134,8 @@ class WorkerBackend(PlanningBackend):
     #: clears that event when it starts a request, so a cancel landing in that instant is repeated.
     RECANCEL_WINDOW = 2.0
 
-    def __init__(self, robot, initial: SceneSnapshot, options: Optional[PlannerOptions] = None, **worker_kwargs: Any) -> None:
+    def __init__(self, robot, initial: SceneSnapshot, options: Optional[PlannerOptions] = None,
+                 **worker_kwargs: Any) -> None:
         from arm_commander.planning.worker import PlanningWorker
 
         self._view = _SnapshotView(initial)

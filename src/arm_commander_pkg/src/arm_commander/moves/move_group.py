@@ -32,9 +32,11 @@ import numpy as np
 from arm_commander.api.core import SceneObjectInfo
 from arm_commander.api.states import CommanderErrorCode
 from arm_commander.api.targets import MoveRequest
+from arm_commander.geometry.poses import check_transform, pose_matrix
 from arm_commander.moves.backends import CancelToken, LocalBackend, PlanningBackend, WorkerBackend
 from arm_commander.moves.frames import FrameTree
 from arm_commander.moves.named_poses import NamedPoses
+from arm_commander.moves.outcomes import cartesian_code, plan_code
 from arm_commander.moves.resolve import MoveError, PlanningProblem, error_from_exception, resolve_request
 from arm_commander.planning.cartesian import CartesianStatus
 from arm_commander.planning.collision import Box, Cylinder, Mesh, Sphere
@@ -230,12 +232,10 @@ class MoveGroup:
         and the cell objects that belong to it rigidly with it (e.g. the tank's walls, floor and
         tag plates after a calibration). Bad input (an unknown frame, a non-rigid or non-finite
         pose) raises naming the value and changes nothing."""
-        from arm_commander.planning.robot_model import check_pose
-
         with self._lock:
             if not isinstance(name, str) or name not in self._baseline_frames:
                 raise UnknownNameError("cell frame", name, tuple(sorted(self._baseline_frames)))
-            T = check_pose(pose, f"cell frame {name!r} pose")
+            T = check_transform(pose, f"cell frame {name!r} pose", error=InvalidInputError)
             if reference is not None and not self.frames.has(reference):
                 raise self.frames._unknown(reference, f"reference frame of cell frame {name!r}")
             target = self.frames.to_planning(T, reference, q)
@@ -256,9 +256,7 @@ class MoveGroup:
 
     # ------------------------------------------------------------------ scene
     def _object_pose(self, name: str, pose, frame: Optional[str], q) -> np.ndarray:
-        from arm_commander.planning.scene import pose_matrix
-
-        T = pose_matrix(pose, f"object {name!r} pose")
+        T = pose_matrix(pose, f"object {name!r} pose", error=InvalidInputError)
         if frame is not None and not self.frames.has(frame):
             raise self.frames._unknown(frame, f"reference frame of object {name!r}")
         return self.frames.to_planning(T, frame, q)
@@ -396,7 +394,7 @@ class MoveGroup:
                     raise MoveError(C.CANCELLED, "cancelled while computing the cartesian path")
                 if not result.success:
                     if fraction < request.accept_fraction or len(path) < 2:
-                        raise MoveError(_cartesian_code(result.status),
+                        raise MoveError(cartesian_code(result.status),
                                         f"cartesian path only {fraction:.1%} achievable: {result.stop_reason}")
                     message = f"partial cartesian path ({fraction:.1%}, accept_fraction " \
                               f"{request.accept_fraction}): {result.stop_reason}"
@@ -409,7 +407,7 @@ class MoveGroup:
                 if result.status is PlanStatus.CANCELLED or token.is_set():
                     raise MoveError(C.CANCELLED, "cancelled while planning")
                 if not result.success:
-                    raise MoveError(_plan_code(result.status, result.reason), f"planning failed: {result.reason}")
+                    raise MoveError(plan_code(result.status, result.reason), f"planning failed: {result.reason}")
                 path, method = result.path, result.method or "planner"
         except MoveError:
             raise
@@ -513,23 +511,3 @@ class MoveGroup:
                     "custom_frames": self.frames.parents(), "named_poses": self.named_poses.names(),
                     "workspace_walls": self.workspace_walls(),
                     "planning_backend": type(self.backend).__name__}
-
-
-def _plan_code(status: PlanStatus, reason: str) -> CommanderErrorCode:
-    if status in (PlanStatus.INVALID_GOAL, PlanStatus.INVALID_START):
-        if "collision" in reason:
-            return C.COLLISION
-        if "path constraint" in reason:
-            return C.CONSTRAINT_VIOLATED
-        return C.UNREACHABLE
-    if status is PlanStatus.UNREACHABLE:
-        return C.UNREACHABLE
-    if status is PlanStatus.CANCELLED:
-        return C.CANCELLED
-    return C.PLANNING_FAILED
-
-
-def _cartesian_code(status: CartesianStatus) -> CommanderErrorCode:
-    return {CartesianStatus.COLLISION: C.COLLISION, CartesianStatus.CONSTRAINT: C.CONSTRAINT_VIOLATED,
-            CartesianStatus.UNREACHABLE: C.UNREACHABLE, CartesianStatus.JOINT_LIMIT: C.UNREACHABLE,
-            CartesianStatus.CANCELLED: C.CANCELLED}.get(status, C.CARTESIAN_INCOMPLETE)

@@ -1,0 +1,209 @@
+"""The plan-execution pipeline of one move, shared by the in-process core and the commander node
+(ROS-free).
+
+A :class:`MoveRun` takes a :class:`~arm_commander.api.targets.MoveRequest` from its arrival to
+its :class:`~arm_commander.api.core.MoveResult`:
+
+1. the state to plan from: a joint state no older than the request and the end of the previous
+   move (:meth:`.execution.StateSync.plan_state`);
+2. resolve, plan (in the planning backend, a worker process by default, cancellable) and
+   time-parameterize: :meth:`.move_group.MoveGroup.plan_move`;
+3. execute through the core's :class:`.execution.TrajectoryExecutor` (the SimDriver or the
+   FollowJointTrajectory action); a cancel brakes the arm to rest;
+4. the outcome: a joint state measured after the driver's result must show the arm at rest,
+   the end state must meet the goal tolerances; the state, code and message come from the one
+   table in :mod:`.outcomes`.
+
+Cancelling (:meth:`MoveRun.cancel`, any thread) sets the run's CancelToken: the planning backend
+cancels the plan in flight, the executor stops the motion. Nothing is sent to the robot for a
+request that fails validation or planning. :meth:`MoveRun.run` never raises: every failure is
+a result naming the value.
+"""
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Optional
+
+import numpy as np
+
+from arm_commander.api.core import MovePhase, MoveResult
+from arm_commander.api.states import CommanderErrorCode, GeneralCommanderStates
+from arm_commander.api.targets import MoveRequest
+from arm_commander.moves.backends import CancelToken
+from arm_commander.moves.execution import (
+    ExecutionResult,
+    ExecutionStatus,
+    StaleStateError,
+    StateSync,
+    TrajectoryExecutor,
+)
+from arm_commander.moves.move_group import MoveGroup, MovePlan
+from arm_commander.moves.outcomes import (
+    EXECUTION_OUTCOMES,
+    GOAL_MISSED,
+    NOT_AT_REST,
+    REST_CHECKED,
+    ExecutionOutcome,
+    failure_state,
+)
+from arm_commander.moves.resolve import MoveError, error_from_exception
+from arm_commander.planning.time_parameterization import Trajectory
+
+__all__ = ["MoveContext", "MoveRun", "MoveOutcome", "FeedbackFn"]
+
+S, C = GeneralCommanderStates, CommanderErrorCode
+_log = logging.getLogger(__name__)
+
+#: ``on_feedback(phase, progress, text)``: PLANNING / EXECUTING, fraction executed, a short text.
+FeedbackFn = Callable[[MovePhase, float, str], None]
+#: Progress feedback is sent when the fraction grew by this much (and at the end).
+PROGRESS_STEP = 0.02
+
+
+@dataclass
+class MoveContext:
+    """What the moves of one core share: its move group, executor and joint-state rules.
+
+    not_ready: returns why the core cannot move now ("" or None when it can), checked first.
+    """
+
+    group: MoveGroup
+    executor: TrajectoryExecutor
+    states: StateSync
+    not_ready: Callable[[], Optional[str]] = field(default=lambda: None)
+
+
+@dataclass(frozen=True)
+class MoveOutcome:
+    """The end of a run: its result, the plan (None when planning failed), the trajectory that was
+    sent or about to be sent to the robot (None when none was), and the robot time of the joint
+    state the result's final positions come from (0 when none)."""
+
+    result: MoveResult
+    plan: Optional[MovePlan] = None
+    trajectory: Optional[Trajectory] = None
+    final_time: float = 0.0
+
+
+class MoveRun:
+    """One move, from its request to its outcome (see the module docstring)."""
+
+    def __init__(self, context: MoveContext, request: MoveRequest, request_time: float,
+                 on_feedback: Optional[FeedbackFn] = None, name: str = "move") -> None:
+        """``request_time``: robot time of the request's arrival (the plan starts from a joint
+        state at least this new). ``on_feedback`` must return quickly."""
+        self.context = context
+        self.request = request
+        self.request_time = float(request_time)
+        self.name = name
+        self.token = CancelToken()
+        self.plan_state_time = 0.0
+        self._on_feedback = on_feedback
+        self._t0 = time.perf_counter()
+        self._last_progress = 0.0
+
+    def cancel(self) -> None:
+        """Cancel the planning or the motion (returns at once; :meth:`run` then ends ABORTED /
+        CANCELLED once the arm is at rest, or with its own result if it finished first)."""
+        self.token.set()
+
+    @property
+    def cancelled(self) -> bool:
+        return self.token.is_set()
+
+    # ------------------------------------------------------------------ the run
+    def run(self) -> MoveOutcome:
+        """Plan and execute (blocking; in the move's own thread). Never raises."""
+        try:
+            plan = self._plan()
+            if isinstance(plan, MoveOutcome):
+                return plan
+            return self._execute(plan)
+        except Exception as exc:  # never leave a move without a result
+            _log.exception("%s: failed", self.name)
+            return self._outcome(S.ERROR, C.INTERNAL, f"{type(exc).__name__}: {exc}",
+                                 planning_time=time.perf_counter() - self._t0)
+
+    def _plan(self):
+        """The MovePlan, or the MoveOutcome of a move that ends before execution."""
+        ctx, request = self.context, self.request
+        try:
+            if not isinstance(request, MoveRequest):
+                raise MoveError(C.INVALID_INPUT, f"execute: expected a MoveRequest, got {type(request).__name__}")
+            problem = ctx.not_ready()
+            if problem:
+                raise MoveError(C.NOT_READY, problem)
+            self._feedback(MovePhase.PLANNING, 0.0, f"planning {request.description}")
+            sample = ctx.states.plan_state(self.request_time)
+            self.plan_state_time = sample.time
+            return ctx.group.plan_move(request, np.array(sample.position, dtype=float), self.token)
+        except StaleStateError as exc:
+            return self._outcome(S.ERROR, C.NOT_READY, str(exc), planning_time=self._elapsed())
+        except Exception as exc:
+            err = error_from_exception(exc)
+            if err.code is C.INTERNAL:
+                _log.error("%s: planning failed: %s", self.name, err.message)
+            return self._outcome(failure_state(err.code), err.code, err.message, planning_time=self._elapsed())
+
+    def _execute(self, plan: MovePlan) -> MoveOutcome:
+        ctx, request, traj = self.context, self.request, plan.trajectory
+        planning_time = plan.planning_time
+        if len(traj) < 2:
+            note = f" ({plan.message})" if plan.message else ""
+            return self._outcome(S.SUCCEEDED, C.SUCCESS, "already at the target" + note,
+                                 planning_time=planning_time, plan=plan)
+        if self.token.is_set():
+            return self._outcome(S.ABORTED, C.CANCELLED, "cancelled before execution", planning_time=planning_time,
+                                 plan=plan, trajectory=traj)
+        self._feedback(MovePhase.EXECUTING, 0.0, f"executing a {traj.duration:.2f} s trajectory")
+        result = ctx.executor.execute(traj, self.token, goal_joint_tolerance=request.goal_joint_tolerance,
+                                      on_progress=self._progress)
+        return self._finish_execution(plan, result)
+
+    def _finish_execution(self, plan: MovePlan, result: ExecutionResult) -> MoveOutcome:
+        ctx, status = self.context, result.status
+        row = EXECUTION_OUTCOMES[status]
+        message = row.text.format(message=result.message)
+        if status in REST_CHECKED:
+            # The move ends only once a joint state measured after the driver's result shows the
+            # arm at rest; if it does not come to rest in time, that is the result (an error).
+            rest = ctx.states.wait_for_rest(result.result_stamp)
+            if rest is not None:
+                row, message = NOT_AT_REST, f"{rest} (driver outcome: {status.value}: {result.message})"
+        if row.code is C.SUCCESS:
+            latest = ctx.states.latest()
+            missed = ctx.group.goal_error(plan, self.request, latest.position) if latest is not None else None
+            row, message = (GOAL_MISSED, missed) if missed else (row, plan.message)
+        elif status is ExecutionStatus.REJECTED:
+            message += (f" (planned from the joint state at t = {self.plan_state_time:.3f} s; latest "
+                        f"t = {ctx.states.latest_time():.3f} s; not re-planned)")
+        return self._row_outcome(row, message, plan, result)
+
+    def _row_outcome(self, row: ExecutionOutcome, message: str, plan: MovePlan,
+                     result: ExecutionResult) -> MoveOutcome:
+        execution_time = result.execution_time if row.moved else 0.0
+        return self._outcome(row.state, row.code, message, row.moved, plan.planning_time, execution_time,
+                             plan=plan, trajectory=plan.trajectory)
+
+    # ------------------------------------------------------------------ helpers
+    def _elapsed(self) -> float:
+        return time.perf_counter() - self._t0
+
+    def _feedback(self, phase: MovePhase, progress: float, text: str) -> None:
+        if self._on_feedback is not None:
+            self._on_feedback(phase, progress, text)
+
+    def _progress(self, fraction: float) -> None:
+        if fraction - self._last_progress >= PROGRESS_STEP or (fraction >= 1.0 > self._last_progress):
+            self._last_progress = fraction
+            self._feedback(MovePhase.EXECUTING, fraction, f"executing: {fraction:.0%}")
+
+    def _outcome(self, state: GeneralCommanderStates, code: CommanderErrorCode, message: str, moved: bool = False,
+                 planning_time: float = 0.0, execution_time: float = 0.0, *, plan: Optional[MovePlan] = None,
+                 trajectory: Optional[Trajectory] = None) -> MoveOutcome:
+        s = self.context.states.latest()
+        result = MoveResult(state, code, message, planning_time, execution_time, moved,
+                            None if s is None else tuple(s.position))
+        return MoveOutcome(result, plan, trajectory, 0.0 if s is None else s.time)
