@@ -29,10 +29,10 @@ from arm_commander.planning.errors import (
 )
 from arm_commander.ros import move_convert as conv
 from arm_commander.ros.errors import error_code_of, raise_for
+from arm_commander.ros.move_convert import request_from_servo_goal, servo_goal_from_request
 from arm_commander.ros.names import DEFAULT_NAMES, merged, under
 from arm_commander.ros.node.commander_node import NodeParams
 from arm_commander.ros.node.scene_services import shape_from_msg
-from arm_commander.ros.node.servo_action import request_from_servo_goal, servo_goal_from_request
 
 
 def _requests():
@@ -144,9 +144,11 @@ def test_servo_requests_survive_the_goal_message():
 
 
 def test_scene_object_messages_to_shapes():
-    assert shape_from_msg(SceneObject(name="b", type=SceneObject.BOX, dimensions=[0.1, 0.2, 0.3])) == Box((0.1, 0.2, 0.3))
+    box = SceneObject(name="b", type=SceneObject.BOX, dimensions=[0.1, 0.2, 0.3])
+    assert shape_from_msg(box) == Box((0.1, 0.2, 0.3))
     assert shape_from_msg(SceneObject(name="s", type=SceneObject.SPHERE, dimensions=[0.05])) == Sphere(0.05)
-    assert shape_from_msg(SceneObject(name="c", type=SceneObject.CYLINDER, dimensions=[0.05, 0.2])) == Cylinder(0.05, 0.2)
+    cylinder = SceneObject(name="c", type=SceneObject.CYLINDER, dimensions=[0.05, 0.2])
+    assert shape_from_msg(cylinder) == Cylinder(0.05, 0.2)
     for obj, needle in [(SceneObject(name="b", type=SceneObject.BOX, dimensions=[0.1, 0.2]), "3 edge lengths"),
                         (SceneObject(name="s", type=SceneObject.SPHERE, dimensions=[-1.0]), "radius"),
                         (SceneObject(name="m", type=SceneObject.MESH, mesh_path="/no/such/file.stl"), "does not exist"),

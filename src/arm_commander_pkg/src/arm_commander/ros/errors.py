@@ -1,8 +1,9 @@
 """Errors across the commander node's services: exception -> (error code, message) in the node,
 (error code, message) -> the same exception class in the ROS core.
 
-The error codes are :class:`~.states.CommanderErrorCode` (the move action's result codes), so a
-client sees one code table for moves and services. The core re-raises the class the in-process
+The error codes are :class:`~arm_commander.api.states.CommanderErrorCode` (the move action's
+result codes) from the one table in :mod:`arm_commander.moves.outcomes`, so a client sees one
+code table for moves and services. The core re-raises the class the in-process
 core would raise (UnknownNameError, InvalidInputError, UnreachableError, ...), all ValueErrors
 for bad input, with the node's message, which names the offending value.
 """
@@ -15,41 +16,19 @@ from typing import Any, Callable
 import rospy
 
 from arm_commander.api.states import CommanderErrorCode
-from arm_commander.api.targets import TargetError
+from arm_commander.moves.outcomes import error_code_of
 from arm_commander.planning.errors import (
     CollisionError,
     InvalidInputError,
-    JointLimitError,
     PlanningFailedError,
     UnknownNameError,
     UnreachableError,
 )
 
+__all__ = ["error_code_of", "raise_for", "service_handler", "CommanderNodeError", "RemoteUnknownNameError",
+           "RemoteCollisionError"]
+
 Code = CommanderErrorCode
-
-
-def error_code_of(exc: BaseException) -> CommanderErrorCode:
-    """The error code that describes an exception raised by the move group / planning library."""
-    from arm_commander.moves.resolve import MoveError
-    from arm_commander.ros.joint_states import StaleStateError
-
-    if isinstance(exc, MoveError):
-        return exc.code
-    if isinstance(exc, StaleStateError):
-        return Code.NOT_READY
-    if isinstance(exc, UnknownNameError):
-        return Code.UNKNOWN_NAME
-    if isinstance(exc, (UnreachableError, JointLimitError)):
-        return Code.UNREACHABLE
-    if isinstance(exc, CollisionError):
-        return Code.COLLISION
-    if isinstance(exc, PlanningFailedError):
-        return Code.PLANNING_FAILED
-    if isinstance(exc, (TargetError, InvalidInputError, ValueError, TypeError, KeyError)):
-        return Code.INVALID_INPUT
-    if isinstance(exc, TimeoutError):
-        return Code.TIMEOUT
-    return Code.INTERNAL
 
 
 class RemoteUnknownNameError(UnknownNameError):

@@ -16,10 +16,9 @@ import rospy
 from sensor_msgs.msg import JointState
 
 from arm_commander.api.core import JointStateBuffer, JointStateSample
+from arm_commander.moves.execution import StaleStateError
 
-
-class StaleStateError(RuntimeError):
-    """No joint state, or the latest one is older than allowed."""
+__all__ = ["JointStateMonitor", "StaleStateError"]
 
 
 class JointStateMonitor:

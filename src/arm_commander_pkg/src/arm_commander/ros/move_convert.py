@@ -1,4 +1,5 @@
-"""MoveRequest <-> arm_commander_pkg/MoveGoal, and CommandOutcome-like results <-> MoveResult.
+"""MoveRequest <-> arm_commander_pkg/MoveGoal and ServoRequest <-> ServoGoal: the conversions the
+commander node and its clients (the ROS core) share.
 
 The move action's goal carries every field of a :class:`~.targets.MoveRequest`, so the ROS core
 sends exactly what the GeneralCommander built and the node plans exactly what the in-process
@@ -11,7 +12,6 @@ is a TargetError naming the field and the value (the node rejects the goal with 
 """
 from __future__ import annotations
 
-import math
 from typing import Optional, Sequence
 
 from arm_commander_pkg.msg import (
@@ -21,6 +21,7 @@ from arm_commander_pkg.msg import (
     OrientationConstraint,
     PathConstraints,
     PositionConstraint,
+    ServoGoal,
 )
 from geometry_msgs.msg import Quaternion
 
@@ -33,8 +34,10 @@ from arm_commander.api.targets import (
     OrientationConstraintSpec,
     PoseSpec,
     PositionConstraintSpec,
+    ServoRequest,
     TargetError,
 )
+from arm_commander.validation.checks import finite_float
 
 KIND_TO_MSG = {
     MoveKind.NAMED: MoveGoal.NAMED, MoveKind.JOINT: MoveGoal.JOINT, MoveKind.POSE: MoveGoal.POSE,
@@ -145,7 +148,7 @@ def _target_spec(msg: MoveTarget, name: str) -> PoseSpec:
 
 def _constraint_specs(msg: PathConstraints) -> tuple:
     specs: list = []
-    for i, c in enumerate(msg.orientations):
+    for c in msg.orientations:
         specs.append(OrientationConstraintSpec(
             orientation=tuple(float(v) for v in c.orientation) if len(c.orientation) else None,
             tolerance=tuple(float(v) for v in c.tolerance), frame=_opt_str(c.frame), link=_opt_str(c.link)))
@@ -177,8 +180,7 @@ def request_from_goal(goal: MoveGoal) -> MoveRequest:
     else:
         displacement = (0.0, 0.0, 0.0)
     for i, v in enumerate(goal.joint_positions):
-        if not math.isfinite(v):
-            raise TargetError(f"joint_positions[{i}]: expected a finite number, got {v!r}")
+        finite_float(v, f"joint_positions[{i}]", error=TargetError)
     request = MoveRequest(
         kind=kind,
         named_pose=goal.named_pose or None,
@@ -205,3 +207,31 @@ def request_from_goal(goal: MoveGoal) -> MoveRequest:
         description=goal.description or f"{kind.value} move",
     )
     return request.validated()
+
+
+# ------------------------------------------------------------------------------ servo
+
+#: Defaults of the Servo goal's optional numbers (0 in the goal = this value).
+SERVO_DEFAULTS = {"deadman_timeout": 0.5, "max_linear_speed": 0.25, "max_angular_speed": 0.8,
+                  "singularity_threshold": 0.02, "collision_lookahead": 0.15}
+
+
+def request_from_servo_goal(goal) -> ServoRequest:
+    """The validated ServoRequest of a Servo goal (TargetError naming the bad field)."""
+    settings = {k: (float(getattr(goal, k)) or v) for k, v in SERVO_DEFAULTS.items()}
+    if len(goal.twist) != 6:
+        raise TargetError(f"twist: expected 6 numbers [vx, vy, vz, wx, wy, wz], got {list(goal.twist)}")
+    return ServoRequest.of(list(goal.twist), frame=goal.frame or None,
+                           duration=float(goal.duration) if goal.duration != 0.0 else None,
+                           link=goal.link or None, description=goal.description or "servo", **settings)
+
+
+def servo_goal_from_request(request: ServoRequest) -> ServoGoal:
+    """The Servo goal carrying every field of ``request``."""
+    return ServoGoal(twist=[float(v) for v in request.twist], frame=request.frame or "", link=request.link or "",
+                     duration=0.0 if request.duration is None else float(request.duration),
+                     deadman_timeout=float(request.deadman_timeout),
+                     max_linear_speed=float(request.max_linear_speed),
+                     max_angular_speed=float(request.max_angular_speed),
+                     singularity_threshold=float(request.singularity_threshold),
+                     collision_lookahead=float(request.collision_lookahead), description=request.description)

@@ -1,9 +1,10 @@
-"""Execution of planned trajectories through the driver's FollowJointTrajectory action.
+"""The commander node's TrajectoryExecutor: the driver's FollowJointTrajectory action (see
+:mod:`arm_commander.moves.execution` for the protocol).
 
-One :class:`TrajectoryExecutor` per node. :meth:`TrajectoryExecutor.execute` blocks the calling
-thread (a goal thread of the move action, never a ROS callback) until the driver's goal ends,
-is cancelled, or times out. Results are matched by the driver goal's handle (actionlib goal id),
-so the result of another client's trajectory goal can never be mistaken for ours.
+:meth:`FollowJointTrajectoryExecutor.execute` blocks the calling thread (a goal thread of the
+move action, never a ROS callback) until the driver's goal ends, is cancelled, or times out.
+Results are matched by the driver goal's handle (actionlib goal id), so the result of another
+client's trajectory goal can never be mistaken for ours.
 
 Time: the deadline of a goal is in ROS time (sim time under /use_sim_time: a slow or fast
 simulation stretches it accordingly), guarded by a wall-clock watchdog that gives up when the
@@ -11,64 +12,25 @@ ROS clock stops advancing.
 """
 from __future__ import annotations
 
-import enum
 import threading
 import time
-from dataclasses import dataclass
-from typing import Callable, Optional
+from typing import Optional
 
 import actionlib
 import rospy
 from actionlib_msgs.msg import GoalStatus
-from arm_commander_pkg.msg import FollowJointTrajectoryAction, FollowJointTrajectoryGoal
+from arm_commander_pkg.msg import FollowJointTrajectoryAction, FollowJointTrajectoryGoal, JointTolerance
+
+from arm_commander.moves.backends import CancelToken
+from arm_commander.moves.execution import ExecutionResult, ExecutionStatus, ProgressFn
+from arm_commander.planning.time_parameterization import Trajectory
+from arm_commander.ros.action_util import action_server_connected, wait_for_action_server
+from arm_commander.ros.convert import trajectory_to_msg
+
+__all__ = ["FollowJointTrajectoryExecutor", "ExecutionStatus", "ExecutionResult"]
 
 
-def action_server_connected(client: actionlib.ActionClient) -> bool:
-    """Whether ``client`` is connected to its action server now (never blocks).
-
-    actionlib's ``wait_for_server(timeout)`` measures the timeout in ROS time, so with sim time
-    and a stopped clock (the simulator died) it never returns; this is the same check without
-    the loop."""
-    status = client.last_status_msg
-    if not status:
-        return False
-    server = status._connection_header.get("callerid")
-    return bool(client.pub_goal.impl.has_connection(server) and client.pub_cancel.impl.has_connection(server)
-                and any(c.callerid_pub == server for c in client.result_sub.impl.connections)
-                and any(c.callerid_pub == server for c in client.feedback_sub.impl.connections))
-
-
-def wait_for_action_server(client: actionlib.ActionClient, timeout: float) -> bool:
-    """Wait at most ``timeout`` wall seconds for ``client`` to connect to its server."""
-    deadline = time.monotonic() + timeout
-    while not action_server_connected(client):
-        if time.monotonic() >= deadline or rospy.is_shutdown():
-            return False
-        time.sleep(0.01)
-    return True
-
-
-class ExecutionStatus(enum.Enum):
-    SUCCEEDED = "succeeded"
-    CANCELLED = "cancelled"          # we cancelled it and the driver confirmed the stop
-    REJECTED = "rejected"            # the driver refused the trajectory
-    ABORTED = "aborted"              # the driver aborted it (tolerances, protective stop, ...)
-    TIMEOUT = "timeout"              # no result within the deadline (the goal was cancelled)
-    UNAVAILABLE = "unavailable"      # no driver action server
-
-
-@dataclass(frozen=True)
-class ExecutionResult:
-    status: ExecutionStatus
-    message: str
-    driver_error_code: int = 0
-    execution_time: float = 0.0      # ROS time from sending to the end [s]
-    result_stamp: float = 0.0        # header stamp of the driver's result (its ROS time), 0 = none
-
-
-
-
-class TrajectoryExecutor:
+class FollowJointTrajectoryExecutor:
     """Client of the driver's trajectory action (``action_name`` resolved in the node's namespace).
 
     Args:
@@ -88,6 +50,10 @@ class TrajectoryExecutor:
         self._clock_stall_timeout = clock_stall_timeout
         self.cancel_timeout = cancel_timeout
 
+    @property
+    def name(self) -> str:
+        return self.action_name
+
     def wait_for_server(self, timeout: float) -> bool:
         """True when the driver's action server is connected (waits at most ``timeout`` s)."""
         return wait_for_action_server(self._client, timeout)
@@ -95,20 +61,18 @@ class TrajectoryExecutor:
     def server_connected(self) -> bool:
         return action_server_connected(self._client)
 
-    def execute(self, trajectory_msg, cancel, on_progress: Optional[Callable[[float], None]] = None,
-                goal_tolerance=()) -> ExecutionResult:
-        """Send ``trajectory_msg`` (JointTrajectory) and wait for its end.
+    def available(self) -> bool:
+        return self.server_connected()
 
-        ``cancel`` (a CancelToken, or anything with ``is_set()``) set by another thread cancels
-        the driver goal; the call then waits (at most ``cancel_timeout`` wall seconds) for the
-        driver to confirm the stop. ``on_progress`` gets the fraction of the trajectory's
-        duration elapsed (from the driver's feedback stamps). ``goal_tolerance``: JointTolerance
-        messages of the goal (empty: the driver's defaults).
-        """
+    def execute(self, trajectory: Trajectory, cancel: CancelToken, *, goal_joint_tolerance: float = 0.0,
+                on_progress: Optional[ProgressFn] = None) -> ExecutionResult:
+        """Send ``trajectory`` and wait for its end (see the protocol). ``on_progress`` gets the
+        fraction of the trajectory's duration elapsed, from the driver's feedback stamps."""
         if not self.server_connected():
             return ExecutionResult(ExecutionStatus.UNAVAILABLE,
                                    f"the driver's trajectory action {self.action_name} is not available")
-        duration = trajectory_msg.points[-1].time_from_start.to_sec() if trajectory_msg.points else 0.0
+        msg = trajectory_to_msg(trajectory)
+        duration = msg.points[-1].time_from_start.to_sec() if msg.points else 0.0
         done = threading.Event()
         start_ros = rospy.get_time()
 
@@ -119,51 +83,53 @@ class TrajectoryExecutor:
 
         def on_feedback(_handle, feedback):
             if on_progress is not None and duration > 0:
-                elapsed = feedback.header.stamp.to_sec() - start_ros if not feedback.header.stamp.is_zero() \
-                    else rospy.get_time() - start_ros
+                stamp = feedback.header.stamp
+                elapsed = (stamp.to_sec() if not stamp.is_zero() else rospy.get_time()) - start_ros
                 on_progress(max(0.0, min(1.0, elapsed / duration)))
 
-        goal = FollowJointTrajectoryGoal(trajectory=trajectory_msg, goal_tolerance=list(goal_tolerance))
+        tolerance = ([JointTolerance(name=n, position=goal_joint_tolerance) for n in msg.joint_names]
+                     if goal_joint_tolerance > 0 else [])
+        goal = FollowJointTrajectoryGoal(trajectory=msg, goal_tolerance=tolerance)
         goal.goal_time_tolerance = rospy.Duration.from_sec(self._goal_time_tolerance)
         handle = self._client.send_goal(goal, transition_cb=on_transition, feedback_cb=on_feedback)
-        remove_cancel_hook = None
-        if hasattr(cancel, "on_set"):
-            # Cancel the driver goal from the cancelling thread at once (publishing is cheap);
-            # the loop below then waits for the driver's confirmation.
-            remove_cancel_hook = cancel.on_set(handle.cancel)
+        # Cancel the driver goal from the cancelling thread at once (publishing is cheap); the
+        # wait below then waits for the driver's confirmation.
+        remove_cancel_hook = cancel.on_set(handle.cancel)
         try:
-            return self._wait(handle, done, cancel, duration, start_ros)
+            timed_out = self._wait(done, cancel, duration, start_ros)
+            if not done.is_set():
+                handle.cancel()
+                if not done.wait(self.cancel_timeout):
+                    return ExecutionResult(ExecutionStatus.TIMEOUT,
+                                           f"{timed_out or 'cancelled'}; the driver did not confirm the stop within "
+                                           f"{self.cancel_timeout:g} s", 0, rospy.get_time() - start_ros)
+            return self._result(handle, cancel, timed_out, start_ros)
         finally:
-            if remove_cancel_hook is not None:
-                remove_cancel_hook()
+            remove_cancel_hook()
 
-    def _wait(self, handle, done: threading.Event, cancel, duration: float, start_ros: float) -> ExecutionResult:
+    def _wait(self, done: threading.Event, cancel: CancelToken, duration: float, start_ros: float) -> str:
+        """Wait until the result arrives or ``cancel`` is set; why it stopped waiting otherwise
+        (the deadline, a stopped ROS clock, shutdown)."""
         deadline_ros = start_ros + duration + self._deadline_margin
         last_ros, last_change_wall = rospy.get_time(), time.monotonic()
-        timed_out = ""
         while not done.wait(0.02):
             if cancel.is_set():
-                break
+                return ""
             now_ros = rospy.get_time()
             if now_ros != last_ros:
                 last_ros, last_change_wall = now_ros, time.monotonic()
             if now_ros > deadline_ros:
-                timed_out = (f"the driver did not finish the {duration:.2f} s trajectory within "
-                             f"{duration + self._deadline_margin:.2f} s")
-                break
+                return (f"the driver did not finish the {duration:.2f} s trajectory within "
+                        f"{duration + self._deadline_margin:.2f} s")
             if time.monotonic() - last_change_wall > self._clock_stall_timeout:
-                timed_out = f"the ROS clock stopped for {self._clock_stall_timeout:g} s during execution"
-                break
+                return f"the ROS clock stopped for {self._clock_stall_timeout:g} s during execution"
             if rospy.is_shutdown():
-                timed_out = "ROS is shutting down"
-                break
-        if not done.is_set():
-            handle.cancel()
-            if not done.wait(self.cancel_timeout):
-                why = timed_out or "cancelled"
-                return ExecutionResult(ExecutionStatus.TIMEOUT,
-                                       f"{why}; the driver did not confirm the stop within "
-                                       f"{self.cancel_timeout:g} s", 0, rospy.get_time() - start_ros)
+                return "ROS is shutting down"
+        return ""
+
+    @staticmethod
+    def _result(handle, cancel: CancelToken, timed_out: str, start_ros: float) -> ExecutionResult:
+        """The ExecutionResult of a goal whose result has arrived."""
         status = handle.get_goal_status()
         result = handle.get_result()
         code = int(result.error_code) if result is not None else 0
@@ -172,8 +138,8 @@ class TrajectoryExecutor:
         action_result = getattr(handle.comm_state_machine, "latest_result", None)
         stamp = action_result.header.stamp.to_sec() if action_result is not None else 0.0
 
-        def res(st, message, c=code, t=elapsed):
-            return ExecutionResult(st, message, c, t, stamp)
+        def res(st: ExecutionStatus, message: str, t: float = elapsed) -> ExecutionResult:
+            return ExecutionResult(st, message, code, t, stamp)
         if timed_out:
             return res(ExecutionStatus.TIMEOUT, f"{timed_out}; the driver goal was cancelled")
         if status == GoalStatus.SUCCEEDED:

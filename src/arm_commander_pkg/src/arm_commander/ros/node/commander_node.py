@@ -1,26 +1,27 @@
 """The commander node (``rosrun arm_commander_pkg commander_node``): MoveIt move_group-like.
 
-A small dispatcher: it builds one :class:`~.move_group.MoveGroup` (robot model of the robot
+A small dispatcher: it builds one :class:`~arm_commander.moves.move_group.MoveGroup` (robot model of the robot
 config, planning scene with the cell as baseline, frame tree, named poses, planning worker
 process) and hands it to separate capabilities, each in its own module:
 
-  ros_move_action.MoveActionServer     action  ~move (Move)
-  ros_servo_action.ServoActionServer   action  ~servo (Servo), topic ~servo/twist (ServoTwist)
-  ros_scene_services.SceneServices     ~scene/{add,move,remove,get,list}_object(s), ~scene/clear,
-                                       ~scene/{attach,detach}_object, ~scene/{set,clear}_workspace_walls
-  ros_frame_services.FrameServices     ~frames/{add,update,remove,list}, ~frames/get_pose,
-                                       ~frames/set_cell_frame
-  ros_named_pose_services.NamedPoseServices  ~named_poses/{list,add,remove,save,load}
-  ros_kinematics_services.KinematicsServices ~kinematics/{compute_fk,compute_ik,check_state_validity},
-                                       ~get_robot_info
-  ros_tf_broadcast.FrameBroadcaster    /tf (objects, attached objects, custom frames incl. tank),
-                                       ~frames/registry (FrameRegistry, latched)
-  ros_markers.SceneMarkerPublisher     ~scene_markers (visualization_msgs/MarkerArray, latched)
+  move_action.MoveActionServer     action  ~move (Move): the shared move pipeline (moves/pipeline.py)
+  servo_action.ServoActionServer   action  ~servo (Servo), topic ~servo/twist (ServoTwist)
+  scene_services.SceneServices     ~scene/{add,move,remove,get,list}_object(s), ~scene/clear,
+                                   ~scene/{attach,detach}_object, ~scene/{set,clear}_workspace_walls
+  frame_services.FrameServices     ~frames/{add,update,remove,list}, ~frames/get_pose,
+                                   ~frames/set_cell_frame
+  named_pose_services.NamedPoseServices  ~named_poses/{list,add,remove,save,load}
+  kinematics_services.KinematicsServices ~kinematics/{compute_fk,compute_ik,check_state_validity},
+                                   ~get_robot_info
+  tf_broadcast.FrameBroadcaster    /tf (objects, attached objects, custom frames incl. cell frames),
+                                   ~frames/registry (FrameRegistry, latched)
+  markers.SceneMarkerPublisher     ~scene_markers (visualization_msgs/MarkerArray, latched)
 
 It subscribes to the driver's joint states and uses its trajectory action and streaming command
 topic. Every name above is a parameter (``~names/<key>``, defaults in
-:data:`.ros_names.DEFAULT_NAMES`); relative names resolve in the node's private namespace, the
-driver's names in the node's namespace.
+:data:`arm_commander.ros.names.DEFAULT_NAMES`); relative names resolve in the node's private namespace, the
+driver's names in the node's namespace. The node's trajectory executor is
+:class:`~arm_commander.ros.trajectory_client.FollowJointTrajectoryExecutor`.
 
 Parameters (private):
   robot_config (required)  setup-assistant robot config (URDF, joints, end-effector, limits, ACM)
@@ -55,6 +56,7 @@ import threading
 import time
 from typing import Dict
 
+import numpy as np
 import rospy
 
 from arm_commander.moves.move_group import MoveGroup
@@ -69,69 +71,50 @@ from arm_commander.ros.node.named_pose_services import NamedPoseServices
 from arm_commander.ros.node.scene_services import SceneServices
 from arm_commander.ros.node.servo_action import ServoActionServer
 from arm_commander.ros.node.tf_broadcast import FrameBroadcaster
-from arm_commander.ros.trajectory_client import TrajectoryExecutor
+from arm_commander.ros.trajectory_client import FollowJointTrajectoryExecutor
+from arm_commander.validation.config_loader import from_mapping, spec
+
+_PERIOD = {"non_negative": True}
 
 
 @dataclasses.dataclass(frozen=True)
 class NodeParams:
-    """The node's private parameters (see the module docstring)."""
+    """The node's private parameters (see the module docstring), read by the workspace's config
+    loader (unknown keys, wrong types and bounds are named with the key)."""
 
-    robot_config: str
+    robot_config: str = ""
     scene_config: str = ""
     named_poses_file: str = ""
     joint_states_topic: str = "joint_states"
     trajectory_action: str = "follow_joint_trajectory"
     command_topic: str = "command"
-    state_timeout: float = 1.0
-    tf_rate: float = 10.0
-    marker_period: float = 1.0
-    cancel_timeout: float = 5.0
-    deadline_margin: float = 5.0
-    clock_stall_timeout: float = 5.0
-    goal_time_tolerance: float = 0.0
-    worker_start_timeout: float = 120.0
-    startup_timeout: float = 60.0
-    state_sync_timeout: float = 5.0
-    rest_velocity: float = 1e-3
-    rest_timeout: float = 5.0
+    state_timeout: float = spec(1.0, **_PERIOD)
+    tf_rate: float = spec(10.0, positive=True)
+    marker_period: float = spec(1.0, **_PERIOD)
+    cancel_timeout: float = spec(5.0, **_PERIOD)
+    deadline_margin: float = spec(5.0, **_PERIOD)
+    clock_stall_timeout: float = spec(5.0, **_PERIOD)
+    goal_time_tolerance: float = spec(0.0, **_PERIOD)
+    worker_start_timeout: float = spec(120.0, **_PERIOD)
+    startup_timeout: float = spec(60.0, **_PERIOD)
+    state_sync_timeout: float = spec(5.0, **_PERIOD)
+    rest_velocity: float = spec(1e-3, **_PERIOD)
+    rest_timeout: float = spec(5.0, **_PERIOD)
     names: Dict[str, str] = dataclasses.field(default_factory=dict)   # overrides of DEFAULT_NAMES
+
+    def check(self) -> None:
+        if not self.robot_config:
+            raise ValueError("robot_config is required (the setup assistant's robot config YAML)")
+        for key in ("robot_config", "scene_config"):
+            path = getattr(self, key)
+            if path and not os.path.isfile(path):
+                raise ValueError(f"{key} = {path!r}: no such file")
+        merged(self.names, "names")
 
     @classmethod
     def from_mapping(cls, params: dict, source: str) -> "NodeParams":
         """Validated parameters; ValueError naming ``source``, the key and the value."""
-        fields = {f.name: f for f in dataclasses.fields(cls)}
-        unknown = sorted(set(params) - set(fields))
-        if unknown:
-            raise ValueError(f"{source}: unknown parameter(s) {unknown} (known: {sorted(fields)})")
-        if not params.get("robot_config"):
-            raise ValueError(f"{source}: robot_config is required (the setup assistant's robot config YAML)")
-        values = {}
-        for key, value in params.items():
-            if key == "names":
-                if not isinstance(value, dict):
-                    raise ValueError(f"{source}: names must be a mapping of interface keys to names, got {value!r}")
-                merged(value, f"{source}: names")
-                values[key] = dict(value)
-                continue
-            default = fields[key].default
-            if isinstance(default, float):
-                try:
-                    value = float(value)
-                except (TypeError, ValueError):
-                    raise ValueError(f"{source}: {key} = {value!r} is not a number") from None
-                if not value >= 0:
-                    raise ValueError(f"{source}: {key} = {value!r} must be >= 0")
-            elif not isinstance(value, str):
-                raise ValueError(f"{source}: {key} = {value!r} must be a string")
-            values[key] = value
-        params = cls(**values)
-        for path_key in ("robot_config", "scene_config"):
-            path = getattr(params, path_key)
-            if path and not os.path.isfile(path):
-                raise ValueError(f"{source}: {path_key} = {path!r}: no such file")
-        if params.tf_rate <= 0:
-            raise ValueError(f"{source}: tf_rate = {params.tf_rate} must be > 0")
-        return params
+        return from_mapping(cls, params, source=source)
 
 
 class CommanderNode:
@@ -158,10 +141,10 @@ class CommanderNode:
         # its own lock for its consistency; this one keeps a broadcast from seeing half a change).
         self.scene_lock = threading.RLock()
         self.state = JointStateMonitor(p.joint_states_topic, group.robot.joint_names)
-        self.executor = TrajectoryExecutor(p.trajectory_action, goal_time_tolerance=p.goal_time_tolerance,
-                                           deadline_margin=p.deadline_margin,
-                                           clock_stall_timeout=p.clock_stall_timeout,
-                                           cancel_timeout=p.cancel_timeout)
+        self.executor = FollowJointTrajectoryExecutor(p.trajectory_action, goal_time_tolerance=p.goal_time_tolerance,
+                                                      deadline_margin=p.deadline_margin,
+                                                      clock_stall_timeout=p.clock_stall_timeout,
+                                                      cancel_timeout=p.cancel_timeout)
         self.frames = FrameBroadcaster(group, self.scene_lock, names["frame_registry"], p.tf_rate)
         self.markers = SceneMarkerPublisher(names["scene_markers"], lambda: group.scene, p.marker_period,
                                             scene_lock=self.scene_lock)
@@ -186,8 +169,6 @@ class CommanderNode:
         s = self.state.latest()
         if s is None:
             raise ValueError(f"no joint state received on {self.state.topic} yet")
-        import numpy as np
-
         return np.array(s.position, dtype=float)
 
     def changed(self) -> None:

@@ -37,10 +37,7 @@ from arm_commander.planning.errors import InvalidInputError
 from arm_commander.ros.convert import matrix_from_pose, pose_stamped
 from arm_commander.ros.errors import service_handler
 from arm_commander.ros.node.group_services import GroupServices
-
-SHAPE_TYPES = {SceneObject.BOX: "box", SceneObject.SPHERE: "sphere", SceneObject.CYLINDER: "cylinder",
-               SceneObject.MESH: "mesh"}
-TYPE_OF_SHAPE = {v: k for k, v in SHAPE_TYPES.items()}
+from arm_commander.ros.scene_convert import SHAPE_TYPES, TYPE_OF_SHAPE
 
 
 def resolve_mesh_path(path: str) -> str:

@@ -7,8 +7,8 @@ another motion runs is rejected as busy, every result goes to its own goal handl
 """
 from __future__ import annotations
 
+import dataclasses
 import threading
-import time
 from typing import Dict, Sequence
 
 import actionlib
@@ -18,37 +18,14 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from arm_commander.api.core import MoveHandle, MovePhase, MoveResult
 from arm_commander.api.states import CommanderErrorCode, GeneralCommanderStates
-from arm_commander.api.targets import ServoRequest, TargetError
+from arm_commander.api.targets import TargetError
+from arm_commander.moves.execution import wait_until_at_rest
 from arm_commander.moves.servo import ServoIO, ServoSession
+from arm_commander.ros.move_convert import request_from_servo_goal, servo_goal_from_request
+
+__all__ = ["ServoActionServer", "request_from_servo_goal", "servo_goal_from_request", "servo_result_msg"]
 
 S, C = GeneralCommanderStates, CommanderErrorCode
-
-_DEFAULTS = {"deadman_timeout": 0.5, "max_linear_speed": 0.25, "max_angular_speed": 0.8,
-             "singularity_threshold": 0.02, "collision_lookahead": 0.15}
-
-
-def request_from_servo_goal(goal) -> ServoRequest:
-    """The validated ServoRequest of a Servo goal (TargetError naming the bad field)."""
-    settings = {k: (float(getattr(goal, k)) or v) for k, v in _DEFAULTS.items()}
-    if len(goal.twist) != 6:
-        raise TargetError(f"twist: expected 6 numbers [vx, vy, vz, wx, wy, wz], got {list(goal.twist)}")
-    return ServoRequest.of(list(goal.twist), frame=goal.frame or None,
-                           duration=float(goal.duration) if goal.duration != 0.0 else None,
-                           link=goal.link or None, description=goal.description or "servo", **settings)
-
-
-def servo_goal_from_request(request: ServoRequest):
-    """The Servo goal carrying every field of ``request``."""
-    from arm_commander_pkg.msg import ServoGoal
-
-    return ServoGoal(twist=[float(v) for v in request.twist], frame=request.frame or "", link=request.link or "",
-                     duration=0.0 if request.duration is None else float(request.duration),
-                     deadman_timeout=float(request.deadman_timeout),
-                     max_linear_speed=float(request.max_linear_speed),
-                     max_angular_speed=float(request.max_angular_speed),
-                     singularity_threshold=float(request.singularity_threshold),
-                     collision_lookahead=float(request.collision_lookahead), description=request.description)
-
 
 def servo_result_msg(result: MoveResult, final_time: float = 0.0) -> ServoResult:
     msg = ServoResult(state=result.state.name, error_code=int(result.error_code), message=result.message,
@@ -56,21 +33,6 @@ def servo_result_msg(result: MoveResult, final_time: float = 0.0) -> ServoResult
     if result.final_positions is not None:
         msg.final_joint_positions = [float(v) for v in result.final_positions]
     return msg
-
-
-def wait_until_at_rest(buffer, timeout: float, threshold: float = 1e-3) -> bool:
-    """Block until a fresh joint state of ``buffer`` shows every velocity below ``threshold``."""
-    deadline = time.monotonic() + max(0.0, timeout)
-    latest = buffer.latest()
-    last = -float("inf") if latest is None else latest.time
-    while True:
-        s = buffer.wait_for_sample(last, max(0.0, min(deadline - time.monotonic(), 0.5)))
-        if s is not None:
-            last = s.time
-            if max(abs(v) for v in s.velocity) < threshold:
-                return True
-        if time.monotonic() >= deadline or rospy.is_shutdown():
-            return False
 
 
 class ServoActionServer:
@@ -106,7 +68,8 @@ class ServoActionServer:
         return ServoIO(robot=self.group.robot, joint_states=self.buffer,
                        frame_pose=lambda frame, q: self.group.frame_pose(frame, None, q),
                        state_problem=self._state_problem, stream=self._stream,
-                       wait_until_at_rest=lambda timeout: wait_until_at_rest(self.buffer, timeout))
+                       wait_until_at_rest=lambda timeout: wait_until_at_rest(self.buffer, timeout,
+                                                                              stop=rospy.is_shutdown))
 
     # ------------------------------------------------------------------ callbacks (never block)
     def _on_goal(self, gh: actionlib.ServerGoalHandle) -> None:
@@ -127,7 +90,6 @@ class ServoActionServer:
             gh.set_rejected(servo_result_msg(MoveResult(S.ERROR, C.NOT_READY, busy)), busy)
             return
         if request.link is None:
-            import dataclasses
             request = dataclasses.replace(request, link=link)
         handle = MoveHandle(goal_id, request)
         session = ServoSession(handle, request, self._io())

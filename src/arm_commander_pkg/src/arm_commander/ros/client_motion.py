@@ -1,0 +1,214 @@
+"""The motion half of the ROS core: moves and servo sessions as goals of the commander node's
+``move`` / ``servo`` actions (actionlib ActionClient), one MoveHandle per goal.
+
+Every move has its own goal handle and its result comes from that handle only (matched by goal
+id), so another client's goals never end or change this core's moves. A move's handle ends once
+this process's joint state is as new as the node's final one, so what the caller reads right
+after a move is the state the move ended in. A watchdog ends the moves of a node that has gone
+away (their result can never arrive).
+"""
+from __future__ import annotations
+
+import threading
+import time
+from typing import Any, Callable, Dict, Optional, Tuple
+
+import actionlib
+import rospy
+from actionlib_msgs.msg import GoalStatus
+from arm_commander_pkg.msg import MoveAction, MoveFeedback, ServoAction, ServoTwist
+
+from arm_commander.api.core import JointStateBuffer, MoveHandle, MovePhase, MoveResult
+from arm_commander.api.states import CommanderErrorCode, GeneralCommanderStates
+from arm_commander.api.targets import TargetError, parse_twist
+from arm_commander.ros.action_util import action_server_connected, wait_for_action_server
+
+__all__ = ["MotionClient"]
+
+S, C = GeneralCommanderStates, CommanderErrorCode
+
+
+class _Goal:
+    """The client side of one goal: its actionlib handle once sent, and a cancel that may come
+    before it is (then it is cancelled right after sending)."""
+
+    def __init__(self) -> None:
+        self.lock = threading.Lock()
+        self.gh: Any = None
+        self.cancelled = False
+
+    def cancel(self) -> None:
+        with self.lock:
+            self.cancelled = True
+            gh = self.gh
+        if gh is not None:
+            gh.cancel()
+
+
+class MotionClient:
+    """The move and servo action clients of a RosCore (see the module docstring)."""
+
+    def __init__(self, names: Dict[str, str], ns: str, joint_states: JointStateBuffer, *,
+                 state_sync_timeout: float, lost_node_timeout: float, core_id: str) -> None:
+        self.ns = ns
+        self.joint_states = joint_states
+        self.state_sync_timeout = state_sync_timeout
+        self.lost_node_timeout = lost_node_timeout
+        self.core_id = core_id
+        self._move_client = actionlib.ActionClient(names["move"], MoveAction)
+        self._servo_client = actionlib.ActionClient(names["servo"], ServoAction)
+        self._twist_pub = rospy.Publisher(names["servo_twist"], ServoTwist, queue_size=10)
+        self._lock = threading.Lock()
+        self._handles: Dict[str, Tuple[MoveHandle, Any]] = {}
+        self._closed = False
+        self._move_name = names["move"]
+        self._watchdog: Optional[threading.Thread] = None
+
+    def connect(self, deadline: float) -> bool:
+        """Wait (until the wall-clock ``deadline``) for the move action (and, as long, the servo
+        action); start the watchdog. False when the move action is not there."""
+        if not wait_for_action_server(self._move_client, max(0.1, deadline - time.monotonic())):
+            return False
+        wait_for_action_server(self._servo_client, max(0.1, deadline - time.monotonic()))
+        self._watchdog = threading.Thread(target=self._watch_moves, name=f"{self.core_id}-watchdog", daemon=True)
+        self._watchdog.start()
+        return True
+
+    def connected(self) -> bool:
+        return action_server_connected(self._move_client)
+
+    def shutdown(self, timeout: float) -> None:
+        """Cancel every move of this core and wait (at most ``timeout`` s) for their ends."""
+        self._closed = True
+        with self._lock:
+            handles = [h for h, _ in self._handles.values()]
+        for h in handles:
+            h.cancel()
+        deadline = time.monotonic() + timeout
+        for h in handles:
+            h.wait(max(0.0, deadline - time.monotonic()))
+        self._twist_pub.unregister()
+
+    # ------------------------------------------------------------------ goals
+    def start(self, rid: str, request: Any, request_type: type, to_goal: Callable[[Any], Any],
+              servo: bool = False) -> MoveHandle:
+        """A handle for ``request`` sent as a goal (``to_goal``: request -> goal message); a bad
+        request or a missing node ends the handle at once (nothing is sent)."""
+        goal_state = _Goal()
+        handle = MoveHandle(rid, request, cancel_fn=goal_state.cancel,
+                            twist_fn=(lambda values: self._twist(rid, goal_state, values)) if servo else None)
+        try:
+            if not isinstance(request, request_type):
+                raise TargetError(f"{'servo' if servo else 'execute'}: expected a {request_type.__name__}, "
+                                  f"got {type(request).__name__}")
+            goal = to_goal(request.validated())
+        except (TargetError, ValueError) as exc:
+            handle._finish(self._result(S.ERROR, C.INVALID_INPUT, str(exc)))
+            return handle
+        client = self._servo_client if servo else self._move_client
+        if self._closed or not action_server_connected(client):
+            handle._finish(self._result(S.ERROR, C.NOT_READY,
+                                        f"the commander node's action at {self.ns} is not available"))
+            return handle
+        handle._set_phase(MovePhase.EXECUTING if servo else MovePhase.PLANNING)
+        self._send(rid, handle, goal_state, client, goal)
+        return handle
+
+    def _send(self, rid: str, handle: MoveHandle, goal_state: _Goal, client, goal) -> None:
+        def on_transition(gh) -> None:
+            # DONE = the result has arrived (a terminal status alone may precede it).
+            if gh.get_comm_state() == actionlib.CommState.DONE:
+                self._finish(rid, handle, gh)
+
+        with goal_state.lock:
+            gh = client.send_goal(goal, transition_cb=on_transition,
+                                  feedback_cb=lambda _gh, feedback: _on_feedback(handle, feedback))
+            goal_state.gh = gh
+            cancelled = goal_state.cancelled
+        with self._lock:
+            self._handles[rid] = (handle, gh)
+        if cancelled:
+            gh.cancel()
+        if gh.get_comm_state() == actionlib.CommState.DONE:  # the result may have arrived before registration
+            self._finish(rid, handle, gh)
+
+    def _twist(self, rid: str, goal_state: _Goal, values) -> None:
+        tw, _ = parse_twist(values)
+        with goal_state.lock:
+            gh = goal_state.gh
+        if gh is None:
+            raise ValueError(f"servo {rid}: not started")
+        self._twist_pub.publish(ServoTwist(goal_id=gh.comm_state_machine.action_goal.goal_id.id,
+                                           twist=[float(v) for v in tw]))
+
+    # ------------------------------------------------------------------ results
+    def _result(self, state, code, message: str, moved: bool = False, planning_time: float = 0.0,
+                execution_time: float = 0.0, final=None) -> MoveResult:
+        if final is None:
+            s = self.joint_states.latest()
+            final = None if s is None else tuple(s.position)
+        return MoveResult(state, code, message, planning_time, execution_time, moved, final)
+
+    def _finish(self, rid: str, handle: MoveHandle, gh) -> None:
+        """Turn the terminal status and result of goal ``gh`` into the handle's MoveResult, once
+        this core's joint state is as new as the node's final one. Runs off the actionlib thread."""
+        with self._lock:
+            if self._handles.pop(rid, None) is None and handle.done():
+                return
+        result = gh.get_result()
+        final_time = float(getattr(result, "final_time", 0.0) or 0.0) if result is not None else 0.0
+
+        def finish() -> None:
+            if final_time > 0.0:
+                if self.joint_states.wait_for_sample(final_time - 1e-6, self.state_sync_timeout) is None:
+                    latest = self.joint_states.latest()
+                    rospy.logwarn(f"RosCore: joint state still at t = {latest.time if latest else None} "
+                                  f"after the move ended at t = {final_time:.3f}")
+            handle._finish(self._move_result(gh, result))
+
+        threading.Thread(target=finish, name=f"{rid}-finish", daemon=True).start()
+
+    def _move_result(self, gh, result) -> MoveResult:
+        status = gh.get_goal_status()
+        text = gh.get_goal_status_text()
+        if result is not None and result.state in ("SUCCEEDED", "ABORTED", "ERROR"):
+            return self._result(S[result.state], C(int(result.error_code)), result.message, bool(result.moved),
+                                float(getattr(result, "planning_time", 0.0)),
+                                float(getattr(result, "execution_time", 0.0)),
+                                tuple(result.final_joint_positions) or None)
+        if status == GoalStatus.RECALLED:
+            return self._result(S.ABORTED, C.CANCELLED, "cancelled before the node started it")
+        if status == GoalStatus.REJECTED:
+            return self._result(S.ERROR, C.INVALID_INPUT, text or "rejected by the commander node")
+        return self._result(S.ABORTED, C.INTERNAL,
+                            f"the commander node ended the goal (status {status}) without a result: {text}")
+
+    def _watch_moves(self) -> None:
+        """End moves whose node has gone away (their result can never arrive)."""
+        lost_since: Optional[float] = None
+        while not self._closed and not rospy.is_shutdown():
+            time.sleep(0.5)
+            with self._lock:
+                active = list(self._handles.items())
+            if not active or self.connected():
+                lost_since = None
+                continue
+            lost_since = lost_since or time.monotonic()
+            if time.monotonic() - lost_since < self.lost_node_timeout:
+                continue
+            for rid, (handle, _gh) in active:
+                with self._lock:
+                    self._handles.pop(rid, None)
+                handle._finish(self._result(S.ABORTED, C.EXECUTION_FAILED,
+                                            f"lost the commander node {self.ns} for {self.lost_node_timeout:g} s"))
+
+
+def _on_feedback(handle: MoveHandle, feedback) -> None:
+    """The handle's phase from the node's feedback (move: an int phase; servo: a phase name)."""
+    phase = getattr(feedback, "phase", None)
+    if isinstance(phase, str):
+        handle._set_phase(MovePhase.STOPPING if phase == "STOPPING" else MovePhase.EXECUTING)
+    elif phase == MoveFeedback.EXECUTING:
+        handle._set_phase(MovePhase.EXECUTING)
+    elif phase == MoveFeedback.PLANNING:
+        handle._set_phase(MovePhase.PLANNING)
