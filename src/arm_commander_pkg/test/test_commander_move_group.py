@@ -25,6 +25,7 @@ from arm_commander.cell.planning_scene import cell_objects
 from arm_commander.geometry import transforms as tf
 from arm_commander.moves.backends import CancelToken
 from arm_commander.moves.move_group import MoveError, MoveGroup
+from arm_commander.moves.timing import peak_speed
 from arm_commander.planning.collision import Box
 from arm_commander.planning.errors import InvalidInputError
 from arm_commander.planning.planner import JointGoal, PoseGoal, PositionGoal
@@ -271,10 +272,10 @@ def test_timed_samples_avoid_an_obstacle_on_the_direct_path(mg):
 
 def test_the_end_effector_speed_cap(mg):
     plan = mg.plan_move(MoveRequest.displacement_of(dz=-0.2, max_cartesian_speed=0.05), START)
-    peak = mg._peak_speed(plan.trajectory, "ee_tip")
+    peak = peak_speed(mg.robot, plan.trajectory, "ee_tip")
     assert 0.04 < peak <= 0.05 * 1.001
     fast = mg.plan_move(MoveRequest.displacement_of(dz=-0.2), START)
-    assert mg._peak_speed(fast.trajectory, "ee_tip") > 0.05
+    assert peak_speed(mg.robot, fast.trajectory, "ee_tip") > 0.05
 
 
 def test_velocity_scaling_slows_the_joints(mg):

@@ -25,7 +25,7 @@ from __future__ import annotations
 import dataclasses
 import threading
 import time
-from typing import Any, Dict, Iterable, List, Optional, Sequence, Tuple
+from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -38,22 +38,17 @@ from arm_commander.moves.frames import FrameTree
 from arm_commander.moves.named_poses import NamedPoses
 from arm_commander.moves.outcomes import cartesian_code, plan_code
 from arm_commander.moves.resolve import MoveError, PlanningProblem, error_from_exception, resolve_request
+from arm_commander.moves.timing import first_invalid_sample, time_path
 from arm_commander.planning.cartesian import CartesianStatus
 from arm_commander.planning.collision import Box, Cylinder, Mesh, Sphere
-from arm_commander.planning.constraints import ConstraintChecker
 from arm_commander.planning.errors import InvalidInputError, UnknownNameError
 from arm_commander.planning.planner import PlanStatus
 from arm_commander.planning.scene import PlanningScene
-from arm_commander.planning.time_parameterization import TimingMethod, Trajectory, time_parameterize
+from arm_commander.planning.time_parameterization import Trajectory
 
 __all__ = ["MoveGroup", "MovePlan", "MoveError"]
 
 C = CommanderErrorCode
-
-#: Sample period of the trajectories sent to the robot [s].
-SAMPLE_PERIOD = 0.01
-#: Iterations of the end-effector speed cap (each retimes with a smaller velocity scaling).
-SPEED_CAP_ITERATIONS = 6
 
 
 @dataclasses.dataclass(frozen=True)
@@ -91,7 +86,7 @@ class MoveGroup:
     def __init__(self, robot, scene: PlanningScene, named_poses: NamedPoses,
                  backend: Optional[PlanningBackend] = None, *, baseline_objects: Iterable[str] = (),
                  baseline_frames: Optional[Dict[str, Tuple[str, np.ndarray]]] = None,
-                 baseline_frame_objects: Optional[Dict[str, Sequence[str]]] = None) -> None:
+                 baseline_frame_objects: Optional[Mapping[str, Sequence[str]]] = None) -> None:
         """Args:
             robot: the RobotModel. scene: its PlanningScene (owned from now on).
             named_poses: the group's named poses.
@@ -140,7 +135,9 @@ class MoveGroup:
         robot = config.robot_model()
         scene = config.planning_scene(robot)
         named = NamedPoses(robot.joint_names, robot.lower, robot.upper, dict(config.named_poses), config.source)
-        baseline, frames, members = (), {}, {}
+        baseline: Tuple[str, ...] = ()
+        frames: Dict[str, Tuple[str, np.ndarray]] = {}
+        members: Dict[str, Tuple[str, ...]] = {}
         if cell is not None:
             if isinstance(cell, str):
                 from arm_commander.cell import load_cell
@@ -303,9 +300,9 @@ class MoveGroup:
                 shape, dims, path = _shape_info(body.shape)
                 return SceneObjectInfo(name, shape, dims, np.array(body.pose), None, path, name in self._baseline)
             if name in self.scene.attached_objects:
-                body = self.scene.attached_objects[name]
-                shape, dims, path = _shape_info(body.shape)
-                return SceneObjectInfo(name, shape, dims, self.scene.attached_object_pose(name, q), body.link, path)
+                attached = self.scene.attached_objects[name]
+                shape, dims, path = _shape_info(attached.shape)
+                return SceneObjectInfo(name, shape, dims, self.scene.attached_object_pose(name, q), attached.link, path)
             raise UnknownNameError("object", name, tuple(self.scene.object_names()))
 
     def attach_object(self, name: str, link: Optional[str], touch_links: Sequence[str], q) -> None:
@@ -366,7 +363,7 @@ class MoveGroup:
                                               problem.check_position else [])
         for i, T in enumerate(targets):
             p = np.asarray(T)[:3, 3]
-            if not bounds.contains(p):
+            if not bounds.contains(p.tolist()):
                 what = f"waypoint {i}" if len(problem.waypoints) > 1 else "target"
                 raise MoveError(C.UNREACHABLE, f"{what} position {np.round(p, 4).tolist()} of {problem.link} is "
                                 f"outside the workspace walls [{list(bounds.minimum)}, {list(bounds.maximum)}]")
@@ -422,64 +419,12 @@ class MoveGroup:
 
     # ------------------------------------------------------------------ timing
     def _time(self, path: np.ndarray, request: MoveRequest, problem: PlanningProblem) -> Tuple[Trajectory, str]:
-        vs, acc = float(request.velocity_scaling), float(request.acceleration_scaling)
-        try:
-            traj = self._capped(time_parameterize(self.robot, path, vs, acc, sample_period=SAMPLE_PERIOD),
-                                path, request, problem.link, TimingMethod.AUTO)
-            bad = self._first_invalid_sample(traj, problem)
-            if bad is None:
-                return traj, ""
-            exact = self._capped(time_parameterize(self.robot, path, vs, acc, method=TimingMethod.TRAPEZOIDAL,
-                                                   sample_period=SAMPLE_PERIOD),
-                                 path, request, problem.link, TimingMethod.TRAPEZOIDAL)
-        except MoveError:
-            raise
-        except Exception as exc:
-            raise MoveError(C.PLANNING_FAILED, f"time parameterization failed: {exc}") from None
-        bad2 = self._first_invalid_sample(exact, problem)
-        if bad2 is not None:
-            raise MoveError(C.COLLISION, f"the timed trajectory leaves the valid path: {bad2}")
-        return exact, f"spline timing would leave the valid path ({bad}); straight-segment timing used"
-
-    def _capped(self, traj: Trajectory, path, request: MoveRequest, link: str, method) -> Trajectory:
-        cap = request.max_cartesian_speed
-        if cap is None:
-            return traj
-        vs, acc = float(request.velocity_scaling), float(request.acceleration_scaling)
-        for _ in range(SPEED_CAP_ITERATIONS):
-            peak = self._peak_speed(traj, link)
-            if peak <= cap * (1 + 1e-3):
-                return traj
-            factor = 0.98 * cap / peak
-            vs, acc = max(1e-4, vs * factor), max(1e-6, acc * factor * factor)
-            traj = time_parameterize(self.robot, path, vs, acc, method=method, sample_period=SAMPLE_PERIOD)
-        peak = self._peak_speed(traj, link)
-        if peak > cap * 1.05:
-            raise MoveError(C.PLANNING_FAILED, f"cannot keep {link} below max_cartesian_speed {cap} m/s "
-                            f"(peak {peak:.3f} m/s)")
-        return traj
-
-    def _peak_speed(self, traj: Trajectory, link: str) -> float:
-        data = self.robot.new_data()
-        peak = 0.0
-        for qk, vk in zip(traj.positions, traj.velocities, strict=False):
-            J = self.robot.jacobian(qk, link, data)
-            peak = max(peak, float(np.linalg.norm(J[:3] @ vk)))
-        return peak
+        return time_path(self.robot, path, request, problem.link,
+                         lambda traj: self._first_invalid_sample(traj, problem))
 
     def _first_invalid_sample(self, traj: Trajectory, problem: PlanningProblem) -> Optional[str]:
-        """What makes the first invalid timed sample invalid (None when all are valid)."""
-        checker = ConstraintChecker(self.robot, problem.constraints)
-        data = self.robot.new_data()
         with self._lock:
-            for t, qk in zip(traj.times, traj.positions, strict=False):
-                qk = np.clip(qk, self.robot.lower, self.robot.upper)
-                if self.scene.in_collision(qk):
-                    return f"t = {t:.2f} s: " + self.scene.is_state_valid(qk).describe()
-                if not checker.empty and not checker.satisfied(qk, data):
-                    # A spline between states on the edge of a tolerance band may graze it.
-                    return f"t = {t:.2f} s: " + "; ".join(checker.violations(qk))
-        return None
+            return first_invalid_sample(self.robot, self.scene, traj, problem.constraints)
 
     # ------------------------------------------------------------------ after execution
     def goal_error(self, plan: MovePlan, request: MoveRequest, q_final) -> Optional[str]:

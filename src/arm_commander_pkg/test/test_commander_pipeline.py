@@ -1,0 +1,138 @@
+"""The shared move pipeline (moves/execution.py, moves/outcomes.py, moves/pipeline.py) and its
+in-process executor (inprocess/sim_executor.py), on the real in-process core: planning library,
+PyBullet SimDriver in a thread (no mocks)."""
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from arm_commander.api.core import JointStateBuffer, JointStateSample, MovePhase
+from arm_commander.api.states import CommanderErrorCode as C
+from arm_commander.api.states import GeneralCommanderStates as S
+from arm_commander.api.targets import MoveRequest
+from arm_commander.inprocess.core import InProcessCore
+from arm_commander.moves.backends import CancelToken
+from arm_commander.moves.execution import ExecutionStatus, StaleStateError, StateSync
+from arm_commander.moves.outcomes import EXECUTION_OUTCOMES, REST_CHECKED, error_code_of, failure_state, plan_code
+from arm_commander.moves.pipeline import MoveRun
+from arm_commander.planning.planner import PlanStatus
+from arm_commander.planning.time_parameterization import time_parameterize
+
+NAMES = ("a", "b")
+
+
+def _sample(t, velocity=0.0):
+    return JointStateSample(t, NAMES, (0.0, 0.0), (velocity, 0.0))
+
+
+# ------------------------------------------------------------------------------ the table
+def test_every_execution_status_has_one_outcome():
+    assert set(EXECUTION_OUTCOMES) == set(ExecutionStatus)
+    assert EXECUTION_OUTCOMES[ExecutionStatus.SUCCEEDED].state is S.SUCCEEDED
+    assert EXECUTION_OUTCOMES[ExecutionStatus.CANCELLED].code is C.CANCELLED
+    assert not EXECUTION_OUTCOMES[ExecutionStatus.REJECTED].moved
+    assert ExecutionStatus.REJECTED not in REST_CHECKED and ExecutionStatus.CANCELLED in REST_CHECKED
+
+
+def test_planning_failures_and_exceptions_map_to_codes():
+    assert plan_code(PlanStatus.INVALID_GOAL, "goal in collision with box") is C.COLLISION
+    assert plan_code(PlanStatus.INVALID_START, "violates path constraint 0") is C.CONSTRAINT_VIOLATED
+    assert plan_code(PlanStatus.CANCELLED, "") is C.CANCELLED
+    assert failure_state(C.CANCELLED) is S.ABORTED and failure_state(C.UNREACHABLE) is S.ERROR
+    assert error_code_of(StaleStateError("old")) is C.NOT_READY
+    assert error_code_of(RuntimeError("boom")) is C.INTERNAL
+
+
+# ------------------------------------------------------------------------------ joint-state rules
+def test_plan_state_waits_for_a_state_newer_than_the_request_and_the_last_move():
+    buf = JointStateBuffer()
+    sync = StateSync(buf, "test states", sync_timeout=0.2)
+    with pytest.raises(StaleStateError, match="no joint state received on test states"):
+        sync.plan_state(0.0)
+    buf.push(_sample(1.0))
+    assert sync.plan_state(1.0).time == 1.0          # stamped at the request: good
+    sync.last_end_time = 2.0
+    with pytest.raises(StaleStateError, match=r"t = 2.000 s.*latest is from t = 1.000 s"):
+        sync.plan_state(1.0)
+    threading.Timer(0.05, lambda: buf.push(_sample(2.5))).start()
+    assert sync.plan_state(1.0).time == 2.5
+
+
+def test_wait_for_rest_needs_a_fresh_state_at_rest_after_the_result():
+    buf = JointStateBuffer()
+    sync = StateSync(buf, "test states", rest_timeout=0.3, rest_velocity=1e-3)
+    buf.push(_sample(1.0))
+    assert "no joint state after the driver's result" in sync.wait_for_rest(1.0)   # nothing new
+    threading.Timer(0.05, lambda: buf.push(_sample(1.1, velocity=0.2))).start()
+    assert "joint speed 0.2 rad/s" in sync.wait_for_rest(1.0)                       # still moving
+    threading.Timer(0.05, lambda: buf.push(_sample(1.2))).start()
+    assert sync.wait_for_rest(1.2) is None and sync.last_end_time == 1.2
+
+
+# ------------------------------------------------------------------------------ on the in-process core
+@pytest.fixture(scope="module")
+def core():
+    c = InProcessCore(real_time_factor=2.0, planning_backend="local")
+    yield c
+    c.shutdown()
+
+
+def _q(core):
+    return np.array(core.joint_states.latest().position, dtype=float)
+
+
+def test_a_run_reports_planning_then_execution_progress(core):
+    q0 = _q(core)
+    target = q0.copy()
+    target[0] += 0.2
+    feedback = []
+    run = MoveRun(core.move_context, MoveRequest.joint(list(target)), core.robot_time(),
+                  lambda phase, progress, text: feedback.append((phase, progress)))
+    outcome = run.run()
+    assert outcome.result.state is S.SUCCEEDED, outcome.result
+    assert outcome.trajectory is not None and outcome.plan is not None and outcome.result.moved
+    phases = [p for p, _ in feedback]
+    assert phases[0] is MovePhase.PLANNING and MovePhase.EXECUTING in phases
+    progress = [f for p, f in feedback if p is MovePhase.EXECUTING]
+    assert progress == sorted(progress) and progress[-1] > 0.9
+    assert core.states.last_end_time >= outcome.final_time - 1.0   # the at-rest state ended it
+    back = MoveRun(core.move_context, MoveRequest.joint(list(q0)), core.robot_time()).run()
+    assert back.result.state is S.SUCCEEDED, back.result
+
+
+def test_a_bad_request_never_reaches_the_executor(core):
+    outcome = MoveRun(core.move_context, "home", core.robot_time()).run()
+    assert outcome.result.state is S.ERROR and outcome.result.error_code is C.INVALID_INPUT
+    assert "expected a MoveRequest, got str" in outcome.result.message and outcome.trajectory is None
+    named = MoveRun(core.move_context, MoveRequest.named("no_such_pose"), core.robot_time()).run()
+    assert named.result.error_code is C.UNKNOWN_NAME and "no_such_pose" in named.result.message
+    assert not named.result.moved
+
+
+def test_a_cancel_before_execution_sends_nothing(core):
+    run = MoveRun(core.move_context, MoveRequest.joint(list(_q(core) + 0.1)), core.robot_time())
+    run.cancel()
+    outcome = run.run()
+    assert outcome.result.state is S.ABORTED and outcome.result.error_code is C.CANCELLED
+    assert not outcome.result.moved
+
+
+def test_the_sim_executor_brakes_on_cancel_and_refuses_a_wrong_start(core):
+    q0 = _q(core)
+    q1 = q0.copy()
+    q1[0] += 0.4
+    traj = time_parameterize(core.move_group.robot, np.array([q0, q1]), 0.2, 0.2, sample_period=0.01)
+    token = CancelToken()
+    threading.Timer(0.4 * traj.duration / core.sim_config.real_time_factor, token.set).start()
+    result = core.executor.execute(traj, token)
+    assert result.status is ExecutionStatus.CANCELLED, result
+    assert result.result_stamp > 0 and 0 < result.execution_time < traj.duration
+    assert core.states.wait_for_rest(result.result_stamp) is None
+    far = q0.copy()
+    far[1] += 0.5                      # the first point is not where the arm is
+    wrong = time_parameterize(core.move_group.robot, np.array([far, q0]), 0.5, 0.5, sample_period=0.01)
+    refused = core.executor.execute(wrong, CancelToken())
+    assert refused.status is ExecutionStatus.REJECTED and refused.message
+    time.sleep(0.05)
+    assert core.arm_at_rest()
