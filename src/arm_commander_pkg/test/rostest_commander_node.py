@@ -323,7 +323,8 @@ def test_scene_markers(at_start):
     arrays = []
     sub = rospy.Subscriber(f"{NS}/scene_markers", MarkerArray, arrays.append, queue_size=10)
     try:
-        assert srv("scene/add_object", AddSceneObject)(object=box(P + "marked", [0.1, 0.2, 0.3], [0.3, -0.5, 1.0])).success
+        marked = box(P + "marked", [0.1, 0.2, 0.3], [0.3, -0.5, 1.0])
+        assert srv("scene/add_object", AddSceneObject)(object=marked).success
 
         def marker_of(name):
             if not arrays:

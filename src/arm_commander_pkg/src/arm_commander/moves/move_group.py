@@ -1,9 +1,10 @@
-"""The MoveIt-like pipeline shared by the in-process core and the ROS commander node (ROS-free).
+"""The MoveIt-like planning half of the move pipeline, shared by the in-process core and the ROS
+commander node (ROS-free; execution and outcomes: :mod:`.pipeline`).
 
 A :class:`MoveGroup` holds the robot model, the planning scene (the cell's baseline objects plus
 the objects clients add), the frame tree (links, objects, custom frames) and the named poses,
-and turns a :class:`~.targets.MoveRequest` into a time-parameterized
-:class:`~..planning.time_parameterization.Trajectory`:
+and turns a :class:`~arm_commander.api.targets.MoveRequest` into a time-parameterized
+:class:`~arm_commander.planning.time_parameterization.Trajectory`:
 
 1. resolve (:mod:`.resolve`): partial targets and reference frames at the current state ->
    a planning problem in the planning frame (unknown names / bad values -> MoveError);
@@ -12,7 +13,7 @@ and turns a :class:`~.targets.MoveRequest` into a time-parameterized
    path constraints apply to both), in the planning backend (a worker process by default) on a
    snapshot of the scene, cancellable; failures keep the planner's reason (what collides, which
    constraint, unreachable) -- nothing is re-planned behind the caller's back;
-4. time-parameterize with the request's scaling (TOPP-RA), cap the end-effector speed, and
+4. time-parameterize (:mod:`.timing`) with the request's scaling (TOPP-RA), cap the end-effector speed, and
    check the *timed* samples against the scene and the constraints (the spline through the
    waypoints must not cut a corner into an obstacle); if it does, the straight-segment timing
    (which follows the validated path exactly) is used instead and the plan says so.
@@ -92,7 +93,7 @@ class MoveGroup:
             named_poses: the group's named poses.
             backend: where plans run (default: a LocalBackend in the calling thread).
             baseline_objects: objects of the cell (not listed, not removed by clear_objects).
-            baseline_frames: custom frames of the cell, name -> (parent, pose) (e.g. ``tank``).
+            baseline_frames: custom frames of the cell, name -> (parent, pose) (e.g. ``fixture``).
             baseline_frame_objects: baseline objects that belong to a cell frame, frame -> names
                 (they move with it in :meth:`set_cell_frame_pose`).
         """
@@ -220,13 +221,13 @@ class MoveGroup:
             return [n for n in self.frames.custom_names() if n not in self._baseline_frames]
 
     def cell_frame_names(self) -> List[str]:
-        """The cell's frames (e.g. ``tank``): not listed as custom frames, moved only by
+        """The cell's frames (e.g. ``fixture``): not listed as custom frames, moved only by
         :meth:`set_cell_frame_pose`."""
         return sorted(self._baseline_frames)
 
     def set_cell_frame_pose(self, name: str, pose, reference: Optional[str], q) -> None:
         """Move cell frame ``name`` to ``pose`` (4x4) in ``reference`` (None: the planning frame)
-        and the cell objects that belong to it rigidly with it (e.g. the tank's walls, floor and
+        and the cell objects that belong to it rigidly with it (e.g. a fixture's walls, floor and
         tag plates after a calibration). Bad input (an unknown frame, a non-rigid or non-finite
         pose) raises naming the value and changes nothing."""
         with self._lock:
