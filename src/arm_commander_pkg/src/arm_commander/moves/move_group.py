@@ -1,9 +1,10 @@
-"""The MoveIt-like pipeline shared by the in-process core and the ROS commander node (ROS-free).
+"""The MoveIt-like planning half of the move pipeline, shared by the in-process core and the ROS
+commander node (ROS-free; execution and outcomes: :mod:`.pipeline`).
 
 A :class:`MoveGroup` holds the robot model, the planning scene (the cell's baseline objects plus
 the objects clients add), the frame tree (links, objects, custom frames) and the named poses,
-and turns a :class:`~.targets.MoveRequest` into a time-parameterized
-:class:`~..planning.time_parameterization.Trajectory`:
+and turns a :class:`~arm_commander.api.targets.MoveRequest` into a time-parameterized
+:class:`~arm_commander.planning.time_parameterization.Trajectory`:
 
 1. resolve (:mod:`.resolve`): partial targets and reference frames at the current state ->
    a planning problem in the planning frame (unknown names / bad values -> MoveError);
@@ -12,7 +13,7 @@ and turns a :class:`~.targets.MoveRequest` into a time-parameterized
    path constraints apply to both), in the planning backend (a worker process by default) on a
    snapshot of the scene, cancellable; failures keep the planner's reason (what collides, which
    constraint, unreachable) -- nothing is re-planned behind the caller's back;
-4. time-parameterize with the request's scaling (TOPP-RA), cap the end-effector speed, and
+4. time-parameterize (:mod:`.timing`) with the request's scaling (TOPP-RA), cap the end-effector speed, and
    check the *timed* samples against the scene and the constraints (the spline through the
    waypoints must not cut a corner into an obstacle); if it does, the straight-segment timing
    (which follows the validated path exactly) is used instead and the plan says so.
@@ -25,33 +26,30 @@ from __future__ import annotations
 import dataclasses
 import threading
 import time
-from typing import Any, Dict, Iterable, List, Optional, Sequence, Tuple
+from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 
 from arm_commander.api.core import SceneObjectInfo
 from arm_commander.api.states import CommanderErrorCode
 from arm_commander.api.targets import MoveRequest
+from arm_commander.geometry.poses import check_transform, pose_matrix
 from arm_commander.moves.backends import CancelToken, LocalBackend, PlanningBackend, WorkerBackend
 from arm_commander.moves.frames import FrameTree
 from arm_commander.moves.named_poses import NamedPoses
+from arm_commander.moves.outcomes import cartesian_code, plan_code
 from arm_commander.moves.resolve import MoveError, PlanningProblem, error_from_exception, resolve_request
+from arm_commander.moves.timing import first_invalid_sample, time_path
 from arm_commander.planning.cartesian import CartesianStatus
 from arm_commander.planning.collision import Box, Cylinder, Mesh, Sphere
-from arm_commander.planning.constraints import ConstraintChecker
 from arm_commander.planning.errors import InvalidInputError, UnknownNameError
 from arm_commander.planning.planner import PlanStatus
 from arm_commander.planning.scene import PlanningScene
-from arm_commander.planning.time_parameterization import TimingMethod, Trajectory, time_parameterize
+from arm_commander.planning.time_parameterization import Trajectory
 
 __all__ = ["MoveGroup", "MovePlan", "MoveError"]
 
 C = CommanderErrorCode
-
-#: Sample period of the trajectories sent to the robot [s].
-SAMPLE_PERIOD = 0.01
-#: Iterations of the end-effector speed cap (each retimes with a smaller velocity scaling).
-SPEED_CAP_ITERATIONS = 6
 
 
 @dataclasses.dataclass(frozen=True)
@@ -89,13 +87,13 @@ class MoveGroup:
     def __init__(self, robot, scene: PlanningScene, named_poses: NamedPoses,
                  backend: Optional[PlanningBackend] = None, *, baseline_objects: Iterable[str] = (),
                  baseline_frames: Optional[Dict[str, Tuple[str, np.ndarray]]] = None,
-                 baseline_frame_objects: Optional[Dict[str, Sequence[str]]] = None) -> None:
+                 baseline_frame_objects: Optional[Mapping[str, Sequence[str]]] = None) -> None:
         """Args:
             robot: the RobotModel. scene: its PlanningScene (owned from now on).
             named_poses: the group's named poses.
             backend: where plans run (default: a LocalBackend in the calling thread).
             baseline_objects: objects of the cell (not listed, not removed by clear_objects).
-            baseline_frames: custom frames of the cell, name -> (parent, pose) (e.g. ``tank``).
+            baseline_frames: custom frames of the cell, name -> (parent, pose) (e.g. ``fixture``).
             baseline_frame_objects: baseline objects that belong to a cell frame, frame -> names
                 (they move with it in :meth:`set_cell_frame_pose`).
         """
@@ -138,7 +136,9 @@ class MoveGroup:
         robot = config.robot_model()
         scene = config.planning_scene(robot)
         named = NamedPoses(robot.joint_names, robot.lower, robot.upper, dict(config.named_poses), config.source)
-        baseline, frames, members = (), {}, {}
+        baseline: Tuple[str, ...] = ()
+        frames: Dict[str, Tuple[str, np.ndarray]] = {}
+        members: Dict[str, Tuple[str, ...]] = {}
         if cell is not None:
             if isinstance(cell, str):
                 from arm_commander.cell import load_cell
@@ -221,21 +221,19 @@ class MoveGroup:
             return [n for n in self.frames.custom_names() if n not in self._baseline_frames]
 
     def cell_frame_names(self) -> List[str]:
-        """The cell's frames (e.g. ``tank``): not listed as custom frames, moved only by
+        """The cell's frames (e.g. ``fixture``): not listed as custom frames, moved only by
         :meth:`set_cell_frame_pose`."""
         return sorted(self._baseline_frames)
 
     def set_cell_frame_pose(self, name: str, pose, reference: Optional[str], q) -> None:
         """Move cell frame ``name`` to ``pose`` (4x4) in ``reference`` (None: the planning frame)
-        and the cell objects that belong to it rigidly with it (e.g. the tank's walls, floor and
+        and the cell objects that belong to it rigidly with it (e.g. a fixture's walls, floor and
         tag plates after a calibration). Bad input (an unknown frame, a non-rigid or non-finite
         pose) raises naming the value and changes nothing."""
-        from arm_commander.planning.robot_model import check_pose
-
         with self._lock:
             if not isinstance(name, str) or name not in self._baseline_frames:
                 raise UnknownNameError("cell frame", name, tuple(sorted(self._baseline_frames)))
-            T = check_pose(pose, f"cell frame {name!r} pose")
+            T = check_transform(pose, f"cell frame {name!r} pose", error=InvalidInputError)
             if reference is not None and not self.frames.has(reference):
                 raise self.frames._unknown(reference, f"reference frame of cell frame {name!r}")
             target = self.frames.to_planning(T, reference, q)
@@ -256,9 +254,7 @@ class MoveGroup:
 
     # ------------------------------------------------------------------ scene
     def _object_pose(self, name: str, pose, frame: Optional[str], q) -> np.ndarray:
-        from arm_commander.planning.scene import pose_matrix
-
-        T = pose_matrix(pose, f"object {name!r} pose")
+        T = pose_matrix(pose, f"object {name!r} pose", error=InvalidInputError)
         if frame is not None and not self.frames.has(frame):
             raise self.frames._unknown(frame, f"reference frame of object {name!r}")
         return self.frames.to_planning(T, frame, q)
@@ -305,9 +301,9 @@ class MoveGroup:
                 shape, dims, path = _shape_info(body.shape)
                 return SceneObjectInfo(name, shape, dims, np.array(body.pose), None, path, name in self._baseline)
             if name in self.scene.attached_objects:
-                body = self.scene.attached_objects[name]
-                shape, dims, path = _shape_info(body.shape)
-                return SceneObjectInfo(name, shape, dims, self.scene.attached_object_pose(name, q), body.link, path)
+                attached = self.scene.attached_objects[name]
+                shape, dims, path = _shape_info(attached.shape)
+                return SceneObjectInfo(name, shape, dims, self.scene.attached_object_pose(name, q), attached.link, path)
             raise UnknownNameError("object", name, tuple(self.scene.object_names()))
 
     def attach_object(self, name: str, link: Optional[str], touch_links: Sequence[str], q) -> None:
@@ -368,7 +364,7 @@ class MoveGroup:
                                               problem.check_position else [])
         for i, T in enumerate(targets):
             p = np.asarray(T)[:3, 3]
-            if not bounds.contains(p):
+            if not bounds.contains(p.tolist()):
                 what = f"waypoint {i}" if len(problem.waypoints) > 1 else "target"
                 raise MoveError(C.UNREACHABLE, f"{what} position {np.round(p, 4).tolist()} of {problem.link} is "
                                 f"outside the workspace walls [{list(bounds.minimum)}, {list(bounds.maximum)}]")
@@ -396,7 +392,7 @@ class MoveGroup:
                     raise MoveError(C.CANCELLED, "cancelled while computing the cartesian path")
                 if not result.success:
                     if fraction < request.accept_fraction or len(path) < 2:
-                        raise MoveError(_cartesian_code(result.status),
+                        raise MoveError(cartesian_code(result.status),
                                         f"cartesian path only {fraction:.1%} achievable: {result.stop_reason}")
                     message = f"partial cartesian path ({fraction:.1%}, accept_fraction " \
                               f"{request.accept_fraction}): {result.stop_reason}"
@@ -409,7 +405,7 @@ class MoveGroup:
                 if result.status is PlanStatus.CANCELLED or token.is_set():
                     raise MoveError(C.CANCELLED, "cancelled while planning")
                 if not result.success:
-                    raise MoveError(_plan_code(result.status, result.reason), f"planning failed: {result.reason}")
+                    raise MoveError(plan_code(result.status, result.reason), f"planning failed: {result.reason}")
                 path, method = result.path, result.method or "planner"
         except MoveError:
             raise
@@ -424,64 +420,12 @@ class MoveGroup:
 
     # ------------------------------------------------------------------ timing
     def _time(self, path: np.ndarray, request: MoveRequest, problem: PlanningProblem) -> Tuple[Trajectory, str]:
-        vs, acc = float(request.velocity_scaling), float(request.acceleration_scaling)
-        try:
-            traj = self._capped(time_parameterize(self.robot, path, vs, acc, sample_period=SAMPLE_PERIOD),
-                                path, request, problem.link, TimingMethod.AUTO)
-            bad = self._first_invalid_sample(traj, problem)
-            if bad is None:
-                return traj, ""
-            exact = self._capped(time_parameterize(self.robot, path, vs, acc, method=TimingMethod.TRAPEZOIDAL,
-                                                   sample_period=SAMPLE_PERIOD),
-                                 path, request, problem.link, TimingMethod.TRAPEZOIDAL)
-        except MoveError:
-            raise
-        except Exception as exc:
-            raise MoveError(C.PLANNING_FAILED, f"time parameterization failed: {exc}") from None
-        bad2 = self._first_invalid_sample(exact, problem)
-        if bad2 is not None:
-            raise MoveError(C.COLLISION, f"the timed trajectory leaves the valid path: {bad2}")
-        return exact, f"spline timing would leave the valid path ({bad}); straight-segment timing used"
-
-    def _capped(self, traj: Trajectory, path, request: MoveRequest, link: str, method) -> Trajectory:
-        cap = request.max_cartesian_speed
-        if cap is None:
-            return traj
-        vs, acc = float(request.velocity_scaling), float(request.acceleration_scaling)
-        for _ in range(SPEED_CAP_ITERATIONS):
-            peak = self._peak_speed(traj, link)
-            if peak <= cap * (1 + 1e-3):
-                return traj
-            factor = 0.98 * cap / peak
-            vs, acc = max(1e-4, vs * factor), max(1e-6, acc * factor * factor)
-            traj = time_parameterize(self.robot, path, vs, acc, method=method, sample_period=SAMPLE_PERIOD)
-        peak = self._peak_speed(traj, link)
-        if peak > cap * 1.05:
-            raise MoveError(C.PLANNING_FAILED, f"cannot keep {link} below max_cartesian_speed {cap} m/s "
-                            f"(peak {peak:.3f} m/s)")
-        return traj
-
-    def _peak_speed(self, traj: Trajectory, link: str) -> float:
-        data = self.robot.new_data()
-        peak = 0.0
-        for qk, vk in zip(traj.positions, traj.velocities, strict=False):
-            J = self.robot.jacobian(qk, link, data)
-            peak = max(peak, float(np.linalg.norm(J[:3] @ vk)))
-        return peak
+        return time_path(self.robot, path, request, problem.link,
+                         lambda traj: self._first_invalid_sample(traj, problem))
 
     def _first_invalid_sample(self, traj: Trajectory, problem: PlanningProblem) -> Optional[str]:
-        """What makes the first invalid timed sample invalid (None when all are valid)."""
-        checker = ConstraintChecker(self.robot, problem.constraints)
-        data = self.robot.new_data()
         with self._lock:
-            for t, qk in zip(traj.times, traj.positions, strict=False):
-                qk = np.clip(qk, self.robot.lower, self.robot.upper)
-                if self.scene.in_collision(qk):
-                    return f"t = {t:.2f} s: " + self.scene.is_state_valid(qk).describe()
-                if not checker.empty and not checker.satisfied(qk, data):
-                    # A spline between states on the edge of a tolerance band may graze it.
-                    return f"t = {t:.2f} s: " + "; ".join(checker.violations(qk))
-        return None
+            return first_invalid_sample(self.robot, self.scene, traj, problem.constraints)
 
     # ------------------------------------------------------------------ after execution
     def goal_error(self, plan: MovePlan, request: MoveRequest, q_final) -> Optional[str]:
@@ -513,23 +457,3 @@ class MoveGroup:
                     "custom_frames": self.frames.parents(), "named_poses": self.named_poses.names(),
                     "workspace_walls": self.workspace_walls(),
                     "planning_backend": type(self.backend).__name__}
-
-
-def _plan_code(status: PlanStatus, reason: str) -> CommanderErrorCode:
-    if status in (PlanStatus.INVALID_GOAL, PlanStatus.INVALID_START):
-        if "collision" in reason:
-            return C.COLLISION
-        if "path constraint" in reason:
-            return C.CONSTRAINT_VIOLATED
-        return C.UNREACHABLE
-    if status is PlanStatus.UNREACHABLE:
-        return C.UNREACHABLE
-    if status is PlanStatus.CANCELLED:
-        return C.CANCELLED
-    return C.PLANNING_FAILED
-
-
-def _cartesian_code(status: CartesianStatus) -> CommanderErrorCode:
-    return {CartesianStatus.COLLISION: C.COLLISION, CartesianStatus.CONSTRAINT: C.CONSTRAINT_VIOLATED,
-            CartesianStatus.UNREACHABLE: C.UNREACHABLE, CartesianStatus.JOINT_LIMIT: C.UNREACHABLE,
-            CartesianStatus.CANCELLED: C.CANCELLED}.get(status, C.CARTESIAN_INCOMPLETE)
