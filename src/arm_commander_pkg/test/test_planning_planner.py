@@ -215,7 +215,8 @@ def test_dense_recheck_bridges_an_invalid_waypoint(planner, scene, robot, cell):
 
 
 def test_seed_and_dense_retries_options_are_validated(planner):
-    for bad in ({"seed": 0}, {"seed": 1.5}, {"seed": True}, {"dense_retries": -1}, {"dense_retries": 1.0}):
+    for bad in ({"seed": 0}, {"seed": 1.5}, {"seed": True}, {"dense_retries": -1}, {"dense_retries": 1.0},
+                {"optimize_iterations": 0}, {"optimize_iterations": 2.5}):
         with pytest.raises(InvalidInputError, match=next(iter(bad))):
             planner.plan(Q_OVER_TANK, JointGoal(Q_OVER_TANK), **bad)
 
@@ -302,10 +303,20 @@ def test_other_planners(planner, scene, robot, cell, name):
 
 
 def test_optimizing_planner(planner, cell):
-    # RRT* keeps improving until its time is up; without the direct shortcut it has to search.
+    # RRT* keeps improving until its budget is spent; without the direct shortcut it has to search.
+    # Its budget is counted in iterations after the first exact solution and the seed is fixed,
+    # so the outcome does not depend on the machine's load; the time limit only bounds a run
+    # that goes wrong. (Some seeds never reach the single goal state exactly: a random seed per
+    # run, with a 0.5 s wall-clock budget, made this test flaky.)
+    seed = 7
     goal = planner.plan(Q_OVER_TANK, PoseGoal(hover(cell, 2, 0))).goal_state
-    result = plan_ok(planner, Q_OVER_TANK, JointGoal(goal), planner="RRTstar", time_limit=0.5, try_direct=False)
+    kw = dict(planner="RRTstar", time_limit=60.0, optimize_iterations=300, try_direct=False, seed=seed)
+    result = plan_ok(planner, Q_OVER_TANK, JointGoal(goal), **kw)
     assert result.planner == "RRTstar" and result.method == "planner"
+    np.testing.assert_allclose(result.path[-1], goal, atol=1e-9)  # an exact solution, not an approximate one
+    # The same seed replays the same search: the budget is not the clock.
+    again = plan_ok(planner, Q_OVER_TANK, JointGoal(goal), **kw)
+    np.testing.assert_array_equal(again.path, result.path)
 
 
 # ----------------------------------------------------------------------------------------------

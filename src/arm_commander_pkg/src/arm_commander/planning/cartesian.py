@@ -27,7 +27,9 @@ import numpy as np
 
 from arm_commander.planning.constraints import ConstraintChecker, PathConstraints
 from arm_commander.planning.errors import InvalidInputError
-from arm_commander.planning.planner import CancelSource, StateChecker, _cancel_fn, collision_phrase
+from arm_commander.planning.plan_types import CancelSource
+from arm_commander.planning.plan_types import cancel_fn as _cancel_fn
+from arm_commander.planning.state_checker import StateChecker, collision_phrase
 
 __all__ = ["CartesianStatus", "CartesianResult", "compute_cartesian_path", "interpolate_poses"]
 

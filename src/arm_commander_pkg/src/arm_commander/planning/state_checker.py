@@ -1,0 +1,140 @@
+"""Validity of states and of densely interpolated motions: collisions plus path constraints.
+
+Used by the OMPL search (as its validity checker and motion validator), by the planner's dense
+re-check of a path and by Cartesian paths.
+"""
+from __future__ import annotations
+
+import math
+from typing import Sequence, Tuple
+
+import numpy as np
+
+from arm_commander.planning.constraints import ConstraintChecker
+
+__all__ = ["StateChecker", "reach_bounds", "collision_phrase"]
+
+
+class StateChecker:
+    """Collision + constraint checks of states and of densely interpolated motions.
+
+    A straight joint-space segment a -> b is checked at ``n`` evenly spaced states with ``n``
+    large enough that between consecutive states no joint moves more than the joint step and
+    the end-effector moves no more than the end-effector step. The end-effector bound is
+    conservative and needs no forward kinematics: a joint's motion moves the end-effector by at
+    most |dq| times its reach (the length of the chain from the joint to the end-effector), so
+    ``n >= sum_i reach_i |dq_i| / ee_step`` guarantees it.
+    """
+
+    def __init__(self, scene, constraints: ConstraintChecker, dense_joint_step: float = 0.01,
+                 dense_ee_step: float = 0.015, ee_link: str | None = None) -> None:
+        self.scene = scene
+        self.robot = scene.robot
+        self.constraints = constraints
+        self.joint_step = float(dense_joint_step)
+        self.ee_step = float(dense_ee_step)
+        self.ee_link = ee_link or self.robot.end_effector_link
+        self._reach = reach_bounds(self.robot, self.ee_link)
+        self._data = self.robot.new_data()
+        self.checks = 0
+
+    def valid(self, q: np.ndarray) -> bool:
+        """Collision free and within the constraints (``q`` a validated array within limits)."""
+        self.checks += 1
+        if self.scene.in_collision(q):
+            return False
+        return self.constraints.empty or self.constraints.satisfied(q, self._data)
+
+    def explain(self, q: np.ndarray) -> str:
+        """Why ``q`` is invalid ("" if it is valid), naming objects and constraints."""
+        validity = self.scene.is_state_valid(q)
+        if validity.limit_violations:
+            return "outside joint limits: " + ", ".join(validity.limit_violations)
+        if validity.colliding_pairs:
+            return collision_phrase(self.scene, validity.colliding_pairs)
+        violations = self.constraints.violations(q)
+        if violations:
+            return "violates path constraint: " + "; ".join(violations)
+        return ""
+
+    def segment_states(self, a: np.ndarray, b: np.ndarray, joint_step: float | None = None,
+                       ee_step: float | None = None) -> np.ndarray:
+        """States strictly after ``a`` up to and including ``b`` (see the class docstring)."""
+        delta = b - a
+        js = self.joint_step if joint_step is None else joint_step
+        es = self.ee_step if ee_step is None else ee_step
+        n = max(1, int(math.ceil(float(np.max(np.abs(delta))) / js)),
+                int(math.ceil(float(np.dot(self._reach, np.abs(delta))) / es)))
+        return a + np.outer(np.arange(1, n + 1) / n, delta)
+
+    def first_invalid(self, states: np.ndarray) -> int:
+        """Index of the first invalid state of ``states`` (in order), or -1."""
+        self.checks += len(states)
+        k = self.scene.first_collision(states)
+        if self.constraints.empty:
+            return k
+        limit = len(states) if k < 0 else k
+        for j in range(limit):
+            if not self.constraints.satisfied(states[j], self._data):
+                return j
+        return k
+
+    def first_invalid_on_segment(self, a: np.ndarray, b: np.ndarray) -> np.ndarray | None:
+        """The first invalid state of the dense interpolation a -> b (``b`` included), or None."""
+        states = self.segment_states(a, b)
+        k = self.first_invalid(states)
+        return None if k < 0 else states[k]
+
+    def check_path(self, path: np.ndarray) -> Tuple[int, np.ndarray | None]:
+        """(index of the first segment with an invalid dense state, that state) or (-1, None).
+
+        An invalid first waypoint is reported as segment 0.
+        """
+        if len(path) == 0:
+            return -1, None
+        if not self.valid(path[0]):
+            return 0, path[0]
+        for k in range(len(path) - 1):
+            bad = self.first_invalid_on_segment(path[k], path[k + 1])
+            if bad is not None:
+                return k, bad
+        return -1, None
+
+
+def reach_bounds(robot, link: str) -> np.ndarray:
+    """Per planning joint, an upper bound on the distance from the joint to ``link``'s origin
+    (0 for joints that do not move the link; 1 for prismatic joints: dx = dq)."""
+    model = robot.model
+    fid = robot.frame_id(link)
+    frame = model.frames[fid]
+    reach = np.zeros(robot.nq)
+    chain = []
+    j = frame.parentJoint
+    while j > 0:
+        chain.append(j)
+        j = model.parents[j]
+    # chain runs from the link's joint up to the root; accumulate lengths outward-in.
+    length = float(np.linalg.norm(frame.placement.translation))
+    prismatic_extent = 0.0
+    for j in chain:
+        joint = model.joints[j]
+        iq = joint.idx_q
+        if joint.shortname().startswith("JointModelP"):  # PX, PY, PZ, PrismaticUnaligned
+            reach[iq] = 1.0
+            prismatic_extent += max(abs(model.lowerPositionLimit[iq]), abs(model.upperPositionLimit[iq]))
+        else:
+            reach[iq] = length + prismatic_extent
+        length += float(np.linalg.norm(model.jointPlacements[j].translation))
+    return reach
+
+
+def collision_phrase(scene, pairs: Sequence[Tuple[str, str]]) -> str:
+    """'collision with object X (link with X, ...)' or 'self-collision (a with b)'."""
+    objects = [b for _, b in pairs if scene.has_object(b) or b.startswith("workspace_bounds")]
+    objects += [a for a, _ in pairs if scene.has_object(a)]
+    detail = ", ".join(f"{a} with {b}" for a, b in pairs)
+    if objects:
+        return f"collision with object {objects[0]} ({detail})"
+    return f"self-collision ({detail})"
+
+
