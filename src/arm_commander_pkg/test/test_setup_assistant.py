@@ -97,7 +97,7 @@ def _broken(tmp_path, source, edit):
     (lambda d: d["planning_joints"].__setitem__(2, "wrist_3_link_to_tool0"), "planning_joints[2]", "not movable"),
     (lambda d: d.__setitem__("end_effector_link", "gripper"), "end_effector_link", "unknown link 'gripper'"),
     (lambda d: d["joint_limits"]["elbow_joint"].__setitem__("max_velocity", -1.0),
-     "joint_limits.elbow_joint.max_velocity", "must be positive"),
+     "joint_limits.elbow_joint.max_velocity", "must be > 0"),
     (lambda d: d["joint_limits"]["elbow_joint"].__setitem__("lower", 4.0), "joint_limits.elbow_joint", "exceeds upper"),
     (lambda d: d["joint_limits"].pop("wrist_2_joint"), "joint_limits.wrist_2_joint", "missing"),
     (lambda d: d["allowed_collisions"]["disabled"][0].__setitem__("reason", "hunch"),
@@ -125,7 +125,7 @@ def test_unreadable_files(tmp_path):
         RobotConfig.load(tmp_path / "missing.yaml")
     bad = tmp_path / "bad.yaml"
     bad.write_text("a: [1, 2\n")
-    with pytest.raises(RobotConfigError, match="not valid YAML"):
+    with pytest.raises(RobotConfigError, match="malformed YAML"):
         RobotConfig.load(bad)
 
 

@@ -1,5 +1,5 @@
 """Setup assistant: from a URDF to the robot config YAML the commander loads (MoveIt's idea,
-without SRDF and without a GUI), and :class:`RobotConfig`, the validated loader of that file.
+without SRDF and without a GUI); :mod:`.robot_config` loads the file.
 
 The generated config holds everything that makes "a new arm is a config change" true:
 
@@ -23,73 +23,36 @@ arm_commander.planning.setup_assistant``)::
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import datetime
 import math
 import os
 import sys
 import xml.etree.ElementTree as ET
-from typing import Any, Mapping, Sequence, Tuple
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from arm_commander.planning.acm import REASONS, AllowedCollisionMatrix, sample_allowed_collisions
-from arm_commander.planning.errors import InvalidInputError, ModelError
+from arm_commander.planning.acm import REASONS, sample_allowed_collisions
+from arm_commander.planning.errors import InvalidInputError, ModelError, UnknownNameError
+from arm_commander.planning.robot_config import CONFIG_VERSION, RobotConfig, RobotConfigError
+from arm_commander.planning.urdf_tree import UrdfTree, attribute, movable, read_urdf_tree
 
 __all__ = ["RobotConfig", "RobotConfigError", "generate_robot_config", "write_robot_config",
            "auto_end_effector", "chain_joints", "compute_home_pose", "compute_zero_pose", "main",
            "CONFIG_VERSION"]
-
-#: Format version written into (and required from) the config files.
-CONFIG_VERSION = 1
-
-
-class RobotConfigError(InvalidInputError):
-    """A robot config file is unreadable or invalid; the message names file, key path and problem."""
 
 
 # ----------------------------------------------------------------------------------------------
 # URDF structure
 # ----------------------------------------------------------------------------------------------
 
-@dataclasses.dataclass(frozen=True)
-class _Tree:
-    joints: Mapping[str, ET.Element]          # by name
-    children: Mapping[str, Tuple[ET.Element, ...]]  # joints leaving each link
-    parent_joint: Mapping[str, ET.Element]    # joint entering each link
-    root: str
-    links: Tuple[str, ...]
-
-
-def _tree(urdf_path: str) -> _Tree:
-    try:
-        root = ET.parse(urdf_path).getroot()
-    except (OSError, ET.ParseError) as exc:
-        raise ModelError(f"cannot read URDF {urdf_path!r}: {exc}") from exc
-    joints = {j.get("name"): j for j in root.findall("joint")}
-    children: dict[str, list] = {}
-    parent_joint = {}
-    for j in joints.values():
-        children.setdefault(j.find("parent").get("link"), []).append(j)
-        parent_joint[j.find("child").get("link")] = j
-    links = tuple(l.get("name") for l in root.findall("link"))
-    roots = [l for l in links if l not in parent_joint]
-    if len(roots) != 1:
-        raise ModelError(f"{urdf_path}: expected one root link, found {roots}")
-    return _Tree(joints, {k: tuple(v) for k, v in children.items()}, parent_joint, roots[0], links)
-
-
-def _movable(joint: ET.Element) -> bool:
-    return joint.get("type") not in ("fixed", "floating", "planar")
-
-
-def _has_movable_below(tree: _Tree, link: str) -> bool:
+def _has_movable_below(tree: UrdfTree, link: str) -> bool:
     stack = [link]
     while stack:
         for j in tree.children.get(stack.pop(), ()):
-            if _movable(j):
+            if movable(j):
                 return True
-            stack.append(j.find("child").get("link"))
+            stack.append(tree.child_link(j))
     return False
 
 
@@ -101,17 +64,18 @@ def auto_end_effector(urdf_path: str) -> str:
     fixed-joint subtree below has exactly one leaf link (e.g. a tool or grasp frame) that leaf
     is the end-effector, otherwise the link where the walk stopped.
     """
-    tree = _tree(urdf_path)
+    tree = read_urdf_tree(urdf_path)
     link = tree.root
     while True:
-        moving = [j for j in tree.children.get(link, ()) if _movable(j) or _has_movable_below(tree, j.find("child").get("link"))]
+        moving = [j for j in tree.children.get(link, ()) if movable(j) or _has_movable_below(tree, tree.child_link(j))]
         if len(moving) != 1:
             break
-        link = moving[0].find("child").get("link")
-    leaves, stack = [], [j for j in tree.children.get(link, ()) if not _movable(j)
-                         and not _has_movable_below(tree, j.find("child").get("link"))]
+        link = tree.child_link(moving[0])
+    leaves: list[str] = []
+    stack = [j for j in tree.children.get(link, ())
+             if not movable(j) and not _has_movable_below(tree, tree.child_link(j))]
     while stack:
-        child = stack.pop().find("child").get("link")
+        child = tree.child_link(stack.pop())
         below = tree.children.get(child, ())
         if not below:
             leaves.append(child)
@@ -121,17 +85,16 @@ def auto_end_effector(urdf_path: str) -> str:
 
 def chain_joints(urdf_path: str, end_effector_link: str) -> list[str]:
     """Movable joints from the root to ``end_effector_link``, root first."""
-    tree = _tree(urdf_path)
+    tree = read_urdf_tree(urdf_path)
     if end_effector_link not in tree.links:
-        from arm_commander.planning.errors import UnknownNameError
-
         raise UnknownNameError(f"link (end effector) of {urdf_path}", end_effector_link, tree.links)
-    out, link = [], end_effector_link
+    out: list[str] = []
+    link = end_effector_link
     while link in tree.parent_joint:
         joint = tree.parent_joint[link]
-        if _movable(joint):
-            out.append(joint.get("name"))
-        link = joint.find("parent").get("link")
+        if movable(joint):
+            out.append(attribute(joint, "", "name", urdf_path))
+        link = tree.parent_link(joint)
     if not out:
         raise ModelError(f"{urdf_path}: no movable joint between the root and {end_effector_link!r}")
     return out[::-1]
@@ -334,204 +297,13 @@ def write_robot_config(document: Mapping, output: str, command: str = "") -> str
     header = ["# Robot config generated by arm_commander.planning.setup_assistant "
               f"({datetime.date.today().isoformat()}).",
               "# Regenerate instead of editing by hand" + (f": {command}" if command else ".")]
-    text = "\n".join(header) + "\n" + yaml.safe_dump(dict(document), sort_keys=False, default_flow_style=None, width=100)
+    body = yaml.safe_dump(dict(document), sort_keys=False, default_flow_style=None, width=100)
+    text = "\n".join(header) + "\n" + body
     tmp = output + ".tmp"
     with open(tmp, "w", encoding="utf-8") as fh:
         fh.write(text)
     os.replace(tmp, output)
     return output
-
-
-# ----------------------------------------------------------------------------------------------
-# Loading
-# ----------------------------------------------------------------------------------------------
-
-@dataclasses.dataclass(frozen=True)
-class RobotConfig:
-    """A validated robot config (see the module docstring for the file layout).
-
-    Attributes: ``source`` (the file), ``robot_name``, ``urdf_path`` (absolute), ``base_frame``,
-    ``joint_names``, ``end_effector_link``, ``lower``/``upper``/``velocity_limits``/
-    ``acceleration_limits`` (per planning joint), ``allowed_collisions`` ((a, b, reason), ...),
-    ``acm_samples``, ``acm_seed``, ``named_poses`` (name -> tuple in joint order).
-    """
-
-    source: str
-    robot_name: str
-    urdf_path: str
-    base_frame: str
-    joint_names: Tuple[str, ...]
-    end_effector_link: str
-    lower: Tuple[float, ...]
-    upper: Tuple[float, ...]
-    velocity_limits: Tuple[float, ...]
-    acceleration_limits: Tuple[float, ...]
-    allowed_collisions: Tuple[Tuple[str, str, str], ...]
-    acm_samples: int
-    acm_seed: int
-    named_poses: Mapping[str, Tuple[float, ...]]
-
-    @classmethod
-    def load(cls, path: str) -> "RobotConfig":
-        """Read and validate a config file; RobotConfigError names file, key path and problem."""
-        import yaml
-
-        path = os.fspath(path)
-        try:
-            with open(path, "r", encoding="utf-8") as fh:
-                data = yaml.safe_load(fh)
-        except OSError as exc:
-            raise RobotConfigError(f"{path}: cannot read: {exc}") from None
-        except yaml.YAMLError as exc:
-            raise RobotConfigError(f"{path}: not valid YAML: {exc}") from None
-        return cls.from_dict(data, path)
-
-    @classmethod
-    def from_dict(cls, data: Any, source: str = "<dict>") -> "RobotConfig":
-        """Validate a parsed document; relative paths resolve against ``source``'s directory."""
-        def fail(key: str, problem: str):
-            raise RobotConfigError(f"{source}: {key}: {problem}")
-
-        if not isinstance(data, Mapping):
-            raise RobotConfigError(f"{source}: the document must be a mapping, got {type(data).__name__}")
-
-        def get(mapping, key, kind, where=None):
-            where = where or key
-            if key not in mapping:
-                fail(where, "missing")
-            value = mapping[key]
-            if kind is float:
-                if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-                    fail(where, f"expected a finite number, got {value!r}")
-                return float(value)
-            if kind is int:
-                if isinstance(value, bool) or not isinstance(value, int):
-                    fail(where, f"expected an integer, got {value!r}")
-                return value
-            if not isinstance(value, kind):
-                fail(where, f"expected {getattr(kind, '__name__', kind)}, got {type(value).__name__} {value!r}")
-            return value
-
-        version = get(data, "config_version", int)
-        if version != CONFIG_VERSION:
-            fail("config_version", f"unsupported version {version} (this library reads {CONFIG_VERSION})")
-        name = get(data, "robot_name", str)
-        urdf = get(data, "urdf", str)
-        base_dir = os.path.dirname(os.path.abspath(source)) if source and not source.startswith("<") else os.getcwd()
-        urdf_path = urdf if os.path.isabs(urdf) else os.path.normpath(os.path.join(base_dir, urdf))
-        if not os.path.isfile(urdf_path):
-            fail("urdf", f"file {urdf_path!r} does not exist")
-        try:
-            tree = _tree(urdf_path)
-        except ModelError as exc:
-            fail("urdf", str(exc))
-        base_frame = get(data, "base_frame", str)
-        if base_frame != tree.root:
-            fail("base_frame", f"{base_frame!r} is not the root link of {urdf} ({tree.root!r})")
-        joints = get(data, "planning_joints", list)
-        if not joints:
-            fail("planning_joints", "empty")
-        for i, j in enumerate(joints):
-            if not isinstance(j, str):
-                fail(f"planning_joints[{i}]", f"expected a joint name, got {j!r}")
-            if j not in tree.joints:
-                fail(f"planning_joints[{i}]", f"unknown joint {j!r} (not in {urdf})")
-            if not _movable(tree.joints[j]):
-                fail(f"planning_joints[{i}]", f"joint {j!r} is {tree.joints[j].get('type')}, not movable")
-        if len(set(joints)) != len(joints):
-            fail("planning_joints", f"duplicate joint names in {joints}")
-        ee = get(data, "end_effector_link", str)
-        if ee not in tree.links:
-            fail("end_effector_link", f"unknown link {ee!r} (not in {urdf})")
-        limits = get(data, "joint_limits", Mapping)
-        lower, upper, vel, acc = [], [], [], []
-        for j in joints:
-            entry = limits.get(j)
-            if not isinstance(entry, Mapping):
-                fail(f"joint_limits.{j}", "missing (every planning joint needs lower, upper, max_velocity, max_acceleration)")
-            lo = get(entry, "lower", float, f"joint_limits.{j}.lower")
-            hi = get(entry, "upper", float, f"joint_limits.{j}.upper")
-            if lo > hi:
-                fail(f"joint_limits.{j}", f"lower {lo} exceeds upper {hi}")
-            v = get(entry, "max_velocity", float, f"joint_limits.{j}.max_velocity")
-            a = get(entry, "max_acceleration", float, f"joint_limits.{j}.max_acceleration")
-            for key, value in (("max_velocity", v), ("max_acceleration", a)):
-                if value <= 0:
-                    fail(f"joint_limits.{j}.{key}", f"must be positive, got {value}")
-            lower.append(lo), upper.append(hi), vel.append(v), acc.append(a)
-        extra = [k for k in limits if k not in joints]
-        if extra:
-            fail("joint_limits", f"entries for joints that are not planning joints: {extra}")
-        acm_doc = get(data, "allowed_collisions", Mapping)
-        samples = get(acm_doc, "samples", int, "allowed_collisions.samples")
-        seed = get(acm_doc, "seed", int, "allowed_collisions.seed")
-        disabled = get(acm_doc, "disabled", list, "allowed_collisions.disabled")
-        entries = []
-        for i, item in enumerate(disabled):
-            where = f"allowed_collisions.disabled[{i}]"
-            if not isinstance(item, Mapping):
-                fail(where, f"expected a mapping {{link1, link2, reason}}, got {item!r}")
-            a = get(item, "link1", str, where + ".link1")
-            b = get(item, "link2", str, where + ".link2")
-            reason = get(item, "reason", str, where + ".reason")
-            for key, link in (("link1", a), ("link2", b)):
-                if link not in tree.links:
-                    fail(f"{where}.{key}", f"unknown link {link!r} (not in {urdf})")
-            if a == b:
-                fail(where, f"a link is never checked against itself ({a!r})")
-            if reason not in REASONS:
-                fail(f"{where}.reason", f"unknown reason {reason!r} (known: {', '.join(REASONS)})")
-            entries.append((a, b, reason))
-        poses_doc = get(data, "named_poses", Mapping)
-        poses = {}
-        for pose_name, values in poses_doc.items():
-            where = f"named_poses.{pose_name}"
-            if not isinstance(values, Mapping):
-                fail(where, f"expected a mapping joint -> value, got {values!r}")
-            missing = [j for j in joints if j not in values]
-            if missing:
-                fail(where, f"no value for joints {missing}")
-            unknown = [k for k in values if k not in joints]
-            if unknown:
-                fail(where, f"values for joints that are not planning joints: {unknown}")
-            q = []
-            for k, j in enumerate(joints):
-                v = get(values, j, float, f"{where}.{j}")
-                if not lower[k] - 1e-9 <= v <= upper[k] + 1e-9:
-                    fail(f"{where}.{j}", f"{v} outside the joint limits [{lower[k]}, {upper[k]}]")
-                q.append(v)
-            poses[str(pose_name)] = tuple(q)
-        return cls(source, name, urdf_path, base_frame, tuple(joints), ee, tuple(lower), tuple(upper), tuple(vel),
-                   tuple(acc), tuple(entries), samples, seed, poses)
-
-    def robot_model(self):
-        """The RobotModel of the planning group, with the config's limits."""
-        from arm_commander.planning.robot_model import RobotModel
-
-        return RobotModel.from_urdf(
-            self.urdf_path, list(self.joint_names), self.end_effector_link,
-            dict(zip(self.joint_names, self.acceleration_limits, strict=False)),
-            velocity_limits=dict(zip(self.joint_names, self.velocity_limits, strict=False)),
-            position_limits=dict(zip(self.joint_names, zip(self.lower, self.upper, strict=False), strict=False)))
-
-    def acm(self) -> AllowedCollisionMatrix:
-        """The allowed-collision matrix of the robot."""
-        return AllowedCollisionMatrix(self.allowed_collisions)
-
-    def named_pose(self, name: str) -> np.ndarray:
-        """A named configuration (joint order of ``joint_names``)."""
-        try:
-            return np.array(self.named_poses[name], dtype=float)
-        except KeyError:
-            from arm_commander.planning.errors import UnknownNameError
-
-            raise UnknownNameError(f"named pose (in {self.source})", name, tuple(self.named_poses)) from None
-
-    def planning_scene(self, robot=None, backend: str = "coal"):
-        """An empty PlanningScene of this robot with the config's ACM."""
-        from arm_commander.planning.scene import PlanningScene
-
-        return PlanningScene(robot if robot is not None else self.robot_model(), self.acm(), backend=backend)
 
 
 # ----------------------------------------------------------------------------------------------
