@@ -19,29 +19,24 @@ from __future__ import annotations
 import math
 import os
 import threading
-import xml.etree.ElementTree as ET
 from dataclasses import dataclass
-from typing import Mapping, Sequence, Union
+from typing import Mapping, Sequence
 
 import numpy as np
 import pinocchio as pin
 
-from arm_commander.planning.errors import InvalidInputError, ModelError, UnknownNameError
-
-#: Range given to URDF ``continuous`` joints (which Pinocchio would otherwise model with a
-#: 2-dimensional unit-complex configuration): ±2π, like the UR joints, so that every joint of a
-#: group is a scalar with finite bounds that samplers and IK can use.
-CONTINUOUS_JOINT_RANGE = 2.0 * math.pi
-
-#: Default acceleration-limit policy, used for a joint when neither the URDF (which has no field
-#: for it) nor the ``acceleration_limits`` configuration gives one: the joint reaches its
-#: velocity limit in this many seconds, i.e. a_max = v_max / DEFAULT_ACCELERATION_RAMP_TIME.
-DEFAULT_ACCELERATION_RAMP_TIME = 0.5
+from arm_commander.geometry.poses import ROTATION_TOLERANCE as KERNEL_ROTATION_TOLERANCE
+from arm_commander.geometry.poses import check_transform
+from arm_commander.planning.errors import InvalidInputError, UnknownNameError
+from arm_commander.planning.urdf_model import (  # noqa: F401  (re-exported: public names of this module)
+    CONTINUOUS_JOINT_RANGE,
+    DEFAULT_ACCELERATION_RAMP_TIME,
+    AccelerationConfig,
+    build_group_model,
+)
 
 #: Tolerance of :func:`check_pose` on ``R^T R - I`` and on the homogeneous last row.
-ROTATION_TOLERANCE = 1e-6
-
-_EYE3 = np.eye(3)
+ROTATION_TOLERANCE = KERNEL_ROTATION_TOLERANCE
 
 _REFERENCE_FRAMES = {
     "world": pin.ReferenceFrame.WORLD,
@@ -49,7 +44,6 @@ _REFERENCE_FRAMES = {
     "local_world_aligned": pin.ReferenceFrame.LOCAL_WORLD_ALIGNED,
 }
 
-AccelerationConfig = Union[None, float, Sequence[float], Mapping[str, float], str, os.PathLike]
 
 
 @dataclass(frozen=True)
@@ -72,71 +66,9 @@ def check_pose(pose, name: str = "pose") -> np.ndarray:
     when the shape is wrong, an entry is NaN/inf, the last row is not [0, 0, 0, 1], or the
     rotation block is not orthonormal with determinant +1 (within :data:`ROTATION_TOLERANCE`).
     A rotation block that is orthonormal only within the tolerance is replaced by the nearest
-    exact rotation.
+    exact rotation. (The kernel's :func:`arm_commander.geometry.poses.check_transform`.)
     """
-    if isinstance(pose, pin.SE3):
-        return np.array(pose.homogeneous, dtype=float)
-    try:
-        T = np.array(pose, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"{name}: not a numeric 4x4 matrix: {pose!r}") from exc
-    if T.shape != (4, 4):
-        raise InvalidInputError(f"{name}: expected a 4x4 homogeneous matrix, got shape {T.shape}")
-    if not np.all(np.isfinite(T)):
-        raise InvalidInputError(f"{name}: contains NaN or inf: {T.tolist()}")
-    if np.max(np.abs(T[3] - (0.0, 0.0, 0.0, 1.0))) > ROTATION_TOLERANCE:
-        raise InvalidInputError(f"{name}: last row must be [0, 0, 0, 1], got {T[3].tolist()}")
-    R = T[:3, :3]
-    err = float(np.abs(R.T @ R - _EYE3).max())
-    (a, b, c), (d, e, f), (g, h, i) = R.tolist()
-    det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
-    if err > ROTATION_TOLERANCE or det <= 0.0:
-        raise InvalidInputError(
-            f"{name}: rotation block is not a proper rotation (max |R^T R - I| = {err:.3g}, "
-            f"det = {det:.6g}): {R.tolist()}")
-    T[3] = (0.0, 0.0, 0.0, 1.0)
-    if err > 1e-12:
-        # Within tolerance but not exact (e.g. a float32 quaternion): use the nearest rotation,
-        # so that solvers converging to 1e-9 aim at a reachable orientation.
-        U, _, Vt = np.linalg.svd(R)
-        T[:3, :3] = U @ Vt
-    return T
-
-
-def _joint_table(root: ET.Element) -> tuple[dict[str, ET.Element], dict[str, list[ET.Element]], str]:
-    """Joints by name, the joints leaving each link (document order) and the root link name."""
-    joints = {j.get("name"): j for j in root.findall("joint")}
-    children: dict[str, list[ET.Element]] = {}
-    child_links = set()
-    for j in root.findall("joint"):
-        parent = j.find("parent").get("link")
-        child = j.find("child").get("link")
-        children.setdefault(parent, []).append(j)
-        child_links.add(child)
-    links = [link.get("name") for link in root.findall("link")]
-    roots = [name for name in links if name not in child_links]
-    if len(roots) != 1:
-        raise ModelError(f"URDF must have exactly one root link, found {roots}")
-    return joints, children, roots[0]
-
-
-def _default_end_effector(children: Mapping[str, list[ET.Element]], joint: ET.Element) -> str:
-    """The deepest leaf link below ``joint`` (ties: the one defined last in the URDF)."""
-    best: tuple[int, int, str] | None = None
-    order = 0
-    stack = [(joint.find("child").get("link"), 0)]
-    while stack:
-        link, depth = stack.pop(0)
-        below = children.get(link, [])
-        if not below:
-            order += 1
-            key = (depth, order, link)
-            if best is None or key[:2] > best[:2]:
-                best = key
-        for j in below:
-            stack.append((j.find("child").get("link"), depth + 1))
-    assert best is not None
-    return best[2]
+    return check_transform(pose, name, error=InvalidInputError, tolerance=ROTATION_TOLERANCE)
 
 
 class RobotModel:
@@ -223,138 +155,15 @@ class RobotModel:
             UnknownNameError: a joint or link name that the URDF does not have.
             InvalidInputError: a non-finite or non-positive configured limit.
         """
-        path = os.fspath(urdf_path) if urdf_path is not None else ""
-        if urdf_string is None:
-            try:
-                with open(path, "r", encoding="utf-8") as fh:
-                    urdf_string = fh.read()
-            except OSError as exc:
-                raise ModelError(f"cannot read URDF {path!r}: {exc}") from exc
-        where = path or "<urdf string>"
-        try:
-            root = ET.fromstring(urdf_string)
-        except ET.ParseError as exc:
-            raise ModelError(f"{where}: not valid XML: {exc}") from exc
-        xml_joints, children, root_link = _joint_table(root)
-
-        # Continuous joints become revolute ones with a finite range (see CONTINUOUS_JOINT_RANGE).
-        rewritten = False
-        for j in xml_joints.values():
-            if j.get("type") == "continuous":
-                j.set("type", "revolute")
-                limit = j.find("limit")
-                if limit is None:
-                    limit = ET.SubElement(j, "limit", {"effort": "0", "velocity": "0"})
-                limit.set("lower", repr(-CONTINUOUS_JOINT_RANGE))
-                limit.set("upper", repr(CONTINUOUS_JOINT_RANGE))
-                rewritten = True
-        if rewritten:
-            urdf_string = ET.tostring(root, encoding="unicode")
-        try:
-            full = pin.buildModelFromXML(urdf_string)
-        except Exception as exc:  # Pinocchio raises plain RuntimeError/ValueError
-            raise ModelError(f"{where}: Pinocchio cannot build a model: {exc}") from exc
-
-        movable = [full.names[i] for i in range(1, full.njoints)]
-        for i in range(1, full.njoints):
-            if full.joints[i].nq != 1 or full.joints[i].nv != 1:
-                # Only floating/planar joints get here (continuous ones were rewritten above).
-                raise ModelError(f"{where}: joint {full.names[i]!r} has {full.joints[i].nq} "
-                                 "configuration variables; only 1-DoF joints are supported")
-        if joint_names is None:
-            group = list(movable)
-        else:
-            group = [str(n) for n in joint_names]
-            for n in group:
-                if n not in movable:
-                    kind = "fixed joint" if n in xml_joints else "joint"
-                    raise UnknownNameError(f"{kind} (not a movable joint of {where})", n, movable)
-            if len(set(group)) != len(group):
-                raise InvalidInputError(f"joint_names has duplicates: {group}")
-        if not group:
-            raise ModelError(f"{where}: the planning group has no joints")
-
-        # Lock the other joints at their configured value (default 0), clipped into their limits.
-        locked_positions = dict(locked_positions or {})
-        for n in locked_positions:
-            if n not in movable:
-                raise UnknownNameError("joint (locked_positions)", n, movable)
-            if n in group:
-                raise InvalidInputError(f"locked_positions: {n!r} is in the planning group")
-        q_ref = np.zeros(full.nq)
-        locked: dict[str, float] = {}
-        lock_ids = []
-        for n in movable:
-            if n in group:
-                continue
-            jid = full.getJointId(n)
-            iq = full.joints[jid].idx_q
-            lo, hi = full.lowerPositionLimit[iq], full.upperPositionLimit[iq]
-            v = float(locked_positions.get(n, 0.0))
-            if not math.isfinite(v):
-                raise InvalidInputError(f"locked_positions[{n!r}] = {v} is not finite")
-            v = float(np.clip(v, lo, hi)) if lo <= hi else v
-            q_ref[iq] = v
-            locked[n] = v
-            lock_ids.append(jid)
-        model = pin.buildReducedModel(full, lock_ids, q_ref) if lock_ids else full.copy()
-        model_names = [model.names[i] for i in range(1, model.njoints)]
-        if model_names != group:
-            # Pinocchio orders joints along the tree; the group order must match it so that
-            # q[i] <-> joint_names[i] without a permutation in every call.
-            raise ModelError(f"joint_names must follow the kinematic-tree order {model_names}, "
-                             f"got {group}")
-        model.name = os.path.splitext(os.path.basename(path))[0] if path else model.name
-
-        # Position limits (optionally narrowed by configuration).
-        lower = model.lowerPositionLimit.copy()
-        upper = model.upperPositionLimit.copy()
-        for n, lim in (position_limits or {}).items():
-            if n not in group:
-                raise UnknownNameError("joint (position_limits)", n, group)
-            try:
-                lo, hi = (float(x) for x in lim)
-            except (TypeError, ValueError) as exc:
-                raise InvalidInputError(f"position_limits[{n!r}] must be (lower, upper), "
-                                        f"got {lim!r}") from exc
-            if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
-                raise InvalidInputError(f"position_limits[{n!r}] = ({lo}, {hi}) is not a finite "
-                                        "interval with lower <= upper")
-            lower[group.index(n)], upper[group.index(n)] = lo, hi
-        for i, n in enumerate(group):
-            if not (np.isfinite(lower[i]) and np.isfinite(upper[i]) and lower[i] <= upper[i]):
-                raise ModelError(f"{where}: joint {n!r} has no usable position limits "
-                                 f"[{lower[i]}, {upper[i]}]; give position_limits")
-        model.lowerPositionLimit = lower
-        model.upperPositionLimit = upper
-
-        # Velocity limits.
-        vel = np.array(model.velocityLimit, dtype=float)
-        for n, v in (velocity_limits or {}).items():
-            if n not in group:
-                raise UnknownNameError("joint (velocity_limits)", n, group)
-            v = float(v)
-            if not (math.isfinite(v) and v > 0):
-                raise InvalidInputError(f"velocity_limits[{n!r}] = {v} must be finite and > 0")
-            vel[group.index(n)] = v
-        for i, n in enumerate(group):
-            if not (np.isfinite(vel[i]) and vel[i] > 0):
-                raise ModelError(f"{where}: joint {n!r} has velocity limit {vel[i]}; give a "
-                                 "positive one in the URDF or in velocity_limits")
-        model.velocityLimit = vel
-
-        acc, sources = _acceleration_limits(acceleration_limits, group, vel)
-
-        if end_effector_link is None:
-            last = xml_joints[group[-1]]
-            end_effector_link = _default_end_effector(children, last)
-        robot = cls(model, urdf_path=path, joint_names=group, end_effector_link="",
-                    base_frame=root_link, velocity_limits=vel, acceleration_limits=acc,
-                    acceleration_limit_sources=sources, locked_joints=locked,
-                    joint_links={n: (xml_joints[n].find("parent").get("link"),
-                                     xml_joints[n].find("child").get("link")) for n in group})
-        robot.frame_id(end_effector_link)  # raises UnknownNameError for a bad name
-        robot._ee = str(end_effector_link)
+        g = build_group_model(urdf_path, joint_names, end_effector_link, acceleration_limits, velocity_limits,
+                              position_limits, locked_positions, urdf_string)
+        robot = cls(g.model, urdf_path=g.path, joint_names=g.joint_names, end_effector_link="",
+                    base_frame=g.base_frame, velocity_limits=g.velocity_limits,
+                    acceleration_limits=g.acceleration_limits,
+                    acceleration_limit_sources=g.acceleration_limit_sources, locked_joints=g.locked_joints,
+                    joint_links=g.joint_links)
+        robot.frame_id(g.end_effector_link)  # raises UnknownNameError for a bad name
+        robot._ee = g.end_effector_link
         return robot
 
     # ------------------------------------------------------------------ properties
@@ -598,65 +407,3 @@ def _readonly(a) -> np.ndarray:
     arr = np.array(a, dtype=float)
     arr.setflags(write=False)
     return arr
-
-
-def _acceleration_limits(config: AccelerationConfig, group: Sequence[str],
-                         vel: np.ndarray) -> tuple[np.ndarray, list[str]]:
-    """Resolve the acceleration-limit configuration (see RobotModel.from_urdf)."""
-    acc = vel / DEFAULT_ACCELERATION_RAMP_TIME
-    sources = ["default"] * len(group)
-    where = "acceleration_limits"
-    values: dict[int, float] = {}
-    if config is None:
-        pass
-    elif isinstance(config, (str, os.PathLike)):
-        where = os.fspath(config)
-        values = _load_joint_limits_yaml(where, group)
-    elif isinstance(config, Mapping):
-        for n, a in config.items():
-            if n not in group:
-                raise UnknownNameError("joint (acceleration_limits)", n, group)
-            values[group.index(n)] = a
-    elif np.isscalar(config):
-        values = {i: config for i in range(len(group))}
-    else:
-        seq = list(config)  # type: ignore[arg-type]
-        if len(seq) != len(group):
-            raise InvalidInputError(f"acceleration_limits: expected {len(group)} values "
-                                    f"{list(group)}, got {len(seq)}: {seq}")
-        values = dict(enumerate(seq))
-    for i, a in values.items():
-        try:
-            a = float(a)
-        except (TypeError, ValueError) as exc:
-            raise InvalidInputError(f"{where}: {group[i]}: acceleration limit {a!r} is not a "
-                                    "number") from exc
-        if not (math.isfinite(a) and a > 0):
-            raise InvalidInputError(f"{where}: {group[i]}: acceleration limit {a} must be finite "
-                                    "and > 0")
-        acc[i] = a
-        sources[i] = "config"
-    return acc, sources
-
-
-def _load_joint_limits_yaml(path: str, group: Sequence[str]) -> dict[int, float]:
-    """Acceleration limits of a MoveIt-style joint_limits.yaml (joints not in the group ignored)."""
-    import yaml  # only needed for this input form
-
-    try:
-        with open(path, "r", encoding="utf-8") as fh:
-            doc = yaml.safe_load(fh) or {}
-    except (OSError, yaml.YAMLError) as exc:
-        raise ModelError(f"cannot read joint limits {path!r}: {exc}") from exc
-    limits = doc.get("joint_limits", doc) if isinstance(doc, dict) else None
-    if not isinstance(limits, dict):
-        raise ModelError(f"{path}: expected a mapping 'joint_limits: {{joint: {{...}}}}'")
-    out: dict[int, float] = {}
-    for name, entry in limits.items():
-        if name not in group or not isinstance(entry, dict):
-            continue
-        if entry.get("has_acceleration_limits", True) is False:
-            continue
-        if "max_acceleration" in entry:
-            out[group.index(name)] = entry["max_acceleration"]
-    return out
