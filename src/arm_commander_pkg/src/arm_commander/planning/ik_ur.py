@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Sequence
 
 import numpy as np
 import pinocchio as pin
@@ -157,101 +158,14 @@ class URKinematics:
         q0 = np.zeros(6)
         pin.computeJointJacobians(model, data, q0)
         pin.framesForwardKinematics(model, data, q0)
-        J = np.array(data.J)
-        w, p = [], []
-        for j in range(6):
-            v, om = J[:3, j], J[3:, j]
-            n = np.linalg.norm(om)
-            if n < 0.5:
-                raise UnsupportedKinematicsError(
-                    f"UR closed-form IK needs revolute joints; {robot.joint_names[j]!r} is not")
-            om = om / n
-            w.append(om)
-            p.append(np.cross(om, v / n))  # point of the axis line closest to the origin
-        names = robot.joint_names
-
-        def perpendicular(i, k):
-            if abs(float(w[i] @ w[k])) > tol:
-                raise UnsupportedKinematicsError(
-                    f"not UR kinematics: axes of {names[i]!r} and {names[k]!r} are not "
-                    f"perpendicular (cos = {float(w[i] @ w[k]):.3g})")
-
-        def parallel(i, k):
-            if np.linalg.norm(np.cross(w[i], w[k])) > tol:
-                raise UnsupportedKinematicsError(
-                    f"not UR kinematics: axes of {names[i]!r} and {names[k]!r} are not parallel")
-
-        def intersection(i, k):
-            cp = _closest_points(p[i], w[i], p[k], w[k])
-            if cp is None or np.linalg.norm(cp[0] - cp[1]) > tol:
-                dist = "parallel" if cp is None else f"{np.linalg.norm(cp[0] - cp[1]):.3g} m apart"
-                raise UnsupportedKinematicsError(
-                    f"not UR kinematics: axes of {names[i]!r} and {names[k]!r} do not "
-                    f"intersect ({dist})")
-            return 0.5 * (cp[0] + cp[1])
-
-        perpendicular(0, 1)
-        parallel(1, 2)
-        parallel(1, 3)
-        perpendicular(3, 4)
-        perpendicular(4, 5)
-        i12 = intersection(0, 1)
-        i45 = intersection(3, 4)
-        i56 = intersection(4, 5)
-
+        w, p = _joint_axes(robot, np.array(data.J))
+        i12, i45, i56 = _ur_axis_points(w, p, robot.joint_names, tol)
         signs = np.ones(6)
         signs[2] = 1.0 if w[2] @ w[1] > 0 else -1.0
         signs[3] = 1.0 if w[3] @ w[1] > 0 else -1.0
         z = [w[0], w[1], w[1], w[1], w[4], w[5]]  # z_{j-1} of the DH frames = axis of joint j
-
-        # Frame 0 origin: the parent link of joint 1 (base_link) projected onto axis 1, so that
-        # d1 is the usual shoulder height.
-        links = robot.joint_links(names[0])
-        parent_link = links[0] if links and robot.has_frame(links[0]) else robot.base_frame
-        b = data.oMf[robot.frame_id(parent_link)].translation
-        o0 = p[0] + float((b - p[0]) @ w[0]) * w[0]
-        d1 = float((i12 - o0) @ z[0])
-        x1 = _unit(np.cross(z[0], z[1]))
-        x0 = x1  # theta1 offset 0 by choice of the (otherwise free) base x axis
-        offsets = np.zeros(6)
-        o1 = i12
-
-        def foot(origin, j):
-            """Foot of the perpendicular from ``origin`` onto the axis of joint j."""
-            return p[j] + float((origin - p[j]) @ w[j]) * w[j]
-
-        def planar_link(o_from, o_to, x_prev):
-            v = o_to - o_from
-            v = v - float(v @ z[1]) * z[1]
-            n = np.linalg.norm(v)
-            if n < 1e-6:
-                raise UnsupportedKinematicsError("not UR kinematics: a link of the parallel "
-                                                 "axes 2-4 has zero length")
-            x = v / n
-            if x @ x_prev < -1e-9:  # keep the UR convention: zero pose stretched, a2, a3 < 0
-                x = -x
-            return x, float(v @ x)
-
-        o2 = foot(o1, 2)
-        x2, a2 = planar_link(o1, o2, x1)
-        offsets[1] = _angle_about(x1, x2, z[1])
-        o3 = foot(o2, 3)
-        x3, a3 = planar_link(o2, o3, x2)
-        offsets[2] = _angle_about(x2, x3, z[2])
-        d4 = float((i45 - o3) @ z[3])
-        x4 = _unit(np.cross(z[3], z[4]))
-        offsets[3] = _angle_about(x3, x4, z[3])
-        d5 = float((i56 - i45) @ z[4])
-        x5 = _unit(np.cross(z[5], z[4]))
-        offsets[4] = _angle_about(x4, x5, z[4])
-
-        if flange_frame is None:
-            flange_frame = "tool0" if (robot.has_frame("tool0") and
-                                       robot.parent_joint_index("tool0") == 5) else \
-                robot.end_effector_link
-        if robot.parent_joint_index(flange_frame) != 5:
-            raise UnsupportedKinematicsError(f"flange frame {flange_frame!r} does not move "
-                                             f"with the last joint {names[5]!r}")
+        o0, x0, (d1, a2, a3, d4, d5), offsets, x5 = _dh_frames(robot, data, w, p, z, (i12, i45, i56))
+        flange_frame = _flange_frame(robot, flange_frame)
         f = data.oMf[robot.frame_id(flange_frame)].translation
         d6 = float((f - i56) @ z[5])
         x6 = x5
@@ -445,3 +359,109 @@ def nearest_equivalents(solutions: np.ndarray, seed: np.ndarray, lower: np.ndarr
     shifted = solutions + kc * TWO_PI
     shifted[ok] = np.clip(shifted[ok], lower, upper)
     return shifted, ok
+
+
+def _joint_axes(robot: RobotModel, J: np.ndarray) -> tuple[list, list]:
+    """(unit axis, point of the axis line closest to the origin) of each joint, from the
+    zero-configuration Jacobian; UnsupportedKinematicsError for a joint that is not revolute."""
+    w, p = [], []
+    for j in range(6):
+        v, om = J[:3, j], J[3:, j]
+        n = np.linalg.norm(om)
+        if n < 0.5:
+            raise UnsupportedKinematicsError(
+                f"UR closed-form IK needs revolute joints; {robot.joint_names[j]!r} is not")
+        om = om / n
+        w.append(om)
+        p.append(np.cross(om, v / n))
+    return w, p
+
+
+def _ur_axis_points(w: list, p: list, names: Sequence[str], tol: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Check the UR axis structure (1 perpendicular to 2; 2, 3, 4 parallel; 4 perpendicular to
+    5, 5 to 6; the intersecting pairs intersect) and return the points where axes 1-2, 4-5 and
+    5-6 meet."""
+    def perpendicular(i, k):
+        if abs(float(w[i] @ w[k])) > tol:
+            raise UnsupportedKinematicsError(
+                f"not UR kinematics: axes of {names[i]!r} and {names[k]!r} are not "
+                f"perpendicular (cos = {float(w[i] @ w[k]):.3g})")
+
+    def parallel(i, k):
+        if np.linalg.norm(np.cross(w[i], w[k])) > tol:
+            raise UnsupportedKinematicsError(
+                f"not UR kinematics: axes of {names[i]!r} and {names[k]!r} are not parallel")
+
+    def intersection(i, k):
+        cp = _closest_points(p[i], w[i], p[k], w[k])
+        if cp is None or np.linalg.norm(cp[0] - cp[1]) > tol:
+            dist = "parallel" if cp is None else f"{np.linalg.norm(cp[0] - cp[1]):.3g} m apart"
+            raise UnsupportedKinematicsError(
+                f"not UR kinematics: axes of {names[i]!r} and {names[k]!r} do not "
+                f"intersect ({dist})")
+        return 0.5 * (cp[0] + cp[1])
+
+    perpendicular(0, 1)
+    parallel(1, 2)
+    parallel(1, 3)
+    perpendicular(3, 4)
+    perpendicular(4, 5)
+    return intersection(0, 1), intersection(3, 4), intersection(4, 5)
+
+
+def _dh_frames(robot: RobotModel, data, w: list, p: list, z: list, points: tuple):
+    """(frame-0 origin, frame-0 x axis, (d1, a2, a3, d4, d5), joint offsets, x5) of the DH model."""
+    i12, i45, i56 = points
+    # Frame 0 origin: the parent link of joint 1 (base_link) projected onto axis 1, so that
+    # d1 is the usual shoulder height.
+    links = robot.joint_links(robot.joint_names[0])
+    parent_link = links[0] if links and robot.has_frame(links[0]) else robot.base_frame
+    b = data.oMf[robot.frame_id(parent_link)].translation
+    o0 = p[0] + float((b - p[0]) @ w[0]) * w[0]
+    d1 = float((i12 - o0) @ z[0])
+    x1 = _unit(np.cross(z[0], z[1]))
+    x0 = x1  # theta1 offset 0 by choice of the (otherwise free) base x axis
+    offsets = np.zeros(6)
+    o1 = i12
+
+    def foot(origin, j):
+        """Foot of the perpendicular from ``origin`` onto the axis of joint j."""
+        return p[j] + float((origin - p[j]) @ w[j]) * w[j]
+
+    def planar_link(o_from, o_to, x_prev):
+        v = o_to - o_from
+        v = v - float(v @ z[1]) * z[1]
+        n = np.linalg.norm(v)
+        if n < 1e-6:
+            raise UnsupportedKinematicsError("not UR kinematics: a link of the parallel "
+                                             "axes 2-4 has zero length")
+        x = v / n
+        if x @ x_prev < -1e-9:  # keep the UR convention: zero pose stretched, a2, a3 < 0
+            x = -x
+        return x, float(v @ x)
+
+    o2 = foot(o1, 2)
+    x2, a2 = planar_link(o1, o2, x1)
+    offsets[1] = _angle_about(x1, x2, z[1])
+    o3 = foot(o2, 3)
+    x3, a3 = planar_link(o2, o3, x2)
+    offsets[2] = _angle_about(x2, x3, z[2])
+    d4 = float((i45 - o3) @ z[3])
+    x4 = _unit(np.cross(z[3], z[4]))
+    offsets[3] = _angle_about(x3, x4, z[3])
+    d5 = float((i56 - i45) @ z[4])
+    x5 = _unit(np.cross(z[5], z[4]))
+    offsets[4] = _angle_about(x4, x5, z[4])
+    return o0, x0, (d1, a2, a3, d4, d5), offsets, x5
+
+
+def _flange_frame(robot: RobotModel, flange_frame: str | None) -> str:
+    """The frame defining d6: the given one, else ``tool0`` if it moves with the last joint,
+    else the end-effector link; it must move with the last joint."""
+    if flange_frame is None:
+        on_last = robot.has_frame("tool0") and robot.parent_joint_index("tool0") == 5
+        flange_frame = "tool0" if on_last else robot.end_effector_link
+    if robot.parent_joint_index(flange_frame) != 5:
+        raise UnsupportedKinematicsError(f"flange frame {flange_frame!r} does not move "
+                                         f"with the last joint {robot.joint_names[5]!r}")
+    return flange_frame
