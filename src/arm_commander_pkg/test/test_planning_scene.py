@@ -147,7 +147,7 @@ def test_attached_object_collides_where_the_robot_alone_does_not(scene, robot):
 
 @pytest.mark.parametrize("call, expected", [
     (lambda s: s.add_box("b", (0.1, 0.1, 0.1), [0, 0, float("nan"), 0, 0, 0]), "nan"),
-    (lambda s: s.add_box("b", (0.1, 0.1, 0.1), [0, 0, 1]), "shape (3,)"),
+    (lambda s: s.add_box("b", (0.1, 0.1, 0.1), [0, 0, 1]), "got 3: [0, 0, 1]"),
     (lambda s: s.add_box("b", (0.1, -0.2, 0.1), np.eye(4)), "-0.2"),
     (lambda s: s.add_sphere("b", 0.0, [0, 0, 1]), "0.0"),
     (lambda s: s.add_cylinder("b", 0.1, -1, np.eye(4)), "-1"),

@@ -27,8 +27,7 @@ import numpy as np
 
 from arm_commander.planning.constraints import ConstraintChecker, PathConstraints
 from arm_commander.planning.errors import InvalidInputError
-from arm_commander.planning.plan_types import CancelSource
-from arm_commander.planning.plan_types import cancel_fn as _cancel_fn
+from arm_commander.planning.plan_types import CancelSource, cancel_fn
 from arm_commander.planning.state_checker import StateChecker, collision_phrase
 
 __all__ = ["CartesianStatus", "CartesianResult", "compute_cartesian_path", "interpolate_poses"]
@@ -154,7 +153,7 @@ def compute_cartesian_path(scene, start, waypoints: Sequence, *, link: str | Non
     if not targets:
         raise InvalidInputError("waypoints: at least one waypoint pose is needed")
     checker = ConstraintChecker(robot, constraints)
-    cancelled = _cancel_fn(cancel)
+    cancelled = cancel_fn(cancel)
     states = StateChecker(scene, checker, dense_joint_step, eef_step, ee_link=link)
 
     def finish(path, done, total, status, reason="", colliding=(), reached=0):

@@ -23,7 +23,9 @@ from typing import Tuple
 
 import numpy as np
 
+from arm_commander.geometry import transforms as tf
 from arm_commander.planning.errors import InvalidInputError, UnknownNameError
+from arm_commander.validation.checks import finite_vector, is_number, is_sequence
 
 __all__ = ["OrientationConstraint", "PositionConstraint", "JointConstraint", "PathConstraints",
            "ConstraintChecker", "rotation_matrix"]
@@ -31,8 +33,6 @@ __all__ = ["OrientationConstraint", "PositionConstraint", "JointConstraint", "Pa
 
 def rotation_matrix(value, name: str = "orientation") -> np.ndarray:
     """A rotation given as 3x3, 4x4 (its rotation block), quaternion [x, y, z, w] or rpy (3)."""
-    from scipy.spatial.transform import Rotation
-
     try:
         arr = np.array(value, dtype=float)
     except (TypeError, ValueError):
@@ -44,29 +44,26 @@ def rotation_matrix(value, name: str = "orientation") -> np.ndarray:
     if arr.shape == (3, 3):
         err = float(np.max(np.abs(arr.T @ arr - np.eye(3))))
         if err > 1e-6 or np.linalg.det(arr) <= 0:
-            raise InvalidInputError(f"{name}: not a proper rotation matrix (max |R^T R - I| = {err:.3g}): {arr.tolist()}")
+            raise InvalidInputError(f"{name}: not a proper rotation matrix (max |R^T R - I| = {err:.3g}): "
+                                    f"{arr.tolist()}")
         return arr.copy()
     if arr.shape == (4,):
         norm = float(np.linalg.norm(arr))
         if norm < 1e-9:
             raise InvalidInputError(f"{name}: quaternion {arr.tolist()} has zero norm")
-        return Rotation.from_quat(arr / norm).as_matrix()
+        return tf.quaternion_to_matrix(arr / norm)
     if arr.shape == (3,):
-        return Rotation.from_euler("xyz", arr).as_matrix()
+        return tf.rpy_to_matrix(arr)
     raise InvalidInputError(f"{name}: expected 3x3, 4x4, quaternion [x, y, z, w] or rpy [r, p, y]; "
                             f"got shape {arr.shape}: {value!r}")
 
 
 def _vector3(value, name: str) -> Tuple[float, float, float]:
-    try:
-        arr = np.array(value, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
-        raise InvalidInputError(f"{name}: not 3 numbers: {value!r}") from None
-    if arr.shape == (1,):
-        arr = np.repeat(arr, 3)
-    if arr.shape != (3,) or not np.all(np.isfinite(arr)):
-        raise InvalidInputError(f"{name}: expected 3 finite numbers, got {value!r}")
-    return tuple(float(v) for v in arr)
+    """Three finite numbers; one number (or a list of one) stands for all three axes."""
+    if is_number(value) or (is_sequence(value) and len(value) == 1):
+        value = list(np.reshape(np.asarray(value, dtype=object), -1)) * 3
+    x, y, z = finite_vector(value, 3, name, error=InvalidInputError)
+    return (float(x), float(y), float(z))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -182,7 +179,8 @@ class PathConstraints:
         o = [c for c in constraints if isinstance(c, OrientationConstraint)]
         p = [c for c in constraints if isinstance(c, PositionConstraint)]
         j = [c for c in constraints if isinstance(c, JointConstraint)]
-        other = [c for c in constraints if not isinstance(c, (OrientationConstraint, PositionConstraint, JointConstraint))]
+        kinds = (OrientationConstraint, PositionConstraint, JointConstraint)
+        other = [c for c in constraints if not isinstance(c, kinds)]
         if other:
             raise InvalidInputError(f"path constraints: {other[0]!r} is not a constraint")
         return cls(tuple(o), tuple(p), tuple(j))

@@ -30,6 +30,8 @@ from typing import Any, Callable
 import numpy as np
 import pinocchio as pin
 
+from arm_commander.geometry import transforms as tf
+from arm_commander.geometry.poses import unit_quaternion
 from arm_commander.planning.errors import (
     CollisionError,
     InvalidInputError,
@@ -40,6 +42,7 @@ from arm_commander.planning.errors import (
 from arm_commander.planning.ik_numeric import IkMode, NumericIkOptions, attempts, solve_from
 from arm_commander.planning.ik_ur import URKinematics, nearest_equivalents
 from arm_commander.planning.robot_model import RobotModel, check_pose
+from arm_commander.validation.checks import finite_vector
 
 ValidityFn = Callable[[np.ndarray], Any]
 
@@ -157,16 +160,18 @@ class KinematicsSolver:
     """
 
     def __init__(self, robot: RobotModel, use_closed_form: bool | None = None,
-                 numeric_options: NumericIkOptions = NumericIkOptions(),
+                 numeric_options: NumericIkOptions | None = None,
                  structure_tolerance: float = 1e-6):
         """Args:
             robot: the model.
             use_closed_form: None = use the UR closed form if the robot is UR-like; True =
                 require it (UnsupportedKinematicsError otherwise); False = numeric only.
-            numeric_options: default options of the numerical solver (and tolerances of both).
+            numeric_options: default options of the numerical solver (and tolerances of both);
+                None: NumericIkOptions().
             structure_tolerance: see URKinematics.
         """
         self.robot = robot
+        numeric_options = numeric_options if numeric_options is not None else NumericIkOptions()
         self.options = numeric_options
         self._refine = _refine_options(numeric_options)
         self.ur: URKinematics | None = None
@@ -487,13 +492,8 @@ def rotation_from(orientation, name: str = "orientation") -> np.ndarray:
     except (TypeError, ValueError) as exc:
         raise InvalidInputError(f"{name}: not numeric: {orientation!r}") from exc
     if a.shape == (4,):
-        if not np.all(np.isfinite(a)):
-            raise InvalidInputError(f"{name}: quaternion contains NaN or inf: {a.tolist()}")
-        n = float(np.linalg.norm(a))
-        if abs(n - 1.0) > 1e-6:
-            raise InvalidInputError(f"{name}: quaternion [x, y, z, w] = {a.tolist()} is not "
-                                    f"unit (norm {n:.6g})")
-        return pin.Quaternion(a[3], a[0], a[1], a[2]).normalized().toRotationMatrix()
+        q = unit_quaternion(a.tolist(), name, error=InvalidInputError, norm_tolerance=1e-6)
+        return tf.quaternion_to_matrix(q)
     if a.shape != (3, 3):
         raise InvalidInputError(f"{name}: expected a 3x3 rotation matrix or a quaternion "
                                 f"[x, y, z, w], got shape {a.shape}")
@@ -503,15 +503,7 @@ def rotation_from(orientation, name: str = "orientation") -> np.ndarray:
 
 
 def _vector(v, n: int, name: str) -> np.ndarray:
-    try:
-        a = np.array(v, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"{name}: not numeric: {v!r}") from exc
-    if a.shape != (n,):
-        raise InvalidInputError(f"{name}: expected {n} values, got shape {a.shape}: {v!r}")
-    if not np.all(np.isfinite(a)):
-        raise InvalidInputError(f"{name}: contains NaN or inf: {a.tolist()}")
-    return a
+    return finite_vector(v, n, name, error=InvalidInputError)
 
 
 __all__ = ["IkMode", "IkResult", "IkStatus", "KinematicsSolver", "NumericIkOptions",

@@ -39,6 +39,7 @@ from typing import Iterable, Sequence, Tuple
 
 import numpy as np
 
+from arm_commander.geometry.poses import pose_matrix as kernel_pose_matrix
 from arm_commander.planning.acm import AllowedCollisionMatrix
 from arm_commander.planning.collision import (
     AttachedBody,
@@ -56,7 +57,6 @@ from arm_commander.planning.collision import (
     validate_shape,
 )
 from arm_commander.planning.errors import InvalidInputError, UnknownNameError
-from arm_commander.planning.robot_model import check_pose
 
 __all__ = ["PlanningScene", "SceneSnapshot", "StateValidity", "pose_matrix",
            "Box", "Sphere", "Cylinder", "Mesh", "WorkspaceBounds"]
@@ -74,36 +74,13 @@ def _next_version() -> int:
 
 
 def pose_matrix(value, name: str = "pose") -> np.ndarray:
-    """A pose given as 4x4 / ``pin.SE3`` / xyz+rpy (6) / xyz+quaternion xyzw (7) as a 4x4 array.
+    """A pose given as 4x4 / ``pin.SE3`` / xyz+rpy (6) / xyz+quaternion xyzw (7) (or a Pose-like
+    object) as a 4x4 array: the kernel's :func:`arm_commander.geometry.poses.pose_matrix`.
 
     Raises InvalidInputError naming ``name`` for any other shape, NaN/inf entries, a zero
     quaternion or a non-rotation 3x3 block.
     """
-    if hasattr(value, "homogeneous"):
-        return check_pose(value, name)
-    try:
-        arr = np.array(value, dtype=float)
-    except (TypeError, ValueError):
-        raise InvalidInputError(f"{name}: not a pose (4x4, xyzrpy or xyz+qxyzw): {value!r}") from None
-    if arr.shape == (4, 4):
-        return check_pose(arr, name)
-    if arr.ndim != 1 or arr.shape[0] not in (6, 7):
-        raise InvalidInputError(f"{name}: expected a 4x4 matrix, [x, y, z, roll, pitch, yaw] or "
-                                f"[x, y, z, qx, qy, qz, qw]; got shape {arr.shape}: {value!r}")
-    if not np.all(np.isfinite(arr)):
-        raise InvalidInputError(f"{name}: contains NaN or inf: {arr.tolist()}")
-    from scipy.spatial.transform import Rotation
-
-    T = np.eye(4)
-    T[:3, 3] = arr[:3]
-    if arr.shape[0] == 6:
-        T[:3, :3] = Rotation.from_euler("xyz", arr[3:]).as_matrix()
-    else:
-        norm = float(np.linalg.norm(arr[3:]))
-        if norm < 1e-9:
-            raise InvalidInputError(f"{name}: quaternion {arr[3:].tolist()} has zero norm")
-        T[:3, :3] = Rotation.from_quat(arr[3:] / norm).as_matrix()
-    return T
+    return kernel_pose_matrix(value, name, error=InvalidInputError)
 
 
 def _frozen(matrix: np.ndarray) -> np.ndarray:

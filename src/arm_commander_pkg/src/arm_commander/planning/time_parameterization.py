@@ -33,6 +33,7 @@ from scipy.interpolate import CubicSpline
 
 from arm_commander.planning.errors import InvalidInputError, TrajectoryError
 from arm_commander.planning.robot_model import RobotModel
+from arm_commander.validation.checks import finite_vector, is_number
 
 #: Consecutive waypoints closer than this (max-abs over joints) are merged.
 DUPLICATE_TOLERANCE = 1e-9
@@ -166,23 +167,18 @@ def _quintic(p0, v0, a0, p1, v1, a1, h, tau):
 
 # ---------------------------------------------------------------------- input handling
 def _check_scaling(value, name: str) -> float:
-    try:
-        s = float(value)
-    except (TypeError, ValueError):
-        raise InvalidInputError(f"{name} must be a number in (0, 1], got {value!r}") from None
+    if not is_number(value):
+        raise InvalidInputError(f"{name} must be a number in (0, 1], got {value!r}")
+    s = float(value)
     if not (math.isfinite(s) and 0.0 < s <= 1.0):
         raise InvalidInputError(f"{name} must be in (0, 1], got {value!r}")
     return s
 
 
 def _check_limits(limits, n: int, name: str) -> np.ndarray:
-    try:
-        arr = np.array(limits, dtype=float).reshape(-1)
-    except (TypeError, ValueError):
-        raise InvalidInputError(f"{name}: not numeric: {limits!r}") from None
-    if arr.shape != (n,):
-        raise InvalidInputError(f"{name}: expected {n} values, got {arr.shape}: {limits!r}")
-    if not np.all(np.isfinite(arr) & (arr > 0)):
+    arr = finite_vector(np.reshape(limits, -1) if isinstance(limits, np.ndarray) else limits, n, name,
+                        error=InvalidInputError)
+    if not np.all(arr > 0):
         raise InvalidInputError(f"{name}: every limit must be finite and > 0: {arr.tolist()}")
     return arr
 

@@ -294,9 +294,9 @@ class PlanningWorker:
         return self._request("ping", (), timeout)
 
     def _request(self, kind: str, payload: tuple, timeout: float, cancel=None):
-        from arm_commander.planning.planner import _cancel_fn
+        from arm_commander.planning.plan_types import cancel_fn
 
-        cancelled = _cancel_fn(cancel)
+        cancelled = cancel_fn(cancel)
         with self._lock:
             if not self.is_alive:
                 self._restart_locked()
