@@ -53,8 +53,8 @@ class CartesianResult:
         path: (N, nq) states from the start configuration to the last state reached.
         fraction: share of the interpolation steps achieved, 0..1 (1.0: all waypoints reached).
         status: why it ended (COMPLETE when fraction is 1).
-        stop_reason: "" when complete, else e.g. "collision with object tank_wall_east
-            (camera_housing with tank_wall_east) at step 12 of 40".
+        stop_reason: "" when complete, else e.g. "collision with object box_wall_east
+            (camera_housing with box_wall_east) at step 12 of 40".
         colliding: the bodies that collided when status is COLLISION.
         waypoints_reached: how many of the given waypoints were reached.
         joint_names: order of the columns of ``path``.

@@ -56,7 +56,7 @@ class CollisionError(PlanningError):
     """A state or all candidate solutions are in collision.
 
     Attributes:
-        contacts: names of what collides (e.g. ``("forearm_link", "tank_wall_north")``), if known.
+        contacts: names of what collides (e.g. ``("forearm_link", "box_wall_north")``), if known.
     """
 
     def __init__(self, message: str, contacts: Sequence[str] = ()):

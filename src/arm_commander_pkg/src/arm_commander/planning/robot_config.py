@@ -87,11 +87,11 @@ class _Document:
     robot_name: str
     urdf: str
     base_frame: str
-    planning_joints: List[str] = spec(non_empty=True)
     end_effector_link: str
     joint_limits: Dict[str, _JointLimits]
     allowed_collisions: _AllowedCollisions
     named_poses: Dict[str, Dict[str, float]]
+    planning_joints: List[str] = spec(non_empty=True)  # required: spec() without a default
 
 
 Fail = Callable[[str, str], NoReturn]

@@ -23,7 +23,7 @@ the scene as it was. :meth:`PlanningScene.snapshot` returns a picklable
 Collision backend: coal (through a Pinocchio GeometryModel, with coal's dynamic AABB tree as
 broad phase) is the default; a private PyBullet DIRECT client is available as
 ``backend="pybullet"``. The choice was made by measurement (``bench/planning.py``, figures in
-``bench/results/planning.json``): on the UR10 in the CGRAS cell, per boolean state check over
+``bench/results/planning.json``): on the UR10 in the benchmark cell, per boolean state check over
 3,000 random configurations, coal took 15 us (13 us free, 15 us colliding, 10 us per state
 batched) against PyBullet's 74 us (20 us free, 160 us colliding: Bullet collects every contact
 point before it can answer); the first 24 benchmark plans took a median of 1.8 ms with coal and
@@ -97,7 +97,7 @@ class StateValidity:
         valid: no checked pair collides, every joint is within its limits, every moving body is
             inside the workspace bounds.
         colliding_pairs: (robot-side body, other body) names, e.g. ("forearm_link",
-            "tank_wall_east"); walls of the workspace bounds appear as "workspace_bounds[x_max]".
+            "box_wall_east"); walls of the workspace bounds appear as "workspace_bounds[x_max]".
         limit_violations: joints outside their limits, e.g. "elbow_joint=3.5 outside [-3.14, 3.14]".
     """
 
@@ -386,7 +386,7 @@ class PlanningScene:
     def set_workspace_bounds(self, minimum: Sequence[float], maximum: Sequence[float]) -> None:
         """States where a moving link or attached object leaves this box become invalid."""
         try:
-            bounds = WorkspaceBounds(minimum, maximum)
+            bounds = WorkspaceBounds(tuple(minimum), tuple(maximum))  # type: ignore[arg-type]  # checked inside
         except (TypeError, ValueError) as exc:
             if isinstance(exc, InvalidInputError):
                 raise

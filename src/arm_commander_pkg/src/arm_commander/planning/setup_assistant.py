@@ -16,8 +16,8 @@ The generated config holds everything that makes "a new arm is a config change" 
 Command line (``rosrun arm_commander_pkg setup_assistant`` or ``python -m
 arm_commander.planning.setup_assistant``)::
 
-    setup_assistant --urdf urdf/ur10_cgras.urdf --end-effector-link ee_tip \\
-        --output config/robots/ur10_cgras.yaml [--joints auto|j1,j2,...] \\
+    setup_assistant --urdf urdf/my_robot.urdf --end-effector-link ee_tip \\
+        --output config/robots/my_robot.yaml [--joints auto|j1,j2,...] \\
         [--accel-limits default|<value>|j1=v1,j2=v2] [--samples 10000] [--seed 0]
 """
 from __future__ import annotations

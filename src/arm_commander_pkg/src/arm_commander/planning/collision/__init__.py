@@ -9,7 +9,7 @@ What lives here:
 * two backends with one interface, :class:`CollisionBackend`:
   :class:`CoalBackend` (coal through a Pinocchio ``GeometryModel``, the default) and
   :class:`PyBulletBackend` (a private PyBullet DIRECT client). ``bench/planning.py`` measures
-  both on the UR10 in the CGRAS cell; the figures and the reason for the default are in
+  both on the UR10 in the benchmark cell; the figures and the reason for the default are in
   ``bench/results/planning.json`` and the module docstring of :mod:`.scene`.
 
 Which pairs are checked (both backends): a pair of bodies is checked only if the two bodies can

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 import os
-from typing import Sequence, Tuple
+from typing import Any, Sequence, Tuple
 
 import numpy as np
 
@@ -182,8 +182,8 @@ class CoalBackend(CollisionBackend):
         for body in world:
             add(pin.GeometryObject(body.name, 0, 0, _se3_from_matrix(body.pose), self._geometry(body.shape)),
                 body.name, "world")
-        for body in attached:
-            add(self._attached_object(body), body.name, "attached", tuple(body.allowed_links))
+        for held in attached:
+            add(self._attached_object(held), held.name, "attached", tuple(held.allowed_links))
         if bounds is not None:
             for name, geometry in zip(bound_body_names(), _bound_walls(bounds), strict=True):
                 add(pin.GeometryObject(name, 0, 0, pin.SE3.Identity(), geometry), name, "bound")
@@ -259,7 +259,7 @@ class CoalBackend(CollisionBackend):
         _configure_requests(self._gd_broadphase)
         self._broadphase = (pin.BroadPhaseManager_DynamicAABBTreeCollisionManager(model, gm, self._gd_broadphase)
                             if self.use_broadphase and pairs else None)
-        self._pool = None  # batch checker, built on first use (it copies the geometry model)
+        self._pool: Any = None  # batch checker, built on first use (it copies the geometry model)
 
     # -- queries -------------------------------------------------------------------------------
 
@@ -278,12 +278,13 @@ class CoalBackend(CollisionBackend):
             return super().first_collision(states)
         pin = self._pin
         if self._pool is None:
-            self._pool = pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager(self.robot.model, self._gm, 1)
-            for geometry_data in self._pool.getGeometryDatas():  # references into the pool
+            pool = pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager(self.robot.model, self._gm, 1)
+            for geometry_data in pool.getGeometryDatas():  # references into the pool
                 _configure_requests(geometry_data)
+            self._pool = pool
         # One thread: the batch is then checked in order and stops at the first collision, so
         # the first True is the first colliding state. The loop runs in C++ (no Python call
-        # per state): 8 us instead of 12.5 us per free state of the UR10 in the CGRAS cell.
+        # per state): 8 us instead of 12.5 us per free state of the UR10 in the benchmark cell.
         hits = pin.computeCollisionsInParallel(1, self._pool, np.asfortranarray(states.T), True, True)
         index = np.flatnonzero(np.asarray(hits, dtype=bool))
         return int(index[0]) if len(index) else -1
@@ -323,12 +324,9 @@ class CoalBackend(CollisionBackend):
             return DistanceResult(math.inf)
         pin = self._pin
         pin.computeDistances(self.robot.model, self._data, self._gm, self._gd_distance, q)
-        best = None
-        for k in self._world_pair_indices:
-            result = self._gd_distance.distanceResults[k]
-            if best is None or result.min_distance < best[1].min_distance:
-                best = (k, result)
-        k, result = best
+        results = self._gd_distance.distanceResults
+        k = min(self._world_pair_indices, key=lambda idx: results[idx].min_distance)  # first of equals
+        result = results[k]
         i, j = self._pairs[k]
         return DistanceResult(float(result.min_distance), self._owners[i], self._owners[j],
                               tuple(np.asarray(result.getNearestPoint1(), dtype=float)),

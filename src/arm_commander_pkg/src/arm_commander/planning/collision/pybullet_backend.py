@@ -228,7 +228,8 @@ class PyBulletBackend(CollisionBackend):
 
     def contacts(self, q: np.ndarray, max_per_pair: int = 4) -> list[Contact]:
         self._set_state(q)
-        out, per_pair = [], {}
+        out: list[Contact] = []
+        per_pair: dict[Tuple[str, str], int] = {}
         for c in self._raw_contacts():
             a, b = self._body_name(c[1], c[3]), self._body_name(c[2], c[4])
             per_pair[(a, b)] = per_pair.get((a, b), 0) + 1
