@@ -353,7 +353,7 @@ def test_bad_seed_frame_and_mode_raise(ur10):
         solve_position_ik(ur10, [1.0, 2.0])
     with pytest.raises(InvalidInputError, match="position: expected finite numbers"):
         solve_position_ik(ur10, [1.0, np.nan, 0.0])
-    with pytest.raises(InvalidInputError, match="not unit"):
+    with pytest.raises(InvalidInputError, match="not of unit length"):
         solve_orientation_ik(ur10, [0.0, 0.0, 0.0, 2.0])
     with pytest.raises(InvalidInputError, match="max_attempts"):
         NumericIkOptions(max_attempts=0)

@@ -51,9 +51,9 @@ def rotation_matrix(value, name: str = "orientation") -> np.ndarray:
         norm = float(np.linalg.norm(arr))
         if norm < 1e-9:
             raise InvalidInputError(f"{name}: quaternion {arr.tolist()} has zero norm")
-        return tf.quaternion_to_matrix(arr / norm)
+        return tf.quaternion_to_matrix((arr / norm).tolist())
     if arr.shape == (3,):
-        return tf.rpy_to_matrix(arr)
+        return tf.rpy_to_matrix(arr.tolist())
     raise InvalidInputError(f"{name}: expected 3x3, 4x4, quaternion [x, y, z, w] or rpy [r, p, y]; "
                             f"got shape {arr.shape}: {value!r}")
 
@@ -118,11 +118,13 @@ class PositionConstraint:
             object.__setattr__(self, "box_pose", T)
 
     def __eq__(self, other: object) -> bool:
-        same_pose = (self.box_pose is None and other.box_pose is None) or (  # type: ignore[union-attr]
-            self.box_pose is not None and other.box_pose is not None  # type: ignore[union-attr]
-            and np.array_equal(self.box_pose, other.box_pose))  # type: ignore[union-attr]
-        return (isinstance(other, PositionConstraint) and self.link == other.link
-                and self.minimum == other.minimum and self.maximum == other.maximum and same_pose)
+        if not isinstance(other, PositionConstraint):
+            return False
+        same_pose = (self.box_pose is None and other.box_pose is None) or (
+            self.box_pose is not None and other.box_pose is not None
+            and np.array_equal(self.box_pose, other.box_pose))
+        return (self.link == other.link and self.minimum == other.minimum and self.maximum == other.maximum
+                and same_pose)
 
     __hash__ = None  # type: ignore[assignment]
 
@@ -209,20 +211,20 @@ class ConstraintChecker:
             fid = robot.frame_id(link)  # UnknownNameError names the link
             self._orientation.append((c, link, fid, c.orientation.T.copy(), np.asarray(c.tolerance)))
         self._position = []
-        for c in constraints.position:
-            link = ee if c.link is None else c.link
+        for pc in constraints.position:
+            link = ee if pc.link is None else pc.link
             fid = robot.frame_id(link)
-            inv = np.eye(4) if c.box_pose is None else np.linalg.inv(c.box_pose)
-            self._position.append((c, link, fid, inv, np.asarray(c.minimum), np.asarray(c.maximum)))
+            inv = np.eye(4) if pc.box_pose is None else np.linalg.inv(pc.box_pose)
+            self._position.append((pc, link, fid, inv, np.asarray(pc.minimum), np.asarray(pc.maximum)))
         lower, upper = np.array(robot.lower, dtype=float), np.array(robot.upper, dtype=float)
-        for c in constraints.joints:
-            if c.joint not in robot.joint_names:
-                raise UnknownNameError("joint (joint constraint)", c.joint, robot.joint_names)
-            i = robot.joint_names.index(c.joint)
-            lo, hi = max(lower[i], c.minimum), min(upper[i], c.maximum)
+        for jc in constraints.joints:
+            if jc.joint not in robot.joint_names:
+                raise UnknownNameError("joint (joint constraint)", jc.joint, robot.joint_names)
+            i = robot.joint_names.index(jc.joint)
+            lo, hi = max(lower[i], jc.minimum), min(upper[i], jc.maximum)
             if lo > hi:
-                raise InvalidInputError(f"joint constraint {c.joint!r}: [{c.minimum}, {c.maximum}] does not overlap "
-                                        f"the joint limits [{robot.lower[i]}, {robot.upper[i]}]")
+                raise InvalidInputError(f"joint constraint {jc.joint!r}: [{jc.minimum}, {jc.maximum}] does not "
+                                        f"overlap the joint limits [{robot.lower[i]}, {robot.upper[i]}]")
             lower[i], upper[i] = lo, hi
         self.lower, self.upper = lower, upper
         self._has_joint = bool(constraints.joints)
@@ -267,10 +269,10 @@ class ConstraintChecker:
         """Each violated constraint in words (empty if ``q`` satisfies all)."""
         q = self.robot.check_configuration(q)
         out = []
-        for c in self.constraints.joints:
-            i = self.robot.joint_names.index(c.joint)
-            if not (c.minimum - 1e-9 <= q[i] <= c.maximum + 1e-9):
-                out.append(f"joint constraint {c.joint} in [{c.minimum:.6g}, {c.maximum:.6g}]: value {q[i]:.6g}")
+        for jc in self.constraints.joints:
+            i = self.robot.joint_names.index(jc.joint)
+            if not (jc.minimum - 1e-9 <= q[i] <= jc.maximum + 1e-9):
+                out.append(f"joint constraint {jc.joint} in [{jc.minimum:.6g}, {jc.maximum:.6g}]: value {q[i]:.6g}")
         if self._orientation or self._position:
             oMf = self._placements(q, self._data if data is None else data)
             for c, link, fid, RrefT, tol in self._orientation:
@@ -278,9 +280,9 @@ class ConstraintChecker:
                 if np.any(np.abs(err) > tol):
                     out.append(f"orientation constraint on {link}: deviation {np.round(err, 4).tolist()} rad "
                                f"about the reference x, y, z exceeds tolerance {list(c.tolerance)}")
-            for c, link, fid, inv, lo, hi in self._position:
+            for pc, link, fid, inv, lo, hi in self._position:
                 p = inv[:3, :3] @ oMf[fid].translation + inv[:3, 3]
                 if np.any(p < lo) or np.any(p > hi):
                     out.append(f"position constraint on {link}: position {np.round(p, 4).tolist()} outside box "
-                               f"[{list(c.minimum)}, {list(c.maximum)}]")
+                               f"[{list(pc.minimum)}, {list(pc.maximum)}]")
         return out
