@@ -26,8 +26,10 @@ from typing import Iterator
 import numpy as np
 import pinocchio as pin
 
+from arm_commander.geometry import transforms as tf
+from arm_commander.geometry.poses import unit_quaternion
 from arm_commander.planning.errors import InvalidInputError
-from arm_commander.planning.robot_model import RobotModel
+from arm_commander.planning.robot_model import RobotModel, check_pose
 
 #: Gain of the residual-dependent damping (lambda = DAMPING_GAIN * |r|^2 + lambda_min).
 DAMPING_GAIN = 0.1
@@ -195,3 +197,20 @@ def attempts(robot: RobotModel, target: pin.SE3, frame_id: int, seed: np.ndarray
         q0 = seed if k == 0 else robot.random_configuration(rng)
         yield solve_from(robot, q0, target, frame_id, data, mode, options, respect_limits,
                          "seed" if k == 0 else "random")
+
+
+def rotation_from(orientation, name: str = "orientation") -> np.ndarray:
+    """A validated 3x3 rotation from a rotation matrix or a unit quaternion [x, y, z, w]."""
+    try:
+        a = np.array(orientation, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(f"{name}: not numeric: {orientation!r}") from exc
+    if a.shape == (4,):
+        q = unit_quaternion(a.tolist(), name, error=InvalidInputError, norm_tolerance=1e-6)
+        return tf.quaternion_to_matrix(q)
+    if a.shape != (3, 3):
+        raise InvalidInputError(f"{name}: expected a 3x3 rotation matrix or a quaternion "
+                                f"[x, y, z, w], got shape {a.shape}")
+    T = np.eye(4)
+    T[:3, :3] = a
+    return check_pose(T, name)[:3, :3]

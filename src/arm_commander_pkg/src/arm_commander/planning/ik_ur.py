@@ -168,7 +168,6 @@ class URKinematics:
         flange_frame = _flange_frame(robot, flange_frame)
         f = data.oMf[robot.frame_id(flange_frame)].translation
         d6 = float((f - i56) @ z[5])
-        x6 = x5
 
         self.params = URParameters(d1, a2, a3, d4, d5, d6)
         self.flange_frame = flange_frame
@@ -176,7 +175,7 @@ class URKinematics:
         self.joint_offsets = offsets
         self.base_transform = _frame(o0, x0, z[0])
         self._base_inv = np.linalg.inv(self.base_transform)
-        flange0 = _frame(i56 + d6 * z[5], x6, z[5])
+        flange0 = _frame(i56 + d6 * z[5], x5, z[5])  # x6 = x5
         # Tool transforms (DH flange -> frame) of every frame that moves with the last joint.
         tools = {}
         for name in robot.frame_names:

@@ -30,8 +30,6 @@ from typing import Any, Callable
 import numpy as np
 import pinocchio as pin
 
-from arm_commander.geometry import transforms as tf
-from arm_commander.geometry.poses import unit_quaternion
 from arm_commander.planning.errors import (
     CollisionError,
     InvalidInputError,
@@ -39,7 +37,7 @@ from arm_commander.planning.errors import (
     UnreachableError,
     UnsupportedKinematicsError,
 )
-from arm_commander.planning.ik_numeric import IkMode, NumericIkOptions, attempts, solve_from
+from arm_commander.planning.ik_numeric import IkMode, NumericIkOptions, attempts, rotation_from, solve_from
 from arm_commander.planning.ik_ur import URKinematics, nearest_equivalents
 from arm_commander.planning.robot_model import RobotModel, check_pose
 from arm_commander.validation.checks import finite_vector
@@ -483,23 +481,6 @@ def ik_solutions(robot: RobotModel, target_pose, frame: str | None = None, seed=
     """All distinct valid full-pose solutions found, nearest the seed first (see
     KinematicsSolver.solutions)."""
     return solver_for(robot).solutions(target_pose, frame, seed, validity_fn, **kwargs)
-
-
-def rotation_from(orientation, name: str = "orientation") -> np.ndarray:
-    """A validated 3x3 rotation from a rotation matrix or a unit quaternion [x, y, z, w]."""
-    try:
-        a = np.array(orientation, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"{name}: not numeric: {orientation!r}") from exc
-    if a.shape == (4,):
-        q = unit_quaternion(a.tolist(), name, error=InvalidInputError, norm_tolerance=1e-6)
-        return tf.quaternion_to_matrix(q)
-    if a.shape != (3, 3):
-        raise InvalidInputError(f"{name}: expected a 3x3 rotation matrix or a quaternion "
-                                f"[x, y, z, w], got shape {a.shape}")
-    T = np.eye(4)
-    T[:3, :3] = a
-    return check_pose(T, name)[:3, :3]
 
 
 def _vector(v, n: int, name: str) -> np.ndarray:
