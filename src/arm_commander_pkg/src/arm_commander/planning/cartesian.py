@@ -27,7 +27,8 @@ import numpy as np
 
 from arm_commander.planning.constraints import ConstraintChecker, PathConstraints
 from arm_commander.planning.errors import InvalidInputError
-from arm_commander.planning.planner import CancelSource, StateChecker, _cancel_fn, collision_phrase
+from arm_commander.planning.plan_types import CancelSource, cancel_fn
+from arm_commander.planning.state_checker import StateChecker, collision_phrase
 
 __all__ = ["CartesianStatus", "CartesianResult", "compute_cartesian_path", "interpolate_poses"]
 
@@ -52,8 +53,8 @@ class CartesianResult:
         path: (N, nq) states from the start configuration to the last state reached.
         fraction: share of the interpolation steps achieved, 0..1 (1.0: all waypoints reached).
         status: why it ended (COMPLETE when fraction is 1).
-        stop_reason: "" when complete, else e.g. "collision with object tank_wall_east
-            (camera_housing with tank_wall_east) at step 12 of 40".
+        stop_reason: "" when complete, else e.g. "collision with object box_wall_east
+            (camera_housing with box_wall_east) at step 12 of 40".
         colliding: the bodies that collided when status is COLLISION.
         waypoints_reached: how many of the given waypoints were reached.
         joint_names: order of the columns of ``path``.
@@ -152,7 +153,7 @@ def compute_cartesian_path(scene, start, waypoints: Sequence, *, link: str | Non
     if not targets:
         raise InvalidInputError("waypoints: at least one waypoint pose is needed")
     checker = ConstraintChecker(robot, constraints)
-    cancelled = _cancel_fn(cancel)
+    cancelled = cancel_fn(cancel)
     states = StateChecker(scene, checker, dense_joint_step, eef_step, ee_link=link)
 
     def finish(path, done, total, status, reason="", colliding=(), reached=0):
