@@ -156,9 +156,10 @@ TARGETS = {"tick_100_nodes_median_us": "<= 5000 (10 % of a 20 Hz tick)", "submit
 def bench_commander() -> dict:
     from arm_commander.api.general_commander import GeneralCommander
     from arm_commander.inprocess.core import InProcessCore
+    from cgras.cell import cell_description
 
     start = [0.0, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2, 0.0]
-    core = InProcessCore(real_time_factor=REAL_TIME_FACTOR, initial_positions=start)
+    core = InProcessCore(cell=cell_description(), real_time_factor=REAL_TIME_FACTOR, initial_positions=start)
     manager = None
     try:
         gc = GeneralCommander(core, name="bench")

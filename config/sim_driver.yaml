@@ -4,9 +4,11 @@
 # errors. Units: s, Hz of simulated time, rad, rad/s, rad/s^2, m.
 
 robot_description_param: robot_description  # param holding the URDF (resolved in the node's ns)
-cell_config: ""             # path of cgras_cell.yaml; "" = robot alone (launch/sim.launch sets it)
-texture_dir: ""             # generated tile/AprilTag textures; "" = <tmp>/cgras_cell_textures
-use_true_cell_pose: true    # build the tank at nominal_pose * true_offset (only the simulator may)
+cell_config: ""             # cell description YAML or module:function factory; "" = robot alone
+cell_arg: ""                # argument of the cell factory (the application's launch file sets both)
+sim_plugins: []             # module:attr sim plug-ins besides those the cell names
+texture_dir: ""             # generated textured meshes; "" = <tmp>/arm_commander_cell_meshes
+use_true_cell_pose: true    # build frames at pose * true_offset (only the simulator may)
 gui: false                  # PyBullet GUI window instead of DIRECT
 real_time_factor: 1.0       # 1 = wall clock; > 1 faster than real time; <= 0 as fast as possible
 publish_clock: true         # publish /clock when /use_sim_time is true (one driver per master!)
@@ -19,7 +21,7 @@ gravity: [0.0, 0.0, -9.81]
 
 joints:
   names: [shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint, wrist_2_joint, wrist_3_joint]
-  # Arm up over the pedestal, forearm towards the tank, camera looking down; clear of the cell.
+  # Arm up over the pedestal, forearm forward, camera looking down; clear of the cell.
   initial_positions:
     shoulder_pan_joint: 0.0
     shoulder_lift_joint: -1.5708
@@ -74,7 +76,6 @@ camera:
   vertical_fov_deg: 60.0
   near: 0.01
   far: 5.0
-  water_attenuation_per_m: 1.5   # image fades to the water colour by 1 - exp(-k * path in water)
 
 topics:                     # relative names resolve in the node's namespace
   joint_states: joint_states

@@ -6,7 +6,7 @@ A test module runs the suite against a core by importing it and defining one fix
 
     @pytest.fixture(scope="module")
     def commander_core():
-        core = InProcessCore(real_time_factor=5.0)   # or the ROS core
+        core = InProcessCore(cell=cell_description(), real_time_factor=5.0)   # or the ROS core
         yield core
         core.shutdown()
 

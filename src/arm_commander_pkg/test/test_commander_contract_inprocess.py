@@ -6,11 +6,12 @@ real time; pacing rather than "as fast as possible" leaves CPU to the planner an
 import pytest
 
 from arm_commander.inprocess.core import InProcessCore
+from cgras.cell import cell_description
 from commander_contract import *  # noqa: F401,F403 - the contract tests and the `commander` fixture
 
 
 @pytest.fixture(scope="module")
 def commander_core():
-    core = InProcessCore(real_time_factor=5.0)
+    core = InProcessCore(cell=cell_description(), real_time_factor=5.0)
     yield core
     core.shutdown()

@@ -18,6 +18,7 @@ import pytest
 from arm_commander.geometry import transforms as tf
 from arm_commander.sim.safety import SafetyMode
 from cgras.calibration import pose_error
+from cgras.cell import cell_description
 from cgras.inprocess import inprocess_sensors
 from cgras.tasks import CalibrateTask, CaptureAllTask, CaptureTask, MoveNamedPoseTask
 from cgras.tree import build_cgras_manager
@@ -33,7 +34,7 @@ REAL_TIME_FACTOR = 2.0
 def rig(tmp_path_factory):
     from arm_commander.api.general_commander import GeneralCommander
     from arm_commander.inprocess.core import InProcessCore
-    core = InProcessCore(real_time_factor=REAL_TIME_FACTOR, planning_backend="local")
+    core = InProcessCore(cell=cell_description(), real_time_factor=REAL_TIME_FACTOR, planning_backend="local")
     commander = GeneralCommander(core)
     out = str(tmp_path_factory.mktemp("images"))
     camera, _ = inprocess_sensors(core, commander, "/cgras_test")

@@ -23,6 +23,7 @@ from py_trees.common import Access
 
 from arm_commander.geometry import transforms as tf
 from arm_commander.sim.safety import SafetyMode
+from cgras.cell import cell_description
 from cgras.conditions import ABORT_SIGNAL_KEY, CGRASConditions, TaskContext
 from cgras.inprocess import inprocess_sensors
 from cgras.tasks import CalibrateTask, CaptureTask, MoveNamedPoseTask
@@ -40,7 +41,7 @@ IDLE_TIMEOUT = 2.0              # s of wall time
 def core():
     from arm_commander.api.general_commander import GeneralCommander
     from arm_commander.inprocess.core import InProcessCore
-    core = InProcessCore(real_time_factor=REAL_TIME_FACTOR, planning_backend="local")
+    core = InProcessCore(cell=cell_description(), real_time_factor=REAL_TIME_FACTOR, planning_backend="local")
     commander = GeneralCommander(core)
     rig = type("Core", (), dict(core=core, commander=commander))
     yield rig

@@ -21,6 +21,7 @@ from py_trees.common import Status
 from arm_commander.api.general_commander import GeneralCommander
 from arm_commander.api.states import CommanderErrorCode, GeneralCommanderStates
 from arm_commander.inprocess.core import InProcessCore
+from cgras.cell import cell_description
 from task_trees.behaviours.move import (
     DoMoveDisplaceXYZ,
     DoMoveJointPose,
@@ -50,7 +51,7 @@ S = GeneralCommanderStates
 
 @pytest.fixture(scope="module")
 def core():
-    core = InProcessCore(real_time_factor=4.0, initial_positions=START)
+    core = InProcessCore(cell=cell_description(), real_time_factor=4.0, initial_positions=START)
     yield core
     core.shutdown(10.0)
 

@@ -12,6 +12,7 @@ import pytest
 from arm_commander.api.general_commander import GeneralCommander
 from arm_commander.api.states import GeneralCommanderStates
 from arm_commander.inprocess.core import InProcessCore
+from cgras.cell import cell_description
 from task_trees.demo import tasks as demo_tasks
 from task_trees.manager.task import TaskStates
 from task_trees.manager.task_service import TaskService
@@ -25,7 +26,7 @@ STOW = [0.3, -1.4, 1.4, -1.57, -1.57, 0.0]
 
 @pytest.fixture(scope="module")
 def core():
-    core = InProcessCore(real_time_factor=4.0, initial_positions=START)
+    core = InProcessCore(cell=cell_description(), real_time_factor=4.0, initial_positions=START)
     yield core
     core.shutdown(10.0)
 

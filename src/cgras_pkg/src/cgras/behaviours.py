@@ -373,7 +373,7 @@ class _AsyncSensing(ConditionalBehaviour):
         return Status.SUCCESS
 
 
-#: The commander's cell frame of the tank (arm_commander.cell.planning_scene.TANK_FRAME).
+#: The commander's cell frame of the tank (cgras.cell.TANK_FRAME).
 CELL_TANK_FRAME = "tank"
 
 

@@ -22,8 +22,8 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from arm_commander.cell.model import Cell
 from arm_commander.geometry import transforms as tf
+from cgras.cell_model import Cell
 
 __all__ = ["CalibrationResult", "TagDetection", "detect_tags", "marker_object_points", "estimate_tank_pose",
            "pose_error"]
@@ -103,7 +103,7 @@ def detect_tags(rgb: np.ndarray, family: str = "tag36h11") -> list[TagDetection]
 
 def marker_object_points(cell: Cell, tag_id: int) -> np.ndarray:
     """Corners (4x3, tank frame) of a tag's black square in OpenCV's order. The tag image is
-    printed top edge towards tank +y, right edge towards +x (arm_commander.cell.model), so
+    printed top edge towards tank +y, right edge towards +x (cgras.cell_model), so
     top-left is (-s, +s), top-right (+s, +s), bottom-right (+s, -s), bottom-left (-s, -s)."""
     tank = cell.tank
     centre = tank.marker_pose(tag_id)[:3, 3]

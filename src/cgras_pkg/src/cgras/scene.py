@@ -29,8 +29,8 @@ from typing import Any, Mapping, Optional, Sequence
 
 import numpy as np
 
-from arm_commander.cell.model import Cell, CellConfigError, load_cell
 from arm_commander.geometry import transforms as tf
+from cgras.cell_model import Cell, CellConfigError, load_cell
 from task_trees.scene.model import SceneConfigError, SceneLookupError, TaskSceneModel
 
 __all__ = ["CGRASSceneModel", "TileSpec", "TankPoseRecord", "DEFAULT_SCENE_PATH", "SceneConfigError",

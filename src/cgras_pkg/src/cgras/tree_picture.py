@@ -18,7 +18,8 @@ def write_pictures(out_dir: str) -> list:
     os.makedirs(out_dir, exist_ok=True)
     from arm_commander.api.general_commander import GeneralCommander
     from arm_commander.inprocess.core import InProcessCore
-    core = InProcessCore(real_time_factor=1.0, planning_backend="local")
+    from cgras.cell import cell_description
+    core = InProcessCore(cell=cell_description(), real_time_factor=1.0, planning_backend="local")
     try:
         manager = build_cgras_manager(GeneralCommander(core), None, output_dir=os.path.join(out_dir, "images"),
                                       name="cgras_picture", idle_timeout=300.0)

@@ -1,13 +1,11 @@
-"""The CGRAS cell as collision objects of the planning scene (the commander's baseline scene).
+"""A cell description as collision objects of the planning scene (the commander's baseline).
 
-Planning knows the cell from ``config/cgras_cell.yaml`` with the tank at its *nominal* pose: the
-true offset is the simulator's secret that calibration has to find (see the cell config). The
-geometry matches the PyBullet bodies of ``arm_commander.sim.cell_bodies`` part for part: the
-floor slab, the stand, the tank floor and its four walls, and the AprilTag plates on the rim.
-The robot pedestal is a link of the URDF and needs no object. A ``tank`` frame (the tank frame of
-the cell config: centre of the inner floor's top surface) is returned for the frame tree, with the
-objects that belong to the tank (all but the floor slab): they follow the frame when calibration
-moves it (``MoveGroup.set_cell_frame_pose``).
+Planning knows the cell at its *nominal* frame poses (a frame's ``true_offset`` is the
+simulator's secret that calibration has to find). Only objects with ``collision`` become scene
+objects; visual-only ones (images, markers) are the simulator's and rviz's business. Every frame
+of the description is returned for the frame tree, with the objects that hang on it or on a
+frame below it: they follow the frame rigidly when calibration moves it
+(``MoveGroup.set_cell_frame_pose``).
 """
 from __future__ import annotations
 
@@ -15,57 +13,43 @@ from typing import Dict, List, Tuple
 
 import numpy as np
 
-from arm_commander.geometry.transforms import make_transform
-from arm_commander.planning.collision import Box
+from arm_commander.cell import description as d
+from arm_commander.planning import collision as c
 
-__all__ = ["add_cell_to_scene", "cell_objects", "TANK_FRAME"]
-
-#: Name of the tank frame in the frame tree.
-TANK_FRAME = "tank"
+__all__ = ["add_cell_to_scene", "cell_objects", "scene_shape"]
 
 
-def cell_objects(cell) -> List[Tuple[str, Box, np.ndarray]]:
-    """(name, box, pose in the cell frame) of every collision part of the cell."""
-    out: List[Tuple[str, Box, np.ndarray]] = []
-    fx, fy, fz = cell.floor.size
-    out.append(("floor", Box((fx, fy, fz)), make_transform((0.0, 0.0, -fz / 2))))
-    tank = cell.tank
-    T = cell.tank_pose(use_true_pose=False)
-    ox, oy = tank.outer_size
-    ix, iy = tank.inner_size
-    wt, wh, ft = tank.wall_thickness, tank.wall_height, tank.floor_thickness
-    out.append(("tank_stand", Box((ox, oy, tank.stand.height)),
-                T @ make_transform((0.0, 0.0, -ft - tank.stand.height / 2))))
-    parts = [
-        ("tank_floor", (0.0, 0.0, -ft / 2), (ox, oy, ft)),
-        ("tank_wall_x_pos", (+(ix + wt) / 2, 0.0, wh / 2), (wt, oy, wh)),
-        ("tank_wall_x_neg", (-(ix + wt) / 2, 0.0, wh / 2), (wt, oy, wh)),
-        ("tank_wall_y_pos", (0.0, +(iy + wt) / 2, wh / 2), (ix, wt, wh)),
-        ("tank_wall_y_neg", (0.0, -(iy + wt) / 2, wh / 2), (ix, wt, wh)),
-    ]
-    for name, centre, size in parts:
-        out.append((name, Box(size), T @ make_transform(centre)))
-    tags = tank.apriltags
-    for marker in tags.markers:
-        plate = T @ tank.marker_pose(marker.id) @ make_transform((0.0, 0.0, -tags.plate_thickness / 2))
-        out.append((f"apriltag_{marker.id}", Box((tags.plate_size, tags.plate_size, tags.plate_thickness)), plate))
-    return out
+def scene_shape(shape: d.Shape) -> c.Shape:
+    """The planning-scene shape of a description shape (a textured mesh collides as its mesh)."""
+    if isinstance(shape, d.Box):
+        return c.Box(shape.size)
+    if isinstance(shape, d.Sphere):
+        return c.Sphere(shape.radius)
+    if isinstance(shape, d.Cylinder):
+        return c.Cylinder(shape.radius, shape.length)
+    if isinstance(shape, (d.Mesh, d.TexturedMesh)):
+        return c.Mesh(shape.path, shape.scale)
+    raise ValueError(f"{type(shape).__name__} has no collision geometry")
 
 
-#: Cell objects that stay where they are when the tank frame moves.
-_FIXED_OBJECTS = ("floor",)
+def cell_objects(cell: d.CellDescription) -> List[Tuple[str, c.Shape, np.ndarray]]:
+    """(name, shape, nominal pose in the root frame) of every collision object of the cell."""
+    return [(o.name, scene_shape(o.shape), cell.object_pose(o.name)) for o in cell.collision_objects()]
 
 
-def add_cell_to_scene(scene, cell) -> Tuple[Tuple[str, ...], Dict[str, Tuple[str, np.ndarray]],
-                                            Dict[str, Tuple[str, ...]]]:
-    """Add the cell's objects to ``scene`` (whose frame must be the cell's frame); returns their
-    names, the cell's frames (name -> (parent, pose)) for the frame tree and the objects that
-    belong to each frame (name -> object names)."""
-    if scene.frame != cell.frame:
-        raise ValueError(f"cell {cell.source}: frame {cell.frame!r} differs from the planning frame {scene.frame!r}")
+def add_cell_to_scene(scene, cell: d.CellDescription
+                      ) -> Tuple[Tuple[str, ...], Dict[str, Tuple[str, np.ndarray]], Dict[str, Tuple[str, ...]]]:
+    """Add the cell's collision objects to ``scene`` (whose frame must be the cell's root).
+
+    Returns their names, the cell's frames (name -> (parent, nominal pose in the parent), parents
+    first) and, per frame, the collision objects that move with it.
+    """
+    if scene.frame != cell.root:
+        raise ValueError(f"cell {cell.source}: root frame {cell.root!r} differs from the planning frame {scene.frame!r}")
     names = []
-    for name, box, pose in cell_objects(cell):
-        scene.add_object(name, box, pose)
+    for name, shape, pose in cell_objects(cell):
+        scene.add_object(name, shape, pose)
         names.append(name)
-    members = {TANK_FRAME: tuple(n for n in names if n not in _FIXED_OBJECTS)}
-    return tuple(names), {TANK_FRAME: (scene.frame, cell.tank_pose(use_true_pose=False))}, members
+    frames = {f.name: (f.parent, f.pose_in_parent()) for f in cell.frames}
+    members = {f.name: tuple(o.name for o in cell.objects_on(f.name) if o.collision) for f in cell.frames}
+    return tuple(names), frames, members

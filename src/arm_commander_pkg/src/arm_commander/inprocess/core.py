@@ -60,9 +60,8 @@ _ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), *([os.pardir] * 
 
 
 def default_paths() -> Dict[str, str]:
-    """The workspace's robot config, cell config and driver config."""
+    """The workspace's robot config and driver config."""
     return {"robot_config": os.path.join(_ROOT, "config", "robots", "ur10_cgras.yaml"),
-            "cell": os.path.join(_ROOT, "config", "cgras_cell.yaml"),
             "sim_config": os.path.join(_ROOT, "config", "sim_driver.yaml")}
 
 
@@ -134,7 +133,7 @@ class InProcessCore(CommanderCore):
 
     _ids = itertools.count(1)
 
-    def __init__(self, robot_config: Optional[str] = None, cell: Optional[str] = "default", *,
+    def __init__(self, robot_config: Optional[str] = None, cell: Any = None, *, cell_arg: str = "",
                  sim_config: Any = None, real_time_factor: Optional[float] = None,
                  planning_backend: str = "worker", worker_options: Optional[dict] = None,
                  planner_options: Any = None, ready_timeout: float = 120.0,
@@ -143,7 +142,8 @@ class InProcessCore(CommanderCore):
 
         Args:
             robot_config: robot config YAML (default: config/robots/ur10_cgras.yaml).
-            cell: cell config YAML ("default": config/cgras_cell.yaml; None: robot alone).
+            cell: the cell: a CellDescription, a cell description YAML, a ``module:function``
+                factory (called with ``cell_arg``), or None for the robot alone.
             sim_config: SimDriverConfig, a mapping, or a YAML path (default:
                 config/sim_driver.yaml).
             real_time_factor: overrides the driver config's (0 = as fast as possible).
@@ -152,14 +152,14 @@ class InProcessCore(CommanderCore):
             ready_timeout: seconds to wait for the first joint state.
         """
         super().__init__()
-        from arm_commander.cell import load_cell
+        from arm_commander.cell import resolve_cell
         from arm_commander.planning.setup_assistant import RobotConfig
         from arm_commander.sim.config import SimDriverConfig
         from arm_commander.sim.driver import SimDriver
 
         paths = default_paths()
         robot_config = robot_config or paths["robot_config"]
-        cell_obj = load_cell(paths["cell"] if cell == "default" else cell) if cell is not None else None
+        cell_obj = resolve_cell(cell, cell_arg)
         config = self._sim_config(sim_config if sim_config is not None else paths["sim_config"], SimDriverConfig)
         if real_time_factor is not None:
             config = config.replace(real_time_factor=float(real_time_factor))

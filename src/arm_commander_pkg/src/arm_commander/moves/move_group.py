@@ -128,7 +128,8 @@ class MoveGroup:
     def from_robot_config(cls, config, cell=None, *, backend: str = "worker", worker_options: Optional[dict] = None,
                           planner_options=None) -> "MoveGroup":
         """A move group of a robot config (path or RobotConfig), with the cell's collision
-        objects as baseline (``cell``: path, Cell or None), planning in a worker process
+        objects as baseline (``cell``: a CellDescription, a cell YAML path or ``module:function``
+        factory, or None), planning in a worker process
         (``backend="worker"``) or in the calling thread (``"local"``)."""
         from arm_commander.cell.planning_scene import add_cell_to_scene
         from arm_commander.planning.setup_assistant import RobotConfig
@@ -139,10 +140,10 @@ class MoveGroup:
         scene = config.planning_scene(robot)
         named = NamedPoses(robot.joint_names, robot.lower, robot.upper, dict(config.named_poses), config.source)
         baseline, frames, members = (), {}, {}
+        if isinstance(cell, str):
+            from arm_commander.cell import resolve_cell
+            cell = resolve_cell(cell)
         if cell is not None:
-            if isinstance(cell, str):
-                from arm_commander.cell import load_cell
-                cell = load_cell(cell)
             baseline, frames, members = add_cell_to_scene(scene, cell)
         if backend == "worker":
             back: PlanningBackend = WorkerBackend(robot, scene.snapshot(), planner_options, **(worker_options or {}))

@@ -1,74 +1,54 @@
-"""PyBullet bodies of the static CGRAS cell: floor, tank stand, tank, tiles, AprilTags, water.
+"""PyBullet bodies of a cell description: one static body per object.
 
-`build_cell` creates them in a given client from a validated `Cell` (arm_commander.cell)
-and returns their body ids by name, so the driver can test robot contacts against each, and the
-world height of the water surface (for the range finder and camera tint).
+`build_cell` creates them in a given client and returns their body ids by object name, so the
+driver can name contacts ("camera_housing touched table") and plug-ins can find a body.
 
-Bodies (all static, mass 0):
+======================  ==============================================================
+object                  body
+======================  ==============================================================
+Box, Sphere, Cylinder   the primitive; collision and/or visual shape per its flags
+Mesh                    the mesh file (PyBullet's convex hull for collision)
+TexturedQuad            a textured OBJ written into `mesh_dir`, visual only
+TexturedMesh            the OBJ with its image applied (collision: its convex hull)
+======================  ==============================================================
 
-==================  ===========  ==============================================================
-name                collision    what
-==================  ===========  ==============================================================
-floor               yes          room floor slab, top face at z = 0
-stand               yes          table under the tank, tank footprint, floor to tank underside
-tank                yes          inner floor slab + four walls, one compound body
-apriltag_<id>       yes          white plate on the rim with the tag printed on its top face
-tile_<x>_<y>        no           textured quad 1 mm above the tank's inner floor
-water               no           translucent quad at the water surface (see below)
-==================  ===========  ==============================================================
-
-The water surface and TinyRenderer: PyBullet's TinyRenderer (the only renderer of a DIRECT
-client) draws every colour with alpha > 0 opaque, so a "translucent" surface would hide the
-tiles from a camera above the water. The water body is therefore created fully transparent
-(alpha 0, which TinyRenderer skips) unless the client has an OpenGL GUI, where it blends
-properly; `CellBodies.set_water_visible` switches it explicitly. Camera models that want a
-water look apply it to the image (tint, attenuation) rather than relying on this body.
-
-The robot's pedestal is part of the robot URDF (urdf/ur10_cgras.urdf), not built here.
+Frames are placed at their true poses (``T_parent_true = pose @ true_offset``, the simulator's
+reality) unless ``use_true_pose`` is False. A visual-only body has no collision shape, so the
+range finder's beam passes through it.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Optional, Sequence
+from typing import Dict, Optional, Tuple
 
 import numpy as np
 import pybullet
 
-from arm_commander.cell.model import Cell
-from arm_commander.cell.textures import CellTextures, generate_cell_textures
-from arm_commander.geometry.transforms import make_transform, matrix_to_pose
+from arm_commander.cell import description as d
+from arm_commander.cell.textures import textured_quad_mesh
+from arm_commander.geometry.transforms import matrix_to_pose
 
-__all__ = ["CellBodies", "build_cell", "TILE_LIFT", "WATER_SURFACE_THICKNESS"]
-
-# Tiles float this far above the inner floor so the renderer never z-fights the two surfaces.
-TILE_LIFT = 0.001
-# The water is drawn as a very thin box: a zero-thickness quad would be invisible edge-on and
-# some renderers cull its underside, while the camera may look at it from below.
-WATER_SURFACE_THICKNESS = 0.0005
+__all__ = ["CellBodies", "build_cell"]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class CellBodies:
-    """Ids of the cell's bodies in one PyBullet client.
+    """Ids of a cell's bodies in one PyBullet client.
 
     Attributes:
         client_id: the PyBullet client the bodies live in.
-        bodies: body id by name (see the module docstring for the names).
+        bodies: body id by object name.
         collision_names: names of the bodies that have collision geometry.
-        tank_pose: T_world_tank the tank was built at (true or nominal pose).
-        water_surface_z: world height of the water surface at the tank's centre.
-        water_rgba: the configured water colour.
-        textures: the texture and mesh files used.
+        description: the cell they were built from.
+        frame_poses: world pose of every frame (root included) as built (true or nominal).
     """
 
     client_id: int
-    bodies: dict[str, int]
-    collision_names: tuple[str, ...]
-    tank_pose: np.ndarray
-    water_surface_z: float
-    water_rgba: tuple[float, float, float, float]
-    textures: CellTextures = field(repr=False)
+    bodies: Dict[str, int]
+    collision_names: Tuple[str, ...]
+    description: d.CellDescription = field(repr=False)
+    frame_poses: Dict[str, np.ndarray] = field(repr=False)
 
     def body_id(self, name: str) -> int:
         """Body id of `name`; KeyError listing the known names if there is no such body."""
@@ -77,18 +57,9 @@ class CellBodies:
         except KeyError:
             raise KeyError(f"no cell body named {name!r} (known: {sorted(self.bodies)})") from None
 
-    def collision_bodies(self) -> dict[str, int]:
+    def collision_bodies(self) -> Dict[str, int]:
         """Body id by name of every body a robot can collide with."""
         return {name: self.bodies[name] for name in self.collision_names}
-
-    def set_water_visible(self, visible: bool, rgba: Sequence[float] | None = None) -> None:
-        """Shows the water surface with `rgba` (default: the colour it was built with) or hides it."""
-        colour = list(self.water_rgba if rgba is None else rgba)
-        if len(colour) != 4:
-            raise ValueError(f"water rgba: expected 4 numbers, got {rgba!r}")
-        if not visible:
-            colour[3] = 0.0
-        pybullet.changeVisualShape(self.bodies["water"], -1, rgbaColor=colour, physicsClientId=self.client_id)
 
     def name_of(self, body_id: int) -> str:
         """Name of the cell body with id `body_id`; KeyError if it is not a cell body."""
@@ -97,146 +68,94 @@ class CellBodies:
                 return name
         raise KeyError(f"body id {body_id!r} is not a cell body")
 
-
-def _static_body(client: int, position, orientation, collision: int = -1, visual: int = -1) -> int:
-    body = pybullet.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=collision, baseVisualShapeIndex=visual,
-                                    basePosition=list(position), baseOrientation=list(orientation),
-                                    physicsClientId=client)
-    if body < 0:
-        raise RuntimeError(f"PyBullet client {client}: createMultiBody failed")
-    return body
+    def frame_pose(self, name: str) -> np.ndarray:
+        """World pose of frame `name` as built."""
+        try:
+            return self.frame_poses[name].copy()
+        except KeyError:
+            raise KeyError(f"no cell frame {name!r} (known: {sorted(self.frame_poses)})") from None
 
 
-def _textured(client: int, body: int, png: Path) -> None:
-    # The MTL already names the texture, but not every PyBullet renderer path honours map_Kd;
-    # setting it explicitly makes TinyRenderer and the OpenGL GUI agree.
-    texture = pybullet.loadTexture(str(png), physicsClientId=client)
+def _collision_shape(client: int, shape: d.Shape) -> int:
+    if isinstance(shape, d.Box):
+        return pybullet.createCollisionShape(pybullet.GEOM_BOX, halfExtents=[s / 2 for s in shape.size],
+                                             physicsClientId=client)
+    if isinstance(shape, d.Sphere):
+        return pybullet.createCollisionShape(pybullet.GEOM_SPHERE, radius=shape.radius, physicsClientId=client)
+    if isinstance(shape, d.Cylinder):
+        return pybullet.createCollisionShape(pybullet.GEOM_CYLINDER, radius=shape.radius, height=shape.length,
+                                             physicsClientId=client)
+    if isinstance(shape, (d.Mesh, d.TexturedMesh)):
+        return pybullet.createCollisionShape(pybullet.GEOM_MESH, fileName=shape.path, meshScale=list(shape.scale),
+                                             physicsClientId=client)
+    raise ValueError(f"{type(shape).__name__} has no collision geometry")
+
+
+def _visual_shape(client: int, shape: d.Shape, rgba, mesh_dir: Path) -> int:
+    colour = list(rgba)
+    if isinstance(shape, d.Box):
+        return pybullet.createVisualShape(pybullet.GEOM_BOX, halfExtents=[s / 2 for s in shape.size],
+                                          rgbaColor=colour, physicsClientId=client)
+    if isinstance(shape, d.Sphere):
+        return pybullet.createVisualShape(pybullet.GEOM_SPHERE, radius=shape.radius, rgbaColor=colour,
+                                          physicsClientId=client)
+    if isinstance(shape, d.Cylinder):
+        return pybullet.createVisualShape(pybullet.GEOM_CYLINDER, radius=shape.radius, length=shape.length,
+                                          rgbaColor=colour, physicsClientId=client)
+    if isinstance(shape, d.Mesh):
+        return pybullet.createVisualShape(pybullet.GEOM_MESH, fileName=shape.path, meshScale=list(shape.scale),
+                                          rgbaColor=colour, physicsClientId=client)
+    if isinstance(shape, d.TexturedMesh):
+        return pybullet.createVisualShape(pybullet.GEOM_MESH, fileName=shape.path, meshScale=list(shape.scale),
+                                          physicsClientId=client)
+    obj = textured_quad_mesh(mesh_dir, shape.size, shape.texture)
+    return pybullet.createVisualShape(pybullet.GEOM_MESH, fileName=str(obj), physicsClientId=client)
+
+
+def _apply_texture(client: int, body: int, image: str) -> None:
+    # The MTL names the texture, but not every PyBullet renderer path honours map_Kd; setting it
+    # explicitly makes TinyRenderer and the OpenGL GUI agree.
+    texture = pybullet.loadTexture(str(image), physicsClientId=client)
     if texture < 0:
-        raise RuntimeError(f"PyBullet client {client}: cannot load texture {png}")
+        raise RuntimeError(f"PyBullet client {client}: cannot load texture {image}")
     pybullet.changeVisualShape(body, -1, textureUniqueId=texture, rgbaColor=[1, 1, 1, 1], physicsClientId=client)
 
 
-def _world_pose(T_world_tank: np.ndarray, T_tank_local: np.ndarray) -> tuple[list[float], list[float]]:
-    position, quaternion = matrix_to_pose(T_world_tank @ T_tank_local)
-    return position.tolist(), quaternion.tolist()
+def _object_body(client: int, obj: d.CellObject, T_world: np.ndarray, mesh_dir: Path) -> int:
+    collision = _collision_shape(client, obj.shape) if obj.collision else -1
+    visual = _visual_shape(client, obj.shape, obj.rgba, mesh_dir) if obj.visual else -1
+    position, quaternion = matrix_to_pose(T_world)
+    body = pybullet.createMultiBody(baseMass=0.0, baseCollisionShapeIndex=collision, baseVisualShapeIndex=visual,
+                                    basePosition=position.tolist(), baseOrientation=quaternion.tolist(),
+                                    physicsClientId=client)
+    if body < 0:
+        raise RuntimeError(f"PyBullet client {client}: cannot create the body of object {obj.name!r}")
+    if obj.visual and isinstance(obj.shape, d.TEXTURED_SHAPES):
+        _apply_texture(client, body, obj.shape.texture)
+    return body
 
 
-# Connection methods whose renderer blends alpha (OpenGL); see the module docstring.
-_OPENGL_METHODS = {pybullet.GUI, pybullet.GUI_SERVER, pybullet.SHARED_MEMORY_GUI}
-
-
-def _has_opengl(client: int) -> bool:
-    return pybullet.getConnectionInfo(physicsClientId=client).get("connectionMethod") in _OPENGL_METHODS
-
-
-def build_cell(client_id: int, cell: Cell, texture_dir: str | Path, use_true_pose: bool = True,
-               show_water: Optional[bool] = None) -> CellBodies:
+def build_cell(client_id: int, cell: d.CellDescription, mesh_dir: str | Path, use_true_pose: bool = True,
+               root_pose: Optional[np.ndarray] = None) -> CellBodies:
     """Creates the cell's static bodies in PyBullet client `client_id`.
 
     Args:
         client_id: a connected PyBullet client (DIRECT or GUI).
-        cell: the validated cell description.
-        texture_dir: directory for the generated textures and meshes (created if missing;
-            files are reused across calls).
-        use_true_pose: build the tank at its true pose (the simulator's reality) rather than
-            the nominal one.
-        show_water: draw the water surface (True), keep it transparent (False), or decide by
-            the client: visible only with an OpenGL GUI (None, the default).
-
-    Returns:
-        CellBodies with the body ids by name and the water surface height.
+        cell: the cell description.
+        mesh_dir: directory for generated meshes of textured quads (created if missing; files
+            are reused across calls).
+        use_true_pose: place frames at their true poses (the simulator's reality) rather than
+            the nominal ones.
+        root_pose: world pose of the description's root (default: identity, the root is the world).
     """
     if not pybullet.isConnected(physicsClientId=client_id):
         raise ValueError(f"PyBullet client {client_id!r} is not connected")
-    textures = generate_cell_textures(cell, texture_dir)
-    c = client_id
-    bodies: dict[str, int] = {}
-    collision_names: list[str] = []
-    identity = [0.0, 0.0, 0.0, 1.0]
-
-    # Floor: top face at world z = 0.
-    half = np.array(cell.floor.size) / 2
-    bodies["floor"] = _static_body(
-        c, (0.0, 0.0, -half[2]), identity,
-        pybullet.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half.tolist(), physicsClientId=c),
-        pybullet.createVisualShape(pybullet.GEOM_BOX, halfExtents=half.tolist(), rgbaColor=list(cell.floor.rgba),
-                                   physicsClientId=c))
-    collision_names.append("floor")
-
-    tank = cell.tank
-    T = cell.tank_pose(use_true_pose)
-    ox, oy = tank.outer_size
-    ix, iy = tank.inner_size
-    wt, wh, ft = tank.wall_thickness, tank.wall_height, tank.floor_thickness
-
-    # Stand: in the tank frame, from the tank's underside (z = -ft) down by its height.
-    stand_half = [ox / 2, oy / 2, tank.stand.height / 2]
-    pos, quat = _world_pose(T, make_transform((0.0, 0.0, -ft - tank.stand.height / 2)))
-    bodies["stand"] = _static_body(
-        c, pos, quat,
-        pybullet.createCollisionShape(pybullet.GEOM_BOX, halfExtents=stand_half, physicsClientId=c),
-        pybullet.createVisualShape(pybullet.GEOM_BOX, halfExtents=stand_half, rgbaColor=list(tank.stand.rgba),
-                                   physicsClientId=c))
-    collision_names.append("stand")
-
-    # Tank: inner floor slab under z = 0 and four walls up to wall_height; the x walls span the
-    # full outer width so the corners are closed.
-    parts = [
-        ((0.0, 0.0, -ft / 2), (ox / 2, oy / 2, ft / 2)),
-        ((+(ix + wt) / 2, 0.0, wh / 2), (wt / 2, oy / 2, wh / 2)),
-        ((-(ix + wt) / 2, 0.0, wh / 2), (wt / 2, oy / 2, wh / 2)),
-        ((0.0, +(iy + wt) / 2, wh / 2), (ix / 2, wt / 2, wh / 2)),
-        ((0.0, -(iy + wt) / 2, wh / 2), (ix / 2, wt / 2, wh / 2)),
-    ]
-    positions = [list(p) for p, _ in parts]
-    halves = [list(h) for _, h in parts]
-    pos, quat = _world_pose(T, np.eye(4))
-    bodies["tank"] = _static_body(
-        c, pos, quat,
-        pybullet.createCollisionShapeArray(shapeTypes=[pybullet.GEOM_BOX] * len(parts), halfExtents=halves,
-                                           collisionFramePositions=positions, physicsClientId=c),
-        pybullet.createVisualShapeArray(shapeTypes=[pybullet.GEOM_BOX] * len(parts), halfExtents=halves,
-                                        visualFramePositions=positions, rgbaColors=[list(tank.rgba)] * len(parts),
-                                        physicsClientId=c))
-    collision_names.append("tank")
-
-    # Tiles: visual only (the robot never touches them without touching the tank floor first).
-    for (tx, ty), obj in textures.tile_obj.items():
-        T_local = tank.tile_centre(tx, ty) @ make_transform((0.0, 0.0, TILE_LIFT))
-        pos, quat = _world_pose(T, T_local)
-        name = f"tile_{tx}_{ty}"
-        bodies[name] = _static_body(
-            c, pos, quat, -1,
-            pybullet.createVisualShape(pybullet.GEOM_MESH, fileName=str(obj), physicsClientId=c))
-        _textured(c, bodies[name], textures.tile_png[(tx, ty)])
-
-    # AprilTag plates: the mesh origin is the printed top face, the collision box hangs below it.
-    tags = tank.apriltags
-    plate_half = [tags.plate_size / 2, tags.plate_size / 2, tags.plate_thickness / 2]
-    for marker in tags.markers:
-        pos, quat = _world_pose(T, tank.marker_pose(marker.id))
-        name = f"apriltag_{marker.id}"
-        bodies[name] = _static_body(
-            c, pos, quat,
-            pybullet.createCollisionShape(pybullet.GEOM_BOX, halfExtents=plate_half,
-                                          collisionFramePosition=[0.0, 0.0, -tags.plate_thickness / 2],
-                                          physicsClientId=c),
-            pybullet.createVisualShape(pybullet.GEOM_MESH, fileName=str(textures.apriltag_obj[marker.id]),
-                                       physicsClientId=c))
-        _textured(c, bodies[name], textures.apriltag_png[marker.id])
-        collision_names.append(name)
-
-    # Water surface: visual only, translucent, filling the inner area.
-    water_half = [ix / 2, iy / 2, WATER_SURFACE_THICKNESS / 2]
-    pos, quat = _world_pose(T, make_transform((0.0, 0.0, tank.water_depth)))
-    bodies["water"] = _static_body(
-        c, pos, quat, -1,
-        pybullet.createVisualShape(pybullet.GEOM_BOX, halfExtents=water_half, rgbaColor=list(tank.water_rgba),
-                                   physicsClientId=c))
-    visible = _has_opengl(c) if show_water is None else bool(show_water)
-
-    water_z = float((T @ np.array([0.0, 0.0, tank.water_depth, 1.0]))[2])
-    result = CellBodies(client_id=c, bodies=bodies, collision_names=tuple(collision_names), tank_pose=T.copy(),
-                        water_surface_z=water_z, water_rgba=tank.water_rgba, textures=textures)
-    result.set_water_visible(visible)
-    return result
+    root = np.eye(4) if root_pose is None else np.asarray(root_pose, dtype=float)
+    frames = {cell.root: root}
+    for frame in cell.frames:
+        frames[frame.name] = frames[frame.parent] @ frame.pose_in_parent(use_true_pose)
+    bodies: Dict[str, int] = {}
+    for obj in cell.objects:
+        bodies[obj.name] = _object_body(client_id, obj, frames[obj.frame] @ obj.pose, Path(mesh_dir))
+    collision = tuple(o.name for o in cell.objects if o.collision)
+    return CellBodies(client_id, bodies, collision, cell, frames)

@@ -26,7 +26,7 @@ class JointsConfig:
     """The controlled joints, their start configuration and their acceleration limits."""
 
     names: Tuple[str, ...] = UR10_JOINTS
-    # Arm up over the pedestal, forearm forward, camera looking down: clear of tank and stand.
+    # Arm up over the pedestal, forearm forward, camera looking down: clear of the cell.
     initial_positions: Dict[str, float] = field(default_factory=lambda: {
         "shoulder_pan_joint": 0.0, "shoulder_lift_joint": -1.5708, "elbow_joint": 1.5708,
         "wrist_1_joint": -1.5708, "wrist_2_joint": -1.5708, "wrist_3_joint": 0.0})
@@ -100,8 +100,6 @@ class CameraConfig:
     vertical_fov_deg: float = 60.0
     near: float = 0.01
     far: float = 5.0
-    # Below the water surface the image fades towards the water colour by 1 - exp(-k * depth).
-    water_attenuation_per_m: float = 1.5
 
 
 @dataclass(frozen=True)
@@ -127,9 +125,11 @@ class SimDriverConfig:
     """Every parameter of the simulated driver. Rates are in Hz of simulated time."""
 
     robot_description_param: str = "robot_description"
-    cell_config: str = ""            # path of cgras_cell.yaml; empty: no cell (robot only)
-    texture_dir: str = ""            # generated tile/tag textures; empty: <tmp>/cgras_cell_textures
-    use_true_cell_pose: bool = True  # the simulator is the one place that knows the true tank pose
+    cell_config: str = ""            # cell description YAML or module:function factory; empty: robot only
+    cell_arg: str = ""               # argument of the cell factory (e.g. the application's cell file)
+    sim_plugins: Tuple[str, ...] = ()  # module:attr sim plug-ins besides the cell's own
+    texture_dir: str = ""            # generated textured meshes; empty: <tmp>/arm_commander_cell_meshes
+    use_true_cell_pose: bool = True  # the simulator is the one place that knows the true frame poses
     gui: bool = False
     real_time_factor: float = 1.0    # 1 wall clock; >1 faster; <= 0 as fast as possible
     publish_clock: bool = True       # publish /clock when /use_sim_time is true (one clock source!)
@@ -224,6 +224,10 @@ def _coerce(value, default, path: str, source: str):
                     raise ConfigError(f"{where}[{i}]: expected a pair of link names, got {pair!r}")
                 pairs.append((pair[0], pair[1]))
             return tuple(pairs)
+        if path == "sim_plugins":
+            if not all(isinstance(n, str) and n for n in value):
+                raise ConfigError(f"{where}: expected a list of 'module:attr' plug-in specs, got {value!r}")
+            return tuple(value)
         if path.endswith("names"):
             if not all(isinstance(n, str) for n in value):
                 raise ConfigError(f"{where}: expected a list of joint names, got {value!r}")
@@ -299,4 +303,3 @@ def _check(c: SimDriverConfig, source: str) -> None:
     positive("camera.near", cam.near)
     if not cam.far > cam.near:
         raise ConfigError(f"{source}: camera.far: must exceed camera.near ({cam.near}), got {cam.far!r}")
-    non_negative("camera.water_attenuation_per_m", cam.water_attenuation_per_m)

@@ -17,10 +17,10 @@ are named; contacts with them cause a protective stop naming them like the cell'
 
 Sensors: the range finder and the camera are attached to robot links (`range_finder.frame`,
 `camera.frame`). An empty frame disables the sensor; so does a robot without the *default*
-frame (a robot other than the CGRAS UR10), with a log message. A non-default frame the robot
+frame (a robot without the camera-carrying end effector), with a log message. A non-default frame the robot
 lacks is a ConfigError naming it.
 
-    driver = SimDriver(config, urdf_text, listener, cell=load_cell("config/cgras_cell.yaml"))
+    driver = SimDriver(config, urdf_text, listener, cell=load_cell_description("config/my_cell.yaml"))
     driver.submit_goal("g1", TrajectoryGoal(trajectory))
     driver.run_for(3.0)          # or driver.run(should_stop) paced by the real-time factor
 """
@@ -39,7 +39,8 @@ from typing import Callable, Dict, Hashable, Optional, Set, Tuple
 
 import numpy as np
 
-from arm_commander.sim.camera import Camera, PinholeModel, WaterVolume
+from arm_commander.sim import plugins
+from arm_commander.sim.camera import Camera, PinholeModel
 from arm_commander.sim.config import CameraConfig, ConfigError, RangeFinderConfig, SimDriverConfig
 from arm_commander.sim.contacts import ContactMonitor, describe_contacts
 from arm_commander.sim.interpolation import State
@@ -108,7 +109,8 @@ class SimDriver:
                  cell=None, package_resolver: Optional[Callable[[str], str]] = None,
                  add_bodies: Optional[Callable[[SimWorld], None]] = None, urdf_dir: Optional[str] = None):
         """Build the world: robot from `urdf_text`, the cell from `cell` (an
-        arm_commander.cell.Cell, or None for the robot alone), then `add_bodies(world)`
+        arm_commander.cell.CellDescription, or None for the robot alone; its sim plug-ins and
+        those of `config.sim_plugins` are loaded and run), then `add_bodies(world)`
         (extra named bodies, e.g. for tests). `urdf_dir`: directory that relative mesh paths of
         the URDF are relative to. Raises ConfigError / RobotDescriptionError naming the problem,
         including an initial configuration outside the limits or in contact."""
@@ -152,19 +154,17 @@ class SimDriver:
 
     def _build_world(self, cell, add_bodies, q0) -> None:
         config, world = self.config, self.world
-        water = None
         self.cell_bodies = None
         if cell is not None:
             from arm_commander.sim.cell_bodies import build_cell  # the cell's bodies are another module's business
-            texture_dir = config.texture_dir or os.path.join(tempfile.gettempdir(), "cgras_cell_textures")
-            bodies = self.cell_bodies = build_cell(world.client_id, cell, texture_dir,
+            mesh_dir = config.texture_dir or os.path.join(tempfile.gettempdir(), "arm_commander_cell_meshes")
+            bodies = self.cell_bodies = build_cell(world.client_id, cell, mesh_dir,
                                                    use_true_pose=config.use_true_cell_pose)
             for name, body_id in bodies.bodies.items():
                 world.add_body_name(body_id, name)
-            world.hide_in_renders(bodies.body_id("water"))
-            tank = cell.tank
-            water = WaterVolume(bodies.tank_pose, tank.inner_size, tank.water_depth,
-                                tuple(bodies.water_rgba[:3]), config.camera.water_attenuation_per_m)
+        specs = (tuple(cell.sim_plugins) if cell is not None else ()) + tuple(config.sim_plugins)
+        self.plugins = plugins.load_plugins(specs, cell)
+        plugins.after_world_built(self.plugins, world, self.cell_bodies)
         if add_bodies is not None:
             add_bodies(world)
         world.reset_joints(q0)
@@ -184,7 +184,8 @@ class SimDriver:
         self.camera: Optional[Camera] = None
         if self._sensor_frame("camera", cam.frame, CameraConfig.frame):
             self.camera = Camera(world, cam.frame, PinholeModel(cam.width, cam.height, cam.vertical_fov_deg,
-                                                                cam.near, cam.far), water)
+                                                                cam.near, cam.far),
+                                 plugins.image_hooks(self.plugins))
         with self._body_names_lock:
             self._reserved_body_names.update(world.body_names.values())
 

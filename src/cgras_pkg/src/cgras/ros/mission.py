@@ -60,9 +60,9 @@ def wait_for(predicate: Callable[[], bool], timeout: float, interval: float = 0.
 def calibration_error(estimate: np.ndarray, cell_config: pathlib.Path = CELL_CONFIG) -> dict:
     """Position [m] and rotation [deg] error of an estimated T_world_tank against the true pose
     (nominal * true_offset of the cell config)."""
-    from arm_commander.cell import load_cell
     from arm_commander.geometry import transforms as tf
     from cgras.calibration import pose_error
+    from cgras.cell_model import load_cell
     truth = load_cell(str(cell_config)).tank_true_pose()
     dp, dr = pose_error(np.asarray(estimate, dtype=float), truth)
     return {"true_tank_pose_xyzrpy": [float(v) for v in tf.matrix_to_xyzrpy(truth)],

@@ -20,16 +20,17 @@ from sensor_msgs.msg import JointState
 from arm_commander.api.general_commander import GeneralCommander
 
 
-def inprocess_commander(*, robot_config: str = "", cell: str = "default", sim_config: str = "",
+def inprocess_commander(*, robot_config: str = "", cell: str = "", cell_arg: str = "", sim_config: str = "",
                         real_time_factor: Optional[float] = None, initial_positions: Optional[Sequence[float]] = None,
                         name: str = "arm", command_timeout: float = 600.0, ready_timeout: float = 120.0
                         ) -> GeneralCommander:
     """A GeneralCommander over a new InProcessCore. Empty `robot_config` / `sim_config` take the
-    workspace defaults (config/robots/ur10_cgras.yaml, config/sim_driver.yaml); `cell` is
-    'default' (config/cgras_cell.yaml), a cell YAML path, or '' for the robot alone."""
+    workspace defaults (config/robots/ur10_cgras.yaml, config/sim_driver.yaml); `cell` is a cell
+    description YAML path, a 'module:function' factory (called with `cell_arg`), or '' for the
+    robot alone."""
     from arm_commander.inprocess.core import InProcessCore
 
-    core = InProcessCore(robot_config or None, cell or None, sim_config=sim_config or None,
+    core = InProcessCore(robot_config or None, cell or None, cell_arg=cell_arg, sim_config=sim_config or None,
                          real_time_factor=real_time_factor, initial_positions=initial_positions,
                          ready_timeout=ready_timeout)
     return GeneralCommander(core, name=name, command_timeout=command_timeout)

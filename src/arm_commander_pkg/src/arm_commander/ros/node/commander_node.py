@@ -24,7 +24,9 @@ driver's names in the node's namespace.
 
 Parameters (private):
   robot_config (required)  setup-assistant robot config (URDF, joints, end-effector, limits, ACM)
-  scene_config ("")        cell config loaded as the baseline scene ("" = robot alone)
+  scene_config ("")        the cell of the baseline scene: a cell description YAML or a
+                           module:function factory ("" = robot alone)
+  cell_arg ("")            argument of the scene_config factory
   named_poses_file ("")    loaded at start (after the robot config's poses), default of save/load
   joint_states_topic (joint_states), trajectory_action (follow_joint_trajectory),
   command_topic (command)  the driver's interfaces
@@ -57,6 +59,7 @@ from typing import Dict
 
 import rospy
 
+from arm_commander.cell import resolve_cell
 from arm_commander.moves.move_group import MoveGroup
 from arm_commander.ros.errors import CommanderNodeError
 from arm_commander.ros.joint_states import JointStateMonitor
@@ -70,6 +73,7 @@ from arm_commander.ros.node.scene_services import SceneServices
 from arm_commander.ros.node.servo_action import ServoActionServer
 from arm_commander.ros.node.tf_broadcast import FrameBroadcaster
 from arm_commander.ros.trajectory_client import TrajectoryExecutor
+from arm_commander.validation.imports import is_import_spec
 
 
 @dataclasses.dataclass(frozen=True)
@@ -78,6 +82,7 @@ class NodeParams:
 
     robot_config: str
     scene_config: str = ""
+    cell_arg: str = ""
     named_poses_file: str = ""
     joint_states_topic: str = "joint_states"
     trajectory_action: str = "follow_joint_trajectory"
@@ -127,6 +132,8 @@ class NodeParams:
         params = cls(**values)
         for path_key in ("robot_config", "scene_config"):
             path = getattr(params, path_key)
+            if path_key == "scene_config" and is_import_spec(path):
+                continue  # a cell factory, not a file
             if path and not os.path.isfile(path):
                 raise ValueError(f"{source}: {path_key} = {path!r}: no such file")
         if params.tf_rate <= 0:
@@ -141,7 +148,8 @@ class CommanderNode:
         self.params = p = params
         names = under(rospy.get_name(), merged(p.names, "names"))
         self.names = names
-        self.group = MoveGroup.from_robot_config(p.robot_config, p.scene_config or None, backend="worker",
+        self.group = MoveGroup.from_robot_config(p.robot_config, resolve_cell(p.scene_config, p.cell_arg),
+                                                 backend="worker",
                                                  worker_options={"start_timeout": p.worker_start_timeout})
         try:
             self._build(p, names)

@@ -36,11 +36,12 @@ from std_msgs.msg import Bool, String
 from std_srvs.srv import Trigger, TriggerResponse
 from trajectory_msgs.msg import JointTrajectory
 
-from arm_commander.cell import CellConfigError, load_cell
+from arm_commander.cell import CellDescriptionError, resolve_cell
 from arm_commander.sim.config import ConfigError, SimDriverConfig
 from arm_commander.sim.driver import DriverListener, DriverStatus, Feedback, SimDriver
 from arm_commander.sim.joint_limits import RobotDescriptionError
 from arm_commander.sim.motion import GoalStatus, Outcome
+from arm_commander.sim.plugins import PluginError
 from arm_commander.sim.ros import convert
 from arm_commander.sim.trajectory import ErrorCode
 
@@ -58,7 +59,7 @@ class SimDriverNode(DriverListener):
         self.use_sim_time = bool(rospy.get_param("/use_sim_time", False))
         self.publish_clock = self.use_sim_time and config.publish_clock
         urdf = self._robot_description(config.robot_description_param)
-        cell = load_cell(config.cell_config) if config.cell_config else None
+        cell = resolve_cell(config.cell_config, config.cell_arg)
         self._lock = threading.Lock()
         self._handles: Dict[str, actionlib.ServerGoalHandle] = {}
         self.driver = SimDriver(config, urdf, self, cell=cell, package_resolver=rospkg.RosPack().get_path)
@@ -85,7 +86,7 @@ class SimDriverNode(DriverListener):
         rospy.loginfo(f"sim_driver: {len(config.joints.names)} joints, physics {config.physics_rate:g} Hz, "
                       f"real_time_factor {config.real_time_factor:g}, "
                       f"{'publishing /clock' if self.publish_clock else 'wall-clock time'}, "
-                      f"cell {config.cell_config or '(none)'}")
+                      f"cell {config.cell_config or '(none)'} {config.cell_arg}".rstrip())
 
     @staticmethod
     def _robot_description(param: str) -> str:
@@ -222,7 +223,7 @@ def main() -> int:
     rospy.init_node("sim_driver")
     try:
         node = SimDriverNode()
-    except (ConfigError, RobotDescriptionError, CellConfigError, KeyError, OSError) as exc:
+    except (ConfigError, RobotDescriptionError, CellDescriptionError, PluginError, KeyError, OSError) as exc:
         rospy.logfatal(f"sim_driver cannot start: {exc}")
         return 1
     except Exception as exc:  # e.g. pybullet.error: no display for gui:=true
