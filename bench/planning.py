@@ -37,7 +37,6 @@ HERE = pathlib.Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
 
-from arm_commander.cell import load_cell  # noqa: E402
 from arm_commander.cell.planning_scene import cell_objects  # noqa: E402
 from arm_commander.geometry.transforms import make_transform  # noqa: E402
 from arm_commander.planning.kinematics import solve_ik  # noqa: E402
@@ -46,6 +45,7 @@ from arm_commander.planning.scene import PlanningScene  # noqa: E402
 from arm_commander.planning.setup_assistant import RobotConfig  # noqa: E402
 from arm_commander.planning.worker import PlanningWorker  # noqa: E402
 from benchlib import percentile, print_table, write_result  # noqa: E402
+from cgras.cell import cell_description, load_cell  # noqa: E402
 
 CONFIG = ROOT / "config" / "robots" / "ur10_cgras.yaml"
 CELL = ROOT / "config" / "cgras_cell.yaml"
@@ -58,7 +58,7 @@ SUBMERGED = 0.08                            # below the rim (0.25) and the water
 def build_scene(config, robot, cell, backend="coal"):
     """The robot in the cell: the commander's cell objects without the AprilTag plates."""
     scene = PlanningScene(robot, config.acm(), backend=backend)
-    for name, box, pose in cell_objects(cell):
+    for name, box, pose in cell_objects(cell_description(cell)):
         if not name.startswith("apriltag_"):
             scene.add_object(name, box, pose)
     return scene

@@ -111,12 +111,12 @@ def stop(proc: subprocess.Popen) -> None:
 
 def render_only_ms(samples: int = 10):
     """Camera render time in-process, without ROS (median, ms)."""
-    from arm_commander.cell import load_cell
     from arm_commander.sim.config import SimDriverConfig
     from arm_commander.sim.driver import SimDriver
+    from cgras.cell import cell_description
 
     driver = SimDriver(SimDriverConfig(), (ROOT / "urdf" / "ur10_cgras.urdf").read_text(),
-                       cell=load_cell(ROOT / "config" / "cgras_cell.yaml"))
+                       cell=cell_description(ROOT / "config" / "cgras_cell.yaml"))
     try:
         driver.run_for(0.05)
         times = []

@@ -12,7 +12,8 @@
   <arg name="real_time_factor" default="1.0"/>
   <arg name="use_sim_time" default="true"/>
   <arg name="robot_config" default="$(dirname)/../config/robots/ur10_cgras.yaml"/>
-  <arg name="scene_config" default="$(dirname)/../config/cgras_cell.yaml"/>
+  <arg name="scene_config" default="" doc="the cell: description YAML or module:function factory; empty = none"/>
+  <arg name="cell_arg" default="" doc="argument of the cell factory"/>
   <arg name="named_poses_file" default=""/>
   <arg name="urdf_file" default="$(dirname)/../urdf/ur10_cgras.urdf"/>
   <arg name="cell_config" default="$(arg scene_config)"/>
@@ -24,12 +25,14 @@
     <arg name="use_sim_time" value="$(arg use_sim_time)"/>
     <arg name="urdf_file" value="$(arg urdf_file)"/>
     <arg name="cell_config" value="$(arg cell_config)"/>
+    <arg name="cell_arg" value="$(arg cell_arg)"/>
   </include>
   <include file="$(dirname)/commander.launch">
     <arg name="namespace" value="$(arg namespace)"/>
     <arg name="use_sim_time" value="$(arg use_sim_time)"/>
     <arg name="robot_config" value="$(arg robot_config)"/>
     <arg name="scene_config" value="$(arg scene_config)"/>
+    <arg name="cell_arg" value="$(arg cell_arg)"/>
     <arg name="named_poses_file" value="$(arg named_poses_file)"/>
   </include>
 </launch>

@@ -40,7 +40,8 @@
     <arg name="real_time_factor" value="$(arg real_time_factor)"/>
     <arg name="use_sim_time" value="$(arg use_sim_time)"/>
     <arg name="robot_config" value="$(arg robot_config)"/>
-    <arg name="scene_config" value="$(arg cell_config)"/>
+    <arg name="scene_config" value="cgras.cell:cell_description"/>
+    <arg name="cell_arg" value="$(arg cell_config)"/>
   </include>
 
   <include file="$(dirname)/task_server.launch">

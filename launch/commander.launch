@@ -14,7 +14,8 @@
 <launch>
   <arg name="namespace" default="/" doc="group namespace (the driver's, so relative topic names meet)"/>
   <arg name="robot_config" default="$(dirname)/../config/robots/ur10_cgras.yaml" doc="setup-assistant robot config"/>
-  <arg name="scene_config" default="$(dirname)/../config/cgras_cell.yaml" doc="cell config loaded as the baseline scene; empty = none"/>
+  <arg name="scene_config" default="" doc="the cell of the baseline scene: cell description YAML or module:function factory; empty = none"/>
+  <arg name="cell_arg" default="" doc="argument of the scene_config factory"/>
   <arg name="named_poses_file" default="" doc="YAML of named poses loaded at start and written by the save service; empty = the robot config's poses only"/>
   <arg name="use_sim_time" default="true"/>
   <arg name="node_name" default="commander"/>
@@ -28,6 +29,7 @@
     <node name="$(arg node_name)" pkg="arm_commander_pkg" type="commander_node" output="screen" required="true">
       <param name="robot_config" value="$(arg robot_config)"/>
       <param name="scene_config" value="$(arg scene_config)"/>
+      <param name="cell_arg" value="$(arg cell_arg)"/>
       <param name="named_poses_file" value="$(arg named_poses_file)"/>
       <param name="joint_states_topic" value="$(arg joint_states_topic)"/>
       <param name="trajectory_action" value="$(arg trajectory_action)"/>

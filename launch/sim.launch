@@ -1,10 +1,11 @@
 <?xml version="1.0"?>
 <!--
-  The simulated CGRAS cell: the PyBullet UR10 driver and robot_state_publisher.
+  The simulated arm in its cell: the PyBullet UR10 driver and robot_state_publisher.
 
     roslaunch launch/sim.launch                                   # headless, wall clock
     roslaunch launch/sim.launch gui:=true real_time_factor:=2.0 use_sim_time:=true
     roslaunch launch/sim.launch namespace:=arm1 use_sim_time:=false
+    roslaunch launch/sim.launch cell_config:=cgras.cell:cell_description cell_arg:=$PWD/config/cgras_cell.yaml
 
   With use_sim_time the driver is the clock source (it publishes /clock); only one driver per
   master may do so. Topics, services and the action live in the group namespace.
@@ -15,7 +16,8 @@
   <arg name="use_sim_time" default="true" doc="the driver publishes /clock and every node follows it"/>
   <arg name="namespace" default="/" doc="group namespace of the driver and robot_state_publisher"/>
   <arg name="urdf_file" default="$(dirname)/../urdf/ur10_cgras.urdf"/>
-  <arg name="cell_config" default="$(dirname)/../config/cgras_cell.yaml"/>
+  <arg name="cell_config" default="" doc="cell description YAML or module:function factory; empty: robot alone"/>
+  <arg name="cell_arg" default="" doc="argument of the cell factory (e.g. the application's cell file)"/>
   <arg name="driver_config" default="$(dirname)/../config/sim_driver.yaml" doc="sim_driver parameters"/>
   <arg name="texture_dir" default="" doc="where generated textures go; empty: a temporary directory"/>
   <arg name="tf_publish_frequency" default="50.0"/>
@@ -31,6 +33,7 @@
       <param name="gui" value="$(arg gui)"/>
       <param name="real_time_factor" value="$(arg real_time_factor)"/>
       <param name="cell_config" value="$(arg cell_config)"/>
+      <param name="cell_arg" value="$(arg cell_arg)"/>
       <param name="texture_dir" value="$(arg texture_dir)"/>
     </node>
 

@@ -11,17 +11,17 @@ from pathlib import Path
 
 import pytest
 
-from arm_commander.cell import load_cell
 from arm_commander.cell.planning_scene import cell_objects
 from arm_commander.planning.scene import PlanningScene
 from arm_commander.planning.setup_assistant import RobotConfig
+from cgras.cell import cell_description, load_cell
 
 REPO = Path(__file__).resolve().parents[3]
 
 
 def add_cell_boxes(scene, cell):
     """Add the cell's boxes (no AprilTag plates) to ``scene``; returns ``scene``."""
-    for name, box, pose in cell_objects(cell):
+    for name, box, pose in cell_objects(cell_description(cell)):
         if not name.startswith("apriltag_"):
             scene.add_object(name, box, pose)
     return scene

@@ -34,7 +34,7 @@ from std_msgs.msg import Bool, String  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint  # noqa: E402
 
-from arm_commander.cell import load_cell  # noqa: E402
+from cgras.cell import load_cell  # noqa: E402
 from sim_test_helpers import Kinematics, camera_over_tile, travel_time  # noqa: E402
 
 WALL_TIMEOUT = 60.0  # s: generous, for a loaded machine; the .test time-limit bounds the whole run
@@ -117,7 +117,7 @@ class TestSimDriver(unittest.TestCase):
         cls.names = list(joints["names"])
         cls.home = np.array([joints["initial_positions"][n] for n in cls.names])
         cls.goal_position_tolerance = rospy.get_param(f"{driver}/tolerances/goal_position")
-        cls.cell = load_cell(rospy.get_param(f"{driver}/cell_config"))
+        cls.cell = load_cell(rospy.get_param(f"{driver}/cell_arg"))  # the cgras.cell factory's argument
         cls.kin = Kinematics(rospy.get_param("robot_description"))
         cls.obs = Observer(cls.topics)
         wait_for(lambda: cls.obs.clock is not None and cls.obs.last_joint_state() is not None,

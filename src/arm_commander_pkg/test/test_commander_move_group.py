@@ -20,7 +20,7 @@ from arm_commander.api.targets import (
     PoseStamped,
     PositionConstraintSpec,
 )
-from arm_commander.cell import load_cell
+from cgras.cell import cell_description, load_cell
 from arm_commander.cell.planning_scene import cell_objects
 from arm_commander.geometry import transforms as tf
 from arm_commander.moves.backends import CancelToken
@@ -38,7 +38,7 @@ FAR = np.array([-1.0, -1.3, 1.3, -1.5708, -1.5708, 0.0])
 
 @pytest.fixture
 def mg():
-    group = MoveGroup.from_robot_config(CONFIG, CELL, backend="local")
+    group = MoveGroup.from_robot_config(CONFIG, cell_description(CELL), backend="local")
     yield group
     group.close()
 
@@ -50,7 +50,7 @@ def _ee(mg, q, frame=None):
 # ------------------------------------------------------------------ the cell
 def test_the_cell_is_the_baseline_scene(mg):
     cell = load_cell(CELL)
-    names = [n for n, _, _ in cell_objects(cell)]
+    names = [n for n, _, _ in cell_objects(cell_description(cell))]
     assert set(names) == set(mg.baseline_object_names())
     assert {"floor", "tank_stand", "tank_floor", "tank_wall_x_pos", "apriltag_0"} <= set(names)
     assert mg.object_names() == []                                  # nothing added by clients

@@ -11,7 +11,7 @@ from typing import List
 import numpy as np
 import pytest
 
-from arm_commander.cell import load_cell
+from cgras.cell import cell_description, load_cell
 from arm_commander.sim.config import ConfigError, SimDriverConfig
 from arm_commander.sim.driver import DriverListener, SimDriver
 from arm_commander.sim.motion import GoalStatus
@@ -79,7 +79,7 @@ def make_driver(cell, texture_dir):
     def make(config: SimDriverConfig = None, **kwargs):
         config = (config or SimDriverConfig()).replace(texture_dir=texture_dir)
         rec = Recorder()
-        driver = SimDriver(config, URDF.read_text(), rec, cell=cell, **kwargs)
+        driver = SimDriver(config, URDF.read_text(), rec, cell=cell_description(cell, texture_dir), **kwargs)
         drivers.append(driver)
         driver.run_for(0.05)  # settle under gravity
         return driver, rec
@@ -401,7 +401,7 @@ def test_start_in_contact_is_refused(cell, texture_dir):
     folded = dict(config.joints.initial_positions, elbow_joint=2.9)
     config = config.replace(joints=type(config.joints)(config.joints.names, folded, config.joints.acceleration_limits))
     with pytest.raises(ConfigError, match="the arm starts in contact: .*robot_pedestal touched camera_housing"):
-        SimDriver(config, URDF.read_text(), cell=cell)
+        SimDriver(config, URDF.read_text(), cell=cell_description(cell, texture_dir))
 
 
 # ----------------------------------------------------------------------------------- sensors
@@ -478,7 +478,7 @@ def test_images_over_two_tiles_differ_and_are_tinted_under_water(driver, kin, ce
     assert np.abs(a - b).mean() > 20      # different tiles
     # The camera is under water: the image leans towards the water colour (blue over red).
     water = np.array(cell.tank.water_rgba[:3])
-    d.camera.water = None
+    d.camera.post_processors = ()  # the water plug-in's tint off
     future = d.capture()
     d.step()
     clear = future.result(timeout=0).rgb.astype(float)

@@ -14,7 +14,7 @@ import threading
 import numpy as np
 import pytest
 
-from arm_commander.cell import load_cell
+from cgras.cell import cell_description, load_cell
 from arm_commander.sim.config import SimDriverConfig
 from arm_commander.sim.driver import SimDriver
 from arm_commander.sim.motion import GoalStatus
@@ -39,7 +39,8 @@ def kin():
 @pytest.fixture
 def driver(cell, tmp_path):
     rec = Recorder()
-    d = SimDriver(SimDriverConfig().replace(texture_dir=str(tmp_path), real_time_factor=0.0), URDF.read_text(), rec, cell=cell)
+    d = SimDriver(SimDriverConfig().replace(texture_dir=str(tmp_path), real_time_factor=0.0), URDF.read_text(), rec,
+                  cell=cell_description(cell, tmp_path / "cgras_textures"))
     d.run_for(0.05)
     yield d, rec
     d.close()

@@ -15,6 +15,7 @@ from arm_commander.planning.robot_model import RobotModel
 from arm_commander.sim.config import SimDriverConfig
 from arm_commander.sim.driver import SimDriver
 from cgras.calibration import detect_tags, estimate_tank_pose, pose_error
+from cgras.cell import cell_description
 from cgras.scene import CGRASSceneModel
 
 REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..", ".."))
@@ -32,7 +33,7 @@ def render_at(scene, joints, tmp_path_factory, cell=None):
     joints_cfg = dataclasses.replace(config.joints, initial_positions=dict(zip(config.joints.names, joints, strict=False)))
     config = config.replace(joints=joints_cfg, texture_dir=str(tmp_path_factory.getbasetemp() / "textures"))
     with open(URDF, encoding="utf-8") as f:
-        driver = SimDriver(config, f.read(), cell=cell or scene.cell)
+        driver = SimDriver(config, f.read(), cell=cell_description(cell or scene.cell))
     try:
         future = driver.capture()
         driver.step()
@@ -70,7 +71,7 @@ def test_finds_the_injected_tank_offset_within_5mm_and_half_a_degree(scene, home
 def test_a_moved_tank_is_found_from_the_config_change(scene, tmp_path_factory):
     import yaml
 
-    from arm_commander.cell.model import cell_from_dict
+    from cgras.cell import cell_from_dict
     with open(scene.cell_source, encoding="utf-8") as f:
         data = yaml.safe_load(f)
     data["tank"]["true_offset"] = [-0.02, 0.03, 0.005, 0.01, -0.008, -0.05]

@@ -114,7 +114,7 @@ def test_bad_task_parameters_and_names_are_invalid(rig, task):
 
 def _nominal_object(name, rig):
     from arm_commander.cell.planning_scene import cell_objects
-    return next(pose for n, _, pose in cell_objects(rig.scene.cell) if n == name)
+    return next(pose for n, _, pose in cell_objects(cell_description(rig.scene.cell)) if n == name)
 
 
 def test_calibrate_from_stow_finds_the_true_tank_pose(rig):

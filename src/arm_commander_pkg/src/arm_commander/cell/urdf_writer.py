@@ -107,11 +107,11 @@ def cell_urdf_string(cell: d.CellDescription, use_true_pose: bool = False,
 
 
 def write_cell_urdf(cell: d.CellDescription, path: str | Path, use_true_pose: bool = False,
-                    mesh_dir: Optional[str | Path] = None) -> Path:
-    """Writes the cell's URDF to ``path`` (parent directories created) and returns the path."""
+                    mesh_dir: Optional[str | Path] = None, name: str = "cell") -> Path:
+    """Writes the cell's URDF (robot ``name``) to ``path`` (parent directories created); returns the path."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(cell_urdf_string(cell, use_true_pose=use_true_pose, mesh_dir=mesh_dir))
+    path.write_text(cell_urdf_string(cell, use_true_pose=use_true_pose, mesh_dir=mesh_dir, name=name))
     return path
 
 

@@ -1,4 +1,4 @@
-"""Tests of the AprilTag / tile textures and the textured OBJ meshes."""
+"""Tests of the CGRAS AprilTag / tile textures (cgras.textures)."""
 from __future__ import annotations
 
 import itertools
@@ -8,14 +8,8 @@ import cv2
 import numpy as np
 import pytest
 
-from arm_commander.cell import load_cell
-from arm_commander.cell.textures import (
-    apriltag_image,
-    generate_cell_textures,
-    tile_image,
-    write_textured_plate_obj,
-    write_textured_quad_obj,
-)
+from cgras.cell import load_cell
+from cgras.textures import apriltag_image, generate_cell_textures, tile_image
 
 REPO = Path(__file__).resolve().parents[3]
 CONFIG = REPO / "config" / "cgras_cell.yaml"
@@ -88,55 +82,3 @@ def test_generation_is_deterministic_and_cached(tmp_path, cell):
     assert set(first.tile_obj) == set(cell.tank.tiles.indices())
     assert set(first.apriltag_obj) == set(cell.tank.apriltags.ids)
     assert not [p for p in first.directory.iterdir() if p.name.startswith(".")], "temporary files left behind"
-
-
-def parse_obj(path: Path):
-    v, vt, faces, mtllib = [], [], [], None
-    for line in path.read_text().splitlines():
-        parts = line.split()
-        if not parts:
-            continue
-        if parts[0] == "v":
-            v.append([float(x) for x in parts[1:]])
-        elif parts[0] == "vt":
-            vt.append([float(x) for x in parts[1:]])
-        elif parts[0] == "f":
-            faces.append([tuple(int(i) - 1 for i in corner.split("/")) for corner in parts[1:]])
-        elif parts[0] == "mtllib":
-            mtllib = parts[1]
-    return np.array(v), np.array(vt), faces, mtllib
-
-
-def test_quad_obj_maps_image_right_to_x_and_top_to_y(tmp_path):
-    png = tmp_path / "t.png"
-    cv2.imwrite(str(png), np.zeros((4, 4, 3), np.uint8))
-    obj = write_textured_quad_obj(tmp_path / "quad.obj", 0.2, 0.1, png)
-    v, vt, faces, mtllib = parse_obj(obj)
-    assert mtllib == "quad.mtl" and f"map_Kd {png.name}" in (tmp_path / "quad.mtl").read_text()
-    np.testing.assert_allclose(v.min(axis=0), [-0.1, -0.05, 0])
-    np.testing.assert_allclose(v.max(axis=0), [0.1, 0.05, 0])
-    for face in faces:
-        for vi, ti, _ in face:
-            # u grows with x, v with y (OBJ v = 0 is the bottom of the image).
-            np.testing.assert_allclose(vt[ti], [(v[vi][0] + 0.1) / 0.2, (v[vi][1] + 0.05) / 0.1])
-        a, b, c = (v[vi] for vi, _, _ in face)
-        assert np.cross(b - a, c - a)[2] > 0, "quad faces must point along +z"
-
-
-def test_plate_obj_is_a_closed_box_with_outward_faces(tmp_path):
-    png = tmp_path / "t.png"
-    cv2.imwrite(str(png), np.zeros((4, 4, 3), np.uint8))
-    v, _, faces, _ = parse_obj(write_textured_plate_obj(tmp_path / "plate.obj", 0.08, 0.08, 0.005, png))
-    np.testing.assert_allclose(v.min(axis=0), [-0.04, -0.04, -0.005])
-    np.testing.assert_allclose(v.max(axis=0), [0.04, 0.04, 0.0])
-    assert len(faces) == 12
-    centre = np.array([0, 0, -0.0025])
-    for face in faces:
-        a, b, c = (v[vi] for vi, _, _ in face)
-        assert np.dot(np.cross(b - a, c - a), (a + b + c) / 3 - centre) > 0
-
-
-def test_mesh_and_texture_must_share_a_directory(tmp_path):
-    (tmp_path / "sub").mkdir()
-    with pytest.raises(ValueError, match="must be in the same directory"):
-        write_textured_quad_obj(tmp_path / "sub" / "q.obj", 1, 1, tmp_path / "t.png")

@@ -1,4 +1,4 @@
-"""Tests of the cell config loader (arm_commander.cell.model) and the cell URDF writer."""
+"""Tests of the CGRAS cell config loader (cgras.cell_model) and the URDF of its generic description."""
 from __future__ import annotations
 
 import copy
@@ -10,10 +10,10 @@ import pinocchio as pin
 import pytest
 import yaml
 
-from arm_commander.cell import CellConfigError, cell_from_dict, load_cell
 from arm_commander.cell.urdf_writer import main as cell_urdf_main
 from arm_commander.cell.urdf_writer import write_cell_urdf
 from arm_commander.geometry import transforms as tf
+from cgras.cell import TILE_LIFT, CellConfigError, cell_description, cell_from_dict, load_cell
 
 REPO = Path(__file__).resolve().parents[3]
 CONFIG = REPO / "config" / "cgras_cell.yaml"
@@ -192,7 +192,8 @@ def test_dict_source_name_appears_in_messages(raw_config):
 
 @pytest.mark.parametrize("use_true_pose", [False, True])
 def test_cell_urdf_frames_match_the_cell(tmp_path, cell, use_true_pose):
-    path = write_cell_urdf(cell, tmp_path / "cell.urdf", use_true_pose=use_true_pose)
+    path = write_cell_urdf(cell_description(cell, tmp_path / "textures"), tmp_path / "cell.urdf",
+                           use_true_pose=use_true_pose)
     model = pin.buildModelFromUrdf(str(path))
     data = model.createData()
     pin.framesForwardKinematics(model, data, pin.neutral(model))
@@ -203,22 +204,27 @@ def test_cell_urdf_frames_match_the_cell(tmp_path, cell, use_true_pose):
 
     np.testing.assert_allclose(placement("tank"), cell.tank_pose(use_true_pose), atol=1e-9)
     for tx, ty in cell.tank.tiles.indices():
+        # The tile quads float TILE_LIFT above the tank floor (no z-fighting in the renderer).
         np.testing.assert_allclose(placement(f"tile_{tx}_{ty}"),
-                                   cell.tile_centre_in_world(tx, ty, use_true_pose), atol=1e-9)
+                                   cell.tile_centre_in_world(tx, ty, use_true_pose) @ tf.make_transform((0, 0, TILE_LIFT)),
+                                   atol=1e-9)
     for tag_id in cell.tank.apriltags.ids:
-        np.testing.assert_allclose(placement(f"apriltag_{tag_id}"),
+        np.testing.assert_allclose(placement(f"apriltag_{tag_id}_print"),
                                    cell.marker_pose_in_world(tag_id, use_true_pose), atol=1e-9)
-    np.testing.assert_allclose(placement("water_surface")[2, 3], cell.water_surface_z(use_true_pose), atol=1e-9)
+    np.testing.assert_allclose(placement("water")[2, 3], cell.water_surface_z(use_true_pose), atol=1e-9)
 
 
 def test_cell_urdf_geometry_and_textured_meshes(tmp_path, cell):
-    path = write_cell_urdf(cell, tmp_path / "cell.urdf", texture_dir=tmp_path / "textures")
+    path = write_cell_urdf(cell_description(cell, tmp_path / "textures"), tmp_path / "cell.urdf",
+                           mesh_dir=tmp_path / "meshes", name="cgras_cell")
     root = ET.parse(path).getroot()
     links = {l.get("name"): l for l in root.findall("link")}
     assert root.get("name") == "cgras_cell"
-    assert len(links["tank"].findall("collision")) == 5
-    assert links["water_surface"].find("collision") is None
-    sizes = {tuple(float(v) for v in b.get("size").split()) for b in links["tank"].iter("box")}
+    tank_parts = [links[n] for n in ("tank_floor", "tank_wall_x_pos", "tank_wall_x_neg", "tank_wall_y_pos",
+                                     "tank_wall_y_neg")]
+    assert sum(len(link.findall("collision")) for link in tank_parts) == 5
+    assert links["water"].find("collision") is None
+    sizes = {tuple(float(v) for v in b.get("size").split()) for link in tank_parts for b in link.iter("box")}
     assert (0.54, 0.74, 0.02) in sizes and (0.02, 0.74, 0.25) in sizes and (0.5, 0.02, 0.25) in sizes
     for name, link in links.items():
         for mesh in link.iter("mesh"):
@@ -230,6 +236,6 @@ def test_cell_urdf_geometry_and_textured_meshes(tmp_path, cell):
 
 def test_cell_urdf_command_line(tmp_path, capsys):
     out = tmp_path / "cli" / "cell.urdf"
-    assert cell_urdf_main([str(CONFIG), str(out), "--true-pose"]) == 0
+    assert cell_urdf_main(["cgras.cell:cell_description", str(out), "--arg", str(CONFIG), "--true-pose"]) == 0
     assert out.is_file() and str(out) in capsys.readouterr().out
-    assert "tank at its true pose" in out.read_text()
+    assert "frames at their true poses" in out.read_text()

@@ -1,4 +1,5 @@
-"""Tests of arm_commander.sim.cell_bodies.build_cell in a real PyBullet DIRECT client."""
+"""The CGRAS cell description built by arm_commander.sim.cell_bodies.build_cell in a real PyBullet
+DIRECT client, and the water plug-in (cgras.water)."""
 from __future__ import annotations
 
 import itertools
@@ -9,9 +10,10 @@ import numpy as np
 import pybullet
 import pytest
 
-from arm_commander.cell import load_cell
 from arm_commander.geometry import transforms as tf
-from arm_commander.sim.cell_bodies import TILE_LIFT, build_cell
+from arm_commander.sim import cell_bodies
+from cgras.cell import TILE_LIFT, cell_description, load_cell
+from cgras.water import water_plugin
 
 REPO = Path(__file__).resolve().parents[3]
 CONFIG = REPO / "config" / "cgras_cell.yaml"
@@ -33,6 +35,14 @@ def client():
     cid = pybullet.connect(pybullet.DIRECT)
     yield cid
     pybullet.disconnect(cid)
+
+
+def build_cell(client, cell, texture_dir, use_true_pose=True):
+    """The CGRAS description's bodies, with the water plug-in's start-up (water hidden in DIRECT)."""
+    description = cell_description(cell, texture_dir)
+    bodies = cell_bodies.build_cell(client, description, texture_dir / "meshes", use_true_pose=use_true_pose)
+    water_plugin(description).prepare(bodies)
+    return bodies
 
 
 def box_corners(T: np.ndarray, centre, half) -> np.ndarray:
@@ -80,14 +90,20 @@ def detect_tags(rgb: np.ndarray):
 def test_collision_bodies_match_the_config(client, cell, texture_dir, use_true_pose):
     bodies = build_cell(client, cell, texture_dir, use_true_pose=use_true_pose)
     T = cell.tank_pose(use_true_pose)
-    np.testing.assert_allclose(bodies.tank_pose, T)
+    np.testing.assert_allclose(bodies.frame_pose("tank"), T)
     t = cell.tank
     ox, oy = t.outer_size
+    ix, iy = t.inner_size
+    wt, wh = t.wall_thickness, t.wall_height
     expected = {
         "floor": box_corners(np.eye(4), (0, 0, -0.01), (2.0, 2.0, 0.01)),
-        "stand": box_corners(T, (0, 0, -t.floor_thickness - t.stand.height / 2), (ox / 2, oy / 2, t.stand.height / 2)),
-        "tank": np.vstack([box_corners(T, (0, 0, -t.floor_thickness / 2), (ox / 2, oy / 2, t.floor_thickness / 2)),
-                           box_corners(T, (0, 0, t.wall_height / 2), (ox / 2, oy / 2, t.wall_height / 2))]),
+        "tank_stand": box_corners(T, (0, 0, -t.floor_thickness - t.stand.height / 2),
+                                  (ox / 2, oy / 2, t.stand.height / 2)),
+        "tank_floor": box_corners(T, (0, 0, -t.floor_thickness / 2), (ox / 2, oy / 2, t.floor_thickness / 2)),
+        "tank_wall_x_pos": box_corners(T, ((ix + wt) / 2, 0, wh / 2), (wt / 2, oy / 2, wh / 2)),
+        "tank_wall_x_neg": box_corners(T, (-(ix + wt) / 2, 0, wh / 2), (wt / 2, oy / 2, wh / 2)),
+        "tank_wall_y_pos": box_corners(T, (0, (iy + wt) / 2, wh / 2), (ix / 2, wt / 2, wh / 2)),
+        "tank_wall_y_neg": box_corners(T, (0, -(iy + wt) / 2, wh / 2), (ix / 2, wt / 2, wh / 2)),
     }
     tags = t.apriltags
     for m in tags.markers:
@@ -99,8 +115,9 @@ def test_collision_bodies_match_the_config(client, cell, texture_dir, use_true_p
         np.testing.assert_allclose(lo, corners.min(axis=0), atol=1e-4, err_msg=name)
         np.testing.assert_allclose(hi, corners.max(axis=0), atol=1e-4, err_msg=name)
     # The tank rests on its stand, which stands on the floor.
-    assert aabb(client, bodies.body_id("stand"))[0][2] == pytest.approx(0.0, abs=0.02)
-    assert bodies.water_surface_z == pytest.approx(cell.water_surface_z(use_true_pose))
+    assert aabb(client, bodies.body_id("tank_stand"))[0][2] == pytest.approx(0.0, abs=0.02)
+    water_z = pybullet.getBasePositionAndOrientation(bodies.body_id("water"), physicsClientId=client)[0][2]
+    assert water_z == pytest.approx(cell.water_surface_z(use_true_pose))
 
 
 def test_visual_only_bodies_sit_where_the_config_says(client, cell, texture_dir):
@@ -122,7 +139,7 @@ def test_visual_only_bodies_sit_where_the_config_says(client, cell, texture_dir)
 
 def test_view_from_above_detects_all_tags_where_they_are(client, cell, texture_dir, tmp_path):
     bodies = build_cell(client, cell, texture_dir)
-    centre = bodies.tank_pose[:3, 3]
+    centre = bodies.frame_pose("tank")[:3, 3]
     camera = Camera(client, centre + [0, 0, 1.2], centre, up=(0, 1, 0))
     image = camera.render()
     cv2.imwrite(str(tmp_path / "top.png"), cv2.cvtColor(image, cv2.COLOR_RGB2BGR))  # kept for inspection
@@ -165,15 +182,18 @@ def test_images_centred_on_different_tiles_differ(client, cell, texture_dir):
 
 def test_water_surface_hidden_in_direct_mode_unless_asked(client, cell, texture_dir):
     camera_above = lambda: tile_view(client, cell, (1, 1), height=0.40)  # noqa: E731
-    bodies = build_cell(client, cell, texture_dir)
+    description = cell_description(cell, texture_dir)
+    bodies = cell_bodies.build_cell(client, description, texture_dir / "meshes")
+    plugin = water_plugin(description)
+    plugin.prepare(bodies)
     clear = camera_above().render().astype(float)
-    bodies.set_water_visible(True)
+    plugin.prepare(bodies, show_water=True)
     murky = camera_above().render().astype(float)
     assert np.abs(clear - murky).mean() > 30.0
     # With the water drawn (opaque in TinyRenderer) the centre pixel takes the water colour.
     water = np.array(cell.tank.water_rgba[:3]) * 255
     assert np.abs(murky[HEIGHT // 2, WIDTH // 2] - water).max() < 60
-    bodies.set_water_visible(False)
+    plugin.prepare(bodies, show_water=False)
     np.testing.assert_array_equal(camera_above().render().astype(float), clear)
 
 
@@ -181,4 +201,4 @@ def test_build_cell_rejects_a_disconnected_client(cell, texture_dir):
     cid = pybullet.connect(pybullet.DIRECT)
     pybullet.disconnect(cid)
     with pytest.raises(ValueError, match=f"PyBullet client {cid} is not connected"):
-        build_cell(cid, cell, texture_dir)
+        cell_bodies.build_cell(cid, cell_description(cell, texture_dir), texture_dir / "meshes")
