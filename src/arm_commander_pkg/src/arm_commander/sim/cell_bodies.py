@@ -14,7 +14,7 @@ TexturedMesh            the OBJ with its image applied (collision: its convex hu
 
 Frames are placed at their true poses (``T_parent_true = pose @ true_offset``, the simulator's
 reality) unless ``use_true_pose`` is False. A visual-only body has no collision shape, so the
-range finder's beam passes through it.
+range finder's beam passes through it; a collision-only body is drawn fully transparent.
 """
 from __future__ import annotations
 
@@ -132,6 +132,10 @@ def _object_body(client: int, obj: d.CellObject, T_world: np.ndarray, mesh_dir: 
         raise RuntimeError(f"PyBullet client {client}: cannot create the body of object {obj.name!r}")
     if obj.visual and isinstance(obj.shape, d.TEXTURED_SHAPES):
         _apply_texture(client, body, obj.shape.texture)
+    elif not obj.visual:
+        # PyBullet draws a body without a visual shape from its collision shape; alpha 0 is what
+        # every renderer skips.
+        pybullet.changeVisualShape(body, -1, rgbaColor=[0, 0, 0, 0], physicsClientId=client)
     return body
 
 

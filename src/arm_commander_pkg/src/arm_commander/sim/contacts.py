@@ -1,7 +1,7 @@
 """Contact detection for the protective stop.
 
-Counted: contact of a moving robot link with any other body of the world (the cell: tank,
-stand, floor, tiles, ...), and contact between two robot links that are not adjacent.
+Counted: contact of a moving robot link with any other body of the world (the cell's objects:
+table, fixture, floor, ...), and contact between two robot links that are not adjacent.
 
 Adjacency is judged on *rigid groups*: links joined by fixed joints move as one (wrist_3_link,
 tool0 and the camera housing; world, pedestal and base_link). Two links are adjacent when they

@@ -1,7 +1,7 @@
 """Ray-cast range finder along the x axis of a robot link (sensor_msgs/Range frame convention).
 
-Visual-only bodies (the water surface) have no collision shape, so the beam passes through
-them and hits the tank floor or the tiles. The robot's own links are skipped: the beam starts
+Visual-only bodies (images, a liquid surface) have no collision shape, so the beam passes through
+them and hits the solid surface behind. The robot's own links are skipped: the beam starts
 on the face of the camera housing. Readings follow REP 117: +inf when nothing is within
 max_range, -inf when the hit is closer than min_range.
 """

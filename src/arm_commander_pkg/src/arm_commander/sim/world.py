@@ -6,7 +6,7 @@ motor solves for the next velocity v' = velocity_gain * v_target + position_gain
 at the *start* of the step and the target velocity at its end, the measured position after
 the step lands on the reference with an error of order 1e-5 rad, and the arm still pushes
 against obstacles with no more than its rated torques (a reset-based kinematic drive would pass
-through the tank).
+through the cell's objects).
 """
 from __future__ import annotations
 
@@ -128,7 +128,7 @@ class SimWorld:
             # Friction anchors stop the stick-slip chatter of a link held pressed against the
             # cell after a protective stop (mm/s jitter otherwise, never "at rest").
             c.changeDynamics(self.robot, link, linearDamping=0.0, angularDamping=0.0, frictionAnchor=1)
-        # Bodies other than the robot, by id: name for contact messages ("tank", "floor", ...).
+        # Bodies other than the robot, by id: name for contact messages ("table", "floor", ...).
         self.body_names: Dict[int, str] = {}
         self.hidden_in_renders: List[Tuple[int, int, Tuple[float, ...]]] = []
 
