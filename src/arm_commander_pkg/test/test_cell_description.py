@@ -23,7 +23,8 @@ from arm_commander.cell import (
     resolve_cell,
 )
 from arm_commander.cell.planning_scene import add_cell_to_scene, cell_objects
-from arm_commander.cell.urdf_writer import cell_urdf_string, main as urdf_main
+from arm_commander.cell.urdf_writer import cell_urdf_string
+from arm_commander.cell.urdf_writer import main as urdf_main
 from arm_commander.geometry import transforms as tf
 from arm_commander.planning import collision
 
@@ -91,7 +92,8 @@ def test_frame_tree_nominal_and_true_poses(tmp_path, image):
     ({"frames": [{"name": "a"}, {"name": "a"}]}, r"frames\[1\]\.name: duplicate frame name 'a'"),
     ({"frames": [{"name": "a", "pose": [1, 2, 3]}]}, r"frames\[0\]: pose: expected 6 numbers"),
     ({"objects": [{"name": "x", "frame": "fixtur", "box": [1, 1, 1]}]}, r"objects\[0\]\.frame: unknown frame 'fixtur'"),
-    ({"objects": [{"name": "x", "box": [1, 1, 1], "sphere": {"radius": 1}}]}, r"objects\[0\]: expected exactly one shape"),
+    ({"objects": [{"name": "x", "box": [1, 1, 1], "sphere": {"radius": 1}}]},
+     r"objects\[0\]: expected exactly one shape"),
     ({"objects": [{"name": "x"}]}, r"objects\[0\]: expected exactly one shape key .* got none"),
     ({"objects": [{"name": "x", "box": [1, -1, 1]}]}, r"objects\[0\]\.box"),
     ({"objects": [{"name": "x", "mesh": {"path": "nope.stl"}}]}, r"objects\[0\]\.mesh\.path: no such file"),

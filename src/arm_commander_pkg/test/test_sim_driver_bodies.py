@@ -116,7 +116,7 @@ def test_a_trajectory_into_the_box_is_a_protective_stop_naming_it(driver, kin):
     ("box", "abc", np.eye(4), "'abc'"),
     ("box", (0.1, 0.1, 0.1), np.eye(3), "4x4"),
     ("box", (0.1, 0.1, 0.1), np.diag([2.0, 1.0, 1.0, 1.0]), "not a rigid transform"),
-    ("tank", (0.1, 0.1, 0.1), np.eye(4), "'tank'"),   # a body of the cell
+    ("tank_floor", (0.1, 0.1, 0.1), np.eye(4), "'tank_floor'"),   # a body of the cell
 ])
 def test_bad_box_is_refused_naming_the_value(driver, name, size, pose_, needle):
     d, _ = driver
@@ -137,7 +137,7 @@ def test_duplicate_names_and_bad_removals_are_refused(driver):
     bodies = d.world.client.getNumBodies()
     _added(d, first)
     assert d.world.client.getNumBodies() == bodies + 1
-    for name, needle in (("ghost", "no simulated-only body named 'ghost'"), ("tank", "'tank'")):
+    for name, needle in (("ghost", "no simulated-only body named 'ghost'"), ("tank_floor", "'tank_floor'")):
         with pytest.raises(ValueError, match=needle):
             d.remove_body(name)
     removal = d.remove_body("crate")

@@ -206,7 +206,8 @@ def test_cell_urdf_frames_match_the_cell(tmp_path, cell, use_true_pose):
     for tx, ty in cell.tank.tiles.indices():
         # The tile quads float TILE_LIFT above the tank floor (no z-fighting in the renderer).
         np.testing.assert_allclose(placement(f"tile_{tx}_{ty}"),
-                                   cell.tile_centre_in_world(tx, ty, use_true_pose) @ tf.make_transform((0, 0, TILE_LIFT)),
+                                   cell.tile_centre_in_world(tx, ty, use_true_pose)
+                                   @ tf.make_transform((0, 0, TILE_LIFT)),
                                    atol=1e-9)
     for tag_id in cell.tank.apriltags.ids:
         np.testing.assert_allclose(placement(f"apriltag_{tag_id}_print"),
@@ -218,7 +219,7 @@ def test_cell_urdf_geometry_and_textured_meshes(tmp_path, cell):
     path = write_cell_urdf(cell_description(cell, tmp_path / "textures"), tmp_path / "cell.urdf",
                            mesh_dir=tmp_path / "meshes", name="cgras_cell")
     root = ET.parse(path).getroot()
-    links = {l.get("name"): l for l in root.findall("link")}
+    links = {link.get("name"): link for link in root.findall("link")}
     assert root.get("name") == "cgras_cell"
     tank_parts = [links[n] for n in ("tank_floor", "tank_wall_x_pos", "tank_wall_x_neg", "tank_wall_y_pos",
                                      "tank_wall_y_neg")]
@@ -230,7 +231,8 @@ def test_cell_urdf_geometry_and_textured_meshes(tmp_path, cell):
         for mesh in link.iter("mesh"):
             uri = mesh.get("filename")
             assert uri.startswith("file://") and Path(uri[len("file://"):]).is_file(), f"{name}: {uri}"
-    meshes = [l for l in links if l.startswith(("tile_", "apriltag_")) and links[l].find("visual/geometry/mesh") is not None]
+    meshes = [name for name in links
+              if name.startswith(("tile_", "apriltag_")) and links[name].find("visual/geometry/mesh") is not None]
     assert len(meshes) == 12 + 4
 
 

@@ -45,7 +45,8 @@ def add_cell_to_scene(scene, cell: d.CellDescription
     first) and, per frame, the collision objects that move with it.
     """
     if scene.frame != cell.root:
-        raise ValueError(f"cell {cell.source}: root frame {cell.root!r} differs from the planning frame {scene.frame!r}")
+        raise ValueError(f"cell {cell.source}: root frame {cell.root!r} differs from the planning frame "
+                         f"{scene.frame!r}")
     names = []
     for name, shape, pose in cell_objects(cell):
         scene.add_object(name, shape, pose)
