@@ -1,7 +1,7 @@
-"""Tests of arm_commander.sim.cell_bodies.build_cell in a real PyBullet DIRECT client."""
+"""A small neutral cell description in PyBullet (arm_commander.sim.cell_bodies), the sim plug-in
+hook in a real SimDriver, and a frame moved in the commander's planning scene."""
 from __future__ import annotations
 
-import itertools
 from pathlib import Path
 
 import cv2
@@ -9,23 +9,39 @@ import numpy as np
 import pybullet
 import pytest
 
-from arm_commander.cell import load_cell
+from arm_commander.cell import CellBuilder
 from arm_commander.geometry import transforms as tf
-from arm_commander.sim.cell_bodies import TILE_LIFT, build_cell
+from arm_commander.moves.move_group import MoveGroup
+from arm_commander.sim.cell_bodies import build_cell
+from arm_commander.sim.config import SimDriverConfig
+from arm_commander.sim.driver import SimDriver
+from arm_commander.sim.plugins import PluginError, RenderedImage, load_plugins
+from sim_test_helpers import URDF
 
 REPO = Path(__file__).resolve().parents[3]
-CONFIG = REPO / "config" / "cgras_cell.yaml"
-WIDTH, HEIGHT = 640, 480
+ROBOT_CONFIG = REPO / "config" / "robots" / "ur10_cgras.yaml"
+FIXTURE = [0.8, 0.0, 0.3, 0.0, 0.0, 0.3]
+OFFSET = [0.02, 0.0, 0.0, 0.0, 0.0, 0.0]
+START = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
 
 
 @pytest.fixture(scope="module")
-def cell():
-    return load_cell(CONFIG)
-
-
-@pytest.fixture(scope="module")
-def texture_dir(tmp_path_factory):
-    return tmp_path_factory.mktemp("textures")
+def cell(tmp_path_factory):
+    d = tmp_path_factory.mktemp("cell")
+    png = d / "label.png"
+    img = np.zeros((32, 32, 3), np.uint8)
+    img[:, :16] = (255, 0, 0)            # left half red, right half blue (RGB)
+    img[:, 16:] = (0, 0, 255)
+    cv2.imwrite(str(png), cv2.cvtColor(img, cv2.COLOR_RGB2BGR))
+    return (CellBuilder("world")
+            .box("floor", (3, 3, 0.02), pose=[0, 0, -0.01, 0, 0, 0], rgba=(0.5, 0.5, 0.5, 1))
+            .frame("fixture", FIXTURE, true_offset=OFFSET)
+            .frame("plate", [0.0, 0.0, 0.05, 0, 0, 0], parent="fixture")
+            .box("table", (0.4, 0.3, 0.02), frame="fixture", rgba=(0.2, 0.6, 0.2, 1))
+            .sphere("ball", 0.03, frame="plate", pose=[0.1, 0.1, 0.03, 0, 0, 0], visual=False)
+            .cylinder("post", 0.02, 0.2, pose=[-0.5, 0.5, 0.1, 0, 0, 0], collision=False)
+            .textured_quad("label", (0.2, 0.2), str(png), frame="plate", pose=[0, 0, 0.001, 0, 0, 0])
+            .build())
 
 
 @pytest.fixture
@@ -35,150 +51,122 @@ def client():
     pybullet.disconnect(cid)
 
 
-def box_corners(T: np.ndarray, centre, half) -> np.ndarray:
-    signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
-    return tf.transform_points(T, np.asarray(centre) + signs * np.asarray(half))
-
-
-def aabb(client, body):
-    lo, hi = pybullet.getAABB(body, -1, physicsClientId=client)
-    return np.array(lo), np.array(hi)
-
-
-class Camera:
-    """Pinhole camera for the tests: renders with TinyRenderer and projects world points."""
-
-    def __init__(self, client, eye, target, up, fov_deg=60.0):
-        self.client = client
-        self.view = pybullet.computeViewMatrix(list(eye), list(target), list(up))
-        self.proj = pybullet.computeProjectionMatrixFOV(fov_deg, WIDTH / HEIGHT, 0.01, 5.0)
-
-    def render(self) -> np.ndarray:
-        _, _, rgba, _, _ = pybullet.getCameraImage(WIDTH, HEIGHT, self.view, self.proj,
-                                                   renderer=pybullet.ER_TINY_RENDERER, physicsClientId=self.client)
-        return np.reshape(np.asarray(rgba, np.uint8), (HEIGHT, WIDTH, 4))[:, :, :3]
-
-    def project(self, point) -> np.ndarray:
-        # PyBullet returns OpenGL column-major matrices.
-        V = np.array(self.view).reshape(4, 4).T
-        P = np.array(self.proj).reshape(4, 4).T
-        clip = P @ V @ np.append(point, 1.0)
-        ndc = clip[:3] / clip[3]
-        return np.array([(ndc[0] + 1) / 2 * WIDTH, (1 - ndc[1]) / 2 * HEIGHT])
-
-
-def detect_tags(rgb: np.ndarray):
-    detector = cv2.aruco.ArucoDetector(cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_APRILTAG_36h11),
-                                       cv2.aruco.DetectorParameters())
-    corners, ids, _ = detector.detectMarkers(cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY))
-    if ids is None:
-        return {}
-    return {int(i): c.reshape(4, 2) for i, c in zip(ids.ravel(), corners, strict=False)}
-
-
 @pytest.mark.parametrize("use_true_pose", [False, True])
-def test_collision_bodies_match_the_config(client, cell, texture_dir, use_true_pose):
-    bodies = build_cell(client, cell, texture_dir, use_true_pose=use_true_pose)
-    T = cell.tank_pose(use_true_pose)
-    np.testing.assert_allclose(bodies.tank_pose, T)
-    t = cell.tank
-    ox, oy = t.outer_size
-    expected = {
-        "floor": box_corners(np.eye(4), (0, 0, -0.01), (2.0, 2.0, 0.01)),
-        "stand": box_corners(T, (0, 0, -t.floor_thickness - t.stand.height / 2), (ox / 2, oy / 2, t.stand.height / 2)),
-        "tank": np.vstack([box_corners(T, (0, 0, -t.floor_thickness / 2), (ox / 2, oy / 2, t.floor_thickness / 2)),
-                           box_corners(T, (0, 0, t.wall_height / 2), (ox / 2, oy / 2, t.wall_height / 2))]),
-    }
-    tags = t.apriltags
-    for m in tags.markers:
-        expected[f"apriltag_{m.id}"] = box_corners(T @ t.marker_pose(m.id), (0, 0, -tags.plate_thickness / 2),
-                                                   (tags.plate_size / 2, tags.plate_size / 2, tags.plate_thickness / 2))
-    assert set(bodies.collision_bodies()) == set(expected)
-    for name, corners in expected.items():
-        lo, hi = aabb(client, bodies.body_id(name))
-        np.testing.assert_allclose(lo, corners.min(axis=0), atol=1e-4, err_msg=name)
-        np.testing.assert_allclose(hi, corners.max(axis=0), atol=1e-4, err_msg=name)
-    # The tank rests on its stand, which stands on the floor.
-    assert aabb(client, bodies.body_id("stand"))[0][2] == pytest.approx(0.0, abs=0.02)
-    assert bodies.water_surface_z == pytest.approx(cell.water_surface_z(use_true_pose))
+def test_bodies_sit_at_their_frames(client, cell, tmp_path, use_true_pose):
+    bodies = build_cell(client, cell, tmp_path, use_true_pose=use_true_pose)
+    assert set(bodies.bodies) == {"floor", "table", "ball", "post", "label"}
+    assert set(bodies.collision_bodies()) == {"floor", "table", "ball"}
+    for name in bodies.bodies:
+        pos, quat = pybullet.getBasePositionAndOrientation(bodies.body_id(name), physicsClientId=client)
+        np.testing.assert_allclose(tf.pose_to_matrix(pos, quat), cell.object_pose(name, use_true_pose), atol=1e-6)
+    np.testing.assert_allclose(bodies.frame_pose("plate"), cell.frame_pose("plate", use_true_pose))
+    lo, hi = pybullet.getAABB(bodies.body_id("ball"), -1, physicsClientId=client)
+    np.testing.assert_allclose(np.subtract(hi, lo), [0.06] * 3, atol=2e-3)
+    for visual_only in ("post", "label"):
+        assert pybullet.getCollisionShapeData(bodies.body_id(visual_only), -1, physicsClientId=client) == ()
+    # Collision only: nothing to see (PyBullet would draw the collision shape; it is transparent).
+    assert all(shape[7][3] == 0.0 for shape in pybullet.getVisualShapeData(bodies.body_id("ball"),
+                                                                           physicsClientId=client))
+    assert bodies.name_of(bodies.body_id("table")) == "table"
+    with pytest.raises(KeyError, match="no cell body named 'nope'"):
+        bodies.body_id("nope")
 
 
-def test_visual_only_bodies_sit_where_the_config_says(client, cell, texture_dir):
-    bodies = build_cell(client, cell, texture_dir)
-    T = cell.tank_true_pose()
-    for tx, ty in cell.tank.tiles.indices():
-        body = bodies.body_id(f"tile_{tx}_{ty}")
-        assert pybullet.getCollisionShapeData(body, -1, physicsClientId=client) == ()
-        pos, quat = pybullet.getBasePositionAndOrientation(body, physicsClientId=client)
-        expected = T @ cell.tile_centre(tx, ty) @ tf.make_transform((0, 0, TILE_LIFT))
-        np.testing.assert_allclose(tf.pose_to_matrix(pos, quat), expected, atol=1e-6)
-    water = bodies.body_id("water")
-    assert pybullet.getCollisionShapeData(water, -1, physicsClientId=client) == ()
-    assert pybullet.getBasePositionAndOrientation(water, physicsClientId=client)[0][2] == pytest.approx(0.68)
-    assert bodies.name_of(water) == "water"
-    with pytest.raises(KeyError, match="no cell body named 'tile_9_9'"):
-        bodies.body_id("tile_9_9")
+def test_the_camera_sees_the_texture_as_drawn(client, cell, tmp_path):
+    bodies = build_cell(client, cell, tmp_path)
+    T = cell.object_pose("label", True)
+    eye = tf.transform_points(T, [0, 0, 0.3])
+    view = pybullet.computeViewMatrix(list(eye), list(T[:3, 3]), list(T[:3, 1]))
+    proj = pybullet.computeProjectionMatrixFOV(30.0, 1.0, 0.01, 2.0)
+    _, _, rgba, _, _ = pybullet.getCameraImage(64, 64, view, proj, renderer=pybullet.ER_TINY_RENDERER,
+                                               physicsClientId=client)
+    rgb = np.reshape(np.asarray(rgba, np.uint8), (64, 64, 4))[:, :, :3].astype(int)
+    left, right = rgb[32, 24], rgb[32, 40]
+    assert left[0] > 150 and left[2] < 80, f"left of the label should be red, got {left}"
+    assert right[2] > 150 and right[0] < 80, f"right of the label should be blue, got {right}"
+    assert bodies.collision_names == ("floor", "table", "ball")
 
 
-def test_view_from_above_detects_all_tags_where_they_are(client, cell, texture_dir, tmp_path):
-    bodies = build_cell(client, cell, texture_dir)
-    centre = bodies.tank_pose[:3, 3]
-    camera = Camera(client, centre + [0, 0, 1.2], centre, up=(0, 1, 0))
-    image = camera.render()
-    cv2.imwrite(str(tmp_path / "top.png"), cv2.cvtColor(image, cv2.COLOR_RGB2BGR))  # kept for inspection
-    found = detect_tags(image)
-    assert sorted(found) == cell.tank.apriltags.ids
-    for tag_id, corners in found.items():
-        T_marker = cell.marker_pose_in_world(tag_id, use_true_pose=True)
-        expected_centre = camera.project(T_marker[:3, 3])
-        assert np.linalg.norm(corners.mean(axis=0) - expected_centre) < 3.0, f"tag {tag_id} off its pose"
-        # Corner 0 is the tag's top-left: printed top towards the tank's +y, right towards +x.
-        top_left = camera.project(tf.transform_points(T_marker, [-0.03, 0.03, 0]))
-        assert np.linalg.norm(corners[0] - top_left) < 3.0, f"tag {tag_id} is rotated or mirrored"
-
-
-def tile_view(client, cell, tile, height=0.12) -> Camera:
-    """Camera looking straight down at a tile from `height` above it (under the water surface)."""
-    T = cell.tile_centre_in_world(*tile, use_true_pose=True)
-    eye = tf.transform_points(T, [0, 0, height])
-    return Camera(client, eye, T[:3, 3], up=T[:3, 1])
-
-
-def saturated_mean_colour(rgb: np.ndarray) -> np.ndarray:
-    """Mean RGB of the coloured pixels (not the white disc, black print or grey tank)."""
-    saturated = cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV)[:, :, 1] > 80
-    assert saturated.mean() > 0.3, "too few coloured pixels: is the tile texture missing?"
-    return rgb[saturated].astype(float).mean(axis=0)
-
-
-def test_images_centred_on_different_tiles_differ(client, cell, texture_dir):
-    build_cell(client, cell, texture_dir)
-    images = {tile: tile_view(client, cell, tile).render() for tile in cell.tank.tiles.indices()}
-    np.testing.assert_array_equal(tile_view(client, cell, (0, 0)).render(), images[(0, 0)])  # deterministic
-    colours = {tile: saturated_mean_colour(img) for tile, img in images.items()}
-    for a, b in itertools.combinations(images, 2):
-        pixel_diff = np.abs(images[a].astype(float) - images[b].astype(float)).mean()
-        colour_diff = np.linalg.norm(colours[a] - colours[b])
-        assert pixel_diff > 15.0, f"tiles {a} and {b}: images differ by {pixel_diff:.1f} grey levels only"
-        assert colour_diff > 30.0, f"tiles {a} and {b}: colours differ by {colour_diff:.1f} only"
-
-
-def test_water_surface_hidden_in_direct_mode_unless_asked(client, cell, texture_dir):
-    camera_above = lambda: tile_view(client, cell, (1, 1), height=0.40)  # noqa: E731
-    bodies = build_cell(client, cell, texture_dir)
-    clear = camera_above().render().astype(float)
-    bodies.set_water_visible(True)
-    murky = camera_above().render().astype(float)
-    assert np.abs(clear - murky).mean() > 30.0
-    # With the water drawn (opaque in TinyRenderer) the centre pixel takes the water colour.
-    water = np.array(cell.tank.water_rgba[:3]) * 255
-    assert np.abs(murky[HEIGHT // 2, WIDTH // 2] - water).max() < 60
-    bodies.set_water_visible(False)
-    np.testing.assert_array_equal(camera_above().render().astype(float), clear)
-
-
-def test_build_cell_rejects_a_disconnected_client(cell, texture_dir):
+def test_a_disconnected_client_is_refused(cell, tmp_path):
     cid = pybullet.connect(pybullet.DIRECT)
     pybullet.disconnect(cid)
     with pytest.raises(ValueError, match=f"PyBullet client {cid} is not connected"):
-        build_cell(cid, cell, texture_dir)
+        build_cell(cid, cell, tmp_path)
+
+
+# ------------------------------------------------------------------ the plug-in hook
+class Recorder:
+    """A plug-in: records the hooks' calls and inverts the camera image."""
+
+    instances: list = []
+
+    def __init__(self, cell):
+        self.cell = cell
+        self.built = None
+        self.images = 0
+        Recorder.instances.append(self)
+
+    def after_world_built(self, world, bodies):
+        self.built = (world, bodies)
+
+    def post_process_image(self, image: RenderedImage) -> np.ndarray:
+        self.images += 1
+        assert image.depth.shape == image.rgb.shape[:2] and np.all(image.depth > 0)
+        return 255 - image.rgb
+
+
+def recorder(cell):
+    return Recorder(cell)
+
+
+def test_plugins_run_after_the_build_and_on_every_image(cell, tmp_path):
+    Recorder.instances.clear()
+    config = SimDriverConfig().replace(texture_dir=str(tmp_path), sim_plugins=("test_sim_cell_bodies:recorder",))
+    driver = SimDriver(config, URDF.read_text(), cell=cell)
+    try:
+        (plugin,) = Recorder.instances
+        assert plugin.cell is cell and plugin.built == (driver.world, driver.cell_bodies)
+        assert driver.world.body_label(driver.cell_bodies.body_id("table"), -1) == "table"
+        future = driver.capture()
+        driver.step()
+        inverted = future.result(timeout=10).rgb.astype(int)
+        driver.camera.post_processors = ()
+        future = driver.capture()
+        driver.step()
+        plain = future.result(timeout=10).rgb.astype(int)
+        assert plugin.images == 1
+        np.testing.assert_array_equal(inverted, 255 - plain)
+    finally:
+        driver.close()
+
+
+def test_plugin_specs_are_checked():
+    with pytest.raises(PluginError, match="cannot import 'no_such_module'"):
+        load_plugins(["no_such_module:x"], None)
+    with pytest.raises(PluginError, match="has no attribute 'nope'"):
+        load_plugins(["test_sim_cell_bodies:nope"], None)
+    assert len(load_plugins(["test_sim_cell_bodies:recorder"] * 2, None)) == 1
+
+
+# ------------------------------------------------------------------ moving a frame (planning scene)
+def test_moving_a_frame_moves_what_hangs_on_it(cell):
+    group = MoveGroup.from_robot_config(str(ROBOT_CONFIG), cell, backend="local")
+    try:
+        assert set(group.cell_frame_names()) == {"fixture", "plate"}
+        assert set(group.baseline_object_names()) == {"floor", "table", "ball"}
+        floor = group.get_object("floor", START).pose
+        moved = tf.xyzrpy_to_matrix([0.7, 0.1, 0.35, 0.0, 0.0, -0.2])
+        group.set_cell_frame_pose("fixture", moved, None, START)
+        np.testing.assert_allclose(group.frame_pose("fixture", None, START), moved, atol=1e-9)
+        np.testing.assert_allclose(group.get_object("table", START).pose, moved, atol=1e-9)
+        np.testing.assert_allclose(group.get_object("ball", START).pose,
+                                   moved @ tf.make_transform((0.1, 0.1, 0.08)), atol=1e-9)
+        np.testing.assert_allclose(group.frame_pose("plate", None, START), moved @ tf.make_transform((0, 0, 0.05)),
+                                   atol=1e-9)
+        np.testing.assert_allclose(group.get_object("floor", START).pose, floor)   # on the root: stays
+        group.set_cell_frame_pose("plate", tf.make_transform((0, 0, 0.1)), "fixture", START)
+        np.testing.assert_allclose(group.get_object("ball", START).pose,
+                                   moved @ tf.make_transform((0.1, 0.1, 0.13)), atol=1e-9)
+        np.testing.assert_allclose(group.get_object("table", START).pose, moved, atol=1e-9)
+    finally:
+        group.close()

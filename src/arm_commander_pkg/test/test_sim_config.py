@@ -43,7 +43,8 @@ def test_fixed_rates_fit_the_physics_step():
     ({"tolerances": {"goal_time": -1.0}}, "tolerances.goal_time: must be >= 0"),
     ({"camera": {"vertical_fov_deg": 180.0}}, "camera.vertical_fov_deg: must be in (0, 180)"),
     ({"camera": {"far": 0.005}}, "camera.far: must exceed camera.near"),
-    ({"camera": {"water_attenuation_per_m": -1.0}}, "camera.water_attenuation_per_m: must be >= 0"),
+    ({"sim_plugins": ["no_colon"]}, "sim_plugins[0]: expected a 'module:attr' plug-in spec"),
+    ({"sim_plugins": [3]}, "sim_plugins[0]: expected a string"),
     ({"range_finder": {"rate": 0}}, "range_finder.rate: must be > 0"),
 ])
 def test_bad_parameter_is_named(defaults_file, change, fragment):

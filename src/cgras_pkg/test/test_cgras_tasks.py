@@ -18,6 +18,7 @@ import pytest
 from arm_commander.geometry import transforms as tf
 from arm_commander.sim.safety import SafetyMode
 from cgras.calibration import pose_error
+from cgras.cell import cell_description
 from cgras.inprocess import inprocess_sensors
 from cgras.tasks import CalibrateTask, CaptureAllTask, CaptureTask, MoveNamedPoseTask
 from cgras.tree import build_cgras_manager
@@ -33,7 +34,7 @@ REAL_TIME_FACTOR = 2.0
 def rig(tmp_path_factory):
     from arm_commander.api.general_commander import GeneralCommander
     from arm_commander.inprocess.core import InProcessCore
-    core = InProcessCore(real_time_factor=REAL_TIME_FACTOR, planning_backend="local")
+    core = InProcessCore(cell=cell_description(), real_time_factor=REAL_TIME_FACTOR, planning_backend="local")
     commander = GeneralCommander(core)
     out = str(tmp_path_factory.mktemp("images"))
     camera, _ = inprocess_sensors(core, commander, "/cgras_test")
@@ -113,7 +114,7 @@ def test_bad_task_parameters_and_names_are_invalid(rig, task):
 
 def _nominal_object(name, rig):
     from arm_commander.cell.planning_scene import cell_objects
-    return next(pose for n, _, pose in cell_objects(rig.scene.cell) if n == name)
+    return next(pose for n, _, pose in cell_objects(cell_description(rig.scene.cell)) if n == name)
 
 
 def test_calibrate_from_stow_finds_the_true_tank_pose(rig):

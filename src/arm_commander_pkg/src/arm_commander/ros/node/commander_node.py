@@ -25,7 +25,9 @@ driver's names in the node's namespace. The node's trajectory executor is
 
 Parameters (private):
   robot_config (required)  setup-assistant robot config (URDF, joints, end-effector, limits, ACM)
-  scene_config ("")        cell config loaded as the baseline scene ("" = robot alone)
+  scene_config ("")        the cell of the baseline scene: a cell description YAML or a
+                           module:function factory ("" = robot alone)
+  cell_arg ("")            argument of the scene_config factory
   named_poses_file ("")    loaded at start (after the robot config's poses), default of save/load
   joint_states_topic (joint_states), trajectory_action (follow_joint_trajectory),
   command_topic (command)  the driver's interfaces
@@ -59,6 +61,7 @@ from typing import Dict
 import numpy as np
 import rospy
 
+from arm_commander.cell import resolve_cell
 from arm_commander.moves.move_group import MoveGroup
 from arm_commander.ros.errors import CommanderNodeError
 from arm_commander.ros.joint_states import JointStateMonitor
@@ -75,6 +78,7 @@ from arm_commander.ros.trajectory_client import FollowJointTrajectoryExecutor
 from arm_commander.validation.config_loader import from_mapping, spec
 
 _PERIOD = {"non_negative": True}
+from arm_commander.validation.imports import is_import_spec
 
 
 @dataclasses.dataclass(frozen=True)
@@ -84,6 +88,7 @@ class NodeParams:
 
     robot_config: str = ""
     scene_config: str = ""
+    cell_arg: str = ""
     named_poses_file: str = ""
     joint_states_topic: str = "joint_states"
     trajectory_action: str = "follow_joint_trajectory"
@@ -107,6 +112,8 @@ class NodeParams:
             raise ValueError("robot_config is required (the setup assistant's robot config YAML)")
         for key in ("robot_config", "scene_config"):
             path = getattr(self, key)
+            if key == "scene_config" and is_import_spec(path):
+                continue  # a cell factory, not a file
             if path and not os.path.isfile(path):
                 raise ValueError(f"{key} = {path!r}: no such file")
         merged(self.names, "names")
@@ -124,7 +131,8 @@ class CommanderNode:
         self.params = p = params
         names = under(rospy.get_name(), merged(p.names, "names"))
         self.names = names
-        self.group = MoveGroup.from_robot_config(p.robot_config, p.scene_config or None, backend="worker",
+        self.group = MoveGroup.from_robot_config(p.robot_config, resolve_cell(p.scene_config, p.cell_arg),
+                                                 backend="worker",
                                                  worker_options={"start_timeout": p.worker_start_timeout})
         try:
             self._build(p, names)
