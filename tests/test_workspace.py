@@ -73,3 +73,32 @@ def test_python_imports_are_declared(package):
                 if top in ros_packages and top not in allowed:
                     missing.add(f"{py.relative_to(ROOT)} imports {top}")
     assert not missing, f"{package}/package.xml lacks dependencies: " + "; ".join(sorted(missing))
+
+
+# The wire-compatible message packages (issue 12): message-only, no Python of their own.
+MESSAGE_PACKAGES = ("control_msgs", "controller_manager_msgs", "ur_dashboard_msgs", "ur_msgs")
+
+
+@pytest.mark.parametrize("package", MESSAGE_PACKAGES)
+def test_message_package_manifest_declares_what_its_definitions_use(package):
+    base = ROOT / "src" / package
+    manifest = parse_package(str(base / "package.xml"))
+    assert manifest.name == package
+    build = {d.name for d in manifest.build_depends}
+    run = {d.name for d in manifest.exec_depends}
+    assert "message_generation" in build and "message_runtime" in run
+    used = set()
+    for definition in [*base.glob("msg/*.msg"), *base.glob("srv/*.srv"), *base.glob("action/*.action")]:
+        for line in definition.read_text().splitlines():
+            field_type = line.split("#")[0].split()[:1]
+            if field_type and "/" in field_type[0]:
+                used.add(field_type[0].split("/")[0])
+            elif field_type and field_type[0] == "Header":
+                used.add("std_msgs")
+        if definition.suffix == ".action":
+            used |= {"actionlib_msgs", "std_msgs"}
+    used.discard(package)
+    assert used <= build & run, f"{package}/package.xml lacks dependencies: {sorted(used - (build & run))}"
+    for dep in sorted(build | run):
+        proc = subprocess.run(["rospack", "find", dep], capture_output=True, text=True, timeout=60)
+        assert proc.returncode == 0, f"{package}/package.xml depends on {dep!r}, which rospack cannot find"

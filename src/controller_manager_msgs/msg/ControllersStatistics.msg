@@ -1,0 +1,3 @@
+# Statistics of all controllers of a controller manager.
+std_msgs/Header header
+controller_manager_msgs/ControllerStatistics[] controller
