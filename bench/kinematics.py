@@ -1,7 +1,7 @@
 """Benchmark of the kinematics part of the planning library.
 
 Figures:
-    * UR10 closed-form IK (solve_ik on urdf/ur10_cgras.urdf, frame ee_tip; example-robot-data's
+    * UR10 closed-form IK (solve_ik on urdf/ur10_camera.urdf, frame ee_tip; example-robot-data's
       UR10 with tool0 while that URDF is missing) on 10,000 reachable poses: FK of random
       configurations within limits (seeded), seed = a random other configuration for half the
       queries and the home pose for the other half. Success = solution returned and its FK
@@ -38,7 +38,7 @@ from benchlib import percentile, print_table, write_result  # noqa: E402
 
 ERD_UR10 = (ROOT / ".venv/lib/python3.11/site-packages/cmeel.prefix/share/example-robot-data/"
             "robots/ur_description/urdf/ur10_robot.urdf")
-CGRAS_URDF = ROOT / "urdf/ur10_cgras.urdf"
+CGRAS_URDF = ROOT / "urdf/ur10_camera.urdf"
 HOME = np.array([0.0, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2, 0.0])
 N_IK = 10_000
 

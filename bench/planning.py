@@ -1,6 +1,6 @@
 """Benchmark of the planning part of the planning library (scene, collision, OMPL, worker).
 
-Setting: the UR10 of urdf/ur10_cgras.urdf with the ACM of config/robots/ur10_cgras.yaml, in the
+Setting: the UR10 of urdf/ur10_camera.urdf with the ACM of config/robots/ur10_camera.yaml, in the
 CGRAS cell of config/cgras_cell.yaml (floor, tank floor and four walls, tank stand; the pedestal
 is a robot link). Figures:
 
@@ -47,7 +47,7 @@ from arm_commander.planning.worker import PlanningWorker  # noqa: E402
 from benchlib import percentile, print_table, write_result  # noqa: E402
 from cgras.cell import cell_description, load_cell  # noqa: E402
 
-CONFIG = ROOT / "config" / "robots" / "ur10_cgras.yaml"
+CONFIG = ROOT / "config" / "robots" / "ur10_camera.yaml"
 CELL = ROOT / "config" / "cgras_cell.yaml"
 DOWN = np.diag([1.0, -1.0, -1.0])          # camera looking down
 READY = np.array([0.0, -1.9, 1.9, -1.57, -1.57, 0.0])  # camera over the tank's near edge

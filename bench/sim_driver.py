@@ -115,7 +115,7 @@ def render_only_ms(samples: int = 10):
     from arm_commander.sim.driver import SimDriver
     from cgras.cell import cell_description
 
-    driver = SimDriver(SimDriverConfig(), (ROOT / "urdf" / "ur10_cgras.urdf").read_text(),
+    driver = SimDriver(SimDriverConfig(), (ROOT / "urdf" / "ur10_camera.urdf").read_text(),
                        cell=cell_description(ROOT / "config" / "cgras_cell.yaml"))
     try:
         driver.run_for(0.05)

@@ -1,4 +1,4 @@
-# Physical description of the CGRAS cell (everything but the robot, which is urdf/ur10_cgras.urdf).
+# Physical description of the CGRAS cell (everything but the robot, which is urdf/ur10_camera.urdf).
 # Units: metres and radians; poses are [x, y, z, roll, pitch, yaw] in the `world` frame (floor level).
 # The simulator builds these bodies; planning and the task scene read the same file, except the
 # tank's true_offset, which only the simulator may apply (calibration has to find it).

@@ -11,11 +11,11 @@
   <arg name="gui" default="false"/>
   <arg name="real_time_factor" default="1.0"/>
   <arg name="use_sim_time" default="true"/>
-  <arg name="robot_config" default="$(dirname)/../config/robots/ur10_cgras.yaml"/>
+  <arg name="robot_config" default="$(dirname)/../config/robots/ur10_camera.yaml"/>
   <arg name="scene_config" default="" doc="the cell: description YAML or module:function factory; empty = none"/>
   <arg name="cell_arg" default="" doc="argument of the cell factory"/>
   <arg name="named_poses_file" default=""/>
-  <arg name="urdf_file" default="$(dirname)/../urdf/ur10_cgras.urdf"/>
+  <arg name="urdf_file" default="$(dirname)/../urdf/ur10_camera.urdf"/>
   <arg name="cell_config" default="$(arg scene_config)"/>
 
   <include file="$(dirname)/sim.launch">

@@ -22,7 +22,7 @@
   <arg name="output_dir" default="$(optenv ROS_HOME /tmp)/cgras" doc="images go to OUTPUT_DIR/images, tree snapshots to OUTPUT_DIR/tree"/>
   <arg name="scene_config" default="$(dirname)/../config/cgras_scene.yaml" doc="CGRAS task scene"/>
   <arg name="cell_config" default="$(dirname)/../config/cgras_cell.yaml" doc="the cell (sim, planning and scene share it)"/>
-  <arg name="robot_config" default="$(dirname)/../config/robots/ur10_cgras.yaml"/>
+  <arg name="robot_config" default="$(dirname)/../config/robots/ur10_camera.yaml"/>
   <arg name="task_server_name" default="task_server"/>
   <arg name="action_name" default="task"/>
   <arg name="status_topic" default="task_status"/>

@@ -13,7 +13,7 @@
 -->
 <launch>
   <arg name="namespace" default="/" doc="group namespace (the driver's, so relative topic names meet)"/>
-  <arg name="robot_config" default="$(dirname)/../config/robots/ur10_cgras.yaml" doc="setup-assistant robot config"/>
+  <arg name="robot_config" default="$(dirname)/../config/robots/ur10_camera.yaml" doc="setup-assistant robot config"/>
   <arg name="scene_config" default="" doc="the cell of the baseline scene: cell description YAML or module:function factory; empty = none"/>
   <arg name="cell_arg" default="" doc="argument of the scene_config factory"/>
   <arg name="named_poses_file" default="" doc="YAML of named poses loaded at start and written by the save service; empty = the robot config's poses only"/>

@@ -15,7 +15,7 @@
   <arg name="real_time_factor" default="1.0" doc="1 = wall clock, > 1 faster, &lt;= 0 as fast as possible"/>
   <arg name="use_sim_time" default="true" doc="the driver publishes /clock and every node follows it"/>
   <arg name="namespace" default="/" doc="group namespace of the driver and robot_state_publisher"/>
-  <arg name="urdf_file" default="$(dirname)/../urdf/ur10_cgras.urdf"/>
+  <arg name="urdf_file" default="$(dirname)/../urdf/ur10_camera.urdf"/>
   <arg name="cell_config" default="" doc="cell description YAML or module:function factory; empty: robot alone"/>
   <arg name="cell_arg" default="" doc="argument of the cell factory (e.g. the application's cell file)"/>
   <arg name="driver_config" default="$(dirname)/../config/sim_driver.yaml" doc="sim_driver parameters"/>

@@ -1,4 +1,4 @@
-"""Fixtures shared by the planning tests: the UR10 of config/robots/ur10_cgras.yaml and the CGRAS
+"""Fixtures shared by the planning tests: the UR10 of config/robots/ur10_camera.yaml and the CGRAS
 cell of config/cgras_cell.yaml as planning-scene obstacles.
 
 The cell's collision parts come from the commander's ``cell_objects`` (one implementation for
@@ -29,7 +29,7 @@ def add_cell_boxes(scene, cell):
 
 @pytest.fixture(scope="module")
 def config():
-    return RobotConfig.load(REPO / "config" / "robots" / "ur10_cgras.yaml")
+    return RobotConfig.load(REPO / "config" / "robots" / "ur10_camera.yaml")
 
 
 @pytest.fixture(scope="module")

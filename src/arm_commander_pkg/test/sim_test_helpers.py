@@ -10,7 +10,7 @@ import numpy as np
 import pinocchio as pin
 
 REPO = pathlib.Path(__file__).resolve().parents[3]
-URDF = REPO / "urdf" / "ur10_cgras.urdf"
+URDF = REPO / "urdf" / "ur10_camera.urdf"
 CELL_CONFIG = REPO / "config" / "cgras_cell.yaml"
 DRIVER_CONFIG = REPO / "config" / "sim_driver.yaml"
 JOINTS = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint",

@@ -12,7 +12,7 @@ from arm_commander.planning.errors import InvalidInputError, UnknownNameError
 from arm_commander.planning.setup_assistant import RobotConfig
 
 ROOT = pathlib.Path(__file__).resolve().parents[3]
-CONFIG = ROOT / "config" / "robots" / "ur10_cgras.yaml"
+CONFIG = ROOT / "config" / "robots" / "ur10_camera.yaml"
 Q = np.array([0.1, -1.4, 1.3, -1.5, -1.6, 0.2])
 
 

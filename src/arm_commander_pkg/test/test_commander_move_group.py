@@ -31,7 +31,7 @@ from arm_commander.planning.errors import InvalidInputError
 from arm_commander.planning.planner import JointGoal, PoseGoal, PositionGoal
 
 ROOT = pathlib.Path(__file__).resolve().parents[3]
-CONFIG = str(ROOT / "config" / "robots" / "ur10_cgras.yaml")
+CONFIG = str(ROOT / "config" / "robots" / "ur10_camera.yaml")
 CELL = str(ROOT / "config" / "cgras_cell.yaml")
 START = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
 FAR = np.array([-1.0, -1.3, 1.3, -1.5708, -1.5708, 0.0])

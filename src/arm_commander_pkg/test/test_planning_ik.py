@@ -34,7 +34,7 @@ ERD = ROOT / ".venv/lib/python3.11/site-packages/cmeel.prefix/share/example-robo
 ERD_UR10 = ERD / "ur_description/urdf/ur10_robot.urdf"
 ERD_UR5 = ERD / "ur_description/urdf/ur5_robot.urdf"
 ERD_UR3 = ERD / "ur_description/urdf/ur3_robot.urdf"
-CGRAS_URDF = ROOT / "urdf/ur10_cgras.urdf"
+CGRAS_URDF = ROOT / "urdf/ur10_camera.urdf"
 PANDA_ARM = tuple(f"panda_joint{i}" for i in range(1, 8))
 TOL = 1e-9
 

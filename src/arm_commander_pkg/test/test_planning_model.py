@@ -13,7 +13,7 @@ from arm_commander.planning.robot_model import DEFAULT_ACCELERATION_RAMP_TIME, R
 ROOT = pathlib.Path(__file__).resolve().parents[3]
 ERD = ROOT / ".venv/lib/python3.11/site-packages/cmeel.prefix/share/example-robot-data/robots"
 ERD_UR10 = ERD / "ur_description/urdf/ur10_robot.urdf"
-CGRAS_URDF = ROOT / "urdf/ur10_cgras.urdf"
+CGRAS_URDF = ROOT / "urdf/ur10_camera.urdf"
 UR_JOINTS = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint",
              "wrist_2_joint", "wrist_3_joint")
 # Official UR10 DH parameters [m].
@@ -22,7 +22,7 @@ D1, A2, A3, D4, D5, D6 = 0.1273, -0.612, -0.5723, 0.163941, 0.1157, 0.0922
 UR10_URDFS = [pytest.param(ERD_UR10, id="erd_ur10"),
               pytest.param(CGRAS_URDF, id="cgras_ur10",
                            marks=pytest.mark.skipif(not CGRAS_URDF.exists(),
-                                                    reason="urdf/ur10_cgras.urdf not written yet"))]
+                                                    reason="urdf/ur10_camera.urdf not written yet"))]
 
 
 def panda_urdf():
@@ -193,7 +193,7 @@ def test_default_frame_is_the_end_effector(ur10):
     np.testing.assert_array_equal(ur10.frame_pose(q), ur10.frame_pose(q, ur10.end_effector_link))
 
 
-@pytest.mark.skipif(not CGRAS_URDF.exists(), reason="urdf/ur10_cgras.urdf not written yet")
+@pytest.mark.skipif(not CGRAS_URDF.exists(), reason="urdf/ur10_camera.urdf not written yet")
 def test_cgras_ee_tip_is_rigid_and_ahead_of_tool0():
     m = RobotModel.from_urdf(CGRAS_URDF, end_effector_link="ee_tip")
     T = m.fixed_transform("tool0", "ee_tip")

@@ -1,6 +1,6 @@
 """Planning scene, collision backends and the sampled allowed-collision matrix.
 
-The robot is the UR10 of urdf/ur10_cgras.urdf with the ACM of config/robots/ur10_cgras.yaml;
+The robot is the UR10 of urdf/ur10_camera.urdf with the ACM of config/robots/ur10_camera.yaml;
 obstacles are the CGRAS cell's boxes (config/cgras_cell.yaml) or objects placed per test.
 """
 from __future__ import annotations

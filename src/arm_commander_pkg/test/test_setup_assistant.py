@@ -14,9 +14,9 @@ from arm_commander.planning.collision import CoalBackend
 from arm_commander.planning.setup_assistant import RobotConfig, RobotConfigError, auto_end_effector, chain_joints, main
 
 REPO = Path(__file__).resolve().parents[3]
-UR10 = REPO / "urdf" / "ur10_cgras.urdf"
+UR10 = REPO / "urdf" / "ur10_camera.urdf"
 PANDA = Path(pybullet_data.getDataPath()) / "franka_panda" / "panda.urdf"
-COMMITTED = REPO / "config" / "robots" / "ur10_cgras.yaml"
+COMMITTED = REPO / "config" / "robots" / "ur10_camera.yaml"
 
 
 @pytest.fixture(scope="module")

@@ -19,7 +19,7 @@ from arm_commander.sim.plugins import PluginError, RenderedImage, load_plugins
 from sim_test_helpers import URDF
 
 REPO = Path(__file__).resolve().parents[3]
-ROBOT_CONFIG = REPO / "config" / "robots" / "ur10_cgras.yaml"
+ROBOT_CONFIG = REPO / "config" / "robots" / "ur10_camera.yaml"
 FIXTURE = [0.8, 0.0, 0.3, 0.0, 0.0, 0.3]
 OFFSET = [0.02, 0.0, 0.0, 0.0, 0.0, 0.0]
 START = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])

@@ -1,4 +1,4 @@
-"""Checks urdf/ur10_cgras.urdf against an independent UR10 description and against its own brief.
+"""Checks urdf/ur10_camera.urdf against an independent UR10 description and against its own brief.
 
 The reference is example-robot-data's ``ur10_robot.urdf`` (classic ur_description layout). Both
 are loaded with Pinocchio and the placement base_link -> tool0 is compared over 1,000 seeded
@@ -21,7 +21,7 @@ import pybullet
 import pytest
 
 REPO = Path(__file__).resolve().parents[3]
-OUR_URDF = REPO / "urdf" / "ur10_cgras.urdf"
+OUR_URDF = REPO / "urdf" / "ur10_camera.urdf"
 REFERENCE_RELPATH = "cmeel.prefix/share/example-robot-data/robots/ur_description/urdf/ur10_robot.urdf"
 
 ARM_JOINTS = ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",

@@ -19,7 +19,7 @@ from cgras.cell import cell_description
 from cgras.scene import CGRASSceneModel
 
 REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", "..", ".."))
-URDF = os.path.join(REPO, "urdf", "ur10_cgras.urdf")
+URDF = os.path.join(REPO, "urdf", "ur10_camera.urdf")
 
 
 @pytest.fixture(scope="module")

@@ -61,7 +61,7 @@ class Floor:
 
 @dataclass(frozen=True)
 class Pedestal:
-    """The column the UR10 stands on; base_link sits on its top face (see urdf/ur10_cgras.urdf)."""
+    """The column the UR10 stands on; base_link sits on its top face (see urdf/ur10_camera.urdf)."""
 
     size: tuple[float, float, float]
     xy: tuple[float, float]

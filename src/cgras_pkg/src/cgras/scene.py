@@ -41,7 +41,7 @@ DEFAULT_SCENE_PATH = os.path.join(_REPO, "config", "cgras_scene.yaml")
 
 _TILE_KEYS = ("tile_x", "tile_y", "origin_position", "ee_rotation")
 _TOLERANCE_DEFAULTS = {"z_level": 0.015, "xy": 0.01, "angle": 0.035, "joint": 0.02}
-HOUSING_RADIUS = 0.05   # m, the camera housing (urdf/ur10_cgras.urdf)
+HOUSING_RADIUS = 0.05   # m, the camera housing (urdf/ur10_camera.urdf)
 
 
 @dataclass(frozen=True)

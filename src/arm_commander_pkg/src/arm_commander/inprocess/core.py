@@ -62,7 +62,7 @@ _ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), *([os.pardir] * 
 
 def default_paths() -> Dict[str, str]:
     """The workspace's robot config and driver config."""
-    return {"robot_config": os.path.join(_ROOT, "config", "robots", "ur10_cgras.yaml"),
+    return {"robot_config": os.path.join(_ROOT, "config", "robots", "ur10_camera.yaml"),
             "sim_config": os.path.join(_ROOT, "config", "sim_driver.yaml")}
 
 
@@ -79,7 +79,7 @@ class InProcessCore(CommanderCore):
         """Build and start everything (the worker process takes a few seconds).
 
         Args:
-            robot_config: robot config YAML (default: config/robots/ur10_cgras.yaml).
+            robot_config: robot config YAML (default: config/robots/ur10_camera.yaml).
             cell: the cell: a CellDescription, a cell description YAML, a ``module:function``
                 factory (called with ``cell_arg``), or None for the robot alone.
             sim_config: SimDriverConfig, a mapping, or a YAML path (default:

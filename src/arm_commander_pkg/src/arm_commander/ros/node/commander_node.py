@@ -76,9 +76,9 @@ from arm_commander.ros.node.servo_action import ServoActionServer
 from arm_commander.ros.node.tf_broadcast import FrameBroadcaster
 from arm_commander.ros.trajectory_client import FollowJointTrajectoryExecutor
 from arm_commander.validation.config_loader import from_mapping, spec
+from arm_commander.validation.imports import is_import_spec
 
 _PERIOD = {"non_negative": True}
-from arm_commander.validation.imports import is_import_spec
 
 
 @dataclasses.dataclass(frozen=True)

@@ -33,7 +33,7 @@
                           rpy (0, -pi/2, 0) from tool0, so y = tool0 y and z = -tool0 x.
   Every frame link has a small inertial: PyBullet merges or drops massless fixed links.
 -->
-<robot name="ur10_cgras">
+<robot name="ur10_camera">
 
   <material name="pedestal_grey"><color rgba="0.30 0.30 0.32 1.0"/></material>
   <material name="ur_blue"><color rgba="0.45 0.60 0.80 1.0"/></material>
