@@ -14,6 +14,7 @@ from arm_commander.geometry.poses import check_transform, parse_pose, pose_matri
 from arm_commander.validation.checks import (
     check_name,
     finite_float,
+    finite_matrix,
     finite_vector,
     optional_float,
     short_repr,
@@ -48,6 +49,25 @@ def test_finite_vector():
         with pytest.raises(ValueError, match="v:"):
             finite_vector(bad, 3, "v")
     assert finite_vector([1.0] * 5, None, "v").shape == (5,)
+
+
+def test_finite_matrix():
+    assert finite_matrix([[1, 2], [3, 4]], (2, 2), "m").tolist() == [[1.0, 2.0], [3.0, 4.0]]
+    assert finite_matrix(np.zeros((5, 3), dtype=np.float32), (None, 3), "m").shape == (5, 3)
+    for bad in ([[1, 2], [3]], [[1, True]], [["1", 2]], "ab", None, [1, 2]):
+        with pytest.raises(MyError, match=r"m: not a numeric \(2 x 2\) array"):
+            finite_matrix(bad, (2, 2), "m", error=MyError)
+    for bad, shape in ((np.zeros((2, 3)), (None, 2)), (np.zeros(2), (None, 2)), (np.zeros((3, 2)), (2, 2))):
+        wanted = r"\(m x 2\)" if shape[0] is None else r"\(2 x 2\)"
+        with pytest.raises(MyError, match=rf"m: expected an {wanted} array, got shape"):
+            finite_matrix(bad, shape, "m", error=MyError)
+    with pytest.raises(ValueError, match="with m >= 1, got shape"):
+        finite_matrix(np.zeros((0, 2)), (None, 2), "m", min_rows=1)
+    nan = [[0.0, 0.0], [0.0, math.nan], [math.inf, 0.0]]
+    with pytest.raises(ValueError, match=r"waypoint 1 joint 1 is nan \(2 non-finite"):
+        finite_matrix(nan, (None, 2), "path", labels=("waypoint", "joint"))
+    with pytest.raises(ValueError, match="row 1 column 1"):
+        finite_matrix(np.array(nan), (3, 2), "m")
 
 
 def test_names():

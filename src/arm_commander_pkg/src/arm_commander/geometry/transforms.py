@@ -12,9 +12,8 @@ Every function validates its input and raises ``ValueError`` naming the argument
 """
 from __future__ import annotations
 
-from typing import Iterable, Sequence
-
 import numpy as np
+from numpy.typing import ArrayLike
 
 __all__ = [
     "as_vector", "rotation_x", "rotation_y", "rotation_z",
@@ -87,7 +86,7 @@ def rotation_z(angle: float) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-def rpy_to_matrix(rpy: Sequence[float]) -> np.ndarray:
+def rpy_to_matrix(rpy: ArrayLike) -> np.ndarray:
     """Rotation matrix of fixed-axis roll, pitch, yaw (URDF ``rpy``)."""
     r, p, y = as_vector(rpy, 3, "rpy")
     return rotation_z(y) @ rotation_y(p) @ rotation_x(r)
@@ -112,13 +111,13 @@ def matrix_to_rpy(R) -> np.ndarray:
     return np.array([roll, pitch, yaw])
 
 
-def quaternion_to_matrix(q: Sequence[float]) -> np.ndarray:
+def quaternion_to_matrix(q: ArrayLike) -> np.ndarray:
     """Rotation matrix of a quaternion [x, y, z, w]; the quaternion is normalised first."""
-    q = as_vector(q, 4, "quaternion [x, y, z, w]")
-    norm = np.linalg.norm(q)
+    quat = as_vector(q, 4, "quaternion [x, y, z, w]")
+    norm = np.linalg.norm(quat)
     if norm < 1e-12:
-        raise ValueError(f"quaternion [x, y, z, w]: zero-length quaternion {q.tolist()}")
-    x, y, z, w = q / norm
+        raise ValueError(f"quaternion [x, y, z, w]: zero-length quaternion {quat.tolist()}")
+    x, y, z, w = quat / norm
     return np.array([
         [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
         [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
@@ -145,22 +144,22 @@ def matrix_to_quaternion(R) -> np.ndarray:
     else:
         s = 2.0 * np.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
         q = [(R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s, (R[1, 0] - R[0, 1]) / s]
-    q = np.array(q)
-    q /= np.linalg.norm(q)
-    return -q if q[3] < 0 else q
+    quat = np.array(q)
+    quat /= np.linalg.norm(quat)
+    return -quat if quat[3] < 0 else quat
 
 
-def rpy_to_quaternion(rpy: Sequence[float]) -> np.ndarray:
+def rpy_to_quaternion(rpy: ArrayLike) -> np.ndarray:
     """Quaternion [x, y, z, w] (w >= 0) of fixed-axis roll, pitch, yaw."""
     return matrix_to_quaternion(rpy_to_matrix(rpy))
 
 
-def quaternion_to_rpy(q: Sequence[float]) -> np.ndarray:
+def quaternion_to_rpy(q: ArrayLike) -> np.ndarray:
     """Fixed-axis (roll, pitch, yaw) of a quaternion [x, y, z, w]."""
     return matrix_to_rpy(quaternion_to_matrix(q))
 
 
-def quaternion_multiply(q1: Sequence[float], q2: Sequence[float]) -> np.ndarray:
+def quaternion_multiply(q1: ArrayLike, q2: ArrayLike) -> np.ndarray:
     """Hamilton product q1 * q2 of quaternions [x, y, z, w] (rotation q2 first, then q1)."""
     x1, y1, z1, w1 = as_vector(q1, 4, "q1")
     x2, y2, z2, w2 = as_vector(q2, 4, "q2")
@@ -172,13 +171,13 @@ def quaternion_multiply(q1: Sequence[float], q2: Sequence[float]) -> np.ndarray:
     ])
 
 
-def quaternion_conjugate(q: Sequence[float]) -> np.ndarray:
+def quaternion_conjugate(q: ArrayLike) -> np.ndarray:
     """Conjugate of a quaternion [x, y, z, w]: the inverse rotation for a unit quaternion."""
     x, y, z, w = as_vector(q, 4, "quaternion [x, y, z, w]")
     return np.array([-x, -y, -z, w])
 
 
-def make_transform(translation: Sequence[float] = (0.0, 0.0, 0.0), rotation=None) -> np.ndarray:
+def make_transform(translation: ArrayLike = (0.0, 0.0, 0.0), rotation=None) -> np.ndarray:
     """4x4 transform from a translation and a rotation (3x3 matrix, or None for identity)."""
     T = np.eye(4)
     T[:3, 3] = as_vector(translation, 3, "translation")
@@ -187,7 +186,7 @@ def make_transform(translation: Sequence[float] = (0.0, 0.0, 0.0), rotation=None
     return T
 
 
-def xyzrpy_to_matrix(xyzrpy: Sequence[float]) -> np.ndarray:
+def xyzrpy_to_matrix(xyzrpy: ArrayLike) -> np.ndarray:
     """4x4 transform of a pose [x, y, z, roll, pitch, yaw]."""
     v = as_vector(xyzrpy, 6, "pose [x, y, z, roll, pitch, yaw]")
     return make_transform(v[:3], rpy_to_matrix(v[3:]))
@@ -199,7 +198,7 @@ def matrix_to_xyzrpy(T) -> np.ndarray:
     return np.concatenate((T[:3, 3], matrix_to_rpy(T[:3, :3])))
 
 
-def pose_to_matrix(position: Sequence[float], quaternion: Sequence[float]) -> np.ndarray:
+def pose_to_matrix(position: ArrayLike, quaternion: ArrayLike) -> np.ndarray:
     """4x4 transform of a position [x, y, z] and a quaternion [x, y, z, w]."""
     return make_transform(position, quaternion_to_matrix(quaternion))
 
@@ -228,7 +227,7 @@ def compose(*transforms) -> np.ndarray:
     return out
 
 
-def transform_points(T, points: Iterable[Sequence[float]]) -> np.ndarray:
+def transform_points(T, points: ArrayLike) -> np.ndarray:
     """Applies a 4x4 transform to a point (shape (3,)) or to points (shape (n, 3))."""
     T = _as_transform(T, "T")
     pts = np.asarray(points, dtype=float)

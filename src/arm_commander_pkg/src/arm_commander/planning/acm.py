@@ -21,6 +21,7 @@ from typing import Iterable, Iterator, Mapping, Sequence, Tuple
 import numpy as np
 
 from arm_commander.planning.errors import InvalidInputError
+from arm_commander.planning.urdf_model import joint_link
 
 __all__ = ["AllowedCollisionMatrix", "AcmSamplingReport", "REASONS", "adjacent_link_pairs",
            "sample_allowed_collisions"]
@@ -29,7 +30,7 @@ __all__ = ["AllowedCollisionMatrix", "AcmSamplingReport", "REASONS", "adjacent_l
 REASONS = ("adjacent", "always", "never", "default", "user")
 
 
-def _key(a: str, b: str) -> frozenset:
+def _key(a: str, b: str) -> frozenset[str]:
     if not isinstance(a, str) or not isinstance(b, str) or not a or not b:
         raise InvalidInputError(f"allowed collision pair ({a!r}, {b!r}): names must be non-empty strings")
     if a == b:
@@ -37,11 +38,17 @@ def _key(a: str, b: str) -> frozenset:
     return frozenset((a, b))
 
 
+def _ordered(pair: frozenset[str]) -> tuple[str, str]:
+    """The two names of a pair, sorted (entries are written in a stable order)."""
+    a, b = sorted(pair)
+    return a, b
+
+
 class AllowedCollisionMatrix:
     """Unordered pairs of body names whose collisions are not checked, each with a reason."""
 
     def __init__(self, entries: Iterable[Tuple[str, str, str]] = ()) -> None:
-        self._entries: dict[frozenset, str] = {}
+        self._entries: dict[frozenset[str], str] = {}
         for entry in entries:
             if len(entry) != 3:
                 raise InvalidInputError(f"allowed collision entry {entry!r}: expected (body_a, body_b, reason)")
@@ -69,7 +76,7 @@ class AllowedCollisionMatrix:
 
     def entries(self) -> list[Tuple[str, str, str]]:
         """Every disabled pair as (a, b, reason), sorted for stable output."""
-        return sorted((*sorted(k), r) for k, r in self._entries.items())
+        return sorted((*_ordered(k), r) for k, r in self._entries.items())
 
     def names(self) -> set[str]:
         """Every body name mentioned."""
@@ -108,7 +115,7 @@ class AllowedCollisionMatrix:
         return f"AllowedCollisionMatrix({len(self)} pairs)"
 
 
-def adjacent_link_pairs(robot, links_with_geometry: Sequence[str]) -> set[frozenset]:
+def adjacent_link_pairs(robot, links_with_geometry: Sequence[str]) -> set[frozenset[str]]:
     """Pairs (parent, child) of geometric links adjacent in the kinematic tree.
 
     Walks the URDF tree; a link without geometry passes its nearest geometric ancestor down to
@@ -118,7 +125,7 @@ def adjacent_link_pairs(robot, links_with_geometry: Sequence[str]) -> set[frozen
     import xml.etree.ElementTree as ET
 
     root = ET.parse(robot.urdf_path).getroot()
-    parent_of = {j.find("child").get("link"): j.find("parent").get("link") for j in root.findall("joint")}
+    parent_of = {joint_link(j, "child"): joint_link(j, "parent") for j in root.findall("joint")}
     geometric = set(links_with_geometry)
     pairs = set()
     for link in geometric:
@@ -136,7 +143,7 @@ class AcmSamplingReport:
 
     samples: int
     seed: int
-    collision_counts: Mapping[frozenset, int]
+    collision_counts: Mapping[frozenset[str], int]
     checked_pairs: int
 
 
@@ -167,12 +174,12 @@ def sample_allowed_collisions(robot, backend=None, *, samples: int = 10000, seed
     acm = AllowedCollisionMatrix()
     for pair in adjacent_link_pairs(robot, links):
         if pair in candidates:
-            acm.allow(*sorted(pair), "adjacent")
+            acm.allow(*_ordered(pair), "adjacent")
     remaining = {p for p in candidates if not acm.is_allowed(*p)}
     if include_default:
         zero = np.clip(np.zeros(robot.nq), robot.lower, robot.upper)
         for pair in backend.self_collision_link_pairs(zero) & remaining:
-            acm.allow(*sorted(pair), "default")
+            acm.allow(*_ordered(pair), "default")
         remaining = {p for p in remaining if not acm.is_allowed(*p)}
     rng = np.random.default_rng(seed)
     counts = {p: 0 for p in remaining}
@@ -183,7 +190,7 @@ def sample_allowed_collisions(robot, backend=None, *, samples: int = 10000, seed
                 counts[pair] += 1
     for pair, n in counts.items():
         if n >= always_fraction * samples:
-            acm.allow(*sorted(pair), "always")
+            acm.allow(*_ordered(pair), "always")
         elif n == 0:
-            acm.allow(*sorted(pair), "never")
+            acm.allow(*_ordered(pair), "never")
     return acm, AcmSamplingReport(int(samples), int(seed), counts, len(candidates))

@@ -21,7 +21,7 @@ import dataclasses
 import enum
 import math
 import time
-from typing import Sequence, Tuple
+from typing import Any, Callable, Sequence, Tuple
 
 import numpy as np
 
@@ -134,9 +134,6 @@ def compute_cartesian_path(scene, start, waypoints: Sequence, *, link: str | Non
     Raises:
         InvalidInputError / UnknownNameError: malformed start, waypoint, step or link.
     """
-    from arm_commander.planning import kinematics
-    from arm_commander.planning.scene import pose_matrix
-
     t0 = time.perf_counter()
     robot = scene.robot
     q = robot.check_configuration(start, "start")
@@ -144,70 +141,121 @@ def compute_cartesian_path(scene, start, waypoints: Sequence, *, link: str | Non
     robot.frame_id(link)
     eef_step = _positive(eef_step, "eef_step")
     rotation_step = _positive(rotation_step, "rotation_step")
-    if jump_threshold is not None:
-        jump_threshold = _positive(jump_threshold, "jump_threshold")
+    jump_threshold = None if jump_threshold is None else _positive(jump_threshold, "jump_threshold")
     dense_joint_step = _positive(dense_joint_step, "dense_joint_step")
+    targets = _waypoint_poses(waypoints)
+    checker = ConstraintChecker(robot, constraints)
+    walk = _Walk(scene, link, checker, StateChecker(scene, checker, dense_joint_step, eef_step, ee_link=link),
+                 jump_threshold, [q])
+    steps = _interpolation_steps(robot.frame_pose(q, link), targets, eef_step, rotation_step)
+    stop = walk.start_problem()
+    done = 0
+    if stop is None:
+        stop, done = walk.follow(steps, cancel_fn(cancel))
+    status = CartesianStatus.COMPLETE if stop is None else stop.status
+    total = len(steps)
+    fraction = 1.0 if stop is None else (done / total if total else 0.0)
+    return CartesianResult(np.array(walk.path, dtype=float).reshape(-1, robot.nq), float(fraction), status,
+                           stop.reason if stop else "", stop.colliding if stop else (), walk.reached,
+                           tuple(robot.joint_names), time.perf_counter() - t0)
+
+
+def _waypoint_poses(waypoints) -> list[np.ndarray]:
+    """The waypoints as 4x4 poses (a single 4x4 array is one waypoint); at least one."""
+    from arm_commander.planning.scene import pose_matrix
+
     if isinstance(waypoints, np.ndarray) and waypoints.shape == (4, 4):
         waypoints = [waypoints]
     targets = [pose_matrix(w, f"waypoints[{i}]") for i, w in enumerate(waypoints)]
     if not targets:
         raise InvalidInputError("waypoints: at least one waypoint pose is needed")
-    checker = ConstraintChecker(robot, constraints)
-    cancelled = cancel_fn(cancel)
-    states = StateChecker(scene, checker, dense_joint_step, eef_step, ee_link=link)
+    return targets
 
-    def finish(path, done, total, status, reason="", colliding=(), reached=0):
-        fraction = 1.0 if status is CartesianStatus.COMPLETE else (done / total if total else 0.0)
-        return CartesianResult(np.array(path, dtype=float).reshape(-1, robot.nq), float(fraction), status,
-                               reason, tuple(colliding), reached, tuple(robot.joint_names),
-                               time.perf_counter() - t0)
 
-    steps: list[Tuple[int, np.ndarray]] = []  # (waypoint index, pose) of every interpolation step
-    previous = robot.frame_pose(q, link)
+def _interpolation_steps(start_pose: np.ndarray, targets: Sequence[np.ndarray], eef_step: float,
+                         rotation_step: float) -> list[Tuple[int, np.ndarray]]:
+    """(waypoint index, pose) of every interpolation step from the start pose through the targets."""
+    steps: list[Tuple[int, np.ndarray]] = []
+    previous = start_pose
     for i, T in enumerate(targets):
         steps.extend((i, P) for P in interpolate_poses(previous, T, eef_step, rotation_step))
         previous = T
-    total = len(steps)
+    return steps
 
-    path = [q]
-    start_validity = scene.is_state_valid(q)
-    if not start_validity:
-        status = CartesianStatus.JOINT_LIMIT if start_validity.limit_violations else CartesianStatus.COLLISION
-        return finish(path, 0, total, status, "start state " + states.explain(q),
-                      start_validity.colliding_objects)
-    bad = checker.violations(q)
-    if bad:
-        return finish(path, 0, total, CartesianStatus.CONSTRAINT,
-                      "start state violates path constraint: " + "; ".join(bad))
-    reached = 0
-    rng = np.random.default_rng(0)
-    for k, (wp, T) in enumerate(steps):
-        where = f"at step {k + 1} of {total} (towards waypoint {wp})"
-        if cancelled():
-            return finish(path, k, total, CartesianStatus.CANCELLED, "cancelled", reached=reached)
-        ik = kinematics.solve_ik(robot, T, link, q, None, rng=rng)
-        if not ik.success:
+
+@dataclasses.dataclass(frozen=True)
+class _Stop:
+    """Why a Cartesian path ended before its last step."""
+
+    status: CartesianStatus
+    reason: str
+    colliding: Tuple[str, ...] = ()
+
+
+@dataclasses.dataclass
+class _Walk:
+    """One compute_cartesian_path call stepping along its lines: the path so far and its checks."""
+
+    scene: Any
+    link: str
+    checker: ConstraintChecker
+    states: StateChecker
+    jump_threshold: float | None
+    path: list[np.ndarray]
+    reached: int = 0  # waypoints reached so far
+
+    def start_problem(self) -> _Stop | None:
+        """Why the path cannot leave its start state (limits, collision, constraint), or None."""
+        q = self.path[0]
+        validity = self.scene.is_state_valid(q)
+        if not validity:
+            status = CartesianStatus.JOINT_LIMIT if validity.limit_violations else CartesianStatus.COLLISION
+            return _Stop(status, "start state " + self.states.explain(q), tuple(validity.colliding_objects))
+        bad = self.checker.violations(q)
+        if bad:
+            return _Stop(CartesianStatus.CONSTRAINT, "start state violates path constraint: " + "; ".join(bad))
+        return None
+
+    def follow(self, steps: Sequence[Tuple[int, np.ndarray]], cancelled: Callable[[], bool],
+               ) -> Tuple[_Stop | None, int]:
+        """Takes the steps in turn until one fails: (why it stopped or None, steps achieved)."""
+        rng = np.random.default_rng(0)
+        total = len(steps)
+        for k, (wp, T) in enumerate(steps):
+            if cancelled():
+                return _Stop(CartesianStatus.CANCELLED, "cancelled"), k
+            stop = self._step(T, f"at step {k + 1} of {total} (towards waypoint {wp})", rng)
+            if stop is not None:
+                return stop, k
+            if k + 1 == total or steps[k + 1][0] != wp:
+                self.reached = wp + 1
+        return None, total
+
+    def _step(self, T: np.ndarray, where: str, rng: np.random.Generator) -> _Stop | None:
+        """IK of the next pose seeded by the last state, then the jump and segment checks; the
+        new state joins the path only when all pass."""
+        from arm_commander.planning import kinematics
+
+        robot = self.scene.robot
+        q = self.path[-1]
+        ik = kinematics.solve_ik(robot, T, self.link, q, None, rng=rng)
+        if not ik.success or ik.q is None:
             status = CartesianStatus.JOINT_LIMIT if str(ik.reason) == "joint limits" else CartesianStatus.UNREACHABLE
-            return finish(path, k, total, status, f"{status.value} {where}: {ik.message}", reached=reached)
+            return _Stop(status, f"{status.value} {where}: {ik.message}")
         q_next = np.clip(ik.q, robot.lower, robot.upper)
         jump = float(np.max(np.abs(q_next - q)))
-        if jump_threshold is not None and jump > jump_threshold:
+        if self.jump_threshold is not None and jump > self.jump_threshold:
             joint = robot.joint_names[int(np.argmax(np.abs(q_next - q)))]
-            return finish(path, k, total, CartesianStatus.JUMP,
-                          f"jump {where}: {joint} would move {jump:.3f} rad > jump_threshold {jump_threshold}",
-                          reached=reached)
-        bad_state = states.first_invalid_on_segment(q, q_next)
+            return _Stop(CartesianStatus.JUMP,
+                         f"jump {where}: {joint} would move {jump:.3f} rad > jump_threshold {self.jump_threshold}")
+        bad_state = self.states.first_invalid_on_segment(q, q_next)
         if bad_state is not None:
-            validity = scene.is_state_valid(bad_state)
+            validity = self.scene.is_state_valid(bad_state)
             if validity.colliding_pairs:
-                return finish(path, k, total, CartesianStatus.COLLISION,
-                              f"{collision_phrase(scene, validity.colliding_pairs)} {where}",
-                              validity.colliding_objects, reached)
-            return finish(path, k, total, CartesianStatus.CONSTRAINT,
-                          f"violates path constraint {where}: " + "; ".join(checker.violations(bad_state)),
-                          reached=reached)
-        q = q_next
-        path.append(q)
-        if k + 1 == total or steps[k + 1][0] != wp:
-            reached = wp + 1
-    return finish(path, total, total, CartesianStatus.COMPLETE, reached=reached)
+                return _Stop(CartesianStatus.COLLISION,
+                             f"{collision_phrase(self.scene, validity.colliding_pairs)} {where}",
+                             tuple(validity.colliding_objects))
+            return _Stop(CartesianStatus.CONSTRAINT,
+                         f"violates path constraint {where}: " + "; ".join(self.checker.violations(bad_state)))
+        self.path.append(q_next)
+        return None

@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 import threading
 import weakref
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import Enum
 from typing import Any, Callable
 
@@ -104,7 +104,7 @@ class IkResult:
     def raise_for_status(self) -> np.ndarray:
         """Return ``q`` on success, else raise UnreachableError / JointLimitError /
         CollisionError (with ``contacts``) carrying the message."""
-        if self.success:
+        if self.success and self.q is not None:
             return self.q
         if self.reason is IkStatus.JOINT_LIMITS:
             raise JointLimitError(self.message)
@@ -126,6 +126,12 @@ class _Tally:
         for name in detail:
             if name not in self.contacts:
                 self.contacts.append(name)
+
+    def counts(self, result: IkResult) -> IkResult:
+        """``result`` with this tally's counts and contacts."""
+        return replace(result, candidates=self.candidates, rejected_by_limits=self.rejected_by_limits,
+                       rejected_by_validity=self.rejected_by_validity, attempts=self.attempts,
+                       contacts=tuple(self.contacts))
 
 
 def _check_validity(fn: ValidityFn | None, q: np.ndarray) -> tuple[bool, tuple[str, ...]]:
@@ -198,7 +204,7 @@ class KinematicsSolver:
         data = robot.workspace(data)
         target = pin.SE3(T[:3, :3], T[:3, 3])
         if mode is IkMode.POSE and self.ur is not None and self.ur.supports_frame(frame):
-            return self._solve_ur(target, T, frame, fid, seed, validity_fn, data, opts)
+            return self._solve_ur(self.ur, target, T, frame, fid, seed, validity_fn, data, opts)
         return self._solve_numeric(target, frame, fid, seed, validity_fn, mode, rng, data, opts)
 
     def solutions(self, target_pose, frame: str | None = None, seed=None,
@@ -221,7 +227,7 @@ class KinematicsSolver:
         target = pin.SE3(T[:3, :3], T[:3, 3])
         out: list[np.ndarray] = []
         if self.ur is not None and self.ur.supports_frame(frame):
-            for q in self._ur_candidates(T, frame, seed, _Tally()):
+            for q in self._ur_candidates(self.ur, T, frame, seed, _Tally()):
                 a = solve_from(robot, q, target, fid, data, IkMode.POSE,
                                self._refine if opts is self.options else _refine_options(opts),
                                True, "analytic")
@@ -248,11 +254,12 @@ class KinematicsSolver:
         seed = robot.check_configuration(seed, "seed")
         return seed
 
-    def _ur_candidates(self, T: np.ndarray, frame: str, seed: np.ndarray, tally: _Tally):
+    def _ur_candidates(self, ur: URKinematics, T: np.ndarray, frame: str, seed: np.ndarray,
+                       tally: _Tally) -> list[np.ndarray]:
         """Closed-form solutions mapped to their equivalent nearest the seed within limits,
         sorted by distance to the seed."""
         robot = self.robot
-        raw = self.ur.raw_solutions(T, frame, seed_q6=float(seed[5]))
+        raw = ur.raw_solutions(T, frame, seed_q6=float(seed[5]))
         tally.candidates = len(raw)
         if not raw:
             return []
@@ -266,58 +273,48 @@ class KinematicsSolver:
         order = np.argsort(np.sum((good - seed) ** 2, axis=1), kind="stable")
         return list(good[order])
 
-    def _solve_ur(self, target, T, frame, fid, seed, validity_fn, data, opts) -> IkResult:
+    def _solve_ur(self, ur: URKinematics, target, T, frame, fid, seed, validity_fn, data, opts) -> IkResult:
         robot = self.robot
         tally = _Tally()
-        cands = self._ur_candidates(T, frame, seed, tally)
-        base = dict(frame=frame, mode=IkMode.POSE, solver="ur_analytic")
+        cands = self._ur_candidates(ur, T, frame, seed, tally)
+        # Every result of this query carries these labels; each return fills in the rest.
+        base = IkResult(False, None, IkStatus.UNREACHABLE, "", frame=frame, mode=IkMode.POSE,
+                        solver="ur_analytic")
         if tally.candidates == 0:
-            return IkResult(False, None, IkStatus.UNREACHABLE,
-                            f"pose of {frame!r} out of reach (no closed-form solution): "
-                            f"position {T[:3, 3].tolist()} in {robot.base_frame!r}", **base)
+            return replace(base, message=f"pose of {frame!r} out of reach (no closed-form solution): "
+                                         f"position {T[:3, 3].tolist()} in {robot.base_frame!r}")
         if not cands:
-            return IkResult(False, None, IkStatus.JOINT_LIMITS,
-                            f"all {tally.candidates} closed-form solutions for {frame!r} are "
-                            f"outside the joint limits (e.g. {'; '.join(tally.details)})",
-                            candidates=tally.candidates,
-                            rejected_by_limits=tally.rejected_by_limits, **base)
-        refine_failed = 0
+            return replace(base, reason=IkStatus.JOINT_LIMITS,
+                           message=f"all {tally.candidates} closed-form solutions for {frame!r} are "
+                                   f"outside the joint limits (e.g. {'; '.join(tally.details)})",
+                           candidates=tally.candidates, rejected_by_limits=tally.rejected_by_limits)
         ropts = self._refine if opts is self.options else _refine_options(opts)
         for q in cands:
             a = solve_from(robot, q, target, fid, data, IkMode.POSE, ropts, True, "analytic")
             tally.attempts += 1 if a.iterations else 0
             if not a.converged:
-                refine_failed += 1
                 continue
             ok, detail = _check_validity(validity_fn, a.q)
             if not ok:
                 tally.rejected_by_validity += 1
                 tally.add_contacts(detail)
                 continue
-            return IkResult(True, a.q, IkStatus.SUCCESS, "", candidates=tally.candidates,
-                            rejected_by_limits=tally.rejected_by_limits,
-                            rejected_by_validity=tally.rejected_by_validity,
-                            attempts=tally.attempts, contacts=tuple(tally.contacts),
-                            position_error=a.position_error,
-                            orientation_error=a.orientation_error, **base)
-        counts = dict(candidates=tally.candidates, rejected_by_limits=tally.rejected_by_limits,
-                      rejected_by_validity=tally.rejected_by_validity, attempts=tally.attempts,
-                      contacts=tuple(tally.contacts))
+            return replace(tally.counts(base), success=True, q=a.q, reason=IkStatus.SUCCESS,
+                           position_error=a.position_error, orientation_error=a.orientation_error)
         if tally.rejected_by_validity:
-            return IkResult(False, None, IkStatus.COLLISION, _collision_message(frame, tally),
-                            **counts, **base)
+            return replace(tally.counts(base), reason=IkStatus.COLLISION,
+                           message=_collision_message(frame, tally))
         # Only reachable for URDFs far from the ideal UR geometry: hand over to the numeric
         # solver, seeded as usual.
-        result = self._solve_numeric(target, frame, fid, seed, validity_fn, IkMode.POSE, None,
-                                     data, opts)
-        return result
+        return self._solve_numeric(target, frame, fid, seed, validity_fn, IkMode.POSE, None,
+                                   data, opts)
 
     def _solve_numeric(self, target, frame, fid, seed, validity_fn, mode, rng, data,
                        opts) -> IkResult:
         robot = self.robot
         rng = _rng(rng)
         tally = _Tally()
-        base = dict(frame=frame, mode=mode, solver="numeric")
+        base = IkResult(False, None, IkStatus.UNREACHABLE, "", frame=frame, mode=mode, solver="numeric")
         best_err = (math.inf, math.inf)
         for a in attempts(robot, target, fid, seed, data, rng, mode, opts):
             tally.attempts += 1
@@ -331,48 +328,50 @@ class KinematicsSolver:
                 tally.rejected_by_validity += 1
                 tally.add_contacts(detail)
                 continue
-            return IkResult(True, a.q, IkStatus.SUCCESS, "", candidates=tally.candidates,
-                            rejected_by_validity=tally.rejected_by_validity,
-                            attempts=tally.attempts, contacts=tuple(tally.contacts),
-                            position_error=a.position_error,
-                            orientation_error=a.orientation_error, **base)
-        counts = dict(candidates=tally.candidates, rejected_by_validity=tally.rejected_by_validity,
-                      attempts=tally.attempts, contacts=tuple(tally.contacts))
+            return replace(tally.counts(base), success=True, q=a.q, reason=IkStatus.SUCCESS,
+                           position_error=a.position_error, orientation_error=a.orientation_error)
         if tally.rejected_by_validity:
-            return IkResult(False, None, IkStatus.COLLISION, _collision_message(frame, tally),
-                            **counts, **base)
-        # Nothing converged within the limits: does anything converge without them?
-        for a in attempts(robot, target, fid, seed, data, rng, mode, opts,
+            return replace(tally.counts(base), reason=IkStatus.COLLISION,
+                           message=_collision_message(frame, tally))
+        probed = self._probe_without_limits(base, tally, target, fid, seed, validity_fn, rng, data, opts)
+        if probed is not None:
+            return probed
+        if tally.rejected_by_validity:
+            return replace(tally.counts(base), reason=IkStatus.COLLISION,
+                           message=_collision_message(frame, tally))
+        return replace(base, attempts=tally.attempts,
+                       message=f"no {mode.value} solution for {frame!r} in {tally.attempts} attempts "
+                               f"(smallest error reached: {best_err[0]:.3g} m, {best_err[1]:.3g} rad)")
+
+    def _probe_without_limits(self, base: IkResult, tally: _Tally, target, fid, seed, validity_fn,
+                              rng, data, opts) -> IkResult | None:
+        """Nothing converged within the limits: does anything converge without them?
+
+        A solution outside the limits makes the answer "joint limits" (not "unreachable"); one
+        inside them (the constrained attempts missed it) is a success after all. None: neither.
+        """
+        robot = self.robot
+        for a in attempts(robot, target, fid, seed, data, rng, base.mode, opts,
                           respect_limits=False, max_attempts=LIMIT_PROBE_ATTEMPTS):
             tally.attempts += 1
-            if a.converged:
-                bad = robot.limit_violations(a.q)
-                if not bad:
-                    # The constrained attempts missed a solution that is within limits after all.
-                    tally.candidates += 1
-                    ok, detail = _check_validity(validity_fn, a.q)
-                    if ok:
-                        return IkResult(True, a.q, IkStatus.SUCCESS, "",
-                                        candidates=tally.candidates, attempts=tally.attempts,
-                                        position_error=a.position_error,
-                                        orientation_error=a.orientation_error, **base)
-                    tally.rejected_by_validity += 1
-                    tally.add_contacts(detail)
-                    continue
-                return IkResult(False, None, IkStatus.JOINT_LIMITS,
-                                f"{mode.value} goal of {frame!r} is reached only outside "
-                                f"the joint limits (e.g. {', '.join(map(str, bad))})",
-                                candidates=tally.candidates + 1, attempts=tally.attempts,
-                                rejected_by_limits=1, **base)
-        if tally.rejected_by_validity:
-            return IkResult(False, None, IkStatus.COLLISION, _collision_message(frame, tally),
-                            candidates=tally.candidates,
-                            rejected_by_validity=tally.rejected_by_validity,
-                            attempts=tally.attempts, contacts=tuple(tally.contacts), **base)
-        return IkResult(False, None, IkStatus.UNREACHABLE,
-                        f"no {mode.value} solution for {frame!r} in {tally.attempts} attempts "
-                        f"(smallest error reached: {best_err[0]:.3g} m, {best_err[1]:.3g} rad)",
-                        attempts=tally.attempts, **base)
+            if not a.converged:
+                continue
+            bad = robot.limit_violations(a.q)
+            if bad:
+                return replace(base, reason=IkStatus.JOINT_LIMITS,
+                               message=f"{base.mode.value} goal of {base.frame!r} is reached only "
+                                       f"outside the joint limits (e.g. {', '.join(map(str, bad))})",
+                               candidates=tally.candidates + 1, attempts=tally.attempts,
+                               rejected_by_limits=1)
+            tally.candidates += 1
+            ok, detail = _check_validity(validity_fn, a.q)
+            if ok:
+                return replace(base, success=True, q=a.q, reason=IkStatus.SUCCESS,
+                               candidates=tally.candidates, attempts=tally.attempts,
+                               position_error=a.position_error, orientation_error=a.orientation_error)
+            tally.rejected_by_validity += 1
+            tally.add_contacts(detail)
+        return None
 
 
 def _collision_message(frame: str, tally: _Tally) -> str:

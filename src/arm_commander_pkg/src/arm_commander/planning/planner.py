@@ -38,7 +38,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from typing import Callable
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -187,6 +187,7 @@ class MotionPlanner:
 
     def _joint_goal_vector(self, goal: JointGoal) -> np.ndarray:
         robot = self.robot
+        values: Sequence[float]
         if isinstance(goal.positions, dict):
             unknown = [n for n in goal.positions if n not in robot.joint_names]
             if unknown:
@@ -236,7 +237,7 @@ class MotionPlanner:
                                                      max_solutions=opts.goal_samples, rng=rng))
             if not solutions:
                 last = kinematics.solve_ik(robot, T, link, q_start, validity, rng=rng)
-                if last.success:
+                if last.success and last.q is not None:
                     solutions = [last.q]
         else:
             solve = kinematics.solve_position_ik if mode == "position" else kinematics.solve_orientation_ik
@@ -244,8 +245,9 @@ class MotionPlanner:
             seeds = [q_start] + [robot.random_configuration(rng) for _ in range(opts.ik_attempts - 1)]
             for seed in seeds:
                 last = solve(robot, target, link, seed, validity, rng=rng)
-                if last.success and not any(np.max(np.abs(last.q - s)) < 1e-3 for s in solutions):
-                    solutions.append(last.q)
+                q = last.q
+                if q is not None and last.success and not any(np.max(np.abs(q - s)) < 1e-3 for s in solutions):
+                    solutions.append(q)
                     if len(solutions) >= opts.goal_samples:
                         break
         if solutions:

@@ -26,14 +26,14 @@ import logging
 import math
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import Sequence
+from typing import Sequence, TypedDict
 
 import numpy as np
 from scipy.interpolate import CubicSpline
 
 from arm_commander.planning.errors import InvalidInputError, TrajectoryError
 from arm_commander.planning.robot_model import RobotModel
-from arm_commander.validation.checks import finite_vector, is_number
+from arm_commander.validation.checks import finite_matrix, finite_vector, is_number, is_sequence
 
 #: Consecutive waypoints closer than this (max-abs over joints) are merged.
 DUPLICATE_TOLERANCE = 1e-9
@@ -183,22 +183,20 @@ def _check_limits(limits, n: int, name: str) -> np.ndarray:
     return arr
 
 
+class _Scaling(TypedDict):
+    """The scaling factors every Trajectory of one call records."""
+
+    velocity_scaling: float
+    acceleration_scaling: float
+
+
 def _check_path(path, n: int) -> np.ndarray:
-    try:
-        arr = np.array(path, dtype=float)
-    except (TypeError, ValueError):
-        raise InvalidInputError(f"path: not a numeric (m x {n}) array: {path!r}") from None
-    if arr.ndim == 1 and arr.shape[0] == n:
-        arr = arr[None, :]
-    if arr.ndim != 2 or arr.shape[1] != n or arr.shape[0] < 1:
-        raise InvalidInputError(f"path: expected an (m x {n}) array of waypoints with m >= 1, "
-                                f"got shape {arr.shape}")
-    bad = np.argwhere(~np.isfinite(arr))
-    if len(bad):
-        i, j = bad[0]
-        raise InvalidInputError(f"path: waypoint {i} joint {j} is {arr[i, j]} "
-                                f"({len(bad)} non-finite value(s))")
-    return arr
+    """The waypoints as an (m, n) array with m >= 1; one configuration (n numbers) is one waypoint."""
+    if (isinstance(path, np.ndarray) and path.ndim == 1) or \
+            (is_sequence(path) and len(path) == n and all(is_number(v) for v in path)):
+        path = [path]
+    return finite_matrix(path, (None, n), "path", error=InvalidInputError, min_rows=1,
+                         labels=("waypoint", "joint"))
 
 
 def remove_duplicates(path: np.ndarray, tol: float = DUPLICATE_TOLERANCE) -> np.ndarray:
@@ -212,7 +210,7 @@ def remove_duplicates(path: np.ndarray, tol: float = DUPLICATE_TOLERANCE) -> np.
     return path[keep]
 
 
-def _sample_times(duration: float, period: float, must: Sequence[float] = ()) -> np.ndarray:
+def _sample_times(duration: float, period: float, must: Sequence[float] | np.ndarray = ()) -> np.ndarray:
     n = max(1, int(math.ceil(duration / period - 1e-9)))
     ts = np.linspace(0.0, duration, n + 1)
     if len(must):
@@ -309,7 +307,7 @@ def parameterize_path(path, velocity_limits, acceleration_limits, joint_names: S
             raise InvalidInputError(
                 f"path: waypoint {i} {joint_names[j]}={waypoints[i, j]:.6g} is outside the "
                 f"joint limits [{lo[j]:.6g}, {hi[j]:.6g}]")
-    common = dict(velocity_scaling=vs, acceleration_scaling=as_)
+    common = _Scaling(velocity_scaling=vs, acceleration_scaling=as_)
     if len(waypoints) == 1:
         z = np.zeros((1, n))
         return Trajectory(joint_names, np.zeros(1), waypoints.copy(), z, z.copy(),
@@ -337,7 +335,7 @@ def retime(trajectory_or_path, robot: RobotModel, velocity_scaling: float = 1.0,
 
 
 # ---------------------------------------------------------------------- TOPP-RA
-def _toppra(waypoints, vmax, amax, joint_names, period, common, position_limits) -> Trajectory:
+def _toppra(waypoints, vmax, amax, joint_names, period, common: _Scaling, position_limits) -> Trajectory:
     import toppra as ta
     import toppra.algorithm as algo
     import toppra.constraint as constraint
@@ -449,7 +447,7 @@ def trapezoid_duration(distance: np.ndarray, vmax: np.ndarray, amax: np.ndarray
     return 1.0 / V + V / A, V, A
 
 
-def _trapezoidal(waypoints, vmax, amax, joint_names, period, common, reason) -> Trajectory:
+def _trapezoidal(waypoints, vmax, amax, joint_names, period, common: _Scaling, reason) -> Trajectory:
     segs = []
     t0 = 0.0
     for a, b in zip(waypoints[:-1], waypoints[1:], strict=False):

@@ -8,7 +8,7 @@ import dataclasses
 import math
 import os
 import xml.etree.ElementTree as ET
-from typing import Mapping, Sequence, Union
+from typing import Any, Mapping, Sequence, Union
 
 import numpy as np
 import pinocchio as pin
@@ -17,7 +17,7 @@ from arm_commander.planning.errors import InvalidInputError, ModelError, Unknown
 from arm_commander.validation.checks import finite_float
 
 __all__ = ["GroupModel", "build_group_model", "CONTINUOUS_JOINT_RANGE", "DEFAULT_ACCELERATION_RAMP_TIME",
-           "AccelerationConfig"]
+           "AccelerationConfig", "joint_link"]
 
 #: Range given to URDF ``continuous`` joints (which Pinocchio would otherwise model with a
 #: 2-dimensional unit-complex configuration): ±2π, like the UR joints, so that every joint of a
@@ -68,16 +68,24 @@ def build_group_model(urdf_path, joint_names: Sequence[str] | None, end_effector
     acc, sources = _acceleration_limits(acceleration_limits, group, vel)
     if end_effector_link is None:
         end_effector_link = _default_end_effector(children, xml_joints[group[-1]])
-    joint_links = {n: (_link_of(xml_joints[n], "parent"), _link_of(xml_joints[n], "child")) for n in group}
+    joint_links = {n: (joint_link(xml_joints[n], "parent"), joint_link(xml_joints[n], "child")) for n in group}
     return GroupModel(model, path, group, str(end_effector_link), root_link, vel, acc, sources, locked, joint_links)
 
 
-def _link_of(joint: ET.Element, tag: str) -> str:
+def joint_link(joint: ET.Element, tag: str) -> str:
+    """The link named by a URDF joint's ``<parent>`` or ``<child>`` (``tag``), or ModelError."""
     node = joint.find(tag)
     link = node.get("link") if node is not None else None
     if link is None:
         raise ModelError(f"URDF joint {joint.get('name')!r} has no <{tag} link=...>")
     return link
+
+
+def _name_of(element: ET.Element, kind: str) -> str:
+    name = element.get("name")
+    if name is None:
+        raise ModelError(f"URDF has a <{kind}> without a name")
+    return name
 
 
 def _read_urdf(path: str, urdf_string: str | None) -> tuple[ET.Element, str]:
@@ -209,15 +217,13 @@ def _velocity_limits(model: pin.Model, group: list, velocity_limits, where: str)
 
 def _joint_table(root: ET.Element) -> tuple[dict[str, ET.Element], dict[str, list[ET.Element]], str]:
     """Joints by name, the joints leaving each link (document order) and the root link name."""
-    joints = {j.get("name"): j for j in root.findall("joint")}
+    joints = {_name_of(j, "joint"): j for j in root.findall("joint")}
     children: dict[str, list[ET.Element]] = {}
     child_links = set()
     for j in root.findall("joint"):
-        parent = j.find("parent").get("link")
-        child = j.find("child").get("link")
-        children.setdefault(parent, []).append(j)
-        child_links.add(child)
-    links = [link.get("name") for link in root.findall("link")]
+        children.setdefault(joint_link(j, "parent"), []).append(j)
+        child_links.add(joint_link(j, "child"))
+    links = [_name_of(link, "link") for link in root.findall("link")]
     roots = [name for name in links if name not in child_links]
     if len(roots) != 1:
         raise ModelError(f"URDF must have exactly one root link, found {roots}")
@@ -228,7 +234,7 @@ def _default_end_effector(children: Mapping[str, list[ET.Element]], joint: ET.El
     """The deepest leaf link below ``joint`` (ties: the one defined last in the URDF)."""
     best: tuple[int, int, str] | None = None
     order = 0
-    stack = [(joint.find("child").get("link"), 0)]
+    stack = [(joint_link(joint, "child"), 0)]
     while stack:
         link, depth = stack.pop(0)
         below = children.get(link, [])
@@ -238,7 +244,7 @@ def _default_end_effector(children: Mapping[str, list[ET.Element]], joint: ET.El
             if best is None or key[:2] > best[:2]:
                 best = key
         for j in below:
-            stack.append((j.find("child").get("link"), depth + 1))
+            stack.append((joint_link(j, "child"), depth + 1))
     assert best is not None
     return best[2]
 
@@ -250,7 +256,8 @@ def _acceleration_limits(config: AccelerationConfig, group: Sequence[str],
     acc = vel / DEFAULT_ACCELERATION_RAMP_TIME
     sources = ["default"] * len(group)
     where = "acceleration_limits"
-    values: dict[int, float] = {}
+    # Raw entries as given (numbers checked below), keyed by the joint's index in the group.
+    values: dict[int, Any] = {}
     if config is None:
         pass
     elif isinstance(config, (str, os.PathLike)):
@@ -269,11 +276,11 @@ def _acceleration_limits(config: AccelerationConfig, group: Sequence[str],
             raise InvalidInputError(f"acceleration_limits: expected {len(group)} values "
                                     f"{list(group)}, got {len(seq)}: {seq}")
         values = dict(enumerate(seq))
-    for i, a in values.items():
+    for i, raw in values.items():
         try:
-            a = float(a)
+            a = float(raw)
         except (TypeError, ValueError) as exc:
-            raise InvalidInputError(f"{where}: {group[i]}: acceleration limit {a!r} is not a "
+            raise InvalidInputError(f"{where}: {group[i]}: acceleration limit {raw!r} is not a "
                                     "number") from exc
         if not (math.isfinite(a) and a > 0):
             raise InvalidInputError(f"{where}: {group[i]}: acceleration limit {a} must be finite "

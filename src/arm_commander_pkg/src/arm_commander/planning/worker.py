@@ -25,6 +25,8 @@ import signal
 import threading
 import time
 import traceback
+from multiprocessing.connection import Connection
+from multiprocessing.process import BaseProcess
 from typing import Tuple
 
 from arm_commander.planning.errors import InvalidInputError, PlanningError
@@ -99,6 +101,7 @@ def _worker_main(conn, cancel_event, spec: RobotSpec, snapshot, options) -> None
             if kind == "stop":
                 conn.send(("stopped", request_id, None))
                 return
+            reply: object  # the scene version, a planner result or the pid, pickled back
             if kind == "scene":
                 scene.apply_snapshot(message[2])
                 reply = scene.version
@@ -156,14 +159,16 @@ class PlanningWorker:
         self._spec = RobotSpec.from_robot(robot)
         self._scene = scene
         self._options = (options or PlannerOptions()).validated()
-        self._ctx = multiprocessing.get_context(start_method)
+        # Literal names, so the context's type (with Process and Pipe) is known.
+        self._ctx = multiprocessing.get_context("spawn") if start_method == "spawn" else \
+            multiprocessing.get_context("forkserver")
         self._cancel = self._ctx.Event()
         self._lock = threading.Lock()
         self._start_timeout = float(start_timeout)
         self._reply_margin = float(reply_margin)
         self._cancel_grace = float(cancel_grace)
-        self._process = None
-        self._conn = None
+        self._process: BaseProcess | None = None
+        self._conn: Connection | None = None
         self._synced_version: int | None = None
         self._next_id = 0
         self.restarts = 0
@@ -209,7 +214,7 @@ class PlanningWorker:
     def _stop_process(self, kill: bool) -> None:
         process, conn = self._process, self._conn
         self._process = self._conn = None
-        if process is None:
+        if process is None or conn is None:  # both are set together by _start
             return
         if not kill and process.is_alive():
             try:
@@ -314,10 +319,13 @@ class PlanningWorker:
     def _exchange(self, kind: str, payload: tuple, timeout: float, cancelled=lambda: False):
         self._next_id += 1
         request_id = self._next_id
+        conn, process = self._conn, self._process
+        if conn is None or process is None:  # callers start the process first; a failed start raised
+            raise PlanningWorkerError(f"planning worker not running for the {kind} request")
         try:
-            self._conn.send((kind, request_id) + payload)
+            conn.send((kind, request_id) + payload)
         except (OSError, BrokenPipeError, ValueError) as exc:
-            code = self._process.exitcode if self._process is not None else None
+            code = process.exitcode
             self._restart_locked()
             raise PlanningWorkerError(f"planning worker unreachable ({exc}, exit code {code}); restarted") from None
         deadline = time.monotonic() + timeout
@@ -326,13 +334,13 @@ class PlanningWorker:
             if cancelled() and not self._cancel.is_set():
                 self._cancel.set()  # forwarded within one poll period (20 ms)
             # Short polls: the wait itself releases the GIL, and a dead worker is noticed quickly.
-            if self._conn.poll(0.02):
+            if conn.poll(0.02):
                 try:
-                    status, reply_id, reply = self._conn.recv()
+                    status, reply_id, reply = conn.recv()
                 except (EOFError, OSError):
                     status = None
                 if status is None:
-                    code = self._process.exitcode
+                    code = process.exitcode
                     self._restart_locked()
                     raise PlanningWorkerError(f"planning worker died during the {kind} request "
                                               f"(exit code {code}); restarted")
@@ -348,8 +356,8 @@ class PlanningWorker:
                     reply = dataclasses.replace(reply, status=PlanStatus.TIMEOUT,
                                                 reason=f"timeout (no reply within {timeout:.3g} s)")
                 return reply
-            if not self._process.is_alive():
-                code = self._process.exitcode
+            if not process.is_alive():
+                code = process.exitcode
                 self._restart_locked()
                 raise PlanningWorkerError(f"planning worker died during the {kind} request (exit code {code}); "
                                           "restarted")

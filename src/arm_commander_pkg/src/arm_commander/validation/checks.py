@@ -8,12 +8,12 @@ from __future__ import annotations
 
 import math
 import numbers
-from typing import Any, Iterable, Optional, Sequence, Type
+from typing import Any, Iterable, Optional, Sequence, Tuple, Type
 
 import numpy as np
 
 __all__ = ["short_repr", "is_number", "finite_float", "optional_float", "finite_vector",
-           "is_sequence", "check_name", "unique_names"]
+           "finite_matrix", "is_sequence", "check_name", "unique_names"]
 
 #: Longest echo of a bad value in an error message (a 1M-element list must not become a 5 MB text).
 ECHO_LIMIT = 200
@@ -91,6 +91,39 @@ def finite_vector(value: Any, length: Optional[int], name: str, *,
                     f"got {short_repr(value)}")
     if not np.all(np.isfinite(arr)):
         raise error(f"{name}: expected finite numbers, got {short_repr(value)}")
+    return arr
+
+
+def finite_matrix(value: Any, shape: Tuple[Optional[int], Optional[int]], name: str, *,
+                  error: Type[Exception] = ValueError, min_rows: int = 0,
+                  labels: Tuple[str, str] = ("row", "column")) -> np.ndarray:
+    """``value`` as a 2-D float array of finite entries, e.g. a path of joint configurations.
+
+    ``shape`` is (rows, columns), None meaning any number along that axis (at least
+    ``min_rows`` rows). Entries are checked as in :func:`finite_vector` (no bools, no numeric
+    strings). The first non-finite entry is named by its position, with ``labels`` for the axes
+    (e.g. ``("waypoint", "joint")``).
+    """
+    rows, cols = shape
+    wanted = f"({'m' if rows is None else rows} x {'n' if cols is None else cols})"
+    if isinstance(value, np.ndarray) and value.dtype.kind != "O":
+        ok = value.dtype.kind in "fiu"
+    else:
+        ok = is_sequence(value) and all(is_sequence(row) and all(is_number(v) for v in row) for row in value)
+    try:
+        if not ok:
+            raise TypeError("not numbers")
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):  # ValueError: ragged rows
+        raise error(f"{name}: not a numeric {wanted} array: {short_repr(value)}") from None
+    if arr.ndim != 2 or (rows is not None and arr.shape[0] != rows) or \
+            (cols is not None and arr.shape[1] != cols) or arr.shape[0] < min_rows:
+        least = f" with m >= {min_rows}" if min_rows and rows is None else ""
+        raise error(f"{name}: expected an {wanted} array{least}, got shape {arr.shape}")
+    bad = np.argwhere(~np.isfinite(arr))
+    if len(bad):
+        i, j = bad[0]
+        raise error(f"{name}: {labels[0]} {i} {labels[1]} {j} is {arr[i, j]} ({len(bad)} non-finite value(s))")
     return arr
 
 
