@@ -300,7 +300,8 @@ def main():
         ("path length / straight, median", planning["path_length_ratio_median"], None),
         ("path length / straight, p90", planning["path_length_ratio_p90"], None),
         ("path length / straight, searched paths median / max",
-         f"{planning['path_length_ratio_searched_median']:.3f} / {planning['path_length_ratio_searched_max']:.3f}", None),
+         f"{planning['path_length_ratio_searched_median']:.3f} / "
+         f"{planning['path_length_ratio_searched_max']:.3f}", None),
         ("paths failing dense re-check", planning["dense_recheck_failures"], "0"),
         ("1 ms timer max lateness idle [ms]", starvation["idle"]["max_ms"], None),
         ("1 ms timer max lateness, in-process plan [ms]", starvation["in_process"]["max_ms"], None),

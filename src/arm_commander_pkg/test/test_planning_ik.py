@@ -150,7 +150,7 @@ def test_branches_are_distinct_for_a_generic_pose(ur10):
 
 def test_solve_ik_round_trips_from_random_seeds(ur10):
     rng = np.random.default_rng(12)
-    for i in range(300):
+    for _ in range(300):
         q = ur10.random_configuration(rng)
         T = ur10.frame_pose(q)
         seed = ur10.random_configuration(rng)

@@ -114,8 +114,8 @@ def test_attached_object_keeps_relative_pose_and_moves_with_link(scene, robot):
     scene.attach_object("sample", Q_OVER_TANK)
     np.testing.assert_allclose(scene.attached_object_pose("sample", Q_OVER_TANK), pose, atol=1e-12)
     q2 = Q_OVER_TANK + np.array([0.3, 0.1, -0.1, 0.2, 0.0, 0.5])
-    np.testing.assert_allclose(scene.attached_object_pose("sample", q2), robot.frame_pose(q2) @ make_transform((0, 0, 0.1)),
-                               atol=1e-12)
+    np.testing.assert_allclose(scene.attached_object_pose("sample", q2),
+                               robot.frame_pose(q2) @ make_transform((0, 0, 0.1)), atol=1e-12)
     scene.detach_object("sample", q2)
     np.testing.assert_allclose(scene.get_object("sample").pose, robot.frame_pose(q2) @ make_transform((0, 0, 0.1)),
                                atol=1e-12)

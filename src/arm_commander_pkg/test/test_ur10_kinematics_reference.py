@@ -159,7 +159,8 @@ def test_every_body_link_has_primitive_collision_geometry(urdf_tree):
             shapes = [g.tag for g in c.find("geometry")]
             assert shapes and set(shapes) <= {"box", "cylinder", "sphere"}, f"{name}: {shapes}"
     # Anything else that has geometry must be in BODY_LINKS, so no body escapes the check.
-    with_geometry = {n for n, l in links.items() if l.find("collision") is not None or l.find("visual") is not None}
+    with_geometry = {n for n, link in links.items()
+                     if link.find("collision") is not None or link.find("visual") is not None}
     assert with_geometry == set(BODY_LINKS)
     for name in FRAME_LINKS:
         assert links[name].find("inertial") is not None, f"frame link {name} needs an inertial for PyBullet"
@@ -194,7 +195,7 @@ def test_robot_sits_on_pedestal(our_model):
 
 def test_pinocchio_geometry_model_has_every_collision_element(urdf_tree):
     _, collision_model, _ = pin.buildModelsFromUrdf(str(OUR_URDF))
-    expected = sum(len(l.findall("collision")) for l in urdf_tree.findall("link"))
+    expected = sum(len(link.findall("collision")) for link in urdf_tree.findall("link"))
     assert len(collision_model.geometryObjects) == expected
 
 
@@ -206,7 +207,7 @@ def test_pybullet_loads_every_link_without_self_contact_between_non_neighbours(u
         n = pybullet.getNumJoints(body, physicsClientId=client)
         names = {pybullet.getJointInfo(body, j, physicsClientId=client)[12].decode(): j for j in range(n)}
         names[pybullet.getBodyInfo(body, physicsClientId=client)[0].decode()] = -1
-        expected = {l.get("name") for l in urdf_tree.findall("link")}
+        expected = {link.get("name") for link in urdf_tree.findall("link")}
         assert set(names) == expected
         index_to_name = {j: nm for nm, j in names.items()}
         touching = pybullet.getClosestPoints(body, body, 0.0, physicsClientId=client)

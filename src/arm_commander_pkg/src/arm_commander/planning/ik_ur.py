@@ -258,6 +258,9 @@ class URKinematics:
         return self._solve_dh(T.tolist(), seed_q6)
 
     def _solve_dh(self, T: list[list[float]], seed_q6: float) -> list[list[float]]:
+        # long: one closed-form derivation (shoulder -> wrist 5 -> wrist 6 -> planar elbow), its
+        # eight branches nested as the algebra branches; split, the geometric steps that share
+        # c1/s1, c5/s5 and c6/s6 would be scattered, and this is the hot path in plain floats.
         P = self.params
         d1, a2, a3, d4, d5, d6 = P.d1, P.a2, P.a3, P.d4, P.d5, P.d6
         sg0, sg1, sg2, sg3, sg4, sg5 = self.joint_signs.tolist()
