@@ -20,7 +20,6 @@ from arm_commander.api.targets import (
     PoseStamped,
     PositionConstraintSpec,
 )
-from cgras.cell import cell_description, load_cell
 from arm_commander.cell.planning_scene import cell_objects
 from arm_commander.geometry import transforms as tf
 from arm_commander.moves.backends import CancelToken
@@ -29,6 +28,7 @@ from arm_commander.moves.timing import peak_speed
 from arm_commander.planning.collision import Box
 from arm_commander.planning.errors import InvalidInputError
 from arm_commander.planning.planner import JointGoal, PoseGoal, PositionGoal
+from cgras.cell import cell_description, load_cell
 
 ROOT = pathlib.Path(__file__).resolve().parents[3]
 CONFIG = str(ROOT / "config" / "robots" / "ur10_camera.yaml")

@@ -11,12 +11,12 @@ from typing import List
 import numpy as np
 import pytest
 
-from cgras.cell import cell_description, load_cell
 from arm_commander.sim.config import ConfigError, SimDriverConfig
 from arm_commander.sim.driver import DriverListener, SimDriver
 from arm_commander.sim.motion import GoalStatus
 from arm_commander.sim.safety import SafetyMode
 from arm_commander.sim.trajectory import ErrorCode, JointTolerance, TrajectoryCommand, TrajectoryGoal, TrajectoryPoint
+from cgras.cell import cell_description, load_cell
 from sim_test_helpers import CELL_CONFIG, HOME, JOINTS, URDF, Kinematics, camera_over_tile, travel_time
 
 

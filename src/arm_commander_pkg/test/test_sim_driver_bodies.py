@@ -14,12 +14,12 @@ import threading
 import numpy as np
 import pytest
 
-from cgras.cell import cell_description, load_cell
 from arm_commander.sim.config import SimDriverConfig
 from arm_commander.sim.driver import SimDriver
 from arm_commander.sim.motion import GoalStatus
 from arm_commander.sim.safety import SafetyMode
 from arm_commander.sim.trajectory import TrajectoryGoal
+from cgras.cell import cell_description, load_cell
 from sim_test_helpers import CELL_CONFIG, HOME, URDF, Kinematics, pose
 from test_sim_driver import Recorder, move, position, run_until
 
