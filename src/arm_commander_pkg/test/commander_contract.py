@@ -32,15 +32,10 @@ from typing import List
 import numpy as np
 import pytest
 
+from arm_commander.api.constraints import JointConstraintSpec, OrientationConstraintSpec, PositionConstraintSpec
 from arm_commander.api.general_commander import GeneralCommander
+from arm_commander.api.poses import Pose, PoseStamped
 from arm_commander.api.states import CommanderBusyError, CommanderErrorCode, GeneralCommanderStates
-from arm_commander.api.targets import (
-    JointConstraintSpec,
-    OrientationConstraintSpec,
-    Pose,
-    PoseStamped,
-    PositionConstraintSpec,
-)
 from arm_commander.geometry import transforms as tf
 
 S = GeneralCommanderStates
@@ -335,7 +330,7 @@ def test_move_to_pose_formats(commander):
 
 
 def _parse(target):
-    from arm_commander.api.targets import parse_pose
+    from arm_commander.api.poses import parse_pose
 
     return parse_pose(target)
 

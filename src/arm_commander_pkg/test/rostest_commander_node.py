@@ -51,9 +51,9 @@ from sensor_msgs.msg import JointState  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 from visualization_msgs.msg import Marker, MarkerArray  # noqa: E402
 
+from arm_commander.api.requests import MoveRequest
 from arm_commander.api.states import CommanderErrorCode as C  # noqa: E402
 from arm_commander.api.states import GeneralCommanderStates as S  # noqa: E402
-from arm_commander.api.targets import MoveRequest  # noqa: E402
 from arm_commander.geometry import transforms as tf  # noqa: E402
 from arm_commander.ros.move_convert import goal_from_request  # noqa: E402
 

@@ -10,16 +10,10 @@ import threading
 import numpy as np
 import pytest
 
+from arm_commander.api.constraints import JointConstraintSpec, OrientationConstraintSpec, PositionConstraintSpec
+from arm_commander.api.poses import Header, Pose, PoseStamped
+from arm_commander.api.requests import MoveRequest
 from arm_commander.api.states import CommanderErrorCode as C
-from arm_commander.api.targets import (
-    Header,
-    JointConstraintSpec,
-    MoveRequest,
-    OrientationConstraintSpec,
-    Pose,
-    PoseStamped,
-    PositionConstraintSpec,
-)
 from arm_commander.cell.planning_scene import cell_objects
 from arm_commander.geometry import transforms as tf
 from arm_commander.moves.backends import CancelToken

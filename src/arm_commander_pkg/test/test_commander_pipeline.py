@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from arm_commander.api.core import JointStateBuffer, JointStateSample, MovePhase
+from arm_commander.api.requests import MoveRequest
 from arm_commander.api.states import CommanderErrorCode as C
 from arm_commander.api.states import GeneralCommanderStates as S
-from arm_commander.api.targets import MoveRequest
 from arm_commander.inprocess.core import InProcessCore
 from arm_commander.moves.backends import CancelToken
 from arm_commander.moves.execution import ExecutionStatus, StaleStateError, StateSync

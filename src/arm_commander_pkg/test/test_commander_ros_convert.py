@@ -9,16 +9,10 @@ import numpy as np
 import pytest
 from arm_commander_pkg.msg import MoveGoal, MoveTarget, SceneObject
 
+from arm_commander.api.constraints import JointConstraintSpec, OrientationConstraintSpec, PositionConstraintSpec
+from arm_commander.api.poses import TargetError
+from arm_commander.api.requests import MoveKind, MoveRequest, ServoRequest
 from arm_commander.api.states import CommanderErrorCode as C
-from arm_commander.api.targets import (
-    JointConstraintSpec,
-    MoveKind,
-    MoveRequest,
-    OrientationConstraintSpec,
-    PositionConstraintSpec,
-    ServoRequest,
-    TargetError,
-)
 from arm_commander.planning.collision import Box, Cylinder, Sphere
 from arm_commander.planning.errors import (
     CollisionError,

@@ -206,13 +206,13 @@ def test_servo_request_validation():
 
 
 # ------------------------------------------------------------------ module split and kernel checks
-def test_the_targets_module_re_exports_the_split_modules():
-    from arm_commander.api import constraints, core, handles, joint_states, poses, requests, targets
-    assert targets.MoveRequest is requests.MoveRequest and targets.ServoRequest is requests.ServoRequest
-    assert targets.Pose is poses.Pose and targets.TargetError is poses.TargetError
-    assert targets.check_constraint is constraints.check_constraint
+def test_the_core_interface_names_its_types_and_the_old_targets_module_is_gone():
+    import importlib
+
+    from arm_commander.api import core, handles, joint_states
     assert core.MoveHandle is handles.MoveHandle and core.JointStateBuffer is joint_states.JointStateBuffer
-    assert set(targets.__all__) <= set(dir(targets))
+    with pytest.raises(ImportError):
+        importlib.import_module("arm_commander.api.targets")
 
 
 def test_repeated_joint_names_are_refused():

@@ -34,8 +34,9 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from arm_commander.api.core import CommanderCore, MoveHandle, MoveResult, SceneObjectInfo
+from arm_commander.api.poses import TargetError
+from arm_commander.api.requests import MoveRequest, ServoRequest
 from arm_commander.api.states import CommanderErrorCode, GeneralCommanderStates
-from arm_commander.api.targets import MoveRequest, ServoRequest, TargetError
 from arm_commander.inprocess.driver_setup import driver_joints_for, load_sim_config
 from arm_commander.inprocess.sim_executor import ExecutionBudget, SimTrajectoryExecutor
 from arm_commander.moves.execution import StateSync

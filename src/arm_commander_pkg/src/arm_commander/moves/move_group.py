@@ -3,7 +3,7 @@ commander node (ROS-free; execution and outcomes: :mod:`.pipeline`).
 
 A :class:`MoveGroup` holds the robot model, the planning scene (the cell's baseline objects plus
 the objects clients add), the frame tree (links, objects, custom frames) and the named poses,
-and turns a :class:`~arm_commander.api.targets.MoveRequest` into a time-parameterized
+and turns a :class:`~arm_commander.api.requests.MoveRequest` into a time-parameterized
 :class:`~arm_commander.planning.time_parameterization.Trajectory`:
 
 1. resolve (:mod:`.resolve`): partial targets and reference frames at the current state ->
@@ -31,8 +31,8 @@ from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple
 import numpy as np
 
 from arm_commander.api.core import SceneObjectInfo
+from arm_commander.api.requests import MoveRequest
 from arm_commander.api.states import CommanderErrorCode
-from arm_commander.api.targets import MoveRequest
 from arm_commander.geometry.poses import check_transform, pose_matrix
 from arm_commander.moves.backends import CancelToken, LocalBackend, PlanningBackend, WorkerBackend
 from arm_commander.moves.frames import FrameTree

@@ -11,8 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Dict
 
+from arm_commander.api.poses import TargetError
 from arm_commander.api.states import CommanderErrorCode, GeneralCommanderStates
-from arm_commander.api.targets import TargetError
 from arm_commander.moves.execution import ExecutionStatus, StaleStateError
 from arm_commander.planning.cartesian import CartesianStatus
 from arm_commander.planning.errors import (

@@ -1,7 +1,7 @@
 """The plan-execution pipeline of one move, shared by the in-process core and the commander node
 (ROS-free).
 
-A :class:`MoveRun` takes a :class:`~arm_commander.api.targets.MoveRequest` from its arrival to
+A :class:`MoveRun` takes a :class:`~arm_commander.api.requests.MoveRequest` from its arrival to
 its :class:`~arm_commander.api.core.MoveResult`:
 
 1. the state to plan from: a joint state no older than the request and the end of the previous
@@ -29,8 +29,8 @@ from typing import Callable, Optional
 import numpy as np
 
 from arm_commander.api.core import MovePhase, MoveResult
+from arm_commander.api.requests import MoveRequest
 from arm_commander.api.states import CommanderErrorCode, GeneralCommanderStates
-from arm_commander.api.targets import MoveRequest
 from arm_commander.moves.backends import CancelToken
 from arm_commander.moves.execution import (
     ExecutionResult,

@@ -9,8 +9,8 @@ from typing import Callable, Optional, Tuple
 
 import numpy as np
 
+from arm_commander.api.requests import MoveRequest
 from arm_commander.api.states import CommanderErrorCode
-from arm_commander.api.targets import MoveRequest
 from arm_commander.moves.resolve import MoveError
 from arm_commander.planning.constraints import ConstraintChecker, PathConstraints
 from arm_commander.planning.time_parameterization import TimingMethod, Trajectory, time_parameterize

@@ -69,8 +69,8 @@ from geometry_msgs.msg import PoseStamped as PoseStampedMsg
 from std_srvs.srv import Trigger
 
 from arm_commander.api.core import CommanderCore, MoveHandle, SceneObjectInfo
+from arm_commander.api.requests import MoveRequest, ServoRequest
 from arm_commander.api.states import CommanderErrorCode
-from arm_commander.api.targets import MoveRequest, ServoRequest
 from arm_commander.geometry.poses import check_transform, pose_matrix
 from arm_commander.planning.collision import Box, Cylinder, Mesh, Sphere
 from arm_commander.planning.errors import InvalidInputError, UnknownNameError

@@ -19,8 +19,8 @@ from actionlib_msgs.msg import GoalStatus
 from arm_commander_pkg.msg import MoveAction, MoveFeedback, ServoAction, ServoTwist
 
 from arm_commander.api.core import JointStateBuffer, MoveHandle, MovePhase, MoveResult
+from arm_commander.api.poses import TargetError, parse_twist
 from arm_commander.api.states import CommanderErrorCode, GeneralCommanderStates
-from arm_commander.api.targets import TargetError, parse_twist
 from arm_commander.ros.action_util import action_server_connected, wait_for_action_server
 
 __all__ = ["MotionClient"]

@@ -25,17 +25,15 @@ from arm_commander_pkg.msg import (
 )
 from geometry_msgs.msg import Quaternion
 
-from arm_commander.api.targets import (
+from arm_commander.api.constraints import JointConstraintSpec, OrientationConstraintSpec, PositionConstraintSpec
+from arm_commander.api.poses import TargetError
+from arm_commander.api.requests import (
     DEFAULT_CARTESIAN_STEP,
     DEFAULT_PLANNING_TIME,
-    JointConstraintSpec,
     MoveKind,
     MoveRequest,
-    OrientationConstraintSpec,
     PoseSpec,
-    PositionConstraintSpec,
     ServoRequest,
-    TargetError,
 )
 from arm_commander.validation.checks import finite_float
 

@@ -17,8 +17,8 @@ from arm_commander_pkg.msg import ServoAction, ServoFeedback, ServoResult, Servo
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from arm_commander.api.core import MoveHandle, MovePhase, MoveResult
+from arm_commander.api.poses import TargetError
 from arm_commander.api.states import CommanderErrorCode, GeneralCommanderStates
-from arm_commander.api.targets import TargetError
 from arm_commander.moves.execution import wait_until_at_rest
 from arm_commander.moves.servo import ServoIO, ServoSession
 from arm_commander.ros.move_convert import request_from_servo_goal, servo_goal_from_request
