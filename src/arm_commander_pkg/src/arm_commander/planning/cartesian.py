@@ -29,6 +29,7 @@ from arm_commander.planning.constraints import ConstraintChecker, PathConstraint
 from arm_commander.planning.errors import InvalidInputError
 from arm_commander.planning.plan_types import CancelSource, cancel_fn
 from arm_commander.planning.state_checker import StateChecker, collision_phrase
+from arm_commander.validation.checks import finite_float
 
 __all__ = ["CartesianStatus", "CartesianResult", "compute_cartesian_path", "interpolate_poses"]
 
@@ -103,13 +104,7 @@ def interpolate_poses(T0: np.ndarray, T1: np.ndarray, eef_step: float, rotation_
 
 
 def _positive(value, name: str) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise InvalidInputError(f"{name}: {value!r} is not a number") from None
-    if not math.isfinite(v) or v <= 0:
-        raise InvalidInputError(f"{name}: {value!r} must be a positive number")
-    return v
+    return finite_float(value, name, error=InvalidInputError, positive=True)
 
 
 def compute_cartesian_path(scene, start, waypoints: Sequence, *, link: str | None = None,

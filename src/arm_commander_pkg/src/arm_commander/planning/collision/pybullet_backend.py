@@ -6,6 +6,7 @@ from typing import Sequence, Tuple
 
 import numpy as np
 
+from arm_commander.geometry import transforms as tf
 from arm_commander.planning.collision.base import CollisionBackend, allowed
 from arm_commander.planning.collision.shapes import (
     AttachedBody,
@@ -125,9 +126,7 @@ class PyBulletBackend(CollisionBackend):
 
     @staticmethod
     def _pos_quat(pose: np.ndarray):
-        from scipy.spatial.transform import Rotation
-
-        return list(pose[:3, 3]), list(Rotation.from_matrix(pose[:3, :3]).as_quat())
+        return list(pose[:3, 3]), list(tf.matrix_to_quaternion(pose[:3, :3]))
 
     def rebuild(self, world: Sequence[WorldBody], attached: Sequence[AttachedBody],
                 bounds: WorkspaceBounds | None, acm=None) -> None:
