@@ -12,7 +12,7 @@ import pytest
 from arm_commander.cell import CellBuilder
 from arm_commander.geometry import transforms as tf
 from arm_commander.moves.move_group import MoveGroup
-from arm_commander.sim.cell_bodies import build_cell
+from arm_commander.sim.cell_bodies import build_cell, move_frame
 from arm_commander.sim.config import SimDriverConfig
 from arm_commander.sim.driver import SimDriver
 from arm_commander.sim.plugins import PluginError, RenderedImage, load_plugins
@@ -170,3 +170,42 @@ def test_moving_a_frame_moves_what_hangs_on_it(cell):
         np.testing.assert_allclose(group.get_object("table", START).pose, moved, atol=1e-9)
     finally:
         group.close()
+
+
+# ------------------------------------------------------------------ moving a frame (simulation)
+def _body_pose(client, bodies, name):
+    return tf.pose_to_matrix(*pybullet.getBasePositionAndOrientation(bodies.body_id(name), physicsClientId=client))
+
+
+def test_moving_a_frame_in_the_sim_moves_its_subtree(client, cell, tmp_path):
+    bodies = build_cell(client, cell, tmp_path, use_true_pose=False)
+    floor = _body_pose(client, bodies, "floor")
+    moved = tf.xyzrpy_to_matrix([0.6, -0.2, 0.25, 0.0, 0.0, 0.5])
+    names = move_frame(bodies, "fixture", moved)
+    assert set(names) == {"table", "ball", "label"}
+    np.testing.assert_allclose(bodies.frame_pose("fixture"), moved, atol=1e-9)
+    np.testing.assert_allclose(_body_pose(client, bodies, "table"), moved, atol=1e-6)
+    np.testing.assert_allclose(_body_pose(client, bodies, "ball"), moved @ tf.make_transform((0.1, 0.1, 0.08)),
+                               atol=1e-6)
+    np.testing.assert_allclose(_body_pose(client, bodies, "floor"), floor, atol=1e-9)
+    with pytest.raises(KeyError, match="no movable cell frame 'world'"):
+        move_frame(bodies, "world", moved)
+
+
+def test_the_driver_moves_a_cell_frame_on_its_thread_and_refuses_bad_input(cell, tmp_path):
+    driver = SimDriver(SimDriverConfig().replace(texture_dir=str(tmp_path)), URDF.read_text(), cell=cell)
+    try:
+        before = driver.cell_bodies.frame_pose("plate")
+        for bad, match in (("nope", "unknown cell frame 'nope'"), ("world", "unknown cell frame 'world'")):
+            with pytest.raises(ValueError, match=match):
+                driver.move_cell_frame(bad, np.eye(4))
+        with pytest.raises(ValueError, match="contains NaN"):
+            driver.move_cell_frame("fixture", np.full((4, 4), np.nan))
+        np.testing.assert_allclose(driver.cell_bodies.frame_pose("plate"), before)   # nothing moved
+        target = tf.make_transform((0.9, 0.1, 0.3))
+        future = driver.move_cell_frame("plate", target)
+        driver.step()
+        assert set(future.result(timeout=10)) == {"ball", "label"}
+        np.testing.assert_allclose(driver.cell_bodies.frame_pose("plate"), target, atol=1e-9)
+    finally:
+        driver.close()

@@ -12,6 +12,9 @@ TexturedQuad            a textured OBJ written into `mesh_dir`, visual only
 TexturedMesh            the OBJ with its image applied (collision: its convex hull)
 ======================  ==============================================================
 
+`move_frame` moves a frame afterwards (a fixture put somewhere else): every frame below it and
+every object hanging on them move rigidly with it.
+
 Frames are placed at their true poses (``T_parent_true = pose @ true_offset``, the simulator's
 reality) unless ``use_true_pose`` is False. A visual-only body has no collision shape, so the
 range finder's beam passes through it; a collision-only body is drawn fully transparent.
@@ -29,7 +32,7 @@ from arm_commander.cell import description as d
 from arm_commander.cell.textures import textured_quad_mesh
 from arm_commander.geometry.transforms import matrix_to_pose
 
-__all__ = ["CellBodies", "build_cell"]
+__all__ = ["CellBodies", "build_cell", "move_frame"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -163,3 +166,36 @@ def build_cell(client_id: int, cell: d.CellDescription, mesh_dir: str | Path, us
         bodies[obj.name] = _object_body(client_id, obj, frames[obj.frame] @ obj.pose, Path(mesh_dir))
     collision = tuple(o.name for o in cell.objects if o.collision)
     return CellBodies(client_id, bodies, collision, cell, frames)
+
+
+def _subtree(cell: d.CellDescription, name: str) -> set:
+    """`name` and every frame below it."""
+    below = {name}
+    for frame in cell.frames:  # a frame comes after its parent in the description
+        if frame.parent in below:
+            below.add(frame.name)
+    return below
+
+
+def move_frame(bodies: CellBodies, name: str, world_pose: np.ndarray) -> Tuple[str, ...]:
+    """Moves frame `name` to `world_pose` (4x4, world frame) in the PyBullet world, with every
+    frame below it and every object on those frames; returns the names of the moved objects.
+
+    Raises KeyError naming the known frames for an unknown frame or the root (which is the world).
+    """
+    cell = bodies.description
+    if name == cell.root or name not in bodies.frame_poses:
+        known = sorted(f for f in bodies.frame_poses if f != cell.root)
+        raise KeyError(f"no movable cell frame {name!r} (known: {known})")
+    delta = np.asarray(world_pose, dtype=float) @ np.linalg.inv(bodies.frame_poses[name])
+    moved_frames = _subtree(cell, name)
+    for frame in moved_frames:
+        bodies.frame_poses[frame] = delta @ bodies.frame_poses[frame]
+    moved = []
+    for obj in cell.objects:
+        if obj.frame in moved_frames:
+            position, quaternion = matrix_to_pose(bodies.frame_poses[obj.frame] @ obj.pose)
+            pybullet.resetBasePositionAndOrientation(bodies.bodies[obj.name], position.tolist(),
+                                                     quaternion.tolist(), physicsClientId=bodies.client_id)
+            moved.append(obj.name)
+    return tuple(moved)

@@ -144,6 +144,33 @@ class SimOnlyBodies:
         if future.set_running_or_notify_cancel():
             future.set_result(None)
 
+    def move_cell_frame(self, name: str, pose) -> "Future[Tuple[str, ...]]":
+        """Move the cell frame `name` to `pose` (4x4 world transform) in the simulated world at
+        the next step, with every frame and object below it (someone moved the fixture); the
+        Future gives the names of the moved objects. Raises ValueError naming a bad pose or an
+        unknown frame before anything moves."""
+        T = check_transform(pose, f"pose of cell frame {name!r}")
+        bodies = getattr(self, "cell_bodies", None)
+        if bodies is None:
+            raise ValueError(f"move_cell_frame: the simulation has no cell (frame {name!r})")
+        if name == bodies.description.root or name not in bodies.frame_poses:
+            raise ValueError(f"move_cell_frame: unknown cell frame {name!r} "
+                             f"(known: {sorted(f for f in bodies.frame_poses if f != bodies.description.root)})")
+        future: Future = Future()
+
+        def run() -> None:
+            from arm_commander.sim.cell_bodies import move_frame
+
+            if not future.set_running_or_notify_cancel():
+                return
+            try:
+                future.set_result(move_frame(bodies, name, T))
+            except Exception as exc:  # reported to the caller through the Future
+                future.set_exception(exc)
+
+        self._requests.put(run)
+        return future
+
     def sim_body_names(self) -> Tuple[str, ...]:
         """Names of the simulated-only bodies added (or being added) and not removed."""
         with self._body_names_lock:
