@@ -35,7 +35,7 @@ from typing import Any, Callable, Optional
 
 import numpy as np
 
-ROOT = pathlib.Path(__file__).resolve().parents[4]
+ROOT = pathlib.Path(__file__).resolve().parents[5]  # cgras/ros/mission.py -> the repository
 CGRAS_LAUNCH = ROOT / "launch" / "cgras.launch"
 CELL_CONFIG = ROOT / "config" / "cgras_cell.yaml"
 
