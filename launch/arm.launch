@@ -1,16 +1,26 @@
 <?xml version="1.0"?>
 <!--
-  The simulated arm with its commander: launch/sim.launch (PyBullet driver, robot_state_publisher)
-  + launch/commander.launch, in one namespace.
+  The arm with its commander, in one namespace: the robot (robot:=sim: launch/sim.launch, the
+  PyBullet driver serving ur_robot_driver's interfaces, and robot_state_publisher; robot:=real:
+  the Universal Robots ROS driver's ur10_bringup.launch) + launch/commander.launch.
 
-    roslaunch launch/arm.launch                                  # headless, sim time
+    roslaunch launch/arm.launch                                  # headless sim, sim time
     roslaunch launch/arm.launch gui:=true real_time_factor:=2.0
+    roslaunch launch/arm.launch robot:=real robot_ip:=192.168.1.102 kinematics_config:=$PWD/config/ur10_calibration.yaml
+
+  robot:=real needs the ROS package ur_robot_driver; without it roslaunch stops at once with a
+  message naming it (nodes/launch_check, run while the file is parsed). The commander is the
+  same for both: it uses the driver's interfaces only (README: "Interfaces").
 -->
 <launch>
+  <arg name="robot" default="sim" doc="sim: the PyBullet UR10; real: a UR10 through ur_robot_driver"/>
+  <arg name="robot_ip" default="" doc="robot:=real: the UR controller's IP address"/>
+  <arg name="kinematics_config" default="$(dirname)/../config/ur10_calibration.yaml"
+       doc="robot:=real: the arm's factory calibration (ur_calibration's calibration_correction output)"/>
   <arg name="namespace" default="/"/>
   <arg name="gui" default="false"/>
   <arg name="real_time_factor" default="1.0"/>
-  <arg name="use_sim_time" default="true"/>
+  <arg name="use_sim_time" default="$(eval arg('robot') == 'sim')" doc="sim: the driver is the clock; real: wall clock"/>
   <arg name="robot_config" default="$(dirname)/../config/robots/ur10_camera.yaml"/>
   <arg name="scene_config" default="" doc="the cell: description YAML or module:function factory; empty = none"/>
   <arg name="cell_arg" default="" doc="argument of the cell factory"/>
@@ -18,7 +28,9 @@
   <arg name="urdf_file" default="$(dirname)/../urdf/ur10_camera.urdf"/>
   <arg name="cell_config" default="$(arg scene_config)"/>
 
-  <include file="$(dirname)/sim.launch">
+  <param name="launch_checks/robot" command="$(find arm_commander_pkg)/nodes/launch_check choice robot $(arg robot) sim real"/>
+
+  <include if="$(eval robot == 'sim')" file="$(dirname)/sim.launch">
     <arg name="namespace" value="$(arg namespace)"/>
     <arg name="gui" value="$(arg gui)"/>
     <arg name="real_time_factor" value="$(arg real_time_factor)"/>
@@ -26,6 +38,11 @@
     <arg name="urdf_file" value="$(arg urdf_file)"/>
     <arg name="cell_config" value="$(arg cell_config)"/>
     <arg name="cell_arg" value="$(arg cell_arg)"/>
+  </include>
+  <include if="$(eval robot == 'real')" file="$(dirname)/ur_driver.launch">
+    <arg name="namespace" value="$(arg namespace)"/>
+    <arg name="robot_ip" value="$(arg robot_ip)"/>
+    <arg name="kinematics_config" value="$(arg kinematics_config)"/>
   </include>
   <include file="$(dirname)/commander.launch">
     <arg name="namespace" value="$(arg namespace)"/>

@@ -1,6 +1,7 @@
 <?xml version="1.0"?>
 <!--
-  The CGRAS application: the simulated UR10 cell (PyBullet driver, robot_state_publisher), the
+  The CGRAS application: the UR10 cell (robot:=sim, the default: the PyBullet driver and
+  robot_state_publisher; robot:=real robot_ip:=...: ur_robot_driver, see README), the
   commander node (launch/arm.launch) and the generic task server serving the CGRAS tree
   (factory cgras.ros.task_factory:build_cgras_task_manager: camera over camera/capture + tf2,
   range finder subscriber, calibration topic), all in one namespace.
@@ -15,8 +16,11 @@
   The mission runner (`make demo`, cgras.ros.mission) starts this file on a private master.
 -->
 <launch>
+  <arg name="robot" default="sim" doc="sim: the PyBullet cell; real: a UR10 through ur_robot_driver (camera and range finder are sim-only today)"/>
+  <arg name="robot_ip" default="" doc="robot:=real: the UR controller's IP address"/>
+  <arg name="kinematics_config" default="$(dirname)/../config/ur10_calibration.yaml" doc="robot:=real: the arm's calibration"/>
   <arg name="namespace" default="/" doc="group namespace of the arm and its task server"/>
-  <arg name="use_sim_time" default="true" doc="the driver publishes /clock and every node follows it"/>
+  <arg name="use_sim_time" default="$(eval arg('robot') == 'sim')" doc="sim: the driver publishes /clock and every node follows it"/>
   <arg name="real_time_factor" default="1.0" doc="1 = wall clock, > 1 faster, &lt;= 0 as fast as possible"/>
   <arg name="gui" default="false" doc="PyBullet GUI window"/>
   <arg name="output_dir" default="$(optenv ROS_HOME /tmp)/cgras" doc="images go to OUTPUT_DIR/images, tree snapshots to OUTPUT_DIR/tree"/>
@@ -35,6 +39,9 @@
   <arg name="required" default="true" doc="the task server's death ends the launch"/>
 
   <include file="$(dirname)/arm.launch">
+    <arg name="robot" value="$(arg robot)"/>
+    <arg name="robot_ip" value="$(arg robot_ip)"/>
+    <arg name="kinematics_config" value="$(arg kinematics_config)"/>
     <arg name="namespace" value="$(arg namespace)"/>
     <arg name="gui" value="$(arg gui)"/>
     <arg name="real_time_factor" value="$(arg real_time_factor)"/>

@@ -2,7 +2,8 @@
 <!--
   The commander node (MoveIt move_group-like): planning scene, named poses, custom frames,
   FK/IK/validity services, the move action; plans in a worker process and executes through the
-  driver's trajectory action (launch/sim.launch or a real driver with the same interface).
+  driver's interfaces only (launch/sim.launch or ur_robot_driver; the robot config's driver
+  section names them).
 
     roslaunch launch/commander.launch                          # next to a running sim.launch
     roslaunch launch/commander.launch namespace:=arm1 robot_config:=/path/to/panda.yaml
@@ -19,8 +20,8 @@
   <arg name="named_poses_file" default="" doc="YAML of named poses loaded at start and written by the save service; empty = the robot config's poses only"/>
   <arg name="use_sim_time" default="true"/>
   <arg name="node_name" default="commander"/>
-  <arg name="joint_states_topic" default="joint_states"/>
-  <arg name="trajectory_action" default="follow_joint_trajectory" doc="the driver's FollowJointTrajectory action"/>
+  <arg name="joint_states_topic" default="" doc="the driver's joint states; empty: the robot config's driver section"/>
+  <arg name="trajectory_action" default="" doc="the driver's control_msgs/FollowJointTrajectory action; empty: the robot config's (UR: scaled_pos_joint_traj_controller/follow_joint_trajectory)"/>
   <arg name="tf_rate" default="10.0" doc="/tf broadcast rate of scene objects and custom frames [Hz]"/>
 
   <param name="/use_sim_time" value="$(arg use_sim_time)"/>

@@ -30,4 +30,5 @@ catkin_install_python(PROGRAMS
   nodes/sim_driver
   nodes/commander_node
   nodes/setup_assistant
+  nodes/launch_check
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

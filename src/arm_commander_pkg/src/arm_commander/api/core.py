@@ -101,6 +101,12 @@ class CommanderCore(abc.ABC):
     def info(self) -> Dict[str, Any]:
         """Key facts (robot, frames, planner, scene) as plain data."""
 
+    def reset_robot(self, timeout: float = 10.0) -> Tuple[bool, str]:
+        """Leave a protective stop as the operator would (the UR dashboard's
+        unlock_protective_stop, then play when the robot program stopped): (ok, what was done).
+        ok once the robot reports no reason to hold a move back, within ``timeout`` [s]."""
+        return False, f"{type(self).__name__} cannot reset the robot"
+
     # -------------------------------------------------------------- state and frames
     def current_joint_positions(self) -> Dict[str, float]:
         """Latest measured joint positions by name (ValueError before the first state)."""

@@ -306,6 +306,12 @@ class GeneralCommander:
                 goal_orientation_tolerance=self._goal_tolerance[2],
                 constraints=tuple(self._constraints) if self._constraints_enabled else ())
 
+    def reset_robot(self, timeout: float = 10.0) -> Tuple[bool, str]:
+        """Leave the robot's protective stop (the UR dashboard's unlock_protective_stop, and play
+        when the robot program stopped, as the real robot needs): (ok, what was done). The next
+        move may then run; a move during the stop ends ABORTED naming it."""
+        return self.core.reset_robot(_float(timeout, "timeout"))
+
     def abort_move(self, wait: bool = True, timeout: float = 10.0) -> bool:
         """Cancel this commander's command in progress (planning or motion).
 

@@ -66,11 +66,14 @@ class SimTrajectoryExecutor:
         clock: robot time now (the latest joint state's time), for execution times and stamps.
         budget: the wall-clock bound of a goal (see :class:`ExecutionBudget`).
         name: for messages.
+        scaling: the driver's speed scaling now (progress feedback; the wall-clock budget is
+            stretched by 1 / scaling).
     """
 
     def __init__(self, driver: Any, clock: Callable[[], float], budget: ExecutionBudget,
-                 name: str = "sim driver") -> None:
+                 name: str = "sim driver", scaling: Callable[[], float] = lambda: 1.0) -> None:
         self._driver = driver
+        self._scaling = scaling
         self._clock = clock
         self.budget = budget
         self._name = name
@@ -100,7 +103,7 @@ class SimTrajectoryExecutor:
             # After the submit, so the driver (a FIFO of requests) sees the cancel after the goal.
             remove = cancel.on_set(lambda: self._driver.cancel_goal(goal_id))
             try:
-                seconds = self.budget.seconds(state.duration)
+                seconds = self.budget.seconds(state.duration / max(self._scaling(), 0.01))
                 if not state.finished.wait(seconds):
                     self._driver.cancel_goal(goal_id)
                     state.finished.wait(self.budget.cancel_timeout)
@@ -166,7 +169,7 @@ class SimTrajectoryExecutor:
     def feedback(self, goal_id: Hashable, feedback: Any) -> None:
         state = self._goals.get(goal_id)
         if state is not None and state.on_progress is not None and state.duration > 0:
-            state.on_progress(max(0.0, min(1.0, float(feedback.time_from_start) / state.duration)))
+            state.on_progress(max(0.0, min(1.0, float(feedback.time_from_start) / state.duration)), self._scaling())
 
     def fail_all(self, reason: str) -> None:
         """The simulation is gone: every waiting execution ends REJECTED with ``reason``, later

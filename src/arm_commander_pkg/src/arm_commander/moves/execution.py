@@ -28,8 +28,10 @@ from arm_commander.planning.time_parameterization import Trajectory
 __all__ = ["ExecutionStatus", "ExecutionResult", "TrajectoryExecutor", "ProgressFn", "StaleStateError",
            "StateSync", "wait_until_at_rest"]
 
-#: ``on_progress(fraction)``: the fraction of the trajectory's duration elapsed, 0..1.
-ProgressFn = Callable[[float], None]
+#: ``on_progress(fraction, speed_scaling)``: the fraction of the trajectory's duration elapsed
+#: (0..1, in trajectory time: at speed scaling 0.5 it grows half as fast) and the driver's speed
+#: scaling now (1.0 when it reports none).
+ProgressFn = Callable[[float, float], None]
 
 
 class ExecutionStatus(enum.Enum):
@@ -41,6 +43,7 @@ class ExecutionStatus(enum.Enum):
     ABORTED = "aborted"              # the driver aborted it (tolerances, protective stop, preemption)
     TIMEOUT = "timeout"              # no result within the bound (the goal was cancelled)
     UNAVAILABLE = "unavailable"      # no driver to send it to
+    ROBOT_STOPPED = "robot stopped"  # not sent: the robot is in a protective / emergency stop, not running
 
 
 @dataclass(frozen=True)

@@ -26,7 +26,7 @@ from arm_commander.planning.errors import (
 from arm_commander.planning.planner import PlanStatus
 
 __all__ = ["plan_code", "cartesian_code", "error_code_of", "failure_state", "ExecutionOutcome",
-           "EXECUTION_OUTCOMES", "REST_CHECKED"]
+           "EXECUTION_OUTCOMES", "REST_CHECKED", "DRIVER_ERROR_NAMES", "driver_error_text"]
 
 S, C = GeneralCommanderStates, CommanderErrorCode
 
@@ -106,7 +106,23 @@ EXECUTION_OUTCOMES: Dict[ExecutionStatus, ExecutionOutcome] = {
     ExecutionStatus.ABORTED: ExecutionOutcome(S.ABORTED, C.EXECUTION_FAILED, True, "execution aborted: {message}"),
     ExecutionStatus.TIMEOUT: ExecutionOutcome(S.ABORTED, C.TIMEOUT, True, "{message}"),
     ExecutionStatus.UNAVAILABLE: ExecutionOutcome(S.ERROR, C.NOT_READY, False, "{message}"),
+    ExecutionStatus.ROBOT_STOPPED: ExecutionOutcome(S.ABORTED, C.EXECUTION_FAILED, False,
+                                                    "execution aborted: {message}"),
 }
+
+#: control_msgs/FollowJointTrajectoryResult error codes (the real driver's and the sim's).
+DRIVER_ERROR_NAMES: Dict[int, str] = {0: "SUCCESSFUL", -1: "INVALID_GOAL", -2: "INVALID_JOINTS",
+                                      -3: "OLD_HEADER_TIMESTAMP", -4: "PATH_TOLERANCE_VIOLATED",
+                                      -5: "GOAL_TOLERANCE_VIOLATED"}
+
+
+def driver_error_text(code: int, text: str) -> str:
+    """The driver's result as one text: ``"PATH_TOLERANCE_VIOLATED (-4): <its error_string>"``
+    (just ``text`` for SUCCESSFUL)."""
+    if not code:
+        return text
+    name = DRIVER_ERROR_NAMES.get(int(code), "unknown error code")
+    return f"{name} ({int(code)}): {text}" if text else f"{name} ({int(code)})"
 
 #: After these the move ends only once a joint state shows the arm at rest (it may have moved).
 REST_CHECKED = frozenset({ExecutionStatus.SUCCEEDED, ExecutionStatus.CANCELLED, ExecutionStatus.ABORTED,

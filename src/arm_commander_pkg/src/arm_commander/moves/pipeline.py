@@ -103,6 +103,7 @@ class MoveRun:
         self._on_feedback = on_feedback
         self._t0 = time.perf_counter()
         self._last_progress = 0.0
+        self._last_scaling = 1.0
 
     def cancel(self) -> None:
         """Cancel the planning or the motion (returns at once; :meth:`run` then ends ABORTED /
@@ -195,10 +196,13 @@ class MoveRun:
         if self._on_feedback is not None:
             self._on_feedback(phase, progress, text)
 
-    def _progress(self, fraction: float) -> None:
-        if fraction - self._last_progress >= PROGRESS_STEP or (fraction >= 1.0 > self._last_progress):
-            self._last_progress = fraction
-            self._feedback(MovePhase.EXECUTING, fraction, f"executing: {fraction:.0%}")
+    def _progress(self, fraction: float, speed_scaling: float = 1.0) -> None:
+        scaling_changed = abs(speed_scaling - self._last_scaling) > 1e-3
+        if (fraction - self._last_progress >= PROGRESS_STEP or (fraction >= 1.0 > self._last_progress)
+                or scaling_changed):
+            self._last_progress, self._last_scaling = fraction, speed_scaling
+            note = "" if speed_scaling >= 1.0 - 1e-6 else f" at speed scaling {speed_scaling:.2f}"
+            self._feedback(MovePhase.EXECUTING, fraction, f"executing: {fraction:.0%}{note}")
 
     def _outcome(self, state: GeneralCommanderStates, code: CommanderErrorCode, message: str, moved: bool = False,
                  planning_time: float = 0.0, execution_time: float = 0.0, *, plan: Optional[MovePlan] = None,

@@ -16,8 +16,13 @@ time, driven by the arriving joint states) it
    the horizon) and stops by itself within the horizon if the stream ends.
 
 The session ends SUCCEEDED after ``duration``; ABORTED on cancel, deadman (no twist update for
-``deadman_timeout`` wall seconds when no duration is given) or a stop condition. It always ends
-with an empty command (brake to rest) and waits until the arm is at rest before reporting.
+``deadman_timeout`` wall seconds when no duration is given), a stop condition or a robot stop
+(protective / emergency stop, program stopped: the reason named). It always ends with an empty
+command (brake to rest) and waits until the arm is at rest before reporting.
+
+A core's ``prepare`` hook runs first in the session's thread (the commander node switches the
+driver from its trajectory controller to its velocity controller there) and ``release`` last,
+however the session ends (switching back), so the driver is never left servoing.
 """
 from __future__ import annotations
 
@@ -50,7 +55,10 @@ class ServoIO:
     def __init__(self, *, robot, joint_states, frame_pose: Callable[[str, np.ndarray], np.ndarray],
                  state_problem: Callable[[np.ndarray], Optional[str]],
                  stream: Callable[..., None],
-                 wait_until_at_rest: Callable[[float], bool]) -> None:
+                 wait_until_at_rest: Callable[[float], bool],
+                 prepare: Callable[[], str] = lambda: "",
+                 release: Callable[[], str] = lambda: "",
+                 robot_stopped: Callable[[], str] = lambda: "") -> None:
         """Args:
             robot: RobotModel. joint_states: the core's JointStateBuffer.
             frame_pose(frame, q): pose of a frame in the planning frame at q.
@@ -59,6 +67,9 @@ class ServoIO:
                 after robot time start_time (None: after its arrival); None positions: an empty
                 command (brake to rest).
             wait_until_at_rest(timeout): block until the arm is at rest.
+            prepare(): make the robot ready to stream (bounded); why not ("" = ready).
+            release(): undo prepare (bounded); why it failed ("" = done). Called once prepare ran.
+            robot_stopped(): why the robot cannot move now ("" = it can).
         """
         self.robot = robot
         self.joint_states = joint_states
@@ -66,6 +77,9 @@ class ServoIO:
         self.state_problem = state_problem
         self.stream = stream
         self.wait_until_at_rest = wait_until_at_rest
+        self.prepare = prepare
+        self.release = release
+        self.robot_stopped = robot_stopped
 
 
 class ServoSession:
@@ -79,6 +93,7 @@ class ServoSession:
         self._twist = np.asarray(request.twist, dtype=float)
         self._last_update = time.monotonic()
         self._stop = threading.Event()
+        self._prepared = False
         self._thread = threading.Thread(target=self._run, name=f"servo-{handle.request_id}", daemon=True)
 
     def start(self) -> None:
@@ -101,6 +116,15 @@ class ServoSession:
         if start_sample is None:
             self._end(S.ERROR, C.NOT_READY, "servo: no joint state yet", moved=False)
             return
+        stopped = io.robot_stopped()
+        if stopped:
+            self._end(S.ABORTED, C.EXECUTION_FAILED, f"servo aborted: {stopped}", moved=False)
+            return
+        problem = io.prepare()
+        if problem:
+            self._end(S.ERROR, C.NOT_READY, f"servo: {problem}", moved=False)
+            return
+        self._prepared = True
         t_start = start_sample.time
         last = t_start - PERIOD
         self.handle._set_phase(MovePhase.EXECUTING)
@@ -115,6 +139,10 @@ class ServoSession:
                 if sample is None:
                     continue
                 last = sample.time
+                stopped = io.robot_stopped()
+                if stopped:
+                    self._brake_and_end(S.ABORTED, C.EXECUTION_FAILED, f"servo aborted: {stopped}", moved)
+                    return
                 if req.duration is not None and sample.time - t_start >= req.duration:
                     self._brake_and_end(S.SUCCEEDED, C.SUCCESS, f"servoed for {req.duration:g} s", moved)
                     return
@@ -177,6 +205,13 @@ class ServoSession:
             self._end(state, code, message, moved)
 
     def _end(self, state, code, message: str, moved: bool) -> None:
+        if self._prepared:
+            self._prepared = False
+            problem = self.io.release()
+            if problem:
+                message += f"; {problem}"
+                if state is S.SUCCEEDED:
+                    state, code = S.ERROR, C.EXECUTION_FAILED
         s = self.io.joint_states.latest()
         self.handle._finish(MoveResult(state, code, message, 0.0, 0.0, moved,
                                        None if s is None else tuple(s.position)))

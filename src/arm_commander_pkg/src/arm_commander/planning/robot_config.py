@@ -20,6 +20,11 @@ File layout (YAML)::
       disabled: [{link1: base_link, link2: shoulder_link, reason: adjacent}, ...]
     named_poses:
       home: {shoulder_pan_joint: 0.0, ...}
+    driver:                               # optional: the driver's interface names
+      trajectory_action: scaled_pos_joint_traj_controller/follow_joint_trajectory
+
+``driver`` (:class:`~.driver_interfaces.DriverInterfaces`) names the robot driver's action,
+topics and services; missing keys take the Universal Robots ROS driver's names.
 
 The format is described by dataclasses read with the workspace's config loader
 (:mod:`arm_commander.validation.config_loader`); what needs the URDF (joint and link names,
@@ -35,6 +40,7 @@ from typing import Any, Callable, Dict, List, Mapping, NoReturn, Optional, Seque
 import numpy as np
 
 from arm_commander.planning.acm import REASONS, AllowedCollisionMatrix
+from arm_commander.planning.driver_interfaces import DriverInterfaces
 from arm_commander.planning.errors import InvalidInputError, ModelError, UnknownNameError
 from arm_commander.planning.urdf_tree import UrdfTree, movable, read_urdf_tree
 from arm_commander.validation.config_loader import ConfigError, from_mapping, read_yaml_file, spec
@@ -92,6 +98,7 @@ class _Document:
     allowed_collisions: _AllowedCollisions
     named_poses: Dict[str, Dict[str, float]]
     planning_joints: List[str] = spec(non_empty=True)  # required: spec() without a default
+    driver: DriverInterfaces = spec(default_factory=DriverInterfaces)
 
 
 Fail = Callable[[str, str], NoReturn]
@@ -108,7 +115,8 @@ class RobotConfig:
     Attributes: ``source`` (the file), ``robot_name``, ``urdf_path`` (absolute), ``base_frame``,
     ``joint_names``, ``end_effector_link``, ``lower``/``upper``/``velocity_limits``/
     ``acceleration_limits`` (per planning joint), ``allowed_collisions`` ((a, b, reason), ...),
-    ``acm_samples``, ``acm_seed``, ``named_poses`` (name -> tuple in joint order).
+    ``acm_samples``, ``acm_seed``, ``named_poses`` (name -> tuple in joint order), ``driver``
+    (the driver's interface names).
     """
 
     source: str
@@ -125,6 +133,7 @@ class RobotConfig:
     acm_samples: int
     acm_seed: int
     named_poses: Mapping[str, Tuple[float, ...]]
+    driver: DriverInterfaces = DriverInterfaces()
 
     @classmethod
     def load(cls, path: str) -> "RobotConfig":
@@ -157,7 +166,7 @@ class RobotConfig:
         return cls(source, doc.robot_name, urdf_path, doc.base_frame, tuple(joints), doc.end_effector_link,
                    tuple(lim.lower for lim in limits), tuple(lim.upper for lim in limits),
                    tuple(lim.max_velocity for lim in limits), tuple(lim.max_acceleration for lim in limits),
-                   entries, acm.samples, acm.seed, poses)
+                   entries, acm.samples, acm.seed, poses, doc.driver)
 
     def robot_model(self):
         """The RobotModel of the planning group, with the config's limits."""

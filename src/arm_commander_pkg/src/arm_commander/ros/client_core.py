@@ -250,6 +250,13 @@ class RosCore(CommanderCore):
         return out
 
     # ================================================================== frames
+    def reset_robot(self, timeout: float = 10.0) -> Tuple[bool, str]:
+        """The node's ~reset_robot (dashboard unlock_protective_stop, + play): (ok, message)."""
+        try:
+            return True, self._call("reset_robot", Trigger, "reset robot").message
+        except CommanderNodeError as exc:
+            return False, str(exc)
+
     def _robot_frame(self, name: str) -> bool:
         if self.robot is not None:
             return self.robot.has_frame(name)

@@ -17,10 +17,17 @@ process) and hands it to separate capabilities, each in its own module:
                                    ~frames/registry (FrameRegistry, latched)
   markers.SceneMarkerPublisher     ~scene_markers (visualization_msgs/MarkerArray, latched)
 
-It subscribes to the driver's joint states and uses its trajectory action and streaming command
-topic. Every name above is a parameter (``~names/<key>``, defaults in
-:data:`arm_commander.ros.names.DEFAULT_NAMES`); relative names resolve in the node's private namespace, the
-driver's names in the node's namespace. The node's trajectory executor is
+  reset_robot (std_srvs/Trigger)   ~reset_robot: dashboard unlock_protective_stop (+ play if the
+                                   program stopped), as the operator would after a protective stop
+
+It uses the driver's interfaces only (the UR driver's by default; the robot config's ``driver``
+section names them, :class:`~arm_commander.planning.driver_interfaces.DriverInterfaces`):
+joint states, the control_msgs/FollowJointTrajectory action, the robot and safety mode, program
+state and speed scaling topics, controller_manager's switch_controller and the velocity
+controller's command topic (servo), and the dashboard services (reset). Every name above is a
+parameter (``~names/<key>``, defaults in :data:`arm_commander.ros.names.DEFAULT_NAMES`); relative
+names resolve in the node's private namespace, the driver's names in the node's namespace.
+The node's trajectory executor is
 :class:`~arm_commander.ros.trajectory_client.FollowJointTrajectoryExecutor`.
 
 Parameters (private):
@@ -29,8 +36,12 @@ Parameters (private):
                            module:function factory ("" = robot alone)
   cell_arg ("")            argument of the scene_config factory
   named_poses_file ("")    loaded at start (after the robot config's poses), default of save/load
-  joint_states_topic (joint_states), trajectory_action (follow_joint_trajectory),
-  command_topic (command)  the driver's interfaces
+  driver ({})              overrides of the robot config's driver names (key -> name, relative
+                           names in the node's namespace), e.g. {trajectory_action: ...}
+  joint_states_topic (""), trajectory_action ("")  shorthands of driver/joint_states and
+                           driver/trajectory_action ("" = the robot config's)
+  switch_timeout (5.0)     wait for a controller switch (servo) [wall s]
+  reset_timeout (10.0)     wait for the dashboard and the robot state on reset_robot [wall s]
   state_timeout (1.0)      lower bound of state_sync_timeout (kept for compatibility) [wall s]
   tf_rate (10.0)           /tf re-broadcast of the frames [Hz of ROS time]
   marker_period (1.0)      re-publication of the markers [s]; 0 = on change only
@@ -60,9 +71,13 @@ from typing import Dict
 
 import numpy as np
 import rospy
+from std_srvs.srv import Trigger, TriggerResponse
 
 from arm_commander.cell import resolve_cell
 from arm_commander.moves.move_group import MoveGroup
+from arm_commander.moves.robot_state import RobotStateMonitor
+from arm_commander.planning.driver_interfaces import DriverInterfaces, with_overrides
+from arm_commander.planning.robot_config import RobotConfig
 from arm_commander.ros.errors import CommanderNodeError
 from arm_commander.ros.joint_states import JointStateMonitor
 from arm_commander.ros.names import merged, under
@@ -74,6 +89,7 @@ from arm_commander.ros.node.named_pose_services import NamedPoseServices
 from arm_commander.ros.node.scene_services import SceneServices
 from arm_commander.ros.node.servo_action import ServoActionServer
 from arm_commander.ros.node.tf_broadcast import FrameBroadcaster
+from arm_commander.ros.robot_state import RobotStateSubscriber, reset_robot
 from arm_commander.ros.trajectory_client import FollowJointTrajectoryExecutor
 from arm_commander.validation.config_loader import from_mapping, spec
 from arm_commander.validation.imports import is_import_spec
@@ -90,9 +106,11 @@ class NodeParams:
     scene_config: str = ""
     cell_arg: str = ""
     named_poses_file: str = ""
-    joint_states_topic: str = "joint_states"
-    trajectory_action: str = "follow_joint_trajectory"
-    command_topic: str = "command"
+    joint_states_topic: str = ""
+    trajectory_action: str = ""
+    driver: Dict[str, str] = dataclasses.field(default_factory=dict)   # overrides of the config's names
+    switch_timeout: float = spec(5.0, positive=True)
+    reset_timeout: float = spec(10.0, positive=True)
     state_timeout: float = spec(1.0, **_PERIOD)
     tf_rate: float = spec(10.0, positive=True)
     marker_period: float = spec(1.0, **_PERIOD)
@@ -118,6 +136,15 @@ class NodeParams:
                 raise ValueError(f"{key} = {path!r}: no such file")
         merged(self.names, "names")
 
+    def driver_names(self, config: DriverInterfaces, source: str) -> DriverInterfaces:
+        """The robot config's driver names with this node's overrides (ConfigError naming the key)."""
+        overrides = dict(self.driver)
+        if self.joint_states_topic:
+            overrides["joint_states"] = self.joint_states_topic
+        if self.trajectory_action:
+            overrides["trajectory_action"] = self.trajectory_action
+        return with_overrides(config, overrides, source)
+
     @classmethod
     def from_mapping(cls, params: dict, source: str) -> "NodeParams":
         """Validated parameters; ValueError naming ``source``, the key and the value."""
@@ -131,7 +158,9 @@ class CommanderNode:
         self.params = p = params
         names = under(rospy.get_name(), merged(p.names, "names"))
         self.names = names
-        self.group = MoveGroup.from_robot_config(p.robot_config, resolve_cell(p.scene_config, p.cell_arg),
+        config = RobotConfig.load(p.robot_config)
+        self.driver = p.driver_names(config.driver, f"{rospy.get_name()} ~driver parameters over {p.robot_config}")
+        self.group = MoveGroup.from_robot_config(config, resolve_cell(p.scene_config, p.cell_arg),
                                                  backend="worker",
                                                  worker_options={"start_timeout": p.worker_start_timeout})
         try:
@@ -148,11 +177,14 @@ class CommanderNode:
         # Serialises scene/frame changes with the /tf and marker publishers (the move group has
         # its own lock for its consistency; this one keeps a broadcast from seeing half a change).
         self.scene_lock = threading.RLock()
-        self.state = JointStateMonitor(p.joint_states_topic, group.robot.joint_names)
-        self.executor = FollowJointTrajectoryExecutor(p.trajectory_action, goal_time_tolerance=p.goal_time_tolerance,
+        d = self.driver
+        self.state = JointStateMonitor(d.joint_states, group.robot.joint_names)
+        self.robot_state = RobotStateSubscriber(d, RobotStateMonitor())
+        self.executor = FollowJointTrajectoryExecutor(d.trajectory_action, goal_time_tolerance=p.goal_time_tolerance,
                                                       deadline_margin=p.deadline_margin,
                                                       clock_stall_timeout=p.clock_stall_timeout,
-                                                      cancel_timeout=p.cancel_timeout)
+                                                      cancel_timeout=p.cancel_timeout,
+                                                      robot_state=self.robot_state.monitor)
         self.frames = FrameBroadcaster(group, self.scene_lock, names["frame_registry"], p.tf_rate)
         self.markers = SceneMarkerPublisher(names["scene_markers"], lambda: group.scene, p.marker_period,
                                             scene_lock=self.scene_lock)
@@ -167,8 +199,9 @@ class CommanderNode:
         self.move = MoveActionServer(names["move"], group, self.state, self.executor, self.arbiter,
                                      state_sync_timeout=max(p.state_sync_timeout, p.state_timeout),
                                      rest_velocity=p.rest_velocity, rest_timeout=p.rest_timeout)
-        self.servo = ServoActionServer(names["servo"], names["servo_twist"],
-                                       rospy.resolve_name(p.command_topic), group, self.state.buffer, self.arbiter)
+        self.servo = ServoActionServer(names["servo"], names["servo_twist"], d, group, self.state.buffer,
+                                       self.arbiter, self.robot_state.monitor, switch_timeout=p.switch_timeout)
+        self.reset_service = rospy.Service(names["reset_robot"], Trigger, self._on_reset)
         self.markers.publish_now()
 
     # ------------------------------------------------------------------ shared helpers
@@ -178,6 +211,12 @@ class CommanderNode:
         if s is None:
             raise ValueError(f"no joint state received on {self.state.topic} yet")
         return np.array(s.position, dtype=float)
+
+    def _on_reset(self, _request) -> TriggerResponse:
+        """~reset_robot: the dashboard calls, bounded by reset_timeout (a service thread of its own)."""
+        ok, message = reset_robot(self.driver, self.robot_state.monitor, self.params.reset_timeout)
+        (rospy.loginfo if ok else rospy.logwarn)(f"commander: reset_robot: {message}")
+        return TriggerResponse(success=ok, message=message)
 
     def changed(self) -> None:
         """The scene or the frames changed: re-broadcast /tf, the registry and the markers."""
@@ -190,6 +229,9 @@ class CommanderNode:
                 "joint_state_age_s": None if age is None else round(age, 3),
                 "trajectory_action": self.executor.action_name,
                 "driver_connected": self.executor.server_connected(),
+                "robot_state": self.robot_state.monitor.state.describe(),
+                "robot_blocked": self.robot_state.monitor.blocking_reason(),
+                "driver_interfaces": self.driver.as_dict(),
                 "active_motion_goal": self.arbiter.active, "interfaces": self.names}
 
     def wait_for_driver(self, timeout: float) -> bool:
@@ -207,6 +249,7 @@ class CommanderNode:
     def shutdown(self) -> None:
         self.move.cancel_all()
         self.servo.cancel_all()
+        self.robot_state.shutdown()
         self.frames.shutdown()
         self.markers.shutdown()
         self.group.close()
@@ -219,7 +262,7 @@ def main() -> int:
     try:
         params = NodeParams.from_mapping(rospy.get_param("~", {}), source)
         node = CommanderNode(params)
-    except (ValueError, OSError, CommanderNodeError) as exc:
+    except (ValueError, OSError, CommanderNodeError) as exc:  # ConfigError is a ValueError
         rospy.logfatal(f"commander cannot start: {exc}")
         return 1
     rospy.on_shutdown(node.shutdown)

@@ -1,6 +1,13 @@
 """The servo action of the commander node (arm_commander_pkg/Servo): a
-:class:`~.servo.ServoSession` (ROS-free) streaming short joint commands to the driver's streaming
-command topic, with twist updates from the ServoTwist topic (addressed by goal id).
+:class:`~.servo.ServoSession` (ROS-free) streaming joint velocities to the driver's velocity
+controller (``joint_group_vel_controller/command``, std_msgs/Float64MultiArray, the robot's joint
+order), with twist updates from the ServoTwist topic (addressed by goal id).
+
+A session first switches the driver's controllers (``controller_manager/switch_controller``,
+STRICT: start the velocity controller, stop the trajectory controller) and switches back when
+it ends, however it ends (succeeded, cancelled, aborted, failed); each switch waits at most
+``switch_timeout`` wall seconds. A driver without a velocity controller (an empty name in the
+robot config's ``driver`` section) refuses servo goals.
 
 Same goal rules as the move action: malformed goals are rejected with the reason, a goal while
 another motion runs is rejected as busy, every result goes to its own goal handle.
@@ -14,13 +21,16 @@ from typing import Dict, Sequence
 import actionlib
 import rospy
 from arm_commander_pkg.msg import ServoAction, ServoFeedback, ServoResult, ServoTwist
-from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+from controller_manager_msgs.srv import SwitchController, SwitchControllerRequest
+from std_msgs.msg import Float64MultiArray
 
 from arm_commander.api.core import MoveHandle, MovePhase, MoveResult
 from arm_commander.api.poses import TargetError
 from arm_commander.api.states import CommanderErrorCode, GeneralCommanderStates
 from arm_commander.moves.execution import wait_until_at_rest
+from arm_commander.moves.robot_state import RobotStateMonitor
 from arm_commander.moves.servo import ServoIO, ServoSession
+from arm_commander.planning.driver_interfaces import DriverInterfaces
 from arm_commander.ros.move_convert import request_from_servo_goal, servo_goal_from_request
 
 __all__ = ["ServoActionServer", "request_from_servo_goal", "servo_goal_from_request", "servo_result_msg"]
@@ -38,27 +48,50 @@ def servo_result_msg(result: MoveResult, final_time: float = 0.0) -> ServoResult
 class ServoActionServer:
     """The ``servo`` action of the node plus its twist-update topic."""
 
-    def __init__(self, name: str, twist_topic: str, command_topic: str, group, buffer, arbiter):
+    def __init__(self, name: str, twist_topic: str, driver: DriverInterfaces, group, buffer, arbiter,
+                 robot_state: RobotStateMonitor, switch_timeout: float = 5.0):
         self.group = group
         self.buffer = buffer
         self.arbiter = arbiter
+        self.driver = driver
+        self.robot_state = robot_state
+        self.switch_timeout = switch_timeout
         self._sessions: Dict[str, ServoSession] = {}
         self._lock = threading.Lock()
-        self._command_pub = rospy.Publisher(command_topic, JointTrajectory, queue_size=10, tcp_nodelay=True)
+        self._command_pub = (rospy.Publisher(driver.velocity_command, Float64MultiArray, queue_size=10,
+                                             tcp_nodelay=True) if driver.can_servo else None)
         self._twist_sub = rospy.Subscriber(twist_topic, ServoTwist, self._on_twist, queue_size=20)
         self.server = actionlib.ActionServer(name, ServoAction, self._on_goal, self._on_cancel, auto_start=False)
         self.server.start()
 
     # ------------------------------------------------------------------ ServoIO
     def _stream(self, names: Sequence[str], positions, velocities, t: float, start_time=None) -> None:
-        msg = JointTrajectory(joint_names=list(names))
-        if positions is not None:
-            if start_time is not None:
-                msg.header.stamp = rospy.Time.from_sec(start_time)  # robot time, like the joint states
-            msg.points.append(JointTrajectoryPoint(positions=[float(v) for v in positions],
-                                                   velocities=[float(v) for v in velocities],
-                                                   time_from_start=rospy.Duration.from_sec(t)))
-        self._command_pub.publish(msg)
+        if self._command_pub is None:
+            return
+        if positions is None:   # brake: zero velocity (the driver's ramp brings the arm to rest)
+            velocities = [0.0] * len(names)
+        self._command_pub.publish(Float64MultiArray(data=[float(v) for v in velocities]))
+
+    def _switch(self, start: str, stop: str) -> str:
+        """One STRICT controller switch, bounded by ``switch_timeout``; why it failed ("" = done)."""
+        service = rospy.resolve_name(self.driver.switch_controller)
+        try:
+            rospy.wait_for_service(service, timeout=self.switch_timeout)
+            request = SwitchControllerRequest(start_controllers=[start], stop_controllers=[stop],
+                                              strictness=SwitchControllerRequest.STRICT, start_asap=False,
+                                              timeout=self.switch_timeout)
+            ok = rospy.ServiceProxy(service, SwitchController)(request).ok
+        except (rospy.ROSException, rospy.ServiceException) as exc:
+            return f"switching the controllers (start {start}, stop {stop}) through {service} failed: {exc}"
+        return "" if ok else f"{service} refused to start {start} and stop {stop} (STRICT)"
+
+    def _prepare(self) -> str:
+        d = self.driver
+        return self._switch(d.velocity_controller, d.trajectory_controller)
+
+    def _release(self) -> str:
+        d = self.driver
+        return self._switch(d.trajectory_controller, d.velocity_controller)
 
     def _state_problem(self, q) -> str:
         validity = self.group.state_validity(q)
@@ -69,7 +102,9 @@ class ServoActionServer:
                        frame_pose=lambda frame, q: self.group.frame_pose(frame, None, q),
                        state_problem=self._state_problem, stream=self._stream,
                        wait_until_at_rest=lambda timeout: wait_until_at_rest(self.buffer, timeout,
-                                                                              stop=rospy.is_shutdown))
+                                                                              stop=rospy.is_shutdown),
+                       prepare=self._prepare, release=self._release,
+                       robot_stopped=self.robot_state.blocking_reason)
 
     # ------------------------------------------------------------------ callbacks (never block)
     def _on_goal(self, gh: actionlib.ServerGoalHandle) -> None:
@@ -81,6 +116,8 @@ class ServoActionServer:
                 raise TargetError(f"servo: unknown link {link!r}")
             if request.frame is not None and not self.group.has_frame(request.frame):
                 raise TargetError(f"servo: unknown frame {request.frame!r}")
+            if not self.driver.can_servo:
+                raise ValueError("servo: the robot config's driver section names no velocity controller")
         except (TargetError, ValueError) as exc:
             code = C.UNKNOWN_NAME if "unknown" in str(exc) else C.INVALID_INPUT
             gh.set_rejected(servo_result_msg(MoveResult(S.ERROR, code, str(exc))), str(exc))

@@ -1,0 +1,103 @@
+"""The UR driver's robot state and its reset, for the commander node.
+
+:class:`RobotStateSubscriber` feeds a :class:`~arm_commander.moves.robot_state.RobotStateMonitor`
+from the driver's topics (names from the robot config's ``driver`` section; an empty name is not
+subscribed): ``ur_hardware_interface/robot_mode`` (ur_dashboard_msgs/RobotMode),
+``ur_hardware_interface/safety_mode`` (ur_dashboard_msgs/SafetyMode),
+``ur_hardware_interface/robot_program_running`` (std_msgs/Bool), ``speed_scaling_factor``
+(std_msgs/Float64). Callbacks only store.
+
+:func:`reset_robot` is what the teach pendant's operator does after a protective stop, through
+the dashboard: ``dashboard/unlock_protective_stop`` when the safety mode is PROTECTIVE_STOP,
+then ``dashboard/play`` when the program is not running (the real robot needs it), waiting
+(bounded) until the robot state shows the robot ready again.
+"""
+from __future__ import annotations
+
+import time
+from typing import List, Optional, Tuple
+
+import rospy
+from std_msgs.msg import Bool, Float64
+from std_srvs.srv import Trigger
+from ur_dashboard_msgs.msg import RobotMode, SafetyMode
+
+from arm_commander.moves.robot_state import RobotState, RobotStateMonitor
+from arm_commander.planning.driver_interfaces import DriverInterfaces
+
+__all__ = ["RobotStateSubscriber", "reset_robot"]
+
+PROTECTIVE_STOP = 3
+
+
+class RobotStateSubscriber:
+    """Subscribes the driver's state topics into ``monitor`` (see the module docstring)."""
+
+    def __init__(self, names: DriverInterfaces, monitor: Optional[RobotStateMonitor] = None) -> None:
+        self.names = names
+        self.monitor = monitor if monitor is not None else RobotStateMonitor()
+        m = self.monitor
+        self._subs: List[rospy.Subscriber] = []
+
+        def sub(name: str, msg_type, fn) -> None:
+            if name:
+                self._subs.append(rospy.Subscriber(name, msg_type, fn, queue_size=10))
+        sub(names.robot_mode, RobotMode, lambda msg: m.update(robot_mode=int(msg.mode)))
+        sub(names.safety_mode, SafetyMode, lambda msg: m.update(safety_mode=int(msg.mode)))
+        sub(names.program_running, Bool, lambda msg: m.update(program_running=bool(msg.data)))
+        sub(names.speed_scaling, Float64, lambda msg: m.update(speed_scaling=float(msg.data)))
+
+    def topics(self) -> List[str]:
+        return [s.resolved_name for s in self._subs]
+
+    def shutdown(self) -> None:
+        for s in self._subs:
+            s.unregister()
+
+
+def _trigger(name: str, timeout: float) -> Tuple[bool, str]:
+    """Call a std_srvs/Trigger service, waiting at most ``timeout`` wall seconds for it."""
+    resolved = rospy.resolve_name(name)
+    try:
+        rospy.wait_for_service(resolved, timeout=max(0.1, timeout))
+    except rospy.ROSException:
+        return False, f"the dashboard service {resolved} is not available (waited {timeout:g} s)"
+    try:
+        answer = rospy.ServiceProxy(resolved, Trigger)()
+    except (rospy.ServiceException, rospy.ROSException) as exc:
+        return False, f"{resolved} failed: {exc}"
+    return bool(answer.success), f"{resolved}: {answer.message}"
+
+
+def reset_robot(names: DriverInterfaces, monitor: RobotStateMonitor, timeout: float = 10.0) -> Tuple[bool, str]:
+    """Unlock a protective stop and play the program if it stopped; (ok, what was done).
+
+    ok once the robot state shows no reason to hold a move back (within ``timeout`` wall s)."""
+    deadline = time.monotonic() + timeout
+    done: List[str] = []
+    state = monitor.state
+    if state.safety_mode == PROTECTIVE_STOP and names.unlock_protective_stop:
+        # The real controller refuses the unlock for 5 s after the stop: retry until the deadline.
+        while True:
+            ok, text = _trigger(names.unlock_protective_stop, max(0.1, deadline - time.monotonic()))
+            if ok or time.monotonic() + 0.5 >= deadline or rospy.is_shutdown():
+                break
+            time.sleep(0.5)
+        done.append(text)
+        if not ok:
+            return False, "; ".join(done)
+        # The program state follows the unlock (the real robot pauses the program on a stop).
+        monitor.wait_for(lambda s: s.safety_mode != PROTECTIVE_STOP, max(0.0, min(2.0, deadline - time.monotonic())))
+    state = monitor.state
+    if state.program_running is False and names.play:
+        ok, text = _trigger(names.play, max(0.1, deadline - time.monotonic()))
+        done.append(text)
+        if not ok:
+            return False, "; ".join(done)
+    ready = monitor.wait_for(lambda s: not s.blocking_reason(), max(0.0, deadline - time.monotonic()))
+    final: RobotState = monitor.state
+    if not ready:
+        done.append(f"the robot is still not ready after {timeout:g} s: {final.blocking_reason()}")
+        return False, "; ".join(done)
+    done.append(f"robot ready ({final.describe()})")
+    return True, "; ".join(done)
