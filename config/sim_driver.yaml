@@ -77,16 +77,37 @@ camera:
   near: 0.01
   far: 5.0
 
-topics:                     # relative names resolve in the node's namespace
+robot_controller:           # the UR controller the sim imitates
+  start_program_running: true     # false: play (dashboard) before a trajectory is accepted
+  speed_slider: 1.0               # 0.01 .. 1.0; trajectory time runs at slider x safety scaling
+  unlock_delay: 0.0               # s after a protective stop before unlock works (real controller: 5)
+  velocity_command_timeout: 0.1   # a velocity command older than this brakes to zero; 0: never
+  speed_scaling_rate: 125.0       # speed_scaling_factor messages per sim second
+  io_rate: 10.0                   # io_states messages per sim second (and on every change)
+
+topics:                     # relative names resolve in the node's namespace; defaults = ur_robot_driver's
   joint_states: joint_states
+  trajectory_controller: scaled_pos_joint_traj_controller
+  trajectory_action: scaled_pos_joint_traj_controller/follow_joint_trajectory   # control_msgs
+  velocity_controller: joint_group_vel_controller
+  velocity_command: joint_group_vel_controller/command    # std_msgs/Float64MultiArray
+  controller_manager: controller_manager                  # switch_controller, list_controllers
+  speed_scaling: speed_scaling_factor                     # std_msgs/Float64
+  hardware_interface: ur_hardware_interface               # robot_mode, safety_mode, robot_program_running,
+                                                          # set_speed_slider, set_io, io_states
+  dashboard: ur_hardware_interface/dashboard              # play, stop, pause, unlock_protective_stop, ...
+  # sim-only
+  range: sim/range_finder
+  image: sim/camera/image_raw
+  camera_info: sim/camera/camera_info
+  capture_service: sim/camera/capture
+  estop: sim/estop                                        # std_msgs/Bool
+  protective_stop_service: sim/trigger_protective_stop    # std_srvs/Trigger
+  digital_input_service: sim/set_digital_input            # ur_msgs/SetIO (fun 1, pin, state)
+  # deprecated private interfaces (the commander no longer uses them); "" disables each
+  legacy_trajectory_action: follow_joint_trajectory       # arm_commander_pkg/FollowJointTrajectory
   command: command
   command_status: command_status
-  trajectory_action: follow_joint_trajectory
-  robot_status: robot_status
-  estop: estop
+  robot_status: robot_status                              # arm_commander_pkg/RobotStatus
   stop_service: stop
   reset_service: reset
-  range: range_finder
-  image: camera/image_raw
-  camera_info: camera/camera_info
-  capture_service: camera/capture

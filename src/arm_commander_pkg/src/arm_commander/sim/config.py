@@ -18,7 +18,8 @@ from typing import Any, Dict, Mapping, Tuple
 from arm_commander.validation.config_loader import ConfigError, from_mapping, spec
 
 __all__ = ["UR10_JOINTS", "ConfigError", "JointsConfig", "ControlConfig", "TolerancesConfig", "StopConfig",
-           "SafetyConfig", "RangeFinderConfig", "CameraConfig", "TopicsConfig", "SimDriverConfig"]
+           "SafetyConfig", "RangeFinderConfig", "CameraConfig", "RobotControllerConfig", "TopicsConfig",
+           "SimDriverConfig"]
 
 UR10_JOINTS: Tuple[str, ...] = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
                                 "wrist_1_joint", "wrist_2_joint", "wrist_3_joint")
@@ -108,21 +109,45 @@ class CameraConfig:
 
 
 @dataclass(frozen=True)
+class RobotControllerConfig:
+    """The UR controller the sim imitates: program, speed slider, unlock delay, velocity control."""
+
+    start_program_running: bool = True   # False: the External Control program must be played first
+    speed_slider: float = spec(1.0, minimum=0.01, maximum=1.0)
+    unlock_delay: float = spec(0.0, non_negative=True)  # the real controller refuses an unlock for 5 s
+    velocity_command_timeout: float = spec(0.1, non_negative=True)  # stale velocity command brakes; 0: never
+    speed_scaling_rate: float = spec(125.0, positive=True)  # speed_scaling_factor messages per sim second
+    io_rate: float = spec(10.0, positive=True)              # io_states messages per sim second (and on change)
+
+
+@dataclass(frozen=True)
 class TopicsConfig:
-    """Names of the driver's ROS interfaces (resolved in the node's namespace)."""
+    """Names of the driver's ROS interfaces (resolved in the node's namespace). The defaults are
+    ur_robot_driver's names; sim-only interfaces live under ``sim/``."""
 
     joint_states: str = "joint_states"
+    trajectory_controller: str = "scaled_pos_joint_traj_controller"
+    trajectory_action: str = "scaled_pos_joint_traj_controller/follow_joint_trajectory"
+    velocity_controller: str = "joint_group_vel_controller"
+    velocity_command: str = "joint_group_vel_controller/command"
+    controller_manager: str = "controller_manager"
+    speed_scaling: str = "speed_scaling_factor"
+    hardware_interface: str = "ur_hardware_interface"   # robot_mode, safety_mode, robot_program_running,
+    dashboard: str = "ur_hardware_interface/dashboard"  # set_speed_slider, set_io, io_states live here
+    range: str = "sim/range_finder"
+    image: str = "sim/camera/image_raw"
+    camera_info: str = "sim/camera/camera_info"
+    capture_service: str = "sim/camera/capture"
+    estop: str = "sim/estop"
+    protective_stop_service: str = "sim/trigger_protective_stop"
+    digital_input_service: str = "sim/set_digital_input"
+    # Deprecated private interfaces, kept until nothing uses them ("" disables each).
+    legacy_trajectory_action: str = "follow_joint_trajectory"
     command: str = "command"
     command_status: str = "command_status"
-    trajectory_action: str = "follow_joint_trajectory"
     robot_status: str = "robot_status"
-    estop: str = "estop"
     stop_service: str = "stop"
     reset_service: str = "reset"
-    range: str = "range_finder"
-    image: str = "camera/image_raw"
-    camera_info: str = "camera/camera_info"
-    capture_service: str = "camera/capture"
 
 
 @dataclass(frozen=True)
@@ -151,6 +176,7 @@ class SimDriverConfig:
     safety: SafetyConfig = field(default_factory=SafetyConfig)
     range_finder: RangeFinderConfig = field(default_factory=RangeFinderConfig)
     camera: CameraConfig = field(default_factory=CameraConfig)
+    robot_controller: RobotControllerConfig = field(default_factory=RobotControllerConfig)
     topics: TopicsConfig = field(default_factory=TopicsConfig)
 
     @property

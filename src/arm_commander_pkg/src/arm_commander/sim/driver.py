@@ -40,16 +40,22 @@ from arm_commander.sim import plugins
 from arm_commander.sim.camera import Camera, PinholeModel
 from arm_commander.sim.config import CameraConfig, ConfigError, RangeFinderConfig, SimDriverConfig
 from arm_commander.sim.contacts import ContactMonitor, describe_contacts
+from arm_commander.sim.controllers import ControllerManager
+from arm_commander.sim.io import IOState
 from arm_commander.sim.joint_limits import JointLimits, limits_from_urdf
 from arm_commander.sim.listener import CapturedImage, DriverListener, DriverStatus, Feedback
-from arm_commander.sim.motion import GoalSpec, GoalStatus, MotionController, Outcome
+from arm_commander.sim.motion import GoalSpec, GoalStatus, MotionController, MotionMode, Outcome
 from arm_commander.sim.pacing import Pacer
 from arm_commander.sim.range_finder import RangeFinder
-from arm_commander.sim.safety import SafetyMode, SafetyState
+from arm_commander.sim.robot_modes import RobotMode, RobotModes, URSafetyMode
+from arm_commander.sim.safety import SafetyMode
 from arm_commander.sim.sim_bodies import SimOnlyBodies
+from arm_commander.sim.speed_scaling import SpeedScaling
 from arm_commander.sim.tolerances import resolve_tolerances
 from arm_commander.sim.trajectory import ErrorCode, InvalidGoal, TrajectoryCommand, TrajectoryGoal, TrajectoryRejected
+from arm_commander.sim.ur_controller import RobotState, URController
 from arm_commander.sim.validation import validate_trajectory
+from arm_commander.sim.velocity_control import VelocityIntegrator
 from arm_commander.sim.world import JointMeasurement, SimWorld
 from arm_commander.validation.checks import finite_float
 
@@ -57,9 +63,11 @@ from arm_commander.validation.checks import finite_float
 __all__ = ["SimDriver", "DriverListener", "DriverStatus", "Feedback", "CapturedImage"]
 
 
-class SimDriver(SimOnlyBodies):
+class SimDriver(SimOnlyBodies, URController):
     """The simulated robot controller (see the module docstring); its simulated-only bodies are
-    `SimOnlyBodies`'s (`add_box`, `remove_body`, `sim_body_names`)."""
+    `SimOnlyBodies`'s (`add_box`, `remove_body`, `sim_body_names`), its UR-controller calls
+    `URController`'s (`dashboard`, `set_speed_slider`, `set_io`, `switch_controllers`,
+    `velocity_command`, `trigger_protective_stop`, `robot_state`)."""
 
     def __init__(self, config: SimDriverConfig, urdf_text: str, listener: Optional[DriverListener] = None,
                  cell=None, package_resolver: Optional[Callable[[str], str]] = None,
@@ -94,7 +102,23 @@ class SimDriver(SimOnlyBodies):
             self.world.close()
             raise
         self.motion = MotionController(self.limits, config.tolerances, config.stop, q0)
-        self.safety = SafetyState()
+        rc, topics = config.robot_controller, config.topics
+        self._state_lock = threading.Lock()
+        self.modes = RobotModes(rc.start_program_running, rc.unlock_delay)
+        self.speed = SpeedScaling(rc.speed_slider)
+        self.io = IOState()
+        self.controllers = ControllerManager(names, topics.trajectory_controller, topics.velocity_controller)
+        if not rc.start_program_running:
+            self.controllers.program_stopped()
+        self.velocity = VelocityIntegrator(self.limits, rc.velocity_command_timeout)
+        # Motion time: the time parameter of trajectories, advancing at the speed scaling while
+        # a trajectory runs and at the sim's rate otherwise (stop ramps, holds).
+        self.motion_time = 0.0
+        self._rate = 1.0
+        self._speed_steps = config.steps_per(rc.speed_scaling_rate)
+        self._io_steps = config.steps_per(rc.io_rate)
+        self._last_robot_state: Optional[RobotState] = None
+        self._last_io = None
         self.pacer = Pacer(config.real_time_factor)
         self.time = 0.0
         self.steps = 0
@@ -175,15 +199,17 @@ class SimDriver(SimOnlyBodies):
         self._requests.put(lambda: self._start_stream(command))
 
     def request_stop(self, reason: str = "stopped by the stop service") -> None:
-        """Brake hard, abort the goal, refuse motion until reset (PROTECTIVE_STOP)."""
-        self._requests.put(lambda: self._safety_stop(SafetyMode.PROTECTIVE_STOP, reason))
+        """Brake hard, abort the goal, refuse motion until unlocked (PROTECTIVE_STOP)."""
+        self.trigger_protective_stop(reason)
 
     def set_estop(self, engaged: bool) -> None:
-        """E-stop input: True brakes hard and latches ESTOP; False allows a reset."""
+        """E-stop input: True brakes hard, latches ROBOT_EMERGENCY_STOP and powers the arm off;
+        False releases it (then power_on and brake_release, or reset)."""
         self._requests.put(lambda: self._apply_estop(bool(engaged)))
 
     def reset(self) -> "Future[Tuple[bool, str]]":
-        """Leave PROTECTIVE_STOP / ESTOP (not while the e-stop is engaged): (success, message)."""
+        """Back to RUNNING with the program playing (unlock, power on, brake release, play; not
+        while the e-stop is engaged): (success, message). The sim's shortcut for the dashboard."""
         future: Future = Future()
         self._requests.put(lambda: self._reset(future))
         return future
@@ -211,9 +237,17 @@ class SimDriver(SimOnlyBodies):
 
     @property
     def status(self) -> DriverStatus:
-        """Safety mode, its reason and whether the arm is moving (read from any thread)."""
-        s = self.safety
-        return DriverStatus(s.mode, s.message, self.motion.moving)
+        """Legacy status (read from any thread): NORMAL, PROTECTIVE_STOP, or ESTOP for an e-stop
+        and a powered-off arm; its reason; whether the arm is moving."""
+        with self._state_lock:
+            m = self.modes.snapshot()
+        if m.safety_mode is URSafetyMode.PROTECTIVE_STOP:
+            mode = SafetyMode.PROTECTIVE_STOP
+        elif m.safety_mode is URSafetyMode.ROBOT_EMERGENCY_STOP or m.robot_mode is not RobotMode.RUNNING:
+            mode = SafetyMode.ESTOP
+        else:
+            mode = SafetyMode.NORMAL
+        return DriverStatus(mode, m.message, self.motion.moving or self.velocity.moving)
 
     # ------------------------------------------------------------------ the loop
 
@@ -221,19 +255,32 @@ class SimDriver(SimOnlyBodies):
         """Run queued requests, then advance the simulation by one physics step."""
         self._run_requests()
         cfg = self.config
-        t0 = self.time
-        q_cmd, _, _ = self.motion.desired(t0)
-        _, v_cmd, _ = self.motion.desired(t0 + cfg.physics_dt)
+        dt = cfg.physics_dt
+        with self._state_lock:
+            factor = self._speed_factor()
+            velocity_mode = self.controllers.active == self.controllers.velocity
+        if velocity_mode:
+            q_cmd, v_cmd = self.velocity.step(self.time, dt, factor)
+            rate = 1.0
+        else:
+            rate = factor if self.motion.mode is MotionMode.TRAJECTORY else 1.0
+            tau = self.motion_time
+            q_cmd, _, _ = self.motion.desired(tau)
+            _, v_ref, _ = self.motion.desired(tau + dt * rate)
+            v_cmd = v_ref * rate
+        self._rate = rate
         self.world.command(q_cmd, v_cmd, cfg.control.position_gain, cfg.control.velocity_gain)
         self.world.step()
         self.steps += 1
-        self.time = self.steps * cfg.physics_dt  # no drift from summing dt
+        self.time = self.steps * dt  # no drift from summing dt
+        self.motion_time += dt * rate
         m = self.measurement = self.world.measure()
         contacts = self.contacts.check()
-        if contacts and self.safety.mode is SafetyMode.NORMAL:
-            self._safety_stop(SafetyMode.PROTECTIVE_STOP, "contact: " + describe_contacts(contacts))
-        for outcome in self.motion.update(self.time, m.position, m.velocity):
-            self._emit_outcome(outcome)
+        if contacts:
+            self._protective_stop("contact: " + describe_contacts(contacts))
+        if not velocity_mode:
+            for outcome in self.motion.update(self.motion_time, m.position, m.velocity, rate):
+                self._emit_outcome(outcome)
         self._publish_due(m)
 
     def run(self, should_stop: Callable[[], bool]) -> None:
@@ -268,17 +315,21 @@ class SimDriver(SimOnlyBodies):
 
     def _start_goal(self, goal_id: Hashable, goal: TrajectoryGoal) -> None:
         try:
-            if not self.safety.accepts_motion:
-                raise TrajectoryRejected(ErrorCode.INVALID_GOAL, "goal refused: " + self.safety.refusal())
+            with self._state_lock:
+                running = self.controllers.running(self.controllers.trajectory)
+                refusal = self.modes.refusal()
+            if not running:
+                raise TrajectoryRejected(ErrorCode.INVALID_GOAL, "Can't accept new action goals. Controller is not "
+                                         f"running. ({refusal or 'the trajectory controller is stopped'})")
             tol = self.config.tolerances
             names = self.limits.names
-            valid = validate_trajectory(goal.trajectory, self.limits, self.time)
+            valid = validate_trajectory(self._in_motion_time(goal.trajectory), self.limits, self.motion_time)
             path = resolve_tolerances(goal.path_tolerance, names, tol.path_position, tol.path_velocity,
                                       "path_tolerance")
             final = resolve_tolerances(goal.goal_tolerance, names, tol.goal_position, tol.goal_velocity,
                                        "goal_tolerance")
             gtt = finite_float(goal.goal_time_tolerance, "goal_time_tolerance", error=InvalidGoal, non_negative=True)
-            reference = self.motion.plan(self.time, valid, self.measurement.position)
+            reference = self.motion.plan(self.motion_time, valid, self.measurement.position)
         except TrajectoryRejected as exc:
             self.listener.on_goal_rejected(goal_id, exc.code, exc.message)
             return
@@ -289,73 +340,45 @@ class SimDriver(SimOnlyBodies):
         self.listener.on_goal_accepted(goal_id)
         spec = GoalSpec(goal_id, path, final, gtt if gtt > 0 else tol.goal_time)
         self._goal_start = valid.start_time
-        for outcome in self.motion.start(self.time, reference, spec, f"preempted by a new goal ({goal_id})"):
+        for outcome in self.motion.start(self.motion_time, reference, spec, f"preempted by a new goal ({goal_id})"):
             self._emit_outcome(outcome)
         self._publish_status(force=True)
 
     def _cancel(self, goal_id: Hashable) -> None:
-        self.motion.cancel(goal_id, self.time, self.measurement.position, self.measurement.velocity)
+        self.motion.cancel(goal_id, self.motion_time, self.measurement.position, self.measurement.velocity)
+
+    def _in_motion_time(self, command: TrajectoryCommand) -> TrajectoryCommand:
+        """`command` with its start (sim time) moved onto the motion-time axis."""
+        if command.start_time is None:
+            return command
+        return TrajectoryCommand(command.joint_names, command.points,
+                                 self.motion_time + (command.start_time - self.time))
 
     def _start_stream(self, command: TrajectoryCommand) -> None:
         topic = self.config.topics.command
-        if not self.safety.accepts_motion:
-            self._command_status(False, f"command rejected: {self.safety.refusal()}")
+        with self._state_lock:
+            refusal = self.modes.refusal() if self.controllers.running(self.controllers.trajectory) \
+                else "the trajectory controller is not running"
+        if refusal:
+            self._command_status(False, f"command rejected: {refusal}")
             return
         if not command.points:
-            self.motion.stop(self.time, self.measurement.position, self.measurement.velocity,
+            self.motion.stop(self.motion_time, self.measurement.position, self.measurement.velocity,
                              self.config.stop.cancel_deceleration_scale, GoalStatus.PREEMPTED,
                              ErrorCode.SUCCESSFUL, f"stopped by an empty command on {topic}")
             self._command_status(True, "empty command: stopping")
             self._publish_status(force=True)
             return
         try:
-            valid = validate_trajectory(command, self.limits, self.time)
-            reference = self.motion.plan(self.time, valid, self.measurement.position)
+            valid = validate_trajectory(self._in_motion_time(command), self.limits, self.motion_time)
+            reference = self.motion.plan(self.motion_time, valid, self.measurement.position)
         except TrajectoryRejected as exc:
             self._command_status(False, f"command rejected ({exc.code.name}): {exc.message}")
             return
-        for outcome in self.motion.start(self.time, reference, None, f"preempted by a command on {topic}"):
+        for outcome in self.motion.start(self.motion_time, reference, None, f"preempted by a command on {topic}"):
             self._emit_outcome(outcome)
         self._command_status(True, f"command accepted: {len(valid.times)} point(s) until "
                                    f"t = {valid.end_time:.3f} s")
-        self._publish_status(force=True)
-
-    def _safety_stop(self, mode: SafetyMode, reason: str) -> None:
-        changed = self.safety.protective_stop(reason) if mode is SafetyMode.PROTECTIVE_STOP \
-            else self.safety.set_estop(True, reason)
-        m = self.measurement
-        self.motion.stop(self.time, m.position, m.velocity, self.config.stop.hard_deceleration_scale,
-                         GoalStatus.ABORTED, ErrorCode.PATH_TOLERANCE_VIOLATED, f"{mode.name}: {reason}")
-        if changed:
-            self.listener.on_log("warn", f"{mode.name}: {reason}")
-        self._publish_status(force=True)
-
-    def _apply_estop(self, engaged: bool) -> None:
-        if engaged:
-            if not self.safety.estop_engaged:
-                self._safety_stop(SafetyMode.ESTOP, "e-stop engaged")
-        elif self.safety.estop_engaged:
-            self.safety.set_estop(False)
-            self.listener.on_log("info", "e-stop released; call the reset service to resume")
-            self._publish_status(force=True)
-
-    def _reset(self, future: Future) -> None:
-        if not future.set_running_or_notify_cancel():
-            return
-        ok, message = self.safety.reset()
-        if ok and not self.motion.moving:
-            touching = self.contacts.tolerate_current()
-            # Hold where the arm is, not where it was pushed towards.
-            for outcome in self.motion.hold(self.measurement.position):
-                self._emit_outcome(outcome)
-            if touching:
-                message += (f"; still touching ({describe_contacts(touching)}): tolerated while the arm "
-                            "moves away")
-        elif ok:
-            self.contacts.tolerate_current()
-        if ok:
-            self.listener.on_log("info", message)
-        future.set_result((ok, message))
         self._publish_status(force=True)
 
     # ------------------------------------------------------------------ output
@@ -385,6 +408,9 @@ class SimDriver(SimOnlyBodies):
             listener.on_range(self.time, self.range_finder.measure())
         goal = self.motion.active_goal_id
         if goal is not None and steps % self._feedback_steps == 0:
-            listener.on_goal_feedback(goal, Feedback(self.time, self.time - self._goal_start, self.limits.names,
-                                                     self.motion.desired(self.time), m.position, m.velocity))
+            q, v, a = self.motion.desired(self.motion_time)
+            rate = self._rate
+            listener.on_goal_feedback(goal, Feedback(self.time, self.motion_time - self._goal_start, self.limits.names,
+                                                     (q, v * rate, a * rate * rate), m.position, m.velocity))
         self._publish_status()
+        self._publish_robot_state(steps % self._speed_steps == 0, steps % self._io_steps == 0)

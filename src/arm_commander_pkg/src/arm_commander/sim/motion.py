@@ -59,6 +59,9 @@ class Outcome:
     status: GoalStatus
     error_code: ErrorCode
     message: str
+    # The goal ended because its controller stopped (program stop, protective stop, e-stop,
+    # switch_controller): a control_msgs client hears PREEMPTED, as from a real stopped controller.
+    controller_stopped: bool = False
 
 
 @dataclass(frozen=True)
@@ -191,7 +194,7 @@ class MotionController:
         return True
 
     def stop(self, now: float, measured_q, measured_v, scale: float, status: GoalStatus,
-             code: ErrorCode, message: str) -> None:
+             code: ErrorCode, message: str, controller_stopped: bool = False) -> None:
         """Brake from the measured state at `scale` times the acceleration limits; the active
         goal (if any) ends with (status, code, message) once the arm is at rest."""
         ramp = plan_stop(now, measured_q, measured_v, self.limits.acceleration, scale)
@@ -199,26 +202,29 @@ class MotionController:
                 and ramp.end_time >= self.reference.end_time:
             return  # already braking at least this hard
         if self.goal is not None:
-            self._deferred = Outcome(self.goal.goal_id, status, code, message)
+            self._deferred = Outcome(self.goal.goal_id, status, code, message, controller_stopped)
             self.goal = None
         self.streaming = False
         self.reference = ramp
         self.mode = MotionMode.STOPPING
         self._settle_deadline = ramp.end_time + self.stop_config.settle_timeout
 
-    def hold(self, positions) -> List[Outcome]:
+    def hold(self, positions, reason: str = "motion replaced by a hold",
+             controller_stopped: bool = False) -> List[Outcome]:
         """Hold `positions` at once (after a reset); outcomes of anything this ends."""
-        outcomes = self._release("motion replaced by a hold")
+        outcomes = self._release(reason, controller_stopped)
         self.reference = Hold(positions)
         self.mode = MotionMode.HOLD
         return outcomes
 
     # ---------------------------------------------------------------- per step
 
-    def update(self, now: float, measured_q: np.ndarray, measured_v: np.ndarray) -> List[Outcome]:
-        """Check tolerances and completion at sim time `now`; outcomes of goals that ended."""
+    def update(self, now: float, measured_q: np.ndarray, measured_v: np.ndarray,
+               velocity_scale: float = 1.0) -> List[Outcome]:
+        """Check tolerances and completion at motion time `now`; outcomes of goals that ended.
+        `velocity_scale`: d(motion time)/d(sim time) (the speed scaling while a trajectory runs)."""
         if self.mode is MotionMode.TRAJECTORY:
-            return self._update_trajectory(now, measured_q, measured_v)
+            return self._update_trajectory(now, measured_q, measured_v, velocity_scale)
         if self.mode is MotionMode.STOPPING:
             if isinstance(self.reference, StopRamp) and now >= self.reference.end_time:
                 # Ramp done: hold where the arm *is* (brakes on). Holding the ramp's end instead
@@ -231,14 +237,15 @@ class MotionController:
                 if outcome is not None and not at_rest:
                     outcome = Outcome(outcome.goal_id, outcome.status, outcome.error_code,
                                       outcome.message + f" (the arm was not at rest "
-                                      f"{self.stop_config.settle_timeout:g} s after the stop ramp)")
+                                      f"{self.stop_config.settle_timeout:g} s after the stop ramp)",
+                                      outcome.controller_stopped)
                 self._deferred = None
                 self.reference = Hold(self.reference.final_positions)
                 self.mode = MotionMode.HOLD
                 return [outcome] if outcome else []
         return []
 
-    def _update_trajectory(self, now, q, v) -> List[Outcome]:
+    def _update_trajectory(self, now, q, v, velocity_scale: float = 1.0) -> List[Outcome]:
         end = self.reference.end_time
         goal = self.goal
         if goal is None:  # streamed: no tolerances, just finish
@@ -250,7 +257,7 @@ class MotionController:
         names = self.limits.names
         if now <= end:
             qd, vd, _ = self.reference.sample(now)
-            bad = violations(goal.path, names, qd - q, vd - v)
+            bad = violations(goal.path, names, qd - q, vd * velocity_scale - v)
             if bad:
                 self.stop(now, q, v, self.stop_config.cancel_deceleration_scale, GoalStatus.ABORTED,
                           ErrorCode.PATH_TOLERANCE_VIOLATED,
@@ -285,13 +292,14 @@ class MotionController:
         self.reference = hold
         self.mode = MotionMode.HOLD
 
-    def _release(self, reason: str) -> List[Outcome]:
+    def _release(self, reason: str, controller_stopped: bool = False) -> List[Outcome]:
         outcomes = []
         if self._deferred is not None:
             outcomes.append(self._deferred)
             self._deferred = None
         if self.goal is not None:
-            outcomes.append(Outcome(self.goal.goal_id, GoalStatus.PREEMPTED, ErrorCode.SUCCESSFUL, reason))
+            outcomes.append(Outcome(self.goal.goal_id, GoalStatus.PREEMPTED, ErrorCode.SUCCESSFUL, reason,
+                                    controller_stopped))
             self.goal = None
         self.streaming = False
         return outcomes

@@ -1,0 +1,79 @@
+"""The joint group velocity controller's motion in the sim, without ROS.
+
+Commands are joint velocities (rad/s, the controller's joint order). Each step the velocity
+moves towards the target within the acceleration limits, the target scaled by the speed
+scaling (the real controller scales speedj by the slider too) and clamped to the velocity
+limits; positions are integrated and braked at the joint limits. A command older than
+`timeout` s (sim time) counts as zero: a stale command brakes the arm (0 disables this; the real
+JointGroupVelocityController keeps the last command).
+"""
+from __future__ import annotations
+
+import math
+from typing import Sequence, Tuple
+
+import numpy as np
+
+from arm_commander.sim.joint_limits import JointLimits
+
+
+class VelocityCommandError(ValueError):
+    """A command the controller does not execute (the message says why)."""
+
+
+class VelocityIntegrator:
+    """Reference of the joints under velocity control. Not thread-safe (sim thread only)."""
+
+    def __init__(self, limits: JointLimits, timeout: float):
+        self.limits = limits
+        self.timeout = float(timeout)
+        n = len(limits.names)
+        self.q = np.zeros(n)
+        self.v = np.zeros(n)
+        self.target = np.zeros(n)
+        self.command_time = -math.inf
+
+    def start(self, q, v) -> None:
+        """Take over from the measured state with a zero command (as the controller's starting())."""
+        self.q = np.asarray(q, float).copy()
+        self.v = np.asarray(v, float).copy()
+        self.target = np.zeros(len(self.q))
+        self.command_time = -math.inf
+
+    def command(self, velocities: Sequence[float], now: float) -> None:
+        """A new target; VelocityCommandError for a wrong length or non-finite value."""
+        values = list(velocities)
+        n = len(self.limits.names)
+        if len(values) != n:
+            raise VelocityCommandError(f"Dimension of command ({len(values)}) does not match number of "
+                                       f"joints ({n})! Not executing!")
+        target = np.array(values, float)
+        if not np.all(np.isfinite(target)):
+            raise VelocityCommandError(f"command {values} has a non-finite velocity; not executing")
+        self.target = np.clip(target, -self.limits.velocity, self.limits.velocity)
+        self.command_time = now
+
+    def stale(self, now: float) -> bool:
+        """True when the last command is older than the timeout."""
+        return self.timeout > 0 and now - self.command_time > self.timeout
+
+    def step(self, now: float, dt: float, scale: float) -> Tuple[np.ndarray, np.ndarray]:
+        """Advance by dt; (positions, velocities) to command."""
+        lim = self.limits
+        target = np.zeros_like(self.target) if self.stale(now) else self.target * scale
+        dv = np.clip(target - self.v, -lim.acceleration * dt, lim.acceleration * dt)
+        self.v = self.v + dv
+        # Brake before a joint limit: v^2 <= 2 a d.
+        room_up = np.maximum(lim.upper - self.q, 0.0)
+        room_down = np.maximum(self.q - lim.lower, 0.0)
+        vmax_up = np.sqrt(2 * lim.acceleration * room_up)
+        vmax_down = np.sqrt(2 * lim.acceleration * room_down)
+        self.v = np.clip(self.v, -vmax_down, vmax_up)
+        self.q = np.clip(self.q + self.v * dt, lim.lower, lim.upper)
+        return self.q.copy(), self.v.copy()
+
+    @property
+    def moving(self) -> bool:
+        """Any joint with a non-zero reference velocity."""
+        return bool(np.any(np.abs(self.v) > 1e-9))
+
