@@ -3,7 +3,7 @@
   The CGRAS application: the UR10 cell (robot:=sim, the default: the PyBullet driver and
   robot_state_publisher; robot:=real robot_ip:=...: ur_robot_driver, see README), the
   commander node (launch/arm.launch) and the generic task server serving the CGRAS tree
-  (factory cgras.ros.task_factory:build_cgras_task_manager: camera over camera/capture + tf2,
+  (factory cgras.ros.task_factory:build_cgras_task_manager: camera over sim/camera/capture + tf2,
   range finder subscriber, calibration topic), all in one namespace.
 
     roslaunch launch/cgras.launch                                  # headless, sim time
@@ -30,8 +30,8 @@
   <arg name="task_server_name" default="task_server"/>
   <arg name="action_name" default="task"/>
   <arg name="status_topic" default="task_status"/>
-  <arg name="range_topic" default="range_finder" doc="the driver's sensor_msgs/Range topic"/>
-  <arg name="capture_service" default="camera/capture" doc="the driver's CaptureImage service"/>
+  <arg name="range_topic" default="sim/range_finder" doc="the sim-only range finder (sensor_msgs/Range)"/>
+  <arg name="capture_service" default="sim/camera/capture" doc="the sim-only camera (CaptureImage)"/>
   <arg name="calibration_topic" default="tank_calibration" doc="latched JSON of the current tank pose"/>
   <arg name="tick_rate_hz" default="50.0"/>
   <arg name="initial_pose" default="stow" doc="named pose the arm converges to when the server starts"/>

@@ -12,6 +12,7 @@ Private parameters: ``~commander`` (the commander node's namespace, default ``co
 """
 import os
 import sys
+import time
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
@@ -19,6 +20,7 @@ sys.path.insert(0, HERE)
 import pytest  # noqa: E402
 
 from commander_contract import *  # noqa: F401,F403,E402 - the contract tests and the `commander` fixture
+from commander_contract_robot import *  # noqa: F401,F403,E402 - speed slider, protective stop, servo controllers
 
 
 @pytest.fixture(scope="module")
@@ -32,6 +34,47 @@ def commander_core():
     assert core.wait_until_ready(120.0), "the ROS core did not become ready (joint states, frame registry, action)"
     yield core
     core.shutdown()
+
+
+class _DriverControls:
+    """The operator's side over the real driver's interfaces (speed slider, list_controllers)
+    and the sim-only protective-stop trigger (sim/trigger_protective_stop)."""
+
+    def __init__(self):
+        import rospy
+
+        self.rospy = rospy
+
+    def _call(self, name, srv_type, *args):
+        self.rospy.wait_for_service(name, timeout=30.0)
+        return self.rospy.ServiceProxy(name, srv_type)(*args)
+
+    def set_speed_slider(self, fraction):
+        from ur_msgs.srv import SetSpeedSliderFraction
+
+        assert self._call("ur_hardware_interface/set_speed_slider", SetSpeedSliderFraction, fraction).success
+        # The commander scales its budgets by the factor it hears: wait until it is published.
+        from std_msgs.msg import Float64
+
+        deadline = time.monotonic() + 30.0
+        while abs(self.rospy.wait_for_message("speed_scaling_factor", Float64, timeout=30.0).data - fraction) > 1e-3:
+            assert time.monotonic() < deadline, "speed_scaling_factor never reached the slider"
+
+    def trigger_protective_stop(self):
+        from std_srvs.srv import Trigger
+
+        assert self._call("sim/trigger_protective_stop", Trigger).success
+
+    def running_controllers(self):
+        from controller_manager_msgs.srv import ListControllers
+
+        return {c.name for c in self._call("controller_manager/list_controllers", ListControllers).controller
+                if c.state == "running"}
+
+
+@pytest.fixture
+def robot_controls():
+    return _DriverControls()
 
 
 if __name__ == "__main__":

@@ -8,6 +8,7 @@ import pytest
 from arm_commander.inprocess.core import InProcessCore
 from cgras.cell import cell_description
 from commander_contract import *  # noqa: F401,F403 - the contract tests and the `commander` fixture
+from commander_contract_robot import *  # noqa: F401,F403 - speed slider, protective stop, servo controllers
 
 
 @pytest.fixture(scope="module")
@@ -15,3 +16,25 @@ def commander_core():
     core = InProcessCore(cell=cell_description(), real_time_factor=5.0)
     yield core
     core.shutdown()
+
+
+class _SimControls:
+    """The operator's and the sim-only trigger's side, on the in-process SimDriver."""
+
+    def __init__(self, driver):
+        self.driver = driver
+
+    def set_speed_slider(self, fraction):
+        ok, message = self.driver.set_speed_slider(fraction)
+        assert ok, message
+
+    def trigger_protective_stop(self):
+        self.driver.trigger_protective_stop("protective stop triggered by the contract test")
+
+    def running_controllers(self):
+        return {c.name for c in self.driver.list_controllers() if c.state == "running"}
+
+
+@pytest.fixture
+def robot_controls(commander_core):
+    return _SimControls(commander_core.sim_driver)

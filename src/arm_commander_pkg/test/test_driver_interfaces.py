@@ -12,7 +12,7 @@ import pytest
 import yaml
 
 from arm_commander.moves.robot_state import RobotState, RobotStateMonitor
-from arm_commander.planning.driver_interfaces import FRANKA_DRIVER, UR_DRIVER, DriverInterfaces, with_overrides
+from arm_commander.planning.driver_interfaces import FRANKA_DRIVER, UR_DRIVER, with_overrides
 from arm_commander.planning.robot_config import RobotConfig, RobotConfigError
 from arm_commander.ros.launch_check import check_choice, check_package, missing_package_message
 from arm_commander.validation.config_loader import ConfigError

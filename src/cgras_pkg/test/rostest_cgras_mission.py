@@ -6,7 +6,7 @@ bad goals are rejected with a reason and nothing moves; capture before calibrati
 calibration finds the injected tank offset within 5 mm and 0.5 deg; a tile out of range is
 refused after calibration too; cancel in the middle of CaptureAllTask stops the arm (joint
 velocities < 1e-3 rad/s) and the next task succeeds; the whole mission (every tile, then stow).
-After every case: no PROTECTIVE_STOP (or ESTOP) on robot_status, i.e. the end-effector never
+After every case: no PROTECTIVE_STOP (or e-stop) on ur_hardware_interface/safety_mode, i.e. the end-effector never
 touched the tank.
 """
 import importlib.util

@@ -43,6 +43,7 @@ from arm_commander.moves.execution import StateSync
 from arm_commander.moves.move_group import MoveGroup
 from arm_commander.moves.pipeline import MoveContext, MoveRun
 from arm_commander.moves.resolve import MoveError, error_from_exception
+from arm_commander.moves.robot_state import reset_sequence
 from arm_commander.moves.servo import ServoIO, ServoSession
 from arm_commander.planning.collision import Box, Cylinder, Mesh, Sphere
 
@@ -149,8 +150,10 @@ class InProcessCore(CommanderCore):
                            urdf_dir=os.path.dirname(os.path.abspath(robot.urdf_path)))
         budget = ExecutionBudget(real_time_factor=config.real_time_factor,
                                  margin=config.tolerances.goal_time + config.stop.settle_timeout + 2.0)
+        self.robot_state = events.robot_state
         self.executor = events.executor = SimTrajectoryExecutor(driver, self.robot_time, budget,
-                                                                name=f"{self.core_id} sim driver")
+                                                                name=f"{self.core_id} sim driver",
+                                                                robot_state=self.robot_state)
         self.states = StateSync(self.joint_states, "the simulated driver",
                                 sync_timeout=STATE_SYNC_TIMEOUT * budget.slow, rest_velocity=REST_VELOCITY,
                                 rest_timeout=REST_TIMEOUT * budget.slow)
@@ -240,13 +243,10 @@ class InProcessCore(CommanderCore):
         return self.driver.status
 
     def reset_robot(self, timeout: float = 10.0) -> Tuple[bool, str]:
-        """Leave the driver's PROTECTIVE_STOP (as the teach pendant's reset would): (ok, message)."""
-        from concurrent.futures import TimeoutError as FutureTimeout
-
-        try:
-            return self.driver.reset().result(timeout)
-        except FutureTimeout:
-            return False, f"the driver did not answer the reset within {timeout} s"
+        """Leave a protective stop as on the real robot, through the sim's dashboard:
+        unlock_protective_stop, then play if the program stopped (see
+        :func:`~arm_commander.moves.robot_state.reset_sequence`): (ok, what was done)."""
+        return reset_sequence(self.robot_state, self.driver.dashboard, timeout * self.executor.budget.slow)
 
     # ================================================================== state and frames
     def _q(self) -> np.ndarray:
@@ -401,7 +401,9 @@ class InProcessCore(CommanderCore):
         io = ServoIO(robot=self.move_group.robot, joint_states=self.joint_states,
                      frame_pose=lambda frame, q: self.move_group.frame_pose(frame, None, q),
                      state_problem=self._state_problem, stream=self._stream,
-                     wait_until_at_rest=lambda timeout: self.wait_until_at_rest(timeout))
+                     wait_until_at_rest=lambda timeout: self.wait_until_at_rest(timeout),
+                     prepare=lambda: self._switch(velocity=True), release=lambda: self._switch(velocity=False),
+                     robot_stopped=self.robot_state.blocking_reason)
         session = ServoSession(handle, request, io)
         holder["session"] = session
         session.start()
@@ -412,14 +414,18 @@ class InProcessCore(CommanderCore):
         return "" if validity.valid else validity.describe()
 
     def _stream(self, names, positions, velocities, t: float, start_time=None) -> None:
-        from arm_commander.sim.trajectory import TrajectoryCommand, TrajectoryPoint
+        """Joint velocities to the sim's velocity controller (zeros brake), as on the real driver."""
+        values = [0.0] * len(names) if positions is None else [float(v) for v in velocities]
+        ok, message = self.driver.velocity_command(values)
+        if not ok:
+            _log.warning("servo: velocity command refused: %s", message)
 
-        if positions is None:
-            self.driver.stream(TrajectoryCommand(tuple(names), (), None))
-            return
-        point = TrajectoryPoint(float(t), tuple(map(float, positions)), tuple(map(float, velocities)))
-        self.driver.stream(TrajectoryCommand(tuple(names), (point,),
-                                             None if start_time is None else float(start_time)))
+    def _switch(self, velocity: bool) -> str:
+        """The sim's STRICT controller switch to (velocity=True) or from the velocity controller."""
+        c = self.driver.controllers
+        start, stop = (c.velocity, c.trajectory) if velocity else (c.trajectory, c.velocity)
+        ok, message = self.driver.switch_controllers([start], [stop], 2)
+        return "" if ok else f"switching the controllers (start {start}, stop {stop}) failed: {message}"
 
 
 def _shape(name: str, cls, *args):

@@ -7,6 +7,7 @@ from typing import Any, Callable, Hashable, Optional, Tuple
 
 from arm_commander.api.core import JointStateBuffer, JointStateSample
 from arm_commander.inprocess.sim_executor import SimTrajectoryExecutor
+from arm_commander.moves.robot_state import RobotStateMonitor
 from arm_commander.sim.driver import DriverListener
 
 __all__ = ["DriverEvents"]
@@ -24,6 +25,8 @@ class DriverEvents(DriverListener):
         self.executor: Optional[SimTrajectoryExecutor] = None   # set once the driver exists
         self._on_range = on_range
         self._on_status = on_status
+        #: robot and safety mode, program state, speed scaling (as the UR driver's topics report them)
+        self.robot_state = RobotStateMonitor()
 
     def on_goal_accepted(self, goal_id: Hashable) -> None:
         if self.executor is not None:
@@ -58,6 +61,14 @@ class DriverEvents(DriverListener):
     def on_command_status(self, time: float, accepted: bool, message: str) -> None:
         if not accepted:
             _log.warning("stream command rejected: %s", message)
+
+    def on_robot_state(self, time: float, state: Any) -> None:
+        m = state.modes
+        self.robot_state.update(robot_mode=int(m.robot_mode), safety_mode=int(m.safety_mode),
+                                program_running=bool(m.program_running), speed_scaling=float(state.speed_scaling))
+
+    def on_speed_scaling(self, time: float, factor: float) -> None:
+        self.robot_state.update(speed_scaling=float(factor))
 
     def on_log(self, level: str, message: str) -> None:
         # The driver logs every streamed command at info level: keep those to debug.

@@ -10,6 +10,7 @@ PREEMPTED.
 """
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import threading
 from dataclasses import dataclass
@@ -17,6 +18,7 @@ from typing import Any, Callable, Dict, Hashable, Optional
 
 from arm_commander.moves.backends import CancelToken
 from arm_commander.moves.execution import ExecutionResult, ExecutionStatus, ProgressFn
+from arm_commander.moves.robot_state import RobotStateMonitor
 from arm_commander.planning.time_parameterization import Trajectory
 
 __all__ = ["SimTrajectoryExecutor", "ExecutionBudget"]
@@ -66,14 +68,18 @@ class SimTrajectoryExecutor:
         clock: robot time now (the latest joint state's time), for execution times and stamps.
         budget: the wall-clock bound of a goal (see :class:`ExecutionBudget`).
         name: for messages.
-        scaling: the driver's speed scaling now (progress feedback; the wall-clock budget is
-            stretched by 1 / scaling).
+        robot_state: the driver's modes and speed scaling: no goal is sent while the robot is
+            stopped (ROBOT_STOPPED naming why), an abort is explained by the stop that caused it,
+            the wall-clock budget is stretched by 1 / speed scaling.
     """
 
     def __init__(self, driver: Any, clock: Callable[[], float], budget: ExecutionBudget,
-                 name: str = "sim driver", scaling: Callable[[], float] = lambda: 1.0) -> None:
+                 name: str = "sim driver", robot_state: Optional[RobotStateMonitor] = None,
+                 stop_report_timeout: float = 1.0) -> None:
         self._driver = driver
-        self._scaling = scaling
+        self.robot_state = robot_state if robot_state is not None else RobotStateMonitor()
+        self._scaling = self.robot_state.scaling
+        self.stop_report_timeout = stop_report_timeout
         self._clock = clock
         self.budget = budget
         self._name = name
@@ -94,6 +100,9 @@ class SimTrajectoryExecutor:
                 on_progress: Optional[ProgressFn] = None) -> ExecutionResult:
         if self._failure is not None:
             return ExecutionResult(ExecutionStatus.UNAVAILABLE, self._failure)
+        stopped = self.robot_state.blocking_reason()
+        if stopped:
+            return ExecutionResult(ExecutionStatus.ROBOT_STOPPED, f"{stopped}; the trajectory was not sent")
         goal_id = f"{self._prefix}{next(self._count)}"
         goal = self._goal(trajectory, goal_joint_tolerance)
         state = self._goals[goal_id] = _Goal(float(trajectory.duration), on_progress)
@@ -112,9 +121,19 @@ class SimTrajectoryExecutor:
                                            0, self._clock() - start, self._clock())
             finally:
                 remove()
-            return self._result(state, cancel, start)
+            return self._explained(self._result(state, cancel, start))
         finally:
             self._goals.pop(goal_id, None)
+
+    def _explained(self, result: ExecutionResult) -> ExecutionResult:
+        """An ABORTED or REJECTED result led by the robot stop that explains it, if the robot
+        state reports one within stop_report_timeout (as the ROS executor does)."""
+        if result.status not in (ExecutionStatus.ABORTED, ExecutionStatus.REJECTED):
+            return result
+        if not self.robot_state.wait_for(lambda s: bool(s.blocking_reason()), self.stop_report_timeout):
+            return result
+        reason = self.robot_state.blocking_reason()
+        return dataclasses.replace(result, message=f"{reason} (the driver: {result.message})")
 
     @staticmethod
     def _goal(trajectory: Trajectory, tolerance: float):

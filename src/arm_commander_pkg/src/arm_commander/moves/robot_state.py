@@ -15,9 +15,11 @@ from __future__ import annotations
 
 import dataclasses
 import threading
-from typing import Callable, List, Optional
+import time
+from typing import Callable, List, Optional, Tuple
 
-__all__ = ["RobotState", "RobotStateMonitor", "ROBOT_MODES", "SAFETY_MODES", "MIN_SCALING"]
+__all__ = ["RobotState", "RobotStateMonitor", "ROBOT_MODES", "SAFETY_MODES", "MIN_SCALING", "reset_sequence",
+           "DashboardCall"]
 
 ROBOT_MODES = {-1: "NO_CONTROLLER", 0: "DISCONNECTED", 1: "CONFIRM_SAFETY", 2: "BOOTING", 3: "POWER_OFF",
                4: "POWER_ON", 5: "IDLE", 6: "BACKDRIVE", 7: "RUNNING", 8: "UPDATING_FIRMWARE"}
@@ -122,3 +124,44 @@ class RobotStateMonitor:
         """Block until ``predicate(state)`` holds; False after ``timeout`` wall seconds."""
         with self._cond:
             return self._cond.wait_for(lambda: predicate(self._state), max(0.0, timeout))
+
+
+PROTECTIVE_STOP = 3
+
+#: ``call(command)`` -> (ok, answer): one dashboard command ("unlock_protective_stop", "play"),
+#: bounded by the caller.
+DashboardCall = Callable[[str], Tuple[bool, str]]
+
+
+def reset_sequence(monitor: RobotStateMonitor, call: DashboardCall, timeout: float, *,
+                   can_unlock: bool = True, can_play: bool = True) -> Tuple[bool, str]:
+    """What an operator does after a protective stop, on any core: ``unlock_protective_stop``
+    while the safety mode is PROTECTIVE_STOP (retried until ``timeout``: the real controller
+    refuses it for 5 s after the stop), then ``play`` if the program stopped (the real robot
+    needs it), then wait (bounded) until the state shows nothing holding a move back.
+    (ok, what was done)."""
+    deadline = time.monotonic() + timeout
+    done: List[str] = []
+    if monitor.state.safety_mode == PROTECTIVE_STOP and can_unlock:
+        while True:
+            ok, text = call("unlock_protective_stop")
+            if ok or time.monotonic() + 0.5 >= deadline:
+                break
+            time.sleep(0.5)
+        done.append(f"unlock_protective_stop: {text}")
+        if not ok:
+            return False, "; ".join(done)
+        monitor.wait_for(lambda s: s.safety_mode != PROTECTIVE_STOP, max(0.0, min(2.0, deadline - time.monotonic())))
+        # The program state follows the unlock (the robot halted the program on the stop).
+        monitor.wait_for(lambda s: s.program_running is not True, max(0.0, min(0.3, deadline - time.monotonic())))
+    if monitor.state.program_running is False and can_play:
+        ok, text = call("play")
+        done.append(f"play: {text}")
+        if not ok:
+            return False, "; ".join(done)
+    ready = monitor.wait_for(lambda s: not s.blocking_reason(), max(0.0, deadline - time.monotonic()))
+    if not ready:
+        done.append(f"the robot is still not ready after {timeout:g} s: {monitor.blocking_reason()}")
+        return False, "; ".join(done)
+    done.append(f"robot ready ({monitor.state.describe()})")
+    return True, "; ".join(done)

@@ -22,12 +22,10 @@ from std_msgs.msg import Bool, Float64
 from std_srvs.srv import Trigger
 from ur_dashboard_msgs.msg import RobotMode, SafetyMode
 
-from arm_commander.moves.robot_state import RobotState, RobotStateMonitor
+from arm_commander.moves.robot_state import RobotStateMonitor, reset_sequence
 from arm_commander.planning.driver_interfaces import DriverInterfaces
 
 __all__ = ["RobotStateSubscriber", "reset_robot"]
-
-PROTECTIVE_STOP = 3
 
 
 class RobotStateSubscriber:
@@ -70,34 +68,12 @@ def _trigger(name: str, timeout: float) -> Tuple[bool, str]:
 
 
 def reset_robot(names: DriverInterfaces, monitor: RobotStateMonitor, timeout: float = 10.0) -> Tuple[bool, str]:
-    """Unlock a protective stop and play the program if it stopped; (ok, what was done).
-
-    ok once the robot state shows no reason to hold a move back (within ``timeout`` wall s)."""
+    """Unlock a protective stop and play the program if it stopped, through the dashboard
+    services (:func:`~arm_commander.moves.robot_state.reset_sequence`); (ok, what was done)."""
     deadline = time.monotonic() + timeout
-    done: List[str] = []
-    state = monitor.state
-    if state.safety_mode == PROTECTIVE_STOP and names.unlock_protective_stop:
-        # The real controller refuses the unlock for 5 s after the stop: retry until the deadline.
-        while True:
-            ok, text = _trigger(names.unlock_protective_stop, max(0.1, deadline - time.monotonic()))
-            if ok or time.monotonic() + 0.5 >= deadline or rospy.is_shutdown():
-                break
-            time.sleep(0.5)
-        done.append(text)
-        if not ok:
-            return False, "; ".join(done)
-        # The program state follows the unlock (the real robot pauses the program on a stop).
-        monitor.wait_for(lambda s: s.safety_mode != PROTECTIVE_STOP, max(0.0, min(2.0, deadline - time.monotonic())))
-    state = monitor.state
-    if state.program_running is False and names.play:
-        ok, text = _trigger(names.play, max(0.1, deadline - time.monotonic()))
-        done.append(text)
-        if not ok:
-            return False, "; ".join(done)
-    ready = monitor.wait_for(lambda s: not s.blocking_reason(), max(0.0, deadline - time.monotonic()))
-    final: RobotState = monitor.state
-    if not ready:
-        done.append(f"the robot is still not ready after {timeout:g} s: {final.blocking_reason()}")
-        return False, "; ".join(done)
-    done.append(f"robot ready ({final.describe()})")
-    return True, "; ".join(done)
+    services = {"unlock_protective_stop": names.unlock_protective_stop, "play": names.play}
+
+    def call(command: str) -> Tuple[bool, str]:
+        return _trigger(services[command], max(0.1, deadline - time.monotonic()))
+    return reset_sequence(monitor, call, timeout, can_unlock=bool(names.unlock_protective_stop),
+                          can_play=bool(names.play))

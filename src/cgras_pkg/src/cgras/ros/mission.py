@@ -7,8 +7,8 @@ runs/<timestamp>/:
 
     images/<task id>/tile_<x>_<y>.png + .json   the captures and their metadata (DoCapture)
     tree/                                       the tree picture (dot, png, ascii, table) of the server
-    mission.bag                                 /joint_states /tf /tf_static /range_finder /task_status
-                                                /robot_status /tank_calibration
+    mission.bag                                 /joint_states /tf /tf_static /sim/range_finder /task_status
+                                                /ur_hardware_interface/safety_mode /tank_calibration
     summary.json                                each task's outcome, sim and wall durations, motion and
                                                 trajectory times, the calibration error against the
                                                 true tank pose, protective stops
@@ -40,7 +40,8 @@ CGRAS_LAUNCH = ROOT / "launch" / "cgras.launch"
 CELL_CONFIG = ROOT / "config" / "cgras_cell.yaml"
 
 MISSION = (("CalibrateTask", {}), ("CaptureAllTask", {}), ("MoveNamedPoseTask", {"named_pose": "stow"}))
-BAG_TOPICS = ("joint_states", "/tf", "/tf_static", "range_finder", "task_status", "robot_status",
+BAG_TOPICS = ("joint_states", "/tf", "/tf_static", "sim/range_finder", "task_status",
+              "ur_hardware_interface/safety_mode", "ur_hardware_interface/robot_mode", "speed_scaling_factor",
               "tank_calibration")
 MOVING_VELOCITY = 1e-3      # rad/s: a joint state with any joint faster counts as motion
 POSITION_TOLERANCE_M = 0.005
@@ -167,17 +168,15 @@ class MissionObserver:
     velocities), robot status (protective stops), the driver's trajectory goals (their planned
     durations) and the latched calibration topic. Callbacks only record."""
 
-    def __init__(self, joint_states: str = "joint_states", robot_status: str = "robot_status",
-                 trajectory_action: str = "follow_joint_trajectory", calibration: str = "tank_calibration") -> None:
+    def __init__(self, joint_states: str = "joint_states", safety_mode: str = "ur_hardware_interface/safety_mode",
+                 trajectory_action: str = "scaled_pos_joint_traj_controller/follow_joint_trajectory",
+                 calibration: str = "tank_calibration") -> None:
         import rospy
-        from arm_commander_pkg.msg import (
-            FollowJointTrajectoryActionGoal,
-            FollowJointTrajectoryActionResult,
-            RobotStatus,
-        )
+        from control_msgs.msg import FollowJointTrajectoryActionGoal, FollowJointTrajectoryActionResult
         from sensor_msgs.msg import JointState
         from std_msgs.msg import String
-        self._RobotStatus = RobotStatus
+        from ur_dashboard_msgs.msg import SafetyMode
+        self._rospy = rospy
         self._lock = threading.Lock()
         self.latest_joint_state: Any = None
         self.motion_time = 0.0             # sim s with some joint faster than MOVING_VELOCITY
@@ -188,7 +187,7 @@ class MissionObserver:
         self.calibration: Optional[dict] = None
         self._subs = [
             rospy.Subscriber(joint_states, JointState, self._on_joint_state, queue_size=50),
-            rospy.Subscriber(robot_status, RobotStatus, self._on_status, queue_size=20),
+            rospy.Subscriber(safety_mode, SafetyMode, self._on_safety_mode, queue_size=20),
             rospy.Subscriber(trajectory_action + "/goal", FollowJointTrajectoryActionGoal, self._on_traj_goal,
                              queue_size=20),
             rospy.Subscriber(trajectory_action + "/result", FollowJointTrajectoryActionResult, self._on_traj_result,
@@ -206,10 +205,13 @@ class MissionObserver:
             self._last_stamp, self._last_moving = stamp, moving
             self.latest_joint_state = msg
 
-    def _on_status(self, msg: Any) -> None:
-        if msg.mode != self._RobotStatus.NORMAL:
+    def _on_safety_mode(self, msg: Any) -> None:
+        from arm_commander.moves.robot_state import SAFETY_MODES, RobotState
+
+        reason = RobotState(safety_mode=int(msg.mode)).blocking_reason()
+        if reason:
             with self._lock:
-                self.stops.append((msg.header.stamp.to_sec(), msg.mode_name, msg.message))
+                self.stops.append((self._rospy.get_time(), SAFETY_MODES.get(int(msg.mode), str(msg.mode)), reason))
 
     def _on_traj_goal(self, msg: Any) -> None:
         points = msg.goal.trajectory.points
