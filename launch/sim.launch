@@ -8,7 +8,8 @@
     roslaunch launch/sim.launch cell_config:=cgras.cell:cell_description cell_arg:=$PWD/config/cgras_cell.yaml
 
   With use_sim_time the driver is the clock source (it publishes /clock); only one driver per
-  master may do so. Topics, services and the action live in the group namespace.
+  master may do so. Topics, services and the action live in the group namespace, with
+  ur_robot_driver's names (sim-only ones under sim/).
 -->
 <launch>
   <arg name="gui" default="false" doc="PyBullet GUI window instead of headless DIRECT mode"/>
@@ -21,6 +22,9 @@
   <arg name="driver_config" default="$(dirname)/../config/sim_driver.yaml" doc="sim_driver parameters"/>
   <arg name="texture_dir" default="" doc="where generated textures go; empty: a temporary directory"/>
   <arg name="tf_publish_frequency" default="50.0"/>
+  <arg name="start_program_running" default="true" doc="false: the robot program must be played (dashboard/play) first, as on a real UR"/>
+  <arg name="speed_slider" default="1.0" doc="initial speed slider fraction (0.01 .. 1.0)"/>
+  <arg name="unlock_delay" default="0.0" doc="s after a protective stop before unlock_protective_stop works (a real UR: 5)"/>
 
   <param name="/use_sim_time" value="$(arg use_sim_time)"/>
 
@@ -35,6 +39,9 @@
       <param name="cell_config" value="$(arg cell_config)"/>
       <param name="cell_arg" value="$(arg cell_arg)"/>
       <param name="texture_dir" value="$(arg texture_dir)"/>
+      <param name="robot_controller/start_program_running" value="$(arg start_program_running)"/>
+      <param name="robot_controller/speed_slider" value="$(arg speed_slider)"/>
+      <param name="robot_controller/unlock_delay" value="$(arg unlock_delay)"/>
     </node>
 
     <node name="robot_state_publisher" pkg="robot_state_publisher" type="robot_state_publisher">

@@ -19,6 +19,10 @@
   <depend>sensor_msgs</depend>
   <depend>std_msgs</depend>
   <exec_depend>std_srvs</exec_depend>
+  <exec_depend>control_msgs</exec_depend>
+  <exec_depend>controller_manager_msgs</exec_depend>
+  <exec_depend>ur_msgs</exec_depend>
+  <exec_depend>ur_dashboard_msgs</exec_depend>
   <depend>trajectory_msgs</depend>
 
   <exec_depend>message_runtime</exec_depend>

@@ -2,7 +2,7 @@
 """Integration test of the PyBullet UR10 driver through ROS (run by sim_driver.test).
 
 launch/sim.launch runs the driver with /use_sim_time and real_time_factor > 1; this node talks
-to it like a client would: the FollowJointTrajectory action, /joint_states, the command topic,
+to it like a client would: the deprecated FollowJointTrajectory action, /joint_states, the command topic,
 the e-stop topic, the stop / reset / capture services, robot_status and range_finder. Interface
 names are read from the driver's parameters. Every wait is bounded in wall-clock time (sim time
 stops if the driver dies); assertions are about behaviour, never about speed.
@@ -122,7 +122,7 @@ class TestSimDriver(unittest.TestCase):
         cls.obs = Observer(cls.topics)
         wait_for(lambda: cls.obs.clock is not None and cls.obs.last_joint_state() is not None,
                  what="/clock and joint states")
-        cls.client = actionlib.SimpleActionClient(cls.topics["trajectory_action"], FollowJointTrajectoryAction)
+        cls.client = actionlib.SimpleActionClient(cls.topics["legacy_trajectory_action"], FollowJointTrajectoryAction)
         # Sim time is running (checked above), so this ROS-time timeout is a real bound.
         assert cls.client.wait_for_server(rospy.Duration(30.0)), "trajectory action server not up"
         cls.command_pub = rospy.Publisher(cls.topics["command"], JointTrajectory, queue_size=5)

@@ -98,8 +98,9 @@ class RobotModes:
     def refusal(self) -> str:
         """Why the arm does not move now (empty when it may)."""
         if self.safety_mode is not URSafetyMode.NORMAL:
-            hint = "release the e-stop, then power_on and brake_release" if self.estop_engaged or \
-                self.safety_mode is URSafetyMode.ROBOT_EMERGENCY_STOP else "unlock_protective_stop, then play (or the sim's reset)"
+            estop = self.estop_engaged or self.safety_mode is URSafetyMode.ROBOT_EMERGENCY_STOP
+            hint = "release the e-stop, then power_on and brake_release" if estop \
+                else "unlock_protective_stop, then play (or the sim's reset)"
             return f"safety mode {self.safety_mode.name} ({self.message}); {hint}"
         if self.robot_mode is not RobotMode.RUNNING:
             return f"robot mode {self.robot_mode.name}; power_on and brake_release first"

@@ -84,9 +84,10 @@ def _point(positions, velocities=None, accelerations=None, time_from_start: floa
     return p
 
 
-def feedback_msg(stamp: rospy.Time, fb: Feedback) -> FollowJointTrajectoryFeedback:
-    """FollowJointTrajectoryFeedback: desired, actual and error (desired - actual)."""
-    msg = FollowJointTrajectoryFeedback()
+def feedback_msg(stamp: rospy.Time, fb: Feedback, msg_type=FollowJointTrajectoryFeedback):
+    """FollowJointTrajectoryFeedback (`msg_type`: ours or control_msgs'): desired, actual and
+    error (desired - actual); time_from_start is trajectory time (scaled by the speed slider)."""
+    msg = msg_type()
     msg.header.stamp = stamp
     msg.joint_names = list(fb.joint_names)
     q, v, a = fb.desired

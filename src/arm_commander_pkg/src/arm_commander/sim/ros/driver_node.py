@@ -5,15 +5,21 @@ It reads the private parameters (see config/sim_driver.yaml and `SimDriverConfig
 With /use_sim_time true the node publishes /clock (it is the clock source) and stamps
 everything with sim time; otherwise stamps are wall-clock ROS time.
 
-Interfaces (names are parameters under ~topics, resolved in the node's namespace):
+Interfaces (names are parameters under ~topics, resolved in the node's namespace; the defaults
+are ur_robot_driver's, so a client written for the real UR driver drives the sim):
 
   publishes   joint_states (sensor_msgs/JointState, 125 Hz sim time), /clock (rosgraph_msgs/Clock),
-              range_finder (sensor_msgs/Range, 20 Hz), robot_status (RobotStatus, latched + periodic),
-              command_status (std_msgs/String: accepted / rejected streamed commands),
-              camera/image_raw + camera/camera_info (on each capture)
-  subscribes  command (trajectory_msgs/JointTrajectory: streaming input), estop (std_msgs/Bool)
-  services    stop, reset (std_srvs/Trigger), camera/capture (CaptureImage)
-  action      follow_joint_trajectory (FollowJointTrajectory)
+              speed_scaling_factor and ur_hardware_interface/... (see `hardware_interface.py`)
+  action      scaled_pos_joint_traj_controller/follow_joint_trajectory (control_msgs/FollowJointTrajectory)
+  services    ur_hardware_interface/dashboard/..., set_speed_slider, set_io; controller_manager/...
+              (see `hardware_interface.py`, `controller_manager.py`)
+  subscribes  joint_group_vel_controller/command (std_msgs/Float64MultiArray)
+  sim-only    sim/range_finder (sensor_msgs/Range, 20 Hz), sim/camera/capture (CaptureImage) +
+              sim/camera/image_raw + camera_info, sim/estop (std_msgs/Bool),
+              sim/trigger_protective_stop (std_srvs/Trigger), sim/set_digital_input (ur_msgs/SetIO)
+  deprecated  follow_joint_trajectory (arm_commander_pkg/FollowJointTrajectory), robot_status
+              (RobotStatus), command (trajectory_msgs/JointTrajectory) + command_status, stop and
+              reset (std_srvs/Trigger): the commander no longer uses them; "" disables each.
 
 ROS callbacks only queue requests for the simulation thread; the services that need an answer
 (reset, capture) wait for it with a wall-clock timeout.
@@ -23,18 +29,21 @@ from __future__ import annotations
 import concurrent.futures
 import sys
 import threading
-from typing import Dict, Optional
+from typing import Any, Dict, Optional, Tuple
 
 import actionlib
+import arm_commander_pkg.msg as legacy_msgs
+import control_msgs.msg as control_msgs
 import rospkg
 import rospy
-from arm_commander_pkg.msg import FollowJointTrajectoryAction, FollowJointTrajectoryResult, RobotStatus
+from arm_commander_pkg.msg import RobotStatus
 from arm_commander_pkg.srv import CaptureImage, CaptureImageResponse
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState, Range
 from std_msgs.msg import Bool, String
 from std_srvs.srv import Trigger, TriggerResponse
 from trajectory_msgs.msg import JointTrajectory
+from ur_msgs.srv import SetIO, SetIOResponse
 
 from arm_commander.cell import CellDescriptionError, resolve_cell
 from arm_commander.sim.config import ConfigError, SimDriverConfig
@@ -43,6 +52,8 @@ from arm_commander.sim.joint_limits import RobotDescriptionError
 from arm_commander.sim.motion import GoalStatus, Outcome
 from arm_commander.sim.plugins import PluginError
 from arm_commander.sim.ros import convert
+from arm_commander.sim.ros.controller_manager import ControllerManagerServer
+from arm_commander.sim.ros.hardware_interface import HardwareInterfaceServer
 from arm_commander.sim.trajectory import ErrorCode
 
 # Wall-clock time a service waits for the simulation thread (a capture renders 640x480).
@@ -61,32 +72,53 @@ class SimDriverNode(DriverListener):
         urdf = self._robot_description(config.robot_description_param)
         cell = resolve_cell(config.cell_config, config.cell_arg)
         self._lock = threading.Lock()
-        self._handles: Dict[str, actionlib.ServerGoalHandle] = {}
+        # goal id -> (handle, message module: control_msgs or the deprecated arm_commander_pkg)
+        self._handles: Dict[str, Tuple[actionlib.ServerGoalHandle, Any]] = {}
         self.driver = SimDriver(config, urdf, self, cell=cell, package_resolver=rospkg.RosPack().get_path)
 
         t = config.topics
+        self.hardware = HardwareInterfaceServer(self.driver, t)
+        self.controller_manager = ControllerManagerServer(self.driver, t)
         self.joint_pub = rospy.Publisher(t.joint_states, JointState, queue_size=20)
         # /clock goes out every physics step: a queued publisher wakes a writer thread per message
         # and the GIL hand-offs cost more than the physics (real-time factor 3 instead of 9 when
         # unlimited). Clock subscribers only read 8 bytes; the socket buffer absorbs a slow one.
         self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=None) if self.publish_clock else None
         self.range_pub = rospy.Publisher(t.range, Range, queue_size=5)
-        self.status_pub = rospy.Publisher(t.robot_status, RobotStatus, queue_size=5, latch=True)
-        self.command_status_pub = rospy.Publisher(t.command_status, String, queue_size=10)
         self.image_pub = rospy.Publisher(t.image, Image, queue_size=2)
         self.info_pub = rospy.Publisher(t.camera_info, CameraInfo, queue_size=2)
-        self.server = actionlib.ActionServer(t.trajectory_action, FollowJointTrajectoryAction,
-                                             self._on_goal, self._on_cancel, auto_start=False)
-        self.server.start()
-        rospy.Subscriber(t.command, JointTrajectory, self._on_command, queue_size=10)
+        self.servers = [self._action_server(t.trajectory_action, control_msgs)]
         rospy.Subscriber(t.estop, Bool, self._on_estop, queue_size=10)
-        rospy.Service(t.stop_service, Trigger, self._on_stop)
-        rospy.Service(t.reset_service, Trigger, self._on_reset)
+        rospy.Service(t.protective_stop_service, Trigger, self._on_protective_stop)
+        rospy.Service(t.digital_input_service, SetIO, self._on_digital_input)
         rospy.Service(t.capture_service, CaptureImage, self._on_capture)
+        self._legacy_interfaces(t)
         rospy.loginfo(f"sim_driver: {len(config.joints.names)} joints, physics {config.physics_rate:g} Hz, "
                       f"real_time_factor {config.real_time_factor:g}, "
                       f"{'publishing /clock' if self.publish_clock else 'wall-clock time'}, "
                       f"cell {config.cell_config or '(none)'} {config.cell_arg}".rstrip())
+
+    def _action_server(self, name: str, msgs) -> actionlib.ActionServer:
+        server = actionlib.ActionServer(name, msgs.FollowJointTrajectoryAction,
+                                        lambda handle: self._on_goal(handle, msgs), self._on_cancel,
+                                        auto_start=False)
+        server.start()
+        return server
+
+    def _legacy_interfaces(self, t) -> None:
+        """Deprecated private interfaces (each disabled by an empty name)."""
+        self.status_pub = rospy.Publisher(t.robot_status, RobotStatus, queue_size=5, latch=True) \
+            if t.robot_status else None
+        self.command_status_pub = rospy.Publisher(t.command_status, String, queue_size=10) \
+            if t.command_status else None
+        if t.legacy_trajectory_action:
+            self.servers.append(self._action_server(t.legacy_trajectory_action, legacy_msgs))
+        if t.command:
+            rospy.Subscriber(t.command, JointTrajectory, self._on_command, queue_size=10)
+        if t.stop_service:
+            rospy.Service(t.stop_service, Trigger, self._on_stop)
+        if t.reset_service:
+            rospy.Service(t.reset_service, Trigger, self._on_reset)
 
     @staticmethod
     def _robot_description(param: str) -> str:
@@ -121,10 +153,10 @@ class SimDriverNode(DriverListener):
 
     # ------------------------------------------------------------------ ROS callbacks (queue only)
 
-    def _on_goal(self, handle: actionlib.ServerGoalHandle) -> None:
+    def _on_goal(self, handle: actionlib.ServerGoalHandle, msgs) -> None:
         goal_id = handle.get_goal_id().id
         with self._lock:
-            self._handles[goal_id] = handle
+            self._handles[goal_id] = (handle, msgs)
         self.driver.submit_goal(goal_id, convert.goal_from_msg(handle.get_goal(), self._stamp_to_sim))
 
     def _on_cancel(self, handle: actionlib.ServerGoalHandle) -> None:
@@ -135,6 +167,19 @@ class SimDriverNode(DriverListener):
 
     def _on_estop(self, msg: Bool) -> None:
         self.driver.set_estop(msg.data)
+
+    def _on_protective_stop(self, _request) -> TriggerResponse:
+        self.driver.trigger_protective_stop()
+        return TriggerResponse(success=True, message="protective stop at the next step")
+
+    def _on_digital_input(self, request) -> SetIOResponse:
+        if request.fun != 1:
+            rospy.logerr(f"sim_driver: set_digital_input: fun must be 1 (FUN_SET_DIGITAL_OUT), got {request.fun}")
+            return SetIOResponse(success=False)
+        ok, message = self.driver.set_digital_input(request.pin, request.state >= 0.5)
+        if not ok:
+            rospy.logerr(f"sim_driver: set_digital_input: {message}")
+        return SetIOResponse(success=ok)
 
     def _on_stop(self, _request) -> TriggerResponse:
         self.driver.request_stop("stopped by the stop service")
@@ -163,26 +208,34 @@ class SimDriverNode(DriverListener):
 
     # ------------------------------------------------------------------ driver output (sim thread)
 
-    def _handle(self, goal_id, drop: bool = False) -> Optional[actionlib.ServerGoalHandle]:
+    def _handle(self, goal_id, drop: bool = False) -> Tuple[Optional[actionlib.ServerGoalHandle], Any]:
         with self._lock:
-            return self._handles.pop(goal_id, None) if drop else self._handles.get(goal_id)
+            entry = self._handles.pop(goal_id, None) if drop else self._handles.get(goal_id)
+        return entry if entry is not None else (None, None)
 
     def on_goal_accepted(self, goal_id) -> None:
-        handle = self._handle(goal_id)
+        handle, _ = self._handle(goal_id)
         if handle is not None:
             handle.set_accepted("trajectory accepted")
 
     def on_goal_rejected(self, goal_id, code: ErrorCode, message: str) -> None:
-        handle = self._handle(goal_id, drop=True)
+        handle, msgs = self._handle(goal_id, drop=True)
         rospy.logwarn(f"trajectory goal {goal_id} rejected ({code.name}): {message}")
         if handle is not None:
-            handle.set_rejected(FollowJointTrajectoryResult(error_code=int(code), error_string=message), message)
+            handle.set_rejected(msgs.FollowJointTrajectoryResult(error_code=int(code), error_string=message), message)
 
     def on_goal_finished(self, outcome: Outcome) -> None:
-        handle = self._handle(outcome.goal_id, drop=True)
+        handle, msgs = self._handle(outcome.goal_id, drop=True)
         if handle is None:
             return
-        result = FollowJointTrajectoryResult(error_code=int(outcome.error_code), error_string=outcome.message)
+        if msgs is control_msgs and outcome.controller_stopped:
+            # A real trajectory controller that is stopped (program stop, protective stop,
+            # e-stop, switch_controller) cancels its goal: PREEMPTED, error_code 0.
+            rospy.logwarn(f"trajectory goal {outcome.goal_id} preempted: {outcome.message}")
+            handle.set_canceled(msgs.FollowJointTrajectoryResult(error_code=0, error_string=outcome.message),
+                                outcome.message)
+            return
+        result = msgs.FollowJointTrajectoryResult(error_code=int(outcome.error_code), error_string=outcome.message)
         if outcome.status is GoalStatus.SUCCEEDED:
             handle.set_succeeded(result, outcome.message)
         elif outcome.status is GoalStatus.PREEMPTED:
@@ -192,9 +245,10 @@ class SimDriverNode(DriverListener):
             handle.set_aborted(result, outcome.message)
 
     def on_goal_feedback(self, goal_id, feedback: Feedback) -> None:
-        handle = self._handle(goal_id)
+        handle, msgs = self._handle(goal_id)
         if handle is not None:
-            handle.publish_feedback(convert.feedback_msg(self._stamp(feedback.time), feedback))
+            handle.publish_feedback(convert.feedback_msg(self._stamp(feedback.time), feedback,
+                                                         msgs.FollowJointTrajectoryFeedback))
 
     def on_joint_state(self, time, names, measurement) -> None:
         self.joint_pub.publish(convert.joint_state_msg(self._stamp(time), names, measurement))
@@ -209,10 +263,21 @@ class SimDriverNode(DriverListener):
                                                  rf.max_range, rf.field_of_view))
 
     def on_status(self, time: float, status: DriverStatus) -> None:
-        self.status_pub.publish(convert.status_msg(self._stamp(time), status))
+        if self.status_pub is not None:
+            self.status_pub.publish(convert.status_msg(self._stamp(time), status))
 
     def on_command_status(self, time: float, accepted: bool, message: str) -> None:
-        self.command_status_pub.publish(String(data=message))
+        if self.command_status_pub is not None:
+            self.command_status_pub.publish(String(data=message))
+
+    def on_robot_state(self, time: float, state) -> None:
+        self.hardware.publish_state(state)
+
+    def on_speed_scaling(self, time: float, factor: float) -> None:
+        self.hardware.publish_speed_scaling(factor)
+
+    def on_io_states(self, time: float, io) -> None:
+        self.hardware.publish_io(io)
 
     def on_log(self, level: str, message: str) -> None:
         {"error": rospy.logerr, "warn": rospy.logwarn}.get(level, rospy.loginfo)(f"sim_driver: {message}")
