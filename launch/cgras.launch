@@ -26,8 +26,8 @@
   <arg name="task_server_name" default="task_server"/>
   <arg name="action_name" default="task"/>
   <arg name="status_topic" default="task_status"/>
-  <arg name="range_topic" default="range_finder" doc="the driver's sensor_msgs/Range topic"/>
-  <arg name="capture_service" default="camera/capture" doc="the driver's CaptureImage service"/>
+  <arg name="range_topic" default="sim/range_finder" doc="the driver's sensor_msgs/Range topic"/>
+  <arg name="capture_service" default="sim/camera/capture" doc="the driver's CaptureImage service"/>
   <arg name="calibration_topic" default="tank_calibration" doc="latched JSON of the current tank pose"/>
   <arg name="tick_rate_hz" default="50.0"/>
   <arg name="initial_pose" default="stow" doc="named pose the arm converges to when the server starts"/>

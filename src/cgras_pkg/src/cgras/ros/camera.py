@@ -63,7 +63,7 @@ class RosCamera:
     world_frame: the frame camera poses are expressed in (the commander's planning frame).
     """
 
-    def __init__(self, service: str = "camera/capture", *, world_frame: str = "world",
+    def __init__(self, service: str = "sim/camera/capture", *, world_frame: str = "world",
                  tf_buffer: Optional[tf2_ros.Buffer] = None, service_timeout: float = 5.0,
                  tf_timeout: float = 2.0, frame_id: str = "") -> None:
         self.service = rospy.resolve_name(service)

@@ -40,7 +40,7 @@ CGRAS_LAUNCH = ROOT / "launch" / "cgras.launch"
 CELL_CONFIG = ROOT / "config" / "cgras_cell.yaml"
 
 MISSION = (("CalibrateTask", {}), ("CaptureAllTask", {}), ("MoveNamedPoseTask", {"named_pose": "stow"}))
-BAG_TOPICS = ("joint_states", "/tf", "/tf_static", "range_finder", "task_status", "robot_status",
+BAG_TOPICS = ("joint_states", "/tf", "/tf_static", "sim/range_finder", "task_status", "robot_status",
               "tank_calibration")
 MOVING_VELOCITY = 1e-3      # rad/s: a joint state with any joint faster counts as motion
 POSITION_TOLERANCE_M = 0.005

@@ -88,7 +88,7 @@ class CalibrationPublisher:
 def build_cgras_task_manager(arm_commander: Any, *, scene_config: str = "", output_dir: str = "",
                              name: str = "cgras", tick_rate_hz: float = 50.0, initial_pose: Optional[str] = "stow",
                              idle_timeout: Optional[float] = None, require_calibration: bool = True,
-                             capture_service: str = "camera/capture", range_topic: str = "range_finder",
+                             capture_service: str = "sim/camera/capture", range_topic: str = "sim/range_finder",
                              calibration_topic: str = "tank_calibration", world_frame: str = "",
                              camera_service_timeout: float = 5.0, camera_tf_timeout: float = 2.0) -> TaskManager:
     """The CGRAS TaskManager (unstarted) with its ROS sensors (see the module docstring).
