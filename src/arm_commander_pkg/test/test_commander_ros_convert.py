@@ -188,7 +188,8 @@ def test_node_parameters_are_checked(tmp_path):
     config = tmp_path / "robot.yaml"
     config.write_text("config_version: 1\n")
     params = NodeParams.from_mapping({"robot_config": str(config), "tf_rate": 20}, "test params")
-    assert params.tf_rate == 20.0 and params.joint_states_topic == "joint_states"
+    # "" = the robot config's driver names (UR driver defaults), see test_driver_interfaces.py
+    assert params.tf_rate == 20.0 and params.joint_states_topic == "" and params.driver == {}
     for bad, needle in [({}, "robot_config is required"),
                         ({"robot_config": str(tmp_path / "missing.yaml")}, "no such file"),
                         ({"robot_config": str(config), "tf_rat": 5}, "tf_rat"),
