@@ -129,6 +129,74 @@ def render_only_ms(samples: int = 10):
         driver.close()
 
 
+def _pan_goal(driver, delta: float, duration: float):
+    from arm_commander.sim.trajectory import TrajectoryCommand, TrajectoryGoal, TrajectoryPoint
+
+    target = driver.measurement.position.copy()
+    target[0] += delta
+    return TrajectoryGoal(TrajectoryCommand(tuple(driver.limits.names),
+                                            (TrajectoryPoint(duration, tuple(target), (0.0,) * len(target)),)))
+
+
+def _timed_goal(driver, events, delta: float, duration: float):
+    """(accepted-to-first-motion sim s, wall s; executed sim duration) of one pan move: the
+    executed duration is twice the time to half way (a rest-to-rest cubic is symmetric)."""
+    q0 = driver.measurement.position.copy()
+    events.clear()
+    driver.submit_goal(len(events), _pan_goal(driver, delta, duration))
+    driver.step()
+    t_acc, w_acc = driver.time, time.perf_counter()
+    while abs(driver.measurement.position[0] - q0[0]) < 1e-4:
+        driver.step()
+    latency_sim, latency_wall = driver.time - t_acc, time.perf_counter() - w_acc
+    while (driver.measurement.position[0] - (q0[0] + delta / 2)) * delta < 0:
+        driver.step()
+    executed = 2 * (driver.time - t_acc)
+    end = driver.time + 4 * duration
+    while not events and driver.time < end:
+        driver.step()
+    return latency_sim, latency_wall, executed
+
+
+def slider_figures(duration: float = 2.0) -> dict:
+    """In-process (no ROS) trajectory figures: accepted-to-first-motion latency with its baseline
+    (one physics step) and the speed-slider tracking (executed duration at slider s over the
+    nominal one measured in the same run at s = 1; want 1/s)."""
+    from arm_commander.sim.config import SimDriverConfig
+    from arm_commander.sim.driver import DriverListener, SimDriver
+
+    events: list = []
+
+    class Finished(DriverListener):
+        def on_goal_finished(self, outcome):
+            events.append(outcome)
+
+    driver = SimDriver(SimDriverConfig(), (ROOT / "urdf" / "ur10_camera.urdf").read_text(), Finished())
+    figures = {}
+    try:
+        driver.run_for(0.05)
+        latency_sim, latency_wall, nominal = _timed_goal(driver, events, 0.3, duration)
+        step = driver.config.physics_dt
+        figures["trajectory_first_motion_latency_sim_ms"] = latency_sim * 1000.0
+        figures["trajectory_first_motion_latency_wall_ms"] = latency_wall * 1000.0
+        figures["trajectory_first_motion_latency.baseline_physics_step_ms"] = step * 1000.0
+        figures["trajectory_first_motion_latency.ratio_to_step"] = latency_sim / step
+        figures["slider.nominal_duration_s"] = nominal
+        sign = -1.0
+        for s in (0.25, 0.5, 1.0):
+            ok, message = driver.set_speed_slider(s)
+            if not ok:
+                raise RuntimeError(message)
+            _, _, executed = _timed_goal(driver, events, sign * 0.3, duration)
+            sign = -sign
+            figures[f"slider_{s:g}.duration_s"] = executed
+            figures[f"slider_{s:g}.ratio_to_nominal"] = executed / nominal
+            figures[f"slider_{s:g}.ratio_times_slider"] = executed / nominal * s  # want 1 +- 2 %
+    finally:
+        driver.close()
+    return figures
+
+
 def main(argv=None) -> dict:
     # long: the benchmark script: arguments, the measurements in order, and the report table.
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -190,6 +258,7 @@ def main(argv=None) -> dict:
             stop(driver)
             driver = None
         figures["render_only_ms_p50"] = render_only_ms()
+        figures.update(slider_figures())
         rospy.signal_shutdown("benchmark done")
     finally:
         if driver is not None:
@@ -207,7 +276,13 @@ def main(argv=None) -> dict:
         ("capture service 640x480, p50 (ms)", figures["capture_service_ms_p50"], None),
         ("capture service 640x480, p95 (ms)", figures["capture_service_ms_p95"], None),
         ("render only 640x480, p50 (ms)", figures["render_only_ms_p50"], None),
-    ]
+        ("trajectory accepted -> first motion, sim (ms)", figures["trajectory_first_motion_latency_sim_ms"],
+         f"vs 1 physics step {figures['trajectory_first_motion_latency.baseline_physics_step_ms']:g} ms"),
+        ("trajectory accepted -> first motion / physics step",
+         figures["trajectory_first_motion_latency.ratio_to_step"], None),
+        ("trajectory accepted -> first motion, wall (ms)", figures["trajectory_first_motion_latency_wall_ms"], None),
+    ] + [(f"slider {s:g}: duration / nominal x s", figures[f"slider_{s:g}.ratio_times_slider"], "1 +- 2 %")
+         for s in (0.25, 0.5, 1.0)]
     write_result("sim_driver", figures)
     print_table("sim_driver", rows)
     return figures

@@ -128,7 +128,7 @@ class URDriverInterfaceTest(unittest.TestCase):
 
     def assert_unmoved(self, before, what):
         wait_for(self.at_rest, what="rest")
-        moved = max(abs(a - b) for a, b in zip(self.q(), before))
+        moved = max(abs(a - b) for a, b in zip(self.q(), before, strict=True))
         self.assertLess(moved, 1e-3, f"{what}: the arm moved {moved} rad")
 
     def timed_move(self, delta, duration):
@@ -221,10 +221,10 @@ class URDriverInterfaceTest(unittest.TestCase):
         for pin in (0, 9, 16):  # standard, configurable, tool
             self.assertTrue(self.set_io(SetIORequest(fun=SetIORequest.FUN_SET_DIGITAL_OUT, pin=pin,
                                                      state=SetIORequest.STATE_ON)).success)
-            wait_for(lambda: self.latest[HW + "/io_states"].digital_out_states[pin].state, what=f"output {pin} on")
+            wait_for(lambda p=pin: self.latest[HW + "/io_states"].digital_out_states[p].state, what=f"output {pin} on")
             self.assertTrue(self.set_io(SetIORequest(fun=SetIORequest.FUN_SET_DIGITAL_OUT, pin=pin,
                                                      state=SetIORequest.STATE_OFF)).success)
-            wait_for(lambda: not self.latest[HW + "/io_states"].digital_out_states[pin].state,
+            wait_for(lambda p=pin: not self.latest[HW + "/io_states"].digital_out_states[p].state,
                      what=f"output {pin} off")
         self.assertEqual(len(self.latest[HW + "/io_states"].digital_out_states), 18)
 

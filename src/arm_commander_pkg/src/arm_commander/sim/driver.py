@@ -78,6 +78,7 @@ class SimDriver(SimOnlyBodies, URController):
         (extra named bodies, e.g. for tests). `urdf_dir`: directory that relative mesh paths of
         the URDF are relative to. Raises ConfigError / RobotDescriptionError naming the problem,
         including an initial configuration outside the limits or in contact."""
+        # long: one attribute per line for the driver's parts (world, motion, UR controller, rates).
         self.config = config
         self.listener = listener or DriverListener()
         # Simulated-only bodies: name -> PyBullet id (sim thread), and the names taken or being

@@ -99,7 +99,7 @@ class RobotModes:
         """Why the arm does not move now (empty when it may)."""
         if self.safety_mode is not URSafetyMode.NORMAL:
             estop = self.estop_engaged or self.safety_mode is URSafetyMode.ROBOT_EMERGENCY_STOP
-            hint = "release the e-stop, then power_on and brake_release" if estop \
+            hint = "release the e-stop, then power_on and brake_release (or the sim's reset)" if estop \
                 else "unlock_protective_stop, then play (or the sim's reset)"
             return f"safety mode {self.safety_mode.name} ({self.message}); {hint}"
         if self.robot_mode is not RobotMode.RUNNING:

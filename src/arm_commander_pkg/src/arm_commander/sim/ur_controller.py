@@ -45,8 +45,8 @@ class RobotState:
 
 
 class URController:
-    """Thread-safe UR-controller calls of `SimDriver` (see the module docstring). The driver
-    sets the attributes below in its constructor and implements `_apply_switch`."""
+    """Thread-safe UR-controller calls of `SimDriver` (see the module docstring) and their
+    simulation-thread handlers. The driver sets the attributes below in its constructor."""
 
     _state_lock: threading.Lock
     modes: RobotModes
@@ -57,9 +57,6 @@ class URController:
     listener: DriverListener
     _requests: Any  # queue.SimpleQueue of callables run by the simulation thread
     time: float
-
-    def _apply_switch(self, stopped: Sequence[str], started: Sequence[str], reason: str) -> None:
-        raise NotImplementedError
 
     # ---------------------------------------------------------------- queries (any thread)
 
@@ -149,9 +146,6 @@ class URController:
         self._requests.put(lambda: self._protective_stop(reason))
 
     # ---------------------------------------------------------------- helpers
-
-    def _protective_stop(self, reason: str) -> bool:
-        raise NotImplementedError
 
     def _follow_program(self, was_running: bool, reason: str) -> None:
         """The controller stopper (call under the state lock): stop the claiming controllers
