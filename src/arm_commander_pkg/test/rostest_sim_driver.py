@@ -37,6 +37,9 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint  # noqa: E
 from cgras.cell import load_cell  # noqa: E402
 from sim_test_helpers import Kinematics, camera_over_tile, travel_time  # noqa: E402
 
+# s: goals that a stop / e-stop must catch mid-way; stopped as soon as the arm moves, so a
+# client lagging the sim (loaded machine, 4x real time) still stops them seconds before their end.
+STOP_GOAL_DURATION = 5.0
 WALL_TIMEOUT = 60.0  # s: generous, for a loaded machine; the .test time-limit bounds the whole run
 TERMINAL = {GoalStatus.SUCCEEDED, GoalStatus.ABORTED, GoalStatus.PREEMPTED, GoalStatus.REJECTED,
             GoalStatus.RECALLED, GoalStatus.LOST}
@@ -91,11 +94,20 @@ class Observer:
         with self.lock:
             return self.joint_states[-1] if self.joint_states else None
 
+    def fresh_joint_state(self):
+        """The latest joint state once one stamped at or after the client's current (sim) time
+        has arrived: on a loaded machine the subscriber's queue lags behind the driver, and a
+        stale state makes a wrong start point (the goal is rejected) or a wrong verdict."""
+        now = rospy.get_rostime()
+        wait_for(lambda: self.last_joint_state() is not None and self.last_joint_state().header.stamp >= now,
+                 what=f"a joint state stamped at or after {now.to_sec():.3f} s")
+        return self.last_joint_state()
+
     def positions(self):
-        return np.array(self.last_joint_state().position)
+        return np.array(self.fresh_joint_state().position)
 
     def velocities(self):
-        return np.array(self.last_joint_state().velocity)
+        return np.array(self.fresh_joint_state().velocity)
 
     def wait_for_new_joint_states(self, count=3):
         with self.lock:
@@ -177,6 +189,13 @@ class TestSimDriver(unittest.TestCase):
     def wait_sim(self, seconds):
         start = self.obs.clock
         wait_for(lambda: self.obs.clock >= start + seconds, what=f"{seconds} s of sim time")
+
+    def send_long_goal_and_wait_until_moving(self, q1):
+        """A goal long enough (STOP_GOAL_DURATION) that a stop sent once the arm moves arrives
+        while it runs, even when this client lags the 4x-real-time sim by a second of sim time."""
+        self.send(q1, STOP_GOAL_DURATION)
+        wait_for(lambda: np.max(np.abs(self.obs.velocities())) > 0.05, what="the arm moving")
+        self.assertEqual(self.client.get_state(), GoalStatus.ACTIVE, "the goal ended before the stop was sent")
 
     def assert_at_rest(self):
         self.obs.wait_for_new_joint_states()
@@ -316,8 +335,7 @@ class TestSimDriver(unittest.TestCase):
         self.assertEqual(state, GoalStatus.SUCCEEDED, result.error_string)
 
     def test_estop_halts_and_refuses_until_released_and_reset(self):
-        self.send(self.over_tile((2, 3), 0.10), 2.0)
-        self.wait_sim(1.0)
+        self.send_long_goal_and_wait_until_moving(self.over_tile((2, 3), 0.10))
         self.estop_pub.publish(Bool(data=True))
         state, result = self.result()
         self.assertEqual(state, GoalStatus.ABORTED)
@@ -333,8 +351,7 @@ class TestSimDriver(unittest.TestCase):
         wait_for(lambda: self.obs.status.mode == RobotStatus.NORMAL, what="NORMAL after reset")
 
     def test_stop_service_halts_and_refuses_until_reset(self):
-        self.send(self.over_tile((2, 0), 0.15), 2.0)
-        self.wait_sim(1.0)
+        self.send_long_goal_and_wait_until_moving(self.over_tile((2, 0), 0.15))
         self.assertTrue(self.stop().success)
         state, result = self.result()
         self.assertEqual(state, GoalStatus.ABORTED)

@@ -251,3 +251,40 @@ def test_io_through_the_driver_is_published(make_driver):
     assert d.set_io(FUN_SET_DIGITAL_OUT, 16, 1.0)[0]
     d.step()
     assert rec.io[-1].digital_out[16]
+
+
+@pytest.mark.parametrize("at", [0.02, 0.5, 1.0, 1.9])
+def test_stop_service_aborts_the_goal_wherever_it_is_despite_the_program_stop_hand_off(make_driver, at):
+    # The deprecated stop service latches a protective stop, which stops the program and so the
+    # trajectory controller (queued hand-off, PREEMPTED): the goal must still end once, ABORTED
+    # with the stop service's reason (controller_stopped, so a control_msgs client hears PREEMPTED).
+    d, rec = make_driver()
+    goal, _ = pan_goal(d, 0.6, 2.0)
+    d.submit_goal("g", goal)
+    d.run_for(at)
+    d.request_stop("stopped by the stop service")
+    assert run_until(d, lambda: rec.outcome("g") is not None, 3.0)
+    d.run_for(0.5)
+    (outcome,) = [o for o in rec.finished if o.goal_id == "g"]
+    assert outcome.status is GoalStatus.ABORTED and outcome.error_code is ErrorCode.PATH_TOLERANCE_VIOLATED
+    assert "stop service" in outcome.message and outcome.controller_stopped
+    assert np.all(np.abs(d.measurement.velocity) < 1e-3)
+    d.submit_goal("refused", pan_goal(d, -0.1, 1.0)[0])
+    d.step()
+    assert rec.rejected[-1][0] == "refused" and "reset" in rec.rejected[-1][2]
+    assert d.reset() is not None
+    d.step()
+    d.submit_goal("after", pan_goal(d, -0.1, 1.0)[0])
+    assert run_until(d, lambda: rec.outcome("after") is not None, 4.0)
+    assert rec.outcome("after").status is GoalStatus.SUCCEEDED
+
+
+def test_dashboard_stop_mid_goal_preempts_it(make_driver):
+    d, rec = make_driver()
+    d.submit_goal("g", pan_goal(d, 0.6, 2.0)[0])
+    d.run_for(1.0)
+    assert d.dashboard("stop")[0]
+    assert run_until(d, lambda: rec.outcome("g") is not None, 3.0)
+    outcome = rec.outcome("g")
+    assert outcome.status is GoalStatus.PREEMPTED and outcome.controller_stopped
+    assert np.all(np.abs(d.measurement.velocity) < 1e-3)
