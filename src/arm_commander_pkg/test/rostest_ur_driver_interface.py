@@ -132,23 +132,25 @@ class URDriverInterfaceTest(unittest.TestCase):
         self.assertLess(moved, 1e-3, f"{what}: the arm moved {moved} rad")
 
     def timed_move(self, delta, duration):
-        """Sim time from sending a move of shoulder_pan by `delta` until the joint passes half way
-        (at T/2 of a rest-to-rest cubic, so this is half the executed trajectory time)."""
+        """Sim time the joint takes from its first motion (1 mrad from the start) to half way,
+        in a move of shoulder_pan by `delta`. On a rest-to-rest cubic both instants are fixed
+        fractions of the executed trajectory time, so the figure is proportional to it, and the
+        client's delay in sending the goal (under load) does not count."""
         start = self.q()
         target = list(start)
         target[0] += delta
         samples = []
         sub = rospy.Subscriber("joint_states", JointState,
-                               lambda m: samples.append((m.header.stamp.to_sec(), m.position[0])), queue_size=200)
+                               lambda m: samples.append((m.header.stamp.to_sec(), m.position[0])), queue_size=500)
         wait_for(lambda: samples, what="joint states")
-        t0 = samples[-1][0]
         state, result = self.run_goal(self.goal(target, duration))
         sub.unregister()
         self.assertEqual(state, GoalStatus.SUCCEEDED, result.error_string)
         half = start[0] + delta / 2
-        crossed = [t for t, q in samples if t >= t0 and (q - half) * delta >= 0]
-        self.assertTrue(crossed, "the joint never passed half way")
-        return crossed[0] - t0
+        moving = [t for t, q in samples if abs(q - start[0]) > 1e-3]
+        crossed = [t for t, q in samples if (q - half) * delta >= 0]
+        self.assertTrue(moving and crossed, "the joint never passed half way")
+        return crossed[0] - moving[0]
 
     # ------------------------------------------------------------------ tests (run in name order)
 
