@@ -16,7 +16,7 @@ physics_rate: 500.0         # fixed physics step 1/500 s
 joint_state_rate: 125.0     # like the CB-series controller; must divide physics_rate
 clock_rate: 500.0           # /clock messages per sim second
 feedback_rate: 25.0         # trajectory action feedback
-status_rate: 2.0            # robot_status is also re-published on every change
+status_rate: 2.0            # sim/robot_status (deprecated) is also re-published on every change
 gravity: [0.0, 0.0, -9.81]
 
 joints:
@@ -104,10 +104,10 @@ topics:                     # relative names resolve in the node's namespace; de
   estop: sim/estop                                        # std_msgs/Bool
   protective_stop_service: sim/trigger_protective_stop    # std_srvs/Trigger
   digital_input_service: sim/set_digital_input            # ur_msgs/SetIO (fun 1, pin, state)
-  # deprecated private interfaces (the commander no longer uses them); "" disables each
-  legacy_trajectory_action: follow_joint_trajectory       # arm_commander_pkg/FollowJointTrajectory
-  command: command
-  command_status: command_status
-  robot_status: robot_status                              # arm_commander_pkg/RobotStatus
-  stop_service: stop
-  reset_service: reset
+  # the earlier private interfaces, sim-only and deprecated (the commander uses none); "" disables each
+  legacy_trajectory_action: sim/follow_joint_trajectory   # arm_commander_pkg/FollowJointTrajectory
+  command: sim/command
+  command_status: sim/command_status
+  robot_status: sim/robot_status                          # arm_commander_pkg/RobotStatus
+  stop_service: sim/stop
+  reset_service: sim/reset

@@ -141,13 +141,14 @@ class TopicsConfig:
     estop: str = "sim/estop"
     protective_stop_service: str = "sim/trigger_protective_stop"
     digital_input_service: str = "sim/set_digital_input"
-    # Deprecated private interfaces, kept until nothing uses them ("" disables each).
-    legacy_trajectory_action: str = "follow_joint_trajectory"
-    command: str = "command"
-    command_status: str = "command_status"
-    robot_status: str = "robot_status"
-    stop_service: str = "stop"
-    reset_service: str = "reset"
+    # The earlier private interfaces, sim-only and deprecated: the commander uses none of them
+    # ("" disables each).
+    legacy_trajectory_action: str = "sim/follow_joint_trajectory"
+    command: str = "sim/command"
+    command_status: str = "sim/command_status"
+    robot_status: str = "sim/robot_status"
+    stop_service: str = "sim/stop"
+    reset_service: str = "sim/reset"
 
 
 @dataclass(frozen=True)

@@ -17,9 +17,10 @@ are ur_robot_driver's, so a client written for the real UR driver drives the sim
   sim-only    sim/range_finder (sensor_msgs/Range, 20 Hz), sim/camera/capture (CaptureImage) +
               sim/camera/image_raw + camera_info, sim/estop (std_msgs/Bool),
               sim/trigger_protective_stop (std_srvs/Trigger), sim/set_digital_input (ur_msgs/SetIO)
-  deprecated  follow_joint_trajectory (arm_commander_pkg/FollowJointTrajectory), robot_status
-              (RobotStatus), command (trajectory_msgs/JointTrajectory) + command_status, stop and
-              reset (std_srvs/Trigger): the commander no longer uses them; "" disables each.
+  deprecated  sim-only too: sim/follow_joint_trajectory (arm_commander_pkg/FollowJointTrajectory),
+              sim/robot_status (RobotStatus), sim/command (trajectory_msgs/JointTrajectory) +
+              sim/command_status, sim/stop and sim/reset (std_srvs/Trigger): the earlier private
+              interfaces; the commander uses none of them; "" disables each.
 
 ROS callbacks only queue requests for the simulation thread; the services that need an answer
 (reset, capture) wait for it with a wall-clock timeout.
