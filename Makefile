@@ -18,9 +18,10 @@ demo: setup
 test: setup
 	@$(ENV) python -m pytest $(PYTEST_ARGS)
 
-# The tests that need no ROS master (no rostest files): the developer's inner loop.
+# The tests that need no ROS master (no rostest files): the developer's inner loop, on two
+# workers; a file's tests stay together and in order (some share a module-scoped rig).
 test-fast: setup
-	@$(ENV) python -m pytest -m "not ros" $(PYTEST_ARGS)
+	@$(ENV) python -m pytest -m "not ros" -n 2 --dist loadfile $(PYTEST_ARGS)
 
 # ruff (style, bugs, import order, complexity) on everything; mypy on the ROS-free packages.
 lint: setup
