@@ -147,7 +147,11 @@ BAD_VALUES = [
 ]
 
 
-@pytest.mark.parametrize("key, value, message", BAD_VALUES, ids=[f"{k}=" + ("<deleted>" if v is _DELETE else repr(v)) for k, v, _ in BAD_VALUES])
+# Ids the same in every process (pytest-xdist compares them): the deletion marker by name.
+_IDS = [f"{k}=" + ("<deleted>" if v is _DELETE else repr(v)) for k, v, _ in BAD_VALUES]
+
+
+@pytest.mark.parametrize("key, value, message", BAD_VALUES, ids=_IDS)
 def test_bad_config_value_names_file_key_and_value(tmp_path, raw_config, key, value, message):
     data = copy.deepcopy(raw_config)
     _set(data, key, value)
