@@ -5,6 +5,7 @@ PyBullet and the real URDF (robot alone); assertions on sim-time behaviour only.
 from __future__ import annotations
 
 import dataclasses
+import threading
 
 import numpy as np
 import pytest
@@ -288,3 +289,88 @@ def test_dashboard_stop_mid_goal_preempts_it(make_driver):
     outcome = rec.outcome("g")
     assert outcome.status is GoalStatus.PREEMPTED and outcome.controller_stopped
     assert np.all(np.abs(d.measurement.velocity) < 1e-3)
+
+
+def test_a_switch_landing_between_the_requests_and_the_step_never_makes_the_arm_jump(make_driver):
+    # A switch (or the controller stopper's dashboard stop/play) from another thread that lands
+    # after step() ran the queued requests and before it stepped the physics: the sim must keep
+    # stepping in the mode of the last hand-over it ran (not the service's new state on stale
+    # references: a velocity reference still at zeros, or the Hold from before the velocity
+    # controller ran). Deterministic: the wrapper below opens that window on every few steps.
+    d, rec = make_driver()
+    actions = [lambda: d.switch_controllers([VEL], [TRAJ], STRICT),
+               lambda: d.velocity_command([0.2, -0.2, 0.2, 0.3, -0.3, 0.3]),
+               lambda: d.switch_controllers([TRAJ], [VEL], STRICT),
+               lambda: d.switch_controllers([VEL], [TRAJ], STRICT),
+               lambda: d.velocity_command([-0.2, 0.2, -0.2, -0.3, 0.3, -0.3]),
+               lambda: d.dashboard("stop"),
+               lambda: d.dashboard("play"),
+               lambda: d.switch_controllers([TRAJ], [VEL], STRICT),
+               lambda: d.dashboard("stop"),
+               lambda: d.dashboard("play")]
+    rounds = 20 * len(actions)
+    window, switched = threading.Event(), threading.Event()
+    errors = []
+
+    def switcher():
+        try:
+            for i in range(rounds):
+                if not window.wait(10.0):
+                    errors.append("the sim thread never opened the window")
+                    return
+                window.clear()
+                actions[i % len(actions)]()
+                switched.set()
+        except Exception as exc:  # pragma: no cover - reported below
+            errors.append(repr(exc))
+            switched.set()
+
+    run_requests = d._run_requests
+    done = [0]
+
+    def run_requests_then_switch():
+        run_requests()
+        if done[0] < rounds and d.steps % 3 == 0:
+            done[0] += 1
+            window.set()
+            assert switched.wait(10.0), "the switching thread did not answer"
+            switched.clear()
+    d._run_requests = run_requests_then_switch
+    thread = threading.Thread(target=switcher, daemon=True)
+    thread.start()
+    max_step = d.limits.velocity * d.config.physics_dt * 1.5 + 1e-6
+    previous = d.measurement.position.copy()
+    for _ in range(3 * rounds + 3):
+        d.step()
+        q = d.measurement.position.copy()
+        jump = np.abs(q - previous)
+        assert np.all(jump <= max_step), f"step {d.steps}: the arm jumped by {jump} rad (limit {max_step})"
+        previous = q
+    thread.join(10.0)
+    assert not errors and done[0] == rounds
+    d._run_requests = run_requests
+    d.run_for(0.5)
+    assert d.list_controllers()  # still answering; the arm settles where it is
+    assert np.all(np.abs(d.measurement.velocity) < 1e-2)
+
+
+def test_a_goal_ended_by_the_velocity_controllers_hand_back_gets_its_result(make_driver):
+    # Reachable through the public calls: a goal submitted while the velocity controller runs,
+    # then a switch back before the sim thread ran it. The goal is judged on the sim thread, when
+    # the service state already says the trajectory controller runs, so it is accepted; the
+    # queued hand-back (velocity stopped: hold, brake) then ends it, and must report that.
+    d, rec = make_driver()
+    assert d.switch_controllers([VEL], [TRAJ], STRICT)[0]
+    d.run_for(0.1)
+    d.submit_goal("g", pan_goal(d, 0.3, 1.0)[0])
+    assert d.switch_controllers([TRAJ], [VEL], STRICT)[0]
+    d.step()
+    assert "g" in rec.accepted
+    outcome = rec.outcome("g")
+    assert outcome is not None and outcome.status is GoalStatus.PREEMPTED and outcome.controller_stopped
+    assert VEL in outcome.message
+    d.run_for(0.5)
+    assert [o.goal_id for o in rec.finished].count("g") == 1
+    d.submit_goal("after", pan_goal(d, 0.1, 1.0)[0])
+    assert run_until(d, lambda: rec.outcome("after") is not None, 4.0)
+    assert rec.outcome("after").status is GoalStatus.SUCCEEDED

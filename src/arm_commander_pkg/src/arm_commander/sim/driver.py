@@ -111,6 +111,7 @@ class SimDriver(SimOnlyBodies, URController):
         self.controllers = ControllerManager(names, topics.trajectory_controller, topics.velocity_controller)
         if not rc.start_program_running:
             self.controllers.program_stopped()
+        self._claiming = self.controllers.active  # then changed by the hand-overs only (sim thread)
         self.velocity = VelocityIntegrator(self.limits, rc.velocity_command_timeout)
         # Motion time: the time parameter of trajectories, advancing at the speed scaling while
         # a trajectory runs and at the sim's rate otherwise (stop ramps, holds).
@@ -259,7 +260,9 @@ class SimDriver(SimOnlyBodies, URController):
         dt = cfg.physics_dt
         with self._state_lock:
             factor = self._speed_factor()
-            velocity_mode = self.controllers.active == self.controllers.velocity
+        # The mode of the last hand-over run, not controllers.active: a switch landing after the
+        # requests were drained must not step the new mode on the old mode's references.
+        velocity_mode = self._claiming == self.controllers.velocity
         if velocity_mode:
             q_cmd, v_cmd = self.velocity.step(self.time, dt, factor)
             rate = 1.0

@@ -57,6 +57,10 @@ class URController:
     listener: DriverListener
     _requests: Any  # queue.SimpleQueue of callables run by the simulation thread
     time: float
+    # The claiming controller the simulation thread steps with ("" if none): the sim thread's
+    # own state, changed only by the queued hand-over (`_apply_switch`), never by `controllers`
+    # (the service threads' state, which runs ahead of the hand-over until the queue is drained).
+    _claiming: str
 
     # ---------------------------------------------------------------- queries (any thread)
 
@@ -117,8 +121,8 @@ class URController:
         """controller_manager's switch_controller: (ok, message); nothing changes on failure."""
         with self._state_lock:
             ok, message, stopped, started = self.controllers.switch(list(start), list(stop), int(strictness))
-        if ok and (stopped or started):
-            self._requests.put(lambda: self._apply_switch(stopped, started, "switch_controller"))
+            if ok and (stopped or started):  # queued under the lock: hand-overs in the order of the switches
+                self._requests.put(lambda: self._apply_switch(stopped, started, "switch_controller"))
         return ok, message
 
     def velocity_command(self, velocities: Sequence[float]) -> Tuple[bool, str]:
@@ -233,13 +237,20 @@ class URController:
 
     def _apply_switch(self, stopped: Sequence[str], started: Sequence[str], reason: str) -> None:
         """Hand the joints over (sim thread): a stopped trajectory controller preempts its goal
-        and brakes; a stopped velocity controller brakes; a started one takes the measured state."""
+        and brakes; a stopped velocity controller brakes; a started one takes the measured state.
+        The sim thread steps with the new claiming controller from here on (`_claiming`)."""
         c, m = self.controllers, self.measurement
+        if self._claiming in stopped:
+            self._claiming = ""
+        for name in (c.trajectory, c.velocity):
+            if name in started:
+                self._claiming = name
         if c.trajectory in stopped and (self.motion.moving or self.motion.active_goal_id is not None):
             self._brake(GoalStatus.PREEMPTED, ErrorCode.SUCCESSFUL,
                         f"{c.trajectory} stopped ({reason})", True)
         if c.velocity in stopped:
-            self.motion.hold(m.position)
+            for outcome in self.motion.hold(m.position, f"{c.velocity} stopped ({reason})", True):
+                self._emit_outcome(outcome)
             self._brake(GoalStatus.PREEMPTED, ErrorCode.SUCCESSFUL, reason, True)
         if c.velocity in started:
             for outcome in self.motion.hold(m.position, f"{c.trajectory} stopped ({reason})", True):
