@@ -20,7 +20,8 @@ from commander_contract import FAR, START, _rec, _wait_final, _wait_moving
 
 __all__ = ["test_speed_slider_half_takes_twice_as_long_in_robot_time",
            "test_protective_stop_mid_move_aborts_naming_it_and_reset_recovers",
-           "test_servo_switches_to_the_velocity_controller_and_back"]
+           "test_servo_switches_to_the_velocity_controller_and_back",
+           "test_protective_stop_during_servo_then_reset_restores_the_trajectory_controller"]
 
 S, C = GeneralCommanderStates, CommanderErrorCode
 TRAJECTORY_CONTROLLER = "scaled_pos_joint_traj_controller"
@@ -103,3 +104,23 @@ def test_servo_switches_to_the_velocity_controller_and_back(commander, robot_con
     # A trajectory runs again.
     commander.reset_state()
     assert commander.move_to_joint_pose(START).state is S.SUCCEEDED
+
+
+def test_protective_stop_during_servo_then_reset_restores_the_trajectory_controller(commander, robot_controls):
+    # The driver's controller stopper stops the velocity controller on the stop; the servo's
+    # switch back (BEST_EFFORT) and the reset's controller check leave the trajectory controller
+    # running, so moves run again after reset_robot.
+    commander.servo_robot([0.0, 0.0, 0.02, 0.0, 0.0, 0.0], wait=False, time=20.0)
+    deadline = time.monotonic() + 30.0
+    while VELOCITY_CONTROLLER not in robot_controls.running_controllers():
+        assert time.monotonic() < deadline, "the velocity controller never started"
+        time.sleep(0.05)
+    robot_controls.trigger_protective_stop()
+    assert _wait_final(commander) is not S.SUCCEEDED
+    commander.reset_state()
+    ok, message = commander.reset_robot(timeout=20.0)
+    assert ok, message
+    running = robot_controls.running_controllers()
+    assert TRAJECTORY_CONTROLLER in running and VELOCITY_CONTROLLER not in running, (running, message)
+    again = commander.move_to_joint_pose(START)
+    assert again.state is S.SUCCEEDED, again

@@ -6,12 +6,15 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import threading
+import time
+import types
 from pathlib import Path
 
 import pytest
 import yaml
 
-from arm_commander.moves.robot_state import RobotState, RobotStateMonitor
+from arm_commander.moves.robot_state import RobotState, RobotStateMonitor, reset_sequence
 from arm_commander.planning.driver_interfaces import FRANKA_DRIVER, UR_DRIVER, with_overrides
 from arm_commander.planning.robot_config import RobotConfig, RobotConfigError
 from arm_commander.ros.launch_check import check_choice, check_package, missing_package_message
@@ -167,3 +170,200 @@ def test_robot_sim_launches_the_sim_and_no_ur_driver():
 
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(pytest.main([__file__]))
+
+
+# ------------------------------------------------------------------ review fixes: robot state and reset
+def test_a_non_finite_speed_scaling_is_refused_naming_the_topic():
+    m = RobotStateMonitor()
+    m.expect(speed_scaling="/arm/speed_scaling_factor")
+    m.update(speed_scaling=0.4)
+    for bad in (float("nan"), float("inf")):
+        refused = m.update(speed_scaling=bad)
+        assert "/arm/speed_scaling_factor" in refused and "kept 0.4" in refused, refused
+        assert m.scaling() == 0.4
+    assert m.update(speed_scaling=float("nan"), safety_mode=1) and m.state.safety_mode == 1
+
+
+def test_an_expected_state_never_reported_blocks_and_fails_the_reset():
+    m = RobotStateMonitor()
+    m.expect(robot_mode="/hw/robot_mode", safety_mode="/hw/safety_mode", speed_scaling="")
+    assert m.blocking_reason() == "no robot state on /hw/robot_mode, /hw/safety_mode"
+    calls = []
+    t0 = time.monotonic()
+    ok, message = reset_sequence(m, lambda c: (calls.append(c), (True, "ok"))[1], 0.2)
+    assert not ok and "no robot state on /hw/robot_mode" in message and not calls, message
+    assert time.monotonic() - t0 < 1.0
+    m.update(robot_mode=7, safety_mode=1)
+    assert m.blocking_reason() == "" and m.wait_until_reported(0.0) == ""
+    with pytest.raises(ValueError, match="unknown robot state"):
+        m.expect(nonsense="/x")
+
+
+@pytest.mark.parametrize("state, needle", [
+    (dict(robot_mode=7, safety_mode=7, program_running=False), "emergency stop"),
+    (dict(robot_mode=7, safety_mode=5, program_running=False), "safeguard stop"),
+    (dict(robot_mode=3, safety_mode=1, program_running=False), "POWER_OFF"),
+])
+def test_reset_fails_at_once_on_a_stop_the_dashboard_cannot_clear(state, needle):
+    m = RobotStateMonitor()
+    m.update(**state)
+    calls = []
+    t0 = time.monotonic()
+    ok, message = reset_sequence(m, lambda c: (calls.append(c), (True, "ok"))[1], 10.0)
+    assert not ok and needle in message and "nothing sent" in message and not calls, message
+    assert time.monotonic() - t0 < 1.0
+
+
+def _stopped_then_played(restore):
+    m = RobotStateMonitor()
+    m.update(robot_mode=7, safety_mode=3, program_running=False)
+
+    def call(command):
+        if command == "unlock_protective_stop":
+            m.update(safety_mode=1)
+        else:
+            m.update(program_running=True)
+        return True, f"{command} done"
+    return reset_sequence(m, call, 5.0, restore_controllers=restore)
+
+
+def test_reset_restores_the_trajectory_controller_after_play():
+    budgets = []
+    ok, message = _stopped_then_played(lambda t: (budgets.append(t), (True, "controllers: switched back"))[1])
+    assert ok and "unlock_protective_stop" in message and "play" in message and "switched back" in message
+    assert budgets and 0 < budgets[0] <= 5.0
+    ok, message = _stopped_then_played(lambda t: (False, "switch refused"))
+    assert not ok and "switch refused" in message
+
+
+# ------------------------------------------------------------------ review fixes: bounded service calls
+def test_bounded_returns_reraises_and_times_out():
+    from arm_commander.ros.service_call import CallTimeout, bounded
+    assert bounded(lambda: 3, 1.0) == 3
+    with pytest.raises(KeyError):
+        bounded(lambda: {}["x"], 1.0)
+    release = threading.Event()
+    t0 = time.monotonic()
+    with pytest.raises(CallTimeout, match="the hung service did not answer within 0.1 s"):
+        bounded(release.wait, 0.1, "the hung service")
+    assert time.monotonic() - t0 < 1.0
+    release.set()
+
+
+class _FakeProxy:
+    def __init__(self, answer=None, hang=None):
+        self.answer, self.hang, self.requests, self.closed = answer, hang, [], False
+
+    def __call__(self, *request):
+        self.requests.append(request)
+        if self.hang is not None:
+            self.hang.wait(5.0)
+        return self.answer
+
+    def close(self):
+        self.closed = True
+
+
+def _fake_ros(monkeypatch, proxy):
+    import rospy
+    monkeypatch.setattr(rospy, "resolve_name", lambda name: "/" + name.lstrip("/"))
+    monkeypatch.setattr(rospy, "wait_for_service", lambda name, timeout=None: None)
+    monkeypatch.setattr(rospy, "ServiceProxy", lambda name, cls: proxy)
+
+
+def test_a_hung_dashboard_call_fails_naming_the_service(monkeypatch):
+    from arm_commander.ros import robot_state as ros_robot_state
+    hang = threading.Event()
+    _fake_ros(monkeypatch, _FakeProxy(hang=hang))
+    t0 = time.monotonic()
+    ok, message = ros_robot_state._trigger("hw/dashboard/play", 0.2)
+    hang.set()
+    assert not ok and "/hw/dashboard/play" in message and "did not answer" in message, message
+    assert time.monotonic() - t0 < 1.5
+
+
+class _Controllers:
+    """A fake controller manager: list_controllers and switch_controller proxies."""
+
+    def __init__(self, running):
+        self.running, self.switches = set(running), []
+
+    def proxy(self, name, cls):
+        def call(*request):
+            if name.endswith("list_controllers"):
+                return types.SimpleNamespace(controller=[types.SimpleNamespace(name=n, state="running")
+                                                         for n in sorted(self.running)])
+            r = request[0]
+            self.switches.append((list(r.start_controllers), list(r.stop_controllers), r.strictness))
+            self.running = (self.running - set(r.stop_controllers)) | set(r.start_controllers)
+            return types.SimpleNamespace(ok=True)
+        call.close = lambda: None  # type: ignore[attr-defined]
+        return call
+
+
+@pytest.mark.parametrize("running, switched", [
+    ({"scaled_pos_joint_traj_controller"}, []),
+    ({"joint_group_vel_controller"}, [(["scaled_pos_joint_traj_controller"], ["joint_group_vel_controller"], 1)]),
+    (set(), [(["scaled_pos_joint_traj_controller"], [], 1)]),
+])
+def test_restore_trajectory_controller_switches_back_best_effort(monkeypatch, running, switched):
+    import rospy
+
+    from arm_commander.ros.controller_switch import list_controllers_name, restore_trajectory_controller
+    fake = _Controllers(running)
+    _fake_ros(monkeypatch, None)
+    monkeypatch.setattr(rospy, "ServiceProxy", fake.proxy)
+    assert list_controllers_name(UR_DRIVER) == "controller_manager/list_controllers"
+    ok, message = restore_trajectory_controller(UR_DRIVER, 1.0)
+    assert ok, message
+    assert fake.switches == switched
+    assert fake.running == {"scaled_pos_joint_traj_controller"}
+
+
+def _servo_server(monkeypatch, switch):
+    from arm_commander.ros.node import servo_action
+    server = servo_action.ServoActionServer.__new__(servo_action.ServoActionServer)
+    server.driver, server.switch_timeout, server._order = UR_DRIVER, 0.5, None
+    server.group = types.SimpleNamespace(robot=types.SimpleNamespace(joint_names=["a", "b", "c"]))
+    monkeypatch.setattr(server, "_joint_order", lambda: "")
+    monkeypatch.setattr(servo_action, "switch_controllers", switch)
+    return server
+
+
+def test_servo_releases_best_effort_and_after_a_failed_start_switch(monkeypatch):
+    from arm_commander.ros.controller_switch import BEST_EFFORT, STRICT
+    calls = []
+
+    def switch(driver, start, stop, strictness, timeout):
+        calls.append((start, stop, strictness))
+        return "timed out" if strictness == STRICT else ""
+    server = _servo_server(monkeypatch, switch)
+    assert "timed out" in server._prepare()
+    assert calls == [("joint_group_vel_controller", "scaled_pos_joint_traj_controller", STRICT),
+                     ("scaled_pos_joint_traj_controller", "joint_group_vel_controller", BEST_EFFORT)]
+
+
+def test_servo_streams_in_the_velocity_controllers_joint_order(monkeypatch):
+    from arm_commander.ros.node.servo_action import velocity_order
+    assert velocity_order(["a", "b", "c"], None) == (None, "")
+    assert velocity_order(["a", "b", "c"], ["a", "b", "c"]) == (None, "")
+    assert velocity_order(["a", "b", "c"], ["c", "a", "b"]) == ([2, 0, 1], "")
+    order, why = velocity_order(["a", "b", "c"], ["a", "b", "x"])
+    assert order is None and "['a', 'b', 'x']" in why and "['a', 'b', 'c']" in why
+    server = _servo_server(monkeypatch, lambda *a: "")
+    published = []
+    server._command_pub = types.SimpleNamespace(publish=lambda msg: published.append(list(msg.data)))
+    server._order = [2, 0, 1]
+    server._stream(["a", "b", "c"], [0.0] * 3, [1.0, 2.0, 3.0], 0.1)
+    assert published == [[3.0, 1.0, 2.0]]
+
+
+def test_trajectory_client_holds_a_move_back_without_robot_state():
+    from arm_commander.moves.execution import ExecutionStatus
+    from arm_commander.ros.trajectory_client import FollowJointTrajectoryExecutor
+    ex = FollowJointTrajectoryExecutor.__new__(FollowJointTrajectoryExecutor)
+    ex.robot_state, ex.state_timeout, ex.action_name = RobotStateMonitor(), 0.05, "/traj"
+    ex.robot_state.expect(safety_mode="/hw/safety_mode")
+    ex.server_connected = lambda: True  # type: ignore[method-assign]
+    result = ex.execute(None, None)  # type: ignore[arg-type]
+    assert result.status is ExecutionStatus.ROBOT_STOPPED and "no robot state on /hw/safety_mode" in result.message

@@ -246,7 +246,8 @@ class InProcessCore(CommanderCore):
         """Leave a protective stop as on the real robot, through the sim's dashboard:
         unlock_protective_stop, then play if the program stopped (see
         :func:`~arm_commander.moves.robot_state.reset_sequence`): (ok, what was done)."""
-        return reset_sequence(self.robot_state, self.driver.dashboard, timeout * self.executor.budget.slow)
+        return reset_sequence(self.robot_state, self.driver.dashboard, timeout * self.executor.budget.slow,
+                              restore_controllers=lambda _timeout: self._restore_trajectory_controller())
 
     # ================================================================== state and frames
     def _q(self) -> np.ndarray:
@@ -421,11 +422,21 @@ class InProcessCore(CommanderCore):
             _log.warning("servo: velocity command refused: %s", message)
 
     def _switch(self, velocity: bool) -> str:
-        """The sim's STRICT controller switch to (velocity=True) or from the velocity controller."""
+        """The sim's controller switch to (velocity=True, STRICT) or from the velocity controller
+        (BEST_EFFORT: after a stop during servo the controller stopper already stopped it)."""
         c = self.driver.controllers
         start, stop = (c.velocity, c.trajectory) if velocity else (c.trajectory, c.velocity)
-        ok, message = self.driver.switch_controllers([start], [stop], 2)
+        ok, message = self.driver.switch_controllers([start], [stop], 2 if velocity else 1)
         return "" if ok else f"switching the controllers (start {start}, stop {stop}) failed: {message}"
+
+    def _restore_trajectory_controller(self) -> Tuple[bool, str]:
+        """After a reset's play: the trajectory controller running again, the velocity one not."""
+        c = self.driver.controllers
+        running = {info.name for info in self.driver.list_controllers() if info.state == "running"}
+        if c.trajectory in running and c.velocity not in running:
+            return True, f"controllers: {c.trajectory} running"
+        why = self._switch(velocity=False)
+        return (False, why) if why else (True, f"controllers: switched back to {c.trajectory}")
 
 
 def _shape(name: str, cls, *args):

@@ -8,18 +8,24 @@ SimDriver. The executors ask :meth:`RobotStateMonitor.blocking_reason` before se
 trajectory and while it runs (a protective stop turns the move ABORTED with the reason), and
 stretch their time budget by the speed scaling (slider 0.5: twice the time).
 
-Mode numbers are ur_dashboard_msgs' (RobotMode.msg, SafetyMode.msg). A value never reported
-(None: the driver has no such interface, or nothing arrived yet) does not block.
+Mode numbers are ur_dashboard_msgs' (RobotMode.msg, SafetyMode.msg). A value the driver has
+no interface for (None, no topic expected) does not block; a value whose topic is expected
+(:meth:`RobotStateMonitor.expect`) but never arrived blocks with "no robot state on <topic>".
+A non-finite speed scaling is refused (the previous value stays).
 """
 from __future__ import annotations
 
 import dataclasses
+import logging
+import math
 import threading
 import time
-from typing import Callable, List, Optional, Tuple
+from typing import Callable, Dict, List, Optional, Tuple
 
 __all__ = ["RobotState", "RobotStateMonitor", "ROBOT_MODES", "SAFETY_MODES", "MIN_SCALING", "reset_sequence",
-           "DashboardCall"]
+           "DashboardCall", "ControllerRestore"]
+
+_log = logging.getLogger(__name__)
 
 ROBOT_MODES = {-1: "NO_CONTROLLER", 0: "DISCONNECTED", 1: "CONFIRM_SAFETY", 2: "BOOTING", 3: "POWER_OFF",
                4: "POWER_ON", 5: "IDLE", 6: "BACKDRIVE", 7: "RUNNING", 8: "UPDATING_FIRMWARE"}
@@ -80,6 +86,9 @@ class RobotState:
         return ", ".join(parts) or "no robot state reported"
 
 
+_FIELDS = ("robot_mode", "safety_mode", "program_running", "speed_scaling")
+
+
 class RobotStateMonitor:
     """The latest RobotState, thread-safe; updated from driver callbacks (which never block)."""
 
@@ -87,9 +96,46 @@ class RobotStateMonitor:
         self._cond = threading.Condition()
         self._state = RobotState()
         self._listeners: List[Callable[[RobotState], None]] = []
+        self._topics: Dict[str, str] = {}
 
-    def update(self, **fields) -> None:
-        """Replace the given fields (robot_mode, safety_mode, program_running, speed_scaling)."""
+    def expect(self, **topics: str) -> None:
+        """The topic each field comes from (field=topic; "" = the driver has none): a field whose
+        topic is given but that never arrived blocks a move with "no robot state on <topic>"."""
+        unknown = set(topics) - set(_FIELDS)
+        if unknown:
+            raise ValueError(f"unknown robot state fields {sorted(unknown)} (known: {list(_FIELDS)})")
+        with self._cond:
+            self._topics.update({k: v for k, v in topics.items() if v})
+            for k in [k for k, v in topics.items() if not v]:
+                self._topics.pop(k, None)
+
+    def missing_reason(self, state: Optional[RobotState] = None) -> str:
+        """"no robot state on <topic>" for the expected fields never reported ("" = none missing)."""
+        state = self.state if state is None else state
+        with self._cond:
+            topics = dict(self._topics)
+        missing = [topic for field, topic in topics.items() if getattr(state, field) is None]
+        return f"no robot state on {', '.join(missing)}" if missing else ""
+
+    def reason(self, state: RobotState) -> str:
+        """Why a move cannot run in ``state`` (its stop, else a missing expected value; "" = it can)."""
+        return state.blocking_reason() or self.missing_reason(state)
+
+    def update(self, **fields) -> str:
+        """Replace the given fields (robot_mode, safety_mode, program_running, speed_scaling);
+        a non-finite speed scaling is refused (kept the previous value, logged). What was refused
+        ("" = nothing)."""
+        refused = ""
+        scaling = fields.get("speed_scaling")
+        if scaling is not None and not math.isfinite(float(scaling)):
+            del fields["speed_scaling"]
+            with self._cond:
+                topic = self._topics.get("speed_scaling", "the speed scaling")
+                previous = self._state.speed_scaling
+            refused = f"refused the non-finite speed scaling {scaling!r} on {topic} (kept {previous!r})"
+            _log.warning("robot state: %s", refused)
+            if not fields:
+                return refused
         with self._cond:
             self._state = dataclasses.replace(self._state, **fields)
             state = self._state
@@ -97,6 +143,7 @@ class RobotStateMonitor:
             self._cond.notify_all()
         for fn in listeners:
             fn(state)
+        return refused
 
     def add_listener(self, fn: Callable[[RobotState], None]) -> Callable[[], None]:
         """Call ``fn(state)`` after each update (it must return at once); returns the remover."""
@@ -115,7 +162,12 @@ class RobotStateMonitor:
             return self._state
 
     def blocking_reason(self) -> str:
-        return self.state.blocking_reason()
+        return self.reason(self.state)
+
+    def wait_until_reported(self, timeout: float) -> str:
+        """Wait at most ``timeout`` wall seconds for every expected field; what is still missing."""
+        self.wait_for(lambda s: not self.missing_reason(s), timeout)
+        return self.missing_reason()
 
     def scaling(self) -> float:
         return self.state.scaling
@@ -131,37 +183,76 @@ PROTECTIVE_STOP = 3
 #: ``call(command)`` -> (ok, answer): one dashboard command ("unlock_protective_stop", "play"),
 #: bounded by the caller.
 DashboardCall = Callable[[str], Tuple[bool, str]]
+#: ``restore(timeout)`` -> (ok, what was done): after ``play``, make the trajectory controller the
+#: running one again (the driver's controller stopper restarts what ran at the stop, e.g. the
+#: velocity controller of an interrupted servo), bounded by ``timeout`` wall seconds.
+ControllerRestore = Callable[[float], Tuple[bool, str]]
 
 
-def reset_sequence(monitor: RobotStateMonitor, call: DashboardCall, timeout: float, *,
-                   can_unlock: bool = True, can_play: bool = True) -> Tuple[bool, str]:
-    """What an operator does after a protective stop, on any core: ``unlock_protective_stop``
-    while the safety mode is PROTECTIVE_STOP (retried until ``timeout``: the real controller
-    refuses it for 5 s after the stop), then ``play`` if the program stopped (the real robot
-    needs it), then wait (bounded) until the state shows nothing holding a move back.
-    (ok, what was done)."""
-    deadline = time.monotonic() + timeout
-    done: List[str] = []
-    if monitor.state.safety_mode == PROTECTIVE_STOP and can_unlock:
-        while True:
-            ok, text = call("unlock_protective_stop")
-            if ok or time.monotonic() + 0.5 >= deadline:
-                break
-            time.sleep(0.5)
-        done.append(f"unlock_protective_stop: {text}")
-        if not ok:
-            return False, "; ".join(done)
+def _unclearable(state: RobotState) -> str:
+    """Why unlock_protective_stop and play cannot make ``state`` ready ("" = they may): any
+    safety stop but a protective stop (an e-stop, a safeguard stop: the operator must release
+    it), a robot not RUNNING (POWER_OFF, IDLE: power on and release the brakes first)."""
+    if state.safety_mode is not None and state.safety_mode not in _MOVING_SAFETY | {PROTECTIVE_STOP}:
+        return state.blocking_reason() + "; unlock_protective_stop and play cannot clear it"
+    if state.robot_mode is not None and state.robot_mode != RUNNING:
+        return state.blocking_reason() + "; power it on and release the brakes first"
+    return ""
+
+
+def _unlock(monitor: RobotStateMonitor, call: DashboardCall, deadline: float) -> Tuple[bool, str]:
+    """unlock_protective_stop, retried until ``deadline`` (the real controller refuses it for 5 s
+    after the stop); then wait (briefly) for the safety mode and the program state to follow."""
+    while True:
+        ok, text = call("unlock_protective_stop")
+        if ok or time.monotonic() + 0.5 >= deadline:
+            break
+        time.sleep(0.5)
+    if ok:
         monitor.wait_for(lambda s: s.safety_mode != PROTECTIVE_STOP, max(0.0, min(2.0, deadline - time.monotonic())))
         # The program state follows the unlock (the robot halted the program on the stop).
         monitor.wait_for(lambda s: s.program_running is not True, max(0.0, min(0.3, deadline - time.monotonic())))
+    return ok, f"unlock_protective_stop: {text}"
+
+
+def reset_sequence(monitor: RobotStateMonitor, call: DashboardCall, timeout: float, *,
+                   can_unlock: bool = True, can_play: bool = True,
+                   restore_controllers: Optional[ControllerRestore] = None) -> Tuple[bool, str]:
+    """What an operator does after a protective stop, on any core: wait (bounded) for the
+    expected robot state (none: fail "no robot state on <topic>"); fail at once on a stop the
+    dashboard cannot clear (e-stop, safeguard stop, robot not RUNNING); ``unlock_protective_stop``
+    while the safety mode is PROTECTIVE_STOP, then ``play`` if the program stopped (the real
+    robot needs it), then wait (bounded) until the state shows nothing holding a move back, then
+    after a ``play`` ``restore_controllers`` (back to the trajectory controller).
+    (ok, what was done)."""
+    deadline = time.monotonic() + timeout
+    done: List[str] = []
+    missing = monitor.wait_until_reported(max(0.0, deadline - time.monotonic()))
+    if missing:
+        return False, f"{missing} (waited {timeout:g} s); nothing sent"
+    why = _unclearable(monitor.state)
+    if why:
+        return False, f"{why}; nothing sent"
+    if monitor.state.safety_mode == PROTECTIVE_STOP and can_unlock:
+        ok, text = _unlock(monitor, call, deadline)
+        done.append(text)
+        if not ok:
+            return False, "; ".join(done)
+    played = False
     if monitor.state.program_running is False and can_play:
         ok, text = call("play")
         done.append(f"play: {text}")
         if not ok:
             return False, "; ".join(done)
-    ready = monitor.wait_for(lambda s: not s.blocking_reason(), max(0.0, deadline - time.monotonic()))
+        played = True
+    ready = monitor.wait_for(lambda s: not monitor.reason(s), max(0.0, deadline - time.monotonic()))
     if not ready:
         done.append(f"the robot is still not ready after {timeout:g} s: {monitor.blocking_reason()}")
         return False, "; ".join(done)
+    if played and restore_controllers is not None:
+        ok, text = restore_controllers(max(0.1, deadline - time.monotonic()))
+        done.append(text)
+        if not ok:
+            return False, "; ".join(done)
     done.append(f"robot ready ({monitor.state.describe()})")
     return True, "; ".join(done)

@@ -4,7 +4,9 @@ see :mod:`arm_commander.moves.execution` for the protocol).
 
 With a :class:`~arm_commander.moves.robot_state.RobotStateMonitor` (the driver's robot mode,
 safety mode, program state and speed scaling), a trajectory is not sent while the robot is
-stopped (ROBOT_STOPPED, the reason named: "protective stop (safety mode PROTECTIVE_STOP)"), a
+stopped (ROBOT_STOPPED, the reason named: "protective stop (safety mode PROTECTIVE_STOP)") nor
+while an expected state topic has sent nothing (waited at most ``state_timeout`` wall seconds,
+then ROBOT_STOPPED "no robot state on <topic>": the commander does not move blind), a
 stop during the motion ends it ABORTED with that reason, and both progress and the time budget
 run in trajectory time: the ROS time elapsed times the speed scaling (slider 0.5: twice the
 time, the feedback says so).
@@ -56,8 +58,9 @@ class FollowJointTrajectoryExecutor:
     def __init__(self, action_name: str, *, goal_time_tolerance: float = 0.0,
                  deadline_margin: float = 5.0, clock_stall_timeout: float = 5.0,
                  cancel_timeout: float = 5.0, robot_state: Optional[RobotStateMonitor] = None,
-                 stop_report_timeout: float = 1.0):
+                 stop_report_timeout: float = 1.0, state_timeout: float = 2.0):
         self.action_name = rospy.resolve_name(action_name)
+        self.state_timeout = state_timeout
         self.robot_state = robot_state if robot_state is not None else RobotStateMonitor()
         self.stop_report_timeout = stop_report_timeout
         self._client = actionlib.ActionClient(action_name, FollowJointTrajectoryAction)
@@ -88,6 +91,7 @@ class FollowJointTrajectoryExecutor:
         if not self.server_connected():
             return ExecutionResult(ExecutionStatus.UNAVAILABLE,
                                    f"the driver's trajectory action {self.action_name} is not available")
+        self.robot_state.wait_until_reported(self.state_timeout)
         stopped = self.robot_state.blocking_reason()
         if stopped:
             return ExecutionResult(ExecutionStatus.ROBOT_STOPPED, f"{stopped}; the trajectory was not sent")

@@ -1,13 +1,23 @@
 """The servo action of the commander node (arm_commander_pkg/Servo): a
 :class:`~.servo.ServoSession` (ROS-free) streaming joint velocities to the driver's velocity
-controller (``joint_group_vel_controller/command``, std_msgs/Float64MultiArray, the robot's joint
-order), with twist updates from the ServoTwist topic (addressed by goal id).
+controller (``joint_group_vel_controller/command``, std_msgs/Float64MultiArray), with twist
+updates from the ServoTwist topic (addressed by goal id).
+
+The command is in the velocity controller's joint order, read at each session's start from the
+``<velocity_controller>/joints`` parameter (as ros_control's JointGroupVelocityController
+reads it); without that parameter the commander's joint order is assumed (the driver's
+controller is then configured elsewhere and must use the robot description's order). Joints
+that differ from the commander's refuse the session, naming both lists.
 
 A session first switches the driver's controllers (``controller_manager/switch_controller``,
 STRICT: start the velocity controller, stop the trajectory controller) and switches back when
-it ends, however it ends (succeeded, cancelled, aborted, failed); each switch waits at most
-``switch_timeout`` wall seconds. A driver without a velocity controller (an empty name in the
-robot config's ``driver`` section) refuses servo goals.
+it ends, however it ends (succeeded, cancelled, aborted, failed) with BEST_EFFORT (start the
+trajectory controller, stop the velocity controller if it still runs: after a protective stop
+or an e-stop the driver's controller stopper already stopped it, and a STRICT switch would
+leave no controller running). A start switch that fails on this side (a timeout: the driver may
+have switched anyway) is switched back too. Each service call waits at most ``switch_timeout``
+wall seconds in all (:mod:`arm_commander.ros.service_call`). A driver without a velocity
+controller (an empty name in the robot config's ``driver`` section) refuses servo goals.
 
 Same goal rules as the move action: malformed goals are rejected with the reason, a goal while
 another motion runs is rejected as busy, every result goes to its own goal handle.
@@ -16,12 +26,11 @@ from __future__ import annotations
 
 import dataclasses
 import threading
-from typing import Dict, Sequence
+from typing import Dict, List, Optional, Sequence
 
 import actionlib
 import rospy
 from arm_commander_pkg.msg import ServoAction, ServoFeedback, ServoResult, ServoTwist
-from controller_manager_msgs.srv import SwitchController, SwitchControllerRequest
 from std_msgs.msg import Float64MultiArray
 
 from arm_commander.api.core import MoveHandle, MovePhase, MoveResult
@@ -31,11 +40,27 @@ from arm_commander.moves.execution import wait_until_at_rest
 from arm_commander.moves.robot_state import RobotStateMonitor
 from arm_commander.moves.servo import ServoIO, ServoSession
 from arm_commander.planning.driver_interfaces import DriverInterfaces
+from arm_commander.ros.controller_switch import BEST_EFFORT, STRICT, switch_controllers
 from arm_commander.ros.move_convert import request_from_servo_goal, servo_goal_from_request
 
-__all__ = ["ServoActionServer", "request_from_servo_goal", "servo_goal_from_request", "servo_result_msg"]
+__all__ = ["ServoActionServer", "request_from_servo_goal", "servo_goal_from_request", "servo_result_msg",
+           "velocity_order"]
 
 S, C = GeneralCommanderStates, CommanderErrorCode
+
+
+def velocity_order(commander_joints: Sequence[str], controller_joints: Optional[Sequence[str]]
+                   ) -> "tuple[Optional[List[int]], str]":
+    """For each of the velocity controller's joints, its index in the commander's order
+    (None = the same order); (None, why) when the two name different joints."""
+    if controller_joints is None or list(controller_joints) == list(commander_joints):
+        return None, ""
+    if sorted(controller_joints) != sorted(commander_joints) or len(set(controller_joints)) != len(controller_joints):
+        return None, (f"the velocity controller's joints {list(controller_joints)} are not the commander's "
+                      f"{list(commander_joints)}")
+    index = {n: i for i, n in enumerate(commander_joints)}
+    return [index[n] for n in controller_joints], ""
+
 
 def servo_result_msg(result: MoveResult, final_time: float = 0.0) -> ServoResult:
     msg = ServoResult(state=result.state.name, error_code=int(result.error_code), message=result.message,
@@ -57,6 +82,7 @@ class ServoActionServer:
         self.robot_state = robot_state
         self.switch_timeout = switch_timeout
         self._sessions: Dict[str, ServoSession] = {}
+        self._order: Optional[List[int]] = None   # the velocity controller's order (None: the commander's)
         self._lock = threading.Lock()
         self._command_pub = (rospy.Publisher(driver.velocity_command, Float64MultiArray, queue_size=10,
                                              tcp_nodelay=True) if driver.can_servo else None)
@@ -70,28 +96,40 @@ class ServoActionServer:
             return
         if positions is None:   # brake: zero velocity (the driver's ramp brings the arm to rest)
             velocities = [0.0] * len(names)
-        self._command_pub.publish(Float64MultiArray(data=[float(v) for v in velocities]))
+        values = [float(v) for v in velocities]
+        order = self._order
+        if order is not None:
+            values = [values[i] for i in order]
+        self._command_pub.publish(Float64MultiArray(data=values))
 
-    def _switch(self, start: str, stop: str) -> str:
-        """One STRICT controller switch, bounded by ``switch_timeout``; why it failed ("" = done)."""
-        service = rospy.resolve_name(self.driver.switch_controller)
+    def _joint_order(self) -> str:
+        """Read ``<velocity_controller>/joints`` (see the module docstring); why servo cannot run."""
+        param = rospy.resolve_name(f"{self.driver.velocity_controller}/joints")
         try:
-            rospy.wait_for_service(service, timeout=self.switch_timeout)
-            request = SwitchControllerRequest(start_controllers=[start], stop_controllers=[stop],
-                                              strictness=SwitchControllerRequest.STRICT, start_asap=False,
-                                              timeout=self.switch_timeout)
-            ok = rospy.ServiceProxy(service, SwitchController)(request).ok
-        except (rospy.ROSException, rospy.ServiceException) as exc:
-            return f"switching the controllers (start {start}, stop {stop}) through {service} failed: {exc}"
-        return "" if ok else f"{service} refused to start {start} and stop {stop} (STRICT)"
+            joints = rospy.get_param(param) if rospy.has_param(param) else None
+        except (KeyError, rospy.ROSException, OSError) as exc:
+            return f"servo: cannot read {param}: {exc}"
+        if joints is not None and not (isinstance(joints, list) and all(isinstance(j, str) for j in joints)):
+            return f"servo: {param} is not a list of joint names: {joints!r}"
+        order, why = velocity_order(self.group.robot.joint_names, joints)
+        self._order = order
+        return f"servo: {why} ({param})" if why else ""
 
     def _prepare(self) -> str:
         d = self.driver
-        return self._switch(d.velocity_controller, d.trajectory_controller)
+        why = self._joint_order()
+        if why:
+            return why
+        why = switch_controllers(d, d.velocity_controller, d.trajectory_controller, STRICT, self.switch_timeout)
+        if why:
+            # The switch may have happened anyway (a timeout on this side): switch back, best effort.
+            back = self._release()
+            return why + (f"; switching back failed too: {back}" if back else "")
+        return ""
 
     def _release(self) -> str:
         d = self.driver
-        return self._switch(d.trajectory_controller, d.velocity_controller)
+        return switch_controllers(d, d.trajectory_controller, d.velocity_controller, BEST_EFFORT, self.switch_timeout)
 
     def _state_problem(self, q) -> str:
         validity = self.group.state_validity(q)
