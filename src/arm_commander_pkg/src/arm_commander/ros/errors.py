@@ -49,6 +49,18 @@ class CommanderNodeError(RuntimeError):
     """The commander node failed internally or could not be reached (not a bad-input error)."""
 
 
+# The exception a client raises for each error code of a node reply (the inverse of error_code_of).
+_ERROR_OF_CODE = {
+    Code.UNKNOWN_NAME: RemoteUnknownNameError,
+    Code.INVALID_INPUT: InvalidInputError,
+    Code.UNREACHABLE: UnreachableError,
+    Code.COLLISION: RemoteCollisionError,
+    Code.PLANNING_FAILED: PlanningFailedError,
+    Code.TIMEOUT: TimeoutError,
+    Code.NOT_READY: ValueError,
+}
+
+
 def raise_for(code: int, message: str) -> None:
     """Raise the exception class of ``code`` with ``message`` (nothing for SUCCESS)."""
     try:
@@ -57,21 +69,10 @@ def raise_for(code: int, message: str) -> None:
         raise CommanderNodeError(f"unknown error code {code}: {message}") from None
     if code is Code.SUCCESS:
         return
-    if code is Code.UNKNOWN_NAME:
-        raise RemoteUnknownNameError(message)
-    if code is Code.INVALID_INPUT:
-        raise InvalidInputError(message)
-    if code is Code.UNREACHABLE:
-        raise UnreachableError(message)
-    if code is Code.COLLISION:
-        raise RemoteCollisionError(message)
-    if code is Code.PLANNING_FAILED:
-        raise PlanningFailedError(message)
-    if code is Code.TIMEOUT:
-        raise TimeoutError(message)
-    if code is Code.NOT_READY:
-        raise ValueError(message)
-    raise CommanderNodeError(f"{code.name}: {message}")
+    error = _ERROR_OF_CODE.get(code)
+    if error is None:
+        raise CommanderNodeError(f"{code.name}: {message}")
+    raise error(message)
 
 
 def service_handler(response_cls, what: str) -> Callable:
