@@ -189,7 +189,9 @@ class TestTaskServer(unittest.TestCase):
         rospy.Subscriber(f"{self.tree_prefix}/tip", String, lambda m: tip_msgs.append(m.data))
         self.assertTrue(wait_for(lambda: ascii_msgs and tip_msgs, 20.0), "latched tree topics not received")
         self.assertIn("task_MoveNamedPoseTask", ascii_msgs[-1])
-        self.assertIn("idle", tip_msgs[-1])               # nothing running: the idle leaf is the tip
+        # Nothing running: the idle leaf becomes the tip. The latched value may still be the tip of
+        # the previous test's cancelled move until the next introspection update (2 Hz).
+        self.assertTrue(wait_for(lambda: "idle" in tip_msgs[-1], 20.0), f"tip is not the idle leaf: {tip_msgs[-3:]}")
         for name, needle in (("dot", "digraph"), ("table", "DoMoveNamedPose")):
             rospy.wait_for_service(f"{self.tree_prefix}/{name}", 20.0)
             reply = rospy.ServiceProxy(f"{self.tree_prefix}/{name}", Trigger)()
