@@ -25,6 +25,8 @@
   <arg name="scene_config" default="" doc="the cell: description YAML or module:function factory; empty = none"/>
   <arg name="cell_arg" default="" doc="argument of the cell factory"/>
   <arg name="named_poses_file" default=""/>
+  <arg name="named_poses_dirs" default="$(optenv ROS_HOME ~/.ros)/named_poses:$(dirname)/../config"
+       doc="where the named-pose services may read and write (launch/commander.launch)"/>
   <arg name="urdf_file" default="$(dirname)/../urdf/ur10_camera.urdf"/>
   <arg name="cell_config" default="$(arg scene_config)"/>
 
@@ -51,5 +53,6 @@
     <arg name="scene_config" value="$(arg scene_config)"/>
     <arg name="cell_arg" value="$(arg cell_arg)"/>
     <arg name="named_poses_file" value="$(arg named_poses_file)"/>
+    <arg name="named_poses_dirs" value="$(arg named_poses_dirs)"/>
   </include>
 </launch>

@@ -18,6 +18,8 @@
   <arg name="scene_config" default="" doc="the cell of the baseline scene: cell description YAML or module:function factory; empty = none"/>
   <arg name="cell_arg" default="" doc="argument of the scene_config factory"/>
   <arg name="named_poses_file" default="" doc="YAML of named poses loaded at start and written by the save service; empty = the robot config's poses only"/>
+  <arg name="named_poses_dirs" default="$(optenv ROS_HOME ~/.ros)/named_poses:$(dirname)/../config"
+       doc="':'-separated directories the named_poses/save and load services may use (a relative path lands in the first); nothing outside them is read or written"/>
   <arg name="use_sim_time" default="true"/>
   <arg name="node_name" default="commander"/>
   <arg name="joint_states_topic" default="" doc="the driver's joint states; empty: the robot config's driver section"/>
@@ -32,6 +34,7 @@
       <param name="scene_config" value="$(arg scene_config)"/>
       <param name="cell_arg" value="$(arg cell_arg)"/>
       <param name="named_poses_file" value="$(arg named_poses_file)"/>
+      <param name="named_poses_dirs" value="$(arg named_poses_dirs)"/>
       <param name="joint_states_topic" value="$(arg joint_states_topic)"/>
       <param name="trajectory_action" value="$(arg trajectory_action)"/>
       <param name="tf_rate" value="$(arg tf_rate)"/>

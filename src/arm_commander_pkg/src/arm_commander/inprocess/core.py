@@ -256,6 +256,12 @@ class InProcessCore(CommanderCore):
             raise ValueError("no joint state received yet")
         return np.asarray(s.position, dtype=float)
 
+    def _q_or_none(self) -> Optional[np.ndarray]:
+        """The latest configuration, None before the first joint state (the workspace-bound
+        check of a link-relative frame then uses the zero configuration)."""
+        s = self.joint_states.latest()
+        return None if s is None else np.asarray(s.position, dtype=float)
+
     def frame_pose(self, frame: str, reference_frame: Optional[str] = None,
                    joint_positions: Optional[Sequence[float]] = None) -> np.ndarray:
         q = self._q() if joint_positions is None else joint_positions
@@ -321,10 +327,10 @@ class InProcessCore(CommanderCore):
 
     # ================================================================== custom frames
     def add_custom_frame(self, name, pose, parent_frame=None) -> None:
-        self.move_group.add_custom_frame(name, pose, parent_frame)
+        self.move_group.add_custom_frame(name, pose, parent_frame, self._q_or_none())
 
     def update_custom_frame(self, name, pose=None, parent_frame=None) -> None:
-        self.move_group.update_custom_frame(name, pose, parent_frame)
+        self.move_group.update_custom_frame(name, pose, parent_frame, self._q_or_none())
 
     def remove_custom_frame(self, name) -> None:
         self.move_group.remove_custom_frame(name)

@@ -46,6 +46,7 @@ from arm_commander.planning.errors import InvalidInputError, UnknownNameError
 from arm_commander.planning.planner import PlanStatus
 from arm_commander.planning.scene import PlanningScene
 from arm_commander.planning.time_parameterization import Trajectory
+from arm_commander.planning.workspace_bound import WorkspaceBound, default_bound
 
 __all__ = ["MoveGroup", "MovePlan", "MoveError"]
 
@@ -87,7 +88,8 @@ class MoveGroup:
     def __init__(self, robot, scene: PlanningScene, named_poses: NamedPoses,
                  backend: Optional[PlanningBackend] = None, *, baseline_objects: Iterable[str] = (),
                  baseline_frames: Optional[Dict[str, Tuple[str, np.ndarray]]] = None,
-                 baseline_frame_objects: Optional[Mapping[str, Sequence[str]]] = None) -> None:
+                 baseline_frame_objects: Optional[Mapping[str, Sequence[str]]] = None,
+                 workspace_bound: Optional[WorkspaceBound] = None) -> None:
         """Args:
             robot: the RobotModel. scene: its PlanningScene (owned from now on).
             named_poses: the group's named poses.
@@ -96,11 +98,14 @@ class MoveGroup:
             baseline_frames: custom frames of the cell, name -> (parent, pose) (e.g. ``fixture``).
             baseline_frame_objects: baseline objects that belong to a cell frame, frame -> names
                 (they move with it in :meth:`set_cell_frame_pose`).
+            workspace_bound: where frames and objects may be placed (default: from the arm's
+                reach, :func:`~arm_commander.planning.workspace_bound.default_bound`).
         """
         self.robot = robot
         self.scene = scene
         self.named_poses = named_poses
         self.frames = FrameTree(robot, scene)
+        self.bound = workspace_bound if workspace_bound is not None else default_bound(robot)
         self._lock = threading.RLock()
         self._baseline = set(baseline_objects)
         unknown = [n for n in self._baseline if not scene.has_object(n)]
@@ -152,7 +157,7 @@ class MoveGroup:
         else:
             raise InvalidInputError(f"backend: {backend!r} (use 'worker' or 'local')")
         return cls(robot, scene, named, back, baseline_objects=baseline, baseline_frames=frames,
-                   baseline_frame_objects=members)
+                   baseline_frame_objects=members, workspace_bound=config.bound(robot))
 
     def close(self) -> None:
         self.backend.close()
@@ -199,14 +204,32 @@ class MoveGroup:
             ref_q = q if kind in ("robot", "attached") else current_q
             return np.linalg.inv(self.frames.pose(reference, ref_q)) @ T
 
-    def add_custom_frame(self, name: str, pose, parent: Optional[str]) -> None:
+    def add_custom_frame(self, name: str, pose, parent: Optional[str], q=None) -> None:
+        """Add a custom frame; refused (nothing added) if it lies outside the workspace bound at
+        ``q`` (None: the zero configuration clipped to the limits; matters for link parents)."""
         with self._lock:
             self.frames.add_custom(name, pose, parent)
+            try:
+                self._check_frame_in_bound(name, q)
+            except Exception:
+                self.frames.remove_custom(name)
+                raise
 
-    def update_custom_frame(self, name: str, pose, parent: Optional[str]) -> None:
+    def update_custom_frame(self, name: str, pose, parent: Optional[str], q=None) -> None:
+        """New pose and/or parent of a custom frame; refused (unchanged) outside the bound."""
         with self._lock:
             self._check_not_baseline_frame(name)
+            old_parent, old_pose = self.frames.custom(name)
             self.frames.update_custom(name, pose, parent)
+            try:
+                self._check_frame_in_bound(name, q)
+            except Exception:
+                self.frames.update_custom(name, old_pose, old_parent)
+                raise
+
+    def _check_frame_in_bound(self, name: str, q) -> None:
+        q = np.clip(np.zeros(len(self.robot.joint_names)), self.robot.lower, self.robot.upper) if q is None else q
+        self.bound.check_pose(self.frames.pose(name, q), f"custom frame {name!r}")
 
     def remove_custom_frame(self, name: str) -> None:
         with self._lock:
@@ -244,6 +267,9 @@ class MoveGroup:
             delta = target @ np.linalg.inv(old)
             members = self._frame_objects.get(name, ())
             new_poses = {n: delta @ np.asarray(self.scene.objects[n].pose, dtype=float) for n in members}
+            self.bound.check_pose(target, f"cell frame {name!r}")
+            for n, P in new_poses.items():
+                self.bound.check_pose(P, f"cell object {n!r} (moving with cell frame {name!r})")
             self.frames.update_custom(name, relative)
             for n, P in new_poses.items():
                 self.scene.move_object(n, P)
@@ -258,7 +284,9 @@ class MoveGroup:
         T = pose_matrix(pose, f"object {name!r} pose", error=InvalidInputError)
         if frame is not None and not self.frames.has(frame):
             raise self.frames._unknown(frame, f"reference frame of object {name!r}")
-        return self.frames.to_planning(T, frame, q)
+        T = self.frames.to_planning(T, frame, q)
+        self.bound.check_pose(T, f"object {name!r}")
+        return T
 
     def add_object(self, name: str, shape, pose, frame: Optional[str], q) -> None:
         """Add a world object (Box/Sphere/Cylinder/Mesh) at ``pose`` in ``frame``."""
@@ -456,5 +484,5 @@ class MoveGroup:
                     "cell_objects": self.baseline_object_names(),
                     "attached_objects": self.attached_object_names(),
                     "custom_frames": self.frames.parents(), "named_poses": self.named_poses.names(),
-                    "workspace_walls": self.workspace_walls(),
+                    "workspace_walls": self.workspace_walls(), "workspace_bound": self.bound.as_dict(),
                     "planning_backend": type(self.backend).__name__}

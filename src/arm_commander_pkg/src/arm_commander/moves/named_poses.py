@@ -10,13 +10,16 @@ The YAML form is the ``named_poses`` section of the robot config
 :meth:`NamedPoses.load` reads a file with that section (a robot config or a file written by
 :meth:`NamedPoses.save`) or a bare mapping of the same shape. Every pose must give every joint
 of the group, finite and within the joint limits; a file with one bad entry loads nothing and
-the error names the file, the pose and the joint. Thread-safe.
+the error names the file, the pose and the joint; ``replace`` from a file without poses is
+refused. Saving is atomic and replaces only a named-pose file (never a robot config or any
+other file); both can be confined to allowed directories
+(:class:`~arm_commander.validation.safe_files.AllowedDirs`), as the commander node's services
+are. Thread-safe.
 """
 from __future__ import annotations
 
 import math
 import os
-import tempfile
 import threading
 from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
 
@@ -25,8 +28,9 @@ import numpy as np
 from arm_commander.planning.errors import InvalidInputError, UnknownNameError
 from arm_commander.validation.checks import check_name, is_number, is_sequence, short_repr
 from arm_commander.validation.config_loader import read_yaml_file
+from arm_commander.validation.safe_files import AllowedDirs, atomic_write
 
-__all__ = ["NamedPoses"]
+__all__ = ["NamedPoses", "is_named_pose_file"]
 
 
 class NamedPoses:
@@ -118,27 +122,26 @@ class NamedPoses:
             return {n: dict(zip(self.joint_names, (float(v) for v in q), strict=False)) for n, q in self._poses.items()}
 
     # -------------------------------------------------------------- files
-    def save(self, path: str) -> None:
-        """Write every pose to ``path`` (YAML with a ``named_poses`` section), atomically."""
+    def save(self, path: str, *, allowed: Optional[AllowedDirs] = None) -> str:
+        """Write every pose to ``path`` (YAML with a ``named_poses`` section), atomically (a temp
+        file in the same directory, fsync, rename; no temp file is left on any failure).
+        ``allowed``: confine ``path`` to these directories (symlinks and ``..`` resolved first;
+        a relative path lands in the first one, missing directories below it are created).
+        An existing file is replaced only if it is a named-pose file (:func:`is_named_pose_file`):
+        a robot config or any other file is never overwritten. Returns the path written."""
         import yaml
 
-        if not isinstance(path, (str, os.PathLike)) or not str(path):
-            raise InvalidInputError(f"named poses file: {path!r} is not a path")
-        path = os.fspath(path)
+        if not isinstance(path, (str, os.PathLike)) or not os.fspath(path):
+            raise InvalidInputError(f"named poses file: {short_repr(path)} is not a path")
         doc = {"joint_names": list(self.joint_names), "named_poses": self.as_dict()}
-        directory = os.path.dirname(os.path.abspath(path))
-        try:
-            os.makedirs(directory, exist_ok=True)
-            fd, tmp = tempfile.mkstemp(prefix=".named_poses.", dir=directory)
-            with os.fdopen(fd, "w", encoding="utf-8") as fh:
-                yaml.safe_dump(doc, fh, sort_keys=False, default_flow_style=None)
-            os.replace(tmp, path)
-        except OSError as exc:
-            raise InvalidInputError(f"named poses file {path!r}: cannot write: {exc}") from None
+        text = yaml.safe_dump(doc, sort_keys=False, default_flow_style=None)
+        return atomic_write(os.fspath(path), text, overwrite=is_named_pose_file, what="named poses file",
+                            error=InvalidInputError, make_dirs=True, allowed=allowed)
 
-    def read(self, path: str) -> Dict[str, np.ndarray]:
-        """The validated poses of a YAML file, without adding them."""
-        path = os.fspath(path)
+    def read(self, path: str, *, allowed: Optional[AllowedDirs] = None) -> Dict[str, np.ndarray]:
+        """The validated poses of a YAML file (regular, size-bounded), without adding them."""
+        path = os.fspath(path) if allowed is None else allowed.resolve(path, what="named poses file",
+                                                                         error=InvalidInputError)
         doc = read_yaml_file(path, error=InvalidInputError, what="named poses file")
         if isinstance(doc, Mapping) and "named_poses" in doc:
             doc = doc["named_poses"]
@@ -149,13 +152,33 @@ class NamedPoses:
                                     f"got {type(doc).__name__}")
         return {self._check_name(n, path): self._check_values(v, f"{path}: named_poses.{n}") for n, v in doc.items()}
 
-    def load(self, path: str, replace: bool = False) -> List[str]:
-        """Add the poses of ``path`` (replacing all current poses if ``replace``); all or nothing.
-        Returns the names loaded."""
-        poses = self.read(path)
+    def load(self, path: str, replace: bool = False, *, allowed: Optional[AllowedDirs] = None) -> List[str]:
+        """Add the poses of ``path`` (replacing all current poses if ``replace``); all or nothing:
+        every entry is validated before any is applied. ``replace`` with a file that holds no
+        pose is refused (it would silently remove every pose). Returns the names loaded."""
+        poses = self.read(path, allowed=allowed)
+        if replace and not poses:
+            raise InvalidInputError(f"named poses file {os.fspath(path)!r} holds no named pose; replace=true would "
+                                    "remove every pose; nothing changed")
         with self._lock:
             if replace:
                 self._poses = dict(poses)
             else:
                 self._poses.update(poses)
         return list(poses)
+
+
+#: The top-level keys of a file :meth:`NamedPoses.save` writes.
+_SAVED_KEYS = frozenset({"joint_names", "named_poses"})
+
+
+def is_named_pose_file(path: str) -> bool:
+    """True if ``path`` is a named-pose file as :meth:`NamedPoses.save` writes it (a YAML mapping
+    with ``named_poses`` and at most ``joint_names`` besides), so saving may replace it; a robot
+    config, an empty file or anything else is not."""
+    try:
+        doc = read_yaml_file(path, error=InvalidInputError, what="named poses file")
+    except InvalidInputError:
+        return False
+    return isinstance(doc, Mapping) and "named_poses" in doc and set(doc) <= _SAVED_KEYS and \
+        isinstance(doc["named_poses"], (Mapping, type(None)))

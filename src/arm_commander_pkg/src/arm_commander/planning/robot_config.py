@@ -22,6 +22,9 @@ File layout (YAML)::
       home: {shoulder_pan_joint: 0.0, ...}
     driver:                               # optional: the driver's interface names
       trajectory_action: scaled_pos_joint_traj_controller/follow_joint_trajectory
+    workspace_bound:                      # optional: where frames and objects may be placed
+      minimum: [-3.0, -3.0, -1.0]         # (planning frame, m; default: from the arm's reach,
+      maximum: [3.0, 3.0, 3.0]            # arm_commander.planning.workspace_bound)
 
 ``driver`` (:class:`~.driver_interfaces.DriverInterfaces`) names the robot driver's action,
 topics and services; missing keys take the Universal Robots ROS driver's names.
@@ -88,6 +91,16 @@ class _AllowedCollisions:
 
 
 @dataclasses.dataclass(frozen=True)
+class _Bound:
+    minimum: Tuple[float, float, float]
+    maximum: Tuple[float, float, float]
+
+    def check(self) -> None:
+        if not all(lo < hi for lo, hi in zip(self.minimum, self.maximum, strict=True)):
+            raise ValueError(f"minimum {list(self.minimum)} is not below maximum {list(self.maximum)} on every axis")
+
+
+@dataclasses.dataclass(frozen=True)
 class _Document:
     config_version: int
     robot_name: str
@@ -99,6 +112,7 @@ class _Document:
     named_poses: Dict[str, Dict[str, float]]
     planning_joints: List[str] = spec(non_empty=True)  # required: spec() without a default
     driver: DriverInterfaces = spec(default_factory=DriverInterfaces)
+    workspace_bound: Optional[_Bound] = None
 
 
 Fail = Callable[[str, str], NoReturn]
@@ -116,7 +130,8 @@ class RobotConfig:
     ``joint_names``, ``end_effector_link``, ``lower``/``upper``/``velocity_limits``/
     ``acceleration_limits`` (per planning joint), ``allowed_collisions`` ((a, b, reason), ...),
     ``acm_samples``, ``acm_seed``, ``named_poses`` (name -> tuple in joint order), ``driver``
-    (the driver's interface names).
+    (the driver's interface names), ``workspace_bound`` ((minimum, maximum) or None: the
+    reach-based default of :mod:`.workspace_bound`).
     """
 
     source: str
@@ -134,6 +149,7 @@ class RobotConfig:
     acm_seed: int
     named_poses: Mapping[str, Tuple[float, ...]]
     driver: DriverInterfaces = DriverInterfaces()
+    workspace_bound: Optional[Tuple[Tuple[float, ...], Tuple[float, ...]]] = None
 
     @classmethod
     def load(cls, path: str) -> "RobotConfig":
@@ -166,7 +182,9 @@ class RobotConfig:
         return cls(source, doc.robot_name, urdf_path, doc.base_frame, tuple(joints), doc.end_effector_link,
                    tuple(lim.lower for lim in limits), tuple(lim.upper for lim in limits),
                    tuple(lim.max_velocity for lim in limits), tuple(lim.max_acceleration for lim in limits),
-                   entries, acm.samples, acm.seed, poses, doc.driver)
+                   entries, acm.samples, acm.seed, poses, doc.driver,
+                   None if doc.workspace_bound is None else (tuple(doc.workspace_bound.minimum),
+                                                             tuple(doc.workspace_bound.maximum)))
 
     def robot_model(self):
         """The RobotModel of the planning group, with the config's limits."""
@@ -177,6 +195,16 @@ class RobotConfig:
             dict(zip(self.joint_names, self.acceleration_limits, strict=False)),
             velocity_limits=dict(zip(self.joint_names, self.velocity_limits, strict=False)),
             position_limits=dict(zip(self.joint_names, zip(self.lower, self.upper, strict=False), strict=False)))
+
+    def bound(self, robot=None):
+        """The commander's :class:`~.workspace_bound.WorkspaceBound` (the config's, else the
+        reach-based default of ``robot``, by default this config's robot model)."""
+        from arm_commander.planning.workspace_bound import WorkspaceBound, default_bound
+
+        if self.workspace_bound is not None:
+            return WorkspaceBound(self.workspace_bound[0], self.workspace_bound[1],
+                                  f"workspace_bound of {self.source}")
+        return default_bound(robot if robot is not None else self.robot_model())
 
     def acm(self) -> AllowedCollisionMatrix:
         """The allowed-collision matrix of the robot."""

@@ -18,8 +18,6 @@ from __future__ import annotations
 import dataclasses
 import enum
 import math
-import os
-import stat
 import types
 import typing
 from pathlib import Path
@@ -28,6 +26,7 @@ from typing import Any, Mapping, Optional, Type, TypeVar, Union
 import yaml
 
 from arm_commander.validation.checks import is_number, short_repr
+from arm_commander.validation.safe_files import read_regular_bytes
 
 __all__ = ["ConfigError", "spec", "from_mapping", "read_yaml_file", "load_yaml", "key_path"]
 
@@ -232,18 +231,11 @@ def read_yaml_file(path: Union[str, Path], *, error: Type[Exception] = ConfigErr
     path as given.
     """
     source = str(path)
+    raw = read_regular_bytes(source, max_bytes=MAX_CONFIG_BYTES, what=what, error=error)
     try:
-        st = os.stat(path)
-    except OSError as exc:
-        raise error(f"{source}: cannot read {what}: {exc.strerror or exc}") from None
-    if not stat.S_ISREG(st.st_mode):
-        raise error(f"{source}: cannot read {what}: not a regular file")
-    if st.st_size > MAX_CONFIG_BYTES:
-        raise error(f"{source}: cannot read {what}: {st.st_size} bytes is over the {MAX_CONFIG_BYTES} byte limit")
-    try:
-        text = Path(path).read_text()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise error(f"{source}: cannot read {what}: {getattr(exc, 'strerror', None) or exc}") from None
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise error(f"{source}: cannot read {what}: {exc}") from None
     try:
         return yaml.safe_load(text)
     except yaml.YAMLError as exc:

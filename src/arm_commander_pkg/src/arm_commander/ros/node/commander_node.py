@@ -36,6 +36,11 @@ Parameters (private):
                            module:function factory ("" = robot alone)
   cell_arg ("")            argument of the scene_config factory
   named_poses_file ("")    loaded at start (after the robot config's poses), default of save/load
+  named_poses_dirs ("")    where ~named_poses/save and load may read and write: directories
+                           separated by ':' (~ and $VARS expand); a relative path lands in the
+                           first; "" = $ROS_HOME/named_poses (ROS_HOME default ~/.ros);
+                           commander.launch adds the workspace's config/. named_poses_file is
+                           allowed besides.
   driver ({})              overrides of the robot config's driver names (key -> name, relative
                            names in the node's namespace), e.g. {trajectory_action: ...}
   joint_states_topic (""), trajectory_action ("")  shorthands of driver/joint_states and
@@ -93,6 +98,7 @@ from arm_commander.ros.robot_state import RobotStateSubscriber, reset_robot
 from arm_commander.ros.trajectory_client import FollowJointTrajectoryExecutor
 from arm_commander.validation.config_loader import from_mapping, spec
 from arm_commander.validation.imports import is_import_spec
+from arm_commander.validation.safe_files import AllowedDirs, split_dirs
 
 _PERIOD = {"non_negative": True}
 
@@ -106,6 +112,7 @@ class NodeParams:
     scene_config: str = ""
     cell_arg: str = ""
     named_poses_file: str = ""
+    named_poses_dirs: str = ""
     joint_states_topic: str = ""
     trajectory_action: str = ""
     driver: Dict[str, str] = dataclasses.field(default_factory=dict)   # overrides of the config's names
@@ -135,6 +142,14 @@ class NodeParams:
             if path and not os.path.isfile(path):
                 raise ValueError(f"{key} = {path!r}: no such file")
         merged(self.names, "names")
+
+    def named_pose_area(self) -> AllowedDirs:
+        """Where the named-pose services may read and write (see the module docstring)."""
+        dirs = split_dirs(self.named_poses_dirs)
+        if not dirs:
+            ros_home = os.environ.get("ROS_HOME") or os.path.join(os.path.expanduser("~"), ".ros")
+            dirs = (os.path.join(ros_home, "named_poses"),)
+        return AllowedDirs(dirs, files=[self.named_poses_file] if self.named_poses_file else [])
 
     def driver_names(self, config: DriverInterfaces, source: str) -> DriverInterfaces:
         """The robot config's driver names with this node's overrides (ConfigError naming the key)."""
@@ -174,6 +189,8 @@ class CommanderNode:
         if p.named_poses_file and os.path.isfile(p.named_poses_file):
             loaded = group.named_poses.load(p.named_poses_file)
             rospy.loginfo(f"commander: named poses {loaded} from {p.named_poses_file}")
+        rospy.loginfo(f"commander: named poses may be saved and loaded in {p.named_pose_area().describe()}; "
+                      f"frames and objects are placed within the workspace bound {group.bound.describe()}")
         # Serialises scene/frame changes with the /tf and marker publishers (the move group has
         # its own lock for its consistency; this one keeps a broadcast from seeing half a change).
         self.scene_lock = threading.RLock()
@@ -193,7 +210,7 @@ class CommanderNode:
         self.capabilities = [
             SceneServices(names, group, current_q, self.scene_lock, self.changed),
             FrameServices(names, group, current_q, self.scene_lock, self.changed),
-            NamedPoseServices(names, group, current_q, p.named_poses_file),
+            NamedPoseServices(names, group, current_q, p.named_poses_file, p.named_pose_area()),
             KinematicsServices(names, group, current_q, self.scene_lock, self.info),
         ]
         self.move = MoveActionServer(names["move"], group, self.state, self.executor, self.arbiter,

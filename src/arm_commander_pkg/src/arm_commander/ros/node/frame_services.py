@@ -3,7 +3,10 @@ query (any frame in any reference frame, at the current joint state or at given 
 
 Custom frames are broadcast on /tf by the node's FrameBroadcaster, so moves and other nodes can
 use them; the cell's frames (e.g. ``fixture``) cannot be changed as custom frames: ``~frames/set_cell_frame``
-moves one with the cell objects that belong to it (calibration).
+moves one with the cell objects that belong to it (calibration). Every frame placement is
+confined to the commander's workspace bound (``MoveGroup.bound``: the robot config's
+``workspace_bound`` or the reach-based default); a frame outside it is refused naming the
+position and the bound, and nothing changes.
 """
 from __future__ import annotations
 
@@ -47,13 +50,15 @@ class FrameServices(GroupServices):
     def add_frame(self, req):
         f = req.frame
         pose = matrix_from_pose(f.pose.pose, f"custom frame {f.name!r} pose")
-        self._change(self.group.add_custom_frame, f.name, pose, f.pose.header.frame_id or None)
+        self._change(self.group.add_custom_frame, f.name, pose, f.pose.header.frame_id or None,
+                     self.current_q_or_none())
         return {"message": f"custom frame {f.name!r} added"}
 
     @service_handler(UpdateCustomFrameResponse, "update custom frame")
     def update_frame(self, req):
         pose = matrix_from_pose(req.pose, f"custom frame {req.name!r} pose") if req.set_pose else None
-        self._change(self.group.update_custom_frame, req.name, pose, req.parent_frame or None)
+        self._change(self.group.update_custom_frame, req.name, pose, req.parent_frame or None,
+                     self.current_q_or_none())
         return {"message": f"custom frame {req.name!r} updated"}
 
     @service_handler(RemoveCustomFrameResponse, "remove custom frame")

@@ -22,6 +22,14 @@ class GroupServices:
         """Create and return this capability's rospy.Service objects."""
         raise NotImplementedError
 
+    def current_q_or_none(self):
+        """The latest configuration, or None before the first joint state (for checks that
+        have a neutral fallback, e.g. the workspace bound of a link-relative custom frame)."""
+        try:
+            return self.current_q()
+        except ValueError:
+            return None
+
     def _change(self, fn, *args) -> None:
         """Run one scene change under the lock, then let the broadcasters republish."""
         with self.lock:

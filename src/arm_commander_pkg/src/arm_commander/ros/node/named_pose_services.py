@@ -1,5 +1,13 @@
 """Named-pose services of the commander node: list, add (or replace), remove, save to and load
 from YAML. The default file is the node's ``named_poses_file`` parameter (loaded at start).
+
+Save and load take a path from the caller, so both confine it to the node's allowed directories
+(``~named_poses_dirs``; symlinks and ``..`` resolved first; a relative path lands in the first
+directory) plus the ``named_poses_file`` itself. Save writes atomically, leaves no temporary file
+on failure and replaces only an existing named-pose file (never a robot config or any other
+file: remove it or choose another name). Load reads regular, size-bounded files only (a FIFO or
+``/dev/null`` is refused without blocking), validates every entry before applying any, and
+refuses ``replace`` from a file without poses.
 """
 from __future__ import annotations
 
@@ -24,16 +32,19 @@ from arm_commander_pkg.srv import (
 from arm_commander.planning.errors import InvalidInputError
 from arm_commander.ros.convert import joint_vector
 from arm_commander.ros.errors import service_handler
+from arm_commander.validation.safe_files import AllowedDirs
 
 
 class NamedPoseServices:
     """The named-pose services over a MoveGroup's NamedPoses."""
 
-    def __init__(self, names: dict, group, current_q: Callable[[], np.ndarray], default_file: Optional[str]):
+    def __init__(self, names: dict, group, current_q: Callable[[], np.ndarray], default_file: Optional[str],
+                 allowed: AllowedDirs):
         self.poses = group.named_poses
         self.joint_names = tuple(group.robot.joint_names)
         self.current_q = current_q
         self.default_file = default_file or None
+        self.allowed = allowed
         self.services = [
             rospy.Service(names["list_named_poses"], ListNamedPoses, self.list_poses),
             rospy.Service(names["add_named_pose"], AddNamedPose, self.add_pose),
@@ -77,12 +88,11 @@ class NamedPoseServices:
 
     @service_handler(SaveNamedPosesResponse, "save named poses")
     def save(self, req):
-        path = self._path(req.path)
-        self.poses.save(path)
+        path = self.poses.save(self._path(req.path), allowed=self.allowed)
         return {"path": path, "message": f"{len(self.poses.names())} named pose(s) written to {path}"}
 
     @service_handler(LoadNamedPosesResponse, "load named poses")
     def load(self, req):
-        path = self._path(req.path)
-        names = self.poses.load(path, bool(req.replace))
+        path = self.allowed.resolve(self._path(req.path), what="named poses file", error=InvalidInputError)
+        names = self.poses.load(path, bool(req.replace), allowed=self.allowed)
         return {"names": names, "message": f"{len(names)} named pose(s) loaded from {path}"}
