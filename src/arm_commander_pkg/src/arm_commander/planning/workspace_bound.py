@@ -20,7 +20,7 @@ Where it comes from, first match:
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, Optional, Sequence, Tuple, Type
+from typing import Any, Optional, Tuple, Type
 
 import numpy as np
 
@@ -33,7 +33,7 @@ __all__ = ["WorkspaceBound", "DEFAULT_REACH_FACTOR", "reach_of", "default_bound"
 DEFAULT_REACH_FACTOR = 2.0
 
 
-def _fmt(v: Sequence[float]) -> str:
+def _fmt(v: Any) -> str:
     return "[" + ", ".join(f"{float(x):.6g}" for x in v) + "]"
 
 
@@ -95,7 +95,7 @@ def reach_of(robot: Any) -> Tuple[np.ndarray, float]:
     pin.updateFramePlacements(model, data)
     ee = robot.frame_id(robot.end_effector_link)
     frame = model.frames[ee]
-    joint = int(getattr(frame, "parentJoint", getattr(frame, "parent", 0)))
+    joint = int(frame.parentJoint if hasattr(frame, "parentJoint") else frame.parent)   # pinocchio 3+ / 2
     chain = []
     while joint > 0:
         chain.append(joint)
