@@ -660,7 +660,16 @@ def test_outcomes_belong_to_their_command_and_commander(commander):
 
 
 # ============================================================================ named poses, frames, attach
-def test_named_poses_add_forget_save_load(commander, tmp_path):
+@pytest.fixture
+def named_poses_dir(tmp_path):
+    """Where the named-pose files of a test go: a temporary directory here; a core whose
+    commander confines files to allowed directories (the ROS node) overrides it with one inside
+    them."""
+    return tmp_path
+
+
+def test_named_poses_add_forget_save_load(commander, named_poses_dir):
+    tmp_path = named_poses_dir
     name = P + "pose"
     commander.add_named_pose(name, FAR)
     assert name in commander.list_named_poses()

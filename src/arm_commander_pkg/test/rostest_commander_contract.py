@@ -36,6 +36,26 @@ def commander_core():
     core.shutdown()
 
 
+@pytest.fixture
+def named_poses_dir():
+    """A fresh directory inside the commander node's first allowed named-pose directory
+    (``~named_poses_dirs``: its save/load services refuse every other place)."""
+    import pathlib
+    import shutil
+    import tempfile
+
+    import rospy
+
+    from arm_commander.validation.safe_files import split_dirs
+
+    node = rospy.resolve_name(rospy.get_param("~commander", "commander"))
+    first = split_dirs(rospy.get_param(f"{node}/named_poses_dirs"))[0]
+    os.makedirs(first, exist_ok=True)
+    path = os.path.realpath(tempfile.mkdtemp(prefix="contract_", dir=first))
+    yield pathlib.Path(path)
+    shutil.rmtree(path, ignore_errors=True)
+
+
 class _DriverControls:
     """The operator's side over the real driver's interfaces (speed slider, list_controllers)
     and the sim-only protective-stop trigger (sim/trigger_protective_stop)."""

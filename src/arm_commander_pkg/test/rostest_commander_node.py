@@ -62,6 +62,8 @@ START = [0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0]
 FAR = [-1.0, -1.3, 1.3, -1.5708, -1.5708, 0.0]
 P = "node_test_"
 NS = "/commander"
+CONFIG_TEXT = open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..", "config", "robots",
+                                "ur10_camera.yaml")).read()
 
 
 def srv(name, srv_type):
@@ -344,7 +346,24 @@ def test_scene_markers(at_start):
 
 
 # ============================================================================== named poses, FK/IK
-def test_named_poses_save_and_load_yaml(at_start, tmp_path):
+@pytest.fixture
+def pose_dir():
+    """A fresh directory inside the node's first allowed named-pose directory (~named_poses_dirs:
+    the services refuse every other place), removed afterwards."""
+    import shutil
+    import tempfile
+
+    from arm_commander.validation.safe_files import split_dirs
+
+    dirs = split_dirs(rospy.get_param(f"{NS}/named_poses_dirs"))
+    os.makedirs(dirs[0], exist_ok=True)
+    path = os.path.realpath(tempfile.mkdtemp(prefix="rostest_", dir=dirs[0]))
+    yield __import__("pathlib").Path(path)
+    shutil.rmtree(path, ignore_errors=True)
+
+
+def test_named_poses_save_and_load_yaml(at_start, pose_dir):
+    tmp_path = pose_dir                    # the services write only inside the allowed directories
     add = srv("named_poses/add", AddNamedPose)
     names = lambda: [p.name for p in srv("named_poses/list", ListNamedPoses)().poses]  # noqa: E731
     r = add(pose=NamedPose(name=P + "far", joint_names=[], positions=FAR), overwrite=False)
@@ -376,6 +395,93 @@ def test_named_poses_save_and_load_yaml(at_start, tmp_path):
     assert not r.success and P + "x" in r.message and names() == before
     for name in (P + "far", P + "here"):
         srv("named_poses/remove", RemoveNamedPose)(name=name)
+
+
+def answered(proxy, what, **request):
+    """The answer of a service call, made in a thread: a call that blocks (e.g. on a FIFO) fails
+    the test after WALL seconds instead of hanging it."""
+    from concurrent.futures import ThreadPoolExecutor
+    from concurrent.futures import TimeoutError as FutureTimeout
+
+    pool = ThreadPoolExecutor(max_workers=1)
+    try:
+        return pool.submit(proxy, **request).result(timeout=WALL)
+    except FutureTimeout:
+        raise AssertionError(f"no answer to {what} within {WALL} s (wall)") from None
+    finally:
+        pool.shutdown(wait=False)
+
+
+def _files(directory):
+    """path -> bytes (or the file type) of everything under ``directory``."""
+    out = {}
+    for root, dirs, files in os.walk(directory):
+        for name in files + dirs:
+            path = os.path.join(root, name)
+            out[path] = open(path, "rb").read() if os.path.isfile(path) and not os.path.islink(path) else \
+                os.readlink(path) if os.path.islink(path) else "dir" if os.path.isdir(path) else "special"
+    return out
+
+
+def test_named_pose_files_stay_in_the_allowed_dirs(at_start, pose_dir, tmp_path):
+    """Save and load with hostile paths: outside the allowed directory, '..', symlinks out, a
+    FIFO, /dev/null, a directory, a foreign file inside; each is refused with the reason, nothing
+    outside the allowed directory changes, no temp file is left, the poses stay."""
+    save, load = srv("named_poses/save", SaveNamedPoses), srv("named_poses/load", LoadNamedPoses)
+    names = lambda: sorted(p.name for p in srv("named_poses/list", ListNamedPoses)().poses)  # noqa: E731
+    outside = tmp_path / "outside"                     # pytest's tmp: not an allowed directory
+    outside.mkdir()
+    (outside / "robot.yaml").write_text(CONFIG_TEXT)
+    (outside / "poses.yaml").write_text("named_poses:\n  " + P + "evil: [0, 0, 0, 0, 0, 0]\n")
+    os.symlink(outside / "robot.yaml", pose_dir / "link.yaml")
+    os.symlink(outside, pose_dir / "dirlink")
+    os.mkfifo(pose_dir / "fifo.yaml")
+    (pose_dir / "sub").mkdir()
+    (pose_dir / "foreign.yaml").write_text(CONFIG_TEXT)
+    (pose_dir / "empty.yaml").write_text("")
+    rel = os.path.relpath(outside / "robot.yaml", pose_dir)
+    before_out, before_in, poses_before = _files(outside), _files(pose_dir), names()
+    bad_saves = [(str(outside / "robot.yaml"), "outside"), (str(outside / "new.yaml"), "outside"),
+                 (str(pose_dir / ".." / ".." / "x.yaml"), "outside"), ("/dev/null", "outside"),
+                 (str(pose_dir / "link.yaml"), "outside"), (str(pose_dir / "dirlink" / "n.yaml"), "outside"),
+                 (str(pose_dir / rel), "outside"), (str(pose_dir / "fifo.yaml"), "FIFO"),
+                 (str(pose_dir / "sub"), "directory"), (str(pose_dir / "foreign.yaml"), "may replace"),
+                 (str(pose_dir / "empty.yaml"), "may replace"), ("/", "outside"), ("/tmp", "outside")]
+    for path, needle in bad_saves:
+        r = answered(save, f"save {path}", path=path)
+        assert not r.success and needle in r.message and r.error_code != 0, (path, r.message)
+    bad_loads = bad_saves[:8] + [(str(pose_dir / "sub"), "directory"), (str(pose_dir / "empty.yaml"), "no named pose"),
+                                 (str(outside / "poses.yaml"), "outside")]
+    for path, needle in bad_loads:
+        r = answered(load, f"load {path}", path=path, replace=True)
+        assert not r.success and needle in r.message, (path, r.message)
+    assert _files(outside) == before_out and _files(pose_dir) == before_in and names() == poses_before
+    # A relative path lands in the first allowed directory; saving again replaces our own file.
+    rel_name = os.path.join(pose_dir.name, "mine.yaml")
+    r = save(path=rel_name)
+    assert r.success and r.path == str(pose_dir / "mine.yaml"), r.message
+    assert save(path=str(pose_dir / "mine.yaml")).success
+    r = load(path=rel_name, replace=True)
+    assert r.success and sorted(r.names) == poses_before, r.message
+    assert not [n for n in os.listdir(pose_dir) if n.endswith(".tmp")] and _files(outside) == before_out
+
+
+def test_cell_frame_and_objects_outside_the_workspace_bound_are_refused(at_start):
+    move = srv("frames/set_cell_frame", SetCellFramePose)
+    get = srv("scene/get_object", GetSceneObject)
+    floor_before = matrix(get(name="tank_floor", frame="").object.pose.pose)
+    r = move(name="tank", pose=stamped([1e6, 0.0, 0.5]))
+    assert not r.success and "workspace bound" in r.message and "1e+06" in r.message, r.message
+    r = srv("frames/add", AddCustomFrame)(frame=CustomFrame(name=P + "far", pose=stamped([0.0, 0.0, 1e5])))
+    assert not r.success and "workspace bound" in r.message, r.message
+    box = SceneObject(name=P + "far_box", type=SceneObject.BOX, dimensions=[0.1, 0.1, 0.1],
+                      pose=stamped([0.0, -1e6, 0.0]))
+    r = srv("scene/add_object", AddSceneObject)(object=box)
+    assert not r.success and "workspace bound" in r.message, r.message
+    assert np.allclose(matrix(get(name="tank_floor", frame="").object.pose.pose), floor_before, atol=1e-12)
+    listed = srv("frames/list", ListCustomFrames)()
+    assert P + "far" not in [f.name for f in listed.frames]
+    assert P + "far_box" not in [o.name for o in srv("scene/list_objects", ListSceneObjects)().objects]
 
 
 def test_fk_ik_and_state_validity(at_start):
