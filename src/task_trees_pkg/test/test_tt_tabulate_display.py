@@ -1,5 +1,6 @@
 """Tabulated view of a subtree (generated from the tree) beside dot/PNG and ascii pictures."""
 import py_trees
+import pytest
 
 from task_trees.behaviours.base import Policy
 from task_trees.manager.task_manager import TaskManager
@@ -87,6 +88,23 @@ def test_dot_png_ascii_and_snapshot(tmp_path):
     assert sorted(paths) == ["dot", "md", "png", "txt"]
     with open(paths["md"], encoding="utf-8") as f:
         assert "in_a_region(logical_region='work') and below_hover_level()" in f.read()
+
+
+def test_snapshot_files_are_replaced_atomically_and_never_through_a_symlink(tmp_path):
+    import os
+
+    root = task_subtree()
+    first = display.snapshot(root, str(tmp_path / "snap"), png=False)
+    again = display.snapshot(root, str(tmp_path / "snap"), png=False)      # its own files: replaced
+    assert first == again
+    victim = tmp_path / "victim.txt"
+    victim.write_text("keep")
+    os.unlink(first["txt"])
+    os.symlink(victim, first["txt"])
+    with pytest.raises(RuntimeError, match="symbolic link"):
+        display.snapshot(root, str(tmp_path / "snap"), png=False)
+    assert victim.read_text() == "keep"
+    assert not [n for n in os.listdir(tmp_path / "snap") if n.endswith(".tmp")]
 
 
 def test_blackboard_check_shows_variable_operator_and_value():

@@ -9,6 +9,7 @@ from typing import Optional
 
 import py_trees
 
+from arm_commander.validation.safe_files import atomic_write
 from task_trees.views import tabulate
 
 
@@ -24,15 +25,22 @@ def ascii_tree(root: py_trees.behaviour.Behaviour, *, show_status: bool = False)
 
 
 def render_png(dot_source: str, path: str, *, timeout: float = 60.0) -> str:
-    """Render dot source to a PNG file with graphviz `dot` (bounded by `timeout` s). Returns path."""
+    """Render dot source to a PNG file with graphviz `dot` (bounded by `timeout` s). Returns path.
+    The image goes through `dot`'s stdout and is written atomically (never through a symlink)."""
     dot = shutil.which("dot")
     if dot is None:
         raise RuntimeError("graphviz 'dot' is not on PATH; cannot render a PNG")
-    proc = subprocess.run([dot, "-Tpng", "-o", path], input=dot_source.encode(), capture_output=True,
-                          timeout=timeout)
+    proc = subprocess.run([dot, "-Tpng"], input=dot_source.encode(), capture_output=True, timeout=timeout)
     if proc.returncode != 0:
         raise RuntimeError(f"dot -Tpng failed ({proc.returncode}): {proc.stderr.decode(errors='replace')[:500]}")
-    return path
+    return _write(path, proc.stdout)
+
+
+def _write(path: str, data) -> str:
+    """Atomic write of one snapshot file: a previous regular file is replaced, a symlink, FIFO
+    or directory in its place is refused (the snapshot directory is configured, the names are
+    the tree's)."""
+    return atomic_write(path, data, overwrite=True, what="tree snapshot file", error=RuntimeError)
 
 
 def snapshot(root: py_trees.behaviour.Behaviour, directory: str, name: Optional[str] = None, *,
@@ -43,15 +51,9 @@ def snapshot(root: py_trees.behaviour.Behaviour, directory: str, name: Optional[
     base = os.path.join(directory, py_trees.utilities.get_valid_filename(name or root.name))
     paths: dict[str, str] = {}
     source = dot_text(root)
-    with open(base + ".dot", "w", encoding="utf-8") as f:
-        f.write(source)
-    paths["dot"] = base + ".dot"
+    paths["dot"] = _write(base + ".dot", source)
     if png:
         paths["png"] = render_png(source, base + ".png")
-    with open(base + ".txt", "w", encoding="utf-8") as f:
-        f.write(ascii_tree(root))
-    paths["txt"] = base + ".txt"
-    with open(base + ".md", "w", encoding="utf-8") as f:
-        f.write(f"# {root.name}\n\n" + tabulate.as_markdown(root))
-    paths["md"] = base + ".md"
+    paths["txt"] = _write(base + ".txt", ascii_tree(root))
+    paths["md"] = _write(base + ".md", f"# {root.name}\n\n" + tabulate.as_markdown(root))
     return paths

@@ -68,6 +68,10 @@ class Cylinder:
         object.__setattr__(self, "length", _positive(self.length, "cylinder length"))
 
 
+#: Largest mesh file read (a collision mesh is kilobytes to a few MB; a bigger file is a mistake).
+MAX_MESH_BYTES = 256 * 1024 * 1024
+
+
 @dataclasses.dataclass(frozen=True)
 class Mesh:
     """A triangle mesh file (STL, OBJ, DAE: whatever coal's assimp loader reads).
@@ -85,8 +89,11 @@ class Mesh:
         if not isinstance(self.path, (str, os.PathLike)) or not str(self.path):
             raise InvalidInputError(f"mesh path: {self.path!r} is not a file name")
         path = os.path.abspath(os.fspath(self.path))
-        if not os.path.isfile(path):
+        if not os.path.isfile(path):   # isfile: a regular file (no FIFO, device, directory)
             raise InvalidInputError(f"mesh path: {path!r} does not exist")
+        size = os.path.getsize(path)
+        if size > MAX_MESH_BYTES:
+            raise InvalidInputError(f"mesh path: {path!r} is {size} bytes, over the {MAX_MESH_BYTES} byte limit")
         scale = tuple(self.scale) if isinstance(self.scale, (list, tuple, np.ndarray)) else None
         if scale is None or len(scale) != 3:
             raise InvalidInputError(f"mesh scale: {self.scale!r} must be 3 factors (x, y, z)")
