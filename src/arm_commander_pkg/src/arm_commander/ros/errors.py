@@ -24,6 +24,8 @@ from arm_commander.planning.errors import (
     UnknownNameError,
     UnreachableError,
 )
+from arm_commander.ros.action_util import guarded_service
+from arm_commander.validation.checks import short_text
 
 __all__ = ["error_code_of", "raise_for", "service_handler", "CommanderNodeError", "RemoteUnknownNameError",
            "RemoteCollisionError"]
@@ -106,7 +108,8 @@ def service_handler(response_cls, what: str) -> Callable:
                 if "error_code" in fields:
                     values["error_code"] = int(code)
                 if "message" in fields:
-                    values["message"] = f"{what}: {exc}" if code is Code.INTERNAL else str(exc)
+                    values["message"] = short_text(f"{what}: {exc}" if code is Code.INTERNAL else str(exc))
                 return response_cls(**values)
-        return handler
+        # The shared wrapper: string bounds of the request, and an answer even if the above fails.
+        return guarded_service(response_cls, f"commander: {what}")(handler)
     return decorate

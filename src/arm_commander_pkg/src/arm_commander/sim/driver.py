@@ -32,6 +32,7 @@ import tempfile
 import threading
 import traceback
 from concurrent.futures import Future
+from dataclasses import dataclass
 from typing import Callable, Dict, Hashable, Optional, Set, Tuple
 
 import numpy as np
@@ -46,21 +47,32 @@ from arm_commander.sim.joint_limits import JointLimits, limits_from_urdf
 from arm_commander.sim.listener import CapturedImage, DriverListener, DriverStatus, Feedback
 from arm_commander.sim.motion import GoalSpec, GoalStatus, MotionController, MotionMode, Outcome
 from arm_commander.sim.pacing import Pacer
+from arm_commander.sim.prepared import PreparedTrajectory, prepare_trajectory
 from arm_commander.sim.range_finder import RangeFinder
 from arm_commander.sim.robot_modes import RobotMode, RobotModes, URSafetyMode
 from arm_commander.sim.safety import SafetyMode
 from arm_commander.sim.sim_bodies import SimOnlyBodies
 from arm_commander.sim.speed_scaling import SpeedScaling
-from arm_commander.sim.tolerances import resolve_tolerances
+from arm_commander.sim.tolerances import Tolerances, resolve_tolerances
 from arm_commander.sim.trajectory import ErrorCode, InvalidGoal, TrajectoryCommand, TrajectoryGoal, TrajectoryRejected
 from arm_commander.sim.ur_controller import RobotState, URController
-from arm_commander.sim.validation import validate_trajectory
+from arm_commander.sim.validation import MAX_JOINT_NAMES, ValidTrajectory, in_sim_time
 from arm_commander.sim.velocity_control import VelocityIntegrator
 from arm_commander.sim.world import JointMeasurement, SimWorld
-from arm_commander.validation.checks import finite_float
+from arm_commander.validation.checks import finite_float, short_repr
 
 # The listener's types are part of the driver's interface: importable from here too.
-__all__ = ["SimDriver", "DriverListener", "DriverStatus", "Feedback", "CapturedImage"]
+__all__ = ["SimDriver", "DriverListener", "DriverStatus", "Feedback", "CapturedImage", "PreparedGoal"]
+
+
+@dataclass(frozen=True)
+class PreparedGoal:
+    """A trajectory goal checked and interpolated off the simulation loop (`SimDriver.prepare_goal`)."""
+
+    trajectory: PreparedTrajectory
+    path_tolerance: Tolerances
+    goal_tolerance: Tolerances
+    goal_time_tolerance: float
 
 
 class SimDriver(SimOnlyBodies, URController):
@@ -186,10 +198,36 @@ class SimDriver(SimOnlyBodies, URController):
 
     # ------------------------------------------------------------------ thread-safe requests
 
+    def prepare_goal(self, goal: TrajectoryGoal) -> PreparedGoal:
+        """Every check of ``goal`` that does not depend on the time, and its interpolation, in
+        the calling thread (it reads only the limits and the config): TrajectoryRejected naming
+        the problem. Costs about 0.1 ms a point, so it never runs in the simulation loop."""
+        trajectory = prepare_trajectory(goal.trajectory, self.limits)  # the point count first
+        for what, entries in (("path_tolerance", goal.path_tolerance), ("goal_tolerance", goal.goal_tolerance)):
+            if len(entries) > MAX_JOINT_NAMES:
+                raise TrajectoryRejected(ErrorCode.INVALID_JOINTS, f"{what}: {len(entries)} entries, more than "
+                                         f"the maximum of {MAX_JOINT_NAMES}")
+        tol, names = self.config.tolerances, self.limits.names
+        path = resolve_tolerances(goal.path_tolerance, names, tol.path_position, tol.path_velocity, "path_tolerance")
+        final = resolve_tolerances(goal.goal_tolerance, names, tol.goal_position, tol.goal_velocity, "goal_tolerance")
+        gtt = finite_float(goal.goal_time_tolerance, "goal_time_tolerance", error=InvalidGoal, non_negative=True)
+        return PreparedGoal(trajectory, path, final, gtt)
+
     def submit_goal(self, goal_id: Hashable, goal: TrajectoryGoal) -> None:
-        """Validate and start a trajectory goal at the next step; the listener hears
-        on_goal_accepted or on_goal_rejected, later on_goal_finished."""
-        self._requests.put(lambda: self._start_goal(goal_id, goal))
+        """Check and interpolate a trajectory goal in the calling thread (`prepare_goal`), then
+        start it at the next step; the listener hears on_goal_accepted or on_goal_rejected (from
+        the simulation thread), later on_goal_finished."""
+        try:
+            prepared = self.prepare_goal(goal)
+        except TrajectoryRejected as exc:
+            code, message = exc.code, exc.message
+            self._requests.put(lambda: self.listener.on_goal_rejected(goal_id, code, message))
+            return
+        except Exception as exc:  # noqa: BLE001 - a rejection naming it, never an exception to the caller
+            text, trace = f"internal error: {short_repr(exc)}", traceback.format_exc()
+            self._requests.put(lambda: self._reject_internal(goal_id, text, trace))
+            return
+        self._requests.put(lambda: self._start_goal(goal_id, prepared))
 
     def cancel_goal(self, goal_id: Hashable) -> None:
         """Brake goal `goal_id` to rest and report it PREEMPTED (ignored if it is not active)."""
@@ -197,8 +235,17 @@ class SimDriver(SimOnlyBodies, URController):
 
     def stream(self, command: TrajectoryCommand) -> None:
         """Replace the motion in progress by `command` (the streaming command input); an empty
-        command brakes to rest. The listener hears on_command_status."""
-        self._requests.put(lambda: self._start_stream(command))
+        command brakes to rest. Checked and interpolated in the calling thread, like goals.
+        The listener hears on_command_status."""
+        prepared: Optional[PreparedTrajectory] = None
+        if command.points:
+            try:
+                prepared = prepare_trajectory(command, self.limits)
+            except TrajectoryRejected as exc:
+                text = f"command rejected ({exc.code.name}): {exc.message}"
+                self._requests.put(lambda: self._command_status(False, text))
+                return
+        self._requests.put(lambda: self._start_stream(command, prepared))
 
     def request_stop(self, reason: str = "stopped by the stop service") -> None:
         """Brake hard, abort the goal, refuse motion until unlocked (PROTECTIVE_STOP)."""
@@ -317,7 +364,17 @@ class SimDriver(SimOnlyBodies, URController):
             except Exception:  # a bad request must not stop the physics
                 self.listener.on_log("error", "driver request failed:\n" + traceback.format_exc())
 
-    def _start_goal(self, goal_id: Hashable, goal: TrajectoryGoal) -> None:
+    def _reject_internal(self, goal_id: Hashable, text: str, trace: str) -> None:
+        self.listener.on_goal_rejected(goal_id, ErrorCode.INVALID_GOAL, text)
+        self.listener.on_log("error", "goal validation failed:\n" + trace)
+
+    def _placed(self, prepared: PreparedTrajectory) -> Tuple[ValidTrajectory, object]:
+        """(the points in motion time, the reference following them): the time-dependent part of
+        the checks, independent of the number of points but for vector operations."""
+        valid = in_sim_time(prepared.checked, self.motion_time, self._motion_start(prepared.checked.start_time))
+        return valid, self.motion.plan(self.motion_time, prepared, valid, self.measurement.position)
+
+    def _start_goal(self, goal_id: Hashable, goal: PreparedGoal) -> None:
         try:
             with self._state_lock:
                 running = self.controllers.running(self.controllers.trajectory)
@@ -325,24 +382,17 @@ class SimDriver(SimOnlyBodies, URController):
             if not running:
                 raise TrajectoryRejected(ErrorCode.INVALID_GOAL, "Can't accept new action goals. Controller is not "
                                          f"running. ({refusal or 'the trajectory controller is stopped'})")
-            tol = self.config.tolerances
-            names = self.limits.names
-            valid = validate_trajectory(self._in_motion_time(goal.trajectory), self.limits, self.motion_time)
-            path = resolve_tolerances(goal.path_tolerance, names, tol.path_position, tol.path_velocity,
-                                      "path_tolerance")
-            final = resolve_tolerances(goal.goal_tolerance, names, tol.goal_position, tol.goal_velocity,
-                                       "goal_tolerance")
-            gtt = finite_float(goal.goal_time_tolerance, "goal_time_tolerance", error=InvalidGoal, non_negative=True)
-            reference = self.motion.plan(self.motion_time, valid, self.measurement.position)
+            valid, reference = self._placed(goal.trajectory)
         except TrajectoryRejected as exc:
             self.listener.on_goal_rejected(goal_id, exc.code, exc.message)
             return
         except Exception as exc:
-            self.listener.on_goal_rejected(goal_id, ErrorCode.INVALID_GOAL, f"internal error: {exc!r}")
-            self.listener.on_log("error", "goal validation failed:\n" + traceback.format_exc())
+            self._reject_internal(goal_id, f"internal error: {short_repr(exc)}", traceback.format_exc())
             return
         self.listener.on_goal_accepted(goal_id)
-        spec = GoalSpec(goal_id, path, final, gtt if gtt > 0 else tol.goal_time)
+        tol = self.config.tolerances
+        gtt = goal.goal_time_tolerance
+        spec = GoalSpec(goal_id, goal.path_tolerance, goal.goal_tolerance, gtt if gtt > 0 else tol.goal_time)
         self._goal_start = valid.start_time
         for outcome in self.motion.start(self.motion_time, reference, spec, f"preempted by a new goal ({goal_id})"):
             self._emit_outcome(outcome)
@@ -351,14 +401,11 @@ class SimDriver(SimOnlyBodies, URController):
     def _cancel(self, goal_id: Hashable) -> None:
         self.motion.cancel(goal_id, self.motion_time, self.measurement.position, self.measurement.velocity)
 
-    def _in_motion_time(self, command: TrajectoryCommand) -> TrajectoryCommand:
-        """`command` with its start (sim time) moved onto the motion-time axis."""
-        if command.start_time is None:
-            return command
-        return TrajectoryCommand(command.joint_names, command.points,
-                                 self.motion_time + (command.start_time - self.time))
+    def _motion_start(self, start_time: Optional[float]) -> Optional[float]:
+        """A start (sim time) moved onto the motion-time axis (None stays None: "now")."""
+        return None if start_time is None else self.motion_time + (start_time - self.time)
 
-    def _start_stream(self, command: TrajectoryCommand) -> None:
+    def _start_stream(self, command: TrajectoryCommand, prepared: Optional[PreparedTrajectory]) -> None:
         topic = self.config.topics.command
         with self._state_lock:
             refusal = self.modes.refusal() if self.controllers.running(self.controllers.trajectory) \
@@ -366,7 +413,7 @@ class SimDriver(SimOnlyBodies, URController):
         if refusal:
             self._command_status(False, f"command rejected: {refusal}")
             return
-        if not command.points:
+        if prepared is None:
             self.motion.stop(self.motion_time, self.measurement.position, self.measurement.velocity,
                              self.config.stop.cancel_deceleration_scale, GoalStatus.PREEMPTED,
                              ErrorCode.SUCCESSFUL, f"stopped by an empty command on {topic}")
@@ -374,8 +421,7 @@ class SimDriver(SimOnlyBodies, URController):
             self._publish_status(force=True)
             return
         try:
-            valid = validate_trajectory(self._in_motion_time(command), self.limits, self.motion_time)
-            reference = self.motion.plan(self.motion_time, valid, self.measurement.position)
+            valid, reference = self._placed(prepared)
         except TrajectoryRejected as exc:
             self._command_status(False, f"command rejected ({exc.code.name}): {exc.message}")
             return

@@ -30,17 +30,23 @@ from typing import Hashable, List, Optional, Union
 import numpy as np
 
 from arm_commander.sim.config import StopConfig, TolerancesConfig
-from arm_commander.sim.interpolation import PiecewiseTrajectory, State, build_trajectory
+from arm_commander.sim.interpolation import State, segment_between
 from arm_commander.sim.joint_limits import JointLimits
+from arm_commander.sim.prepared import (
+    INTERPOLATED_VELOCITY_MARGIN,
+    SAMPLES_PER_SEGMENT,
+    Joined,
+    PreparedTrajectory,
+    Shifted,
+    segment_problem,
+)
 from arm_commander.sim.stop_ramp import StopRamp, plan_stop
 from arm_commander.sim.tolerances import Tolerances, violations
 from arm_commander.sim.trajectory import ErrorCode, TrajectoryRejected
 from arm_commander.sim.validation import LIMIT_EPSILON, ValidTrajectory
 
-# Cubic/quintic segments between points may overshoot the point velocities a little; planners
-# time-parameterise at the limits, so the interpolated velocity gets this much headroom.
-INTERPOLATED_VELOCITY_MARGIN = 1.05
-SAMPLES_PER_SEGMENT = 16
+__all__ = ["GoalStatus", "Outcome", "MotionController", "MotionMode", "GoalSpec", "Hold", "Spliced",
+           "INTERPOLATED_VELOCITY_MARGIN", "SAMPLES_PER_SEGMENT"]
 
 
 class GoalStatus(enum.Enum):
@@ -97,7 +103,7 @@ class Hold:
 class Spliced:
     """The previous reference until `switch_time`, then `rest` (a command with a future start)."""
 
-    def __init__(self, prefix, switch_time: float, rest: PiecewiseTrajectory):
+    def __init__(self, prefix, switch_time: float, rest: "Union[Shifted, Joined]"):
         self.prefix, self.switch_time, self.rest = prefix, switch_time, rest
         self.final_positions = rest.final_positions
         self.end_time = rest.end_time
@@ -117,7 +123,7 @@ class MotionController:
         self.limits = limits
         self.tolerances = tolerances
         self.stop_config = stop
-        self.reference: Union[Hold, StopRamp, PiecewiseTrajectory, Spliced] = Hold(initial_positions)
+        self.reference: Union[Hold, StopRamp, Shifted, Joined, Spliced] = Hold(initial_positions)
         self.mode = MotionMode.HOLD
         self.goal: Optional[GoalSpec] = None
         self.streaming = False            # the trajectory in progress came from the command topic
@@ -142,34 +148,48 @@ class MotionController:
 
     # ---------------------------------------------------------------- commands
 
-    def plan(self, now: float, valid: ValidTrajectory, measured_q: np.ndarray):
-        """The reference that would follow `valid` from now; raises TrajectoryRejected if its
-        start does not match the arm or its interpolation breaks the limits. Changes nothing."""
+    def plan(self, now: float, prepared: PreparedTrajectory, valid: ValidTrajectory, measured_q: np.ndarray):
+        """The reference that would follow ``prepared`` (placed in time as ``valid``, from
+        :func:`~arm_commander.sim.validation.in_sim_time`) from now; raises TrajectoryRejected
+        if its start does not match the arm or its interpolation breaks the limits. Changes
+        nothing. Independent of the number of points: the segments are ``prepared``'s."""
         switch = max(now, valid.start_time) if valid.dropped == 0 else now
         start_state = self.reference.sample(switch)
         first = float(valid.times[0])
         if first <= switch + LIMIT_EPSILON:
             # The trajectory claims the arm is at point 0 now (or at its start): check it.
             actual = measured_q if switch <= now + LIMIT_EPSILON else start_state[0]
-            tol = self.tolerances.start_position
-            if tol > 0:
-                error = valid.positions[0] - actual
-                bad = [j for j in range(len(error)) if abs(error[j]) > tol]
-                if bad:
-                    j = bad[0]
-                    where = "measured" if actual is measured_q else "expected at the start time"
-                    raise TrajectoryRejected(
-                        ErrorCode.INVALID_GOAL,
-                        f"start point differs from the current state: {self.limits.names[j]} is "
-                        f"{valid.positions[0][j]:.5g} rad in point 0 but {actual[j]:.5g} rad {where} "
-                        f"(start tolerance {tol:g} rad)"
-                        + (f"; {len(bad) - 1} more joint(s) differ" if len(bad) > 1 else ""))
-        trajectory, spliced = build_trajectory(switch, start_state, valid.times, valid.positions,
-                                               valid.velocities, valid.accelerations)
-        self._check_interpolated_limits(trajectory, spliced, valid.dropped)
+            self._check_start(valid.positions[0], actual, "measured" if actual is measured_q
+                              else "expected at the start time")
+        k0 = valid.dropped  # index of the first kept point
+        bad = [k for k in prepared.bad_segments if k >= k0]
+        if bad:
+            raise TrajectoryRejected(ErrorCode.INVALID_GOAL, prepared.problem(bad[0], self.limits))
+        rest: Union[Shifted, Joined] = Shifted(prepared.relative, valid.start_time)
+        if first > switch + 1e-9:
+            head = segment_between(switch, start_state, first, prepared.state(k0), prepared.order)
+            why = segment_problem(head, self.limits, f"the segment from the current state to point {k0}")
+            if why:
+                raise TrajectoryRejected(ErrorCode.INVALID_GOAL, why)
+            rest = Joined(head, rest)
         if switch > now + LIMIT_EPSILON:
-            return Spliced(self.reference, switch, trajectory)
-        return trajectory
+            return Spliced(self.reference, switch, rest)
+        return rest
+
+    def _check_start(self, point0: np.ndarray, actual: np.ndarray, where: str) -> None:
+        tol = self.tolerances.start_position
+        if tol <= 0:
+            return
+        error = point0 - actual
+        bad = [j for j in range(len(error)) if abs(error[j]) > tol]
+        if bad:
+            j = bad[0]
+            raise TrajectoryRejected(
+                ErrorCode.INVALID_GOAL,
+                f"start point differs from the current state: {self.limits.names[j]} is "
+                f"{point0[j]:.5g} rad in point 0 but {actual[j]:.5g} rad {where} "
+                f"(start tolerance {tol:g} rad)"
+                + (f"; {len(bad) - 1} more joint(s) differ" if len(bad) > 1 else ""))
 
     def start(self, now: float, reference, goal: Optional[GoalSpec], preempt_reason: str) -> List[Outcome]:
         """Follow `reference` (from `plan`) for `goal` (None: a streamed command).
@@ -303,39 +323,3 @@ class MotionController:
             self.goal = None
         self.streaming = False
         return outcomes
-
-    def _check_interpolated_limits(self, trajectory: PiecewiseTrajectory, spliced: bool, first: int) -> None:
-        # `first`: index in the command of the first kept point (earlier ones were in the past)
-        lim = self.limits
-        for k, seg in enumerate(trajectory.segments):
-            if seg.duration <= 0:
-                continue
-            taus = np.linspace(0.0, seg.duration, SAMPLES_PER_SEGMENT + 1)
-            c = seg.coeffs
-            order = c.shape[0] - 1
-            powers = taus[:, None] ** np.arange(order + 1)[None, :]
-            q = powers @ c
-            if order >= 1:
-                kk = np.arange(1, order + 1)
-                v = (powers[:, :-1] * kk) @ c[1:]
-            else:
-                v = np.zeros_like(q)
-            label = (f"the segment from the current state to point {first}" if spliced and k == 0 else
-                     f"the segment between points {first + k - spliced} and {first + k - spliced + 1}")
-            over = np.abs(v) > lim.velocity * INTERPOLATED_VELOCITY_MARGIN
-            if np.any(over):
-                i, j = np.argwhere(over)[0]
-                peak = np.max(np.abs(v[:, j]))
-                raise TrajectoryRejected(
-                    ErrorCode.INVALID_GOAL,
-                    f"in {label} ({seg.duration:.4g} s) the interpolated velocity of {lim.names[j]} reaches "
-                    f"{peak:.4g} rad/s, above its limit {lim.velocity[j]:.4g} rad/s: the points are too "
-                    f"close in time for their distance")
-            below = q < lim.lower - LIMIT_EPSILON
-            above = q > lim.upper + LIMIT_EPSILON
-            if np.any(below | above):
-                i, j = np.argwhere(below | above)[0]
-                raise TrajectoryRejected(
-                    ErrorCode.INVALID_GOAL,
-                    f"in {label} the interpolated position of {lim.names[j]} reaches {q[i, j]:.5g} rad, "
-                    f"outside its limits [{lim.lower[j]:.5g}, {lim.upper[j]:.5g}]")

@@ -14,7 +14,7 @@ from typing import List, Sequence
 import numpy as np
 
 from arm_commander.sim.trajectory import ErrorCode, InvalidGoal, JointTolerance, TrajectoryRejected
-from arm_commander.validation.checks import finite_float
+from arm_commander.validation.checks import finite_float, short_repr
 
 
 @dataclass(frozen=True)
@@ -49,10 +49,10 @@ def resolve_tolerances(entries: Sequence[JointTolerance], joint_names: Sequence[
     for k, entry in enumerate(entries):
         if entry.name not in names:
             raise TrajectoryRejected(ErrorCode.INVALID_JOINTS,
-                                     f"{what}[{k}] names unknown joint {entry.name!r} (known: {names})")
+                                     f"{what}[{k}] names unknown joint {short_repr(entry.name)} (known: {names})")
         if entry.name in seen:
             raise TrajectoryRejected(ErrorCode.INVALID_JOINTS,
-                                     f"{what}[{k}] names joint {entry.name!r} a second time")
+                                     f"{what}[{k}] names joint {short_repr(entry.name)} a second time")
         seen.add(entry.name)
         j = names.index(entry.name)
         for field, table in (("position", position), ("velocity", velocity), ("acceleration", None)):

@@ -12,7 +12,7 @@ from typing import Any, Iterable, Optional, Sequence, Tuple, Type
 
 import numpy as np
 
-__all__ = ["short_repr", "is_number", "finite_float", "optional_float", "finite_vector",
+__all__ = ["short_repr", "short_text", "is_number", "finite_float", "optional_float", "finite_vector",
            "finite_matrix", "is_sequence", "check_name", "unique_names"]
 
 #: Longest echo of a bad value in an error message (a 1M-element list must not become a 5 MB text).
@@ -25,6 +25,19 @@ def short_repr(value: Any, limit: int = ECHO_LIMIT) -> str:
         text = f"array(shape={value.shape}, dtype={value.dtype})"
     else:
         text = repr(value)
+    if len(text) <= limit:
+        return text
+    return f"{text[:limit]}... ({len(text)} characters)"
+
+
+#: Longest reason text a rejection or error reply carries (a message naming values cut by short_repr).
+TEXT_LIMIT = 1000
+
+
+def short_text(text: Any, limit: int = TEXT_LIMIT) -> str:
+    """``str(text)`` cut to ``limit`` characters (with the total length when cut): for reasons that
+    are already messages (no quotes added, unlike :func:`short_repr`)."""
+    text = str(text)
     if len(text) <= limit:
         return text
     return f"{text[:limit]}... ({len(text)} characters)"

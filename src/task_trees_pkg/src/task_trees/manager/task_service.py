@@ -25,6 +25,8 @@ import time
 from dataclasses import asdict, dataclass
 from typing import Any, Callable, Iterable, Optional
 
+from arm_commander.validation.bounded_json import parse_json
+from arm_commander.validation.checks import short_repr
 from task_trees.manager.task import Task, TaskStates
 from task_trees.manager.task_manager import TaskManager, TaskRefused
 
@@ -49,24 +51,28 @@ class FactoryError(ValueError):
     """A task-manager factory spec that cannot be imported or called."""
 
 
+#: Longest task name accepted (characters); parameters JSON bounds: see `parse_parameters`.
+MAX_TASK_NAME = 256
+
+
 def parse_parameters(parameters_json: str, task_name: str = "") -> dict:
     """The parameters object of a goal. Empty text means no parameters ({}).
 
-    Raises GoalRejected for malformed JSON (with line/column and the text near the error) or for
-    JSON that is not an object."""
-    where = f"task {task_name!r}: " if task_name else ""
+    Raises GoalRejected for malformed JSON (with line/column and the text near the error), for
+    JSON that is not an object, and for text beyond the bounds of
+    `arm_commander.validation.bounded_json` (at most MAX_JSON_BYTES = 64 KiB, nested at most
+    MAX_JSON_DEPTH = 32 levels, integers of at most MAX_JSON_INT_DIGITS = 100 digits, no NaN or
+    Infinity), the message naming the bound."""
+    where = f"task {short_repr(task_name)}: " if task_name else ""
     if parameters_json is None or not parameters_json.strip():
         return {}
     try:
-        value = json.loads(parameters_json)
-    except json.JSONDecodeError as exc:
-        start = max(0, exc.pos - 20)
-        near = parameters_json[start:exc.pos + 20]
-        raise GoalRejected(f"{where}malformed parameters_json: {exc.msg} at line {exc.lineno} column {exc.colno} "
-                           f"(near {near!r}) in {_clip(parameters_json)!r}") from None
+        value = parse_json(parameters_json, "parameters_json")
+    except ValueError as exc:
+        raise GoalRejected(f"{where}{exc}") from None
     if not isinstance(value, dict):
         raise GoalRejected(f"{where}parameters_json must be a JSON object ({{...}}), got "
-                           f"{type(value).__name__} {_clip(parameters_json)!r}")
+                           f"{type(value).__name__} {short_repr(parameters_json)}")
     return value
 
 
@@ -75,13 +81,12 @@ def parse_goal(name: str, parameters_json: str, known: Iterable[str]) -> Task:
     known = sorted(known)
     if not isinstance(name, str) or not name.strip():
         raise GoalRejected(f"empty task name (known tasks: {', '.join(known) or 'none'})")
+    if len(name) > MAX_TASK_NAME:
+        raise GoalRejected(f"task name of {len(name)} characters, more than the maximum of {MAX_TASK_NAME}: "
+                           f"{short_repr(name)}")
     if name not in known:
-        raise GoalRejected(f"unknown task {name!r} (known tasks: {', '.join(known) or 'none'})")
+        raise GoalRejected(f"unknown task {short_repr(name)} (known tasks: {', '.join(known) or 'none'})")
     return Task(name, parse_parameters(parameters_json, name))
-
-
-def _clip(text: str, limit: int = 200) -> str:
-    return text if len(text) <= limit else text[:limit] + "..."
 
 
 def load_factory(spec: str) -> Callable[..., Any]:

@@ -78,6 +78,7 @@ from arm_commander.moves.move_group import MoveGroup
 from arm_commander.moves.robot_state import RobotStateMonitor
 from arm_commander.planning.driver_interfaces import DriverInterfaces, with_overrides
 from arm_commander.planning.robot_config import RobotConfig
+from arm_commander.ros.action_util import guarded_service
 from arm_commander.ros.errors import CommanderNodeError
 from arm_commander.ros.joint_states import JointStateMonitor
 from arm_commander.ros.names import merged, under
@@ -212,6 +213,7 @@ class CommanderNode:
             raise ValueError(f"no joint state received on {self.state.topic} yet")
         return np.array(s.position, dtype=float)
 
+    @guarded_service(TriggerResponse, "commander: reset_robot")
     def _on_reset(self, _request) -> TriggerResponse:
         """~reset_robot: the dashboard calls, bounded by reset_timeout (a service thread of its own)."""
         ok, message = reset_robot(self.driver, self.robot_state.monitor, self.params.reset_timeout)

@@ -38,9 +38,11 @@ from arm_commander.api.states import CommanderErrorCode, GeneralCommanderStates
 from arm_commander.moves.execution import StateSync, TrajectoryExecutor
 from arm_commander.moves.move_group import MoveGroup
 from arm_commander.moves.pipeline import MoveContext, MoveRun
+from arm_commander.ros.action_util import fail_goal, guarded_cancel, guarded_goal
 from arm_commander.ros.convert import trajectory_to_msg
 from arm_commander.ros.joint_states import JointStateMonitor
 from arm_commander.ros.move_convert import request_from_goal
+from arm_commander.validation.checks import short_text
 
 __all__ = ["MotionArbiter", "MoveActionServer", "result_msg", "send_result"]
 
@@ -126,13 +128,18 @@ class MoveActionServer:
         s = self.state.latest()
         return MoveResult(state, code, message, final_positions=None if s is None else tuple(s.position))
 
+    def _error_result(self, reason: str) -> MoveResultMsg:
+        """The result of a goal whose callback failed (guarded_goal)."""
+        return result_msg(self._result(S.ERROR, C.INTERNAL, reason))
+
     # ------------------------------------------------------------------ callbacks (never block)
+    @guarded_goal("commander: move", result_attr="_error_result")
     def _on_goal(self, handle: actionlib.ServerGoalHandle) -> None:
         goal_id = handle.get_goal_id().id
         try:
             request = request_from_goal(handle.get_goal())
-        except Exception as exc:  # TargetError (a ValueError) for a malformed goal; never raise into actionlib
-            message = str(exc) if isinstance(exc, ValueError) else f"malformed goal: {type(exc).__name__}: {exc}"
+        except ValueError as exc:  # TargetError for a malformed goal (other exceptions: guarded_goal)
+            message = short_text(exc)
             rospy.logwarn(f"commander: move goal {goal_id} rejected: {message}")
             handle.set_rejected(result_msg(self._result(S.ERROR, C.INVALID_INPUT, message)), message)
             return
@@ -140,6 +147,13 @@ class MoveActionServer:
         if busy is not None:
             handle.set_rejected(result_msg(self._result(S.ERROR, C.NOT_READY, busy)), busy)
             return
+        try:
+            self._start(handle, goal_id, request)
+        except BaseException:
+            self._finished(goal_id)  # the arbiter must not stay taken by a goal that never ran
+            raise
+
+    def _start(self, handle: actionlib.ServerGoalHandle, goal_id: str, request) -> None:
 
         def feedback(phase: MovePhase, progress: float, text: str) -> None:
             handle.publish_feedback(MoveFeedback(phase=_PHASES[phase], progress=progress, state=text))
@@ -154,12 +168,16 @@ class MoveActionServer:
 
     def _run(self, handle: actionlib.ServerGoalHandle, goal_id: str, run: MoveRun) -> None:
         try:
-            outcome = run.run()
-        finally:
-            self._finished(goal_id)
-        trajectory = trajectory_to_msg(outcome.trajectory) if outcome.trajectory is not None else None
-        send_result(handle, outcome.result, trajectory, outcome.final_time)
+            try:
+                outcome = run.run()
+            finally:
+                self._finished(goal_id)  # before the result: the client's next goal must not be busy
+            trajectory = trajectory_to_msg(outcome.trajectory) if outcome.trajectory is not None else None
+            send_result(handle, outcome.result, trajectory, outcome.final_time)
+        except Exception as exc:  # noqa: BLE001 - the goal ends ABORTED with the reason, never stays ACTIVE
+            fail_goal(handle, "commander: move", exc, self._error_result)
 
+    @guarded_cancel("commander: move")
     def _on_cancel(self, handle: actionlib.ServerGoalHandle) -> None:
         with self._lock:
             run = self._runs.get(handle.get_goal_id().id)

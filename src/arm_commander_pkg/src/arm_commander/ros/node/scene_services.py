@@ -34,6 +34,7 @@ from std_srvs.srv import Trigger, TriggerResponse
 from arm_commander.api.core import SceneObjectInfo
 from arm_commander.planning.collision import Box, Cylinder, Mesh, Sphere
 from arm_commander.planning.errors import InvalidInputError
+from arm_commander.ros.action_util import guarded_service
 from arm_commander.ros.convert import matrix_from_pose, pose_stamped
 from arm_commander.ros.errors import service_handler
 from arm_commander.ros.node.group_services import GroupServices
@@ -127,6 +128,7 @@ class SceneServices(GroupServices):
         self._change(self.group.remove_object, req.name)
         return {"message": f"removed {req.name!r}"}
 
+    @guarded_service(TriggerResponse, "commander: reset world")
     def clear_objects(self, _req) -> TriggerResponse:
         try:
             with self.lock:
@@ -182,6 +184,7 @@ class SceneServices(GroupServices):
         self._change(self.group.set_workspace_walls, list(req.minimum), list(req.maximum))
         return {"message": f"workspace walls [{list(req.minimum)}, {list(req.maximum)}]"}
 
+    @guarded_service(TriggerResponse, "commander: clear workspace walls")
     def clear_workspace_walls(self, _req) -> TriggerResponse:
         try:
             with self.lock:

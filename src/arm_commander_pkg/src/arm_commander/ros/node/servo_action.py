@@ -40,8 +40,10 @@ from arm_commander.moves.execution import wait_until_at_rest
 from arm_commander.moves.robot_state import RobotStateMonitor
 from arm_commander.moves.servo import ServoIO, ServoSession
 from arm_commander.planning.driver_interfaces import DriverInterfaces
+from arm_commander.ros.action_util import fail_goal, guarded_cancel, guarded_goal
 from arm_commander.ros.controller_switch import BEST_EFFORT, STRICT, switch_controllers
 from arm_commander.ros.move_convert import request_from_servo_goal, servo_goal_from_request
+from arm_commander.validation.checks import short_repr, short_text
 
 __all__ = ["ServoActionServer", "request_from_servo_goal", "servo_goal_from_request", "servo_result_msg",
            "velocity_order"]
@@ -144,26 +146,41 @@ class ServoActionServer:
                        prepare=self._prepare, release=self._release,
                        robot_stopped=self.robot_state.blocking_reason)
 
+    def _error_result(self, reason: str) -> ServoResult:
+        """The result of a goal whose callback or session failed (guarded_goal)."""
+        return servo_result_msg(MoveResult(S.ERROR, C.INTERNAL, reason))
+
     # ------------------------------------------------------------------ callbacks (never block)
+    @guarded_goal("commander: servo", result_attr="_error_result")
     def _on_goal(self, gh: actionlib.ServerGoalHandle) -> None:
         goal_id = gh.get_goal_id().id
         try:
             request = request_from_servo_goal(gh.get_goal())
             link = request.link or self.group.end_effector_link
             if link not in self.group.robot.link_names:
-                raise TargetError(f"servo: unknown link {link!r}")
+                raise TargetError(f"servo: unknown link {short_repr(link)}")
             if request.frame is not None and not self.group.has_frame(request.frame):
-                raise TargetError(f"servo: unknown frame {request.frame!r}")
+                raise TargetError(f"servo: unknown frame {short_repr(request.frame)}")
             if not self.driver.can_servo:
                 raise ValueError("servo: the robot config's driver section names no velocity controller")
         except (TargetError, ValueError) as exc:
             code = C.UNKNOWN_NAME if "unknown" in str(exc) else C.INVALID_INPUT
-            gh.set_rejected(servo_result_msg(MoveResult(S.ERROR, code, str(exc))), str(exc))
+            message = short_text(exc)
+            gh.set_rejected(servo_result_msg(MoveResult(S.ERROR, code, message)), message)
             return
         busy = self.arbiter.acquire(goal_id, request.description)
         if busy is not None:
             gh.set_rejected(servo_result_msg(MoveResult(S.ERROR, C.NOT_READY, busy)), busy)
             return
+        try:
+            self._start(gh, goal_id, request, link)
+        except BaseException:
+            with self._lock:
+                self._sessions.pop(goal_id, None)
+            self.arbiter.release(goal_id)  # never left taken by a session that did not start
+            raise
+
+    def _start(self, gh: actionlib.ServerGoalHandle, goal_id: str, request, link: str) -> None:
         if request.link is None:
             request = dataclasses.replace(request, link=link)
         handle = MoveHandle(goal_id, request)
@@ -190,6 +207,12 @@ class ServoActionServer:
         with self._lock:
             self._sessions.pop(goal_id, None)
         self.arbiter.release(goal_id)
+        try:
+            self._send(gh, result)
+        except Exception as exc:  # noqa: BLE001 - the goal ends with the reason, never stays ACTIVE
+            fail_goal(gh, "commander: servo", exc, self._error_result, "result")
+
+    def _send(self, gh, result: MoveResult) -> None:
         latest = self.buffer.latest()
         msg = servo_result_msg(result, 0.0 if latest is None else latest.time)
         text = f"{result.error_code.name}: {result.message}"
@@ -200,6 +223,7 @@ class ServoActionServer:
         else:
             gh.set_aborted(msg, text)
 
+    @guarded_cancel("commander: servo")
     def _on_cancel(self, gh: actionlib.ServerGoalHandle) -> None:
         with self._lock:
             session = self._sessions.get(gh.get_goal_id().id)

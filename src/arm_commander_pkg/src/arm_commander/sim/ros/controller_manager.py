@@ -19,6 +19,7 @@ from controller_manager_msgs.srv import (
 )
 from std_msgs.msg import Float64MultiArray
 
+from arm_commander.ros.action_util import guarded_service
 from arm_commander.sim.config import TopicsConfig
 from arm_commander.sim.driver import SimDriver
 
@@ -37,12 +38,14 @@ class ControllerManagerServer:
         rospy.Service(_join(cm, "list_controllers"), ListControllers, self._on_list)
         rospy.Subscriber(topics.velocity_command, Float64MultiArray, self._on_velocity, queue_size=10)
 
+    @guarded_service(SwitchControllerResponse, "sim_driver: switch_controller")
     def _on_switch(self, request) -> SwitchControllerResponse:
         ok, message = self.driver.switch_controllers(request.start_controllers, request.stop_controllers,
                                                      request.strictness)
         (rospy.loginfo if ok else rospy.logerr)(f"sim_driver: switch_controller: {message}")
         return SwitchControllerResponse(ok=ok)
 
+    @guarded_service(ListControllersResponse, "sim_driver: list_controllers")
     def _on_list(self, _request) -> ListControllersResponse:
         states = []
         for c in self.driver.list_controllers():

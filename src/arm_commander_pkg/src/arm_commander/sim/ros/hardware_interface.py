@@ -29,6 +29,7 @@ from ur_dashboard_msgs.srv import (
 from ur_msgs.msg import Analog, Digital, IOStates
 from ur_msgs.srv import SetIO, SetIOResponse, SetSpeedSliderFraction, SetSpeedSliderFractionResponse
 
+from arm_commander.ros.action_util import guarded_service
 from arm_commander.sim.config import TopicsConfig
 from arm_commander.sim.driver import SimDriver
 from arm_commander.sim.io import IOSnapshot
@@ -73,6 +74,7 @@ class HardwareInterfaceServer:
     # ---------------------------------------------------------------- services (any thread)
 
     def _trigger(self, command: str):
+        @guarded_service(TriggerResponse, f"sim_driver: dashboard {command}")
         def handle(_request) -> TriggerResponse:
             ok, answer = self.driver.dashboard(command)
             if not ok:
@@ -80,28 +82,33 @@ class HardwareInterfaceServer:
             return TriggerResponse(success=ok, message=answer)
         return handle
 
+    @guarded_service(SetSpeedSliderFractionResponse, "sim_driver: set_speed_slider")
     def _on_slider(self, request) -> SetSpeedSliderFractionResponse:
         ok, message = self.driver.set_speed_slider(request.speed_slider_fraction)
         if not ok:
             rospy.logwarn(f"sim_driver: set_speed_slider: {message}")
         return SetSpeedSliderFractionResponse(success=ok)
 
+    @guarded_service(SetIOResponse, "sim_driver: set_io")
     def _on_set_io(self, request) -> SetIOResponse:
         ok, message = self.driver.set_io(request.fun, request.pin, request.state)
         if not ok:
             rospy.logerr(f"sim_driver: set_io: {message}")
         return SetIOResponse(success=ok)
 
+    @guarded_service(GetRobotModeResponse, "sim_driver: get_robot_mode")
     def _on_get_robot_mode(self, _request) -> GetRobotModeResponse:
         mode = self.driver.robot_state.modes.robot_mode
         return GetRobotModeResponse(robot_mode=RobotMode(mode=int(mode)), answer=f"Robotmode: {mode.name}",
                                     success=True)
 
+    @guarded_service(GetSafetyModeResponse, "sim_driver: get_safety_mode")
     def _on_get_safety_mode(self, _request) -> GetSafetyModeResponse:
         mode = self.driver.robot_state.modes.safety_mode
         return GetSafetyModeResponse(safety_mode=SafetyMode(mode=int(mode)), answer=f"Safetymode: {mode.name}",
                                      success=True)
 
+    @guarded_service(IsProgramRunningResponse, "sim_driver: program_running")
     def _on_program_running(self, _request) -> IsProgramRunningResponse:
         running = self.driver.robot_state.modes.program_running
         return IsProgramRunningResponse(answer=f"Program running: {str(running).lower()}",
