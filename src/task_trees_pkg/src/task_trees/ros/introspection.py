@@ -26,6 +26,7 @@ import rospy
 from std_msgs.msg import String
 from std_srvs.srv import Trigger, TriggerResponse
 
+from arm_commander.ros.action_util import guarded_service
 from task_trees.views import display, tabulate
 
 
@@ -78,18 +79,21 @@ class TreeIntrospection:
             self._tip_pub.publish(String(data=tip_name))
 
     # -- services ----------------------------------------------------------------------------
+    @guarded_service(TriggerResponse, "task server: tree dot")
     def _on_dot(self, _request) -> TriggerResponse:
         try:
             return TriggerResponse(success=True, message=display.dot_text(self.tree.root))
         except Exception as exc:  # noqa: BLE001
             return TriggerResponse(success=False, message=f"dot: {type(exc).__name__}: {exc}")
 
+    @guarded_service(TriggerResponse, "task server: tree table")
     def _on_table(self, _request) -> TriggerResponse:
         try:
             return TriggerResponse(success=True, message=tabulate.as_text(self.tree.root))
         except Exception as exc:  # noqa: BLE001
             return TriggerResponse(success=False, message=f"table: {type(exc).__name__}: {exc}")
 
+    @guarded_service(TriggerResponse, "task server: tree snapshot")
     def _on_snapshot(self, _request) -> TriggerResponse:
         if not self.snapshot_dir:
             return TriggerResponse(success=False, message="no snapshot directory configured (param snapshot_dir)")

@@ -31,9 +31,12 @@ from std_msgs.msg import Bool, String
 from std_srvs.srv import Trigger, TriggerResponse
 from task_trees_pkg.msg import TaskAction, TaskFeedback, TaskResult
 
+from arm_commander.ros.action_util import guarded_cancel, guarded_goal, guarded_service
+from arm_commander.validation.bounded_json import MAX_JSON_BYTES
+from arm_commander.validation.checks import short_repr, short_text
 from task_trees.manager.task import Task, TaskStates
 from task_trees.manager.task_manager import TaskManager
-from task_trees.manager.task_service import GoalRejected, TaskService, TaskStatus
+from task_trees.manager.task_service import INVALID, MAX_TASK_NAME, GoalRejected, TaskService, TaskStatus
 
 
 class RosTaskServer:
@@ -75,6 +78,9 @@ class RosTaskServer:
             self._estop_sub.unregister()
 
     # -- actionlib callbacks (short, non-blocking) -------------------------------------------
+    # Strings up to the JSON bound here: the task name's own bound (MAX_TASK_NAME) is parse_goal's.
+    @guarded_goal("task server", result_of=lambda reason: TaskResult(state=INVALID, result=reason),
+                  string_limit=MAX_JSON_BYTES)
     def _on_goal(self, handle) -> None:
         goal = handle.get_goal()
         goal_id = handle.get_goal_id().id
@@ -87,14 +93,17 @@ class RosTaskServer:
             self._handles[task.id] = handle
             self._tasks[goal_id] = task
             handle.set_accepted(f"task {task.id} submitted")
-        rospy.loginfo(f"task server: goal {goal_id} -> task {task.id} {task.parameters}")
+        rospy.loginfo(f"task server: goal {goal_id} -> task {task.id} {short_repr(task.parameters)}")
 
     def _reject(self, handle, goal, goal_id: str, reason: str, kind: str) -> None:
-        rospy.logwarn(f"task server: goal {goal_id} ({goal.name!r}) rejected: {reason}")
-        handle.set_rejected(TaskResult(state=kind, result=reason), reason[:1000])
-        self._publish_status({"task_id": "", "name": goal.name, "state": kind, "result": reason, "message": reason,
-                              "running_behaviour": "", "goal_id": goal_id, "stamp": rospy.get_time()})
+        reason = short_text(reason)
+        rospy.logwarn(f"task server: goal {goal_id} ({short_repr(goal.name)}) rejected: {reason}")
+        handle.set_rejected(TaskResult(state=kind, result=reason), reason)
+        self._publish_status({"task_id": "", "name": goal.name[:MAX_TASK_NAME], "state": kind, "result": reason,
+                              "message": reason, "running_behaviour": "", "goal_id": goal_id,
+                              "stamp": rospy.get_time()})
 
+    @guarded_cancel("task server")
     def _on_cancel(self, handle) -> None:
         goal_id = handle.get_goal_id().id
         with self._lock:
@@ -110,6 +119,7 @@ class RosTaskServer:
             self.manager.trip_guard(f"e-stop message on {self._estop_topic}")
         self.manager.set_estop_flag(bool(message.data))
 
+    @guarded_service(TriggerResponse, "task server: reset_guard")
     def _on_reset_guard(self, _request) -> TriggerResponse:
         if self.manager.reset_guard():
             return TriggerResponse(success=True, message="global guard reset")

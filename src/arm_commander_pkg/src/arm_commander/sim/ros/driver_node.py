@@ -47,6 +47,7 @@ from trajectory_msgs.msg import JointTrajectory
 from ur_msgs.srv import SetIO, SetIOResponse
 
 from arm_commander.cell import CellDescriptionError, resolve_cell
+from arm_commander.ros.action_util import guarded_cancel, guarded_goal, guarded_service
 from arm_commander.sim.config import ConfigError, SimDriverConfig
 from arm_commander.sim.driver import DriverListener, DriverStatus, Feedback, SimDriver
 from arm_commander.sim.joint_limits import RobotDescriptionError
@@ -56,9 +57,16 @@ from arm_commander.sim.ros import convert
 from arm_commander.sim.ros.controller_manager import ControllerManagerServer
 from arm_commander.sim.ros.hardware_interface import HardwareInterfaceServer
 from arm_commander.sim.trajectory import ErrorCode
+from arm_commander.sim.validation import MAX_TRAJECTORY_POINTS
+from arm_commander.validation.checks import short_text
 
 # Wall-clock time a service waits for the simulation thread (a capture renders 640x480).
 SERVICE_TIMEOUT = 10.0
+
+
+def _invalid_goal_result(reason: str):
+    """The result of a trajectory goal whose callback failed (both action types share the fields)."""
+    return control_msgs.FollowJointTrajectoryResult(error_code=int(ErrorCode.INVALID_GOAL), error_string=reason)
 
 
 class SimDriverNode(DriverListener):
@@ -154,25 +162,49 @@ class SimDriverNode(DriverListener):
 
     # ------------------------------------------------------------------ ROS callbacks (queue only)
 
+    @guarded_goal("sim_driver: trajectory", result_of=_invalid_goal_result)
     def _on_goal(self, handle: actionlib.ServerGoalHandle, msgs) -> None:
+        """In the action's goal thread: the point count first (before any conversion), then the
+        conversion, the checks and the interpolation (SimDriver.submit_goal); the simulation
+        loop only places the prepared trajectory in time."""
         goal_id = handle.get_goal_id().id
+        count = len(handle.get_goal().trajectory.points)
+        if count > MAX_TRAJECTORY_POINTS:
+            message = (f"trajectory has {count} points, more than the maximum of {MAX_TRAJECTORY_POINTS} "
+                       "(see arm_commander.sim.validation)")
+            rospy.logwarn(f"trajectory goal {goal_id} rejected (INVALID_GOAL): {message}")
+            handle.set_rejected(msgs.FollowJointTrajectoryResult(error_code=int(ErrorCode.INVALID_GOAL),
+                                                                 error_string=message), message)
+            return
         with self._lock:
             self._handles[goal_id] = (handle, msgs)
-        self.driver.submit_goal(goal_id, convert.goal_from_msg(handle.get_goal(), self._stamp_to_sim))
+        try:
+            goal = convert.goal_from_msg(handle.get_goal(), self._stamp_to_sim)
+        except BaseException:
+            self._handle(goal_id, drop=True)
+            raise
+        self.driver.submit_goal(goal_id, goal)
 
+    @guarded_cancel("sim_driver: trajectory")
     def _on_cancel(self, handle: actionlib.ServerGoalHandle) -> None:
         self.driver.cancel_goal(handle.get_goal_id().id)
 
     def _on_command(self, msg: JointTrajectory) -> None:
+        if len(msg.points) > MAX_TRAJECTORY_POINTS:  # before any conversion, as for goals
+            self.on_command_status(self.driver.time, False, f"command rejected (INVALID_GOAL): {len(msg.points)} "
+                                   f"points, more than the maximum of {MAX_TRAJECTORY_POINTS}")
+            return
         self.driver.stream(convert.trajectory_from_msg(msg, self._stamp_to_sim))
 
     def _on_estop(self, msg: Bool) -> None:
         self.driver.set_estop(msg.data)
 
+    @guarded_service(TriggerResponse, "sim_driver: trigger_protective_stop")
     def _on_protective_stop(self, _request) -> TriggerResponse:
         self.driver.trigger_protective_stop()
         return TriggerResponse(success=True, message="protective stop at the next step")
 
+    @guarded_service(SetIOResponse, "sim_driver: set_digital_input")
     def _on_digital_input(self, request) -> SetIOResponse:
         if request.fun != 1:
             rospy.logerr(f"sim_driver: set_digital_input: fun must be 1 (FUN_SET_DIGITAL_OUT), got {request.fun}")
@@ -182,10 +214,12 @@ class SimDriverNode(DriverListener):
             rospy.logerr(f"sim_driver: set_digital_input: {message}")
         return SetIOResponse(success=ok)
 
+    @guarded_service(TriggerResponse, "sim_driver: stop")
     def _on_stop(self, _request) -> TriggerResponse:
         self.driver.request_stop("stopped by the stop service")
         return TriggerResponse(success=True, message="stopping: motion halts and goals are refused until reset")
 
+    @guarded_service(TriggerResponse, "sim_driver: reset")
     def _on_reset(self, _request) -> TriggerResponse:
         try:
             ok, message = self.driver.reset().result(timeout=SERVICE_TIMEOUT)
@@ -193,6 +227,7 @@ class SimDriverNode(DriverListener):
             return TriggerResponse(success=False, message=f"the simulation did not answer within {SERVICE_TIMEOUT} s")
         return TriggerResponse(success=ok, message=message)
 
+    @guarded_service(CaptureImageResponse, "sim_driver: capture")
     def _on_capture(self, _request) -> CaptureImageResponse:
         try:
             image = self.driver.capture().result(timeout=SERVICE_TIMEOUT)
@@ -223,6 +258,7 @@ class SimDriverNode(DriverListener):
         handle, msgs = self._handle(goal_id, drop=True)
         rospy.logwarn(f"trajectory goal {goal_id} rejected ({code.name}): {message}")
         if handle is not None:
+            message = short_text(message)
             handle.set_rejected(msgs.FollowJointTrajectoryResult(error_code=int(code), error_string=message), message)
 
     def on_goal_finished(self, outcome: Outcome) -> None:
