@@ -7,7 +7,9 @@ the e-stop topic, the stop / reset / capture services, robot_status and range_fi
 names are read from the driver's parameters. Every wait is bounded in wall-clock time (sim time
 stops if the driver dies); assertions are about behaviour, never about speed.
 """
+import json
 import os
+import subprocess
 import sys
 import threading
 import time
@@ -43,6 +45,27 @@ STOP_GOAL_DURATION = 5.0
 WALL_TIMEOUT = 60.0  # s: generous, for a loaded machine; the .test time-limit bounds the whole run
 TERMINAL = {GoalStatus.SUCCEEDED, GoalStatus.ABORTED, GoalStatus.PREEMPTED, GoalStatus.REJECTED,
             GoalStatus.RECALLED, GoalStatus.LOST}
+
+
+# A separate process (so that this client's own work on a huge goal does not delay the
+# callbacks) that records the wall-clock arrival of /joint_states until "done" on stdin.
+GAP_MONITOR = """
+import json, sys, threading, time
+import rospy
+from sensor_msgs.msg import JointState
+arrivals = []
+def on_state(msg):
+    arrivals.append((time.monotonic(), msg.header.stamp.to_sec()))
+rospy.init_node("joint_state_gap_monitor", anonymous=True, disable_signals=True)
+rospy.Subscriber(sys.argv[1], JointState, on_state, queue_size=1000, tcp_nodelay=True)
+while not arrivals:
+    time.sleep(0.01)
+print("ready", flush=True)
+sys.stdin.readline()
+wall = [b[0] - a[0] for a, b in zip(arrivals, arrivals[1:])] or [0.0]
+stamp = [b[1] - a[1] for a, b in zip(arrivals, arrivals[1:])] or [0.0]
+print(json.dumps({"count": len(arrivals), "max_wall_gap": max(wall), "max_stamp_gap": max(stamp)}), flush=True)
+"""
 
 
 def wait_for(predicate, timeout=WALL_TIMEOUT, what="condition"):
@@ -289,6 +312,49 @@ class TestSimDriver(unittest.TestCase):
         self.obs.wait_for_new_joint_states()
         self.assertLess(np.max(np.abs(self.obs.positions() - q0)), 1e-4, "an invalid goal moved the arm")
         self.assert_at_rest()
+
+    def test_huge_trajectories_are_rejected_in_the_goal_thread_and_joint_states_keep_flowing(self):
+        # Was: a 300,000-point goal took 8 s to reject and stalled /joint_states for 0.67 s; a goal
+        # with 1M values got a 5 MB result text. The point count is refused in the goal callback,
+        # before any conversion; checks never run in the simulation loop.
+        q0 = self.obs.positions()
+        huge = JointTrajectory(joint_names=self.names)
+        point = JointTrajectoryPoint(positions=list(q0), velocities=[0.0] * len(q0))
+        huge.points = [point] * 300000   # one object, serialised 300,000 times
+        wide = self.trajectory(q0, 2.0, q0=q0)
+        wide.points[1].positions = [0.0] * 1000000
+        monitor = subprocess.Popen([sys.executable, "-c", GAP_MONITOR, self.topics["joint_states"]],
+                                   stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+        try:
+            self.assertEqual(monitor.stdout.readline().strip(), "ready")
+            outcomes = []
+            for label, traj, fragment in (("300000 points", huge, "300000 points, more than the maximum"),
+                                          ("1000000 values", wide, "1000000 positions for 6 joints")):
+                started = time.monotonic()
+                self.client.send_goal(FollowJointTrajectoryGoal(trajectory=traj))
+                state, result = self.result()
+                outcomes.append(f"{label}: status {state} after {time.monotonic() - started:.2f} s (wall, with this "
+                                f"client's serialisation), result text {len(result.error_string)} chars")
+                self.assertEqual(state, GoalStatus.REJECTED, result.error_string)
+                self.assertEqual(result.error_code, FollowJointTrajectoryResult.INVALID_GOAL)
+                self.assertIn(fragment, result.error_string)
+                self.assertLess(len(result.error_string), 2000)
+                self.assertLess(len(self.client.get_goal_status_text()), 2000)
+            out, _ = monitor.communicate("done\n", timeout=WALL_TIMEOUT)
+        finally:
+            if monitor.poll() is None:
+                monitor.kill()
+        gaps = json.loads(out.strip().splitlines()[-1])
+        record = (f"[goals] {'; '.join(outcomes)}; /joint_states during the rejections: {gaps['count']} messages, "
+                  f"max arrival gap {gaps['max_wall_gap']:.3f} s (wall), max stamp gap {gaps['max_stamp_gap']:.3f} s")
+        print(record, flush=True)
+        rospy.loginfo(record)
+        self.assertGreater(gaps["count"], 10)
+        self.assertLess(gaps["max_wall_gap"], 5.0, record)   # generous: a loaded 2-core machine
+        self.obs.wait_for_new_joint_states()
+        self.assertLess(np.max(np.abs(self.obs.positions() - q0)), 1e-4, "a rejected goal moved the arm")
+        state, _ = self.move_to(q0 + 0.05, 2.0)   # and the driver still takes a normal goal
+        self.assertEqual(state, GoalStatus.SUCCEEDED)
 
     def test_streaming_command_replaces_the_goal_in_progress(self):
         q1 = self.over_tile((0, 0), 0.12)

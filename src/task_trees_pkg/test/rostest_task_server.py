@@ -156,6 +156,26 @@ class TestTaskServer(unittest.TestCase):
         self.assertIn("malformed parameters_json", result.result)
         self.assertIn("line 1 column 16", result.result)
 
+    def test_2b_deep_huge_and_long_goals_are_rejected_naming_the_bound_then_a_task_runs(self):
+        # Each used to stay PENDING forever (RecursionError / ValueError in the goal callback).
+        cases = [("[" * 5000 + "]" * 5000, "nested 5000 levels deep"),
+                 ('{"named_pose": "home", "n": ' + "9" * 5000 + "}", "an integer of 5000 digits"),
+                 ('{"named_pose": "' + "x" * 70000 + '"}', "more than the maximum of 65536 bytes"),
+                 ('{"n": NaN}', "NaN is not a JSON number")]
+        for parameters, fragment in cases:
+            started = time.monotonic()
+            status, result, text = Goal(self.client, "MoveNamedPoseTask", parameters).wait(30.0)
+            print(f"[goals] task goal {fragment!r}: {status} in {time.monotonic() - started:.2f} s", flush=True)
+            self.assertEqual(status, GoalStatus.REJECTED, text)
+            self.assertEqual(result.state, "INVALID")
+            self.assertIn(fragment, result.result)
+            self.assertLess(len(result.result), 2000)   # the echo is cut
+        status, result, text = Goal(self.client, "T" * 300, "{}").wait(30.0)
+        self.assertEqual(status, GoalStatus.REJECTED, text)
+        self.assertIn("more than the maximum of 256", result.result)
+        status, result, text = Goal(self.client, "MoveNamedPoseTask", '{"named_pose": "home"}').wait()
+        self.assertEqual(status, GoalStatus.SUCCEEDED, text)
+
     def test_3_invalid_parameters_abort_the_goal_with_the_reason(self):
         status, result, text = Goal(self.client, "MoveNamedPoseTask", '{"named_pose": "nowhere"}').wait()
         self.assertEqual(status, GoalStatus.ABORTED, text)

@@ -46,6 +46,27 @@ def test_parse_parameters_rejects_malformed_json_naming_the_problem(text, fragme
     assert fragment in message and "MoveNamedPoseTask" in message and info.value.kind == INVALID
 
 
+@pytest.mark.parametrize("text,fragment", [
+    ("[" * 3000 + "]" * 3000, "nested 3000 levels deep, more than the maximum of 32 levels"),
+    ('{"n": ' + "1" * 4301 + "}", "an integer of 4301 digits, more than the maximum of 100 digits"),
+    ('{"s": "' + "x" * 70000 + '"}', "bytes of JSON, more than the maximum of 65536 bytes"),
+    ('{"x": NaN}', "NaN is not a JSON number"),
+])
+def test_parse_parameters_bounds_depth_size_and_digits_naming_the_bound(text, fragment):
+    # Python itself raises RecursionError / ValueError (int-string limit) on these.
+    with pytest.raises(GoalRejected) as info:
+        parse_parameters(text, "MoveNamedPoseTask")
+    assert fragment in str(info.value) and info.value.kind == INVALID and len(str(info.value)) < 600
+
+
+def test_parse_goal_bounds_the_task_name_and_cuts_its_echo():
+    with pytest.raises(GoalRejected, match="task name of 300 characters, more than the maximum of 256"):
+        parse_goal("T" * 300, "{}", ["A"])
+    with pytest.raises(GoalRejected) as info:
+        parse_goal("U" * 256, "{}", ["A"])
+    assert "unknown task" in str(info.value) and len(str(info.value)) < 400
+
+
 def test_parse_goal_rejects_unknown_and_empty_names_listing_the_known_ones():
     with pytest.raises(GoalRejected, match=r"unknown task 'Fly' \(known tasks: A, B\)"):
         parse_goal("Fly", "{}", ["B", "A"])
