@@ -34,8 +34,9 @@ __all__ = ["MAX_STRING_LENGTH", "action_server_connected", "wait_for_action_serv
 #: Longest string field of a goal or service request (4096: a file path's PATH_MAX; names are
 #: further limited to 256 characters by ``check_name``).
 MAX_STRING_LENGTH = 4096
-#: Longest list of sub-messages searched for strings (longer lists are refused by their own bound).
-_MAX_SCANNED = 10000
+#: Longest list of sub-messages searched for strings (longer lists are refused by their own bound;
+#: a goal callback runs under actionlib's server lock, so the scan must stay short).
+_MAX_SCANNED = 1000
 
 _SUCCESS_FIELDS = ("success", "ok")
 _TEXT_FIELDS = ("message", "answer", "error_string")
@@ -73,7 +74,7 @@ def string_problem(msg: Any, limit: int = MAX_STRING_LENGTH, path: str = "") -> 
     longer than ``limit`` characters, named by its field path; "" when there is none.
 
     Lists of numbers are not visited (their own bounds apply); lists of messages are, up to
-    10,000 entries."""
+    1,000 entries."""
     for field in getattr(msg, "__slots__", ()):
         value = getattr(msg, field, None)
         where = f"{path}.{field}" if path else field

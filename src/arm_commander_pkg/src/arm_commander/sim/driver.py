@@ -227,6 +227,11 @@ class SimDriver(SimOnlyBodies, URController):
             text, trace = f"internal error: {short_repr(exc)}", traceback.format_exc()
             self._requests.put(lambda: self._reject_internal(goal_id, text, trace))
             return
+        self.submit_prepared(goal_id, prepared)
+
+    def submit_prepared(self, goal_id: Hashable, prepared: PreparedGoal) -> None:
+        """Start a goal from `prepare_goal` at the next step (the listener hears as for
+        `submit_goal`)."""
         self._requests.put(lambda: self._start_goal(goal_id, prepared))
 
     def cancel_goal(self, goal_id: Hashable) -> None:

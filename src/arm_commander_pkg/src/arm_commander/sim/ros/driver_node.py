@@ -28,9 +28,10 @@ ROS callbacks only queue requests for the simulation thread; the services that n
 from __future__ import annotations
 
 import concurrent.futures
+import queue
 import sys
 import threading
-from typing import Any, Dict, Optional, Tuple
+from typing import Any, Dict, Optional, Set, Tuple
 
 import actionlib
 import arm_commander_pkg.msg as legacy_msgs
@@ -47,7 +48,7 @@ from trajectory_msgs.msg import JointTrajectory
 from ur_msgs.srv import SetIO, SetIOResponse
 
 from arm_commander.cell import CellDescriptionError, resolve_cell
-from arm_commander.ros.action_util import guarded_cancel, guarded_goal, guarded_service
+from arm_commander.ros.action_util import fail_goal, guarded_cancel, guarded_goal, guarded_service
 from arm_commander.sim.config import ConfigError, SimDriverConfig
 from arm_commander.sim.driver import DriverListener, DriverStatus, Feedback, SimDriver
 from arm_commander.sim.joint_limits import RobotDescriptionError
@@ -56,7 +57,7 @@ from arm_commander.sim.plugins import PluginError
 from arm_commander.sim.ros import convert
 from arm_commander.sim.ros.controller_manager import ControllerManagerServer
 from arm_commander.sim.ros.hardware_interface import HardwareInterfaceServer
-from arm_commander.sim.trajectory import ErrorCode
+from arm_commander.sim.trajectory import ErrorCode, TrajectoryRejected
 from arm_commander.sim.validation import MAX_TRAJECTORY_POINTS
 from arm_commander.validation.checks import short_text
 
@@ -83,6 +84,10 @@ class SimDriverNode(DriverListener):
         self._lock = threading.Lock()
         # goal id -> (handle, message module: control_msgs or the deprecated arm_commander_pkg)
         self._handles: Dict[str, Tuple[actionlib.ServerGoalHandle, Any]] = {}
+        # Goals waiting for or in the goal thread, and those of them cancelled meanwhile.
+        self._goal_queue: "queue.SimpleQueue[Tuple[actionlib.ServerGoalHandle, Any]]" = queue.SimpleQueue()
+        self._preparing: Set[str] = set()
+        self._cancelled: Set[str] = set()
         self.driver = SimDriver(config, urdf, self, cell=cell, package_resolver=rospkg.RosPack().get_path)
 
         t = config.topics
@@ -96,6 +101,7 @@ class SimDriverNode(DriverListener):
         self.range_pub = rospy.Publisher(t.range, Range, queue_size=5)
         self.image_pub = rospy.Publisher(t.image, Image, queue_size=2)
         self.info_pub = rospy.Publisher(t.camera_info, CameraInfo, queue_size=2)
+        threading.Thread(target=self._prepare_loop, name="trajectory-goals", daemon=True).start()
         self.servers = [self._action_server(t.trajectory_action, control_msgs)]
         rospy.Subscriber(t.estop, Bool, self._on_estop, queue_size=10)
         rospy.Service(t.protective_stop_service, Trigger, self._on_protective_stop)
@@ -164,9 +170,9 @@ class SimDriverNode(DriverListener):
 
     @guarded_goal("sim_driver: trajectory", result_of=_invalid_goal_result)
     def _on_goal(self, handle: actionlib.ServerGoalHandle, msgs) -> None:
-        """In the action's goal thread: the point count first (before any conversion), then the
-        conversion, the checks and the interpolation (SimDriver.submit_goal); the simulation
-        loop only places the prepared trajectory in time."""
+        """The point count (before any conversion); then the goal goes to the goal thread
+        (`_prepare_loop`): this callback runs under actionlib's server lock, which the
+        simulation thread needs to publish feedback and results, so it must stay short."""
         goal_id = handle.get_goal_id().id
         count = len(handle.get_goal().trajectory.points)
         if count > MAX_TRAJECTORY_POINTS:
@@ -178,16 +184,57 @@ class SimDriverNode(DriverListener):
             return
         with self._lock:
             self._handles[goal_id] = (handle, msgs)
+            self._preparing.add(goal_id)
+        self._goal_queue.put((handle, msgs))
+
+    def _prepare_loop(self) -> None:
+        """The action's goal thread: conversion, checks and interpolation of each goal in
+        arrival order (`SimDriver.prepare_goal`), then the hand-over to the simulation loop,
+        which only places the prepared trajectory in time."""
+        while not rospy.is_shutdown():
+            try:
+                handle, msgs = self._goal_queue.get(timeout=0.5)
+            except queue.Empty:
+                continue
+            try:
+                self._prepare(handle, msgs)
+            except Exception as exc:  # noqa: BLE001 - the goal is ended with the reason; the thread goes on
+                goal_id = handle.get_goal_id().id
+                with self._lock:
+                    self._preparing.discard(goal_id)
+                    self._cancelled.discard(goal_id)
+                self._handle(goal_id, drop=True)
+                fail_goal(handle, "sim_driver: trajectory", exc, _invalid_goal_result)
+
+    def _prepare(self, handle: actionlib.ServerGoalHandle, msgs) -> None:
+        goal_id = handle.get_goal_id().id
         try:
-            goal = convert.goal_from_msg(handle.get_goal(), self._stamp_to_sim)
-        except BaseException:
+            prepared = self.driver.prepare_goal(convert.goal_from_msg(handle.get_goal(), self._stamp_to_sim))
+        except TrajectoryRejected as exc:
+            with self._lock:
+                self._preparing.discard(goal_id)
+                self._cancelled.discard(goal_id)
+            self.on_goal_rejected(goal_id, exc.code, exc.message)
+            return
+        with self._lock:  # with the cancel callback's check: a cancel is never lost in between
+            self._preparing.discard(goal_id)
+            cancelled = goal_id in self._cancelled
+            self._cancelled.discard(goal_id)
+            if not cancelled:
+                self.driver.submit_prepared(goal_id, prepared)
+        if cancelled:
             self._handle(goal_id, drop=True)
-            raise
-        self.driver.submit_goal(goal_id, goal)
+            handle.set_canceled(msgs.FollowJointTrajectoryResult(error_code=0, error_string="cancelled before it "
+                                                                 "started"), "cancelled before it started")
 
     @guarded_cancel("sim_driver: trajectory")
     def _on_cancel(self, handle: actionlib.ServerGoalHandle) -> None:
-        self.driver.cancel_goal(handle.get_goal_id().id)
+        goal_id = handle.get_goal_id().id
+        with self._lock:
+            if goal_id in self._preparing:  # still in the goal thread: it ends the goal cancelled
+                self._cancelled.add(goal_id)
+                return
+        self.driver.cancel_goal(goal_id)
 
     def _on_command(self, msg: JointTrajectory) -> None:
         if len(msg.points) > MAX_TRAJECTORY_POINTS:  # before any conversion, as for goals
