@@ -165,13 +165,14 @@ class MotionController:
         bad = [k for k in prepared.bad_segments if k >= k0]
         if bad:
             raise TrajectoryRejected(ErrorCode.INVALID_GOAL, prepared.problem(bad[0], self.limits))
-        rest: Union[Shifted, Joined] = Shifted(prepared.relative, valid.start_time)
+        shifted = Shifted(prepared.relative, valid.start_time)
+        rest: Union[Shifted, Joined] = shifted
         if first > switch + 1e-9:
             head = segment_between(switch, start_state, first, prepared.state(k0), prepared.order)
             why = segment_problem(head, self.limits, f"the segment from the current state to point {k0}")
             if why:
                 raise TrajectoryRejected(ErrorCode.INVALID_GOAL, why)
-            rest = Joined(head, rest)
+            rest = Joined(head, shifted)
         if switch > now + LIMIT_EPSILON:
             return Spliced(self.reference, switch, rest)
         return rest

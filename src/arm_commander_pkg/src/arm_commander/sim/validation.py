@@ -206,6 +206,7 @@ def _check_limits(positions: np.ndarray, velocities: Optional[np.ndarray], limit
         raise TrajectoryRejected(ErrorCode.INVALID_GOAL,
                                  f"point {i}: position of {name} {q:.6g} rad is outside its limits "
                                  f"[{limits.lower[j]:.6g}, {limits.upper[j]:.6g}]")
+    assert velocities is not None  # bad_v is all False without velocities
     raise TrajectoryRejected(ErrorCode.INVALID_GOAL,
                              f"point {i}: velocity of {name} {velocities[i, j]:.6g} rad/s exceeds "
                              f"its limit {limits.velocity[j]:.6g} rad/s")

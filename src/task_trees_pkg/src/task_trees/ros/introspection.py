@@ -26,7 +26,7 @@ import rospy
 from std_msgs.msg import String
 from std_srvs.srv import Trigger, TriggerResponse
 
-from arm_commander.ros.action_util import guarded_service
+from arm_commander.validation.ros.callbacks import guarded_service
 from task_trees.views import display, tabulate
 
 

@@ -31,9 +31,9 @@ from std_msgs.msg import Bool, String
 from std_srvs.srv import Trigger, TriggerResponse
 from task_trees_pkg.msg import TaskAction, TaskFeedback, TaskResult
 
-from arm_commander.ros.action_util import guarded_cancel, guarded_goal, guarded_service
 from arm_commander.validation.bounded_json import MAX_JSON_BYTES
 from arm_commander.validation.checks import short_repr, short_text
+from arm_commander.validation.ros.callbacks import guarded_cancel, guarded_goal, guarded_service
 from task_trees.manager.task import Task, TaskStates
 from task_trees.manager.task_manager import TaskManager
 from task_trees.manager.task_service import INVALID, MAX_TASK_NAME, GoalRejected, TaskService, TaskStatus

@@ -19,9 +19,9 @@ from controller_manager_msgs.srv import (
 )
 from std_msgs.msg import Float64MultiArray
 
-from arm_commander.ros.action_util import guarded_service
 from arm_commander.sim.config import TopicsConfig
 from arm_commander.sim.driver import SimDriver
+from arm_commander.validation.ros.callbacks import guarded_service
 
 
 def _join(prefix: str, name: str) -> str:

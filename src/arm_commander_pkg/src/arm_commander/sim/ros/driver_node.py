@@ -48,7 +48,6 @@ from trajectory_msgs.msg import JointTrajectory
 from ur_msgs.srv import SetIO, SetIOResponse
 
 from arm_commander.cell import CellDescriptionError, resolve_cell
-from arm_commander.ros.action_util import fail_goal, guarded_cancel, guarded_goal, guarded_service
 from arm_commander.sim.config import ConfigError, SimDriverConfig
 from arm_commander.sim.driver import DriverListener, DriverStatus, Feedback, SimDriver
 from arm_commander.sim.joint_limits import RobotDescriptionError
@@ -60,6 +59,7 @@ from arm_commander.sim.ros.hardware_interface import HardwareInterfaceServer
 from arm_commander.sim.trajectory import ErrorCode, TrajectoryRejected
 from arm_commander.sim.validation import MAX_TRAJECTORY_POINTS
 from arm_commander.validation.checks import short_text
+from arm_commander.validation.ros.callbacks import fail_goal, guarded_cancel, guarded_goal, guarded_service
 
 # Wall-clock time a service waits for the simulation thread (a capture renders 640x480).
 SERVICE_TIMEOUT = 10.0

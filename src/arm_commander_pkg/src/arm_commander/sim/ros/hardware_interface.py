@@ -29,11 +29,11 @@ from ur_dashboard_msgs.srv import (
 from ur_msgs.msg import Analog, Digital, IOStates
 from ur_msgs.srv import SetIO, SetIOResponse, SetSpeedSliderFraction, SetSpeedSliderFractionResponse
 
-from arm_commander.ros.action_util import guarded_service
 from arm_commander.sim.config import TopicsConfig
 from arm_commander.sim.driver import SimDriver
 from arm_commander.sim.io import IOSnapshot
 from arm_commander.sim.ur_controller import DASHBOARD_COMMANDS, RobotState
+from arm_commander.validation.ros.callbacks import guarded_service
 
 
 def _join(prefix: str, name: str) -> str:

@@ -1,0 +1,1 @@
+"""ROS edge of the validation kernel: the shared goal and service callback wrappers (callbacks.py)."""
