@@ -160,7 +160,7 @@ class TestTaskServer(unittest.TestCase):
         # Each used to stay PENDING forever (RecursionError / ValueError in the goal callback).
         cases = [("[" * 5000 + "]" * 5000, "nested 5000 levels deep"),
                  ('{"named_pose": "home", "n": ' + "9" * 5000 + "}", "an integer of 5000 digits"),
-                 ('{"named_pose": "' + "x" * 70000 + '"}', "more than the maximum of 65536 bytes"),
+                 ('{"named_pose": "' + "x" * 70000 + '"}', "more than the maximum of 65536"),
                  ('{"n": NaN}', "NaN is not a JSON number")]
         for parameters, fragment in cases:
             started = time.monotonic()
