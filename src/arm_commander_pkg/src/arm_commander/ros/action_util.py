@@ -1,5 +1,7 @@
 """actionlib helpers shared by the commander node and its clients: connection checks that never
-block on a stopped ROS clock."""
+block on a stopped ROS clock, and (re-exported from :mod:`arm_commander.validation.ros.callbacks`,
+where every ROS edge may import them) the shared goal and service callback wrappers.
+"""
 from __future__ import annotations
 
 import time
@@ -7,7 +9,19 @@ import time
 import actionlib
 import rospy
 
-__all__ = ["action_server_connected", "wait_for_action_server"]
+from arm_commander.validation.ros.callbacks import (
+    MAX_STRING_LENGTH,
+    end_goal_with_error,
+    error_response,
+    fail_goal,
+    guarded_cancel,
+    guarded_goal,
+    guarded_service,
+    string_problem,
+)
+
+__all__ = ["MAX_STRING_LENGTH", "action_server_connected", "wait_for_action_server", "guarded_goal",
+           "guarded_service", "guarded_cancel", "fail_goal", "end_goal_with_error", "error_response", "string_problem"]
 
 
 def action_server_connected(client: actionlib.ActionClient) -> bool:

@@ -28,9 +28,10 @@ ROS callbacks only queue requests for the simulation thread; the services that n
 from __future__ import annotations
 
 import concurrent.futures
+import queue
 import sys
 import threading
-from typing import Any, Dict, Optional, Tuple
+from typing import Any, Dict, Optional, Set, Tuple
 
 import actionlib
 import arm_commander_pkg.msg as legacy_msgs
@@ -55,10 +56,18 @@ from arm_commander.sim.plugins import PluginError
 from arm_commander.sim.ros import convert
 from arm_commander.sim.ros.controller_manager import ControllerManagerServer
 from arm_commander.sim.ros.hardware_interface import HardwareInterfaceServer
-from arm_commander.sim.trajectory import ErrorCode
+from arm_commander.sim.trajectory import ErrorCode, TrajectoryRejected
+from arm_commander.sim.validation import MAX_TRAJECTORY_POINTS
+from arm_commander.validation.checks import short_text
+from arm_commander.validation.ros.callbacks import fail_goal, guarded_cancel, guarded_goal, guarded_service
 
 # Wall-clock time a service waits for the simulation thread (a capture renders 640x480).
 SERVICE_TIMEOUT = 10.0
+
+
+def _invalid_goal_result(reason: str):
+    """The result of a trajectory goal whose callback failed (both action types share the fields)."""
+    return control_msgs.FollowJointTrajectoryResult(error_code=int(ErrorCode.INVALID_GOAL), error_string=reason)
 
 
 class SimDriverNode(DriverListener):
@@ -75,6 +84,10 @@ class SimDriverNode(DriverListener):
         self._lock = threading.Lock()
         # goal id -> (handle, message module: control_msgs or the deprecated arm_commander_pkg)
         self._handles: Dict[str, Tuple[actionlib.ServerGoalHandle, Any]] = {}
+        # Goals waiting for or in the goal thread, and those of them cancelled meanwhile.
+        self._goal_queue: "queue.SimpleQueue[Tuple[actionlib.ServerGoalHandle, Any]]" = queue.SimpleQueue()
+        self._preparing: Set[str] = set()
+        self._cancelled: Set[str] = set()
         self.driver = SimDriver(config, urdf, self, cell=cell, package_resolver=rospkg.RosPack().get_path)
 
         t = config.topics
@@ -88,6 +101,7 @@ class SimDriverNode(DriverListener):
         self.range_pub = rospy.Publisher(t.range, Range, queue_size=5)
         self.image_pub = rospy.Publisher(t.image, Image, queue_size=2)
         self.info_pub = rospy.Publisher(t.camera_info, CameraInfo, queue_size=2)
+        threading.Thread(target=self._prepare_loop, name="trajectory-goals", daemon=True).start()
         self.servers = [self._action_server(t.trajectory_action, control_msgs)]
         rospy.Subscriber(t.estop, Bool, self._on_estop, queue_size=10)
         rospy.Service(t.protective_stop_service, Trigger, self._on_protective_stop)
@@ -154,25 +168,90 @@ class SimDriverNode(DriverListener):
 
     # ------------------------------------------------------------------ ROS callbacks (queue only)
 
+    @guarded_goal("sim_driver: trajectory", result_of=_invalid_goal_result)
     def _on_goal(self, handle: actionlib.ServerGoalHandle, msgs) -> None:
+        """The point count (before any conversion); then the goal goes to the goal thread
+        (`_prepare_loop`): this callback runs under actionlib's server lock, which the
+        simulation thread needs to publish feedback and results, so it must stay short."""
         goal_id = handle.get_goal_id().id
+        count = len(handle.get_goal().trajectory.points)
+        if count > MAX_TRAJECTORY_POINTS:
+            message = (f"trajectory has {count} points, more than the maximum of {MAX_TRAJECTORY_POINTS} "
+                       "(see arm_commander.sim.validation)")
+            rospy.logwarn(f"trajectory goal {goal_id} rejected (INVALID_GOAL): {message}")
+            handle.set_rejected(msgs.FollowJointTrajectoryResult(error_code=int(ErrorCode.INVALID_GOAL),
+                                                                 error_string=message), message)
+            return
         with self._lock:
             self._handles[goal_id] = (handle, msgs)
-        self.driver.submit_goal(goal_id, convert.goal_from_msg(handle.get_goal(), self._stamp_to_sim))
+            self._preparing.add(goal_id)
+        self._goal_queue.put((handle, msgs))
 
+    def _prepare_loop(self) -> None:
+        """The action's goal thread: conversion, checks and interpolation of each goal in
+        arrival order (`SimDriver.prepare_goal`), then the hand-over to the simulation loop,
+        which only places the prepared trajectory in time."""
+        while not rospy.is_shutdown():
+            try:
+                handle, msgs = self._goal_queue.get(timeout=0.5)
+            except queue.Empty:
+                continue
+            try:
+                self._prepare(handle, msgs)
+            except Exception as exc:  # noqa: BLE001 - the goal is ended with the reason; the thread goes on
+                goal_id = handle.get_goal_id().id
+                with self._lock:
+                    self._preparing.discard(goal_id)
+                    self._cancelled.discard(goal_id)
+                self._handle(goal_id, drop=True)
+                fail_goal(handle, "sim_driver: trajectory", exc, _invalid_goal_result)
+
+    def _prepare(self, handle: actionlib.ServerGoalHandle, msgs) -> None:
+        goal_id = handle.get_goal_id().id
+        try:
+            prepared = self.driver.prepare_goal(convert.goal_from_msg(handle.get_goal(), self._stamp_to_sim))
+        except TrajectoryRejected as exc:
+            with self._lock:
+                self._preparing.discard(goal_id)
+                self._cancelled.discard(goal_id)
+            self.on_goal_rejected(goal_id, exc.code, exc.message)
+            return
+        with self._lock:  # with the cancel callback's check: a cancel is never lost in between
+            self._preparing.discard(goal_id)
+            cancelled = goal_id in self._cancelled
+            self._cancelled.discard(goal_id)
+            if not cancelled:
+                self.driver.submit_prepared(goal_id, prepared)
+        if cancelled:
+            self._handle(goal_id, drop=True)
+            handle.set_canceled(msgs.FollowJointTrajectoryResult(error_code=0, error_string="cancelled before it "
+                                                                 "started"), "cancelled before it started")
+
+    @guarded_cancel("sim_driver: trajectory")
     def _on_cancel(self, handle: actionlib.ServerGoalHandle) -> None:
-        self.driver.cancel_goal(handle.get_goal_id().id)
+        goal_id = handle.get_goal_id().id
+        with self._lock:
+            if goal_id in self._preparing:  # still in the goal thread: it ends the goal cancelled
+                self._cancelled.add(goal_id)
+                return
+        self.driver.cancel_goal(goal_id)
 
     def _on_command(self, msg: JointTrajectory) -> None:
+        if len(msg.points) > MAX_TRAJECTORY_POINTS:  # before any conversion, as for goals
+            self.on_command_status(self.driver.time, False, f"command rejected (INVALID_GOAL): {len(msg.points)} "
+                                   f"points, more than the maximum of {MAX_TRAJECTORY_POINTS}")
+            return
         self.driver.stream(convert.trajectory_from_msg(msg, self._stamp_to_sim))
 
     def _on_estop(self, msg: Bool) -> None:
         self.driver.set_estop(msg.data)
 
+    @guarded_service(TriggerResponse, "sim_driver: trigger_protective_stop")
     def _on_protective_stop(self, _request) -> TriggerResponse:
         self.driver.trigger_protective_stop()
         return TriggerResponse(success=True, message="protective stop at the next step")
 
+    @guarded_service(SetIOResponse, "sim_driver: set_digital_input")
     def _on_digital_input(self, request) -> SetIOResponse:
         if request.fun != 1:
             rospy.logerr(f"sim_driver: set_digital_input: fun must be 1 (FUN_SET_DIGITAL_OUT), got {request.fun}")
@@ -182,10 +261,12 @@ class SimDriverNode(DriverListener):
             rospy.logerr(f"sim_driver: set_digital_input: {message}")
         return SetIOResponse(success=ok)
 
+    @guarded_service(TriggerResponse, "sim_driver: stop")
     def _on_stop(self, _request) -> TriggerResponse:
         self.driver.request_stop("stopped by the stop service")
         return TriggerResponse(success=True, message="stopping: motion halts and goals are refused until reset")
 
+    @guarded_service(TriggerResponse, "sim_driver: reset")
     def _on_reset(self, _request) -> TriggerResponse:
         try:
             ok, message = self.driver.reset().result(timeout=SERVICE_TIMEOUT)
@@ -193,6 +274,7 @@ class SimDriverNode(DriverListener):
             return TriggerResponse(success=False, message=f"the simulation did not answer within {SERVICE_TIMEOUT} s")
         return TriggerResponse(success=ok, message=message)
 
+    @guarded_service(CaptureImageResponse, "sim_driver: capture")
     def _on_capture(self, _request) -> CaptureImageResponse:
         try:
             image = self.driver.capture().result(timeout=SERVICE_TIMEOUT)
@@ -223,6 +305,7 @@ class SimDriverNode(DriverListener):
         handle, msgs = self._handle(goal_id, drop=True)
         rospy.logwarn(f"trajectory goal {goal_id} rejected ({code.name}): {message}")
         if handle is not None:
+            message = short_text(message)
             handle.set_rejected(msgs.FollowJointTrajectoryResult(error_code=int(code), error_string=message), message)
 
     def on_goal_finished(self, outcome: Outcome) -> None:
