@@ -278,7 +278,7 @@ def test_cancel_returns_cancelled(planner, scene):
     event = threading.Event()
     timer = threading.Timer(0.2, event.set)
     timer.start()
-    result = planner.plan(Q_OVER_TANK, JointGoal(goal), cancel=event, time_limit=120.0)
+    result = planner.plan(Q_OVER_TANK, JointGoal(goal), cancel=event, time_limit=60.0)
     timer.cancel()
     assert result.status is PlanStatus.CANCELLED and result.reason == "cancelled"
     assert result.planning_time < 120.0

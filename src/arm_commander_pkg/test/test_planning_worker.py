@@ -74,7 +74,7 @@ def test_cancel_from_another_thread(worker, scene):
     assert scene.is_state_valid(disconnected_goal()).valid
     timer = threading.Timer(0.3, worker.cancel)
     timer.start()
-    result = worker.plan(Q_OVER_TANK, JointGoal(disconnected_goal()), time_limit=120.0)
+    result = worker.plan(Q_OVER_TANK, JointGoal(disconnected_goal()), time_limit=60.0)
     timer.cancel()
     assert result.status is PlanStatus.CANCELLED and result.reason == "cancelled"
     assert worker.plan(Q_OVER_TANK, PoseGoal(TARGET)).success  # the next request is not cancelled
@@ -83,7 +83,7 @@ def test_cancel_from_another_thread(worker, scene):
 def test_per_request_cancel_set_before_the_request(worker):
     event = threading.Event()
     event.set()  # already set: this request ends at once, the next one is unaffected
-    result = worker.plan(Q_OVER_TANK, JointGoal(disconnected_goal()), time_limit=120.0, cancel=event)
+    result = worker.plan(Q_OVER_TANK, JointGoal(disconnected_goal()), time_limit=60.0, cancel=event)
     assert result.status is PlanStatus.CANCELLED
     assert worker.plan(Q_OVER_TANK, PoseGoal(TARGET)).success
 

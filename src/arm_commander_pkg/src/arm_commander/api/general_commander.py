@@ -64,6 +64,7 @@ from arm_commander.api.requests import MoveRequest, ServoRequest
 from arm_commander.api.states import CommanderBusyError, CommanderErrorCode, CommandOutcome, GeneralCommanderStates
 from arm_commander.geometry import transforms as tf
 from arm_commander.validation.checks import finite_float, finite_vector, is_number, is_sequence, short_repr
+from arm_commander.validation.planning_limits import MAX_PLANNING_TIME
 
 __all__ = ["GeneralCommander"]
 
@@ -444,8 +445,8 @@ class GeneralCommander:
 
     # ================================================================== settings
     def set_planning_time(self, planning_time: float) -> None:
-        """Planner time budget of the following moves [s]."""
-        self._planning_time = _float(planning_time, "planning_time", positive=True)
+        """Planner time budget of the following moves [s], at most MAX_PLANNING_TIME (60 s)."""
+        self._planning_time = finite_float(planning_time, "planning_time", positive=True, maximum=MAX_PLANNING_TIME)
 
     def get_planning_time(self) -> float:
         return self._planning_time

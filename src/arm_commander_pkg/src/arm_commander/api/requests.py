@@ -48,6 +48,7 @@ from arm_commander.validation.checks import (
     short_repr,
     unique_names,
 )
+from arm_commander.validation.planning_limits import MAX_PLANNING_TIME, MAX_WAYPOINTS, MIN_CARTESIAN_STEP
 
 __all__ = ["MoveKind", "PoseSpec", "MoveRequest", "ServoRequest", "DEFAULT_PLANNING_TIME",
            "DEFAULT_CARTESIAN_STEP"]
@@ -118,8 +119,9 @@ _SINGLE_TARGET = (MoveKind.POSE, MoveKind.POSITION, MoveKind.ORIENTATION)
 _MULTI_TARGET = (MoveKind.MULTI_POSE, MoveKind.MULTI_POSITION)
 #: Settings that are fractions (0, 1].
 _FRACTIONS = ("velocity_scaling", "acceleration_scaling", "accept_fraction")
-#: Settings that must be > 0.
-_POSITIVE = ("planning_time", "cartesian_step")
+#: Settings that must be > 0, with their documented bounds (validation/planning_limits.py).
+_BOUNDED = {"planning_time": dict(positive=True, maximum=MAX_PLANNING_TIME),
+            "cartesian_step": dict(minimum=MIN_CARTESIAN_STEP)}
 #: Settings that must be > 0 or None (= not set).
 _OPTIONAL_POSITIVE = ("max_cartesian_speed", "goal_position_tolerance", "goal_orientation_tolerance")
 _CONSTRAINT_TYPES = {cls.__name__: cls for cls in (OrientationConstraintSpec, PositionConstraintSpec,
@@ -151,12 +153,15 @@ class MoveRequest:
             cartesian moves alike).
         velocity_scaling, acceleration_scaling: fractions (0, 1] of the joint limits.
         max_cartesian_speed: cap on the end-effector speed [m/s] (None: no cap).
-        planning_time: planner time budget [s]. planner: OMPL planner name (None: default).
+        planning_time: planner time budget [s], at most MAX_PLANNING_TIME (60 s).
+        planner: OMPL planner name (None: default).
         goal_joint_tolerance: per-joint final position tolerance of the execution [rad]
             (0: the driver's default).
         goal_position_tolerance / goal_orientation_tolerance: the executed end pose must be
             this close to the target [m, rad] (None: not checked).
-        cartesian_step: end-effector step of cartesian interpolation [m].
+        cartesian_step: end-effector step of cartesian interpolation [m], at least
+            MIN_CARTESIAN_STEP (1e-4 m); at most MAX_CARTESIAN_STEPS (5,000) steps a path.
+        At most MAX_WAYPOINTS (1,000) targets (validation/planning_limits.py).
         accept_fraction: a cartesian path achieving less than this fraction ends the move in
             ERROR (nothing moves); between it and 1 the partial path is executed and the
             outcome message says so. Default 1.0: only complete paths run.
@@ -269,6 +274,7 @@ class MoveRequest:
         """A cartesian path through positions (None components = the previous waypoint's)."""
         if not is_sequence(xyz_list) or len(xyz_list) == 0:
             raise TargetError(f"xyz_list: expected a non-empty list of [x, y, z], got {short_repr(xyz_list)}")
+        _check_waypoint_count(len(xyz_list), "xyz_list")
         specs = []
         for i, xyz in enumerate(xyz_list):
             if not is_sequence(xyz) or len(xyz) != 3:
@@ -284,6 +290,7 @@ class MoveRequest:
         """A cartesian path through complete poses (any accepted format each)."""
         if not is_sequence(poses) or len(poses) == 0:
             raise TargetError(f"waypoints_list: expected a non-empty list of poses, got {short_repr(poses)}")
+        _check_waypoint_count(len(poses), "waypoints_list")
         specs = tuple(PoseSpec.from_pose(p, f"waypoints_list[{i}]") for i, p in enumerate(poses))
         settings["cartesian"] = True
         settings.setdefault("description", f"move_to_multi_poses({len(specs)} waypoints, frame={frame})")
@@ -320,6 +327,9 @@ class MoveRequest:
 
     def _check_pose_targets(self) -> None:
         k = self.kind
+        if not is_sequence(self.targets):
+            raise TargetError(f"targets: expected a tuple of PoseSpec, got {short_repr(self.targets)}")
+        _check_waypoint_count(len(self.targets), "targets")
         if k in _SINGLE_TARGET and len(self.targets) != 1:
             raise TargetError(f"{k.value} move: expected exactly one target, got {len(self.targets)}")
         if k in _MULTI_TARGET:
@@ -350,8 +360,8 @@ class MoveRequest:
             check_constraint(c, f"path constraint [{i}]")
         for name in _FRACTIONS:
             finite_float(getattr(self, name), name, error=TargetError, positive=True, maximum=1.0)
-        for name in _POSITIVE:
-            finite_float(getattr(self, name), name, error=TargetError, positive=True)
+        for name, bounds in _BOUNDED.items():
+            finite_float(getattr(self, name), name, error=TargetError, **bounds)
         # 0 = the driver's default tolerance.
         finite_float(self.goal_joint_tolerance, "goal_joint_tolerance", error=TargetError, non_negative=True)
         for name in _OPTIONAL_POSITIVE:
@@ -389,6 +399,12 @@ class MoveRequest:
             raise
         except (KeyError, TypeError, ValueError) as exc:
             raise TargetError(f"move request: malformed data {short_repr(data)}: {exc!r}") from None
+
+
+def _check_waypoint_count(count: int, name: str) -> None:
+    """TargetError when a request has more than MAX_WAYPOINTS targets (checked before parsing them)."""
+    if count > MAX_WAYPOINTS:
+        raise TargetError(f"{name}: {count} waypoints, more than the maximum of {MAX_WAYPOINTS}")
 
 
 def _constraint_from_dict(data: Dict[str, Any]) -> ConstraintSpec:

@@ -8,14 +8,14 @@ cancels another client's plan that happens to use the same backend.
 * :class:`WorkerBackend` wraps the planning library's
   :class:`~..planning.worker.PlanningWorker` (a persistent process): OMPL's ``solve()`` holds
   the GIL for the whole search, so planning in-process would starve the simulation and commander
-  threads. Requests are serialised.
+  threads. Requests are serialised; a cancel ends the call within the worker's kill grace
+  (0.3 s: a worker that does not stop by then is killed and replaced in the background).
 * :class:`LocalBackend` plans in the calling thread on its own copy of the scene (unit tests,
   tools); it holds the GIL while planning.
 """
 from __future__ import annotations
 
 import threading
-import time
 from typing import Any, Callable, List, Optional
 
 from arm_commander.planning.planner import MotionPlanner, PlannerOptions
@@ -130,10 +130,6 @@ class _SnapshotView:
 class WorkerBackend(PlanningBackend):
     """Plans in a :class:`~..planning.worker.PlanningWorker` process (started here)."""
 
-    #: How long, after a cancel, it keeps re-asserting the worker's cancel event: the worker
-    #: clears that event when it starts a request, so a cancel landing in that instant is repeated.
-    RECANCEL_WINDOW = 2.0
-
     def __init__(self, robot, initial: SceneSnapshot, options: Optional[PlannerOptions] = None,
                  **worker_kwargs: Any) -> None:
         from arm_commander.planning.worker import PlanningWorker
@@ -163,24 +159,20 @@ class WorkerBackend(PlanningBackend):
                 remove()
 
     def _cancel_if_current(self, token: CancelToken) -> None:
-        if self._inflight is not token:
-            return
-        self._worker.cancel()
-
-        def repeat() -> None:
-            deadline = time.monotonic() + self.RECANCEL_WINDOW
-            while self._inflight is token and time.monotonic() < deadline:
-                self._worker.cancel()
-                time.sleep(0.02)
-        threading.Thread(target=repeat, name="planning-recancel", daemon=True).start()
+        # At once; the worker also polls the token itself (it is passed with the request), so a
+        # cancel landing while the request starts is not lost, and a worker that does not stop
+        # within its kill grace is replaced: the call returns CANCELLED within about 0.3 s.
+        if self._inflight is token:
+            self._worker.cancel()
 
     def plan(self, snapshot, start, goal, constraints, token, **overrides):
-        return self._call(token, snapshot, lambda: self._worker.plan(start, goal, constraints, **overrides))
+        return self._call(token, snapshot,
+                          lambda: self._worker.plan(start, goal, constraints, cancel=token.is_set, **overrides))
 
     def cartesian_path(self, snapshot, start, waypoints, token, **kwargs):
         timeout = float(kwargs.pop("timeout", 60.0))
-        return self._call(token, snapshot,
-                          lambda: self._worker.cartesian_path(start, waypoints, timeout=timeout, **kwargs))
+        return self._call(token, snapshot, lambda: self._worker.cartesian_path(
+            start, waypoints, timeout=timeout, cancel=token.is_set, **kwargs))
 
     def close(self) -> None:
         self._worker.close()

@@ -8,7 +8,8 @@ and turns a :class:`~arm_commander.api.requests.MoveRequest` into a time-paramet
 
 1. resolve (:mod:`.resolve`): partial targets and reference frames at the current state ->
    a planning problem in the planning frame (unknown names / bad values -> MoveError);
-2. check the target against the workspace walls (an out-of-workspace target is named);
+2. check the target against the workspace walls (an out-of-workspace target is named) and the
+   request's size against its bounds (:mod:`.bounds`: reach, path length, interpolation steps);
 3. plan: the OMPL planner for planned moves, the cartesian path for straight-line moves (the
    path constraints apply to both), in the planning backend (a worker process by default) on a
    snapshot of the scene, cancellable; failures keep the planner's reason (what collides, which
@@ -35,6 +36,7 @@ from arm_commander.api.requests import MoveRequest
 from arm_commander.api.states import CommanderErrorCode
 from arm_commander.geometry.poses import check_transform, pose_matrix
 from arm_commander.moves.backends import CancelToken, LocalBackend, PlanningBackend, WorkerBackend
+from arm_commander.moves.bounds import check_problem_bounds
 from arm_commander.moves.frames import FrameTree
 from arm_commander.moves.named_poses import NamedPoses
 from arm_commander.moves.outcomes import cartesian_code, plan_code
@@ -351,10 +353,13 @@ class MoveGroup:
 
     # ------------------------------------------------------------------ planning
     def resolve(self, request: MoveRequest, q) -> PlanningProblem:
-        """Step 1 and 2 of the pipeline (under the lock): the planning problem, workspace-checked."""
+        """Step 1 and 2 of the pipeline (under the lock): the planning problem, workspace- and
+        bounds-checked."""
         with self._lock:
-            problem = resolve_request(self._request_link(request), q, self.frames, self.named_poses)
+            request = self._request_link(request)
+            problem = resolve_request(request, q, self.frames, self.named_poses)
             self._check_workspace(problem)
+            check_problem_bounds(self.robot, problem, request)
             return problem
 
     def _check_workspace(self, problem: PlanningProblem) -> None:
@@ -412,7 +417,7 @@ class MoveGroup:
             raise
         except Exception as exc:
             raise error_from_exception(exc, "planning") from None
-        trajectory, note = self._time(path, request, problem)
+        trajectory, note = self._time(path, request, problem, token)
         if note:
             message = f"{message}; {note}" if message else note
         if token.is_set():
@@ -420,13 +425,14 @@ class MoveGroup:
         return MovePlan(trajectory, problem, method, time.perf_counter() - t0, message, fraction)
 
     # ------------------------------------------------------------------ timing
-    def _time(self, path: np.ndarray, request: MoveRequest, problem: PlanningProblem) -> Tuple[Trajectory, str]:
+    def _time(self, path: np.ndarray, request: MoveRequest, problem: PlanningProblem,
+              token: CancelToken) -> Tuple[Trajectory, str]:
         return time_path(self.robot, path, request, problem.link,
-                         lambda traj: self._first_invalid_sample(traj, problem))
+                         lambda traj: self._first_invalid_sample(traj, problem, token), cancelled=token.is_set)
 
-    def _first_invalid_sample(self, traj: Trajectory, problem: PlanningProblem) -> Optional[str]:
+    def _first_invalid_sample(self, traj: Trajectory, problem: PlanningProblem, token: CancelToken) -> Optional[str]:
         with self._lock:
-            return first_invalid_sample(self.robot, self.scene, traj, problem.constraints)
+            return first_invalid_sample(self.robot, self.scene, traj, problem.constraints, cancelled=token.is_set)
 
     # ------------------------------------------------------------------ after execution
     def goal_error(self, plan: MovePlan, request: MoveRequest, q_final) -> Optional[str]:

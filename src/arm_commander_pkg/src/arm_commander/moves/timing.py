@@ -2,7 +2,11 @@
 scaling (TOPP-RA), cap the end-effector speed, and check the *timed* samples against the scene
 and the constraints: the spline through the waypoints must not cut a corner into an obstacle;
 if it does, the straight-segment timing (which follows the validated path exactly) is used
-instead and the plan says so."""
+instead and the plan says so.
+
+The timing is bounded by the size of the path (at most MAX_CARTESIAN_STEPS + 1 states for a
+cartesian path, ``validation/planning_limits.py``) and polls the move's cancel between its stages
+and while it checks the samples, so a cancelled move does not wait for a whole timing."""
 from __future__ import annotations
 
 from typing import Callable, Optional, Tuple
@@ -23,40 +27,56 @@ C = CommanderErrorCode
 SAMPLE_PERIOD = 0.01
 #: Iterations of the end-effector speed cap (each retimes with a smaller velocity scaling).
 SPEED_CAP_ITERATIONS = 6
+#: The cancel is polled every this many samples of a sample loop.
+CANCEL_POLL_SAMPLES = 32
+
+Cancelled = Optional[Callable[[], bool]]
+
+
+def _check_cancel(cancelled: Cancelled) -> None:
+    if cancelled is not None and cancelled():
+        raise MoveError(C.CANCELLED, "cancelled while timing the path")
 
 
 def time_path(robot, path: np.ndarray, request: MoveRequest, link: str,
-              first_invalid: Callable[[Trajectory], Optional[str]]) -> Tuple[Trajectory, str]:
+              first_invalid: Callable[[Trajectory], Optional[str]], *,
+              cancelled: Cancelled = None) -> Tuple[Trajectory, str]:
     """The timed trajectory of ``path`` and a note for the plan ("" or why the straight-segment
     timing was used). ``first_invalid(traj)``: what makes its first invalid sample invalid
-    (None when all are valid). MoveError PLANNING_FAILED / COLLISION when no timing works."""
+    (None when all are valid). MoveError PLANNING_FAILED / COLLISION when no timing works,
+    CANCELLED once ``cancelled()`` is true (polled between the stages)."""
     vs, acc = float(request.velocity_scaling), float(request.acceleration_scaling)
     try:
         traj = _capped(robot, time_parameterize(robot, path, vs, acc, sample_period=SAMPLE_PERIOD),
-                       path, request, link, TimingMethod.AUTO)
+                       path, request, link, TimingMethod.AUTO, cancelled)
+        _check_cancel(cancelled)
         bad = first_invalid(traj)
         if bad is None:
             return traj, ""
+        _check_cancel(cancelled)
         exact = _capped(robot, time_parameterize(robot, path, vs, acc, method=TimingMethod.TRAPEZOIDAL,
                                                  sample_period=SAMPLE_PERIOD),
-                        path, request, link, TimingMethod.TRAPEZOIDAL)
+                        path, request, link, TimingMethod.TRAPEZOIDAL, cancelled)
     except MoveError:
         raise
     except Exception as exc:
         raise MoveError(C.PLANNING_FAILED, f"time parameterization failed: {exc}") from None
+    _check_cancel(cancelled)
     bad2 = first_invalid(exact)
     if bad2 is not None:
         raise MoveError(C.COLLISION, f"the timed trajectory leaves the valid path: {bad2}")
     return exact, f"spline timing would leave the valid path ({bad}); straight-segment timing used"
 
 
-def _capped(robot, traj: Trajectory, path, request: MoveRequest, link: str, method: TimingMethod) -> Trajectory:
+def _capped(robot, traj: Trajectory, path, request: MoveRequest, link: str, method: TimingMethod,
+            cancelled: Cancelled = None) -> Trajectory:
     """``traj`` retimed until ``link`` stays below the request's max_cartesian_speed."""
     cap = request.max_cartesian_speed
     if cap is None:
         return traj
     vs, acc = float(request.velocity_scaling), float(request.acceleration_scaling)
     for _ in range(SPEED_CAP_ITERATIONS):
+        _check_cancel(cancelled)
         peak = peak_speed(robot, traj, link)
         if peak <= cap * (1 + 1e-3):
             return traj
@@ -80,12 +100,15 @@ def peak_speed(robot, traj: Trajectory, link: str) -> float:
     return peak
 
 
-def first_invalid_sample(robot, scene, traj: Trajectory, constraints: PathConstraints) -> Optional[str]:
+def first_invalid_sample(robot, scene, traj: Trajectory, constraints: PathConstraints, *,
+                         cancelled: Cancelled = None) -> Optional[str]:
     """What makes the first invalid timed sample invalid (None when all are valid); the caller
-    holds the scene's lock."""
+    holds the scene's lock. MoveError CANCELLED once ``cancelled()`` is true."""
     checker = ConstraintChecker(robot, constraints)
     data = robot.new_data()
-    for t, qk in zip(traj.times, traj.positions, strict=True):
+    for k, (t, qk) in enumerate(zip(traj.times, traj.positions, strict=True)):
+        if k % CANCEL_POLL_SAMPLES == 0:
+            _check_cancel(cancelled)
         qk = np.clip(qk, robot.lower, robot.upper)
         if scene.in_collision(qk):
             return f"t = {t:.2f} s: " + scene.is_state_valid(qk).describe()

@@ -14,6 +14,12 @@ the solution nearest the seed). The path stops at the first step that
 
 and the result gives the fraction achieved and why it stopped. Every state of the returned
 path, and every densely interpolated state between consecutive ones, is valid.
+
+Bounds (``validation/planning_limits.py``), checked before any step is computed: at most
+MAX_WAYPOINTS waypoints, ``eef_step`` at least MIN_CARTESIAN_STEP, at most MAX_CARTESIAN_STEPS
+interpolation steps in all (counted from the waypoints, :func:`count_interpolation_steps`), so
+a waypoint 1e6 m away or a step of 1e-9 m is an InvalidInputError, not minutes of work and
+gigabytes of poses. The cancel is polled before every step.
 """
 from __future__ import annotations
 
@@ -30,8 +36,13 @@ from arm_commander.planning.errors import InvalidInputError
 from arm_commander.planning.plan_types import CancelSource, cancel_fn
 from arm_commander.planning.state_checker import StateChecker, collision_phrase
 from arm_commander.validation.checks import finite_float
+from arm_commander.validation.planning_limits import MAX_CARTESIAN_STEPS, MAX_WAYPOINTS, MIN_CARTESIAN_STEP
 
-__all__ = ["CartesianStatus", "CartesianResult", "compute_cartesian_path", "interpolate_poses"]
+__all__ = ["CartesianStatus", "CartesianResult", "compute_cartesian_path", "interpolate_poses",
+           "count_interpolation_steps", "check_step_count", "DEFAULT_ROTATION_STEP"]
+
+#: Default max rotation between IK steps [rad].
+DEFAULT_ROTATION_STEP = 0.05
 
 
 class CartesianStatus(str, enum.Enum):
@@ -85,14 +96,42 @@ def _slerp(R0: np.ndarray, R1: np.ndarray, t: float) -> np.ndarray:
     return R0 @ pin.exp3(t * pin.log3(R0.T @ R1))
 
 
-def interpolate_poses(T0: np.ndarray, T1: np.ndarray, eef_step: float, rotation_step: float) -> list[np.ndarray]:
-    """Poses after ``T0`` up to and including ``T1``: straight translation, slerp rotation, each
-    step moving at most ``eef_step`` [m] and rotating at most ``rotation_step`` [rad]."""
+def _segment_steps(T0: np.ndarray, T1: np.ndarray, eef_step: float, rotation_step: float) -> int:
+    """Steps of the segment from ``T0`` to ``T1`` (at least 1)."""
     import pinocchio as pin
 
     distance = float(np.linalg.norm(T1[:3, 3] - T0[:3, 3]))
     angle = float(np.linalg.norm(pin.log3(T0[:3, :3].T @ T1[:3, :3])))
-    n = max(1, int(math.ceil(distance / eef_step)), int(math.ceil(angle / rotation_step)))
+    return max(1, int(math.ceil(distance / eef_step)), int(math.ceil(angle / rotation_step)))
+
+
+def count_interpolation_steps(start_pose: np.ndarray, targets: Sequence[np.ndarray], eef_step: float,
+                              rotation_step: float = DEFAULT_ROTATION_STEP) -> int:
+    """How many interpolation steps a path from ``start_pose`` through ``targets`` (4x4 each)
+    takes, without making them."""
+    total, previous = 0, start_pose
+    for T in targets:
+        total += _segment_steps(previous, T, eef_step, rotation_step)
+        previous = T
+    return total
+
+
+def check_step_count(start_pose: np.ndarray, targets: Sequence[np.ndarray], eef_step: float,
+                     rotation_step: float = DEFAULT_ROTATION_STEP, *, error=InvalidInputError) -> int:
+    """The step count of the path, or ``error`` when it exceeds MAX_CARTESIAN_STEPS (naming the
+    count, the step and the bound)."""
+    steps = count_interpolation_steps(start_pose, targets, eef_step, rotation_step)
+    if steps > MAX_CARTESIAN_STEPS:
+        raise error(f"cartesian path: {steps:.3g} interpolation steps (eef_step {eef_step:g} m, rotation_step "
+                    f"{rotation_step:g} rad), more than the maximum of {MAX_CARTESIAN_STEPS}: shorten the "
+                    "path or use a larger step")
+    return steps
+
+
+def interpolate_poses(T0: np.ndarray, T1: np.ndarray, eef_step: float, rotation_step: float) -> list[np.ndarray]:
+    """Poses after ``T0`` up to and including ``T1``: straight translation, slerp rotation, each
+    step moving at most ``eef_step`` [m] and rotating at most ``rotation_step`` [rad]."""
+    n = _segment_steps(T0, T1, eef_step, rotation_step)
     out = []
     for k in range(1, n + 1):
         t = k / n
@@ -108,7 +147,7 @@ def _positive(value, name: str) -> float:
 
 
 def compute_cartesian_path(scene, start, waypoints: Sequence, *, link: str | None = None,
-                           eef_step: float = 0.01, rotation_step: float = 0.05,
+                           eef_step: float = 0.01, rotation_step: float = DEFAULT_ROTATION_STEP,
                            jump_threshold: float | None = 0.5,
                            constraints: PathConstraints | None = None,
                            dense_joint_step: float = 0.01, cancel: CancelSource = None) -> CartesianResult:
@@ -119,7 +158,7 @@ def compute_cartesian_path(scene, start, waypoints: Sequence, *, link: str | Non
         start: start configuration.
         waypoints: poses of ``link`` in the scene frame (4x4, xyzrpy or xyz+qxyzw), at least one.
         link: the moving link (default: the end-effector link).
-        eef_step: max translation between IK steps [m].
+        eef_step: max translation between IK steps [m], at least MIN_CARTESIAN_STEP.
         rotation_step: max rotation between IK steps [rad].
         jump_threshold: max change of any joint between consecutive steps [rad]; None disables.
         constraints: path constraints each state must satisfy.
@@ -127,14 +166,15 @@ def compute_cartesian_path(scene, start, waypoints: Sequence, *, link: str | Non
         cancel: Event or callable; when set the path stops with status CANCELLED.
 
     Raises:
-        InvalidInputError / UnknownNameError: malformed start, waypoint, step or link.
+        InvalidInputError / UnknownNameError: malformed start, waypoint, step or link; more
+            than MAX_WAYPOINTS waypoints or MAX_CARTESIAN_STEPS steps.
     """
     t0 = time.perf_counter()
     robot = scene.robot
     q = robot.check_configuration(start, "start")
     link = robot.end_effector_link if link is None else link
     robot.frame_id(link)
-    eef_step = _positive(eef_step, "eef_step")
+    eef_step = finite_float(eef_step, "eef_step", error=InvalidInputError, minimum=MIN_CARTESIAN_STEP)
     rotation_step = _positive(rotation_step, "rotation_step")
     jump_threshold = None if jump_threshold is None else _positive(jump_threshold, "jump_threshold")
     dense_joint_step = _positive(dense_joint_step, "dense_joint_step")
@@ -142,7 +182,9 @@ def compute_cartesian_path(scene, start, waypoints: Sequence, *, link: str | Non
     checker = ConstraintChecker(robot, constraints)
     walk = _Walk(scene, link, checker, StateChecker(scene, checker, dense_joint_step, eef_step, ee_link=link),
                  jump_threshold, [q])
-    steps = _interpolation_steps(robot.frame_pose(q, link), targets, eef_step, rotation_step)
+    start_pose = robot.frame_pose(q, link)
+    check_step_count(start_pose, targets, eef_step, rotation_step)  # before a single pose is made
+    steps = _interpolation_steps(start_pose, targets, eef_step, rotation_step)
     stop = walk.start_problem()
     done = 0
     if stop is None:
@@ -161,6 +203,8 @@ def _waypoint_poses(waypoints) -> list[np.ndarray]:
 
     if isinstance(waypoints, np.ndarray) and waypoints.shape == (4, 4):
         waypoints = [waypoints]
+    if len(waypoints) > MAX_WAYPOINTS:
+        raise InvalidInputError(f"waypoints: {len(waypoints)} waypoints, more than the maximum of {MAX_WAYPOINTS}")
     targets = [pose_matrix(w, f"waypoints[{i}]") for i, w in enumerate(waypoints)]
     if not targets:
         raise InvalidInputError("waypoints: at least one waypoint pose is needed")

@@ -14,7 +14,8 @@ from typing import Callable, Sequence, Tuple, Union
 import numpy as np
 
 from arm_commander.planning.errors import InvalidInputError, UnknownNameError
-from arm_commander.validation.checks import is_number
+from arm_commander.validation.checks import is_number, short_repr
+from arm_commander.validation.planning_limits import MAX_PLANNING_TIME
 
 __all__ = ["JointGoal", "PoseGoal", "PositionGoal", "OrientationGoal", "Goal", "PlanStatus",
            "PlanResult", "PlannerOptions", "available_planners", "DEFAULT_PLANNER", "CancelSource",
@@ -152,7 +153,7 @@ class PlannerOptions:
 
     Attributes:
         planner: OMPL planner name (see :func:`available_planners`).
-        time_limit: wall-time budget of the whole plan call [s].
+        time_limit: wall-time budget of the whole plan call [s], at most MAX_PLANNING_TIME (60 s).
         attempts: planner runs (restarts) sharing the time limit; stops at the first success.
         simplify: shortcut and smooth the planner's path.
         resolution: joint-space distance [rad] between states checked on a motion during search.
@@ -203,6 +204,9 @@ class PlannerOptions:
             raise UnknownNameError("planner", self.planner, names)
         for field in ("time_limit", "resolution", "dense_joint_step", "dense_ee_step", "constrained_range"):
             _positive_number(field, getattr(self, field))
+        if self.time_limit > MAX_PLANNING_TIME:
+            raise InvalidInputError(f"planner option time_limit: {short_repr(self.time_limit)} is more than the "
+                                    f"maximum of {MAX_PLANNING_TIME:g} s")
         if self.planner_range is not None:
             _positive_number("planner_range", self.planner_range)
         for field in ("attempts", "goal_samples", "ik_attempts"):

@@ -12,7 +12,7 @@ import numpy as np
 
 from arm_commander.planning.constraints import ConstraintChecker
 
-__all__ = ["StateChecker", "reach_bounds", "collision_phrase"]
+__all__ = ["StateChecker", "reach_bounds", "reach_sphere", "collision_phrase"]
 
 
 class StateChecker:
@@ -126,6 +126,31 @@ def reach_bounds(robot, link: str) -> np.ndarray:
             reach[iq] = length + prismatic_extent
         length += float(np.linalg.norm(model.jointPlacements[j].translation))
     return reach
+
+
+def reach_sphere(robot, link: str) -> Tuple[np.ndarray, float, str]:
+    """(centre, radius, joint name): wherever the planning joints are, the origin of ``link`` is
+    within ``radius`` of ``centre``, the origin of the first moving joint of its chain (in the base
+    frame, which that joint's placement does not depend on). The radius sums the chain's link
+    lengths and prismatic travel. A link that no planning joint moves: its own position, 0."""
+    model = robot.model
+    frame = model.frames[robot.frame_id(link)]
+    chain = []
+    j = frame.parentJoint
+    while j > 0:
+        chain.append(j)
+        j = model.parents[j]
+    if not chain:
+        return np.asarray(frame.placement.translation, dtype=float).copy(), 0.0, link
+    root = chain[-1]
+    radius = float(np.linalg.norm(frame.placement.translation))
+    for j in chain:
+        if j != root:
+            radius += float(np.linalg.norm(model.jointPlacements[j].translation))
+        if model.joints[j].shortname().startswith("JointModelP"):  # prismatic: its travel
+            iq = model.joints[j].idx_q
+            radius += max(abs(model.lowerPositionLimit[iq]), abs(model.upperPositionLimit[iq]))
+    return np.asarray(model.jointPlacements[root].translation, dtype=float).copy(), radius, model.names[root]
 
 
 def collision_phrase(scene, pairs: Sequence[Tuple[str, str]]) -> str:

@@ -12,13 +12,20 @@ worker it was late by 1-3 ms at the 99th percentile, like an idle process on the
 that builds the robot model from a picklable :class:`RobotSpec` and holds a planning scene and a
 :class:`~.planner.MotionPlanner`. The parent sends scene snapshots (only when the scene's version
 changed) and plan / cartesian-path requests over a pipe; the reply is the planner's own result
-dataclass. Cancellation is a shared ``multiprocessing.Event`` polled by the planner's
-termination condition. Every wait has a timeout; a worker that dies or stops answering is
-replaced by a new one and the call raises :class:`PlanningWorkerError` saying what happened.
+dataclass. Cancellation is a shared flag (one byte of shared memory) polled by the planner's
+termination condition and by the cartesian path before every step. Every wait has a timeout; a
+worker that dies or stops answering is replaced by a new one and the call raises
+:class:`PlanningWorkerError` saying what happened.
+
+A cancelled request ends within ``cancel_kill_grace`` (0.3 s) whatever the worker is doing: if
+the worker has not answered 'cancelled' by then (a computation that does not poll the cancel),
+it is killed, the request returns its CANCELLED result at once, and a new worker is started in
+the background; the next request waits for it (within its own timeout).
 """
 from __future__ import annotations
 
 import dataclasses
+import logging
 import multiprocessing
 import os
 import signal
@@ -31,7 +38,12 @@ from typing import Tuple
 
 from arm_commander.planning.errors import InvalidInputError, PlanningError
 
-__all__ = ["RobotSpec", "PlanningWorker", "PlanningWorkerError"]
+__all__ = ["RobotSpec", "PlanningWorker", "PlanningWorkerError", "CANCEL_KILL_GRACE"]
+
+#: Seconds a cancelled request may take to answer before its worker is killed and replaced.
+CANCEL_KILL_GRACE = 0.3
+
+_log = logging.getLogger(__name__)
 
 
 class PlanningWorkerError(PlanningError):
@@ -69,6 +81,24 @@ class RobotSpec:
             velocity_limits=dict(zip(self.joint_names, self.velocity_limits, strict=False)),
             position_limits=dict(zip(self.joint_names, self.position_limits, strict=False)),
             locked_positions=dict(self.locked_joints))
+
+
+class _CancelFlag:
+    """The cancel flag shared with the worker: one byte of shared memory with no lock. (A
+    ``multiprocessing.Event`` has a lock, which the worker takes every time it polls: a worker
+    killed while holding it would leave every later ``set`` of the parent blocked forever.)"""
+
+    def __init__(self, ctx) -> None:
+        self._value = ctx.RawValue("b", 0)
+
+    def set(self) -> None:
+        self._value.value = 1
+
+    def clear(self) -> None:
+        self._value.value = 0
+
+    def is_set(self) -> bool:
+        return bool(self._value.value)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -139,7 +169,8 @@ class PlanningWorker:
     """
 
     def __init__(self, robot, scene=None, *, options=None, start_method: str = "spawn",
-                 start_timeout: float = 120.0, reply_margin: float = 10.0, cancel_grace: float = 5.0) -> None:
+                 start_timeout: float = 120.0, reply_margin: float = 10.0, cancel_grace: float = 5.0,
+                 cancel_kill_grace: float = CANCEL_KILL_GRACE) -> None:
         """Args:
             robot: the RobotModel (rebuilt in the worker from its :class:`RobotSpec`).
             scene: the PlanningScene to mirror (its snapshot is sent whenever its version
@@ -148,7 +179,10 @@ class PlanningWorker:
             start_method: multiprocessing start method, "spawn" (default) or "forkserver".
             start_timeout: seconds to wait for the worker to build its model and scene.
             reply_margin: seconds a reply may take beyond the request's own time limit.
-            cancel_grace: seconds to wait after cancelling a late request before killing it.
+            cancel_grace: seconds to wait after cancelling a late request (its reply deadline
+                passed) before killing it.
+            cancel_kill_grace: seconds a request cancelled by its caller (or :meth:`cancel`) may
+                take to answer before the worker is killed and replaced in the background.
         """
         if start_method not in ("spawn", "forkserver"):
             raise InvalidInputError(f"start_method: {start_method!r} (use 'spawn' or 'forkserver': fork would "
@@ -162,11 +196,14 @@ class PlanningWorker:
         # Literal names, so the context's type (with Process and Pipe) is known.
         self._ctx = multiprocessing.get_context("spawn") if start_method == "spawn" else \
             multiprocessing.get_context("forkserver")
-        self._cancel = self._ctx.Event()
+        self._cancel = _CancelFlag(self._ctx)
         self._lock = threading.Lock()
         self._start_timeout = float(start_timeout)
         self._reply_margin = float(reply_margin)
         self._cancel_grace = float(cancel_grace)
+        self._cancel_kill_grace = float(cancel_kill_grace)
+        self._closed = False
+        self._started = False
         self._process: BaseProcess | None = None
         self._conn: Connection | None = None
         self._synced_version: int | None = None
@@ -210,6 +247,9 @@ class PlanningWorker:
             raise PlanningWorkerError(f"planning worker did not start: {message[1]}")
         self._process, self._conn = process, parent
         self._synced_version = snapshot.version
+        if self._started:
+            self.restarts += 1
+        self._started = True
 
     def _stop_process(self, kill: bool) -> None:
         process, conn = self._process, self._conn
@@ -237,11 +277,26 @@ class PlanningWorker:
 
     def _restart_locked(self) -> None:
         self._stop_process(kill=True)
-        self.restarts += 1
         self._start()
+
+    def _kill_and_restart_later(self) -> None:
+        """Kill the worker now (milliseconds) and start its replacement in another thread, which
+        takes the request lock once the current request has returned."""
+        self._stop_process(kill=True)
+        threading.Thread(target=self._restart_in_background, name="planning-worker-restart", daemon=True).start()
+
+    def _restart_in_background(self) -> None:
+        with self._lock:
+            if self._closed or self.is_alive:
+                return
+            try:
+                self._start()
+            except PlanningWorkerError as exc:  # the next request tries again and reports it
+                _log.warning("%s", exc)
 
     def close(self) -> None:
         """Stop the worker process (idempotent)."""
+        self._closed = True
         with self._lock:
             self._stop_process(kill=False)
 
@@ -253,6 +308,7 @@ class PlanningWorker:
 
     def __del__(self) -> None:
         try:
+            self._closed = True
             self._stop_process(kill=True)
         except Exception:
             pass
@@ -273,7 +329,8 @@ class PlanningWorker:
         self._synced_version = None
 
     def cancel(self) -> None:
-        """Stop the request in progress (its result has status CANCELLED); safe from any thread."""
+        """Stop the request in progress (its result has status CANCELLED, within
+        ``cancel_kill_grace``); safe from any thread."""
         self._cancel.set()
 
     def plan(self, start, goal, constraints=None, *, timeout: float | None = None, cancel=None, **overrides):
@@ -302,12 +359,18 @@ class PlanningWorker:
         from arm_commander.planning.plan_types import cancel_fn
 
         cancelled = cancel_fn(cancel)
-        with self._lock:
+        # Bounded: the lock may be held by a request in flight or by the start of a replacement.
+        if not self._lock.acquire(timeout=max(0.0, timeout)):
+            raise PlanningWorkerError(f"planning worker busy: the {kind} request could not start within "
+                                      f"{timeout:.3g} s")
+        try:
             if not self.is_alive:
                 self._restart_locked()
             self._sync_scene(timeout)
             self._cancel.clear()
             return self._exchange(kind, payload, timeout, cancelled)
+        finally:
+            self._lock.release()
 
     def _sync_scene(self, timeout: float) -> None:
         if self._scene is None or self._scene.version == self._synced_version:
@@ -328,44 +391,80 @@ class PlanningWorker:
             code = process.exitcode
             self._restart_locked()
             raise PlanningWorkerError(f"planning worker unreachable ({exc}, exit code {code}); restarted") from None
-        deadline = time.monotonic() + timeout
-        cancelled_at = None
+        t0 = time.monotonic()
+        deadline = t0 + timeout
+        cancelled_at = None  # when the reply deadline passed and we cancelled
+        # When the caller's cancel (or cancel()) was seen; a scene sync or ping is not cancellable.
+        cancel_seen_at = None
+        cancellable = kind in ("plan", "cartesian")
         while True:
             if cancelled() and not self._cancel.is_set():
                 self._cancel.set()  # forwarded within one poll period (20 ms)
+            if cancellable and cancel_seen_at is None and cancelled_at is None and self._cancel.is_set():
+                cancel_seen_at = time.monotonic()
             # Short polls: the wait itself releases the GIL, and a dead worker is noticed quickly.
             if conn.poll(0.02):
-                try:
-                    status, reply_id, reply = conn.recv()
-                except (EOFError, OSError):
-                    status = None
-                if status is None:
-                    code = process.exitcode
-                    self._restart_locked()
-                    raise PlanningWorkerError(f"planning worker died during the {kind} request "
-                                              f"(exit code {code}); restarted")
-                if reply_id != request_id:
-                    continue  # a late reply to a request that timed out earlier
-                if status == "error":
-                    is_input, name, text = reply
-                    raise (InvalidInputError if is_input else PlanningError)(f"{text} (raised by {name} in the worker)")
-                if cancelled_at is not None and getattr(reply, "status", None) == "cancelled":
-                    # We cancelled it because the reply deadline passed, not the caller.
-                    from arm_commander.planning.planner import PlanStatus
-
-                    reply = dataclasses.replace(reply, status=PlanStatus.TIMEOUT,
-                                                reason=f"timeout (no reply within {timeout:.3g} s)")
-                return reply
+                answered, reply = self._receive(conn, process, kind, request_id, timeout, cancelled_at is not None)
+                if answered:
+                    return reply
+                continue
             if not process.is_alive():
                 code = process.exitcode
                 self._restart_locked()
                 raise PlanningWorkerError(f"planning worker died during the {kind} request (exit code {code}); "
                                           "restarted")
             now = time.monotonic()
+            if cancel_seen_at is not None and now > cancel_seen_at + self._cancel_kill_grace:
+                # The computation does not poll the cancel (or not often enough): the caller
+                # gets its CANCELLED result now, the worker is replaced behind it.
+                self._kill_and_restart_later()
+                return self._cancelled_reply(kind, payload, now - t0)
             if cancelled_at is None and now > deadline:
                 self._cancel.set()  # ask politely first: the planner stops within an iteration
                 cancelled_at = now
             elif cancelled_at is not None and now > cancelled_at + self._cancel_grace:
-                self._restart_locked()
+                self._kill_and_restart_later()
                 raise PlanningWorkerError(f"planning worker did not answer the {kind} request within "
-                                          f"{timeout:.3g} s (+{self._cancel_grace:.3g} s after cancelling); restarted")
+                                          f"{timeout:.3g} s (+{self._cancel_grace:.3g} s after cancelling); "
+                                          "killed, a new one is starting")
+
+    def _receive(self, conn: Connection, process: BaseProcess, kind: str, request_id: int, timeout: float,
+                 timed_out: bool) -> Tuple[bool, object]:
+        """(True, the reply) for the answer to ``request_id``; (False, None) for a late answer to
+        an earlier request. Raises the worker's error, or PlanningWorkerError if it died."""
+        try:
+            status, reply_id, reply = conn.recv()
+        except (EOFError, OSError):
+            code = process.exitcode
+            self._restart_locked()
+            raise PlanningWorkerError(f"planning worker died during the {kind} request "
+                                      f"(exit code {code}); restarted") from None
+        if reply_id != request_id:
+            return False, None  # a late reply to a request that timed out earlier
+        if status == "error":
+            is_input, name, text = reply
+            raise (InvalidInputError if is_input else PlanningError)(f"{text} (raised by {name} in the worker)")
+        if timed_out and getattr(reply, "status", None) == "cancelled":
+            # We cancelled it because the reply deadline passed, not the caller.
+            from arm_commander.planning.planner import PlanStatus
+
+            reply = dataclasses.replace(reply, status=PlanStatus.TIMEOUT,
+                                        reason=f"timeout (no reply within {timeout:.3g} s)")
+        return True, reply
+
+    def _cancelled_reply(self, kind: str, payload: tuple, elapsed: float):
+        """The CANCELLED result of a plan or cartesian request whose worker was killed."""
+        import numpy as np
+
+        reason = (f"cancelled (the worker did not stop within {self._cancel_kill_grace:.3g} s and was "
+                  "replaced)")
+        names = tuple(self._robot.joint_names)
+        if kind == "plan":
+            from arm_commander.planning.planner import PlanResult, PlanStatus
+
+            planner = payload[3].get("planner", self._options.planner)
+            return PlanResult(False, np.zeros((0, len(names))), elapsed, planner, reason, PlanStatus.CANCELLED, names)
+        from arm_commander.planning.cartesian import CartesianResult, CartesianStatus
+
+        start = np.asarray(payload[0], dtype=float).reshape(1, -1)
+        return CartesianResult(start, 0.0, CartesianStatus.CANCELLED, reason, joint_names=names, planning_time=elapsed)

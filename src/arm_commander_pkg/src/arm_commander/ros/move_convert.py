@@ -36,6 +36,7 @@ from arm_commander.api.requests import (
     ServoRequest,
 )
 from arm_commander.validation.checks import finite_float
+from arm_commander.validation.planning_limits import MAX_WAYPOINTS
 
 KIND_TO_MSG = {
     MoveKind.NAMED: MoveGoal.NAMED, MoveKind.JOINT: MoveGoal.JOINT, MoveKind.POSE: MoveGoal.POSE,
@@ -164,6 +165,8 @@ def request_from_goal(goal: MoveGoal) -> MoveRequest:
     if kind is None:
         known = ", ".join(f"{v}={k.name}" for k, v in KIND_TO_MSG.items())
         raise TargetError(f"kind: {goal.kind} is not a move kind (known: {known})")
+    if len(goal.targets) > MAX_WAYPOINTS:  # before converting each one
+        raise TargetError(f"targets: {len(goal.targets)} waypoints, more than the maximum of {MAX_WAYPOINTS}")
     positions = [float(v) for v in goal.joint_positions]
     if len(goal.joint_given):
         if len(goal.joint_given) != len(positions):
