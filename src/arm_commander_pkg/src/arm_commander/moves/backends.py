@@ -18,6 +18,8 @@ from __future__ import annotations
 import threading
 from typing import Any, Callable, List, Optional
 
+from arm_commander.api.states import CommanderErrorCode
+from arm_commander.moves.resolve import MoveError
 from arm_commander.planning.planner import MotionPlanner, PlannerOptions
 from arm_commander.planning.scene import PlanningScene, SceneSnapshot
 
@@ -148,7 +150,10 @@ class WorkerBackend(PlanningBackend):
         return self._worker
 
     def _call(self, token: CancelToken, snapshot: SceneSnapshot, fn: Callable[[], Any]) -> Any:
-        with self._lock:
+        while not self._lock.acquire(timeout=0.02):  # another call in flight: wait, cancellably
+            if token.is_set():
+                raise MoveError(CommanderErrorCode.CANCELLED, "cancelled while waiting for the planning worker")
+        try:
             self._view.current = snapshot
             self._inflight = token
             remove = token.on_set(lambda: self._cancel_if_current(token))
@@ -157,6 +162,8 @@ class WorkerBackend(PlanningBackend):
             finally:
                 self._inflight = None
                 remove()
+        finally:
+            self._lock.release()
 
     def _cancel_if_current(self, token: CancelToken) -> None:
         # At once; the worker also polls the token itself (it is passed with the request), so a

@@ -42,6 +42,7 @@ from arm_commander.moves.named_poses import NamedPoses
 from arm_commander.moves.outcomes import cartesian_code, plan_code
 from arm_commander.moves.resolve import MoveError, PlanningProblem, error_from_exception, resolve_request
 from arm_commander.moves.timing import first_invalid_sample, time_path
+from arm_commander.planning import time_parameterization
 from arm_commander.planning.cartesian import CartesianStatus
 from arm_commander.planning.collision import Box, Cylinder, Mesh, Sphere
 from arm_commander.planning.errors import InvalidInputError, UnknownNameError
@@ -147,6 +148,8 @@ class MoveGroup:
             cell = resolve_cell(cell)
         if cell is not None:
             baseline, frames, members = add_cell_to_scene(scene, cell)
+        # The first move's timing must not wait for TOPP-RA's import (seconds, not cancellable).
+        threading.Thread(target=time_parameterization.preload, name="preload-toppra", daemon=True).start()
         if backend == "worker":
             back: PlanningBackend = WorkerBackend(robot, scene.snapshot(), planner_options, **(worker_options or {}))
         elif backend == "local":

@@ -122,24 +122,25 @@ def check_step_count(start_pose: np.ndarray, targets: Sequence[np.ndarray], eef_
     count, the step and the bound)."""
     steps = count_interpolation_steps(start_pose, targets, eef_step, rotation_step)
     if steps > MAX_CARTESIAN_STEPS:
-        raise error(f"cartesian path: {steps:.3g} interpolation steps (eef_step {eef_step:g} m, rotation_step "
+        raise error(f"cartesian path: {steps} interpolation steps (eef_step {eef_step:g} m, rotation_step "
                     f"{rotation_step:g} rad), more than the maximum of {MAX_CARTESIAN_STEPS}: shorten the "
                     "path or use a larger step")
     return steps
+
+
+def _pose_between(T0: np.ndarray, T1: np.ndarray, t: float) -> np.ndarray:
+    """The pose a fraction ``t`` of the way from ``T0`` to ``T1`` (straight line, slerp)."""
+    T = np.eye(4)
+    T[:3, 3] = (1 - t) * T0[:3, 3] + t * T1[:3, 3]
+    T[:3, :3] = _slerp(T0[:3, :3], T1[:3, :3], t)
+    return T
 
 
 def interpolate_poses(T0: np.ndarray, T1: np.ndarray, eef_step: float, rotation_step: float) -> list[np.ndarray]:
     """Poses after ``T0`` up to and including ``T1``: straight translation, slerp rotation, each
     step moving at most ``eef_step`` [m] and rotating at most ``rotation_step`` [rad]."""
     n = _segment_steps(T0, T1, eef_step, rotation_step)
-    out = []
-    for k in range(1, n + 1):
-        t = k / n
-        T = np.eye(4)
-        T[:3, 3] = (1 - t) * T0[:3, 3] + t * T1[:3, 3]
-        T[:3, :3] = _slerp(T0[:3, :3], T1[:3, :3], t)
-        out.append(T)
-    return out
+    return [_pose_between(T0, T1, k / n) for k in range(1, n + 1)]
 
 
 def _positive(value, name: str) -> float:
@@ -184,13 +185,13 @@ def compute_cartesian_path(scene, start, waypoints: Sequence, *, link: str | Non
                  jump_threshold, [q])
     start_pose = robot.frame_pose(q, link)
     check_step_count(start_pose, targets, eef_step, rotation_step)  # before a single pose is made
-    steps = _interpolation_steps(start_pose, targets, eef_step, rotation_step)
+    segments = _segments(start_pose, targets, eef_step, rotation_step)
+    total = sum(n for _, _, _, n in segments)
     stop = walk.start_problem()
     done = 0
     if stop is None:
-        stop, done = walk.follow(steps, cancel_fn(cancel))
+        stop, done = walk.follow(segments, total, cancel_fn(cancel))
     status = CartesianStatus.COMPLETE if stop is None else stop.status
-    total = len(steps)
     fraction = 1.0 if stop is None else (done / total if total else 0.0)
     return CartesianResult(np.array(walk.path, dtype=float).reshape(-1, robot.nq), float(fraction), status,
                            stop.reason if stop else "", stop.colliding if stop else (), walk.reached,
@@ -211,15 +212,20 @@ def _waypoint_poses(waypoints) -> list[np.ndarray]:
     return targets
 
 
-def _interpolation_steps(start_pose: np.ndarray, targets: Sequence[np.ndarray], eef_step: float,
-                         rotation_step: float) -> list[Tuple[int, np.ndarray]]:
-    """(waypoint index, pose) of every interpolation step from the start pose through the targets."""
-    steps: list[Tuple[int, np.ndarray]] = []
+#: (waypoint index, segment start pose, waypoint pose, steps) of one segment of a path.
+_Segment = Tuple[int, np.ndarray, np.ndarray, int]
+
+
+def _segments(start_pose: np.ndarray, targets: Sequence[np.ndarray], eef_step: float,
+              rotation_step: float) -> list[_Segment]:
+    """The segments from the start pose through the targets; their poses are made one step at a
+    time while the path is followed (a cancel is never behind the making of every pose)."""
+    segments: list[_Segment] = []
     previous = start_pose
     for i, T in enumerate(targets):
-        steps.extend((i, P) for P in interpolate_poses(previous, T, eef_step, rotation_step))
+        segments.append((i, previous, T, _segment_steps(previous, T, eef_step, rotation_step)))
         previous = T
-    return steps
+    return segments
 
 
 @dataclasses.dataclass(frozen=True)
@@ -255,19 +261,21 @@ class _Walk:
             return _Stop(CartesianStatus.CONSTRAINT, "start state violates path constraint: " + "; ".join(bad))
         return None
 
-    def follow(self, steps: Sequence[Tuple[int, np.ndarray]], cancelled: Callable[[], bool],
+    def follow(self, segments: Sequence[_Segment], total: int, cancelled: Callable[[], bool],
                ) -> Tuple[_Stop | None, int]:
         """Takes the steps in turn until one fails: (why it stopped or None, steps achieved)."""
         rng = np.random.default_rng(0)
-        total = len(steps)
-        for k, (wp, T) in enumerate(steps):
-            if cancelled():
-                return _Stop(CartesianStatus.CANCELLED, "cancelled"), k
-            stop = self._step(T, f"at step {k + 1} of {total} (towards waypoint {wp})", rng)
-            if stop is not None:
-                return stop, k
-            if k + 1 == total or steps[k + 1][0] != wp:
-                self.reached = wp + 1
+        k = 0
+        for wp, T0, T1, n in segments:
+            for j in range(1, n + 1):
+                if cancelled():
+                    return _Stop(CartesianStatus.CANCELLED, "cancelled"), k
+                stop = self._step(_pose_between(T0, T1, j / n), f"at step {k + 1} of {total} (towards waypoint {wp})",
+                                  rng)
+                if stop is not None:
+                    return stop, k
+                k += 1
+            self.reached = wp + 1
         return None, total
 
     def _step(self, T: np.ndarray, where: str, rng: np.random.Generator) -> _Stop | None:

@@ -249,6 +249,15 @@ class SplinePath:
         return self.spline(s, order)
 
 
+def preload() -> None:
+    """Import TOPP-RA now (it takes seconds, up to 15 s on a loaded machine): a move group calls
+    this in a background thread at start, so the first move's timing does not pay for it while a
+    cancel waits."""
+    import toppra  # noqa: F401
+    import toppra.algorithm  # noqa: F401
+    import toppra.constraint  # noqa: F401
+
+
 # ---------------------------------------------------------------------- main entry points
 def time_parameterize(robot: RobotModel, path, velocity_scaling: float = 1.0,
                       acceleration_scaling: float = 1.0, *,

@@ -318,6 +318,11 @@ class PlanningWorker:
         return self._process.pid if self._process is not None else None
 
     @property
+    def requests_sent(self) -> int:
+        """How many requests (scene syncs included) were sent to worker processes so far."""
+        return self._next_id
+
+    @property
     def is_alive(self) -> bool:
         return self._process is not None and self._process.is_alive()
 
@@ -359,10 +364,15 @@ class PlanningWorker:
         from arm_commander.planning.plan_types import cancel_fn
 
         cancelled = cancel_fn(cancel)
-        # Bounded: the lock may be held by a request in flight or by the start of a replacement.
-        if not self._lock.acquire(timeout=max(0.0, timeout)):
-            raise PlanningWorkerError(f"planning worker busy: the {kind} request could not start within "
-                                      f"{timeout:.3g} s")
+        # Bounded and cancellable: the lock may be held by a request in flight or by the start
+        # of a replacement worker.
+        t0, deadline = time.monotonic(), time.monotonic() + max(0.0, timeout)
+        while not self._lock.acquire(timeout=0.02):
+            if kind in ("plan", "cartesian") and cancelled():
+                return self._cancelled_reply(kind, payload, time.monotonic() - t0, "before it started")
+            if time.monotonic() > deadline:
+                raise PlanningWorkerError(f"planning worker busy: the {kind} request could not start within "
+                                          f"{timeout:.3g} s")
         try:
             if not self.is_alive:
                 self._restart_locked()
@@ -418,7 +428,8 @@ class PlanningWorker:
                 # The computation does not poll the cancel (or not often enough): the caller
                 # gets its CANCELLED result now, the worker is replaced behind it.
                 self._kill_and_restart_later()
-                return self._cancelled_reply(kind, payload, now - t0)
+                return self._cancelled_reply(kind, payload, now - t0, f"the worker did not stop within "
+                                             f"{self._cancel_kill_grace:.3g} s and was replaced")
             if cancelled_at is None and now > deadline:
                 self._cancel.set()  # ask politely first: the planner stops within an iteration
                 cancelled_at = now
@@ -452,12 +463,11 @@ class PlanningWorker:
                                         reason=f"timeout (no reply within {timeout:.3g} s)")
         return True, reply
 
-    def _cancelled_reply(self, kind: str, payload: tuple, elapsed: float):
-        """The CANCELLED result of a plan or cartesian request whose worker was killed."""
+    def _cancelled_reply(self, kind: str, payload: tuple, elapsed: float, why: str):
+        """The CANCELLED result of a plan or cartesian request the worker did not answer."""
         import numpy as np
 
-        reason = (f"cancelled (the worker did not stop within {self._cancel_kill_grace:.3g} s and was "
-                  "replaced)")
+        reason = f"cancelled ({why})"
         names = tuple(self._robot.joint_names)
         if kind == "plan":
             from arm_commander.planning.planner import PlanResult, PlanStatus
