@@ -456,6 +456,44 @@ def test_services_are_answered_while_planning_and_cancel_stops_the_plan(at_start
     assert np.max(np.abs(joints.positions() - before)) < 1e-3
 
 
+def test_cancelled_long_plans_end_preempted_and_the_next_goal_succeeds(at_start, mover, joints):
+    """Issue 10 (4a): a cancelled long plan ends PREEMPTED at once (it never stays PREEMPTING),
+    the commander takes the next goal, and requests beyond the planning bounds end at once,
+    naming the bound. The cancel latencies (cancel sent -> result received) are printed."""
+    request = _long_planning_request(mover, joints)
+    before = joints.positions()
+    latencies = []
+    for _ in range(5):
+        goal = Goal(mover, goal_from_request(request))
+        wait_for(lambda goal=goal: MoveFeedback.PLANNING in goal.phases(), "the PLANNING feedback")
+        time.sleep(0.3)  # well into the search
+        assert not goal.done.is_set(), "the plan ended before the cancel: this test needs a longer plan"
+        t0 = time.monotonic()
+        goal.handle.cancel()
+        status, result = goal.wait(timeout=10.0)
+        latencies.append(time.monotonic() - t0)
+        assert status == GoalStatus.PREEMPTED, (status, result)
+        assert result.error_code == C.CANCELLED and not result.moved, result
+    print(f"\n[latency] commander node: cancel of a 60 s plan -> PREEMPTED: median "
+          f"{sorted(latencies)[len(latencies) // 2] * 1000:.0f} ms, max {max(latencies) * 1000:.0f} ms "
+          f"({', '.join(f'{x * 1000:.0f}' for x in latencies)} ms)")
+    rejected = [(MoveGoal(kind=MoveGoal.NAMED, named_pose="home", planning_time=1e9), ["planning_time", "60"]),
+                (MoveGoal(kind=MoveGoal.DISPLACEMENT, displacement=[0.0, 0.0, -0.1], cartesian_step=1e-9),
+                 ["cartesian_step", "0.0001"])]
+    for goal, needles in rejected:
+        status, result = Goal(mover, goal).wait(timeout=10.0)
+        assert status == GoalStatus.REJECTED and result.error_code == C.INVALID_INPUT, (status, result)
+        assert all(n in result.message for n in needles), result.message
+    for far in (MoveRequest.displacement_of(dx=1e6), MoveRequest.multi_positions([[1e6, 0.0, 1.0]])):
+        status, result = move(mover, far, timeout=10.0)
+        assert status == GoalStatus.ABORTED and result.error_code == C.UNREACHABLE, (status, result)
+        assert "reach" in result.message and not result.moved, result.message
+    assert np.max(np.abs(joints.positions() - before)) < 1e-3
+    srv("scene/clear", Trigger)()
+    status, result = move(mover, MoveRequest.joint(FAR))
+    assert status == GoalStatus.SUCCEEDED, result
+
+
 def test_cancel_during_execution_stops_the_arm(at_start, mover, joints):
     # Slow (several sim seconds, so still running when this process gets to cancel it under load).
     goal = Goal(mover, goal_from_request(MoveRequest.joint(FAR, velocity_scaling=0.1)))
