@@ -119,9 +119,10 @@ _SINGLE_TARGET = (MoveKind.POSE, MoveKind.POSITION, MoveKind.ORIENTATION)
 _MULTI_TARGET = (MoveKind.MULTI_POSE, MoveKind.MULTI_POSITION)
 #: Settings that are fractions (0, 1].
 _FRACTIONS = ("velocity_scaling", "acceleration_scaling", "accept_fraction")
-#: Settings that must be > 0, with their documented bounds (validation/planning_limits.py).
-_BOUNDED = {"planning_time": dict(positive=True, maximum=MAX_PLANNING_TIME),
-            "cartesian_step": dict(minimum=MIN_CARTESIAN_STEP)}
+#: Settings that must be > 0, with their documented bounds (validation/planning_limits.py):
+#: name -> (minimum or None, maximum or None).
+_BOUNDED: Dict[str, Tuple[Optional[float], Optional[float]]] = {
+    "planning_time": (None, MAX_PLANNING_TIME), "cartesian_step": (MIN_CARTESIAN_STEP, None)}
 #: Settings that must be > 0 or None (= not set).
 _OPTIONAL_POSITIVE = ("max_cartesian_speed", "goal_position_tolerance", "goal_orientation_tolerance")
 _CONSTRAINT_TYPES = {cls.__name__: cls for cls in (OrientationConstraintSpec, PositionConstraintSpec,
@@ -360,8 +361,8 @@ class MoveRequest:
             check_constraint(c, f"path constraint [{i}]")
         for name in _FRACTIONS:
             finite_float(getattr(self, name), name, error=TargetError, positive=True, maximum=1.0)
-        for name, bounds in _BOUNDED.items():
-            finite_float(getattr(self, name), name, error=TargetError, **bounds)
+        for name, (low, high) in _BOUNDED.items():
+            finite_float(getattr(self, name), name, error=TargetError, positive=True, minimum=low, maximum=high)
         # 0 = the driver's default tolerance.
         finite_float(self.goal_joint_tolerance, "goal_joint_tolerance", error=TargetError, non_negative=True)
         for name in _OPTIONAL_POSITIVE:
