@@ -36,6 +36,7 @@ from arm_commander.api.requests import (
     ServoRequest,
 )
 from arm_commander.validation.checks import finite_float, short_repr
+from arm_commander.validation.planning_limits import MAX_WAYPOINTS
 
 KIND_TO_MSG = {
     MoveKind.NAMED: MoveGoal.NAMED, MoveKind.JOINT: MoveGoal.JOINT, MoveKind.POSE: MoveGoal.POSE,
@@ -49,7 +50,7 @@ MSG_TO_KIND = {v: k for k, v in KIND_TO_MSG.items()}
 #: values is refused at once, its echo cut): joints per list (a manipulator has at most a few
 #: dozen), targets (waypoints) of one goal, and constraints per kind.
 MAX_GOAL_JOINTS = 64
-MAX_GOAL_TARGETS = 1000
+MAX_GOAL_TARGETS = MAX_WAYPOINTS  # the planning limit: one number for both paths
 MAX_GOAL_CONSTRAINTS = 64
 
 
