@@ -82,35 +82,13 @@ class WorkspaceBound:
 
 
 def reach_of(robot: Any) -> Tuple[np.ndarray, float]:
-    """(the first planning joint's origin in the planning frame, the arm's reach from it) at the
-    zero configuration clipped to the limits: joint-to-joint distances do not change with a
-    revolute joint's angle, so their sum bounds every reachable distance; a prismatic joint adds
-    its stroke."""
-    import pinocchio as pin
+    """(the first planning joint's origin in the planning frame, the arm's reach from it): the
+    reach sphere of the end-effector link (:func:`~.state_checker.reach_sphere`, the one reach
+    computation the planning bounds use too)."""
+    from arm_commander.planning.state_checker import reach_sphere
 
-    model = robot.model
-    data = model.createData()
-    q = np.clip(np.zeros(robot.nq), robot.lower, robot.upper)
-    pin.forwardKinematics(model, data, q)
-    pin.updateFramePlacements(model, data)
-    ee = robot.frame_id(robot.end_effector_link)
-    frame = model.frames[ee]
-    joint = int(frame.parentJoint if hasattr(frame, "parentJoint") else frame.parent)   # pinocchio 3+ / 2
-    chain = []
-    while joint > 0:
-        chain.append(joint)
-        joint = int(model.parents[joint])
-    chain.reverse()
-    if not chain:
-        return np.asarray(data.oMf[ee].translation, dtype=float).copy(), 0.0
-    points = [np.asarray(data.oMi[j].translation, dtype=float) for j in chain]
-    points.append(np.asarray(data.oMf[ee].translation, dtype=float))
-    reach = float(sum(np.linalg.norm(b - a) for a, b in zip(points, points[1:], strict=False)))
-    for j in chain:
-        if model.joints[j].shortname().startswith("JointModelP"):    # prismatic (PX, PY, PZ, unaligned), planar
-            i = model.joints[j].idx_q
-            reach += float(max(abs(model.lowerPositionLimit[i]), abs(model.upperPositionLimit[i])))
-    return points[0].copy(), reach
+    centre, radius, _ = reach_sphere(robot, robot.end_effector_link)
+    return centre, radius
 
 
 def default_bound(robot: Any, factor: float = DEFAULT_REACH_FACTOR, *, source: Optional[str] = None) -> WorkspaceBound:
