@@ -56,6 +56,12 @@ stop:
   hard_deceleration_scale: 1.0     # stop service, e-stop, protective stop
   settle_timeout: 1.0              # after the ramp, wait at most this long for rest
 
+watchdog:                   # orphaned trajectories (wall clock): a goal whose owner node is gone
+  enabled: true             #   is stopped with the cancel ramp and ABORTED with the reason
+  rate: 10.0                # owner probes per wall second (node API ping, status connection)
+  probe_timeout: 0.5        # one probe [wall s]; a timeout is doubt, not death
+  unresponsive_timeout: 3.0 # an owner that does not answer this long counts as gone [wall s]
+
 safety:
   check_self_collision: true
   contact_distance: 0.0     # contacts at or below this distance count (negative = penetration)

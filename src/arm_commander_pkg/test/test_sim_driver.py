@@ -188,6 +188,25 @@ def test_cancel_brakes_within_the_limits_then_reports_preempted(driver, kin, cel
     assert np.all(np.abs(d.measurement.velocity) < 1e-3)  # and stays at rest
 
 
+def test_abort_goal_brakes_like_a_cancel_then_reports_aborted_with_the_reason(driver, kin, cell):
+    """The orphan watchdog's call: the owner of the goal is gone."""
+    d, rec = driver
+    q0 = position(d)
+    q1 = target_over_tile(kin, cell, (2, 1), 0.10)
+    d.submit_goal("orphan", TrajectoryGoal(move(q0, q1, 2.0)))
+    d.run_for(1.0)
+    assert np.abs(d.measurement.velocity).max() > 0.3
+    d.abort_goal("someone else's", "owner gone")  # not the active goal: ignored
+    d.abort_goal("orphan", "the goal's owner /client is gone")
+    assert run_until(d, lambda: rec.outcome("orphan") is not None, 3.0)
+    outcome = rec.outcome("orphan")
+    assert outcome.status is GoalStatus.ABORTED and "/client is gone" in outcome.message
+    assert np.all(np.abs(d.measurement.velocity) < 1e-3)
+    assert np.abs(position(d) - q1).max() > 0.05  # stopped short of the target
+    d.run_for(0.5)
+    assert np.all(np.abs(d.measurement.velocity) < 1e-3)
+
+
 @pytest.mark.parametrize("kind", ["names", "limits", "velocity", "times", "nan", "start", "too_fast", "tolerance"])
 def test_invalid_goal_is_rejected_without_motion(driver, kind):
     d, rec = driver

@@ -14,6 +14,8 @@ from typing import Any, Callable, Dict, List, Optional, Tuple
 
 import numpy as np
 
+from arm_commander.api.clock_jumps import ClockJump, ClockJumpDetector
+
 __all__ = ["JointStateSample", "JointStateBuffer", "JointStateRecording"]
 
 
@@ -70,22 +72,64 @@ class JointStateRecording:
 
 class JointStateBuffer:
     """Thread-safe ring buffer of the latest joint states plus fan-out to recordings and
-    listeners. Cores feed it with :meth:`push`."""
+    listeners. Cores feed it with :meth:`push`.
+
+    Restarts: a sample stamped earlier than the latest one (the robot's clock restarted, e.g. the
+    sim driver came back with its clock at 0), or a call of :meth:`restart` (the owner saw ROS
+    time jump back), clears the buffer, increments :attr:`epoch` and tells the restart listeners
+    (:meth:`add_restart_listener`) once; samples of the old clock are never mixed with new ones."""
 
     def __init__(self, capacity: int = 2000) -> None:
         self._lock = threading.Lock()
         self._buffer: "collections.deque[JointStateSample]" = collections.deque(maxlen=capacity)
         self._listeners: Dict[int, Callable[[JointStateSample], None]] = {}
+        self._restart_listeners: Dict[int, Callable[[ClockJump], None]] = {}
         self._next = 0
         self._new = threading.Condition(self._lock)
+        self._clock = ClockJumpDetector()
+        #: increments at every restart (clock jump back)
+        self.epoch = 0
 
     def push(self, sample: JointStateSample) -> None:
+        jump = self._clock.update(sample.time)
+        if jump is not None:
+            self._restart(jump)
         with self._lock:
             self._buffer.append(sample)
             listeners = list(self._listeners.values())
             self._new.notify_all()
         for fn in listeners:
             fn(sample)
+
+    def restart(self, jump: ClockJump) -> None:
+        """The robot's clock restarted (``jump``, seen on another clock reading, e.g. ROS time):
+        clear the samples unless the latest is of the new clock already (nearer ``jump.after``
+        than ``jump.before``), new epoch, tell the restart listeners."""
+        latest = self.latest()
+        if latest is None or latest.time > (jump.before + jump.after) / 2:
+            self._clock.reset()
+            self._restart(jump)
+
+    def _restart(self, jump: ClockJump) -> None:
+        with self._lock:
+            self._buffer.clear()
+            self.epoch += 1
+            listeners = list(self._restart_listeners.values())
+            self._new.notify_all()
+        for fn in listeners:
+            fn(jump)
+
+    def add_restart_listener(self, fn: Callable[[ClockJump], None]) -> Callable[[], None]:
+        """Call ``fn(jump)`` at every restart (from the thread that noticed it); returns a remover."""
+        with self._lock:
+            key = self._next
+            self._next += 1
+            self._restart_listeners[key] = fn
+
+        def remove() -> None:
+            with self._lock:
+                self._restart_listeners.pop(key, None)
+        return remove
 
     def latest(self) -> Optional[JointStateSample]:
         with self._lock:
@@ -97,11 +141,16 @@ class JointStateBuffer:
             items = list(self._buffer)
         return items if since is None else [s for s in items if s.time >= since]
 
-    def wait_for_sample(self, after_time: float, timeout: float) -> Optional[JointStateSample]:
-        """Block until a sample newer than ``after_time`` arrives (or timeout); it or None."""
+    def wait_for_sample(self, after_time: float, timeout: float,
+                        epoch: Optional[int] = None) -> Optional[JointStateSample]:
+        """Block until a sample newer than ``after_time`` arrives (or timeout); it or None.
+        With ``epoch`` (the :attr:`epoch` ``after_time`` belongs to): after a restart any sample
+        of the new clock will do (the old clock's times mean nothing on the new one)."""
         deadline = time.monotonic() + max(0.0, timeout)
         with self._lock:
             while True:
+                if epoch is not None and epoch != self.epoch:
+                    after_time = -float("inf")
                 if self._buffer and self._buffer[-1].time > after_time:
                     return self._buffer[-1]
                 remaining = deadline - time.monotonic()

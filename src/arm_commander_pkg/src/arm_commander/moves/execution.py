@@ -44,6 +44,7 @@ class ExecutionStatus(enum.Enum):
     TIMEOUT = "timeout"              # no result within the bound (the goal was cancelled)
     UNAVAILABLE = "unavailable"      # no driver to send it to
     ROBOT_STOPPED = "robot stopped"  # not sent: the robot is in a protective / emergency stop, not running
+    DRIVER_LOST = "driver lost"      # the driver died or hung mid-motion (no joint states / action server)
 
 
 @dataclass(frozen=True)
@@ -135,8 +136,21 @@ class StateSync:
         self.sync_timeout = float(sync_timeout)
         self.rest_velocity = float(rest_velocity)
         self.rest_timeout = float(rest_timeout)
-        #: robot time of the at-rest state that ended the last move
+        #: robot time of the at-rest state that ended the last move (-inf after a clock restart)
         self.last_end_time = -float("inf")
+        #: the latest clock restart seen (None before any): its description
+        self.last_restart: Optional[str] = None
+        buffer.add_restart_listener(self._on_restart)
+
+    def _on_restart(self, jump) -> None:
+        # The old clock's times mean nothing on the new one: the previous move's end goes too.
+        self.last_end_time = -float("inf")
+        self.last_restart = jump.describe(f"the clock of {self.source}")
+
+    @property
+    def epoch(self) -> int:
+        """The buffer's restart count now (a request remembers it with its robot time)."""
+        return self.buffer.epoch
 
     def latest(self) -> Optional[JointStateSample]:
         return self.buffer.latest()
@@ -145,14 +159,17 @@ class StateSync:
         s = self.buffer.latest()
         return 0.0 if s is None else s.time
 
-    def plan_state(self, request_time: float) -> JointStateSample:
+    def plan_state(self, request_time: float, request_epoch: Optional[int] = None) -> JointStateSample:
         """The state to plan from: stamped at or after ``request_time`` (robot time of the
         request's arrival) and after the end of the previous move, waiting at most
         ``sync_timeout`` for it. Under load states arrive late; the latest one received may
         have been measured during the previous move (the driver then refuses the plan's start
-        point). StaleStateError naming both times when no such state arrives."""
+        point). After a clock restart (``request_epoch``, the :attr:`epoch` at the request's
+        arrival, differs from the buffer's) the first state of the new clock will do.
+        StaleStateError naming both times when no such state arrives."""
+        epoch = self.buffer.epoch if request_epoch is None else request_epoch
         need = max(request_time, self.last_end_time)
-        s = self.buffer.wait_for_sample(need - 1e-9, self.sync_timeout)
+        s = self.buffer.wait_for_sample(need - 1e-9, self.sync_timeout, epoch=epoch)
         if s is not None:
             return s
         latest = self.buffer.latest()
@@ -172,7 +189,10 @@ class StateSync:
         prev = self.buffer.latest()
         after = -float("inf") if prev is None else prev.time
         last = None
+        epoch = self.buffer.epoch
         while True:
+            if self.buffer.epoch != epoch:
+                return f"{self.last_restart} during the move, so the arm is not known to be at rest"
             s = self.buffer.wait_for_sample(after, max(0.0, min(0.5, deadline - time.monotonic())))
             if s is not None:
                 after, last = s.time, s

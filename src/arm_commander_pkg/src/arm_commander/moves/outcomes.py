@@ -108,6 +108,8 @@ EXECUTION_OUTCOMES: Dict[ExecutionStatus, ExecutionOutcome] = {
     ExecutionStatus.UNAVAILABLE: ExecutionOutcome(S.ERROR, C.NOT_READY, False, "{message}"),
     ExecutionStatus.ROBOT_STOPPED: ExecutionOutcome(S.ABORTED, C.EXECUTION_FAILED, False,
                                                     "execution aborted: {message}"),
+    # Not rest-checked: no joint state will come from a dead driver; the result goes out at once.
+    ExecutionStatus.DRIVER_LOST: ExecutionOutcome(S.ERROR, C.EXECUTION_FAILED, True, "execution aborted: {message}"),
 }
 
 #: control_msgs/FollowJointTrajectoryResult error codes (the real driver's and the sim's).

@@ -97,6 +97,8 @@ class MoveRun:
         self.context = context
         self.request = request
         self.request_time = float(request_time)
+        # The joint-state clock's restart count at the request (a restart makes request_time moot).
+        self.request_epoch = context.states.epoch
         self.name = name
         self.token = CancelToken()
         self.plan_state_time = 0.0
@@ -137,7 +139,7 @@ class MoveRun:
             if problem:
                 raise MoveError(C.NOT_READY, problem)
             self._feedback(MovePhase.PLANNING, 0.0, f"planning {request.description}")
-            sample = ctx.states.plan_state(self.request_time)
+            sample = ctx.states.plan_state(self.request_time, self.request_epoch)
             self.plan_state_time = sample.time
             return ctx.group.plan_move(request, np.array(sample.position, dtype=float), self.token)
         except StaleStateError as exc:

@@ -73,6 +73,17 @@ class StopConfig:
 
 
 @dataclass(frozen=True)
+class WatchdogConfig:
+    """The orphan watchdog (wall-clock, off the physics loop): a trajectory goal whose owner (the
+    node that sent it) is gone is stopped with the cancel ramp and ABORTED with the reason."""
+
+    enabled: bool = True
+    rate: float = spec(10.0, positive=True, maximum=100.0)          # probes per wall second
+    probe_timeout: float = spec(0.5, positive=True, maximum=10.0)   # one XML-RPC probe [wall s]
+    unresponsive_timeout: float = spec(3.0, positive=True)          # an owner that does not answer [wall s]
+
+
+@dataclass(frozen=True)
 class SafetyConfig:
     """Protective-stop contact detection."""
 
@@ -174,6 +185,7 @@ class SimDriverConfig:
     control: ControlConfig = field(default_factory=ControlConfig)
     tolerances: TolerancesConfig = field(default_factory=TolerancesConfig)
     stop: StopConfig = field(default_factory=StopConfig)
+    watchdog: WatchdogConfig = field(default_factory=WatchdogConfig)
     safety: SafetyConfig = field(default_factory=SafetyConfig)
     range_finder: RangeFinderConfig = field(default_factory=RangeFinderConfig)
     camera: CameraConfig = field(default_factory=CameraConfig)

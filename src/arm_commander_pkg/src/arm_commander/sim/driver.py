@@ -195,6 +195,11 @@ class SimDriver(SimOnlyBodies, URController):
         """Brake goal `goal_id` to rest and report it PREEMPTED (ignored if it is not active)."""
         self._requests.put(lambda: self._cancel(goal_id))
 
+    def abort_goal(self, goal_id: Hashable, reason: str) -> None:
+        """Brake goal `goal_id` to rest with the cancel ramp and report it ABORTED with `reason`
+        (the orphan watchdog: its owner is gone). Ignored if it is not the active goal."""
+        self._requests.put(lambda: self._abort(goal_id, reason))
+
     def stream(self, command: TrajectoryCommand) -> None:
         """Replace the motion in progress by `command` (the streaming command input); an empty
         command brakes to rest. The listener hears on_command_status."""
@@ -350,6 +355,16 @@ class SimDriver(SimOnlyBodies, URController):
 
     def _cancel(self, goal_id: Hashable) -> None:
         self.motion.cancel(goal_id, self.motion_time, self.measurement.position, self.measurement.velocity)
+
+    def _abort(self, goal_id: Hashable, reason: str) -> None:
+        motion = self.motion
+        if motion.goal is None or motion.goal.goal_id != goal_id:
+            return
+        m = self.measurement
+        motion.stop(self.motion_time, m.position, m.velocity, self.config.stop.cancel_deceleration_scale,
+                    GoalStatus.ABORTED, ErrorCode.SUCCESSFUL, reason)
+        self.listener.on_log("warn", f"goal {goal_id} stopped: {reason}")
+        self._publish_status(force=True)
 
     def _in_motion_time(self, command: TrajectoryCommand) -> TrajectoryCommand:
         """`command` with its start (sim time) moved onto the motion-time axis."""

@@ -10,7 +10,9 @@ are ur_robot_driver's, so a client written for the real UR driver drives the sim
 
   publishes   joint_states (sensor_msgs/JointState, 125 Hz sim time), /clock (rosgraph_msgs/Clock),
               speed_scaling_factor and ur_hardware_interface/... (see `hardware_interface.py`)
-  action      scaled_pos_joint_traj_controller/follow_joint_trajectory (control_msgs/FollowJointTrajectory)
+  action      scaled_pos_joint_traj_controller/follow_joint_trajectory (control_msgs/FollowJointTrajectory);
+              a goal whose owner (the node that sent it) dies is stopped with the cancel ramp and
+              ABORTED naming the owner (the ~watchdog, `owner_probe.py`)
   services    ur_hardware_interface/dashboard/..., set_speed_slider, set_io; controller_manager/...
               (see `hardware_interface.py`, `controller_manager.py`)
   subscribes  joint_group_vel_controller/command (std_msgs/Float64MultiArray)
@@ -55,6 +57,7 @@ from arm_commander.sim.plugins import PluginError
 from arm_commander.sim.ros import convert
 from arm_commander.sim.ros.controller_manager import ControllerManagerServer
 from arm_commander.sim.ros.hardware_interface import HardwareInterfaceServer
+from arm_commander.sim.ros.owner_probe import OrphanWatchdog, OwnerProbe
 from arm_commander.sim.trajectory import ErrorCode
 
 # Wall-clock time a service waits for the simulation thread (a capture renders 640x480).
@@ -89,6 +92,11 @@ class SimDriverNode(DriverListener):
         self.image_pub = rospy.Publisher(t.image, Image, queue_size=2)
         self.info_pub = rospy.Publisher(t.camera_info, CameraInfo, queue_size=2)
         self.servers = [self._action_server(t.trajectory_action, control_msgs)]
+        w = config.watchdog
+        # Orphaned goals (their owner node is gone) are stopped and aborted: see owner_probe.py.
+        self.watchdog = OrphanWatchdog(OwnerProbe(self.servers[0].status_pub, w.probe_timeout),
+                                       self.driver.abort_goal, rate=w.rate,
+                                       unresponsive_timeout=w.unresponsive_timeout) if w.enabled else None
         rospy.Subscriber(t.estop, Bool, self._on_estop, queue_size=10)
         rospy.Service(t.protective_stop_service, Trigger, self._on_protective_stop)
         rospy.Service(t.digital_input_service, SetIO, self._on_digital_input)
@@ -158,6 +166,9 @@ class SimDriverNode(DriverListener):
         goal_id = handle.get_goal_id().id
         with self._lock:
             self._handles[goal_id] = (handle, msgs)
+        if self.watchdog is not None and msgs is control_msgs:
+            header = getattr(handle.goal, "_connection_header", None) or {}
+            self.watchdog.track(goal_id, header.get("callerid", ""))
         self.driver.submit_goal(goal_id, convert.goal_from_msg(handle.get_goal(), self._stamp_to_sim))
 
     def _on_cancel(self, handle: actionlib.ServerGoalHandle) -> None:
@@ -212,6 +223,8 @@ class SimDriverNode(DriverListener):
     def _handle(self, goal_id, drop: bool = False) -> Tuple[Optional[actionlib.ServerGoalHandle], Any]:
         with self._lock:
             entry = self._handles.pop(goal_id, None) if drop else self._handles.get(goal_id)
+        if drop and self.watchdog is not None:
+            self.watchdog.forget(goal_id)
         return entry if entry is not None else (None, None)
 
     def on_goal_accepted(self, goal_id) -> None:
