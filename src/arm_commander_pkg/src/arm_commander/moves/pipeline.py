@@ -101,6 +101,7 @@ class MoveRun:
         self.request_epoch = context.states.epoch
         self.name = name
         self.token = CancelToken()
+        self.abort_reason = ""
         self.plan_state_time = 0.0
         self._on_feedback = on_feedback
         self._t0 = time.perf_counter()
@@ -110,6 +111,12 @@ class MoveRun:
     def cancel(self) -> None:
         """Cancel the planning or the motion (returns at once; :meth:`run` then ends ABORTED /
         CANCELLED once the arm is at rest, or with its own result if it finished first)."""
+        self.token.set()
+
+    def abort(self, reason: str) -> None:
+        """Stop it like :meth:`cancel`, but the result is ABORTED EXECUTION_FAILED with ``reason``
+        (not a cancel on request: e.g. the robot's clock restarted)."""
+        self.abort_reason = reason
         self.token.set()
 
     @property
@@ -209,6 +216,8 @@ class MoveRun:
     def _outcome(self, state: GeneralCommanderStates, code: CommanderErrorCode, message: str, moved: bool = False,
                  planning_time: float = 0.0, execution_time: float = 0.0, *, plan: Optional[MovePlan] = None,
                  trajectory: Optional[Trajectory] = None) -> MoveOutcome:
+        if self.abort_reason and code is C.CANCELLED:
+            state, code, message = S.ABORTED, C.EXECUTION_FAILED, f"aborted: {self.abort_reason} ({message})"
         s = self.context.states.latest()
         result = MoveResult(state, code, message, planning_time, execution_time, moved,
                             None if s is None else tuple(s.position))

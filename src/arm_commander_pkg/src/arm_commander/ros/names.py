@@ -26,7 +26,7 @@ DEFAULT_NAMES: Dict[str, str] = {
     "load_named_poses": "named_poses/load",
     "compute_fk": "kinematics/compute_fk", "compute_ik": "kinematics/compute_ik",
     "check_state_validity": "kinematics/check_state_validity", "get_robot_info": "get_robot_info",
-    "scene_markers": "scene_markers", "reset_robot": "reset_robot",
+    "scene_markers": "scene_markers", "reset_robot": "reset_robot", "status": "status",
 }
 
 

@@ -16,6 +16,13 @@ move action, never a ROS callback) until the driver's goal ends, is cancelled, o
 Results are matched by the driver goal's handle (actionlib goal id), so the result of another
 client's trajectory goal can never be mistaken for ours.
 
+Driver death: during a goal the executor watches the driver in WALL time (with sim time the
+ROS clock stops when the driver dies): the action server disconnected (a killed driver's
+connections close at once) or no joint state for ``driver_timeout`` wall seconds (a hung one)
+ends the goal at once as DRIVER_LOST ("the driver /sim_driver is gone: ..."), without waiting
+for a stop confirmation that cannot come; :meth:`FollowJointTrajectoryExecutor.driver_problem`
+says the same between goals (the node's ERROR state and NOT_READY refusals).
+
 Time: the deadline of a goal is in ROS time (sim time under /use_sim_time: a slow or fast
 simulation stretches it accordingly), guarded by a wall-clock watchdog that gives up when the
 ROS clock stops advancing.
@@ -24,7 +31,7 @@ from __future__ import annotations
 
 import threading
 import time
-from typing import Optional
+from typing import Callable, Optional
 
 import actionlib
 import rospy
@@ -53,12 +60,18 @@ class FollowJointTrajectoryExecutor:
         robot_state: the driver's robot state (None: moves are never held back by it).
         stop_report_timeout: wall seconds to wait, after the driver aborted a goal on its own,
             for the robot state that says why (a protective stop arrives on another topic).
+        joint_state_age: wall seconds since the latest joint state (None before any), e.g.
+            ``JointStateMonitor.age_wall``; None: joint-state silence is not watched.
+        joint_state_topic: its topic, for messages.
+        driver_timeout: wall seconds of joint-state silence that mean the driver is gone.
     """
 
     def __init__(self, action_name: str, *, goal_time_tolerance: float = 0.0,
                  deadline_margin: float = 5.0, clock_stall_timeout: float = 5.0,
                  cancel_timeout: float = 5.0, robot_state: Optional[RobotStateMonitor] = None,
-                 stop_report_timeout: float = 1.0, state_timeout: float = 2.0):
+                 stop_report_timeout: float = 1.0, state_timeout: float = 2.0,
+                 joint_state_age: Optional[Callable[[], Optional[float]]] = None,
+                 joint_state_topic: str = "joint_states", driver_timeout: float = 1.0):
         self.action_name = rospy.resolve_name(action_name)
         self.state_timeout = state_timeout
         self.robot_state = robot_state if robot_state is not None else RobotStateMonitor()
@@ -68,6 +81,29 @@ class FollowJointTrajectoryExecutor:
         self._deadline_margin = deadline_margin
         self._clock_stall_timeout = clock_stall_timeout
         self.cancel_timeout = cancel_timeout
+        self._joint_state_age = joint_state_age
+        self._joint_state_topic = joint_state_topic
+        self.driver_timeout = driver_timeout
+        self._driver_node = ""  # the action server's node, once seen
+
+    def driver_node(self) -> str:
+        """The node serving the trajectory action (from its status messages; "" before any)."""
+        status = self._client.last_status_msg
+        if status is not None:
+            self._driver_node = status._connection_header.get("callerid", "") or self._driver_node
+        return self._driver_node or "(unknown node)"
+
+    def driver_problem(self) -> str:
+        """Why the driver counts as gone now ("" when it is there): its action server not
+        connected, or no joint state for ``driver_timeout`` wall seconds (never blocks)."""
+        if not self.server_connected():
+            return (f"the driver {self.driver_node()} is gone: its trajectory action {self.action_name} "
+                    "is not connected")
+        age = self._joint_state_age() if self._joint_state_age is not None else None
+        if age is not None and age > self.driver_timeout:
+            return (f"the driver {self.driver_node()} is gone: no joint state on {self._joint_state_topic} "
+                    f"for {age:.2f} s (limit {self.driver_timeout:g} s of wall time)")
+        return ""
 
     @property
     def name(self) -> str:
@@ -108,6 +144,9 @@ class FollowJointTrajectoryExecutor:
         remove_cancel_hook = cancel.on_set(handle.cancel)
         try:
             why = self._wait(run, cancel)
+            if run.driver_lost:
+                handle.cancel()  # in case it is only hung: it must not resume the motion later
+                return ExecutionResult(ExecutionStatus.DRIVER_LOST, why, 0, rospy.get_time() - run.start_ros)
             if not run.done.is_set():
                 handle.cancel()
                 if not run.done.wait(self.cancel_timeout):
@@ -126,6 +165,10 @@ class FollowJointTrajectoryExecutor:
         while not run.done.wait(0.02):
             if cancel.is_set():
                 return ""
+            lost = self.driver_problem()
+            if lost:
+                run.driver_lost = True
+                return lost
             now_ros = rospy.get_time()
             run.advance(now_ros)
             stopped = self.robot_state.blocking_reason()
@@ -189,6 +232,7 @@ class _Run:
         self.start_ros = start_ros
         self.done = threading.Event()
         self.stop_reason = ""
+        self.driver_lost = False
         self.trajectory_time = 0.0
         self.scaling = robot_state.scaling()
         self._robot_state = robot_state

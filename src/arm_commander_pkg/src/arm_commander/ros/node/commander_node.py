@@ -17,6 +17,8 @@ process) and hands it to separate capabilities, each in its own module:
                                    ~frames/registry (FrameRegistry, latched)
   markers.SceneMarkerPublisher     ~scene_markers (visualization_msgs/MarkerArray, latched)
 
+  liveness.CommanderLiveness        ~status (std_msgs/String, latched): READY or ERROR: <reason>
+                                   (the driver gone); clock jumps back handled as a restart
   reset_robot (std_srvs/Trigger)   ~reset_robot: dashboard unlock_protective_stop (+ play if the
                                    program stopped), as the operator would after a protective stop
 
@@ -56,6 +58,9 @@ Parameters (private):
   rest_velocity (1e-3), rest_timeout (5.0)  after the driver's result, a move ends once a joint
                            state received after it shows every joint below rest_velocity [rad/s];
                            not within rest_timeout [wall s]: the move ends with an ERROR
+  driver_timeout (1.0)     no joint state for this long [wall s], or the trajectory action not
+                           connected: the driver is gone; the move in flight ends ABORTED naming
+                           it, ~status says ERROR, moves are refused until it is back (liveness.py)
 
 Plans run in the planning worker process, so the node's callbacks keep being served while a plan
 is computed (bench/commander.py measures it).
@@ -83,6 +88,7 @@ from arm_commander.ros.joint_states import JointStateMonitor
 from arm_commander.ros.names import merged, under
 from arm_commander.ros.node.frame_services import FrameServices
 from arm_commander.ros.node.kinematics_services import KinematicsServices
+from arm_commander.ros.node.liveness import CommanderLiveness
 from arm_commander.ros.node.markers import SceneMarkerPublisher
 from arm_commander.ros.node.move_action import MotionArbiter, MoveActionServer
 from arm_commander.ros.node.named_pose_services import NamedPoseServices
@@ -123,6 +129,7 @@ class NodeParams:
     state_sync_timeout: float = spec(5.0, **_PERIOD)
     rest_velocity: float = spec(1e-3, **_PERIOD)
     rest_timeout: float = spec(5.0, **_PERIOD)
+    driver_timeout: float = spec(1.0, positive=True)
     names: Dict[str, str] = dataclasses.field(default_factory=dict)   # overrides of DEFAULT_NAMES
 
     def check(self) -> None:
@@ -184,7 +191,10 @@ class CommanderNode:
                                                       deadline_margin=p.deadline_margin,
                                                       clock_stall_timeout=p.clock_stall_timeout,
                                                       cancel_timeout=p.cancel_timeout,
-                                                      robot_state=self.robot_state.monitor)
+                                                      robot_state=self.robot_state.monitor,
+                                                      joint_state_age=self.state.age_wall,
+                                                      joint_state_topic=self.state.topic,
+                                                      driver_timeout=p.driver_timeout)
         self.frames = FrameBroadcaster(group, self.scene_lock, names["frame_registry"], p.tf_rate)
         self.markers = SceneMarkerPublisher(names["scene_markers"], lambda: group.scene, p.marker_period,
                                             scene_lock=self.scene_lock)
@@ -202,6 +212,10 @@ class CommanderNode:
         self.servo = ServoActionServer(names["servo"], names["servo_twist"], d, group, self.state.buffer,
                                        self.arbiter, self.robot_state.monitor, switch_timeout=p.switch_timeout)
         self.reset_service = rospy.Service(names["reset_robot"], Trigger, self._on_reset)
+        self.liveness = CommanderLiveness(names["status"], self.executor.driver_problem, self.state.buffer,
+                                          self.move.abort_all)
+        self.move.context.not_ready = self.liveness.not_ready
+        self.move.clock_watch = self.liveness.clock
         self.markers.publish_now()
 
     # ------------------------------------------------------------------ shared helpers
@@ -229,6 +243,7 @@ class CommanderNode:
                 "joint_state_age_s": None if age is None else round(age, 3),
                 "trajectory_action": self.executor.action_name,
                 "driver_connected": self.executor.server_connected(),
+                "status": self.liveness.status,
                 "robot_state": self.robot_state.monitor.state.describe(),
                 "robot_blocked": self.robot_state.monitor.blocking_reason(),
                 "driver_interfaces": self.driver.as_dict(),

@@ -81,7 +81,8 @@ class SceneMarkerPublisher:
         self._pub = rospy.Publisher(topic, MarkerArray, queue_size=2, latch=True)
         self._timer: Optional[rospy.Timer] = None
         if period > 0:
-            self._timer = rospy.Timer(rospy.Duration.from_sec(period), lambda _e: self.publish_now())
+            self._timer = rospy.Timer(rospy.Duration.from_sec(period), lambda _e: self.publish_now(),
+                                      reset=True)  # survives a clock jump
 
     def publish_now(self) -> None:
         try:

@@ -38,6 +38,7 @@ from arm_commander.api.states import CommanderErrorCode, GeneralCommanderStates
 from arm_commander.moves.execution import StateSync, TrajectoryExecutor
 from arm_commander.moves.move_group import MoveGroup
 from arm_commander.moves.pipeline import MoveContext, MoveRun
+from arm_commander.ros.action_util import wall_status_heartbeat
 from arm_commander.ros.convert import trajectory_to_msg
 from arm_commander.ros.joint_states import JointStateMonitor
 from arm_commander.ros.move_convert import request_from_goal
@@ -117,10 +118,13 @@ class MoveActionServer:
                               rest_velocity=rest_velocity, rest_timeout=rest_timeout)
         self.context = MoveContext(group, executor, self.sync)
         self._on_goal_end = on_goal_end
+        #: a RosClockWatch (set by the node): polled when a goal arrives
+        self.clock_watch = None
         self._runs: Dict[str, MoveRun] = {}
         self._lock = threading.Lock()
         self.server = actionlib.ActionServer(name, MoveAction, self._on_goal, self._on_cancel, auto_start=False)
         self.server.start()
+        wall_status_heartbeat(self.server)  # clients watch it; actionlib's stops with the sim clock
 
     def _result(self, state, code, message: str) -> MoveResult:
         s = self.state.latest()
@@ -144,6 +148,8 @@ class MoveActionServer:
         def feedback(phase: MovePhase, progress: float, text: str) -> None:
             handle.publish_feedback(MoveFeedback(phase=_PHASES[phase], progress=progress, state=text))
 
+        if self.clock_watch is not None:
+            self.clock_watch.poll()  # a ROS time that jumped back clears the old clock's joint states first
         # Robot (ROS) time of the goal's arrival: the plan starts from a joint state at least this new.
         run = MoveRun(self.context, request, rospy.get_time(), feedback, name=f"commander: move goal {goal_id}")
         with self._lock:
@@ -178,3 +184,11 @@ class MoveActionServer:
             runs = list(self._runs.values())
         for run in runs:
             run.cancel()
+
+    def abort_all(self, reason: str) -> int:
+        """Abort every move in flight with ``reason`` (ABORTED, EXECUTION_FAILED); how many."""
+        with self._lock:
+            runs = list(self._runs.values())
+        for run in runs:
+            run.abort(reason)
+        return len(runs)

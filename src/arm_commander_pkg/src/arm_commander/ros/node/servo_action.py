@@ -40,6 +40,7 @@ from arm_commander.moves.execution import wait_until_at_rest
 from arm_commander.moves.robot_state import RobotStateMonitor
 from arm_commander.moves.servo import ServoIO, ServoSession
 from arm_commander.planning.driver_interfaces import DriverInterfaces
+from arm_commander.ros.action_util import wall_status_heartbeat
 from arm_commander.ros.controller_switch import BEST_EFFORT, STRICT, switch_controllers
 from arm_commander.ros.move_convert import request_from_servo_goal, servo_goal_from_request
 
@@ -89,6 +90,7 @@ class ServoActionServer:
         self._twist_sub = rospy.Subscriber(twist_topic, ServoTwist, self._on_twist, queue_size=20)
         self.server = actionlib.ActionServer(name, ServoAction, self._on_goal, self._on_cancel, auto_start=False)
         self.server.start()
+        wall_status_heartbeat(self.server)
 
     # ------------------------------------------------------------------ ServoIO
     def _stream(self, names: Sequence[str], positions, velocities, t: float, start_time=None) -> None:

@@ -74,7 +74,8 @@ class FrameBroadcaster:
         self._registry_pub = rospy.Publisher(registry_topic, FrameRegistry, queue_size=5, latch=True)
         self._send_lock = threading.Lock()
         self.changed()
-        self._timer = rospy.Timer(rospy.Duration.from_sec(1.0 / rate), lambda _event: self._broadcast())
+        self._timer = rospy.Timer(rospy.Duration.from_sec(1.0 / rate), lambda _event: self._broadcast(),
+                                  reset=True)  # reset: survive ROS time jumping back (a restarted sim clock)
 
     @property
     def version(self) -> int:
