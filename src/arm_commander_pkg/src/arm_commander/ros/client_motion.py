@@ -21,7 +21,7 @@ from arm_commander_pkg.msg import MoveAction, MoveFeedback, ServoAction, ServoTw
 from arm_commander.api.core import JointStateBuffer, MoveHandle, MovePhase, MoveResult
 from arm_commander.api.poses import TargetError, parse_twist
 from arm_commander.api.states import CommanderErrorCode, GeneralCommanderStates
-from arm_commander.ros.action_util import action_server_connected, wait_for_action_server
+from arm_commander.ros.action_util import StatusHeartbeat, action_server_connected, wait_for_action_server
 
 __all__ = ["MotionClient"]
 
@@ -62,6 +62,9 @@ class MotionClient:
         self._handles: Dict[str, Tuple[MoveHandle, Any]] = {}
         self._closed = False
         self._move_name = names["move"]
+        # The node's status heartbeat (wall time): a killed node disconnects at once, a hung one
+        # stops beating; either ends the moves in flight (their result can never arrive).
+        self._heartbeat = StatusHeartbeat(self._move_client, names["move"], timeout=lost_node_timeout)
         self._watchdog: Optional[threading.Thread] = None
 
     def connect(self, deadline: float) -> bool:
@@ -184,23 +187,20 @@ class MotionClient:
                             f"the commander node ended the goal (status {status}) without a result: {text}")
 
     def _watch_moves(self) -> None:
-        """End moves whose node has gone away (their result can never arrive)."""
-        lost_since: Optional[float] = None
+        """End moves whose node has gone away (their result can never arrive): the move action
+        disconnected, or its status heartbeat silent for ``lost_node_timeout`` wall seconds."""
         while not self._closed and not rospy.is_shutdown():
-            time.sleep(0.5)
+            time.sleep(0.1)
             with self._lock:
                 active = list(self._handles.items())
-            if not active or self.connected():
-                lost_since = None
-                continue
-            lost_since = lost_since or time.monotonic()
-            if time.monotonic() - lost_since < self.lost_node_timeout:
+            problem = self._heartbeat.problem()
+            if not active or not problem:
                 continue
             for rid, (handle, _gh) in active:
                 with self._lock:
                     self._handles.pop(rid, None)
                 handle._finish(self._result(S.ABORTED, C.EXECUTION_FAILED,
-                                            f"lost the commander node {self.ns} for {self.lost_node_timeout:g} s"))
+                                            f"lost the commander node {self.ns}: {problem}"))
 
 
 def _on_feedback(handle: MoveHandle, feedback) -> None:

@@ -68,7 +68,7 @@ class CalibrationPublisher:
         self._last: Any = object()
         self._lock = threading.Lock()
         self._publish(None)
-        self._timer = rospy.Timer(rospy.Duration.from_sec(period), self._poll)
+        self._timer = rospy.Timer(rospy.Duration.from_sec(period), self._poll, reset=True)  # survives a clock jump
 
     def _poll(self, _event: Any) -> None:
         result = self.context.calibration()

@@ -6,7 +6,9 @@ exits with:
 * 0  the task SUCCEEDED;
 * 1  the task ended otherwise (FAILED, ABORTED, GUARD_ABORTED, INVALID, CANCELLED);
 * 2  the goal was rejected (unknown task, malformed JSON, server busy) or bad arguments;
-* 3  no server within --connect-timeout, or no result within --timeout (the goal is cancelled);
+* 3  no server within --connect-timeout, no result within --timeout (the goal is cancelled), or
+     the server lost during the goal (disconnected, or no status heartbeat for --lost-timeout
+     wall seconds: "task_client: lost the task server /task_server (...)");
 * 130 interrupted by Ctrl-C: the goal is cancelled and the result awaited for --cancel-timeout s.
 
 The JSON is checked locally first, so a typo is reported without a round trip.
@@ -26,6 +28,8 @@ import rospy
 from actionlib_msgs.msg import GoalStatus
 from task_trees_pkg.msg import TaskAction, TaskGoal
 
+from arm_commander.ros.action_util import StatusHeartbeat
+
 EXIT_SUCCEEDED, EXIT_FAILED, EXIT_REJECTED, EXIT_TIMEOUT, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
 _STATUS_NAMES = {getattr(GoalStatus, n): n for n in ("PENDING", "ACTIVE", "PREEMPTED", "SUCCEEDED", "ABORTED",
@@ -41,6 +45,8 @@ def parse_args(argv: list) -> argparse.Namespace:
     parser.add_argument("--namespace", default="", help="namespace the server name is resolved in (e.g. /arm1)")
     parser.add_argument("--timeout", type=float, default=300.0, help="longest wait for the result [s] (default 300)")
     parser.add_argument("--connect-timeout", type=float, default=15.0, help="longest wait for the server [s]")
+    parser.add_argument("--lost-timeout", type=float, default=1.0,
+                        help="the server counts as lost after this long without its status heartbeat [wall s]")
     parser.add_argument("--cancel-timeout", type=float, default=10.0,
                         help="after a cancel, longest wait for the result [s] (default 10)")
     parser.add_argument("--quiet", action="store_true", help="print only the result")
@@ -96,10 +102,17 @@ def main(argv: Optional[list] = None) -> int:
 
 def _wait(client: actionlib.SimpleActionClient, args: argparse.Namespace, interrupted: threading.Event) -> int:
     deadline = time.monotonic() + args.timeout
+    heartbeat = StatusHeartbeat(client.action_client, rospy.resolve_name(action_name(args.server, args.namespace)),
+                                timeout=args.lost_timeout)
     while True:
         # Wall-clock polling: the result must come even if a simulated clock stalls.
         if _done(client):
             return _report(client)
+        lost = heartbeat.problem()
+        if lost and not _done(client):
+            print(f"task_client: lost the task server: {lost}; the task's outcome is unknown", file=sys.stderr,
+                  flush=True)
+            return EXIT_TIMEOUT
         if interrupted.is_set() or time.monotonic() > deadline:
             why = "interrupted" if interrupted.is_set() else f"no result within {args.timeout:g} s"
             print(f"task_client: {why}; cancelling the goal", file=sys.stderr, flush=True)

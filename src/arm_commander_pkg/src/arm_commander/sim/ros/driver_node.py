@@ -49,7 +49,6 @@ from trajectory_msgs.msg import JointTrajectory
 from ur_msgs.srv import SetIO, SetIOResponse
 
 from arm_commander.cell import CellDescriptionError, resolve_cell
-from arm_commander.ros.action_util import wall_status_heartbeat
 from arm_commander.sim.config import ConfigError, SimDriverConfig
 from arm_commander.sim.driver import DriverListener, DriverStatus, Feedback, SimDriver
 from arm_commander.sim.joint_limits import RobotDescriptionError
@@ -113,7 +112,6 @@ class SimDriverNode(DriverListener):
                                         lambda handle: self._on_goal(handle, msgs), self._on_cancel,
                                         auto_start=False)
         server.start()
-        wall_status_heartbeat(server)  # clients watch it in wall time
         return server
 
     def _legacy_interfaces(self, t) -> None:
