@@ -97,7 +97,7 @@ class RosCore(CommanderCore):
     def __init__(self, commander_ns: str = "commander", *, joint_states_topic: str = "joint_states",
                  names: Optional[Dict[str, str]] = None, connect_timeout: float = 60.0,
                  service_timeout: float = 30.0, tf_timeout: float = 1.0,
-                 lost_node_timeout: float = 1.0, state_sync_timeout: float = 5.0) -> None:
+                 lost_node_timeout: float = 3.0, state_sync_timeout: float = 5.0) -> None:
         """Connect to the commander node.
 
         Args:

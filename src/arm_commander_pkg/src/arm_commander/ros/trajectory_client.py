@@ -71,7 +71,7 @@ class FollowJointTrajectoryExecutor:
                  cancel_timeout: float = 5.0, robot_state: Optional[RobotStateMonitor] = None,
                  stop_report_timeout: float = 1.0, state_timeout: float = 2.0,
                  joint_state_age: Optional[Callable[[], Optional[float]]] = None,
-                 joint_state_topic: str = "joint_states", driver_timeout: float = 1.0):
+                 joint_state_topic: str = "joint_states", driver_timeout: float = 3.0):
         self.action_name = rospy.resolve_name(action_name)
         self.state_timeout = state_timeout
         self.robot_state = robot_state if robot_state is not None else RobotStateMonitor()

@@ -45,7 +45,7 @@ def parse_args(argv: list) -> argparse.Namespace:
     parser.add_argument("--namespace", default="", help="namespace the server name is resolved in (e.g. /arm1)")
     parser.add_argument("--timeout", type=float, default=300.0, help="longest wait for the result [s] (default 300)")
     parser.add_argument("--connect-timeout", type=float, default=15.0, help="longest wait for the server [s]")
-    parser.add_argument("--lost-timeout", type=float, default=1.0,
+    parser.add_argument("--lost-timeout", type=float, default=3.0,
                         help="the server counts as lost after this long without its status heartbeat [wall s]")
     parser.add_argument("--cancel-timeout", type=float, default=10.0,
                         help="after a cancel, longest wait for the result [s] (default 10)")

@@ -58,9 +58,11 @@ Parameters (private):
   rest_velocity (1e-3), rest_timeout (5.0)  after the driver's result, a move ends once a joint
                            state received after it shows every joint below rest_velocity [rad/s];
                            not within rest_timeout [wall s]: the move ends with an ERROR
-  driver_timeout (1.0)     no joint state for this long [wall s], or the trajectory action not
-                           connected: the driver is gone; the move in flight ends ABORTED naming
-                           it, ~status says ERROR, moves are refused until it is back (liveness.py)
+  driver_timeout (3.0)     no joint state for this long [wall s] (a hung driver; a loaded machine
+                           stalls a healthy one for over 1 s), or the trajectory action not
+                           connected (a dead driver, at once): the driver is gone; the move in
+                           flight ends ABORTED naming it, ~status says ERROR, moves are refused
+                           until it is back (liveness.py)
 
 Plans run in the planning worker process, so the node's callbacks keep being served while a plan
 is computed (bench/commander.py measures it).
@@ -129,7 +131,7 @@ class NodeParams:
     state_sync_timeout: float = spec(5.0, **_PERIOD)
     rest_velocity: float = spec(1e-3, **_PERIOD)
     rest_timeout: float = spec(5.0, **_PERIOD)
-    driver_timeout: float = spec(1.0, positive=True)
+    driver_timeout: float = spec(3.0, positive=True)
     names: Dict[str, str] = dataclasses.field(default_factory=dict)   # overrides of DEFAULT_NAMES
 
     def check(self) -> None:
@@ -243,7 +245,7 @@ class CommanderNode:
                 "joint_state_age_s": None if age is None else round(age, 3),
                 "trajectory_action": self.executor.action_name,
                 "driver_connected": self.executor.server_connected(),
-                "status": self.liveness.status,
+                "status": self.liveness.status if hasattr(self, "liveness") else "starting",
                 "robot_state": self.robot_state.monitor.state.describe(),
                 "robot_blocked": self.robot_state.monitor.blocking_reason(),
                 "driver_interfaces": self.driver.as_dict(),
