@@ -31,6 +31,7 @@ from std_msgs.msg import Bool, String
 from std_srvs.srv import Trigger, TriggerResponse
 from task_trees_pkg.msg import TaskAction, TaskFeedback, TaskResult
 
+from arm_commander.ros.action_util import wall_status_heartbeat
 from arm_commander.validation.bounded_json import MAX_JSON_BYTES
 from arm_commander.validation.checks import short_repr, short_text
 from arm_commander.validation.ros.callbacks import guarded_cancel, guarded_goal, guarded_service
@@ -63,6 +64,8 @@ class RosTaskServer:
     def start(self) -> None:
         self.service.start()
         self._server.start()
+        # Clients watch the status heartbeat in wall time (actionlib's stops with a sim clock).
+        wall_status_heartbeat(self._server)
         rospy.loginfo(f"task server: action {self.action_name}, tasks: {', '.join(self.service.known_tasks())}")
 
     def shutdown(self, timeout: float = 5.0) -> None:
