@@ -11,6 +11,14 @@
   robot:=real needs the ROS package ur_robot_driver; without it roslaunch stops at once with a
   message naming it (nodes/launch_check, run while the file is parsed). The commander is the
   same for both: it uses the driver's interfaces only (README: "Interfaces").
+
+  Supervision: no node is required="true". respawn:=true (the default) restarts a dead
+  commander and robot_state_publisher after respawn_delay s, and with robot:=sim the sim driver
+  too (respawn_driver, default = respawn; a respawned sim driver starts a new sim world with the
+  arm at its initial positions: launch/sim.launch). With robot:=real the UR driver's own launch
+  file decides about its nodes. The others report a death (the commander ends its move ABORTED
+  naming the lost driver; RosCore clients end theirs naming the lost commander) and take the
+  restarted node back without a restart of their own.
 -->
 <launch>
   <arg name="robot" default="sim" doc="sim: the PyBullet UR10; real: a UR10 through ur_robot_driver"/>
@@ -27,6 +35,9 @@
   <arg name="named_poses_file" default=""/>
   <arg name="urdf_file" default="$(dirname)/../urdf/ur10_camera.urdf"/>
   <arg name="cell_config" default="$(arg scene_config)"/>
+  <arg name="respawn" default="true" doc="restart a dead node (commander, robot_state_publisher, sim driver)"/>
+  <arg name="respawn_driver" default="$(arg respawn)" doc="robot:=sim: restart a dead sim driver (a new sim world)"/>
+  <arg name="respawn_delay" default="2.0" doc="wall s between a node's death and its restart"/>
 
   <param name="launch_checks/robot" command="$(find arm_commander_pkg)/nodes/launch_check choice robot $(arg robot) sim real"/>
 
@@ -38,6 +49,9 @@
     <arg name="urdf_file" value="$(arg urdf_file)"/>
     <arg name="cell_config" value="$(arg cell_config)"/>
     <arg name="cell_arg" value="$(arg cell_arg)"/>
+    <arg name="respawn" value="$(arg respawn)"/>
+    <arg name="respawn_driver" value="$(arg respawn_driver)"/>
+    <arg name="respawn_delay" value="$(arg respawn_delay)"/>
   </include>
   <include if="$(eval robot == 'real')" file="$(dirname)/ur_driver.launch">
     <arg name="namespace" value="$(arg namespace)"/>
@@ -51,5 +65,7 @@
     <arg name="scene_config" value="$(arg scene_config)"/>
     <arg name="cell_arg" value="$(arg cell_arg)"/>
     <arg name="named_poses_file" value="$(arg named_poses_file)"/>
+    <arg name="respawn" value="$(arg respawn)"/>
+    <arg name="respawn_delay" value="$(arg respawn_delay)"/>
   </include>
 </launch>

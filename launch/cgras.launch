@@ -14,6 +14,15 @@
     rosrun task_trees_pkg task_client MoveNamedPoseTask '{"named_pose": "stow"}'
 
   The mission runner (`make demo`, cgras.ros.mission) starts this file on a private master.
+
+  Supervision: no node is required="true": the death of one node does not end the system. The
+  others report it (the commander ends its move ABORTED naming the lost driver, the task server
+  ends the task FAILED naming the lost commander, clients of the task action end their goals when
+  the server goes away) and, with respawn:=true (the default), roslaunch restarts the dead node
+  after respawn_delay s and the others take it back: tasks sent after the restart run.
+  respawn_driver:=false keeps a dead sim driver dead (a respawned one starts a new sim world:
+  the arm back at its initial positions, the sim clock from 0, the calibration to be done again
+  as the tank is where the cell file puts it).
 -->
 <launch>
   <arg name="robot" default="sim" doc="sim: the PyBullet cell; real: a UR10 through ur_robot_driver (camera and range finder are sim-only today)"/>
@@ -36,7 +45,9 @@
   <arg name="tick_rate_hz" default="50.0"/>
   <arg name="initial_pose" default="stow" doc="named pose the arm converges to when the server starts"/>
   <arg name="commander_ready_timeout" default="120.0"/>
-  <arg name="required" default="true" doc="the task server's death ends the launch"/>
+  <arg name="respawn" default="true" doc="restart a dead node (sim driver, robot_state_publisher, commander, task server)"/>
+  <arg name="respawn_driver" default="$(arg respawn)" doc="restart a dead sim driver (a new sim world)"/>
+  <arg name="respawn_delay" default="2.0" doc="wall s between a node's death and its restart"/>
 
   <include file="$(dirname)/arm.launch">
     <arg name="robot" value="$(arg robot)"/>
@@ -49,6 +60,9 @@
     <arg name="robot_config" value="$(arg robot_config)"/>
     <arg name="scene_config" value="cgras.cell:cell_description"/>
     <arg name="cell_arg" value="$(arg cell_config)"/>
+    <arg name="respawn" value="$(arg respawn)"/>
+    <arg name="respawn_driver" value="$(arg respawn_driver)"/>
+    <arg name="respawn_delay" value="$(arg respawn_delay)"/>
   </include>
 
   <include file="$(dirname)/task_server.launch">
@@ -62,6 +76,7 @@
     <arg name="action_name" value="$(arg action_name)"/>
     <arg name="status_topic" value="$(arg status_topic)"/>
     <arg name="snapshot_dir" value="$(arg output_dir)/tree"/>
-    <arg name="required" value="$(arg required)"/>
+    <arg name="respawn" value="$(arg respawn)"/>
+    <arg name="respawn_delay" value="$(arg respawn_delay)"/>
   </include>
 </launch>

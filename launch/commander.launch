@@ -11,6 +11,13 @@
   The arm is chosen by robot_config (written by the setup assistant: URDF, planning joints,
   end-effector link, limits, allowed collisions, default named poses). Interfaces live under the
   node's private namespace (<namespace>/commander/...); see arm_commander.ros.node.commander_node.
+
+  Supervision: the node is not required="true"; with respawn:=true (the default) roslaunch
+  restarts it after respawn_delay s. A move it was running ends (the driver stops a trajectory
+  whose owner is gone; its clients' goals end ABORTED naming the lost node). The restarted node
+  loads the robot config, the scene_config cell and named_poses_file again: scene objects,
+  attachments and custom frames added at run time through its services are gone, named poses
+  saved to named_poses_file are kept. Its clients (RosCore, the task server) reconnect by name.
 -->
 <launch>
   <arg name="namespace" default="/" doc="group namespace (the driver's, so relative topic names meet)"/>
@@ -23,11 +30,14 @@
   <arg name="joint_states_topic" default="" doc="the driver's joint states; empty: the robot config's driver section"/>
   <arg name="trajectory_action" default="" doc="the driver's control_msgs/FollowJointTrajectory action; empty: the robot config's (UR: scaled_pos_joint_traj_controller/follow_joint_trajectory)"/>
   <arg name="tf_rate" default="10.0" doc="/tf broadcast rate of scene objects and custom frames [Hz]"/>
+  <arg name="respawn" default="true" doc="restart the node when it dies (run-time scene changes are lost)"/>
+  <arg name="respawn_delay" default="2.0" doc="wall s between its death and its restart"/>
 
   <param name="/use_sim_time" value="$(arg use_sim_time)"/>
 
   <group ns="$(arg namespace)">
-    <node name="$(arg node_name)" pkg="arm_commander_pkg" type="commander_node" output="screen" required="true">
+    <node name="$(arg node_name)" pkg="arm_commander_pkg" type="commander_node" output="screen"
+          respawn="$(arg respawn)" respawn_delay="$(arg respawn_delay)">
       <param name="robot_config" value="$(arg robot_config)"/>
       <param name="scene_config" value="$(arg scene_config)"/>
       <param name="cell_arg" value="$(arg cell_arg)"/>

@@ -10,6 +10,14 @@
   With use_sim_time the driver is the clock source (it publishes /clock); only one driver per
   master may do so. Topics, services and the action live in the group namespace, with
   ur_robot_driver's names (sim-only ones under sim/).
+
+  Supervision: no node is required="true" (one node's death does not end the launch). With
+  respawn:=true (the default) roslaunch restarts a dead node after respawn_delay s:
+  robot_state_publisher keeps no state; a respawned sim driver starts a NEW simulated world: the
+  arm is back at its initial positions (config/sim_driver.yaml), a trajectory it was running is
+  gone (nothing resumes), a protective stop and moved cell frames are forgotten, and the sim
+  clock starts again from 0 (the other nodes see /clock jump backwards and treat it as a robot
+  restart). respawn_driver:=false leaves a dead driver dead (e.g. to inspect what killed it).
 -->
 <launch>
   <arg name="gui" default="false" doc="PyBullet GUI window instead of headless DIRECT mode"/>
@@ -25,13 +33,17 @@
   <arg name="start_program_running" default="true" doc="false: the robot program must be played (dashboard/play) first, as on a real UR"/>
   <arg name="speed_slider" default="1.0" doc="initial speed slider fraction (0.01 .. 1.0)"/>
   <arg name="unlock_delay" default="0.0" doc="s after a protective stop before unlock_protective_stop works (a real UR: 5)"/>
+  <arg name="respawn" default="true" doc="restart a dead node (robot_state_publisher; the driver: see respawn_driver)"/>
+  <arg name="respawn_driver" default="$(arg respawn)" doc="restart a dead sim driver: a new sim world, arm at its initial positions, clock from 0"/>
+  <arg name="respawn_delay" default="2.0" doc="wall s between a node's death and its restart"/>
 
   <param name="/use_sim_time" value="$(arg use_sim_time)"/>
 
   <group ns="$(arg namespace)">
     <param name="robot_description" textfile="$(arg urdf_file)"/>
 
-    <node name="sim_driver" pkg="arm_commander_pkg" type="sim_driver" output="screen" required="true">
+    <node name="sim_driver" pkg="arm_commander_pkg" type="sim_driver" output="screen"
+          respawn="$(arg respawn_driver)" respawn_delay="$(arg respawn_delay)">
       <rosparam command="load" file="$(arg driver_config)"/>
       <!-- launch arguments override the config file -->
       <param name="gui" value="$(arg gui)"/>
@@ -44,7 +56,8 @@
       <param name="robot_controller/unlock_delay" value="$(arg unlock_delay)"/>
     </node>
 
-    <node name="robot_state_publisher" pkg="robot_state_publisher" type="robot_state_publisher">
+    <node name="robot_state_publisher" pkg="robot_state_publisher" type="robot_state_publisher"
+          respawn="$(arg respawn)" respawn_delay="$(arg respawn_delay)">
       <param name="publish_frequency" value="$(arg tf_publish_frequency)"/>
     </node>
   </group>

@@ -14,6 +14,14 @@
     roslaunch launch/task_server.launch commander_factory:=task_trees.ros.commanders:inprocess_commander
 
   Any application reuses it with its own factory: factory:=cgras.tasks:build_task_manager.
+
+  Supervision: respawn:=true (the default unless required:=true; roslaunch refuses both)
+  restarts a dead server after respawn_delay s; its tasks in flight are gone (their clients see
+  the action server go away and end those goals themselves), the restarted server builds its
+  tree again, reconnects to the commander by name and serves new goals. With the ROS commander
+  the server survives the commander's death: the running task ends FAILED naming the lost
+  commander, and tasks sent after the commander's respawn run. required:=true (tests only) ends
+  the whole launch when the server dies.
 -->
 <launch>
   <arg name="namespace" default="/" doc="group namespace (the arm's)"/>
@@ -36,10 +44,13 @@
   <arg name="estop_topic" default="" doc="std_msgs/Bool e-stop topic; empty: none"/>
   <arg name="joint_states_topic" default=""
        doc="with an in-process commander (the node owns the sim): publish its joint states here; empty: none"/>
-  <arg name="required" default="false"/>
+  <arg name="required" default="false" doc="true: the server's death ends the launch (tests); excludes respawn"/>
+  <arg name="respawn" default="$(eval not arg('required'))" doc="restart the server when it dies"/>
+  <arg name="respawn_delay" default="2.0" doc="wall s between its death and its restart"/>
 
   <group ns="$(arg namespace)">
-    <node name="$(arg node_name)" pkg="task_trees_pkg" type="task_server" output="screen" required="$(arg required)">
+    <node name="$(arg node_name)" pkg="task_trees_pkg" type="task_server" output="screen" required="$(arg required)"
+          respawn="$(arg respawn)" respawn_delay="$(arg respawn_delay)">
       <param name="factory" value="$(arg factory)"/>
       <rosparam param="factory_args" subst_value="true">$(arg factory_args)</rosparam>
       <param name="commander_factory" value="$(arg commander_factory)"/>
