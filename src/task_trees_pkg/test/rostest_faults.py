@@ -43,7 +43,8 @@ import rosgraph  # noqa: E402
 import rospy  # noqa: E402
 import rostest  # noqa: E402
 from actionlib_msgs.msg import GoalStatus  # noqa: E402
-from arm_commander_pkg.msg import MoveActionResult  # noqa: E402
+from arm_commander_pkg.msg import MoveAction, MoveActionResult  # noqa: E402
+from control_msgs.msg import FollowJointTrajectoryAction  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
 from task_trees_pkg.msg import TaskAction, TaskGoal  # noqa: E402
@@ -54,7 +55,7 @@ NO_ANSWER_BOUND = 10.0     # wall s: "the others report it" (the aim is about 1 
 RESTART_BOUND = 90.0       # wall s: the killed node is back (respawn_delay + its start-up)
 TASK_BOUND = 120.0         # wall s: a task after the restart ends
 REST_VELOCITY = 1e-3       # rad/s
-PAN_SWING = 2.5            # rad: the long move that is interrupted
+PAN_SWING = 3.0            # rad: the long move that is interrupted
 CALLER = "/rostest_faults"
 
 
@@ -158,6 +159,12 @@ class TestFaults(unittest.TestCase):
         cls.graph = Graph()
         cls.rec = Recorder(cls.nodes["commander"])
         cls.client = actionlib.ActionClient(rospy.get_param("~action", "task"), TaskAction)
+        # only to see that the commander's and the driver's action servers are up (no goals)
+        cls.servers = {
+            "commander": actionlib.ActionClient(cls.nodes["commander"] + "/move", MoveAction),
+            "driver": actionlib.ActionClient(rospy.get_param("~trajectory_action", "scaled_pos_joint_traj_controller/"
+                                                             "follow_joint_trajectory"), FollowJointTrajectoryAction),
+            "task_server": cls.client}
         assert wait_for(lambda: action_server_connected(cls.client), 180.0), "no task server"
         assert wait_for(cls.rec.latest_joint_state, 60.0), "no joint states"
         cls.started = time.monotonic()
@@ -180,10 +187,15 @@ class TestFaults(unittest.TestCase):
         return task.outcome()
 
     def ready(self):
-        """Every node up and the task server connected; the arm at rest."""
+        """Every node up (a PID; the actions of driver, commander and task server connected, fresh
+        joint states); the arm at rest. The PIDs."""
         pids = wait_for(lambda: (lambda p: p if all(p.values()) else None)(self.pids()), RESTART_BOUND, 0.2)
         self.assertTrue(pids, f"a node is not up: {self.pids()}")
-        self.assertTrue(wait_for(lambda: action_server_connected(self.client), RESTART_BOUND), "task server gone")
+        for key, client in self.servers.items():
+            self.assertTrue(wait_for(lambda c=client: action_server_connected(c), RESTART_BOUND),
+                            f"the action server of {self.nodes[key]} is not up")
+        self.assertTrue(wait_for(lambda: (lambda js: js and time.monotonic() - js[0] < 1.0)(
+            self.rec.latest_joint_state()), RESTART_BOUND), "no fresh joint states")
         self.assertTrue(wait_for(lambda: self.rec.speed() < REST_VELOCITY, 30.0), "the arm is not at rest")
         return pids
 
@@ -231,6 +243,10 @@ class TestFaults(unittest.TestCase):
             lost = wait_for(lambda: not action_server_connected(self.client), NO_ANSWER_BOUND)
             self.assertTrue(lost, f"{case}: the client still sees a task server")
             entry["client_noticed_s"] = round(time.monotonic() - t0, 3)
+            ended = wait_for(lambda: rec.since(rec.move_results, t0), NO_ANSWER_BOUND)
+            self.assertTrue(ended, f"{case}: the commander did not end the orphaned move")
+            entry["commander_move_end_s"] = round(ended[0][0] - t0, 3)
+            entry["commander_message"] = ended[0][3][:300]
         if key == "driver":
             aborted = wait_for(lambda: [r for r in rec.since(rec.move_results, t0)], NO_ANSWER_BOUND)
             self.assertTrue(aborted, f"{case}: the commander's move got no result")
@@ -262,7 +278,7 @@ class TestFaults(unittest.TestCase):
             time.sleep(2.0)
             states = rec.since(rec.joint_states, wall)
             self.assertTrue(states, f"{case}: no joint states from the restarted driver")
-            spread = max(max(abs(a - b) for a, b in zip(s[2], states[0][2])) for s in states)
+            spread = max(max(abs(a - b) for a, b in zip(s[2], states[0][2], strict=True)) for s in states)
             self.assertLess(spread, 1e-3, f"{case}: the arm moved after the driver's restart")
 
         # --- the next task succeeds ---

@@ -211,16 +211,40 @@ def main() -> int:
                            stop_timeout=float(rospy.get_param("~stop_timeout", 5.0)),
                            estop_topic=rospy.get_param("~estop_topic", ""))
     server.start()
+    stop = _Stopper(commander, manager, server, introspection, joint_states)
+    # A client shutdown hook runs before rospy closes its connections (SIGTERM, SIGINT, a
+    # shutdown request): the running command is cancelled at the commander and the active goal
+    # gets its ABORTED result while they can still be sent. After rospy.spin() it would be too late.
+    rospy.on_shutdown(stop)
     rospy.spin()
-    manager.shutdown()
-    server.shutdown()
-    introspection.shutdown()
-    if joint_states is not None:
-        joint_states.stop()
-    shutdown_core = getattr(getattr(commander, "core", None), "shutdown", None)
-    if shutdown_core is not None:
-        shutdown_core(5.0)
+    stop()
     return 0
+
+
+class _Stopper:
+    """Stops the node's parts once, in order: the manager (its active task ends ABORTED and its
+    running command is aborted), the server (reports it), introspection, the commander's core."""
+
+    def __init__(self, commander: Any, manager: Any, server: RosTaskServer, introspection: Any,
+                 joint_states: Any) -> None:
+        self._parts = (commander, manager, server, introspection, joint_states)
+        self._lock = threading.Lock()
+        self._done = False
+
+    def __call__(self) -> None:
+        with self._lock:
+            if self._done:
+                return
+            self._done = True
+        commander, manager, server, introspection, joint_states = self._parts
+        manager.shutdown()
+        server.shutdown()
+        introspection.shutdown()
+        if joint_states is not None:
+            joint_states.stop()
+        shutdown_core = getattr(getattr(commander, "core", None), "shutdown", None)
+        if shutdown_core is not None:
+            shutdown_core(5.0)
 
 
 def _commander_and_manager() -> tuple:

@@ -21,7 +21,9 @@ Per goal:
   rest_timeout, the result is an ERROR saying so (never a silent early success);
 * the result (state, error code, message naming the value, planning time, executed trajectory)
   comes from the pipeline's one result-code table, so GeneralCommander behaves the same over
-  both cores.
+  both cores;
+* a goal whose client has gone (killed mid-move) is cancelled: the arm stops
+  (:mod:`.goal_owners`).
 """
 from __future__ import annotations
 
@@ -41,6 +43,7 @@ from arm_commander.moves.pipeline import MoveContext, MoveRun
 from arm_commander.ros.convert import trajectory_to_msg
 from arm_commander.ros.joint_states import JointStateMonitor
 from arm_commander.ros.move_convert import request_from_goal
+from arm_commander.ros.node.goal_owners import GoalOwnerWatch
 
 __all__ = ["MotionArbiter", "MoveActionServer", "result_msg", "send_result"]
 
@@ -120,6 +123,7 @@ class MoveActionServer:
         self._runs: Dict[str, MoveRun] = {}
         self._lock = threading.Lock()
         self.server = actionlib.ActionServer(name, MoveAction, self._on_goal, self._on_cancel, auto_start=False)
+        self.owners = GoalOwnerWatch(self.server, self._cancel_orphan)
         self.server.start()
 
     def _result(self, state, code, message: str) -> MoveResult:
@@ -149,6 +153,7 @@ class MoveActionServer:
         with self._lock:
             self._runs[goal_id] = run
         handle.set_accepted(f"planning {request.description}")
+        self.owners.track(goal_id, handle)
         threading.Thread(target=self._run, args=(handle, goal_id, run), name=f"move-goal-{goal_id[-12:]}",
                          daemon=True).start()
 
@@ -166,7 +171,14 @@ class MoveActionServer:
         if run is not None:
             run.cancel()
 
+    def _cancel_orphan(self, goal_id: str, _reason: str) -> None:
+        with self._lock:
+            run = self._runs.get(goal_id)
+        if run is not None:
+            run.cancel()
+
     def _finished(self, goal_id: str) -> None:
+        self.owners.forget(goal_id)
         with self._lock:
             self._runs.pop(goal_id, None)
         self.arbiter.release(goal_id)
