@@ -10,16 +10,43 @@ stopped by the program. `RosSession` does that with subprocesses and timeouts ev
         ...                                    # rospy.init_node(...) in this process is fine now
 
 On exit every launched process group gets SIGINT, then SIGTERM/SIGKILL if it does not end.
+
+Nodes of the launch files may die and be respawned by roslaunch (launch/*.launch: respawn) while
+the launch itself runs on; :meth:`RosSession.node_events` reads roslaunch's own reports of that
+from the session's logs ("[commander-3] process has died [pid ..., exit code -9, ...]",
+"[commander-3] restarting process"), so that a runner can report every death.
 """
 from __future__ import annotations
 
 import os
 import pathlib
+import re
 import signal
 import socket
 import subprocess
 import time
 from typing import Dict, List, Optional
+
+# roslaunch's process monitor (roslaunch/pmon.py, nodeprocess.py): one line per event.
+_NODE_EVENT = re.compile(r"^\[(?P<process>[^\]\s]+)\] (?P<what>process has died|process has finished cleanly|"
+                         r"restarting process)(?: \[pid (?P<pid>\d+), exit code (?P<code>-?\d+))?")
+_ANSI = re.compile(r"\x1b\[[0-9;]*m")
+
+
+def parse_node_events(text: str) -> List[dict]:
+    """roslaunch's node events in `text` (its output), in order: {"process", "event" ("died",
+    "exited" cleanly, "restarted"), "pid", "exit_code"} (None where roslaunch does not say)."""
+    events = []
+    for line in _ANSI.sub("", text).splitlines():
+        match = _NODE_EVENT.match(line.strip())
+        if match is None:
+            continue
+        what = match["what"]
+        event = "died" if what.startswith("process has died") else "exited" if "cleanly" in what else "restarted"
+        events.append({"process": match["process"], "event": event,
+                       "pid": int(match["pid"]) if match["pid"] else None,
+                       "exit_code": int(match["code"]) if match["code"] else None})
+    return events
 
 
 def free_port() -> int:
@@ -44,6 +71,7 @@ class RosSession:
         self.startup_timeout = startup_timeout
         self._procs: List[subprocess.Popen] = []
         self._logs = []
+        self._launch_names: List[str] = []   # log names of the roslaunch processes (kept after shutdown)
         self._saved_env: Dict[str, Optional[str]] = {}
 
     # -- lifecycle -----------------------------------------------------------------------
@@ -89,6 +117,7 @@ class RosSession:
         if not path.is_file():
             raise RosSessionError(f"launch file {str(path)!r} does not exist")
         cmd = ["roslaunch", "--wait", str(path)] + [f"{k}:={v}" for k, v in args.items()]
+        self._launch_names.append(name or path.stem)
         return self._spawn(cmd, name or path.stem)
 
     def run(self, cmd: List[str], name: str) -> subprocess.Popen:
@@ -124,6 +153,20 @@ class RosSession:
             else:
                 os.environ[key] = value
         self._saved_env.clear()
+
+    def node_events(self) -> List[dict]:
+        """Deaths, clean exits and restarts of launched nodes so far (roslaunch's reports in this
+        session's launch logs; each event also names its `launch`). Empty without a log_dir."""
+        events: List[dict] = []
+        if not self.log_dir:
+            return events
+        for name in dict.fromkeys(self._launch_names):
+            path = self.log_dir / f"{name}.log"
+            if not path.is_file():
+                continue
+            text = path.read_bytes().decode("utf-8", "replace")
+            events += [{**event, "launch": name} for event in parse_node_events(text)]
+        return events
 
     # -- waiting -------------------------------------------------------------------------
     def wait_for_topic(self, topic: str, timeout: float) -> None:

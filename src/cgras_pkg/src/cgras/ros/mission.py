@@ -87,6 +87,7 @@ class TaskGoal:
         self.done = threading.Event()
         self.sim_start, self.wall_start = rospy.get_time(), time.monotonic()
         self.sim_end = self.wall_end = None
+        self.lost = ""   # why the goal can get no result any more (its server went away)
         self.handle = client.send_goal(TaskGoalMsg(name=name, parameters_json=self.parameters_json),
                                        transition_cb=self._on_transition, feedback_cb=self._on_feedback)
 
@@ -99,8 +100,24 @@ class TaskGoal:
     def _on_feedback(self, _handle: Any, feedback: Any) -> None:
         self.feedback.append(feedback)
 
-    def wait(self, timeout: float) -> bool:
-        return self.done.wait(timeout)
+    def wait(self, timeout: float, server_problem: Optional[Callable[[], str]] = None,
+             lost_after: float = 3.0) -> bool:
+        """Wait at most `timeout` wall s for the result; with `server_problem` (why the action
+        server is gone, "" while it is there), stop waiting once the server has been gone for
+        `lost_after` s (its node died: the result can never come) and say so in `lost`."""
+        deadline = time.monotonic() + timeout
+        gone_since: Optional[float] = None
+        while not self.done.wait(min(0.1, max(0.0, deadline - time.monotonic()))):
+            now = time.monotonic()
+            if now >= deadline:
+                return False
+            problem = server_problem() if server_problem is not None else ""
+            gone_since = (gone_since or now) if problem else None
+            if gone_since is not None and now - gone_since >= lost_after:
+                self.lost = f"no result: {problem} (for {now - gone_since:.1f} s)"
+                self.wall_end = now
+                return False
+        return True
 
     def cancel(self) -> None:
         self.handle.cancel()
@@ -122,7 +139,8 @@ class TaskGoal:
     @property
     def text(self) -> str:
         result = self.result
-        return (result.result if result is not None and result.result else "") or self.handle.get_goal_status_text()
+        return ((result.result if result is not None and result.result else "")
+                or self.handle.get_goal_status_text() or self.lost)
 
     def durations(self) -> dict:
         if self.sim_end is None:
@@ -136,8 +154,12 @@ class TaskClient:
     def __init__(self, action: str = "task") -> None:
         import actionlib
         from task_trees_pkg.msg import TaskAction
+
+        from arm_commander.ros.action_util import StatusHeartbeat
         self.client = actionlib.ActionClient(action, TaskAction)
         self.action = action
+        # the task server's status heartbeat (wall time): a dead server ends our wait for a result
+        self.heartbeat = StatusHeartbeat(self.client, action, timeout=3.0)
 
     def wait_for_server(self, timeout: float) -> bool:
         # actionlib's own wait counts ROS time, which does not advance before /clock: a daemon
@@ -155,11 +177,12 @@ class TaskClient:
         return TaskGoal(self.client, name, {} if parameters is None else parameters)
 
     def run(self, name: str, parameters: Any = None, timeout: float = 600.0) -> TaskGoal:
-        """Send a goal and wait for its end (cancelled if no result within `timeout`)."""
+        """Send a goal and wait for its end (cancelled if no result within `timeout`; given up,
+        with the reason in `goal.lost`, once the task server has gone away)."""
         goal = self.send(name, parameters)
-        if not goal.wait(timeout):
+        if not goal.wait(timeout, self.heartbeat.problem) and not goal.lost:
             goal.cancel()
-            goal.wait(30.0)
+            goal.wait(30.0, self.heartbeat.problem)
         return goal
 
 
@@ -277,6 +300,27 @@ def _rest_at(observer: MissionObserver, target: np.ndarray, timeout: float, tole
     return wait_for(ok, timeout, 0.1)
 
 
+def _deaths(events: list) -> list:
+    """The deaths (and clean exits: a node should not end while the mission runs) among roslaunch's
+    node events."""
+    return [e for e in events if e["event"] in ("died", "exited")]
+
+
+def _report_node_events(summary: dict, events: list, log: Callable[[str], None]) -> None:
+    """Every node death of the run into the summary (node_events) and its errors: a node that
+    died makes the mission fail, also when roslaunch respawned it and the tasks still succeeded."""
+    if "node_events" in summary:
+        return
+    summary["node_events"] = events
+    for event in _deaths(events):
+        code = f"exit code {event['exit_code']}" if event["exit_code"] is not None else "exited cleanly"
+        message = f"node process {event['process']} ended while the mission ran ({code}, pid {event['pid']})"
+        restarts = sum(1 for e in events if e["event"] == "restarted" and e["process"] == event["process"])
+        summary["errors"].append(message + (f"; restarted by roslaunch ({restarts}x)" if restarts else ""))
+        log(f"cgras mission: {message}")
+        summary["succeeded"] = False
+
+
 def run_mission(run_dir: pathlib.Path, *, real_time_factor: float = 4.0, gui: bool = False,
                 task_timeout: float = 900.0, startup_timeout: float = 180.0, mission=MISSION,
                 tick_rate_hz: float = 50.0, log: Callable[[str], None] = print) -> dict:
@@ -292,8 +336,10 @@ def run_mission(run_dir: pathlib.Path, *, real_time_factor: float = 4.0, gui: bo
                      "mission": [{"name": n, "parameters": p} for n, p in mission],
                      "tasks": [], "succeeded": False, "errors": []}
     wall0 = time.monotonic()
+    ros_events: Optional[Callable[[], list]] = None
     try:
         with RosSession(log_dir=run_dir / "logs") as ros:
+            ros_events = ros.node_events
             log(f"cgras mission: ROS master {ros.master_uri}; starting launch/cgras.launch (real-time factor "
                 f"{real_time_factor:g}, {'GUI' if gui else 'headless'}); logs in {run_dir / 'logs'}")
             ros.launch(CGRAS_LAUNCH, use_sim_time="true", real_time_factor=str(real_time_factor),
@@ -313,6 +359,7 @@ def run_mission(run_dir: pathlib.Path, *, real_time_factor: float = 4.0, gui: bo
                 raise RosSessionError(f"the arm did not come to rest at stow within {startup_timeout:g} s")
             sim0, wall_tasks0 = rospy.get_time(), time.monotonic()
             ok = True
+            deaths_before = _deaths(ros.node_events())
             for name, parameters in mission:
                 before = observer.snapshot()
                 log(f"cgras mission: {name} {json.dumps(parameters)} ...")
@@ -321,8 +368,11 @@ def run_mission(run_dir: pathlib.Path, *, real_time_factor: float = 4.0, gui: bo
                 if done and not wait_for(observer.at_rest, 30.0):
                     summary["errors"].append(f"{name}: the arm was still moving 30 s after the result")
                 motion = MissionObserver.difference(before, observer.snapshot())
+                deaths = _deaths(ros.node_events())
                 entry = {"name": name, "parameters": parameters, "state": goal.state or "NO RESULT",
-                         "result": goal.text, "completed": done, **goal.durations(), **motion}
+                         "result": goal.text, "completed": done, **goal.durations(), **motion,
+                         "node_deaths": deaths[len(deaths_before):]}
+                deaths_before = deaths
                 summary["tasks"].append(entry)
                 sim = entry["sim_duration"]
                 log(f"cgras mission: {name}: {entry['state']}: {entry['result'][:300]}"
@@ -355,6 +405,7 @@ def run_mission(run_dir: pathlib.Path, *, real_time_factor: float = 4.0, gui: bo
                                            for s, m, msg in observer.protective_stops()]
             observer.shutdown()
             ros.stop(bag)
+            _report_node_events(summary, ros.node_events(), log)
             cal_ok = bool(summary.get("calibration", {}).get("within_tolerance"))
             summary["succeeded"] = bool(ok and cal_ok and not summary["protective_stops"] and not summary["errors"])
             if ok and not cal_ok:
@@ -362,6 +413,8 @@ def run_mission(run_dir: pathlib.Path, *, real_time_factor: float = 4.0, gui: bo
     except (RosSessionError, OSError, RuntimeError) as exc:
         summary["errors"].append(f"{type(exc).__name__}: {exc}")
         log(f"cgras mission: ERROR: {exc}")
+        if ros_events is not None:
+            _report_node_events(summary, ros_events(), log)
     except KeyboardInterrupt:
         summary["errors"].append("interrupted")
         log("cgras mission: interrupted; all processes stopped")

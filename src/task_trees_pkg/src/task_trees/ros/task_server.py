@@ -31,6 +31,7 @@ from std_msgs.msg import Bool, String
 from std_srvs.srv import Trigger, TriggerResponse
 from task_trees_pkg.msg import TaskAction, TaskFeedback, TaskResult
 
+from arm_commander.ros.action_util import wall_status_heartbeat
 from task_trees.manager.task import Task, TaskStates
 from task_trees.manager.task_manager import TaskManager
 from task_trees.manager.task_service import GoalRejected, TaskService, TaskStatus
@@ -60,6 +61,8 @@ class RosTaskServer:
     def start(self) -> None:
         self.service.start()
         self._server.start()
+        # clients watch the status heartbeat in wall time; actionlib's own stops with a sim clock
+        wall_status_heartbeat(self._server)
         rospy.loginfo(f"task server: action {self.action_name}, tasks: {', '.join(self.service.known_tasks())}")
 
     def shutdown(self, timeout: float = 5.0) -> None:
