@@ -61,11 +61,7 @@ class RosTaskServer:
     def start(self) -> None:
         self.service.start()
         self._server.start()
-<<<<<<< ours
-        # clients watch the status heartbeat in wall time; actionlib's own stops with a sim clock
-=======
         # Clients watch the status heartbeat in wall time (actionlib's stops with a sim clock).
->>>>>>> theirs
         wall_status_heartbeat(self._server)
         rospy.loginfo(f"task server: action {self.action_name}, tasks: {', '.join(self.service.known_tasks())}")
 
