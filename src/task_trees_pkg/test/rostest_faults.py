@@ -205,7 +205,8 @@ class TestFaults(unittest.TestCase):
         target = [None] * len(q)
         target[0] = q[0] - PAN_SWING if q[0] > 0 else q[0] + PAN_SWING
         task = TaskCase(self.client, "MoveJointTask", {"joints": target})
-        self.assertTrue(wait_for(lambda: self.rec.speed() > 0.05, 60.0), "the arm did not start moving")
+        moving = wait_for(lambda: self.rec.speed() > 0.05 or task.done.is_set(), 60.0)
+        self.assertTrue(moving and not task.done.is_set(), f"the arm did not start moving: {task.outcome()}")
         time.sleep(0.3)
         self.assertFalse(task.done.is_set(), f"the move ended before the kill: {task.outcome()}")
         return task, target[0]

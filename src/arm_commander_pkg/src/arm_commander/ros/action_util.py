@@ -57,7 +57,7 @@ def wall_status_heartbeat(server: actionlib.ActionServer, period: float = 0.2) -
         while not rospy.is_shutdown():
             time.sleep(period)
             try:
-                server.publish_status_async()
+                server.publish_status_async(None)
             except Exception as exc:  # shutting down: the publisher is closed
                 if rospy.is_shutdown():
                     return
