@@ -139,8 +139,9 @@ class TaskGoal:
     @property
     def text(self) -> str:
         result = self.result
-        return ((result.result if result is not None and result.result else "")
-                or self.handle.get_goal_status_text() or self.lost)
+        if result is not None and result.result:
+            return result.result
+        return self.lost or self.handle.get_goal_status_text()
 
     def durations(self) -> dict:
         if self.sim_end is None:
