@@ -29,6 +29,8 @@
   <exec_depend>rospy</exec_depend>
   <exec_depend>actionlib</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>rosgraph</exec_depend>
+  <exec_depend>genpy</exec_depend>
   <exec_depend>robot_state_publisher</exec_depend>
   <exec_depend>tf2_ros</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>

@@ -30,4 +30,6 @@
        scripts/apt-packages.txt, not a rosdep key, so it is not listed here. -->
 
   <test_depend>rostest</test_depend>
+  <test_depend>rosgraph</test_depend>
+  <test_depend>control_msgs</test_depend>
 </package>
