@@ -1,7 +1,7 @@
 <?xml version="1.0"?>
 <!--
   The arm with its commander, in one namespace: the robot (robot:=sim: launch/sim.launch, the
-  PyBullet driver serving ur_robot_driver's interfaces, and robot_state_publisher; robot:=real:
+  PyBullet driver serving ur_robot_driver's interfaces, and a robot state publisher; robot:=real:
   the Universal Robots ROS driver's ur10_bringup.launch) + launch/commander.launch.
 
     roslaunch launch/arm.launch                                  # headless sim, sim time
@@ -27,6 +27,7 @@
   <arg name="named_poses_file" default=""/>
   <arg name="urdf_file" default="$(dirname)/../urdf/ur10_camera.urdf"/>
   <arg name="cell_config" default="$(arg scene_config)"/>
+  <arg name="state_publisher" default="state_publisher" doc="robot:=sim: state_publisher (ours, loopback) or robot_state_publisher (C++, listens on 0.0.0.0)"/>
 
   <param name="launch_checks/robot" command="$(find arm_commander_pkg)/nodes/launch_check choice robot $(arg robot) sim real"/>
 
@@ -38,6 +39,7 @@
     <arg name="urdf_file" value="$(arg urdf_file)"/>
     <arg name="cell_config" value="$(arg cell_config)"/>
     <arg name="cell_arg" value="$(arg cell_arg)"/>
+    <arg name="state_publisher" value="$(arg state_publisher)"/>
   </include>
   <include if="$(eval robot == 'real')" file="$(dirname)/ur_driver.launch">
     <arg name="namespace" value="$(arg namespace)"/>

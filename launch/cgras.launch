@@ -36,6 +36,7 @@
   <arg name="tick_rate_hz" default="50.0"/>
   <arg name="initial_pose" default="stow" doc="named pose the arm converges to when the server starts"/>
   <arg name="commander_ready_timeout" default="120.0"/>
+  <arg name="state_publisher" default="state_publisher" doc="robot:=sim: state_publisher (ours, loopback) or robot_state_publisher (C++, listens on 0.0.0.0)"/>
   <arg name="required" default="true" doc="the task server's death ends the launch"/>
 
   <include file="$(dirname)/arm.launch">
@@ -49,6 +50,7 @@
     <arg name="robot_config" value="$(arg robot_config)"/>
     <arg name="scene_config" value="cgras.cell:cell_description"/>
     <arg name="cell_arg" value="$(arg cell_config)"/>
+    <arg name="state_publisher" value="$(arg state_publisher)"/>
   </include>
 
   <include file="$(dirname)/task_server.launch">

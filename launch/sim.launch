@@ -1,6 +1,7 @@
 <?xml version="1.0"?>
 <!--
-  The simulated arm in its cell: the PyBullet UR10 driver and robot_state_publisher.
+  The simulated arm in its cell: the PyBullet UR10 driver and a robot state publisher (ours,
+  arm_commander_pkg/state_publisher, or state_publisher:=robot_state_publisher for the C++ one).
 
     roslaunch launch/sim.launch                                   # headless, wall clock
     roslaunch launch/sim.launch gui:=true real_time_factor:=2.0 use_sim_time:=true
@@ -22,10 +23,13 @@
   <arg name="driver_config" default="$(dirname)/../config/sim_driver.yaml" doc="sim_driver parameters"/>
   <arg name="texture_dir" default="" doc="where generated textures go; empty: a temporary directory"/>
   <arg name="tf_publish_frequency" default="50.0"/>
+  <arg name="state_publisher" default="state_publisher"
+       doc="state_publisher: ours (Python, loopback when ROS_IP is); robot_state_publisher: the C++ one of robot_state_publisher (its XML-RPC port listens on 0.0.0.0 whatever ROS_IP says)"/>
   <arg name="start_program_running" default="true" doc="false: the robot program must be played (dashboard/play) first, as on a real UR"/>
   <arg name="speed_slider" default="1.0" doc="initial speed slider fraction (0.01 .. 1.0)"/>
   <arg name="unlock_delay" default="0.0" doc="s after a protective stop before unlock_protective_stop works (a real UR: 5)"/>
 
+  <param name="launch_checks/state_publisher" command="$(find arm_commander_pkg)/nodes/launch_check choice state_publisher $(arg state_publisher) state_publisher robot_state_publisher"/>
   <param name="/use_sim_time" value="$(arg use_sim_time)"/>
 
   <group ns="$(arg namespace)">
@@ -44,7 +48,8 @@
       <param name="robot_controller/unlock_delay" value="$(arg unlock_delay)"/>
     </node>
 
-    <node name="robot_state_publisher" pkg="robot_state_publisher" type="robot_state_publisher">
+    <node name="robot_state_publisher" pkg="$(eval 'robot_state_publisher' if arg('state_publisher') == 'robot_state_publisher' else 'arm_commander_pkg')"
+          type="$(arg state_publisher)">
       <param name="publish_frequency" value="$(arg tf_publish_frequency)"/>
     </node>
   </group>

@@ -23,6 +23,10 @@ add_action_files(FILES FollowJointTrajectory.action
   Move.action Servo.action)
 generate_messages(DEPENDENCIES actionlib_msgs geometry_msgs sensor_msgs std_msgs trajectory_msgs)
 
+# Loopback by default: ROS_IP=127.0.0.1 unless ROS_IP/ROS_HOSTNAME is set, and ROS_ETC_DIR =
+# etc/ros (a roscore.xml starting our Python rosout). README: "Network exposure".
+catkin_add_env_hooks(50.arm_commander_loopback SHELLS sh DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/env-hooks)
+
 catkin_package(CATKIN_DEPENDS message_runtime actionlib_msgs geometry_msgs sensor_msgs std_msgs
   trajectory_msgs)
 
@@ -31,4 +35,7 @@ catkin_install_python(PROGRAMS
   nodes/commander_node
   nodes/setup_assistant
   nodes/launch_check
+  nodes/rosout
+  nodes/state_publisher
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(DIRECTORY etc DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

@@ -8,7 +8,7 @@ from typing import Mapping, Tuple
 
 from arm_commander.planning.errors import ModelError
 
-__all__ = ["UrdfTree", "read_urdf_tree", "movable", "attribute"]
+__all__ = ["UrdfTree", "read_urdf_tree", "parse_urdf_tree", "urdf_tree_of", "movable", "attribute"]
 
 
 def attribute(element: ET.Element | None, tag: str, name: str, urdf_path: str) -> str:
@@ -49,6 +49,21 @@ def read_urdf_tree(urdf_path: str) -> UrdfTree:
         root = ET.parse(urdf_path).getroot()
     except (OSError, ET.ParseError) as exc:
         raise ModelError(f"cannot read URDF {urdf_path!r}: {exc}") from exc
+    return urdf_tree_of(root, urdf_path)
+
+
+def parse_urdf_tree(urdf_text: str, where: str = "<urdf string>") -> UrdfTree:
+    """The tree of a URDF document given as text (e.g. the robot_description parameter);
+    ``where`` names it in errors. ModelError if not XML or not one tree."""
+    try:
+        root = ET.fromstring(urdf_text)
+    except ET.ParseError as exc:
+        raise ModelError(f"{where}: not valid XML: {exc}") from exc
+    return urdf_tree_of(root, where)
+
+
+def urdf_tree_of(root: ET.Element, urdf_path: str) -> UrdfTree:
+    """The tree of a parsed URDF ``<robot>`` element (``urdf_path`` names it in errors)."""
     joints = {attribute(j, "", "name", urdf_path): j for j in root.findall("joint")}
     children: dict[str, list] = {}
     parent_joint = {}
