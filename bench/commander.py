@@ -34,6 +34,7 @@ HERE = pathlib.Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
 
+from arm_commander.ros.session import loopback_env  # noqa: E402
 from benchlib import percentile, print_table, write_result  # noqa: E402
 
 START = [0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0]
@@ -55,6 +56,7 @@ class Launch:
         self.port = free_port()
         self.uri = f"http://localhost:{self.port}"
         self.home = tempfile.mkdtemp(prefix="bench_commander_")
+        loopback_env(os.environ)    # the launch and this process's node: 127.0.0.1 unless ROS_IP says
         env = dict(os.environ, ROS_MASTER_URI=self.uri, ROS_HOME=self.home, ROS_LOG_DIR=f"{self.home}/log")
         self.log = open(f"{self.home}/launch.log", "w")
         self.proc = subprocess.Popen(["roslaunch", "-p", str(self.port), str(ROOT / "launch/arm.launch"),

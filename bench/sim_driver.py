@@ -27,6 +27,7 @@ HERE = pathlib.Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
 
+from arm_commander.ros.session import loopback_env  # noqa: E402
 from benchlib import percentile, print_table, write_result  # noqa: E402
 
 JOINT_STATE_RATE = 125.0
@@ -205,6 +206,7 @@ def main(argv=None) -> dict:
     args = parser.parse_args(argv if argv is not None else [])
 
     port = free_port()
+    loopback_env(os.environ)    # this process's node and the roscore: 127.0.0.1 unless ROS_IP says
     env = dict(os.environ)
     env["ROS_MASTER_URI"] = f"http://127.0.0.1:{port}"
     env.setdefault("ROS_HOME", str(ROOT / "build" / "ros_home"))

@@ -10,6 +10,11 @@ set --
 source "$root/.venv/bin/activate"
 # shellcheck disable=SC1091
 source "$root/devel/setup.bash"
+# Loopback unless ROS_IP / ROS_HOSTNAME is set (the env hook of arm_commander_pkg does it too;
+# this covers a devel space built before the hook existed). README: "Network exposure".
+if [ -z "${ROS_IP:-}" ] && [ -z "${ROS_HOSTNAME:-}" ]; then
+  export ROS_IP=127.0.0.1
+fi
 export ROS_HOME="${ROS_HOME:-$root/build/ros_home}"
 export ROS_LOG_DIR="${ROS_LOG_DIR:-$ROS_HOME/log}"
 # catkin's setup.bash prepends the devel space; keep the venv python first on PATH.

@@ -12,6 +12,8 @@ import xml.etree.ElementTree as ET
 
 import pytest
 
+from arm_commander.ros.session import loopback_env
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 TEST_FILES = sorted(ROOT.glob("src/*/test/*.test"))
 
@@ -40,7 +42,9 @@ def _count_cases(results_dir: pathlib.Path) -> int:
 @pytest.mark.parametrize("test_file", TEST_FILES, ids=[f"{p.parent.parent.name}/{p.name}" for p in TEST_FILES])
 def test_rostest_file(test_file: pathlib.Path, tmp_path: pathlib.Path):
     package = test_file.parent.parent.name
-    env = dict(os.environ)
+    # rostest's master and nodes on 127.0.0.1 unless ROS_IP / ROS_HOSTNAME say otherwise (the
+    # env hook of devel/setup.bash does the same; this covers a pytest started without it).
+    env = loopback_env(dict(os.environ))
     env["ROS_HOME"] = str(tmp_path / "ros_home")
     env["ROS_LOG_DIR"] = str(tmp_path / "ros_home" / "log")
     results = tmp_path / "results"

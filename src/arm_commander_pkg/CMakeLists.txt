@@ -37,5 +37,6 @@ catkin_install_python(PROGRAMS
   nodes/launch_check
   nodes/rosout
   nodes/state_publisher
+  nodes/bag_recorder
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY etc DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

@@ -23,10 +23,10 @@ I/O, so a slow disk never blocks the callback.
 from __future__ import annotations
 
 import os
-import queue
 import sys
-import threading
-from typing import Iterable, Optional
+from typing import Iterable
+
+from arm_commander.ros.background_writer import BackgroundWriter
 
 LEVEL_NAMES = {1: "DEBUG", 2: "INFO", 4: "WARN", 8: "ERROR", 16: "FATAL"}
 DEFAULT_MAX_FILE_SIZE = 100 * 1024 * 1024
@@ -95,43 +95,6 @@ def default_log_file(argv: Iterable[str], environ=os.environ) -> str:
     return os.path.join(rospkg.get_log_dir(env=environ), "rosout.log")
 
 
-class LogWriter:
-    """A thread writing queued lines to a RotatingLog; ``put`` never blocks (a full queue
-    drops the line and counts it)."""
-
-    def __init__(self, log: RotatingLog, queue_size: int):
-        self.log = log
-        self.dropped = 0
-        self._queue: "queue.Queue[Optional[str]]" = queue.Queue(maxsize=max(1, queue_size))
-        self._thread = threading.Thread(target=self._run, name="rosout_writer", daemon=True)
-        self._thread.start()
-
-    def put(self, line: str) -> None:
-        """Queue one line for the file."""
-        try:
-            self._queue.put_nowait(line)
-        except queue.Full:
-            self.dropped += 1
-
-    def close(self, timeout: float = 5.0) -> None:
-        """Write what is queued, then close the file (waits at most ``timeout`` s)."""
-        try:
-            self._queue.put(None, timeout=timeout)
-        except queue.Full:
-            pass
-        self._thread.join(timeout)
-
-    def _run(self) -> None:
-        while True:
-            line = self._queue.get()
-            if line is None:
-                break
-            self.log.write(line)
-            if self._queue.empty():
-                self.log.flush()
-        self.log.close()
-
-
 class RosoutNode:
     """Subscribes the log topic, republishes on the aggregate topic, writes the file."""
 
@@ -145,7 +108,8 @@ class RosoutNode:
                           int(rospy.get_param("~max_backup_index", DEFAULT_MAX_BACKUP_INDEX)))
         now = rospy.Time.now()
         log.write(f"\n\n{now.secs}.{now.nsecs:09d}  Node Startup\n")
-        self.writer = LogWriter(log, int(rospy.get_param("~queue_size", DEFAULT_QUEUE_SIZE)))
+        self.writer = BackgroundWriter(log.write, int(rospy.get_param("~queue_size", DEFAULT_QUEUE_SIZE)),
+                                       flush=log.flush, finish=log.close, name="rosout_writer")
         self.path = path
         self._pub = rospy.Publisher(rospy.get_param("~output_topic", "/rosout_agg"), Log,
                                     queue_size=1000)

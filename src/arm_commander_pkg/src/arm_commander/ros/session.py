@@ -10,6 +10,10 @@ stopped by the program. `RosSession` does that with subprocesses and timeouts ev
         ...                                    # rospy.init_node(...) in this process is fine now
 
 On exit every launched process group gets SIGINT, then SIGTERM/SIGKILL if it does not end.
+
+Loopback by default: unless ROS_IP or ROS_HOSTNAME is set (or ``ros_ip`` is given), the session
+sets ROS_IP=127.0.0.1, so the master and every rospy node it starts listen on 127.0.0.1 only
+(README: "Network exposure"); ``loopback_env`` applies the same rule to any environment.
 """
 from __future__ import annotations
 
@@ -19,7 +23,24 @@ import signal
 import socket
 import subprocess
 import time
-from typing import Dict, List, Optional
+from typing import Dict, List, MutableMapping, Optional
+
+LOOPBACK = "127.0.0.1"
+
+
+def loopback_env(env: MutableMapping[str, str], ros_ip: Optional[str] = None) -> MutableMapping[str, str]:
+    """Apply the workspace's address rule to ``env`` (returned): ``ros_ip`` if given (and
+    ROS_HOSTNAME dropped, as it would win over ROS_IP), else ROS_IP / ROS_HOSTNAME as set, else
+    ROS_IP=127.0.0.1. An empty value counts as unset (rosgraph ignores it too)."""
+    if ros_ip is not None:
+        if not ros_ip.strip():
+            raise ValueError(f"ros_ip must be an address or host name, got {ros_ip!r}")
+        env["ROS_IP"] = ros_ip
+        env.pop("ROS_HOSTNAME", None)
+    elif not env.get("ROS_IP") and not env.get("ROS_HOSTNAME"):
+        env.pop("ROS_HOSTNAME", None)
+        env["ROS_IP"] = LOOPBACK
+    return env
 
 
 def free_port() -> int:
@@ -37,8 +58,10 @@ class RosSession:
     """Owns a roscore on a free port and the roslaunch processes started through it."""
 
     def __init__(self, log_dir: Optional[os.PathLike] = None, port: Optional[int] = None,
-                 startup_timeout: float = 30.0):
+                 startup_timeout: float = 30.0, ros_ip: Optional[str] = None):
+        """``ros_ip``: the address the nodes advertise and bind to (see ``loopback_env``)."""
         self.port = port or free_port()
+        self.ros_ip = ros_ip
         self.master_uri = f"http://127.0.0.1:{self.port}"
         self.log_dir = pathlib.Path(log_dir) if log_dir else None
         self.startup_timeout = startup_timeout
@@ -56,10 +79,10 @@ class RosSession:
 
     def start(self) -> None:
         """Start roscore and point this process (and its children) at it."""
-        for key, value in (("ROS_MASTER_URI", self.master_uri), ("ROS_IP", "127.0.0.1")):
+        for key in ("ROS_MASTER_URI", "ROS_IP", "ROS_HOSTNAME"):
             self._saved_env[key] = os.environ.get(key)
-            os.environ[key] = value
-        os.environ.pop("ROS_HOSTNAME", None)
+        os.environ["ROS_MASTER_URI"] = self.master_uri
+        loopback_env(os.environ, self.ros_ip)
         if self.log_dir:
             self.log_dir.mkdir(parents=True, exist_ok=True)
             os.environ.setdefault("ROS_LOG_DIR", str(self.log_dir / "ros_log"))

@@ -299,7 +299,8 @@ def run_mission(run_dir: pathlib.Path, *, real_time_factor: float = 4.0, gui: bo
             ros.launch(CGRAS_LAUNCH, use_sim_time="true", real_time_factor=str(real_time_factor),
                        gui=str(gui).lower(), output_dir=str(run_dir), tick_rate_hz=str(tick_rate_hz))
             ros.wait_for_topic("/joint_states", timeout=startup_timeout)
-            bag = ros.run(["rosbag", "record", "-O", str(run_dir / "mission.bag")]
+            # Our rospy recorder, not `rosbag record` (a C++ node listening on 0.0.0.0).
+            bag = ros.run([sys.executable, "-m", "arm_commander.ros.bag_recorder", "-O", str(run_dir / "mission.bag")]
                           + ["/" + t.lstrip("/") for t in BAG_TOPICS], "rosbag")
             import rospy
             rospy.init_node("cgras_mission", disable_signals=True)
