@@ -103,11 +103,32 @@ def _joint_frame(joint: ET.Element, tree: UrdfTree) -> JointFrame:
                       make_transform(xyz, rpy_to_matrix(rpy)), axis / norm if norm else axis, mimic)
 
 
+def _check_one_tree(tree: UrdfTree) -> None:
+    """ModelError unless every link hangs below the root through exactly one joint (a cycle or
+    a link with two parents would make the transforms ambiguous)."""
+    children = [tree.child_link(j) for j in tree.joints.values()]
+    twice = sorted({c for c in children if children.count(c) > 1})
+    if twice:
+        raise ModelError(f"{tree.path}: links with more than one parent joint: {twice}")
+    reached, stack = {tree.root}, [tree.root]
+    while stack:
+        for joint in tree.children.get(stack.pop(), ()):
+            child = tree.child_link(joint)
+            if child not in reached:
+                reached.add(child)
+                stack.append(child)
+    missing = sorted(set(tree.links) - reached)
+    if missing:
+        raise ModelError(f"{tree.path}: links not below the root link {tree.root!r} (a cycle or "
+                         f"a second tree): {missing}")
+
+
 class JointTransforms:
     """The joints of one URDF and their transforms at given positions."""
 
     def __init__(self, tree: UrdfTree):
         self.tree = tree
+        _check_one_tree(tree)
         self.joints: Dict[str, JointFrame] = {n: _joint_frame(j, tree) for n, j in tree.joints.items()}
         self.fixed = tuple(j for j in self.joints.values() if not j.moving)
         self.moving = tuple(j for j in self.joints.values() if j.moving)
