@@ -86,15 +86,23 @@ class RosSession:
         if self.log_dir:
             self.log_dir.mkdir(parents=True, exist_ok=True)
             os.environ.setdefault("ROS_LOG_DIR", str(self.log_dir / "ros_log"))
-        self._spawn(["roscore", "-p", str(self.port)], "roscore")
+        roscore = self._spawn(["roscore", "-p", str(self.port)], "roscore")
         deadline = time.monotonic() + self.startup_timeout
         while not self.master_is_up():
             if time.monotonic() > deadline:
                 self.shutdown()
                 raise RosSessionError(f"roscore on port {self.port} did not come up within "
                                       f"{self.startup_timeout} s")
-            if self._procs[0].poll() is not None:
-                raise RosSessionError(f"roscore exited with code {self._procs[0].returncode}")
+            if roscore.poll() is not None:
+                # roslaunch gives its own master about 10 s to answer; on a loaded machine that
+                # can pass ("could not contact master"): start it again while time is left.
+                code = roscore.returncode
+                self._procs.remove(roscore)
+                if time.monotonic() + 5.0 > deadline:
+                    self.shutdown()
+                    raise RosSessionError(f"roscore exited with code {code}")
+                roscore = self._spawn(["roscore", "-p", str(self.port)], "roscore")
+                self._procs.insert(0, self._procs.pop())
             time.sleep(0.1)
 
     def master_is_up(self) -> bool:
