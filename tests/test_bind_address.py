@@ -40,6 +40,9 @@ MISSION_PROCESSES = {
     "nodes/task_server": "task server", "bag_recorder": "bag recorder", "roslaunch": "roslaunch",
 }
 
+# Processes with an XML-RPC server only (no topics, so no TCPROS server).
+ONLY_XMLRPC = ("master", "roslaunch")
+
 
 def _sockets() -> list:
     return listening_sockets(descendants(os.getpid())[1:])
@@ -56,14 +59,14 @@ def _listening_by(sockets, fragments) -> dict:
 
 
 def _wait_for_listeners(fragments, timeout: float) -> list:
-    """The sockets, once every process named in ``fragments`` listens on >= 2 ports
-    (XML-RPC + TCPROS); fails naming those that never did."""
+    """The sockets, once every process named in ``fragments`` listens on its TCP ports
+    (a node: XML-RPC + TCPROS; the master, roslaunch: XML-RPC); fails naming those that never did."""
     deadline = time.monotonic() + timeout
     while True:
         sockets = _sockets()
         missing = [n for n, socks in _listening_by(sockets, fragments).items()
                    if len({(s.protocol, s.port) for s in socks if s.protocol.startswith("tcp")}) < (
-                       1 if n == "roslaunch" else 2)]
+                       1 if n in ONLY_XMLRPC else 2)]
         if not missing:
             return sockets
         if time.monotonic() > deadline:

@@ -29,7 +29,8 @@
   <exec_depend>rospy</exec_depend>
   <exec_depend>actionlib</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
-  <exec_depend>robot_state_publisher</exec_depend>
+  <exec_depend>robot_state_publisher</exec_depend>  <!-- state_publisher:=robot_state_publisher -->
+  <exec_depend>rosbag</exec_depend>
   <exec_depend>tf2_ros</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
@@ -37,4 +38,6 @@
   <!-- pybullet, pin (Pinocchio), ompl and toppra come from PyPI (requirements.txt). -->
 
   <test_depend>rostest</test_depend>
+  <test_depend>rosgraph</test_depend>
+  <test_depend>tf2_msgs</test_depend>
 </package>
