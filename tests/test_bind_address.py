@@ -79,7 +79,7 @@ def _machine_address():
     """A non-loopback IPv4 address of this machine (no packet is sent), or None."""
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
         try:
-            probe.connect(("192.0.2.255", 9))
+            probe.connect(("203.0.113.1", 9))   # TEST-NET-3: picks the default route's source address
             address = probe.getsockname()[0]
         except OSError:
             return None
