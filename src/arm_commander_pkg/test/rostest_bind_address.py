@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
-"""Test node of bind_address.test: every process under the rostest process listens on loopback
-only (sockets read from /proc by tests/listening_sockets.py)."""
+"""Test node of bind_address.test: every process under the rostest process (rostest itself, which
+runs the master in-process and starts no rosout; the state publisher; this node) listens on
+loopback only (sockets read from /proc by tests/listening_sockets.py)."""
 import os
 import pathlib
 import sys
@@ -42,18 +43,18 @@ class BindAddressTest(unittest.TestCase):
         deadline = time.monotonic() + WAIT
         while time.monotonic() < deadline:
             publishers = dict((t, p) for t, p in master.getSystemState()[0])
-            if "/robot_state_publisher" in publishers.get("/tf_static", []) and "/rosout" in publishers.get(
-                    "/rosout_agg", []):
+            if "/robot_state_publisher" in publishers.get("/tf_static", []):
                 break
             time.sleep(0.5)
         else:
-            self.fail("state publisher or rosout did not come up")
+            self.fail("the state publisher did not come up")
         root = _rostest_root()
         sockets = listening_sockets(descendants(root))
         for s in sockets:
             print(("loopback " if s.loopback else "OPEN     ") + str(s))
         commands = {s.command for s in sockets}
-        for fragment in ("rosmaster", "arm_commander_pkg/rosout", "state_publisher", "rostest_bind_address"):
+        # rostest runs the master inside its own process and starts no rosout.
+        for fragment in ("bin/rostest", "state_publisher", "rostest_bind_address"):
             self.assertTrue(any(fragment in c for c in commands), f"no listening socket of {fragment}: {commands}")
         self.assertEqual([str(s) for s in sockets if not s.loopback], [])
 
