@@ -1,7 +1,7 @@
 <?xml version="1.0"?>
 <!--
   The arm with its commander, in one namespace: the robot (robot:=sim: launch/sim.launch, the
-  PyBullet driver serving ur_robot_driver's interfaces, and robot_state_publisher; robot:=real:
+  PyBullet driver serving ur_robot_driver's interfaces, and a robot state publisher; robot:=real:
   the Universal Robots ROS driver's ur10_bringup.launch) + launch/commander.launch.
 
     roslaunch launch/arm.launch                                  # headless sim, sim time
@@ -40,6 +40,7 @@
   <arg name="respawn" default="true" doc="restart a dead node (commander, robot_state_publisher, sim driver)"/>
   <arg name="respawn_driver" default="$(arg respawn)" doc="robot:=sim: restart a dead sim driver (a new sim world)"/>
   <arg name="respawn_delay" default="2.0" doc="wall s between a node's death and its restart"/>
+  <arg name="state_publisher" default="state_publisher" doc="robot:=sim: state_publisher (ours, loopback) or robot_state_publisher (C++, listens on 0.0.0.0)"/>
 
   <param name="launch_checks/robot" command="$(find arm_commander_pkg)/nodes/launch_check choice robot $(arg robot) sim real"/>
 
@@ -54,6 +55,7 @@
     <arg name="respawn" value="$(arg respawn)"/>
     <arg name="respawn_driver" value="$(arg respawn_driver)"/>
     <arg name="respawn_delay" value="$(arg respawn_delay)"/>
+    <arg name="state_publisher" value="$(arg state_publisher)"/>
   </include>
   <include if="$(eval robot == 'real')" file="$(dirname)/ur_driver.launch">
     <arg name="namespace" value="$(arg namespace)"/>

@@ -48,6 +48,7 @@
   <arg name="respawn" default="true" doc="restart a dead node (sim driver, robot_state_publisher, commander, task server)"/>
   <arg name="respawn_driver" default="$(arg respawn)" doc="restart a dead sim driver (a new sim world)"/>
   <arg name="respawn_delay" default="2.0" doc="wall s between a node's death and its restart"/>
+  <arg name="state_publisher" default="state_publisher" doc="robot:=sim: state_publisher (ours, loopback) or robot_state_publisher (C++, listens on 0.0.0.0)"/>
 
   <include file="$(dirname)/arm.launch">
     <arg name="robot" value="$(arg robot)"/>
@@ -63,6 +64,7 @@
     <arg name="respawn" value="$(arg respawn)"/>
     <arg name="respawn_driver" value="$(arg respawn_driver)"/>
     <arg name="respawn_delay" value="$(arg respawn_delay)"/>
+    <arg name="state_publisher" value="$(arg state_publisher)"/>
   </include>
 
   <include file="$(dirname)/task_server.launch">

@@ -31,7 +31,8 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>rosgraph</exec_depend>
   <exec_depend>genpy</exec_depend>
-  <exec_depend>robot_state_publisher</exec_depend>
+  <exec_depend>robot_state_publisher</exec_depend>  <!-- state_publisher:=robot_state_publisher -->
+  <exec_depend>rosbag</exec_depend>
   <exec_depend>tf2_ros</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
@@ -39,4 +40,6 @@
   <!-- pybullet, pin (Pinocchio), ompl and toppra come from PyPI (requirements.txt). -->
 
   <test_depend>rostest</test_depend>
+  <test_depend>rosgraph</test_depend>
+  <test_depend>tf2_msgs</test_depend>
 </package>

@@ -15,6 +15,10 @@ Nodes of the launch files may die and be respawned by roslaunch (launch/*.launch
 the launch itself runs on; :meth:`RosSession.node_events` reads roslaunch's own reports of that
 from the session's logs ("[commander-3] process has died [pid ..., exit code -9, ...]",
 "[commander-3] restarting process"), so that a runner can report every death.
+
+Loopback by default: unless ROS_IP or ROS_HOSTNAME is set (or ``ros_ip`` is given), the session
+sets ROS_IP=127.0.0.1, so the master and every rospy node it starts listen on 127.0.0.1 only
+(README: "Network exposure"); ``loopback_env`` applies the same rule to any environment.
 """
 from __future__ import annotations
 
@@ -25,7 +29,24 @@ import signal
 import socket
 import subprocess
 import time
-from typing import Dict, List, Optional
+from typing import Dict, List, MutableMapping, Optional
+
+LOOPBACK = "127.0.0.1"
+
+
+def loopback_env(env: MutableMapping[str, str], ros_ip: Optional[str] = None) -> MutableMapping[str, str]:
+    """Apply the workspace's address rule to ``env`` (returned): ``ros_ip`` if given (and
+    ROS_HOSTNAME dropped, as it would win over ROS_IP), else ROS_IP / ROS_HOSTNAME as set, else
+    ROS_IP=127.0.0.1. An empty value counts as unset (rosgraph ignores it too)."""
+    if ros_ip is not None:
+        if not ros_ip.strip():
+            raise ValueError(f"ros_ip must be an address or host name, got {ros_ip!r}")
+        env["ROS_IP"] = ros_ip
+        env.pop("ROS_HOSTNAME", None)
+    elif not env.get("ROS_IP") and not env.get("ROS_HOSTNAME"):
+        env.pop("ROS_HOSTNAME", None)
+        env["ROS_IP"] = LOOPBACK
+    return env
 
 # roslaunch's process monitor (roslaunch/pmon.py, nodeprocess.py): one line per event.
 _NODE_EVENT = re.compile(r"^\[(?P<process>[^\]\s]+)\] (?P<what>process has died|process has finished cleanly|"
@@ -64,8 +85,10 @@ class RosSession:
     """Owns a roscore on a free port and the roslaunch processes started through it."""
 
     def __init__(self, log_dir: Optional[os.PathLike] = None, port: Optional[int] = None,
-                 startup_timeout: float = 30.0):
+                 startup_timeout: float = 30.0, ros_ip: Optional[str] = None):
+        """``ros_ip``: the address the nodes advertise and bind to (see ``loopback_env``)."""
         self.port = port or free_port()
+        self.ros_ip = ros_ip
         self.master_uri = f"http://127.0.0.1:{self.port}"
         self.log_dir = pathlib.Path(log_dir) if log_dir else None
         self.startup_timeout = startup_timeout
@@ -84,22 +107,30 @@ class RosSession:
 
     def start(self) -> None:
         """Start roscore and point this process (and its children) at it."""
-        for key, value in (("ROS_MASTER_URI", self.master_uri), ("ROS_IP", "127.0.0.1")):
+        for key in ("ROS_MASTER_URI", "ROS_IP", "ROS_HOSTNAME"):
             self._saved_env[key] = os.environ.get(key)
-            os.environ[key] = value
-        os.environ.pop("ROS_HOSTNAME", None)
+        os.environ["ROS_MASTER_URI"] = self.master_uri
+        loopback_env(os.environ, self.ros_ip)
         if self.log_dir:
             self.log_dir.mkdir(parents=True, exist_ok=True)
             os.environ.setdefault("ROS_LOG_DIR", str(self.log_dir / "ros_log"))
-        self._spawn(["roscore", "-p", str(self.port)], "roscore")
+        roscore = self._spawn(["roscore", "-p", str(self.port)], "roscore")
         deadline = time.monotonic() + self.startup_timeout
         while not self.master_is_up():
             if time.monotonic() > deadline:
                 self.shutdown()
                 raise RosSessionError(f"roscore on port {self.port} did not come up within "
                                       f"{self.startup_timeout} s")
-            if self._procs[0].poll() is not None:
-                raise RosSessionError(f"roscore exited with code {self._procs[0].returncode}")
+            if roscore.poll() is not None:
+                # roslaunch gives its own master about 10 s to answer; on a loaded machine that
+                # can pass ("could not contact master"): start it again while time is left.
+                code = roscore.returncode
+                self._procs.remove(roscore)
+                if time.monotonic() + 5.0 > deadline:
+                    self.shutdown()
+                    raise RosSessionError(f"roscore exited with code {code}")
+                roscore = self._spawn(["roscore", "-p", str(self.port)], "roscore")
+                self._procs.insert(0, self._procs.pop())
             time.sleep(0.1)
 
     def master_is_up(self) -> bool:
