@@ -167,6 +167,15 @@ def test_controllers_are_exclusive_and_follow_the_program():
                       "speed_scaling_state_controller": "running"}
 
 
+def test_a_bad_strictness_code_is_refused_and_nothing_switches():
+    c = ControllerManager(JOINTS, TRAJ, VEL)
+    for code in (3, 99, -1):
+        ok, message, stopped, started = c.switch([VEL], [TRAJ], code)
+        assert not ok and f"strictness {code}" in message and (stopped, started) == ([], [])
+        assert c.active == TRAJ
+    assert c.switch([TRAJ, "nope"], [], 0)[0] and c.active == TRAJ   # 0 = unset = BEST_EFFORT
+
+
 # ---------------------------------------------------------------------- with the real SimDriver
 
 def test_goal_rejected_while_the_program_is_stopped_then_accepted_after_play(make_driver):

@@ -35,7 +35,7 @@ from arm_commander.api.requests import (
     PoseSpec,
     ServoRequest,
 )
-from arm_commander.validation.checks import finite_float
+from arm_commander.validation.checks import finite_float, short_repr
 
 KIND_TO_MSG = {
     MoveKind.NAMED: MoveGoal.NAMED, MoveKind.JOINT: MoveGoal.JOINT, MoveKind.POSE: MoveGoal.POSE,
@@ -218,7 +218,8 @@ def request_from_servo_goal(goal) -> ServoRequest:
     """The validated ServoRequest of a Servo goal (TargetError naming the bad field)."""
     settings = {k: (float(getattr(goal, k)) or v) for k, v in SERVO_DEFAULTS.items()}
     if len(goal.twist) != 6:
-        raise TargetError(f"twist: expected 6 numbers [vx, vy, vz, wx, wy, wz], got {list(goal.twist)}")
+        raise TargetError(f"twist: expected 6 numbers [vx, vy, vz, wx, wy, wz], got {len(goal.twist)}: "
+                          f"{short_repr(list(goal.twist))}")
     return ServoRequest.of(list(goal.twist), frame=goal.frame or None,
                            duration=float(goal.duration) if goal.duration != 0.0 else None,
                            link=goal.link or None, description=goal.description or "servo", **settings)

@@ -80,7 +80,12 @@ class ControllerManager:
     def switch(self, start: Sequence[str], stop: Sequence[str],
                strictness: int) -> Tuple[bool, str, List[str], List[str]]:
         """(ok, message, stopped, started); on failure nothing changes."""
-        if strictness not in (BEST_EFFORT, STRICT):
+        if strictness not in (0, BEST_EFFORT, STRICT):
+            # A bad code is refused rather than taken as BEST_EFFORT (ros_control would): the caller
+            # meant something we cannot know.
+            return False, (f"strictness {strictness!r} is not BEST_EFFORT ({BEST_EFFORT}) or STRICT ({STRICT}) "
+                           "(0 = BEST_EFFORT)"), [], []
+        if strictness == 0:
             strictness = BEST_EFFORT  # controller_manager defaults an unset strictness to BEST_EFFORT
         to_stop, to_start = [], []
         for name in stop:
