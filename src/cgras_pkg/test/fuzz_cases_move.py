@@ -8,7 +8,6 @@ accepts anyway ends SUCCEEDED: the case fails as "accepted", and nothing has mov
 """
 from __future__ import annotations
 
-import copy
 from dataclasses import dataclass, field
 from typing import Any, Callable, Dict, List, Sequence, Tuple
 
@@ -148,7 +147,7 @@ def _target_rpy(goal: Any, ctx: Ctx) -> Tuple[str, ...]:
 
 def _no_targets(goal: Any, ctx: Ctx) -> Tuple[str, ...]:
     goal.targets = []
-    return ("target",)
+    return ("target", "waypoint")
 
 
 def _many_targets(goal: Any, ctx: Ctx) -> Tuple[str, ...]:
@@ -177,7 +176,7 @@ def _link(goal: Any, ctx: Ctx) -> Tuple[str, ...]:
 
 def _displacement(goal: Any, ctx: Ctx) -> Tuple[str, ...]:
     goal.displacement = ctx.picker.bad_vector(3)
-    return ("displacement",)
+    return ("displacement", "dx", "dy", "dz")
 
 
 def _planner(goal: Any, ctx: Ctx) -> Tuple[str, ...]:
@@ -257,8 +256,7 @@ def move_cases(iface: str, probe: Any, ctx: Ctx, random_count: int) -> List[Case
     cases: List[Case] = []
 
     def add(label: str, goal: Any, hints: Tuple[str, ...], cancel: bool = False) -> None:
-        g = copy.deepcopy(goal)
-        cases.append(Case(iface, label, lambda: probe.send(g, cancel=cancel),
+        cases.append(Case(iface, label, lambda: probe.send(goal, cancel=cancel),
                           "any" if cancel else "reject", hints))
 
     named = ("named_pose", "named pose", "fuzz_no_such")   # the NAMED base names no real pose
@@ -278,6 +276,8 @@ def move_cases(iface: str, probe: Any, ctx: Ctx, random_count: int) -> List[Case
             if extra[0] not in ("targets", "joint_names", "joint_positions"):
                 hints += extra[2](goal, ctx)
         goal.description = p.one(["", "fuzz", "x" * 100_000, "\x00\ud7ff"])
+        if len(goal.description) > 4096:
+            hints += ("description",)
         add(f"random {i} kind {kind} {fatal[0]} {_value_label(goal, fatal[0], ctx)}", goal, hints,
             cancel=p.chance(0.125))
     return cases
@@ -315,7 +315,6 @@ def servo_cases(iface: str, probe: Any, ctx: Ctx, random_count: int) -> List[Cas
         if isinstance(value, str):
             hints += (value[:12],)
         cancel = i >= len(names) * 3 and p.chance(0.2)
-        g = copy.deepcopy(goal)
         cases.append(Case(iface, f"servo {i} {fatal}={p.describe(value)}",
-                          lambda g=g, c=cancel: probe.send(g, cancel=c), "any" if cancel else "reject", hints))
+                          lambda g=goal, c=cancel: probe.send(g, cancel=c), "any" if cancel else "reject", hints))
     return cases

@@ -222,7 +222,7 @@ def _bad_object(ctx: Ctx, i: int) -> Request:
     elif kind == 4:
         obj.name = p.one(_names(ctx, "object")[3:] + ctx.cell_objects[:3])
         obj.dimensions = p.bad_vector(3)
-        hints = ("dimension", "name", "exists", obj.name[:12] or "empty")
+        hints = ("dimension", "size", "name", "exists", obj.name[:12] or "empty")
     else:
         obj.name = p.one(["", " ", "x" * 100_000] + ctx.cell_objects[:3])
         hints = ("name", "exists", "already", obj.name[:12] or "empty")

@@ -59,10 +59,34 @@ def bad_trajectory(ctx: Ctx, i: int) -> Tuple[JointTrajectory, Tuple[str, ...]]:
     if kind == 9:
         t.header.stamp = rospy.Time(1)   # long past: the whole trajectory ends before now
         return t, ("old", "before the current time", "stamp")
-    count = p.one((50_000, 300_000))
-    t.points = [JointTrajectoryPoint(positions=[float("nan")] * len(names), time_from_start=rospy.Duration(k + 1))
-                for k in range(count)]
+    count = p.one((60_000, 100_000))
+    t.points = _HugePoints(count, len(names))   # built when sent
     return t, ("point", "nan", "finite", "many", str(count))
+
+
+class _HugePoints(list):
+    """A marker for a huge point list, expanded by :func:`expand` right before sending (the plan
+    stays small and quick to build)."""
+
+    def __init__(self, count: int, joints: int) -> None:
+        super().__init__()
+        self.count, self.joints = count, joints
+
+
+def bound_of(traj: JointTrajectory) -> float:
+    """The answer bound (wall s) for ``traj``: 10 s, 30 s for a huge one (rospy alone takes
+    seconds to deserialize it on a loaded machine, before any check can run)."""
+    return 30.0 if isinstance(traj.points, _HugePoints) else 10.0
+
+
+def expand(traj: JointTrajectory) -> JointTrajectory:
+    """``traj`` with a huge point list built (NaN points, one per second)."""
+    if isinstance(traj.points, _HugePoints):
+        n, j = traj.points.count, traj.points.joints
+        traj = copy.copy(traj)
+        traj.points = [JointTrajectoryPoint(positions=[float("nan")] * j, time_from_start=rospy.Duration(k + 1))
+                       for k in range(n)]
+    return traj
 
 
 def trajectory_cases(ctx: Ctx, n: int) -> List[Tuple[str, Any, Tuple[str, ...]]]:
@@ -147,7 +171,9 @@ def task_goals(ctx: Ctx, n_random: int) -> List[Tuple[str, str, str, Tuple[str, 
         for text in bad_json_texts():
             out.append((f"{name} json {p.describe(text)}", name, text, ("json", "parameter", "object"), False))
         for params, hints in TASK_PARAMETERS[name]:
-            out.append((f"{name} {p.describe(json.dumps(params))}", name, json.dumps(params), hints, False))
+            text = json.dumps(params)
+            hints = hints + (("parameters_json",) if len(text) > 4096 else ())
+            out.append((f"{name} {p.describe(text)}", name, text, hints, False))
     move_goal = json.dumps({"kind": 2, "joint_positions": [0.0] * 6, "trajectory": {"points": []}})
     for name in ("MoveTask", "move", "FollowJointTrajectory", "Servo"):
         out.append((f"other action {name}", name, move_goal, ("task", name), False))

@@ -13,7 +13,9 @@ from typing import Any, Callable, Dict, List
 from fuzz_cases_move import Ctx, move_cases, servo_cases
 from fuzz_cases_services import commander_requests
 from fuzz_cases_system import (
+    bound_of,
     driver_requests,
+    expand,
     garbage_payloads,
     task_goals,
     tolerance_cases,
@@ -108,7 +110,8 @@ class Plan:
             self._add(_cancel_cases(iface, probe))
 
     def _trajectory_goals(self, iface: str, probe: ActionProbe) -> List[Case]:
-        out = [Case(iface, label, (lambda t=t: probe.send(probe.goal(trajectory=t))), "reject", hints)
+        out = [Case(iface, label, (lambda t=t: probe.send(probe.goal(trajectory=expand(t)), bound=bound_of(t))),
+                    "reject", hints)
                for label, t, hints in trajectory_cases(self.ctx, self.sizes["trajectories"])]
         if hasattr(probe.goal_class(), "goal_tolerance") and "control_msgs" in probe.type:
             base = trajectory_cases(self.ctx, 1)[0][1]   # duplicate joint: invalid on its own too
@@ -128,9 +131,11 @@ class Plan:
             rel = topic.lstrip("/")
             if rel == "sim/command":
                 probe = TopicProbe(topic, JointTrajectory, self.pings, status_topic="/sim/command_status")
-                self._add([Case(f"topic:{topic}", label, (lambda t=t, pr=probe: pr.publish(t, expect_status=True)),
+                self._add([Case(f"topic:{topic}", label,
+                                (lambda t=t, pr=probe: pr.publish(expand(t), expect_status=True, bound=bound_of(t))),
                                 "reject", hints)
-                           for label, t, hints in trajectory_cases(self.ctx, self.sizes["topic"])])
+                           for label, t, hints in trajectory_cases(self.ctx, self.sizes["topic"])
+                           if t.points or "no points" not in hints])   # an empty command means "stop"
             elif rel in messages:
                 items = messages[rel]
                 if items:
@@ -172,7 +177,6 @@ class Plan:
             for method, *args in calls:
                 out.append(Case(f"xmlrpc:{node}", f"{method}{tuple(args)}"[:60],
                                 (lambda u=uri, m=method, a=args: bad_slave_call(u, m, *a)), "any"))
-        self._add(out)
         return out
 
 

@@ -47,7 +47,7 @@ class ServiceProbe:
         self.name = name
         self.cls = rosservice.get_service_class_by_name(name)
         self.request_class = self.cls._request_class
-        self.proxy = rospy.ServiceProxy(name, self.cls)
+        self.proxy = rospy.ServiceProxy(name, self.cls, persistent=True)
 
     def request(self, **fields: Any) -> Any:
         """A request of this service with ``fields`` set."""
@@ -59,15 +59,17 @@ class ServiceProbe:
         try:
             resp = bounded(lambda: self.proxy.call(request), bound, self.name)
         except CallTimeout as exc:
+            self.proxy = rospy.ServiceProxy(self.name, self.cls, persistent=True)   # the old one is stuck
             return Answer(False, False, str(exc), time.monotonic() - start)
         except (rospy.ServiceException, rospy.ROSException, OSError, struct.error, TypeError, ValueError) as exc:
-            self.proxy = rospy.ServiceProxy(self.name, self.cls)
+            self.proxy.close()
+            self.proxy = rospy.ServiceProxy(self.name, self.cls, persistent=True)
             return Answer(True, True, f"{type(exc).__name__}: {exc}", time.monotonic() - start)
         seconds = time.monotonic() - start
         success = getattr(resp, "success", None)
         text = _text_of(resp)
-        if success is None and hasattr(resp, "valid"):
-            success = bool(resp.valid)
+        if success is None and hasattr(resp, "ok"):
+            success = bool(resp.ok)   # controller_manager's answers
         return Answer(True, success is False, text or str(resp)[:500], seconds)
 
 
@@ -156,7 +158,8 @@ class TopicProbe:
             time.sleep(0.02)
         time.sleep(0.2)
 
-    def publish(self, msg: Any, settle: float = 0.05, expect_status: bool = False) -> Answer:
+    def publish(self, msg: Any, settle: float = 0.05, expect_status: bool = False,
+                bound: float = ANSWER_BOUND) -> Answer:
         """Publish ``msg``; wait ``settle`` s, then ping every subscriber (and, for a topic with a
         status echo, wait for the status message naming the problem)."""
         start = time.monotonic()
@@ -165,7 +168,7 @@ class TopicProbe:
         time.sleep(settle)
         message = "published"
         if expect_status:
-            deadline = start + ANSWER_BOUND
+            deadline = start + bound
             while len(self.status) == before and time.monotonic() < deadline:
                 time.sleep(0.005)
             if len(self.status) == before:

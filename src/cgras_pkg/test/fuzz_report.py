@@ -20,6 +20,7 @@ class Row:
     rejected: int = 0
     errors: int = 0
     max_seconds: float = 0.0
+    total_seconds: float = 0.0
     failures: List[str] = field(default_factory=list)
 
 
@@ -36,6 +37,7 @@ class Report:
         row.inputs += 1
         row.rejected += int(answer.answered and answer.rejected)
         row.max_seconds = max(row.max_seconds, answer.seconds)
+        row.total_seconds += answer.seconds
         if answer.problems:
             row.errors += 1
             row.failures.append(f"{case.interface} [{case.label}]: " + "; ".join(p[:400] for p in answer.problems))
@@ -51,13 +53,15 @@ class Report:
     def table(self) -> str:
         """The summary table."""
         width = max([len(k) for k in self.rows] + [9])
-        lines = [f"{'interface':<{width}}  inputs  rejected  errors  max answer s", "-" * (width + 40)]
+        lines = [f"{'interface':<{width}}  inputs  rejected  errors  max answer s  sum s", "-" * (width + 47)]
         for name, r in sorted(self.rows.items()):
-            lines.append(f"{name:<{width}}  {r.inputs:6d}  {r.rejected:8d}  {r.errors:6d}  {r.max_seconds:12.3f}")
+            lines.append(f"{name:<{width}}  {r.inputs:6d}  {r.rejected:8d}  {r.errors:6d}  {r.max_seconds:12.3f}"
+                         f"  {r.total_seconds:5.0f}")
         t = self.rows.values()
-        lines.append("-" * (width + 40))
+        lines.append("-" * (width + 47))
         lines.append(f"{'total':<{width}}  {sum(r.inputs for r in t):6d}  {sum(r.rejected for r in t):8d}  "
-                     f"{sum(r.errors for r in t):6d}  {max([r.max_seconds for r in t] + [0.0]):12.3f}")
+                     f"{sum(r.errors for r in t):6d}  {max([r.max_seconds for r in t] + [0.0]):12.3f}"
+                     f"  {sum(r.total_seconds for r in t):5.0f}")
         return "\n".join(lines)
 
     def write(self, excluded: Dict[str, str], uncovered: List[str]) -> None:

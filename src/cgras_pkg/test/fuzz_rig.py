@@ -161,24 +161,31 @@ class Liveness:
     def __init__(self, master: rosgraph.masterapi.Master, nodes: Iterable[str]) -> None:
         self.master = master
         self.nodes = sorted(nodes)
-        self.pids = {n: self._pid(n)[0] for n in self.nodes}
+        self.uris: Dict[str, str] = {}
+        self.proxies: Dict[str, xmlrpc.client.ServerProxy] = {}
+        self.pids = {n: self._pid(n, True)[0] for n in self.nodes}
 
-    def _pid(self, node: str) -> Tuple[Optional[int], str]:
+    def _pid(self, node: str, ask_master: bool) -> Tuple[Optional[int], str]:
+        uri = self.uris.get(node, "")
+        if ask_master or not uri:
+            try:
+                uri = self.uris[node] = self.master.lookupNode(node)
+            except Exception as exc:  # noqa: BLE001 - any failure means the node is gone
+                return None, f"{node} not registered with the master ({exc})"
         try:
-            uri = self.master.lookupNode(node)
-        except Exception as exc:  # noqa: BLE001 - any failure means the node is gone
-            return None, f"{node} not registered with the master ({exc})"
-        try:
-            code, msg, pid = node_proxy(uri).getPid("/fuzz")
+            if node not in self.proxies or ask_master:
+                self.proxies[node] = node_proxy(uri)
+            code, msg, pid = self.proxies[node].getPid("/fuzz")
         except Exception as exc:  # noqa: BLE001
             return None, f"{node} getPid at {uri} failed: {exc}"
         return (int(pid), "") if code == 1 else (None, f"{node} getPid answered {code} {msg}")
 
-    def problems(self) -> List[str]:
-        """What is wrong: a node gone, not answering, or with a new pid (it was restarted)."""
+    def problems(self, ask_master: bool = True, nodes: Optional[Sequence[str]] = None) -> List[str]:
+        """What is wrong with ``nodes`` (default: all): a node gone (from the master, when asked),
+        not answering, or with a new pid (it was restarted)."""
         out = []
-        for node in self.nodes:
-            pid, why = self._pid(node)
+        for node in self.nodes if nodes is None else nodes:
+            pid, why = self._pid(node, ask_master)
             if pid is None:
                 out.append(why)
             elif pid != self.pids[node]:

@@ -93,7 +93,7 @@ class Picker:
             length = self.one([n for n in (0, 1, good_length - 1, good_length + 1, 100) if n != good_length])
             return [self.one(bad) for _ in range(length)]
         if kind == 1:
-            return [self.one(bad) for _ in range(self.rng.choice((100_000, 200_000)))]
+            return [self.one(bad)] * self.rng.choice((100_000, 200_000))
         values = [self.one(bad) for _ in range(good_length)]
         return values
 

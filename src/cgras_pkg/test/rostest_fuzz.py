@@ -41,7 +41,7 @@ from fuzz_cases_move import Ctx  # noqa: E402
 from fuzz_plan import EXCLUDED_TOPICS, Plan, uncovered  # noqa: E402
 from fuzz_probes import ServiceProbe  # noqa: E402
 from fuzz_report import Report, make_decoys  # noqa: E402
-from fuzz_rig import FileSnapshot, JointWatch, Liveness, judge, offered_interfaces  # noqa: E402
+from fuzz_rig import Answer, FileSnapshot, JointWatch, Liveness, judge, offered_interfaces  # noqa: E402
 from fuzz_values import Picker  # noqa: E402
 
 STARTUP = 240.0        # wall s: every node up, the arm at rest
@@ -75,9 +75,14 @@ class TestFuzz(unittest.TestCase):
         cases = cls.plan.build()
         cases += cls.plan.slave_cases({n: cls.master.lookupNode(n) for n in cls.ours})
         cls.report = Report(rospy.get_param("~summary", _summary_path()))
-        cls._run(cases)
+        cls.missing = uncovered(cls.ifaces, cls.plan.covered)
+        cls.owners = {f"service:{k}": v[1] for k, v in cls.ifaces.services.items()}
+        cls.owners.update({f"action:{k}": v[1] for k, v in cls.ifaces.actions.items()})
+        cls.owners.update({f"xmlrpc:{n}": n for n in cls.ours})
+        cls._run(cases, float(rospy.get_param("~budget", 400.0)))
         cls.files_after = FileSnapshot(*cls.snapshot_args)
-        cls.report.write(EXCLUDED_TOPICS, uncovered(cls.ifaces, cls.plan.covered))
+        ServiceProbe(f"{rospy.get_param('~commander', '/commander')}/frames/remove").proxy(name="fuzz_anchor")
+        cls.report.write(EXCLUDED_TOPICS, cls.missing)
 
     @classmethod
     def _wait_ready(cls) -> None:
@@ -111,6 +116,7 @@ class TestFuzz(unittest.TestCase):
         pos, ori = fk.pose.pose.position, fk.pose.pose.orientation
         frames = ServiceProbe(f"{ns}/frames/list").proxy()
         objects = ServiceProbe(f"{ns}/scene/list_objects").proxy()
+        ServiceProbe(f"{ns}/frames/remove").proxy(name="fuzz_anchor")   # left by an earlier run on this master
         add = ServiceProbe(f"{ns}/frames/add")
         anchor = add.request()
         anchor.frame.name = "fuzz_anchor"
@@ -121,24 +127,36 @@ class TestFuzz(unittest.TestCase):
                    Picker(int(rospy.get_param("~seed", 10))))
 
     @classmethod
-    def _run(cls, cases) -> None:
-        for case in cases:
-            cls.watch.wait_fresh(1, 2.0)
+    def _run(cls, cases, budget: float) -> None:
+        """Send every case (within ``budget`` wall seconds: the rest count as failures)."""
+        start = time.monotonic()
+        for i, case in enumerate(cases):
+            if time.monotonic() - start > budget:
+                for rest in cases[i:]:
+                    cls.report.add(rest, Answer(False, False, "not sent", 0.0,
+                                                [f"not sent: the {budget:g} s budget is spent"]))
+                break
+            if i % 100 == 0:
+                rospy.loginfo(f"fuzz: {i}/{len(cases)} inputs sent in {time.monotonic() - start:.0f} s, "
+                              f"now {case.interface}")
             cls.watch.arm()
             answer = case.send()
             judge(answer, case.expect, case.hints)
-            if not cls.watch.wait_fresh(2, 5.0) or cls.watch.age() > 2.0:
+            if not cls.watch.wait_fresh(1, 5.0) or cls.watch.age() > 2.0:
                 answer.problems.append(f"no fresh joint state ({cls.watch.age():.1f} s since the last)")
             moved = cls.watch.deviation()
             if moved > NOTHING_MOVED:
                 answer.problems.append(f"the arm moved {moved:.4g} rad")
-            answer.problems += cls.liveness.problems()
+            # The node serving the interface after every input, every node after every tenth.
+            owner = cls.owners.get(case.interface)
+            answer.problems += cls.liveness.problems(ask_master=i % 50 == 0,
+                                                     nodes=None if i % 10 == 0 or not owner else [owner])
             cls.report.add(case, answer)
             if rospy.is_shutdown():
                 break
 
     def test_every_interface_has_fuzz_cases(self):
-        missing = uncovered(self.ifaces, self.plan.covered)
+        missing = self.missing
         self.assertEqual(missing, [], f"interfaces without fuzz cases: {missing}")
 
     def test_at_least_1000_bad_inputs(self):

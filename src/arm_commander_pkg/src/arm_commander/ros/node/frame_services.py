@@ -7,7 +7,6 @@ moves one with the cell objects that belong to it (calibration).
 """
 from __future__ import annotations
 
-import numpy as np
 import rospy
 from arm_commander_pkg.msg import CustomFrame
 from arm_commander_pkg.srv import (
@@ -25,9 +24,11 @@ from arm_commander_pkg.srv import (
     UpdateCustomFrameResponse,
 )
 
-from arm_commander.ros.convert import finite_list, matrix_from_pose, pose_stamped
+from arm_commander.planning.errors import InvalidInputError
+from arm_commander.ros.convert import matrix_from_pose, pose_stamped
 from arm_commander.ros.errors import service_handler
 from arm_commander.ros.node.group_services import GroupServices
+from arm_commander.validation.checks import finite_vector
 
 
 class FrameServices(GroupServices):
@@ -83,7 +84,11 @@ class FrameServices(GroupServices):
 
     @service_handler(GetFramePoseResponse, "frame pose")
     def get_frame_pose(self, req):
-        q = (np.array(finite_list(req.joint_positions, "joint_positions"))
+        # One value per planning joint: a short or long vector is refused even when the frame
+        # does not depend on the joints (world), rather than answered as if it were right.
+        names = list(self.group.robot.joint_names)
+        q = (finite_vector(list(req.joint_positions), len(names), "joint_positions", error=InvalidInputError,
+                           what=f"joint values {names}")
              if len(req.joint_positions) else self.current_q())
         reference = req.reference_frame or None
         T = self.group.frame_pose(req.frame, reference, q)

@@ -177,7 +177,10 @@ class SimDriverNode(DriverListener):
         if request.fun != 1:
             rospy.logerr(f"sim_driver: set_digital_input: fun must be 1 (FUN_SET_DIGITAL_OUT), got {request.fun}")
             return SetIOResponse(success=False)
-        ok, message = self.driver.set_digital_input(request.pin, request.state >= 0.5)
+        if request.state not in (0.0, 1.0):   # as set_io: a digital state is 0 or 1, not "anything >= 0.5"
+            ok, message = False, f"digital input state must be 0 or 1, got {request.state!r}"
+        else:
+            ok, message = self.driver.set_digital_input(request.pin, request.state == 1.0)
         if not ok:
             rospy.logerr(f"sim_driver: set_digital_input: {message}")
         return SetIOResponse(success=ok)
