@@ -35,8 +35,7 @@ from arm_commander.api.requests import (
     PoseSpec,
     ServoRequest,
 )
-from arm_commander.validation.checks import finite_float, short_repr
-from arm_commander.validation.planning_limits import MAX_WAYPOINTS
+from arm_commander.validation.checks import finite_float
 
 KIND_TO_MSG = {
     MoveKind.NAMED: MoveGoal.NAMED, MoveKind.JOINT: MoveGoal.JOINT, MoveKind.POSE: MoveGoal.POSE,
@@ -45,13 +44,6 @@ KIND_TO_MSG = {
     MoveKind.MULTI_POSITION: MoveGoal.MULTI_POSITION,
 }
 MSG_TO_KIND = {v: k for k, v in KIND_TO_MSG.items()}
-
-#: Size bounds of a goal's lists, checked before anything is converted (a goal with a million
-#: values is refused at once, its echo cut): joints per list (a manipulator has at most a few
-#: dozen), targets (waypoints) of one goal, and constraints per kind.
-MAX_GOAL_JOINTS = 64
-MAX_GOAL_TARGETS = MAX_WAYPOINTS  # the planning limit: one number for both paths
-MAX_GOAL_CONSTRAINTS = 64
 
 
 def _none_to_zero(value: Optional[float]) -> float:
@@ -166,26 +158,8 @@ def _constraint_specs(msg: PathConstraints) -> tuple:
     return tuple(specs)
 
 
-def check_list_sizes(goal, bounds: dict) -> None:
-    """TargetError naming the first list field of ``goal`` longer than its bound in ``bounds``
-    (field path -> maximum length; "a.b" for a field of a sub-message)."""
-    for path, maximum in bounds.items():
-        value = goal
-        for part in path.split("."):
-            value = getattr(value, part)
-        if len(value) > maximum:
-            raise TargetError(f"{path}: {len(value)} entries, more than the maximum of {maximum}")
-
-
-_MOVE_BOUNDS = {"joint_names": MAX_GOAL_JOINTS, "joint_positions": MAX_GOAL_JOINTS, "joint_given": MAX_GOAL_JOINTS,
-                "targets": MAX_GOAL_TARGETS, "displacement": 3, "constraints.joints": MAX_GOAL_CONSTRAINTS,
-                "constraints.orientations": MAX_GOAL_CONSTRAINTS, "constraints.positions": MAX_GOAL_CONSTRAINTS}
-_SERVO_BOUNDS = {"twist": 6}
-
-
 def request_from_goal(goal: MoveGoal) -> MoveRequest:
     """The validated MoveRequest of a goal; TargetError naming the bad field and value."""
-    check_list_sizes(goal, _MOVE_BOUNDS)
     kind = MSG_TO_KIND.get(goal.kind)
     if kind is None:
         known = ", ".join(f"{v}={k.name}" for k, v in KIND_TO_MSG.items())
@@ -199,7 +173,7 @@ def request_from_goal(goal: MoveGoal) -> MoveRequest:
         joint_values = tuple(positions)
     if kind is MoveKind.DISPLACEMENT:
         if len(goal.displacement) != 3:
-            raise TargetError(f"displacement: expected [dx, dy, dz], got {short_repr(list(goal.displacement))}")
+            raise TargetError(f"displacement: expected [dx, dy, dz], got {list(goal.displacement)}")
         displacement = tuple(float(v) for v in goal.displacement)
     else:
         displacement = (0.0, 0.0, 0.0)
@@ -242,10 +216,9 @@ SERVO_DEFAULTS = {"deadman_timeout": 0.5, "max_linear_speed": 0.25, "max_angular
 
 def request_from_servo_goal(goal) -> ServoRequest:
     """The validated ServoRequest of a Servo goal (TargetError naming the bad field)."""
-    check_list_sizes(goal, _SERVO_BOUNDS)
     settings = {k: (float(getattr(goal, k)) or v) for k, v in SERVO_DEFAULTS.items()}
     if len(goal.twist) != 6:
-        raise TargetError(f"twist: expected 6 numbers [vx, vy, vz, wx, wy, wz], got {short_repr(list(goal.twist))}")
+        raise TargetError(f"twist: expected 6 numbers [vx, vy, vz, wx, wy, wz], got {list(goal.twist)}")
     return ServoRequest.of(list(goal.twist), frame=goal.frame or None,
                            duration=float(goal.duration) if goal.duration != 0.0 else None,
                            link=goal.link or None, description=goal.description or "servo", **settings)
