@@ -29,6 +29,7 @@ def _run_in_workspace_venv() -> None:
 _run_in_workspace_venv()
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 
+import shutil  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
 import unittest  # noqa: E402
@@ -154,6 +155,10 @@ class TestFuzz(unittest.TestCase):
             cls.report.add(case, answer)
             if rospy.is_shutdown():
                 break
+
+    @classmethod
+    def tearDownClass(cls):
+        shutil.rmtree(cls.decoys, ignore_errors=True)
 
     def test_every_interface_has_fuzz_cases(self):
         missing = self.missing
