@@ -31,4 +31,8 @@
   <!-- opencv-python-headless comes from PyPI (requirements.txt). -->
 
   <test_depend>rostest</test_depend>
+  <test_depend>geometry_msgs</test_depend>
+  <test_depend>tf2_msgs</test_depend>
+  <test_depend>rosservice</test_depend>
+  <test_depend>rosgraph</test_depend>
 </package>
