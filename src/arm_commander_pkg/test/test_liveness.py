@@ -9,7 +9,7 @@ import pytest
 from arm_commander.api.clock_jumps import ClockJump, ClockJumpDetector
 from arm_commander.api.joint_states import JointStateBuffer, JointStateSample
 from arm_commander.moves.execution import StaleStateError, StateSync
-from arm_commander.sim.owner_watch import Liveness, OwnerWatch, Verdict
+from arm_commander.validation.owner_watch import Liveness, OwnerWatch, Verdict
 
 
 def _sample(t: float, velocity: float = 0.0) -> JointStateSample:

@@ -23,7 +23,7 @@ Per goal:
   comes from the pipeline's one result-code table, so GeneralCommander behaves the same over
   both cores;
 * a goal whose client has gone (killed mid-move) is cancelled: the arm stops
-  (:mod:`.goal_owners`).
+  (:mod:`arm_commander.validation.ros.goal_owners`, as the driver does for its goals).
 """
 from __future__ import annotations
 
@@ -44,8 +44,8 @@ from arm_commander.ros.action_util import fail_goal, guarded_cancel, guarded_goa
 from arm_commander.ros.convert import trajectory_to_msg
 from arm_commander.ros.joint_states import JointStateMonitor
 from arm_commander.ros.move_convert import request_from_goal
-from arm_commander.ros.node.goal_owners import GoalOwnerWatch
 from arm_commander.validation.checks import short_text
+from arm_commander.validation.ros.goal_owners import OrphanWatchdog, OwnerProbe, goal_owner
 
 __all__ = ["MotionArbiter", "MoveActionServer", "result_msg", "send_result"]
 
@@ -127,8 +127,8 @@ class MoveActionServer:
         self._runs: Dict[str, MoveRun] = {}
         self._lock = threading.Lock()
         self.server = actionlib.ActionServer(name, MoveAction, self._on_goal, self._on_cancel, auto_start=False)
-        self.owners = GoalOwnerWatch(self.server, self._cancel_orphan)
         self.server.start()
+        self.owners = OrphanWatchdog(OwnerProbe(self.server.status_pub), self._cancel_orphan, name="commander: move")
         wall_status_heartbeat(self.server)  # clients watch it; actionlib's stops with the sim clock
 
     def _result(self, state, code, message: str) -> MoveResult:
@@ -172,7 +172,7 @@ class MoveActionServer:
         with self._lock:
             self._runs[goal_id] = run
         handle.set_accepted(f"planning {request.description}")
-        self.owners.track(goal_id, handle)
+        self.owners.track(goal_id, goal_owner(handle))
         threading.Thread(target=self._run, args=(handle, goal_id, run), name=f"move-goal-{goal_id[-12:]}",
                          daemon=True).start()
 

@@ -44,6 +44,7 @@ from arm_commander.ros.action_util import fail_goal, guarded_cancel, guarded_goa
 from arm_commander.ros.controller_switch import BEST_EFFORT, STRICT, switch_controllers
 from arm_commander.ros.move_convert import request_from_servo_goal, servo_goal_from_request
 from arm_commander.validation.checks import short_repr, short_text
+from arm_commander.validation.ros.goal_owners import OrphanWatchdog, OwnerProbe, goal_owner
 
 __all__ = ["ServoActionServer", "request_from_servo_goal", "servo_goal_from_request", "servo_result_msg",
            "velocity_order"]
@@ -91,6 +92,8 @@ class ServoActionServer:
         self._twist_sub = rospy.Subscriber(twist_topic, ServoTwist, self._on_twist, queue_size=20)
         self.server = actionlib.ActionServer(name, ServoAction, self._on_goal, self._on_cancel, auto_start=False)
         self.server.start()
+        self.owners = OrphanWatchdog(OwnerProbe(self.server.status_pub), self._cancel_orphan,
+                                     name="commander: servo")
         wall_status_heartbeat(self.server)
 
     # ------------------------------------------------------------------ ServoIO
@@ -201,10 +204,12 @@ class ServoActionServer:
 
         handle.add_done_callback(lambda result: self._finish(gh, goal_id, result))
         gh.set_accepted("servoing")
+        self.owners.track(goal_id, goal_owner(gh))
         threading.Thread(target=phase_watch, name=f"servo-feedback-{goal_id[-12:]}", daemon=True).start()
         session.start()
 
     def _finish(self, gh, goal_id: str, result: MoveResult) -> None:
+        self.owners.forget(goal_id)
         with self._lock:
             self._sessions.pop(goal_id, None)
         self.arbiter.release(goal_id)
@@ -228,6 +233,13 @@ class ServoActionServer:
     def _on_cancel(self, gh: actionlib.ServerGoalHandle) -> None:
         with self._lock:
             session = self._sessions.get(gh.get_goal_id().id)
+        if session is not None:
+            session.cancel()
+
+    def _cancel_orphan(self, goal_id: str, _reason: str) -> None:
+        """The goal's client is gone (OrphanWatchdog): stop servoing, as for a cancel."""
+        with self._lock:
+            session = self._sessions.get(goal_id)
         if session is not None:
             session.cancel()
 

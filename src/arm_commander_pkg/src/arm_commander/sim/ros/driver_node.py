@@ -12,7 +12,7 @@ are ur_robot_driver's, so a client written for the real UR driver drives the sim
               speed_scaling_factor and ur_hardware_interface/... (see `hardware_interface.py`)
   action      scaled_pos_joint_traj_controller/follow_joint_trajectory (control_msgs/FollowJointTrajectory);
               a goal whose owner (the node that sent it) dies is stopped with the cancel ramp and
-              ABORTED naming the owner (the ~watchdog, `owner_probe.py`)
+              ABORTED naming the owner (the ~watchdog, `validation/ros/goal_owners.py`)
   services    ur_hardware_interface/dashboard/..., set_speed_slider, set_io; controller_manager/...
               (see `hardware_interface.py`, `controller_manager.py`)
   subscribes  joint_group_vel_controller/command (std_msgs/Float64MultiArray)
@@ -58,11 +58,11 @@ from arm_commander.sim.plugins import PluginError
 from arm_commander.sim.ros import convert
 from arm_commander.sim.ros.controller_manager import ControllerManagerServer
 from arm_commander.sim.ros.hardware_interface import HardwareInterfaceServer
-from arm_commander.sim.ros.owner_probe import OrphanWatchdog, OwnerProbe
 from arm_commander.sim.trajectory import ErrorCode, TrajectoryRejected
 from arm_commander.sim.validation import MAX_TRAJECTORY_POINTS
 from arm_commander.validation.checks import short_text
 from arm_commander.validation.ros.callbacks import fail_goal, guarded_cancel, guarded_goal, guarded_service
+from arm_commander.validation.ros.goal_owners import OrphanWatchdog, OwnerProbe, goal_owner
 
 # Wall-clock time a service waits for the simulation thread (a capture renders 640x480).
 SERVICE_TIMEOUT = 10.0
@@ -107,7 +107,7 @@ class SimDriverNode(DriverListener):
         threading.Thread(target=self._prepare_loop, name="trajectory-goals", daemon=True).start()
         self.servers = [self._action_server(t.trajectory_action, control_msgs)]
         w = config.watchdog
-        # Orphaned goals (their owner node is gone) are stopped and aborted: see owner_probe.py.
+        # Orphaned goals (their owner node is gone) are stopped and aborted: see validation/ros/goal_owners.py.
         self.watchdog = OrphanWatchdog(OwnerProbe(self.servers[0].status_pub, w.probe_timeout),
                                        self.driver.abort_goal, rate=w.rate,
                                        unresponsive_timeout=w.unresponsive_timeout) if w.enabled else None
@@ -194,8 +194,7 @@ class SimDriverNode(DriverListener):
             self._handles[goal_id] = (handle, msgs)
             self._preparing.add(goal_id)
         if self.watchdog is not None and msgs is control_msgs:
-            header = getattr(handle.goal, "_connection_header", None) or {}
-            self.watchdog.track(goal_id, header.get("callerid", ""))
+            self.watchdog.track(goal_id, goal_owner(handle))
         self._goal_queue.put((handle, msgs))
 
     def _prepare_loop(self) -> None:

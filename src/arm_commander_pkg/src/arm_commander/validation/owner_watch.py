@@ -1,10 +1,11 @@
-"""Orphaned-trajectory detection of the sim driver (ROS-free): a goal whose owner is gone is stopped.
+"""Orphaned-goal detection (ROS-free): a goal whose owner is gone is stopped.
 
 A real trajectory controller stops when the client that commanded it goes away; the sim driver
-does the same. The owner of a goal is the node that sent it. The driver's watchdog thread (ROS
-side: `sim/ros/owner_probe.py`) probes each owner of an active goal a few times a second, in
-wall time and off the physics loop, and feeds the verdicts to an :class:`OwnerWatch`, which says
-which goals are orphaned:
+does the same with its trajectory goals, and the commander node with its move and servo goals.
+The owner of a goal is the node that sent it. A watchdog thread (ROS side:
+`validation/ros/goal_owners.py`, shared by every action server of ours) probes each owner of
+an active goal a few times a second, in wall time and off the physics loop, and feeds the
+verdicts to an :class:`OwnerWatch`, which says which goals are orphaned:
 
 * ``Liveness.GONE`` (the owner's process does not answer its XML-RPC API: connection refused; the
   master no longer knows the node; or the owner was subscribed to the action's status topic and

@@ -1,4 +1,5 @@
-"""The sim driver's watchdog for orphaned trajectory goals (ROS side of `sim/owner_watch.py`).
+"""The watchdog for orphaned goals of our action servers (ROS side of `validation/owner_watch.py`):
+the sim driver's trajectory goals, the commander's move and servo goals.
 
 The owner of a FollowJointTrajectory goal is the node that sent it: rospy stamps the received
 ActionGoal with the connection header's ``callerid``. A wall-clock thread (``rate`` Hz, never
@@ -28,9 +29,16 @@ from typing import Callable, Dict, Hashable, Optional, Set
 import rosgraph
 import rospy
 
-from arm_commander.sim.owner_watch import Liveness, OwnerWatch, Verdict
+from arm_commander.validation.owner_watch import Liveness, OwnerWatch, Verdict
 
-__all__ = ["OwnerProbe", "OrphanWatchdog"]
+__all__ = ["OwnerProbe", "OrphanWatchdog", "goal_owner"]
+
+
+def goal_owner(handle) -> str:
+    """The node that sent the goal of an actionlib ServerGoalHandle ("" when rospy did not record
+    it): rospy stamps each received message with its connection header's ``callerid``."""
+    header = getattr(getattr(handle, "goal", None), "_connection_header", None) or {}
+    return str(header.get("callerid", ""))
 
 
 class _TimeoutTransport(xmlrpc.client.Transport):
@@ -103,7 +111,8 @@ class OrphanWatchdog:
     """The wall-clock thread that aborts goals whose owner is gone (see the module docstring)."""
 
     def __init__(self, probe: OwnerProbe, abort: Callable[[Hashable, str], None], *, rate: float = 10.0,
-                 unresponsive_timeout: float = 3.0) -> None:
+                 unresponsive_timeout: float = 3.0, name: str = "sim_driver: trajectory") -> None:
+        self._name = name
         self.watch = OwnerWatch(unresponsive_timeout)
         self._probe = probe
         self._abort = abort
@@ -134,7 +143,7 @@ class OrphanWatchdog:
                 continue
             try:
                 for goal_id, reason in self.watch.check(self._probe, time.monotonic()):
-                    rospy.logwarn(f"sim_driver: trajectory goal {goal_id} orphaned: {reason}; stopping")
+                    rospy.logwarn(f"{self._name} goal {goal_id} orphaned: {reason}; stopping")
                     self._abort(goal_id, reason)
             except Exception as exc:  # the watchdog must survive a probe's surprise
-                rospy.logerr_throttle(10.0, f"sim_driver: orphan watchdog failed: {type(exc).__name__}: {exc}")
+                rospy.logerr_throttle(10.0, f"{self._name}: orphan watchdog failed: {type(exc).__name__}: {exc}")
