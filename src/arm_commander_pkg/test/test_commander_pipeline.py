@@ -13,7 +13,7 @@ from arm_commander.api.states import CommanderErrorCode as C
 from arm_commander.api.states import GeneralCommanderStates as S
 from arm_commander.inprocess.core import InProcessCore
 from arm_commander.moves.backends import CancelToken
-from arm_commander.moves.execution import ExecutionStatus, StaleStateError, StateSync
+from arm_commander.moves.execution import ExecutionStatus, StaleStateError, StateSync, StateWaitCancelled
 from arm_commander.moves.outcomes import EXECUTION_OUTCOMES, REST_CHECKED, error_code_of, failure_state, plan_code
 from arm_commander.moves.pipeline import MoveRun
 from arm_commander.planning.planner import PlanStatus
@@ -57,6 +57,25 @@ def test_plan_state_waits_for_a_state_newer_than_the_request_and_the_last_move()
         sync.plan_state(1.0)
     threading.Timer(0.05, lambda: buf.push(_sample(2.5))).start()
     assert sync.plan_state(1.0).time == 2.5
+
+
+def test_a_cancel_ends_the_wait_for_a_joint_state_to_plan_from():
+    """A silent driver: the wait for a state to plan from (sync_timeout 60 s) ends on the cancel."""
+    import threading
+    import time
+
+    buf = JointStateBuffer()
+    sync = StateSync(buf, "test states", sync_timeout=60.0)
+    flag = threading.Event()
+    threading.Timer(0.2, flag.set).start()
+    t0 = time.monotonic()
+    with pytest.raises(StateWaitCancelled, match="cancelled while waiting for a joint state"):
+        sync.plan_state(1.0, cancelled=flag.is_set)
+    elapsed = time.monotonic() - t0
+    print(f"cancel of the state wait took {elapsed:.3f} s (0.2 s of it before the cancel)")
+    assert elapsed < 30.0  # generous (shared machine); far below the 60 s timeout it would otherwise wait
+    buf.push(_sample(2.0))
+    assert sync.plan_state(1.0, cancelled=lambda: False).time == 2.0
 
 
 def test_wait_for_rest_needs_a_fresh_state_at_rest_after_the_result():

@@ -26,7 +26,7 @@ from arm_commander.moves.backends import CancelToken
 from arm_commander.planning.time_parameterization import Trajectory
 
 __all__ = ["ExecutionStatus", "ExecutionResult", "TrajectoryExecutor", "ProgressFn", "StaleStateError",
-           "StateSync", "wait_until_at_rest"]
+           "StateWaitCancelled", "StateSync", "wait_until_at_rest"]
 
 #: ``on_progress(fraction, speed_scaling)``: the fraction of the trajectory's duration elapsed
 #: (0..1, in trajectory time: at speed scaling 0.5 it grows half as fast) and the driver's speed
@@ -96,6 +96,15 @@ class StaleStateError(RuntimeError):
     """No joint state, or none new enough to plan from (code NOT_READY)."""
 
 
+class StateWaitCancelled(RuntimeError):
+    """The move was cancelled while it waited for a joint state to plan from."""
+
+
+#: Slice of the wait for a joint state between two looks at the move's cancel (s, wall): a
+#: cancel ends the wait within it even when the driver is silent.
+CANCEL_POLL = 0.05
+
+
 def _speed(sample: JointStateSample) -> float:
     return max((abs(v) for v in sample.velocity), default=0.0)
 
@@ -159,19 +168,29 @@ class StateSync:
         s = self.buffer.latest()
         return 0.0 if s is None else s.time
 
-    def plan_state(self, request_time: float, request_epoch: Optional[int] = None) -> JointStateSample:
+    def plan_state(self, request_time: float, request_epoch: Optional[int] = None,
+                   cancelled: Optional[Callable[[], bool]] = None) -> JointStateSample:
         """The state to plan from: stamped at or after ``request_time`` (robot time of the
         request's arrival) and after the end of the previous move, waiting at most
         ``sync_timeout`` for it. Under load states arrive late; the latest one received may
         have been measured during the previous move (the driver then refuses the plan's start
         point). After a clock restart (``request_epoch``, the :attr:`epoch` at the request's
         arrival, differs from the buffer's) the first state of the new clock will do.
-        StaleStateError naming both times when no such state arrives."""
+        StaleStateError naming both times when no such state arrives; StateWaitCancelled when
+        ``cancelled()`` turns true meanwhile (looked at every CANCEL_POLL s)."""
         epoch = self.buffer.epoch if request_epoch is None else request_epoch
         need = max(request_time, self.last_end_time)
-        s = self.buffer.wait_for_sample(need - 1e-9, self.sync_timeout, epoch=epoch)
-        if s is not None:
-            return s
+        deadline = time.monotonic() + self.sync_timeout
+        while True:
+            remaining = deadline - time.monotonic()
+            step = remaining if cancelled is None else min(CANCEL_POLL, remaining)
+            s = self.buffer.wait_for_sample(need - 1e-9, max(0.0, step), epoch=epoch)
+            if s is not None:
+                return s
+            if cancelled is not None and cancelled():
+                raise StateWaitCancelled("cancelled while waiting for a joint state to plan from")
+            if time.monotonic() >= deadline:
+                break
         latest = self.buffer.latest()
         if latest is None:
             raise StaleStateError(f"no joint state received on {self.source} within "

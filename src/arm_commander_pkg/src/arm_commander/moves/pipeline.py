@@ -37,6 +37,7 @@ from arm_commander.moves.execution import (
     ExecutionStatus,
     StaleStateError,
     StateSync,
+    StateWaitCancelled,
     TrajectoryExecutor,
 )
 from arm_commander.moves.move_group import MoveGroup, MovePlan
@@ -146,11 +147,13 @@ class MoveRun:
             if problem:
                 raise MoveError(C.NOT_READY, problem)
             self._feedback(MovePhase.PLANNING, 0.0, f"planning {request.description}")
-            sample = ctx.states.plan_state(self.request_time, self.request_epoch)
+            sample = ctx.states.plan_state(self.request_time, self.request_epoch, cancelled=self.token.is_set)
             self.plan_state_time = sample.time
             return ctx.group.plan_move(request, np.array(sample.position, dtype=float), self.token)
         except StaleStateError as exc:
             return self._outcome(S.ERROR, C.NOT_READY, str(exc), planning_time=self._elapsed())
+        except StateWaitCancelled as exc:
+            return self._outcome(S.ABORTED, C.CANCELLED, str(exc), planning_time=self._elapsed())
         except Exception as exc:
             err = error_from_exception(exc)
             if err.code is C.INTERNAL:
