@@ -26,6 +26,8 @@ import rosgraph.masterapi
 import rospy
 from sensor_msgs.msg import JointState
 
+from arm_commander.validation.ros import goal_owners
+
 # Sub-topics of an action server; the action is fuzzed as one interface.
 ACTION_SUFFIXES = ("goal", "cancel", "status", "feedback", "result")
 ERROR_TEXT_LIMIT = 2000
@@ -139,20 +141,9 @@ class JointWatch:
         return self.count >= start + count
 
 
-class _TimeoutTransport(xmlrpc.client.Transport):
-    def __init__(self, timeout: float) -> None:
-        super().__init__()
-        self._timeout = timeout
-
-    def make_connection(self, host):
-        conn = super().make_connection(host)
-        conn.timeout = self._timeout
-        return conn
-
-
 def node_proxy(uri: str, timeout: float = 5.0) -> xmlrpc.client.ServerProxy:
     """An XML-RPC proxy to a node's slave API whose calls time out."""
-    return xmlrpc.client.ServerProxy(uri, transport=_TimeoutTransport(timeout), allow_none=True)
+    return goal_owners.node_proxy(uri, timeout)
 
 
 class Liveness:

@@ -9,24 +9,13 @@ velocities < 1e-3 rad/s) and the next task succeeds; the whole mission (every ti
 After every case: no PROTECTIVE_STOP (or e-stop) on ur_hardware_interface/safety_mode, i.e. the end-effector never
 touched the tank.
 """
-import importlib.util
-import os
 import pathlib
 import re
-import sys
 import unittest
 
+from arm_commander.workspace_venv import reexec_in_workspace_venv  # noqa: E402 - stdlib only
 
-def _run_in_workspace_venv() -> None:
-    if importlib.util.find_spec("py_trees") is not None:
-        return
-    venv = pathlib.Path(__file__).resolve().parents[3] / ".venv"
-    venv_python = venv / "bin" / "python3"
-    if venv_python.exists() and pathlib.Path(sys.prefix).resolve() != venv.resolve():
-        os.execv(str(venv_python), [str(venv_python), str(pathlib.Path(__file__).resolve()), *sys.argv[1:]])
-
-
-_run_in_workspace_venv()
+reexec_in_workspace_venv(__file__, "py_trees")  # py_trees, PyBullet, ... live in the workspace .venv
 
 import numpy as np  # noqa: E402
 import rospy  # noqa: E402

@@ -11,22 +11,13 @@ the allowed directories (workspace sources, the top level of /, a decoy director
 aim at). A summary table (interface, inputs, rejected, errors, max answer time) goes to stdout,
 to $ROS_HOME/fuzz_summary.txt and next to the rostest results.
 """
-import importlib.util
 import os
 import pathlib
 import sys
 
+from arm_commander.workspace_venv import reexec_in_workspace_venv  # noqa: E402 - stdlib only
 
-def _run_in_workspace_venv() -> None:
-    if importlib.util.find_spec("py_trees") is not None:
-        return
-    venv = pathlib.Path(__file__).resolve().parents[3] / ".venv"
-    venv_python = venv / "bin" / "python3"
-    if venv_python.exists() and pathlib.Path(sys.prefix).resolve() != venv.resolve():
-        os.execv(str(venv_python), [str(venv_python), str(pathlib.Path(__file__).resolve()), *sys.argv[1:]])
-
-
-_run_in_workspace_venv()
+reexec_in_workspace_venv(__file__, "py_trees")  # py_trees, PyBullet, ... live in the workspace .venv
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 
 import shutil  # noqa: E402

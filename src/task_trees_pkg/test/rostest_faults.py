@@ -15,7 +15,6 @@ at; the measured latencies are printed and written to ~report_file for the lead'
 * roslaunch restarts the node (a new PID; respawn in launch/*.launch) and the next task SUCCEEDS
   without a restart of the other nodes (their PIDs are unchanged).
 """
-import importlib.util
 import json
 import os
 import pathlib
@@ -26,17 +25,9 @@ import time
 import unittest
 import xmlrpc.client
 
+from arm_commander.workspace_venv import reexec_in_workspace_venv  # noqa: E402 - stdlib only
 
-def _run_in_workspace_venv() -> None:
-    if importlib.util.find_spec("py_trees") is not None:
-        return
-    venv = pathlib.Path(__file__).resolve().parents[3] / ".venv"
-    venv_python = venv / "bin" / "python3"
-    if venv_python.exists() and pathlib.Path(sys.prefix).resolve() != venv.resolve():
-        os.execv(str(venv_python), [str(venv_python), str(pathlib.Path(__file__).resolve()), *sys.argv[1:]])
-
-
-_run_in_workspace_venv()
+reexec_in_workspace_venv(__file__, "py_trees")  # py_trees, PyBullet, ... live in the workspace .venv
 
 import actionlib  # noqa: E402
 import rosgraph  # noqa: E402

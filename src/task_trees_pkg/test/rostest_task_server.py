@@ -6,7 +6,6 @@ its own id), checks feedback, results, rejections, cancel (the arm stops: joint 
 /joint_states below 1e-3 rad/s right after the CANCELLED result), the introspection topics and
 services, the task status topic and the task_client CLI (exit codes, SIGINT -> cancel).
 """
-import importlib.util
 import json
 import os
 import pathlib
@@ -17,17 +16,9 @@ import threading
 import time
 import unittest
 
+from arm_commander.workspace_venv import reexec_in_workspace_venv  # noqa: E402 - stdlib only
 
-def _run_in_workspace_venv() -> None:
-    if importlib.util.find_spec("py_trees") is not None:
-        return
-    venv = pathlib.Path(__file__).resolve().parents[3] / ".venv"
-    venv_python = venv / "bin" / "python3"
-    if venv_python.exists() and pathlib.Path(sys.prefix).resolve() != venv.resolve():
-        os.execv(str(venv_python), [str(venv_python), str(pathlib.Path(__file__).resolve()), *sys.argv[1:]])
-
-
-_run_in_workspace_venv()
+reexec_in_workspace_venv(__file__, "py_trees")  # py_trees, PyBullet, ... live in the workspace .venv
 
 import actionlib  # noqa: E402
 import rospy  # noqa: E402

@@ -31,7 +31,7 @@ import rospy
 
 from arm_commander.validation.owner_watch import Liveness, OwnerWatch, Verdict
 
-__all__ = ["OwnerProbe", "OrphanWatchdog", "goal_owner"]
+__all__ = ["OwnerProbe", "OrphanWatchdog", "goal_owner", "node_proxy"]
 
 
 def goal_owner(handle) -> str:
@@ -54,8 +54,10 @@ class _TimeoutTransport(xmlrpc.client.Transport):
         return conn
 
 
-def _proxy(uri: str, timeout: float) -> xmlrpc.client.ServerProxy:
-    return xmlrpc.client.ServerProxy(uri, transport=_TimeoutTransport(timeout))
+def node_proxy(uri: str, timeout: float) -> xmlrpc.client.ServerProxy:
+    """An XML-RPC proxy of a ROS node or master API whose calls time out after ``timeout`` s
+    (the stdlib's never do: a hung node would hang the caller)."""
+    return xmlrpc.client.ServerProxy(uri, transport=_TimeoutTransport(timeout), allow_none=True)
 
 
 class OwnerProbe:
@@ -79,7 +81,7 @@ class OwnerProbe:
         if uri:
             return uri
         try:
-            code, message, uri = _proxy(rosgraph.get_master_uri(), self.timeout).lookupNode(self._me, owner)
+            code, message, uri = node_proxy(rosgraph.get_master_uri(), self.timeout).lookupNode(self._me, owner)
         except (OSError, http.client.HTTPException, xmlrpc.client.Error) as exc:
             return Verdict(Liveness.UNKNOWN, f"the master did not answer: {exc}")
         if code != 1:
@@ -99,7 +101,7 @@ class OwnerProbe:
         if isinstance(uri, Verdict):
             return uri
         try:
-            _proxy(uri, self.timeout).getPid(self._me)
+            node_proxy(uri, self.timeout).getPid(self._me)
         except ConnectionRefusedError:
             return Verdict(Liveness.GONE, f"its node API {uri} refused the connection")
         except (OSError, http.client.HTTPException, xmlrpc.client.Error) as exc:
