@@ -48,6 +48,21 @@ def test_buffer_restarts_on_a_stamp_from_the_past():
     assert buf.epoch == 1 and len(jumps) == 1
 
 
+def test_buffer_age_is_the_wall_time_since_the_latest_arrival_whatever_the_stamps():
+    """A silent robot (dead driver, stopped clock) shows in age(), which the task service uses
+    to stop waiting for an at-rest joint state that cannot come."""
+    import time
+
+    buf = JointStateBuffer()
+    assert buf.age() is None
+    buf.push(_sample(1000.0, velocity=0.5))   # moving when it went silent
+    time.sleep(0.3)
+    first = buf.age()
+    assert first is not None and first >= 0.3
+    buf.push(_sample(1000.5))
+    assert buf.age() < first
+
+
 def test_buffer_restart_from_ros_time_clears_old_samples_once():
     buf = JointStateBuffer()
     buf.push(_sample(215.0))

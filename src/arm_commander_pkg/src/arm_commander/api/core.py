@@ -131,6 +131,10 @@ class CommanderCore(abc.ABC):
         s = self.joint_states.latest()
         return 0.0 if s is None else s.time
 
+    def joint_state_age(self) -> Optional[float]:
+        """Wall seconds since the latest joint state arrived (None before the first)."""
+        return self.joint_states.age()
+
     def arm_at_rest(self, threshold: float = 1e-3) -> bool:
         """Whether the latest measured joint velocities are all below ``threshold`` [rad/s]."""
         s = self.joint_states.latest()

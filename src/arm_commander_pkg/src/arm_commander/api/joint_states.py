@@ -89,6 +89,13 @@ class JointStateBuffer:
         self._clock = ClockJumpDetector()
         #: increments at every restart (clock jump back)
         self.epoch = 0
+        self._arrival: Optional[float] = None   # time.monotonic() of the latest push
+
+    def age(self) -> Optional[float]:
+        """Wall seconds since the latest sample arrived (None before the first): a silent robot
+        (its driver died, or the clock stopped) shows here, whatever its stamps say."""
+        arrival = self._arrival
+        return None if arrival is None else time.monotonic() - arrival
 
     def push(self, sample: JointStateSample) -> None:
         jump = self._clock.update(sample.time)
@@ -96,6 +103,7 @@ class JointStateBuffer:
             self._restart(jump)
         with self._lock:
             self._buffer.append(sample)
+            self._arrival = time.monotonic()
             listeners = list(self._listeners.values())
             self._new.notify_all()
         for fn in listeners:

@@ -35,6 +35,7 @@ REFUSED = "REFUSED"   # a good goal the manager cannot take now: another task ac
 
 
 REST_THRESHOLD = 1e-3   # rad/s: every joint slower than this counts as stopped
+SILENT_ROBOT_S = 1.0    # wall s without a joint state after which the arm is not waited for
 
 
 class GoalRejected(ValueError):
@@ -278,7 +279,12 @@ class TaskService:
         try:
             if getattr(commander.get_commander_state(), "name", "") == "BUSY":
                 return True
-            at_rest = getattr(getattr(commander, "core", None), "arm_at_rest", None)
+            core = getattr(commander, "core", None)
+            age = getattr(core, "joint_state_age", None)
+            seconds = age() if age is not None else None
+            if seconds is not None and seconds > SILENT_ROBOT_S:
+                return False  # no joint states (the driver died): nothing will show it stopping
+            at_rest = getattr(core, "arm_at_rest", None)
             return at_rest is not None and not at_rest(REST_THRESHOLD)
         except Exception:  # noqa: BLE001 - a broken commander must not hold the result back
             return False
