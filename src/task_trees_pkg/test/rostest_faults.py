@@ -78,6 +78,25 @@ class Graph:
             return None
 
 
+    def linked(self, server: str, client: str, action: str) -> bool:
+        """Whether `client` is connected to the action `action` of node `server` both ways (the
+        server's bus info: the goal topic in from the client, the status topic out to it), as
+        after a restart the client reconnects only when the master tells it."""
+        try:
+            code, _, uri = self.master.lookupNode(CALLER, server)
+            code_client, _, client_uri = self.master.lookupNode(CALLER, client)
+            if code != 1 or code_client != 1:
+                return False
+            code, _, info = xmlrpc.client.ServerProxy(uri).getBusInfo(CALLER)
+        except (OSError, xmlrpc.client.Error):
+            return False
+        if code != 1:
+            return False
+        # getBusInfo names a subscriber connection's peer by its XML-RPC URI, a publisher's by name
+        seen = {(c[2], c[4]) for c in info if c[1] in (client, client_uri) and (len(c) < 6 or c[5])}
+        return ("i", action + "/goal") in seen and ("o", action + "/status") in seen
+
+
 class Recorder:
     """Everything the cases look at, stamped with the wall clock of its arrival."""
 
@@ -185,6 +204,9 @@ class TestFaults(unittest.TestCase):
         for key, client in self.servers.items():
             self.assertTrue(wait_for(lambda c=client: action_server_connected(c), RESTART_BOUND),
                             f"the action server of {self.nodes[key]} is not up")
+        commander, task_server = self.nodes["commander"], self.nodes["task_server"]
+        self.assertTrue(wait_for(lambda: self.graph.linked(commander, task_server, commander + "/move"),
+                                 RESTART_BOUND), f"{task_server} is not connected to {commander}/move")
         self.assertTrue(wait_for(lambda: (lambda js: js and time.monotonic() - js[0] < 1.0)(
             self.rec.latest_joint_state()), RESTART_BOUND), "no fresh joint states")
         self.assertTrue(wait_for(lambda: self.rec.speed() < REST_VELOCITY, 30.0), "the arm is not at rest")
@@ -227,7 +249,9 @@ class TestFaults(unittest.TestCase):
             entry["task_state"], entry["task_text"] = state, text[:300]
             self.assertEqual(status, GoalStatus.ABORTED, f"{case}: {status} {state} {text}")
             self.assertEqual(state, "FAILED", f"{case}: {text}")
-            failed = [w for w, s in rec.since(rec.task_status, t0) if s.get("state") == "FAILED"]
+            # the status topic and the goal result travel on different connections: either may come first
+            failed = wait_for(lambda: [w for w, s in rec.since(rec.task_status, t0) if s.get("state") == "FAILED"],
+                              NO_ANSWER_BOUND)
             self.assertTrue(failed, f"{case}: no FAILED on the task status topic")
             entry["task_status_failed_s"] = round(failed[0] - t0, 3)
             self.assertLess(entry["task_goal_s"], NO_ANSWER_BOUND, f"{case}: the task failed too late: {entry}")

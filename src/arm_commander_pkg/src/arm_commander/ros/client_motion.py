@@ -189,14 +189,23 @@ class MotionClient:
     def _watch_moves(self) -> None:
         """End moves whose node has gone away (their result can never arrive): the move action
         disconnected, or its status heartbeat silent for ``lost_node_timeout`` wall seconds."""
+        unacked_since: Dict[str, float] = {}
         while not self._closed and not rospy.is_shutdown():
             time.sleep(0.1)
             with self._lock:
                 active = list(self._handles.items())
+            now = time.monotonic()
+            for rid in [r for r in unacked_since if r not in self._handles]:
+                unacked_since.pop(rid, None)
             problem = self._heartbeat.problem()
             if not active or not problem:
                 continue
-            for rid, (handle, _gh) in active:
+            for rid, (handle, gh) in active:
+                # A goal the node has not acknowledged yet may have been sent while the client
+                # was (re)connecting to a restarted node: give it lost_node_timeout to show up.
+                if gh is not None and gh.get_comm_state() == actionlib.CommState.WAITING_FOR_GOAL_ACK \
+                        and now - unacked_since.setdefault(rid, now) < self.lost_node_timeout:
+                    continue
                 with self._lock:
                     self._handles.pop(rid, None)
                 handle._finish(self._result(S.ABORTED, C.EXECUTION_FAILED,
