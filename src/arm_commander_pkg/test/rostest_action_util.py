@@ -112,7 +112,9 @@ class TestActionUtil(unittest.TestCase):
     def test_a_cancelled_pending_goal_whose_thread_fails_does_not_stay_recalling(self):
         handle, done, started = self.send(MoveGoal(description="pending-then-fail"))
         deadline = time.monotonic() + WAIT
-        while handle.get_goal_status() != GoalStatus.PENDING and time.monotonic() < deadline:
+        # the server's PENDING status (the comm state; get_goal_status() reads PENDING before any
+        # status arrived): a cancel sent earlier could reach the server first and RECALL the goal
+        while handle.get_comm_state() != actionlib.CommState.PENDING and time.monotonic() < deadline:
             time.sleep(0.01)
         handle.cancel()
         status, result, text = self.finish(handle, done, started, "cancel while pending")
