@@ -19,6 +19,7 @@ import py_trees
 from py_trees.common import Access, Status
 
 from arm_commander.api.states import GeneralCommanderStates
+from task_trees.behaviours import published
 from task_trees.behaviours.conditions import Condition, ConditionForm, as_condition
 from task_trees.manager import blackboard_keys as keys
 
@@ -28,6 +29,9 @@ class Policy(enum.Enum):
 
     SUCCESS_IF_FALSE = 0   # "nothing to do here": a Sequence moves on to the next step
     FAILURE_IF_FALSE = 1   # "not my case": a Selector tries its next child
+    # The published names (ConditionalBehaviour.Policies.SUCCESS_IF_FALSE_POLICY): aliases.
+    SUCCESS_IF_FALSE_POLICY = 0
+    FAILURE_IF_FALSE_POLICY = 1
 
 
 def default_policy_for(behaviour: py_trees.behaviour.Behaviour) -> Policy:
@@ -75,6 +79,13 @@ class ConditionalBehaviour(py_trees.behaviour.Behaviour):
 
     SUCCESS_IF_FALSE = Policy.SUCCESS_IF_FALSE
     FAILURE_IF_FALSE = Policy.FAILURE_IF_FALSE
+    Policies = Policy                                       # the published name of the enum
+    published_aliases = {"condition_policy": "policy"}      # see task_trees.behaviours.published
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        published.install(cls)
+        published.check_hooks(cls, commander=lambda c: hasattr(c, "update_when_ready"))
 
     def __init__(self, name: str, condition_fn: Union[ConditionForm, Condition] = True,
                  policy: Optional[Policy] = None, *, namespace: Optional[str] = None) -> None:
@@ -134,7 +145,14 @@ class ConditionalBehaviour(py_trees.behaviour.Behaviour):
         return self.condition.evaluate()
 
     def update_when_satisfied(self) -> Status:
-        """The action, called while the condition (evaluated at activation) held. Default: SUCCESS."""
+        """The action, called while the condition (evaluated at activation) held. Default: a
+        subclass's `update_if_true()` (the published hook name) if it defines one, else SUCCESS."""
+        if type(self).update_if_true is not ConditionalBehaviour.update_if_true:
+            return self.update_if_true()
+        return Status.SUCCESS
+
+    def update_if_true(self) -> Status:
+        """The published name of the action hook; override this or `update_when_satisfied`."""
         return Status.SUCCESS
 
     def describe_parameters(self) -> dict[str, str]:
@@ -208,6 +226,8 @@ class ConditionalBehaviour(py_trees.behaviour.Behaviour):
         return scene
 
 
+published.install(ConditionalBehaviour)
+
 _FINAL = (GeneralCommanderStates.SUCCEEDED, GeneralCommanderStates.ABORTED, GeneralCommanderStates.ERROR)
 _NOT_IDLE = (GeneralCommanderStates.BUSY, GeneralCommanderStates.INIT)
 
@@ -234,6 +254,8 @@ class ConditionalCommanderBehaviour(ConditionalBehaviour):
 
     Behaviours never call the commander with `wait=True`.
     """
+
+    published_positional = ("arm_commander",)   # after name, condition_fn, condition_policy
 
     def __init__(self, name: str, condition_fn: Union[ConditionForm, Condition] = True,
                  policy: Optional[Policy] = None, *, arm_commander: Any, namespace: Optional[str] = None,

@@ -85,3 +85,72 @@ def resolve(value: Any, lookup: Optional[Callable[[str], Any]], what: str) -> An
             raise ValueError(f"{what}: logical name {value!r} given but there is nothing to resolve it with")
         return lookup(value)
     return value
+
+
+# -- compositional (merged) targets: the published task_trees form ------------------------------
+MAX_REFERENCE_DEPTH = 8   # a logical name may name another (scene key 'rotation: rotations.alpha')
+
+
+def is_vector(value: Any, length: int) -> bool:
+    """True for a list/tuple of `length` items, each a number or None (a partial physical target)."""
+    return (isinstance(value, (list, tuple)) and len(value) == length
+            and all(x is None or (isinstance(x, Real) and not isinstance(x, bool)) for x in value))
+
+
+def _items(target: Any, length: int) -> list:
+    """The items of a composite: a single vector, name or function is a composite of one."""
+    if isinstance(target, (list, tuple)) and not is_vector(target, length):
+        if not target:
+            raise ValueError("an empty composite target")
+        return list(target)
+    return [target]
+
+
+def physical(item: Any, lookup: Optional[Callable[[str], Any]], length: int, what: str) -> list[Optional[float]]:
+    """One composite item as a new vector: a function is called, a logical name is looked up
+    (a name that resolves to another name is followed, at most MAX_REFERENCE_DEPTH times)."""
+    value = evaluate(item)
+    seen: list[str] = []
+    while isinstance(value, str):
+        if lookup is None:
+            raise ValueError(f"{what}: logical name {value!r} given but there is no scene to resolve it with")
+        if value in seen or len(seen) >= MAX_REFERENCE_DEPTH:
+            raise ValueError(f"{what}: logical names refer to each other without end: {' -> '.join(seen + [value])}")
+        seen.append(value)
+        value = lookup(value)
+    return float_list(value, (length,), what)
+
+
+def compose(target: Any, lookup: Optional[Callable[[str], Any]], length: int, what: str,
+            default: Optional[Sequence[Optional[float]]] = None) -> list[Optional[float]]:
+    """Resolve a compositional target at tick time (the published `compute_physical_target`).
+
+    `target` is a vector ([x, None, z]), a logical name, a function returning either, or a list
+    of these, e.g. ``['positions.default_z', random_xy]``. Each item is resolved; every
+    component is taken from the first item that gives it (not None), then from `default`.
+    Components nobody gives stay None. Returns a new list.
+    """
+    target = evaluate(target)
+    items = _items(target, length)
+    if default is not None:
+        items.append(list(default))
+    merged: list[Optional[float]] = [None] * length
+    for i, item in enumerate(items):
+        vector = physical(item, lookup, length, what if len(items) == 1 else f"{what}[{i}]")
+        merged = [m if m is not None else v for m, v in zip(merged, vector, strict=True)]
+    return merged
+
+
+def check_composite(value: Any, length: int, what: str) -> None:
+    """Construction-time check of a compositional target: constant vectors must be well formed,
+    names and functions are resolved later; anything else is a ValueError naming it."""
+    if value is None:
+        raise ValueError(f"{what}: a target is required")
+    if isinstance(value, (list, tuple)) and not is_vector(value, length) and value and all(
+            isinstance(v, (list, tuple, str)) or is_function(v) for v in value):
+        for i, item in enumerate(value):
+            if isinstance(item, (list, tuple)):
+                float_list(item, (length,), f"{what}[{i}]")
+        return
+    if not isinstance(value, str) and not is_function(value):
+        float_list(value, (length,), what)

@@ -1,8 +1,14 @@
 """The move library: ConditionalCommanderBehaviours for the GeneralCommander's move commands.
 
 Every target parameter accepts a constant, a logical name of the task scene (looked up through the
-scene model on the manager's blackboard) or a function evaluated at tick time; see
-`task_trees.behaviours.binding`. Targets are resolved afresh at every activation, never cached; `None`
+scene model given as `scene=` or else the one on the manager's blackboard) or a function evaluated
+at tick time; see `task_trees.behaviours.binding`. Position and rotation targets may also be
+compositional, as in the published task_trees: a list of such items merged component by component
+(`['positions.default_z', random_xy]`: z from the scene, x and y from the function).
+The published constructor keywords and positional orders are accepted too
+(`target_xyz`, `target_rpy`, `target_pose`, `target_joint_pose`, `target_poses`,
+`target_xyz_list`, `dxyz`, `condition_policy`, `scene`, `constraint_fn`; see
+`task_trees.behaviours.published`). Targets are resolved afresh at every activation, never cached; `None`
 components mean "the current value at use time". Each behaviour issues its command with
 `wait=False` and returns RUNNING, or FAILURE (with the reason recorded) when the target cannot be
 resolved; the base class then follows the command to SUCCESS or FAILURE (see
@@ -17,68 +23,21 @@ from typing import Any, Optional, Sequence, Union
 from py_trees.common import Status
 
 from task_trees.behaviours import binding
-from task_trees.behaviours.base import ConditionalCommanderBehaviour, Policy
+from task_trees.behaviours.base import Policy
 from task_trees.behaviours.conditions import Condition, ConditionForm
+from task_trees.behaviours.move_base import Frame, MoveBehaviour, SceneConditionalCommanderBehaviour
 
-Frame = Union[None, str, Any]   # a frame name, None (the commander's default) or a function
-
-
-class MoveBehaviour(ConditionalCommanderBehaviour):
-    """Common parts of the library: the reference frame and the readable parameters.
-
-    Returns what ConditionalCommanderBehaviour returns; `update_when_ready` is the subclass's.
-    """
-
-    def __init__(self, name: str, condition_fn: Union[ConditionForm, Condition] = True,
-                 policy: Optional[Policy] = None, *, arm_commander: Any, reference_frame: Frame = None,
-                 namespace: Optional[str] = None, ready_timeout: float = 10.0) -> None:
-        super().__init__(name, condition_fn, policy, arm_commander=arm_commander, namespace=namespace,
-                         ready_timeout=ready_timeout)
-        if not (reference_frame is None or isinstance(reference_frame, str) or binding.is_function(reference_frame)):
-            raise TypeError(f"{self._what('reference_frame')}: expected a frame name, None or a function, "
-                            f"got {reference_frame!r}")
-        self.reference_frame = reference_frame
-        self._parameters: dict[str, Any] = {}
-
-    def _what(self, parameter: str) -> str:
-        return f"{type(self).__name__} '{self.name}': {parameter}"
-
-    def _param(self, key: str, value: Any) -> Any:
-        self._parameters[key] = value
-        return value
-
-    def resolve_frame(self) -> Optional[str]:
-        frame = binding.evaluate(self.reference_frame)
-        if frame is not None and not isinstance(frame, str):
-            raise ValueError(f"{self._what('reference_frame')}: expected a frame name, got {frame!r}")
-        return frame
-
-    def describe_parameters(self) -> dict[str, str]:
-        described = {k: binding.describe(v) for k, v in self._parameters.items()}
-        if self.reference_frame is not None:
-            described["reference_frame"] = binding.describe(self.reference_frame)
-        return described
-
-    def _scene_lookup(self, method: str):
-        """A lookup function for logical names, bound to the scene on the blackboard at use time."""
-        def lookup(name: str) -> Any:
-            return getattr(self.scene(), method)(name)
-        return lookup
-
-    def _current_pose(self, frame: Optional[str]) -> list[float]:
-        return list(self.arm_commander.pose_in_frame_as_xyzrpy(reference_frame=frame))
-
-    def _check_constant(self, value: Any, lengths: Sequence[int], what: str, allow_none: bool = True) -> None:
-        if value is None:
-            raise ValueError(f"{self._what(what)}: a target is required")
-        if not isinstance(value, str) and not binding.is_function(value):
-            binding.float_list(value, lengths, self._what(what), allow_none=allow_none)
+__all__ = ["Frame", "MoveBehaviour", "SceneConditionalCommanderBehaviour", "DoMoveNamedPose", "DoMoveJointPose",
+           "DoMovePose", "DoMoveXYZ", "DoRotate", "DoMoveXYZRPY", "DoMoveDisplaceXYZ", "DoMoveMultiXYZ",
+           "DoMoveMultiPose", "DoServo"]
 
 
 class DoMoveNamedPose(MoveBehaviour):
     """Move to a named pose. The name (constant or function) is looked up in the task scene's
     named poses (joint values -> `move_to_joint_pose`); a name the scene does not define goes to
     the commander's own named poses (`move_to_named_pose`)."""
+
+    published_positional = ("arm_commander", "scene", "named_pose")
 
     def __init__(self, name: str, condition_fn: Union[ConditionForm, Condition] = True,
                  policy: Optional[Policy] = None, *, arm_commander: Any, named_pose: Any, **kwargs: Any) -> None:
@@ -103,6 +62,9 @@ class DoMoveNamedPose(MoveBehaviour):
 class DoMoveJointPose(MoveBehaviour):
     """Move to joint values: a list (None = keep that joint), a scene named pose name, or a function."""
 
+    published_aliases = {"target_joint_pose": "joint_pose"}
+    published_positional = ("arm_commander", "target_joint_pose")
+
     def __init__(self, name: str, condition_fn: Union[ConditionForm, Condition] = True,
                  policy: Optional[Policy] = None, *, arm_commander: Any, joint_pose: Any, **kwargs: Any) -> None:
         super().__init__(name, condition_fn, policy, arm_commander=arm_commander, **kwargs)
@@ -125,11 +87,18 @@ class DoMoveJointPose(MoveBehaviour):
 
 class DoMovePose(MoveBehaviour):
     """Move to a pose: 6 floats xyzrpy (None = current value) or 7 floats xyzq (None only in xyz),
-    a scene pose name, or a function; in `reference_frame`."""
+    a scene pose name, or a function; in `reference_frame`. A pose object (Pose, PoseStamped) goes
+    to the commander as it is."""
+
+    published_aliases = {"target_pose": "pose"}
+    published_positional = ("arm_commander", "target_pose", "reference_frame")
 
     def __init__(self, name: str, condition_fn: Union[ConditionForm, Condition] = True,
                  policy: Optional[Policy] = None, *, arm_commander: Any, pose: Any, **kwargs: Any) -> None:
         super().__init__(name, condition_fn, policy, arm_commander=arm_commander, **kwargs)
+        if _is_pose_object(pose):
+            self.pose = self._param("pose", pose)
+            return
         self._check_constant(pose, (6, 7), "pose")
         if not isinstance(pose, str) and not binding.is_function(pose):
             _complete_pose(binding.float_list(pose, (6, 7), self._what("pose")), None, self._what("pose"))
@@ -138,12 +107,21 @@ class DoMovePose(MoveBehaviour):
     def update_when_ready(self) -> Status:
         frame = self.resolve_frame()
         target = binding.resolve(self.pose, self._scene_lookup("pose"), self._what("pose"))
+        if _is_pose_object(target):
+            self.arm_commander.move_to_pose(target, reference_frame=frame, wait=False)
+            self.feedback_message = f"moving to pose {target!r}"
+            return Status.RUNNING
         values = binding.float_list(target, (6, 7), self._what("pose"))
         current = self._current_pose(frame) if any(v is None for v in values) else None
         pose = _complete_pose(values, current, self._what("pose"))
         self.arm_commander.move_to_pose(pose, reference_frame=frame, wait=False)
         self.feedback_message = f"moving to pose {pose} in {frame or 'the default frame'}"
         return Status.RUNNING
+
+
+def _is_pose_object(value: Any) -> bool:
+    """A Pose / PoseStamped-like object (geometry_msgs or ours), validated by the commander."""
+    return hasattr(value, "pose") or (hasattr(value, "position") and hasattr(value, "orientation"))
 
 
 def _complete_pose(values: list, current: Optional[list], what: str) -> list:
@@ -158,22 +136,26 @@ def _complete_pose(values: list, current: Optional[list], what: str) -> list:
 
 class DoMoveXYZ(MoveBehaviour):
     """Move to a position [x, y, z] (None = current value), keeping the orientation; a scene
-    position name or a function; `cartesian=True` for a linear path."""
+    position name, a function or a composite of these. A linear (cartesian) path by default, as
+    in the published task_trees; `cartesian=False` plans a free path."""
+
+    published_aliases = {"target_xyz": "position"}
+    published_positional = ("arm_commander", "scene", "target_xyz", "reference_frame", "cartesian", "constraint_fn")
 
     def __init__(self, name: str, condition_fn: Union[ConditionForm, Condition] = True,
-                 policy: Optional[Policy] = None, *, arm_commander: Any, position: Any, cartesian: bool = False,
+                 policy: Optional[Policy] = None, *, arm_commander: Any, position: Any, cartesian: bool = True,
                  **kwargs: Any) -> None:
         super().__init__(name, condition_fn, policy, arm_commander=arm_commander, **kwargs)
-        self._check_constant(position, (3,), "position")
+        binding.check_composite(position, 3, self._what("position"))
         self.position = self._param("position", position)
         self.cartesian = bool(cartesian)
-        if cartesian:
-            self._param("cartesian", True)
+        if not cartesian:
+            self._param("cartesian", False)
 
     def update_when_ready(self) -> Status:
         frame = self.resolve_frame()
-        target = binding.resolve(self.position, self._scene_lookup("position"), self._what("position"))
-        x, y, z = binding.float_list(target, (3,), self._what("position"))
+        x, y, z = binding.compose(self.position, self._scene_lookup("position"), 3, self._what("position"))
+        self.add_constraints()
         # None goes to the commander, whose move_to_position takes the current value at command time.
         self.arm_commander.move_to_position(x=x, y=y, z=z, cartesian=self.cartesian, reference_frame=frame,
                                             wait=False)
@@ -183,18 +165,20 @@ class DoMoveXYZ(MoveBehaviour):
 
 class DoRotate(MoveBehaviour):
     """Rotate to [roll, pitch, yaw] (None = current value), keeping the position; a scene
-    rotation name or a function."""
+    rotation name, a function or a composite of these."""
+
+    published_aliases = {"target_rpy": "rotation"}
+    published_positional = ("arm_commander", "scene", "target_rpy", "reference_frame")
 
     def __init__(self, name: str, condition_fn: Union[ConditionForm, Condition] = True,
                  policy: Optional[Policy] = None, *, arm_commander: Any, rotation: Any, **kwargs: Any) -> None:
         super().__init__(name, condition_fn, policy, arm_commander=arm_commander, **kwargs)
-        self._check_constant(rotation, (3,), "rotation")
+        binding.check_composite(rotation, 3, self._what("rotation"))
         self.rotation = self._param("rotation", rotation)
 
     def update_when_ready(self) -> Status:
         frame = self.resolve_frame()
-        target = binding.resolve(self.rotation, self._scene_lookup("rotation"), self._what("rotation"))
-        roll, pitch, yaw = binding.float_list(target, (3,), self._what("rotation"))
+        roll, pitch, yaw = binding.compose(self.rotation, self._scene_lookup("rotation"), 3, self._what("rotation"))
         self.arm_commander.rotate_to_orientation(roll=roll, pitch=pitch, yaw=yaw, reference_frame=frame, wait=False)
         self.feedback_message = f"rotating to {[roll, pitch, yaw]} in {frame or 'the default frame'}"
         return Status.RUNNING
@@ -202,7 +186,10 @@ class DoRotate(MoveBehaviour):
 
 class DoMoveXYZRPY(MoveBehaviour):
     """Move to a position and a rotation given separately (each a list with None = current value,
-    a scene name or a function), e.g. `position='above_box', rotation='alpha'`."""
+    a scene name, a function or a composite of these), e.g. `position='above_box', rotation='alpha'`."""
+
+    published_aliases = {"target_xyz": "position", "target_rpy": "rotation"}
+    published_positional = ("arm_commander", "scene", "target_xyz", "target_rpy", "reference_frame", "constraint_fn")
 
     def __init__(self, name: str, condition_fn: Union[ConditionForm, Condition] = True,
                  policy: Optional[Policy] = None, *, arm_commander: Any, position: Any = None,
@@ -212,7 +199,7 @@ class DoMoveXYZRPY(MoveBehaviour):
             raise ValueError(f"{self._what('position/rotation')}: give a position, a rotation or both")
         for what, value in (("position", position), ("rotation", rotation)):
             if value is not None:
-                self._check_constant(value, (3,), what)
+                binding.check_composite(value, 3, self._what(what))
                 self._param(what, value)
         self.position, self.rotation = position, rotation
 
@@ -221,27 +208,35 @@ class DoMoveXYZRPY(MoveBehaviour):
         xyz: list = [None] * 3
         rpy: list = [None] * 3
         if self.position is not None:
-            target = binding.resolve(self.position, self._scene_lookup("position"), self._what("position"))
-            xyz = binding.float_list(target, (3,), self._what("position"))
+            xyz = binding.compose(self.position, self._scene_lookup("position"), 3, self._what("position"))
         if self.rotation is not None:
-            target = binding.resolve(self.rotation, self._scene_lookup("rotation"), self._what("rotation"))
-            rpy = binding.float_list(target, (3,), self._what("rotation"))
+            rpy = binding.compose(self.rotation, self._scene_lookup("rotation"), 3, self._what("rotation"))
         values = xyz + rpy
         pose = binding.fill_none(values, self._current_pose(frame), self._what("pose")) \
             if any(v is None for v in values) else values
+        self.add_constraints()
         self.arm_commander.move_to_pose(pose, reference_frame=frame, wait=False)
         self.feedback_message = f"moving to xyzrpy {pose} in {frame or 'the default frame'}"
         return Status.RUNNING
 
 
 class DoMoveDisplaceXYZ(MoveBehaviour):
-    """Move by a displacement (dx, dy, dz), each a number or a function (None = 0), along a
-    cartesian path."""
+    """Move by a displacement along a cartesian path, along the axes of `reference_frame`:
+    (dx, dy, dz), each a number or a function (None = 0), or the published `dxyz`: a
+    (compositional) 3-vector target, None components = 0."""
+
+    published_positional = ("arm_commander", "scene", "dxyz", "reference_frame")
 
     def __init__(self, name: str, condition_fn: Union[ConditionForm, Condition] = True,
                  policy: Optional[Policy] = None, *, arm_commander: Any, dx: Any = 0.0, dy: Any = 0.0,
-                 dz: Any = 0.0, **kwargs: Any) -> None:
+                 dz: Any = 0.0, dxyz: Any = None, **kwargs: Any) -> None:
         super().__init__(name, condition_fn, policy, arm_commander=arm_commander, **kwargs)
+        self.dxyz = dxyz
+        if dxyz is not None:
+            if any(binding.is_function(v) or v for v in (dx, dy, dz)):
+                raise TypeError(f"{self._what('dxyz')}: give dxyz (the published form) or dx/dy/dz, not both")
+            binding.check_composite(dxyz, 3, self._what("dxyz"))
+            self._param("dxyz", dxyz)
         for what, value in (("dx", dx), ("dy", dy), ("dz", dz)):
             if not binding.is_function(value) and value is not None:
                 binding.float_list([value], (1,), self._what(what))
@@ -250,11 +245,14 @@ class DoMoveDisplaceXYZ(MoveBehaviour):
 
     def update_when_ready(self) -> Status:
         values = []
-        for what, value in (("dx", self.dx), ("dy", self.dy), ("dz", self.dz)):
+        if self.dxyz is not None:
+            merged = binding.compose(self.dxyz, self._scene_lookup("position"), 3, self._what("dxyz"))
+            values = [0.0 if v is None else v for v in merged]
+        for what, value in (("dx", self.dx), ("dy", self.dy), ("dz", self.dz)) if self.dxyz is None else ():
             v = binding.evaluate(value)
             (number,) = binding.float_list([0.0 if v is None else v], (1,), self._what(what))
             values.append(number)
-        self.arm_commander.move_displacement(*values, wait=False)
+        self.arm_commander.move_displacement(*values, reference_frame=self.resolve_frame(), wait=False)
         self.feedback_message = f"moving by {values}"
         return Status.RUNNING
 
@@ -266,6 +264,8 @@ def _waypoints(behaviour: MoveBehaviour, value: Any, lengths: Sequence[int], loo
     if isinstance(items, (str, bytes)) or not isinstance(items, (list, tuple)) or not items:
         raise ValueError(f"{behaviour._what(what)}: expected a non-empty list of waypoints, got {items!r}")
     lookup = behaviour._scene_lookup(lookup_method)
+    if tuple(lengths) == (3,):   # positions may be compositional, as in the published DoMoveMultiXYZ
+        return [binding.compose(item, lookup, 3, f"{behaviour._what(what)}[{i}]") for i, item in enumerate(items)]
     return [binding.float_list(binding.resolve(item, lookup, f"{behaviour._what(what)}[{i}]"), lengths,
                                f"{behaviour._what(what)}[{i}]") for i, item in enumerate(items)]
 
@@ -295,6 +295,9 @@ class DoMoveMultiXYZ(MoveBehaviour):
     A None component is the same component of the waypoint before (the first: the current one).
     """
 
+    published_aliases = {"target_xyz_list": "positions"}
+    published_positional = ("arm_commander", "scene", "target_xyz_list", "reference_frame")
+
     def __init__(self, name: str, condition_fn: Union[ConditionForm, Condition] = True,
                  policy: Optional[Policy] = None, *, arm_commander: Any, positions: Any, **kwargs: Any) -> None:
         super().__init__(name, condition_fn, policy, arm_commander=arm_commander, **kwargs)
@@ -315,6 +318,9 @@ class DoMoveMultiPose(MoveBehaviour):
     """Move through poses along a cartesian path. `poses` is a list whose items are 6-value
     (xyzrpy, None = the waypoint before's value) or 7-value (xyzq) lists, scene pose names or
     functions, or a function returning such a list."""
+
+    published_aliases = {"target_poses": "poses"}
+    published_positional = ("arm_commander", "scene", "target_poses", "reference_frame")
 
     def __init__(self, name: str, condition_fn: Union[ConditionForm, Condition] = True,
                  policy: Optional[Policy] = None, *, arm_commander: Any, poses: Any, **kwargs: Any) -> None:
@@ -339,7 +345,9 @@ def _check_waypoints(behaviour: MoveBehaviour, value: Any, lengths: Sequence[int
         raise ValueError(f"{behaviour._what(what)}: expected a non-empty list of waypoints or a function, "
                          f"got {value!r}")
     for i, item in enumerate(value):
-        if not isinstance(item, str) and not binding.is_function(item):
+        if tuple(lengths) == (3,):
+            binding.check_composite(item, 3, f"{behaviour._what(what)}[{i}]")
+        elif not isinstance(item, str) and not binding.is_function(item):
             binding.float_list(item, lengths, f"{behaviour._what(what)}[{i}]")
 
 

@@ -181,7 +181,7 @@ class _DemoTasks:
         linear = DoMoveXYZ("move_xyz_linear", wants_cartesian, arm_commander=self.arm_commander,
                            position=TaskParameter(manager, "position"), cartesian=True, reference_frame=frame,
                            ready_timeout=self.ready_timeout)
-        free = DoMoveXYZ("move_xyz", lambda: not wants_cartesian(), arm_commander=self.arm_commander,
+        free = DoMoveXYZ("move_xyz", lambda: not wants_cartesian(), arm_commander=self.arm_commander, cartesian=False,
                          position=TaskParameter(manager, "position"), reference_frame=frame,
                          ready_timeout=self.ready_timeout)
         return py_trees.composites.Selector("move_xyz_by_mode", memory=True, children=[linear, free])
