@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass
-from typing import Any, Iterable, Mapping, Optional, Sequence, Type, TypeVar
+from typing import Any, Iterable, Mapping, Optional, Sequence, Type, TypeVar, cast
 
 from arm_commander.validation.checks import is_number
 from arm_commander.validation.config_loader import read_yaml_file
@@ -131,8 +131,14 @@ class TaskSceneModel:
     @classmethod
     def load(cls: Type[_Model], path: str, **options: Any) -> _Model:
         """Read and validate a YAML task scene file; `options` go to the constructor (a
-        subclass's extra arguments)."""
-        return cls(cls.read_file(path), source=path, **options)
+        subclass's extra arguments). A file in the published task_trees format (top-level
+        `scenes`) read through TaskSceneModel itself comes back as a
+        `task_trees.scene.published_format.TaskScene`."""
+        data = cls.read_file(path)
+        if cls is TaskSceneModel and isinstance(data, Mapping) and "scenes" in data:
+            from task_trees.scene.published_format import TaskScene  # the subclass imports this module
+            return cast(_Model, TaskScene(data=data, source=path, **options))
+        return cls(data, source=path, **options)
 
     @staticmethod
     def read_file(path: str) -> Any:
@@ -147,6 +153,10 @@ class TaskSceneModel:
 
     def validate(self) -> None:
         """Validate the recognised sections. Subclasses validate their keys and call super()."""
+        if "scenes" in self._data and not getattr(self, "accepts_published_format", False):
+            raise self.error("scenes", "this is a task scene in the published task_trees format (top-level "
+                                       "'scenes'), which this model does not read: load it with "
+                                       "TaskSceneModel.load(path) or task_trees.scene.published_format.TaskScene")
         self.named_poses = {n: tuple(self._numbers(v, f"named_poses.{n}", None, allow_null=False))
                             for n, v in self._section("named_poses").items()}
         self.regions = {n: self._region(n, v) for n, v in self._section("regions").items()}
