@@ -255,7 +255,7 @@ class ConditionalCommanderBehaviour(ConditionalBehaviour):
     Behaviours never call the commander with `wait=True`.
     """
 
-    published_positional = ("arm_commander",)   # after name, condition_fn, condition_policy
+    published_positional: tuple[str, ...] = ("arm_commander",)   # after name, condition_fn, condition_policy
 
     def __init__(self, name: str, condition_fn: Union[ConditionForm, Condition] = True,
                  policy: Optional[Policy] = None, *, arm_commander: Any, namespace: Optional[str] = None,

@@ -37,7 +37,7 @@ class DoMoveNamedPose(MoveBehaviour):
     named poses (joint values -> `move_to_joint_pose`); a name the scene does not define goes to
     the commander's own named poses (`move_to_named_pose`)."""
 
-    published_positional = ("arm_commander", "scene", "named_pose")
+    published_positional: tuple[str, ...] = ("arm_commander", "scene", "named_pose")
 
     def __init__(self, name: str, condition_fn: Union[ConditionForm, Condition] = True,
                  policy: Optional[Policy] = None, *, arm_commander: Any, named_pose: Any, **kwargs: Any) -> None:
@@ -63,7 +63,7 @@ class DoMoveJointPose(MoveBehaviour):
     """Move to joint values: a list (None = keep that joint), a scene named pose name, or a function."""
 
     published_aliases = {"target_joint_pose": "joint_pose"}
-    published_positional = ("arm_commander", "target_joint_pose")
+    published_positional: tuple[str, ...] = ("arm_commander", "target_joint_pose")
 
     def __init__(self, name: str, condition_fn: Union[ConditionForm, Condition] = True,
                  policy: Optional[Policy] = None, *, arm_commander: Any, joint_pose: Any, **kwargs: Any) -> None:
@@ -91,7 +91,7 @@ class DoMovePose(MoveBehaviour):
     to the commander as it is."""
 
     published_aliases = {"target_pose": "pose"}
-    published_positional = ("arm_commander", "target_pose", "reference_frame")
+    published_positional: tuple[str, ...] = ("arm_commander", "target_pose", "reference_frame")
 
     def __init__(self, name: str, condition_fn: Union[ConditionForm, Condition] = True,
                  policy: Optional[Policy] = None, *, arm_commander: Any, pose: Any, **kwargs: Any) -> None:
@@ -140,7 +140,8 @@ class DoMoveXYZ(MoveBehaviour):
     in the published task_trees; `cartesian=False` plans a free path."""
 
     published_aliases = {"target_xyz": "position"}
-    published_positional = ("arm_commander", "scene", "target_xyz", "reference_frame", "cartesian", "constraint_fn")
+    published_positional: tuple[str, ...] = ("arm_commander", "scene", "target_xyz", "reference_frame", "cartesian",
+                                             "constraint_fn")
 
     def __init__(self, name: str, condition_fn: Union[ConditionForm, Condition] = True,
                  policy: Optional[Policy] = None, *, arm_commander: Any, position: Any, cartesian: bool = True,
@@ -168,7 +169,7 @@ class DoRotate(MoveBehaviour):
     rotation name, a function or a composite of these."""
 
     published_aliases = {"target_rpy": "rotation"}
-    published_positional = ("arm_commander", "scene", "target_rpy", "reference_frame")
+    published_positional: tuple[str, ...] = ("arm_commander", "scene", "target_rpy", "reference_frame")
 
     def __init__(self, name: str, condition_fn: Union[ConditionForm, Condition] = True,
                  policy: Optional[Policy] = None, *, arm_commander: Any, rotation: Any, **kwargs: Any) -> None:
@@ -189,7 +190,8 @@ class DoMoveXYZRPY(MoveBehaviour):
     a scene name, a function or a composite of these), e.g. `position='above_box', rotation='alpha'`."""
 
     published_aliases = {"target_xyz": "position", "target_rpy": "rotation"}
-    published_positional = ("arm_commander", "scene", "target_xyz", "target_rpy", "reference_frame", "constraint_fn")
+    published_positional: tuple[str, ...] = ("arm_commander", "scene", "target_xyz", "target_rpy", "reference_frame",
+                                             "constraint_fn")
 
     def __init__(self, name: str, condition_fn: Union[ConditionForm, Condition] = True,
                  policy: Optional[Policy] = None, *, arm_commander: Any, position: Any = None,
@@ -225,7 +227,7 @@ class DoMoveDisplaceXYZ(MoveBehaviour):
     (dx, dy, dz), each a number or a function (None = 0), or the published `dxyz`: a
     (compositional) 3-vector target, None components = 0."""
 
-    published_positional = ("arm_commander", "scene", "dxyz", "reference_frame")
+    published_positional: tuple[str, ...] = ("arm_commander", "scene", "dxyz", "reference_frame")
 
     def __init__(self, name: str, condition_fn: Union[ConditionForm, Condition] = True,
                  policy: Optional[Policy] = None, *, arm_commander: Any, dx: Any = 0.0, dy: Any = 0.0,
@@ -244,7 +246,7 @@ class DoMoveDisplaceXYZ(MoveBehaviour):
         self.dx, self.dy, self.dz = dx, dy, dz
 
     def update_when_ready(self) -> Status:
-        values = []
+        values: list[Any] = []
         if self.dxyz is not None:
             merged = binding.compose(self.dxyz, self._scene_lookup("position"), 3, self._what("dxyz"))
             values = [0.0 if v is None else v for v in merged]
@@ -296,7 +298,7 @@ class DoMoveMultiXYZ(MoveBehaviour):
     """
 
     published_aliases = {"target_xyz_list": "positions"}
-    published_positional = ("arm_commander", "scene", "target_xyz_list", "reference_frame")
+    published_positional: tuple[str, ...] = ("arm_commander", "scene", "target_xyz_list", "reference_frame")
 
     def __init__(self, name: str, condition_fn: Union[ConditionForm, Condition] = True,
                  policy: Optional[Policy] = None, *, arm_commander: Any, positions: Any, **kwargs: Any) -> None:
@@ -320,7 +322,7 @@ class DoMoveMultiPose(MoveBehaviour):
     functions, or a function returning such a list."""
 
     published_aliases = {"target_poses": "poses"}
-    published_positional = ("arm_commander", "scene", "target_poses", "reference_frame")
+    published_positional: tuple[str, ...] = ("arm_commander", "scene", "target_poses", "reference_frame")
 
     def __init__(self, name: str, condition_fn: Union[ConditionForm, Condition] = True,
                  policy: Optional[Policy] = None, *, arm_commander: Any, poses: Any, **kwargs: Any) -> None:

@@ -33,6 +33,8 @@ class MoveBehaviour(ConditionalCommanderBehaviour):
     Returns what ConditionalCommanderBehaviour returns; `update_when_ready` is the subclass's.
     """
 
+    published_positional: tuple[str, ...] = ("arm_commander", "scene", "reference_frame")
+
     def __init__(self, name: str, condition_fn: Union[ConditionForm, Condition] = True,
                  policy: Optional[Policy] = None, *, arm_commander: Any, reference_frame: Frame = None,
                  scene: Any = None, constraint_fn: Optional[Callable[[], Any]] = None,
@@ -146,4 +148,4 @@ class MoveBehaviour(ConditionalCommanderBehaviour):
 class SceneConditionalCommanderBehaviour(MoveBehaviour):
     """The published base of scene-aware commander behaviours (same as MoveBehaviour)."""
 
-    published_positional = ("arm_commander", "scene", "reference_frame")
+    published_positional: tuple[str, ...] = ("arm_commander", "scene", "reference_frame")

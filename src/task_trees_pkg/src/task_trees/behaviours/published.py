@@ -6,8 +6,8 @@ A behaviour class may declare, in its own body,
 * ``published_positional = ("arm_commander", "scene", "target_xyz", ...)``: the published
   positional parameters after ``(name, condition_fn, condition_policy)``, by their published names.
 
-`install(cls)` (called for every ConditionalBehaviour subclass) wraps the ``__init__`` of a class
-that declares either, so that a published construction line works unchanged:
+`install(cls)` (called for every ConditionalBehaviour subclass) wraps the ``__init__`` (its own or
+the inherited one) of a class that declares either, so that a published construction line works unchanged:
 ``DoMoveXYZ('down', True, None, gc, scene, ['positions.low', f])`` or
 ``DoMoveXYZ('down', condition_policy=..., arm_commander=gc, target_xyz=...)``. Aliases are
 inherited (merged along the MRO); the positional order belongs to the class that declares it,
@@ -62,9 +62,9 @@ def translate(cls: type, args: tuple, kwargs: dict) -> tuple[tuple, dict]:
 def install(cls: type) -> None:
     """Wrap ``cls.__init__`` if `cls` declares a published signature in its own body."""
     declares = "published_aliases" in cls.__dict__ or "published_positional" in cls.__dict__
-    init = cls.__dict__.get("__init__")
-    if not declares or init is None or getattr(init, _WRAPPED, None) is cls:
+    if not declares or getattr(cls.__dict__.get("__init__"), _WRAPPED, None) is cls:
         return
+    init = cls.__dict__.get("__init__", cls.__init__)  # type: ignore[misc]  # none of its own: the inherited one
 
     @functools.wraps(init)
     def __init__(self: Any, *args: Any, **kwargs: Any) -> None:

@@ -83,7 +83,7 @@ class PrintPosesInFrame(PrintPose):
 
 
 class _SceneObjectBehaviour(ConditionalCommanderBehaviour):
-    published_positional = ("arm_commander", "object_name", "post_fn")
+    published_positional: tuple[str, ...] = ("arm_commander", "object_name", "post_fn")
 
     def __init__(self, name: str, condition_fn: Union[ConditionForm, Condition] = True,
                  policy: Optional[Policy] = None, *, arm_commander: Any, object_name: Any,
@@ -126,7 +126,7 @@ class SimDetachObject(_SceneObjectBehaviour):
     """Detach an object from the end-effector (and with `to_remove`, remove it from the scene),
     then call `post_fn`."""
 
-    published_positional = ("arm_commander", "object_name", "post_fn", "to_remove")
+    published_positional: tuple[str, ...] = ("arm_commander", "object_name", "post_fn", "to_remove")
 
     def __init__(self, name: str, condition_fn: Union[ConditionForm, Condition] = True,
                  policy: Optional[Policy] = None, *, to_remove: bool = False, **kwargs: Any) -> None:

@@ -126,7 +126,7 @@ def _pose_list(pose: Any, name: str) -> list[float]:
 
 def _as_xyzrpy(pose: Any, name: str) -> list[float]:
     if isinstance(pose, (list, tuple, np.ndarray)):
-        return list_to_xyzrpy(pose)
+        return list_to_xyzrpy(list(pose))
     if hasattr(pose, "header"):
         raise ValueError(f"{name}: compare Poses, not PoseStamped (their frames may differ)")
     return pose_to_xyzrpy(pose)
