@@ -18,7 +18,7 @@ The published format (task_trees `Scene`)::
 Link types: ``box`` (dimensions = size), ``sphere`` (dimensions = radius), ``object`` (a mesh:
 ``model_file``, dimensions = scale) and ``frame`` (a reference frame only). A parent of ``root``
 or null is the world. Everything is validated at load: an error names the file and the key path
-(`scenes.tank.link.type: ...`); nothing loads silently as an empty or partial scene. Regions use
+(`scenes.shelf.link.type: ...`); nothing loads silently as an empty or partial scene. Regions use
 the published component order (min_x, min_y, ..., max_x, ...), not ours.
 
 `TaskScene` is a `TaskSceneModel` (the move library, conditions and `apply_to_commander` take it)
@@ -218,7 +218,7 @@ class TaskScene(TaskSceneModel):
         return f"scenes.{key}" if first in scenes else f"scenes.{ROOT}.{key}"
 
     def query_config(self, key_path: str, default: Any = _MISSING) -> Any:
-        """The value at a published key ('named_poses.stow', 'tank.positions.hover', 'grid.1.x'):
+        """The value at a published key ('named_poses.stow', 'shelf.positions.hover', 'grid.1.x'):
         a first part naming a scene selects it, else the root scene. A missing key raises
         SceneLookupError unless a default is given. Mappings and lists come as copies."""
         value = super().query_config(self._full_path(key_path), default)
