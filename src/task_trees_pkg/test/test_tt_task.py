@@ -59,12 +59,15 @@ def test_first_completion_wins_and_cancel_of_a_complete_task_keeps_it():
         task.mark_submitted()
 
 
-def test_complete_needs_a_completion_state_and_wait_needs_a_timeout():
+def test_complete_needs_a_completion_state_and_wait_needs_a_valid_timeout():
     task = Task("X")
     with pytest.raises(ValueError, match="WORKING is not a completion state"):
         task.complete(TaskStates.WORKING)
     with pytest.raises(ValueError, match="timeout"):
-        task.wait_for_completion(None)
+        task.wait_for_completion(-1.0)
+    # issue 11: no timeout blocks until completion, but a task never submitted has nothing to
+    # wait for: it returns False (after one poll) instead of hanging.
+    assert task.wait_for_completion(None) is False
     assert not task.wait_for_completion(0.01)
     assert {s for s in TaskStates if s.is_complete} == COMPLETION_STATES
 

@@ -60,7 +60,8 @@ class ConditionalBehaviour(py_trees.behaviour.Behaviour):
     """A behaviour whose action runs only if its condition holds.
 
     The condition is evaluated once per activation (the first tick after the behaviour was not
-    RUNNING), never again while it is RUNNING. Returns:
+    RUNNING), never again while it is RUNNING (a subclass waiting in `pre_condition_status()`
+    may also consult it while it waits: ConditionalCommanderBehaviour does). Returns:
 
     * the policy's status (SUCCESS or FAILURE) if the condition is false;
     * whatever `update_when_satisfied()` returns if it is true (the base returns SUCCESS);
@@ -220,8 +221,13 @@ class ConditionalCommanderBehaviour(ConditionalBehaviour):
     Per activation (report 5.3/5.7, Figure 12):
 
     1. While the commander is BUSY with a command that is not this behaviour's (e.g. one still
-       being aborted) or INIT: RUNNING, for at most `ready_timeout` seconds, then FAILURE.
-    2. The condition is evaluated once; false -> the policy's status.
+       being aborted, or a lower branch's move) or INIT, the condition is evaluated first: false
+       -> the policy's status at once (a behaviour with nothing to do never waits, so an idle
+       priority branch neither holds a task back nor pre-empts it); true -> RUNNING until the
+       commander is idle (re-evaluated on each tick of the wait), for at most `ready_timeout`
+       seconds, then FAILURE.
+    2. Once the commander is idle the condition is evaluated (the decisive evaluation, on a
+       settled state); false -> the policy's status.
     3. A final state left by an earlier command is cleared (`reset_state()`), then
        `update_when_ready()` issues the command with `wait=False` and returns RUNNING (or FAILURE
        if it could not). The behaviour remembers the command id of the new outcome record and from
@@ -269,6 +275,12 @@ class ConditionalCommanderBehaviour(ConditionalBehaviour):
 
     # -- the commander state machine ---------------------------------------------------------
     def pre_condition_status(self) -> Optional[Status]:
+        if self.arm_commander.get_commander_state() in _NOT_IDLE and not self.is_condition_satisfied():
+            # Condition before the busy wait: waiting (RUNNING) with nothing to do would let an
+            # idle priority branch of the root Selector pre-empt the task whose move keeps the
+            # commander busy. (The published base waited first; its root was a memory Sequence.)
+            self._wait_started = None
+            return self.status_if_false()
         return self._wait_until_idle()
 
     def update_when_satisfied(self) -> Status:

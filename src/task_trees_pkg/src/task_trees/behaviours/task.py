@@ -142,15 +142,19 @@ class TaskGuard(py_trees.decorators.EternalGuard):
     requested and that the optional `condition_fn` holds. While so, it returns the child's status.
     Otherwise the child is stopped (terminate(INVALID) through the subtree, aborting the running
     command without blocking) and, once stopped, a cancelled task becomes CANCELLED; a false
-    `condition_fn` is recorded as the task's error. It then returns FAILURE.
+    `condition_fn` is recorded as the task's error (and, with `trip_state`, ends the task in that
+    state once the child has stopped, e.g. GUARD_ABORTED). It then returns FAILURE.
     """
 
     def __init__(self, name: str, child: py_trees.behaviour.Behaviour,
-                 condition_fn: Union[ConditionForm, Condition] = True, *, namespace: Optional[str] = None) -> None:
+                 condition_fn: Union[ConditionForm, Condition] = True, *, namespace: Optional[str] = None,
+                 trip_state: Optional[TaskStates] = None) -> None:
         self.extra_condition = as_condition(condition_fn, owner=f"{type(self).__name__} '{name}'")
         super().__init__(name=name, child=child, condition=self._still_active)
         self._task_access = TaskAccess(name, namespace)
         self._trip_reason = ""
+        self.trip_state = trip_state
+        self._condition_tripped = False
 
     def setup(self, **kwargs: Any) -> None:
         self._task_access.setup(**kwargs)
@@ -171,16 +175,25 @@ class TaskGuard(py_trees.decorators.EternalGuard):
         except Exception as exc:  # noqa: BLE001
             self._trip_reason = f"exception in guard condition: {type(exc).__name__}: {exc}"
             task.record_error(f"{self.name}: {self._trip_reason}")
+            self._condition_tripped = True
             return False
         if not ok:
             self._trip_reason = f"guard condition false: {self.extra_condition.describe()}"
             task.record_error(f"{self.name}: {self._trip_reason}")
+            self._condition_tripped = True
             return False
         return True
 
     def tick(self) -> Iterator[py_trees.behaviour.Behaviour]:
         self._trip_reason = ""
+        self._condition_tripped = False
         for node in super().tick():
+            if node is self and self._condition_tripped and self.trip_state is not None:
+                # super().tick() stopped the child before yielding: end the task as configured.
+                task = self._task_access.task()
+                if task is not None:
+                    task.complete_if(frozenset({TaskStates.WORKING}), self.trip_state,
+                                     f"{self.name}: {self._trip_reason}")
             if node is self and self._trip_reason == "cancel":
                 # super().tick() stopped the child before yielding: the branch has stopped.
                 task = self._task_access.task()

@@ -29,3 +29,13 @@ def namespace_for(manager_name: str) -> str:
 def absolute(namespace: str, key: str) -> str:
     """The absolute blackboard name of `key` in `namespace`, e.g. ('/arm1', 'task') -> '/arm1/task'."""
     return namespace.rstrip("/") + "/" + key
+
+
+def check_namespace(namespace: str) -> str:
+    """A namespace given directly: '/' (the root, the published task_trees layout) or
+    '/<identifier>'. Returns it; raises ValueError naming a bad one."""
+    if namespace == ROOT_NAMESPACE:
+        return namespace
+    if not isinstance(namespace, str) or not namespace.startswith("/") or not _NAME_RE.match(namespace[1:]):
+        raise ValueError(f"blackboard namespace {namespace!r} must be '/' or '/<identifier>'")
+    return namespace

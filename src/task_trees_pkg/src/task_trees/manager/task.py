@@ -18,9 +18,13 @@ from __future__ import annotations
 
 import enum
 import itertools
+import logging
 import threading
 import time
 from typing import Any, Callable, Mapping, Optional
+
+_log = logging.getLogger("task_trees.task")
+WAIT_POLL = 0.5   # s: how often a wait without a timeout checks that its manager still runs
 
 
 class TaskStates(enum.Enum):
@@ -58,9 +62,11 @@ class Task:
     """A unit of work for a task manager: a name (the task class), parameters and a lifecycle.
 
     `name` defaults to the class name, so `class CalibrateTask(Task)` needs no arguments.
-    `parameters` is copied (a dict of JSON-like values). Read-only attributes for clients:
-    `id`, `name`, `parameters`, `state`, `result` (final text), `feedback` (progress text),
-    `running_behaviour`, `submit_time` (wall clock, s) and `completion_time`.
+    `parameters` is copied (a dict of JSON-like values). Attributes for clients: `id`, `name`,
+    `parameters`, `state`, `result` (final text), `feedback` (progress text), `running_behaviour`,
+    `submit_time` (wall clock, s) and `completion_time`. `state` and `result` may also be
+    assigned (the published task_trees idioms, e.g. `SetBlackboardVariable('task.state', ...)`):
+    an assignment goes through the lifecycle rules of `set_state()`.
     """
 
     def __init__(self, name: Optional[str] = None, parameters: Optional[Mapping[str, Any]] = None) -> None:
@@ -85,6 +91,7 @@ class Task:
         self._submitted_monotonic: Optional[float] = None
         self._completed_monotonic: Optional[float] = None
         self._listeners: list[Callable[["Task"], None]] = []
+        self._owner_alive: Optional[Callable[[], bool]] = None
 
     # -- client API ------------------------------------------------------------------------
     def get_state(self) -> TaskStates:
@@ -96,11 +103,53 @@ class Task:
     def state(self) -> TaskStates:
         return self.get_state()
 
+    @state.setter
+    def state(self, new_state: TaskStates) -> None:
+        self.set_state(new_state)
+
     @property
     def result(self) -> str:
-        """The final text: why it failed/was invalid/cancelled, or a success note."""
+        """The final text: why it failed/was invalid/cancelled, or a success note. Assignable
+        (a tree that reports its own result, as published task_trees trees do)."""
         with self._cond:
             return self._result
+
+    @result.setter
+    def result(self, text: Any) -> None:
+        with self._cond:
+            self._result = "" if text is None else str(text)
+
+    def set_state(self, new_state: TaskStates) -> bool:
+        """Change the state as a tree or an application asks (`task.state = X`, published
+        `update_state(X)`), through the lifecycle rules; True if the state changed.
+
+        A completion state completes the task (the first completion wins); WORKING starts a
+        SUBMITTED task; CANCELLED requests a cancel (see `cancel()`). Anything else (going back to
+        STANDBY or SUBMITTED, leaving a completion state) is refused with a logged warning: the
+        published BasicTask overwrote any state, ours keeps every completion final.
+        """
+        if not isinstance(new_state, TaskStates):
+            raise TypeError(f"task {self.id}: state must be a TaskStates member, got {new_state!r}")
+        current = self.get_state()
+        if new_state is current:
+            return False
+        if new_state is TaskStates.CANCELLED:
+            return self.request_cancel() is not current or self.cancel_requested
+        if new_state.is_complete:
+            done = self.complete(new_state, self.result)
+        elif new_state is TaskStates.WORKING:
+            done = self.start_working()
+        else:
+            done = False
+        if not done:
+            _log.warning("task %s: state %s -> %s refused (completion states are final; WORKING only "
+                         "from SUBMITTED; SUBMITTED only through a manager's submit_task)",
+                         self.id, current.name, new_state.name)
+        return done
+
+    def update_state(self, new_state: TaskStates) -> bool:
+        """The published name of `set_state()`."""
+        return self.set_state(new_state)
 
     @property
     def feedback(self) -> str:
@@ -135,6 +184,15 @@ class Task:
         stopped. With `wait=True` the call blocks until completion or `timeout` seconds. A task that
         is already complete keeps its state.
         """
+        state = self.request_cancel()
+        if wait:
+            self._wait_for(lambda: self._state.is_complete, timeout)
+            return self.get_state()
+        return state
+
+    def request_cancel(self) -> TaskStates:
+        """The non-blocking part of `cancel()` (what managers and servers call, whatever a subclass
+        makes of `cancel()`); returns the state after the request."""
         completed_now = False
         with self._cond:
             if self._state in (TaskStates.STANDBY, TaskStates.SUBMITTED):
@@ -144,25 +202,46 @@ class Task:
                 self._cond.notify_all()
         if completed_now:
             self._notify()
-        if wait:
-            self.wait_for_completion(timeout)
         return self.get_state()
 
-    def wait_for_completion(self, timeout: float) -> bool:
-        """Block until the task is complete or `timeout` seconds pass. True if complete."""
-        if timeout is None or timeout < 0:
-            raise ValueError(f"wait_for_completion: timeout must be a non-negative number of seconds, got {timeout!r}")
-        with self._cond:
-            return self._cond.wait_for(lambda: self._state.is_complete, timeout=timeout)
+    def wait_for_completion(self, timeout: Optional[float] = None) -> bool:
+        """Block until the task is complete or `timeout` seconds pass. True if complete.
+
+        Without a timeout it blocks until completion as the published task_trees did, but never
+        forever on a dead manager: it checks every 0.5 s that the manager holding the task still
+        runs, and returns False (with a warning) once it does not; a task never submitted returns
+        False at once (a warning: nothing would ever complete it)."""
+        return self._wait_for(lambda: self._state.is_complete, timeout)
+
+    def _wait_for(self, predicate: Callable[[], bool], timeout: Optional[float]) -> bool:
+        """Wait under the lock for `predicate` (see wait_for_completion for timeout=None)."""
+        if timeout is not None:
+            if not isinstance(timeout, (int, float)) or isinstance(timeout, bool) or not timeout >= 0:
+                raise ValueError(f"task {self.id}: timeout must be None or a non-negative number of seconds, "
+                                 f"got {timeout!r}")
+            with self._cond:
+                return self._cond.wait_for(predicate, timeout=timeout)
+        while True:
+            with self._cond:
+                if self._cond.wait_for(predicate, timeout=WAIT_POLL):
+                    return True
+                alive, state = self._owner_alive, self._state
+            if alive is None or not alive():
+                why = "was never submitted" if alive is None else "is held by a manager that no longer runs"
+                _log.warning("task %s (%s) %s: wait without timeout ends", self.id, state.name, why)
+                with self._cond:
+                    return predicate()
 
     # -- manager / tree API ----------------------------------------------------------------
-    def mark_submitted(self) -> None:
-        """STANDBY -> SUBMITTED (by a manager accepting the task). Raises if not STANDBY."""
+    def mark_submitted(self, owner_alive: Optional[Callable[[], bool]] = None) -> None:
+        """STANDBY -> SUBMITTED (by a manager accepting the task). Raises if not STANDBY.
+        `owner_alive` tells a wait without timeout whether the manager still runs."""
         with self._cond:
             if self._state is not TaskStates.STANDBY:
                 raise RuntimeError(f"task {self.id} cannot be submitted: it is {self._state.name} "
                                    f"(a task is submitted once; create a new one)")
             self._state = TaskStates.SUBMITTED
+            self._owner_alive = owner_alive
             self.submit_time = time.time()
             self._submitted_monotonic = time.monotonic()
             self._cond.notify_all()

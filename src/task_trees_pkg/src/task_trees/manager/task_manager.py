@@ -46,12 +46,14 @@ class TaskManager:
     tripped by a truthy `/<name>/estop` blackboard value or by `trip_guard()`); once tripped the
     guard latches until `reset_guard()`. `arm_commander`, if given, gets `abort_move(wait=False)`
     on each trip. `scene` is put on the blackboard for behaviours resolving logical names.
+    `namespace` overrides the blackboard namespace `/<name>` ('/' is the published task_trees
+    layout, where the task is the root key `task`; only one manager per process can have it).
     """
 
     def __init__(self, name: str, *, tick_rate_hz: float = 10.0, arm_commander: Any = None, scene: Any = None,
-                 estop: Optional[Callable[[], Any]] = None) -> None:
+                 estop: Optional[Callable[[], Any]] = None, namespace: Optional[str] = None) -> None:
         self.name = name
-        self.namespace = keys.namespace_for(name)
+        self.namespace = keys.namespace_for(name) if namespace is None else keys.check_namespace(namespace)
         if not (isinstance(tick_rate_hz, (int, float)) and 0 < tick_rate_hz <= 1000):
             raise ValueError(f"task manager {name!r}: tick_rate_hz must be in (0, 1000], got {tick_rate_hz!r}")
         self.tick_period = 1.0 / float(tick_rate_hz)
@@ -75,13 +77,18 @@ class TaskManager:
         self.tree: Optional[py_trees.trees.BehaviourTree] = None
         self.tick_count = 0
         self.tick_errors: list[str] = []
+        self._before_tick: list[Callable[[], None]] = []
+        self._after_tick_hooks: list[Callable[[], None]] = []
 
     # -- building ------------------------------------------------------------------------------
     def register_task(self, task_name: str, subtree: SubtreeSource, validator: Optional[Validator] = None,
-                      guard_condition: ConditionForm = True) -> None:
+                      guard_condition: ConditionForm = True, *,
+                      guard_trip_state: Optional[TaskStates] = None) -> None:
         """Register the subtree (a behaviour or a zero-argument builder) run for tasks named
         `task_name`, with an optional parameter validator (see ValidateTaskParameters) and an
-        optional extra guard condition checked on every tick of the subtree."""
+        optional extra guard condition checked on every tick of the subtree. A false guard
+        condition stops the subtree and FAILS the task, or ends it in `guard_trip_state`
+        (e.g. GUARD_ABORTED) if one is given."""
         self._check_not_started("register_task")
         if not isinstance(task_name, str) or not task_name:
             raise ValueError(f"task manager {self.name!r}: task name must be a non-empty string, got {task_name!r}")
@@ -90,7 +97,12 @@ class TaskManager:
         if validator is not None and not callable(validator):
             raise TypeError(f"task manager {self.name!r}: validator of {task_name!r} must be callable, "
                             f"got {validator!r}")
-        self._registrations[task_name] = TaskRegistration(task_name, subtree, validator, guard_condition)
+        if guard_trip_state is not None and not (isinstance(guard_trip_state, TaskStates)
+                                                  and guard_trip_state.is_complete):
+            raise ValueError(f"task manager {self.name!r}: guard_trip_state of {task_name!r} must be a "
+                             f"completion state, got {guard_trip_state!r}")
+        self._registrations[task_name] = TaskRegistration(task_name, subtree, validator, guard_condition,
+                                                          guard_trip_state)
 
     def add_priority_branch(self, name: str, subtree: SubtreeSource) -> None:
         """Add a branch that preempts task work while it runs (FAILURE when inactive, RUNNING when
@@ -109,6 +121,25 @@ class TaskManager:
         if not (isinstance(timeout, (int, float)) and timeout > 0):
             raise ValueError(f"task manager {self.name!r}: idle timeout must be > 0 s, got {timeout!r}")
         self._idle_timeout = (float(timeout), subtree)
+
+    def add_tick_hooks(self, *, before: Optional[Callable[[], None]] = None,
+                       after: Optional[Callable[[], None]] = None) -> None:
+        """Functions called in the tick thread just before each tick and after it (after the
+        task bookkeeping). They must not block; an exception is recorded in `tick_errors`."""
+        self._check_not_started("add_tick_hooks")
+        for hook in (before, after):
+            if hook is not None and not callable(hook):
+                raise TypeError(f"task manager {self.name!r}: tick hook must be callable, got {hook!r}")
+        if before is not None:
+            self._before_tick.append(before)
+        if after is not None:
+            self._after_tick_hooks.append(after)
+
+    @property
+    def running(self) -> bool:
+        """True while the tick thread runs (after start(), before shutdown())."""
+        thread = self._thread
+        return thread is not None and thread.is_alive() and not self._closed and not self._stop.is_set()
 
     def build(self) -> Skeleton:
         """Build the tree (done by start(); callable before it to draw or tabulate the tree)."""
@@ -149,6 +180,9 @@ class TaskManager:
     def _check_not_started(self, what: str) -> None:
         if self._thread is not None or self._closed:
             raise RuntimeError(f"task manager {self.name!r}: {what}() must come before start()")
+        if self.skeleton is not None and what != "start":
+            raise RuntimeError(f"task manager {self.name!r}: {what}() must come before build() "
+                               f"(the tree is built already; it would be ignored)")
 
     # -- client API ------------------------------------------------------------------------------
     def submit_task(self, task: Task) -> Task:
@@ -167,7 +201,7 @@ class TaskManager:
                 raise TaskRefused(f"task manager {self.name!r}: task {current.id} is {current.get_state().name}; "
                                   f"wait for it or cancel it before submitting {task.name}")
             try:
-                task.mark_submitted()
+                task.mark_submitted(owner_alive=lambda: self.running)
             except RuntimeError as exc:
                 raise TaskRefused(str(exc)) from None
             self._current = task
@@ -254,6 +288,7 @@ class TaskManager:
 
     def _tick_once(self) -> None:
         assert self.tree is not None and self._client is not None
+        self._run_hooks(self._before_tick, "before tick")
         try:
             self._pick_up_pending()
             self.tree.tick()
@@ -263,9 +298,18 @@ class TaskManager:
             self._after_tick()
         except Exception as exc:  # noqa: BLE001
             self.tick_errors.append(f"after tick: {type(exc).__name__}: {exc}")
+        self._run_hooks(self._after_tick_hooks, "after-tick hook")
         with self._tick_cond:
             self.tick_count += 1
             self._tick_cond.notify_all()
+
+    def _run_hooks(self, hooks: list, what: str) -> None:
+        for hook in hooks:
+            try:
+                hook()
+            except Exception as exc:  # noqa: BLE001 - a hook's fault must not stop the ticking
+                self.tick_errors.append(f"{what}: {type(exc).__name__}: {exc}")
+                del self.tick_errors[:-20]
 
     def _pick_up_pending(self) -> None:
         with self._lock:

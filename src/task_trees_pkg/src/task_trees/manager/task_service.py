@@ -231,7 +231,7 @@ class TaskService:
 
     def cancel(self, task: Task) -> TaskStates:
         """Request the cancellation of `task` without waiting; the monitor reports the outcome."""
-        state = task.cancel(wait=False)
+        state = task.request_cancel()
         self._wake.set()
         return state
 

@@ -45,6 +45,7 @@ from task_trees.behaviours.task import (
     ValidateTaskParameters,
     Validator,
 )
+from task_trees.manager.task import TaskStates
 
 SubtreeSource = Union[py_trees.behaviour.Behaviour, Callable[[], py_trees.behaviour.Behaviour]]
 
@@ -67,6 +68,7 @@ class TaskRegistration:
     subtree: SubtreeSource
     validator: Optional[Validator] = None
     guard_condition: ConditionForm = True
+    guard_trip_state: Optional[TaskStates] = None   # the state a false guard condition ends the task in
 
 
 @dataclass
@@ -89,7 +91,8 @@ def build_task_branch(registration: TaskRegistration) -> py_trees.composites.Seq
     if registration.validator is not None:
         children.append(ValidateTaskParameters(f"validate_{name}", registration.validator))
     children += [SetTaskWorking(f"start_{name}"),
-                 TaskGuard(f"guard_{name}", subtree, registration.guard_condition),
+                 TaskGuard(f"guard_{name}", subtree, registration.guard_condition,
+                           trip_state=registration.guard_trip_state),
                  SetTaskSucceeded(f"succeed_{name}")]
     return py_trees.composites.Sequence(f"task_{name}", memory=True, children=children)
 
