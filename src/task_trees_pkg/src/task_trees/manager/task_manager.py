@@ -70,6 +70,7 @@ class TaskManager:
         self._current: Optional[Task] = None
         self._started_monotonic: Optional[float] = None
         self._stop = threading.Event()
+        self._shutdown_done = threading.Event()
         self._thread: Optional[threading.Thread] = None
         self._client: Optional[py_trees.blackboard.Client] = None
         self._closed = False
@@ -141,6 +142,11 @@ class TaskManager:
         thread = self._thread
         return thread is not None and thread.is_alive() and not self._closed and not self._stop.is_set()
 
+    def _holds_tasks(self) -> bool:
+        """True while this manager may still complete its tasks: running, or in a shutdown that
+        has yet to end them (a task's wait without timeout must not return before that)."""
+        return self.running or (self._closed and not self._shutdown_done.is_set())
+
     def build(self) -> Skeleton:
         """Build the tree (done by start(); callable before it to draw or tabulate the tree)."""
         if self.skeleton is None:
@@ -201,7 +207,7 @@ class TaskManager:
                 raise TaskRefused(f"task manager {self.name!r}: task {current.id} is {current.get_state().name}; "
                                   f"wait for it or cancel it before submitting {task.name}")
             try:
-                task.mark_submitted(owner_alive=lambda: self.running)
+                task.mark_submitted(owner_alive=self._holds_tasks)
             except RuntimeError as exc:
                 raise TaskRefused(str(exc)) from None
             self._current = task
@@ -272,6 +278,7 @@ class TaskManager:
                 self._client.unset(key)
             self._client.unregister(clear=False)
             self._client = None
+        self._shutdown_done.set()
         return stopped
 
     # -- ticking ---------------------------------------------------------------------------------
