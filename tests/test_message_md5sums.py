@@ -1,4 +1,4 @@
-"""Our stand-ins for control_msgs, ur_msgs, ur_dashboard_msgs and controller_manager_msgs are
+"""Our stand-ins for control_msgs, ur_msgs, ur_dashboard_msgs, controller_manager_msgs and moveit_msgs are
 wire-compatible with ROS Noetic's: every type's md5sum equals the one upstream's generated code
 carries, so a real ur_robot_driver (or any Noetic node) talks to our nodes and vice versa.
 
@@ -20,7 +20,7 @@ import pathlib
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-PACKAGES = ("control_msgs", "ur_msgs", "ur_dashboard_msgs", "controller_manager_msgs")
+PACKAGES = ("control_msgs", "ur_msgs", "ur_dashboard_msgs", "controller_manager_msgs", "moveit_msgs")
 ACTION_PARTS = ("Action", "ActionGoal", "ActionResult", "ActionFeedback", "Goal", "Result", "Feedback")
 EMPTY = "d41d8cd98f00b204e9800998ecf8427e"  # md5 of the empty text: every empty request
 
@@ -151,6 +151,19 @@ _BY_PACKAGE = {
         "UnloadControllerRequest": ("c1f3d28f1b044c871e6eff2e9fc3c667", f"{NODEJS} (same `string name`)"),
         "UnloadControllerResponse": ("6f6da3883749771fac40d6deb24a8c02", f"{ROSSERIAL} (same `bool ok`)"),
     },
+    # moveit_msgs 0.11.4 (master branch, the Noetic release): the path-constraint types and the error codes
+    "moveit_msgs": {
+        "BoundingVolume": ("22db94010f39e9198032cb4a1aeda26e", f"{ROSSERIAL}, {NODEJS}, {EUS}, {LISP}"),
+        "Constraints": ("cfd22a10c51e0dc2b28d98772d2b55d5", "rosjava @MessageMetadata md5sum ConstraintsMessage"),
+        "JointConstraint": ("c02a15146bec0ce13564807805b008f0", f"{ROSSERIAL}, {NODEJS}, {EUS}, {LISP}"),
+        # 0.11.x added CRASH, ABORT, START_STATE_INVALID, GOAL_STATE_INVALID, UNRECOGNIZED_GOAL_TYPE;
+        # no generated code of that definition was found published.
+        "MoveItErrorCodes": ("d6cfe51b76ea17850d7116c666a7d0f1",
+                             "derived: moveit_msgs 0.11.4 msg/MoveItErrorCodes.msg"),
+        "OrientationConstraint": ("183479d9281e5b4f23dc584f711d8a64", f"{ROSSERIAL} (with parameterization)"),
+        "PositionConstraint": ("c83edf208d87d3aa3169f47775a58e6a", f"{ROSSERIAL}, {EUS}, C# RosMd5Sum"),
+        "VisibilityConstraint": ("62cda903bfe31ff2e5fcdc3810d577ad", f"{ROSSERIAL}, {NODEJS}, {LISP}"),
+    },
 }
 
 REFERENCE = {f"{package}/{name}": entry for package, entries in _BY_PACKAGE.items()
@@ -200,6 +213,7 @@ def test_derived_entries_are_the_documented_few():
         "ur_dashboard_msgs/SetModeAction", "ur_dashboard_msgs/SetModeActionGoal",
         "ur_dashboard_msgs/SetModeActionFeedback", "ur_dashboard_msgs/SetModeGoal",
         "ur_dashboard_msgs/SetModeFeedback",
+        "moveit_msgs/MoveItErrorCodes",
     }
 
 

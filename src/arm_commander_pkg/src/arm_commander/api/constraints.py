@@ -14,7 +14,7 @@ import numpy as np
 
 from arm_commander.api.poses import QUATERNION_NORM_TOLERANCE, TargetError, frame_name
 from arm_commander.geometry import transforms as tf
-from arm_commander.geometry.poses import unit_quaternion
+from arm_commander.geometry.poses import pose_matrix, unit_quaternion
 from arm_commander.validation.checks import check_name, finite_float, is_sequence, short_repr
 
 __all__ = ["OrientationConstraintSpec", "PositionConstraintSpec", "JointConstraintSpec", "ConstraintSpec",
@@ -35,13 +35,18 @@ class OrientationConstraintSpec:
 
 @dataclass(frozen=True)
 class PositionConstraintSpec:
-    """Keep the origin of ``link`` (None: the end-effector) inside the axis-aligned box
-    [``minimum``, ``maximum``] of ``frame`` (None: the planning frame)."""
+    """Keep the origin of ``link`` (None: the end-effector) inside the box [``minimum``,
+    ``maximum``] of ``frame`` (None: the planning frame).
+
+    ``box_pose`` (None: identity) rotates and shifts the box: the pose of the box's own frame in
+    ``frame``, xyzrpy (6) or xyz + quaternion xyzw (7); ``minimum``/``maximum`` are then corners
+    in the box's frame (a box centred on its pose: ``-size/2`` and ``+size/2``)."""
 
     minimum: Tuple[float, float, float]
     maximum: Tuple[float, float, float]
     frame: Optional[str] = None
     link: Optional[str] = None
+    box_pose: Optional[Tuple[float, ...]] = None
 
 
 @dataclass(frozen=True)
@@ -90,6 +95,12 @@ def _check_position(c: PositionConstraintSpec, name: str) -> None:
     bad = [a for a, lo, hi in zip("xyz", c.minimum, c.maximum, strict=True) if lo > hi]
     if bad:
         raise TargetError(f"{name}: minimum {list(c.minimum)} exceeds maximum {list(c.maximum)} on {bad}")
+    if c.box_pose is not None:
+        if not is_sequence(c.box_pose) or len(c.box_pose) not in (6, 7):
+            raise TargetError(f"{name}: box_pose must be xyzrpy (6) or xyz + quaternion xyzw (7), "
+                              f"got {short_repr(c.box_pose)}")
+        pose_matrix(list(c.box_pose), f"{name}.box_pose", error=TargetError,
+                    quaternion_norm_tolerance=QUATERNION_NORM_TOLERANCE)
 
 
 def _check_joint(c: JointConstraintSpec, name: str) -> None:
@@ -125,10 +136,12 @@ def constraint_from_planning(c: Any) -> ConstraintSpec:
         q = tf.matrix_to_quaternion(np.asarray(c.orientation))
         return OrientationConstraintSpec(tuple(float(v) for v in q), tuple(c.tolerance), None, c.link)
     if name == "PositionConstraint":
-        if getattr(c, "box_pose", None) is not None:
-            raise TargetError("position constraint with a box_pose: give a PositionConstraintSpec "
-                              "with a frame instead")
-        return PositionConstraintSpec(tuple(c.minimum), tuple(c.maximum), None, c.link)
+        box = getattr(c, "box_pose", None)
+        box_pose = None
+        if box is not None:
+            p, q = tf.matrix_to_pose(np.asarray(box))
+            box_pose = tuple(float(v) for v in (*p, *q))
+        return PositionConstraintSpec(tuple(c.minimum), tuple(c.maximum), None, c.link, box_pose)
     if name == "JointConstraint":
         return JointConstraintSpec(c.joint, c.minimum, c.maximum)
     raise TargetError(f"path constraint: {short_repr(c)} is not a constraint")

@@ -22,6 +22,7 @@ from arm_commander.api.poses import TargetError
 from arm_commander.api.requests import MoveKind, MoveRequest, PoseSpec
 from arm_commander.api.states import CommanderErrorCode
 from arm_commander.geometry import transforms as tf
+from arm_commander.geometry.poses import pose_matrix
 from arm_commander.planning.constraints import (
     JointConstraint,
     OrientationConstraint,
@@ -140,6 +141,10 @@ def _constraints(request: MoveRequest, q: np.ndarray, frames: Any, link: str) ->
             c_link = c.link or link
             robot.frame_id(c_link)
             box = None if c.frame is None else frames.pose(c.frame, q)
+            if c.box_pose is not None:
+                # A rotated (or shifted) box: its own frame placed in the constraint's frame.
+                placed = pose_matrix(list(c.box_pose), f"{where}.box_pose", error=InvalidInputError)
+                box = placed if box is None else box @ placed
             pos.append(PositionConstraint(_xyz(c.minimum), _xyz(c.maximum), c_link, box))
         elif isinstance(c, JointConstraintSpec):
             if c.joint not in robot.joint_names:

@@ -35,6 +35,8 @@ from arm_commander.api.requests import (
     PoseSpec,
     ServoRequest,
 )
+from arm_commander.geometry import transforms as tf
+from arm_commander.geometry.poses import pose_matrix
 from arm_commander.validation.checks import finite_float, short_repr
 from arm_commander.validation.planning_limits import MAX_WAYPOINTS
 
@@ -87,6 +89,14 @@ def _target_msg(spec: PoseSpec) -> MoveTarget:
     return msg
 
 
+def _box_pose_list(box_pose: Optional[Sequence[float]]) -> list:
+    """A spec's box pose as the message carries it: [] or 7 numbers (xyz + quaternion xyzw)."""
+    if box_pose is None:
+        return []
+    p, q = tf.matrix_to_pose(pose_matrix(list(box_pose), "box_pose", error=TargetError))
+    return [float(v) for v in (*p, *q)]
+
+
 def constraints_msg(constraints: Sequence) -> PathConstraints:
     msg = PathConstraints()
     for c in constraints:
@@ -98,7 +108,8 @@ def constraints_msg(constraints: Sequence) -> PathConstraints:
         elif isinstance(c, PositionConstraintSpec):
             msg.positions.append(PositionConstraint(link=c.link or "", frame=c.frame or "",
                                                     minimum=[float(v) for v in c.minimum],
-                                                    maximum=[float(v) for v in c.maximum]))
+                                                    maximum=[float(v) for v in c.maximum],
+                                                    box_pose=_box_pose_list(c.box_pose)))
         elif isinstance(c, JointConstraintSpec):
             msg.joints.append(JointConstraint(joint=c.joint, minimum=float(c.minimum), maximum=float(c.maximum)))
         else:
@@ -158,9 +169,13 @@ def _constraint_specs(msg: PathConstraints) -> tuple:
         specs.append(OrientationConstraintSpec(
             orientation=tuple(float(v) for v in c.orientation) if len(c.orientation) else None,
             tolerance=tuple(float(v) for v in c.tolerance), frame=_opt_str(c.frame), link=_opt_str(c.link)))
-    for c in msg.positions:
+    for i, c in enumerate(msg.positions):
+        if len(c.box_pose) not in (0, 7):
+            raise TargetError(f"constraints.positions[{i}].box_pose: expected [] or 7 numbers (xyz + quaternion "
+                              f"xyzw), got {len(c.box_pose)}")
         specs.append(PositionConstraintSpec(tuple(float(v) for v in c.minimum), tuple(float(v) for v in c.maximum),
-                                            _opt_str(c.frame), _opt_str(c.link)))
+                                            _opt_str(c.frame), _opt_str(c.link),
+                                            tuple(float(v) for v in c.box_pose) if len(c.box_pose) else None))
     for c in msg.joints:
         specs.append(JointConstraintSpec(c.joint, float(c.minimum), float(c.maximum)))
     return tuple(specs)
