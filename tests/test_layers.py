@@ -48,7 +48,7 @@ BLOCKER = r'''
 import importlib, importlib.abc, sys, traceback
 BLOCKED = ("rospy", "roslib", "rosgraph", "actionlib", "tf2_ros", "rosbag",
            "std_msgs", "sensor_msgs", "geometry_msgs", "trajectory_msgs", "visualization_msgs",
-           "arm_commander_pkg", "task_trees_pkg")
+           "moveit_msgs", "shape_msgs", "arm_commander_pkg", "task_trees_pkg")
 class Block(importlib.abc.MetaPathFinder):
     def find_spec(self, name, path=None, target=None):
         if name.split(".")[0] in BLOCKED:
@@ -87,6 +87,8 @@ ALLOWED = {
     "planning": {"geometry", "validation"},
     "cell": {"geometry", "validation", "planning"},
     "api": {"geometry", "validation"},
+    # The published helper modules (arm_commander.tools.*): over the API's pose types.
+    "tools": {"api", "geometry", "validation"},
     "sim": {"cell", "geometry", "validation"},
     "moves": {"api", "cell", "geometry", "planning", "validation"},
     "inprocess": {"api", "cell", "geometry", "moves", "planning", "sim", "validation"},

@@ -23,6 +23,8 @@
   <exec_depend>controller_manager_msgs</exec_depend>
   <exec_depend>ur_msgs</exec_depend>
   <exec_depend>ur_dashboard_msgs</exec_depend>
+  <exec_depend>moveit_msgs</exec_depend>  <!-- arm_commander.tools.ros -->
+  <exec_depend>shape_msgs</exec_depend>
   <depend>trajectory_msgs</depend>
 
   <exec_depend>message_runtime</exec_depend>

@@ -50,6 +50,7 @@ from arm_commander.api.constraints import (
     constraint_from_planning,
 )
 from arm_commander.api.core import CommanderCore, MoveHandle, MoveResult
+from arm_commander.api.moveit_constraints import is_moveit_constraint, specs_from_moveit
 from arm_commander.api.poses import (
     Header,
     Pose,
@@ -524,16 +525,23 @@ class GeneralCommander:
     # ------------------------------------------------------------------ path constraints
     def add_path_constraints(self, constraint: Any) -> None:
         """Add a path constraint for the following moves (planned and cartesian): an
-        OrientationConstraintSpec, PositionConstraintSpec or JointConstraintSpec (or the planning
-        library's constraint objects, taken as expressed in the planning frame)."""
-        if not isinstance(constraint, (OrientationConstraintSpec, PositionConstraintSpec, JointConstraintSpec)):
+        OrientationConstraintSpec, PositionConstraintSpec or JointConstraintSpec, a moveit_msgs
+        Constraints / JointConstraint / PositionConstraint / OrientationConstraint (or a
+        look-alike: ``arm_commander.api.moveit_constraints``), or the planning library's
+        constraint objects, taken as expressed in the planning frame."""
+        if is_moveit_constraint(constraint):
+            specs = specs_from_moveit(constraint)
+        elif not isinstance(constraint, (OrientationConstraintSpec, PositionConstraintSpec, JointConstraintSpec)):
             try:
-                constraint = constraint_from_planning(constraint)
+                specs = [constraint_from_planning(constraint)]
             except (TargetError, AttributeError, TypeError) as exc:
                 raise ValueError(f"path constraint: {short_repr(constraint)} is not a constraint ({exc})") from None
-        check_constraint(constraint)
+        else:
+            specs = [constraint]
+        for spec in specs:
+            check_constraint(spec)
         with self._lock:
-            self._constraints.append(constraint)
+            self._constraints.extend(specs)
 
     def clear_path_constraints(self) -> None:
         with self._lock:

@@ -22,7 +22,7 @@ __all__ = [
     "quaternion_multiply", "quaternion_conjugate",
     "make_transform", "xyzrpy_to_matrix", "matrix_to_xyzrpy",
     "pose_to_matrix", "matrix_to_pose",
-    "invert_transform", "compose", "transform_points", "rotation_angle",
+    "invert_transform", "compose", "transform_points", "rotation_angle", "rotation_vector",
 ]
 
 _ORTHONORMAL_TOL = 1e-6
@@ -247,3 +247,18 @@ def rotation_angle(R_a, R_b) -> float:
     sin_angle = 0.5 * np.linalg.norm([D[2, 1] - D[1, 2], D[0, 2] - D[2, 0], D[1, 0] - D[0, 1]])
     cos_angle = 0.5 * (np.trace(D) - 1.0)
     return float(np.arctan2(sin_angle, cos_angle))
+
+
+def rotation_vector(R) -> np.ndarray:
+    """The rotation vector (axis times angle, angle in 0 .. pi) of a rotation matrix: the log map."""
+    R = _as_rotation(R, "R")
+    angle = rotation_angle(np.eye(3), R)
+    axis = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    norm = float(np.linalg.norm(axis))
+    if angle < 1e-12:
+        return np.zeros(3)
+    if norm < 1e-6:
+        # Near a half turn the skew part vanishes: the axis is the eigenvector of the symmetric part.
+        w, v = np.linalg.eigh((R + R.T) / 2.0)
+        return v[:, int(np.argmax(w))] * angle
+    return axis / norm * angle
