@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from arm_commander.api import moveit_constraints
-from arm_commander.api.constraints import JointConstraintSpec, OrientationConstraintSpec
+from arm_commander.api.constraints import JointConstraintSpec, OrientationConstraintSpec, PositionConstraintSpec
 from arm_commander.api.moveit_constraints import is_moveit_constraint, specs_from_moveit
 from arm_commander.api.poses import Header, Pose, PoseStamped, TargetError
 from arm_commander.geometry import transforms as tf
@@ -247,3 +247,13 @@ def test_package_file_finds_workspace_packages_on_ros_package_path():
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0, proc.stderr
     assert pathlib.Path(proc.stdout.strip()) == ROOT / "src" / "moveit_msgs" / "package.xml"
+
+
+def test_a_box_pose_is_checked_with_the_spec():
+    from arm_commander.api.constraints import check_constraint
+    good = PositionConstraintSpec((-0.1, -0.1, -0.1), (0.1, 0.1, 0.1), None, None, (0.5, 0, 0.4, 0, 0, 0.7))
+    assert check_constraint(good) is good
+    for bad, needle in (((0, 0, 0, 0, 0), "box_pose must be xyzrpy"), ((0, 0, 0, 0, 0, 0, 0), "zero norm"),
+                        ((0, 0, float("nan"), 0, 0, 0), "finite")):
+        with pytest.raises(TargetError, match=needle):
+            check_constraint(PositionConstraintSpec((0, 0, 0), (1, 1, 1), None, None, bad))

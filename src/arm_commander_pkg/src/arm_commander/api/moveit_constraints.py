@@ -159,8 +159,8 @@ def _position(c: Any, name: str) -> PositionConstraintSpec:
     if max(abs(q[0]), abs(q[1]), abs(q[2])) < 1e-12:
         lo = tuple(m - h for m, h in zip(centre, half, strict=True))
         hi = tuple(m + h for m, h in zip(centre, half, strict=True))
-        return PositionConstraintSpec(lo, hi, frame, link)  # type: ignore[arg-type]
-    return PositionConstraintSpec(tuple(-h for h in half), tuple(half), frame, link,  # type: ignore[arg-type]
+        return PositionConstraintSpec(lo, hi, frame, link)
+    return PositionConstraintSpec(tuple(-h for h in half), tuple(half), frame, link,
                                   (*centre, *q))
 
 
