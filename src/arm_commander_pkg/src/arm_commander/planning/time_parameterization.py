@@ -74,6 +74,8 @@ class Trajectory:
         velocity_scaling, acceleration_scaling: the factors it was computed with.
         time_stretch: uniform time-scaling factor applied after TOPP-RA to honour the limits
             exactly (1.0 when none was needed).
+        effort_stretch: how many times slower than the limits allow it was timed to stay within
+            the joints' effort limits (:mod:`.effort_limits`; 1.0 when it did not need to be).
     """
 
     joint_names: tuple[str, ...]
@@ -86,6 +88,7 @@ class Trajectory:
     velocity_scaling: float = 1.0
     acceleration_scaling: float = 1.0
     time_stretch: float = 1.0
+    effort_stretch: float = 1.0
     waypoint_times: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     def __post_init__(self):
@@ -264,7 +267,8 @@ def time_parameterize(robot: RobotModel, path, velocity_scaling: float = 1.0,
                       method: TimingMethod | str = TimingMethod.AUTO,
                       sample_period: float = 0.01) -> Trajectory:
     """Time-parameterize ``path`` (m x nq waypoints) within ``robot``'s velocity and
-    acceleration limits times the scaling factors (0 < s <= 1).
+    acceleration limits times the scaling factors (0 < s <= 1), and within its effort limits
+    (slower where the torques need it: ``effort_stretch``).
 
     Raises:
         InvalidInputError: wrong shape, NaN, a waypoint outside the joint position limits,
@@ -272,10 +276,13 @@ def time_parameterize(robot: RobotModel, path, velocity_scaling: float = 1.0,
         TrajectoryError: the requested method failed (``auto`` only raises if the trapezoidal
             fallback fails too, which it does not for valid input).
     """
-    return parameterize_path(path, robot.velocity_limits, robot.acceleration_limits,
-                             robot.joint_names, velocity_scaling, acceleration_scaling,
-                             method=method, sample_period=sample_period,
-                             position_limits=(robot.lower, robot.upper))
+    from arm_commander.planning.effort_limits import within_effort
+
+    def timed(vs, acc):
+        return parameterize_path(path, robot.velocity_limits, robot.acceleration_limits, robot.joint_names, vs, acc,
+                                 method=method, sample_period=sample_period, position_limits=(robot.lower, robot.upper))
+    # Within the effort limits too: what the joints' motors (and the simulator's) can drive.
+    return within_effort(robot, timed(velocity_scaling, acceleration_scaling), timed)
 
 
 def parameterize_path(path, velocity_limits, acceleration_limits, joint_names: Sequence[str],
