@@ -128,6 +128,56 @@ def test_position_moves_planned_and_cartesian(commander):
     assert deviation.max() < TRACKING, f"left the straight line by {deviation.max():.4f} m"
 
 
+def test_generated_poses_lie_inside_the_limits(core, panda_config):
+    """The setup assistant's poses keep off the limits (an arm sent to a limit rests a hair past
+    it): the Panda's zero has panda_joint4 at -0.01, not on its upper limit 0."""
+    from arm_commander.planning.setup_assistant import POSE_LIMIT_MARGIN
+
+    robot = core.move_group.robot
+    for name in ("zero", "home"):
+        q = np.array(panda_config.named_pose(name))
+        assert np.all(q >= robot.lower + POSE_LIMIT_MARGIN - 1e-6), (name, q.tolist())
+        assert np.all(q <= robot.upper - POSE_LIMIT_MARGIN + 1e-6), (name, q.tolist())
+
+
+def test_an_arm_at_rest_on_a_joint_limit_can_move_again(commander, panda_config):
+    robot = commander.core.move_group.robot
+    home = list(panda_config.named_pose("home"))
+    on_limit = list(home)
+    on_limit[3] = float(robot.upper[3])  # panda_joint4's upper limit, 0 rad
+    assert commander.move_to_joint_pose(on_limit).state is S.SUCCEEDED
+    commander.reset_state()
+    print(f"at rest {commander.current_joint_positions_as_list()[3] - on_limit[3]:+.3g} rad from the limit")
+    along = {"panda_joint1": on_limit[0] + 0.3}  # stays on the limit: planned from it
+    outcome = commander.move_to_joint_pose(along)
+    assert outcome.state is S.SUCCEEDED, outcome
+    commander.reset_state()
+    outcome = commander.move_to_joint_pose(home)
+    assert outcome.state is S.SUCCEEDED, outcome
+
+
+def test_a_start_state_outside_the_limits(core, panda_config):
+    """A hair past a limit is planned from the limit; clearly outside is refused, naming the joint."""
+    from arm_commander.api.requests import MoveRequest
+    from arm_commander.moves.move_group import MoveError
+    from arm_commander.moves.start_state import START_BOUNDS_TOLERANCE
+
+    home = np.array(panda_config.named_pose("home"))
+    upper = float(core.move_group.robot.upper[3])
+    start = home.copy()
+    start[3] = upper + 1e-6
+    plan = core.move_group.plan_move(MoveRequest.joint(list(home)), start)
+    assert plan.trajectory.positions[0][3] == upper
+    # A cartesian move, from panda_joint1 a hair past its upper limit (not a singular pose).
+    past = home.copy()
+    past[0] = float(core.move_group.robot.upper[0]) + 1e-6
+    plan = core.move_group.plan_move(MoveRequest.displacement_of(dz=-0.03), past)
+    assert plan.method == "cartesian" and plan.trajectory.positions[0][0] == past[0] - 1e-6
+    start[3] = upper + 2 * START_BOUNDS_TOLERANCE
+    with pytest.raises(MoveError, match="start state outside joint limits: panda_joint4"):
+        core.move_group.plan_move(MoveRequest.joint(list(home)), start)
+
+
 def _far(panda_config):
     q = list(panda_config.named_pose("home"))
     q[0] += 1.6

@@ -41,6 +41,7 @@ from arm_commander.moves.frames import FrameTree
 from arm_commander.moves.named_poses import NamedPoses
 from arm_commander.moves.outcomes import cartesian_code, plan_code
 from arm_commander.moves.resolve import MoveError, PlanningProblem, error_from_exception, resolve_request
+from arm_commander.moves.start_state import start_within_limits
 from arm_commander.moves.timing import first_invalid_sample, time_path
 from arm_commander.planning import time_parameterization
 from arm_commander.planning.cartesian import CartesianStatus
@@ -408,9 +409,10 @@ class MoveGroup:
 
     def plan_move(self, request: MoveRequest, q, token: Optional[CancelToken] = None) -> MovePlan:
         """The whole pipeline for ``request`` from configuration ``q``; MoveError on failure
-        (code CANCELLED when ``token`` was set)."""
+        (code CANCELLED when ``token`` was set); ``q`` a hair past a limit counts as on it."""
         t0 = time.perf_counter()
         token = token or CancelToken()
+        q = start_within_limits(self.robot, q)
         request = self._request_link(request)
         problem = self.resolve(request, q)
         with self._lock:

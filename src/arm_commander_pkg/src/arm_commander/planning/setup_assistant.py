@@ -11,7 +11,8 @@ The generated config holds everything that makes "a new arm is a config change" 
 * ``allowed_collisions``: the ACM sampled as in :mod:`.acm`, each disabled pair with its reason
   (adjacent / always / never) and the sample count and seed that produced it;
 * ``named_poses``: ``zero`` (all zeros, or the nearest collision-free configuration) and ``home``
-  (see :func:`compute_home_pose`), both collision-free under the sampled ACM.
+  (see :func:`compute_home_pose`), both collision-free under the sampled ACM and at least
+  :data:`POSE_LIMIT_MARGIN` inside the joint limits.
 
 Command line (``rosrun arm_commander_pkg setup_assistant`` or ``python -m
 arm_commander.planning.setup_assistant``)::
@@ -39,7 +40,7 @@ from arm_commander.planning.urdf_tree import UrdfTree, attribute, movable, read_
 
 __all__ = ["RobotConfig", "RobotConfigError", "generate_robot_config", "write_robot_config",
            "auto_end_effector", "chain_joints", "compute_home_pose", "compute_zero_pose", "main",
-           "CONFIG_VERSION"]
+           "CONFIG_VERSION", "POSE_LIMIT_MARGIN", "inner_limits"]
 
 
 # ----------------------------------------------------------------------------------------------
@@ -104,31 +105,44 @@ def chain_joints(urdf_path: str, end_effector_link: str) -> list[str]:
 # Named poses
 # ----------------------------------------------------------------------------------------------
 
+#: [rad or m] generated poses keep this far inside the joint limits (at most a quarter of the
+#: range): an arm sent to a pose on a limit rests a hair past it.
+POSE_LIMIT_MARGIN = 0.01
+
+
+def inner_limits(robot) -> tuple[np.ndarray, np.ndarray]:
+    """The joint limits shrunk by :data:`POSE_LIMIT_MARGIN` (where generated poses lie)."""
+    margin = np.minimum(POSE_LIMIT_MARGIN, 0.25 * (robot.upper - robot.lower))
+    return robot.lower + margin, robot.upper - margin
+
+
 def _nearest_valid(scene, q0: np.ndarray, rng: np.random.Generator, tries: int = 4000) -> np.ndarray:
     """q0 if valid; else the first valid configuration found moving one joint at a time by
-    growing amounts (the smallest change that frees the pose), then random nearby samples."""
+    growing amounts (the smallest change that frees the pose), then random nearby samples;
+    all within :func:`inner_limits`."""
     robot = scene.robot
-    q0 = np.clip(q0, robot.lower, robot.upper)
+    lower, upper = inner_limits(robot)
+    q0 = np.clip(q0, lower, upper)
     if scene.is_state_valid(q0):
         return q0
     for step in np.linspace(0.05, math.pi, 63):
         for i in range(robot.nq):
             for sign in (1.0, -1.0):
                 q = q0.copy()
-                q[i] = np.clip(q[i] + sign * step, robot.lower[i], robot.upper[i])
+                q[i] = np.clip(q[i] + sign * step, lower[i], upper[i])
                 if scene.is_state_valid(q):
                     return q
     span = robot.upper - robot.lower
     for k in range(tries):
         radius = 0.02 + 0.5 * k / tries
-        q = np.clip(q0 + rng.uniform(-1, 1, robot.nq) * radius * span, robot.lower, robot.upper)
+        q = np.clip(q0 + rng.uniform(-1, 1, robot.nq) * radius * span, lower, upper)
         if scene.is_state_valid(q):
             return q
     raise ModelError("no collision-free configuration found near " + str(np.round(q0, 3).tolist()))
 
 
 def compute_zero_pose(scene, seed: int = 0) -> np.ndarray:
-    """All joints at 0 (clipped into the limits), or the nearest collision-free configuration."""
+    """All joints at 0 (clipped into :func:`inner_limits`), or the nearest collision-free configuration."""
     return _nearest_valid(scene, np.zeros(scene.robot.nq), np.random.default_rng(seed))
 
 
