@@ -8,6 +8,7 @@ what the arm did. No test asserts on durations.
 """
 from __future__ import annotations
 
+import dataclasses
 import time
 from pathlib import Path
 
@@ -300,3 +301,62 @@ def test_driver_joints_that_are_not_the_robots_are_refused(panda_config):
                       sim_config={"joints": {"initial_positions": {
                           "shoulder_pan_joint": 0.1, "shoulder_lift_joint": -1.5708, "elbow_joint": 1.5708,
                           "wrist_1_joint": -1.5708, "wrist_2_joint": -1.5708, "wrist_3_joint": 0.0}}})
+
+
+# ------------------------------------------------------------- one collision geometry, planner and sim
+def test_states_the_planner_calls_free_touch_nothing_in_the_sim(core, panda_config):
+    """The planner's self-collision check (coal, convex hulls of the URDF's collision meshes,
+    SELF_COLLISION_MARGIN) against the simulator's (PyBullet, the same meshes): over random
+    states, none the planner accepts is in self-contact in the sim (without the margin: 28 of
+    3000, up to 2 mm deep)."""
+    from arm_commander.inprocess.driver_setup import driver_joints_for
+    from arm_commander.sim.config import SimDriverConfig
+    from arm_commander.sim.driver import SimDriver
+
+    robot = core.move_group.robot
+    config = driver_joints_for(SimDriverConfig(), panda_config, robot)
+    config = config.replace(range_finder=dataclasses.replace(config.range_finder, frame=""),
+                            camera=dataclasses.replace(config.camera, frame=""))
+    sim = SimDriver(config, PANDA.read_text(), urdf_dir=str(PANDA.parent))
+    rng = np.random.default_rng(7)
+    free = touching = 0
+    try:
+        w = sim.world
+        for _ in range(1500):
+            q = robot.random_configuration(rng)
+            if not core.move_group.state_validity(q).valid:
+                continue
+            free += 1
+            for j, v in zip(w.joints, q, strict=True):
+                w.client.resetJointState(w.robot, j, float(v), 0.0)
+            w.client.performCollisionDetection()
+            contacts = sim.contacts.current_contacts()
+            if contacts:
+                touching += 1
+                print("sim contact in a planner-free state:", np.round(q, 3).tolist(), contacts)
+    finally:
+        sim.close()
+    print(f"{free} planner-free states of 1500, {touching} in contact in the sim")
+    assert free > 300 and touching == 0
+
+
+def test_random_planned_moves_end_in_no_protective_stop(commander):
+    robot = commander.core.move_group.robot
+    rng = np.random.default_rng(11)
+    done, stops = 0, []
+    for _ in range(60):
+        if done == 8:
+            break
+        q = robot.random_configuration(rng)
+        if not commander.core.move_group.state_validity(q).valid:
+            continue
+        outcome = commander.move_to_joint_pose(list(q))
+        commander.reset_state()
+        if outcome.state is S.SUCCEEDED:
+            done += 1
+        elif "PROTECTIVE_STOP" in outcome.message or "contact" in outcome.message:
+            stops.append(outcome.message)
+            assert commander.reset_robot()[0]
+            done += 1
+    print(f"{done} random moves, {len(stops)} protective stops")
+    assert done == 8 and not stops, stops

@@ -68,17 +68,27 @@ def _package_dirs(urdf_path: str) -> list[str]:
     return dirs
 
 
-def _configure_requests(geometry_data) -> None:
-    """Collision requests of the boolean checks.
+#: [m] two robot links closer than this count as colliding. The simulator (PyBullet) loads the
+#: same URDF collision meshes as convex hulls too, but its hulls and contact margins differ from
+#: coal's by up to 2 mm (measured on the Panda: 28 of 3000 random states the planner called free
+#: were in self-contact in the sim, at most 2.0 mm deep); this margin covers that, so a path the
+#: planner accepts does not end in a self-contact protective stop (test_collision_geometry.py).
+SELF_COLLISION_MARGIN = 0.005
+
+
+def _configure_requests(geometry_data, margins: Sequence[float] = ()) -> None:
+    """Collision requests of the boolean checks; ``margins``: the security margin per pair.
 
     ``enable_contact`` stays on: with it off, coal's GJK can stop early and report "no
     collision" for degenerate configurations (two coaxial cylinders of equal radius overlapping
     by 5 cm did, test_planning_scene.py); with it on, EPA confirms each collision, which costs
     only for colliding pairs. One contact is enough to say "in collision".
     """
-    for request in geometry_data.collisionRequests:
+    for k, request in enumerate(geometry_data.collisionRequests):
         request.enable_contact = True
         request.num_max_contacts = 1
+        if k < len(margins):
+            request.security_margin = margins[k]
 
 
 def _se3_from_matrix(pose: np.ndarray):
@@ -244,8 +254,9 @@ class CoalBackend(CollisionBackend):
         self._kinds = kinds
         self._pairs = pairs
         self._world_pair_indices = world_pairs
+        self._margins = [SELF_COLLISION_MARGIN if kinds[i] == kinds[j] == "robot" else 0.0 for i, j in pairs]
         self._gd = pin.GeometryData(gm)
-        _configure_requests(self._gd)
+        _configure_requests(self._gd, self._margins)
         # A second workspace for distance queries, with only the robot-world pairs active.
         self._gd_distance = pin.GeometryData(gm)
         self._gd_distance.deactivateAllCollisionPairs()
@@ -256,7 +267,7 @@ class CoalBackend(CollisionBackend):
         # bounding boxes are apart before any narrow phase (4x faster than checking every
         # pair on the UR10 in the benchmark cell; bench/planning.py) and honours the pair list.
         self._gd_broadphase = pin.GeometryData(gm)
-        _configure_requests(self._gd_broadphase)
+        _configure_requests(self._gd_broadphase, self._margins)
         self._broadphase = (pin.BroadPhaseManager_DynamicAABBTreeCollisionManager(model, gm, self._gd_broadphase)
                             if self.use_broadphase and pairs else None)
         self._pool: Any = None  # batch checker, built on first use (it copies the geometry model)
@@ -280,7 +291,7 @@ class CoalBackend(CollisionBackend):
         if self._pool is None:
             pool = pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager(self.robot.model, self._gm, 1)
             for geometry_data in pool.getGeometryDatas():  # references into the pool
-                _configure_requests(geometry_data)
+                _configure_requests(geometry_data, self._margins)
             self._pool = pool
         # One thread: the batch is then checked in order and stops at the first collision, so
         # the first True is the first colliding state. The loop runs in C++ (no Python call
