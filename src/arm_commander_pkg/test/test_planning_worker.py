@@ -113,3 +113,36 @@ def test_bad_input_is_raised_in_the_parent(worker):
 def test_fork_is_refused(robot):
     with pytest.raises(InvalidInputError, match="fork"):
         PlanningWorker(robot, start_method="fork")
+
+
+# A program written like the published examples: everything at module level, no main guard.
+MODULE_LEVEL_SCRIPT = '''
+from arm_commander.api.general_commander import GeneralCommander
+from arm_commander.inprocess.core import InProcessCore
+
+core = InProcessCore(cell=None, real_time_factor=0.0)
+commander = GeneralCommander(core)
+assert commander.wait_for_ready_to_move(60.0)
+print("backend", type(core.move_group.backend).__name__, flush=True)
+outcome = commander.move_to_joint_pose([0.2, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
+print("outcome", outcome.state.name, outcome.message, flush=True)
+core.shutdown()
+'''
+
+
+def test_a_script_that_builds_a_commander_at_module_level(tmp_path):
+    """The worker does not re-import the script's __main__ (multiprocessing's spawn did: the
+    worker built a commander of its own and the script's start failed with PlanningWorkerError)."""
+    import subprocess
+    import sys
+    import time
+
+    script = tmp_path / "module_level_move.py"
+    script.write_text(MODULE_LEVEL_SCRIPT)
+    t0 = time.monotonic()
+    done = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True, text=True,
+                          timeout=180)
+    print(f"script ran {time.monotonic() - t0:.1f} s wall, exit {done.returncode}")
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-4000:]
+    assert "outcome SUCCEEDED" in done.stdout, done.stdout[-2000:]
+    assert "backend WorkerBackend" in done.stdout and "PlanningWorkerError" not in done.stderr

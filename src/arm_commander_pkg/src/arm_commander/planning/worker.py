@@ -8,7 +8,8 @@ at the 99th percentile (up to 1 s: the bindings stay in C++ with the GIL for lon
 while the nearest-neighbour structure of a large tree is rebuilt); while the same plans ran in a
 worker it was late by 1-3 ms at the 99th percentile, like an idle process on the shared machine.
 
-:class:`PlanningWorker` starts one process (``spawn`` by default: no forked ROS/thread state)
+:class:`PlanningWorker` starts one process (``python -m`` :mod:`.worker_process` by default: no
+forked ROS/thread state, and unlike multiprocessing's ``spawn`` no re-import of ``__main__``)
 that builds the robot model from a picklable :class:`RobotSpec` and holds a planning scene and a
 :class:`~.planner.MotionPlanner`. The parent sends scene snapshots (only when the scene's version
 changed) and plan / cartesian-path requests over a pipe; the reply is the planner's own result
@@ -37,6 +38,7 @@ from multiprocessing.process import BaseProcess
 from typing import Tuple
 
 from arm_commander.planning.errors import InvalidInputError, PlanningError
+from arm_commander.planning.worker_process import MappedFlag, ProcessHandle, start_worker_process
 
 __all__ = ["RobotSpec", "PlanningWorker", "PlanningWorkerError", "CANCEL_KILL_GRACE"]
 
@@ -168,7 +170,7 @@ class PlanningWorker:
         worker.close()
     """
 
-    def __init__(self, robot, scene=None, *, options=None, start_method: str = "spawn",
+    def __init__(self, robot, scene=None, *, options=None, start_method: str = "subprocess",
                  start_timeout: float = 120.0, reply_margin: float = 10.0, cancel_grace: float = 5.0,
                  cancel_kill_grace: float = CANCEL_KILL_GRACE) -> None:
         """Args:
@@ -176,7 +178,8 @@ class PlanningWorker:
             scene: the PlanningScene to mirror (its snapshot is sent whenever its version
                 changes); None: an empty scene with no ACM.
             options: PlannerOptions of the worker's planner.
-            start_method: multiprocessing start method, "spawn" (default) or "forkserver".
+            start_method: "subprocess" (default: ``python -m`` :mod:`.worker_process`, which does
+                not re-import the caller's ``__main__``), or multiprocessing's "spawn" / "forkserver".
             start_timeout: seconds to wait for the worker to build its model and scene.
             reply_margin: seconds a reply may take beyond the request's own time limit.
             cancel_grace: seconds to wait after cancelling a late request (its reply deadline
@@ -184,9 +187,9 @@ class PlanningWorker:
             cancel_kill_grace: seconds a request cancelled by its caller (or :meth:`cancel`) may
                 take to answer before the worker is killed and replaced in the background.
         """
-        if start_method not in ("spawn", "forkserver"):
-            raise InvalidInputError(f"start_method: {start_method!r} (use 'spawn' or 'forkserver': fork would "
-                                    "copy the parent's threads and ROS state)")
+        if start_method not in ("subprocess", "spawn", "forkserver"):
+            raise InvalidInputError(f"start_method: {start_method!r} (use 'subprocess', 'spawn' or 'forkserver': "
+                                    "fork would copy the parent's threads and ROS state)")
         from arm_commander.planning.planner import PlannerOptions
 
         self._robot = robot
@@ -196,7 +199,7 @@ class PlanningWorker:
         # Literal names, so the context's type (with Process and Pipe) is known.
         self._ctx = multiprocessing.get_context("spawn") if start_method == "spawn" else \
             multiprocessing.get_context("forkserver")
-        self._cancel = _CancelFlag(self._ctx)
+        self._cancel = MappedFlag() if start_method == "subprocess" else _CancelFlag(self._ctx)
         self._lock = threading.Lock()
         self._start_timeout = float(start_timeout)
         self._reply_margin = float(reply_margin)
@@ -204,7 +207,7 @@ class PlanningWorker:
         self._cancel_kill_grace = float(cancel_kill_grace)
         self._closed = False
         self._started = False
-        self._process: BaseProcess | None = None
+        self._process: BaseProcess | ProcessHandle | None = None
         self._conn: Connection | None = None
         self._synced_version: int | None = None
         self._next_id = 0
@@ -220,12 +223,16 @@ class PlanningWorker:
         return scene.snapshot()
 
     def _start(self) -> None:
-        parent, child = self._ctx.Pipe()
         snapshot = self._snapshot()
-        process = self._ctx.Process(target=_worker_main, name="planning-worker", daemon=True,
-                                    args=(child, self._cancel, self._spec, snapshot, self._options))
-        process.start()
-        child.close()
+        process: BaseProcess | ProcessHandle
+        if isinstance(self._cancel, MappedFlag):
+            parent, process = start_worker_process((self._spec, snapshot, self._options), self._cancel)
+        else:
+            parent, child = self._ctx.Pipe()
+            process = self._ctx.Process(target=_worker_main, name="planning-worker", daemon=True,
+                                        args=(child, self._cancel, self._spec, snapshot, self._options))
+            process.start()
+            child.close()
         deadline = time.monotonic() + self._start_timeout
         while True:
             if parent.poll(0.05):
@@ -439,8 +446,8 @@ class PlanningWorker:
                                           f"{timeout:.3g} s (+{self._cancel_grace:.3g} s after cancelling); "
                                           "killed, a new one is starting")
 
-    def _receive(self, conn: Connection, process: BaseProcess, kind: str, request_id: int, timeout: float,
-                 timed_out: bool) -> Tuple[bool, object]:
+    def _receive(self, conn: Connection, process: "BaseProcess | ProcessHandle", kind: str, request_id: int,
+                 timeout: float, timed_out: bool) -> Tuple[bool, object]:
         """(True, the reply) for the answer to ``request_id``; (False, None) for a late answer to
         an earlier request. Raises the worker's error, or PlanningWorkerError if it died."""
         try:
