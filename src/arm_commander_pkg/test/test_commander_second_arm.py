@@ -360,3 +360,25 @@ def test_random_planned_moves_end_in_no_protective_stop(commander):
             done += 1
     print(f"{done} random moves, {len(stops)} protective stops")
     assert done == 8 and not stops, stops
+
+
+def test_a_protective_stop_is_left_through_the_commander(commander, panda_config):
+    """reset_state() (the published reset) does not unlock a protective stop: the next move is
+    refused naming reset_robot(), which unlocks it through the driver's dashboard."""
+    far = _far(panda_config)
+    outcome = commander.move_to_joint_pose(far, wait=False)
+    deadline = time.monotonic() + 60.0
+    while max(abs(v) for v in commander.core.joint_state_history()[-1].velocity) < 0.05:
+        assert commander.get_commander_state() is S.BUSY, commander.get_latest_outcome()
+        assert time.monotonic() < deadline, "the arm never started moving"
+        time.sleep(0.01)
+    commander.core.sim_driver.trigger_protective_stop("test: protective stop")
+    assert commander.wait_for_busy_end(60.0) is S.ABORTED, commander.get_latest_outcome()
+    assert commander.get_latest_outcome().command_id == outcome.command_id
+    commander.reset_state()
+    refused = commander.move_to_named_pose("home")
+    assert refused.state is S.ABORTED and "reset_robot()" in refused.message, refused
+    commander.reset_state()
+    ok, message = commander.reset_robot()
+    assert ok and "unlock_protective_stop" in message, message
+    assert commander.move_to_named_pose("home").state is S.SUCCEEDED
