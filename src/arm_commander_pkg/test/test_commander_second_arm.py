@@ -8,6 +8,7 @@ what the arm did. No test asserts on durations.
 """
 from __future__ import annotations
 
+import dataclasses
 import time
 from pathlib import Path
 
@@ -126,6 +127,56 @@ def test_position_moves_planned_and_cartesian(commander):
     direction = (end - begin[:3]) / np.linalg.norm(end - begin[:3])
     deviation = np.linalg.norm(path - np.outer(path @ direction, direction), axis=1)
     assert deviation.max() < TRACKING, f"left the straight line by {deviation.max():.4f} m"
+
+
+def test_generated_poses_lie_inside_the_limits(core, panda_config):
+    """The setup assistant's poses keep off the limits (an arm sent to a limit rests a hair past
+    it): the Panda's zero has panda_joint4 at -0.01, not on its upper limit 0."""
+    from arm_commander.planning.setup_assistant import POSE_LIMIT_MARGIN
+
+    robot = core.move_group.robot
+    for name in ("zero", "home"):
+        q = np.array(panda_config.named_pose(name))
+        assert np.all(q >= robot.lower + POSE_LIMIT_MARGIN - 1e-6), (name, q.tolist())
+        assert np.all(q <= robot.upper - POSE_LIMIT_MARGIN + 1e-6), (name, q.tolist())
+
+
+def test_an_arm_at_rest_on_a_joint_limit_can_move_again(commander, panda_config):
+    robot = commander.core.move_group.robot
+    home = list(panda_config.named_pose("home"))
+    on_limit = list(home)
+    on_limit[3] = float(robot.upper[3])  # panda_joint4's upper limit, 0 rad
+    assert commander.move_to_joint_pose(on_limit).state is S.SUCCEEDED
+    commander.reset_state()
+    print(f"at rest {commander.current_joint_positions_as_list()[3] - on_limit[3]:+.3g} rad from the limit")
+    along = {"panda_joint1": on_limit[0] + 0.3}  # stays on the limit: planned from it
+    outcome = commander.move_to_joint_pose(along)
+    assert outcome.state is S.SUCCEEDED, outcome
+    commander.reset_state()
+    outcome = commander.move_to_joint_pose(home)
+    assert outcome.state is S.SUCCEEDED, outcome
+
+
+def test_a_start_state_outside_the_limits(core, panda_config):
+    """A hair past a limit is planned from the limit; clearly outside is refused, naming the joint."""
+    from arm_commander.api.requests import MoveRequest
+    from arm_commander.moves.move_group import MoveError
+    from arm_commander.moves.start_state import START_BOUNDS_TOLERANCE
+
+    home = np.array(panda_config.named_pose("home"))
+    upper = float(core.move_group.robot.upper[3])
+    start = home.copy()
+    start[3] = upper + 1e-6
+    plan = core.move_group.plan_move(MoveRequest.joint(list(home)), start)
+    assert plan.trajectory.positions[0][3] == upper
+    # A cartesian move, from panda_joint1 a hair past its upper limit (not a singular pose).
+    past = home.copy()
+    past[0] = float(core.move_group.robot.upper[0]) + 1e-6
+    plan = core.move_group.plan_move(MoveRequest.displacement_of(dz=-0.03), past)
+    assert plan.method == "cartesian" and plan.trajectory.positions[0][0] == past[0] - 1e-6
+    start[3] = upper + 2 * START_BOUNDS_TOLERANCE
+    with pytest.raises(MoveError, match="start state outside joint limits: panda_joint4"):
+        core.move_group.plan_move(MoveRequest.joint(list(home)), start)
 
 
 def _far(panda_config):
@@ -250,3 +301,84 @@ def test_driver_joints_that_are_not_the_robots_are_refused(panda_config):
                       sim_config={"joints": {"initial_positions": {
                           "shoulder_pan_joint": 0.1, "shoulder_lift_joint": -1.5708, "elbow_joint": 1.5708,
                           "wrist_1_joint": -1.5708, "wrist_2_joint": -1.5708, "wrist_3_joint": 0.0}}})
+
+
+# ------------------------------------------------------------- one collision geometry, planner and sim
+def test_states_the_planner_calls_free_touch_nothing_in_the_sim(core, panda_config):
+    """The planner's self-collision check (coal, convex hulls of the URDF's collision meshes,
+    SELF_COLLISION_MARGIN) against the simulator's (PyBullet, the same meshes): over random
+    states, none the planner accepts is in self-contact in the sim (without the margin: 28 of
+    3000, up to 2 mm deep)."""
+    from arm_commander.inprocess.driver_setup import driver_joints_for
+    from arm_commander.sim.config import SimDriverConfig
+    from arm_commander.sim.driver import SimDriver
+
+    robot = core.move_group.robot
+    config = driver_joints_for(SimDriverConfig(), panda_config, robot)
+    config = config.replace(range_finder=dataclasses.replace(config.range_finder, frame=""),
+                            camera=dataclasses.replace(config.camera, frame=""))
+    sim = SimDriver(config, PANDA.read_text(), urdf_dir=str(PANDA.parent))
+    rng = np.random.default_rng(7)
+    free = touching = 0
+    try:
+        w = sim.world
+        for _ in range(1500):
+            q = robot.random_configuration(rng)
+            if not core.move_group.state_validity(q).valid:
+                continue
+            free += 1
+            for j, v in zip(w.joints, q, strict=True):
+                w.client.resetJointState(w.robot, j, float(v), 0.0)
+            w.client.performCollisionDetection()
+            contacts = sim.contacts.current_contacts()
+            if contacts:
+                touching += 1
+                print("sim contact in a planner-free state:", np.round(q, 3).tolist(), contacts)
+    finally:
+        sim.close()
+    print(f"{free} planner-free states of 1500, {touching} in contact in the sim")
+    assert free > 300 and touching == 0
+
+
+def test_random_planned_moves_end_in_no_protective_stop(commander):
+    robot = commander.core.move_group.robot
+    rng = np.random.default_rng(11)
+    done, stops = 0, []
+    for _ in range(60):
+        if done == 8:
+            break
+        q = robot.random_configuration(rng)
+        if not commander.core.move_group.state_validity(q).valid:
+            continue
+        outcome = commander.move_to_joint_pose(list(q))
+        commander.reset_state()
+        if outcome.state is S.SUCCEEDED:
+            done += 1
+        elif "PROTECTIVE_STOP" in outcome.message or "contact" in outcome.message:
+            stops.append(outcome.message)
+            assert commander.reset_robot()[0]
+            done += 1
+    print(f"{done} random moves, {len(stops)} protective stops")
+    assert done == 8 and not stops, stops
+
+
+def test_a_protective_stop_is_left_through_the_commander(commander, panda_config):
+    """reset_state() (the published reset) does not unlock a protective stop: the next move is
+    refused naming reset_robot(), which unlocks it through the driver's dashboard."""
+    far = _far(panda_config)
+    outcome = commander.move_to_joint_pose(far, wait=False)
+    deadline = time.monotonic() + 60.0
+    while max(abs(v) for v in commander.core.joint_state_history()[-1].velocity) < 0.05:
+        assert commander.get_commander_state() is S.BUSY, commander.get_latest_outcome()
+        assert time.monotonic() < deadline, "the arm never started moving"
+        time.sleep(0.01)
+    commander.core.sim_driver.trigger_protective_stop("test: protective stop")
+    assert commander.wait_for_busy_end(60.0) is S.ABORTED, commander.get_latest_outcome()
+    assert commander.get_latest_outcome().command_id == outcome.command_id
+    commander.reset_state()
+    refused = commander.move_to_named_pose("home")
+    assert refused.state is S.ABORTED and "reset_robot()" in refused.message, refused
+    commander.reset_state()
+    ok, message = commander.reset_robot()
+    assert ok and "unlock_protective_stop" in message, message
+    assert commander.move_to_named_pose("home").state is S.SUCCEEDED
