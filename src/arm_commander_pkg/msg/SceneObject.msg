@@ -17,3 +17,4 @@ geometry_msgs/PoseStamped pose
 string attached_link        # list answers: the link carrying the object ("" = a world object)
 string[] touch_links       # links an attached object may touch (answers)
 bool baseline               # answers: part of the cell config (not removed by the clear service)
+float64[] rgba              # display colour [r, g, b, a], each in [0, 1] (markers); empty = the default

@@ -51,6 +51,7 @@ class SceneObjectInfo:
     attached_to: Optional[str] = None
     mesh_path: Optional[str] = None
     baseline: bool = False           # part of the cell (not removed by reset_world)
+    rgba: Optional[Tuple[float, float, float, float]] = None   # display colour (None: the default)
 
 
 class CommanderCore(abc.ABC):
@@ -106,6 +107,17 @@ class CommanderCore(abc.ABC):
         unlock_protective_stop, then play when the robot program stopped): (ok, what was done).
         ok once the robot reports no reason to hold a move back, within ``timeout`` [s]."""
         return False, f"{type(self).__name__} cannot reset the robot"
+
+    def select_controller(self, servo: bool, timeout: float = 10.0) -> Tuple[bool, str]:
+        """Make the driver's velocity (``servo``) or trajectory controller the running one
+        (the other stopped): (ok, what was done or why not)."""
+        return False, f"{type(self).__name__} has no controller switch"
+
+    def invoke_service(self, name: str, service_class: Any, fields: Dict[str, Any], timeout: float) -> Any:
+        """Call the ROS service ``name`` of type ``service_class`` with ``fields``, waiting at
+        most ``timeout`` [s] in all; its response. Cores without ROS raise RuntimeError."""
+        raise RuntimeError(f"invoke_service({name!r}): {type(self).__name__} has no ROS connection; "
+                           "ROS services need the ROS core (GeneralCommander(RosCore()))")
 
     # -------------------------------------------------------------- state and frames
     def current_joint_positions(self) -> Dict[str, float]:
@@ -183,23 +195,24 @@ class CommanderCore(abc.ABC):
     # -------------------------------------------------------------- scene
     @abc.abstractmethod
     def add_box(self, name: str, size: Sequence[float], pose: np.ndarray,
-                reference_frame: Optional[str] = None) -> None:
-        """Add a box (full edge lengths) centred at ``pose`` in ``reference_frame``."""
+                reference_frame: Optional[str] = None, rgba: Optional[Sequence[float]] = None) -> None:
+        """Add a box (full edge lengths) centred at ``pose`` in ``reference_frame``. ``rgba``
+        (every ``add_*``): the display colour [r, g, b, a] in [0, 1] (None: the default)."""
 
     @abc.abstractmethod
     def add_sphere(self, name: str, radius: float, pose: np.ndarray,
-                   reference_frame: Optional[str] = None) -> None:
+                   reference_frame: Optional[str] = None, rgba: Optional[Sequence[float]] = None) -> None:
         """Add a sphere centred at ``pose`` (its position) in ``reference_frame``."""
 
     @abc.abstractmethod
     def add_cylinder(self, name: str, radius: float, length: float, pose: np.ndarray,
-                     reference_frame: Optional[str] = None) -> None:
+                     reference_frame: Optional[str] = None, rgba: Optional[Sequence[float]] = None) -> None:
         """Add a cylinder (axis along the pose's z) centred at ``pose``."""
 
     @abc.abstractmethod
     def add_mesh(self, name: str, path: str, pose: np.ndarray, scale: Sequence[float] = (1.0, 1.0, 1.0),
-                 reference_frame: Optional[str] = None) -> None:
-        """Add a mesh file (STL/OBJ/DAE) at ``pose``."""
+                 reference_frame: Optional[str] = None, rgba: Optional[Sequence[float]] = None) -> None:
+        """Add a mesh file (STL/OBJ/DAE; a path, ``file://`` URL or ``package://pkg/...``) at ``pose``."""
 
     @abc.abstractmethod
     def remove_object(self, name: str) -> None:
@@ -231,8 +244,10 @@ class CommanderCore(abc.ABC):
         """Names of the attached objects."""
 
     @abc.abstractmethod
-    def set_workspace_walls(self, minimum: Sequence[float], maximum: Sequence[float]) -> None:
-        """Every moving link must stay inside the box [minimum, maximum] (planning frame)."""
+    def set_workspace_walls(self, minimum: Sequence[float], maximum: Sequence[float],
+                            rgba: Optional[Sequence[float]] = None) -> None:
+        """Every moving link must stay inside the box [minimum, maximum] (planning frame);
+        ``rgba``: the walls' display colour (None: the default)."""
 
     @abc.abstractmethod
     def clear_workspace_walls(self) -> None:

@@ -25,6 +25,7 @@ File layout (YAML)::
     workspace_bound:                      # optional: where frames and objects may be placed
       minimum: [-3.0, -3.0, -1.0]         # (planning frame, m; default: from the arm's reach,
       maximum: [3.0, 3.0, 3.0]            # arm_commander.planning.workspace_bound)
+    moveit_group_names: [manipulator]     # optional: names GeneralCommander('<name>') finds it by
 
 ``driver`` (:class:`~.driver_interfaces.DriverInterfaces`) names the robot driver's action,
 topics and services; missing keys take the Universal Robots ROS driver's names.
@@ -113,6 +114,7 @@ class _Document:
     planning_joints: List[str] = spec(non_empty=True)  # required: spec() without a default
     driver: DriverInterfaces = spec(default_factory=DriverInterfaces)
     workspace_bound: Optional[_Bound] = None
+    moveit_group_names: List[str] = spec(default_factory=list)   # GeneralCommander('<name>')
 
 
 Fail = Callable[[str, str], NoReturn]
@@ -150,6 +152,7 @@ class RobotConfig:
     named_poses: Mapping[str, Tuple[float, ...]]
     driver: DriverInterfaces = DriverInterfaces()
     workspace_bound: Optional[Tuple[Tuple[float, ...], Tuple[float, ...]]] = None
+    moveit_group_names: Tuple[str, ...] = ()
 
     @classmethod
     def load(cls, path: str) -> "RobotConfig":
@@ -184,7 +187,8 @@ class RobotConfig:
                    tuple(lim.max_velocity for lim in limits), tuple(lim.max_acceleration for lim in limits),
                    entries, acm.samples, acm.seed, poses, doc.driver,
                    None if doc.workspace_bound is None else (tuple(doc.workspace_bound.minimum),
-                                                             tuple(doc.workspace_bound.maximum)))
+                                                             tuple(doc.workspace_bound.maximum)),
+                   tuple(doc.moveit_group_names))
 
     def robot_model(self):
         """The RobotModel of the planning group, with the config's limits."""

@@ -322,6 +322,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--samples", type=int, default=10000, help="random configurations for the ACM (default 10000)")
     p.add_argument("--seed", type=int, default=0, help="seed of the ACM and named-pose sampling")
     p.add_argument("--output", required=True, help="config YAML to write")
+    p.add_argument("--group-names", default="", help="comma-separated MoveIt planning-group names this robot "
+                   "answers to (GeneralCommander('<name>'), e.g. manipulator or panda_arm)")
     return p
 
 
@@ -331,6 +333,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         doc = generate_robot_config(args.urdf, args.joints, args.end_effector_link, args.accel_limits,
                                     args.samples, args.seed, args.output)
+        groups = [g.strip() for g in args.group_names.split(",") if g.strip()]
+        if groups:
+            doc["moveit_group_names"] = groups
         command = "setup_assistant " + " ".join(argv if argv is not None else sys.argv[1:])
         write_robot_config(doc, args.output, command)
         RobotConfig.load(args.output)  # what we wrote must load

@@ -13,7 +13,7 @@ from typing import Any, Iterable, Optional, Sequence, Tuple, Type
 import numpy as np
 
 __all__ = ["short_repr", "short_text", "is_number", "finite_float", "optional_float", "finite_vector",
-           "finite_matrix", "is_sequence", "check_name", "unique_names"]
+           "finite_matrix", "is_sequence", "check_name", "unique_names", "rgba_colour"]
 
 #: Longest echo of a bad value in an error message (a 1M-element list must not become a 5 MB text).
 ECHO_LIMIT = 200
@@ -105,6 +105,18 @@ def finite_vector(value: Any, length: Optional[int], name: str, *,
     if not np.all(np.isfinite(arr)):
         raise error(f"{name}: expected finite numbers, got {short_repr(value)}")
     return arr
+
+
+def rgba_colour(value: Any, name: str = "rgba", *, error: Type[Exception] = ValueError
+                ) -> Optional[Tuple[float, float, float, float]]:
+    """A display colour: None stays None, else 4 finite numbers (red, green, blue, alpha) each
+    in [0, 1] as a tuple, or ``error`` naming ``name`` and the value."""
+    if value is None:
+        return None
+    arr = finite_vector(value, 4, name, error=error, what="numbers [r, g, b, a]")
+    if np.any(arr < 0.0) or np.any(arr > 1.0):
+        raise error(f"{name}: every component of [r, g, b, a] must be in [0, 1], got {short_repr(value)}")
+    return (float(arr[0]), float(arr[1]), float(arr[2]), float(arr[3]))
 
 
 def finite_matrix(value: Any, shape: Tuple[Optional[int], Optional[int]], name: str, *,

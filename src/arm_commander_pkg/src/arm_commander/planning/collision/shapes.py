@@ -17,6 +17,7 @@ import numpy as np
 
 from arm_commander.planning.errors import InvalidInputError
 from arm_commander.validation.checks import finite_float
+from arm_commander.validation.package_paths import resolve_resource_path
 
 __all__ = ["Box", "Sphere", "Cylinder", "Mesh", "Shape", "validate_shape", "WorldBody", "AttachedBody",
            "WorkspaceBounds", "Contact", "DistanceResult", "bound_body_names"]
@@ -74,7 +75,8 @@ MAX_MESH_BYTES = 256 * 1024 * 1024
 
 @dataclasses.dataclass(frozen=True)
 class Mesh:
-    """A triangle mesh file (STL, OBJ, DAE: whatever coal's assimp loader reads).
+    """A triangle mesh file (STL, OBJ, DAE: whatever coal's assimp loader reads); ``path`` may be
+    a ``file://`` or ``package://<package>/...`` URL.
 
     ``convex=True`` checks the mesh's convex hull instead of its triangles: conservative, and
     an order of magnitude faster for distance queries. The file is read again wherever the
@@ -88,7 +90,9 @@ class Mesh:
     def __post_init__(self) -> None:
         if not isinstance(self.path, (str, os.PathLike)) or not str(self.path):
             raise InvalidInputError(f"mesh path: {self.path!r} is not a file name")
-        path = os.path.abspath(os.fspath(self.path))
+        # file:// and package://pkg/... (the published API's mesh paths) become file paths here,
+        # so every core, the node and the planning worker see the same absolute file.
+        path = os.path.abspath(resolve_resource_path(os.fspath(self.path), "mesh path", error=InvalidInputError))
         if not os.path.isfile(path):   # isfile: a regular file (no FIFO, device, directory)
             raise InvalidInputError(f"mesh path: {path!r} does not exist")
         size = os.path.getsize(path)

@@ -88,6 +88,7 @@ from std_srvs.srv import Trigger, TriggerResponse
 from arm_commander.cell import resolve_cell
 from arm_commander.moves.move_group import MoveGroup
 from arm_commander.moves.robot_state import RobotStateMonitor
+from arm_commander.moves.scene_colours import SceneColours
 from arm_commander.planning.driver_interfaces import DriverInterfaces, with_overrides
 from arm_commander.planning.robot_config import RobotConfig
 from arm_commander.ros.action_util import guarded_service
@@ -216,12 +217,13 @@ class CommanderNode:
                                                       joint_state_topic=self.state.topic,
                                                       driver_timeout=p.driver_timeout)
         self.frames = FrameBroadcaster(group, self.scene_lock, names["frame_registry"], p.tf_rate)
+        self.colours = SceneColours()   # display colours (rgba=): the scene services set, the markers draw
         self.markers = SceneMarkerPublisher(names["scene_markers"], lambda: group.scene, p.marker_period,
-                                            scene_lock=self.scene_lock)
+                                            scene_lock=self.scene_lock, colours=self.colours)
         self.arbiter = MotionArbiter()
         current_q = self.current_q
         self.capabilities = [
-            SceneServices(names, group, current_q, self.scene_lock, self.changed),
+            SceneServices(names, group, current_q, self.scene_lock, self.changed, colours=self.colours),
             FrameServices(names, group, current_q, self.scene_lock, self.changed),
             NamedPoseServices(names, group, current_q, p.named_poses_file, p.named_pose_area()),
             KinematicsServices(names, group, current_q, self.scene_lock, self.info),

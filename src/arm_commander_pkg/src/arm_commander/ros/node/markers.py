@@ -2,7 +2,8 @@
 
 World objects are drawn in the scene frame at their pose, attached objects in the frame of the
 link carrying them (so they move with the arm without re-publishing). Each publication starts
-with a DELETEALL marker, so removed objects disappear.
+with a DELETEALL marker, so removed objects disappear. An object given a colour (``rgba``) is
+drawn in it; the workspace walls, when set, are one translucent box named ``workspace_walls``.
 """
 from __future__ import annotations
 
@@ -14,11 +15,13 @@ import rospy
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
+from arm_commander.moves.scene_colours import SceneColours
 from arm_commander.planning.collision import Box, Cylinder, Mesh, Sphere
 from arm_commander.ros.convert import pose_from_matrix
 
 WORLD_COLOUR = (0.55, 0.6, 0.65, 0.6)
 ATTACHED_COLOUR = (0.9, 0.5, 0.1, 0.8)
+WALLS_MARKER = "workspace_walls"
 
 
 def shape_marker(shape, pose: np.ndarray, frame: str, namespace: str, marker_id: int,
@@ -48,8 +51,22 @@ def shape_marker(shape, pose: np.ndarray, frame: str, namespace: str, marker_id:
     return m
 
 
-def scene_markers(scene, stamp, namespace: str = "scene") -> MarkerArray:
-    """DELETEALL followed by one marker per world object and attached object of ``scene``."""
+def _walls_marker(scene, namespace: str, marker_id: int, rgba, stamp) -> Optional[Marker]:
+    bounds = scene.workspace_bounds
+    if bounds is None:
+        return None
+    lo, hi = np.asarray(bounds.minimum, dtype=float), np.asarray(bounds.maximum, dtype=float)
+    pose = np.eye(4)
+    pose[:3, 3] = (lo + hi) / 2.0
+    m = shape_marker(Box(tuple(float(v) for v in hi - lo)), pose, scene.frame, namespace, marker_id, rgba, stamp)
+    m.text = WALLS_MARKER
+    return m
+
+
+def scene_markers(scene, stamp, namespace: str = "scene", colours: Optional[SceneColours] = None) -> MarkerArray:
+    """DELETEALL followed by one marker per world object and attached object of ``scene`` (in
+    their ``colours``, else the defaults) and one of the workspace walls."""
+    colours = colours if colours is not None else SceneColours()
     out = MarkerArray()
     clear = Marker(action=Marker.DELETEALL, ns=namespace)
     clear.header.frame_id = scene.frame
@@ -58,14 +75,19 @@ def scene_markers(scene, stamp, namespace: str = "scene") -> MarkerArray:
     marker_id = 0
     for name, body in sorted(scene.objects.items()):
         marker_id += 1
-        m = shape_marker(body.shape, body.pose, scene.frame, namespace, marker_id, WORLD_COLOUR, stamp)
+        m = shape_marker(body.shape, body.pose, scene.frame, namespace, marker_id,
+                         colours.object(name) or WORLD_COLOUR, stamp)
         m.text = name
         out.markers.append(m)
     for name, body in sorted(scene.attached_objects.items()):
         marker_id += 1
-        m = shape_marker(body.shape, body.link_pose, body.link, namespace, marker_id, ATTACHED_COLOUR, stamp)
+        m = shape_marker(body.shape, body.link_pose, body.link, namespace, marker_id,
+                         colours.object(name) or ATTACHED_COLOUR, stamp)
         m.text = name
         out.markers.append(m)
+    walls = _walls_marker(scene, namespace, marker_id + 1, colours.walls(), stamp)
+    if walls is not None:
+        out.markers.append(walls)
     return out
 
 
@@ -73,8 +95,9 @@ class SceneMarkerPublisher:
     """Publishes the scene's markers (latched) on change and every ``period`` seconds."""
 
     def __init__(self, topic: str, scene_source: Callable[[], object], period: float,
-                 namespace: str = "scene", scene_lock=None):
+                 namespace: str = "scene", scene_lock=None, colours: Optional[SceneColours] = None):
         self._scene = scene_source
+        self._colours = colours
         self._namespace = namespace
         self._lock = threading.Lock()
         self._scene_lock = scene_lock if scene_lock is not None else threading.Lock()
@@ -87,7 +110,7 @@ class SceneMarkerPublisher:
     def publish_now(self) -> None:
         try:
             with self._scene_lock:
-                msg = scene_markers(self._scene(), rospy.Time.now(), self._namespace)
+                msg = scene_markers(self._scene(), rospy.Time.now(), self._namespace, self._colours)
         except Exception as exc:  # never kill the timer thread
             rospy.logerr_throttle(10.0, f"commander: cannot build the scene markers: {exc}")
             return

@@ -8,6 +8,8 @@ re-broadcasts /tf, the frame registry and the markers.
 """
 from __future__ import annotations
 
+from typing import Optional
+
 import numpy as np
 import rospy
 from arm_commander_pkg.msg import SceneObject
@@ -32,6 +34,7 @@ from arm_commander_pkg.srv import (
 from std_srvs.srv import Trigger, TriggerResponse
 
 from arm_commander.api.core import SceneObjectInfo
+from arm_commander.moves.scene_colours import SceneColours
 from arm_commander.planning.collision import Box, Cylinder, Mesh, Sphere
 from arm_commander.planning.errors import InvalidInputError
 from arm_commander.ros.action_util import guarded_service
@@ -39,19 +42,12 @@ from arm_commander.ros.convert import matrix_from_pose, pose_stamped
 from arm_commander.ros.errors import service_handler
 from arm_commander.ros.node.group_services import GroupServices
 from arm_commander.ros.scene_convert import SHAPE_TYPES, TYPE_OF_SHAPE
+from arm_commander.validation.package_paths import resolve_resource_path
 
 
 def resolve_mesh_path(path: str) -> str:
-    """A file path of a ``package://pkg/rel`` URL or a plain path (``file://`` stripped)."""
-    if path.startswith("package://"):
-        import rospkg
-
-        package, _, rel = path[len("package://"):].partition("/")
-        try:
-            return rospkg.RosPack().get_path(package) + "/" + rel
-        except rospkg.ResourceNotFound:
-            raise InvalidInputError(f"mesh path {path!r}: unknown ROS package {package!r}") from None
-    return path[len("file://"):] if path.startswith("file://") else path
+    """A file path of a ``package://pkg/rel`` URL, a ``file://`` URL or a plain path."""
+    return resolve_resource_path(path, "mesh path", error=InvalidInputError)
 
 
 def shape_from_msg(obj: SceneObject):
@@ -79,11 +75,11 @@ def shape_from_msg(obj: SceneObject):
     raise InvalidInputError(f"object {name!r}: type {obj.type} is not a shape type ({known})")
 
 
-def object_msg(info: SceneObjectInfo, pose: np.ndarray, frame: str, touch_links=()) -> SceneObject:
+def object_msg(info: SceneObjectInfo, pose: np.ndarray, frame: str, touch_links=(), rgba=None) -> SceneObject:
     """The SceneObject message of a move group's SceneObjectInfo, with ``pose`` in ``frame``."""
     msg = SceneObject(name=info.name, type=TYPE_OF_SHAPE.get(info.shape, 0), pose=pose_stamped(pose, frame),
                       attached_link=info.attached_to or "", touch_links=list(touch_links),
-                      baseline=bool(info.baseline))
+                      baseline=bool(info.baseline), rgba=list(rgba or ()))
     if info.shape == "mesh":
         msg.mesh_path = info.mesh_path or ""
         msg.mesh_scale = [float(v) for v in info.dimensions]
@@ -93,7 +89,12 @@ def object_msg(info: SceneObjectInfo, pose: np.ndarray, frame: str, touch_links=
 
 
 class SceneServices(GroupServices):
-    """The scene services over one MoveGroup (see GroupServices for the arguments)."""
+    """The scene services over one MoveGroup (see GroupServices for the arguments; ``colours``:
+    the display colours the node's markers draw, shared with them)."""
+
+    def __init__(self, *args, colours: Optional[SceneColours] = None) -> None:
+        self.colours = colours if colours is not None else SceneColours()
+        super().__init__(*args)
 
     def _advertise(self, names: dict) -> list:
         return [
@@ -114,7 +115,13 @@ class SceneServices(GroupServices):
         obj = req.object
         shape = shape_from_msg(obj)
         pose = matrix_from_pose(obj.pose.pose, f"object {obj.name!r} pose")
-        self._change(self.group.add_object, obj.name, shape, pose, obj.pose.header.frame_id or None, self.current_q())
+        rgba = self.colours.check(list(obj.rgba) or None, f"object {obj.name!r} rgba", error=InvalidInputError)
+        q = self.current_q()
+
+        def add() -> None:   # the colour only once the object is in (a refused add changes nothing)
+            self.group.add_object(obj.name, shape, pose, obj.pose.header.frame_id or None, q)
+            self.colours.set_object(obj.name, rgba)
+        self._change(add)
         return {"message": f"added {SHAPE_TYPES[obj.type]} {obj.name!r}"}
 
     @service_handler(MoveSceneObjectResponse, "move object")
@@ -150,7 +157,7 @@ class SceneServices(GroupServices):
             for name in names:
                 info = self.group.get_object(name, q)
                 touch = attached[name].allowed_links if name in attached else ()
-                objects.append(object_msg(info, info.pose, frame, touch))
+                objects.append(object_msg(info, info.pose, frame, touch, self.colours.object(name)))
             walls = self.group.workspace_walls()
         out = {"frame": frame, "objects": objects, "has_workspace_walls": walls is not None}
         if walls is not None:
@@ -167,7 +174,7 @@ class SceneServices(GroupServices):
                 np.linalg.inv(self.group.frame_pose(frame, None, q)) @ info.pose
             attached = self.group.scene.attached_objects
             touch = attached[req.name].allowed_links if req.name in attached else ()
-        return {"object": object_msg(info, pose, frame, touch)}
+        return {"object": object_msg(info, pose, frame, touch, self.colours.object(req.name))}
 
     @service_handler(AttachSceneObjectResponse, "attach object")
     def attach_object(self, req):
@@ -181,7 +188,12 @@ class SceneServices(GroupServices):
 
     @service_handler(SetWorkspaceWallsResponse, "set workspace walls")
     def set_workspace_walls(self, req):
-        self._change(self.group.set_workspace_walls, list(req.minimum), list(req.maximum))
+        rgba = self.colours.check(list(req.rgba) or None, "workspace walls rgba", error=InvalidInputError)
+
+        def set_walls() -> None:
+            self.group.set_workspace_walls(list(req.minimum), list(req.maximum))
+            self.colours.set_walls(rgba)
+        self._change(set_walls)
         return {"message": f"workspace walls [{list(req.minimum)}, {list(req.maximum)}]"}
 
     @guarded_service(TriggerResponse, "commander: clear workspace walls")
