@@ -44,6 +44,7 @@ from arm_commander.moves.move_group import MoveGroup
 from arm_commander.moves.pipeline import MoveContext, MoveRun
 from arm_commander.moves.resolve import MoveError, error_from_exception
 from arm_commander.moves.robot_state import reset_sequence
+from arm_commander.moves.scene_colours import SceneColours
 from arm_commander.moves.servo import ServoIO, ServoSession
 from arm_commander.planning.collision import Box, Cylinder, Mesh, Sphere
 
@@ -104,6 +105,7 @@ class InProcessCore(CommanderCore):
         self.core_id = f"inprocess{next(self._ids)}"
         robot_cfg = robot_config if isinstance(robot_config, RobotConfig) else RobotConfig.load(robot_config)
         self.robot_config = robot_cfg
+        self.colours = SceneColours()   # display colours of objects and walls (rgba=)
         self.move_group = MoveGroup.from_robot_config(robot_cfg, cell_obj, backend=planning_backend,
                                                       worker_options=worker_options,
                                                       planner_options=planner_options)
@@ -283,17 +285,22 @@ class InProcessCore(CommanderCore):
         return self.move_group.forward_kinematics(joint_positions, link, reference_frame, self._q())
 
     # ================================================================== scene
-    def add_box(self, name, size, pose, reference_frame=None) -> None:
-        self.move_group.add_object(name, _shape(name, Box, tuple(size)), pose, reference_frame, self._q())
+    def _add(self, name, shape, pose, reference_frame, rgba) -> None:
+        colour = self.colours.check(rgba, f"object {name!r} rgba")   # before anything changes
+        self.move_group.add_object(name, shape, pose, reference_frame, self._q())
+        self.colours.set_object(name, colour)
 
-    def add_sphere(self, name, radius, pose, reference_frame=None) -> None:
-        self.move_group.add_object(name, _shape(name, Sphere, radius), pose, reference_frame, self._q())
+    def add_box(self, name, size, pose, reference_frame=None, rgba=None) -> None:
+        self._add(name, _shape(name, Box, tuple(size)), pose, reference_frame, rgba)
 
-    def add_cylinder(self, name, radius, length, pose, reference_frame=None) -> None:
-        self.move_group.add_object(name, _shape(name, Cylinder, radius, length), pose, reference_frame, self._q())
+    def add_sphere(self, name, radius, pose, reference_frame=None, rgba=None) -> None:
+        self._add(name, _shape(name, Sphere, radius), pose, reference_frame, rgba)
 
-    def add_mesh(self, name, path, pose, scale=(1.0, 1.0, 1.0), reference_frame=None) -> None:
-        self.move_group.add_object(name, _shape(name, Mesh, path, tuple(scale)), pose, reference_frame, self._q())
+    def add_cylinder(self, name, radius, length, pose, reference_frame=None, rgba=None) -> None:
+        self._add(name, _shape(name, Cylinder, radius, length), pose, reference_frame, rgba)
+
+    def add_mesh(self, name, path, pose, scale=(1.0, 1.0, 1.0), reference_frame=None, rgba=None) -> None:
+        self._add(name, _shape(name, Mesh, path, tuple(scale)), pose, reference_frame, rgba)
 
     def remove_object(self, name) -> None:
         self.move_group.remove_object(name)
@@ -305,7 +312,8 @@ class InProcessCore(CommanderCore):
         return self.move_group.object_names()
 
     def get_object(self, name) -> SceneObjectInfo:
-        return self.move_group.get_object(name, self._q())
+        info = self.move_group.get_object(name, self._q())
+        return dataclasses.replace(info, rgba=self.colours.object(info.name))
 
     def attach_object(self, name, link=None, touch_links=()) -> None:
         self.move_group.attach_object(name, link, tuple(touch_links), self._q())
@@ -316,8 +324,10 @@ class InProcessCore(CommanderCore):
     def attached_object_names(self) -> List[str]:
         return self.move_group.attached_object_names()
 
-    def set_workspace_walls(self, minimum, maximum) -> None:
+    def set_workspace_walls(self, minimum, maximum, rgba=None) -> None:
+        colour = self.colours.check(rgba, "workspace walls rgba")
         self.move_group.set_workspace_walls(minimum, maximum)
+        self.colours.set_walls(colour)
 
     def clear_workspace_walls(self) -> None:
         self.move_group.clear_workspace_walls()
@@ -426,6 +436,22 @@ class InProcessCore(CommanderCore):
         ok, message = self.driver.velocity_command(values)
         if not ok:
             _log.warning("servo: velocity command refused: %s", message)
+
+    def select_controller(self, servo: bool, timeout: float = 10.0) -> Tuple[bool, str]:
+        """The sim driver's controller switch (velocity controller for ``servo``)."""
+        c = self.driver.controllers
+        wanted = c.velocity if servo else c.trajectory
+        why = self._switch(velocity=bool(servo))
+        return (False, why) if why else (True, f"controllers: {wanted} running")
+
+    @classmethod
+    def for_robot(cls, robot_name: str, *, robot_config_dirs: Optional[Sequence[str]] = None,
+                  **options: Any) -> "InProcessCore":
+        """An in-process core of the robot config named ``robot_name`` (a config file's name, its
+        robot_name or one of its moveit_group_names: :mod:`arm_commander.planning.robot_registry`)."""
+        from arm_commander.planning.robot_registry import find_robot_config
+
+        return cls(find_robot_config(robot_name, robot_config_dirs), **options)
 
     def _switch(self, velocity: bool) -> str:
         """The sim's controller switch to (velocity=True, STRICT) or from the velocity controller

@@ -23,11 +23,11 @@ The default end-effector link is a setting of this core (``set_end_effector_link
 ``link`` of this core's requests and queries, not the node's default for other clients).
 
 Layering: this client imports only what the node and its clients share (``ros/names.py``,
-``ros/convert.py``, ``ros/move_convert.py``, ``ros/scene_convert.py``, ``ros/errors.py``,
-``ros/action_util.py``, ``ros/joint_states.py``), never ``ros/node/*``.
+``convert``, ``move_convert``, ``scene_convert``, ``errors``, ``action_util``, ``joint_states``,
+``client_compat``), never ``ros/node/*``.
 
-The process must have called ``rospy.init_node`` before creating a RosCore. Every call that
-waits has a timeout (``service_timeout``; moves end through their handle).
+Without ``rospy.init_node`` first, the RosCore starts an anonymous node (``node_name``), as the
+published did. Every call that waits has a timeout (``service_timeout``; moves: their handle).
 """
 from __future__ import annotations
 
@@ -74,6 +74,7 @@ from arm_commander.api.states import CommanderErrorCode
 from arm_commander.geometry.poses import check_transform, pose_matrix
 from arm_commander.planning.collision import Box, Cylinder, Mesh, Sphere
 from arm_commander.planning.errors import InvalidInputError, UnknownNameError
+from arm_commander.ros import client_compat
 from arm_commander.ros.client_frames import FrameView
 from arm_commander.ros.client_motion import MotionClient
 from arm_commander.ros.convert import matrix_from_pose, pose_from_matrix
@@ -82,7 +83,7 @@ from arm_commander.ros.joint_states import JointStateMonitor
 from arm_commander.ros.move_convert import goal_from_request, servo_goal_from_request
 from arm_commander.ros.names import merged, under
 from arm_commander.ros.scene_convert import SHAPE_TYPES, scene_object_msg
-from arm_commander.validation.checks import finite_vector
+from arm_commander.validation.checks import finite_vector, rgba_colour
 
 __all__ = ["RosCore"]
 
@@ -97,7 +98,8 @@ class RosCore(CommanderCore):
     def __init__(self, commander_ns: str = "commander", *, joint_states_topic: str = "joint_states",
                  names: Optional[Dict[str, str]] = None, connect_timeout: float = 60.0,
                  service_timeout: float = 30.0, tf_timeout: float = 1.0,
-                 lost_node_timeout: float = 3.0, state_sync_timeout: float = 5.0) -> None:
+                 lost_node_timeout: float = 3.0, state_sync_timeout: float = 5.0,
+                 node_name: Optional[str] = None) -> None:
         """Connect to the commander node.
 
         Args:
@@ -111,8 +113,10 @@ class RosCore(CommanderCore):
             lost_node_timeout: a move whose action server has been gone this long ends ABORTED.
             state_sync_timeout: after a move, wait at most this long for the joint state of
                 its end to arrive here [wall s].
+            node_name: base name of the anonymous node started here if the process has none.
         """
         super().__init__()
+        client_compat.ensure_node(node_name)
         self.core_id = f"ros{next(self._ids)}"
         self.ns = rospy.resolve_name(commander_ns)
         self.names = under(self.ns, merged(names, "RosCore names"))
@@ -147,6 +151,11 @@ class RosCore(CommanderCore):
                                    lost_node_timeout=self.lost_node_timeout, core_id=self.core_id)
         if not self.motion.connect(deadline):
             raise CommanderNodeError(f"the move action {self.names['move']} is not available")
+
+    # The published arm_commander's extras (by robot name, controller_select, invoke_service).
+    for_robot = classmethod(client_compat.core_for_robot)
+    select_controller = client_compat.core_select_controller
+    invoke_service = staticmethod(client_compat.invoke_service)
 
     def _load_robot_model(self):
         """The robot model of the node's robot config (None when not readable here: then robot
@@ -312,24 +321,25 @@ class RosCore(CommanderCore):
         return matrix_from_pose(response.pose.pose)
 
     # ================================================================== scene
-    def _add(self, name: str, shape, pose, reference_frame: Optional[str]) -> None:
+    def _add(self, name: str, shape, pose, reference_frame: Optional[str], rgba=None) -> None:
         T = pose_matrix(pose, f"object {name!r} pose", error=InvalidInputError)
         if not isinstance(name, str):
             raise InvalidInputError(f"object name: {name!r} must be a non-empty string")
-        self._changing_call("add_object", AddSceneObject, "add object",
-                            object=scene_object_msg(name, shape, T, reference_frame))
+        msg = scene_object_msg(name, shape, T, reference_frame, rgba_colour(rgba, f"object {name!r} rgba",
+                                                                             error=InvalidInputError))
+        self._changing_call("add_object", AddSceneObject, "add object", object=msg)
 
-    def add_box(self, name, size, pose, reference_frame=None) -> None:
-        self._add(name, _shape(name, Box, tuple(size)), pose, reference_frame)
+    def add_box(self, name, size, pose, reference_frame=None, rgba=None) -> None:
+        self._add(name, _shape(name, Box, tuple(size)), pose, reference_frame, rgba)
 
-    def add_sphere(self, name, radius, pose, reference_frame=None) -> None:
-        self._add(name, _shape(name, Sphere, radius), pose, reference_frame)
+    def add_sphere(self, name, radius, pose, reference_frame=None, rgba=None) -> None:
+        self._add(name, _shape(name, Sphere, radius), pose, reference_frame, rgba)
 
-    def add_cylinder(self, name, radius, length, pose, reference_frame=None) -> None:
-        self._add(name, _shape(name, Cylinder, radius, length), pose, reference_frame)
+    def add_cylinder(self, name, radius, length, pose, reference_frame=None, rgba=None) -> None:
+        self._add(name, _shape(name, Cylinder, radius, length), pose, reference_frame, rgba)
 
-    def add_mesh(self, name, path, pose, scale=(1.0, 1.0, 1.0), reference_frame=None) -> None:
-        self._add(name, _shape(name, Mesh, path, tuple(scale)), pose, reference_frame)
+    def add_mesh(self, name, path, pose, scale=(1.0, 1.0, 1.0), reference_frame=None, rgba=None) -> None:
+        self._add(name, _shape(name, Mesh, path, tuple(scale)), pose, reference_frame, rgba)
 
     def remove_object(self, name) -> None:
         self._changing_call("remove_object", RemoveSceneObject, "remove object", name=_name(name))
@@ -348,7 +358,8 @@ class RosCore(CommanderCore):
         shape = SHAPE_TYPES.get(o.type, "unknown")
         dims = tuple(o.mesh_scale) if shape == "mesh" else tuple(o.dimensions)
         return SceneObjectInfo(o.name, shape, dims, matrix_from_pose(o.pose.pose), o.attached_link or None,
-                               o.mesh_path or None, bool(o.baseline))
+                               o.mesh_path or None, bool(o.baseline),
+                               tuple(float(v) for v in o.rgba) if len(o.rgba) == 4 else None)
 
     def attach_object(self, name, link=None, touch_links=()) -> None:
         self._changing_call("attach_object", AttachSceneObject, "attach object", name=_name(name),
@@ -360,10 +371,11 @@ class RosCore(CommanderCore):
     def attached_object_names(self) -> List[str]:
         return [o.name for o in self._objects().objects if o.attached_link]
 
-    def set_workspace_walls(self, minimum, maximum) -> None:
+    def set_workspace_walls(self, minimum, maximum, rgba=None) -> None:
         self._call("set_workspace_walls", SetWorkspaceWalls, "set workspace walls",
                    minimum=_floats(minimum, "workspace walls minimum"),
-                   maximum=_floats(maximum, "workspace walls maximum"))
+                   maximum=_floats(maximum, "workspace walls maximum"),
+                   rgba=list(rgba_colour(rgba, "workspace walls rgba", error=InvalidInputError) or ()))
 
     def clear_workspace_walls(self) -> None:
         self._call("clear_workspace_walls", Trigger, "clear workspace walls")

@@ -19,10 +19,10 @@ SHAPE_TYPES = {SceneObject.BOX: "box", SceneObject.SPHERE: "sphere", SceneObject
 TYPE_OF_SHAPE = {v: k for k, v in SHAPE_TYPES.items()}
 
 
-def scene_object_msg(name: str, shape, pose: np.ndarray, frame: Optional[str]) -> SceneObject:
+def scene_object_msg(name: str, shape, pose: np.ndarray, frame: Optional[str], rgba=None) -> SceneObject:
     """The SceneObject of a Box / Sphere / Cylinder / Mesh at ``pose`` (4x4) in ``frame``
-    (None: the planning frame)."""
-    obj = SceneObject(name=name)
+    (None: the planning frame), drawn in ``rgba`` (None: the default)."""
+    obj = SceneObject(name=name, rgba=list(rgba or ()))
     if isinstance(shape, Box):
         obj.type, obj.dimensions = SceneObject.BOX, list(shape.size)
     elif isinstance(shape, Sphere):
