@@ -25,7 +25,8 @@ __all__ = ["OrientationConstraintSpec", "PositionConstraintSpec", "JointConstrai
 class OrientationConstraintSpec:
     """Keep ``link`` (None: the end-effector) within ``tolerance`` [rad, about x, y, z of the
     reference orientation] of ``orientation`` (rpy (3) or quaternion xyzw (4) in ``frame``;
-    None: the link's orientation at the start of the move)."""
+    None: the link's orientation at the start of the move). A tolerance of pi or more (up to
+    2*pi: the published 6.28) leaves the link free to turn about that axis."""
 
     orientation: Optional[Tuple[float, ...]] = None
     tolerance: Tuple[float, float, float] = (0.1, 0.1, 0.1)
@@ -53,6 +54,9 @@ class JointConstraintSpec:
     maximum: float
 
 
+#: Largest orientation tolerance [rad]: 2*pi (the published 6.28 written as 6.2832 too).
+MAX_TOLERANCE = 2.0 * math.pi + 1e-3
+
 ConstraintSpec = Union[OrientationConstraintSpec, PositionConstraintSpec, JointConstraintSpec]
 
 
@@ -77,8 +81,9 @@ def _check_orientation(c: OrientationConstraintSpec, name: str) -> None:
         raise TargetError(f"{name}: tolerance must be 3 numbers [rad], got {short_repr(tol)}")
     for i, t in enumerate(tol):
         v = finite_float(t, f"{name}.tolerance[{i}]", error=TargetError)
-        if not 0.0 < v <= math.pi:
-            raise TargetError(f"{name}: tolerance[{i}] = {v} must be in (0, pi] rad")
+        if not 0.0 < v <= MAX_TOLERANCE:
+            raise TargetError(f"{name}: tolerance[{i}] = {v:g} must be in (0, 2*pi] rad (pi or more: free about "
+                              "that axis, the published 6.28 idiom; over 2*pi: degrees given?)")
 
 
 def _check_position(c: PositionConstraintSpec, name: str) -> None:

@@ -60,10 +60,18 @@ from arm_commander.api.poses import (
     parse_twist,
     pose_from_matrix,
 )
+from arm_commander.api.published_names import ControllerState, core_for_robot, echo, published_keywords
 from arm_commander.api.requests import MoveRequest, ServoRequest
 from arm_commander.api.states import CommanderBusyError, CommanderErrorCode, CommandOutcome, GeneralCommanderStates
 from arm_commander.geometry import transforms as tf
-from arm_commander.validation.checks import finite_float, finite_vector, is_number, is_sequence, short_repr
+from arm_commander.validation.checks import (
+    finite_float,
+    finite_vector,
+    is_number,
+    is_sequence,
+    rgba_colour,
+    short_repr,
+)
 from arm_commander.validation.planning_limits import MAX_PLANNING_TIME
 
 __all__ = ["GeneralCommander"]
@@ -89,14 +97,32 @@ class GeneralCommander:
     """The general commander of one arm over a :class:`~.core.CommanderCore` (see the module
     docstring for the state rules). Thread-safe: any thread may call any method."""
 
-    def __init__(self, core: CommanderCore, *, name: str = "arm", command_timeout: float = 600.0) -> None:
+    def __init__(self, core: Union[CommanderCore, str], fixed_frame: Optional[str] = None, *,
+                 name: Optional[str] = None, command_timeout: float = 600.0, core_kind: str = "ros",
+                 core_options: Optional[Dict[str, Any]] = None) -> None:
         """Args:
-            core: the platform core (in-process or ROS); shared cores are fine.
-            name: a label for messages and ``info()``.
+            core: the platform core (in-process or ROS; shared cores are fine), or a robot name
+                as the published ``GeneralCommander('panda_arm')``: a robot config's file name,
+                ``robot_name`` or one of its ``moveit_group_names``; then a new core of
+                ``core_kind`` ("ros", the default as the published class is a ROS client, or
+                "inprocess") is built with ``core_options`` (keywords of its ``for_robot``).
+            fixed_frame: the published default reference frame; only the planning frame (or
+                None) is accepted here (ValueError otherwise: give ``reference_frame`` per call).
+            name: a label for messages and ``info()`` (default: the robot name, else "arm").
             command_timeout: longest a ``wait=True`` move or ``wait_for_busy_end`` waits [s].
         """
+        if isinstance(core, str):
+            name = core if name is None else name
+            core = core_for_robot(core, core_kind, core_options)
         if not isinstance(core, CommanderCore):
-            raise TypeError(f"core: expected a CommanderCore, got {type(core).__name__}")
+            raise TypeError(f"core: expected a CommanderCore or a robot name, got {type(core).__name__}")
+        if fixed_frame is not None and fixed_frame != core.planning_frame():
+            raise ValueError(f"fixed_frame {fixed_frame!r}: a default reference frame other than the planning frame "
+                             f"{core.planning_frame()!r} is not supported; pass reference_frame={fixed_frame!r} "
+                             "to the moves and queries instead")
+        name = "arm" if name is None else name
+        #: Longest wait of invoke_service for the service and its answer [s].
+        self.service_timeout = 30.0
         self.core = core
         self.name = name
         self.command_timeout = _float(command_timeout, "command_timeout", positive=True)
@@ -121,6 +147,22 @@ class GeneralCommander:
         self._constraints_enabled = True
         self._refresh_init()
 
+    # ================================================================== published attributes
+    @property
+    def WORLD_REFERENCE_LINK(self) -> str:  # noqa: N802 (the published attribute name)
+        """The published attribute: the planning frame (:meth:`get_world_reference_frame`)."""
+        return self.get_world_reference_frame()
+
+    @property
+    def END_EFFECTOR_LINK(self) -> str:  # noqa: N802
+        """The published attribute: the end-effector link (:meth:`get_end_effector_link`)."""
+        return self.get_end_effector_link()
+
+    @property
+    def GROUP_NAME(self) -> str:  # noqa: N802
+        """The published attribute (the MoveIt group name there): this commander's name."""
+        return self.name
+
     # ================================================================== states
     def _refresh_init(self) -> None:
         with self._lock:
@@ -134,7 +176,7 @@ class GeneralCommander:
         with self._lock:
             state = self._state
         if print:
-            _log.info("%s: %s", self.name, state.name)
+            echo(f"{self.name}: {state.name}")
         return state
 
     def wait_for_ready_to_move(self, timeout: float = 10.0) -> bool:
@@ -182,8 +224,8 @@ class GeneralCommander:
     def get_error_code(self, print: bool = False) -> Optional[CommanderErrorCode]:  # noqa: A002
         """The error code of the latest command (None before any)."""
         outcome = self.get_latest_outcome()
-        if print and outcome is not None:
-            _log.info("%s: %s", self.name, outcome)
+        if print:
+            echo(f"{self.name}: {'no command yet' if outcome is None else outcome}")
         return None if outcome is None else outcome.error_code
 
     def wait_for_busy_end(self, timeout: Optional[float] = None) -> GeneralCommanderStates:
@@ -339,6 +381,36 @@ class GeneralCommander:
             return False
         self._wait_outcome(cid, max(0.0, deadline - time.monotonic()))
         return self.core.wait_until_at_rest(max(0.05, deadline - time.monotonic()))
+
+    # ================================================================== controllers and services
+    def controller_select(self, controller_type: ControllerState = ControllerState.TRAJECTORY) -> bool:
+        """Make the driver's trajectory controller (TRAJECTORY) or its velocity controller
+        (SERVO) the running one, the other stopped (published API; the names come from the robot
+        config's ``driver`` section). Whether it worked (the reason is logged). ``servo_robot``
+        switches by itself; moves need TRAJECTORY. Refused (False) while a command is BUSY.
+        ValueError for anything but a ControllerState (the published returned False)."""
+        if not isinstance(controller_type, ControllerState):
+            raise ValueError(f"controller_select: controller_type must be ControllerState.TRAJECTORY or .SERVO, "
+                             f"got {short_repr(controller_type)}")
+        if self.get_commander_state() is S.BUSY:
+            _log.warning("%s: controller_select(%s) refused: a command is BUSY (%s)", self.name,
+                         controller_type.name, self._latest)
+            return False
+        ok, message = self.core.select_controller(controller_type is ControllerState.SERVO)
+        (_log.info if ok else _log.warning)("%s: controller_select(%s): %s", self.name, controller_type.name, message)
+        return ok
+
+    def invoke_service(self, ns: str, cls: Any, **kwargs: Any) -> Any:
+        """Call the ROS service ``ns`` of class ``cls`` with the request fields ``kwargs``
+        (published API), waiting at most ``service_timeout`` s for the service and its answer;
+        returns the response (the published returned None) and logs a response whose ``ok`` /
+        ``success`` is False. RuntimeError on a core without ROS; the ROS core's
+        CommanderNodeError when the service is missing or does not answer in time."""
+        response = self.core.invoke_service(ns, cls, kwargs, self.service_timeout)
+        ok = getattr(response, "ok", getattr(response, "success", True))
+        (_log.info if ok else _log.warning)("%s: invoke_service(%s): %s", self.name, ns,
+                                            "done" if ok else f"the service answered not ok: {short_repr(response)}")
+        return response
 
     # ================================================================== moves
     def move_to_named_pose(self, named_pose: str, wait: bool = True) -> CommandOutcome:
@@ -507,8 +579,14 @@ class GeneralCommander:
         """[joint, position, orientation] goal tolerances."""
         return list(self._goal_tolerance)
 
-    def set_end_effector_link(self, link: str) -> None:
-        """The link the following moves and pose queries refer to by default."""
+    @published_keywords(new_link="link")
+    def set_end_effector_link(self, link: Optional[str] = None) -> None:
+        """The link the following moves and pose queries refer to by default (published keyword:
+        ``new_link``; None: unchanged, with a warning, as published)."""
+        if link is None:
+            _log.warning("%s: set_end_effector_link(None): end-effector link unchanged (%s)", self.name,
+                         self.get_end_effector_link())
+            return
         if not isinstance(link, str) or not self.core.has_frame(link) or link not in self.core.link_names():
             raise ValueError(f"end-effector link: unknown link {short_repr(link)} "
                              f"(links: {', '.join(self.core.link_names())})")
@@ -555,7 +633,7 @@ class GeneralCommander:
         """Measured joint positions by joint name."""
         values = self.core.current_joint_positions()
         if print:
-            _log.info("%s joints: %s", self.name, values)
+            echo(f"{self.name} joints: {values}")
         return values
 
     def current_joint_positions_as_list(self, print: bool = False) -> List[float]:  # noqa: A002
@@ -563,7 +641,7 @@ class GeneralCommander:
         values = self.core.current_joint_positions()
         out = [float(values[n]) for n in self.core.joint_names()]
         if print:
-            _log.info("%s joints: %s", self.name, out)
+            echo(f"{self.name} joints: {out}")
         return out
 
     def current_joint_positons_as_list(self, print: bool = False) -> List[float]:  # noqa: A002
@@ -575,38 +653,48 @@ class GeneralCommander:
         frame = self.core.planning_frame() if reference_frame is None else reference_frame
         return self.core.frame_pose(link, frame), frame
 
+    @published_keywords(query_link="link_name")
     def pose_in_frame(self, link_name: Optional[str] = None, reference_frame: Optional[str] = None,
-                      ros_time: Any = None) -> PoseStamped:
-        """Current pose of ``link_name`` (default: end-effector) in ``reference_frame`` (default:
-        planning frame). ``ros_time`` is accepted for compatibility; the latest state is used."""
+                      ros_time: Any = None, print: bool = False) -> PoseStamped:  # noqa: A002
+        """Current pose of ``link_name`` (published: ``query_link``; default: end-effector) in
+        ``reference_frame`` (default: planning frame). ``ros_time`` is accepted for
+        compatibility; the latest state is used."""
         T, frame = self._pose_matrix(link_name, reference_frame)
-        return PoseStamped(Header(frame, self.core.robot_time()), pose_from_matrix(T))
+        out = PoseStamped(Header(frame, self.core.robot_time()), pose_from_matrix(T))
+        if print:
+            echo(f"{self.name}: {link_name or self.get_end_effector_link()} in {frame}: {out}")
+        return out
 
+    @published_keywords(query_link="link_name")
     def pose_in_frame_as_xyzq(self, link_name: Optional[str] = None, reference_frame: Optional[str] = None,
                               ros_time: Any = None, print: bool = False) -> List[float]:  # noqa: A002
         """Current pose as [x, y, z, qx, qy, qz, qw]."""
         out = pose_from_matrix(self._pose_matrix(link_name, reference_frame)[0]).as_xyzq()
         if print:
-            _log.info("%s pose: %s", self.name, out)
+            echo(f"{self.name} pose: {out}")
         return out
 
+    @published_keywords(query_link="link_name")
     def pose_in_frame_as_xyzrpy(self, link_name: Optional[str] = None, reference_frame: Optional[str] = None,
                                 ros_time: Any = None, print: bool = False) -> List[float]:  # noqa: A002
         """Current pose as [x, y, z, roll, pitch, yaw]."""
         out = [float(v) for v in tf.matrix_to_xyzrpy(self._pose_matrix(link_name, reference_frame)[0])]
         if print:
-            _log.info("%s pose: %s", self.name, out)
+            echo(f"{self.name} pose: {out}")
         return out
 
     def pose_of_robot_link(self, robot_link_name: Optional[str] = None, print: bool = False) -> PoseStamped:  # noqa: A002
         """Pose of a robot link in the planning frame (published name)."""
-        return self.pose_in_frame(robot_link_name)
+        return self.pose_in_frame(robot_link_name, print=print)
 
     def rpy_of_robot_link(self, robot_link_name: Optional[str] = None, print: bool = False) -> List[float]:  # noqa: A002
-        return self.pose_in_frame_as_xyzrpy(robot_link_name)[3:]
+        out = self.pose_in_frame_as_xyzrpy(robot_link_name)[3:]
+        if print:
+            echo(f"{self.name} rpy: {out}")
+        return out
 
     def xyzrpy_of_robot_link(self, robot_link: Optional[str] = None, print: bool = False) -> List[float]:  # noqa: A002
-        return self.pose_in_frame_as_xyzrpy(robot_link)
+        return self.pose_in_frame_as_xyzrpy(robot_link, print=print)
 
     def transform_pose(self, the_pose: Any, to_frame: str, from_frame: Optional[str] = None) -> Any:
         """``the_pose`` (any accepted format; a PoseStamped carries its frame, else ``from_frame``,
@@ -642,7 +730,7 @@ class GeneralCommander:
         lines += [f"{k}: {v}" for k, v in core_info.items()]
         text = "\n".join(lines)
         if print:
-            _log.info(text)
+            echo(text)
         return text
 
     # ================================================================== scene
@@ -653,37 +741,58 @@ class GeneralCommander:
         self.core.clear_workspace_walls()
 
     def add_object_to_scene(self, object_name: str, model_file: str, object_scale: Sequence[float],
-                            xyz: Sequence[float], rpy: Sequence[float], reference_frame: Optional[str] = None) -> None:
-        """Add a mesh object (STL/OBJ/DAE file, scaled) at xyz/rpy in ``reference_frame``."""
+                            xyz: Sequence[float], rpy: Sequence[float], reference_frame: Optional[str] = None,
+                            rgba: Optional[Sequence[float]] = None) -> None:
+        """Add a mesh object (STL/OBJ/DAE file, scaled) at xyz/rpy in ``reference_frame``.
+        ``model_file``: a path, ``file:///...`` or ``package://<package>/<path>``. ``rgba`` (every
+        ``add_*_to_scene``): display colour [r, g, b, a] in [0, 1] (None: the default)."""
         pose = tf.xyzrpy_to_matrix(_vec(xyz, 3, "xyz") + _vec(rpy, 3, "rpy"))
-        self.core.add_mesh(object_name, model_file, pose, _vec(object_scale, 3, "object_scale"), reference_frame)
+        self.core.add_mesh(object_name, model_file, pose, _vec(object_scale, 3, "object_scale"), reference_frame,
+                           rgba=rgba_colour(rgba))
 
     def add_box_to_scene(self, object_name: str, dimensions: Sequence[float], xyz: Sequence[float],
-                         rpy: Sequence[float] = (0.0, 0.0, 0.0), reference_frame: Optional[str] = None) -> None:
+                         rpy: Sequence[float] = (0.0, 0.0, 0.0), reference_frame: Optional[str] = None,
+                         rgba: Optional[Sequence[float]] = None) -> None:
         """Add a box of full edge lengths ``dimensions`` centred at xyz/rpy in ``reference_frame``."""
         pose = tf.xyzrpy_to_matrix(_vec(xyz, 3, "xyz") + _vec(rpy, 3, "rpy"))
-        self.core.add_box(object_name, _vec(dimensions, 3, "dimensions"), pose, reference_frame)
+        self.core.add_box(object_name, _vec(dimensions, 3, "dimensions"), pose, reference_frame, rgba=rgba_colour(rgba))
 
     def add_sphere_to_scene(self, object_name: str, radius: float, xyz: Sequence[float],
-                            reference_frame: Optional[str] = None) -> None:
+                            reference_frame: Optional[str] = None, rgba: Optional[Sequence[float]] = None) -> None:
         """Add a sphere centred at xyz in ``reference_frame``."""
         pose = tf.make_transform(_vec(xyz, 3, "xyz"))
-        self.core.add_sphere(object_name, _float(radius, "radius", positive=True), pose, reference_frame)
+        self.core.add_sphere(object_name, _float(radius, "radius", positive=True), pose, reference_frame,
+                             rgba=rgba_colour(rgba))
 
     def add_cylinder_to_scene(self, object_name: str, radius: float, length: float, xyz: Sequence[float],
-                              rpy: Sequence[float] = (0.0, 0.0, 0.0), reference_frame: Optional[str] = None) -> None:
+                              rpy: Sequence[float] = (0.0, 0.0, 0.0), reference_frame: Optional[str] = None,
+                              rgba: Optional[Sequence[float]] = None) -> None:
         """Add a cylinder (axis along its z) centred at xyz/rpy in ``reference_frame``."""
         pose = tf.xyzrpy_to_matrix(_vec(xyz, 3, "xyz") + _vec(rpy, 3, "rpy"))
         self.core.add_cylinder(object_name, _float(radius, "radius", positive=True),
-                               _float(length, "length", positive=True), pose, reference_frame)
+                               _float(length, "length", positive=True), pose, reference_frame, rgba=rgba_colour(rgba))
 
     def list_object_names(self) -> List[str]:
         """Objects added through the commander (world and attached)."""
         return self.core.object_names()
 
-    def remove_object(self, object_name: str) -> None:
-        """Remove an object (ValueError naming it if there is none)."""
-        self.core.remove_object(object_name)
+    def remove_object(self, object_name: Union[str, Sequence[str], None]) -> None:
+        """Remove an object (ValueError naming it if there is none), each of a list of names (all
+        checked first: an unknown name removes nothing), or with None every world object added
+        through the commander (attached ones stay; as published)."""
+        if object_name is None:
+            names = [n for n in self.core.object_names() if n not in set(self.core.attached_object_names())]
+        elif is_sequence(object_name):
+            names = list(object_name)
+            known = set(self.core.object_names())
+            unknown = [n for n in names if n not in known]
+            if unknown:
+                raise ValueError(f"remove_object: unknown object(s) {short_repr(unknown)} (known: {sorted(known)}); "
+                                 "nothing removed")
+        else:
+            names = [object_name]  # type: ignore[list-item]  # a str: the core checks it
+        for name in names:
+            self.core.remove_object(name)
 
     def get_object_pose(self, object_name: str, print: bool = False,  # noqa: A002 (published order)
                         reference_frame: Optional[str] = None) -> Pose:
@@ -691,14 +800,14 @@ class GeneralCommander:
         T = self.core.frame_pose(self.core.get_object(object_name).name, reference_frame)
         pose = pose_from_matrix(T)
         if print:
-            _log.info("%s: %s", object_name, pose)
+            echo(f"{object_name}: {pose}")
         return pose
 
     def get_object_pose_as_xyzrpy(self, object_name: str, print: bool = False,  # noqa: A002
                                   reference_frame: Optional[str] = None) -> List[float]:
         out = self.get_object_pose(object_name, reference_frame=reference_frame).as_xyzrpy()
         if print:
-            _log.info("%s: %s", object_name, out)
+            echo(f"{object_name}: {out}")
         return out
 
     def attach_object_to_end_effector(self, object_name: str, touch_links: Sequence[str] = ()) -> bool:
@@ -718,17 +827,25 @@ class GeneralCommander:
     def list_attached_object_names(self) -> List[str]:
         return self.core.attached_object_names()
 
-    def set_workspace_walls(self, min_x: float, min_y: float, min_z: float, max_x: float, max_y: float,
-                            max_z: float) -> None:
-        """Limit the arm (every moving link) to the box [min, max] of the planning frame."""
+    def set_workspace_walls(self, min_x: Optional[float], min_y: Optional[float] = None,
+                            min_z: Optional[float] = None, max_x: Optional[float] = None,
+                            max_y: Optional[float] = None, max_z: Optional[float] = None,
+                            rgba: Optional[Sequence[float]] = (0.6, 0.0, 0.6, 0.05)) -> None:
+        """Limit the arm (every moving link) to the box [min, max] of the planning frame; the
+        walls are drawn in ``rgba`` (the published default: translucent purple). ``min_x=None``
+        removes the walls (as published)."""
+        if min_x is None:
+            self.core.clear_workspace_walls()
+            return
         lo = [_float(v, n) for v, n in ((min_x, "min_x"), (min_y, "min_y"), (min_z, "min_z"))]
         hi = [_float(v, n) for v, n in ((max_x, "max_x"), (max_y, "max_y"), (max_z, "max_z"))]
-        self.core.set_workspace_walls(lo, hi)
+        self.core.set_workspace_walls(lo, hi, rgba=rgba_colour(rgba))
 
     def clear_workspace_walls(self) -> None:
         self.core.clear_workspace_walls()
 
     # ------------------------------------------------------------------ custom frames
+    @published_keywords(name="transform_name")
     def add_custom_transform(self, transform_name: str, xyz: Sequence[float], rpy: Sequence[float],
                              parent_frame: Optional[str] = None) -> None:
         """A named frame at xyz/rpy relative to ``parent_frame`` (default: planning frame); usable
@@ -736,6 +853,7 @@ class GeneralCommander:
         pose = tf.xyzrpy_to_matrix(_vec(xyz, 3, "xyz") + _vec(rpy, 3, "rpy"))
         self.core.add_custom_frame(transform_name, pose, parent_frame)
 
+    @published_keywords(name="transform_name")
     def update_custom_transform_pose(self, transform_name: str, xyz: Optional[Sequence[float]] = None,
                                      rpy: Optional[Sequence[float]] = None, parent_frame: Optional[str] = None) -> None:
         """Change a custom frame's xyz and/or rpy (None: unchanged) and/or its parent."""
@@ -748,6 +866,7 @@ class GeneralCommander:
             pose = tf.xyzrpy_to_matrix(new)
         self.core.update_custom_frame(transform_name, pose, parent_frame)
 
+    @published_keywords(name="transform_name")
     def remove_custom_transform(self, transform_name: str) -> None:
         self.core.remove_custom_frame(transform_name)
 

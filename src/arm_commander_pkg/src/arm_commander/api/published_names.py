@@ -21,7 +21,8 @@ from typing import Any, Callable, Dict, Optional, TypeVar
 
 from arm_commander.validation.imports import import_spec
 
-__all__ = ["published_keywords", "ControllerState", "echo", "CORE_FACTORIES", "core_for_robot"]
+__all__ = ["published_keywords", "ControllerState", "echo", "CORE_FACTORIES", "core_for_robot",
+           "GeneralCommanderFactory"]
 
 _log = logging.getLogger("arm_commander.api")
 F = TypeVar("F", bound=Callable[..., Any])
@@ -90,3 +91,23 @@ def core_for_robot(robot_name: str, kind: str = "ros", options: Optional[Dict[st
         raise ValueError(f"core_kind: {kind!r} is not a core kind (known: {', '.join(sorted(CORE_FACTORIES))})")
     factory = import_spec(CORE_FACTORIES[kind], f"{kind} core factory")
     return factory(robot_name, **dict(options or {}))
+
+
+class GeneralCommanderFactory:
+    """The published factory (phased out there too): one GeneralCommander per robot name.
+    ``GeneralCommanderFactory.get_object('panda_arm')`` warns and returns the shared commander."""
+
+    object_store: Dict[str, Any] = {}
+
+    @staticmethod
+    def get_object(moveit_group_name: str, fixed_frame: Optional[str] = None, **options: Any) -> Any:
+        """The commander of ``moveit_group_name`` (created on first use with ``options``:
+        the keywords of GeneralCommander)."""
+        from arm_commander.api.general_commander import GeneralCommander  # here: that module imports this one
+
+        _log.warning("GeneralCommanderFactory is phased out: construct GeneralCommander(%r) directly",
+                     moveit_group_name)
+        store = GeneralCommanderFactory.object_store
+        if moveit_group_name not in store:
+            store[moveit_group_name] = GeneralCommander(moveit_group_name, fixed_frame, **options)
+        return store[moveit_group_name]

@@ -6,6 +6,9 @@ Three kinds, combined in :class:`PathConstraints`:
   reference orientation. The deviation is the rotation vector of ``R_ref^T R_link`` (the
   rotation from the reference to the link, in the reference's axes); each of its components
   must stay within the tolerance about that axis. (MoveIt's ``ROTATION_VECTOR`` parameterisation.)
+  A tolerance of pi or more (up to 2*pi, the published arm_commander's 6.28 idiom) leaves that
+  axis free: the rotation about it is taken out first (swing-twist decomposition), and only the
+  deviation about the constrained axes counts (:func:`orientation_deviation`).
 * :class:`PositionConstraint`: a link's origin stays inside a box (``minimum``/``maximum``
   corners in the box frame, which is the scene frame unless ``box_pose`` places it).
 * :class:`JointConstraint`: a joint stays within ``[minimum, maximum]`` (absolute bounds, not
@@ -28,7 +31,11 @@ from arm_commander.planning.errors import InvalidInputError, UnknownNameError
 from arm_commander.validation.checks import finite_vector, is_number, is_sequence
 
 __all__ = ["OrientationConstraint", "PositionConstraint", "JointConstraint", "PathConstraints",
-           "ConstraintChecker", "rotation_matrix"]
+           "ConstraintChecker", "rotation_matrix", "orientation_deviation", "MAX_ORIENTATION_TOLERANCE"]
+
+#: Largest orientation tolerance [rad] (2*pi, with room for the published 6.28 written as 6.2832);
+#: pi or more means free about that axis.
+MAX_ORIENTATION_TOLERANCE = 2.0 * math.pi + 1e-3
 
 
 def rotation_matrix(value, name: str = "orientation") -> np.ndarray:
@@ -79,8 +86,9 @@ class OrientationConstraint:
         R = rotation_matrix(self.orientation, "orientation constraint: orientation")
         R.setflags(write=False)
         tol = _vector3(self.tolerance, "orientation constraint: tolerance")
-        if any(t <= 0 or t > math.pi for t in tol):
-            raise InvalidInputError(f"orientation constraint: tolerance {list(tol)} must be in (0, pi] rad per axis")
+        if any(t <= 0 or t > MAX_ORIENTATION_TOLERANCE for t in tol):
+            raise InvalidInputError(f"orientation constraint: tolerance {list(tol)} must be in (0, 2*pi] rad per "
+                                    "axis (pi or more: free about that axis; over 2*pi: degrees given?)")
         object.__setattr__(self, "orientation", R)
         object.__setattr__(self, "tolerance", tol)
 
@@ -194,6 +202,35 @@ def _log3(R: np.ndarray) -> np.ndarray:
     return np.asarray(pin.log3(R))
 
 
+def orientation_deviation(R: np.ndarray, free: Tuple[bool, ...]) -> np.ndarray:
+    """The deviation [rad about x, y, z] of the rotation ``R`` (reference to link, in the
+    reference's axes) that a constraint free about the ``free`` axes checks (0 on those).
+
+    None free: the rotation vector of ``R``. One free axis a: the swing that carries a onto
+    ``R``'s a (any rotation about a itself is allowed). Two free: the twist angle about the one
+    constrained axis. All free: zeros.
+    """
+    n_free = sum(free)
+    if n_free == 0:
+        return _log3(R)
+    out = np.zeros(3)
+    if n_free == 3:
+        return out
+    if n_free == 1:
+        a = free.index(True)
+        v = R[:, a]
+        axis = np.cross(np.eye(3)[a], v)
+        s, c = float(np.linalg.norm(axis)), float(np.clip(v[a], -1.0, 1.0))
+        if s < 1e-12:   # a kept (no swing) or flipped (a half turn about an undetermined axis)
+            return out if c > 0 else np.where(np.arange(3) == a, 0.0, math.pi)
+        return axis / s * math.atan2(s, c)
+    b = free.index(False)
+    x, y, z, w = tf.matrix_to_quaternion(R)
+    angle = 2.0 * math.atan2((x, y, z)[b], w)
+    out[b] = (angle + math.pi) % (2.0 * math.pi) - math.pi
+    return out
+
+
 class ConstraintChecker:
     """Path constraints compiled for one robot model (names resolved, bounds intersected)."""
 
@@ -209,7 +246,9 @@ class ConstraintChecker:
         for c in constraints.orientation:
             link = ee if c.link is None else c.link
             fid = robot.frame_id(link)  # UnknownNameError names the link
-            self._orientation.append((c, link, fid, c.orientation.T.copy(), np.asarray(c.tolerance)))
+            free = tuple(t >= math.pi for t in c.tolerance)   # pi or more: free about that axis
+            if not all(free):   # a constraint free about every axis constrains nothing
+                self._orientation.append((c, link, fid, c.orientation.T.copy(), np.asarray(c.tolerance), free))
         self._position = []
         for pc in constraints.position:
             link = ee if pc.link is None else pc.link
@@ -256,8 +295,8 @@ class ConstraintChecker:
         if not self._orientation and not self._position:
             return True
         oMf = self._placements(q, self._data if data is None else data)
-        for _, _, fid, RrefT, tol in self._orientation:
-            if np.any(np.abs(_log3(RrefT @ oMf[fid].rotation)) > tol):
+        for _, _, fid, RrefT, tol, free in self._orientation:
+            if np.any(np.abs(orientation_deviation(RrefT @ oMf[fid].rotation, free)) > tol):
                 return False
         for _, _, fid, inv, lo, hi in self._position:
             p = inv[:3, :3] @ oMf[fid].translation + inv[:3, 3]
@@ -275,8 +314,8 @@ class ConstraintChecker:
                 out.append(f"joint constraint {jc.joint} in [{jc.minimum:.6g}, {jc.maximum:.6g}]: value {q[i]:.6g}")
         if self._orientation or self._position:
             oMf = self._placements(q, self._data if data is None else data)
-            for c, link, fid, RrefT, tol in self._orientation:
-                err = _log3(RrefT @ oMf[fid].rotation)
+            for c, link, fid, RrefT, tol, free in self._orientation:
+                err = orientation_deviation(RrefT @ oMf[fid].rotation, free)
                 if np.any(np.abs(err) > tol):
                     out.append(f"orientation constraint on {link}: deviation {np.round(err, 4).tolist()} rad "
                                f"about the reference x, y, z exceeds tolerance {list(c.tolerance)}")

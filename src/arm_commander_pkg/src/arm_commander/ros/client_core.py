@@ -113,7 +113,7 @@ class RosCore(CommanderCore):
             lost_node_timeout: a move whose action server has been gone this long ends ABORTED.
             state_sync_timeout: after a move, wait at most this long for the joint state of
                 its end to arrive here [wall s].
-            node_name: base name of the anonymous node started here if the process has none.
+            node_name: base name of the anonymous node started if the process has none.
         """
         super().__init__()
         client_compat.ensure_node(node_name)
@@ -152,8 +152,7 @@ class RosCore(CommanderCore):
         if not self.motion.connect(deadline):
             raise CommanderNodeError(f"the move action {self.names['move']} is not available")
 
-    # The published arm_commander's extras (by robot name, controller_select, invoke_service).
-    for_robot = classmethod(client_compat.core_for_robot)
+    for_robot = classmethod(client_compat.core_for_robot)   # the published API's extras: client_compat
     select_controller = client_compat.core_select_controller
     invoke_service = staticmethod(client_compat.invoke_service)
 
@@ -325,9 +324,9 @@ class RosCore(CommanderCore):
         T = pose_matrix(pose, f"object {name!r} pose", error=InvalidInputError)
         if not isinstance(name, str):
             raise InvalidInputError(f"object name: {name!r} must be a non-empty string")
-        msg = scene_object_msg(name, shape, T, reference_frame, rgba_colour(rgba, f"object {name!r} rgba",
-                                                                             error=InvalidInputError))
-        self._changing_call("add_object", AddSceneObject, "add object", object=msg)
+        rgba = rgba_colour(rgba, f"object {name!r} rgba", error=InvalidInputError)
+        self._changing_call("add_object", AddSceneObject, "add object",
+                            object=scene_object_msg(name, shape, T, reference_frame, rgba))
 
     def add_box(self, name, size, pose, reference_frame=None, rgba=None) -> None:
         self._add(name, _shape(name, Box, tuple(size)), pose, reference_frame, rgba)
