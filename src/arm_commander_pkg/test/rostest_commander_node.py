@@ -45,6 +45,7 @@ from arm_commander_pkg.srv import (  # noqa: E402
     RemoveSceneObject,
     SaveNamedPoses,
     SetCellFramePose,
+    SetWorkspaceWalls,
 )
 from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
@@ -326,7 +327,13 @@ def test_scene_markers(at_start):
     sub = rospy.Subscriber(f"{NS}/scene_markers", MarkerArray, arrays.append, queue_size=10)
     try:
         marked = box(P + "marked", [0.1, 0.2, 0.3], [0.3, -0.5, 1.0])
+        marked.rgba = [1.0, 0.0, 0.0, 0.5]   # the published rgba=: drawn in it, reported back
         assert srv("scene/add_object", AddSceneObject)(object=marked).success
+        plain = box(P + "plain", [0.1, 0.1, 0.1], [0.3, 0.5, 1.0])
+        plain.rgba = [1.0, 0.0, 0.0, 2.0]   # out of [0, 1]: refused, nothing added
+        bad = srv("scene/add_object", AddSceneObject)(object=plain)
+        assert not bad.success and "rgba" in bad.message
+        assert list(srv("scene/get_object", GetSceneObject)(name=P + "marked", frame="").object.rgba) == marked.rgba
 
         def marker_of(name):
             if not arrays:
@@ -338,6 +345,13 @@ def test_scene_markers(at_start):
         assert m.header.frame_id == "world" and np.allclose([m.pose.position.x, m.pose.position.y], [0.3, -0.5])
         assert arrays[-1].markers[0].action == Marker.DELETEALL
         assert marker_of("tank_wall_x_pos") is not None
+        assert (m.color.r, m.color.g, m.color.b, m.color.a) == (1.0, 0.0, 0.0, 0.5)
+        walls = srv("scene/set_workspace_walls", SetWorkspaceWalls)
+        assert walls(minimum=[-2.0, -2.0, -0.5], maximum=[2.0, 2.0, 2.5], rgba=[0.0, 0.0, 1.0, 0.1]).success
+        w = wait_for(lambda: marker_of("workspace_walls"), "a marker of the workspace walls")
+        assert w.type == Marker.CUBE and np.allclose([w.scale.x, w.scale.z, w.color.b, w.color.a], [4.0, 3.0, 1.0, 0.1])
+        assert srv("scene/clear_workspace_walls", Trigger)().success
+        wait_for(lambda: arrays and marker_of("workspace_walls") is None, "markers without the walls")
         srv("scene/remove_object", RemoveSceneObject)(name=P + "marked")
         wait_for(lambda: arrays and marker_of(P + "marked") is None and marker_of("tank_floor") is not None,
                  "markers without the removed object")
