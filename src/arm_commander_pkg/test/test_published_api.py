@@ -368,3 +368,30 @@ def test_controller_select_and_invoke_service(commander):
     assert outcome.state is S.SUCCEEDED, outcome
     with pytest.raises(RuntimeError, match="ROS core"):
         commander.invoke_service("/controller_manager/switch_controller", object, strictness=1)
+
+
+def test_panda_arm_by_its_moveit_group_name(tmp_path, monkeypatch):
+    """``GeneralCommander('panda_arm')``: a config written by the setup assistant with
+    --group-names, found through ARM_COMMANDER_ROBOT_CONFIGS."""
+    import pybullet_data
+
+    from arm_commander.planning.robot_registry import ROBOT_CONFIGS_ENV
+    from arm_commander.planning.setup_assistant import main
+
+    urdf = f"{pybullet_data.getDataPath()}/franka_panda/panda.urdf"
+    out = tmp_path / "robots" / "panda.yaml"
+    assert main(["--urdf", urdf, "--samples", "300", "--accel-limits", "10", "--group-names", "panda_arm",
+                 "--output", str(out)]) == 0
+    monkeypatch.setenv(ROBOT_CONFIGS_ENV, str(out.parent))
+    assert find_robot_config("panda_arm") == str(out)
+    panda = GeneralCommander("panda_arm", core_kind="inprocess", core_options=dict(
+        cell=None, real_time_factor=5.0, planning_backend="local"))
+    try:
+        assert panda.name == "panda_arm" and panda.END_EFFECTOR_LINK == panda.core.robot_config.end_effector_link
+        assert panda.core.joint_names()[0] == "panda_joint1"
+        panda.add_box_to_scene("panda_box", [0.1] * 3, [0.5, 0.4, 0.3], rgba=[0, 1, 0, 1])
+        assert panda.core.get_object("panda_box").rgba == (0.0, 1.0, 0.0, 1.0)
+        assert np.allclose(panda.pose_in_frame_as_xyzq(query_link="panda_link7"),
+                           panda.pose_in_frame_as_xyzq("panda_link7"))
+    finally:
+        panda.core.shutdown()
