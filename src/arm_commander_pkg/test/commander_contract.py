@@ -834,7 +834,9 @@ def test_remaining_scene_and_query_functions(commander, tmp_path):
     cyl = P + "cylinder"
     commander.add_cylinder_to_scene(cyl, 0.05, 0.3, [0.0, 0.0, 0.5], reference_frame="tank")
     assert np.allclose(commander.get_object_pose_as_xyzrpy(cyl)[:3], [0.75, 0.0, 1.0])
-    commander.add_sphere_to_scene(P + "ball", 0.04, [0.3, -0.5, 1.2])
+    commander.add_sphere_to_scene(P + "ball", 0.04, [0.3, -0.5, 1.2], rgba=[0.0, 1.0, 0.0, 0.5])
+    assert commander.core.get_object(P + "ball").rgba == (0.0, 1.0, 0.0, 0.5)   # the published rgba=
+    assert commander.core.get_object(cyl).rgba is None
     assert set(commander.list_object_names()) == {name, cyl, P + "ball"}
     commander.remove_object(cyl)
     assert cyl not in commander.list_object_names()
