@@ -12,16 +12,21 @@ Accepted (:func:`resolve_resource`):
 
 ``http(s)://`` and other schemes are refused. Every error is a :class:`ResourcePathError`
 naming the value.
+
+:func:`resolve_resource_path` is the stricter form the scene's mesh files use: a plain path is
+left as it is (the caller's file checks apply), a ``package://`` path may not leave its package,
+and the package is found through rospkg first when it is importable.
 """
 from __future__ import annotations
 
 import os
 import re
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import Dict, List, Optional, Sequence, Tuple, Type
 
 from arm_commander.validation.checks import short_repr
 
-__all__ = ["ResourcePathError", "ros_package_path", "find_package", "resolve_resource"]
+__all__ = ["ResourcePathError", "ros_package_path", "find_package", "resolve_resource",
+           "package_directory", "resolve_resource_path"]
 
 #: Depth of folders searched below each ROS_PACKAGE_PATH entry (workspaces nest packages a few deep).
 MAX_DEPTH = 6
@@ -126,3 +131,48 @@ def resolve_resource(uri_or_path: str, search_path: Optional[Sequence[str]] = No
     if os.path.isabs(path):
         return path
     return _relative(path, value, search_path)
+
+
+def package_directory(name: str, *, error: Type[Exception] = ValueError) -> str:
+    """The directory of ROS package ``name`` (rospkg's index when importable, else
+    ``ROS_PACKAGE_PATH``), or ``error`` naming it."""
+    try:
+        import rospkg  # the ROS installation's package index; optional
+    except ImportError:
+        rospkg = None
+    if rospkg is not None:
+        try:
+            return str(rospkg.RosPack().get_path(name))
+        except rospkg.ResourceNotFound:
+            pass  # ROS_PACKAGE_PATH below may still know it (rospkg caches its index)
+    folder = find_package(name)
+    if folder is None:
+        raise error(f"package://{name}/: unknown ROS package {name!r} (not found by rospkg nor on "
+                    f"ROS_PACKAGE_PATH={os.pathsep.join(ros_package_path()) or '(empty)'})")
+    return folder
+
+
+def resolve_resource_path(path: str, what: str = "path", *, error: Type[Exception] = ValueError) -> str:
+    """A file path for ``path``: a plain path unchanged, ``file://<abs path>`` stripped, and
+    ``package://<package>/<relative path>`` inside that package's directory (never outside it)."""
+    if not isinstance(path, str) or not path:
+        raise error(f"{what}: expected a file path or a file:// or package:// URL, got {short_repr(path)}")
+    if path.startswith("file://"):
+        rest = path[len("file://"):]
+        if rest.startswith("localhost/"):
+            rest = rest[len("localhost"):]
+        if not rest.startswith("/"):
+            raise error(f"{what} {path!r}: a file:// URL needs an absolute path (file:///dir/file.stl)")
+        return rest
+    if path.startswith("package://"):
+        package, _, relative = path[len("package://"):].partition("/")
+        if not package or not relative:
+            raise error(f"{what} {path!r}: expected package://<package>/<path inside the package>")
+        root = os.path.realpath(package_directory(package, error=error))
+        full = os.path.realpath(os.path.join(root, relative))
+        if os.path.commonpath([root, full]) != root:
+            raise error(f"{what} {path!r}: the path leaves the package directory {root}")
+        return full
+    if re.match(r"^[A-Za-z][A-Za-z0-9+.-]*://", path):
+        raise error(f"{what} {path!r}: unsupported URL scheme (use a file path, file:// or package://)")
+    return path
