@@ -260,6 +260,7 @@ def main(argv=None) -> int:
         rospy.init_node("bench_commander", anonymous=True, disable_signals=True)
         core = RosCore("commander", connect_timeout=WALL_TIMEOUT)
         gc = GeneralCommander(core, name="bench")
+        gc.set_scaling(1.0, 1.0)   # the figures are at full speed (commanders start at the config's 0.1)
         if not gc.wait_for_ready_to_move(WALL_TIMEOUT):
             raise RuntimeError("the commander did not become ready")
         ok(gc.move_to_joint_pose(START), "start")

@@ -164,6 +164,7 @@ def bench_commander() -> dict:
     manager = None
     try:
         gc = GeneralCommander(core, name="bench")
+        gc.set_scaling(1.0, 1.0)   # as before the config's default scaling (0.1); build_demo_manager sets 0.5 velocity
         gc.wait_for_ready_to_move(60)
         manager = build_demo_manager(gc, name=f"bench{next(_names)}", tick_rate_hz=20.0, velocity_scaling=0.5)
         manager.start()

@@ -108,6 +108,13 @@ range_finder:
 water_motion:
   max_cartesian_speed: 0.1   # m/s
 
+# Speed of every CGRAS move: the GeneralCommander's velocity and acceleration scaling, (0, 1]. The
+# commander starts at the robot config's conservative default (0.1, as MoveIt's); CGRAS was built
+# and tested at the full joint limits, and sets that here (the water_motion cap still applies).
+arm_speed:
+  velocity_scaling: 1.0
+  acceleration_scaling: 1.0
+
 # Calibration acceptance (cgras.calibration).
 calibration:
   min_tags: 3

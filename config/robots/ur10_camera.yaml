@@ -7,6 +7,8 @@ base_frame: world
 planning_joints: [shoulder_pan_joint, shoulder_lift_joint, elbow_joint, wrist_1_joint, wrist_2_joint,
   wrist_3_joint]
 end_effector_link: ee_tip
+default_velocity_scaling: 0.1
+default_acceleration_scaling: 0.1
 joint_limits:
   shoulder_pan_joint: {lower: -6.283185307179586, upper: 6.283185307179586, max_velocity: 2.16, max_acceleration: 4.32,
     acceleration_source: default}

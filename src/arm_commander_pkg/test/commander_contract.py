@@ -72,6 +72,8 @@ def contract_commander(core):
     """Generator of the ``commander`` fixture: a fresh commander at START over ``core``."""
     _cleanup(core)
     gc = GeneralCommander(core, name="contract")
+    assert gc.get_scaling() == core.default_scaling()       # the robot config's default_*_scaling
+    gc.set_scaling(1.0, 1.0)  # tests run at full speed; commanders start at the robot config's 0.1
     assert gc.wait_for_ready_to_move(60.0), "the core did not become ready"
     outcome = gc.move_to_joint_pose(START)
     assert outcome.state is S.SUCCEEDED, f"cannot move to START: {outcome}"
@@ -117,7 +119,8 @@ def _assert_at(commander, xyz=None, rpy=None, frame=None, tol=POS_TOL):
 
 
 def _expect_error(outcome, *needles, code=None):
-    assert outcome.state is S.ERROR, f"expected ERROR, got {outcome}"
+    # Bad input and unplannable targets end ABORTED, as the published arm_commander.
+    assert outcome.state is S.ABORTED, f"expected ABORTED, got {outcome}"
     for needle in needles:
         assert str(needle) in outcome.message, f"{needle!r} not named in: {outcome.message}"
     if code is not None:
@@ -375,9 +378,11 @@ def test_move_displacement_is_a_straight_line(commander):
 def test_multi_positions_and_multi_poses(commander):
     start = commander.pose_in_frame_as_xyzrpy()
     x, y, z = start[:3]
-    outcome = commander.move_to_multi_positions([[x, y - 0.08, None], [None, None, z - 0.08], [x - 0.05, None, None]])
+    # None components: the start pose's values (published semantics), not the previous waypoint's.
+    outcome = commander.move_to_multi_positions([[x, y - 0.08, None], [None, y - 0.08, z - 0.08],
+                                                 [x - 0.05, None, z - 0.04]])
     assert outcome.state is S.SUCCEEDED, outcome
-    _assert_at(commander, [x - 0.05, y - 0.08, z - 0.08], start[3:])
+    _assert_at(commander, [x - 0.05, y, z - 0.04], start[3:])
     commander.reset_state()
     waypoints = [[x, y, z - 0.08] + start[3:], [x, y, z] + start[3:5] + [start[5] + 0.3]]
     outcome = commander.move_to_multi_poses(waypoints)
@@ -590,7 +595,7 @@ def test_bad_move_inputs_end_in_error_naming_the_value(commander):
     for run, needles, code in cases:
         outcome = run()
         _expect_error(outcome, *needles, code=code)
-        assert commander.get_commander_state() is S.ERROR
+        assert commander.get_commander_state() is S.ABORTED
         commander.reset_state()
     _still(commander, before)
     assert commander.list_object_names() == objects
@@ -634,15 +639,16 @@ def test_bad_scene_inputs_raise_and_change_nothing(commander):
 # ============================================================================ outcomes
 def test_outcomes_belong_to_their_command_and_commander(commander):
     failed = commander.move_to_named_pose("no_such_pose")
-    assert failed.state is S.ERROR
+    assert failed.state is S.ABORTED
     commander.reset_state()
     done = commander.move_to_joint_pose(FAR)
     assert done.state is S.SUCCEEDED and done.command_id != failed.command_id
-    assert commander.get_outcome(failed.command_id).state is S.ERROR
+    assert commander.get_outcome(failed.command_id).state is S.ABORTED
     assert "no_such_pose" in commander.get_outcome(failed.command_id).message
     commander.reset_state()
     # A second commander on the same core: its commands never touch the first one's records.
     other = GeneralCommander(commander.core, name="contract-other")
+    other.set_scaling(1.0, 1.0)   # tests run at full speed; commanders start at the robot config's 0.1
     assert other.wait_for_ready_to_move(10.0)
     mine = commander.get_latest_outcome()
     result = other.move_to_joint_pose(START)
@@ -651,7 +657,7 @@ def test_outcomes_belong_to_their_command_and_commander(commander):
     assert commander.get_latest_outcome() == mine
     other.reset_state()
     other_failed = other.move_to_named_pose("no_such_pose")
-    assert other_failed.state is S.ERROR
+    assert other_failed.state is S.ABORTED
     assert commander.get_commander_state() is S.READY and commander.get_latest_outcome() == mine
     # Snapshots do not change behind the caller's back.
     snapshot = commander.get_latest_outcome()

@@ -449,7 +449,7 @@ def test_named_pose_files_stay_in_the_allowed_dirs(at_start, pose_dir, tmp_path)
                  (str(pose_dir / "empty.yaml"), "may replace"), ("/", "outside"), ("/tmp", "outside")]
     for path, needle in bad_saves:
         r = answered(save, f"save {path}", path=path)
-        assert not r.success and needle in r.message and r.error_code != 0, (path, r.message)
+        assert not r.success and needle in r.message and r.error_code != C.SUCCESS, (path, r.message)
     bad_loads = bad_saves[:8] + [(str(pose_dir / "sub"), "directory"), (str(pose_dir / "empty.yaml"), "no named pose"),
                                  (str(outside / "poses.yaml"), "outside")]
     for path, needle in bad_loads:
@@ -528,7 +528,7 @@ def test_malformed_goals_are_rejected_with_the_reason(at_start, mover, joints):
         assert status == GoalStatus.REJECTED, (goal.kind, needle, status)
         assert result.error_code == C.INVALID_INPUT and needle in result.message.lower(), result.message
     status, result = move(mover, MoveRequest.named("no_such_pose"))
-    assert status == GoalStatus.ABORTED and result.state == "ERROR" and result.error_code == C.UNKNOWN_NAME
+    assert status == GoalStatus.ABORTED and result.state == "ABORTED" and result.error_code == C.UNKNOWN_NAME
     assert "no_such_pose" in result.message and not result.moved
     assert np.max(np.abs(joints.positions() - before)) < 1e-3
 
@@ -636,6 +636,8 @@ def test_another_clients_goals_do_not_change_this_commanders_state(at_start, mov
     core = RosCore("commander")
     try:
         mine = GeneralCommander(core, name="mine")
+        assert mine.get_scaling() == (0.1, 0.1)             # the node's robot config's default_*_scaling
+        mine.set_scaling(1.0, 1.0)  # tests run at full speed; commanders start at the robot config's 0.1
         assert mine.wait_for_ready_to_move(WALL)
         # Another client's goal runs and succeeds; this commander stays READY with no outcome.
         other = Goal(mover, goal_from_request(MoveRequest.joint(FAR)))
@@ -666,6 +668,7 @@ def test_servo_twist_updates_keep_the_session_alive_and_cancel_stops_it(at_start
     core = RosCore("commander")
     try:
         gc = GeneralCommander(core, name="servo")
+        gc.set_scaling(1.0, 1.0)  # tests run at full speed; commanders start at the robot config's 0.1
         assert gc.wait_for_ready_to_move(WALL)
         z0 = gc.pose_in_frame_as_xyzrpy()[2]
         outcome = gc.servo_robot([0.0, 0.0, 0.02, 0.0, 0.0, 0.0], wait=False, deadman_timeout=0.5)

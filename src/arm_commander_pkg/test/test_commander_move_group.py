@@ -153,13 +153,15 @@ def test_displacement_along_the_axes_of_a_frame(mg):
     assert np.allclose(problem.waypoints[0][:3, :3], T0[:3, :3])
 
 
-def test_multi_positions_fill_from_the_previous_waypoint(mg):
+def test_multi_positions_fill_from_the_start_pose(mg):
+    # As the published arm_commander: a None component is the start pose's value, not the
+    # previous waypoint's.
     T0 = _ee(mg, START)
     problem = mg.resolve(MoveRequest.multi_positions([[0.5, None, None], [None, 0.1, None], [None, None, 1.0]]), START)
     ends = [T[:3, 3] for T in problem.waypoints]
     assert np.allclose(ends[0], [0.5, T0[1, 3], T0[2, 3]])
-    assert np.allclose(ends[1], [0.5, 0.1, T0[2, 3]])
-    assert np.allclose(ends[2], [0.5, 0.1, 1.0])
+    assert np.allclose(ends[1], [T0[0, 3], 0.1, T0[2, 3]])
+    assert np.allclose(ends[2], [T0[0, 3], T0[1, 3], 1.0])
     assert all(np.allclose(T[:3, :3], T0[:3, :3]) for T in problem.waypoints)
 
 

@@ -39,7 +39,8 @@ def test_planning_failures_and_exceptions_map_to_codes():
     assert plan_code(PlanStatus.INVALID_GOAL, "goal in collision with box") is C.COLLISION
     assert plan_code(PlanStatus.INVALID_START, "violates path constraint 0") is C.CONSTRAINT_VIOLATED
     assert plan_code(PlanStatus.CANCELLED, "") is C.CANCELLED
-    assert failure_state(C.CANCELLED) is S.ABORTED and failure_state(C.UNREACHABLE) is S.ERROR
+    assert failure_state(C.CANCELLED) is S.ABORTED and failure_state(C.UNREACHABLE) is S.ABORTED
+    assert failure_state(C.INVALID_INPUT) is S.ABORTED and failure_state(C.NOT_READY) is S.ERROR
     assert error_code_of(StaleStateError("old")) is C.NOT_READY
     assert error_code_of(RuntimeError("boom")) is C.INTERNAL
 
@@ -122,7 +123,7 @@ def test_a_run_reports_planning_then_execution_progress(core):
 
 def test_a_bad_request_never_reaches_the_executor(core):
     outcome = MoveRun(core.move_context, "home", core.robot_time()).run()
-    assert outcome.result.state is S.ERROR and outcome.result.error_code is C.INVALID_INPUT
+    assert outcome.result.state is S.ABORTED and outcome.result.error_code is C.INVALID_INPUT
     assert "expected a MoveRequest, got str" in outcome.result.message and outcome.trajectory is None
     named = MoveRun(core.move_context, MoveRequest.named("no_such_pose"), core.robot_time()).run()
     assert named.result.error_code is C.UNKNOWN_NAME and "no_such_pose" in named.result.message

@@ -59,6 +59,7 @@ def core():
 @pytest.fixture
 def commander(core):
     gc = GeneralCommander(core, name=f"test{next(_names)}", command_timeout=120.0)
+    gc.set_scaling(1.0, 1.0)  # tests run at full speed; commanders start at the robot config's 0.1
     assert gc.wait_for_ready_to_move(WAIT)
     outcome = gc.move_to_joint_pose(START, wait=True)
     assert outcome.state is S.SUCCEEDED, outcome
@@ -266,7 +267,7 @@ def test_servo_moves_for_its_duration(commander):
 def test_error_outcomes_are_failures_with_the_commanders_message(commander):
     unknown = DoMoveNamedPose("nowhere", arm_commander=commander, named_pose="nowhere")
     assert run(unknown) == Status.FAILURE
-    assert "ERROR" in unknown.failure_message and "UNKNOWN_NAME" in unknown.failure_message
+    assert "ABORTED" in unknown.failure_message and "UNKNOWN_NAME" in unknown.failure_message
     assert "'nowhere'" in unknown.failure_message
     far = DoMoveXYZ("far", arm_commander=commander, position=[5.0, 5.0, 5.0])
     assert run(far) == Status.FAILURE

@@ -34,6 +34,7 @@ def core():
 @pytest.fixture
 def service(core, tmp_path):
     gc = GeneralCommander(core, name="demo_test", command_timeout=120.0)
+    gc.set_scaling(1.0, 1.0)  # tests run at full speed; commanders start at the robot config's 0.1
     assert gc.wait_for_ready_to_move(WAIT)
     assert gc.move_to_joint_pose(START, wait=True).state is GeneralCommanderStates.SUCCEEDED
     gc.reset_state()

@@ -10,7 +10,8 @@ logical entities of the application, read from `config/cgras_scene.yaml`:
 * ``ee_rotation_poses``: [roll, pitch, yaw] in the tank frame, ``null`` = current value at use.
 * ``tiles``: the report's list of ``{tile_x, tile_y, origin_position: [x, y], ee_rotation}``.
 * ``middle_position``, ``tilt_rotation``, ``tolerances``, ``range_finder`` (``min_distance``,
-  ``reaction_time``), ``water_motion`` (``max_cartesian_speed``), ``calibration``.
+  ``reaction_time``), ``water_motion`` (``max_cartesian_speed``), ``arm_speed`` (``velocity_scaling``,
+  ``acceleration_scaling``: what the CGRAS manager sets on its commander), ``calibration``.
 
 Regions of the scene are boxes of the end-effector tip in the tank frame.
 
@@ -110,6 +111,11 @@ class CGRASSceneModel(TaskSceneModel):
         self.range_min_distance = self._positive_key("range_finder", "min_distance", 0.05)
         self.range_reaction_time = self._positive_key("range_finder", "reaction_time", 0.25)
         self.water_max_speed = self._positive_key("water_motion", "max_cartesian_speed", 0.1)
+        # The arm's speed: velocity and acceleration scaling (missing: 0.1, the commanders' default).
+        self.arm_speed = tuple(self._positive_key("arm_speed", key, 0.1) for key in ("velocity_scaling",
+                                                                                      "acceleration_scaling"))
+        if max(self.arm_speed) > 1.0:
+            raise self.error("arm_speed", f"scaling factors are in (0, 1], got {list(self.arm_speed)}")
         self.calibration_min_tags = int(self._positive_key("calibration", "min_tags", 3))
         self.calibration_max_error_px = self._positive_key("calibration", "max_reprojection_error_px", 2.0)
         for name in ("work",):

@@ -197,6 +197,7 @@ def build_cgras_manager(arm_commander: Any, camera: Any = None,
     context = TaskContext(manager.namespace, scene)
     builder = CGRASTreeBuilder(arm_commander, scene, context, camera, output_dir)
     apply_tank_pose(arm_commander, scene)
+    arm_commander.set_scaling(*scene.arm_speed)   # config/cgras_scene.yaml arm_speed (commanders start at 0.1)
     subtrees = {"CalibrateTask": builder.calibrate_task, "MoveNamedPoseTask": builder.move_named_pose_task,
                 "CaptureTask": builder.capture_task, "CaptureAllTask": builder.capture_all_task}
     for task_name in TASK_NAMES:

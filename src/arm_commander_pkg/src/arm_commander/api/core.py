@@ -35,6 +35,7 @@ import numpy as np
 from arm_commander.api.handles import MoveHandle, MovePhase, MoveResult
 from arm_commander.api.joint_states import JointStateBuffer, JointStateRecording, JointStateSample
 from arm_commander.api.requests import MoveRequest, ServoRequest
+from arm_commander.validation.planning_limits import DEFAULT_SCALING
 
 __all__ = ["MovePhase", "MoveResult", "MoveHandle", "JointStateSample", "JointStateBuffer",
            "JointStateRecording", "SceneObjectInfo", "CommanderCore"]
@@ -77,6 +78,11 @@ class CommanderCore(abc.ABC):
         """Stop threads/processes and release resources (idempotent)."""
 
     # -------------------------------------------------------------- description
+    def default_scaling(self) -> Tuple[float, float]:
+        """(velocity, acceleration) scaling a GeneralCommander starts with: the robot config's
+        ``default_velocity_scaling`` / ``default_acceleration_scaling`` (default 0.1 each, as MoveIt)."""
+        return DEFAULT_SCALING, DEFAULT_SCALING
+
     @abc.abstractmethod
     def joint_names(self) -> Tuple[str, ...]:
         """The planning group's joints, in configuration order."""

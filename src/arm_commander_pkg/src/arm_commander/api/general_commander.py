@@ -112,8 +112,11 @@ class GeneralCommander:
         # Settings applied to every following move (copied into each MoveRequest).
         self._planning_time = 5.0
         self._planner: Optional[str] = None
-        self._velocity_scaling = 1.0
-        self._acceleration_scaling = 1.0
+        # The robot config's default_velocity_scaling / default_acceleration_scaling (0.1 unless
+        # it says otherwise, as MoveIt), not the full speed: set_max_velocity_scaling_factor overrides.
+        velocity, acceleration = core.default_scaling()
+        self._velocity_scaling = _float(velocity, "default velocity scaling", unit=True)
+        self._acceleration_scaling = _float(acceleration, "default acceleration scaling", unit=True)
         self._max_cartesian_speed: Optional[float] = None
         self._goal_tolerance: List[Optional[float]] = [0.0, None, None]   # joint, position, orientation
         self._ee_link: Optional[str] = None
@@ -262,7 +265,7 @@ class GeneralCommander:
         try:
             request = build()
         except (TargetError, ValueError, TypeError) as exc:
-            self._end(cid, S.ERROR, CommanderErrorCode.INVALID_INPUT, str(exc))
+            self._end(cid, S.ABORTED, CommanderErrorCode.INVALID_INPUT, str(exc))
             return self.get_outcome(cid)  # type: ignore[return-value]
         try:
             handle = self.core.servo(request) if servo else self.core.execute(request)  # type: ignore[arg-type]
@@ -400,8 +403,10 @@ class GeneralCommander:
     def move_to_multi_positions(self, xyz_list: Sequence[Sequence[Optional[float]]],
                                 reference_frame: Optional[str] = None, wait: bool = True,
                                 accept_fraction: float = 0.9999) -> CommandOutcome:
-        """A straight-line path through positions (None components: the previous waypoint's,
-        the first's: the current pose's), orientation kept."""
+        """A straight-line path through positions, orientation kept. A None component takes the
+        value of the pose where the move starts (read in ``reference_frame``), as the published
+        arm_commander: ``[[0.5, None, None], [None, 0.1, None]]`` passes (0.5, y0, z0) then
+        (x0, 0.1, z0), not (0.5, 0.1, z0)."""
         return self._run(f"move_to_multi_positions({len(xyz_list) if hasattr(xyz_list, '__len__') else '?'})",
                          lambda: MoveRequest.multi_positions(xyz_list, reference_frame,
                                                              accept_fraction=_fraction(accept_fraction),
@@ -425,13 +430,24 @@ class GeneralCommander:
     def servo_robot(self, twist: Any, frame: Optional[str] = None, time: Optional[float] = None,  # noqa: A002
                     wait: bool = True, deadman_timeout: float = 0.5) -> CommandOutcome:
         """Servo the end-effector with a twist [vx, vy, vz, wx, wy, wz] (or a Twist /
-        TwistStamped) in ``frame`` (default: planning frame) for ``time`` seconds; ``time`` None
-        or 0: until ``abort_move`` or the deadman (no :meth:`servo_update` for
-        ``deadman_timeout`` s). Stops (ABORTED) before a singularity or a collision."""
-        duration = None if time in (None, 0, 0.0) else time
+        TwistStamped) in ``frame`` (default: planning frame) for ``time`` seconds (> 0); ``time``
+        None: until ``abort_move`` or the deadman (no :meth:`servo_update` for
+        ``deadman_timeout`` s). Stops (ABORTED) before a singularity or a collision.
+
+        ``time`` 0, negative or not finite moves nothing: the command ends ABORTED with
+        INVALID_INPUT naming the value (the published servo_robot's default ``time=0`` servoed
+        for no time and returned True; ours says so instead of silently doing nothing)."""
         settings = self._settings()
-        return self._run("servo_robot", lambda: ServoRequest.of(twist, frame, duration, link=settings["link"],
-                                                                deadman_timeout=deadman_timeout), wait, servo=True)
+
+        def build() -> ServoRequest:
+            if time is not None:
+                try:
+                    finite_float(time, "servo_robot time", positive=True)
+                except ValueError as exc:
+                    raise ValueError(f"{exc}: nothing moved (time=None servos until abort_move() "
+                                     "or the deadman)") from None
+            return ServoRequest.of(twist, frame, time, link=settings["link"], deadman_timeout=deadman_timeout)
+        return self._run(f"servo_robot(time={short_repr(time)})", build, wait, servo=True)
 
     def servo_update(self, twist: Any) -> None:
         """Give the active servo command a new twist (refreshes its deadman)."""
@@ -748,8 +764,22 @@ class GeneralCommander:
             pose = tf.xyzrpy_to_matrix(new)
         self.core.update_custom_frame(transform_name, pose, parent_frame)
 
-    def remove_custom_transform(self, transform_name: str) -> None:
-        self.core.remove_custom_frame(transform_name)
+    def remove_custom_transform(self, transform_name: Optional[str] = None) -> None:
+        """Remove custom frame ``transform_name`` (ValueError naming it if there is none); with no
+        name (None), remove every custom frame, as the published arm_commander (the cell's frames
+        stay). The frames removed are logged."""
+        if transform_name is not None:
+            self.core.remove_custom_frame(transform_name)
+            return
+        names = self.core.custom_frame_names()
+        for name in reversed(names):          # children (added later) before their parents
+            try:
+                self.core.remove_custom_frame(name)
+            except ValueError:
+                if name in self.core.custom_frame_names():
+                    raise                     # not gone meanwhile (another client): a real failure
+        _log.info("%s: remove_custom_transform(): removed every custom frame (%s)", self.name,
+                  ", ".join(names) or "none")
 
     def list_custom_transforms(self) -> List[str]:
         return self.core.custom_frame_names()

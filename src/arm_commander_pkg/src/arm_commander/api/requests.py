@@ -272,7 +272,7 @@ class MoveRequest:
 
     @classmethod
     def multi_positions(cls, xyz_list: Any, frame: Optional[str] = None, **settings: Any) -> "MoveRequest":
-        """A cartesian path through positions (None components = the previous waypoint's)."""
+        """A cartesian path through positions (None components = the start pose's, as published)."""
         if not is_sequence(xyz_list) or len(xyz_list) == 0:
             raise TargetError(f"xyz_list: expected a non-empty list of [x, y, z], got {short_repr(xyz_list)}")
         _check_waypoint_count(len(xyz_list), "xyz_list")

@@ -1,8 +1,9 @@
 """States of the GeneralCommander and the outcome record of one command.
 
 The lifecycle (report section 5.1): INIT until the commander has a robot state, then READY.
-A move makes it BUSY; the command ends in SUCCEEDED, ABORTED (cancelled, preempted, stopped by
-the robot's safety) or ERROR (the command was invalid or could not be planned). `reset_state()`
+A move makes it BUSY; the command ends in SUCCEEDED, ABORTED (as the published arm_commander: the
+input was bad, it could not be planned, it was cancelled or preempted, the driver or the robot's
+safety stopped it) or ERROR (the system failed: no robot state or driver, an internal error). `reset_state()`
 returns from a final state to READY. Only one command is active at a time.
 """
 from __future__ import annotations
@@ -35,21 +36,82 @@ FINAL_STATES = frozenset({GeneralCommanderStates.SUCCEEDED, GeneralCommanderStat
 
 
 class CommanderErrorCode(enum.IntEnum):
-    """Why a command ended; SUCCESS for a completed one. Mirrors the move action's codes."""
+    """Why a command ended; SUCCESS for a completed one.
 
-    SUCCESS = 0
-    INVALID_INPUT = 1        # NaN, wrong lengths, unknown names, malformed targets
-    UNKNOWN_NAME = 2         # named pose, frame, object or link not known
-    UNREACHABLE = 3          # no IK solution / out of the workspace
-    COLLISION = 4            # target or path in collision
-    PLANNING_FAILED = 5      # planner found no path in time
-    CONSTRAINT_VIOLATED = 6
-    CARTESIAN_INCOMPLETE = 7 # linear path only partly achievable
-    CANCELLED = 8            # abort_move() or a cancelled goal
-    EXECUTION_FAILED = 9     # the driver aborted (tolerances, protective stop, e-stop)
-    NOT_READY = 10           # a command while another is active or before reset_state()
-    TIMEOUT = 11
-    INTERNAL = 12
+    The values are those of MoveIt's ``moveit_msgs/MoveItErrorCodes`` (SUCCESS = 1, FAILURE =
+    99999, negative values for failures), so a program ported from the published arm_commander
+    that compares codes with MoveItErrorCodes keeps working. Our names come first; MoveIt's
+    names of the same value are aliases (``CommanderErrorCode.NO_IK_SOLUTION is UNREACHABLE``),
+    and MoveIt's other codes are members too, so every MoveIt value converts.
+
+    Codes of ours without a MoveIt counterpart lie outside MoveIt's range, at -1001 and below:
+    UNKNOWN_NAME (-1001), CARTESIAN_INCOMPLETE (-1002), NOT_READY (-1003).
+    """
+
+    SUCCESS = 1
+    INVALID_INPUT = -16        # NaN, wrong lengths, malformed targets (MoveIt: INVALID_GOAL_CONSTRAINTS)
+    UNKNOWN_NAME = -1001       # named pose, frame, object or link not known
+    UNREACHABLE = -31          # no IK solution / out of the workspace (MoveIt: NO_IK_SOLUTION)
+    COLLISION = -12            # target or path in collision (MoveIt: GOAL_IN_COLLISION)
+    PLANNING_FAILED = -1       # planner found no path in time
+    CONSTRAINT_VIOLATED = -13  # (MoveIt: GOAL_VIOLATES_PATH_CONSTRAINTS)
+    CARTESIAN_INCOMPLETE = -1002  # linear path only partly achievable
+    CANCELLED = -7             # abort_move() or a cancelled goal (MoveIt: PREEMPTED)
+    EXECUTION_FAILED = -4      # the driver aborted: tolerances, protective stop (MoveIt: CONTROL_FAILED)
+    NOT_READY = -1003          # a command while another is active, no robot state, no driver
+    TIMEOUT = -6               # (MoveIt: TIMED_OUT)
+    INTERNAL = 99999           # (MoveIt: FAILURE)
+    # MoveIt's names of the same values (aliases).
+    INVALID_GOAL_CONSTRAINTS = -16
+    NO_IK_SOLUTION = -31
+    GOAL_IN_COLLISION = -12
+    GOAL_VIOLATES_PATH_CONSTRAINTS = -13
+    PREEMPTED = -7
+    CONTROL_FAILED = -4
+    TIMED_OUT = -6
+    FAILURE = 99999
+    # MoveIt's remaining codes (we do not produce them; here so that every MoveIt value converts).
+    INVALID_MOTION_PLAN = -2
+    MOTION_PLAN_INVALIDATED_BY_ENVIRONMENT_CHANGE = -3
+    UNABLE_TO_AQUIRE_SENSOR_DATA = -5
+    START_STATE_IN_COLLISION = -10
+    START_STATE_VIOLATES_PATH_CONSTRAINTS = -11
+    GOAL_CONSTRAINTS_VIOLATED = -14
+    INVALID_GROUP_NAME = -15
+    INVALID_ROBOT_STATE = -17
+    INVALID_LINK_NAME = -18
+    INVALID_OBJECT_NAME = -19
+    FRAME_TRANSFORM_FAILURE = -21
+    COLLISION_CHECKING_UNAVAILABLE = -22
+    ROBOT_STATE_STALE = -23
+    SENSOR_INFO_STALE = -24
+    COMMUNICATION_FAILURE = -25
+    START_STATE_INVALID = -26
+    GOAL_STATE_INVALID = -27
+    UNRECOGNIZED_GOAL_TYPE = -28
+    CRASH = -29
+    ABORT = -30
+
+    @property
+    def failure_state(self) -> "GeneralCommanderStates":
+        """The final state of a command that ended with this (failure) code.
+
+        As the published arm_commander: a move that cannot be planned, whose input is bad, or
+        that was cancelled or stopped ends ABORTED. ERROR is kept for failures of the system
+        rather than of the command (NOT_READY: no robot state, no driver, busy; INTERNAL: an
+        unexpected exception), where the published one ended ERROR for the unexpected goal
+        statuses (rejected, lost). SUCCESS gives SUCCEEDED.
+        """
+        if self is CommanderErrorCode.SUCCESS:
+            return GeneralCommanderStates.SUCCEEDED
+        if self in (CommanderErrorCode.NOT_READY, CommanderErrorCode.INTERNAL):
+            return GeneralCommanderStates.ERROR
+        return GeneralCommanderStates.ABORTED
+
+
+#: Codes of ours outside MoveIt's range (documented in the CommanderErrorCode docstring).
+EXTRA_ERROR_CODES = frozenset({CommanderErrorCode.UNKNOWN_NAME, CommanderErrorCode.CARTESIAN_INCOMPLETE,
+                               CommanderErrorCode.NOT_READY})
 
 
 @dataclass

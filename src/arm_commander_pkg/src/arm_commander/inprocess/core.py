@@ -220,6 +220,9 @@ class InProcessCore(CommanderCore):
     def link_names(self) -> Tuple[str, ...]:
         return tuple(self.move_group.robot.link_names)
 
+    def default_scaling(self) -> Tuple[float, float]:
+        return self.robot_config.default_velocity_scaling, self.robot_config.default_acceleration_scaling
+
     def info(self) -> Dict[str, Any]:
         out = {"core": self.core_id, "real_time_factor": self.sim_config.real_time_factor,
                "robot_time": round(self.robot_time(), 3),
@@ -403,7 +406,7 @@ class InProcessCore(CommanderCore):
             request = request if request.link else dataclasses.replace(request, link=link)
         except (MoveError, TargetError, ValueError) as exc:
             err = error_from_exception(exc)
-            handle._finish(MoveResult(S.ERROR, err.code, err.message))
+            handle._finish(MoveResult(err.code.failure_state, err.code, err.message))
             return handle
         io = ServoIO(robot=self.move_group.robot, joint_states=self.joint_states,
                      frame_pose=lambda frame, q: self.move_group.frame_pose(frame, None, q),

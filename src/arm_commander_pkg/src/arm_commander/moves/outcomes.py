@@ -59,8 +59,10 @@ def cartesian_code(status: CartesianStatus) -> CommanderErrorCode:
 
 
 def failure_state(code: CommanderErrorCode) -> GeneralCommanderStates:
-    """The final state of a move that ended before execution: ABORTED when cancelled, else ERROR."""
-    return S.ABORTED if code is C.CANCELLED else S.ERROR
+    """The final state of a move that ended before execution (``CommanderErrorCode.failure_state``:
+    ABORTED for bad input, planning failures and cancels, as the published arm_commander; ERROR
+    for NOT_READY and INTERNAL)."""
+    return C(code).failure_state
 
 
 def error_code_of(exc: BaseException) -> CommanderErrorCode:

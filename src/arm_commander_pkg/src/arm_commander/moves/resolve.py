@@ -204,18 +204,18 @@ class _CartesianMove:
         return self._problem(PoseGoal(goal_T, self.link), (), goal_T)
 
     def waypoints(self) -> PlanningProblem:
-        """Cartesian waypoints; None components come from the previous waypoint (the first: now)."""
+        """Cartesian waypoints; None components come from the pose at the start of the move (in
+        the waypoint's frame), as the published arm_commander documents, not from the previous
+        waypoint."""
         q, frames, T_frame = self.q, self.frames, self.T_frame
         waypoints = []
-        previous = np.linalg.inv(T_frame) @ self.T_link              # in the request frame
         for spec in self.request.targets:
             if spec.frame is not None and spec.frame != self.frame:
                 T_spec = frames.pose(spec.frame, q)
-                world = T_spec @ _fill_pose(spec, np.linalg.inv(T_spec) @ T_frame @ previous)
+                world = T_spec @ _fill_pose(spec, np.linalg.inv(T_spec) @ self.T_link)
             else:
-                world = T_frame @ _fill_pose(spec, previous)
+                world = T_frame @ _fill_pose(spec, np.linalg.inv(T_frame) @ self.T_link)
             waypoints.append(world)
-            previous = np.linalg.inv(T_frame) @ world
         return self._problem(None, tuple(waypoints), waypoints[-1])
 
     def single_target(self) -> PlanningProblem:

@@ -25,6 +25,8 @@ File layout (YAML)::
     workspace_bound:                      # optional: where frames and objects may be placed
       minimum: [-3.0, -3.0, -1.0]         # (planning frame, m; default: from the arm's reach,
       maximum: [3.0, 3.0, 3.0]            # arm_commander.planning.workspace_bound)
+    default_velocity_scaling: 0.1         # optional, (0, 1]: the commander's starting velocity and
+    default_acceleration_scaling: 0.1     # acceleration scaling (MoveIt's joint_limits.yaml default 0.1)
 
 ``driver`` (:class:`~.driver_interfaces.DriverInterfaces`) names the robot driver's action,
 topics and services; missing keys take the Universal Robots ROS driver's names.
@@ -48,10 +50,14 @@ from arm_commander.planning.errors import InvalidInputError, ModelError, Unknown
 from arm_commander.planning.urdf_tree import UrdfTree, movable, read_urdf_tree
 from arm_commander.validation.config_loader import ConfigError, from_mapping, read_yaml_file, spec
 
-__all__ = ["RobotConfig", "RobotConfigError", "CONFIG_VERSION"]
+__all__ = ["RobotConfig", "RobotConfigError", "CONFIG_VERSION", "DEFAULT_SCALING"]
 
 #: Format version written into (and required from) the config files.
 CONFIG_VERSION = 1
+
+#: The velocity and acceleration scaling a commander starts with when the config names none:
+#: MoveIt's conservative default (its setup assistant writes 0.1 into joint_limits.yaml).
+DEFAULT_SCALING = 0.1
 
 
 class RobotConfigError(InvalidInputError, ConfigError):
@@ -113,6 +119,8 @@ class _Document:
     planning_joints: List[str] = spec(non_empty=True)  # required: spec() without a default
     driver: DriverInterfaces = spec(default_factory=DriverInterfaces)
     workspace_bound: Optional[_Bound] = None
+    default_velocity_scaling: float = spec(default=DEFAULT_SCALING, positive=True, maximum=1.0)
+    default_acceleration_scaling: float = spec(default=DEFAULT_SCALING, positive=True, maximum=1.0)
 
 
 Fail = Callable[[str, str], NoReturn]
@@ -131,7 +139,8 @@ class RobotConfig:
     ``acceleration_limits`` (per planning joint), ``allowed_collisions`` ((a, b, reason), ...),
     ``acm_samples``, ``acm_seed``, ``named_poses`` (name -> tuple in joint order), ``driver``
     (the driver's interface names), ``workspace_bound`` ((minimum, maximum) or None: the
-    reach-based default of :mod:`.workspace_bound`).
+    reach-based default of :mod:`.workspace_bound`), ``default_velocity_scaling`` and
+    ``default_acceleration_scaling`` (what a GeneralCommander starts with; default 0.1).
     """
 
     source: str
@@ -150,6 +159,8 @@ class RobotConfig:
     named_poses: Mapping[str, Tuple[float, ...]]
     driver: DriverInterfaces = DriverInterfaces()
     workspace_bound: Optional[Tuple[Tuple[float, ...], Tuple[float, ...]]] = None
+    default_velocity_scaling: float = DEFAULT_SCALING
+    default_acceleration_scaling: float = DEFAULT_SCALING
 
     @classmethod
     def load(cls, path: str) -> "RobotConfig":
@@ -184,7 +195,8 @@ class RobotConfig:
                    tuple(lim.max_velocity for lim in limits), tuple(lim.max_acceleration for lim in limits),
                    entries, acm.samples, acm.seed, poses, doc.driver,
                    None if doc.workspace_bound is None else (tuple(doc.workspace_bound.minimum),
-                                                             tuple(doc.workspace_bound.maximum)))
+                                                             tuple(doc.workspace_bound.maximum)),
+                   float(doc.default_velocity_scaling), float(doc.default_acceleration_scaling))
 
     def robot_model(self):
         """The RobotModel of the planning group, with the config's limits."""

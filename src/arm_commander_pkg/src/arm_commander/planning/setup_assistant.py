@@ -11,7 +11,9 @@ The generated config holds everything that makes "a new arm is a config change" 
 * ``allowed_collisions``: the ACM sampled as in :mod:`.acm`, each disabled pair with its reason
   (adjacent / always / never) and the sample count and seed that produced it;
 * ``named_poses``: ``zero`` (all zeros, or the nearest collision-free configuration) and ``home``
-  (see :func:`compute_home_pose`), both collision-free under the sampled ACM.
+  (see :func:`compute_home_pose`), both collision-free under the sampled ACM;
+* ``default_velocity_scaling`` / ``default_acceleration_scaling``: 0.1, MoveIt's conservative
+  default, what a GeneralCommander starts with (edit it for a faster arm).
 
 Command line (``rosrun arm_commander_pkg setup_assistant`` or ``python -m
 arm_commander.planning.setup_assistant``)::
@@ -36,6 +38,7 @@ from arm_commander.planning.acm import REASONS, sample_allowed_collisions
 from arm_commander.planning.errors import InvalidInputError, ModelError, UnknownNameError
 from arm_commander.planning.robot_config import CONFIG_VERSION, RobotConfig, RobotConfigError
 from arm_commander.planning.urdf_tree import UrdfTree, attribute, movable, read_urdf_tree
+from arm_commander.validation.planning_limits import DEFAULT_SCALING
 
 __all__ = ["RobotConfig", "RobotConfigError", "generate_robot_config", "write_robot_config",
            "auto_end_effector", "chain_joints", "compute_home_pose", "compute_zero_pose", "main",
@@ -274,6 +277,9 @@ def generate_robot_config(urdf_path: str, joints: str | Sequence[str] = "auto",
         "base_frame": robot.base_frame,
         "planning_joints": list(robot.joint_names),
         "end_effector_link": robot.end_effector_link,
+        # What a commander starts with (MoveIt's setup assistant writes 0.1 into joint_limits.yaml).
+        "default_velocity_scaling": DEFAULT_SCALING,
+        "default_acceleration_scaling": DEFAULT_SCALING,
         "joint_limits": {
             j: {"lower": float(lo), "upper": float(hi), "max_velocity": float(v), "max_acceleration": float(a),
                 "acceleration_source": src}

@@ -138,6 +138,8 @@ class RosCore(CommanderCore):
         self._ee = info.end_effector_link
         self._links = tuple(info.link_names)
         self._robot_name = info.robot_name
+        scaling = json.loads(info.info_json or "{}").get("default_scaling")   # the node's robot config's
+        self._default_scaling = (float(scaling[0]), float(scaling[1])) if scaling else super().default_scaling()
         self.robot = self._load_robot_model()
 
         self.state = JointStateMonitor(joint_states_topic, self._joint_names, self.joint_states)
@@ -238,6 +240,9 @@ class RosCore(CommanderCore):
 
     def link_names(self) -> Tuple[str, ...]:
         return self._links
+
+    def default_scaling(self) -> Tuple[float, float]:
+        return self._default_scaling
 
     def info(self) -> Dict[str, Any]:
         info = self._call("get_robot_info", GetRobotInfo, "robot info")

@@ -106,7 +106,7 @@ class MotionClient:
                                   f"got {type(request).__name__}")
             goal = to_goal(request.validated())
         except (TargetError, ValueError) as exc:
-            handle._finish(self._result(S.ERROR, C.INVALID_INPUT, str(exc)))
+            handle._finish(self._result(S.ABORTED, C.INVALID_INPUT, str(exc)))
             return handle
         client = self._servo_client if servo else self._move_client
         if self._closed or not action_server_connected(client):
@@ -182,7 +182,7 @@ class MotionClient:
         if status == GoalStatus.RECALLED:
             return self._result(S.ABORTED, C.CANCELLED, "cancelled before the node started it")
         if status == GoalStatus.REJECTED:
-            return self._result(S.ERROR, C.INVALID_INPUT, text or "rejected by the commander node")
+            return self._result(S.ABORTED, C.INVALID_INPUT, text or "rejected by the commander node")
         return self._result(S.ABORTED, C.INTERNAL,
                             f"the commander node ended the goal (status {status}) without a result: {text}")
 

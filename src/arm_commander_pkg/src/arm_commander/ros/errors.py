@@ -80,7 +80,7 @@ def raise_for(code: int, message: str) -> None:
 def service_handler(response_cls, what: str) -> Callable:
     """Decorator of a service callback ``fn([self,] request) -> dict of response fields``.
 
-    The dict gets ``success=True, error_code=0`` unless it says otherwise; an exception becomes
+    The dict gets ``success=True, error_code=SUCCESS`` (1) unless it says otherwise; an exception becomes
     ``success=False`` with its error code and message (unexpected ones are logged with the
     traceback). Response classes without success/error_code fields get the dict as is.
     """

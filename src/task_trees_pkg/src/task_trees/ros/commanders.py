@@ -22,18 +22,22 @@ from arm_commander.api.general_commander import GeneralCommander
 
 def inprocess_commander(*, robot_config: str = "", cell: str = "", cell_arg: str = "", sim_config: str = "",
                         real_time_factor: Optional[float] = None, initial_positions: Optional[Sequence[float]] = None,
-                        name: str = "arm", command_timeout: float = 600.0, ready_timeout: float = 120.0
+                        name: str = "arm", command_timeout: float = 600.0, ready_timeout: float = 120.0,
+                        velocity_scaling: Optional[float] = None, acceleration_scaling: Optional[float] = None
                         ) -> GeneralCommander:
     """A GeneralCommander over a new InProcessCore. Empty `robot_config` / `sim_config` take the
     in-process core's defaults (its robot config and config/sim_driver.yaml); `cell` is a cell
     description YAML path, a 'module:function' factory (called with `cell_arg`), or '' for the
-    robot alone."""
+    robot alone. `velocity_scaling` / `acceleration_scaling`: None keeps the robot config's
+    default scaling (0.1 unless it says otherwise)."""
     from arm_commander.inprocess.core import InProcessCore
 
     core = InProcessCore(robot_config or None, cell or None, cell_arg=cell_arg, sim_config=sim_config or None,
                          real_time_factor=real_time_factor, initial_positions=initial_positions,
                          ready_timeout=ready_timeout)
-    return GeneralCommander(core, name=name, command_timeout=command_timeout)
+    commander = GeneralCommander(core, name=name, command_timeout=command_timeout)
+    commander.set_scaling(velocity_scaling, acceleration_scaling)
+    return commander
 
 
 def ros_commander(**options: Any) -> GeneralCommander:
@@ -45,7 +49,10 @@ def ros_commander(**options: Any) -> GeneralCommander:
                            f"({exc}); use commander_factory:=task_trees.ros.commanders:inprocess_commander") from exc
     name = options.pop("name", "arm")
     command_timeout = float(options.pop("command_timeout", 600.0))
-    return GeneralCommander(RosCore(**options), name=name, command_timeout=command_timeout)
+    scaling = options.pop("velocity_scaling", None), options.pop("acceleration_scaling", None)
+    commander = GeneralCommander(RosCore(**options), name=name, command_timeout=command_timeout)
+    commander.set_scaling(*scaling)   # None: the robot config's default scaling (0.1 unless it says otherwise)
+    return commander
 
 
 class JointStatePublisher:

@@ -148,7 +148,7 @@ class MoveActionServer:
         except ValueError as exc:  # TargetError for a malformed goal (other exceptions: guarded_goal)
             message = short_text(exc)
             rospy.logwarn(f"commander: move goal {goal_id} rejected: {message}")
-            handle.set_rejected(result_msg(self._result(S.ERROR, C.INVALID_INPUT, message)), message)
+            handle.set_rejected(result_msg(self._result(S.ABORTED, C.INVALID_INPUT, message)), message)
             return
         busy = self.arbiter.acquire(goal_id, request.description)
         if busy is not None:

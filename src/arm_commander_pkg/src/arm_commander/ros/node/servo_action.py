@@ -170,7 +170,7 @@ class ServoActionServer:
         except (TargetError, ValueError) as exc:
             code = C.UNKNOWN_NAME if "unknown" in str(exc) else C.INVALID_INPUT
             message = short_text(exc)
-            gh.set_rejected(servo_result_msg(MoveResult(S.ERROR, code, message)), message)
+            gh.set_rejected(servo_result_msg(MoveResult(S.ABORTED, code, message)), message)
             return
         busy = self.arbiter.acquire(goal_id, request.description)
         if busy is not None:
