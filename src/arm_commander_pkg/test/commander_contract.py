@@ -343,10 +343,16 @@ def test_move_to_position_partial_and_in_a_frame(commander):
     outcome = commander.move_to_position(z=start[2] - 0.1)
     assert outcome.state is S.SUCCEEDED, outcome
     _assert_at(commander, [start[0], start[1], start[2] - 0.1], start[3:])
+    # The outcome carries the target as the published move_to_position returned it (a PoseStamped).
+    assert outcome.header.frame_id == commander.get_world_reference_frame()
+    assert np.allclose([outcome.position.x, outcome.pose.position.y, outcome.target.pose.position.z],
+                       [start[0], start[1], start[2] - 0.1], atol=1e-9)
+    assert np.allclose(tf.matrix_to_rpy(outcome.pose.as_matrix()[:3, :3]), start[3:], atol=1e-6)
     commander.reset_state()
     in_tank = commander.pose_in_frame_as_xyzrpy(reference_frame="tank")
-    outcome = commander.move_to_position(x=0.05, reference_frame="tank", cartesian=True)
-    assert outcome.state is S.SUCCEEDED, outcome
+    outcome = commander.move_to_position(x=0.05, reference_frame="tank", cartesian=True, wait=False)
+    assert outcome.header.frame_id == "tank" and outcome.position.x == 0.05      # known at once
+    assert _wait_final(commander) is S.SUCCEEDED, commander.get_latest_outcome()
     _assert_at(commander, [0.05, in_tank[1], in_tank[2]], in_tank[3:], frame="tank")
 
 
@@ -383,6 +389,10 @@ def test_multi_positions_and_multi_poses(commander):
                                                  [x - 0.05, None, z - 0.04]])
     assert outcome.state is S.SUCCEEDED, outcome
     _assert_at(commander, [x - 0.05, y, z - 0.04], start[3:])
+    # The published return value: the waypoints in the planning frame, the start first.
+    assert [[p.position.x, p.position.y, p.position.z] for p in outcome.waypoints] == pytest.approx(
+        [[x, y, z], [x, y - 0.08, z], [x, y - 0.08, z - 0.08], [x - 0.05, y, z - 0.04]], abs=1e-9)
+    assert outcome.position.x == pytest.approx(x - 0.05, abs=1e-9)
     commander.reset_state()
     waypoints = [[x, y, z - 0.08] + start[3:], [x, y, z] + start[3:5] + [start[5] + 0.3]]
     outcome = commander.move_to_multi_poses(waypoints)
@@ -591,6 +601,12 @@ def test_bad_move_inputs_end_in_error_naming_the_value(commander):
         (lambda: commander.move_displacement(dz=float("inf")), ["inf"], C.INVALID_INPUT),
         (lambda: commander.move_to_joint_pose([0.0, -1.5, 9.0, -1.5, -1.5, 0.0]), ["elbow_joint"], None),
         (lambda: commander.rotate_to_orientation(roll=float("nan")), ["nan"], C.INVALID_INPUT),
+        # The published servo_robot(time=0) servoed for no time: ours says so (nothing moves).
+        (lambda: commander.servo_robot([0.0, 0.0, 0.02, 0.0, 0.0, 0.0], time=0), ["time", "> 0", "got 0"],
+         C.INVALID_INPUT),
+        (lambda: commander.servo_robot([0.0, 0.0, 0.02, 0.0, 0.0, 0.0], time=-1.0), ["time", "-1"], C.INVALID_INPUT),
+        (lambda: commander.servo_robot([0.0, 0.0, 0.02, 0.0, 0.0, 0.0], time=float("nan")), ["time", "nan"],
+         C.INVALID_INPUT),
     ]
     for run, needles, code in cases:
         outcome = run()
@@ -717,6 +733,13 @@ def test_custom_transforms(commander):
     commander.remove_custom_transform(name)
     assert name not in commander.list_custom_transforms()
     _expect_error(commander.move_to_position(z=0.0, reference_frame=name), name, code=C.UNKNOWN_NAME)
+    commander.reset_state()
+    # No name: every custom frame goes (the published behaviour); the cell's frames stay.
+    cell_frames = commander.list_cell_frames()
+    commander.add_custom_transform(P + "a", [0.0, 0.0, 0.5], [0.0, 0.0, 0.0])
+    commander.add_custom_transform(P + "b", [0.1, 0.0, 0.0], [0.0, 0.0, 0.0], parent_frame=P + "a")
+    commander.remove_custom_transform()
+    assert commander.list_custom_transforms() == [] and commander.list_cell_frames() == cell_frames
 
 
 def test_attach_and_detach(commander):
@@ -762,6 +785,16 @@ def test_speed_limits_hold_on_the_executed_path(commander):
         assert commander.move_to_joint_pose(FAR).state is S.SUCCEEDED
     peak = np.max(np.abs([s.velocity for s in rec.samples()]), axis=0)
     assert np.all(peak < 0.2 * 2.16 * 1.3), f"joint speeds {peak} above 20 % of the limits"
+    commander.reset_state()
+    # A new commander moves at the robot config's default scaling (0.1 of the limits, as MoveIt).
+    slow = GeneralCommander(commander.core, name="contract-default-speed")
+    assert slow.get_scaling() == commander.core.default_scaling() == (0.1, 0.1)
+    target = commander.current_joint_positions_as_list()
+    target[0] += 0.1
+    with _rec(commander) as rec:
+        assert slow.move_to_joint_pose(target).state is S.SUCCEEDED
+    peak = np.max(np.abs([s.velocity for s in rec.samples()]), axis=0)
+    assert 0.0 < peak[0] < 0.1 * 2.16 * 1.3, f"joint speeds {peak} above 10 % of the limits"
 
 
 def test_servo(commander):

@@ -9,6 +9,7 @@ import pytest
 
 from arm_commander.api.core import JointStateBuffer, JointStateSample, MovePhase
 from arm_commander.api.requests import MoveRequest
+from arm_commander.api.states import EXTRA_ERROR_CODES
 from arm_commander.api.states import CommanderErrorCode as C
 from arm_commander.api.states import GeneralCommanderStates as S
 from arm_commander.inprocess.core import InProcessCore
@@ -41,6 +42,34 @@ def test_planning_failures_and_exceptions_map_to_codes():
     assert plan_code(PlanStatus.CANCELLED, "") is C.CANCELLED
     assert failure_state(C.CANCELLED) is S.ABORTED and failure_state(C.UNREACHABLE) is S.ABORTED
     assert failure_state(C.INVALID_INPUT) is S.ABORTED and failure_state(C.NOT_READY) is S.ERROR
+
+
+def test_error_codes_are_moveit_error_codes():
+    # The values of moveit_msgs/MoveItErrorCodes; our names first, MoveIt's as aliases.
+    moveit = {"SUCCESS": 1, "FAILURE": 99999, "PLANNING_FAILED": -1, "INVALID_MOTION_PLAN": -2,
+              "MOTION_PLAN_INVALIDATED_BY_ENVIRONMENT_CHANGE": -3, "CONTROL_FAILED": -4,
+              "UNABLE_TO_AQUIRE_SENSOR_DATA": -5, "TIMED_OUT": -6, "PREEMPTED": -7,
+              "START_STATE_IN_COLLISION": -10, "START_STATE_VIOLATES_PATH_CONSTRAINTS": -11,
+              "START_STATE_INVALID": -26, "GOAL_IN_COLLISION": -12, "GOAL_VIOLATES_PATH_CONSTRAINTS": -13,
+              "GOAL_CONSTRAINTS_VIOLATED": -14, "GOAL_STATE_INVALID": -27, "UNRECOGNIZED_GOAL_TYPE": -28,
+              "INVALID_GROUP_NAME": -15, "INVALID_GOAL_CONSTRAINTS": -16, "INVALID_ROBOT_STATE": -17,
+              "INVALID_LINK_NAME": -18, "INVALID_OBJECT_NAME": -19, "FRAME_TRANSFORM_FAILURE": -21,
+              "COLLISION_CHECKING_UNAVAILABLE": -22, "ROBOT_STATE_STALE": -23, "SENSOR_INFO_STALE": -24,
+              "COMMUNICATION_FAILURE": -25, "CRASH": -29, "ABORT": -30, "NO_IK_SOLUTION": -31}
+    for name, value in moveit.items():
+        assert C[name] == value and C(value) is C[name], name
+    assert C.SUCCESS == 1 and C.INTERNAL is C.FAILURE and C.CANCELLED is C.PREEMPTED
+    assert C.UNREACHABLE is C.NO_IK_SOLUTION and C.COLLISION is C.GOAL_IN_COLLISION and C.TIMEOUT is C.TIMED_OUT
+    assert C.EXECUTION_FAILED is C.CONTROL_FAILED and C.INVALID_INPUT is C.INVALID_GOAL_CONSTRAINTS
+    assert C(-31).name == "UNREACHABLE"                       # our name is the canonical one
+    assert EXTRA_ERROR_CODES == {C.UNKNOWN_NAME, C.CARTESIAN_INCOMPLETE, C.NOT_READY}
+    assert all(c < -1000 and c not in moveit.values() for c in EXTRA_ERROR_CODES)
+    # Published outcome states: bad input, planning failures and cancels end ABORTED.
+    for code in (C.INVALID_INPUT, C.UNKNOWN_NAME, C.UNREACHABLE, C.COLLISION, C.PLANNING_FAILED,
+                 C.CONSTRAINT_VIOLATED, C.CARTESIAN_INCOMPLETE, C.CANCELLED, C.TIMEOUT, C.EXECUTION_FAILED):
+        assert code.failure_state is S.ABORTED, code
+    assert C.NOT_READY.failure_state is S.ERROR and C.INTERNAL.failure_state is S.ERROR
+    assert C.SUCCESS.failure_state is S.SUCCEEDED
     assert error_code_of(StaleStateError("old")) is C.NOT_READY
     assert error_code_of(RuntimeError("boom")) is C.INTERNAL
 

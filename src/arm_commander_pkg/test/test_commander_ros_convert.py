@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from arm_commander_pkg.msg import MoveGoal, MoveTarget, SceneObject
+from arm_commander_pkg.msg import MoveGoal, MoveResult, MoveTarget, SceneObject
 
 from arm_commander.api.constraints import JointConstraintSpec, OrientationConstraintSpec, PositionConstraintSpec
 from arm_commander.api.poses import TargetError
@@ -170,10 +170,20 @@ def test_service_errors_come_back_as_the_same_exception_class(exc, cls):
 
 
 def test_success_raises_nothing_and_internal_errors_are_not_value_errors():
-    raise_for(0, "")
+    raise_for(int(C.SUCCESS), "")            # SUCCESS is 1, as MoveItErrorCodes
     with pytest.raises(RuntimeError) as info:
         raise_for(int(C.INTERNAL), "worker died")
     assert not isinstance(info.value, ValueError) and "worker died" in str(info.value)
+
+
+def test_move_result_codes_are_the_commanders_moveit_values():
+    # The Move action's result constants are CommanderErrorCode's (MoveItErrorCodes) values.
+    for code in set(C):
+        if hasattr(MoveResult, code.name):
+            assert getattr(MoveResult, code.name) == int(code), code.name
+    assert MoveResult.SUCCESS == 1 and MoveResult.CANCELLED == -7 and MoveResult.UNREACHABLE == -31
+    with pytest.raises(RuntimeError, match="unknown error code 0"):   # the old SUCCESS value is refused
+        raise_for(0, "")
 
 
 def test_interface_names():

@@ -68,6 +68,21 @@ def test_panda_config(panda_file):
     assert config.acm().reason("panda_leftfinger", "panda_rightfinger") in ("always", "adjacent", "never")
 
 
+def test_default_scaling_is_written_and_read(ur10_file, panda_file, tmp_path):
+    # MoveIt's conservative 0.1 is written into generated configs and read back; a config
+    # without the keys gets 0.1 too; the committed UR10 config says 0.1.
+    for path in (ur10_file, panda_file, COMMITTED):
+        assert yaml.safe_load(Path(path).read_text())["default_velocity_scaling"] == 0.1
+        config = RobotConfig.load(path)
+        assert (config.default_velocity_scaling, config.default_acceleration_scaling) == (0.1, 0.1)
+    doc = yaml.safe_load(COMMITTED.read_text())
+    doc.update(urdf=str(UR10), default_velocity_scaling=0.5)
+    del doc["default_acceleration_scaling"]
+    (tmp_path / "fast.yaml").write_text(yaml.safe_dump(doc))
+    config = RobotConfig.load(tmp_path / "fast.yaml")
+    assert (config.default_velocity_scaling, config.default_acceleration_scaling) == (0.5, 0.1)
+
+
 def test_committed_ur10_config_is_current():
     config = RobotConfig.load(COMMITTED)
     assert Path(config.urdf_path) == UR10.resolve()
@@ -111,6 +126,8 @@ def _broken(tmp_path, source, edit):
     (lambda d: d.__setitem__("urdf", "nowhere.urdf"), "urdf", "does not exist"),
     (lambda d: d.__setitem__("config_version", 99), "config_version", "unsupported version 99"),
     (lambda d: d.__setitem__("base_frame", "base_link"), "base_frame", "not the root link"),
+    (lambda d: d.__setitem__("default_velocity_scaling", 1.5), "default_velocity_scaling", "must be <= 1"),
+    (lambda d: d.__setitem__("default_acceleration_scaling", 0.0), "default_acceleration_scaling", "must be > 0"),
 ])
 def test_loader_errors_name_file_key_and_problem(tmp_path, edit, key, problem):
     path = _broken(tmp_path, COMMITTED, edit)

@@ -73,6 +73,13 @@ def put_arm(rig, tile, z_level, rotation):
     rig.commander.reset_state()
 
 
+def test_the_scene_sets_the_arm_speed(rig):
+    # Commanders start at the robot config's conservative 0.1; CGRAS sets its own speed
+    # (config/cgras_scene.yaml arm_speed).
+    assert rig.core.default_scaling() == (0.1, 0.1)
+    assert rig.commander.get_scaling() == rig.scene.arm_speed == (1.0, 1.0)
+
+
 def test_init_branch_brings_the_arm_to_stow(rig):
     assert rig.manager.wait_for_ticks(5, 30)
     import time

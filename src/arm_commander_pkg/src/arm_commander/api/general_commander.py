@@ -22,8 +22,10 @@ Rules, and the choices made where the report leaves one open:
   issued a command with ``wait=False`` always finds a new outcome record to react to.
 * Every move takes ``wait``: True blocks until the command is final (bounded by
   ``command_timeout``, after which the move is aborted and ends ABORTED/TIMEOUT); False returns
-  at once. Either way the call returns a snapshot of the command's outcome (the published
-  arm_commander returned the target pose; read it with ``pose_in_frame`` if needed).
+  at once. Either way the call returns a snapshot of the command's outcome; where the published
+  arm_commander returned the target pose, the outcome carries it (``outcome.target``, and
+  ``.pose`` / ``.header`` / ``.position`` / ``.orientation`` as the published PoseStamped's and
+  Pose's; ``.waypoints`` for multi-waypoint moves), see :class:`CommandOutcome`.
 * ``abort_move(wait=False)`` requests the cancellation of the plan in progress or the motion
   and returns at once; ``abort_move(wait=True, timeout)`` returns once the arm is at rest (True)
   or the timeout passed (False).
@@ -62,6 +64,7 @@ from arm_commander.api.poses import (
 )
 from arm_commander.api.requests import MoveRequest, ServoRequest
 from arm_commander.api.states import CommanderBusyError, CommanderErrorCode, CommandOutcome, GeneralCommanderStates
+from arm_commander.api.target_pose import target_of
 from arm_commander.geometry import transforms as tf
 from arm_commander.validation.checks import finite_float, finite_vector, is_number, is_sequence, short_repr
 from arm_commander.validation.planning_limits import MAX_PLANNING_TIME
@@ -267,6 +270,10 @@ class GeneralCommander:
         except (TargetError, ValueError, TypeError) as exc:
             self._end(cid, S.ABORTED, CommanderErrorCode.INVALID_INPUT, str(exc))
             return self.get_outcome(cid)  # type: ignore[return-value]
+        if isinstance(request, MoveRequest):   # the target the published move_* returned
+            target, waypoints = target_of(request, self.core, request.link or self.get_end_effector_link())
+            with self._lock:
+                outcome.target, outcome.waypoints = target, waypoints
         try:
             handle = self.core.servo(request) if servo else self.core.execute(request)  # type: ignore[arg-type]
         except Exception as exc:  # a core that cannot even queue the move

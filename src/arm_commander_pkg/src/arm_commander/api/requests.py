@@ -86,6 +86,20 @@ class PoseSpec:
         return cls((float(p[0]), float(p[1]), float(p[2])), (None, None, None),
                    (float(q[0]), float(q[1]), float(q[2]), float(q[3])), frame)
 
+    def filled(self, current: np.ndarray) -> np.ndarray:
+        """This target as a 4x4 pose, its None components taken from ``current`` (both in the
+        target's frame); all angles None keep the current rotation as is (no rpy round trip)."""
+        T = np.array(current, dtype=float)
+        for i, v in enumerate(self.position):
+            if v is not None:
+                T[i, 3] = v
+        if self.quaternion is not None:
+            T[:3, :3] = tf.quaternion_to_matrix(self.quaternion)
+        elif any(v is not None for v in self.rpy):
+            now = tf.matrix_to_rpy(T[:3, :3])
+            T[:3, :3] = tf.rpy_to_matrix([float(c) if v is None else v for c, v in zip(now, self.rpy, strict=True)])
+        return T
+
     @property
     def complete(self) -> bool:
         """Whether no component is left to the current value."""

@@ -8,11 +8,12 @@ returns from a final state to READY. Only one command is active at a time.
 """
 from __future__ import annotations
 
+import copy
 import dataclasses
 import enum
 import time
 from dataclasses import dataclass, field
-from typing import Optional
+from typing import Any, List, Optional
 
 
 class GeneralCommanderStates(enum.Enum):
@@ -120,6 +121,16 @@ class CommandOutcome:
 
     Each command gets its own record, so a later command never overwrites the outcome an
     earlier caller is looking at.
+
+    Where the published arm_commander's move returned its target pose, the outcome carries it
+    (computed when the command was issued, None components filled in from the pose then):
+    ``target`` (a PoseStamped in the reference frame; for displacements and multi-waypoint moves
+    in the planning frame), and, so that code written for the published return value works
+    unchanged, ``pose`` and ``header`` (as a PoseStamped's) and ``position`` / ``orientation``
+    (as a Pose's). ``waypoints``: the waypoint Poses of a multi-waypoint move in the planning
+    frame, the start pose first (the published return value). Named and joint moves have no
+    target (the published ones returned None): reading ``pose`` then raises AttributeError
+    saying so. Unlike the published return value, the outcome is never None: read ``state``.
     """
 
     command_id: int
@@ -131,14 +142,42 @@ class CommandOutcome:
     execution_time: float = 0.0
     started_wall: float = field(default_factory=time.monotonic)
     ended_wall: Optional[float] = None
+    target: Any = None                      # PoseStamped (api.poses) or None
+    waypoints: Optional[List[Any]] = None   # Poses, start first (multi-waypoint moves)
 
     @property
     def done(self) -> bool:
         return self.state.is_final
 
+    def _target(self) -> Any:
+        if self.target is None:
+            raise AttributeError(f"command #{self.command_id} {self.description!r} has no target pose (the "
+                                 "published move_to_named_pose / move_to_joint_pose returned None)")
+        return self.target
+
+    @property
+    def pose(self) -> Any:
+        """The target Pose (as ``PoseStamped.pose`` of the published return value)."""
+        return self._target().pose
+
+    @property
+    def header(self) -> Any:
+        """The target's Header (its ``frame_id`` is the target's frame)."""
+        return self._target().header
+
+    @property
+    def position(self) -> Any:
+        """The target position (as ``Pose.position``)."""
+        return self._target().pose.position
+
+    @property
+    def orientation(self) -> Any:
+        """The target orientation quaternion (as ``Pose.orientation``)."""
+        return self._target().pose.orientation
+
     def copy(self) -> "CommandOutcome":
         """A snapshot of this record (callers get snapshots, so nobody mutates the commander's)."""
-        return dataclasses.replace(self)
+        return dataclasses.replace(self, target=copy.deepcopy(self.target), waypoints=copy.deepcopy(self.waypoints))
 
     def __str__(self) -> str:
         code = self.error_code.name

@@ -82,18 +82,7 @@ class PlanningProblem:
 
 def _fill_pose(spec: PoseSpec, current: np.ndarray) -> np.ndarray:
     """The pose of ``spec`` with None components taken from ``current`` (both in one frame)."""
-    T = np.array(current, dtype=float)
-    for i, v in enumerate(spec.position):
-        if v is not None:
-            T[i, 3] = v
-    if spec.quaternion is not None:
-        T[:3, :3] = tf.quaternion_to_matrix(spec.quaternion)
-    elif any(v is not None for v in spec.rpy):
-        now = tf.matrix_to_rpy(current[:3, :3])
-        rpy = [float(c) if v is None else v for c, v in zip(now, spec.rpy, strict=True)]
-        T[:3, :3] = tf.rpy_to_matrix(rpy)
-    # All angles None: the current rotation as is (no rpy round trip at gimbal lock).
-    return T
+    return spec.filled(current)
 
 
 def _xyz(values: Sequence[float]) -> Tuple[float, float, float]:

@@ -49,15 +49,12 @@ from arm_commander.planning.driver_interfaces import DriverInterfaces
 from arm_commander.planning.errors import InvalidInputError, ModelError, UnknownNameError
 from arm_commander.planning.urdf_tree import UrdfTree, movable, read_urdf_tree
 from arm_commander.validation.config_loader import ConfigError, from_mapping, read_yaml_file, spec
+from arm_commander.validation.planning_limits import DEFAULT_SCALING
 
 __all__ = ["RobotConfig", "RobotConfigError", "CONFIG_VERSION", "DEFAULT_SCALING"]
 
 #: Format version written into (and required from) the config files.
 CONFIG_VERSION = 1
-
-#: The velocity and acceleration scaling a commander starts with when the config names none:
-#: MoveIt's conservative default (its setup assistant writes 0.1 into joint_limits.yaml).
-DEFAULT_SCALING = 0.1
 
 
 class RobotConfigError(InvalidInputError, ConfigError):

@@ -14,7 +14,7 @@ any sensible straight-line sequence and much less than a careless 1e6 m.
 """
 from __future__ import annotations
 
-__all__ = ["MAX_PLANNING_TIME", "MIN_CARTESIAN_STEP", "MAX_CARTESIAN_STEPS", "MAX_WAYPOINTS",
+__all__ = ["MAX_PLANNING_TIME", "MIN_CARTESIAN_STEP", "MAX_CARTESIAN_STEPS", "MAX_WAYPOINTS", "DEFAULT_SCALING",
            "MAX_PATH_LENGTH_REACHES", "REACH_TOLERANCE"]
 
 #: Longest planning time budget of a request [s] (``planning_time``, ``PlannerOptions.time_limit``).
@@ -26,6 +26,9 @@ MIN_CARTESIAN_STEP = 1e-4
 MAX_CARTESIAN_STEPS = 5000
 #: Most waypoints (targets) of one request.
 MAX_WAYPOINTS = 1000
+#: The velocity and acceleration scaling a commander starts with when its robot config names none
+#: (``default_velocity_scaling``, ``default_acceleration_scaling``): MoveIt's conservative default.
+DEFAULT_SCALING = 0.1
 #: A cartesian path (from the current pose through every waypoint) is at most this many times
 #: the arm's reach long.
 MAX_PATH_LENGTH_REACHES = 20.0

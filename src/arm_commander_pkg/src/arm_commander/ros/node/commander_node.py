@@ -184,6 +184,7 @@ class CommanderNode:
         names = under(rospy.get_name(), merged(p.names, "names"))
         self.names = names
         config = RobotConfig.load(p.robot_config)
+        self.default_scaling = [config.default_velocity_scaling, config.default_acceleration_scaling]
         self.driver = p.driver_names(config.driver, f"{rospy.get_name()} ~driver parameters over {p.robot_config}")
         self.group = MoveGroup.from_robot_config(config, resolve_cell(p.scene_config, p.cell_arg),
                                                  backend="worker",
@@ -268,7 +269,8 @@ class CommanderNode:
                 "robot_state": self.robot_state.monitor.state.describe(),
                 "robot_blocked": self.robot_state.monitor.blocking_reason(),
                 "driver_interfaces": self.driver.as_dict(),
-                "active_motion_goal": self.arbiter.active, "interfaces": self.names}
+                "active_motion_goal": self.arbiter.active, "interfaces": self.names,
+                "default_scaling": self.default_scaling}
 
     def wait_for_driver(self, timeout: float) -> bool:
         """Block (in the main thread, the callbacks keep running) until the driver is up."""
