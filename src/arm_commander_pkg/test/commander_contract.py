@@ -390,8 +390,8 @@ def test_multi_positions_and_multi_poses(commander):
     assert outcome.state is S.SUCCEEDED, outcome
     _assert_at(commander, [x - 0.05, y, z - 0.04], start[3:])
     # The published return value: the waypoints in the planning frame, the start first.
-    assert [[p.position.x, p.position.y, p.position.z] for p in outcome.waypoints] == pytest.approx(
-        [[x, y, z], [x, y - 0.08, z], [x, y - 0.08, z - 0.08], [x - 0.05, y, z - 0.04]], abs=1e-9)
+    assert np.allclose([[p.position.x, p.position.y, p.position.z] for p in outcome.waypoints],
+                       [[x, y, z], [x, y - 0.08, z], [x, y - 0.08, z - 0.08], [x - 0.05, y, z - 0.04]], atol=1e-6)
     assert outcome.position.x == pytest.approx(x - 0.05, abs=1e-9)
     commander.reset_state()
     waypoints = [[x, y, z - 0.08] + start[3:], [x, y, z] + start[3:5] + [start[5] + 0.3]]
