@@ -548,7 +548,11 @@ class GeneralCommander:
     def add_path_constraints(self, constraint: Any) -> None:
         """Add a path constraint for the following moves (planned and cartesian): an
         OrientationConstraintSpec, PositionConstraintSpec or JointConstraintSpec (or the planning
-        library's constraint objects, taken as expressed in the planning frame)."""
+        library's constraint objects, taken as expressed in the planning frame).
+
+        The constraints stay for every following move until :meth:`clear_path_constraints`, as
+        in the published GeneralCommander (it never cleared them after a move); the published
+        task_trees move behaviours are what cleared them, when their move ended."""
         if not isinstance(constraint, (OrientationConstraintSpec, PositionConstraintSpec, JointConstraintSpec)):
             try:
                 constraint = constraint_from_planning(constraint)
