@@ -62,6 +62,7 @@ def test_error_codes_are_moveit_error_codes():
     assert C.UNREACHABLE is C.NO_IK_SOLUTION and C.COLLISION is C.GOAL_IN_COLLISION and C.TIMEOUT is C.TIMED_OUT
     assert C.EXECUTION_FAILED is C.CONTROL_FAILED and C.INVALID_INPUT is C.INVALID_GOAL_CONSTRAINTS
     assert C(-31).name == "UNREACHABLE"                       # our name is the canonical one
+    assert C.SUCCESS.val == 1 and C.CANCELLED.val == -7       # as the published get_error_code().val
     assert EXTRA_ERROR_CODES == {C.UNKNOWN_NAME, C.CARTESIAN_INCOMPLETE, C.NOT_READY}
     assert all(c < -1000 and c not in moveit.values() for c in EXTRA_ERROR_CODES)
     # Published outcome states: bad input, planning failures and cancels end ABORTED.

@@ -94,6 +94,12 @@ class CommanderErrorCode(enum.IntEnum):
     ABORT = -30
 
     @property
+    def val(self) -> int:
+        """The value, as the ``val`` field of the MoveItErrorCodes message the published
+        ``get_error_code()`` returned (``commander.get_error_code().val == MoveItErrorCodes.SUCCESS``)."""
+        return int(self)
+
+    @property
     def failure_state(self) -> "GeneralCommanderStates":
         """The final state of a command that ended with this (failure) code.
 
