@@ -22,8 +22,10 @@ Rules, and the choices made where the report leaves one open:
   issued a command with ``wait=False`` always finds a new outcome record to react to.
 * Every move takes ``wait``: True blocks until the command is final (bounded by
   ``command_timeout``, after which the move is aborted and ends ABORTED/TIMEOUT); False returns
-  at once. Either way the call returns a snapshot of the command's outcome (the published
-  arm_commander returned the target pose; read it with ``pose_in_frame`` if needed).
+  at once. Either way the call returns a snapshot of the command's outcome; where the published
+  arm_commander returned the target pose, the outcome carries it (``outcome.target``, and
+  ``.pose`` / ``.header`` / ``.position`` / ``.orientation`` as the published PoseStamped's and
+  Pose's; ``.waypoints`` for multi-waypoint moves), see :class:`CommandOutcome`.
 * ``abort_move(wait=False)`` requests the cancellation of the plan in progress or the motion
   and returns at once; ``abort_move(wait=True, timeout)`` returns once the arm is at rest (True)
   or the timeout passed (False).
@@ -64,6 +66,7 @@ from arm_commander.api.poses import (
 from arm_commander.api.published_names import ControllerState, core_for_robot, echo, published_keywords
 from arm_commander.api.requests import MoveRequest, ServoRequest
 from arm_commander.api.states import CommanderBusyError, CommanderErrorCode, CommandOutcome, GeneralCommanderStates
+from arm_commander.api.target_pose import target_of
 from arm_commander.geometry import transforms as tf
 from arm_commander.validation.checks import (
     finite_float,
@@ -139,8 +142,11 @@ class GeneralCommander:
         # Settings applied to every following move (copied into each MoveRequest).
         self._planning_time = 5.0
         self._planner: Optional[str] = None
-        self._velocity_scaling = 1.0
-        self._acceleration_scaling = 1.0
+        # The robot config's default_velocity_scaling / default_acceleration_scaling (0.1 unless
+        # it says otherwise, as MoveIt), not the full speed: set_max_velocity_scaling_factor overrides.
+        velocity, acceleration = core.default_scaling()
+        self._velocity_scaling = _float(velocity, "default velocity scaling", unit=True)
+        self._acceleration_scaling = _float(acceleration, "default acceleration scaling", unit=True)
         self._max_cartesian_speed: Optional[float] = None
         self._goal_tolerance: List[Optional[float]] = [0.0, None, None]   # joint, position, orientation
         self._ee_link: Optional[str] = None
@@ -305,8 +311,12 @@ class GeneralCommander:
         try:
             request = build()
         except (TargetError, ValueError, TypeError) as exc:
-            self._end(cid, S.ERROR, CommanderErrorCode.INVALID_INPUT, str(exc))
+            self._end(cid, S.ABORTED, CommanderErrorCode.INVALID_INPUT, str(exc))
             return self.get_outcome(cid)  # type: ignore[return-value]
+        if isinstance(request, MoveRequest):   # the target the published move_* returned
+            target, waypoints = target_of(request, self.core, request.link or self.get_end_effector_link())
+            with self._lock:
+                outcome.target, outcome.waypoints = target, waypoints
         try:
             handle = self.core.servo(request) if servo else self.core.execute(request)  # type: ignore[arg-type]
         except Exception as exc:  # a core that cannot even queue the move
@@ -473,8 +483,10 @@ class GeneralCommander:
     def move_to_multi_positions(self, xyz_list: Sequence[Sequence[Optional[float]]],
                                 reference_frame: Optional[str] = None, wait: bool = True,
                                 accept_fraction: float = 0.9999) -> CommandOutcome:
-        """A straight-line path through positions (None components: the previous waypoint's,
-        the first's: the current pose's), orientation kept."""
+        """A straight-line path through positions, orientation kept. A None component takes the
+        value of the pose where the move starts (read in ``reference_frame``), as the published
+        arm_commander: ``[[0.5, None, None], [None, 0.1, None]]`` passes (0.5, y0, z0) then
+        (x0, 0.1, z0), not (0.5, 0.1, z0)."""
         return self._run(f"move_to_multi_positions({len(xyz_list) if hasattr(xyz_list, '__len__') else '?'})",
                          lambda: MoveRequest.multi_positions(xyz_list, reference_frame,
                                                              accept_fraction=_fraction(accept_fraction),
@@ -498,13 +510,24 @@ class GeneralCommander:
     def servo_robot(self, twist: Any, frame: Optional[str] = None, time: Optional[float] = None,  # noqa: A002
                     wait: bool = True, deadman_timeout: float = 0.5) -> CommandOutcome:
         """Servo the end-effector with a twist [vx, vy, vz, wx, wy, wz] (or a Twist /
-        TwistStamped) in ``frame`` (default: planning frame) for ``time`` seconds; ``time`` None
-        or 0: until ``abort_move`` or the deadman (no :meth:`servo_update` for
-        ``deadman_timeout`` s). Stops (ABORTED) before a singularity or a collision."""
-        duration = None if time in (None, 0, 0.0) else time
+        TwistStamped) in ``frame`` (default: planning frame) for ``time`` seconds (> 0); ``time``
+        None: until ``abort_move`` or the deadman (no :meth:`servo_update` for
+        ``deadman_timeout`` s). Stops (ABORTED) before a singularity or a collision.
+
+        ``time`` 0, negative or not finite moves nothing: the command ends ABORTED with
+        INVALID_INPUT naming the value (the published servo_robot's default ``time=0`` servoed
+        for no time and returned True; ours says so instead of silently doing nothing)."""
         settings = self._settings()
-        return self._run("servo_robot", lambda: ServoRequest.of(twist, frame, duration, link=settings["link"],
-                                                                deadman_timeout=deadman_timeout), wait, servo=True)
+
+        def build() -> ServoRequest:
+            if time is not None:
+                try:
+                    finite_float(time, "servo_robot time", positive=True)
+                except ValueError as exc:
+                    raise ValueError(f"{exc}: nothing moved (time=None servos until abort_move() "
+                                     "or the deadman)") from None
+            return ServoRequest.of(twist, frame, time, link=settings["link"], deadman_timeout=deadman_timeout)
+        return self._run(f"servo_robot(time={short_repr(time)})", build, wait, servo=True)
 
     def servo_update(self, twist: Any) -> None:
         """Give the active servo command a new twist (refreshes its deadman)."""
@@ -606,7 +629,11 @@ class GeneralCommander:
         OrientationConstraintSpec, PositionConstraintSpec or JointConstraintSpec, a moveit_msgs
         Constraints / JointConstraint / PositionConstraint / OrientationConstraint (or a
         look-alike: ``arm_commander.api.moveit_constraints``), or the planning library's
-        constraint objects, taken as expressed in the planning frame."""
+        constraint objects, taken as expressed in the planning frame.
+
+        The constraints stay for every following move until :meth:`clear_path_constraints`, as
+        in the published GeneralCommander (it never cleared them after a move); the published
+        task_trees move behaviours are what cleared them, when their move ended."""
         if is_moveit_constraint(constraint):
             specs = specs_from_moveit(constraint)
         elif not isinstance(constraint, (OrientationConstraintSpec, PositionConstraintSpec, JointConstraintSpec)):
@@ -875,8 +902,22 @@ class GeneralCommander:
         self.core.update_custom_frame(transform_name, pose, parent_frame)
 
     @published_keywords(name="transform_name")
-    def remove_custom_transform(self, transform_name: str) -> None:
-        self.core.remove_custom_frame(transform_name)
+    def remove_custom_transform(self, transform_name: Optional[str] = None) -> None:
+        """Remove custom frame ``transform_name`` (ValueError naming it if there is none); with no
+        name (None), remove every custom frame, as the published arm_commander (the cell's frames
+        stay). The frames removed are logged."""
+        if transform_name is not None:
+            self.core.remove_custom_frame(transform_name)
+            return
+        names = self.core.custom_frame_names()
+        for name in reversed(names):          # children (added later) before their parents
+            try:
+                self.core.remove_custom_frame(name)
+            except ValueError:
+                if name in self.core.custom_frame_names():
+                    raise                     # not gone meanwhile (another client): a real failure
+        _log.info("%s: remove_custom_transform(): removed every custom frame (%s)", self.name,
+                  ", ".join(names) or "none")
 
     def list_custom_transforms(self) -> List[str]:
         return self.core.custom_frame_names()

@@ -83,18 +83,7 @@ class PlanningProblem:
 
 def _fill_pose(spec: PoseSpec, current: np.ndarray) -> np.ndarray:
     """The pose of ``spec`` with None components taken from ``current`` (both in one frame)."""
-    T = np.array(current, dtype=float)
-    for i, v in enumerate(spec.position):
-        if v is not None:
-            T[i, 3] = v
-    if spec.quaternion is not None:
-        T[:3, :3] = tf.quaternion_to_matrix(spec.quaternion)
-    elif any(v is not None for v in spec.rpy):
-        now = tf.matrix_to_rpy(current[:3, :3])
-        rpy = [float(c) if v is None else v for c, v in zip(now, spec.rpy, strict=True)]
-        T[:3, :3] = tf.rpy_to_matrix(rpy)
-    # All angles None: the current rotation as is (no rpy round trip at gimbal lock).
-    return T
+    return spec.filled(current)
 
 
 def _xyz(values: Sequence[float]) -> Tuple[float, float, float]:
@@ -209,18 +198,18 @@ class _CartesianMove:
         return self._problem(PoseGoal(goal_T, self.link), (), goal_T)
 
     def waypoints(self) -> PlanningProblem:
-        """Cartesian waypoints; None components come from the previous waypoint (the first: now)."""
+        """Cartesian waypoints; None components come from the pose at the start of the move (in
+        the waypoint's frame), as the published arm_commander documents, not from the previous
+        waypoint."""
         q, frames, T_frame = self.q, self.frames, self.T_frame
         waypoints = []
-        previous = np.linalg.inv(T_frame) @ self.T_link              # in the request frame
         for spec in self.request.targets:
             if spec.frame is not None and spec.frame != self.frame:
                 T_spec = frames.pose(spec.frame, q)
-                world = T_spec @ _fill_pose(spec, np.linalg.inv(T_spec) @ T_frame @ previous)
+                world = T_spec @ _fill_pose(spec, np.linalg.inv(T_spec) @ self.T_link)
             else:
-                world = T_frame @ _fill_pose(spec, previous)
+                world = T_frame @ _fill_pose(spec, np.linalg.inv(T_frame) @ self.T_link)
             waypoints.append(world)
-            previous = np.linalg.inv(T_frame) @ world
         return self._problem(None, tuple(waypoints), waypoints[-1])
 
     def single_target(self) -> PlanningProblem:

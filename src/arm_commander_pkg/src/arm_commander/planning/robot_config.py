@@ -26,6 +26,8 @@ File layout (YAML)::
       minimum: [-3.0, -3.0, -1.0]         # (planning frame, m; default: from the arm's reach,
       maximum: [3.0, 3.0, 3.0]            # arm_commander.planning.workspace_bound)
     moveit_group_names: [manipulator]     # optional: names GeneralCommander('<name>') finds it by
+    default_velocity_scaling: 0.1         # optional, (0, 1]: the commander's starting velocity and
+    default_acceleration_scaling: 0.1     # acceleration scaling (MoveIt's joint_limits.yaml default 0.1)
 
 ``driver`` (:class:`~.driver_interfaces.DriverInterfaces`) names the robot driver's action,
 topics and services; missing keys take the Universal Robots ROS driver's names.
@@ -48,8 +50,9 @@ from arm_commander.planning.driver_interfaces import DriverInterfaces
 from arm_commander.planning.errors import InvalidInputError, ModelError, UnknownNameError
 from arm_commander.planning.urdf_tree import UrdfTree, movable, read_urdf_tree
 from arm_commander.validation.config_loader import ConfigError, from_mapping, read_yaml_file, spec
+from arm_commander.validation.planning_limits import DEFAULT_SCALING
 
-__all__ = ["RobotConfig", "RobotConfigError", "CONFIG_VERSION"]
+__all__ = ["RobotConfig", "RobotConfigError", "CONFIG_VERSION", "DEFAULT_SCALING"]
 
 #: Format version written into (and required from) the config files.
 CONFIG_VERSION = 1
@@ -115,6 +118,8 @@ class _Document:
     driver: DriverInterfaces = spec(default_factory=DriverInterfaces)
     workspace_bound: Optional[_Bound] = None
     moveit_group_names: List[str] = spec(default_factory=list)   # GeneralCommander('<name>')
+    default_velocity_scaling: float = spec(default=DEFAULT_SCALING, positive=True, maximum=1.0)
+    default_acceleration_scaling: float = spec(default=DEFAULT_SCALING, positive=True, maximum=1.0)
 
 
 Fail = Callable[[str, str], NoReturn]
@@ -133,7 +138,8 @@ class RobotConfig:
     ``acceleration_limits`` (per planning joint), ``allowed_collisions`` ((a, b, reason), ...),
     ``acm_samples``, ``acm_seed``, ``named_poses`` (name -> tuple in joint order), ``driver``
     (the driver's interface names), ``workspace_bound`` ((minimum, maximum) or None: the
-    reach-based default of :mod:`.workspace_bound`).
+    reach-based default of :mod:`.workspace_bound`), ``default_velocity_scaling`` and
+    ``default_acceleration_scaling`` (what a GeneralCommander starts with; default 0.1).
     """
 
     source: str
@@ -153,6 +159,8 @@ class RobotConfig:
     driver: DriverInterfaces = DriverInterfaces()
     workspace_bound: Optional[Tuple[Tuple[float, ...], Tuple[float, ...]]] = None
     moveit_group_names: Tuple[str, ...] = ()
+    default_velocity_scaling: float = DEFAULT_SCALING
+    default_acceleration_scaling: float = DEFAULT_SCALING
 
     @classmethod
     def load(cls, path: str) -> "RobotConfig":
@@ -188,7 +196,8 @@ class RobotConfig:
                    entries, acm.samples, acm.seed, poses, doc.driver,
                    None if doc.workspace_bound is None else (tuple(doc.workspace_bound.minimum),
                                                              tuple(doc.workspace_bound.maximum)),
-                   tuple(doc.moveit_group_names))
+                   tuple(doc.moveit_group_names),
+                   float(doc.default_velocity_scaling), float(doc.default_acceleration_scaling))
 
     def robot_model(self):
         """The RobotModel of the planning group, with the config's limits."""
