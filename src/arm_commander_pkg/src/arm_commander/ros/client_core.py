@@ -12,9 +12,8 @@ contract suite (``test/commander_contract.py``) passes on both. Where the data c
   model of the node's robot config (what MoveIt's move_group_interface does with its
   RobotState); poses of scene objects, attached objects and custom frames come from tf2 (the
   node broadcasts them); which of those exist right now comes from the node's latched frame
-  registry (tf2 keeps removed frames cached), and after a change made through this core a
-  lookup waits until /tf carries it (the registry's stamp; :mod:`.client_frames`). Without tf data in time, and for
-  configurations other than the current one, the node's ``frames/get_pose`` service answers;
+  registry (tf2 keeps removed frames cached); after a change made here a lookup waits until /tf
+  carries it (:mod:`.client_frames`); else, and for other configurations, ``frames/get_pose``;
 * scene, custom frames, named poses, workspace walls: the node's services. Their errors come
   back as the exception classes the in-process core raises (UnknownNameError, InvalidInputError,
   ... all ValueErrors), with the node's message naming the value.
@@ -22,9 +21,7 @@ contract suite (``test/commander_contract.py``) passes on both. Where the data c
 The default end-effector link is a setting of this core (``set_end_effector_link`` changes the
 ``link`` of this core's requests and queries, not the node's default for other clients).
 
-Layering: this client imports only what the node and its clients share (``ros/names.py``,
-``convert``, ``move_convert``, ``scene_convert``, ``errors``, ``action_util``, ``joint_states``,
-``client_compat``), never ``ros/node/*``.
+Layering: this client imports only what the node and its clients share, never ``ros/node/*``.
 
 Without ``rospy.init_node`` first, the RosCore starts an anonymous node (``node_name``), as the
 published did. Every call that waits has a timeout (``service_timeout``; moves: their handle).
@@ -484,9 +481,7 @@ class RosCore(CommanderCore):
 def _shape(name: str, cls, *args):
     try:
         return cls(*args)
-    except InvalidInputError as exc:
-        raise InvalidInputError(f"object {name!r}: {exc}") from None
-    except TypeError as exc:
+    except (InvalidInputError, TypeError) as exc:
         raise InvalidInputError(f"object {name!r}: {exc}") from None
 
 
