@@ -1,0 +1,1 @@
+"""Example programs of the GeneralCommander API (see README.md in this folder)."""
