@@ -17,7 +17,6 @@ from __future__ import annotations
 import argparse
 import logging
 import math
-import os
 import signal
 import sys
 import tempfile
@@ -212,7 +211,7 @@ def expect_at(commander: GeneralCommander, xyz: Optional[Sequence[Optional[float
     ``reference_frame``; returns the pose as xyzrpy."""
     pose = commander.pose_in_frame_as_xyzrpy(reference_frame=reference_frame)
     if xyz is not None:
-        for axis, want, got in zip("xyz", xyz, pose[:3]):
+        for axis, want, got in zip("xyz", xyz, pose[:3], strict=True):
             if want is not None and abs(want - got) > tolerance:
                 raise ExampleFailed(f"{what}: {axis} = {got:.4f}, expected {want:.4f} (pose {fmt(pose)})")
     if rpy is not None:
@@ -245,5 +244,8 @@ def distance(a: Sequence[float], b: Sequence[float]) -> float:
     return math.dist(list(a)[:3], list(b)[:3])
 
 
-def environment_flag(name: str) -> bool:
-    return os.environ.get(name, "") not in ("", "0", "false")
+def max_joint_error(got: Sequence[float], want: Sequence[float]) -> float:
+    """The largest difference between two joint lists of the same length [rad]."""
+    if len(got) != len(want):
+        raise ExampleFailed(f"joint lists of different lengths: {list(got)} vs {list(want)}")
+    return max(abs(a - b) for a, b in zip(got, want, strict=True))

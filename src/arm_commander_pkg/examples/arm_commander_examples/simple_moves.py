@@ -32,6 +32,7 @@ from arm_commander_examples.common import (
     expect_at,
     expect_true,
     logger,
+    max_joint_error,
     run_example,
 )
 
@@ -52,7 +53,7 @@ class SimpleMovesExample:
         self.site = site
 
     def run(self) -> None:
-        arm_commander, site = self.arm_commander, self.site
+        arm_commander = self.arm_commander
         arm_commander.spin(spin_in_thread=True)      # returns at once: the core runs its own threads
         expect_true(arm_commander.wait_for_ready_to_move(), "the commander is ready to move")
         self.position_moves()
@@ -181,7 +182,7 @@ class SimpleMovesExample:
 
     def _expect_joints(self, want, what: str, tolerance: float = 0.01) -> None:
         got = self.arm_commander.current_joint_positions_as_list()
-        if max(abs(a - b) for a, b in zip(got, want)) > tolerance:
+        if max_joint_error(got, want) > tolerance:
             raise ExampleFailed(f"{what}: joints {got}, expected {want}")
 
 

@@ -19,7 +19,7 @@ import sys
 import py_trees
 from py_trees.composites import Sequence
 
-from arm_commander_examples.common import ExampleFailed, Site
+from arm_commander_examples.common import ExampleFailed, Site, max_joint_error
 from task_trees.behaviours.move import (
     DoMoveDisplaceXYZ,
     DoMoveJointPose,
@@ -91,7 +91,7 @@ def move_behaviours_example(arm_commander, site: Site) -> None:
         expect_task(the_task, "MoveAllTask")
         want = manager.the_scene.named_pose("stow")
         got = arm_commander.current_joint_positions_as_list()
-        if max(abs(a - b) for a, b in zip(got, want)) > 0.01:
+        if max_joint_error(got, want) > 0.01:
             raise ExampleFailed(f"after MoveAllTask the arm is at {got}, expected stow {want}")
         logger.info("MoveAllTask ended at stow")
     finally:

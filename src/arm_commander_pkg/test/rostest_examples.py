@@ -1,0 +1,26 @@
+#!/usr/bin/env python3
+"""The example programs over the ROS core (run by examples_ros.test: arm.launch for the UR10 with
+the examples' cell). Each run_all exits 0 only when every example did what it should; the wall
+time of each example is printed (no assertion on it)."""
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+ARGS = ["--core", "ros", "--robot", "ur10", "--velocity-scaling", "0.5", "--ready-timeout", "120"]
+
+
+def test_every_arm_commander_example_on_the_ros_core():
+    from arm_commander_examples.run_all import main
+    assert main(ARGS) == 0
+
+
+def test_every_task_trees_example_on_the_ros_core():
+    from task_trees_examples.run_all import main
+    assert main(ARGS) == 0
+
+
+if __name__ == "__main__":
+    from rostest_commander_runner import run_pytest_node
+
+    sys.exit(run_pytest_node(__file__, "rostest_examples", sys.argv[1:]))
