@@ -17,6 +17,7 @@ import pytest
 
 import task_trees.behaviours.move as move_library
 from arm_commander_examples import common
+from task_trees.scene.model import TaskSceneModel
 from task_trees_examples.common import load_task_scene, run_manager_with, task_scene_path
 from task_trees_examples.run_all import DEFAULT, EXAMPLES
 
@@ -65,7 +66,9 @@ def test_the_task_scene_files_are_read_from_the_published_format(robot):
     site = common.load_site(robot)
     assert "stow" in scene.named_poses and "area_1" in scene.objects
     assert list(scene.position("start")) == pytest.approx(site.start[:3])
-    assert task_scene_path(robot).read_text().lstrip("-\n# ").startswith("The task scene")
+    # the file itself is in the published format: everything under scenes.root / scenes.<sub>.link
+    raw = TaskSceneModel.read_file(str(task_scene_path(robot)))
+    assert set(raw) == {"scenes"} and raw["scenes"]["area_1"]["link"]["type"] == "box"
 
 
 def test_the_example_uses_every_move_behaviour():
