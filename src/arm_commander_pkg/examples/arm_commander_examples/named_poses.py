@@ -29,10 +29,13 @@ class NamedPosesExample:
         self.site = site
 
     def _save_path(self) -> tuple[str, str]:
-        """Where to save: the commander node writes only inside its named_poses_dirs (a bare
-        name lands in the first); the in-process core writes where it is told."""
+        """Where to save: the commander node writes only inside its named_poses_dirs (default:
+        $ROS_HOME/named_poses first; RosCore makes a relative path absolute against this
+        process's directory, so the example names the directory); the in-process core writes
+        where it is told."""
         if type(self.arm_commander.core).__name__ == "RosCore":
-            return SAVE_FILE, ""
+            ros_home = os.environ.get("ROS_HOME") or os.path.expanduser("~/.ros")
+            return os.path.join(ros_home, "named_poses", SAVE_FILE), ""
         folder = tempfile.mkdtemp(prefix="arm_commander_examples_")
         return os.path.join(folder, SAVE_FILE), folder
 
