@@ -15,8 +15,10 @@ node of launch/commander.launch).
 from __future__ import annotations
 
 import argparse
+import atexit
 import logging
 import math
+import shutil
 import signal
 import sys
 import tempfile
@@ -103,7 +105,9 @@ def robot_config_path(site: Site, explicit: str = "") -> str:
 
     from arm_commander.planning.setup_assistant import main as setup_assistant
     urdf = Path(pybullet_data.getDataPath()) / "franka_panda" / "panda.urdf"
-    out = Path(tempfile.mkdtemp(prefix="arm_commander_examples_")) / "panda.yaml"
+    folder = tempfile.mkdtemp(prefix="arm_commander_examples_")
+    atexit.register(shutil.rmtree, folder, ignore_errors=True)   # the config is read at the core's start
+    out = Path(folder) / "panda.yaml"
     if setup_assistant(["--urdf", str(urdf), "--samples", "1500", "--accel-limits", "10",
                         "--output", str(out)]) != 0:
         raise RuntimeError(f"the setup assistant could not write a robot config for {urdf}")
