@@ -55,6 +55,28 @@ def test_worker_plans_like_the_library(worker, scene, robot):
     np.testing.assert_allclose(result.path[-1], local.path[-1], atol=1e-9)  # same IK, same goal choice
 
 
+def test_worker_under_a_process_wide_socket_timeout(robot, scene):
+    """rospy.init_node sets socket.setdefaulttimeout(60): sockets made after it are non-blocking
+    at the descriptor, which the worker's child shares; its first empty read then failed with
+    EAGAIN and it quit (every plan in the commander node: 'planning worker died')."""
+    import socket
+
+    old = socket.getdefaulttimeout()
+    socket.setdefaulttimeout(60.0)
+    try:
+        w = PlanningWorker(robot, scene)
+    finally:
+        socket.setdefaulttimeout(old)
+    try:
+        threading.Event().wait(0.5)      # the child is idle in its first read
+        assert w.ping() == w.pid
+        result = w.plan(Q_OVER_TANK, PoseGoal(TARGET))
+        assert result.success, result.reason
+        assert w.restarts == 0
+    finally:
+        w.close()
+
+
 def test_worker_follows_scene_changes(worker, scene):
     assert worker.plan(Q_OVER_TANK, PoseGoal(TARGET)).success
     scene.add_sphere("buoy", 0.08, TARGET[:3, 3])

@@ -80,6 +80,11 @@ def start_worker_process(first_message: tuple, flag: MappedFlag) -> Tuple[Connec
     """Start the worker process, send it ``first_message``; (the parent's end of the pipe, the
     process). The child gets the parent's ``sys.path`` (as multiprocessing's spawn does)."""
     parent_end, child_end = socket.socketpair()
+    # A process-wide socket.setdefaulttimeout (rospy sets 60 s) makes new sockets non-blocking at
+    # the descriptor; the child shares that open file, and its first empty read would then fail
+    # with EAGAIN, which it takes for the parent's end. Connection needs blocking descriptors.
+    parent_end.setblocking(True)
+    child_end.setblocking(True)
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join(p for p in sys.path if p)
     try:
@@ -95,6 +100,7 @@ def start_worker_process(first_message: tuple, flag: MappedFlag) -> Tuple[Connec
 
 def main(argv: Sequence[str]) -> int:
     """The child: read ``(spec, snapshot, options)`` and serve requests until told to stop."""
+    os.set_blocking(int(argv[0]), True)     # see start_worker_process
     conn = Connection(int(argv[0]))
     flag = MappedFlag(int(argv[1]))
     try:
