@@ -4,13 +4,15 @@
     python -m arm_commander_examples.collision [--core inprocess|ros] [--robot ur10|panda]
 
 It demonstrates:
-    - add_sphere_to_scene, add_box_to_scene, add_cylinder_to_scene, add_object_to_scene (a mesh)
+    - add_sphere_to_scene, add_box_to_scene, add_cylinder_to_scene, add_object_to_scene (a mesh
+      given as a file:// URL), each with an rgba colour
     - the path around a sphere between two poses on opposite sides of it (checked while moving:
       the end-effector never enters the sphere)
     - list_object_names, get_object_pose(_as_xyzrpy), remove_object, reset_world
     - attach_object_to_end_effector: the object moves with the arm; detach / detach_all
     - set_workspace_walls: a move inside the walls succeeds, one beyond them does not
-    - path constraints: a fixed orientation (free about the vertical) and a position box;
+    - path constraints from moveit_tools: a fixed orientation (free about the vertical: the
+      published tolerance 6.28) and a position box from a bbox;
       get/disable/enable/clear_path_constraints
 """
 from __future__ import annotations
@@ -19,9 +21,9 @@ import math
 import sys
 import time
 
-from arm_commander.api.constraints import OrientationConstraintSpec, PositionConstraintSpec
 from arm_commander.api.general_commander import GeneralCommander
 from arm_commander.api.states import GeneralCommanderStates
+from arm_commander.tools import moveit_tools
 from arm_commander_examples.common import (
     CONFIG_DIR,
     ExampleFailed,
@@ -75,7 +77,7 @@ class CollisionExample:
         arm_commander.reset_state()
         radius = float(site.sphere["dimensions"])
         centre = [float(v) for v in site.sphere["position"]]
-        arm_commander.add_sphere_to_scene("the_sphere", radius, centre)
+        arm_commander.add_sphere_to_scene("the_sphere", radius, centre, rgba=[0.8, 0.2, 0.2, 0.5])
         self._move_watching(site.pose(0, 1, 0), centre, radius, "to the other side of the sphere")
         self._move_watching(site.pose(0, 0, 1), centre, radius, "to above the sphere")
         arm_commander.remove_object("the_sphere")
@@ -83,10 +85,13 @@ class CollisionExample:
     def objects(self) -> None:
         arm_commander, site = self.arm_commander, self.site
         box = site.box
-        arm_commander.add_box_to_scene("the_box", box["dimensions"], box["position"], box["orientation"])
-        arm_commander.add_cylinder_to_scene("the_post", 0.02, 0.2, site.offset(-2, -2, -2), [0, 0, 0])
-        arm_commander.add_object_to_scene("the_block", str(CONFIG_DIR / "block.obj"), [1.0, 1.0, 1.0],
-                                          site.offset(-2, 2, -2), [0, 0, 0.5])
+        arm_commander.add_box_to_scene("the_box", box["dimensions"], box["position"], box["orientation"],
+                                       rgba=[0.2, 0.6, 0.2, 1.0])
+        arm_commander.add_cylinder_to_scene("the_post", 0.02, 0.2, site.offset(-2, -2, -2), [0, 0, 0],
+                                            rgba=[0.5, 0.5, 0.5, 1.0])
+        # the published examples gave mesh paths as file:// (or package://) URLs
+        arm_commander.add_object_to_scene("the_block", (CONFIG_DIR / "block.obj").as_uri(), [1.0, 1.0, 1.0],
+                                          site.offset(-2, 2, -2), [0, 0, 0.5], rgba=[0.9, 0.6, 0.1, 1.0])
         names = set(arm_commander.list_object_names())
         expect_true(names >= {"the_box", "the_post", "the_block"}, f"the objects are listed: {names}")
         pose = arm_commander.get_object_pose("the_box")
@@ -123,8 +128,7 @@ class CollisionExample:
 
     def workspace_walls(self) -> None:
         arm_commander, site = self.arm_commander, self.site
-        # published: set_workspace_walls(*bbox) (also with rgba= after the cmd-aliases part)
-        arm_commander.set_workspace_walls(*site.workspace)
+        arm_commander.set_workspace_walls(*site.workspace, rgba=[0.6, 0.0, 0.6, 0.05])
         expect(arm_commander.move_to_position(*site.offset(1, 1, 0), wait=True), "a move inside the walls")
         arm_commander.reset_state()
         beyond = site.workspace[4] + 0.1   # past max_y
@@ -139,21 +143,19 @@ class CollisionExample:
         arm_commander, site = self.arm_commander, self.site
         expect(arm_commander.move_to_pose(site.start, wait=True), "to the start")
         arm_commander.reset_state()
-        # keep the orientation (free about z): published moveit_tools.create_path_orientation_constraint(
-        #     arm_commander.get_end_effector_link(), arm_commander.pose_in_frame(), 0.05, 0.05, 6.28)
-        keep_level = OrientationConstraintSpec(orientation=tuple(site.start[3:]), tolerance=(0.05, 0.05, math.pi),
-                                               link=arm_commander.get_end_effector_link())
+        # keep the orientation, free about z (the published idiom: a tolerance of 6.28 rad)
+        keep_level = moveit_tools.create_path_orientation_constraint(
+            arm_commander.END_EFFECTOR_LINK, arm_commander.pose_in_frame(), 0.05, 0.05, 6.28)
         arm_commander.add_path_constraints(keep_level)
-        expect_true(arm_commander.get_path_constraints() == [keep_level], "the constraint is set")
+        expect_true(len(arm_commander.get_path_constraints()) == 1, "the constraint is set")
         expect(arm_commander.move_to_position(*site.offset(1, -1, 0), wait=True), "a move keeping the orientation")
         expect_at(arm_commander, site.offset(1, -1, 0), site.start[3:], "after the constrained move")
         arm_commander.reset_state()
         arm_commander.clear_path_constraints()
-        # keep the end-effector in a box: published moveit_tools.create_position_constraint_from_bbox(
-        #     arm_commander.get_end_effector_link(), arm_commander.get_world_reference_frame(), bbox)
-        low, high = site.offset(-2, -2, -1), site.offset(2, 2, 2)
-        arm_commander.add_path_constraints(PositionConstraintSpec(tuple(low), tuple(high),
-                                                                  frame=arm_commander.get_world_reference_frame()))
+        # keep the end-effector in a box
+        bbox = site.offset(-2, -2, -1) + site.offset(2, 2, 2)
+        arm_commander.add_path_constraints(moveit_tools.create_position_constraint_from_bbox(
+            arm_commander.END_EFFECTOR_LINK, arm_commander.WORLD_REFERENCE_LINK, bbox))
         arm_commander.disable_path_constraints()    # kept, not applied
         arm_commander.enable_path_constraints()
         expect_true(len(arm_commander.get_path_constraints()) == 1, "one constraint set")

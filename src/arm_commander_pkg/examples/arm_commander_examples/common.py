@@ -7,10 +7,12 @@ only when its moves did what they should (it checks its own results). ``run_exam
 common part; an example is a class whose constructor takes ``(arm_commander, site)`` and whose
 ``run()`` raises :class:`ExampleFailed` (or any exception) when something is not as expected.
 
-The published examples built the commander from a MoveIt group name,
-``GeneralCommander('panda_arm')``; here the commander is built over a core: the in-process core
-(planning library + PyBullet sim in this process) or the ROS core (a client of the commander
-node of launch/commander.launch).
+As in the published examples the commander is built from a MoveIt group name,
+``GeneralCommander('panda_arm')`` (the robot config answering to that name, see
+arm_commander.planning.robot_registry), on the chosen core: the in-process core (planning library
++ PyBullet sim in this process, ``core_kind='inprocess'``) or the ROS core (a client of the
+commander node of launch/commander.launch, the default; it starts this process's ROS node itself
+when the program did not call ``rospy.init_node``).
 """
 from __future__ import annotations
 
@@ -57,6 +59,8 @@ class Site:
     box: Dict[str, Any]
     sphere: Dict[str, Any]
     robot_config: str = ""
+    moveit_group_name: str = ""        # the published construction name (a robot config answers to it)
+    controller_manager: str = "controller_manager"   # ROS: the driver's controller manager namespace
     extra: Dict[str, Any] = field(default_factory=dict)
 
     def offset(self, dx: float = 0.0, dy: float = 0.0, dz: float = 0.0) -> List[float]:
@@ -81,7 +85,9 @@ def load_site(robot: str) -> Site:
                 workspace=[float(v) for v in scene["workspace"]],
                 named_poses={k: [float(v) for v in vs] for k, vs in scene["named_poses"].items()},
                 box=dict(scene["the_box"]), sphere=dict(scene["the_sphere"]),
-                robot_config=str(data.get("robot_config", "")))
+                robot_config=str(data.get("robot_config", "")),
+                moveit_group_name=str(data.get("moveit_group_name", robot)),
+                controller_manager=str(data.get("controller_manager", "controller_manager")))
 
 
 # ---------------------------------------------------------------------------------- robots, cores
@@ -90,53 +96,49 @@ def _workspace_robot_configs() -> Path:
     return Path(default_paths()["robot_config"]).parent
 
 
-def robot_config_path(site: Site, explicit: str = "") -> str:
-    """The robot config for the in-process core: ``explicit``, else the workspace's
-    config/robots/<site.robot_config>, else (the Panda) one generated now by the setup
-    assistant from pybullet_data's panda.urdf into a temporary directory."""
-    if explicit:
-        return explicit
-    candidate = _workspace_robot_configs() / site.robot_config
-    if candidate.is_file():
-        return str(candidate)
+def robot_config_dirs(site: Site) -> List[str]:
+    """Where ``GeneralCommander(site.moveit_group_name)`` finds the robot's config: the
+    workspace's config/robots (searched anyway) when it has site.robot_config, else (the Panda) a
+    temporary directory with one generated now by the setup assistant from pybullet_data's
+    panda.urdf, answering to the site's MoveIt group name."""
+    if (_workspace_robot_configs() / site.robot_config).is_file():
+        return []
     if site.robot != "panda":
-        raise ValueError(f"robot config {candidate} does not exist")
+        raise ValueError(f"robot config {_workspace_robot_configs() / site.robot_config} does not exist")
     import pybullet_data
 
     from arm_commander.planning.setup_assistant import main as setup_assistant
     urdf = Path(pybullet_data.getDataPath()) / "franka_panda" / "panda.urdf"
     folder = tempfile.mkdtemp(prefix="arm_commander_examples_")
     atexit.register(shutil.rmtree, folder, ignore_errors=True)   # the config is read at the core's start
-    out = Path(folder) / "panda.yaml"
+    out = Path(folder) / site.robot_config
     if setup_assistant(["--urdf", str(urdf), "--samples", "1500", "--accel-limits", "10",
-                        "--output", str(out)]) != 0:
+                        "--group-names", site.moveit_group_name, "--output", str(out)]) != 0:
         raise RuntimeError(f"the setup assistant could not write a robot config for {urdf}")
-    return str(out)
+    return [folder]
 
 
 def make_commander(args: argparse.Namespace, site: Site) -> GeneralCommander:
-    """The commander of the chosen core (``args.core``) for ``site``'s robot."""
-    if args.core == "inprocess":
+    """The commander of the chosen core (``args.core``) for ``site``'s robot, built as the
+    published examples did: ``GeneralCommander(<MoveIt group name>)``."""
+    if args.core == "inprocess" and args.robot_config:
+        # a robot config file of the user's: the core is built over it
         from arm_commander.inprocess.core import InProcessCore
-        core: Any = InProcessCore(robot_config_path(site, args.robot_config), cell=str(CELL_FILES[site.robot]),
-                                  real_time_factor=args.real_time_factor)
+        core = InProcessCore(args.robot_config, cell=str(CELL_FILES[site.robot]),
+                             real_time_factor=args.real_time_factor)
+        commander = GeneralCommander(core, name=site.moveit_group_name)
+    elif args.core == "inprocess":
+        commander = GeneralCommander(site.moveit_group_name, core_kind="inprocess", core_options={
+            "robot_config_dirs": robot_config_dirs(site), "cell": str(CELL_FILES[site.robot]),
+            "real_time_factor": args.real_time_factor})
     else:
-        core = _ros_core(args.commander_ns)
-    # published: GeneralCommander('panda_arm')  (a MoveIt group name; ours: a core)
-    commander = GeneralCommander(core, name=f"{site.robot}_examples")
+        # the ROS core checks that the commander node drives this robot
+        commander = GeneralCommander(site.moveit_group_name, core_options={"commander_ns": args.commander_ns})
+    logger.info("GeneralCommander(%r) on the %s core: default velocity scaling %.2f (the robot config's)",
+                site.moveit_group_name, args.core, commander.get_scaling()[0])
     if not commander.wait_for_ready_to_move(args.ready_timeout):
         raise ExampleFailed(f"the commander was not ready within {args.ready_timeout:g} s")
     return commander
-
-
-def _ros_core(commander_ns: str) -> Any:
-    import rospy
-
-    from arm_commander.ros.client_core import RosCore
-    # published: the commander called rospy.init_node itself (the cmd-aliases part makes RosCore do it)
-    if not rospy.core.is_initialized():
-        rospy.init_node("arm_commander_example", anonymous=True, disable_signals=True)
-    return RosCore(commander_ns)
 
 
 def parser(description: str) -> argparse.ArgumentParser:

@@ -8,6 +8,9 @@ It demonstrates:
     - servo_robot(..., wait=False) kept alive with servo_update (the deadman) and stopped by
       abort_move(wait=True)
     - reset_robot(): leave a protective stop (here: the robot is fine, so it just says so)
+    - controller_select(ControllerState.SERVO / TRAJECTORY): the driver's running controller,
+      seen through invoke_service(<controller manager>/list_controllers) on the ROS core (the
+      in-process core has no ROS services: invoke_service says so)
 """
 from __future__ import annotations
 
@@ -15,8 +18,18 @@ import sys
 import time
 
 from arm_commander.api.general_commander import GeneralCommander
+from arm_commander.api.published_names import ControllerState
 from arm_commander.api.states import GeneralCommanderStates
-from arm_commander_examples.common import ExampleFailed, Site, expect, expect_true, fmt, logger, run_example
+from arm_commander_examples.common import (
+    ExampleFailed,
+    Site,
+    expect,
+    expect_raises,
+    expect_true,
+    fmt,
+    logger,
+    run_example,
+)
 
 S = GeneralCommanderStates
 SPEED = 0.04    # m/s
@@ -56,6 +69,34 @@ class ServoAndResetExample:
         logger.info("reset_robot: %s", message)
         expect(arm_commander.move_to_pose(self.site.start, wait=True), "a move after the reset")
         arm_commander.reset_state()
+        self.controllers()
+
+    def controllers(self) -> None:
+        """controller_select switches the driver's running controller; on the ROS core the
+        controller manager's list (invoke_service) shows it."""
+        arm_commander = self.arm_commander
+        expect_true(arm_commander.controller_select(ControllerState.SERVO), "controller_select(SERVO)")
+        servo_running = self._running_controllers()
+        expect_true(arm_commander.controller_select(ControllerState.TRAJECTORY), "controller_select(TRAJECTORY)")
+        trajectory_running = self._running_controllers()
+        if servo_running is not None and (servo_running == trajectory_running or not trajectory_running):
+            raise ExampleFailed(f"controller_select: running {sorted(servo_running)} after SERVO, "
+                                f"{sorted(trajectory_running or [])} after TRAJECTORY")
+        logger.info("controllers running after SERVO: %s, after TRAJECTORY: %s", servo_running, trajectory_running)
+        expect(arm_commander.move_displacement(dz=self.site.span / 2, wait=True), "a move after controller_select")
+        arm_commander.reset_state()
+
+    def _running_controllers(self):
+        """The names of the running controllers (ROS core), None on the in-process core."""
+        from controller_manager_msgs.srv import ListControllers
+
+        service = f"{self.site.controller_manager}/list_controllers"
+        if type(self.arm_commander.core).__name__ == "InProcessCore":
+            expect_raises(RuntimeError, lambda: self.arm_commander.invoke_service(service, ListControllers),
+                          "invoke_service on the in-process core")
+            return None
+        response = self.arm_commander.invoke_service(service, ListControllers)
+        return {c.name for c in response.controller if c.state == "running"}
 
 
 def main(argv=None) -> int:

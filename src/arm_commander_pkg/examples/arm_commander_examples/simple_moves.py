@@ -5,6 +5,7 @@ joint poses, blocking and asynchronous commands, polling, abort, reset_state.
     python -m arm_commander_examples.simple_moves [--core inprocess|ros] [--robot ur10|panda]
 
 It demonstrates:
+    - GeneralCommander('manipulator' / 'panda_arm'): built from the published MoveIt group name
     - spin() and wait_for_ready_to_move() (with the cores the commander needs no spinning thread)
     - move_to_position with x, y, z or only some of them (the others keep their current values)
     - get_commander_state(), get_error_code() and reset_state() after each command
@@ -12,7 +13,9 @@ It demonstrates:
     - abort_move() of an asynchronous move, and abort_move(wait=True) returning at rest
     - rotate_to_orientation, move_and_rotate, move_displacement, cartesian=True
     - move_to_pose with xyzrpy, xyzq, a Pose and a PoseStamped; move_to_joint_pose with a
-      list (None = keep) and a dict; execute_request with a ready-made MoveRequest
+      list (None = keep) and a dict (the poses from pose_tools.list_to_pose / list_to_pose_stamped;
+      the outcome of a pose move carries its target PoseStamped, as the published returned it);
+      execute_request with a ready-made MoveRequest
 """
 from __future__ import annotations
 
@@ -21,10 +24,11 @@ import sys
 import time
 
 from arm_commander.api.general_commander import GeneralCommander
-from arm_commander.api.poses import Header, Point, Pose, PoseStamped, Quaternion
+from arm_commander.api.poses import Pose, PoseStamped
 from arm_commander.api.requests import MoveRequest
 from arm_commander.api.states import GeneralCommanderStates
 from arm_commander.geometry import transforms as tf
+from arm_commander.tools import pose_tools
 from arm_commander_examples.common import (
     ExampleFailed,
     Site,
@@ -37,12 +41,6 @@ from arm_commander_examples.common import (
 )
 
 S = GeneralCommanderStates
-
-
-def list_to_pose(xyzrpy) -> Pose:
-    """A Pose of [x, y, z, roll, pitch, yaw] (published: pose_tools.list_to_pose)."""
-    qx, qy, qz, qw = tf.rpy_to_quaternion(xyzrpy[3:])
-    return Pose(Point(*xyzrpy[:3]), Quaternion(qx, qy, qz, qw))
 
 
 class SimpleMovesExample:
@@ -143,12 +141,15 @@ class SimpleMovesExample:
         targets = [
             ("xyzrpy", site.pose(0, 0, 0)),
             ("xyzq", site.offset(1, 0, 0) + list(tf.rpy_to_quaternion(site.start[3:]))),
-            ("Pose", list_to_pose(site.pose(0, 1, 0))),   # published: pose_tools.list_to_pose(xyzrpy)
-            # published: pose_tools.list_to_pose_stamped(xyzrpy, arm_commander.get_world_reference_frame())
-            ("PoseStamped", PoseStamped(Header(frame), list_to_pose(site.pose(0, 0, 0, dyaw=0.3)))),
+            ("Pose", pose_tools.list_to_pose(site.pose(0, 1, 0))),
+            ("PoseStamped", pose_tools.list_to_pose_stamped(site.pose(0, 0, 0, dyaw=0.3), frame)),
         ]
         for form, target in targets:
-            expect(arm_commander.move_to_pose(target, wait=True), f"move_to_pose({form})")
+            outcome = expect(arm_commander.move_to_pose(target, wait=True), f"move_to_pose({form})")
+            # the published move_to_pose returned the target PoseStamped: the outcome carries it
+            expect_true(outcome.header.frame_id == frame and pose_tools.same_xyz_with_tolerence(
+                pose_tools.pose_to_xyzrpy(outcome.pose)[:3], arm_commander.pose_in_frame_as_xyzrpy()[:3]),
+                f"move_to_pose({form}): the outcome's target {outcome.target} is where the arm went")
             xyzrpy = target.pose.as_xyzrpy() if isinstance(target, PoseStamped) else (
                 target.as_xyzrpy() if isinstance(target, Pose) else None)
             if xyzrpy is None:

@@ -7,7 +7,7 @@ robot_config: ur10_camera.yaml          # under the workspace's config/robots/
 scene:
   start: [0.70, 0.40, 0.80, 3.14159, 0.0, 0.0]   # xyzrpy: the camera looks down
   span: 0.15                                     # m: how far the examples move from start
-  workspace: [-0.20, -0.40, 0.30, 1.30, 1.10, 1.40]  # min_x, min_y, min_z, max_x, max_y, max_z
+  workspace: [-0.20, -0.40, 0.30, 1.30, 1.10, 1.80]  # min_x, min_y, min_z, max_x, max_y, max_z (every moving link)
   named_poses:
     stow: [0.765, -0.036, -1.158, 0.445, -1.305, -1.454]   # from base to wrist_3
     ready: [0.50, -0.30, -1.20, 0.00, -1.57, 0.00]
