@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any, Callable, Optional, Sequence
 
 from arm_commander_examples.common import ExampleFailed, Site, load_site, make_commander, parser, prepare
-from task_trees.scene.model import TaskSceneModel
+from task_trees.scene.published_format import TaskScene
 
 logger = logging.getLogger("task_trees_examples")
 CONFIG_DIR = Path(__file__).resolve().parent / "config"
@@ -22,33 +22,19 @@ def task_scene_path(robot: str) -> Path:
     return CONFIG_DIR / f"task_scene_{robot}.yaml"
 
 
-def load_task_scene(robot: str) -> TaskSceneModel:
-    """The robot's task scene from its file in the published format.
-
-    published: Scene(path) of task_trees.task_scene, queried as 'named_poses.stow',
-    'positions.start', ... The tt-behaviours part makes our TaskSceneModel read that format
-    itself; until then this reads the published sections into our model (root's named_poses,
-    positions and rotations; each sub-scene's box link as an object, which is also a frame).
-    """
-    path = task_scene_path(robot)
-    data = TaskSceneModel.read_file(str(path))
-    scenes = data.get("scenes", {})
-    root = scenes.get("root", {})
-    ours: dict[str, Any] = {key: dict(root[key]) for key in ("named_poses", "positions", "rotations") if key in root}
-    objects = {}
-    for name, sub in scenes.items():
-        link = sub.get("link") if isinstance(sub, dict) else None
-        if link and link.get("type") == "box":
-            objects[name] = {"type": "box", "size": link["dimensions"], "xyz": link["xyz"], "rpy": link["rpy"]}
-    if objects:
-        ours["objects"] = objects
-    return TaskSceneModel(ours, source=str(path))
+def load_task_scene(robot: str) -> TaskScene:
+    """The robot's task scene, read from its file in the published format (the published
+    ``Scene(path)``): queried as 'named_poses.stow', 'positions.start', ...; each sub-scene's
+    link is a scene object and a reference frame."""
+    return TaskScene(str(task_scene_path(robot)))
 
 
 def expect_task(task: Any, what: str, state_name: str = "SUCCEEDED") -> None:
-    """``task`` completes in ``state_name`` within TASK_TIMEOUT, else ExampleFailed."""
-    # published: task.wait_for_completion() (no timeout; ours needs one: the tt-manager part adds the default)
-    if not task.wait_for_completion(TASK_TIMEOUT):
+    """``task`` completes in ``state_name`` within TASK_TIMEOUT, else ExampleFailed. (The
+    published programs wait without a timeout, ``task.wait_for_completion()``; that works here
+    too, but an example must end in bounded time.)"""
+    task.wait_for_completion(timeout=TASK_TIMEOUT)
+    if not task.state.is_complete:
         raise ExampleFailed(f"{what}: task {task} did not complete within {TASK_TIMEOUT:g} s")
     if task.state.name != state_name:
         raise ExampleFailed(f"{what}: task ended {task.state.name}, expected {state_name}: {task.result}")

@@ -1,16 +1,16 @@
 #!/usr/bin/env python3
-"""Every move behaviour of task_trees in one task of a subclassed task manager, with targets
-from the task scene (published YAML format), constants and functions.
+"""Every move behaviour of task_trees in one task of a TaskTreesManager subclass, written as the
+published task_trees demos are: targets from the task scene (published YAML format, queried as
+'named_poses.ready', 'positions.start', ...), constants, functions and compositional targets.
 
     python -m task_trees_examples.move_behaviours [--core inprocess|ros] [--robot ur10|panda]
 
-The task MoveAllTask runs DoMoveNamedPose, DoMoveXYZRPY, DoMoveXYZ, DoRotate, DoMovePose,
-DoMoveDisplaceXYZ, DoMoveMultiXYZ, DoMoveMultiPose, DoMoveXYZ in a scene object's frame,
-DoServo and DoMoveJointPose; the example checks the task SUCCEEDED and the arm ended at the
-scene's 'stow' pose.
-
-Keywords are ours; the published ones are given in `# published:` comments (the tt-behaviours
-part accepts them too).
+The task MoveAllTask runs SimAttachObject, DoMoveNamedPose, DoMoveXYZRPY, DoMoveXYZ (a scene
+position, and one merged from the scene and a function), DoRotate, DoMovePose,
+DoMoveDisplaceXYZ (dxyz constant and function), DoMoveMultiXYZ, DoMoveMultiPose, DoMoveXYZ in a
+scene object's frame, DoServo, DoMoveJointPose, SimDetachObject, with Print and PrintPose
+tracing; the example checks the task SUCCEEDED, the arm ended at the scene's 'stow' pose and
+the tool it carried was removed.
 """
 from __future__ import annotations
 
@@ -32,53 +32,58 @@ from task_trees.behaviours.move import (
     DoRotate,
     DoServo,
 )
-from task_trees.manager.task import Task
-from task_trees.manager.task_manager import TaskManager
+from task_trees.behaviours.utility import Print, PrintPose, SimAttachObject, SimDetachObject
+from task_trees.task_trees_manager import BasicTask, TaskTreesManager
 from task_trees_examples.common import expect_task, load_task_scene, logger, run_manager_example
 
-
-class MoveAllTask(Task):
-    """The task that runs every move behaviour (its name is the class name)."""
+TOOL = "the_tool"   # a small box at the end-effector, attached for the task, removed at its end
 
 
-# published: class MoveBehavioursManager(TaskTreesManager) (the tt-manager part's base class)
-class MoveBehavioursManager(TaskManager):
+class MoveAllTask(BasicTask):
+    """The task that runs every move behaviour."""
+
+
+class MoveBehavioursManager(TaskTreesManager):
     """A task manager subclass with one task branch using every move behaviour."""
 
-    def __init__(self, arm_commander, site: Site, tick_rate_hz: float = 20.0) -> None:
+    def __init__(self, arm_commander, site: Site, spin_period_ms: int = 50) -> None:
+        super().__init__(arm_commander)
         self.site = site
         self.the_scene = load_task_scene(site.robot)
-        super().__init__("move_behaviours", tick_rate_hz=tick_rate_hz, arm_commander=arm_commander,
-                         scene=self.the_scene)
-        self.the_scene.apply_to_commander(arm_commander)   # published: self._define_links(self.the_scene)
-        self.register_task("MoveAllTask", self.create_move_all_branch)   # published: self._add_task_branch(...)
-        self.start()                                       # published: self._install_bt_and_spin(self.bt, ...)
+        self._define_named_poses(self.the_scene)
+        self._define_links(self.the_scene)
+        here = arm_commander.pose_in_frame_as_xyzrpy()
+        arm_commander.add_box_to_scene(TOOL, [0.03, 0.03, 0.03], here[:3], here[3:], rgba=[0.9, 0.6, 0.1, 1.0])
+        self._add_task_branch(self.create_move_all_branch(), MoveAllTask)
+        self._install_bt_and_spin(self.bt, spin_period_ms, startup_wait_sec=0.0)
 
     def create_move_all_branch(self) -> py_trees.behaviour.Behaviour:
-        ac, site = self.arm_commander, self.site
-        area_z = self.the_scene.objects["area_1"].xyz[2]
+        ac, site, scene = self.arm_commander, self.site, self.the_scene
+        area_z = scene.query_config("area_1.link.xyz")[2]
         above_area = [0.0, 0.0, site.start[2] - area_z]     # the start, in the frame of area_1
+        start_xy = lambda: [site.offset()[0], site.offset()[1], None]   # noqa: E731 - the published style
         return Sequence("move_all_branch", memory=True, children=[
-            # published: named_pose='named_poses.ready'
-            DoMoveNamedPose("to_ready", True, arm_commander=ac, named_pose="ready"),
-            # published: target_xyz='positions.start', target_rpy='rotations.down'
-            DoMoveXYZRPY("to_start", True, arm_commander=ac, position="start", rotation="down"),
-            # published: target_xyz='positions.left', scene=... (None: the current values; the published
-            # DoMoveXYZ is cartesian by default, ours planned: cartesian=True gives the published path)
-            DoMoveXYZ("to_left", True, arm_commander=ac, position="left"),
-            DoRotate("turn", True, arm_commander=ac, rotation="turned"),   # published: target_rpy=
-            DoMovePose("back_to_start", True, arm_commander=ac, pose=site.pose()),   # published: target_pose=
-            # published: dxyz=[0, 0, span / 2] and dxyz=lambda: [...]
-            DoMoveDisplaceXYZ("up", True, arm_commander=ac, dz=site.span / 2),
-            DoMoveDisplaceXYZ("down", True, arm_commander=ac, dz=lambda: -site.span / 2),
-            # published: target_xyz_list=[...]
-            DoMoveMultiXYZ("multi_xyz", True, arm_commander=ac, positions=["left", site.offset()]),
-            # published: target_poses=[...]
-            DoMoveMultiPose("multi_pose", True, arm_commander=ac, poses=[site.pose(1, 0, 0), site.pose()]),
-            DoMoveXYZ("above_area", True, arm_commander=ac, position=above_area, reference_frame="area_1"),
+            SimAttachObject("attach_tool", True, arm_commander=ac, object_name=TOOL),
+            DoMoveNamedPose("to_ready", True, arm_commander=ac, scene=scene, named_pose="named_poses.ready"),
+            DoMoveXYZRPY("to_start", True, arm_commander=ac, scene=scene, target_xyz="positions.start",
+                         target_rpy="rotations.down"),
+            PrintPose(ac, name="at_start"),
+            DoMoveXYZ("to_left", True, arm_commander=ac, scene=scene, target_xyz="positions.left"),
+            # merged: z from the scene, x and y from a function (the first item giving a value wins)
+            DoMoveXYZ("to_high", True, arm_commander=ac, scene=scene, target_xyz=["positions.high", start_xy]),
+            DoRotate("turn", True, arm_commander=ac, scene=scene, target_rpy="rotations.turned"),
+            DoMovePose("back_to_start", True, arm_commander=ac, target_pose=site.pose()),
+            DoMoveDisplaceXYZ("up", True, arm_commander=ac, dxyz=[0, 0, site.span / 2]),
+            DoMoveDisplaceXYZ("down", True, arm_commander=ac, dxyz=lambda: [0, 0, -site.span / 2]),
+            DoMoveMultiXYZ("multi_xyz", True, arm_commander=ac, scene=scene,
+                           target_xyz_list=["positions.left", site.offset()]),
+            DoMoveMultiPose("multi_pose", True, arm_commander=ac, target_poses=[site.pose(1, 0, 0), site.pose()]),
+            DoMoveXYZ("above_area", True, arm_commander=ac, target_xyz=above_area, reference_frame="area_1"),
             DoServo("servo_down", True, arm_commander=ac, twist=[0, 0, -0.03, 0, 0, 0], duration=0.5),
-            # published: target_joint_pose=[...] (or a function); ours also takes a scene pose name
-            DoMoveJointPose("to_stow", True, arm_commander=ac, joint_pose="stow"),
+            DoMoveJointPose("to_stow", True, arm_commander=ac,
+                            target_joint_pose=scene.query_config("named_poses.stow")),
+            SimDetachObject("detach_tool", True, arm_commander=ac, object_name=TOOL, to_remove=True),
+            Print("every move behaviour ran", name="done"),
         ])
 
 
@@ -86,13 +91,15 @@ def move_behaviours_example(arm_commander, site: Site) -> None:
     """Build the manager, run MoveAllTask, check where the arm ended."""
     manager = MoveBehavioursManager(arm_commander, site)
     try:
-        # published: task_manager.submit_task(the_task := MoveAllTask()); the_task.wait_for_completion()
-        the_task = manager.submit_task(MoveAllTask())
+        if not manager.submit_task(the_task := MoveAllTask()):
+            raise ExampleFailed("the manager refused MoveAllTask")
         expect_task(the_task, "MoveAllTask")
         want = manager.the_scene.named_pose("stow")
         got = arm_commander.current_joint_positions_as_list()
         if max_joint_error(got, want) > 0.01:
             raise ExampleFailed(f"after MoveAllTask the arm is at {got}, expected stow {want}")
+        if TOOL in arm_commander.list_object_names():
+            raise ExampleFailed(f"SimDetachObject(to_remove=True) left {TOOL!r} in the scene")
         logger.info("MoveAllTask ended at stow")
     finally:
         manager.shutdown()

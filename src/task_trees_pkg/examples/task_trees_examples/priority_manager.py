@@ -11,8 +11,11 @@ parameter). The example checks:
     2. raising the flag makes the priority branch move the arm to 'stow' (and lower the flag);
     3. a task with a parameter afterwards runs to SUCCEEDED and ends where it was sent.
 
-priority_manager_published.py is the same program against the published base class
-(TaskTreesManager, `_add_priority_branch`, `_add_task_branch`, `_install_bt_and_spin`).
+This one is written against our composed TaskManager (set_init_branch, add_priority_branch,
+register_task, start; Task(parameters=...)); priority_manager_published.py is the same program
+as a published program reads: a TaskTreesManager subclass (`_set_initialize_branch`,
+`_add_priority_branch`, `_add_task_branch`, `_install_bt_and_spin`), BasicTask(param) tasks and
+the published behaviour keywords; guarded_manager.py adds the e-stop guard.
 """
 from __future__ import annotations
 
@@ -39,7 +42,7 @@ class MoveToTask(Task):
     """Move to the position in the parameter {'xyz': [x, y, z]}."""
 
     def __init__(self, xyz) -> None:
-        super().__init__(parameters={"xyz": list(xyz)})   # published: BasicTask(param) takes the parameter
+        super().__init__(parameters={"xyz": list(xyz)})
 
 
 class PriorityTaskManager(TaskManager):
@@ -51,14 +54,10 @@ class PriorityTaskManager(TaskManager):
         self.stow_requested = threading.Event()
         super().__init__("priority_example", tick_rate_hz=tick_rate_hz, arm_commander=arm_commander,
                          scene=self.the_scene)
-        # published: self._set_initialize_branch(branch)
         self.set_init_branch(self.create_init_branch)
-        # published: self._add_priority_branch(branch)
         self.add_priority_branch("return_to_stow", self.create_stow_branch)
-        # published: self._add_task_branch(branch, MoveRectTask)
         self.register_task("MoveRectTask", self.create_move_rect_branch)
         self.register_task("MoveToTask", self.create_move_to_branch)
-        # published: self._install_bt_and_spin(self.bt, spin_period_ms)
         self.start()
 
     def request_stow(self) -> None:
@@ -79,7 +78,7 @@ class PriorityTaskManager(TaskManager):
     def create_move_rect_branch(self) -> py_trees.behaviour.Behaviour:
         ac, span = self.arm_commander, self.site.span
         return Sequence("move_rect", memory=True, children=[
-            DoMoveDisplaceXYZ("move_dy", True, arm_commander=ac, dy=span),      # published: dxyz=[0, span, 0]
+            DoMoveDisplaceXYZ("move_dy", True, arm_commander=ac, dy=span),
             DoMoveDisplaceXYZ("move_dz", True, arm_commander=ac, dz=span),
             DoMoveDisplaceXYZ("move_ndy", True, arm_commander=ac, dy=-span),
             DoMoveDisplaceXYZ("move_ndz", True, arm_commander=ac, dz=-span),

@@ -7,8 +7,7 @@ is one conditional commander behaviour, as the published demos write it.
 
     python -m task_trees_examples.priority_manager_published [--core inprocess|ros] [--robot ur10|panda]
 
-It needs the published base class and keywords (the tt-manager and tt-behaviours parts of
-issue 11); without them it exits 2 saying what is missing. Checks as priority_manager.py.
+Checks as priority_manager.py.
 """
 from __future__ import annotations
 
@@ -19,28 +18,21 @@ from py_trees.composites import Sequence
 
 from arm_commander_examples.common import ExampleFailed, Site, expect_at, max_joint_error
 from task_trees.behaviours.move import DoMoveDisplaceXYZ, DoMoveNamedPose, DoMoveXYZ
+from task_trees.task_trees_manager import BasicTask, TaskTreesManager
 from task_trees_examples.common import TASK_TIMEOUT, expect_task, load_task_scene, logger, run_manager_example
 
-try:   # the published module path; the lead switches it if the tt-manager part puts it elsewhere
-    from task_trees.task_trees_manager import BasicTask, TaskTreesManager
-except ImportError as exc:
-    MISSING = f"the published TaskTreesManager is not available ({exc})"
-    TaskTreesManager, BasicTask = object, object   # type: ignore[misc,assignment]
-else:
-    MISSING = ""
 
-
-class MoveRectTask(BasicTask):   # type: ignore[misc,valid-type]
+class MoveRectTask(BasicTask):
     def __init__(self):
         super().__init__()
 
 
-class MoveToTask(BasicTask):   # type: ignore[misc,valid-type]
+class MoveToTask(BasicTask):
     def __init__(self, xyz):
         super().__init__(list(xyz))   # the published BasicTask(param)
 
 
-class PublishedPriorityManager(TaskTreesManager):   # type: ignore[misc,valid-type]
+class PublishedPriorityManager(TaskTreesManager):
     def __init__(self, arm_commander, site: Site, spin_period_ms: int = 50):
         super().__init__(arm_commander)
         self.site = site
@@ -54,7 +46,7 @@ class PublishedPriorityManager(TaskTreesManager):   # type: ignore[misc,valid-ty
         self._add_task_branch(self.create_move_rect_branch(), MoveRectTask)
         self._add_task_branch(DoMoveXYZ("move_to", True, arm_commander=self.arm_commander,
                                         target_xyz=lambda: self.the_blackboard.task.param), MoveToTask)
-        self._install_bt_and_spin(self.bt, spin_period_ms)
+        self._install_bt_and_spin(self.bt, spin_period_ms, startup_wait_sec=0.0)
 
     def _stow_wanted(self) -> bool:
         wanted, self.stow_requested = self.stow_requested, False
@@ -71,11 +63,10 @@ class PublishedPriorityManager(TaskTreesManager):   # type: ignore[misc,valid-ty
 
 
 def published_priority_example(arm_commander, site: Site) -> None:
-    if MISSING:
-        raise ExampleFailed(MISSING)
     manager = PublishedPriorityManager(arm_commander, site)
     try:
-        manager.submit_task(the_task := MoveRectTask())
+        if not manager.submit_task(the_task := MoveRectTask()):
+            raise ExampleFailed("the manager refused MoveRectTask")
         expect_task(the_task, "MoveRectTask (published API) with an idle priority branch")
         expect_at(arm_commander, site.offset(), what="after MoveRectTask")
         manager.stow_requested = True
@@ -90,7 +81,8 @@ def published_priority_example(arm_commander, site: Site) -> None:
             raise ExampleFailed("the priority branch did not bring the arm to stow")
         logger.info("the priority branch moved the arm to stow")
         target = site.offset(1, 0, 0)
-        manager.submit_task(the_task := MoveToTask(target))
+        if not manager.submit_task(the_task := MoveToTask(target)):
+            raise ExampleFailed("the manager refused MoveToTask")
         expect_task(the_task, "MoveToTask (published API)")
         expect_at(arm_commander, target, what="after MoveToTask")
     finally:
@@ -98,9 +90,6 @@ def published_priority_example(arm_commander, site: Site) -> None:
 
 
 def main(argv=None) -> int:
-    if MISSING:
-        print(f"priority_manager_published: {MISSING}", file=sys.stderr)
-        return 2
     return run_manager_example(published_priority_example, argv, __doc__.strip().splitlines()[0])
 
 

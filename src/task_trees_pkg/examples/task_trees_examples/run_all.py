@@ -3,8 +3,7 @@
 
     python -m task_trees_examples.run_all [--core inprocess|ros] [--robot ur10|panda] [--only NAME ...]
 
-Exit status 0 only if every example did what it should. The published-API version
-(priority_manager_published) runs only with --only, once the published base class exists.
+Exit status 0 only if every example did what it should.
 """
 from __future__ import annotations
 
@@ -15,6 +14,7 @@ from typing import Any, Dict, List, Optional, Sequence
 
 from arm_commander_examples.common import load_site, make_commander, parser
 from task_trees_examples.common import logger, run_manager_with
+from task_trees_examples.guarded_manager import guarded_manager_example
 from task_trees_examples.move_behaviours import move_behaviours_example
 from task_trees_examples.priority_manager import priority_manager_example
 from task_trees_examples.priority_manager_published import published_priority_example
@@ -23,8 +23,9 @@ EXAMPLES: Dict[str, Any] = {
     "move_behaviours": move_behaviours_example,
     "priority_manager": priority_manager_example,
     "priority_manager_published": published_priority_example,
+    "guarded_manager": guarded_manager_example,
 }
-DEFAULT = ("move_behaviours", "priority_manager")
+DEFAULT = tuple(EXAMPLES)
 
 
 def run_examples(commander: Any, site: Any, names: Sequence[str], velocity_scaling: float) -> List[tuple]:

@@ -374,7 +374,7 @@ class TaskSceneModel:
             elif obj.type == "sphere":
                 _method(commander, "add_sphere_to_scene")(obj.name, obj.radius, xyz, obj.frame)
             elif obj.type == "cylinder":
-                _method(commander, "add_cylinder_to_scene")(obj.name, obj.height, obj.radius, xyz, rpy, obj.frame)
+                _method(commander, "add_cylinder_to_scene")(obj.name, obj.radius, obj.height, xyz, rpy, obj.frame)
             else:
                 _method(commander, "add_object_to_scene")(obj.name, obj.file, list(obj.scale), xyz, rpy, obj.frame)
             added.append(obj.name)
