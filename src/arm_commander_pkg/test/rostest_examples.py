@@ -1,7 +1,10 @@
 #!/usr/bin/env python3
 """The example programs over the ROS core (run by examples_ros.test: arm.launch for the UR10 with
 the examples' cell). Each run_all exits 0 only when every example did what it should; the wall
-time of each example is printed (no assertion on it)."""
+time of each example is printed (no assertion on it). Every arm_commander example (servo_and_reset
+calls invoke_service on the controller manager here); of the task_trees examples the published
+programs (priority branches, the e-stop guard): move_behaviours and our TaskManager version run
+on the in-process core only (test_tt_examples.py)."""
 import os
 import sys
 
@@ -17,7 +20,7 @@ def test_every_arm_commander_example_on_the_ros_core():
 
 def test_every_task_trees_example_on_the_ros_core():
     from task_trees_examples.run_all import main
-    assert main(ARGS) == 0
+    assert main(ARGS + ["--only", "priority_manager_published", "guarded_manager"]) == 0
 
 
 if __name__ == "__main__":

@@ -1,15 +1,14 @@
 """The task_trees example programs (src/task_trees_pkg/examples/task_trees_examples) on the
-in-process core, on the UR10 and on the Panda: one core per robot; every move behaviour in a
-subclassed task manager, and a subclassed task manager with a priority branch (a task submitted
-while the priority branch is idle runs to SUCCEEDED; the raised branch preempts and moves; a
-task afterwards runs to SUCCEEDED). The ROS core: src/arm_commander_pkg/test/examples_ros.test.
+in-process core: one core per robot. On the UR10 every example: every move behaviour in a
+TaskTreesManager subclass, a subclassed task manager with a priority branch (ours and the
+published API: a task submitted while the priority branch is idle runs to SUCCEEDED; the raised
+branch preempts and moves; a task afterwards runs to SUCCEEDED) and the guarded manager's
+e-stop; on the Panda the published priority-branch program. The ROS core:
+src/arm_commander_pkg/test/examples_ros.test.
 """
 from __future__ import annotations
 
 import ast
-import importlib
-import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -19,9 +18,11 @@ import task_trees.behaviours.move as move_library
 from arm_commander_examples import common
 from task_trees.scene.model import TaskSceneModel
 from task_trees_examples.common import load_task_scene, run_manager_with, task_scene_path
-from task_trees_examples.run_all import DEFAULT, EXAMPLES
+from task_trees_examples.run_all import EXAMPLES
 
 VELOCITY_SCALING = 0.5
+#: What runs on each robot (move_behaviours, the longest, on one robot only).
+CASES = [("ur10", name) for name in EXAMPLES] + [("panda", "priority_manager_published")]
 
 
 @pytest.fixture(scope="module", params=common.ROBOTS)
@@ -34,7 +35,7 @@ def robot_commander(request):
     commander.core.shutdown()
 
 
-@pytest.mark.parametrize("name", DEFAULT)
+@pytest.mark.parametrize("robot_commander, name", CASES, indirect=["robot_commander"])
 def test_task_trees_example_runs_and_checks_its_tasks(robot_commander, name):
     robot, commander, site = robot_commander
     t0 = time.monotonic()
@@ -43,21 +44,18 @@ def test_task_trees_example_runs_and_checks_its_tasks(robot_commander, name):
     assert status == 0, f"example {name} on the {robot} failed (see the log above)"
 
 
-def test_the_published_api_version_runs_once_the_base_class_exists(robot_commander):
-    published = importlib.import_module("task_trees_examples.priority_manager_published")
-    if published.MISSING:
-        pytest.skip(published.MISSING + " (tt-manager part of issue 11)")
-    robot, commander, site = robot_commander
-    assert run_manager_with(EXAMPLES["priority_manager_published"], commander, site, VELOCITY_SCALING) == 0
-
-
-def test_the_published_api_version_exits_2_naming_what_is_missing():
-    published = importlib.import_module("task_trees_examples.priority_manager_published")
-    if not published.MISSING:
-        pytest.skip("the published base class exists")
-    proc = subprocess.run([sys.executable, "-m", "task_trees_examples.priority_manager_published"],
-                          capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 2 and "TaskTreesManager" in proc.stderr, proc.stderr[-2000:]
+@pytest.mark.parametrize("robot_commander", ["ur10"], indirect=True)
+def test_a_scene_cylinder_reaches_the_commander_with_its_radius_and_length(robot_commander):
+    # apply_to_commander passed (height, radius) where add_cylinder_to_scene takes (radius, length)
+    _, commander, site = robot_commander
+    scene = TaskSceneModel({"objects": {"the_post": {"type": "cylinder", "radius": 0.02, "height": 0.3,
+                                                     "xyz": site.offset(-2, -2, -2)}}})
+    try:
+        assert scene.apply_to_commander(commander) == ["the_post"]
+        info = commander.core.get_object("the_post")
+        assert info.shape == "cylinder" and info.dimensions == pytest.approx((0.02, 0.3))
+    finally:
+        commander.reset_world()
 
 
 @pytest.mark.parametrize("robot", common.ROBOTS)

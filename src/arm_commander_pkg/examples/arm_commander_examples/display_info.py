@@ -40,6 +40,8 @@ class DisplayInfoExample:
         expect_true(arm_commander.current_joint_positons_as_list() == arm_commander.current_joint_positions_as_list(),
                     "the published (misspelt) name gives the same list")
         frame = arm_commander.get_world_reference_frame()
+        expect_true(arm_commander.GROUP_NAME == self.site.moveit_group_name and arm_commander.WORLD_REFERENCE_LINK
+                    == frame, "GROUP_NAME is the name it was built from, WORLD_REFERENCE_LINK the planning frame")
         stamped = arm_commander.pose_of_robot_link()
         expect_true(stamped.header.frame_id == frame, f"pose_of_robot_link is in {frame}")
         xyzrpy = arm_commander.xyzrpy_of_robot_link()
