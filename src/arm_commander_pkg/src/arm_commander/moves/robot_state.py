@@ -57,6 +57,11 @@ class RobotState:
         """The effective speed scaling (1.0 when the driver reports none)."""
         return 1.0 if self.speed_scaling is None else max(0.0, min(1.0, float(self.speed_scaling)))
 
+    @property
+    def safety_stopped(self) -> bool:
+        """True in any safety stop (protective, safeguard, emergency, fault...)."""
+        return self.safety_mode is not None and self.safety_mode not in _MOVING_SAFETY
+
     def blocking_reason(self) -> str:
         """Why a trajectory cannot run now ("" when it can), e.g.
         ``"protective stop (safety mode PROTECTIVE_STOP)"``."""

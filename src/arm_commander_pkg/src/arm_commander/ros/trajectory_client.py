@@ -218,8 +218,12 @@ class FollowJointTrajectoryExecutor:
     def _with_stop(self, text: str) -> str:
         """``text`` led by the robot stop that explains it, if the robot state reports one soon
         (the driver's result and the safety mode travel on different connections)."""
-        if self.robot_state.wait_for(lambda s: bool(s.blocking_reason()), self.stop_report_timeout):
-            return f"{self.robot_state.blocking_reason()} (the driver: {text})"
+        monitor = self.robot_state
+        if monitor.wait_for(lambda s: bool(s.blocking_reason()), self.stop_report_timeout):
+            # A halted program (or robot mode) often arrives before the safety mode that explains
+            # it: give the safety mode a moment, so the report names the stop, not its effect.
+            monitor.wait_for(lambda s: s.safety_stopped, min(0.5, self.stop_report_timeout))
+            return f"{monitor.blocking_reason()} (the driver: {text})"
         return text
 
 
