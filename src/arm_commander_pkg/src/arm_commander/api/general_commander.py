@@ -63,7 +63,7 @@ from arm_commander.api.poses import (
     parse_twist,
     pose_from_matrix,
 )
-from arm_commander.api.published_names import ControllerState, core_for_robot, echo, published_keywords
+from arm_commander.api.published_names import ControllerState, core_for_robot, echo, logger, published_keywords
 from arm_commander.api.requests import MoveRequest, ServoRequest
 from arm_commander.api.states import CommanderBusyError, CommanderErrorCode, CommandOutcome, GeneralCommanderStates
 from arm_commander.api.target_pose import target_of
@@ -78,7 +78,7 @@ from arm_commander.validation.checks import (
 )
 from arm_commander.validation.planning_limits import MAX_PLANNING_TIME
 
-__all__ = ["GeneralCommander"]
+__all__ = ["GeneralCommander", "logger"]   # logger: the published module exported it
 
 _log = logging.getLogger(__name__)
 S = GeneralCommanderStates

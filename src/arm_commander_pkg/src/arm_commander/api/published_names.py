@@ -6,6 +6,8 @@
 * :class:`ControllerState`: the published enum of ``controller_select``.
 * :func:`echo`: what every ``print=True`` flag does: the text on stdout (as the published
   ``rospy.loginfo`` did) and in the log.
+* :data:`logger`: the published module's ``logger`` (``from arm_commander.commander_moveit import
+  GeneralCommander, logger``), re-exported by ``arm_commander.api.general_commander``.
 * :data:`CORE_FACTORIES` and :func:`core_for_robot`: ``GeneralCommander('panda_arm')``. The API
   layer imports no core (layer rule), so the cores' ``for_robot`` factories are named here as
   ``module:attr`` data and loaded on use, as configs name their plug-ins.
@@ -21,7 +23,7 @@ from typing import Any, Callable, Dict, Optional, TypeVar
 
 from arm_commander.validation.imports import import_spec
 
-__all__ = ["published_keywords", "ControllerState", "echo", "CORE_FACTORIES", "core_for_robot",
+__all__ = ["published_keywords", "ControllerState", "echo", "logger", "LOGGER_NAME", "CORE_FACTORIES", "core_for_robot",
            "GeneralCommanderFactory"]
 
 _log = logging.getLogger("arm_commander.api")
@@ -72,6 +74,28 @@ def echo(text: Any) -> None:
     sys.stdout.write(line + "\n")
     sys.stdout.flush()
     _log.info("%s", line)
+
+
+#: The name of the application logger the published module exported as ``logger``.
+LOGGER_NAME = "arm_commander.app"
+
+
+def _app_logger() -> logging.Logger:
+    """The logger programs ported from the published package log with: INFO and above on stderr
+    (one stream handler, added once), as the published ``logger`` showed them."""
+    the_logger = logging.getLogger(LOGGER_NAME)
+    if the_logger.level == logging.NOTSET:
+        the_logger.setLevel(logging.INFO)
+    if not any(getattr(h, "_arm_commander_app", False) for h in the_logger.handlers):
+        handler = logging.StreamHandler()
+        handler.setFormatter(logging.Formatter("[%(levelname)s] %(asctime)s %(message)s", "%H:%M:%S"))
+        handler._arm_commander_app = True  # type: ignore[attr-defined]
+        the_logger.addHandler(handler)
+        the_logger.propagate = False   # shown once, not again by a root handler
+    return the_logger
+
+
+logger = _app_logger()
 
 
 #: Which core ``GeneralCommander(<robot name>, core=...)`` builds: ``module:attr`` of a factory

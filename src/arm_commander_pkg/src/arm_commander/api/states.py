@@ -31,6 +31,16 @@ class GeneralCommanderStates(enum.Enum):
         """True for the states a command ends in."""
         return self in FINAL_STATES
 
+    @property
+    def message(self) -> str:
+        """Not here (a deliberate difference): the published arm_commander wrote the last outcome's
+        message onto the shared enum member (``state.message``), which every commander of the
+        process overwrote. Raises AttributeError naming ours: ``get_latest_outcome().message``."""
+        raise AttributeError(f"GeneralCommanderStates.{self.name}.message: the published arm_commander kept the "
+                             "last outcome's message on the shared enum member; here each command has its own "
+                             "record: read commander.get_latest_outcome().message (or the CommandOutcome a move "
+                             "returns)")
+
 
 FINAL_STATES = frozenset({GeneralCommanderStates.SUCCEEDED, GeneralCommanderStates.ABORTED,
                           GeneralCommanderStates.ERROR})
