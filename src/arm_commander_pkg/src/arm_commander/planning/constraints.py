@@ -274,6 +274,14 @@ class ConstraintChecker:
     def empty(self) -> bool:
         return self.constraints.empty
 
+    def describe(self) -> list[str]:
+        """The orientation/position constraints the search checks state by state, in words."""
+        out = [f"orientation constraint on {link} (tolerance {list(c.tolerance)} rad about x, y, z)"
+               for c, link, *_ in self._orientation]
+        out += [f"position constraint on {link} (box [{list(pc.minimum)}, {list(pc.maximum)}])"
+                for pc, link, *_ in self._position]
+        return out
+
     @property
     def has_cartesian(self) -> bool:
         """Whether any constraint needs forward kinematics (orientation or position)."""

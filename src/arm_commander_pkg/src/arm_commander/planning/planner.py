@@ -69,6 +69,14 @@ __all__ = ["JointGoal", "PoseGoal", "PositionGoal", "OrientationGoal", "Goal", "
            "PlanResult", "PlannerOptions", "MotionPlanner", "StateChecker", "available_planners",
            "DEFAULT_PLANNER", "CancelSource", "collision_phrase", "reach_bounds"]
 
+def constrained_timeout_reason(reason: str, checker: ConstraintChecker) -> str:
+    """A timeout under path constraints, naming them: the search samples joint states and keeps
+    those within the constraints, so tight tolerances leave it almost nothing to keep."""
+    named = "; ".join(checker.describe())
+    return (f"{reason} under path constraints: {named}; few sampled states satisfy tolerances this tight: "
+            "widen the tolerances (e.g. 0.1 rad or more about the constrained axes) or raise time_limit")
+
+
 class MotionPlanner:
     """Plans collision-free, constraint-satisfying joint paths in one planning scene.
 
@@ -143,7 +151,10 @@ class MotionPlanner:
                                 finish=dense)
             return result(True, path, method="planner")
         except PlanFailure as failure:
-            return result(False, np.zeros((0, robot.nq)), failure.reason, failure.status)
+            reason = failure.reason
+            if failure.status is PlanStatus.TIMEOUT and checker.has_cartesian:
+                reason = constrained_timeout_reason(reason, checker)
+            return result(False, np.zeros((0, robot.nq)), reason, failure.status)
 
     # -- validation of start and goals ---------------------------------------------------------
 
