@@ -5,11 +5,14 @@ within the tolerance. Real OMPL, Pinocchio and collision checking; no timing ass
 planning times are printed)."""
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 
-from arm_commander.planning.constraints import OrientationConstraint, PathConstraints
-from arm_commander.planning.planner import JointGoal, MotionPlanner, PlannerOptions, PlanStatus
+from arm_commander.geometry.transforms import make_transform
+from arm_commander.planning.constraints import OrientationConstraint, PathConstraints, orientation_deviation
+from arm_commander.planning.planner import JointGoal, MotionPlanner, PlannerOptions, PlanStatus, PoseGoal
 
 Q_OVER_TANK = np.array([0.0, -1.9, 1.9, -1.57, -1.57, 0.0])
 FIX_ROTATION = (0.01, 6.28, 0.01)
@@ -40,3 +43,42 @@ def test_a_timeout_without_path_constraints_stays_plain(planner):
     goal[1] += 2.0 * np.pi
     result = planner.plan(Q_OVER_TANK, JointGoal(goal), time_limit=0.3, try_direct=False)
     assert result.status is PlanStatus.TIMEOUT and result.reason == "timeout"
+
+
+def _deviation_max(robot, R_ref, path, step=0.002):
+    """Largest deviation [rad] about the reference's x and z axes (y free) over the straight
+    joint-space interpolation of ``path`` at ``step`` rad."""
+    worst = 0.0
+    for a, b in zip(path[:-1], path[1:], strict=True):
+        n = max(1, int(np.ceil(np.max(np.abs(b - a)) / step)))
+        for t in np.linspace(0.0, 1.0, n + 1):
+            R = R_ref.T @ robot.frame_pose(a + t * (b - a))[:3, :3]
+            # y free: the swing carrying y onto R's y, i.e. the tilt of the y axis, plus the twist
+            # about y is allowed; x/z deviation = the angle between y and R y, split on x and z.
+            dev = orientation_deviation(R, (False, True, False))
+            worst = max(worst, float(np.max(np.abs(dev[[0, 2]]))))
+    return worst
+
+
+def test_fix_rotation_move_around_a_box_keeps_the_constraint(planner, scene, robot):
+    T_a = robot.frame_pose(Q_OVER_TANK)
+    T_b = T_a.copy()
+    T_b[1, 3] += 0.4
+    q_b = planner.plan(Q_OVER_TANK, PoseGoal(T_b)).goal_state
+    # The box on the straight joint-space path (where the end-effector is half-way there).
+    middle = robot.frame_pose(0.5 * (Q_OVER_TANK + q_b))[:3, 3]
+    scene.add_box("obstacle", (0.12, 0.12, 0.12), make_transform(middle))
+    assert not scene.is_state_valid(0.5 * (Q_OVER_TANK + q_b)).valid
+    constraints = PathConstraints(orientation=[OrientationConstraint(T_a[:3, :3], FIX_ROTATION)])
+    t0 = time.perf_counter()
+    # To that IK solution of the second pose (a pose goal may find another one with a direct path).
+    result = planner.plan(Q_OVER_TANK, JointGoal(q_b), constraints, time_limit=30.0)
+    print(f"UR10 fix-rotation plan: {result.status} {result.method} {time.perf_counter() - t0:.2f} s, "
+          f"{len(result.path)} states, reason {result.reason!r}")
+    assert result.success, result.reason
+    assert result.method == "projected"
+    assert np.allclose(robot.frame_pose(result.path[-1]), T_b, atol=1e-3)
+    assert not any(scene.is_state_valid(q).colliding_pairs for q in result.path)
+    worst = _deviation_max(robot, T_a[:3, :3], result.path)
+    print(f"largest deviation about x/z: {worst:.5f} rad")
+    assert worst <= 0.01 + 1e-3

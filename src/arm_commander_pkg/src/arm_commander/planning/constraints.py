@@ -274,6 +274,12 @@ class ConstraintChecker:
     def empty(self) -> bool:
         return self.constraints.empty
 
+    @property
+    def orientation_terms(self) -> list:
+        """The compiled orientation constraints: (constraint, link, frame id, R_ref^T, tolerances,
+        free axes) each."""
+        return list(self._orientation)
+
     def describe(self) -> list[str]:
         """The orientation/position constraints the search checks state by state, in words."""
         out = [f"orientation constraint on {link} (tolerance {list(c.tolerance)} rad about x, y, z)"

@@ -62,6 +62,7 @@ from arm_commander.planning.plan_types import (
     cancel_fn,
     seed_ompl,
 )
+from arm_commander.planning.projected_search import projected_search, projected_term
 from arm_commander.planning.state_checker import StateChecker, collision_phrase, reach_bounds
 from arm_commander.validation.checks import finite_vector
 
@@ -144,6 +145,13 @@ class MotionPlanner:
                         return result(True, [q_start, q_goal], method="direct")
                     if time.perf_counter() > deadline:
                         raise PlanFailure(PlanStatus.TIMEOUT, "timeout")
+            if projected_term(checker) is not None:
+                try:
+                    return result(True, projected_search(robot, q_start, goals, checker, state_checker, opts,
+                                                         deadline, cancelled, counters), method="projected")
+                except PlanFailure as failure:
+                    if failure.status is not PlanStatus.FAILED:
+                        raise  # timeout or cancelled; FAILED (start/goals off the manifold): rejection search
             def dense(path):
                 return self._dense_validate(path, checker, state_checker, opts, deadline, cancelled, counters)
 
