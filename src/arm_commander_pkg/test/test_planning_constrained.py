@@ -6,13 +6,18 @@ planning times are printed)."""
 from __future__ import annotations
 
 import time
+from pathlib import Path
 
 import numpy as np
+import pybullet_data
 import pytest
 
+from arm_commander.geometry import transforms as tf
 from arm_commander.geometry.transforms import make_transform
 from arm_commander.planning.constraints import OrientationConstraint, PathConstraints, orientation_deviation
 from arm_commander.planning.planner import JointGoal, MotionPlanner, PlannerOptions, PlanStatus, PoseGoal
+from arm_commander.planning.scene import PlanningScene
+from arm_commander.planning.setup_assistant import RobotConfig, main
 
 Q_OVER_TANK = np.array([0.0, -1.9, 1.9, -1.57, -1.57, 0.0])
 FIX_ROTATION = (0.01, 6.28, 0.01)
@@ -82,3 +87,41 @@ def test_fix_rotation_move_around_a_box_keeps_the_constraint(planner, scene, rob
     worst = _deviation_max(robot, T_a[:3, :3], result.path)
     print(f"largest deviation about x/z: {worst:.5f} rad")
     assert worst <= 0.01 + 1e-3
+
+
+@pytest.fixture(scope="module")
+def panda(tmp_path_factory):
+    """The Panda of pybullet_data, from the robot config the setup assistant writes for it."""
+    out = tmp_path_factory.mktemp("robots") / "panda.yaml"
+    urdf = Path(pybullet_data.getDataPath()) / "franka_panda" / "panda.urdf"
+    assert main(["--urdf", str(urdf), "--samples", "1500", "--output", str(out)]) == 0
+    return RobotConfig.load(str(out))
+
+
+def test_the_published_fix_rotation_example_on_the_panda(panda):
+    # The published example's moves: from one side of a sphere to the other, orientation fixed
+    # within 0.01 rad about x and z of the start's end-effector frame, free about y.
+    robot = panda.robot_model()
+    scene = PlanningScene(robot, panda.acm())
+    planner = MotionPlanner(scene, PlannerOptions(seed=11))
+    home = np.array(panda.named_pose("home"))
+    first = planner.plan(home, PoseGoal(make_transform((0.4, -0.15, 0.4), tf.rpy_to_matrix([3.14, 0.0, 0.6]))),
+                         time_limit=10.0)
+    assert first.success, first.reason
+    q_a = first.goal_state
+    T_a = robot.frame_pose(q_a)
+    scene.add_sphere("the_sphere", 0.05, [0.4, 0.0, 0.4])
+    constraints = PathConstraints(orientation=[OrientationConstraint(T_a[:3, :3], FIX_ROTATION)])
+    for xyz in ((0.4, 0.15, 0.4), (0.4, 0.0, 0.6)):
+        T_b = make_transform(xyz, T_a[:3, :3])
+        t0 = time.perf_counter()
+        result = planner.plan(q_a, PoseGoal(T_b), constraints, time_limit=30.0)
+        print(f"Panda fix-rotation plan to {xyz}: {result.status} {result.method} "
+              f"{time.perf_counter() - t0:.2f} s, {len(result.path)} states, reason {result.reason!r}")
+        assert result.success, result.reason
+        assert np.allclose(robot.frame_pose(result.path[-1])[:3, 3], xyz, atol=1e-3)
+        assert not any(scene.is_state_valid(q).colliding_pairs for q in result.path)
+        worst = _deviation_max(robot, T_a[:3, :3], result.path)
+        print(f"largest deviation about x/z: {worst:.5f} rad")
+        assert worst <= 0.01 + 1e-3
+        q_a = result.path[-1]

@@ -218,9 +218,10 @@ def orientation_deviation(R: np.ndarray, free: Tuple[bool, ...]) -> np.ndarray:
         return out
     if n_free == 1:
         a = free.index(True)
-        v = R[:, a]
-        axis = np.cross(np.eye(3)[a], v)
-        s, c = float(np.linalg.norm(axis)), float(np.clip(v[a], -1.0, 1.0))
+        v0, v1, v2 = (float(x) for x in R[:, a])
+        # e_a x v written out (np.cross costs ~30 us: this runs in the planner's inner loop)
+        axis = np.array(((0.0, -v2, v1), (v2, 0.0, -v0), (-v1, v0, 0.0))[a])
+        s, c = math.sqrt(float(axis @ axis)), min(1.0, max(-1.0, (v0, v1, v2)[a]))
         if s < 1e-12:   # a kept (no swing) or flipped (a half turn about an undetermined axis)
             return out if c > 0 else np.where(np.arange(3) == a, 0.0, math.pi)
         return axis / s * math.atan2(s, c)

@@ -108,6 +108,22 @@ def projected_search(robot, q_start: np.ndarray, goals: Sequence[np.ndarray], ch
     valid = state_checker.valid
     si.setStateValidityChecker(lambda s: valid(_values(space, s, n)))
     si.setup()
+    try:
+        return _solve(ob, og, si, space, constraint, q_start, goals, opts, state_checker, deadline, cancelled,
+                      counters)
+    finally:
+        # The checker's closure holds ``space``, which ``si`` holds: a cycle through C++ that
+        # Python's collector cannot see (it would keep both alive, and nanobind reports leaks).
+        si.setStateValidityChecker(_always_valid)
+
+
+def _always_valid(_state) -> bool:
+    return True
+
+
+def _solve(ob, og, si, space, constraint, q_start, goals, opts, state_checker, deadline, cancelled,
+           counters) -> np.ndarray:
+    n = len(q_start)
 
     def state(q):
         s = space.allocState()
