@@ -125,3 +125,36 @@ def test_the_published_fix_rotation_example_on_the_panda(panda):
         print(f"largest deviation about x/z: {worst:.5f} rad")
         assert worst <= 0.01 + 1e-3
         q_a = result.path[-1]
+
+
+def test_the_executed_fix_rotation_moves_keep_the_constraint(panda):
+    # The published example through the GeneralCommander on the in-process core (PyBullet):
+    # every recorded joint state of the executed moves keeps the constraint (+ tracking margin).
+    from arm_commander.api.constraints import OrientationConstraintSpec
+    from arm_commander.api.general_commander import GeneralCommander
+    from arm_commander.api.states import GeneralCommanderStates
+    from arm_commander.inprocess.core import InProcessCore
+
+    core = InProcessCore(panda.source, cell=None, real_time_factor=5.0, planning_backend="local")
+    try:
+        gc = GeneralCommander(core, name="panda")
+        gc.set_scaling(1.0, 1.0)
+        assert gc.wait_for_ready_to_move(60.0)
+        outcome = gc.move_to_pose([0.4, -0.15, 0.4, 3.14, 0.0, 0.6], wait=True)
+        assert outcome.state is GeneralCommanderStates.SUCCEEDED, outcome
+        gc.reset_state()
+        R_ref = core.forward_kinematics(gc.current_joint_positions_as_list())[:3, :3]
+        gc.add_sphere_to_scene("the_sphere", 0.05, [0.4, 0.0, 0.4])
+        gc.add_path_constraints(OrientationConstraintSpec(tolerance=FIX_ROTATION))
+        for xyz in ((0.4, 0.15, 0.4), (0.4, 0.0, 0.6)):
+            with core.record_joint_states() as rec:
+                outcome = gc.move_to_pose([*xyz, 3.14, 0.0, 0.6], wait=True)
+            assert outcome.state is GeneralCommanderStates.SUCCEEDED, outcome
+            gc.reset_state()
+            worst = max(float(np.max(np.abs(orientation_deviation(
+                R_ref.T @ core.forward_kinematics(list(s.position))[:3, :3], (False, True, False))[[0, 2]])))
+                for s in rec.samples())
+            print(f"executed move to {xyz}: {len(rec.samples())} samples, largest deviation {worst:.5f} rad")
+            assert worst <= 0.01 + 2e-3
+    finally:
+        core.shutdown()
