@@ -17,7 +17,11 @@ Pipeline of :meth:`MotionPlanner.plan` (every step can end it with a reason):
    whose reason names what collides or which constraint is violated);
 2. try the straight joint-space segment to each goal state (checked densely, see 5): for most
    moves in an uncluttered cell that *is* the shortest path, and it costs a few milliseconds;
-3. otherwise run the OMPL planner (RRTConnect by default, any of :func:`available_planners`)
+3. a tight orientation constraint (under :data:`~.projected_search.TIGHT_TOLERANCE` about a
+   constrained axis, where rejecting sampled states finds next to nothing) is planned on its
+   manifold instead (:mod:`.projected_search`: OMPL's ProjectedStateSpace, method "projected");
+   a timeout under orientation/position constraints names them and suggests wider tolerances;
+   otherwise run the OMPL planner (RRTConnect by default, any of :func:`available_planners`)
    with a termination condition that fires on the time limit or on the cancel event/callable
    (and, for the optimising planners with ``optimize_iterations``, a fixed number of
    iterations after the first exact solution); ``attempts`` restarts share the time limit;
