@@ -149,13 +149,9 @@ class MotionPlanner:
                         return result(True, [q_start, q_goal], method="direct")
                     if time.perf_counter() > deadline:
                         raise PlanFailure(PlanStatus.TIMEOUT, "timeout")
-            if projected_term(checker) is not None:
-                try:
-                    return result(True, projected_search(robot, q_start, goals, checker, state_checker, opts,
-                                                         deadline, cancelled, counters), method="projected")
-                except PlanFailure as failure:
-                    if failure.status is not PlanStatus.FAILED:
-                        raise  # timeout or cancelled; FAILED (start/goals off the manifold): rejection search
+            projected = self._projected(q_start, goals, checker, state_checker, opts, deadline, cancelled, counters)
+            if projected is not None:
+                return result(True, projected, method="projected")
             def dense(path):
                 return self._dense_validate(path, checker, state_checker, opts, deadline, cancelled, counters)
 
@@ -167,6 +163,19 @@ class MotionPlanner:
             if failure.status is PlanStatus.TIMEOUT and checker.has_cartesian:
                 reason = constrained_timeout_reason(reason, checker)
             return result(False, np.zeros((0, robot.nq)), reason, failure.status)
+
+    def _projected(self, q_start, goals, checker, state_checker, opts, deadline, cancelled, counters):
+        """The path of the search on a tight orientation constraint's manifold; None when there is
+        no such constraint or the start or every goal is off it (then the rejection search runs)."""
+        if projected_term(checker) is None:
+            return None
+        try:
+            return projected_search(self.robot, q_start, goals, checker, state_checker, opts, deadline, cancelled,
+                                    counters)
+        except PlanFailure as failure:
+            if failure.status is not PlanStatus.FAILED:
+                raise  # timeout or cancelled
+            return None
 
     # -- validation of start and goals ---------------------------------------------------------
 
