@@ -74,9 +74,13 @@ __all__ = ["JointGoal", "PoseGoal", "PositionGoal", "OrientationGoal", "Goal", "
            "PlanResult", "PlannerOptions", "MotionPlanner", "StateChecker", "available_planners",
            "DEFAULT_PLANNER", "CancelSource", "collision_phrase", "reach_bounds"]
 
-def constrained_timeout_reason(reason: str, checker: ConstraintChecker) -> str:
-    """A timeout under path constraints, naming them: the search samples joint states and keeps
-    those within the constraints, so tight tolerances leave it almost nothing to keep."""
+def failure_reason(failure: PlanFailure, checker: ConstraintChecker) -> str:
+    """The reason of a failed plan; a timeout under orientation/position constraints names them:
+    the search samples joint states and keeps those within the constraints, so tight tolerances
+    leave it almost nothing to keep."""
+    reason = failure.reason
+    if failure.status is not PlanStatus.TIMEOUT or not checker.has_cartesian:
+        return reason
     named = "; ".join(checker.describe())
     return (f"{reason} under path constraints: {named}; few sampled states satisfy tolerances this tight: "
             "widen the tolerances (e.g. 0.1 rad or more about the constrained axes) or raise time_limit")
@@ -143,12 +147,9 @@ class MotionPlanner:
             counters["goals"] = len(goals)
             if cancelled():
                 raise PlanFailure(PlanStatus.CANCELLED, "cancelled")
-            if opts.try_direct:
-                for q_goal in sorted(goals, key=lambda g: float(np.max(np.abs(g - q_start)))):
-                    if state_checker.first_invalid_on_segment(q_start, q_goal) is None:
-                        return result(True, [q_start, q_goal], method="direct")
-                    if time.perf_counter() > deadline:
-                        raise PlanFailure(PlanStatus.TIMEOUT, "timeout")
+            q_direct = self._direct(q_start, goals, state_checker, deadline) if opts.try_direct else None
+            if q_direct is not None:
+                return result(True, [q_start, q_direct], method="direct")
             projected = self._projected(q_start, goals, checker, state_checker, opts, deadline, cancelled, counters)
             if projected is not None:
                 return result(True, projected, method="projected")
@@ -159,10 +160,17 @@ class MotionPlanner:
                                 finish=dense)
             return result(True, path, method="planner")
         except PlanFailure as failure:
-            reason = failure.reason
-            if failure.status is PlanStatus.TIMEOUT and checker.has_cartesian:
-                reason = constrained_timeout_reason(reason, checker)
-            return result(False, np.zeros((0, robot.nq)), reason, failure.status)
+            return result(False, np.zeros((0, robot.nq)), failure_reason(failure, checker), failure.status)
+
+    @staticmethod
+    def _direct(q_start, goals, state_checker: StateChecker, deadline: float):
+        """The nearest goal whose straight joint-space segment from the start is densely valid, or None."""
+        for q_goal in sorted(goals, key=lambda g: float(np.max(np.abs(g - q_start)))):
+            if state_checker.first_invalid_on_segment(q_start, q_goal) is None:
+                return q_goal
+            if time.perf_counter() > deadline:
+                raise PlanFailure(PlanStatus.TIMEOUT, "timeout")
+        return None
 
     def _projected(self, q_start, goals, checker, state_checker, opts, deadline, cancelled, counters):
         """The path of the search on a tight orientation constraint's manifold; None when there is
