@@ -17,7 +17,11 @@ Pipeline of :meth:`MotionPlanner.plan` (every step can end it with a reason):
    whose reason names what collides or which constraint is violated);
 2. try the straight joint-space segment to each goal state (checked densely, see 5): for most
    moves in an uncluttered cell that *is* the shortest path, and it costs a few milliseconds;
-3. otherwise run the OMPL planner (RRTConnect by default, any of :func:`available_planners`)
+3. a tight orientation constraint (under :data:`~.projected_search.TIGHT_TOLERANCE` about a
+   constrained axis, where rejecting sampled states finds next to nothing) is planned on its
+   manifold instead (:mod:`.projected_search`: OMPL's ProjectedStateSpace, method "projected");
+   a timeout under orientation/position constraints names them and suggests wider tolerances;
+   otherwise run the OMPL planner (RRTConnect by default, any of :func:`available_planners`)
    with a termination condition that fires on the time limit or on the cancel event/callable
    (and, for the optimising planners with ``optimize_iterations``, a fixed number of
    iterations after the first exact solution); ``attempts`` restarts share the time limit;
@@ -62,12 +66,25 @@ from arm_commander.planning.plan_types import (
     cancel_fn,
     seed_ompl,
 )
+from arm_commander.planning.projected_search import projected_search, projected_term
 from arm_commander.planning.state_checker import StateChecker, collision_phrase, reach_bounds
 from arm_commander.validation.checks import finite_vector
 
 __all__ = ["JointGoal", "PoseGoal", "PositionGoal", "OrientationGoal", "Goal", "PlanStatus",
            "PlanResult", "PlannerOptions", "MotionPlanner", "StateChecker", "available_planners",
            "DEFAULT_PLANNER", "CancelSource", "collision_phrase", "reach_bounds"]
+
+def failure_reason(failure: PlanFailure, checker: ConstraintChecker) -> str:
+    """The reason of a failed plan; a timeout under orientation/position constraints names them:
+    the search samples joint states and keeps those within the constraints, so tight tolerances
+    leave it almost nothing to keep."""
+    reason = failure.reason
+    if failure.status is not PlanStatus.TIMEOUT or not checker.has_cartesian:
+        return reason
+    named = "; ".join(checker.describe())
+    return (f"{reason} under path constraints: {named}; few sampled states satisfy tolerances this tight: "
+            "widen the tolerances (e.g. 0.1 rad or more about the constrained axes) or raise time_limit")
+
 
 class MotionPlanner:
     """Plans collision-free, constraint-satisfying joint paths in one planning scene.
@@ -130,12 +147,12 @@ class MotionPlanner:
             counters["goals"] = len(goals)
             if cancelled():
                 raise PlanFailure(PlanStatus.CANCELLED, "cancelled")
-            if opts.try_direct:
-                for q_goal in sorted(goals, key=lambda g: float(np.max(np.abs(g - q_start)))):
-                    if state_checker.first_invalid_on_segment(q_start, q_goal) is None:
-                        return result(True, [q_start, q_goal], method="direct")
-                    if time.perf_counter() > deadline:
-                        raise PlanFailure(PlanStatus.TIMEOUT, "timeout")
+            q_direct = self._direct(q_start, goals, state_checker, deadline) if opts.try_direct else None
+            if q_direct is not None:
+                return result(True, [q_start, q_direct], method="direct")
+            projected = self._projected(q_start, goals, checker, state_checker, opts, deadline, cancelled, counters)
+            if projected is not None:
+                return result(True, projected, method="projected")
             def dense(path):
                 return self._dense_validate(path, checker, state_checker, opts, deadline, cancelled, counters)
 
@@ -143,7 +160,30 @@ class MotionPlanner:
                                 finish=dense)
             return result(True, path, method="planner")
         except PlanFailure as failure:
-            return result(False, np.zeros((0, robot.nq)), failure.reason, failure.status)
+            return result(False, np.zeros((0, robot.nq)), failure_reason(failure, checker), failure.status)
+
+    @staticmethod
+    def _direct(q_start, goals, state_checker: StateChecker, deadline: float):
+        """The nearest goal whose straight joint-space segment from the start is densely valid, or None."""
+        for q_goal in sorted(goals, key=lambda g: float(np.max(np.abs(g - q_start)))):
+            if state_checker.first_invalid_on_segment(q_start, q_goal) is None:
+                return q_goal
+            if time.perf_counter() > deadline:
+                raise PlanFailure(PlanStatus.TIMEOUT, "timeout")
+        return None
+
+    def _projected(self, q_start, goals, checker, state_checker, opts, deadline, cancelled, counters):
+        """The path of the search on a tight orientation constraint's manifold; None when there is
+        no such constraint or the start or every goal is off it (then the rejection search runs)."""
+        if projected_term(checker) is None:
+            return None
+        try:
+            return projected_search(self.robot, q_start, goals, checker, state_checker, opts, deadline, cancelled,
+                                    counters)
+        except PlanFailure as failure:
+            if failure.status is not PlanStatus.FAILED:
+                raise  # timeout or cancelled
+            return None
 
     # -- validation of start and goals ---------------------------------------------------------
 
