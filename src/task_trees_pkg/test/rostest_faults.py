@@ -44,6 +44,7 @@ from arm_commander.ros.action_util import action_server_connected  # noqa: E402
 
 NO_ANSWER_BOUND = 10.0     # wall s: "the others report it" (the aim is about 1 s; measured, not asserted)
 RESTART_BOUND = 90.0       # wall s: the killed node is back (respawn_delay + its start-up)
+STATUS_SETTLE = 1.0        # wall s: an actionlib status message (5 Hz) after the connections are up
 TASK_BOUND = 120.0         # wall s: a task after the restart ends
 REST_VELOCITY = 1e-3       # rad/s
 PAN_SWING = 3.0            # rad: the long move that is interrupted
@@ -94,7 +95,10 @@ class Graph:
             return False
         # getBusInfo names a subscriber connection's peer by its XML-RPC URI, a publisher's by name
         seen = {(c[2], c[4]) for c in info if c[1] in (client, client_uri) and (len(c) < 6 or c[5])}
-        return ("i", action + "/goal") in seen and ("o", action + "/status") in seen
+        # all five topics: the client's actionlib counts the server as there only then (and
+        # after a status message over them), see arm_commander.ros.action_util
+        return all(("i", action + t) in seen for t in ("/goal", "/cancel")) and \
+            all(("o", action + t) in seen for t in ("/status", "/result", "/feedback"))
 
 
 class Recorder:
@@ -207,6 +211,7 @@ class TestFaults(unittest.TestCase):
         commander, task_server = self.nodes["commander"], self.nodes["task_server"]
         self.assertTrue(wait_for(lambda: self.graph.linked(commander, task_server, commander + "/move"),
                                  RESTART_BOUND), f"{task_server} is not connected to {commander}/move")
+        time.sleep(STATUS_SETTLE)   # the server's next status message crosses the new connections
         self.assertTrue(wait_for(lambda: (lambda js: js and time.monotonic() - js[0] < 1.0)(
             self.rec.latest_joint_state()), RESTART_BOUND), "no fresh joint states")
         self.assertTrue(wait_for(lambda: self.rec.speed() < REST_VELOCITY, 30.0), "the arm is not at rest")
