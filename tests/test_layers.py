@@ -23,6 +23,7 @@ SRC_DIRS = {
     "arm_commander": ROOT / "src/arm_commander_pkg/src/arm_commander",
     "task_trees": ROOT / "src/task_trees_pkg/src/task_trees",
     "cgras": ROOT / "src/cgras_pkg/src/cgras",
+    "pickplace": ROOT / "src/pickplace_pkg/src/pickplace",
 }
 # The folder that holds every ROS edge of a package (arm_commander/ros/, sim/ros/, task_trees/ros/, ...).
 ROS_FOLDER = "ros"
@@ -48,7 +49,7 @@ BLOCKER = r'''
 import importlib, importlib.abc, sys, traceback
 BLOCKED = ("rospy", "roslib", "rosgraph", "actionlib", "tf2_ros", "rosbag",
            "std_msgs", "sensor_msgs", "geometry_msgs", "trajectory_msgs", "visualization_msgs",
-           "moveit_msgs", "shape_msgs", "arm_commander_pkg", "task_trees_pkg")
+           "moveit_msgs", "shape_msgs", "arm_commander_pkg", "task_trees_pkg", "pickplace_pkg")
 class Block(importlib.abc.MetaPathFinder):
     def find_spec(self, name, path=None, target=None):
         if name.split(".")[0] in BLOCKED:
@@ -68,7 +69,7 @@ if failed:
 
 
 def test_there_are_ros_free_modules_to_check():
-    assert "arm_commander" in MODULES and "task_trees" in MODULES and "cgras" in MODULES
+    assert {"arm_commander", "task_trees", "cgras", "pickplace"} <= {m.split(".")[0] for m in MODULES}
 
 
 @pytest.mark.parametrize("package", sorted(SRC_DIRS))
@@ -159,6 +160,14 @@ def test_generic_packages_import_no_application_and_task_trees_sees_only_the_com
                 if (package == "task_trees" and ROS_FOLDER not in parts[:-1] and top == "arm_commander"
                         and mod.split(".")[1] not in ("api", "geometry", "validation")):
                     bad.append(f"{py.relative_to(ROOT)} imports {mod} (task_trees' core sees only the API)")
+    assert not bad, "\n".join(sorted(set(bad)))
+
+
+def test_applications_import_no_other_application():
+    """pickplace is built on the public platform APIs alone: it never reaches into cgras (nor back)."""
+    apps = [p for p in SRC_DIRS if p not in ("arm_commander", "task_trees")]
+    bad = [f"{py.relative_to(ROOT)} imports {mod}" for app in apps for py, _ in _sources(app)
+           for mod in _imports(py) if mod.split(".")[0] in apps and mod.split(".")[0] != app]
     assert not bad, "\n".join(sorted(set(bad)))
 
 

@@ -1,4 +1,4 @@
-"""The generic packages name no application: no CGRAS word in their Python sources.
+"""The generic packages name no application: no CGRAS or pick-and-place word in their Python sources.
 
 Words (case-insensitive) are matched as tokens of identifiers and text split on non-letters, so
 ``tank_frame``, ``TankPose`` and "the tank's" all count, while ``tankless`` would not.
@@ -10,7 +10,7 @@ import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 GENERIC = [ROOT / "src/arm_commander_pkg/src", ROOT / "src/task_trees_pkg/src"]
-WORDS = {"tank", "tile", "tiles", "coral", "cgras"}
+WORDS = {"tank", "tile", "tiles", "coral", "cgras", "pickplace", "conveyor"}
 
 
 def _tokens(line: str):

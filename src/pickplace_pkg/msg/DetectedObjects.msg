@@ -1,0 +1,3 @@
+# Every object the perception node tracks, from one image.
+Header header
+DetectedObject[] objects

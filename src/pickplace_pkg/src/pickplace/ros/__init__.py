@@ -1,0 +1,1 @@
+"""The ROS edges of the pick-and-place application."""
