@@ -1,0 +1,247 @@
+"""A mission over ROS, run by a program: what `make demo` and the applications' runners share.
+
+`MissionRunner.run()` starts a private ROS master (arm_commander.ros.session.RosSession, loopback
+by default), an application's launch file (headless, sim time), a rosbag recorder (our rospy
+recorder: `rosbag record` is a C++ node listening on 0.0.0.0), then sends the mission's tasks as
+Task action goals one after the other and writes the run folder:
+
+    summary.json    the settings, each task's state, result text, sim and wall durations, motion
+                    and trajectory times, node deaths; the mission's durations, protective stops,
+                    every node event of roslaunch, errors, and what the application adds
+    mission.bag     the bag topics (the arm's, plus the application's)
+    tree/           the task server's tree picture (the launch file points snapshot_dir there)
+    logs/           every process's output
+
+An application subclasses it and fills in the hooks (`make_observer`, `wait_until_ready`,
+`progress`, `after_task`, `finish`, `collect_outputs`); the runner does the rest. Every wait has a
+wall-clock bound; the session stops every process on exit (also on Ctrl-C or an error). The run
+fails on a task that does not succeed, a protective stop, a node that died, or an error a hook
+reports.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import pathlib
+import sys
+import time
+from typing import Any, Callable, List, Mapping, Optional, Sequence, Tuple
+
+from arm_commander.ros.arm_observer import ArmObserver, wait_for
+from task_trees.ros.task_goals import TaskClient, TaskGoal
+
+__all__ = ["ARM_BAG_TOPICS", "MissionRunner", "MissionError", "node_deaths", "report_node_events",
+           "mission_arguments", "run_dir_of", "print_errors"]
+
+# What every mission records of the arm (relative names resolve in the root namespace).
+ARM_BAG_TOPICS = ("joint_states", "/tf", "/tf_static", "task_status", "ur_hardware_interface/safety_mode",
+                  "ur_hardware_interface/robot_mode", "speed_scaling_factor")
+
+Task = Tuple[str, Mapping[str, Any]]
+
+
+class MissionError(RuntimeError):
+    """The graph did not come up, or the application's readiness check failed."""
+
+
+def node_deaths(events: List[dict]) -> List[dict]:
+    """The deaths (and clean exits: a node should not end while the mission runs) among roslaunch's
+    node events."""
+    return [e for e in events if e["event"] in ("died", "exited")]
+
+
+def report_node_events(summary: dict, events: List[dict], log: Callable[[str], None], prefix: str) -> None:
+    """Every node death of the run into the summary (node_events) and its errors: a node that
+    died makes the mission fail, also when roslaunch respawned it and the tasks still succeeded."""
+    if "node_events" in summary:
+        return
+    summary["node_events"] = events
+    for event in node_deaths(events):
+        code = f"exit code {event['exit_code']}" if event["exit_code"] is not None else "exited cleanly"
+        message = f"node process {event['process']} ended while the mission ran ({code}, pid {event['pid']})"
+        restarts = sum(1 for e in events if e["event"] == "restarted" and e["process"] == event["process"])
+        summary["errors"].append(message + (f"; restarted by roslaunch ({restarts}x)" if restarts else ""))
+        log(f"{prefix}: {message}")
+        summary["succeeded"] = False
+
+
+class MissionRunner:
+    """One mission: the launch file, the tasks, the run folder (see the module docstring).
+
+    Subclasses set ``name`` (log prefix "<name> mission:" and the node name) and
+    ``bag_topics``, and override the hooks; ``self.summary``, ``self.ros``, ``self.observer``
+    and ``self.client`` are theirs to use from the hooks."""
+
+    name = "mission"
+    bag_topics: Sequence[str] = ARM_BAG_TOPICS
+
+    def __init__(self, run_dir: pathlib.Path, launch_file: pathlib.Path, mission: Sequence[Task], *,
+                 launch_args: Optional[Mapping[str, str]] = None, settings: Optional[Mapping[str, Any]] = None,
+                 task_timeout: float = 900.0, startup_timeout: float = 180.0, action: str = "task",
+                 launch_note: str = "", log: Callable[[str], None] = print) -> None:
+        """``launch_args``: roslaunch arguments (``output_dir`` defaults to the run folder);
+        ``settings``: recorded at the top of the summary; ``launch_note``: said when starting."""
+        self.run_dir = pathlib.Path(run_dir)
+        self.launch_file = pathlib.Path(launch_file)
+        self.mission = [(str(n), dict(p)) for n, p in mission]
+        self.launch_args = {"use_sim_time": "true", "output_dir": str(self.run_dir), **(launch_args or {})}
+        self.task_timeout = task_timeout
+        self.startup_timeout = startup_timeout
+        self.action = action
+        self.launch_note = launch_note
+        self._log = log
+        self.summary: dict = {"run_dir": str(self.run_dir), **(settings or {}),
+                              "mission": [{"name": n, "parameters": p} for n, p in self.mission],
+                              "tasks": [], "succeeded": False, "errors": []}
+        self.ros: Any = None
+        self.observer: Any = None
+        self.client: Any = None
+
+    # -- hooks ----------------------------------------------------------------------------
+    def log(self, text: str) -> None:
+        self._log(f"{self.name} mission: {text}")
+
+    def make_observer(self) -> ArmObserver:
+        """What watches the arm (after rospy.init_node)."""
+        return ArmObserver()
+
+    def wait_until_ready(self) -> None:
+        """After the task server is up: wait for what the application needs before its first task
+        (default: the arm at rest); raise MissionError if it does not come."""
+        if not self.observer.wait_at_rest(None, self.startup_timeout):
+            raise MissionError(f"the arm did not come to rest within {self.startup_timeout:g} s")
+
+    def progress(self) -> str:
+        """A progress line while a task runs ("" = none); printed when it changes."""
+        return ""
+
+    def after_task(self, entry: dict, goal: TaskGoal) -> None:
+        """After each task (``entry`` is in the summary already): add to the summary."""
+
+    def finish(self, tasks_ok: bool) -> None:
+        """After the tasks, still in the graph: the application's sections of the summary and its
+        errors (an error makes the mission fail)."""
+
+    def collect_outputs(self) -> None:
+        """After the graph has stopped: list the application's files in the summary."""
+
+    # -- the run --------------------------------------------------------------------------
+    def run(self) -> dict:
+        """Run the mission; the summary (also written to run_dir/summary.json)."""
+        from arm_commander.ros.session import RosSession, RosSessionError
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        summary = self.summary
+        wall0 = time.monotonic()
+        try:
+            with RosSession(log_dir=self.run_dir / "logs") as ros:
+                self.ros = ros
+                self._run_in(ros)
+        except (MissionError, RosSessionError, OSError, RuntimeError) as exc:
+            summary["errors"].append(f"{type(exc).__name__}: {exc}")
+            self.log(f"ERROR: {exc}")
+            if self.ros is not None:
+                report_node_events(summary, self.ros.node_events(), self._log, f"{self.name} mission")
+        except KeyboardInterrupt:
+            summary["errors"].append("interrupted")
+            self.log("interrupted; all processes stopped")
+        summary["total_wall_duration"] = time.monotonic() - wall0
+        self.collect_outputs()
+        summary["bag"] = "mission.bag" if (self.run_dir / "mission.bag").exists() else None
+        tree = self.run_dir / "tree"
+        summary["tree_picture"] = sorted(p.relative_to(self.run_dir).as_posix() for p in tree.glob("*")) \
+            if tree.exists() else []
+        (self.run_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        return summary
+
+    def _run_in(self, ros: Any) -> None:
+        # long: the mission script, read top to bottom: start the graph, run the tasks, record each.
+        summary = self.summary
+        note = f" ({self.launch_note})" if self.launch_note else ""
+        self.log(f"ROS master {ros.master_uri}; starting {self.launch_file.parent.name}/{self.launch_file.name}"
+                 f"{note}; logs in {self.run_dir / 'logs'}")
+        ros.launch(self.launch_file, **self.launch_args)
+        ros.wait_for_topic("/joint_states", timeout=self.startup_timeout)
+        bag = ros.run([sys.executable, "-m", "arm_commander.ros.bag_recorder", "-O", str(self.run_dir / "mission.bag")]
+                      + ["/" + t.lstrip("/") for t in self.bag_topics], "rosbag")
+        import rospy
+        rospy.init_node(f"{self.name}_mission", disable_signals=True)
+        self.observer = observer = self.make_observer()
+        self.client = client = TaskClient(self.action)
+        ros.wait_for_topic(f"/{self.action}/status", timeout=self.startup_timeout)
+        if not client.wait_for_server(self.startup_timeout):
+            raise MissionError(f"no task server at /{self.action} within {self.startup_timeout:g} s")
+        self.wait_until_ready()
+        sim0, wall_tasks0 = rospy.get_time(), time.monotonic()
+        ok = True
+        deaths_before = node_deaths(ros.node_events())
+        for name, parameters in self.mission:
+            before = observer.snapshot()
+            self.log(f"{name} {json.dumps(parameters)} ...")
+            goal = client.run(name, parameters, timeout=self.task_timeout, on_poll=self._progress_printer())
+            done = goal.done.is_set()
+            if done and not wait_for(observer.at_rest, 30.0):
+                summary["errors"].append(f"{name}: the arm was still moving 30 s after the result")
+            motion = ArmObserver.difference(before, observer.snapshot())
+            deaths = node_deaths(ros.node_events())
+            entry = {"name": name, "parameters": parameters, "state": goal.state or "NO RESULT",
+                     "result": goal.text, "completed": done, **goal.durations(), **motion,
+                     "node_deaths": deaths[len(deaths_before):]}
+            deaths_before = deaths
+            summary["tasks"].append(entry)
+            sim = entry["sim_duration"]
+            self.log(f"{name}: {entry['state']}: {entry['result'][:300]}"
+                     + (f" (sim {sim:.1f} s, wall {entry['wall_duration']:.1f} s, {motion['trajectories']} "
+                        f"trajectories {motion['trajectory_time']:.1f} s)" if sim is not None else ""))
+            if entry["state"] != "SUCCEEDED":
+                ok = False
+                break
+            self.after_task(entry, goal)
+        summary["mission_sim_duration"] = rospy.get_time() - sim0
+        summary["mission_wall_duration"] = time.monotonic() - wall_tasks0
+        traj = sum(t["trajectory_time"] for t in summary["tasks"])
+        summary["trajectory_time"] = traj
+        summary["motion_time"] = sum(t["motion_time"] for t in summary["tasks"])
+        summary["overhead_ratio"] = summary["mission_sim_duration"] / traj if traj > 0 else None
+        summary["protective_stops"] = [{"stamp": s, "mode": m, "message": msg}
+                                       for s, m, msg in observer.protective_stops()]
+        self.finish(ok)
+        observer.shutdown()
+        ros.stop(bag)
+        report_node_events(summary, ros.node_events(), self._log, f"{self.name} mission")
+        summary["succeeded"] = bool(ok and not summary["protective_stops"] and not summary["errors"])
+
+    def _progress_printer(self) -> Callable[[], None]:
+        last = [""]
+
+        def poll() -> None:
+            line = self.progress()
+            if line and line != last[0]:
+                last[0] = line
+                self.log(line)
+        return poll
+
+
+# -- the command line ---------------------------------------------------------------------
+def mission_arguments(description: str, runs_dir: pathlib.Path, real_time_factor: float = 4.0,
+                      task_timeout: float = 900.0) -> argparse.ArgumentParser:
+    """The options every mission runner takes: --real-time-factor, --runs-dir, --run-dir, --gui,
+    --task-timeout (add the application's own to the parser returned)."""
+    parser = argparse.ArgumentParser(description=description)
+    parser.add_argument("--real-time-factor", type=float, default=real_time_factor)
+    parser.add_argument("--runs-dir", default=str(runs_dir))
+    parser.add_argument("--run-dir", default="", help="exact output directory (default: RUNS_DIR/<timestamp>)")
+    parser.add_argument("--gui", action="store_true")
+    parser.add_argument("--task-timeout", type=float, default=task_timeout, help="wall s per task")
+    return parser
+
+
+def run_dir_of(args: argparse.Namespace) -> pathlib.Path:
+    """--run-dir, else RUNS_DIR/<timestamp>."""
+    return pathlib.Path(args.run_dir) if args.run_dir else pathlib.Path(args.runs_dir) / time.strftime("%Y%m%d-%H%M%S")
+
+
+def print_errors(summary: dict, prefix: str) -> None:
+    """The summary's errors on stderr, then where the summary is."""
+    for error in summary["errors"]:
+        print(f"{prefix}: error: {error}", file=sys.stderr)
+    print(f"{prefix}: summary in {pathlib.Path(summary['run_dir']) / 'summary.json'}", flush=True)
