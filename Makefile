@@ -1,10 +1,13 @@
-# The two commands of the workspace are `make demo` and `make test`; both install what is
+# The two commands of the workspace are `make demo` (CGRAS) and `make test`; both install what is
 # missing first (scripts/setup.sh: apt, .venv, pinned PyPI packages, catkin_make).
+# `make demo-pickplace` runs the second application (conveyor pick-and-place); options through
+# PICKPLACE_ARGS, e.g. make demo-pickplace PICKPLACE_ARGS="--objects 10 --belt-speed 0.2 --arm panda".
 SHELL := /bin/bash
 ENV := scripts/with-env.sh
 PYTEST_ARGS ?=
+PICKPLACE_ARGS ?=
 
-.PHONY: all setup build demo test test-fast lint bench clean
+.PHONY: all setup build demo demo-pickplace test test-fast lint bench clean
 all: demo
 
 setup:
@@ -14,6 +17,9 @@ build: setup
 
 demo: setup
 	@$(ENV) python -m cgras.ros.mission
+
+demo-pickplace: setup
+	@$(ENV) python -m pickplace.ros.mission $(PICKPLACE_ARGS)
 
 test: setup
 	@$(ENV) python -m pytest $(PYTEST_ARGS)

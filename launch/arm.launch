@@ -36,6 +36,7 @@
   <arg name="named_poses_dirs" default="$(optenv ROS_HOME ~/.ros)/named_poses:$(dirname)/../config"
        doc="where the named-pose services may read and write (launch/commander.launch)"/>
   <arg name="urdf_file" default="$(dirname)/../urdf/ur10_camera.urdf"/>
+  <arg name="driver_config" default="$(dirname)/../config/sim_driver.yaml" doc="robot:=sim: sim_driver parameters (launch/sim.launch)"/>
   <arg name="cell_config" default="$(arg scene_config)"/>
   <arg name="respawn" default="true" doc="restart a dead node (commander, robot_state_publisher, sim driver)"/>
   <arg name="respawn_driver" default="$(arg respawn)" doc="robot:=sim: restart a dead sim driver (a new sim world)"/>
@@ -50,6 +51,7 @@
     <arg name="real_time_factor" value="$(arg real_time_factor)"/>
     <arg name="use_sim_time" value="$(arg use_sim_time)"/>
     <arg name="urdf_file" value="$(arg urdf_file)"/>
+    <arg name="driver_config" value="$(arg driver_config)"/>
     <arg name="cell_config" value="$(arg cell_config)"/>
     <arg name="cell_arg" value="$(arg cell_arg)"/>
     <arg name="respawn" value="$(arg respawn)"/>

@@ -28,7 +28,8 @@ def _nodes(launch: str, *args: str) -> dict:
 
 
 @pytest.mark.parametrize("launch, expected", [
-    ("cgras.launch", ALL_NODES), ("arm.launch", ALL_NODES - {"task_server"}),
+    ("cgras.launch", ALL_NODES), ("pickplace.launch", ALL_NODES | {"perception"}),
+    ("arm.launch", ALL_NODES - {"task_server"}),
     ("sim.launch", {"sim_driver", "robot_state_publisher"}), ("commander.launch", {"commander"}),
     ("task_server.launch", {"task_server"})])
 def test_no_node_is_required_and_every_node_respawns_by_default(launch, expected):
@@ -45,6 +46,23 @@ def test_respawn_args_switch_it_off():
     nodes = _nodes("cgras.launch", "respawn_driver:=false", "respawn_delay:=4.5")
     assert not nodes["sim_driver"].respawn
     assert all(nodes[n].respawn and nodes[n].respawn_delay == 4.5 for n in ALL_NODES - {"sim_driver"})
+
+
+@pytest.mark.parametrize("arm, robot", [("ur10", "ur10_suction"), ("panda", "panda_suction")])
+def test_pickplace_arm_selects_its_robot_files(arm, robot):
+    saved = sys.argv
+    sys.argv = ["roslaunch", f"arm:={arm}"]
+    try:
+        config = roslaunch_config.load_config_default([str(ROOT / "launch" / "pickplace.launch")], None, verbose=False)
+    finally:
+        sys.argv = saved
+    params = {name: p.value for name, p in config.params.items()}
+    assert pathlib.Path(params["/commander/robot_config"]).resolve() == ROOT / "config" / "robots" / f"{robot}.yaml"
+    assert params["/robot_description"] == (ROOT / "urdf" / f"{robot}.urdf").read_text()
+    joints = params["/sim_driver/joints/names"]
+    assert joints[0] == ("panda_joint1" if arm == "panda" else "shoulder_pan_joint"), joints
+    assert params["/sim_driver/ros_plugins"] == ["pickplace.ros.conveyor_ros:conveyor_ros"]
+    assert "pickplace.ros.task_factory:build_pickplace_task_manager" == params["/task_server/factory"]
 
 
 def test_a_required_task_server_is_not_respawned():

@@ -1,0 +1,107 @@
+#!/usr/bin/env python3
+"""rostest node for pickplace_mission.test: the pick-and-place application over ROS with the real
+simulation, perception and tree.
+
+Ordered cases over one launch of launch/pickplace.launch (6 objects spawned):
+the belt speed is set to 0.1 m/s through conveyor/set_speed and conveyor/state reports it; bad
+goals are refused with a reason and nothing moves; PickAllTask for the 6 objects succeeds with all
+6 picked and placed in the bin (the tree's report and the conveyor's count agree), none fell off
+the belt's end (rejected) or anywhere else (dropped), every picked object was detected by the
+perception node as a real object of the sim (associated with its true pose). After every case: no
+PROTECTIVE_STOP (or e-stop) on ur_hardware_interface/safety_mode.
+"""
+import unittest
+
+from arm_commander.workspace_venv import reexec_in_workspace_venv  # noqa: E402 - stdlib only
+
+reexec_in_workspace_venv(__file__, "py_trees")  # py_trees, PyBullet, ... live in the workspace .venv
+
+import numpy as np  # noqa: E402
+import rospy  # noqa: E402
+import rostest  # noqa: E402
+from actionlib_msgs.msg import GoalStatus  # noqa: E402
+from pickplace_pkg.srv import SetConveyorSpeed  # noqa: E402
+
+from arm_commander.ros.arm_observer import wait_for  # noqa: E402
+from arm_commander.ros.service_call import call_service  # noqa: E402
+from pickplace.ros.mission import PickPlaceObserver, object_records  # noqa: E402
+from task_trees.ros.task_goals import TaskClient  # noqa: E402
+
+STARTUP = 300.0        # wall s: sim, commander, perception, task server up and the arm at rest
+TASK_TIMEOUT = 420.0   # wall s for the 6 objects
+NOTHING_MOVED = 1e-4   # rad: joint change allowed across a refused goal
+
+
+class TestPickPlaceMission(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node("rostest_pickplace_mission")
+        cls.objects = int(rospy.get_param("~objects", 6))
+        cls.belt_speed = float(rospy.get_param("~belt_speed", 0.1))
+        cls.observer = PickPlaceObserver()
+        cls.client = TaskClient(rospy.get_param("~action", "task"))
+        assert cls.client.wait_for_server(STARTUP), "no task server"
+        assert cls.observer.wait_at_rest(None, STARTUP), "the arm did not come to rest (init branch)"
+
+    def tearDown(self):
+        stops = self.observer.protective_stops()
+        self.assertEqual(stops, [], f"the robot left NORMAL mode (the arm touched something): {stops}")
+
+    def assert_refused_and_still(self, name, parameters, *reason_parts):
+        before_q = self.observer.joint_positions()
+        before = self.observer.snapshot()
+        goal = self.client.run(name, parameters, timeout=60.0)
+        self.assertTrue(goal.done.is_set(), f"{name} {parameters}: no result")
+        self.assertIn(goal.status, (GoalStatus.REJECTED, GoalStatus.ABORTED), f"{name} {parameters}: {goal.text}")
+        self.assertEqual(goal.state, "INVALID", f"{name} {parameters}: {goal.state}: {goal.text}")
+        for part in reason_parts:
+            self.assertIn(part, goal.text, f"{name} {parameters}: reason {goal.text!r} lacks {part!r}")
+        rospy.sleep(0.5)   # sim time: a move that started would show by now
+        moved = PickPlaceObserver.difference(before, self.observer.snapshot())
+        self.assertEqual(moved["trajectories"], 0, f"{name} {parameters} sent a trajectory")
+        self.assertLess(float(np.max(np.abs(self.observer.joint_positions() - before_q))), NOTHING_MOVED)
+
+    # -- cases, in order ------------------------------------------------------------------------
+    def test_01_the_belt_speed_is_set_through_the_conveyor_service(self):
+        response, problem = call_service("conveyor/set_speed", SetConveyorSpeed, self.belt_speed, timeout=30.0)
+        self.assertIsNotNone(response, problem)
+        self.assertTrue(response.success, response.message)
+        self.assertTrue(wait_for(lambda: abs((self.observer.conveyor_counts() or {}).get("speed", -1.0)
+                                             - self.belt_speed) < 1e-6, 30.0),
+                        f"conveyor/state does not report {self.belt_speed} m/s: {self.observer.conveyor_counts()}")
+        refused, _ = call_service("conveyor/set_speed", SetConveyorSpeed, 5.0, timeout=30.0)
+        self.assertIsNotNone(refused)
+        self.assertFalse(refused.success, "a belt speed of 5 m/s was accepted")
+        self.assertIn("5", refused.message)
+
+    def test_02_bad_goals_are_refused_with_a_reason_and_nothing_moves(self):
+        self.assert_refused_and_still("FlyToTheMoonTask", {}, "unknown task", "FlyToTheMoonTask")
+        self.assert_refused_and_still("PickAllTask", {"count": "six"}, "six")
+        self.assert_refused_and_still("PickObjectTask", {"object_id": 987654}, "987654")
+
+    def test_03_all_objects_are_picked_and_placed_in_the_bin(self):
+        goal = self.client.run("PickAllTask", {"count": self.objects}, timeout=TASK_TIMEOUT)
+        self.assertTrue(goal.done.is_set(), f"PickAllTask: no result within {TASK_TIMEOUT} s: {goal.text}")
+        self.assertEqual(goal.state, "SUCCEEDED", goal.text)
+        self.assertTrue(wait_for(lambda: (self.observer.conveyor_counts() or {}).get("in_bin", 0) >= self.objects,
+                                 30.0), f"not all objects in the bin: {self.observer.conveyor_counts()}")
+        counts = self.observer.conveyor_counts()
+        self.assertEqual(counts["in_bin"], self.objects, counts)
+        self.assertEqual(counts["rejected"], 0, f"objects fell off the belt's end: {counts}")
+        self.assertEqual(counts["dropped"], 0, f"objects dropped outside bin and belt: {counts}")
+        self.assertEqual(counts["spawned"], self.objects, counts)
+        self.assertTrue(wait_for(lambda: (self.observer.report or {}).get("placed", 0) >= self.objects, 10.0),
+                        f"the tree's report: {self.observer.report}")
+        records = object_records(self.observer.report, self.observer.track_table())
+        placed = [r for r in records if r["placed"]]
+        self.assertEqual(len(placed), self.objects, records)
+        for record in placed:
+            self.assertTrue(record["picked"] and record["grasp_attempts"] >= 1, record)
+            self.assertIsNotNone(record["tracking_error_at_grasp_mm"], record)
+            self.assertIsNotNone(record["truth_id"], f"track {record['track_id']} is no true object: {record}")
+        self.assertEqual(len({r["truth_id"] for r in placed}), self.objects, f"one object placed twice: {records}")
+        self.assertTrue(self.observer.wait_at_rest(None, 30.0), "the arm still moves after the task")
+
+
+if __name__ == "__main__":
+    rostest.rosrun("pickplace_pkg", "rostest_pickplace_mission", TestPickPlaceMission)
