@@ -33,4 +33,5 @@
   <!-- opencv-python-headless comes from PyPI (requirements.txt). -->
 
   <test_depend>rostest</test_depend>
+  <test_depend>actionlib_msgs</test_depend>
 </package>

@@ -72,7 +72,7 @@ class MissionRunner:
     ``bag_topics``, and override the hooks; ``self.summary``, ``self.ros``, ``self.observer``
     and ``self.client`` are theirs to use from the hooks."""
 
-    name = "mission"
+    name = "arm"
     bag_topics: Sequence[str] = ARM_BAG_TOPICS
 
     def __init__(self, run_dir: pathlib.Path, launch_file: pathlib.Path, mission: Sequence[Task], *,
