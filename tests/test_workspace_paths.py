@@ -15,6 +15,8 @@ PATHS = [
     ("cgras.ros.mission", "ROOT"),
     ("cgras.ros.mission", "CGRAS_LAUNCH"),
     ("cgras.ros.mission", "CELL_CONFIG"),
+    ("pickplace.ros.mission", "ROOT"),
+    ("pickplace.ros.mission", "PICKPLACE_LAUNCH"),
 ]
 
 

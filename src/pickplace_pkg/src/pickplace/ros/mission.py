@@ -44,7 +44,6 @@ __all__ = ["PickPlaceObserver", "PickPlaceMission", "object_records", "run_missi
 
 ROOT = pathlib.Path(__file__).resolve().parents[5]  # pickplace/ros/mission.py -> the repository
 PICKPLACE_LAUNCH = ROOT / "launch" / "pickplace.launch"
-CELL_CONFIG = ROOT / "config" / "pickplace_cell.yaml"
 
 OBJECTS_TOPIC = "objects"
 CONVEYOR_NS = "conveyor"
