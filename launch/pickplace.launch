@@ -23,8 +23,10 @@
 -->
 <launch>
   <arg name="arm" default="ur10" doc="ur10 | panda: the defaults of robot_config, urdf_file, driver_config"/>
-  <arg name="robot_config" default="$(eval dirname() + '/../config/robots/' + {'ur10': 'ur10_suction', 'panda': 'panda_suction'}[arg('arm')] + '.yaml')"/>
-  <arg name="urdf_file" default="$(eval dirname() + '/../urdf/' + {'ur10': 'ur10_suction', 'panda': 'panda_suction'}[arg('arm')] + '.urdf')"/>
+  <arg name="robot" default="$(eval {'ur10': 'ur10_suction', 'panda': 'panda_suction'}[arg('arm')])"
+       doc="robot name: where the cell places belt and bin, the task scene's overrides, the default files"/>
+  <arg name="robot_config" default="$(dirname)/../config/robots/$(arg robot).yaml"/>
+  <arg name="urdf_file" default="$(dirname)/../urdf/$(arg robot).urdf"/>
   <arg name="driver_config" default="$(eval dirname() + '/../config/' + {'ur10': 'sim_driver', 'panda': 'sim_driver_panda'}[arg('arm')] + '.yaml')"
        doc="sim_driver parameters (joints, initial positions, ...)"/>
   <arg name="namespace" default="/" doc="group namespace of the arm, its task server and perception"/>
@@ -33,17 +35,17 @@
   <arg name="gui" default="false" doc="PyBullet GUI window"/>
   <arg name="output_dir" default="$(optenv ROS_HOME /tmp)/pickplace" doc="tree snapshots go to OUTPUT_DIR/tree"/>
   <arg name="cell_config" default="$(dirname)/../config/pickplace_cell.yaml" doc="the cell (sim, planning and scene share it)"/>
-  <arg name="cell_arg" default="$(arg cell_config)" doc="argument of the cell factory pickplace.cell:cell_description"/>
+  <arg name="cell_arg" default="$(arg cell_config)#$(arg robot)" doc="argument of the cell factory pickplace.cell:cell_description"/>
   <arg name="scene_config" default="$(dirname)/../config/pickplace_scene.yaml" doc="the pick-and-place task scene"/>
-  <arg name="scene_robot" default="$(arg arm)" doc="the task scene's per-robot overrides to apply"/>
-  <arg name="perception_config" default="" doc="perception parameters YAML; empty: derived from the cell"/>
+  <arg name="perception_config" default="$(dirname)/../config/pickplace_perception.yaml" doc="perception tuning YAML (the belt and the object kinds come from the cell)"/>
   <!-- names -->
   <arg name="task_server_name" default="task_server"/>
   <arg name="action_name" default="task"/>
   <arg name="status_topic" default="task_status"/>
   <arg name="objects_topic" default="objects" doc="pickplace_pkg/DetectedObjects of the perception node"/>
-  <arg name="object_frame_prefix" default="object_" doc="TF frame of object N: PREFIX + N"/>
-  <arg name="camera_ns" default="sim/overhead_camera" doc="the overhead camera's image + camera_info"/>
+  <arg name="perceived_frame_prefix" default="perceived_object_"
+       doc="the perception node's TF frame of track N: PREFIX + N (the commander's moving frames, followed by the arm, are the task scene's tracking.frame_prefix + N)"/>
+  <arg name="camera_ns" default="overhead_camera" doc="the overhead camera (the cell names it): CAMERA_NS/image_raw + CAMERA_NS/camera_info"/>
   <arg name="conveyor_ns" default="conveyor" doc="conveyor/set_speed, conveyor/speed_command, conveyor/state"/>
   <arg name="truth_topic" default="sim/object_truth" doc="the simulator's true object poses (scoring only)"/>
   <arg name="report_topic" default="pick_report" doc="latched JSON: the tree's record of every object"/>
@@ -89,11 +91,13 @@
 
     <node name="perception" pkg="pickplace_pkg" type="perception" output="screen"
           respawn="$(arg respawn)" respawn_delay="$(arg respawn_delay)">
-      <param name="image_topic" value="$(arg camera_ns)/image"/>
+      <param name="image_topic" value="$(arg camera_ns)/image_raw"/>
       <param name="camera_info_topic" value="$(arg camera_ns)/camera_info"/>
       <param name="objects_topic" value="$(arg objects_topic)"/>
-      <param name="frame_prefix" value="$(arg object_frame_prefix)"/>
+      <param name="frame_prefix" value="$(arg perceived_frame_prefix)"/>
+      <param name="conveyor_state_topic" value="$(arg conveyor_ns)/state"/>
       <param name="cell_config" value="$(arg cell_config)"/>
+      <param name="cell_arg" value="$(arg robot)"/>
       <param name="config" value="$(arg perception_config)"/>
     </node>
   </group>
@@ -102,7 +106,7 @@
     <arg name="namespace" value="$(arg namespace)"/>
     <arg name="node_name" value="$(arg task_server_name)"/>
     <arg name="factory" value="pickplace.ros.task_factory:build_pickplace_task_manager"/>
-    <arg name="factory_args" value="{scene_config: '$(arg scene_config)', robot: '$(arg scene_robot)', tick_rate_hz: $(arg tick_rate_hz), objects_topic: '$(arg objects_topic)', conveyor_state_topic: '$(arg conveyor_ns)/state', report_topic: '$(arg report_topic)'}"/>
+    <arg name="factory_args" value="{scene_config: '$(arg scene_config)', robot: '$(arg robot)', tick_rate_hz: $(arg tick_rate_hz), objects_topic: '$(arg objects_topic)', conveyor_state_topic: '$(arg conveyor_ns)/state', report_topic: '$(arg report_topic)'}"/>
     <arg name="commander_factory" value="task_trees.ros.commanders:ros_commander"/>
     <arg name="commander_args" value="{commander_ns: commander}"/>
     <arg name="commander_ready_timeout" value="$(arg commander_ready_timeout)"/>
