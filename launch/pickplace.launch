@@ -51,11 +51,8 @@
   <arg name="report_topic" default="pick_report" doc="latched JSON: the tree's record of every object"/>
   <!-- rates -->
   <arg name="tick_rate_hz" default="50.0"/>
-  <arg name="conveyor_state_rate" default="5.0" doc="conveyor/state messages per sim second"/>
-  <!-- the belt -->
-  <arg name="belt_speed" default="" doc="belt speed at start [m/s]; empty: the cell's"/>
-  <arg name="max_objects" default="" doc="objects the spawner puts on the belt (0: no limit); empty: the cell's"/>
-  <arg name="spawn_interval" default="" doc="sim s between spawned objects; empty: the cell's"/>
+  <arg name="conveyor_state_rate" default="10.0" doc="conveyor/state messages per sim second"/>
+  <arg name="truth_rate" default="10.0" doc="sim/object_truth messages per sim second (0: none)"/>
   <arg name="commander_ready_timeout" default="120.0"/>
   <arg name="respawn" default="true" doc="restart a dead node (sim driver, state publisher, commander, perception, task server)"/>
   <arg name="respawn_driver" default="$(arg respawn)" doc="restart a dead sim driver (a new sim world)"/>
@@ -80,14 +77,11 @@
   </include>
 
   <group ns="$(arg namespace)">
-    <!-- The conveyor's ROS side in the driver process (the driver's ros_plugins hook). -->
+    <!-- After the include: these override the driver config file's defaults. The conveyor's ROS
+         side runs in the driver process (the driver's ros_plugins hook). -->
     <rosparam param="sim_driver/ros_plugins">[pickplace.ros.conveyor_ros:conveyor_ros]</rosparam>
-    <param name="sim_driver/conveyor/namespace" value="$(arg conveyor_ns)"/>
-    <param name="sim_driver/conveyor/truth_topic" value="$(arg truth_topic)"/>
-    <param name="sim_driver/conveyor/state_rate" value="$(arg conveyor_state_rate)"/>
-    <param name="sim_driver/conveyor/speed" value="$(arg belt_speed)" if="$(eval arg('belt_speed') != '')"/>
-    <param name="sim_driver/conveyor/max_objects" value="$(arg max_objects)" if="$(eval arg('max_objects') != '')"/>
-    <param name="sim_driver/conveyor/spawn_interval" value="$(arg spawn_interval)" if="$(eval arg('spawn_interval') != '')"/>
+    <rosparam param="sim_driver/plugin_params" subst_value="true">{conveyor: {set_speed_service: $(arg conveyor_ns)/set_speed, speed_command_topic: $(arg conveyor_ns)/speed_command, state_topic: $(arg conveyor_ns)/state, truth_topic: $(arg truth_topic), state_rate: $(arg conveyor_state_rate), truth_rate: $(arg truth_rate)}}</rosparam>
+    <param name="sim_driver/urdf_dir" value="$(eval urdf_file.rsplit('/', 1)[0])"/>
 
     <node name="perception" pkg="pickplace_pkg" type="perception" output="screen"
           respawn="$(arg respawn)" respawn_delay="$(arg respawn_delay)">

@@ -2,10 +2,12 @@
 """rostest node for pickplace_mission.test: the pick-and-place application over ROS with the real
 simulation, perception and tree.
 
-Ordered cases over one launch of launch/pickplace.launch (6 objects spawned):
+Ordered cases over one launch of launch/pickplace.launch; the belt is held still (one object
+waits at its upstream end) until the tree is ready:
 the belt speed is set to 0.1 m/s through conveyor/set_speed and conveyor/state reports it; bad
 goals are refused with a reason and nothing moves; PickAllTask for the 6 objects succeeds with all
-6 picked and placed in the bin (the tree's report and the conveyor's count agree), none fell off
+6 picked and placed in the bin (the tree's report and the conveyor's count agree; the belt is
+stopped when the task ends, the objects still upstream stay on it), none fell off
 the belt's end (rejected) or anywhere else (dropped), every picked object was detected by the
 perception node as a real object of the sim (associated with its true pose). After every case: no
 PROTECTIVE_STOP (or e-stop) on ur_hardware_interface/safety_mode.
@@ -20,11 +22,9 @@ import numpy as np  # noqa: E402
 import rospy  # noqa: E402
 import rostest  # noqa: E402
 from actionlib_msgs.msg import GoalStatus  # noqa: E402
-from pickplace_pkg.srv import SetConveyorSpeed  # noqa: E402
 
 from arm_commander.ros.arm_observer import wait_for  # noqa: E402
-from arm_commander.ros.service_call import call_service  # noqa: E402
-from pickplace.ros.mission import PickPlaceObserver, object_records  # noqa: E402
+from pickplace.ros.mission import PickPlaceObserver, object_records, set_belt_speed  # noqa: E402
 from task_trees.ros.task_goals import TaskClient  # noqa: E402
 
 STARTUP = 300.0        # wall s: sim, commander, perception, task server up and the arm at rest
@@ -38,6 +38,8 @@ class TestPickPlaceMission(unittest.TestCase):
         rospy.init_node("rostest_pickplace_mission")
         cls.objects = int(rospy.get_param("~objects", 6))
         cls.belt_speed = float(rospy.get_param("~belt_speed", 0.1))
+        response, problem = set_belt_speed(0.0, STARTUP)   # before anything can fall off the belt's end
+        assert response is not None and response.success, problem or response.message
         cls.observer = PickPlaceObserver()
         cls.client = TaskClient(rospy.get_param("~action", "task"))
         assert cls.client.wait_for_server(STARTUP), "no task server"
@@ -63,14 +65,14 @@ class TestPickPlaceMission(unittest.TestCase):
 
     # -- cases, in order ------------------------------------------------------------------------
     def test_01_the_belt_speed_is_set_through_the_conveyor_service(self):
-        response, problem = call_service("conveyor/set_speed", SetConveyorSpeed, self.belt_speed, timeout=30.0)
+        response, problem = set_belt_speed(self.belt_speed, 30.0)
         self.assertIsNotNone(response, problem)
         self.assertTrue(response.success, response.message)
         self.assertTrue(wait_for(lambda: abs((self.observer.conveyor_counts() or {}).get("speed", -1.0)
                                              - self.belt_speed) < 1e-6, 30.0),
                         f"conveyor/state does not report {self.belt_speed} m/s: {self.observer.conveyor_counts()}")
-        refused, _ = call_service("conveyor/set_speed", SetConveyorSpeed, 5.0, timeout=30.0)
-        self.assertIsNotNone(refused)
+        refused, problem = set_belt_speed(5.0, 30.0)
+        self.assertIsNotNone(refused, problem)
         self.assertFalse(refused.success, "a belt speed of 5 m/s was accepted")
         self.assertIn("5", refused.message)
 
@@ -81,6 +83,8 @@ class TestPickPlaceMission(unittest.TestCase):
 
     def test_03_all_objects_are_picked_and_placed_in_the_bin(self):
         goal = self.client.run("PickAllTask", {"count": self.objects}, timeout=TASK_TIMEOUT)
+        stopped, problem = set_belt_speed(0.0, 30.0)
+        self.assertTrue(stopped is not None and stopped.success, problem)
         self.assertTrue(goal.done.is_set(), f"PickAllTask: no result within {TASK_TIMEOUT} s: {goal.text}")
         self.assertEqual(goal.state, "SUCCEEDED", goal.text)
         self.assertTrue(wait_for(lambda: (self.observer.conveyor_counts() or {}).get("in_bin", 0) >= self.objects,
@@ -89,7 +93,7 @@ class TestPickPlaceMission(unittest.TestCase):
         self.assertEqual(counts["in_bin"], self.objects, counts)
         self.assertEqual(counts["rejected"], 0, f"objects fell off the belt's end: {counts}")
         self.assertEqual(counts["dropped"], 0, f"objects dropped outside bin and belt: {counts}")
-        self.assertEqual(counts["spawned"], self.objects, counts)
+        self.assertGreaterEqual(counts["spawned"], self.objects, counts)
         self.assertTrue(wait_for(lambda: (self.observer.report or {}).get("placed", 0) >= self.objects, 10.0),
                         f"the tree's report: {self.observer.report}")
         records = object_records(self.observer.report, self.observer.track_table())

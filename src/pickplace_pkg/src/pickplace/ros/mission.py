@@ -1,9 +1,9 @@
 """The pick-and-place mission over ROS: what `make demo-pickplace` runs.
 
-Starts a private ROS master, launch/pickplace.launch (headless, sim time, faster than real time;
-the spawner limited to ``--objects`` objects), a rosbag recorder, sets the belt speed through
-the conveyor's service, then sends `PickAllTask` for that many objects (the generic runner:
-task_trees.ros.mission_runner). It writes runs/<timestamp>/:
+Starts a private ROS master, launch/pickplace.launch (headless, sim time, faster than real time)
+and a rosbag recorder; holds the belt still (the conveyor's set_speed service) until the tree is
+ready, then runs it at ``--belt-speed`` and sends `PickAllTask` for ``--objects`` objects, and
+stops the belt when the task ends (the generic runner: task_trees.ros.mission_runner). It writes runs/<timestamp>/:
 
     summary.json    the task's outcome, sim and wall durations; per object: detected (track id),
                     picked, placed, missed, grasp attempts, tracking error at grasp; throughput
@@ -27,7 +27,9 @@ import math
 import pathlib
 import sys
 import threading
-from typing import Any, Callable, Dict, List, Optional
+from typing import Any, Callable, Dict, List, Optional, Tuple
+
+import numpy as np
 
 from arm_commander.ros.arm_observer import ArmObserver, wait_for
 from task_trees.ros.mission_runner import (
@@ -40,7 +42,7 @@ from task_trees.ros.mission_runner import (
 )
 from task_trees.ros.task_goals import TaskGoal
 
-__all__ = ["PickPlaceObserver", "PickPlaceMission", "object_records", "run_mission", "main"]
+__all__ = ["PickPlaceObserver", "PickPlaceMission", "object_records", "set_belt_speed", "run_mission", "main"]
 
 ROOT = pathlib.Path(__file__).resolve().parents[5]  # pickplace/ros/mission.py -> the repository
 PICKPLACE_LAUNCH = ROOT / "launch" / "pickplace.launch"
@@ -120,6 +122,14 @@ def _nearest(truth: Any, x: float, y: float) -> Optional[int]:
     return best
 
 
+def set_belt_speed(speed: float, timeout: float, service: str = f"/{CONVEYOR_NS}/set_speed") -> Tuple[Any, str]:
+    """Call the conveyor's set_speed service (bounded by ``timeout`` wall s): (response, problem)."""
+    from pickplace_pkg.srv import SetConveyorSpeed
+
+    from arm_commander.ros.service_call import call_service
+    return call_service(service, SetConveyorSpeed, speed, timeout=timeout, what="the belt speed")
+
+
 def object_records(report: Optional[dict], tracks: Dict[int, dict]) -> List[dict]:
     """One record per object the perception tracked or the tree handled: detected (track id,
     the true object it was), picked, placed, missed (and why), grasp attempts, tracking error at
@@ -152,19 +162,22 @@ class PickPlaceMission(MissionRunner):
     def make_observer(self) -> PickPlaceObserver:
         return PickPlaceObserver()
 
-    def wait_until_ready(self) -> None:
-        from pickplace_pkg.srv import SetConveyorSpeed
+    def after_launch(self) -> None:
+        # The belt holds still until the tree is ready: the spawner puts one object at its
+        # upstream end and waits for room (nothing falls off while the graph comes up).
+        self.set_belt_speed(0.0, self.startup_timeout)
 
-        from arm_commander.ros.service_call import call_service
-        self.log("task server up; waiting for the arm at rest at its ready pose and the conveyor")
+    def wait_until_ready(self) -> None:
+        self.log("task server up; waiting for the arm at rest at its ready pose")
         super().wait_until_ready()
-        if not wait_for(lambda: self.observer.conveyor_counts() is not None, self.startup_timeout, 0.1):
-            raise MissionError(f"no {CONVEYOR_NS}/state within {self.startup_timeout:g} s")
-        response, problem = call_service(f"/{CONVEYOR_NS}/set_speed", SetConveyorSpeed, self.belt_speed,
-                                         timeout=30.0, what="the belt speed")
+        self.set_belt_speed(self.belt_speed, 30.0)
+
+    def set_belt_speed(self, speed: float, timeout: float) -> None:
+        """conveyor/set_speed (waiting at most ``timeout`` s for the service); MissionError if refused."""
+        response, problem = set_belt_speed(speed, timeout)
         if response is None or not response.success:
-            raise MissionError(problem or f"the conveyor refused speed {self.belt_speed:g}: {response.message}")
-        self.log(f"belt at {self.belt_speed:g} m/s")
+            raise MissionError(problem or f"the conveyor refused speed {speed:g}: {response.message}")
+        self.log(f"belt at {speed:g} m/s")
 
     def progress(self) -> str:
         report = self.observer.report or {}
@@ -174,7 +187,10 @@ class PickPlaceMission(MissionRunner):
                 f"{counts.get('in_bin', 0)}, rejected {counts.get('rejected', 0)}, dropped {counts.get('dropped', 0)}")
 
     def after_task(self, entry: dict, goal: TaskGoal) -> None:
-        if entry["name"] == "PickAllTask" and entry["sim_duration"]:
+        if entry["name"] != "PickAllTask":
+            return
+        self.set_belt_speed(0.0, 30.0)     # no more objects towards the belt's end
+        if entry["sim_duration"]:
             wait_for(lambda: (self.observer.report or {}).get("placed", 0) >= self.objects, 5.0)
             placed = (self.observer.report or {}).get("placed", 0)
             self.summary["throughput_picks_per_min"] = 60.0 * placed / entry["sim_duration"]
@@ -193,6 +209,7 @@ class PickPlaceMission(MissionRunner):
                              "picked": sum(r["picked"] for r in records), "placed": placed,
                              "missed": sum(r["missed"] for r in records),
                              "grasp_attempts": sum(r["grasp_attempts"] for r in records),
+                             "tracking_error_at_grasp_mm_median": float(np.median(errors)) if errors else None,
                              "tracking_error_at_grasp_mm_max": max(errors) if errors else None}
         self.log(f"{placed} of {self.objects} objects placed; conveyor {counts}")
         if not tasks_ok:
@@ -211,7 +228,7 @@ def run_mission(run_dir: pathlib.Path, *, objects: int = 6, belt_speed: float = 
                 log: Callable[[str], None] = print) -> dict:
     """Run the mission in a private ROS graph; the summary (also written to run_dir/summary.json)."""
     launch_args = {"real_time_factor": str(real_time_factor), "gui": str(gui).lower(), "arm": arm,
-                   "max_objects": str(objects), "belt_speed": "0.0"}   # started once the tree is ready
+                   }
     if robot_config:
         launch_args["robot_config"] = robot_config
     runner = PickPlaceMission(pathlib.Path(run_dir), objects=objects, belt_speed=belt_speed,

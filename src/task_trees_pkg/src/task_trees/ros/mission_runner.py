@@ -12,11 +12,11 @@ Task action goals one after the other and writes the run folder:
     tree/           the task server's tree picture (the launch file points snapshot_dir there)
     logs/           every process's output
 
-An application subclasses it and fills in the hooks (`make_observer`, `wait_until_ready`,
-`progress`, `after_task`, `finish`, `collect_outputs`); the runner does the rest. Every wait has a
-wall-clock bound; the session stops every process on exit (also on Ctrl-C or an error). The run
-fails on a task that does not succeed, a protective stop, a node that died, or an error a hook
-reports.
+An application subclasses it and fills in the hooks (`make_observer`, `after_launch`,
+`wait_until_ready`, `progress`, `after_task`, `finish`, `collect_outputs`); the runner does the
+rest. Every wait has a wall-clock bound; the session stops every process on exit (also on
+Ctrl-C or an error). The run fails on a task that does not succeed, a protective stop, a node
+that died, or an error a hook reports.
 """
 from __future__ import annotations
 
@@ -105,6 +105,10 @@ class MissionRunner:
         """What watches the arm (after rospy.init_node)."""
         return ArmObserver()
 
+    def after_launch(self) -> None:
+        """As soon as the graph publishes joint states (the observer exists; the task server may
+        not be up yet): e.g. hold a process still until the mission starts it."""
+
     def wait_until_ready(self) -> None:
         """After the task server is up: wait for what the application needs before its first task
         (default: the arm at rest); raise MissionError if it does not come."""
@@ -166,6 +170,7 @@ class MissionRunner:
         import rospy
         rospy.init_node(f"{self.name}_mission", disable_signals=True)
         self.observer = observer = self.make_observer()
+        self.after_launch()
         self.client = client = TaskClient(self.action)
         ros.wait_for_topic(f"/{self.action}/status", timeout=self.startup_timeout)
         if not client.wait_for_server(self.startup_timeout):
