@@ -51,6 +51,9 @@
   <arg name="report_topic" default="pick_report" doc="latched JSON: the tree's record of every object"/>
   <!-- rates -->
   <arg name="tick_rate_hz" default="50.0"/>
+  <!-- the spawner (pickplace.ros.spawn_control) -->
+  <arg name="spawn_interval" default="" doc="sim s between spawned objects (0: none); empty: the cell's"/>
+  <arg name="max_objects" default="0" doc="spawning stops after this many objects; 0: the cell's limit"/>
   <arg name="conveyor_state_rate" default="10.0" doc="conveyor/state messages per sim second"/>
   <arg name="truth_rate" default="10.0" doc="sim/object_truth messages per sim second (0: none)"/>
   <arg name="commander_ready_timeout" default="120.0"/>
@@ -79,8 +82,14 @@
   <group ns="$(arg namespace)">
     <!-- After the include: these override the driver config file's defaults. The conveyor's ROS
          side runs in the driver process (the driver's ros_plugins hook). -->
-    <rosparam param="sim_driver/ros_plugins">[pickplace.ros.conveyor_ros:conveyor_ros]</rosparam>
-    <rosparam param="sim_driver/plugin_params" subst_value="true">{conveyor: {set_speed_service: $(arg conveyor_ns)/set_speed, speed_command_topic: $(arg conveyor_ns)/speed_command, state_topic: $(arg conveyor_ns)/state, truth_topic: $(arg truth_topic), state_rate: $(arg conveyor_state_rate), truth_rate: $(arg truth_rate)}}</rosparam>
+    <rosparam param="sim_driver/ros_plugins">[pickplace.ros.conveyor_ros:conveyor_ros, pickplace.ros.spawn_control:spawn_control]</rosparam>
+    <rosparam param="sim_driver/plugin_params" subst_value="true">
+      conveyor: {set_speed_service: $(arg conveyor_ns)/set_speed, speed_command_topic: $(arg conveyor_ns)/speed_command,
+                 state_topic: $(arg conveyor_ns)/state, truth_topic: $(arg truth_topic),
+                 state_rate: $(arg conveyor_state_rate), truth_rate: $(arg truth_rate)}
+    </rosparam>
+    <param name="sim_driver/plugin_params/spawner/max_objects" value="$(arg max_objects)"/>
+    <param name="sim_driver/plugin_params/spawner/interval" value="$(arg spawn_interval)" if="$(eval arg('spawn_interval') != '')"/>
     <param name="sim_driver/urdf_dir" value="$(eval urdf_file.rsplit('/', 1)[0])"/>
 
     <node name="perception" pkg="pickplace_pkg" type="perception" output="screen"

@@ -2,12 +2,11 @@
 """rostest node for pickplace_mission.test: the pick-and-place application over ROS with the real
 simulation, perception and tree.
 
-Ordered cases over one launch of launch/pickplace.launch; the belt is held still (one object
-waits at its upstream end) until the tree is ready:
+Ordered cases over one launch of launch/pickplace.launch (6 objects spawned); the belt is held
+still (one object waits at its upstream end) until the tree is ready:
 the belt speed is set to 0.1 m/s through conveyor/set_speed and conveyor/state reports it; bad
 goals are refused with a reason and nothing moves; PickAllTask for the 6 objects succeeds with all
-6 picked and placed in the bin (the tree's report and the conveyor's count agree; the belt is
-stopped when the task ends, the objects still upstream stay on it), none fell off
+6 picked and placed in the bin (the tree's report and the conveyor's count agree), none fell off
 the belt's end (rejected) or anywhere else (dropped), every picked object was detected by the
 perception node as a real object of the sim (associated with its true pose). After every case: no
 PROTECTIVE_STOP (or e-stop) on ur_hardware_interface/safety_mode.
@@ -93,7 +92,7 @@ class TestPickPlaceMission(unittest.TestCase):
         self.assertEqual(counts["in_bin"], self.objects, counts)
         self.assertEqual(counts["rejected"], 0, f"objects fell off the belt's end: {counts}")
         self.assertEqual(counts["dropped"], 0, f"objects dropped outside bin and belt: {counts}")
-        self.assertGreaterEqual(counts["spawned"], self.objects, counts)
+        self.assertEqual(counts["spawned"], self.objects, counts)
         self.assertTrue(wait_for(lambda: (self.observer.report or {}).get("placed", 0) >= self.objects, 10.0),
                         f"the tree's report: {self.observer.report}")
         records = object_records(self.observer.report, self.observer.track_table())

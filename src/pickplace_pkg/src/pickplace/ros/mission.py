@@ -1,7 +1,8 @@
 """The pick-and-place mission over ROS: what `make demo-pickplace` runs.
 
-Starts a private ROS master, launch/pickplace.launch (headless, sim time, faster than real time)
-and a rosbag recorder; holds the belt still (the conveyor's set_speed service) until the tree is
+Starts a private ROS master, launch/pickplace.launch (headless, sim time, faster than real time;
+the spawner limited to ``--objects`` objects, one every ``--spawn-interval`` s) and a rosbag
+recorder; holds the belt still (the conveyor's set_speed service) until the tree is
 ready, then runs it at ``--belt-speed`` and sends `PickAllTask` for ``--objects`` objects, and
 stops the belt when the task ends (the generic runner: task_trees.ros.mission_runner). It writes runs/<timestamp>/:
 
@@ -14,7 +15,8 @@ stops the belt when the task ends (the generic runner: task_trees.ros.mission_ru
     tree/           the tree picture (dot, png, ascii, table) of the server
     logs/           every process's output
 
-    scripts/with-env.sh python -m pickplace.ros.mission [--objects 6] [--belt-speed 0.1] [--arm panda]
+    scripts/with-env.sh python -m pickplace.ros.mission [--objects 6] [--belt-speed 0.1] [--spawn-interval 8]
+                                                        [--arm panda] [--real-time-factor 4] [--gui]
 
 Exit code 0 only if the task SUCCEEDED, every object was placed in the bin, none fell off the
 belt's end or anywhere else, and the arm never entered a protective stop.
@@ -222,20 +224,22 @@ class PickPlaceMission(MissionRunner):
                 summary["errors"].append(f"{counts[key]} objects {key} (fell off the belt's end or outside the bin)")
 
 
-def run_mission(run_dir: pathlib.Path, *, objects: int = 6, belt_speed: float = 0.1, arm: str = "ur10",
+def run_mission(run_dir: pathlib.Path, *, objects: int = 6, belt_speed: float = 0.1, spawn_interval: float = 8.0,
+                arm: str = "ur10",
                 robot_config: str = "", real_time_factor: float = 4.0, gui: bool = False,
                 task_timeout: float = 600.0, startup_timeout: float = 180.0,
                 log: Callable[[str], None] = print) -> dict:
     """Run the mission in a private ROS graph; the summary (also written to run_dir/summary.json)."""
     launch_args = {"real_time_factor": str(real_time_factor), "gui": str(gui).lower(), "arm": arm,
-                   }
+                   "max_objects": str(objects), "spawn_interval": str(spawn_interval)}
     if robot_config:
         launch_args["robot_config"] = robot_config
     runner = PickPlaceMission(pathlib.Path(run_dir), objects=objects, belt_speed=belt_speed,
                               mission=[("PickAllTask", {"count": objects})], task_timeout=task_timeout,
                               startup_timeout=startup_timeout, log=log, launch_args=launch_args,
                               settings={"arm": arm, "robot_config": robot_config, "objects": objects,
-                                        "belt_speed": belt_speed, "real_time_factor": real_time_factor},
+                                        "belt_speed": belt_speed, "spawn_interval": spawn_interval,
+                                        "real_time_factor": real_time_factor},
                               launch_note=f"{arm}, belt {belt_speed:g} m/s, {objects} objects, real-time factor "
                                           f"{real_time_factor:g}, {'GUI' if gui else 'headless'}")
     return runner.run()
@@ -245,6 +249,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     parser = mission_arguments(__doc__.splitlines()[0], ROOT / "runs", task_timeout=600.0)
     parser.add_argument("--objects", type=int, default=6, help="objects to spawn and pick")
     parser.add_argument("--belt-speed", type=float, default=0.1, help="m/s (0 .. 0.3)")
+    parser.add_argument("--spawn-interval", type=float, default=8.0, help="sim s between objects (> 0)")
     parser.add_argument("--arm", choices=("ur10", "panda"), default="ur10")
     parser.add_argument("--robot-config", default="", help="robot config YAML (default: the arm's)")
     args = parser.parse_args(argv)
@@ -252,9 +257,12 @@ def main(argv: Optional[List[str]] = None) -> int:
         parser.error(f"--objects must be >= 1, got {args.objects}")
     if not 0.0 <= args.belt_speed <= 0.3:
         parser.error(f"--belt-speed must be within 0 .. 0.3 m/s, got {args.belt_speed}")
+    if not args.spawn_interval > 0:
+        parser.error(f"--spawn-interval must be > 0 s, got {args.spawn_interval}")
     run_dir = run_dir_of(args)
     print(f"pickplace mission: output in {run_dir}", flush=True)
-    summary = run_mission(run_dir, objects=args.objects, belt_speed=args.belt_speed, arm=args.arm,
+    summary = run_mission(run_dir, objects=args.objects, belt_speed=args.belt_speed,
+                          spawn_interval=args.spawn_interval, arm=args.arm,
                           robot_config=args.robot_config, real_time_factor=args.real_time_factor, gui=args.gui,
                           task_timeout=args.task_timeout, log=lambda s: print(s, flush=True))
     totals = summary.get("totals", {})
