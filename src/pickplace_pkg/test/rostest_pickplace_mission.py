@@ -87,7 +87,8 @@ class TestPickPlaceMission(unittest.TestCase):
         self.assertTrue(goal.done.is_set(), f"PickAllTask: no result within {TASK_TIMEOUT} s: {goal.text}")
         self.assertEqual(goal.state, "SUCCEEDED", goal.text)
         self.assertTrue(wait_for(lambda: (self.observer.conveyor_counts() or {}).get("in_bin", 0) >= self.objects,
-                                 30.0), f"not all objects in the bin: {self.observer.conveyor_counts()}")
+                                 30.0), f"not all objects in the bin: {self.observer.conveyor_counts()}; "
+                        f"the others (truth): {self.observer.truth_table()}; the tree: {self.observer.report}")
         counts = self.observer.conveyor_counts()
         self.assertEqual(counts["in_bin"], self.objects, counts)
         self.assertEqual(counts["rejected"], 0, f"objects fell off the belt's end: {counts}")

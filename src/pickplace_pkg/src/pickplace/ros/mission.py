@@ -107,6 +107,16 @@ class PickPlaceObserver(ArmObserver):
         return {"speed": msg.speed, "running": msg.running, "spawned": msg.spawned, "on_belt": msg.on_belt,
                 "rejected": msg.rejected, "in_bin": msg.in_bin, "dropped": msg.dropped}
 
+    def truth_table(self) -> List[dict]:
+        """The simulator's latest true objects not in the bin (id, top face centre, speed)."""
+        with self._conveyor_lock:
+            truth = self._truth
+        return [] if truth is None else [
+            {"id": int(o.id), "name": o.child_frame_id,
+             "top": [round(o.pose.position.x, 3), round(o.pose.position.y, 3), round(o.pose.position.z, 3)],
+             "speed": round(math.sqrt(o.linear_velocity.x ** 2 + o.linear_velocity.y ** 2
+                                      + o.linear_velocity.z ** 2), 3)} for o in truth.objects]
+
     def track_table(self) -> Dict[int, dict]:
         with self._conveyor_lock:
             return {k: dict(v) for k, v in self.tracks.items()}
@@ -214,6 +224,7 @@ class PickPlaceMission(MissionRunner):
                              "tracking_error_at_grasp_mm_median": float(np.median(errors)) if errors else None,
                              "tracking_error_at_grasp_mm_max": max(errors) if errors else None}
         self.log(f"{placed} of {self.objects} objects placed; conveyor {counts}")
+        summary["objects_not_in_bin"] = self.observer.truth_table()
         if not tasks_ok:
             return
         if counts.get("in_bin", 0) < self.objects or placed < self.objects:

@@ -1,15 +1,21 @@
 """Spawning as a run asks for it, in the sim driver's process (a driver ``ros_plugins`` entry:
 ``pickplace.ros.spawn_control:spawn_control``, next to ``pickplace.ros.conveyor_ros``).
 
-A mission or a rostest wants a given number of objects at a given spacing (e.g. 6 objects, one
-every 8 s of sim time), whatever the cell file's spawner says. The driver node's private
-parameters ``~plugin_params/spawner`` (keys of `SpawnControlConfig`) override it:
+A mission or a rostest wants a given number of objects at a given spacing on the belt (e.g. 6
+objects, 8 s of belt travel apart), whatever the cell file's spawner says, and a belt held still
+while the graph comes up must not shorten the spacing. The driver node's private parameters
+``~plugin_params/spawner`` (keys of `SpawnControlConfig`) say so:
 
-* ``interval``: s of sim time between objects (null: the cell's; 0: on request only);
-* ``max_objects``: spawning stops once the conveyor has spawned this many (0: the cell's limit).
+* ``interval``: s of belt *running* time between objects. The conveyor's own timed spawner is
+  switched off and this plug-in asks for each object (`Conveyor.spawn`: seeded kind, colour,
+  lateral offset and yaw): the first at once (unless the cell's spawner made one before this
+  plug-in began), the next once the belt has run ``interval`` s more, so objects lie
+  ``interval`` x speed apart however the belt stops and starts. null: the cell's timed spawner;
+* ``max_objects``: no object after this many (0: the cell's limit; with the cell's spawner the
+  limit switches it off once reached).
 
-The limit is watched by a thread paced in ROS time (sim time under /use_sim_time); it only calls
-the conveyor's thread-safe API (`Conveyor.set_spawn_interval`, `Conveyor.state`).
+A thread paced in ROS time (sim time under /use_sim_time) does it; it only calls the conveyor's
+thread-safe API (`set_spawn_interval`, `spawn`, `speed`, `state`).
 """
 from __future__ import annotations
 
@@ -29,9 +35,9 @@ __all__ = ["SpawnControl", "SpawnControlConfig", "spawn_control"]
 class SpawnControlConfig:
     """The ``~plugin_params/spawner`` parameters of the driver node."""
 
-    interval: Optional[float] = spec(None, non_negative=True)
+    interval: Optional[float] = spec(None, positive=True)
     max_objects: int = spec(0, non_negative=True)
-    check_rate: float = spec(20.0, positive=True, maximum=500.0)   # limit checks per sim second
+    check_rate: float = spec(20.0, positive=True, maximum=500.0)   # checks per sim second
 
 
 class SpawnControl:
@@ -40,35 +46,55 @@ class SpawnControl:
     def __init__(self, conveyor: Conveyor, config: SpawnControlConfig) -> None:
         self.conveyor = conveyor
         self.config = config
+        self.spawned = 0                # objects on the belt so far (the conveyor's and ours)
+        self.running_time = 0.0         # s the belt ran since the last of them
+        self.done = False               # no more objects from here on
+        self._last: Optional[float] = None
         self._stop = threading.Event()
-        self.limited = False            # the limit was reached and spawning stopped
         if config.interval is not None:
-            ok, message = conveyor.set_spawn_interval(config.interval)
-            if not ok:
-                raise ValueError(f"pickplace.ros.spawn_control: {message}")
-        if config.max_objects:
-            threading.Thread(target=self._watch, name="spawn-limit", daemon=True).start()
-        rospy.loginfo(f"spawn control: interval {config.interval if config.interval is not None else 'of the cell'}"
-                      f", at most {config.max_objects or 'the cell s limit of'} objects")
+            conveyor.set_spawn_interval(0.0)        # every object from here
+        if config.interval is not None or config.max_objects:
+            threading.Thread(target=self._run, name="spawn-control", daemon=True).start()
+        rospy.loginfo("spawn control: " + (f"one object every {config.interval:g} s of belt running time"
+                                           if config.interval is not None else "the cell's spawner")
+                      + (f", at most {config.max_objects}" if config.max_objects else ""))
 
-    def check(self) -> bool:
-        """Stop spawning once ``max_objects`` were spawned; whether it is stopped."""
-        if not self.limited and self.conveyor.state().spawned >= self.config.max_objects:
-            self.conveyor.set_spawn_interval(0.0)
-            self.limited = True
-            rospy.loginfo(f"spawn control: {self.config.max_objects} objects spawned, spawning stopped")
-        return self.limited
+    def step(self, now: float) -> None:
+        """One check at ROS time ``now``: ask for the next object when it is due, stop at the limit."""
+        state = self.conveyor.state()
+        if state.time <= 0.0:
+            return      # not classified yet: a spawn of the cell's at the start may not be counted
+        limit = self.config.max_objects
+        if self.config.interval is None:            # the cell's spawner, limited here
+            if limit and state.spawned >= limit:
+                self.conveyor.set_spawn_interval(0.0)
+                self.done = True
+            return
+        if self._last is not None and now > self._last and self.conveyor.speed() > 0:
+            self.running_time += now - self._last
+        self._last = now
+        count = max(state.spawned, self.spawned)    # with one the cell's spawner made before we began
+        if limit and count >= limit:
+            self.done = True
+        elif count == 0 or self.running_time >= self.config.interval - 1e-9:
+            self.conveyor.spawn()
+            self.spawned = count + 1
+            self.running_time = 0.0
 
-    def _watch(self) -> None:
+    def _run(self) -> None:
         period = rospy.Duration.from_sec(1.0 / self.config.check_rate)
-        while not (self._stop.is_set() or rospy.is_shutdown()):
-            if self.check():
-                return
+        while not (self.done or self._stop.is_set() or rospy.is_shutdown()):
             try:
+                self.step(rospy.get_time())
                 rospy.sleep(period)
-            except (rospy.ROSInterruptException, rospy.ROSTimeMovedBackwardsException):
-                if rospy.is_shutdown():
-                    return
+            except rospy.ROSTimeMovedBackwardsException:
+                self._last = None                   # a new sim world: count from its clock
+            except rospy.ROSInterruptException:
+                return
+            except Exception as exc:  # noqa: BLE001 - logged; the loop goes on
+                rospy.logerr_throttle(10.0, f"spawn control: {type(exc).__name__}: {exc}")
+        if self.done:
+            rospy.loginfo(f"spawn control: {self.config.max_objects} objects, no more")
 
     def shutdown(self) -> None:
         self._stop.set()
