@@ -1,15 +1,16 @@
-"""The end-effector camera: a pinhole model (CameraInfo K / P) and PyBullet rendering.
+"""The cameras: a pinhole model (CameraInfo K / P) and PyBullet rendering.
 
 The image is rendered with ER_TINY_RENDERER (works in DIRECT mode, no GPU) from the link
-`frame`, a REP-103 optical frame: z forward, x right, y down in the image. Application effects
-on the image (sim plug-ins, see `arm_commander.sim.plugins`) get the rendered frame with its
+`frame` (the end-effector camera) or from a pose a function gives (a fixed camera of the cell,
+`arm_commander.sim.fixed_cameras`), a REP-103 optical frame: z forward, x right, y down in the
+image. Application effects on the image (sim plug-ins, see `arm_commander.sim.plugins`) get the rendered frame with its
 depth buffer and return the processed image.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Callable, Sequence, Tuple
+from typing import Callable, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -60,12 +61,17 @@ class PinholeModel:
 
 
 class Camera:
-    """Renders RGB images from a robot link."""
+    """Renders RGB images from a robot link or a given optical-frame pose."""
 
     def __init__(self, world: SimWorld, frame: str, model: PinholeModel,
-                 post_processors: Sequence[Callable[[RenderedImage], np.ndarray]] = ()):
-        """``post_processors``: functions from a RenderedImage to the processed RGB, in order."""
-        world.link_pose(frame)  # KeyError naming the link now rather than at the first capture
+                 post_processors: Sequence[Callable[[RenderedImage], np.ndarray]] = (),
+                 pose: Optional[Callable[[], Tuple[np.ndarray, np.ndarray]]] = None):
+        """``post_processors``: functions from a RenderedImage to the processed RGB, in order.
+        ``pose``: a function giving the optical frame's world (position, rotation) at render
+        time; by default the pose of the robot link ``frame``."""
+        if pose is None:
+            world.link_pose(frame)  # KeyError naming the link now rather than at the first capture
+        self._pose = pose if pose is not None else (lambda: world.link_pose(frame))
         self.world = world
         self.frame = frame
         self.model = model
@@ -82,7 +88,7 @@ class Camera:
         """One RGB frame, shape (height, width, 3), uint8."""
         w = self.world
         m = self.model
-        origin, rotation = w.link_pose(self.frame)
+        origin, rotation = self._pose()
         forward, down = rotation[:, 2], rotation[:, 1]
         view = w.client.computeViewMatrix(origin.tolist(), (origin + forward).tolist(), (-down).tolist())
         for body, link, _ in w.hidden_in_renders:

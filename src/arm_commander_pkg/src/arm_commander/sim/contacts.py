@@ -10,6 +10,9 @@ joints by design and are filtered out of Bullet's collision pairs altogether. Th
 to the world cannot move, so its contacts with the cell (the pedestal standing on the floor)
 are not collisions either.
 
+Plug-ins may exempt contacts of a robot link with another body (``contact_allowed`` hooks, see
+`arm_commander.sim.plugins`): a suction cup pressing on the object it picks or holds.
+
 After a reset the arm may still touch what it hit. `tolerate_current()` records those pairs
 with their depth; they are ignored while they get no deeper (plus a margin), so the arm can
 back out, and forgotten once they separate.
@@ -18,7 +21,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from itertools import combinations
-from typing import Dict, FrozenSet, Iterable, List, Sequence, Set, Tuple
+from typing import Callable, Dict, FrozenSet, Iterable, List, Sequence, Set, Tuple
 
 from arm_commander.sim.world import SimWorld
 
@@ -61,8 +64,10 @@ class ContactMonitor:
 
     def __init__(self, world: SimWorld, contact_distance: float = 0.0,
                  allowed_pairs: Iterable[Sequence[str]] = (), check_self_collision: bool = True,
-                 reset_depth_margin: float = 0.002):
+                 reset_depth_margin: float = 0.002,
+                 exemptions: Sequence[Callable[[str, int], bool]] = ()):
         self.world = world
+        self.exemptions = tuple(exemptions)
         self.contact_distance = float(contact_distance)
         self.reset_depth_margin = float(reset_depth_margin)
         c, robot = world.client, world.robot
@@ -112,7 +117,7 @@ class ContactMonitor:
                 continue
             if body_a != robot:  # keep the robot first
                 body_a, body_b, link_a, link_b = body_b, body_a, link_b, link_a
-            if body_b != robot and link_a in self.static_links:
+            if body_b != robot and (link_a in self.static_links or self._exempt(link_a, body_b)):
                 continue
             a, b = w.body_label(body_a, link_a), w.body_label(body_b, link_b)
             key = frozenset((a, b))
@@ -121,6 +126,10 @@ class ContactMonitor:
             if key not in deepest or distance < deepest[key].distance:
                 deepest[key] = Contact(a, b, distance)
         return list(deepest.values())
+
+    def _exempt(self, link: int, body: int) -> bool:
+        name = self.world.link_name.get(link, "")
+        return any(allowed(name, body) for allowed in self.exemptions)
 
     def check(self) -> List[Contact]:
         """Contacts that call for a protective stop (tolerated pairs excluded)."""

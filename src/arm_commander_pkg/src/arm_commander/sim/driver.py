@@ -8,8 +8,9 @@ joints, checks for contacts (protective stop) and tolerances, and emits what is 
 goal feedback and results, and the safety status.
 
 Every public method except `step`, `run` and `run_for` is thread-safe and never blocks: it
-queues the request for the next step. `reset()`, `capture()`, `add_box()` and `remove_body()`
-return a Future.
+queues the request for the next step. `reset()`, `capture()`, `capture_camera(name)` (a fixed
+camera of the cell), `add_box()` and `remove_body()` return a Future. Plug-ins' `before_step`
+hooks run each step before the physics, with the I/O under the state lock.
 
 Simulated-only bodies (`add_box` / `remove_body`): objects in the PyBullet world that the
 planner does not know (an unexpected obstacle for the range finder, or to collide with). They
@@ -39,9 +40,11 @@ import numpy as np
 
 from arm_commander.sim import plugins
 from arm_commander.sim.camera import Camera, PinholeModel
+from arm_commander.sim.captures import CameraCaptures
 from arm_commander.sim.config import CameraConfig, ConfigError, RangeFinderConfig, SimDriverConfig
 from arm_commander.sim.contacts import ContactMonitor, describe_contacts
 from arm_commander.sim.controllers import ControllerManager
+from arm_commander.sim.fixed_cameras import build_fixed_cameras, fixed_camera_specs
 from arm_commander.sim.io import IOState
 from arm_commander.sim.joint_limits import JointLimits, limits_from_urdf
 from arm_commander.sim.listener import CapturedImage, DriverListener, DriverStatus, Feedback
@@ -75,9 +78,10 @@ class PreparedGoal:
     goal_time_tolerance: float
 
 
-class SimDriver(SimOnlyBodies, URController):
+class SimDriver(SimOnlyBodies, CameraCaptures, URController):
     """The simulated robot controller (see the module docstring); its simulated-only bodies are
-    `SimOnlyBodies`'s (`add_box`, `remove_body`, `sim_body_names`), its UR-controller calls
+    `SimOnlyBodies`'s (`add_box`, `remove_body`, `sim_body_names`), its camera captures
+    `CameraCaptures`'s (`capture`, `capture_camera`, `fixed_camera_specs`), its UR-controller calls
     `URController`'s (`dashboard`, `set_speed_slider`, `set_io`, `switch_controllers`,
     `velocity_command`, `trigger_protective_stop`, `robot_state`)."""
 
@@ -158,6 +162,7 @@ class SimDriver(SimOnlyBodies, URController):
                 world.add_body_name(body_id, name)
         specs = (tuple(cell.sim_plugins) if cell is not None else ()) + tuple(config.sim_plugins)
         self.plugins = plugins.load_plugins(specs, cell)
+        self._step_hooks = plugins.step_hooks(self.plugins)
         plugins.after_world_built(self.plugins, world, self.cell_bodies)
         if add_bodies is not None:
             add_bodies(world)
@@ -165,7 +170,8 @@ class SimDriver(SimOnlyBodies, URController):
         world.command(q0, np.zeros(len(q0)), config.control.position_gain, config.control.velocity_gain)
         safety = config.safety
         self.contacts = ContactMonitor(world, safety.contact_distance, safety.allowed_contacts,
-                                       safety.check_self_collision, safety.reset_depth_margin)
+                                       safety.check_self_collision, safety.reset_depth_margin,
+                                       plugins.contact_hooks(self.plugins))
         world.client.performCollisionDetection()
         touching = self.contacts.current_contacts()
         if touching:
@@ -180,6 +186,9 @@ class SimDriver(SimOnlyBodies, URController):
             self.camera = Camera(world, cam.frame, PinholeModel(cam.width, cam.height, cam.vertical_fov_deg,
                                                                 cam.near, cam.far),
                                  plugins.image_hooks(self.plugins))
+        self._fixed_specs = fixed_camera_specs(cell)
+        self.fixed_cameras = build_fixed_cameras(world, self.cell_bodies, self._fixed_specs,
+                                                 plugins.image_hooks(self.plugins))
         with self._body_names_lock:
             self._reserved_body_names.update(world.body_names.values())
 
@@ -273,24 +282,6 @@ class SimDriver(SimOnlyBodies, URController):
         self._requests.put(lambda: self._reset(future))
         return future
 
-    def capture(self) -> "Future[CapturedImage]":
-        """Render one camera frame at the next step (the Future fails if there is no camera)."""
-        future: Future = Future()
-        if self.camera is None:
-            future.set_exception(RuntimeError(f"no camera: camera.frame {self.config.camera.frame!r} "
-                                              "is empty or not a link of the robot"))
-            return future
-
-        def render():
-            if future.set_running_or_notify_cancel():
-                try:
-                    future.set_result(CapturedImage(self.time, self.camera.render(), self.camera.model,
-                                                    self.camera.frame))
-                except Exception as exc:
-                    future.set_exception(exc)
-        self._requests.put(render)
-        return future
-
     def _cell_body_names(self) -> Set[str]:
         return set() if self.cell_bodies is None else set(self.cell_bodies.bodies)
 
@@ -331,6 +322,10 @@ class SimDriver(SimOnlyBodies, URController):
             v_cmd = v_ref * rate
         self._rate = rate
         self.world.command(q_cmd, v_cmd, cfg.control.position_gain, cfg.control.velocity_gain)
+        if self._step_hooks:
+            with self._state_lock:
+                for hook in self._step_hooks:
+                    hook(self.world, self.time, dt, self.io)
         self.world.step()
         self.steps += 1
         self.time = self.steps * dt  # no drift from summing dt

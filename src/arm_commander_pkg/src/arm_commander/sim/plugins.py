@@ -10,7 +10,17 @@ Hooks, in the simulation thread:
 * ``after_world_built(world, bodies)``: once, after the robot and the cell's bodies exist (e.g.
   recolour a body, hide one from the camera with ``world.hide_in_renders``);
 * ``post_process_image(image) -> rgb``: every rendered camera frame, in registration order
-  (e.g. an underwater tint from the depth buffer).
+  (e.g. an underwater tint from the depth buffer);
+* ``before_step(world, time, dt, io)``: every physics step, before PyBullet steps, with the
+  driver's :class:`~arm_commander.sim.io.IOState` (held under the driver's state lock, so the
+  hook must not call the driver's own thread-safe methods): drive bodies (a conveyor belt), read
+  digital outputs and set digital inputs (a suction cup and its vacuum sensor);
+* ``contact_allowed(robot_link, body_id) -> bool``: asked for every contact of a robot link with
+  another body that would otherwise be a protective stop; True exempts it (a suction cup
+  touching or holding an object).
+
+A plug-in's ROS side (topics, services in the driver process) is offered through the driver
+node's ``ros_plugins`` parameter, see ``arm_commander.sim.ros.driver_node``.
 """
 from __future__ import annotations
 
@@ -21,7 +31,7 @@ import numpy as np
 
 from arm_commander.validation.imports import import_spec
 
-__all__ = ["SimPlugin", "RenderedImage", "load_plugins", "PluginError"]
+__all__ = ["SimPlugin", "RenderedImage", "load_plugins", "PluginError", "step_hooks", "contact_hooks"]
 
 
 class PluginError(ValueError):
@@ -61,6 +71,12 @@ class SimPlugin(Protocol):
     def post_process_image(self, image: RenderedImage) -> np.ndarray:
         """The camera frame after this plug-in's effect (uint8, same shape as ``image.rgb``)."""
 
+    def before_step(self, world: Any, time: float, dt: float, io: Any) -> None:
+        """Called every physics step before the world steps (sim time ``time`` of the step's start)."""
+
+    def contact_allowed(self, robot_link: str, body_id: int) -> bool:
+        """Whether a contact of ``robot_link`` with body ``body_id`` is no protective stop."""
+
 
 def load_plugins(specs: Sequence[str], cell: Optional[Any]) -> List[Any]:
     """The plug-ins of ``specs`` (each factory called with ``cell``), in order, duplicates once."""
@@ -89,3 +105,13 @@ def after_world_built(plugins: Sequence[Any], world: Any, bodies: Any) -> None:
 def image_hooks(plugins: Sequence[Any]) -> List[Any]:
     """The ``post_process_image`` hooks of ``plugins``, in order."""
     return [p.post_process_image for p in plugins if getattr(p, "post_process_image", None) is not None]
+
+
+def step_hooks(plugins: Sequence[Any]) -> List[Any]:
+    """The ``before_step`` hooks of ``plugins``, in order."""
+    return [p.before_step for p in plugins if getattr(p, "before_step", None) is not None]
+
+
+def contact_hooks(plugins: Sequence[Any]) -> List[Any]:
+    """The ``contact_allowed`` hooks of ``plugins``, in order."""
+    return [p.contact_allowed for p in plugins if getattr(p, "contact_allowed", None) is not None]
