@@ -7,6 +7,10 @@ robot_description_param: robot_description  # param holding the URDF (resolved i
 cell_config: ""             # cell description YAML or module:function factory; "" = robot alone
 cell_arg: ""                # argument of the cell factory (the application's launch file sets both)
 sim_plugins: []             # module:attr sim plug-ins besides those the cell names
+ros_plugins: []             # module:attr factories (driver, plug-ins) -> a plug-in's ROS interfaces in this node
+plugin_params: {}           # parameters of plug-ins, one key each (e.g. conveyor: {...}); the driver reads none
+urdf_dir: ""                # directory relative mesh paths of the robot description are relative to
+fixed_camera_rate: 0.0      # frames/s of the cell's fixed cameras (sim time); 0 = each camera's own rate
 texture_dir: ""             # generated textured meshes; "" = <tmp>/arm_commander_cell_meshes
 use_true_cell_pose: true    # build frames at pose * true_offset (only the simulator may)
 gui: false                  # PyBullet GUI window instead of DIRECT
@@ -107,6 +111,8 @@ topics:                     # relative names resolve in the node's namespace; de
   image: sim/camera/image_raw
   camera_info: sim/camera/camera_info
   capture_service: sim/camera/capture
+  fixed_camera_image: "{camera}/image_raw"                # the cell's fixed cameras ({camera}: its name)
+  fixed_camera_info: "{camera}/camera_info"
   estop: sim/estop                                        # std_msgs/Bool
   protective_stop_service: sim/trigger_protective_stop    # std_srvs/Trigger
   digital_input_service: sim/set_digital_input            # ur_msgs/SetIO (fun 1, pin, state)

@@ -95,7 +95,7 @@ class Conveyor:
         self._speed = float(s.speed)
         self._rng = np.random.default_rng(s.spawn.seed)
         self._interval = float(s.spawn.interval)
-        self._next_spawn = 0.0
+        self._last_spawn: Optional[float] = None    # sim time of the last timed spawn
         self._requests: List[Tuple[Future, Dict[str, Any]]] = []
         self._objects: Dict[int, _Object] = {}      # by body id
         self._counts = {"spawned": 0, "rejected": 0, "in_bin": 0, "dropped": 0}
@@ -191,9 +191,10 @@ class Conveyor:
                     future.set_result(self._spawn(time, **options))
                 except Exception as exc:  # the caller's Future carries it
                     future.set_exception(exc)
-        if interval > 0 and time >= self._next_spawn and self._may_spawn():
+        due = self._last_spawn is None or time >= self._last_spawn + interval - 1e-9
+        if interval > 0 and due and self._may_spawn():
             self._spawn(time)
-            self._next_spawn = time + interval
+            self._last_spawn = time
         self._drive(speed, dt)
         self._steps += 1
         if self._steps % CLASSIFY_STEPS == 0:

@@ -149,6 +149,9 @@ class TopicsConfig:
     image: str = "sim/camera/image_raw"
     camera_info: str = "sim/camera/camera_info"
     capture_service: str = "sim/camera/capture"
+    # The cell's fixed cameras (arm_commander.sim.fixed_cameras); "{camera}" is the camera's name.
+    fixed_camera_image: str = "{camera}/image_raw"
+    fixed_camera_info: str = "{camera}/camera_info"
     estop: str = "sim/estop"
     protective_stop_service: str = "sim/trigger_protective_stop"
     digital_input_service: str = "sim/set_digital_input"
@@ -170,6 +173,10 @@ class SimDriverConfig:
     cell_config: str = ""            # cell description YAML or module:function factory; empty: robot only
     cell_arg: str = ""               # argument of the cell factory (e.g. the application's cell file)
     sim_plugins: Tuple[str, ...] = ()  # module:attr sim plug-ins besides the cell's own
+    ros_plugins: Tuple[str, ...] = ()  # module:attr (driver, plug-ins) -> ROS interfaces of plug-ins (driver node)
+    plugin_params: Dict[str, Any] = field(default_factory=dict)  # by plug-in; read by the plug-ins only
+    urdf_dir: str = ""               # relative mesh paths of the robot description are relative to it
+    fixed_camera_rate: float = spec(0.0, non_negative=True, maximum=100.0)  # 0: each fixed camera's rate
     texture_dir: str = ""            # generated textured meshes; empty: <tmp>/arm_commander_cell_meshes
     use_true_cell_pose: bool = True  # the simulator is the one place that knows the true frame poses
     gui: bool = False
@@ -255,6 +262,7 @@ class SimDriverConfig:
             raise ValueError(f"camera.vertical_fov_deg: must be in (0, 180), got {cam.vertical_fov_deg!r}")
         if not cam.far > cam.near:
             raise ValueError(f"camera.far: must exceed camera.near ({cam.near}), got {cam.far!r}")
-        for i, plugin in enumerate(self.sim_plugins):
-            if ":" not in plugin:
-                raise ValueError(f"sim_plugins[{i}]: expected a 'module:attr' plug-in spec, got {plugin!r}")
+        for key in ("sim_plugins", "ros_plugins"):
+            for i, plugin in enumerate(getattr(self, key)):
+                if ":" not in plugin:
+                    raise ValueError(f"{key}[{i}]: expected a 'module:attr' plug-in spec, got {plugin!r}")

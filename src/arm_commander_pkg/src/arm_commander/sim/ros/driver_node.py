@@ -17,12 +17,17 @@ are ur_robot_driver's, so a client written for the real UR driver drives the sim
               (see `hardware_interface.py`, `controller_manager.py`)
   subscribes  joint_group_vel_controller/command (std_msgs/Float64MultiArray)
   sim-only    sim/range_finder (sensor_msgs/Range, 20 Hz), sim/camera/capture (CaptureImage) +
-              sim/camera/image_raw + camera_info, sim/estop (std_msgs/Bool),
+              sim/camera/image_raw + camera_info, the cell's fixed cameras ({camera}/image_raw +
+              camera_info at their rate, optical frames on /tf: `fixed_camera_publisher.py`), sim/estop (std_msgs/Bool),
               sim/trigger_protective_stop (std_srvs/Trigger), sim/set_digital_input (ur_msgs/SetIO)
   deprecated  sim-only too: sim/follow_joint_trajectory (arm_commander_pkg/FollowJointTrajectory),
               sim/robot_status (RobotStatus), sim/command (trajectory_msgs/JointTrajectory) +
               sim/command_status, sim/stop and sim/reset (std_srvs/Trigger): the earlier private
               interfaces; the commander uses none of them; "" disables each.
+
+Plug-ins' ROS interfaces: each ``~ros_plugins`` entry (``module:attr``) is called with the
+SimDriver and its loaded sim plug-ins once the node is up, in this process (e.g. a conveyor's
+speed service); what it returns is kept, and its ``shutdown()`` (if any) called at the end.
 
 ROS callbacks only queue requests for the simulation thread; the services that need an answer
 (reset, capture) wait for it with a wall-clock timeout.
@@ -57,10 +62,12 @@ from arm_commander.sim.motion import GoalStatus, Outcome
 from arm_commander.sim.plugins import PluginError
 from arm_commander.sim.ros import convert
 from arm_commander.sim.ros.controller_manager import ControllerManagerServer
+from arm_commander.sim.ros.fixed_camera_publisher import FixedCameraPublisher
 from arm_commander.sim.ros.hardware_interface import HardwareInterfaceServer
 from arm_commander.sim.trajectory import ErrorCode, TrajectoryRejected
 from arm_commander.sim.validation import MAX_TRAJECTORY_POINTS
 from arm_commander.validation.checks import short_text
+from arm_commander.validation.imports import import_spec
 from arm_commander.validation.ros.callbacks import fail_goal, guarded_cancel, guarded_goal, guarded_service
 from arm_commander.validation.ros.goal_owners import OrphanWatchdog, OwnerProbe, goal_owner
 
@@ -91,7 +98,8 @@ class SimDriverNode(DriverListener):
         self._goal_queue: "queue.SimpleQueue[Tuple[actionlib.ServerGoalHandle, Any]]" = queue.SimpleQueue()
         self._preparing: Set[str] = set()
         self._cancelled: Set[str] = set()
-        self.driver = SimDriver(config, urdf, self, cell=cell, package_resolver=rospkg.RosPack().get_path)
+        self.driver = SimDriver(config, urdf, self, cell=cell, package_resolver=rospkg.RosPack().get_path,
+                                urdf_dir=config.urdf_dir or None)
 
         t = config.topics
         self.hardware = HardwareInterfaceServer(self.driver, t)
@@ -116,6 +124,9 @@ class SimDriverNode(DriverListener):
         rospy.Service(t.digital_input_service, SetIO, self._on_digital_input)
         rospy.Service(t.capture_service, CaptureImage, self._on_capture)
         self._legacy_interfaces(t)
+        self.fixed_cameras = FixedCameraPublisher(self.driver, t, config.fixed_camera_rate, self._stamp)
+        self.ros_plugins = [import_spec(spec, "ROS plug-in", error=PluginError)(self.driver, self.driver.plugins)
+                            for spec in config.ros_plugins]
         rospy.loginfo(f"sim_driver: {len(config.joints.names)} joints, physics {config.physics_rate:g} Hz, "
                       f"real_time_factor {config.real_time_factor:g}, "
                       f"{'publishing /clock' if self.publish_clock else 'wall-clock time'}, "
@@ -158,6 +169,8 @@ class SimDriverNode(DriverListener):
         try:
             self.driver.run(rospy.is_shutdown)
         finally:
+            for plugin in self.ros_plugins:
+                getattr(plugin, "shutdown", lambda: None)()
             self.driver.close()
 
     # ------------------------------------------------------------------ time
