@@ -56,8 +56,8 @@ camera:                  # overhead, upstream of the arm, looking straight down 
   name: overhead_camera
   x: -1.20               # along the belt (world x)
   height: 1.00           # above the belt's top
-  width: 640             # image x along the belt
-  height_px: 480
+  width: 480             # image x along the belt (TinyRenderer: render time grows with the pixels)
+  height_px: 360
   vertical_fov_deg: 50.0
   rate: 10.0
 

@@ -8,7 +8,7 @@ cell_config: ""             # cell description YAML or module:function factory; 
 cell_arg: ""                # argument of the cell factory (the application's launch file sets both)
 sim_plugins: []             # module:attr sim plug-ins besides those the cell names
 ros_plugins: []             # module:attr factories (driver, plug-ins) -> a plug-in's ROS interfaces in this node
-plugin_params: {}           # parameters of plug-ins, one key each (e.g. conveyor: {...}); the driver reads none
+plugin_params: {}           # parameters of plug-ins, one key each (e.g. belt: {...}); the driver reads none
 urdf_dir: ""                # directory relative mesh paths of the robot description are relative to
 fixed_camera_rate: 0.0      # frames/s of the cell's fixed cameras (sim time); 0 = each camera's own rate
 texture_dir: ""             # generated textured meshes; "" = <tmp>/arm_commander_cell_meshes

@@ -85,11 +85,11 @@ class TestSimConveyor(unittest.TestCase):
     def test_3_overhead_camera_image_info_and_frame(self):
         wait_for(lambda: self.image.get() is not None and self.info.get() is not None, "camera image and info")
         img, info = self.image.get(), self.info.get()
-        self.assertEqual((img.width, img.height, img.encoding), (640, 480, "rgb8"))
+        self.assertEqual((img.width, img.height, img.encoding), (480, 360, "rgb8"))
         self.assertEqual(img.header.frame_id, "overhead_camera_optical_frame")
         self.assertEqual(info.header.frame_id, img.header.frame_id)
         self.assertGreater(info.K[0], 100.0)
-        pixels = np.frombuffer(img.data, dtype=np.uint8).reshape(480, 640, 3)
+        pixels = np.frombuffer(img.data, dtype=np.uint8).reshape(360, 480, 3)
         self.assertGreater((pixels.max(axis=-1) < 50).mean(), 0.2, "the dark belt fills part of the image")
         buffer = tf2_ros.Buffer()
         tf2_ros.TransformListener(buffer)

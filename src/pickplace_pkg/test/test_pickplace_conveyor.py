@@ -186,10 +186,14 @@ def test_the_overhead_camera_sees_the_objects_on_the_belt(driver, conveyor):
     red = (image[..., 0] > 150) & (image[..., 1] < 80) & (image[..., 2] < 80)
     dark = (image.max(axis=-1) < 50)
     assert dark.mean() > 0.2, "the belt should fill a good part of the image"
-    # The red box (0.08 x 0.06 m) seen from 0.95 m: about 40 x 30 px, above the centre (+y is up).
+    # The red box (0.08 x 0.06 m) seen from 0.95 m, 5 cm towards +y: above the centre (+y is up).
+    model = spec.model
+    metres_per_px = 0.95 / model.fy
+    expected_px = 0.08 * 0.06 / metres_per_px ** 2
     rows, cols = np.nonzero(red)
-    assert 600 < red.sum() < 2500, red.sum()
-    assert abs(cols.mean() - 319.5) < 10 and rows.mean() < 239.5 - 15
+    assert 0.6 * expected_px < red.sum() < 1.6 * expected_px, (red.sum(), expected_px)
+    assert abs(cols.mean() - model.cx) < 0.01 / metres_per_px
+    assert rows.mean() == pytest.approx(model.cy - 0.05 / metres_per_px, abs=0.01 / metres_per_px)
     assert _truth(conveyor, name).where == "on_belt"
 
 

@@ -92,8 +92,8 @@ class OverheadCamera:
     name: str = "overhead_camera"
     x: float = -1.2
     height: float = spec(1.0, positive=True)
-    width: int = spec(640, positive=True)
-    height_px: int = spec(480, positive=True)
+    width: int = spec(480, positive=True)
+    height_px: int = spec(360, positive=True)
     vertical_fov_deg: float = spec(50.0, positive=True, maximum=120.0)
     rate: float = spec(10.0, non_negative=True, maximum=60.0)
 

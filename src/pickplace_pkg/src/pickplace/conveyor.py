@@ -26,16 +26,16 @@ from dataclasses import dataclass
 from typing import Any, Dict, List, Optional, Tuple
 
 import numpy as np
+import pybullet
 
-from arm_commander.geometry.transforms import make_transform, quaternion_to_matrix
 from arm_commander.validation.checks import finite_float, short_repr
 from pickplace.cell_model import ConveyorSettings, ObjectKind
 
 __all__ = ["Conveyor", "ConveyorCounts", "ObjectTruth", "conveyor_plugin", "GRAVITY"]
 
 GRAVITY = 9.81
-# Objects are classified every this many physics steps (50 Hz at 500 Hz physics).
-CLASSIFY_STEPS = 10
+# Objects are classified every this many physics steps (20 Hz at 500 Hz physics).
+CLASSIFY_STEPS = 25
 # Below this speed [m/s] an object off the belt counts as at rest.
 REST_SPEED = 0.02
 # Free belt length needed at the spawn point [m] (a stopped belt does not pile objects up).
@@ -246,22 +246,23 @@ class Conveyor:
         return name
 
     def _drive(self, speed: float, dt: float) -> None:
-        c = self._world.client
-        touching = {p[2] for p in c.getContactPoints(bodyA=self._belt)}
+        # The hot path (every step): pybullet's functions directly, not through BulletClient,
+        # whose attribute lookup costs more than the calls here; plain floats, not numpy.
+        cid = self._world.client_id
+        touching = {p[2] for p in pybullet.getContactPoints(bodyA=self._belt, physicsClientId=cid)}
         for body in touching:
             obj = self._objects.get(body)
             if obj is None:
                 continue
             m = obj.kind.mass
-            v = c.getBaseVelocity(body)[0]
-            rel = np.array([v[0] - speed, v[1]])
-            force = -m * rel / dt
+            v = pybullet.getBaseVelocity(body, physicsClientId=cid)[0]
+            fx, fy = -m * (v[0] - speed) / dt, -m * v[1] / dt
+            norm = math.hypot(fx, fy)
             limit = self.settings.friction * m * GRAVITY
-            norm = float(np.linalg.norm(force))
             if norm > limit:
-                force *= limit / norm
-            pos = c.getBasePositionAndOrientation(body)[0]
-            c.applyExternalForce(body, -1, [float(force[0]), float(force[1]), 0.0], pos, c.WORLD_FRAME)
+                fx, fy = fx * limit / norm, fy * limit / norm
+            pos = pybullet.getBasePositionAndOrientation(body, physicsClientId=cid)[0]
+            pybullet.applyExternalForce(body, -1, [fx, fy, 0.0], pos, pybullet.WORLD_FRAME, physicsClientId=cid)
 
     def _held_bodies(self) -> set:
         c = self._world.client
@@ -299,8 +300,11 @@ class Conveyor:
                     self._counts[obj.where] += 1
                     self._remove(body)
                     continue
-            T = make_transform(pos, quaternion_to_matrix(orn))
-            top = T @ make_transform((0.0, 0.0, obj.kind.size[2] / 2))
+            T = np.eye(4)
+            T[:3, :3] = np.reshape(c.getMatrixFromQuaternion(orn), (3, 3))
+            T[:3, 3] = pos
+            top = T.copy()
+            top[:3, 3] += T[:3, 2] * (obj.kind.size[2] / 2)
             truth.append(ObjectTruth(obj.id, obj.name, obj.kind.shape, obj.kind.size, obj.colour, T, top,
                                      tuple(lin), float(ang[2]), obj.where, time))
         on_belt = sum(1 for o in self._objects.values() if o.where == "on_belt")

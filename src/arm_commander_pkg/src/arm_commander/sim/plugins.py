@@ -13,7 +13,7 @@ Hooks, in the simulation thread:
   (e.g. an underwater tint from the depth buffer);
 * ``before_step(world, time, dt, io)``: every physics step, before PyBullet steps, with the
   driver's :class:`~arm_commander.sim.io.IOState` (held under the driver's state lock, so the
-  hook must not call the driver's own thread-safe methods): drive bodies (a conveyor belt), read
+  hook must not call the driver's own thread-safe methods): drive bodies (a moving belt), read
   digital outputs and set digital inputs (a suction cup and its vacuum sensor);
 * ``contact_allowed(robot_link, body_id) -> bool``: asked for every contact of a robot link with
   another body that would otherwise be a protective stop; True exempts it (a suction cup

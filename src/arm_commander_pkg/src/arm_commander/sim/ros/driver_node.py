@@ -26,7 +26,7 @@ are ur_robot_driver's, so a client written for the real UR driver drives the sim
               interfaces; the commander uses none of them; "" disables each.
 
 Plug-ins' ROS interfaces: each ``~ros_plugins`` entry (``module:attr``) is called with the
-SimDriver and its loaded sim plug-ins once the node is up, in this process (e.g. a conveyor's
+SimDriver and its loaded sim plug-ins once the node is up, in this process (e.g. a belt's
 speed service); what it returns is kept, and its ``shutdown()`` (if any) called at the end.
 
 ROS callbacks only queue requests for the simulation thread; the services that need an answer
