@@ -13,3 +13,7 @@ catkin_package(CATKIN_DEPENDS message_runtime std_msgs geometry_msgs)
 
 # The mission runner is `python -m pickplace.ros.mission` (make demo-pickplace); the task server
 # is task_trees_pkg/task_server with this package's task factory (launch/pickplace.launch).
+
+catkin_install_python(PROGRAMS
+  nodes/perception
+  DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import List, Optional, Tuple
+from typing import Any, List, Optional, Tuple
 
 import cv2
 import numpy as np
@@ -27,7 +27,13 @@ import numpy as np
 from pickplace.perception.config import DetectorConfig, ObjectType
 from pickplace.perception.geometry import CameraView, clip_convex, polygon_area
 
-__all__ = ["Detection", "Detector", "wrap_yaw"]
+__all__ = ["Detection", "Detector", "wrap_yaw", "vec3"]
+
+
+def vec3(values: Any) -> Tuple[float, float, float]:
+    """Three floats of a length-3 sequence or array."""
+    x, y, z = (float(v) for v in values)
+    return x, y, z
 
 
 def wrap_yaw(yaw: float, period: float = math.pi) -> float:
@@ -101,10 +107,12 @@ class Detector:
         if len(sample) == 0:
             sample = image[roi]
         belt_colour = np.median(sample, axis=0)
-        diff = cv2.absdiff(image, (*(float(c) for c in belt_colour), 0.0))
+        scalar: Any = (*(float(c) for c in belt_colour), 0.0)   # a cv2 Scalar (typed stubs lack it)
+        diff = cv2.absdiff(image, scalar)
         # L1 colour distance (saturating at 255, far above any threshold), in one OpenCV pass.
-        distance = cv2.transform(diff, np.ones((1, 3), np.float32))
-        mask = cv2.compare(distance, self.config.colour_threshold, cv2.CMP_GT)
+        distance: Any = cv2.transform(diff, np.ones((1, 3), np.float32))
+        threshold: Any = float(self.config.colour_threshold)
+        mask = cv2.compare(distance, threshold, cv2.CMP_GT)
         mask &= roi.view(np.uint8) * np.uint8(255)
         return cv2.morphologyEx(mask, cv2.MORPH_OPEN, self._kernel)
 
@@ -177,14 +185,14 @@ class Detector:
         if shape == "cylinder":
             yaw = 0.0
         top = cfg.belt.z + size[2]
-        return Detection((float(cx), float(cy), float(top)), float(yaw), tuple(float(s) for s in size), shape,
+        return Detection((float(cx), float(cy), float(top)), float(yaw), vec3(size), shape,
                          colour, confidence, (float(length), float(width)),
                          (moments["m10"] / moments["m00"], moments["m01"] / moments["m00"]), pixels, footprint)
 
     def _best_fit(self, hull: np.ndarray, view: CameraView):
         """(footprint, rect, (shape, size), error) of the object type the hull fits best."""
         cfg = self.config
-        types = cfg.object_types or [None]
+        types: List[Optional[ObjectType]] = list(cfg.object_types) or [None]
         best = None
         heights = {}
         for kind in types:

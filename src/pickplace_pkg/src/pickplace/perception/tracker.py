@@ -23,7 +23,7 @@ from typing import Callable, Deque, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from pickplace.perception.config import BeltRegion, TrackerConfig
-from pickplace.perception.detector import Detection, wrap_yaw
+from pickplace.perception.detector import Detection, vec3, wrap_yaw
 
 __all__ = ["TrackedObject", "Tracker"]
 
@@ -221,6 +221,5 @@ class Tracker:
             yaw = wrap_yaw(yaw, track.period)
         state = "tracking" if seen else ("coasting" if track.coast_since is not None else "missed")
         confidence = track.confidence if seen else track.confidence * (0.9 if state == "coasting" else 0.5)
-        return TrackedObject(track.id, stamp, tuple(float(v) for v in position), float(yaw),
-                             tuple(float(v) for v in track.v), float(track.w), track.size, track.shape,
-                             track.colour, float(confidence), track.observations, seen, state)
+        return TrackedObject(track.id, stamp, vec3(position), float(yaw), vec3(track.v), float(track.w), track.size,
+                             track.shape, track.colour, float(confidence), track.observations, seen, state)
