@@ -60,9 +60,10 @@ class Perception:
         self.max_seconds = max(self.max_seconds, seconds)
         return FrameResult(float(stamp), objects, detections, seconds)
 
-    def set_belt_speed(self, speed: Optional[float]) -> None:
-        """The belt's current speed [m/s] (tracks out of view move with it); None: unknown."""
-        self.tracker.set_belt_velocity(speed)
+    def set_belt_speed(self, speed: Optional[float], stamp: Optional[float] = None) -> None:
+        """The belt's speed [m/s] from `stamp` on (default: the last frame's time); tracks out
+        of view move with it. None: unknown (they keep their own estimate)."""
+        self.tracker.set_belt_velocity(speed, stamp)
 
     @property
     def mean_seconds(self) -> float:

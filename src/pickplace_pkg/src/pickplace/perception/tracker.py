@@ -128,13 +128,19 @@ class Tracker:
         self._last_stamp: Optional[float] = None
         self.lost: List[Tuple[int, float, str]] = []     # (id, time, why) of tracks ended so far
 
-    def set_belt_velocity(self, speed: Optional[float]) -> None:
-        """The belt's surface speed [m/s] along its direction, or None when not known."""
+    def set_belt_velocity(self, speed: Optional[float], stamp: Optional[float] = None) -> None:
+        """The belt's surface speed [m/s] along its direction (None: not known), in force from
+        `stamp` [s] (default: the last frame's time): the tracks out of view move with it."""
         if speed is None:
             self._belt_velocity = None
             return
         d = np.array(self.belt.direction, dtype=float)
-        self._belt_velocity = float(speed) * d / np.linalg.norm(d)
+        velocity = float(speed) * d / np.linalg.norm(d)
+        since = stamp if stamp is not None else self._last_stamp
+        for track in self._tracks.values():
+            if track.coast_since is not None and since is not None:
+                track.reanchor(max(since, track.t0), velocity)
+        self._belt_velocity = velocity
 
     def forget(self, track_id: int) -> bool:
         """Drop a track (e.g. its object was picked); True when there was one."""
