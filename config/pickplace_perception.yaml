@@ -7,7 +7,8 @@ detector:
   min_pixels: 40
   border_margin_px: 2        # blobs this close to the image or belt edge are cut off: not measured
   box_fill: 0.89             # footprint fill above which a blob is a box (a disc fills pi/4)
-  max_size_error: 0.02       # m (length + width) from the nearest kind: beyond, confidence 0
+  max_size_error: 0.02       # m (length + width) from the nearest kind: beyond, not an object
+  report_unmatched: false    # true: report such blobs too, measured, with confidence 0
 tracker:
   gate: 0.06                 # m between a prediction and its detection
   min_observations: 2        # frames before a track is published

@@ -42,7 +42,7 @@ def main() -> int:
             got[msg.header.stamp.to_nsec()] = (msg, time.monotonic())
             cond.notify_all()
     rospy.Subscriber("objects", DetectedObjects, on_objects, queue_size=20)
-    image_pub = rospy.Publisher("overhead_camera/image", Image, queue_size=1)
+    image_pub = rospy.Publisher("overhead_camera/image_raw", Image, queue_size=1)
     info_pub = rospy.Publisher("overhead_camera/camera_info", CameraInfo, queue_size=1)
     deadline = time.monotonic() + 60.0
     while image_pub.get_num_connections() == 0 or info_pub.get_num_connections() == 0:

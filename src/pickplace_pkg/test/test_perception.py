@@ -13,7 +13,7 @@ import pytest
 from arm_commander.validation.config_loader import ConfigError
 from perception_scene import BELT, BeltScene, perception_config
 from pickplace.perception import CameraView, Detector, Perception, perception_config_from_mapping
-from pickplace.perception.scoring import ObjectTruth, score, truth_from, yaw_error
+from pickplace.perception.scoring import ObjectTruth, score, truth_from, truths_of, yaw_error
 
 DT = 0.1   # s between frames (a 10 Hz camera)
 
@@ -129,6 +129,20 @@ def test_two_objects_close_together_keep_their_own_tracks(empty):
     assert len(set(ids.values())) == 2 and len(frame.objects) == 2
 
 
+def test_blobs_that_fit_no_object_kind_are_not_reported(empty):
+    scene = empty
+    scene.add("plate", "box", (0.25, 0.20, 0.01), "blue", 0.0, 0.0, 0.2)     # no such kind
+    scene.add("a", "box", (0.10, 0.06, 0.05), "red", 0.3, 0.1, 0.0)
+    rgb, K, T = scene.render()
+    view = CameraView(K, T, rgb.shape[1], rgb.shape[0])
+    assert [d.colour for d in Detector(perception_config().detector).detect(rgb, view)] == ["red"]
+    config = perception_config().detector
+    loose = Detector(type(config)(**{**config.__dict__, "report_unmatched": True})).detect(rgb, view)
+    plate = next(d for d in loose if d.colour == "blue")
+    # measured as if it had a known kind's height (4-6 cm, not its 1 cm): a few per cent small
+    assert plate.confidence == 0.0 and plate.measured_size == pytest.approx((0.25, 0.20), rel=0.06)
+
+
 def test_object_leaving_the_view_is_predicted_then_forgotten_past_the_belt_end(empty):
     scene = empty
     scene.add("a", "box", (0.10, 0.06, 0.05), "yellow", 0.2, 0.0, 0.3)
@@ -202,6 +216,13 @@ def test_yaw_error_respects_each_shapes_symmetry():
     assert math.degrees(yaw_error(math.radians(89), square.yaw, square.yaw_period)) == pytest.approx(1.0)
     cylinder = truth_from("c", "cylinder", (0.07, 0.07, 0.06), ([0, 0, 0.03], [0, 0, 0, 1]))
     assert yaw_error(1.0, cylinder.yaw, cylinder.yaw_period) is None
+    turned = truth_from("t", "box", (0.06, 0.1, 0.05), [0, 0, 0.025, 0, 0, 0.0])   # width > length
+    assert turned.size == (0.1, 0.06, 0.05) and turned.yaw == pytest.approx(math.pi / 2)
+
+    class SimTruth:
+        def __init__(self, name, where):
+            self.name, self.shape, self.size, self.pose, self.where = name, "box", (0.1, 0.06, 0.05), np.eye(4), where
+    assert [t.name for t in truths_of([SimTruth("a", "on_belt"), SimTruth("b", "in_bin")])] == ["a"]
     result = score([{"id": 7, "position": (0.002, 0.0, 0.05), "yaw": math.pi}], [box, cylinder], match_radius=0.05)
     assert result.summary()["matched"] == 1 and result.missed == 1
     assert result.errors[0].position_mm == pytest.approx(2.0) and result.errors[0].estimate_id == 7

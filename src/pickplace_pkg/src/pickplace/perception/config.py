@@ -80,8 +80,10 @@ class DetectorConfig:
     # Footprint fill (area / bounding rectangle area) above which a blob is a box (a disc: pi/4).
     box_fill: float = spec(0.89, unit_interval=True)
     # A blob whose footprint is farther than this from every object type (m, sum over l and w) is
-    # reported with its measured size and confidence 0.
+    # not an object of the cell (two touching objects, the arm over the belt): dropped, or with
+    # `report_unmatched` reported with its measured size and confidence 0.
     max_size_error: float = spec(0.02, positive=True)
+    report_unmatched: bool = False
     palette: Dict[str, Tuple[int, int, int]] = field(default_factory=lambda: dict(DEFAULT_PALETTE))
 
 

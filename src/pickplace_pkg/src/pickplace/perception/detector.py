@@ -180,6 +180,8 @@ class Detector:
             if len(self._palette_names) else ""
         shape, size = kind
         confidence = max(0.0, 1.0 - error / cfg.max_size_error)
+        if confidence == 0.0 and cfg.object_types and not cfg.report_unmatched:
+            return None
         if size[0] - size[1] < 1e-6 and shape == "box":
             yaw = wrap_yaw(yaw, math.pi / 2.0)
         if shape == "cylinder":

@@ -14,9 +14,9 @@ from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
 import numpy as np
 
 from arm_commander.geometry import transforms as tf
-from pickplace.perception.detector import wrap_yaw
+from pickplace.perception.detector import vec3, wrap_yaw
 
-__all__ = ["ObjectTruth", "ObjectError", "Score", "yaw_error", "score", "truth_from"]
+__all__ = ["ObjectTruth", "ObjectError", "Score", "yaw_error", "score", "truth_from", "truths_of"]
 
 
 @dataclass(frozen=True)
@@ -44,10 +44,19 @@ def truth_from(name: str, shape: str, size: Sequence[float], centre_pose: Any) -
     else:
         arr = np.asarray(centre_pose, dtype=float)
         T = arr if arr.shape == (4, 4) else tf.xyzrpy_to_matrix(arr)
-    size3 = tuple(float(s) for s in size)
-    top = T[:3, 3] + T[:3, :3] @ np.array([0.0, 0.0, size3[2] / 2.0])
+    length, width, height = (float(s) for s in size)
+    top = T[:3, 3] + T[:3, :3] @ np.array([0.0, 0.0, height / 2.0])
     yaw = math.atan2(T[1, 0], T[0, 0])
-    return ObjectTruth(str(name), str(shape), size3, tuple(float(v) for v in top), yaw)  # type: ignore[arg-type]
+    if width > length:   # perception's x runs along the long side
+        length, width, yaw = width, length, yaw + math.pi / 2.0
+    return ObjectTruth(str(name), str(shape), (length, width, height), vec3(top), yaw)
+
+
+def truths_of(sim_objects: Sequence[Any], where: Sequence[str] = ("on_belt",)) -> List[ObjectTruth]:
+    """ObjectTruths of the simulation's objects (anything with name, shape, size, pose (4x4 of
+    the centre) and, optionally, where), those whose `where` is in `where` only."""
+    return [truth_from(o.name, o.shape, o.size, np.asarray(o.pose, dtype=float)) for o in sim_objects
+            if getattr(o, "where", where[0] if where else None) in where]
 
 
 def yaw_error(estimate: float, truth: float, period: Optional[float]) -> Optional[float]:

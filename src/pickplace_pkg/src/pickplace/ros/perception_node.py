@@ -82,7 +82,7 @@ class PerceptionNode:
         self._pub = rospy.Publisher(str(rospy.get_param("~objects_topic", "objects")), DetectedObjects,
                                     queue_size=5)
         self._subs = [
-            rospy.Subscriber(str(rospy.get_param("~image_topic", "overhead_camera/image")), Image,
+            rospy.Subscriber(str(rospy.get_param("~image_topic", "overhead_camera/image_raw")), Image,
                              self._on_image, queue_size=1, buff_size=2 ** 24),
             rospy.Subscriber(str(rospy.get_param("~camera_info_topic", "overhead_camera/camera_info")),
                              CameraInfo, self._on_info, queue_size=1)]
