@@ -57,7 +57,7 @@ class PlacedObject:
 class BeltScene:
     """The belt, its objects and the camera; `render()` gives (rgb, K, T_world_camera)."""
 
-    def __init__(self, camera_xyz=(0.0, 0.0, BELT_Z + 1.0), tilt_deg: float = 0.0) -> None:
+    def __init__(self, camera_xyz=(0.0, 0.0, BELT_Z + 1.0), tilt_deg: float = 0.0, model: PinholeModel = MODEL) -> None:
         # Optical frame looking down, image x along world +x; tilt: a pitch about world y.
         rpy = (math.pi, math.radians(tilt_deg), 0.0)
         self.world = SimWorld(_mast_urdf(camera_xyz, rpy), [], physics_dt=0.01, gravity=(0, 0, 0))
@@ -65,7 +65,8 @@ class BeltScene:
         half = [(BELT.x_max - BELT.x_min) / 2, (BELT.y_max - BELT.y_min) / 2, 0.02]
         belt_shape = c.createVisualShape(c.GEOM_BOX, halfExtents=half, rgbaColor=[0.22, 0.22, 0.24, 1])
         c.createMultiBody(0, -1, belt_shape, [0.0, 0.0, BELT_Z - 0.02])
-        self.camera = Camera(self.world, CAMERA_LINK, MODEL)
+        self.model = model
+        self.camera = Camera(self.world, CAMERA_LINK, model)
         self.objects: Dict[str, PlacedObject] = {}
 
     def add(self, name: str, shape: str, size: Sequence[float], colour: str, x: float, y: float,
@@ -97,7 +98,7 @@ class BeltScene:
         return tf.make_transform(origin, rotation)
 
     def render(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
-        return self.camera.render(), np.array(MODEL.K()).reshape(3, 3), self.camera_pose()
+        return self.camera.render(), np.array(self.model.K()).reshape(3, 3), self.camera_pose()
 
     def close(self) -> None:
         self.world.close()

@@ -48,12 +48,12 @@ def test_detected_poses_sizes_and_shapes_match_the_truth(tilt_deg):
         detector = Detector(perception_config().detector)
         view = CameraView(K, T, rgb.shape[1], rgb.shape[0])
         detector.detect(rgb, view)                    # the first frame builds the belt's regions
-        start = time.perf_counter()
+        start = time.thread_time()
         detections = detector.detect(rgb, view)
-        seconds = time.perf_counter() - start
+        seconds = time.thread_time() - start
         result = score(detections, truths(scene))
         summary = result.summary()
-        print(f"\ndetection, tilt {tilt_deg:g} deg: {summary}, {1000 * seconds:.1f} ms for 4 objects")
+        print(f"\ndetection, tilt {tilt_deg:g} deg: {summary}, {1000 * seconds:.1f} ms CPU for 4 objects")
         assert result.missed == 0 and result.false_positives == 0, summary
         assert summary["position_mm"]["max"] < 3.0, summary
         assert summary["yaw_deg"]["max"] < 1.5, summary
@@ -72,6 +72,39 @@ def test_detected_poses_sizes_and_shapes_match_the_truth(tilt_deg):
             assert np.hypot(*(uv[0] - d.pixel_centroid)) < 8.0
     finally:
         scene.close()
+
+
+def test_error_statistics_over_random_poses_with_the_cells_camera():
+    """The cell's overhead camera (config/pickplace_cell.yaml: 1.0 m above the belt, 50 deg vertical
+    field of view, 640 x 480): seeded random kinds, colours, positions and yaws."""
+    from arm_commander.sim.camera import PinholeModel
+    from perception_scene import COLOURS, TYPES
+    scene = BeltScene(model=PinholeModel(width=640, height=480, vertical_fov_deg=50.0, near=0.1, far=3.0))
+    rng = np.random.default_rng(7)
+    detector = Detector(perception_config().detector)
+    total, seconds = None, []
+    try:
+        for frame in range(6):
+            for name in list(scene.objects):
+                scene.remove(name)
+            for i, x in enumerate((-0.35, -0.12, 0.12, 0.35)):
+                kind = TYPES[int(rng.integers(len(TYPES)))]
+                scene.add(f"o{frame}_{i}", kind.shape, kind.size, list(COLOURS)[int(rng.integers(len(COLOURS)))],
+                          x + rng.uniform(-0.03, 0.03), rng.uniform(-0.15, 0.15), rng.uniform(-math.pi, math.pi))
+            rgb, K, T = scene.render()
+            view = CameraView(K, T, rgb.shape[1], rgb.shape[0])
+            start = time.thread_time()
+            detections = detector.detect(rgb, view)
+            seconds.append(time.thread_time() - start)
+            result = score(detections, truths(scene))
+            total = result if total is None else (total.add(result) or total)
+    finally:
+        scene.close()
+    summary = total.summary()
+    print(f"\nrandom poses, cell camera: {summary}; detect {1000 * np.median(seconds[1:]):.1f} ms CPU median "
+          f"for 4 objects")
+    assert summary["missed"] == 0 and summary["false_positives"] == 0, summary
+    assert summary["position_mm"]["max"] < 3.0 and summary["yaw_deg"]["max"] < 2.0, summary
 
 
 def test_velocity_identity_and_accuracy_while_moving(empty):
@@ -103,8 +136,8 @@ def test_velocity_identity_and_accuracy_while_moving(empty):
     yaw = [e.yaw_deg for e in errors if e.yaw_deg is not None]
     print(f"\nmoving 0.1 m/s: position error median {np.median(pos):.2f} mm, max {max(pos):.2f} mm; yaw error "
           f"median {np.median(yaw):.2f} deg, max {max(yaw):.2f} deg; velocity a {by_id[ids['a']].velocity[:2]}, "
-          f"b {by_id[ids['b']].velocity[:2]}; frame time mean {1000 * perception.mean_seconds:.1f} ms, "
-          f"max {1000 * perception.max_seconds:.1f} ms")
+          f"b {by_id[ids['b']].velocity[:2]}; frame time mean {1000 * perception.mean_seconds:.1f} ms wall, "
+          f"{1000 * perception.mean_cpu_seconds:.1f} ms CPU, max {1000 * perception.max_seconds:.1f} ms wall")
     assert max(pos) < 3.0 and max(yaw) < 1.5
 
 

@@ -21,12 +21,14 @@ __all__ = ["FrameResult", "Perception"]
 
 @dataclass(frozen=True)
 class FrameResult:
-    """What one frame gave: the published tracks, the raw detections, the time it took [s]."""
+    """What one frame gave: the published tracks, the raw detections, the time it took [s]
+    (wall clock, and this thread's CPU time: the figure that does not grow with the load)."""
 
     stamp: float
     objects: List[TrackedObject]
     detections: List[Detection]
     seconds: float
+    cpu_seconds: float = 0.0
 
 
 class Perception:
@@ -39,11 +41,12 @@ class Perception:
         self._view: Optional[CameraView] = None
         self.frames = 0
         self.total_seconds = 0.0
+        self.total_cpu_seconds = 0.0
         self.max_seconds = 0.0
 
     def process(self, rgb: np.ndarray, K: np.ndarray, T_world_camera: np.ndarray, stamp: float) -> FrameResult:
         """Detect and track in one image taken at `stamp` [s] (ValueError on a bad input)."""
-        start = time.perf_counter()
+        start, cpu_start = time.perf_counter(), time.thread_time()
         image = np.asarray(rgb)
         if image.ndim != 3:
             raise ValueError(f"image: expected an (H, W, 3) array, got shape {image.shape}")
@@ -54,11 +57,12 @@ class Perception:
         detections = self.detector.detect(image, view)
         objects = self.tracker.update(detections, float(stamp),
                                       lambda p, r: self.detector.in_view(view, p, r))
-        seconds = time.perf_counter() - start
+        seconds, cpu = time.perf_counter() - start, time.thread_time() - cpu_start
         self.frames += 1
         self.total_seconds += seconds
+        self.total_cpu_seconds += cpu
         self.max_seconds = max(self.max_seconds, seconds)
-        return FrameResult(float(stamp), objects, detections, seconds)
+        return FrameResult(float(stamp), objects, detections, seconds, cpu)
 
     def set_belt_speed(self, speed: Optional[float], stamp: Optional[float] = None) -> None:
         """The belt's speed [m/s] from `stamp` on (default: the last frame's time); tracks out
@@ -67,4 +71,10 @@ class Perception:
 
     @property
     def mean_seconds(self) -> float:
+        """Mean wall time of a frame so far [s]."""
         return self.total_seconds / self.frames if self.frames else 0.0
+
+    @property
+    def mean_cpu_seconds(self) -> float:
+        """Mean CPU time of a frame so far [s]."""
+        return self.total_cpu_seconds / self.frames if self.frames else 0.0

@@ -19,7 +19,7 @@ from __future__ import annotations
 import sys
 import threading
 import time
-from typing import Any, Optional
+from typing import Any, Optional, Tuple
 
 import numpy as np
 import rospy
@@ -74,7 +74,7 @@ class PerceptionNode:
         self._wake = threading.Event()
         self._image: Optional[Image] = None
         self._K: Optional[np.ndarray] = None
-        self._speed: Optional[float] = None
+        self._speed: Optional[Tuple[float, Optional[float]]] = None   # (m/s, since [s])
         self.dropped = 0
         self._tf_buffer = tf2_ros.Buffer(cache_time=rospy.Duration(30.0))
         self._tf_listener = tf2_ros.TransformListener(self._tf_buffer)
@@ -106,8 +106,9 @@ class PerceptionNode:
             self._K = K
 
     def _on_conveyor(self, msg: Any) -> None:
+        stamp = msg.header.stamp.to_sec() if not msg.header.stamp.is_zero() else None
         with self._lock:
-            self._speed = float(msg.speed) if msg.running else 0.0
+            self._speed = (float(msg.speed) if msg.running else 0.0, stamp)
 
     # ------------------------------------------------------------------ worker
     def _run(self) -> None:
@@ -141,10 +142,11 @@ class PerceptionNode:
                                      f"{exc}") from None
             time.sleep(0.01)
 
-    def _process(self, msg: Image, K: np.ndarray, speed: Optional[float]) -> None:
+    def _process(self, msg: Image, K: np.ndarray, speed: Optional[Tuple[float, Optional[float]]]) -> None:
         rgb = image_rgb(msg)
         T = self._camera_pose(self.camera_frame or msg.header.frame_id, msg.header.stamp)
-        self.perception.set_belt_speed(speed)
+        if speed is not None:
+            self.perception.set_belt_speed(*speed)
         result = self.perception.process(rgb, K, T, msg.header.stamp.to_sec())
         out = DetectedObjects()
         out.header.stamp = msg.header.stamp
@@ -156,8 +158,10 @@ class PerceptionNode:
                 transform_stamped(_pose(o), self.frame, f"{self.prefix}{o.id}", msg.header.stamp)
                 for o in result.objects])
         if self.perception.frames % 100 == 0:
-            rospy.loginfo(f"perception: {self.perception.frames} frames, {1000 * self.perception.mean_seconds:.1f} ms "
-                          f"mean, {1000 * self.perception.max_seconds:.1f} ms max, {self.dropped} dropped")
+            p = self.perception
+            rospy.loginfo(f"perception: {p.frames} frames, {1000 * p.mean_seconds:.1f} ms mean "
+                          f"({1000 * p.mean_cpu_seconds:.1f} ms CPU), {1000 * p.max_seconds:.1f} ms max, "
+                          f"{self.dropped} images dropped")
 
     def _object_msg(self, o: TrackedObject, stamp: rospy.Time) -> DetectedObject:
         m = DetectedObject()
