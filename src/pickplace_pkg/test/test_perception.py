@@ -141,6 +141,23 @@ def test_velocity_identity_and_accuracy_while_moving(empty):
     assert max(pos) < 3.0 and max(yaw) < 1.5
 
 
+def test_published_yaw_stays_continuous_through_the_boxes_symmetry(empty):
+    scene = empty
+    scene.add("a", "box", (0.10, 0.06, 0.05), "red", 0.0, 0.0, math.radians(80))
+    perception = Perception(perception_config())
+    yaws = []
+    for k in range(7):      # 80 deg -> 114 deg at 1 rad/s: the minAreaRect angle folds at 90
+        yaw = math.radians(80) + 1.0 * k * DT
+        scene.place("a", 0.0, 0.0, yaw)
+        objects = perception.process(*scene.render(), k * DT).objects
+        if objects:
+            yaws.append(objects[0].yaw)
+            assert abs(math.remainder(objects[0].yaw - yaw, math.pi)) < math.radians(1.5)
+    assert len(yaws) == 6 and float(np.max(np.abs(np.diff(yaws)))) < math.radians(10)
+    assert objects[0].yaw == pytest.approx(yaw, abs=math.radians(1.5))      # not folded to -66 deg
+    assert objects[0].yaw_rate == pytest.approx(1.0, abs=0.05)
+
+
 def test_two_objects_close_together_keep_their_own_tracks(empty):
     scene = empty
     # side by side across the belt, 12 mm apart (edge to edge), moving together

@@ -37,7 +37,7 @@ class TrackedObject:
     id: int
     stamp: float
     position: Tuple[float, float, float]          # top face centre
-    yaw: float
+    yaw: float                                    # rad, continuous along the track (symmetric: mod pi)
     velocity: Tuple[float, float, float]
     yaw_rate: float
     size: Tuple[float, float, float]
@@ -172,6 +172,8 @@ class Tracker:
             if id(detection) not in used:
                 track = _Track(self._next_id, detection, stamp, cfg.max_window)
                 track.observe(detection, stamp, cfg.velocity_window)
+                if self._belt_velocity is not None:
+                    track.v = self._belt_velocity.copy()   # the prediction until a second observation
                 self._tracks[track.id] = track
                 self._next_id += 1
                 seen.add(track.id)
@@ -222,9 +224,9 @@ class Tracker:
         del self.lost[:-100]
 
     def _report(self, track: _Track, stamp: float, seen: bool) -> TrackedObject:
+        # The yaw stays continuous over the track's life (not folded at +-90 deg): a frame that
+        # flipped by 180 deg between images would turn the arm's wrist while it follows.
         position, yaw = track.predict(stamp)
-        if track.period is not None:
-            yaw = wrap_yaw(yaw, track.period)
         state = "tracking" if seen else ("coasting" if track.coast_since is not None else "missed")
         confidence = track.confidence if seen else track.confidence * (0.9 if state == "coasting" else 0.5)
         return TrackedObject(track.id, stamp, vec3(position), float(yaw), vec3(track.v), float(track.w), track.size,
