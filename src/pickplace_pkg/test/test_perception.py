@@ -272,7 +272,10 @@ def test_yaw_error_respects_each_shapes_symmetry():
     class SimTruth:
         def __init__(self, name, where):
             self.name, self.shape, self.size, self.pose, self.where = name, "box", (0.1, 0.06, 0.05), np.eye(4), where
+            self.time, self.linear_velocity, self.yaw_rate = 2.0, (0.1, 0.0, 0.0), 0.5
     assert [t.name for t in truths_of([SimTruth("a", "on_belt"), SimTruth("b", "in_bin")])] == ["a"]
+    (later,) = truths_of([SimTruth("a", "on_belt")], at=2.02)     # the image came 20 ms after the truth
+    assert later.position == pytest.approx((0.002, 0.0, 0.025)) and later.yaw == pytest.approx(0.01)
     result = score([{"id": 7, "position": (0.002, 0.0, 0.05), "yaw": math.pi}], [box, cylinder], match_radius=0.05)
     assert result.summary()["matched"] == 1 and result.missed == 1
     assert result.errors[0].position_mm == pytest.approx(2.0) and result.errors[0].estimate_id == 7

@@ -52,11 +52,26 @@ def truth_from(name: str, shape: str, size: Sequence[float], centre_pose: Any) -
     return ObjectTruth(str(name), str(shape), (length, width, height), vec3(top), yaw)
 
 
-def truths_of(sim_objects: Sequence[Any], where: Sequence[str] = ("on_belt",)) -> List[ObjectTruth]:
+def truths_of(sim_objects: Sequence[Any], where: Sequence[str] = ("on_belt",),
+              at: Optional[float] = None) -> List[ObjectTruth]:
     """ObjectTruths of the simulation's objects (anything with name, shape, size, pose (4x4 of
-    the centre) and, optionally, where), those whose `where` is in `where` only."""
-    return [truth_from(o.name, o.shape, o.size, np.asarray(o.pose, dtype=float)) for o in sim_objects
-            if getattr(o, "where", where[0] if where else None) in where]
+    the centre) and, optionally, where, time, linear_velocity and yaw_rate), those whose `where`
+    is in `where` only. With `at` (the image's time), each is moved by its velocity from its
+    own `time` to `at`: a truth sampled a few steps before the image would otherwise count the
+    belt's travel in between as perception error."""
+    out = []
+    for o in sim_objects:
+        if getattr(o, "where", where[0] if where else None) not in where:
+            continue
+        truth = truth_from(o.name, o.shape, o.size, np.asarray(o.pose, dtype=float))
+        stamp = getattr(o, "time", None)
+        if at is not None and stamp is not None:
+            dt = float(at) - float(stamp)
+            v = np.asarray(getattr(o, "linear_velocity", (0.0, 0.0, 0.0)), dtype=float)
+            truth = ObjectTruth(truth.name, truth.shape, truth.size, vec3(np.asarray(truth.position) + v * dt),
+                                truth.yaw + float(getattr(o, "yaw_rate", 0.0)) * dt)
+        out.append(truth)
+    return out
 
 
 def yaw_error(estimate: float, truth: float, period: Optional[float]) -> Optional[float]:
