@@ -9,7 +9,8 @@ catkin_python_setup()
 add_message_files(FILES JointTolerance.msg RobotStatus.msg
   # commander node
   SceneObject.msg NamedPose.msg CustomFrame.msg JointConstraint.msg OrientationConstraint.msg
-  PositionConstraint.msg PathConstraints.msg MoveTarget.msg FrameRegistry.msg ServoTwist.msg)
+  PositionConstraint.msg PathConstraints.msg MoveTarget.msg FrameRegistry.msg ServoTwist.msg
+  EndEffectorCommand.msg)
 add_service_files(FILES CaptureImage.srv
   # commander node
   AddSceneObject.srv MoveSceneObject.srv RemoveSceneObject.srv ListSceneObjects.srv
@@ -17,7 +18,8 @@ add_service_files(FILES CaptureImage.srv
   ListNamedPoses.srv AddNamedPose.srv RemoveNamedPose.srv SaveNamedPoses.srv LoadNamedPoses.srv
   AddCustomFrame.srv UpdateCustomFrame.srv RemoveCustomFrame.srv ListCustomFrames.srv GetFramePose.srv
   SetCellFramePose.srv
-  ComputeFK.srv ComputeIK.srv CheckStateValidity.srv GetRobotInfo.srv)
+  ComputeFK.srv ComputeIK.srv CheckStateValidity.srv GetRobotInfo.srv
+  ListEndEffectorCommands.srv SetEndEffector.srv GetEndEffectorState.srv)
 add_action_files(FILES FollowJointTrajectory.action
   # commander node
   Move.action Servo.action)

@@ -20,6 +20,7 @@ sys.path.insert(0, HERE)
 import pytest  # noqa: E402
 
 from commander_contract import *  # noqa: F401,F403,E402 - the contract tests and the `commander` fixture
+from commander_contract_eef import *  # noqa: F401,F403,E402 - named end-effector commands
 from commander_contract_robot import *  # noqa: F401,F403,E402 - speed slider, protective stop, servo controllers
 
 
@@ -90,6 +91,12 @@ class _DriverControls:
 
         return {c.name for c in self._call("controller_manager/list_controllers", ListControllers).controller
                 if c.state == "running"}
+
+    def set_digital_input(self, pin, state):
+        from ur_msgs.srv import SetIO
+
+        answer = self._call("sim/set_digital_input", SetIO, SetIO._request_class.FUN_SET_DIGITAL_OUT, pin, float(state))
+        assert answer.success, f"sim/set_digital_input({pin}, {state}) refused"
 
 
 @pytest.fixture

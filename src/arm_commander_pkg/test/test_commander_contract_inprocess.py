@@ -6,14 +6,18 @@ real time; pacing rather than "as fast as possible" leaves CPU to the planner an
 import pytest
 
 from arm_commander.inprocess.core import InProcessCore
+from arm_commander.planning.robot_config import RobotConfig
 from cgras.cell import cell_description
 from commander_contract import *  # noqa: F401,F403 - the contract tests and the `commander` fixture
+from commander_contract_eef import *  # noqa: F401,F403 - named end-effector commands
+from commander_contract_eef import ROBOT_CONFIG, robot_config_data
 from commander_contract_robot import *  # noqa: F401,F403 - speed slider, protective stop, servo controllers
 
 
 @pytest.fixture(scope="module")
 def commander_core():
-    core = InProcessCore(cell=cell_description(), real_time_factor=5.0)
+    robot_config = RobotConfig.from_dict(robot_config_data(), ROBOT_CONFIG)   # + end_effector_commands
+    core = InProcessCore(robot_config, cell=cell_description(), real_time_factor=5.0)
     yield core
     core.shutdown()
 
@@ -33,6 +37,10 @@ class _SimControls:
 
     def running_controllers(self):
         return {c.name for c in self.driver.list_controllers() if c.state == "running"}
+
+    def set_digital_input(self, pin, state):
+        ok, message = self.driver.set_digital_input(pin, state)
+        assert ok, message
 
 
 @pytest.fixture

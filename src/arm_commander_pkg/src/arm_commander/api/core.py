@@ -32,6 +32,7 @@ import numpy as np
 
 # The handle and joint-state types are part of this interface; they are re-exported here so
 # that ``from arm_commander.api.core import MoveHandle`` keeps working.
+from arm_commander.api.end_effector import EndEffectorState
 from arm_commander.api.handles import MoveHandle, MovePhase, MoveResult
 from arm_commander.api.joint_states import JointStateBuffer, JointStateRecording, JointStateSample
 from arm_commander.api.requests import MoveRequest, ServoRequest
@@ -319,6 +320,23 @@ class CommanderCore(abc.ABC):
     @abc.abstractmethod
     def load_named_poses(self, path: str, replace: bool = False) -> List[str]:
         """Read named poses from a YAML file (all or nothing); the names loaded."""
+
+    # -------------------------------------------------------------- end-effector
+    def end_effector_commands(self) -> Dict[str, List[str]]:
+        """The robot config's named end-effector commands: name -> state names (none by default)."""
+        return {}
+
+    def set_end_effector(self, command: str, state: str, attach_object: Optional[str] = None,
+                         link: Optional[str] = None, touch_links: Sequence[str] = ()) -> Tuple[bool, str]:
+        """Switch end-effector ``command`` to ``state`` through the driver's I/O; once switched, a
+        detaching state detaches what the command attached and ``attach_object`` is attached to
+        ``link`` (default: end-effector). (ok, what happened or the driver's refusal). ValueError
+        naming an unknown command/state/object, nothing switched (arm_commander.moves.end_effector)."""
+        raise ValueError(f"unknown end-effector command {command!r}: {type(self).__name__} has none")
+
+    def end_effector_state(self, command: str) -> EndEffectorState:
+        """The state and sensors of ``command`` as the driver's I/O shows them now."""
+        raise ValueError(f"unknown end-effector command {command!r}: {type(self).__name__} has none")
 
     # -------------------------------------------------------------- motion
     @abc.abstractmethod

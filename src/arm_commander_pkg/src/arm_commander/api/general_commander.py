@@ -52,6 +52,7 @@ from arm_commander.api.constraints import (
     constraint_from_planning,
 )
 from arm_commander.api.core import CommanderCore, MoveHandle, MoveResult
+from arm_commander.api.end_effector import EndEffectorState
 from arm_commander.api.moveit_constraints import is_moveit_constraint, specs_from_moveit
 from arm_commander.api.poses import (
     Header,
@@ -152,6 +153,7 @@ class GeneralCommander:
         self._ee_link: Optional[str] = None
         self._constraints: List[ConstraintSpec] = []
         self._constraints_enabled = True
+        self._eef_result: Tuple[bool, str] = (True, "")
         self._refresh_init()
 
     # ================================================================== published attributes
@@ -861,6 +863,43 @@ class GeneralCommander:
 
     def list_attached_object_names(self) -> List[str]:
         return self.core.attached_object_names()
+
+    # ------------------------------------------------------------------ end-effector
+    def list_end_effector_commands(self) -> Dict[str, List[str]]:
+        """The robot config's named end-effector commands (``end_effector_commands``): command
+        name -> its state names, e.g. ``{"suction": ["on", "off"]}``."""
+        return self.core.end_effector_commands()
+
+    def set_end_effector(self, command: str, state: str, attach_object: Optional[str] = None, *,
+                         touch_links: Sequence[str] = ()) -> bool:
+        """Switch end-effector ``command`` to ``state`` (e.g. ``set_end_effector("suction", "on",
+        attach_object="box_3")``) through the driver's I/O, as the robot config says; True once the
+        driver's I/O shows the state. Not a move command: allowed while a move or servo runs.
+
+        ``attach_object``: a scene object attached to the end-effector link (it may touch it and
+        ``touch_links``) once the state is set; a state that detaches (``detach: true``, or "off"
+        / "open" / "release") detaches what was attached through ``command``, left in the world
+        where it is. An unknown command, state or object raises ValueError naming it and the known
+        ones, nothing switched. A driver refusal returns False (nothing stays half switched);
+        the reason is logged and in :meth:`get_end_effector_result`."""
+        ok, message = self.core.set_end_effector(command, state, attach_object, self.get_end_effector_link(),
+                                                 tuple(touch_links))
+        with self._lock:
+            self._eef_result = (ok, message)
+        (_log.info if ok else _log.warning)("%s: set_end_effector(%s, %s): %s", self.name, short_repr(command),
+                                            short_repr(state), message)
+        return ok
+
+    def get_end_effector_result(self) -> Tuple[bool, str]:
+        """(ok, message) of this commander's latest :meth:`set_end_effector` ((True, "") before any)."""
+        with self._lock:
+            return self._eef_result
+
+    def get_end_effector_state(self, command: str) -> EndEffectorState:
+        """The state of end-effector ``command`` as the driver's I/O shows it (None: no
+        configured state matches), its sensors (e.g. ``{"held": True}``), the I/O's robot time
+        and the objects attached through it. ValueError naming an unknown command."""
+        return self.core.end_effector_state(command)
 
     def set_workspace_walls(self, min_x: Optional[float], min_y: Optional[float] = None,
                             min_z: Optional[float] = None, max_x: Optional[float] = None,

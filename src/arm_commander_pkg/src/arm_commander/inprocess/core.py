@@ -38,6 +38,7 @@ from arm_commander.api.poses import TargetError
 from arm_commander.api.requests import MoveRequest, ServoRequest
 from arm_commander.api.states import CommanderErrorCode, GeneralCommanderStates
 from arm_commander.inprocess.driver_setup import driver_joints_for, load_sim_config
+from arm_commander.inprocess.end_effector import InProcessEndEffector
 from arm_commander.inprocess.sim_executor import ExecutionBudget, SimTrajectoryExecutor
 from arm_commander.moves.execution import StateSync
 from arm_commander.moves.move_group import MoveGroup
@@ -69,7 +70,7 @@ def default_paths() -> Dict[str, str]:
             "sim_config": os.path.join(_ROOT, "config", "sim_driver.yaml")}
 
 
-class InProcessCore(CommanderCore):
+class InProcessCore(InProcessEndEffector, CommanderCore):
     """CommanderCore over the planning library and an in-process PyBullet SimDriver."""
 
     _ids = itertools.count(1)

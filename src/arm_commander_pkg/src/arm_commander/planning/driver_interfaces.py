@@ -14,6 +14,8 @@ Another arm's driver is a config change, e.g. a Franka (``franka_ros``)::
       program_running: ""
       unlock_protective_stop: ""
       play: ""
+      set_io: ""                         # no ur_msgs I/O: end-effector commands are refused
+      io_states: ""
 
 An empty name means the driver has no such interface: the commander then does without it (no
 speed scaling = 1.0, no robot/safety mode = assumed normal, no program state = assumed running,
@@ -47,6 +49,8 @@ class DriverInterfaces:
     robot_mode, safety_mode: ur_dashboard_msgs/RobotMode, SafetyMode topics.
     program_running: std_msgs/Bool topic (the External Control program runs).
     unlock_protective_stop, play: std_srvs/Trigger dashboard services.
+    set_io: ur_msgs/SetIO service and io_states its ur_msgs/IOStates topic (the end-effector
+        commands of the robot config switch and read the end-effector through them).
     """
 
     joint_states: str = "joint_states"
@@ -61,6 +65,8 @@ class DriverInterfaces:
     program_running: str = "ur_hardware_interface/robot_program_running"
     unlock_protective_stop: str = "ur_hardware_interface/dashboard/unlock_protective_stop"
     play: str = "ur_hardware_interface/dashboard/play"
+    set_io: str = "ur_hardware_interface/set_io"
+    io_states: str = "ur_hardware_interface/io_states"
 
     def check(self) -> None:
         for f in dataclasses.fields(self):
@@ -76,6 +82,9 @@ class DriverInterfaces:
                                              and self.trajectory_controller):
             raise ValueError(f"velocity_controller {self.velocity_controller!r} needs velocity_command, "
                              "switch_controller and trajectory_controller")
+        if bool(self.set_io) != bool(self.io_states):
+            raise ValueError(f"set_io {self.set_io!r} and io_states {self.io_states!r} go together "
+                             "(an end-effector state is switched by one and read back from the other)")
 
     @property
     def can_servo(self) -> bool:
@@ -105,4 +114,4 @@ FRANKA_DRIVER = DriverInterfaces(
     trajectory_action="position_joint_trajectory_controller/follow_joint_trajectory",
     trajectory_controller="position_joint_trajectory_controller", velocity_controller="",
     velocity_command="", switch_controller="", speed_scaling="", robot_mode="", safety_mode="",
-    program_running="", unlock_protective_stop="", play="")
+    program_running="", unlock_protective_stop="", play="", set_io="", io_states="")

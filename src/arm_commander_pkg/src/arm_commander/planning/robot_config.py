@@ -28,6 +28,10 @@ File layout (YAML)::
     moveit_group_names: [manipulator]     # optional: names GeneralCommander('<name>') finds it by
     default_velocity_scaling: 0.1         # optional, (0, 1]: the commander's starting velocity and
     default_acceleration_scaling: 0.1     # acceleration scaling (MoveIt's joint_limits.yaml default 0.1)
+    end_effector_commands:                # optional: named end-effector states switched by the
+      suction:                            # driver's SetIO (arm_commander.planning.end_effector_config)
+        states: {"on": [{fun: 1, pin: 0, state: 1.0}], "off": [{fun: 1, pin: 0, state: 0.0}]}
+        sensors: {held: {digital_in: 0}}
 
 ``driver`` (:class:`~.driver_interfaces.DriverInterfaces`) names the robot driver's action,
 topics and services; missing keys take the Universal Robots ROS driver's names.
@@ -47,6 +51,7 @@ import numpy as np
 
 from arm_commander.planning.acm import REASONS, AllowedCollisionMatrix
 from arm_commander.planning.driver_interfaces import DriverInterfaces
+from arm_commander.planning.end_effector_config import EndEffectorCommand, parse_end_effector_commands
 from arm_commander.planning.errors import InvalidInputError, ModelError, UnknownNameError
 from arm_commander.planning.urdf_tree import UrdfTree, movable, read_urdf_tree
 from arm_commander.validation.config_loader import ConfigError, from_mapping, read_yaml_file, spec
@@ -120,6 +125,7 @@ class _Document:
     moveit_group_names: List[str] = spec(default_factory=list)   # GeneralCommander('<name>')
     default_velocity_scaling: float = spec(default=DEFAULT_SCALING, positive=True, maximum=1.0)
     default_acceleration_scaling: float = spec(default=DEFAULT_SCALING, positive=True, maximum=1.0)
+    end_effector_commands: Any = None      # validated by parse_end_effector_commands
 
 
 Fail = Callable[[str, str], NoReturn]
@@ -139,7 +145,8 @@ class RobotConfig:
     ``acm_samples``, ``acm_seed``, ``named_poses`` (name -> tuple in joint order), ``driver``
     (the driver's interface names), ``workspace_bound`` ((minimum, maximum) or None: the
     reach-based default of :mod:`.workspace_bound`), ``default_velocity_scaling`` and
-    ``default_acceleration_scaling`` (what a GeneralCommander starts with; default 0.1).
+    ``default_acceleration_scaling`` (what a GeneralCommander starts with; default 0.1),
+    ``end_effector_commands`` (name -> :class:`~.end_effector_config.EndEffectorCommand`).
     """
 
     source: str
@@ -161,6 +168,7 @@ class RobotConfig:
     moveit_group_names: Tuple[str, ...] = ()
     default_velocity_scaling: float = DEFAULT_SCALING
     default_acceleration_scaling: float = DEFAULT_SCALING
+    end_effector_commands: Mapping[str, EndEffectorCommand] = dataclasses.field(default_factory=dict)
 
     @classmethod
     def load(cls, path: str) -> "RobotConfig":
@@ -190,6 +198,7 @@ class RobotConfig:
                         for i, item in enumerate(acm.disabled))
         poses = {name: _named_pose(values, f"named_poses.{name}", joints, limits, fail)
                  for name, values in doc.named_poses.items()}
+        commands = parse_end_effector_commands(doc.end_effector_commands, source, error=RobotConfigError)
         return cls(source, doc.robot_name, urdf_path, doc.base_frame, tuple(joints), doc.end_effector_link,
                    tuple(lim.lower for lim in limits), tuple(lim.upper for lim in limits),
                    tuple(lim.max_velocity for lim in limits), tuple(lim.max_acceleration for lim in limits),
@@ -197,7 +206,7 @@ class RobotConfig:
                    None if doc.workspace_bound is None else (tuple(doc.workspace_bound.minimum),
                                                              tuple(doc.workspace_bound.maximum)),
                    tuple(doc.moveit_group_names),
-                   float(doc.default_velocity_scaling), float(doc.default_acceleration_scaling))
+                   float(doc.default_velocity_scaling), float(doc.default_acceleration_scaling), commands)
 
     def robot_model(self):
         """The RobotModel of the planning group, with the config's limits."""

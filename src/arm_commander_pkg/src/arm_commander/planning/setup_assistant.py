@@ -309,6 +309,23 @@ def generate_robot_config(urdf_path: str, joints: str | Sequence[str] = "auto",
     }
 
 
+#: Keys of a robot config written by hand, not generated: regenerating the file keeps them.
+KEPT_KEYS = ("end_effector_commands",)
+
+
+def kept_keys(output: str) -> dict:
+    """The hand-written keys (:data:`KEPT_KEYS`) of the config already at ``output`` ({} when
+    there is none); InvalidInputError naming the file when it cannot be read."""
+    from arm_commander.validation.config_loader import read_yaml_file
+
+    if not os.path.exists(output):
+        return {}
+    previous = read_yaml_file(output, error=InvalidInputError, what="the robot config being regenerated")
+    if not isinstance(previous, Mapping):
+        return {}
+    return {key: previous[key] for key in KEPT_KEYS if key in previous}
+
+
 def write_robot_config(document: Mapping, output: str, command: str = "") -> str:
     """Write a config document as YAML with a header saying how it was generated."""
     import yaml
@@ -356,6 +373,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         groups = [g.strip() for g in args.group_names.split(",") if g.strip()]
         if groups:
             doc["moveit_group_names"] = groups
+        doc.update(kept_keys(args.output))   # e.g. the end-effector commands wired by hand
         command = "setup_assistant " + " ".join(argv if argv is not None else sys.argv[1:])
         write_robot_config(doc, args.output, command)
         RobotConfig.load(args.output)  # what we wrote must load

@@ -71,7 +71,7 @@ from arm_commander.api.states import CommanderErrorCode
 from arm_commander.geometry.poses import check_transform, pose_matrix
 from arm_commander.planning.collision import Box, Cylinder, Mesh, Sphere
 from arm_commander.planning.errors import InvalidInputError, UnknownNameError
-from arm_commander.ros import client_compat
+from arm_commander.ros import client_compat, client_end_effector
 from arm_commander.ros.client_frames import FrameView
 from arm_commander.ros.client_motion import MotionClient
 from arm_commander.ros.convert import matrix_from_pose, pose_from_matrix
@@ -87,7 +87,7 @@ __all__ = ["RosCore"]
 C = CommanderErrorCode
 
 
-class RosCore(CommanderCore):
+class RosCore(client_end_effector.EndEffectorClient, CommanderCore):
     """CommanderCore over the commander node's actions, services and topics."""
 
     _ids = itertools.count(1)

@@ -27,6 +27,8 @@ DEFAULT_NAMES: Dict[str, str] = {
     "compute_fk": "kinematics/compute_fk", "compute_ik": "kinematics/compute_ik",
     "check_state_validity": "kinematics/check_state_validity", "get_robot_info": "get_robot_info",
     "scene_markers": "scene_markers", "reset_robot": "reset_robot", "status": "status",
+    "list_end_effector_commands": "end_effector/list", "set_end_effector": "end_effector/set",
+    "get_end_effector_state": "end_effector/get_state",
 }
 
 

@@ -21,6 +21,8 @@ process) and hands it to separate capabilities, each in its own module:
                                    (the driver gone); clock jumps back handled as a restart
   reset_robot (std_srvs/Trigger)   ~reset_robot: dashboard unlock_protective_stop (+ play if the
                                    program stopped), as the operator would after a protective stop
+  end_effector_services.EndEffectorServices ~end_effector/{list,set,get_state}: named end-effector
+                                   states over the driver's set_io / io_states (ur_msgs)
 
 It uses the driver's interfaces only (the UR driver's by default; the robot config's ``driver``
 section names them, :class:`~arm_commander.planning.driver_interfaces.DriverInterfaces`):
@@ -63,6 +65,9 @@ Parameters (private):
   rest_velocity (1e-3), rest_timeout (5.0)  after the driver's result, a move ends once a joint
                            state received after it shows every joint below rest_velocity [rad/s];
                            not within rest_timeout [wall s]: the move ends with an ERROR
+  end_effector_commands ({}) the named end-effector commands (the robot config's format,
+                           arm_commander.planning.end_effector_config); {} = the robot config's
+  io_timeout (2.0)         wait for the driver's set_io answer and for io_states to show a switch [wall s]
   driver_timeout (3.0)     no joint state for this long [wall s] (a hung driver; a loaded machine
                            stalls a healthy one for over 1 s), or the trajectory action not
                            connected (a dead driver, at once): the driver is gone; the move in
@@ -79,7 +84,7 @@ import os
 import sys
 import threading
 import time
-from typing import Dict
+from typing import Any, Dict
 
 import numpy as np
 import rospy
@@ -90,11 +95,13 @@ from arm_commander.moves.move_group import MoveGroup
 from arm_commander.moves.robot_state import RobotStateMonitor
 from arm_commander.moves.scene_colours import SceneColours
 from arm_commander.planning.driver_interfaces import DriverInterfaces, with_overrides
+from arm_commander.planning.end_effector_config import parse_end_effector_commands
 from arm_commander.planning.robot_config import RobotConfig
 from arm_commander.ros.action_util import guarded_service
 from arm_commander.ros.errors import CommanderNodeError
 from arm_commander.ros.joint_states import JointStateMonitor
 from arm_commander.ros.names import merged, under
+from arm_commander.ros.node.end_effector_services import EndEffectorServices
 from arm_commander.ros.node.frame_services import FrameServices
 from arm_commander.ros.node.kinematics_services import KinematicsServices
 from arm_commander.ros.node.liveness import CommanderLiveness
@@ -141,6 +148,8 @@ class NodeParams:
     rest_velocity: float = spec(1e-3, **_PERIOD)
     rest_timeout: float = spec(5.0, **_PERIOD)
     driver_timeout: float = spec(3.0, positive=True)
+    end_effector_commands: Dict[str, Any] = dataclasses.field(default_factory=dict)   # {} = the robot config's
+    io_timeout: float = spec(2.0, positive=True)
     names: Dict[str, str] = dataclasses.field(default_factory=dict)   # overrides of DEFAULT_NAMES
 
     def check(self) -> None:
@@ -187,6 +196,9 @@ class CommanderNode:
         config = RobotConfig.load(p.robot_config)
         self.default_scaling = [config.default_velocity_scaling, config.default_acceleration_scaling]
         self.driver = p.driver_names(config.driver, f"{rospy.get_name()} ~driver parameters over {p.robot_config}")
+        self.end_effector_commands = (parse_end_effector_commands(
+            p.end_effector_commands, f"{rospy.get_name()} ~end_effector_commands parameter")
+            if p.end_effector_commands else config.end_effector_commands)
         self.group = MoveGroup.from_robot_config(config, resolve_cell(p.scene_config, p.cell_arg),
                                                  backend="worker",
                                                  worker_options={"start_timeout": p.worker_start_timeout})
@@ -228,6 +240,8 @@ class CommanderNode:
             FrameServices(names, group, current_q, self.scene_lock, self.changed),
             NamedPoseServices(names, group, current_q, p.named_poses_file, p.named_pose_area()),
             KinematicsServices(names, group, current_q, self.scene_lock, self.info),
+            EndEffectorServices(names, group, current_q, self.scene_lock, self.changed,
+                                commands=self.end_effector_commands, driver=d, io_timeout=p.io_timeout),
         ]
         self.move = MoveActionServer(names["move"], group, self.state, self.executor, self.arbiter,
                                      state_sync_timeout=max(p.state_sync_timeout, p.state_timeout),
