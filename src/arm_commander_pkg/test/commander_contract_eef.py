@@ -121,7 +121,8 @@ def test_a_driver_refusal_is_false_with_the_reason_and_undoes_the_calls_made(rel
     assert gc.set_end_effector("gripper", "faulty") is False
     ok, message = gc.get_end_effector_result()
     assert not ok
-    for needle in ("refused", "flag 0 = 1", "Cannot execute function 2", "undone: digital output 1 = 0"):
+    # (SetIO answers carry no reason; the in-process driver's says "Cannot execute function 2".)
+    for needle in ("gripper faulty", "refused flag 0 = 1", "undone: digital output 1 = 0"):
         assert needle in message, f"{needle!r} not in {message}"
     # Nothing stays half switched: output 1 is back off, the gripper still shows "open".
     assert _wait_state(gc, "gripper").state == "open"

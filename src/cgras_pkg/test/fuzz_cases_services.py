@@ -192,6 +192,23 @@ def scene_requests(ctx: Ctx, n: int) -> Dict[str, List[Request]]:
     return out
 
 
+def end_effector_requests(ctx: Ctx, n: int) -> Dict[str, List[Request]]:
+    """end_effector/set and get_state: commands the rig's robot config does not have (it has none).
+    Chosen in turn, not drawn: the seeded stream of the other interfaces' cases stays as it was."""
+    p = ctx.picker
+    out: Dict[str, List[Request]] = {"end_effector/set": [], "end_effector/get_state": []}
+    commands, objects = _names(ctx, "command"), ctx.cell_objects or ["fuzz"]
+    for i in range(n):
+        command = commands[i % len(commands)]
+        hints = ("command", command[:12] or "empty")   # unknown, or refused by the string bounds
+        out["end_effector/set"].append((f"set {p.describe(command)}", {"command": command, "state": "on"}, hints))
+        obj = objects[i % len(objects)]
+        out["end_effector/set"].append((f"set {p.describe(command)} attaching {obj}",
+                                        {"command": command, "state": "on", "attach_object": obj}, hints))
+        out["end_effector/get_state"].append((f"get {p.describe(command)}", {"command": command}, hints))
+    return out
+
+
 def _bad_box(ctx: Ctx, i: int) -> Tuple[List[float], List[float]]:
     p = ctx.picker
     if i % 3 == 0:
@@ -232,7 +249,7 @@ def _bad_object(ctx: Ctx, i: int) -> Request:
 def commander_requests(ctx: Ctx, n: int) -> Dict[str, List[Request]]:
     """All the commander's service requests, keyed by the name relative to its namespace."""
     out: Dict[str, List[Request]] = {}
-    for make in (frame_requests, kinematics_requests, named_pose_requests, scene_requests):
+    for make in (frame_requests, kinematics_requests, named_pose_requests, scene_requests, end_effector_requests):
         out.update(make(ctx, n))
     return out
 

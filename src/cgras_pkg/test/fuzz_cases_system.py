@@ -211,6 +211,7 @@ def topic_messages(ctx: Ctx, n: int) -> Dict[str, List[Tuple[str, Any]]]:
     out["ur_hardware_interface/safety_mode"] = [(f"safety mode {m}", SafetyMode(mode=m)) for m in (99, 200)]
     out["ur_hardware_interface/robot_mode"] = [(f"robot mode {m}", RobotMode(mode=m)) for m in (-5, 99)]
     out["ur_hardware_interface/robot_program_running"] = []   # a Bool has no bad value: protocol cases only
+    out["ur_hardware_interface/io_states"] = _io_states()
     joints = []
     for i in range(n // 2):
         names, pos = list(ctx.joint_names), p.bad_vector(len(ctx.joint_names))
@@ -236,6 +237,18 @@ def topic_messages(ctx: Ctx, n: int) -> Dict[str, List[Tuple[str, Any]]]:
                                                     attached_links=[], custom_frames=["d"], custom_parents=[])),
         ("registry huge", FrameRegistry(version=0, custom_frames=[f"f{i}" for i in range(50_000)]))]
     return out
+
+
+def _io_states() -> List[Tuple[str, Any]]:
+    """IOStates the commander's end-effector reading must survive: pins out of range or twice,
+    non-finite analog values, a huge list (the driver's next message sets it right again)."""
+    from ur_msgs.msg import Analog, Digital, IOStates
+    return [("io pins out of range and twice", IOStates(digital_in_states=[Digital(pin=255, state=True)] * 3,
+                                                        digital_out_states=[Digital(pin=0, state=True),
+                                                                            Digital(pin=0, state=False)])),
+            ("io analog non-finite", IOStates(analog_out_states=[Analog(pin=0, domain=9, state=float("nan")),
+                                                                 Analog(pin=1, state=float("inf"))])),
+            ("io huge", IOStates(flag_states=[Digital(pin=i % 256, state=True) for i in range(50_000)]))]
 
 
 def garbage_payloads() -> List[Tuple[str, bytes]]:

@@ -16,6 +16,10 @@ The generated config holds everything that makes "a new arm is a config change" 
 * ``default_velocity_scaling`` / ``default_acceleration_scaling``: 0.1, MoveIt's conservative
   default, what a GeneralCommander starts with (edit it for a faster arm).
 
+Hand-written keys (:data:`KEPT_KEYS`: ``end_effector_commands``, the end-effector's I/O wiring)
+are added to the generated file by hand; regenerating a config keeps them from the file it
+overwrites.
+
 Command line (``rosrun arm_commander_pkg setup_assistant`` or ``python -m
 arm_commander.planning.setup_assistant``)::
 

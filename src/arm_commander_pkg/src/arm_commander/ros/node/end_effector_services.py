@@ -104,7 +104,8 @@ class EndEffectorServices(GroupServices):
                                      timeout=self.io_timeout, what="the driver's set_io")
         if response is None:
             return False, why
-        return bool(response.success), "" if response.success else "the driver answered success = false"
+        return bool(response.success), ("" if response.success else
+                                        "the driver answered success = false (SetIO has no reason field: see its log)")
 
     # ------------------------------------------------------------------ services
     @service_handler(ListEndEffectorCommandsResponse, "list end-effector commands")
