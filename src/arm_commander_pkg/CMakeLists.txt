@@ -9,7 +9,7 @@ catkin_python_setup()
 add_message_files(FILES JointTolerance.msg RobotStatus.msg
   # commander node
   SceneObject.msg NamedPose.msg CustomFrame.msg JointConstraint.msg OrientationConstraint.msg
-  PositionConstraint.msg PathConstraints.msg MoveTarget.msg FrameRegistry.msg ServoTwist.msg)
+  PositionConstraint.msg PathConstraints.msg MoveTarget.msg FrameRegistry.msg ServoTwist.msg TrackTarget.msg)
 add_service_files(FILES CaptureImage.srv
   # commander node
   AddSceneObject.srv MoveSceneObject.srv RemoveSceneObject.srv ListSceneObjects.srv
@@ -20,7 +20,7 @@ add_service_files(FILES CaptureImage.srv
   ComputeFK.srv ComputeIK.srv CheckStateValidity.srv GetRobotInfo.srv)
 add_action_files(FILES FollowJointTrajectory.action
   # commander node
-  Move.action Servo.action)
+  Move.action Servo.action Track.action)
 generate_messages(DEPENDENCIES actionlib_msgs geometry_msgs sensor_msgs std_msgs trajectory_msgs)
 
 # Loopback by default: ROS_IP=127.0.0.1 unless ROS_IP/ROS_HOSTNAME is set, and ROS_ETC_DIR =

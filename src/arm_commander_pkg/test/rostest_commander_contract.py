@@ -21,6 +21,7 @@ import pytest  # noqa: E402
 
 from commander_contract import *  # noqa: F401,F403,E402 - the contract tests and the `commander` fixture
 from commander_contract_robot import *  # noqa: F401,F403,E402 - speed slider, protective stop, servo controllers
+from commander_contract_track import *  # noqa: F401,F403,E402 - moving frames, tracking moves
 
 
 @pytest.fixture(scope="module")

@@ -9,6 +9,7 @@ from arm_commander.inprocess.core import InProcessCore
 from cgras.cell import cell_description
 from commander_contract import *  # noqa: F401,F403 - the contract tests and the `commander` fixture
 from commander_contract_robot import *  # noqa: F401,F403 - speed slider, protective stop, servo controllers
+from commander_contract_track import *  # noqa: F401,F403 - moving frames, tracking moves
 
 
 @pytest.fixture(scope="module")

@@ -35,6 +35,8 @@ import numpy as np
 from arm_commander.api.handles import MoveHandle, MovePhase, MoveResult
 from arm_commander.api.joint_states import JointStateBuffer, JointStateRecording, JointStateSample
 from arm_commander.api.requests import MoveRequest, ServoRequest
+from arm_commander.api.states import CommanderErrorCode, GeneralCommanderStates
+from arm_commander.api.tracking import TrackHandle, TrackRequest
 from arm_commander.validation.planning_limits import DEFAULT_SCALING
 
 __all__ = ["MovePhase", "MoveResult", "MoveHandle", "JointStateSample", "JointStateBuffer",
@@ -265,13 +267,18 @@ class CommanderCore(abc.ABC):
 
     # -------------------------------------------------------------- custom frames
     @abc.abstractmethod
-    def add_custom_frame(self, name: str, pose: np.ndarray, parent_frame: Optional[str] = None) -> None:
-        """A named frame at ``pose`` relative to ``parent_frame`` (default: planning frame)."""
+    def add_custom_frame(self, name: str, pose: np.ndarray, parent_frame: Optional[str] = None,
+                         velocity: Optional[Sequence[float]] = None, stamp: Optional[float] = None) -> None:
+        """A named frame at ``pose`` relative to ``parent_frame`` (default: planning frame); with
+        ``velocity`` [vx, vy, vz, wx, wy, wz] (parent axes) a moving frame whose pose was ``pose``
+        at robot time ``stamp`` (None: now), see :mod:`arm_commander.moves.frame_motion`."""
 
     @abc.abstractmethod
     def update_custom_frame(self, name: str, pose: Optional[np.ndarray] = None,
-                            parent_frame: Optional[str] = None) -> None:
-        """Change a custom frame's pose and/or parent (None: unchanged)."""
+                            parent_frame: Optional[str] = None, velocity: Optional[Sequence[float]] = None,
+                            stamp: Optional[float] = None) -> None:
+        """Change a custom frame's pose, parent and/or velocity (None: unchanged); the pose is the
+        one at robot time ``stamp`` (None: now)."""
 
     @abc.abstractmethod
     def remove_custom_frame(self, name: str) -> None:
@@ -326,6 +333,14 @@ class CommanderCore(abc.ABC):
         """Start a move asynchronously (never blocks on planning or motion). Invalid requests
         are reported through the handle (ERROR), not raised, so every accepted call yields a
         handle and a result."""
+
+    def track(self, request: TrackRequest) -> TrackHandle:
+        """Start a tracking move asynchronously (:mod:`~.tracking`): a TrackHandle; a request
+        that cannot be tracked ends it at once (nothing moves)."""
+        handle = TrackHandle(f"{type(self).__name__}-track", request)
+        handle._finish(MoveResult(GeneralCommanderStates.ERROR, CommanderErrorCode.NOT_READY,
+                                  f"{type(self).__name__} cannot track moving targets"))
+        return handle
 
     @abc.abstractmethod
     def servo(self, request: ServoRequest) -> MoveHandle:

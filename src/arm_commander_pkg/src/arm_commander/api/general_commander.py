@@ -67,6 +67,7 @@ from arm_commander.api.published_names import ControllerState, core_for_robot, e
 from arm_commander.api.requests import MoveRequest, ServoRequest
 from arm_commander.api.states import CommanderBusyError, CommanderErrorCode, CommandOutcome, GeneralCommanderStates
 from arm_commander.api.target_pose import target_of
+from arm_commander.api.tracking import TrackFeedback, TrackHandle, TrackRequest
 from arm_commander.geometry import transforms as tf
 from arm_commander.validation.checks import (
     finite_float,
@@ -302,8 +303,8 @@ class GeneralCommander:
         self._end(command_id, result.state, result.error_code, result.message, result.planning_time,
                   result.execution_time)
 
-    def _run(self, description: str, build: Callable[[], Union[MoveRequest, ServoRequest]], wait: bool,
-             servo: bool = False) -> CommandOutcome:
+    def _run(self, description: str, build: Callable[[], Union[MoveRequest, ServoRequest, TrackRequest]], wait: bool,
+             servo: bool = False, start: Optional[Callable[[Any], MoveHandle]] = None) -> CommandOutcome:
         """Register a command, build its request (parse errors end it in ERROR), hand it to the
         core and optionally wait for its end. Returns a snapshot of its outcome."""
         outcome = self._begin(description)
@@ -318,7 +319,8 @@ class GeneralCommander:
             with self._lock:
                 outcome.target, outcome.waypoints = target, waypoints
         try:
-            handle = self.core.servo(request) if servo else self.core.execute(request)  # type: ignore[arg-type]
+            handle = (start(request) if start else self.core.servo(request) if servo  # type: ignore[arg-type]
+                      else self.core.execute(request))  # type: ignore[arg-type]
         except Exception as exc:  # a core that cannot even queue the move
             self._end(cid, S.ERROR, CommanderErrorCode.INTERNAL, f"the core refused the move: {exc}")
             return self.get_outcome(cid)  # type: ignore[return-value]
@@ -328,7 +330,9 @@ class GeneralCommander:
         handle.add_done_callback(lambda result: self._on_result(cid, result))
         if abort_now:
             handle.cancel()
-        if wait:
+        if wait and isinstance(handle, TrackHandle):   # a tracking move runs on: wait until converged
+            handle.wait_converged(request.timeout or self.command_timeout)  # type: ignore[union-attr]
+        elif wait:
             self._wait_command(cid, handle)
         return self.get_outcome(cid)  # type: ignore[return-value]
 
@@ -538,6 +542,66 @@ class GeneralCommander:
         if handle is None or not isinstance(handle.request, ServoRequest):
             raise ValueError(f"{self.name}: servo_update() without an active servo_robot() command")
         handle.update_twist(tw)
+
+    # ------------------------------------------------------------------ tracking (moving targets)
+    def track_pose(self, target_pose: Any, reference_frame: Optional[str] = None, *,
+                   position_tolerance: float = 0.005, orientation_tolerance: float = 0.03,
+                   stale_after: float = 0.5, timeout: Optional[float] = None, wait: bool = False,
+                   **settings: Any) -> CommandOutcome:
+        """Track ``target_pose`` (any pose format) in ``reference_frame``, a moving frame (a custom
+        transform with a velocity, e.g. a perceived object): servo with the frame's velocity as
+        feed-forward plus the pose error as feedback, report convergence
+        (:meth:`get_tracking_feedback`), then keep holding the relative pose, which
+        :meth:`track_update` may change (descend), until :meth:`stop_tracking` (SUCCEEDED once it
+        had converged). It ends ABORTED naming the reason when the frame disappears or is stale
+        for ``stale_after`` s, the target leaves the reachable workspace, moves faster than the
+        arm can track (refused at once when it does from the start: nothing moves) or any servo
+        stop; ``timeout`` [s]: ABORTED when not converged by then. ``settings``: the other fields
+        of :class:`~.tracking.TrackRequest` (gain, max_linear_speed, settle_time, lookahead, ...).
+
+        ``wait=True`` returns once it converged (or ended, or ``timeout`` / ``command_timeout``
+        passed); the command stays BUSY while tracking."""
+        link = self._settings()["link"]
+
+        def build() -> TrackRequest:
+            settings.setdefault("link", link)
+            return TrackRequest.of(target_pose, reference_frame, position_tolerance=position_tolerance,
+                                   orientation_tolerance=orientation_tolerance, stale_after=stale_after,
+                                   timeout=timeout, **settings)
+        return self._run(f"track_pose(frame={short_repr(reference_frame)})", build, wait, start=self.core.track)
+
+    def _track_handle(self, what: str) -> TrackHandle:
+        with self._lock:
+            handle = self._handles.get(self._active_id) if self._active_id is not None else None
+        if not isinstance(handle, TrackHandle):
+            raise ValueError(f"{self.name}: {what} without an active track_pose() command")
+        return handle
+
+    def track_update(self, target_pose: Any) -> None:
+        """A new relative target for the active tracking move (in its reference frame), e.g.
+        5 cm lower to descend onto the object; convergence is reported anew."""
+        self._track_handle("track_update()").update_target(target_pose)
+
+    def get_tracking_feedback(self) -> Optional[TrackFeedback]:
+        """The active tracking move's feedback (converged, errors), None without one."""
+        try:
+            return self._track_handle("get_tracking_feedback()").feedback()
+        except ValueError:
+            return None
+
+    def wait_for_tracking_converged(self, timeout: float) -> bool:
+        """Block until the active tracking move is converged (True), or it ended or ``timeout`` [s]
+        passed (False)."""
+        try:
+            handle = self._track_handle("wait_for_tracking_converged()")
+        except ValueError:
+            return False
+        return handle.wait_converged(_float(timeout, "timeout"))
+
+    def stop_tracking(self, wait: bool = True, timeout: float = 10.0) -> bool:
+        """Stop the active tracking move (SUCCEEDED once it had converged, else ABORTED/CANCELLED);
+        as :meth:`abort_move`."""
+        return self.abort_move(wait, timeout)
 
     # ================================================================== settings
     def set_planning_time(self, planning_time: float) -> None:
@@ -882,24 +946,34 @@ class GeneralCommander:
     # ------------------------------------------------------------------ custom frames
     @published_keywords(name="transform_name")
     def add_custom_transform(self, transform_name: str, xyz: Sequence[float], rpy: Sequence[float],
-                             parent_frame: Optional[str] = None) -> None:
+                             parent_frame: Optional[str] = None, velocity: Optional[Sequence[float]] = None,
+                             stamp: Optional[float] = None) -> None:
         """A named frame at xyz/rpy relative to ``parent_frame`` (default: planning frame); usable
-        as ``reference_frame`` of every move and query."""
+        as ``reference_frame`` of every move and query. With ``velocity`` [vx, vy, vz, wx, wy, wz]
+        (m/s, rad/s in the parent's axes) it moves: its pose at robot time t is xyz/rpy (the pose
+        at robot time ``stamp``, default now) carried on at that velocity; a tracking move treats
+        it as gone once no update came for its ``stale_after``."""
         pose = tf.xyzrpy_to_matrix(_vec(xyz, 3, "xyz") + _vec(rpy, 3, "rpy"))
-        self.core.add_custom_frame(transform_name, pose, parent_frame)
+        self.core.add_custom_frame(transform_name, pose, parent_frame, *_motion(velocity, stamp))
 
     @published_keywords(name="transform_name")
     def update_custom_transform_pose(self, transform_name: str, xyz: Optional[Sequence[float]] = None,
-                                     rpy: Optional[Sequence[float]] = None, parent_frame: Optional[str] = None) -> None:
-        """Change a custom frame's xyz and/or rpy (None: unchanged) and/or its parent."""
+                                     rpy: Optional[Sequence[float]] = None, parent_frame: Optional[str] = None,
+                                     velocity: Optional[Sequence[float]] = None, stamp: Optional[float] = None) -> None:
+        """Change a custom frame's xyz and/or rpy (None: unchanged) and/or its parent and/or its
+        velocity (see :meth:`add_custom_transform`; None: unchanged, zeros: it stops); the pose
+        given is the one at robot time ``stamp`` (default now); each update refreshes the stamp."""
+        velocity, stamp = _motion(velocity, stamp)
         pose = None
-        if xyz is not None or rpy is not None:
+        if xyz is not None and rpy is not None:
+            pose = tf.xyzrpy_to_matrix(_vec(xyz, 3, "xyz") + _vec(rpy, 3, "rpy"))
+        elif xyz is not None or rpy is not None:
             _, relative = self.core.custom_frame(transform_name)
             current = tf.matrix_to_xyzrpy(relative)
             new = list(current[:3]) if xyz is None else _vec(xyz, 3, "xyz")
             new += list(current[3:]) if rpy is None else _vec(rpy, 3, "rpy")
             pose = tf.xyzrpy_to_matrix(new)
-        self.core.update_custom_frame(transform_name, pose, parent_frame)
+        self.core.update_custom_frame(transform_name, pose, parent_frame, velocity, stamp)
 
     @published_keywords(name="transform_name")
     def remove_custom_transform(self, transform_name: Optional[str] = None) -> None:
@@ -955,6 +1029,12 @@ class GeneralCommander:
 
     def load_named_poses(self, path: str, replace: bool = False) -> List[str]:
         return self.core.load_named_poses(path, replace)
+
+
+def _motion(velocity: Any, stamp: Any) -> Tuple[Optional[List[float]], Optional[float]]:
+    """(velocity as 6 floats or None, stamp as a float >= 0 or None), or ValueError naming them."""
+    return (None if velocity is None else _vec(velocity, 6, "velocity"),
+            None if stamp is None else finite_float(stamp, "stamp", non_negative=True))
 
 
 def _fraction(value: Any) -> float:

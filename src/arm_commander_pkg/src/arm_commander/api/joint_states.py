@@ -143,6 +143,11 @@ class JointStateBuffer:
         with self._lock:
             return self._buffer[-1] if self._buffer else None
 
+    def latest_time(self) -> float:
+        """Robot time of the latest sample [s] (0 before the first)."""
+        s = self.latest()
+        return 0.0 if s is None else s.time
+
     def history(self, since: Optional[float] = None) -> List[JointStateSample]:
         """Buffered samples (the last ``capacity``), those at or after robot time ``since``."""
         with self._lock:

@@ -46,6 +46,7 @@ from arm_commander.moves.resolve import MoveError, error_from_exception
 from arm_commander.moves.robot_state import reset_sequence
 from arm_commander.moves.scene_colours import SceneColours
 from arm_commander.moves.servo import ServoIO, ServoSession
+from arm_commander.moves.track import start_tracking
 from arm_commander.planning.collision import Box, Cylinder, Mesh, Sphere
 
 # A move ends once every joint is slower than this [rad/s] (the ROS node's rest_velocity) ...
@@ -160,6 +161,7 @@ class InProcessCore(CommanderCore):
                                 sync_timeout=STATE_SYNC_TIMEOUT * budget.slow, rest_velocity=REST_VELOCITY,
                                 rest_timeout=REST_TIMEOUT * budget.slow)
         self.move_context = MoveContext(self.move_group, self.executor, self.states, self._not_ready)
+        self.move_group.frames.clock = self.robot_time   # moving frames are extrapolated to robot time
         return driver
 
     def _not_ready(self) -> Optional[str]:
@@ -339,11 +341,12 @@ class InProcessCore(CommanderCore):
         return self.move_group.workspace_walls()
 
     # ================================================================== custom frames
-    def add_custom_frame(self, name, pose, parent_frame=None) -> None:
-        self.move_group.add_custom_frame(name, pose, parent_frame, self._q_or_none())
+    def add_custom_frame(self, name, pose, parent_frame=None, velocity=None, stamp=None) -> None:
+        self.move_group.add_custom_frame(name, pose, parent_frame, self._q_or_none(), velocity=velocity, stamp=stamp)
 
-    def update_custom_frame(self, name, pose=None, parent_frame=None) -> None:
-        self.move_group.update_custom_frame(name, pose, parent_frame, self._q_or_none())
+    def update_custom_frame(self, name, pose=None, parent_frame=None, velocity=None, stamp=None) -> None:
+        self.move_group.update_custom_frame(name, pose, parent_frame, self._q_or_none(), velocity=velocity,
+                                            stamp=stamp)
 
     def remove_custom_frame(self, name) -> None:
         self.move_group.remove_custom_frame(name)
@@ -418,16 +421,22 @@ class InProcessCore(CommanderCore):
             err = error_from_exception(exc)
             handle._finish(MoveResult(err.code.failure_state, err.code, err.message))
             return handle
-        io = ServoIO(robot=self.move_group.robot, joint_states=self.joint_states,
-                     frame_pose=lambda frame, q: self.move_group.frame_pose(frame, None, q),
-                     state_problem=self._state_problem, stream=self._stream,
-                     wait_until_at_rest=lambda timeout: self.wait_until_at_rest(timeout),
-                     prepare=lambda: self._switch(velocity=True), release=lambda: self._switch(velocity=False),
-                     robot_stopped=self.robot_state.blocking_reason)
-        session = ServoSession(handle, request, io)
+        session = ServoSession(handle, request, self._servo_io())
         holder["session"] = session
         session.start()
         return handle
+
+    def _servo_io(self) -> ServoIO:
+        return ServoIO(robot=self.move_group.robot, joint_states=self.joint_states,
+                       frame_pose=lambda frame, q: self.move_group.frame_pose(frame, None, q),
+                       state_problem=self._state_problem, stream=self._stream,
+                       wait_until_at_rest=lambda timeout: self.wait_until_at_rest(timeout),
+                       prepare=lambda: self._switch(velocity=True), release=lambda: self._switch(velocity=False),
+                       robot_stopped=self.robot_state.blocking_reason)
+
+    def track(self, request):
+        """A tracking session (:mod:`arm_commander.moves.track`) through the sim's velocity controller."""
+        return start_tracking(self._new_id("track"), request, self.move_group, self._servo_io())
 
     def _state_problem(self, q) -> str:
         validity = self.move_group.state_validity(q)

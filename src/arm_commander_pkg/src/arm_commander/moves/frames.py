@@ -7,8 +7,10 @@ at a joint configuration ``q``:
 * a robot frame (link, or any other frame of the URDF such as ``ee_tip``): forward kinematics;
 * a world object of the planning scene: its pose; an attached object: its link's pose at ``q``
   times its relative pose;
-* a custom frame: its parent's pose times its fixed relative pose. Parents may be any frame,
-  custom frames included; cycles are refused when a frame is added or re-parented.
+* a custom frame: its parent's pose times its relative pose. Parents may be any frame,
+  custom frames included; cycles are refused when a frame is added or re-parented. A custom
+  frame given a velocity moves (:mod:`~.frame_motion`): its relative pose is extrapolated from
+  the pose given at its stamp to the robot time of :attr:`FrameTree.clock` (or a given time).
 
 Names are unique across the kinds: a custom frame cannot take the name of a link or an object
 (and the move group refuses objects named like a custom frame). A custom frame whose parent
@@ -19,11 +21,12 @@ Not thread-safe by itself: the move group serialises access with its lock.
 """
 from __future__ import annotations
 
-from typing import Any, Dict, List, Optional, Tuple
+from typing import Any, Callable, Dict, List, Optional, Tuple
 
 import numpy as np
 
 from arm_commander.geometry.poses import check_transform
+from arm_commander.moves.frame_motion import FrameMotion, check_stamp, check_velocity, extrapolate
 from arm_commander.planning.errors import InvalidInputError, UnknownNameError
 from arm_commander.validation.checks import check_name
 
@@ -40,6 +43,9 @@ class FrameTree:
         self.robot = robot
         self.scene = scene
         self._custom: Dict[str, Tuple[str, np.ndarray]] = {}
+        self._motion: Dict[str, FrameMotion] = {}
+        #: Robot time now [s] (moving frames are extrapolated to it); None: frames do not move.
+        self.clock: Optional[Callable[[], float]] = None
 
     # -------------------------------------------------------------- naming
     @property
@@ -92,27 +98,78 @@ class FrameTree:
     def custom_names(self) -> List[str]:
         return list(self._custom)
 
-    def custom(self, name: str) -> Tuple[str, np.ndarray]:
-        """(parent, relative pose) of a custom frame."""
+    def now(self) -> float:
+        """Robot time of the clock [s] (0 without one)."""
+        return 0.0 if self.clock is None else float(self.clock())
+
+    def custom(self, name: str, at: Optional[float] = None) -> Tuple[str, np.ndarray]:
+        """(parent, relative pose) of a custom frame, a moving one's at robot time ``at``
+        (None: now)."""
         try:
             parent, pose = self._custom[name]
         except (KeyError, TypeError):
             raise UnknownNameError("custom frame", name, tuple(self._custom)) from None
-        return parent, pose.copy()
+        return parent, self._relative(name, pose, at)
 
-    def add_custom(self, name: str, pose: Any, parent: Optional[str] = None) -> None:
+    def _relative(self, name: str, pose: np.ndarray, at: Optional[float]) -> np.ndarray:
+        motion = self._motion.get(name)
+        if motion is None:
+            return pose.copy()
+        t = self.now() if at is None else at
+        return extrapolate(pose, motion.velocity, t - motion.stamp)
+
+    def motion(self, name: str) -> Optional[FrameMotion]:
+        """The velocity and stamp of a moving custom frame (None: it does not move)."""
+        self.custom(name)
+        return self._motion.get(name)
+
+    def moving_ancestor(self, name: str) -> Optional[str]:
+        """The first frame of ``name``'s custom-frame chain (itself first) that has a motion."""
+        for frame in self._chain(name):
+            if frame in self._motion:
+                return frame
+        return None
+
+    def saved(self, name: str) -> Tuple[str, np.ndarray, Optional[FrameMotion]]:
+        """Everything about a custom frame, for :meth:`restore`."""
+        self.custom(name)
+        parent, pose = self._custom[name]
+        return parent, pose.copy(), self._motion.get(name)
+
+    def restore(self, name: str, saved: Tuple[str, np.ndarray, Optional[FrameMotion]]) -> None:
+        parent, pose, motion = saved
+        self._custom[name] = (parent, pose)
+        self._set_motion(name, motion)
+
+    def _set_motion(self, name: str, motion: Optional[FrameMotion]) -> None:
+        if motion is None:
+            self._motion.pop(name, None)
+        else:
+            self._motion[name] = motion
+
+    def add_custom(self, name: str, pose: Any, parent: Optional[str] = None, *, velocity: Any = None,
+                   stamp: Any = None) -> None:
         """Add custom frame ``name`` at ``pose`` (4x4) relative to ``parent`` (default: the
-        planning frame)."""
+        planning frame); with ``velocity`` (6, parent axes) it moves from ``pose`` at robot time
+        ``stamp`` (None: now)."""
         self.check_name_free(name, "custom frame")
         parent = self.planning_frame if parent is None else parent
         if not self.has(parent):
             raise self._unknown(parent, f"parent frame of custom frame {name!r}")
         T = check_transform(pose, f"custom frame {name!r} pose", error=InvalidInputError)
+        v = check_velocity(velocity, f"custom frame {name!r} velocity")
+        t = check_stamp(stamp, f"custom frame {name!r} stamp")
         self._custom[name] = (parent, T)
+        self._set_motion(name, None if v is None else FrameMotion(v, self.now() if t is None else t))
 
-    def update_custom(self, name: str, pose: Any = None, parent: Optional[str] = None) -> None:
-        """New pose and/or parent of a custom frame (None: unchanged); a cycle is refused."""
-        old_parent, old_pose = self.custom(name)
+    def update_custom(self, name: str, pose: Any = None, parent: Optional[str] = None, *, velocity: Any = None,
+                      stamp: Any = None) -> None:
+        """New pose and/or parent and/or velocity of a custom frame (None: unchanged); a cycle is
+        refused. A moving frame's pose is the one at ``stamp`` (None: now); without a new pose it
+        carries on from where it is now, at the new velocity."""
+        v = check_velocity(velocity, f"custom frame {name!r} velocity")
+        t = check_stamp(stamp, f"custom frame {name!r} stamp")
+        old_parent, old_pose = self.custom(name, t)
         new_parent = old_parent if parent is None else parent
         if parent is not None:
             if not self.has(parent):
@@ -123,10 +180,15 @@ class FrameTree:
         new_pose = old_pose if pose is None else check_transform(pose, f"custom frame {name!r} pose",
                                                                  error=InvalidInputError)
         self._custom[name] = (new_parent, new_pose)
+        old = self._motion.get(name)
+        if v is not None or old is not None:
+            self._set_motion(name, FrameMotion(old.velocity if v is None else v,  # type: ignore[union-attr]
+                                               self.now() if t is None else t))
 
     def remove_custom(self, name: str) -> None:
         self.custom(name)
         del self._custom[name]
+        self._motion.pop(name, None)
 
     def _chain(self, name: str) -> List[str]:
         out = [name]
@@ -139,8 +201,9 @@ class FrameTree:
         return name == parent or name in self._chain(parent)
 
     # -------------------------------------------------------------- poses
-    def pose(self, name: str, q: Any) -> np.ndarray:
-        """Pose (4x4) of frame ``name`` in the planning frame at configuration ``q``."""
+    def pose(self, name: str, q: Any, at: Optional[float] = None) -> np.ndarray:
+        """Pose (4x4) of frame ``name`` in the planning frame at configuration ``q`` (moving
+        frames: at robot time ``at``, None: now)."""
         chain: List[Tuple[str, np.ndarray]] = []
         current = name
         for _ in range(MAX_DEPTH + 1):
@@ -148,7 +211,7 @@ class FrameTree:
             if kind != "custom":
                 break
             parent, T = self._custom[current]
-            chain.append((current, T))
+            chain.append((current, self._relative(current, T, at)))
             current = parent
         else:
             raise InvalidInputError(f"frame {name!r}: custom frame chain longer than {MAX_DEPTH}")

@@ -210,27 +210,27 @@ class MoveGroup:
             ref_q = q if kind in ("robot", "attached") else current_q
             return np.linalg.inv(self.frames.pose(reference, ref_q)) @ T
 
-    def add_custom_frame(self, name: str, pose, parent: Optional[str], q=None) -> None:
-        """Add a custom frame; refused (nothing added) if it lies outside the workspace bound at
-        ``q`` (None: the zero configuration clipped to the limits; matters for link parents)."""
+    def add_custom_frame(self, name: str, pose, parent: Optional[str], q=None, **motion) -> None:
+        """Add a custom frame (``motion``: velocity=, stamp= of a moving one, FrameTree.add_custom); refused
+        (nothing added) outside the workspace bound at ``q`` (None: zero clipped to the limits)."""
         with self._lock:
-            self.frames.add_custom(name, pose, parent)
+            self.frames.add_custom(name, pose, parent, **motion)
             try:
                 self._check_frame_in_bound(name, q)
             except Exception:
                 self.frames.remove_custom(name)
                 raise
 
-    def update_custom_frame(self, name: str, pose, parent: Optional[str], q=None) -> None:
-        """New pose and/or parent of a custom frame; refused (unchanged) outside the bound."""
+    def update_custom_frame(self, name: str, pose, parent: Optional[str], q=None, **motion) -> None:
+        """New pose and/or parent (and velocity=, stamp=) of a custom frame; refused (unchanged) outside the bound."""
         with self._lock:
             self._check_not_baseline_frame(name)
-            old_parent, old_pose = self.frames.custom(name)
-            self.frames.update_custom(name, pose, parent)
+            saved = self.frames.saved(name)
+            self.frames.update_custom(name, pose, parent, **motion)
             try:
                 self._check_frame_in_bound(name, q)
             except Exception:
-                self.frames.update_custom(name, old_pose, old_parent)
+                self.frames.restore(name, saved)
                 raise
 
     def _check_frame_in_bound(self, name: str, q) -> None:

@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import threading
 import time
-from typing import Callable, Optional, Sequence
+from typing import Callable, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -37,7 +37,7 @@ from arm_commander.api.poses import parse_twist
 from arm_commander.api.requests import ServoRequest
 from arm_commander.api.states import CommanderErrorCode, GeneralCommanderStates
 
-__all__ = ["ServoSession", "ServoIO"]
+__all__ = ["ServoSession", "ServoIO", "joint_rates"]
 
 S, C = GeneralCommanderStates, CommanderErrorCode
 
@@ -47,6 +47,11 @@ PERIOD = 0.02
 HORIZON = 0.1
 #: Damping of the least-squares inverse.
 DAMPING = 0.02
+
+
+def joint_rates(J: np.ndarray, xdot: np.ndarray) -> np.ndarray:
+    """Joint velocities for the twist ``xdot`` (planning frame) by the damped least-squares inverse of ``J``."""
+    return J.T @ np.linalg.solve(J @ J.T + (DAMPING ** 2) * np.eye(6), xdot)
 
 
 class ServoIO:
@@ -120,6 +125,10 @@ class ServoSession:
         if stopped:
             self._end(S.ABORTED, C.EXECUTION_FAILED, f"servo aborted: {stopped}", moved=False)
             return
+        refused = self._precheck(start_sample)
+        if refused is not None:
+            self._end(*refused, moved=False)
+            return
         problem = io.prepare()
         if problem:
             self._end(S.ERROR, C.NOT_READY, f"servo: {problem}", moved=False)
@@ -133,7 +142,8 @@ class ServoSession:
         try:
             while True:
                 if self._stop.is_set():
-                    self._brake_and_end(S.ABORTED, C.CANCELLED, "servo cancelled", moved)
+                    state, code, message = self._cancel_result()
+                    self._brake_and_end(state, code, message, moved)
                     return
                 sample = io.joint_states.wait_for_sample(last + PERIOD - 1e-6, 0.5)
                 if sample is None:
@@ -143,17 +153,11 @@ class ServoSession:
                 if stopped:
                     self._brake_and_end(S.ABORTED, C.EXECUTION_FAILED, f"servo aborted: {stopped}", moved)
                     return
-                if req.duration is not None and sample.time - t_start >= req.duration:
-                    self._brake_and_end(S.SUCCEEDED, C.SUCCESS, f"servoed for {req.duration:g} s", moved)
-                    return
-                with self._lock:
-                    twist = self._twist.copy()
-                    idle = time.monotonic() - self._last_update
-                if req.duration is None and idle > req.deadman_timeout:
-                    self._brake_and_end(S.ABORTED, C.TIMEOUT, f"servo deadman: no twist update for "
-                                        f"{idle:.2f} s (deadman_timeout {req.deadman_timeout} s)", moved)
-                    return
                 q = np.asarray(sample.position, dtype=float)
+                twist, end = self._command_twist(sample, q, t_start)
+                if end is not None:
+                    self._brake_and_end(end[0], end[1], end[2], moved)
+                    return
                 qd, problem = self._joint_velocity(q, twist, link)
                 if problem:
                     self._brake_and_end(S.ABORTED, C.COLLISION if "collision" in problem else C.UNREACHABLE,
@@ -168,6 +172,28 @@ class ServoSession:
         except Exception as exc:  # never leave the arm streaming without a stop
             self._brake_and_end(S.ERROR, C.INTERNAL, f"servo failed: {type(exc).__name__}: {exc}", moved)
 
+    # -------------------------------------------------------------- hooks (a tracking session overrides them)
+    def _precheck(self, sample) -> Optional[Tuple[GeneralCommanderStates, CommanderErrorCode, str]]:
+        """Why the session must not start at all (state, code, message), or None."""
+        return None
+
+    def _cancel_result(self) -> Tuple[GeneralCommanderStates, CommanderErrorCode, str]:
+        return S.ABORTED, C.CANCELLED, "servo cancelled"
+
+    def _command_twist(self, sample, q: np.ndarray, t_start: float
+                       ) -> Tuple[np.ndarray, Optional[Tuple[GeneralCommanderStates, CommanderErrorCode, str]]]:
+        """(twist of this cycle, None) or (anything, (state, code, message)) to end the session."""
+        req = self.request
+        if req.duration is not None and sample.time - t_start >= req.duration:
+            return self._twist, (S.SUCCEEDED, C.SUCCESS, f"servoed for {req.duration:g} s")
+        with self._lock:
+            twist = self._twist.copy()
+            idle = time.monotonic() - self._last_update
+        if req.duration is None and idle > req.deadman_timeout:
+            return twist, (S.ABORTED, C.TIMEOUT, f"servo deadman: no twist update for "
+                           f"{idle:.2f} s (deadman_timeout {req.deadman_timeout} s)")
+        return twist, None
+
     def _joint_velocity(self, q: np.ndarray, twist: np.ndarray, link: str):
         req, io, robot = self.request, self.io, self.io.robot
         R = np.eye(3) if req.frame is None else io.frame_pose(req.frame, q)[:3, :3]
@@ -180,7 +206,7 @@ class ServoSession:
         if sigma[-1] < req.singularity_threshold:
             return None, (f"near a singularity (smallest singular value of the Jacobian of {link} "
                           f"{sigma[-1]:.4f} < {req.singularity_threshold})")
-        qd = J.T @ np.linalg.solve(J @ J.T + (DAMPING ** 2) * np.eye(6), xdot)
+        qd = joint_rates(J, xdot)
         ratio = float(np.max(np.abs(qd) / (0.9 * robot.velocity_limits)))
         if ratio > 1.0:
             qd = qd / ratio

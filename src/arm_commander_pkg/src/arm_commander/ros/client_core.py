@@ -3,7 +3,8 @@
 ``GeneralCommander(RosCore())`` behaves like ``GeneralCommander(InProcessCore())``: the same
 contract suite (``test/commander_contract.py``) passes on both. Where the data comes from:
 
-* moves and servo sessions: the node's ``move`` / ``servo`` actions through actionlib's
+* moves, servo sessions, tracking moves: the node's ``move`` / ``servo`` / ``track`` actions
+  (:mod:`.client_track` for tracking and moving frames) through actionlib's
   ActionClient (:mod:`.client_motion`): every move has its own goal handle and its result comes
   from that handle only (matched by goal id), so another client's goals never end or change
   this core's moves;
@@ -38,9 +39,8 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 import rospy
-from arm_commander_pkg.msg import CustomFrame, NamedPose
+from arm_commander_pkg.msg import NamedPose
 from arm_commander_pkg.srv import (
-    AddCustomFrame,
     AddNamedPose,
     AddSceneObject,
     AttachSceneObject,
@@ -59,9 +59,7 @@ from arm_commander_pkg.srv import (
     SaveNamedPoses,
     SetCellFramePose,
     SetWorkspaceWalls,
-    UpdateCustomFrame,
 )
-from geometry_msgs.msg import Pose as PoseMsg
 from geometry_msgs.msg import PoseStamped as PoseStampedMsg
 from std_srvs.srv import Trigger
 
@@ -74,6 +72,7 @@ from arm_commander.planning.errors import InvalidInputError, UnknownNameError
 from arm_commander.ros import client_compat
 from arm_commander.ros.client_frames import FrameView
 from arm_commander.ros.client_motion import MotionClient
+from arm_commander.ros.client_track import TrackClient, TrackingCore
 from arm_commander.ros.convert import matrix_from_pose, pose_from_matrix
 from arm_commander.ros.errors import CommanderNodeError, raise_for
 from arm_commander.ros.joint_states import JointStateMonitor
@@ -87,7 +86,7 @@ __all__ = ["RosCore"]
 C = CommanderErrorCode
 
 
-class RosCore(CommanderCore):
+class RosCore(TrackingCore, CommanderCore):
     """CommanderCore over the commander node's actions, services and topics."""
 
     _ids = itertools.count(1)
@@ -150,6 +149,7 @@ class RosCore(CommanderCore):
                                    lost_node_timeout=self.lost_node_timeout, core_id=self.core_id)
         if not self.motion.connect(deadline):
             raise CommanderNodeError(f"the move action {self.names['move']} is not available")
+        self.tracking = TrackClient(self.names, self.motion, max(0.1, deadline - time.monotonic()))
 
     for_robot = classmethod(client_compat.core_for_robot)   # the published API's extras: client_compat
     select_controller = client_compat.core_select_controller
@@ -388,18 +388,7 @@ class RosCore(CommanderCore):
         return tuple(float(v) for v in r.walls_minimum), tuple(float(v) for v in r.walls_maximum)
 
     # ================================================================== custom frames
-    def add_custom_frame(self, name, pose, parent_frame=None) -> None:
-        T = check_transform(pose, f"custom frame {name!r} pose", error=InvalidInputError)
-        msg = CustomFrame(name=_name(name), pose=PoseStampedMsg(pose=pose_from_matrix(T)))
-        msg.pose.header.frame_id = parent_frame or ""
-        self._changing_call("add_frame", AddCustomFrame, "add custom frame", frame=msg)
-
-    def update_custom_frame(self, name, pose=None, parent_frame=None) -> None:
-        T = None if pose is None else check_transform(pose, f"custom frame {name!r} pose", error=InvalidInputError)
-        self._changing_call("update_frame", UpdateCustomFrame, "update custom frame", name=_name(name),
-                            set_pose=T is not None, pose=pose_from_matrix(T) if T is not None else PoseMsg(),
-                            parent_frame=parent_frame or "")
-
+    # add_custom_frame, update_custom_frame (velocities), track: client_track.TrackingCore
     def remove_custom_frame(self, name) -> None:
         self._changing_call("remove_frame", RemoveCustomFrame, "remove custom frame", name=_name(name))
 

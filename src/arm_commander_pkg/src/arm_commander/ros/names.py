@@ -12,7 +12,7 @@ from arm_commander.validation.checks import check_name
 
 #: key -> name relative to the commander's namespace.
 DEFAULT_NAMES: Dict[str, str] = {
-    "move": "move", "servo": "servo", "servo_twist": "servo/twist",
+    "move": "move", "servo": "servo", "servo_twist": "servo/twist", "track": "track", "track_target": "track/target",
     "add_object": "scene/add_object", "move_object": "scene/move_object",
     "remove_object": "scene/remove_object", "clear_objects": "scene/clear",
     "list_objects": "scene/list_objects", "get_object": "scene/get_object",

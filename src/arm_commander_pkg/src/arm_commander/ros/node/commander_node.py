@@ -6,6 +6,7 @@ process) and hands it to separate capabilities, each in its own module:
 
   move_action.MoveActionServer     action  ~move (Move): the shared move pipeline (moves/pipeline.py)
   servo_action.ServoActionServer   action  ~servo (Servo), topic ~servo/twist (ServoTwist)
+  track_action.TrackActionServer   action  ~track (Track), topic ~track/target (TrackTarget)
   scene_services.SceneServices     ~scene/{add,move,remove,get,list}_object(s), ~scene/clear,
                                    ~scene/{attach,detach}_object, ~scene/{set,clear}_workspace_walls
   frame_services.FrameServices     ~frames/{add,update,remove,list}, ~frames/get_pose,
@@ -104,6 +105,7 @@ from arm_commander.ros.node.named_pose_services import NamedPoseServices
 from arm_commander.ros.node.scene_services import SceneServices
 from arm_commander.ros.node.servo_action import ServoActionServer
 from arm_commander.ros.node.tf_broadcast import FrameBroadcaster
+from arm_commander.ros.node.track_action import TrackActionServer
 from arm_commander.ros.robot_state import RobotStateSubscriber, reset_robot
 from arm_commander.ros.trajectory_client import FollowJointTrajectoryExecutor
 from arm_commander.validation.config_loader import from_mapping, spec
@@ -234,6 +236,9 @@ class CommanderNode:
                                      rest_velocity=p.rest_velocity, rest_timeout=p.rest_timeout)
         self.servo = ServoActionServer(names["servo"], names["servo_twist"], d, group, self.state.buffer,
                                        self.arbiter, self.robot_state.monitor, switch_timeout=p.switch_timeout)
+        group.frames.clock = self.state.buffer.latest_time   # moving frames: extrapolated to robot time
+        self.track = TrackActionServer(names["track"], names["track_target"], self.servo, group, self.state.buffer,
+                                       self.arbiter)
         self.reset_service = rospy.Service(names["reset_robot"], Trigger, self._on_reset)
         self.liveness = CommanderLiveness(names["status"], self.executor.driver_problem, self.state.buffer,
                                           self.move.abort_all)
@@ -289,6 +294,7 @@ class CommanderNode:
     def shutdown(self) -> None:
         self.move.cancel_all()
         self.servo.cancel_all()
+        self.track.cancel_all()
         self.robot_state.shutdown()
         self.frames.shutdown()
         self.markers.shutdown()

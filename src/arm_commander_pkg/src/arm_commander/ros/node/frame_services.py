@@ -6,7 +6,8 @@ use them; the cell's frames (e.g. ``fixture``) cannot be changed as custom frame
 moves one with the cell objects that belong to it (calibration). Every frame placement is
 confined to the commander's workspace bound (``MoveGroup.bound``: the robot config's
 ``workspace_bound`` or the reach-based default); a frame outside it is refused naming the
-position and the bound, and nothing changes.
+position and the bound, and nothing changes. A frame added or updated with a ``velocity`` moves
+(:mod:`arm_commander.moves.frame_motion`): from its pose at ``stamp`` (robot time; 0 = now) on.
 """
 from __future__ import annotations
 
@@ -52,14 +53,14 @@ class FrameServices(GroupServices):
         f = req.frame
         pose = matrix_from_pose(f.pose.pose, f"custom frame {f.name!r} pose")
         self._change(self.group.add_custom_frame, f.name, pose, f.pose.header.frame_id or None,
-                     self.current_q_or_none())
+                     self.current_q_or_none(), **_motion(req))
         return {"message": f"custom frame {f.name!r} added"}
 
     @service_handler(UpdateCustomFrameResponse, "update custom frame")
     def update_frame(self, req):
         pose = matrix_from_pose(req.pose, f"custom frame {req.name!r} pose") if req.set_pose else None
         self._change(self.group.update_custom_frame, req.name, pose, req.parent_frame or None,
-                     self.current_q_or_none())
+                     self.current_q_or_none(), **_motion(req))
         return {"message": f"custom frame {req.name!r} updated"}
 
     @service_handler(RemoveCustomFrameResponse, "remove custom frame")
@@ -99,3 +100,9 @@ class FrameServices(GroupServices):
         T = self.group.frame_pose(req.frame, reference, q)
         return {"pose": pose_stamped(T, reference or self.group.planning_frame, rospy.Time.now()),
                 "joint_positions": [float(v) for v in q]}
+
+
+def _motion(req) -> dict:
+    """velocity= and stamp= of an add/update request ([] velocity: none / unchanged; 0 stamp: now)."""
+    return {"velocity": list(req.velocity) if len(req.velocity) else None,
+            "stamp": float(req.stamp) if req.stamp != 0.0 else None}
