@@ -17,6 +17,7 @@ How a tracking move ends:
 """
 from __future__ import annotations
 
+import dataclasses
 import threading
 from dataclasses import dataclass
 from typing import Any, Callable, Optional
@@ -93,9 +94,10 @@ class TrackRequest:
 class TrackFeedback:
     """Where a tracking move stands.
 
-    converged: within the tolerances for the settle time now. ever_converged: it has been.
-    position_error / orientation_error: of the latest cycle [m / rad].
+    converged: within the tolerances for the settle time now (on the latest relative target).
+    ever_converged: it has been. position_error / orientation_error: of the latest cycle [m / rad].
     target_speed: linear speed of the target [m/s]. time: robot time of the cycle [s].
+    target_updates: relative-target updates applied when the cycle ran.
     """
 
     converged: bool = False
@@ -104,6 +106,7 @@ class TrackFeedback:
     orientation_error: float = float("nan")
     target_speed: float = 0.0
     time: float = 0.0
+    target_updates: int = 0
 
 
 class TrackHandle(MoveHandle):
@@ -115,24 +118,31 @@ class TrackHandle(MoveHandle):
         self._target_fn = target_fn
         self._feedback = TrackFeedback()
         self._feedback_changed = threading.Condition()
+        self._updates_sent = 0
 
     def feedback(self) -> TrackFeedback:
-        """The latest feedback."""
-        return self._feedback
+        """The latest feedback (not converged while a target update is on its way)."""
+        with self._feedback_changed:
+            fb = self._feedback
+            if fb.converged and fb.target_updates < self._updates_sent:
+                fb = dataclasses.replace(fb, converged=False)
+            return fb
 
     def wait_converged(self, timeout: float) -> bool:
         """Block until the move is converged (True; after :meth:`update_target`: on the new
         target) or ended or ``timeout`` [s] passed (False)."""
         with self._feedback_changed:
-            self._feedback_changed.wait_for(lambda: self._feedback.converged or self.done(),
+            self._feedback_changed.wait_for(lambda: self.feedback().converged or self.done(),
                                             max(0.0, float(timeout)))
-            return self._feedback.converged and not self.done()
+            return self.feedback().converged and not self.done()
 
     def update_target(self, pose: Any) -> None:
         """A new relative target (any pose format, in the request's reference frame)."""
         T, _ = parse_pose(pose, "track_update pose")
         if self._target_fn is None:
             raise ValueError(f"move {self.request_id}: this tracking move takes no target updates")
+        with self._feedback_changed:
+            self._updates_sent += 1
         self._target_fn(T)
 
     def _set_feedback(self, feedback: TrackFeedback) -> None:

@@ -172,9 +172,9 @@ class TrackSession(ServoSession):
             self._relative = T
             self._version += 1
             self._within_since = None
-            fb = self.handle.feedback()  # type: ignore[attr-defined]
+            fb = self.handle._feedback  # type: ignore[attr-defined]
             self.handle._set_feedback(TrackFeedback(False, fb.ever_converged, fb.position_error,  # type: ignore[attr-defined]
-                                                    fb.orientation_error, fb.target_speed, fb.time))
+                                                    fb.orientation_error, fb.target_speed, fb.time, self._version))
 
     # -------------------------------------------------------------- hooks of ServoSession
     def _precheck(self, sample) -> Optional[End]:
@@ -244,7 +244,7 @@ class TrackSession(ServoSession):
             self._ever = self._ever or converged
             self._last_errors = (position_error, orientation_error)
             self.handle._set_feedback(TrackFeedback(converged, self._ever, position_error,  # type: ignore[attr-defined]
-                                                    orientation_error, speed, now))
+                                                    orientation_error, speed, now, version))
 
 
 def _capped(v: np.ndarray, limit: float) -> np.ndarray:

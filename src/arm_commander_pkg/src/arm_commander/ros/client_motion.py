@@ -1,5 +1,6 @@
-"""The motion half of the ROS core: moves and servo sessions as goals of the commander node's
-``move`` / ``servo`` actions (actionlib ActionClient), one MoveHandle per goal.
+"""The motion half of the ROS core: moves and servo sessions (and tracking moves, client_track) as
+goals of the commander node's ``move`` / ``servo`` (``track``) actions (actionlib ActionClient),
+one MoveHandle per goal.
 
 Every move has its own goal handle and its result comes from that handle only (matched by goal
 id), so another client's goals never end or change this core's moves. A move's handle ends once
@@ -22,6 +23,7 @@ from arm_commander.api.core import JointStateBuffer, MoveHandle, MovePhase, Move
 from arm_commander.api.poses import TargetError, parse_twist
 from arm_commander.api.states import CommanderErrorCode, GeneralCommanderStates
 from arm_commander.ros.action_util import StatusHeartbeat, action_server_connected, wait_for_action_server
+from arm_commander.ros.track_convert import feedback_from_msg
 
 __all__ = ["MotionClient"]
 
@@ -213,7 +215,11 @@ class MotionClient:
 
 
 def _on_feedback(handle: MoveHandle, feedback) -> None:
-    """The handle's phase from the node's feedback (move: an int phase; servo: a phase name)."""
+    """The handle's phase from the node's feedback (move: an int phase; servo, track: a phase
+    name), and a tracking move's TrackFeedback."""
+    tracking = feedback_from_msg(feedback)
+    if tracking is not None and hasattr(handle, "_set_feedback"):
+        handle._set_feedback(tracking)
     phase = getattr(feedback, "phase", None)
     if isinstance(phase, str):
         handle._set_phase(MovePhase.STOPPING if phase == "STOPPING" else MovePhase.EXECUTING)

@@ -54,7 +54,8 @@ def track_goal_from_request(request: TrackRequest) -> TrackGoal:
 def track_feedback_msg(feedback: TrackFeedback, phase: str) -> TrackFeedbackMsg:
     return TrackFeedbackMsg(phase=phase, converged=feedback.converged, ever_converged=feedback.ever_converged,
                             position_error=feedback.position_error, orientation_error=feedback.orientation_error,
-                            target_speed=feedback.target_speed, time=feedback.time)
+                            target_speed=feedback.target_speed, time=feedback.time,
+                            target_updates=feedback.target_updates)
 
 
 def feedback_from_msg(msg) -> Optional[TrackFeedback]:
@@ -62,7 +63,8 @@ def feedback_from_msg(msg) -> Optional[TrackFeedback]:
     if not hasattr(msg, "ever_converged"):
         return None
     return TrackFeedback(bool(msg.converged), bool(msg.ever_converged), float(msg.position_error),
-                         float(msg.orientation_error), float(msg.target_speed), float(msg.time))
+                         float(msg.orientation_error), float(msg.target_speed), float(msg.time),
+                         int(msg.target_updates))
 
 
 def track_result_msg(result: MoveResult, converged: bool, final_time: float = 0.0) -> TrackResult:

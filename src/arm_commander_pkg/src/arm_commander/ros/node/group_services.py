@@ -30,8 +30,8 @@ class GroupServices:
         except ValueError:
             return None
 
-    def _change(self, fn, *args) -> None:
+    def _change(self, fn, *args, **kwargs) -> None:
         """Run one scene change under the lock, then let the broadcasters republish."""
         with self.lock:
-            fn(*args)
+            fn(*args, **kwargs)
         self.changed()
