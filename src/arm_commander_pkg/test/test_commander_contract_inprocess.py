@@ -12,6 +12,7 @@ from commander_contract import *  # noqa: F401,F403 - the contract tests and the
 from commander_contract_eef import *  # noqa: F401,F403 - named end-effector commands
 from commander_contract_eef import ROBOT_CONFIG, robot_config_data
 from commander_contract_robot import *  # noqa: F401,F403 - speed slider, protective stop, servo controllers
+from commander_contract_track import *  # noqa: F401,F403 - moving frames, tracking moves
 
 
 @pytest.fixture(scope="module")
