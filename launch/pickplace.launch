@@ -10,6 +10,7 @@
     roslaunch launch/pickplace.launch                                   # UR10, headless, sim time
     roslaunch launch/pickplace.launch arm:=panda                        # the Franka Panda
     roslaunch launch/pickplace.launch robot_config:=/path/to/ur10_suction.yaml gui:=true real_time_factor:=1.0
+    roslaunch launch/pickplace.launch max_objects:=6 spawn_interval:=8  # 6 objects, 8 s of belt travel apart
     rosservice call /conveyor/set_speed 0.2                             # or rostopic pub /conveyor/speed_command
     rosrun task_trees_pkg task_client PickAllTask '{"count": 6}'
 
@@ -51,11 +52,11 @@
   <arg name="report_topic" default="pick_report" doc="latched JSON: the tree's record of every object"/>
   <!-- rates -->
   <arg name="tick_rate_hz" default="50.0"/>
-  <!-- the spawner (pickplace.ros.spawn_control) -->
-  <arg name="spawn_interval" default="" doc="sim s between spawned objects (0: none); empty: the cell's"/>
-  <arg name="max_objects" default="0" doc="spawning stops after this many objects; 0: the cell's limit"/>
   <arg name="conveyor_state_rate" default="10.0" doc="conveyor/state messages per sim second"/>
   <arg name="truth_rate" default="10.0" doc="sim/object_truth messages per sim second (0: none)"/>
+  <!-- the spawner (pickplace.ros.spawn_control) -->
+  <arg name="spawn_interval" default="" doc="s of belt running time between spawned objects; empty: the cell's timed spawner"/>
+  <arg name="max_objects" default="0" doc="spawning stops after this many objects; 0: the cell's limit"/>
   <arg name="commander_ready_timeout" default="120.0"/>
   <arg name="respawn" default="true" doc="restart a dead node (sim driver, state publisher, commander, perception, task server)"/>
   <arg name="respawn_driver" default="$(arg respawn)" doc="restart a dead sim driver (a new sim world)"/>
