@@ -35,4 +35,5 @@
   <test_depend>tf2_msgs</test_depend>
   <test_depend>rosservice</test_depend>
   <test_depend>rosgraph</test_depend>
+  <test_depend>ur_msgs</test_depend>
 </package>
