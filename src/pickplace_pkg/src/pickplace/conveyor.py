@@ -40,6 +40,9 @@ CLASSIFY_STEPS = 25
 REST_SPEED = 0.02
 # Free belt length needed at the spawn point [m] (a stopped belt does not pile objects up).
 SPAWN_CLEARANCE = 0.14
+# How far above the bin's rim an object at rest over the bin still counts as in it [m]: dropped at
+# one pose, objects pile up, and the top of a pile of a few rises above the rim.
+BIN_PILE_HEIGHT = 0.30
 
 
 @dataclass(frozen=True)
@@ -279,7 +282,7 @@ class Conveyor:
         if x > end and z < s.top_z - 0.02:
             return "rejected"
         (bx, by), (sx, sy) = s.bin_centre, s.bin_size
-        if abs(x - bx) <= sx / 2 and abs(y - by) <= sy / 2 and s.bin_floor_z - 0.01 < z < s.bin_rim_z + 0.05:
+        if abs(x - bx) <= sx / 2 and abs(y - by) <= sy / 2 and s.bin_floor_z - 0.01 < z < s.bin_rim_z + BIN_PILE_HEIGHT:
             return "in_bin" if speed_now < REST_SPEED else "moving"
         if speed_now < REST_SPEED and z < s.top_z - 0.02:
             return "dropped"
