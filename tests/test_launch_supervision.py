@@ -61,7 +61,8 @@ def test_pickplace_arm_selects_its_robot_files(arm, robot):
     assert params["/robot_description"] == (ROOT / "urdf" / f"{robot}.urdf").read_text()
     joints = params["/sim_driver/joints/names"]
     assert joints[0] == ("panda_joint1" if arm == "panda" else "shoulder_pan_joint"), joints
-    assert params["/sim_driver/ros_plugins"] == ["pickplace.ros.conveyor_ros:conveyor_ros"]
+    assert params["/sim_driver/ros_plugins"] == ["pickplace.ros.conveyor_ros:conveyor_ros",
+                                                "pickplace.ros.spawn_control:spawn_control"]
     assert "pickplace.ros.task_factory:build_pickplace_task_manager" == params["/task_server/factory"]
 
 
