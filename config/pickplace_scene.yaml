@@ -1,0 +1,66 @@
+# The pick-and-place task scene (pickplace.scene.PickPlaceScene). Units: metres, radians, seconds
+# (robot time). Poses are [x, y, z, roll, pitch, yaw] of the suction tip (the commander's
+# end-effector link, z out of the cup), in the world frame unless said otherwise.
+# The cell is config/pickplace_cell.yaml: the belt runs along world x (objects move +x); per robot
+# its y and height differ, so the poses below are given per robot under `robots:`.
+
+# Above the belt, upstream of the pick region: where the arm waits for the next object.
+ready_pose: [-0.15, -0.55, 0.85, 3.14159, 0.0, 0.0]
+# The cup over the dispose bin (config/pickplace_cell.yaml robots.<robot>.bin_xy).
+dispose_pose: [0.62, 0.0, 0.75, 3.14159, 0.0, 0.0]
+# The tip in an object's frame (origin at the centre of its top face, z up, x along its long side).
+hunting_offset: [0.0, 0.0, 0.08, 3.14159, 0.0, 0.0]     # above it while hunting and following
+grasp_offset: [0.0, 0.0, 0.002, 3.14159, 0.0, 0.0]      # 2 mm over the top face: within the cup's gap
+lift_offset: [0.0, 0.0, 0.07, 3.14159, 0.0, 0.0]        # raised with it, still following, once held
+safe_height: 0.70        # tip below this (world z): the arm rises first before any planned move
+pose_tolerance: 0.02     # m: "at the ready pose", "over the bin"
+
+belt:
+  direction: [1.0, 0.0, 0.0]
+  end: 1.0               # x of the belt's far end (x_start + length)
+  frame: world
+
+# Where the cup can meet objects on the belt: [xmin, xmax, ymin, ymax] (world).
+pick_region: [-0.60, 0.45, -0.92, -0.58]
+# Where the overhead camera sees the belt (camera at x = -1.2, 1 m above the belt).
+perception_region: [-1.80, -0.62, -0.95, -0.55]
+
+timing:
+  approach_time: 2.5     # ready pose -> converged above an object
+  pick_time: 4.0         # converged -> lifted: the time an object must stay in the pick region
+  follow_settle: 0.3
+  converge_timeout: 8.0
+  grasp_timeout: 1.0
+  release_timeout: 1.5
+  lost_after: 0.6
+  wait_for_objects: 60.0
+
+tracking:
+  position_tolerance: 0.006
+  orientation_tolerance: 0.05
+  stale_after: 0.5
+  max_target_speed: 0.32 # m/s: the fastest object the tree asks the arm to follow
+  frame_prefix: object_
+
+grasp:
+  max_attempts: 3
+  attach_held: true
+
+end_effector:
+  command: suction
+  "on": "on"
+  "off": "off"
+  held_sensor: held
+
+arm_speed:
+  velocity_scaling: 1.0
+  acceleration_scaling: 1.0
+
+robots:
+  ur10_suction: {}
+  panda_suction:         # belt at y = -0.45, its top at z = 0.02; bin at [0.40, 0.22]
+    ready_pose: [0.05, -0.35, 0.32, 3.14159, 0.0, 0.0]
+    dispose_pose: [0.40, 0.22, 0.18, 3.14159, 0.0, 0.0]
+    safe_height: 0.16
+    pick_region: [-0.25, 0.30, -0.60, -0.32]
+    perception_region: [-1.80, -0.62, -0.65, -0.25]
