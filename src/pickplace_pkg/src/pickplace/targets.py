@@ -213,8 +213,9 @@ class TargetBook:
             return
         if target.state not in (SEEN, COASTING):
             return
-        target.position = target.predicted(now)
+        # The speed read now applies since the last update (updates come every ~50 ms).
         target.velocity = self._belt_velocity(target.velocity)
+        target.position = target.predicted(now)
         target.stamp = now
         in_view = self.scene.perception_region.contains(target.position[:2])
         if in_view and now - target.last_seen > self.settings.timing.lost_after:
