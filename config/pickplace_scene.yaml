@@ -51,6 +51,7 @@ end_effector:
   "on": "on"
   "off": "off"
   held_sensor: held
+  touch_links: [suction_cup]
 
 arm_speed:
   velocity_scaling: 1.0

@@ -29,7 +29,8 @@ from task_trees.behaviours.base import ConditionalBehaviour, ConditionalCommande
 from task_trees.behaviours.conditions import Condition, ConditionForm
 
 __all__ = ["StartRun", "SelectTarget", "DoHunt", "TrackingStep", "SenseTarget", "HoldTracking", "DoTrackTo",
-           "DoSuction", "WaitVacuum", "MarkHeld", "DoStopTracking", "DoAttachHeld", "DoRelease", "RecordMiss"]
+           "DoSuction", "WaitVacuum", "MarkHeld", "DoStopTracking", "DoAttachHeld", "DoRelease", "RecordMiss",
+           "CheckPlaced"]
 
 Form = Union[ConditionForm, Condition]
 Offset = Union[Sequence[float], Callable[[], Sequence[float]]]
@@ -297,8 +298,8 @@ class DoSuction(_ContextBehaviour):
         except Exception as exc:  # noqa: BLE001
             return self.fail(f"set_end_effector({ee.command!r}, {state!r}): {type(exc).__name__}: {exc}")
         if not ok:
-            outcome = c.arm_commander.get_latest_outcome()
-            return self.fail(f"set_end_effector({ee.command!r}, {state!r}) refused: {getattr(outcome, 'message', '')}")
+            _, message = c.arm_commander.get_end_effector_result()
+            return self.fail(f"set_end_effector({ee.command!r}, {state!r}) refused: {message}")
         return Status.SUCCESS
 
     def shutdown(self) -> None:
@@ -347,6 +348,11 @@ class MarkHeld(_ContextBehaviour):
             return self.fail("no target to mark held")
         error = c.tracking_error(_offset(self.offset))
         c.book.mark_held(c.target_id, None if error is None else error[0])
+        for observer in list(c.grasp_observers):
+            try:
+                observer(c.target_id, c.tip_matrix())
+            except Exception as exc:  # noqa: BLE001 - an observer's fault is not the pick's
+                self.logger.warning(f"grasp observer failed: {type(exc).__name__}: {exc}")
         self.feedback_message = f"holding object {c.target_id}"
         return Status.SUCCESS
 
@@ -407,8 +413,10 @@ class DoAttachHeld(_ContextBehaviour):
         size = [max(float(s), 0.005) for s in target.size]
         c.arm_commander.add_box_to_scene(name, size, list(np.asarray(xyzrpy[:3])), list(np.asarray(xyzrpy[3:])))
         ee = c.settings.end_effector
-        if not c.arm_commander.set_end_effector(ee.command, ee.on, attach_object=name):
-            return self.fail(f"could not attach '{name}' to the end-effector")
+        if not c.arm_commander.set_end_effector(ee.command, ee.on, attach_object=name, touch_links=ee.touch_links):
+            _, message = c.arm_commander.get_end_effector_result()
+            c.arm_commander.remove_object(name)
+            return self.fail(f"could not attach '{name}' to the end-effector: {message}")
         return Status.SUCCESS
 
 
@@ -443,3 +451,15 @@ class RecordMiss(_ContextBehaviour):
             c.book.skip(target.id, reason)
             self.feedback_message = f"object {target.id} missed: {reason}"
         return Status.SUCCESS
+
+
+class CheckPlaced(_ContextBehaviour):
+    """PickObjectTask's verdict: SUCCESS if its object was placed, else FAILURE with why not."""
+
+    def update_when_satisfied(self) -> Status:
+        c = self.context
+        target = c.book.get(c.only_object) if c.only_object is not None else None
+        if target is not None and target.record.placed:
+            return Status.SUCCESS
+        why = target.record.missed if target is not None else "never seen"
+        return self.fail(f"object {c.only_object} not placed: {why or 'unknown'}")

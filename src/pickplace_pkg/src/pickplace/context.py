@@ -8,8 +8,8 @@ scene). Everything here runs in the tick thread and never waits.
 The commander's moving-target API is used in one place, `TrackingSession`:
 ``track_pose(pose, reference_frame, position_tolerance=, orientation_tolerance=, stale_after=,
 wait=False)`` starts it (one command with an outcome record, BUSY while it tracks),
-``track_update(pose)`` changes the relative target (descend, back up, lift), ``stop_tracking()``
-ends it (SUCCEEDED once stopped by the caller after convergence).
+``track_update(pose)`` changes the relative target (descend, back up, lift),
+``stop_tracking(wait=False)`` ends it (SUCCEEDED once stopped by the caller after convergence).
 """
 from __future__ import annotations
 
@@ -69,7 +69,7 @@ class TrackingSession:
     def stop(self) -> None:
         """Ask the tracking to stop (non-blocking)."""
         if self.active:
-            self.arm_commander.stop_tracking()
+            self.arm_commander.stop_tracking(wait=False)
 
     def abort(self) -> None:
         """Stop the arm at once (cancel, e-stop, a failure elsewhere)."""
@@ -104,6 +104,8 @@ class PickContext:
         self.task_count: Optional[int] = None
         self.only_object: Optional[int] = None
         self.release_on_cancel = False
+        # Called as observer(object_id, T_world_tip) when an object is held (e.g. scoring against truth).
+        self.grasp_observers: List[Callable[[int, np.ndarray], None]] = []
 
     # -- the task run ----------------------------------------------------------------------
     def start_run(self, *, count: Optional[int], time_limit: Optional[float], only_object: Optional[int] = None,

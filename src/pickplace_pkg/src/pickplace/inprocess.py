@@ -117,6 +117,15 @@ class PerceptionLoop:
                 del self.results[:-self.keep_results]
 
 
+def plugin_of(driver: Any, cls: type) -> Any:
+    """The SimDriver's loaded plug-in of class `cls` (LookupError naming the loaded ones)."""
+    for plugin in getattr(driver, "plugins", ()):
+        if isinstance(plugin, cls):
+            return plugin
+    loaded = [type(p).__name__ for p in getattr(driver, "plugins", ())]
+    raise LookupError(f"the simulator has no {cls.__name__} plug-in (loaded: {loaded or 'none'})")
+
+
 def camera_pose_from_cell(cell: Any, driver: Any, name: str = CAMERA_NAME) -> np.ndarray:
     """T_world_optical of a fixed camera from the cell description (nominal frame poses)."""
     spec = driver.fixed_camera_specs()[name]
@@ -138,6 +147,12 @@ class PickPlaceRig:
     def driver(self) -> Any:
         return self.core.driver
 
+    @property
+    def suction(self) -> Any:
+        """The simulator's suction gripper plug-in (arm_commander.sim.suction.SuctionGripper)."""
+        from arm_commander.sim.suction import SuctionGripper
+        return plugin_of(self.core.driver, SuctionGripper)
+
     @classmethod
     def start(cls, robot: str = "ur10_suction", *, scene: Any = None, real_time_factor: float = 2.0,
               name: str = "pickplace", planning_backend: str = "local", start_manager: bool = True,
@@ -150,7 +165,7 @@ class PickPlaceRig:
         from arm_commander.api.general_commander import GeneralCommander
         from arm_commander.cell import resolve_cell
         from arm_commander.inprocess.core import InProcessCore
-        from pickplace.conveyor import conveyor_of
+        from pickplace.conveyor import Conveyor
         from pickplace.perception import Perception
         from pickplace.perception.from_cell import perception_config_for_cell
         from pickplace.tree import build_pickplace_manager
@@ -161,7 +176,7 @@ class PickPlaceRig:
                              planning_backend=planning_backend)
         try:
             commander = GeneralCommander(core)
-            conveyor = conveyor_of(core.driver)
+            conveyor = plugin_of(core.driver, Conveyor)
             if conveyor_setup is not None:
                 conveyor_setup(conveyor)
             belt = ConveyorBelt(conveyor)

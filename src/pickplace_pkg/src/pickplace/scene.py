@@ -88,6 +88,7 @@ class EndEffectorSettings:
     on: str = spec("on", non_empty=True)
     off: str = spec("off", non_empty=True)
     held_sensor: str = spec("held", non_empty=True)
+    touch_links: Tuple[str, ...] = ("suction_cup",)   # links a held object may touch (planning scene)
 
 
 @dataclass(frozen=True)

@@ -38,6 +38,7 @@ import py_trees
 from py_trees.common import Status
 
 from pickplace.behaviours import (
+    CheckPlaced,
     DoAttachHeld,
     DoHunt,
     DoRelease,
@@ -226,11 +227,14 @@ class PickPlaceTreeBuilder:
 
     def task_subtree(self, name: str) -> py_trees.behaviour.Behaviour:
         """The subtree of PickAllTask / PickObjectTask: start the run, pick until done, ready."""
-        run = py_trees.composites.Sequence(f"{name}_run", memory=True, children=[
+        children = [
             StartRun(f"{name}_start", context=self.c),
             CycleUntil(f"{name}_until_done", self.pick_one(), self.c.run_done),
             self.converge_to_ready(f"{name}_end"),
-        ])
+        ]
+        if name == "PickObjectTask":
+            children.append(CheckPlaced(f"{name}_placed", context=self.c))
+        run = py_trees.composites.Sequence(f"{name}_run", memory=True, children=children)
         return StopArmOnInterrupt(f"{name}_stop_arm_on_interrupt", run, self.c)
 
 
