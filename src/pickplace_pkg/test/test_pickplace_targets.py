@@ -91,12 +91,16 @@ def test_lost_in_view_and_gone_past_the_end(rig):
     scene, clock, source, belt, book, _ = rig
     source.see(0.0, obj(1, -1.5, -0.75), obj(2, 0.95, -0.75))
     book.update(0.0)
-    source.see(1.0)                        # a newer image without them
-    clock[0] = 1.0
-    book.update(1.0)
+    for t in (0.3, 0.6, 1.0):              # newer images without them
+        source.see(t)
+        clock[0] = t
+        book.update(t)
     assert not book.is_trackable(1) and "lost: not seen" in book.get(1).record.missed
     assert not book.is_trackable(2) and "fell off the belt's end" in book.get(2).record.missed
     assert book.handled_since(0.0) == 2
+    source.see(1.1, obj(1, -1.4, -0.75))   # seen again: it was not lost after all
+    book.update(1.1)
+    assert book.is_trackable(1) and not book.get(1).record.handled
 
 
 def test_classify_pick_wait_skip(rig):

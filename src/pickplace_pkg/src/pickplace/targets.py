@@ -103,6 +103,7 @@ class ObjectRecord:
 SEEN, COASTING, HELD, LOST, GONE, DONE = "seen", "coasting", "held", "lost", "gone", "done"
 CARRIED = "carried"     # held, its frame no longer needed (tracking stopped)
 _FRAMED = (SEEN, COASTING, HELD)
+LOST_FRAMES = 3         # and at least this many newer images without it
 
 
 @dataclass
@@ -118,6 +119,7 @@ class Target:
     stamp: float
     last_seen: float
     state: str = SEEN
+    missed_frames: int = 0                # newer images without it
     record: ObjectRecord = field(default=None)  # type: ignore[assignment]
 
     def predicted(self, t: float) -> List[float]:
@@ -180,13 +182,17 @@ class TargetBook:
         observation = self.objects.latest()
         with self._lock:
             seen = set()
-            if observation is not None and observation.stamp != self._last_stamp:
+            new_frame = observation is not None and observation.stamp != self._last_stamp
+            if observation is not None and new_frame:
                 self._last_stamp = observation.stamp
                 for obj in observation.objects:
                     seen.add(obj.id)
                     self._observe(obj, observation.stamp, now)
             for target in self._targets.values():
-                if target.id not in seen:
+                if target.id in seen:
+                    target.missed_frames = 0
+                else:
+                    target.missed_frames += 1 if new_frame else 0
                     self._coast(target, now)
             self._last_update = now
 
@@ -194,6 +200,8 @@ class TargetBook:
         target = self._targets.get(obj.id)
         if target is not None and target.state not in (SEEN, COASTING, LOST):
             return                   # held, placed or given up: a late sighting changes nothing
+        if target is not None and target.state == LOST and not target.record.picked:
+            target.record.ended, target.record.missed = None, ""     # seen again: it was not lost
         velocity = self._belt_velocity(obj.velocity)
         position = [p + v * max(0.0, now - stamp) for p, v in zip(obj.position, velocity, strict=True)]
         size = (float(obj.size[0]), float(obj.size[1]), float(obj.size[2]))
@@ -218,7 +226,8 @@ class TargetBook:
         target.position = target.predicted(now)
         target.stamp = now
         in_view = self.scene.perception_region.contains(target.position[:2])
-        if in_view and now - target.last_seen > self.settings.timing.lost_after:
+        if in_view and now - target.last_seen > self.settings.timing.lost_after and \
+                target.missed_frames >= LOST_FRAMES:
             target.state = LOST
             self._end(target, f"lost: not seen for {now - target.last_seen:.2f} s inside the camera's view", now)
         elif self.scene.along_belt(target.position) > self.settings.belt.end:
