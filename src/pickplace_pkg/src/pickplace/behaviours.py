@@ -188,7 +188,8 @@ class TrackingStep(_ContextBehaviour):
         return Status.SUCCESS
 
     def terminate(self, new_status: Status) -> None:
-        if new_status == Status.INVALID:
+        # Interrupted while running (not reset after a SUCCESS by a restarting composite).
+        if new_status == Status.INVALID and self.status == Status.RUNNING:
             self.context.session.abort()
 
 
