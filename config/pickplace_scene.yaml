@@ -23,7 +23,7 @@ belt:
 # Where the cup can meet objects on the belt: [xmin, xmax, ymin, ymax] (world).
 pick_region: [-0.60, 0.45, -0.92, -0.58]
 # Where the overhead camera sees the belt (camera at x = -1.2, 1 m above the belt).
-perception_region: [-1.80, -0.62, -0.95, -0.55]
+perception_region: [-1.75, -0.75, -0.95, -0.55]
 
 timing:
   approach_time: 2.5     # ready pose -> converged above an object
@@ -64,4 +64,4 @@ robots:
     dispose_pose: [0.40, 0.22, 0.18, 3.14159, 0.0, 0.0]
     safe_height: 0.16
     pick_region: [-0.25, 0.30, -0.60, -0.32]
-    perception_region: [-1.80, -0.62, -0.65, -0.25]
+    perception_region: [-1.75, -0.75, -0.65, -0.25]
