@@ -43,7 +43,7 @@ def make_scene(robot: str) -> PickPlaceScene:
     middle = (ymin + ymax) / 2
     overrides = data.setdefault("robots", {}).setdefault(robot, {}) or {}
     data["robots"][robot] = overrides
-    overrides["pick_region"] = [xmin, xmax, middle - 0.09, middle + 0.09]
+    overrides["pick_region"] = [xmin, xmax, middle - 0.06, middle + 0.06]
     overrides["tracking"] = {"max_target_speed": MAX_TARGET_SPEED}
     return PickPlaceScene(data, DEFAULT_SCENE_PATH, robot=robot)
 
@@ -150,7 +150,7 @@ def test_failed_grasp_retries_and_succeeds(rig):
 
 
 def test_out_of_reach_is_skipped_and_recorded(rig):
-    far = spawn(rig, lateral=0.16)           # beside the (test scene's) pick region
+    far = spawn(rig, lateral=0.12)           # beside the (test scene's) pick region
     near = spawn(rig)
     task = run(rig, PickAllTask(count=2, time_limit=120.0))
     assert task.state is TaskStates.SUCCEEDED, task.result
