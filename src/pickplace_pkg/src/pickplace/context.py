@@ -222,9 +222,14 @@ class PickContext:
         return min(candidates, key=lambda c: c.t_exit) if candidates else None
 
     def time_left(self) -> float:
-        """Seconds until the current target leaves the pick region (inf if it stays, 0 if gone)."""
+        """Seconds until the current target leaves the pick region (inf if it stays or stopped,
+        0 if gone)."""
         target = self.target()
         if target is None:
             return 0.0
         window = self.window(target)
-        return 0.0 if window is None else max(0.0, window[1])
+        if window is None:
+            # Stopped (the belt stopped): no time pressure; whether the arm reaches it is the
+            # commander's to say (a tracking move ends ABORTED out of reach).
+            return math.inf if target.speed < 1e-6 else 0.0
+        return max(0.0, window[1])
