@@ -74,9 +74,10 @@ def spawn(rig, lateral=0.0, kind=0):
     """Spawn an object; wait until perception tracks it; its id."""
     known = set(rig.book.known_ids())
     rig.conveyor.spawn(kind=kind, x=SPAWN_X, lateral=lateral, yaw=0.3).result(timeout=10)
+    truth = [(t.id, t.where, t.top_pose[:3, 3]) for t in rig.conveyor.true_objects()]
     assert rig.wait_for(lambda: set(rig.book.known_ids()) - known, 30), (
         f"perception never reported the object: {rig.perception.frames} frames, {rig.perception.errors} errors, "
-        f"latest {rig.perception.latest()}, truth {[(t.id, t.where, t.top_pose[:3, 3]) for t in rig.conveyor.true_objects()]}")
+        f"latest {rig.perception.latest()}, truth {truth}")
     (new,) = set(rig.book.known_ids()) - known
     return new
 

@@ -98,7 +98,7 @@ class PickContext:
         self.book = book
         self.clock = clock
         self.session = TrackingSession(arm_commander)
-        self.target_id: Optional[int] = None
+        self._target_id: Optional[int] = None
         self.task_started: float = 0.0
         self.task_deadline: float = math.inf
         self.task_count: Optional[int] = None
@@ -106,6 +106,16 @@ class PickContext:
         self.release_on_cancel = False
         # Called as observer(object_id, T_world_tip) when an object is held (e.g. scoring against truth).
         self.grasp_observers: List[Callable[[int, np.ndarray], None]] = []
+
+    @property
+    def target_id(self) -> Optional[int]:
+        """The object being picked (the book treats it as engaged: the arm may hide it)."""
+        return self._target_id
+
+    @target_id.setter
+    def target_id(self, value: Optional[int]) -> None:
+        self._target_id = value
+        self.book.engaged = value
 
     # -- the task run ----------------------------------------------------------------------
     def start_run(self, *, count: Optional[int], time_limit: Optional[float], only_object: Optional[int] = None,

@@ -166,6 +166,7 @@ class TargetBook:
         self._last_stamp: Optional[float] = None
         self._last_update: Optional[float] = None
         self.belt_speed: Optional[float] = None
+        self.engaged: Optional[int] = None     # the object the tree is picking (set by the context)
 
     # -- the belt --------------------------------------------------------------------------
     def _belt_velocity(self, fallback: Sequence[float]) -> List[float]:
@@ -226,8 +227,9 @@ class TargetBook:
         target.position = target.predicted(now)
         target.stamp = now
         in_view = self.scene.perception_region.contains(target.position[:2])
-        if in_view and now - target.last_seen > self.settings.timing.lost_after and \
-                target.missed_frames >= LOST_FRAMES:
+        # The arm hides the object it is picking from the camera: that one is never "lost".
+        if in_view and target.id != self.engaged and now - target.last_seen > self.settings.timing.lost_after \
+                and target.missed_frames >= LOST_FRAMES:
             target.state = LOST
             self._end(target, f"lost: not seen for {now - target.last_seen:.2f} s inside the camera's view", now)
         elif self.scene.along_belt(target.position) > self.settings.belt.end:
