@@ -26,8 +26,9 @@ pick_region: [-0.60, 0.45, -0.92, -0.58]
 perception_region: [-1.75, -0.75, -0.95, -0.55]
 
 timing:
-  approach_time: 2.5     # ready pose -> converged above an object
-  pick_time: 4.0         # converged -> lifted: the time an object must stay in the pick region
+  approach_time: 2.0     # start of the hunt (at the ready pose) -> converged above the object
+  pick_time: 3.0         # converged -> lifted (one grasp attempt; retries need more)
+  entry_lead: 0.5        # the hunt starts this long before the object enters the pick region
   follow_settle: 0.3
   converge_timeout: 8.0
   grasp_timeout: 1.0
@@ -60,8 +61,8 @@ arm_speed:
 robots:
   ur10_suction: {}
   panda_suction:         # belt at y = -0.45, its top at z = 0.02; bin at [0.40, 0.22]
-    ready_pose: [0.05, -0.35, 0.32, 3.14159, 0.0, 0.0]
+    ready_pose: [-0.15, -0.40, 0.30, 3.14159, 0.0, 0.0]
     dispose_pose: [0.40, 0.22, 0.18, 3.14159, 0.0, 0.0]
     safe_height: 0.16
-    pick_region: [-0.25, 0.30, -0.60, -0.32]
+    pick_region: [-0.40, 0.40, -0.60, -0.32]
     perception_region: [-1.75, -0.75, -0.65, -0.25]

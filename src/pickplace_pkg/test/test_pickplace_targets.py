@@ -112,7 +112,7 @@ def test_classify_pick_wait_skip(rig):
     assert verdict == {1: "wait", 2: "pick", 3: "skip", 4: "skip"}
     assert "out of reach" in context.classify(book.get(3))[1]
     assert "unreachable in time" in context.classify(book.get(4))[1]
-    # Object 1 enters the region 3 s from now; it is pickable once that is within the approach time.
-    clock[0] = 3.0 - timing.approach_time
+    # Object 1 enters the region 3 s from now; it is pickable from the entry lead before that.
+    clock[0] = 3.0 - timing.entry_lead + 0.01
     book.update(clock[0])
     assert context.classify(book.get(1))[0] == "pick"

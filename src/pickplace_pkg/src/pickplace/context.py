@@ -217,14 +217,14 @@ class PickContext:
                 return "wait", "stopped outside the pick region"
             return "skip", "out of reach: its path on the belt never enters the pick region"
         t_enter, t_exit = window
-        needed = timing.approach_time + timing.pick_time
-        if t_enter > timing.approach_time:
-            if t_exit - t_enter < timing.pick_time:
-                return "skip", f"crosses the pick region in {t_exit - t_enter:.2f} s, less than a pick takes"
+        needed = timing.approach_time + timing.pick_time      # from the start of the hunt
+        if t_exit - max(t_enter - timing.entry_lead, 0.0) < needed:
+            if t_enter <= 0.0:
+                return "skip", (f"unreachable in time: leaves the pick region in {t_exit:.2f} s, a pick needs "
+                                f"{needed:g} s")
+            return "skip", f"crosses the pick region in {t_exit - t_enter:.2f} s, less than a pick takes"
+        if t_enter > timing.entry_lead:
             return "wait", f"enters the pick region in {t_enter:.2f} s"
-        if t_exit < needed:
-            return "skip", (f"unreachable in time: leaves the pick region in {t_exit:.2f} s, the arm needs "
-                            f"{needed:g} s")
         return "pick", f"in the pick region for {t_exit:.2f} s"
 
     def choose(self, candidates: List[Candidate]) -> Optional[Candidate]:

@@ -55,8 +55,10 @@ class BeltSettings:
 class TimingSettings:
     """Seconds of robot time."""
 
-    approach_time: float = spec(2.0, positive=True, doc="ready pose -> converged above an object")
-    pick_time: float = spec(4.0, positive=True, doc="converged -> lifted, the time needed in the pick region")
+    approach_time: float = spec(2.0, positive=True, doc="start of the hunt -> converged above the object")
+    pick_time: float = spec(3.0, positive=True, doc="converged -> lifted")
+    entry_lead: float = spec(0.5, non_negative=True, doc="the hunt starts this long before the object enters "
+                                                         "the pick region")
     follow_settle: float = spec(0.3, non_negative=True, doc="within tolerance this long: following")
     converge_timeout: float = spec(6.0, positive=True)
     grasp_timeout: float = spec(1.0, positive=True, doc="suction on -> vacuum sensor on")
