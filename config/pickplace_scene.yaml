@@ -46,6 +46,7 @@ tracking:
 grasp:
   max_attempts: 3
   attach_held: true
+  keep_tool_yaw: true    # a suction cup needs no particular yaw: the wrist keeps the ready pose's
 
 end_effector:
   command: suction
@@ -62,6 +63,9 @@ robots:
   ur10_suction: {}
   panda_suction:         # belt at y = -0.45, its top at z = 0.02; bin at [0.40, 0.22]
     ready_pose: [-0.15, -0.40, 0.30, 3.14159, 0.0, 0.0]
+    # The ready pose's IK solution away from joint limits (panda_joint3, 7 near 0): tracking
+    # from there keeps clear of them.
+    ready_joints: [-1.600, -0.313, -0.324, -2.533, -0.125, 2.231, -1.833]
     dispose_pose: [0.40, 0.22, 0.18, 3.14159, 0.0, 0.0]
     safe_height: 0.16
     pick_region: [-0.40, 0.40, -0.60, -0.32]

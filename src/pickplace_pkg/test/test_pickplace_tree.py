@@ -82,6 +82,16 @@ def spawn(rig, lateral=0.0, kind=0):
     return new
 
 
+def clear_belt(rig):
+    """Run the belt fast until no object is left on it (they fall into the reject area)."""
+    rig.conveyor.set_speed(0.3)
+    try:
+        assert rig.wait_for(lambda: rig.conveyor.state().on_belt == 0 and not rig.book.open_targets(), 60), \
+            rig.conveyor.state()
+    finally:
+        rig.conveyor.set_speed(0.1)
+
+
 def run(rig, task, timeout=TIMEOUT):
     rig.manager.submit_task(task)
     assert task.wait_for_completion(timeout), f"{task} did not complete: {task.running_behaviour}"
@@ -151,6 +161,7 @@ def test_failed_grasp_retries_and_succeeds(rig):
 
 
 def test_out_of_reach_is_skipped_and_recorded(rig):
+    clear_belt(rig)                          # the run counts every object handled meanwhile
     far = spawn(rig, lateral=0.12)           # beside the (test scene's) pick region
     near = spawn(rig)
     task = run(rig, PickAllTask(count=2, time_limit=120.0))

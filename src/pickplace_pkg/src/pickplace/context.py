@@ -157,6 +157,19 @@ class PickContext:
         position, yaw = state
         return tf.xyzrpy_to_matrix(list(position) + [0.0, 0.0, yaw]) @ tf.xyzrpy_to_matrix(list(offset))
 
+    def offset(self, name: str) -> List[float]:
+        """The tip's pose in the target's frame for phase `name` (hunting, grasp, lift). With
+        ``grasp.keep_tool_yaw`` the yaw is chosen so that the tool keeps the ready pose's yaw in
+        the world: a suction cup does not care about the object's yaw, so the wrist does not turn."""
+        base = list(getattr(self.settings, f"{name}_offset"))
+        target = self.target()
+        if self.settings.grasp.keep_tool_yaw and target is not None:
+            base[5] = _wrap(self.settings.ready_pose[5] - target.yaw)
+        return base
+
+    def offset_fn(self, name: str) -> Callable[[], List[float]]:
+        return lambda: self.offset(name)
+
     def tracking_error(self, offset: Sequence[float]) -> Optional[tuple]:
         """(position error [m], orientation error [rad]) of the tip against `offset` in the
         target's frame now; None without a framed target."""
@@ -243,3 +256,7 @@ class PickContext:
             # commander's to say (a tracking move ends ABORTED out of reach).
             return math.inf if target.speed < 1e-6 else 0.0
         return max(0.0, window[1])
+
+
+def _wrap(angle: float) -> float:
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi

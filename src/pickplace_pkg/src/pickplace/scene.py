@@ -80,6 +80,7 @@ class TrackingSettings:
 class GraspSettings:
     max_attempts: int = spec(3, positive=True)
     attach_held: bool = True       # the held object as an attached box in the planning scene
+    keep_tool_yaw: bool = True     # the tool keeps the ready pose's yaw (the cup does not care about the object's)
 
 
 @dataclass(frozen=True)
@@ -110,6 +111,7 @@ class PickPlaceSettings:
     hunting_offset: Pose6 = (0.0, 0.0, 0.08, math.pi, 0.0, 0.0)
     grasp_offset: Pose6 = (0.0, 0.0, -0.002, math.pi, 0.0, 0.0)
     lift_offset: Pose6 = (0.0, 0.0, 0.06, math.pi, 0.0, 0.0)
+    ready_joints: Optional[Tuple[float, ...]] = None   # the ready pose as joints (same configuration each time)
     safe_height: float = spec(0.3, doc="world z of the tip below which the arm first rises")
     pose_tolerance: float = spec(0.02, positive=True, doc="at the ready/dispose pose [m]")
     belt: BeltSettings = dataclasses.field(default_factory=BeltSettings)

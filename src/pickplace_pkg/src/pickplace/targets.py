@@ -213,7 +213,13 @@ class TargetBook:
                             velocity, size, now, stamp, record=record)
             self._targets[obj.id] = target
             return
-        target.position, target.yaw, target.velocity = position, obj.yaw, velocity
+        # Continuous yaw: a box looks the same turned by pi, so a reading pi away is the same pose.
+        yaw = float(obj.yaw)
+        while yaw - target.yaw > math.pi / 2:
+            yaw -= math.pi
+        while yaw - target.yaw < -math.pi / 2:
+            yaw += math.pi
+        target.position, target.yaw, target.velocity = position, yaw, velocity
         target.size, target.stamp, target.last_seen, target.state = size, now, stamp, SEEN
 
     def _coast(self, target: Target, now: float) -> None:

@@ -58,7 +58,7 @@ from pickplace.scene import DEFAULT_SCENE_PATH, PickPlaceScene
 from pickplace.targets import BeltSource, FrameFeeder, ObjectSource, TargetBook
 from pickplace.tasks import TASK_NAMES, validator_for
 from task_trees.behaviours.flow import CycleUntil
-from task_trees.behaviours.move import DoMoveDisplaceXYZ, DoMovePose
+from task_trees.behaviours.move import DoMoveDisplaceXYZ, DoMoveJointPose, DoMovePose
 from task_trees.behaviours.patterns import Step, convergence, sense_and_move_cycle
 from task_trees.manager.task_manager import TaskManager
 
@@ -76,7 +76,8 @@ class Settled:
 
     def __call__(self) -> bool:
         now = self.context.clock()
-        if not self.context.within_tolerance(list(self.offset)):
+        offset = self.offset() if callable(self.offset) else self.offset
+        if not self.context.within_tolerance(list(offset)):
             self._since = None
             return False
         self._since = now if self._since is None else self._since
@@ -125,6 +126,14 @@ class PickPlaceTreeBuilder:
         return DoMovePose(name, condition, arm_commander=self.arm_commander, pose=list(pose),
                           reference_frame=self.s.belt.frame)
 
+    def _ready(self, name: str, condition: Any = True) -> py_trees.behaviour.Behaviour:
+        """To the ready pose: the scene's ready joints if it gives them (the arm then always
+        starts the hunt from the same configuration), else the ready pose."""
+        if self.s.ready_joints is not None:
+            return DoMoveJointPose(name, condition, arm_commander=self.arm_commander,
+                                   joint_pose=list(self.s.ready_joints))
+        return self._move(name, self.s.ready_pose, condition)
+
     def _rise(self, name: str, condition: Any = True) -> DoMoveDisplaceXYZ:
         def dz() -> float:
             return max(0.0, self.s.safe_height + 0.02 - float(self.c.tip_matrix()[2, 3]))
@@ -159,11 +168,11 @@ class PickPlaceTreeBuilder:
             (self._idle_suction(), self._suction(f"{prefix}_idle_suction_off", "off")),
             ([c.below_safe_height], self._rise(f"{prefix}_rise_if_low")),
             ([c.holding, {"_not_fn": c.at_ready}, {"_not_fn": c.over_bin}],
-             self._move(f"{prefix}_ready_with_object", self.s.ready_pose)),
+             self._ready(f"{prefix}_ready_with_object")),
             ([c.holding, {"_not_fn": c.over_bin}], self._move(f"{prefix}_to_bin", self.s.dispose_pose)),
             ([c.holding], self.drop_in_bin(prefix)),
         ]
-        target = self._move(f"{prefix}_move_ready", self.s.ready_pose, {"_not_fn": c.at_ready})
+        target = self._ready(f"{prefix}_move_ready", {"_not_fn": c.at_ready})
         return convergence(f"{prefix}_converge_to_ready", steps, target)
 
     def follow(self) -> py_trees.behaviour.Behaviour:
@@ -172,7 +181,7 @@ class PickPlaceTreeBuilder:
         c, s = self.c, self.s
         return sense_and_move_cycle(
             "follow", SenseTarget("follow_sense", context=c), HoldTracking("follow_hold", context=c),
-            Settled(c, s.hunting_offset, s.timing.follow_settle), precondition_fn=c.target_framed,
+            Settled(c, c.offset_fn("hunting"), s.timing.follow_settle), precondition_fn=c.target_framed,
             max_cycles=max(1, int(s.timing.converge_timeout / 0.05)))
 
     def grasp_attempts(self) -> py_trees.behaviour.Behaviour:
@@ -180,10 +189,10 @@ class PickPlaceTreeBuilder:
         c, s = self.c, self.s
         retry = py_trees.composites.Sequence("grasp_missed", memory=True, children=[
             self._suction("retry_suction_off", "off"),
-            DoTrackTo("back_to_hunting", context=c, offset=s.hunting_offset),
+            DoTrackTo("back_to_hunting", context=c, offset=c.offset_fn("hunting")),
         ])
         attempt = py_trees.composites.Sequence("grasp_attempt", memory=True, children=[
-            DoTrackTo("descend", context=c, offset=s.grasp_offset),
+            DoTrackTo("descend", context=c, offset=c.offset_fn("grasp")),
             self._suction("suction_on", "on", count_attempt=True),
             py_trees.composites.Selector("held_or_retry", memory=True, children=[
                 self._vacuum("vacuum_held", held=True), retry]),
@@ -195,20 +204,20 @@ class PickPlaceTreeBuilder:
         children = [
             self.converge_to_ready("cycle"),
             SelectTarget("select_target", context=c),
-            DoHunt("hunt", context=c, offset=s.hunting_offset),
+            DoHunt("hunt", context=c, offset=c.offset_fn("hunting")),
             self.follow(),
             self.grasp_attempts(),
-            MarkHeld("mark_held", context=c, offset=s.grasp_offset),
-            DoTrackTo("lift", context=c, offset=s.lift_offset),
+            MarkHeld("mark_held", context=c, offset=c.offset_fn("grasp")),
+            DoTrackTo("lift", context=c, offset=c.offset_fn("lift")),
             DoStopTracking("stop_tracking", context=c),
         ]
         if s.grasp.attach_held:
             children.append(DoAttachHeld("attach_held", context=c))
         children += [
-            self._move("carry_to_ready", s.ready_pose),
+            self._ready("carry_to_ready"),
             self._move("carry_to_bin", s.dispose_pose),
             self.drop_in_bin("bin"),
-            self._move("back_to_ready", s.ready_pose),
+            self._ready("back_to_ready"),
         ]
         return py_trees.composites.Sequence("pick_and_place", memory=True, children=children)
 
