@@ -3,10 +3,11 @@ simulated conveyor carries objects past the overhead camera, the perception loop
 rendered images) and the target book feed the commander's moving frames, the tree picks with the
 suction gripper through the robot's digital I/O.
 
-Scenarios (each on both robots): a failed grasp retries and succeeds; an object out of reach is
-skipped and recorded while the next one is placed; the belt stopped, or sped up, while the arm
-follows; a cancel while following stops the arm and switches nothing; bad goals (unknown object
-id, a belt faster than the arm can follow) are refused with a reason and nothing moves.
+Scenarios (each on both robots): in one run, an object out of reach is skipped and recorded and
+the next one's failed grasp retries and succeeds; the belt stopped, then sped up, while the arm
+follows an object; a cancel while following stops the arm and switches nothing; bad goals
+(unknown object id, a belt faster than the arm can follow) are refused with a reason and nothing
+moves.
 
 One rig per robot serves the module (objects are spawned close to the camera's downstream edge,
 so each pick takes seconds of sim time). After every test no protective stop is latched and
@@ -56,7 +57,7 @@ def rig(request):
         conveyor.set_spawn_interval(0.0)        # objects only when a test spawns them
         conveyor.set_speed(0.1)
     rig = PickPlaceRig.start(robot, scene=make_scene(robot), real_time_factor=REAL_TIME_FACTOR,
-                             name=f"pickplace_test_{robot}", conveyor_setup=setup)
+                             name=f"pickplace_test_{robot}", conveyor_setup=setup, perception_rate=5.0)
     assert rig.wait_for(lambda: rig.manager.skeleton.init_branch.done, TIMEOUT), "init branch did not finish"
     yield rig
     rig.close()
@@ -138,11 +139,14 @@ def test_bad_goals_are_refused_and_nothing_moves(rig):
     assert np.allclose(joints(rig), before, atol=1e-4)
 
 
-def test_failed_grasp_retries_and_succeeds(rig):
+def test_failed_grasp_retries_and_out_of_reach_is_skipped(rig):
+    """A run of two objects: one beside the pick region (skipped, recorded), one whose first grasp
+    misses (the sim's suction fails the next switching-on): back to hunting, the second succeeds."""
+    clear_belt(rig)                          # the run counts every object handled meanwhile
     suction = rig.suction
     config = suction.config
     attempts = suction.attempts
-    suction.config = dataclasses.replace(config, failure_probability=1.0)   # the next switching-on misses
+    suction.config = dataclasses.replace(config, failure_probability=1.0)
 
     def restore():
         deadline = time.monotonic() + TIMEOUT
@@ -150,40 +154,45 @@ def test_failed_grasp_retries_and_succeeds(rig):
             time.sleep(0.002)
         suction.config = config
     threading.Thread(target=restore, daemon=True).start()
-    object_id = spawn(rig)
+    far = spawn(rig, lateral=0.12)           # beside the (test scene's) pick region
+    near = spawn(rig)
     in_bin = rig.conveyor.state().in_bin
-    task = run(rig, PickObjectTask(object_id))
-    suction.config = config
-    record = rig.book.get(object_id).record
-    assert task.state is TaskStates.SUCCEEDED, (task.result, record)
-    assert record.placed and record.grasp_attempts == 2, record
+    try:
+        task = run(rig, PickAllTask(count=2, time_limit=120.0))
+    finally:
+        suction.config = config
+    far_record, near_record = rig.book.get(far).record, rig.book.get(near).record
+    assert task.state is TaskStates.SUCCEEDED, (task.result, far_record, near_record)
+    assert not far_record.placed and "out of reach" in far_record.missed and far_record.grasp_attempts == 0, \
+        far_record
+    assert near_record.placed and near_record.grasp_attempts == 2, near_record
     assert rig.wait_for(lambda: rig.conveyor.state().in_bin == in_bin + 1, 10), rig.conveyor.state()
 
 
-def test_out_of_reach_is_skipped_and_recorded(rig):
-    clear_belt(rig)                          # the run counts every object handled meanwhile
-    far = spawn(rig, lateral=0.12)           # beside the (test scene's) pick region
-    near = spawn(rig)
-    task = run(rig, PickAllTask(count=2, time_limit=120.0))
-    assert task.state is TaskStates.SUCCEEDED, task.result
-    far_record, near_record = rig.book.get(far).record, rig.book.get(near).record
-    assert not far_record.placed and "out of reach" in far_record.missed, far_record
-    assert far_record.grasp_attempts == 0
-    assert near_record.placed, near_record
-
-
-@pytest.mark.parametrize("speed", [0.0, 0.18], ids=["belt_stopped", "belt_sped_up"])
-def test_belt_speed_changes_mid_follow(rig, speed):
+def test_belt_stopped_then_sped_up_mid_follow(rig):
+    """The belt stops while the arm follows the object, then restarts faster than before: the
+    tracking follows the object's frame (driven by the belt speed) and the pick succeeds."""
     object_id = spawn(rig)
     task = PickObjectTask(object_id)
-    fired, _ = when_tracking(rig, task, lambda: rig.conveyor.set_speed(speed))
+    changes = []
+
+    def stop_then_speed_up():
+        rig.conveyor.set_speed(0.0)
+        changes.append(("stopped", rig.driver.time, task.running_behaviour))
+        t = rig.driver.time
+        rig.wait_for(lambda: rig.driver.time > t + 0.5 or task.is_complete(), 30, poll=0.002)
+        if task.running_behaviour in TRACKING + ("descend",):
+            rig.conveyor.set_speed(0.18)
+            changes.append(("sped up", rig.driver.time, task.running_behaviour))
+    fired, thread = when_tracking(rig, task, stop_then_speed_up)
     try:
         run(rig, task)
     finally:
+        thread.join(5)
         rig.conveyor.set_speed(0.1)
     record = rig.book.get(object_id).record
-    assert fired.is_set(), "the belt speed was never changed while tracking"
-    assert task.state is TaskStates.SUCCEEDED, (task.result, record)
+    assert [c[0] for c in changes] == ["stopped", "sped up"], changes
+    assert task.state is TaskStates.SUCCEEDED, (task.result, record, changes)
     assert record.placed and record.tracking_error_at_grasp is not None, record
 
 
