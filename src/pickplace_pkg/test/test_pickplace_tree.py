@@ -126,11 +126,11 @@ def test_bad_goals_are_refused_and_nothing_moves(rig):
     assert task.state is TaskStates.INVALID and "no object 999 is tracked" in task.result, task.result
     task = run(rig, PickAllTask())
     assert task.state is TaskStates.INVALID and "give count" in task.result
+    object_id = spawn(rig)
     assert rig.conveyor.set_speed(0.25)[0]
     try:
         task = run(rig, PickAllTask(count=1))
         assert task.state is TaskStates.INVALID and "faster than the arm can follow" in task.result, task.result
-        object_id = spawn(rig)
         assert rig.wait_for(lambda: rig.book.get(object_id).speed > MAX_TARGET_SPEED, 10)
         task = run(rig, PickObjectTask(object_id))
         assert task.state is TaskStates.INVALID and "faster than the arm can follow" in task.result, task.result
