@@ -12,7 +12,7 @@ from arm_commander.validation.checks import check_name
 
 #: key -> name relative to the commander's namespace.
 DEFAULT_NAMES: Dict[str, str] = {
-    "move": "move", "servo": "servo", "servo_twist": "servo/twist",
+    "move": "move", "servo": "servo", "servo_twist": "servo/twist", "track": "track", "track_target": "track/target",
     "add_object": "scene/add_object", "move_object": "scene/move_object",
     "remove_object": "scene/remove_object", "clear_objects": "scene/clear",
     "list_objects": "scene/list_objects", "get_object": "scene/get_object",
@@ -27,6 +27,8 @@ DEFAULT_NAMES: Dict[str, str] = {
     "compute_fk": "kinematics/compute_fk", "compute_ik": "kinematics/compute_ik",
     "check_state_validity": "kinematics/check_state_validity", "get_robot_info": "get_robot_info",
     "scene_markers": "scene_markers", "reset_robot": "reset_robot", "status": "status",
+    "list_end_effector_commands": "end_effector/list", "set_end_effector": "end_effector/set",
+    "get_end_effector_state": "end_effector/get_state",
 }
 
 
