@@ -11,6 +11,13 @@
 <!-- |    EDITING THIS FILE BY HAND IS NOT RECOMMENDED                                 | -->
 <!-- =================================================================================== -->
 <robot name="panda" xmlns:xacro="http://www.ros.org/wiki/xacro">
+  <!-- The world frame (the cell's root frame) at the Panda's base, as the UR10 models have it. -->
+  <link name="world"/>
+  <joint name="world_to_panda_link0" type="fixed">
+    <parent link="world"/>
+    <child link="panda_link0"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+  </joint>
   <link name="panda_link0">
   	<inertial>
       <origin rpy="0 0 0" xyz="0 0 0.05"/>

@@ -3,7 +3,7 @@
 config_version: 1
 robot_name: panda
 urdf: ../../urdf/panda_suction.urdf
-base_frame: panda_link0
+base_frame: world
 planning_joints: [panda_joint1, panda_joint2, panda_joint3, panda_joint4, panda_joint5, panda_joint6,
   panda_joint7]
 end_effector_link: suction_tip

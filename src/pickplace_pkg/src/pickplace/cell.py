@@ -40,7 +40,8 @@ __all__ = ["cell_description", "DEFAULT_CELL_CONFIG", "BELT_FRAME", "BIN_FRAME",
 
 #: The cell config of the workspace.
 DEFAULT_CELL_CONFIG = str(Path(__file__).resolve().parents[4] / "config" / "pickplace_cell.yaml")
-BELT_FRAME = "belt"
+# Not "belt": the belt body has that name, and the commander keeps frame and object names apart.
+BELT_FRAME = "belt_frame"
 BIN_FRAME = "bin"
 BELT_BODY = "belt"
 CONVEYOR_PLUGIN = "pickplace.conveyor:conveyor_plugin"
