@@ -182,7 +182,7 @@ def test_belt_stopped_then_sped_up_mid_follow(rig):
         t = rig.driver.time
         rig.wait_for(lambda: rig.driver.time > t + 0.5 or task.is_complete(), 30, poll=0.002)
         if task.running_behaviour in TRACKING + ("descend",):
-            rig.conveyor.set_speed(0.18)
+            rig.conveyor.set_speed(0.15)
             changes.append(("sped up", rig.driver.time, task.running_behaviour))
     fired, thread = when_tracking(rig, task, stop_then_speed_up)
     try:
