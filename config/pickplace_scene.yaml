@@ -29,7 +29,7 @@ timing:
   approach_time: 2.0     # start of the hunt (at the ready pose) -> converged above the object
   pick_time: 3.0         # converged -> lifted (one grasp attempt; retries need more)
   entry_lead: 0.5        # the hunt starts this long before the object enters the pick region
-  follow_settle: 0.3
+  follow_settle: 0.2
   converge_timeout: 8.0
   grasp_timeout: 1.0
   release_timeout: 1.5
@@ -37,7 +37,7 @@ timing:
   wait_for_objects: 60.0
 
 tracking:
-  position_tolerance: 0.006
+  position_tolerance: 0.008   # the cup's lip seals within the object's top face and 5 mm of it
   orientation_tolerance: 0.05
   stale_after: 0.5
   max_target_speed: 0.32 # m/s: the fastest object the tree asks the arm to follow

@@ -104,6 +104,7 @@ SEEN, COASTING, HELD, LOST, GONE, DONE = "seen", "coasting", "held", "lost", "go
 CARRIED = "carried"     # held, its frame no longer needed (tracking stopped)
 _FRAMED = (SEEN, COASTING, HELD)
 LOST_FRAMES = 3         # and at least this many newer images without it
+BLEND = 0.5             # weight of a new reading of the object the arm follows
 
 
 @dataclass
@@ -219,6 +220,11 @@ class TargetBook:
             yaw -= math.pi
         while yaw - target.yaw < -math.pi / 2:
             yaw += math.pi
+        if target.id == self.engaged and target.state in (SEEN, COASTING):
+            # The arm follows this one: a new reading pulls the prediction half way, so that the
+            # perception's noise (and its lag after a belt speed change) does not jerk the arm.
+            predicted = target.predicted(now)
+            position = [p + BLEND * (o - p) for p, o in zip(predicted, position, strict=True)]
         target.position, target.yaw, target.velocity = position, yaw, velocity
         target.size, target.stamp, target.last_seen, target.state = size, now, stamp, SEEN
 
