@@ -39,7 +39,7 @@ timing:
 tracking:
   position_tolerance: 0.008   # the cup's lip seals within the object's top face and 5 mm of it
   orientation_tolerance: 0.05
-  stale_after: 0.5
+  stale_after: 1.0       # s of robot time without a frame update: the commander takes the object for gone
   max_target_speed: 0.32 # m/s: the fastest object the tree asks the arm to follow
   frame_prefix: object_
 

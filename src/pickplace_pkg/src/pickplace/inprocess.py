@@ -66,6 +66,8 @@ class PerceptionLoop:
         self._latest: Optional[Observation] = None
         self.results: list = []            # (stamp, FrameResult) kept for scoring, bounded
         self.keep_results = 0
+        # Called as on_frame(result, image) after each frame (e.g. scoring against the sim's truth).
+        self.frame_observers: list = []
         self._lock = threading.Lock()
         self._stop = threading.Event()
         self._thread: Optional[threading.Thread] = None
@@ -109,6 +111,8 @@ class PerceptionLoop:
         K = np.asarray(image.model.K(), dtype=float).reshape(3, 3)
         result = self.perception.process(np.asarray(image.rgb), K, self.camera_pose, float(image.time))
         observation = _observation(result)
+        for observer in list(self.frame_observers):
+            observer(result, image)
         with self._lock:
             self._latest = observation
             self.frames += 1

@@ -273,7 +273,7 @@ class PickPlaceTaskManager(TaskManager):
 def build_pickplace_manager(arm_commander: Any, objects: ObjectSource, belt: Optional[BeltSource],
                             scene: Union[PickPlaceScene, str, None] = None, *, clock: Callable[[], float],
                             robot: Optional[str] = None, name: str = "pickplace", tick_rate_hz: float = 50.0,
-                            frame_period: float = 0.05, start_feeder: bool = True,
+                            frame_period: float = 0.03, start_feeder: bool = True,
                             estop: Any = None) -> PickPlaceTaskManager:
     """The pick-and-place TaskManager (unstarted) over a commander and its two sensors.
 
