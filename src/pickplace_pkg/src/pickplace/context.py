@@ -164,7 +164,7 @@ class PickContext:
         base = list(getattr(self.settings, f"{name}_offset"))
         target = self.target()
         if self.settings.grasp.keep_tool_yaw and target is not None:
-            base[5] = _wrap(self.settings.ready_pose[5] - target.yaw)
+            base[5] = _wrap(self.settings.ready_pose[5] - target.frame_yaw)
         return base
 
     def offset_fn(self, name: str) -> Callable[[], List[float]]:

@@ -121,6 +121,7 @@ class Target:
     last_seen: float
     state: str = SEEN
     missed_frames: int = 0                # newer images without it
+    frame_yaw: float = 0.0                # yaw of its commander frame: the first reading, kept (see _push)
     record: ObjectRecord = field(default=None)  # type: ignore[assignment]
 
     def predicted(self, t: float) -> List[float]:
@@ -211,7 +212,7 @@ class TargetBook:
             record = self._records.get(obj.id) or ObjectRecord(obj.id, now, obj.shape, size)
             self._records[obj.id] = record
             target = Target(obj.id, f"{self.settings.tracking.frame_prefix}{obj.id}", position, obj.yaw,
-                            velocity, size, now, stamp, record=record)
+                            velocity, size, now, stamp, frame_yaw=float(obj.yaw), record=record)
             self._targets[obj.id] = target
             return
         # Continuous yaw: a box looks the same turned by pi, so a reading pi away is the same pose.
@@ -273,12 +274,12 @@ class TargetBook:
             return target is not None and target.state in _FRAMED
 
     def state_at(self, object_id: int, t: Optional[float] = None) -> Optional[Tuple[List[float], float]]:
-        """(predicted position, yaw) of a framed target at robot time t (default now)."""
+        """(predicted position, frame yaw) of a framed target at robot time t (default now)."""
         with self._lock:
             target = self._targets.get(object_id)
             if target is None or target.state not in _FRAMED:
                 return None
-            return target.predicted(self.clock() if t is None else t), target.yaw
+            return target.predicted(self.clock() if t is None else t), target.frame_yaw
 
     def mark_held(self, object_id: int, tracking_error: Optional[float]) -> None:
         with self._lock:
@@ -393,7 +394,9 @@ class FrameFeeder:
         self.cycles += 1
 
     def _push(self, target: Target) -> None:
-        rpy = [0.0, 0.0, target.yaw]
+        # The frame keeps the first yaw reading: objects do not turn on the belt, and a frame that
+        # turned with each noisy reading would turn the tracked goal (the cup needs no yaw).
+        rpy = [0.0, 0.0, target.frame_yaw]
         velocity = list(target.velocity) + [0.0, 0.0, 0.0]
         try:
             if target.id not in self._frames:
