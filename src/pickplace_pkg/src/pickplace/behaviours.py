@@ -111,8 +111,8 @@ class SelectTarget(_ContextBehaviour):
 
 
 class DoHunt(ConditionalCommanderBehaviour):
-    """Start tracking the hunting pose above the target in its frame; SUCCESS once the tracking has
-    been converged for ``timing.follow_settle`` s (the tracking goes on).
+    """Start tracking the hunting pose above the target in its frame; SUCCESS once the tip has been
+    within tolerance of it for ``timing.follow_settle`` s (the tracking goes on).
 
     Busy checks (the behaviour exception pattern): the target lost, the target leaving the pick
     region before the pick could be done, no convergence within ``timing.converge_timeout``."""
@@ -159,7 +159,7 @@ class DoHunt(ConditionalCommanderBehaviour):
         if self.command_id is not None:
             c.session.adopt(self.command_id)
         now = c.clock()
-        if c.converged(_offset(self.offset)):
+        if c.within_tolerance(_offset(self.offset)):
             self._within_since = now if self._within_since is None else self._within_since
             if now - self._within_since >= c.settings.timing.follow_settle:
                 self.feedback_message = f"converged above object {c.target_id}"
@@ -224,7 +224,7 @@ class HoldTracking(TrackingStep):
 
 class DoTrackTo(TrackingStep):
     """Change the tracked relative pose to `offset` (descend, back to hunting, lift); SUCCESS once
-    the tracking converged on it for `settle` s, FAILURE after ``timing.converge_timeout``."""
+    within tolerance for `settle` s, FAILURE after ``timing.converge_timeout``."""
 
     def __init__(self, name: str, condition_fn: Form = True, policy: Optional[Policy] = None, *,
                  offset: Offset, settle: float = 0.0, check: bool = True, **kwargs: Any) -> None:
@@ -245,7 +245,7 @@ class DoTrackTo(TrackingStep):
         if self._issued is None:
             c.session.update(offset)
             self._issued = now
-        if not self.check or c.converged(offset):
+        if not self.check or c.within_tolerance(offset):
             self._within_since = now if self._within_since is None else self._within_since
             if now - self._within_since >= self.settle:
                 return Status.SUCCESS

@@ -179,15 +179,6 @@ class PickContext:
         tip = self.tip_matrix()
         return float(np.linalg.norm(tip[:3, 3] - goal[:3, 3])), float(tf.rotation_angle(tip[:3, :3], goal[:3, :3]))
 
-    def converged(self, offset: Sequence[float]) -> bool:
-        """The commander's tracking reports convergence on its latest relative target (its own
-        tolerances and settle time: the authority on its frame); without tracking feedback, the
-        tip within tolerance of `offset` in the target's predicted frame."""
-        feedback = self.arm_commander.get_tracking_feedback() if self.session.active else None
-        if feedback is not None:
-            return bool(feedback.converged)
-        return self.within_tolerance(offset)
-
     def within_tolerance(self, offset: Sequence[float]) -> bool:
         error = self.tracking_error(offset)
         tracking = self.settings.tracking
