@@ -37,7 +37,8 @@ timing:
   wait_for_objects: 60.0
 
 tracking:
-  position_tolerance: 0.008   # the cup's lip seals within the object's top face and 5 mm of it
+  position_tolerance: 0.008   # converged (hunting, descending): the cup's gap is 5 mm
+  follow_tolerance: 0.015     # following: the cup over the object's top face (60 mm wide and more)
   orientation_tolerance: 0.05
   stale_after: 1.0       # s of robot time without a frame update: the commander takes the object for gone
   max_target_speed: 0.32 # m/s: the fastest object the tree asks the arm to follow

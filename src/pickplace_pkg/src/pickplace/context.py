@@ -179,11 +179,11 @@ class PickContext:
         tip = self.tip_matrix()
         return float(np.linalg.norm(tip[:3, 3] - goal[:3, 3])), float(tf.rotation_angle(tip[:3, :3], goal[:3, :3]))
 
-    def within_tolerance(self, offset: Sequence[float]) -> bool:
+    def within_tolerance(self, offset: Sequence[float], position_tolerance: Optional[float] = None) -> bool:
         error = self.tracking_error(offset)
         tracking = self.settings.tracking
-        return error is not None and error[0] <= tracking.position_tolerance and \
-            error[1] <= tracking.orientation_tolerance
+        limit = tracking.position_tolerance if position_tolerance is None else position_tolerance
+        return error is not None and error[0] <= limit and error[1] <= tracking.orientation_tolerance
 
     # -- condition units -------------------------------------------------------------------
     def holding(self) -> bool:

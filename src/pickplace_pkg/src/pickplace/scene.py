@@ -70,6 +70,8 @@ class TimingSettings:
 @dataclass(frozen=True)
 class TrackingSettings:
     position_tolerance: float = spec(0.006, positive=True)
+    follow_tolerance: float = spec(0.015, positive=True, doc="following: within the top face, the descent "
+                                                             "converges to position_tolerance")
     orientation_tolerance: float = spec(0.05, positive=True)
     stale_after: float = spec(0.5, positive=True)
     max_target_speed: float = spec(0.35, positive=True, doc="fastest object the tree asks the arm to follow [m/s]")

@@ -67,8 +67,8 @@ __all__ = ["PickPlaceTreeBuilder", "PickPlaceTaskManager", "build_pickplace_mana
 
 
 class Settled:
-    """A stateful condition: the tip within tolerance of `offset` in the target's frame for
-    `seconds` s of robot time (reset whenever it is not)."""
+    """A stateful condition: the tip within ``tracking.follow_tolerance`` of `offset` in the
+    target's frame for `seconds` s of robot time (reset whenever it is not)."""
 
     def __init__(self, context: PickContext, offset: Any, seconds: float) -> None:
         self.context, self.offset, self.seconds = context, offset, float(seconds)
@@ -77,7 +77,7 @@ class Settled:
     def __call__(self) -> bool:
         now = self.context.clock()
         offset = self.offset() if callable(self.offset) else self.offset
-        if not self.context.within_tolerance(list(offset)):
+        if not self.context.within_tolerance(list(offset), self.context.settings.tracking.follow_tolerance):
             self._since = None
             return False
         self._since = now if self._since is None else self._since
