@@ -33,6 +33,8 @@ SPAWN_X = 0.85                  # m from the belt's upstream end (x = -0.85): ju
 TRACKING = ("hunt", "follow_sense", "follow_hold")
 ROBOTS = ["ur10_suction", "panda_suction"]
 MAX_TARGET_SPEED = 0.2          # the test scene's: the refusal test runs the belt faster
+# The belt restarts faster than its 0.1 m/s; the Panda's pick region is shorter and it follows slower.
+RESTART_SPEED = {"ur10_suction": 0.15, "panda_suction": 0.12}
 
 
 def make_scene(robot: str) -> PickPlaceScene:
@@ -182,7 +184,7 @@ def test_belt_stopped_then_sped_up_mid_follow(rig):
         t = rig.driver.time
         rig.wait_for(lambda: rig.driver.time > t + 0.5 or task.is_complete(), 30, poll=0.002)
         if task.running_behaviour in TRACKING + ("descend",):
-            rig.conveyor.set_speed(0.15)
+            rig.conveyor.set_speed(RESTART_SPEED[rig.robot])
             changes.append(("sped up", rig.driver.time, task.running_behaviour))
     fired, thread = when_tracking(rig, task, stop_then_speed_up)
     try:
