@@ -446,10 +446,15 @@ class RecordMiss(_ContextBehaviour):
     def update_when_satisfied(self) -> Status:
         c = self.context
         target = c.target()
-        if target is not None and not target.record.picked:
+        if target is not None and not target.record.placed:
             task = self.current_task()
             reason = getattr(task, "last_error", "") or "pick failed"
-            c.book.skip(target.id, reason)
+            if target.record.picked and not c.holding():
+                reason = f"dropped after the grasp ({reason})"
+                c.book.finish(target.id, placed=False, reason=reason)
+                c.target_id = None
+            elif not target.record.picked:
+                c.book.skip(target.id, reason)
             self.feedback_message = f"object {target.id} missed: {reason}"
         return Status.SUCCESS
 

@@ -57,7 +57,7 @@ from pickplace.context import PickContext
 from pickplace.scene import DEFAULT_SCENE_PATH, PickPlaceScene
 from pickplace.targets import BeltSource, FrameFeeder, ObjectSource, TargetBook
 from pickplace.tasks import TASK_NAMES, validator_for
-from task_trees.behaviours.flow import CycleUntil
+from task_trees.behaviours.flow import ConditionCheck, CycleUntil
 from task_trees.behaviours.move import DoMoveDisplaceXYZ, DoMoveJointPose, DoMovePose
 from task_trees.behaviours.patterns import Step, convergence, sense_and_move_cycle
 from task_trees.manager.task_manager import TaskManager
@@ -153,8 +153,10 @@ class PickPlaceTreeBuilder:
 
     # -- subtrees ---------------------------------------------------------------------------
     def drop_in_bin(self, prefix: str) -> py_trees.behaviour.Behaviour:
-        """Over the bin: suction off, wait for the vacuum to go, the object out of the scene."""
+        """Over the bin: still held? (else it fell during the carry: a miss), suction off, wait for
+        the vacuum to go, the object out of the scene."""
         return py_trees.composites.Sequence(f"{prefix}_drop", memory=True, children=[
+            ConditionCheck(f"{prefix}_still_held", self.c.holding),
             self._suction(f"{prefix}_suction_off", "off"),
             self._vacuum(f"{prefix}_vacuum_off", held=False),
             DoRelease(f"{prefix}_release", context=self.c),
