@@ -5,7 +5,7 @@
 # its y and height differ, so the poses below are given per robot under `robots:`.
 
 # Above the belt, upstream of the pick region: where the arm waits for the next object.
-ready_pose: [-0.35, -0.55, 0.85, 3.14159, 0.0, 0.0]
+ready_pose: [-0.15, -0.55, 0.85, 3.14159, 0.0, 0.0]
 # The cup over the dispose bin (config/pickplace_cell.yaml robots.<robot>.bin_xy).
 dispose_pose: [0.62, 0.0, 0.75, 3.14159, 0.0, 0.0]
 # The tip in an object's frame (origin at the centre of its top face, z up, x along its long side).
@@ -21,14 +21,14 @@ belt:
   frame: world
 
 # Where the cup can meet objects on the belt: [xmin, xmax, ymin, ymax] (world).
-pick_region: [-0.85, 0.70, -0.92, -0.58]
+pick_region: [-0.60, 0.45, -0.92, -0.58]
 # Where the overhead camera sees the belt (camera at x = -1.2, 1 m above the belt).
 perception_region: [-1.75, -0.75, -0.95, -0.55]
 
 timing:
-  approach_time: 1.5     # start of the hunt (at the ready pose) -> converged above the object
-  pick_time: 2.5         # converged -> lifted (one grasp attempt; retries need more)
-  entry_lead: 0.8        # the hunt starts this long before the object enters the pick region
+  approach_time: 2.0     # start of the hunt (at the ready pose) -> converged above the object
+  pick_time: 3.0         # converged -> lifted (one grasp attempt; retries need more)
+  entry_lead: 0.5        # the hunt starts this long before the object enters the pick region
   follow_settle: 0.2
   converge_timeout: 8.0
   grasp_timeout: 1.0
