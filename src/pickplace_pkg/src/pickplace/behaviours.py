@@ -112,7 +112,8 @@ class SelectTarget(_ContextBehaviour):
 
 class DoHunt(ConditionalCommanderBehaviour):
     """Start tracking the hunting pose above the target in its frame; SUCCESS once the tip has been
-    within tolerance of it for ``timing.follow_settle`` s (the tracking goes on).
+    within ``tracking.follow_tolerance`` of it for ``timing.follow_settle`` s (the tracking goes on;
+    the descent converges to ``position_tolerance``).
 
     Busy checks (the behaviour exception pattern): the target lost, the target leaving the pick
     region before the pick could be done, no convergence within ``timing.converge_timeout``."""
@@ -159,7 +160,7 @@ class DoHunt(ConditionalCommanderBehaviour):
         if self.command_id is not None:
             c.session.adopt(self.command_id)
         now = c.clock()
-        if c.within_tolerance(_offset(self.offset)):
+        if c.within_tolerance(_offset(self.offset), c.settings.tracking.follow_tolerance):
             self._within_since = now if self._within_since is None else self._within_since
             if now - self._within_since >= c.settings.timing.follow_settle:
                 self.feedback_message = f"converged above object {c.target_id}"
