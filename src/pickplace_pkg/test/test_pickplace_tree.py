@@ -28,6 +28,10 @@ from pickplace.tasks import PickAllTask, PickObjectTask
 from task_trees.manager.task import TaskStates
 
 REAL_TIME_FACTOR = 3.0
+# On a loaded machine (CI runs this beside the ROS tests) the servo loop can miss its time slice
+# for a multiple of its period in sim time at this factor, so the tracking lagged the object and the
+# hunt or the descent missed its (sim-time) budget: the sim waits for a lagging servo loop instead.
+LOCKSTEP_WAIT = 0.5             # s wall, at most, per velocity command
 TIMEOUT = 120.0                 # s wall per task
 SPAWN_X = 0.85                  # m from the belt's upstream end (x = -0.85): just inside the camera's view
 TRACKING = ("hunt", "follow_sense", "follow_hold")
@@ -59,9 +63,12 @@ def rig(request):
         conveyor.set_spawn_interval(0.0)        # objects only when a test spawns them
         conveyor.set_speed(0.1)
     rig = PickPlaceRig.start(robot, scene=make_scene(robot), real_time_factor=REAL_TIME_FACTOR,
-                             name=f"pickplace_test_{robot}", conveyor_setup=setup, perception_rate=5.0)
+                             name=f"pickplace_test_{robot}", conveyor_setup=setup, perception_rate=5.0,
+                             lockstep_wait=LOCKSTEP_WAIT)
     assert rig.wait_for(lambda: rig.manager.skeleton.init_branch.done, TIMEOUT), "init branch did not finish"
     yield rig
+    lockstep = rig.driver.lockstep      # a figure for the record (pytest -s): how much the sim waited
+    print(f"\n{robot}: the sim waited {lockstep.waits} times for the servo loop, {lockstep.waited:.2f} s wall in all")
     rig.close()
 
 

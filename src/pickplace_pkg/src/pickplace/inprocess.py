@@ -161,11 +161,12 @@ class PickPlaceRig:
     def start(cls, robot: str = "ur10_suction", *, scene: Any = None, real_time_factor: float = 2.0,
               name: str = "pickplace", planning_backend: str = "local", start_manager: bool = True,
               conveyor_setup: Optional[Callable[[Any], None]] = None, perception_tuning: Optional[str] = None,
-              perception_rate: float = 10.0) -> "PickPlaceRig":
+              perception_rate: float = 10.0, lockstep_wait: float = 0.0) -> "PickPlaceRig":
         """Build and start the core, perception and the manager for `robot` (a ROBOT_CONFIGS key
         or a robot config path). `scene`: a PickPlaceScene, a path or None (the default scene with
         the robot's overrides). `conveyor_setup(conveyor)` runs before anything moves (e.g. set
-        the speed, spawn objects)."""
+        the speed, spawn objects). `lockstep_wait` > 0: the sim waits (up to that many wall s) for
+        a servo loop lagging in sim time (`arm_commander.sim.lockstep`: for a loaded machine)."""
         from arm_commander.api.general_commander import GeneralCommander
         from arm_commander.cell import resolve_cell
         from arm_commander.inprocess.core import InProcessCore
@@ -178,6 +179,7 @@ class PickPlaceRig:
         config = ROBOT_CONFIGS.get(robot, robot)
         core = InProcessCore(config, cell=CELL_FACTORY, cell_arg=robot_name, real_time_factor=real_time_factor,
                              planning_backend=planning_backend)
+        core.driver.lockstep.max_wait = float(lockstep_wait)
         try:
             commander = GeneralCommander(core)
             conveyor = plugin_of(core.driver, Conveyor)

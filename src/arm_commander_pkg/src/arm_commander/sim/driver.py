@@ -48,6 +48,7 @@ from arm_commander.sim.fixed_cameras import build_fixed_cameras, fixed_camera_sp
 from arm_commander.sim.io import IOState
 from arm_commander.sim.joint_limits import JointLimits, limits_from_urdf
 from arm_commander.sim.listener import CapturedImage, DriverListener, DriverStatus, Feedback
+from arm_commander.sim.lockstep import VelocityLockstep
 from arm_commander.sim.motion import GoalSpec, GoalStatus, MotionController, MotionMode, Outcome
 from arm_commander.sim.pacing import Pacer
 from arm_commander.sim.prepared import PreparedTrajectory, prepare_trajectory
@@ -129,6 +130,7 @@ class SimDriver(SimOnlyBodies, CameraCaptures, URController):
             self.controllers.program_stopped()
         self._claiming = self.controllers.active  # then changed by the hand-overs only (sim thread)
         self.velocity = VelocityIntegrator(self.limits, rc.velocity_command_timeout)
+        self.lockstep = VelocityLockstep(rc.velocity_command_timeout / 2 or 0.05, rc.velocity_lockstep_wait)
         # Motion time: the time parameter of trajectories, advancing at the speed scaling while
         # a trajectory runs and at the sim's rate otherwise (stop ramps, holds).
         self.motion_time = 0.0
@@ -343,6 +345,9 @@ class SimDriver(SimOnlyBodies, CameraCaptures, URController):
         """Step until should_stop() is true, paced by the real-time factor."""
         self.pacer.anchor(self.time)
         while not should_stop():
+            if self._claiming == self.controllers.velocity and self.lockstep.wait(
+                    self.velocity, self.time, lambda: not self._requests.empty()):
+                self.pacer.anchor(self.time)    # the wait is not lag to catch up on
             self.step()
             self.pacer.wait_until(self.time)
 

@@ -23,6 +23,7 @@ from arm_commander.sim.contacts import describe_contacts
 from arm_commander.sim.controllers import ControllerInfo, ControllerManager
 from arm_commander.sim.io import IOSnapshot, IOState
 from arm_commander.sim.listener import DriverListener
+from arm_commander.sim.lockstep import VelocityLockstep
 from arm_commander.sim.motion import GoalStatus, MotionMode
 from arm_commander.sim.robot_modes import ModeSnapshot, ProgramState, RobotModes
 from arm_commander.sim.speed_scaling import SpeedScaling
@@ -54,6 +55,7 @@ class URController:
     io: IOState
     controllers: ControllerManager
     velocity: VelocityIntegrator
+    lockstep: VelocityLockstep
     listener: DriverListener
     _requests: Any  # queue.SimpleQueue of callables run by the simulation thread
     time: float
@@ -143,6 +145,7 @@ class URController:
             except VelocityCommandError as exc:
                 self.listener.on_log("error", str(exc))
         self._requests.put(apply)
+        self.lockstep.commanded()
         return True, "velocity command queued"
 
     def trigger_protective_stop(self, reason: str = "protective stop triggered (sim-only service)") -> None:
