@@ -206,6 +206,12 @@ def topic_messages(ctx: Ctx, n: int) -> Dict[str, List[Tuple[str, Any]]]:
     out["commander/servo/twist"] = [
         (f"twist {gid[:10]!r} {p.describe(v)}", ServoTwist(goal_id=gid, twist=v)) for gid, v in
         [(p.one(["", "fuzz-no-such-goal", HUGE_STRING[:10000]]), p.bad_vector(6)) for _ in range(n)]]
+    # Fixed cases, not drawn from the picker: a draw would shift every later case of the seeded stream.
+    nan, inf = float("nan"), float("inf")
+    out["commander/track/target"] = [_track_target(gid, v) for gid, v in (
+        ("", [0.0] * 6 + [1.0]), ("fuzz-no-such-goal", [nan, 0, 0, 0, 0, 0, 1]),
+        (HUGE_STRING[:10000], [0, 0, inf, 0, 0, 0, 1]), ("fuzz-no-such-goal", [0.0] * 7),
+        ("", [1e308, -1e308, 0, 0, 0, 0, 1]))]
     out["sim/estop"] = [("estop release while not stopped", Bool(data=False))] * 3
     out["speed_scaling_factor"] = [(f"scaling {v}", Float64(data=v)) for v in BAD_PARAMETERS]
     out["ur_hardware_interface/safety_mode"] = [(f"safety mode {m}", SafetyMode(mode=m)) for m in (99, 200)]
@@ -237,6 +243,16 @@ def topic_messages(ctx: Ctx, n: int) -> Dict[str, List[Tuple[str, Any]]]:
                                                     attached_links=[], custom_frames=["d"], custom_parents=[])),
         ("registry huge", FrameRegistry(version=0, custom_frames=[f"f{i}" for i in range(50_000)]))]
     return out
+
+
+def _track_target(goal_id: str, values: List[float]) -> Tuple[str, Any]:
+    """A relative-target update for a track goal with bad numbers in its pose (position, quaternion)."""
+    from arm_commander_pkg.msg import TrackTarget
+    msg = TrackTarget(goal_id=goal_id)
+    v = (list(values) + [0.0] * 7)[:7]
+    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = v[0], v[1], v[2]
+    msg.pose.orientation.x, msg.pose.orientation.y, msg.pose.orientation.z, msg.pose.orientation.w = v[3:7]
+    return f"track target {goal_id[:10]!r} {v}"[:200], msg
 
 
 def _io_states() -> List[Tuple[str, Any]]:

@@ -62,14 +62,19 @@ def main() -> int:
         image = Image(height=rgb.shape[0], width=rgb.shape[1], encoding="rgb8", step=3 * rgb.shape[1],
                       data=rgb.tobytes())
         image.header.stamp, image.header.frame_id = stamp, CAMERA_FRAME
-        with cond:
-            info_pub.publish(info)
-            time.sleep(0.02)      # camera_info first (the node needs K before the image)
-            sent = time.monotonic()
-            image_pub.publish(image)
-            key = stamp.to_nsec()
-            cond.wait_for(lambda key=key: key in got, timeout=10.0)
-            entry = got.get(key)
+        key = stamp.to_nsec()
+        # Up to three sends of the frame: on a loaded machine the camera_info may reach the node
+        # after the image, which the node then cannot use (no K yet) and rightly skips.
+        for _ in range(3):
+            with cond:
+                info_pub.publish(info)
+                time.sleep(0.05)      # camera_info first (the node needs K before the image)
+                sent = time.monotonic()
+                image_pub.publish(image)
+                cond.wait_for(lambda key=key: key in got, timeout=10.0)
+                entry = got.get(key)
+            if entry is not None:
+                break
         if entry is None:
             frames.append({"t": t, "objects": None})
             continue

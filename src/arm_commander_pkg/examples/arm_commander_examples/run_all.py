@@ -17,6 +17,7 @@ from arm_commander_examples.collision import CollisionExample
 from arm_commander_examples.common import load_site, logger, make_commander, parser, run_with
 from arm_commander_examples.display_info import DisplayInfoExample
 from arm_commander_examples.frame_moves import FrameMovesExample
+from arm_commander_examples.moving_target import MovingTargetExample
 from arm_commander_examples.multi_moves import MultiMovesExample
 from arm_commander_examples.named_poses import NamedPosesExample
 from arm_commander_examples.servo_and_reset import ServoAndResetExample
@@ -30,6 +31,7 @@ EXAMPLES: Dict[str, Any] = {
     "collision": CollisionExample,
     "named_poses": NamedPosesExample,
     "servo_and_reset": ServoAndResetExample,
+    "moving_target": MovingTargetExample,
 }
 
 

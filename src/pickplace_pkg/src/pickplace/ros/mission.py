@@ -87,11 +87,18 @@ class PickPlaceObserver(ArmObserver):
         with self._conveyor_lock:
             truth = self._truth
             for obj in msg.objects:
-                if int(obj.id) in self.tracks:
+                known = self.tracks.get(int(obj.id))
+                if known is not None and known["truth_id"] is not None:
                     continue
                 p = obj.pose.position
-                self.tracks[int(obj.id)] = {"first_seen": msg.header.stamp.to_sec(), "position": [p.x, p.y, p.z],
-                                            "truth_id": _nearest(truth, p.x, p.y)}
+                # Associated again at each sighting until a true object is near: the first image
+                # can come before the simulator's first truth message (seen on a loaded machine).
+                truth_id = _nearest(truth, p.x, p.y)
+                if known is None:
+                    self.tracks[int(obj.id)] = {"first_seen": msg.header.stamp.to_sec(),
+                                                "position": [p.x, p.y, p.z], "truth_id": truth_id}
+                else:
+                    known["truth_id"] = truth_id
 
     @property
     def report(self) -> Optional[dict]:
