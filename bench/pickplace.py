@@ -15,7 +15,12 @@ PickAllTask for all of them. Figures per speed:
 Targets (UR10): 100 % at 0.1 m/s, >= 95 % at 0.2 m/s.
 
     scripts/with-env.sh python bench/pickplace.py [--robot ur10_suction] [--objects 20]
-        [--speeds 0.05 0.1 0.2 0.3] [--interval 9] [--real-time-factor 3]
+        [--speeds 0.05 0.1 0.2 0.3] [--interval 9] [--real-time-factor 3] [--jobs 1]
+
+The spawn interval (9 s of sim time, every speed) is longer than the UR10's pick-and-place cycle
+(~7.5 s measured: hunt, follow, grasp, lift, straight to the bin, release, back to the ready
+pose), so objects do not arrive faster than the arm can handle them; the throughput is then
+bounded by the interval (at most 60/9 = 6.7 picks/min), not by the arm.
 
 Writes bench/results/pickplace.json (pickplace_<robot>.json for another robot) and prints a table.
 """
@@ -23,10 +28,12 @@ from __future__ import annotations
 
 import argparse
 import math
+import multiprocessing
 import pathlib
 import sys
 import threading
 import time
+from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
@@ -83,6 +90,14 @@ def run_speed(robot: str, speed: float, objects: int, interval: float, rtf: floa
     wall0 = time.monotonic()
     try:
         assert rig.wait_for(lambda: rig.manager.skeleton.init_branch.done, 300), "the init branch did not finish"
+        time.sleep(0.2)                            # the conveyor's counts are refreshed at 20 Hz
+        earlier = rig.conveyor.state().spawned     # e.g. one the cell's spawner put on at the start
+        if earlier:
+            # Not one of the benchmark's: the arm deals with it first, so that it does not take
+            # the first benchmark object's turn.
+            first = PickAllTask(count=earlier, time_limit=120.0)
+            rig.manager.submit_task(first)
+            first.wait_for_completion(timeout=600)
         t0 = rig.driver.time
         stop = threading.Event()
 
@@ -96,8 +111,7 @@ def run_speed(robot: str, speed: float, objects: int, interval: float, rtf: floa
         thread = threading.Thread(target=spawner, daemon=True)
         thread.start()
         limit = objects * interval + 120.0
-        earlier = len(rig.book.open_targets())     # e.g. one the cell's spawner put on before
-        task = PickAllTask(count=objects + earlier, time_limit=limit)
+        task = PickAllTask(count=objects, time_limit=limit)
         rig.manager.submit_task(task)
         task.wait_for_completion(timeout=3600)
         stop.set()
@@ -138,8 +152,15 @@ def main(argv=None) -> int:
     parser.add_argument("--speeds", type=float, nargs="+", default=[0.05, 0.1, 0.2, 0.3])
     parser.add_argument("--interval", type=float, default=9.0, help="s of sim time between objects")
     parser.add_argument("--real-time-factor", type=float, default=3.0)
+    parser.add_argument("--jobs", type=int, default=1, help="speeds run in this many processes at once")
     args = parser.parse_args(argv)
-    runs = [run_speed(args.robot, s, args.objects, args.interval, args.real_time_factor) for s in args.speeds]
+    jobs = [(args.robot, s, args.objects, args.interval, args.real_time_factor) for s in args.speeds]
+    if args.jobs > 1:
+        # One rig per process (its own PyBullet and commander core); the figures are in sim time.
+        with ProcessPoolExecutor(max_workers=args.jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
+            runs = list(pool.map(run_speed, *zip(*jobs, strict=True)))
+    else:
+        runs = [run_speed(*job) for job in jobs]
     name = NAME if args.robot == "ur10_suction" else f"{NAME}_{args.robot}"
     figures = {"robot": args.robot, "targets_success_rate": {str(k): v for k, v in TARGETS.items()}, "runs": runs}
     write_result(name, figures)

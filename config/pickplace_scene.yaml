@@ -20,14 +20,17 @@ belt:
   end: 1.0               # x of the belt's far end (x_start + length)
   frame: world
 
-# Where the cup can meet objects on the belt: [xmin, xmax, ymin, ymax] (world).
-pick_region: [-0.60, 0.45, -0.92, -0.58]
+# Where the cup can meet objects on the belt: [xmin, xmax, ymin, ymax] (world). The UR10 reaches
+# (cup down, IK) x in about [-1.05, 1.05] along the belt; with a margin for the follow and lift.
+pick_region: [-0.80, 0.85, -0.92, -0.58]
 # Where the overhead camera sees the belt (camera at x = -1.2, 1 m above the belt).
 perception_region: [-1.75, -0.75, -0.95, -0.55]
 
 timing:
-  approach_time: 2.0     # start of the hunt (at the ready pose) -> converged above the object
-  pick_time: 3.0         # converged -> lifted (one grasp attempt; retries need more)
+  # Measured on the UR10 at 0.2 m/s: hunt -> converged 1.5 s, converged -> lifted 1.8 s; lifted
+  # -> over the bin 2.0 s, release 0.3 s, bin -> ready 1.7 s (a whole cycle ~7.5 s).
+  approach_time: 1.5     # start of the hunt (at the ready pose) -> converged above the object
+  pick_time: 2.0         # converged -> lifted (one grasp attempt; retries need more)
   entry_lead: 0.5        # the hunt starts this long before the object enters the pick region
   follow_settle: 0.2
   converge_timeout: 8.0

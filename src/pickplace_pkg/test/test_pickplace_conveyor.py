@@ -47,7 +47,9 @@ def conveyor(driver):
     conv.set_speed(0.1)
     c = driver.world.client
     for obj in conv.true_objects():     # empty the belt for the next test
-        body = next(b for b, n in driver.world.body_names.items() if n == obj.name)
+        body = next((b for b, n in driver.world.body_names.items() if n == obj.name), None)
+        if body is None:                # gone down the bin's chute
+            continue
         c.resetBasePositionAndOrientation(body, [3.0, 3.0, -0.5], [0, 0, 0, 1])
     driver.run_for(0.1)
 
@@ -150,6 +152,28 @@ def test_objects_in_the_bin_and_dropped_are_counted(driver, conveyor):
     assert (after.in_bin, after.dropped) == (before.in_bin + 1, before.dropped + 1)
     assert _truth(conveyor, in_bin).where == "in_bin"
     assert after.spawned == before.spawned + 2
+
+
+def test_the_bin_is_a_chute_objects_released_at_one_pose_never_pile_up(driver, conveyor):
+    """Objects released one after another at one pose over the bin (as the tree does) all count
+    in_bin, none dropped: each one below the rim leaves the world (the chute), so no pile grows
+    over the rim; true_objects() still reports them in_bin."""
+    s = conveyor.settings
+    before = conveyor.state()
+    c = driver.world.client
+    names = []
+    for i in range(6):
+        name = _spawn(driver, conveyor, kind=i % 2, x=0.5)
+        body = {n: b for b, n in driver.world.body_names.items()}[name]
+        c.resetBasePositionAndOrientation(body, [s.bin_centre[0], s.bin_centre[1], s.bin_rim_z + 0.25],
+                                          c.getQuaternionFromEuler([0.0, 0.0, 0.4 * i]))
+        c.resetBaseVelocity(body, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
+        names.append(name)
+        driver.run_for(1.0)
+    after = conveyor.state()
+    assert (after.in_bin, after.dropped) == (before.in_bin + 6, before.dropped), after
+    assert not set(names) & set(driver.world.body_names.values()), "objects left in the world"
+    assert all(_truth(conveyor, n).where == "in_bin" for n in names)
 
 
 def _sequence(tmp_path, seed, n=4):

@@ -228,6 +228,10 @@ class PickContext:
         if window is None:
             if target.speed < 1e-6:
                 return "wait", "stopped outside the pick region"
+            if region_interval(target.predicted(self.clock() - 3600.0), target.velocity,
+                               self.settings.pick_region) is not None:
+                # Its path crosses the region, it is past it: it went by while the arm was busy.
+                return "skip", "passed the pick region while the arm was busy with others"
             return "skip", "out of reach: its path on the belt never enters the pick region"
         t_enter, t_exit = window
         needed = timing.approach_time + timing.pick_time      # from the start of the hunt

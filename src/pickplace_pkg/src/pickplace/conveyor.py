@@ -9,8 +9,10 @@ teleported). Bullet's own friction on the belt is switched off so that it does n
 A seeded spawner puts objects of a small set of kinds (boxes, cylinders) and colours on the
 belt's upstream end at an interval, with a random lateral offset and yaw; `spawn()` adds one on
 request. Objects are counted by where they are: on the belt, past its end in the reject area
-(`rejected`, then removed), at rest in the bin (`in_bin`, left there), anywhere else at rest
-below the belt (`dropped`, then removed). An object attached to anything by a constraint (the
+(`rejected`, then removed), fallen below the bin's rim inside it (`in_bin`, then removed: the bin
+is a chute, as a real cell's bin is emptied, so released objects never pile up over its rim and
+roll off; `true_objects()` keeps the last IN_BIN_KEPT of them at the pose where they were counted),
+anywhere else at rest below the belt (`dropped`, then removed). An object attached to anything by a constraint (the
 suction cup) is held, counted nowhere. `true_objects()` gives their true poses for scoring.
 
 Every public method is thread-safe and never blocks on the simulation; the hooks run in the
@@ -40,9 +42,8 @@ CLASSIFY_STEPS = 25
 REST_SPEED = 0.02
 # Free belt length needed at the spawn point [m] (a stopped belt does not pile objects up).
 SPAWN_CLEARANCE = 0.14
-# How far above the bin's rim an object at rest over the bin still counts as in it [m]: dropped at
-# one pose, objects pile up, and the top of a pile of a few rises above the rim.
-BIN_PILE_HEIGHT = 0.30
+# How many objects gone down the bin's chute `true_objects()` still reports (where = in_bin).
+IN_BIN_KEPT = 50
 
 
 @dataclass(frozen=True)
@@ -103,6 +104,7 @@ class Conveyor:
         self._objects: Dict[int, _Object] = {}      # by body id
         self._counts = {"spawned": 0, "rejected": 0, "in_bin": 0, "dropped": 0}
         self._truth: List[ObjectTruth] = []
+        self._in_bin: List[ObjectTruth] = []        # the last IN_BIN_KEPT objects gone down the chute
         self._state = ConveyorCounts(0.0, self._speed, self._speed > 0, 0, 0, 0, 0, 0)
         self._world: Any = None
         self._belt = -1
@@ -282,8 +284,8 @@ class Conveyor:
         if x > end and z < s.top_z - 0.02:
             return "rejected"
         (bx, by), (sx, sy) = s.bin_centre, s.bin_size
-        if abs(x - bx) <= sx / 2 and abs(y - by) <= sy / 2 and s.bin_floor_z - 0.01 < z < s.bin_rim_z + BIN_PILE_HEIGHT:
-            return "in_bin" if speed_now < REST_SPEED else "moving"
+        if abs(x - bx) <= sx / 2 and abs(y - by) <= sy / 2 and s.bin_floor_z - 0.01 < z < s.bin_rim_z:
+            return "in_bin"      # inside, below the rim: down the chute, whether at rest or not
         if speed_now < REST_SPEED and z < s.top_z - 0.02:
             return "dropped"
         return "moving"
@@ -295,26 +297,29 @@ class Conveyor:
         for body, obj in list(self._objects.items()):
             pos, orn = c.getBasePositionAndOrientation(body)
             lin, ang = c.getBaseVelocity(body)
-            if obj.where != "in_bin":
-                obj.where = self._where(pos, math.sqrt(sum(v * v for v in lin)), body in held, obj.where)
-                if obj.where == "in_bin":
-                    self._counts["in_bin"] += 1
-                elif obj.where in ("rejected", "dropped"):
-                    self._counts[obj.where] += 1
-                    self._remove(body)
-                    continue
+            obj.where = self._where(pos, math.sqrt(sum(v * v for v in lin)), body in held, obj.where)
+            if obj.where in ("rejected", "dropped"):
+                self._counts[obj.where] += 1
+                self._remove(body)
+                continue
             T = np.eye(4)
             T[:3, :3] = np.reshape(c.getMatrixFromQuaternion(orn), (3, 3))
             T[:3, 3] = pos
             top = T.copy()
             top[:3, 3] += T[:3, 2] * (obj.kind.size[2] / 2)
-            truth.append(ObjectTruth(obj.id, obj.name, obj.kind.shape, obj.kind.size, obj.colour, T, top,
-                                     tuple(lin), float(ang[2]), obj.where, time))
+            record = ObjectTruth(obj.id, obj.name, obj.kind.shape, obj.kind.size, obj.colour, T, top,
+                                 tuple(lin), float(ang[2]), obj.where, time)
+            if obj.where == "in_bin":
+                self._counts["in_bin"] += 1
+                self._in_bin = (self._in_bin + [record])[-IN_BIN_KEPT:]
+                self._remove(body)
+                continue
+            truth.append(record)
         on_belt = sum(1 for o in self._objects.values() if o.where == "on_belt")
         state = ConveyorCounts(time, belt_speed, belt_speed > 0, self._counts["spawned"], on_belt,
                                self._counts["rejected"], self._counts["in_bin"], self._counts["dropped"])
         with self._lock:
-            self._truth = truth
+            self._truth = truth + self._in_bin
             self._state = state
 
     def _remove(self, body: int) -> None:

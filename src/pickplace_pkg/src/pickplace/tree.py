@@ -18,7 +18,7 @@ One pick (report 2.1's list, each a conditional behaviour)::
     │   ├── grasp_attempts               CycleUntil(held, max_attempts):
     │   │     descend -> suction on -> Selector[vacuum held, (suction off -> back to hunting)]
     │   ├── mark_held, lift (still following), stop_tracking, attach_held
-    │   ├── move_ready -> move_dispose -> suction off -> vacuum off -> release -> move_ready
+    │   ├── carry_to_bin -> suction off -> vacuum off -> release -> back_to_ready
     └── recover                          record the miss, stop tracking, suction off if idle, rise
 
 PickAllTask repeats pick_one until the run is done (count handled or time limit). Cancel: the
@@ -215,8 +215,9 @@ class PickPlaceTreeBuilder:
         ]
         if s.grasp.attach_held:
             children.append(DoAttachHeld("attach_held", context=c))
+        # Lifted, the arm goes straight to the bin (one planned move around the belt; no stop
+        # at the ready pose on the way), then back to the ready pose for the next object.
         children += [
-            self._ready("carry_to_ready"),
             self._move("carry_to_bin", s.dispose_pose),
             self.drop_in_bin("bin"),
             self._ready("back_to_ready"),
