@@ -73,4 +73,7 @@ robots:
     dispose_pose: [0.40, 0.22, 0.18, 3.14159, 0.0, 0.0]
     safe_height: 0.16
     pick_region: [-0.40, 0.40, -0.60, -0.32]
+    timing:              # the Panda moves slower than the UR10 (not re-measured: the earlier figures)
+      approach_time: 2.0
+      pick_time: 3.0
     perception_region: [-1.75, -0.75, -0.65, -0.25]
