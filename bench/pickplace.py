@@ -155,15 +155,22 @@ def main(argv=None) -> int:
     parser.add_argument("--jobs", type=int, default=1, help="speeds run in this many processes at once")
     args = parser.parse_args(argv)
     jobs = [(args.robot, s, args.objects, args.interval, args.real_time_factor) for s in args.speeds]
+    name = NAME if args.robot == "ur10_suction" else f"{NAME}_{args.robot}"
+    runs: list = []
+
+    def save(run: dict) -> None:
+        # After every speed, so that a run stopped early keeps the speeds it finished.
+        runs.append(run)
+        write_result(name, {"robot": args.robot, "targets_success_rate": {str(k): v for k, v in TARGETS.items()},
+                            "complete": len(runs) == len(jobs), "runs": runs})
     if args.jobs > 1:
         # One rig per process (its own PyBullet and commander core); the figures are in sim time.
         with ProcessPoolExecutor(max_workers=args.jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
-            runs = list(pool.map(run_speed, *zip(*jobs, strict=True)))
+            for run in pool.map(run_speed, *zip(*jobs, strict=True)):
+                save(run)
     else:
-        runs = [run_speed(*job) for job in jobs]
-    name = NAME if args.robot == "ur10_suction" else f"{NAME}_{args.robot}"
-    figures = {"robot": args.robot, "targets_success_rate": {str(k): v for k, v in TARGETS.items()}, "runs": runs}
-    write_result(name, figures)
+        for job in jobs:
+            save(run_speed(*job))
     rows = []
     for r in runs:
         target = TARGETS.get(r["speed"])
