@@ -21,8 +21,10 @@ belt:
   frame: world
 
 # Where the cup can meet objects on the belt: [xmin, xmax, ymin, ymax] (world). The UR10 reaches
-# (cup down, IK) x in about [-1.05, 1.05] along the belt; with a margin for the follow and lift.
-pick_region: [-0.80, 0.85, -0.92, -0.58]
+# (cup down, IK) x in about [-1.05, 1.05] along the belt; downstream with a margin for the follow
+# and lift; upstream it starts past the camera's view (x > -0.75): an arm hunting an object inside
+# the view hides it from the camera, and on the ROS side its frame then goes stale.
+pick_region: [-0.70, 0.85, -0.92, -0.58]
 # Where the overhead camera sees the belt (camera at x = -1.2, 1 m above the belt).
 perception_region: [-1.75, -0.75, -0.95, -0.55]
 
