@@ -45,7 +45,7 @@ tracking:
   position_tolerance: 0.008   # converged (hunting, descending): the cup's gap is 5 mm
   follow_tolerance: 0.015     # following: the cup over the object's top face (60 mm wide and more)
   orientation_tolerance: 0.05
-  stale_after: 1.0       # s of robot time without a frame update: the commander takes the object for gone
+  stale_after: 2.5       # s of robot time without a frame update: the commander takes the object for gone
   max_target_speed: 0.32 # m/s: the fastest object the tree asks the arm to follow
   frame_prefix: object_
 

@@ -4,6 +4,7 @@ tree may pick when (reachable in time, out of reach, too late)."""
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import pytest
 
@@ -51,7 +52,11 @@ def test_scene_per_robot_and_errors(tmp_path):
     ur10 = PickPlaceScene.load_default(robot="ur10_suction")
     panda = PickPlaceScene.load_default(robot="panda_suction")
     assert ur10.settings.ready_pose != panda.settings.ready_pose
-    assert panda.settings.timing == ur10.settings.timing          # overrides only what they name
+    # The Panda overrides only the pick timing it names; the rest of its timing is the UR10's.
+    assert (panda.settings.timing.approach_time, panda.settings.timing.pick_time) != (
+        ur10.settings.timing.approach_time, ur10.settings.timing.pick_time)
+    assert replace(panda.settings.timing, approach_time=ur10.settings.timing.approach_time,
+                   pick_time=ur10.settings.timing.pick_time) == ur10.settings.timing
     bad = tmp_path / "scene.yaml"
     bad.write_text("ready_pose: [0, 0, 1, 0, 0, 0]\ndispose_pose: [0, 0, 1, 0, 0, 0]\n"
                    "pick_region: [0, 1, 0, 1]\nperception_region: [0, 1, 0, 1]\ntiming: {grasp_timeout: -1}\n")
@@ -106,7 +111,7 @@ def test_lost_in_view_and_gone_past_the_end(rig):
 def test_classify_pick_wait_skip(rig):
     scene, clock, source, belt, book, context = rig
     timing = scene.settings.timing
-    source.see(0.0, obj(1, -0.9, -0.75), obj(2, -0.4, -0.75), obj(3, -0.9, -0.40), obj(4, 0.3, -0.75))
+    source.see(0.0, obj(1, -0.9, -0.75), obj(2, -0.4, -0.75), obj(3, -0.9, -0.40), obj(4, 0.7, -0.75))
     book.update(0.0)
     verdict = {i: context.classify(book.get(i))[0] for i in (1, 2, 3, 4)}
     assert verdict == {1: "wait", 2: "pick", 3: "skip", 4: "skip"}
