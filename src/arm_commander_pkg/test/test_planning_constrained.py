@@ -139,6 +139,9 @@ def test_the_executed_fix_rotation_moves_keep_the_constraint(panda):
     try:
         gc = GeneralCommander(core, name="panda")
         gc.set_scaling(1.0, 1.0)
+        # A generous planning budget: in `make test` this runs beside the ROS tests on two cores,
+        # and the tight constraint's search timed out once under that load at the default.
+        gc.set_planning_time(30.0)
         assert gc.wait_for_ready_to_move(60.0)
         outcome = gc.move_to_pose([0.4, -0.15, 0.4, 3.14, 0.0, 0.6], wait=True)
         assert outcome.state is GeneralCommanderStates.SUCCEEDED, outcome
