@@ -61,10 +61,12 @@ class Floor:
 
 @dataclass(frozen=True)
 class Pedestal:
-    """The column the UR10 stands on; base_link sits on its top face (see urdf/ur10_camera.urdf)."""
+    """The column a UR10 stands on; base_link sits on its top face (see urdf/ur10_camera.urdf).
+    `name` is the arm's (``robot_pedestals`` of a multi-arm cell; "" for the single arm)."""
 
     size: tuple[float, float, float]
     xy: tuple[float, float]
+    name: str = ""
 
     @property
     def top_z(self) -> float:
@@ -206,6 +208,16 @@ class Cell:
     pedestal: Pedestal
     tank: Tank
     source: str = "<dict>"
+    #: Every arm's pedestal: (pedestal,) for a single-arm cell (``robot_pedestal``), one per arm
+    #: for a multi-arm cell (``robot_pedestals``; `pedestal` is then the first).
+    pedestals: tuple[Pedestal, ...] = ()
+
+    def pedestal_of(self, name: str) -> Pedestal:
+        """The pedestal of arm `name`; ValueError naming the known arms otherwise."""
+        for p in self.pedestals:
+            if p.name == name:
+                return p
+        raise ValueError(f"{self.source}: no pedestal for arm {name!r} (known: {[p.name for p in self.pedestals]})")
 
     def tank_nominal_pose(self) -> np.ndarray:
         """T_world_tank, nominal."""
@@ -417,13 +429,37 @@ def cell_from_dict(data: Any, source: str = "<dict>") -> Cell:
     floor = Floor(size=floor_sec.numbers("size", 3, positive=True),  # type: ignore[arg-type]
                   rgba=floor_sec.numbers("rgba", 4, unit_interval=True, default=[0.55, 0.55, 0.52, 1.0]))  # type: ignore[arg-type]
     floor_sec.check_no_unknown_keys()
-    ped_sec = top.section("robot_pedestal")
-    pedestal = Pedestal(size=ped_sec.numbers("size", 3, positive=True),  # type: ignore[arg-type]
-                        xy=ped_sec.numbers("xy", 2))  # type: ignore[arg-type]
-    ped_sec.check_no_unknown_keys()
+    pedestals = _read_pedestals(top)
     tank = _read_tank(top.section("tank"))
     top.check_no_unknown_keys()
-    return Cell(frame=frame, floor=floor, pedestal=pedestal, tank=tank, source=source)
+    return Cell(frame=frame, floor=floor, pedestal=pedestals[0], tank=tank, source=source, pedestals=pedestals)
+
+
+def _read_pedestal(sec: _Section, name: str) -> Pedestal:
+    pedestal = Pedestal(size=sec.numbers("size", 3, positive=True),  # type: ignore[arg-type]
+                        xy=sec.numbers("xy", 2), name=name)  # type: ignore[arg-type]
+    sec.check_no_unknown_keys()
+    return pedestal
+
+
+def _read_pedestals(top: _Section) -> tuple[Pedestal, ...]:
+    """``robot_pedestal`` (one arm) or ``robot_pedestals`` (a list of {name, size, xy}), not both."""
+    if ("robot_pedestal" in top.data) == ("robot_pedestals" in top.data):
+        raise top.error("robot_pedestal", "give either robot_pedestal (one arm) or robot_pedestals "
+                                          "(a list, one per arm), exactly one of them")
+    if "robot_pedestal" in top.data:
+        return (_read_pedestal(top.section("robot_pedestal"), ""),)
+    raw = top.raw("robot_pedestals")
+    if not isinstance(raw, list) or not raw:
+        raise top.error("robot_pedestals", f"expected a non-empty list of {{name, size, xy}}, got {raw!r}")
+    pedestals: list[Pedestal] = []
+    for i, entry in enumerate(raw):
+        sec = _Section(entry, top.source, f"robot_pedestals[{i}]")
+        name = sec.string("name")
+        if any(p.name == name for p in pedestals):
+            raise sec.error(sec.key_path("name"), f"duplicate arm name {name!r}")
+        pedestals.append(_read_pedestal(sec, name))
+    return tuple(pedestals)
 
 
 def load_cell(path: str | Path) -> Cell:

@@ -99,7 +99,7 @@ class TaskContext:
         if task is None:
             raise LookupError("no current task: no target tile")
         if task.name == "CaptureAllTask":
-            order = self.scene.capture_order()
+            order = self.capture_order()
             index = min(self.cursor(), len(order) - 1)
             return order[index]
         return parse_tile_parameters(dict(task.parameters), self.scene)
@@ -122,8 +122,14 @@ class TaskContext:
             self._cursor[tid] = self._cursor.get(tid, 0) + 1
             return self._cursor[tid]
 
+    def capture_order(self) -> list:
+        """The tiles of the current CaptureAllTask in order: its ``tiles`` parameter, else the
+        scene's ``capture_tiles`` (the validator has checked the parameter)."""
+        tiles = self.parameters().get("tiles")
+        return self.scene.capture_order(tiles)
+
     def all_tiles_done(self) -> bool:
-        return self.cursor() >= len(self.scene.capture_order())
+        return self.cursor() >= len(self.capture_order())
 
     # -- blackboard keys of the application -------------------------------------------------
     def range_reading(self) -> Optional[float]:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from cgras.sensors import RangeFinderBlackboardWriter, SimDriverCamera, commander_link_pose
+from cgras.sensors import CAMERA_FRAME, RangeFinderBlackboardWriter, SimDriverCamera, commander_link_pose
 
 __all__ = ["inprocess_sensors", "RangeTee"]
 
@@ -31,9 +31,11 @@ class RangeTee:
         return getattr(self.inner, name)
 
 
-def inprocess_sensors(core: Any, arm_commander: Any, namespace: str) -> tuple:
-    """(camera, range writer) for an InProcessCore; `namespace` is the task manager's."""
-    camera = SimDriverCamera(core.driver, lambda: commander_link_pose(arm_commander))
+def inprocess_sensors(core: Any, arm_commander: Any, namespace: str, scene: Any = None) -> tuple:
+    """(camera, range writer) for an InProcessCore; `namespace` is the task manager's; `scene`
+    (a CGRASSceneModel) names the camera's link (``camera_frame``: prefixed robots)."""
+    link = getattr(scene, "camera_frame", CAMERA_FRAME) if scene is not None else CAMERA_FRAME
+    camera = SimDriverCamera(core.driver, lambda: commander_link_pose(arm_commander, link))
     writer = RangeFinderBlackboardWriter(namespace)
     driver = core.driver
     if not isinstance(driver.listener, RangeTee):

@@ -9,6 +9,12 @@ logical entities of the application, read from `config/cgras_scene.yaml`:
 * ``z_level_poses``: heights of the end-effector tip in the tank frame (``hover``, ``submerged``).
 * ``ee_rotation_poses``: [roll, pitch, yaw] in the tank frame, ``null`` = current value at use.
 * ``tiles``: the report's list of ``{tile_x, tile_y, origin_position: [x, y], ee_rotation}``.
+* ``capture_tiles`` (optional, default every tile): the tiles this arm's CaptureAllTask images
+  (a two-arm cell splits the grid, config/cgras_scene_arm{1,2}.yaml); ``camera_frame`` (optional,
+  default ``camera_optical_frame``): the camera's link in the robot model (``arm2_camera_optical_frame``
+  for a prefixed robot).
+* ``base_scene`` (optional): a scene file (relative to this one) whose top-level keys this file
+  overrides; the per-arm scenes of the two-arm cell are config/cgras_scene.yaml plus what differs.
 * ``middle_position``, ``tilt_rotation``, ``tolerances``, ``range_finder`` (``min_distance``,
   ``reaction_time``), ``water_motion`` (``max_cartesian_speed``), ``arm_speed`` (``velocity_scaling``,
   ``acceleration_scaling``: what the CGRAS manager sets on its commander), ``calibration``.
@@ -43,6 +49,7 @@ DEFAULT_SCENE_PATH = os.path.join(_REPO, "config", "cgras_scene.yaml")
 _TILE_KEYS = ("tile_x", "tile_y", "origin_position", "ee_rotation")
 _TOLERANCE_DEFAULTS = {"z_level": 0.015, "xy": 0.01, "angle": 0.035, "joint": 0.02}
 HOUSING_RADIUS = 0.05   # m, the camera housing (urdf/ur10_camera.urdf)
+DEFAULT_CAMERA_FRAME = "camera_optical_frame"
 
 
 @dataclass(frozen=True)
@@ -89,7 +96,7 @@ class CGRASSceneModel(TaskSceneModel):
     def load(cls, path: str = DEFAULT_SCENE_PATH, **options: Any) -> "CGRASSceneModel":
         """Read and validate a CGRAS scene file (default: config/cgras_scene.yaml); `options`:
         `cell` (a Cell instead of the scene's cell_config)."""
-        return cls(cls.read_file(path), source=path, **options)
+        return cls(_with_base_scene(cls.read_file(path), path), source=path, **options)
 
     # ================================================================ validation
     def validate(self) -> None:
@@ -107,6 +114,8 @@ class CGRASSceneModel(TaskSceneModel):
         middle = self._data.get("middle_position", [0.0, 0.0])
         self.middle_xy = tuple(self._numbers(middle, "middle_position", (2,), allow_null=False))
         self.tiles = self._tiles()
+        self.capture_tiles = self._capture_tiles()
+        self.camera_frame = self._name("camera_frame", default=DEFAULT_CAMERA_FRAME)
         self.tolerances = self._tolerances()
         self.range_min_distance = self._positive_key("range_finder", "min_distance", 0.05)
         self.range_reaction_time = self._positive_key("range_finder", "reaction_time", 0.25)
@@ -223,6 +232,30 @@ class CGRASSceneModel(TaskSceneModel):
             raise self.error("tiles", f"tiles {missing} of the cell's {grid.rows} x {grid.cols} grid are not defined")
         return tiles
 
+    def _capture_tiles(self) -> tuple:
+        raw = self._data.get("capture_tiles")
+        if raw is None:
+            return tuple(self.tile_indices())
+        try:
+            return self.parse_tile_list(raw)
+        except (ValueError, KeyError) as exc:
+            raise self.error("capture_tiles", str(exc).strip('"')) from None
+
+    def parse_tile_list(self, raw: Any) -> tuple:
+        """A list of tiles [[tile_x, tile_y], ...] as a tuple of indices (no repeats, non-empty);
+        ValueError or SceneLookupError naming the bad entry otherwise."""
+        if not isinstance(raw, (list, tuple)) or not raw:
+            raise ValueError(f"expected a non-empty list of tiles [[tile_x, tile_y], ...], got {raw!r}")
+        out: list[tuple] = []
+        for i, entry in enumerate(raw):
+            if not isinstance(entry, (list, tuple)) or len(entry) != 2:
+                raise ValueError(f"tiles[{i}]: expected [tile_x, tile_y], got {entry!r}")
+            index = self.tile(*entry).index
+            if index in out:
+                raise ValueError(f"tiles[{i}]: tile {list(index)} is listed twice")
+            out.append(index)
+        return tuple(out)
+
     def _tolerances(self) -> dict[str, float]:
         section = self._data.get("tolerances") or {}
         if not isinstance(section, Mapping):
@@ -301,12 +334,14 @@ class CGRASSceneModel(TaskSceneModel):
         z = None if z_level is None else self.lookup_z_level_pose(z_level)
         return [self.middle_xy[0], self.middle_xy[1], z]
 
-    def capture_order(self) -> list[tuple]:
-        """Every tile in the order CaptureAllTask images them: grouped by rotation (one rotation
+    def capture_order(self, tiles: Optional[Sequence[Sequence[int]]] = None) -> list[tuple]:
+        """The tiles in the order CaptureAllTask images them: grouped by rotation (one rotation
         change per group, in the order of first appearance), serpentine within a group (along
-        tile_y, reversing direction on each row of tile_x)."""
+        tile_y, reversing direction on each row of tile_x). `tiles`: the subset to order (default
+        the scene's ``capture_tiles``, every tile unless the scene says otherwise)."""
+        subset = set(self.capture_tiles if tiles is None else self.parse_tile_list(list(tiles)))
         groups: dict[str, list[tuple]] = {}
-        for index in self.tile_indices():
+        for index in (i for i in self.tile_indices() if i in subset):
             groups.setdefault(self.tiles[index].ee_rotation, []).append(index)
         order: list[tuple] = []
         for members in groups.values():
@@ -376,6 +411,27 @@ class CGRASSceneModel(TaskSceneModel):
         cgras.calibration.marker_object_points for the orientation used)."""
         from cgras.calibration import marker_object_points
         return {m.id: marker_object_points(self.cell, m.id) for m in self.cell.tank.apriltags.markers}
+
+
+def _with_base_scene(data: Any, path: str) -> Any:
+    """`data` over its ``base_scene`` (top-level keys of `data` win); the base's relative
+    cell_config is made absolute, so it still names the base's file from here."""
+    if not isinstance(data, Mapping) or "base_scene" not in data:
+        return data
+    ref = data["base_scene"]
+    if not isinstance(ref, str) or not ref:
+        raise SceneConfigError(f"{path}: base_scene: expected the path of a scene file, got {ref!r}")
+    base_path = ref if os.path.isabs(ref) else os.path.join(os.path.dirname(os.path.abspath(path)), ref)
+    base = TaskSceneModel.read_file(base_path)
+    if not isinstance(base, Mapping) or "base_scene" in base:
+        raise SceneConfigError(f"{path}: base_scene: {base_path} must be a scene mapping without a base_scene "
+                               f"of its own")
+    merged = dict(base)
+    cell = merged.get("cell_config")
+    if isinstance(cell, str) and cell and not os.path.isabs(cell):
+        merged["cell_config"] = os.path.join(os.path.dirname(base_path), cell)
+    merged.update({k: v for k, v in data.items() if k != "base_scene"})
+    return merged
 
 
 def angle_difference(a: float, b: float) -> float:

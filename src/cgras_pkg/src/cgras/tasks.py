@@ -10,7 +10,9 @@ CalibrateTask      none                                   home, capture, detect,
 MoveNamedPoseTask  named_pose: 'home' or 'stow'           rise out of the water, home, the pose
 CaptureTask        tile_x, tile_y (or tile: [x, y])       converge over the tile, tilt, submerge,
                                                           capture
-CaptureAllTask     none                                   every tile, serpentine per rotation
+CaptureAllTask     none, or tiles: [[x, y], ...]          the scene's capture_tiles (every tile unless
+                                                          the scene says otherwise) or the given ones,
+                                                          serpentine per rotation
 =================  =====================================  ==========================================
 
 Validators run before anything moves: a bad parameter makes the task INVALID with the reason
@@ -53,10 +55,10 @@ class CaptureTask(Task):
 
 
 class CaptureAllTask(Task):
-    """Capture every tile, in the scene's capture order."""
+    """Capture the scene's capture tiles (or `tiles`, [[tile_x, tile_y], ...]) in capture order."""
 
-    def __init__(self) -> None:
-        super().__init__(parameters={})
+    def __init__(self, tiles: Any = None) -> None:
+        super().__init__(parameters={} if tiles is None else {"tiles": tiles})
 
 
 TASK_NAMES = ("CalibrateTask", "MoveNamedPoseTask", "CaptureTask", "CaptureAllTask")
@@ -83,10 +85,16 @@ def validator_for(task_name: str, scene: CGRASSceneModel, *,
     if task_name == "CalibrateTask":
         return _no_parameters(task_name)
     if task_name == "CaptureAllTask":
-        base = _no_parameters(task_name)
-
         def validate_all(parameters: Mapping[str, Any]) -> Optional[str]:
-            return base(parameters) or (_calibrated(scene) if require_calibration else None)
+            unknown = sorted(set(parameters) - {"tiles"})
+            if unknown:
+                return f"unknown parameter(s) {unknown} (known: tiles)"
+            if "tiles" in parameters:
+                try:
+                    scene.parse_tile_list(parameters["tiles"])
+                except (ValueError, KeyError) as exc:
+                    return f"tiles: {str(exc).strip(chr(34))}"
+            return _calibrated(scene) if require_calibration else None
         return validate_all
     if task_name == "CaptureTask":
         def validate_capture(parameters: Mapping[str, Any]) -> Optional[str]:
