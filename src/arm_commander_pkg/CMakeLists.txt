@@ -40,5 +40,6 @@ catkin_install_python(PROGRAMS
   nodes/rosout
   nodes/state_publisher
   nodes/bag_recorder
+  nodes/prefixed_urdf
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY etc DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})

@@ -186,3 +186,36 @@ def prefix_urdf(urdf_text: str, prefix: str, base_pose: Optional[Sequence[float]
     if robot_name is not None:
         root.set("name", check_name(robot_name, "robot_name", error=InvalidInputError))
     return '<?xml version="1.0"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """``prefixed_urdf FILE PREFIX [--base-pose x y z r p y] [--keep world] [--robot-name N]``:
+    print the prefixed URDF (for ``<param name="robot_description" command="...">``, as xacro
+    would); FILE is a path or a package:// / file:// URL. Exit code 2 with the reason on error."""
+    import argparse
+    import sys
+
+    from arm_commander.validation.package_paths import resolve_resource
+
+    p = argparse.ArgumentParser(prog="prefixed_urdf", description=(
+        "Print a URDF with every link and joint prefixed (like ur_description's prefix argument), "
+        "placed at a base pose under the kept root link."))
+    p.add_argument("file", help="URDF file (path, package:// or file:// URL)")
+    p.add_argument("prefix", help="name prefix, e.g. arm2_")
+    p.add_argument("--base-pose", type=float, nargs=6, default=None, metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
+                   help="the robot's base under the root link (m, rad; default: unchanged)")
+    p.add_argument("--keep", default="world", help="comma-separated links left unprefixed (default: world)")
+    p.add_argument("--robot-name", default=None, help="name of the <robot> (default: unchanged)")
+    args = p.parse_args(argv)
+    try:
+        path = resolve_resource(args.file)
+        with open(path, encoding="utf-8") as fh:
+            text = fh.read()
+        keep = tuple(k.strip() for k in args.keep.split(",") if k.strip())
+        out = prefix_urdf(text, args.prefix, args.base_pose, keep=keep, urdf_dir=os.path.dirname(path),
+                          robot_name=args.robot_name)
+    except (InvalidInputError, ModelError, OSError, ValueError) as exc:
+        print(f"prefixed_urdf: {exc}", file=sys.stderr)
+        return 2
+    sys.stdout.write(out)
+    return 0
