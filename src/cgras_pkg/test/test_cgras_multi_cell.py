@@ -171,8 +171,9 @@ def test_arm2_calibrates_from_its_home_on_a_rendered_image(scenes, models, tmp_p
     q = np.asarray(scene.named_pose("home"))
     config = SimDriverConfig()
     names = [f"arm2_{n}" for n in config.joints.names]
+    limits = {f"arm2_{k}": v for k, v in config.joints.acceleration_limits.items()}
     joints = dataclasses.replace(config.joints, names=names, initial_positions=dict(zip(names, q, strict=True)),
-                                 acceleration_limits={f"arm2_{k}": v for k, v in config.joints.acceleration_limits.items()})
+                                 acceleration_limits=limits)
     config = config.replace(joints=joints, texture_dir=str(tmp_path_factory.getbasetemp() / "textures"),
                             camera=dataclasses.replace(config.camera, frame="arm2_camera_optical_frame"),
                             range_finder=dataclasses.replace(config.range_finder, frame="arm2_range_finder_frame"))
