@@ -2,12 +2,15 @@
 # missing first (scripts/setup.sh: apt, .venv, pinned PyPI packages, catkin_make).
 # `make demo-pickplace` runs the second application (conveyor pick-and-place); options through
 # PICKPLACE_ARGS, e.g. make demo-pickplace PICKPLACE_ARGS="--objects 10 --belt-speed 0.2 --arm panda".
+# `make demo-multi` runs two UR10s sharing one CGRAS tank in one sim world (launch/cell_multi.launch);
+# options through MULTI_ARGS, e.g. make demo-multi MULTI_ARGS="--real-time-factor 2 --sequential".
 SHELL := /bin/bash
 ENV := scripts/with-env.sh
 PYTEST_ARGS ?=
 PICKPLACE_ARGS ?=
+MULTI_ARGS ?=
 
-.PHONY: all setup build demo demo-pickplace test test-fast lint bench clean
+.PHONY: all setup build demo demo-pickplace demo-multi test test-fast lint bench clean
 all: demo
 
 setup:
@@ -20,6 +23,9 @@ demo: setup
 
 demo-pickplace: setup
 	@$(ENV) python -m pickplace.ros.mission $(PICKPLACE_ARGS)
+
+demo-multi: setup
+	@$(ENV) python -m cgras.ros.mission_multi $(MULTI_ARGS)
 
 # Two workers: every ROS-master test in one group, in order on one worker; the other tests by
 # file on the other (conftest.py).

@@ -1,0 +1,208 @@
+"""The two-arm CGRAS mission over ROS: what `make demo-multi` runs.
+
+Starts a private ROS master, launch/cell_multi.launch (two UR10s with cameras across one tank in
+one sim world, a commander and a CGRAS task server per arm, the workspace arbiter; headless, sim
+time, faster than real time) and a rosbag recorder, then sends each arm its mission at the same
+time (task_trees.ros.multi_mission): CalibrateTask, CaptureAllTask (the arm's share of the tiles,
+config/cgras_scene_<arm>.yaml capture_tiles), MoveNamedPoseTask stow. It writes runs/<timestamp>/:
+
+    summary.json              per arm its tasks, durations, calibration error, protective stops; the
+                              mission's sim and wall durations; the minimum distance between the
+                              arms over the run (their sphere models, from the bag's joint states)
+    <arm>/summary.json        that arm's part
+    <arm>/images/<task id>/   the arm's captures and their metadata
+    <arm>/tree/               the tree picture of the arm's task server
+    mission.bag               /arm1/joint_states /arm2/joint_states /tf /tf_static, each arm's safety
+                              mode, task status, range finder and calibration topics
+    logs/                     every process's output
+
+    scripts/with-env.sh python -m cgras.ros.mission_multi [--real-time-factor 4] [--sequential]
+
+--sequential runs arm1's whole mission, then arm2's (the other arm waits at stow): the baseline of
+bench/multi_arm.py. Exit code 0 only if every task of both arms SUCCEEDED, both calibrations are
+within tolerance, every tile was imaged once and no arm entered a protective stop.
+"""
+from __future__ import annotations
+
+import pathlib
+import sys
+from typing import Any, Callable, Dict, Optional, Sequence
+
+import numpy as np
+
+from cgras.ros.mission import MissionObserver, calibration_error
+from task_trees.ros.mission_runner import ARM_BAG_TOPICS, MissionError, mission_arguments, print_errors, run_dir_of
+from task_trees.ros.multi_mission import MultiArmMissionRunner, arm_bag_topics
+from task_trees.ros.task_goals import TaskGoal
+
+__all__ = ["CGRASMultiMission", "arm_distances", "run_multi_mission", "main", "ARMS"]
+
+ROOT = pathlib.Path(__file__).resolve().parents[5]  # cgras/ros/mission_multi.py -> the repository
+CELL_MULTI_LAUNCH = ROOT / "launch" / "cell_multi.launch"
+CELL_CONFIG = ROOT / "config" / "cgras_cell_multi.yaml"
+ARMS = ("arm1", "arm2")
+MISSION = (("CalibrateTask", {}), ("CaptureAllTask", {}), ("MoveNamedPoseTask", {"named_pose": "stow"}))
+BAG_TOPICS = arm_bag_topics(ARMS, ARM_BAG_TOPICS + ("sim/range_finder", "tank_calibration"))
+
+
+def scene_of(arm: str) -> Any:
+    from cgras.scene import CGRASSceneModel
+    return CGRASSceneModel.load(str(ROOT / "config" / f"cgras_scene_{arm}.yaml"))
+
+
+def robot_config_of(arm: str) -> str:
+    return str(ROOT / "config" / "robots" / "multi" / f"{arm}_ur10_camera.yaml")
+
+
+def arm_distances(bag_path: pathlib.Path, arms: Sequence[str] = ARMS, margin: float = 0.0,
+                  every: int = 1) -> Dict[str, Any]:
+    """The closest approach between two arms over a run: their sphere models
+    (`arm_commander.planning.arm_spheres.SphereModel`, radii + `margin`) at every joint state of
+    one arm against the latest of the other, read from the bag. Returns the minimum surface
+    distance [m] (negative: spheres overlap), its sim time and the number of states compared."""
+    import rosbag
+
+    from arm_commander.planning.arm_spheres import SphereModel
+    from arm_commander.planning.robot_config import RobotConfig
+    a, b = arms
+    models = {arm: SphereModel.from_robot(RobotConfig.load(robot_config_of(arm)).robot_model(), margin=margin)
+              for arm in (a, b)}
+    names = {arm: list(models[arm].robot.joint_names) for arm in (a, b)}
+    latest: Dict[str, Optional[np.ndarray]] = {a: None, b: None}
+    best, at, count = float("inf"), None, 0
+    with rosbag.Bag(str(bag_path)) as bag:
+        for i, (topic, msg, _t) in enumerate(bag.read_messages(topics=[f"/{a}/joint_states", f"/{b}/joint_states"])):
+            arm = a if topic == f"/{a}/joint_states" else b
+            position = dict(zip(msg.name, msg.position, strict=False))
+            if not all(n in position for n in names[arm]):
+                continue
+            latest[arm] = models[arm].centres([position[n] for n in names[arm]])
+            if latest[a] is None or latest[b] is None or i % every:
+                continue
+            gaps = (np.linalg.norm(latest[a][:, None, :] - latest[b][None, :, :], axis=2)
+                    - models[a].radii[:, None] - models[b].radii[None, :])
+            count += 1
+            gap = float(gaps.min())
+            if gap < best:
+                best, at = gap, msg.header.stamp.to_sec()
+    return {"min_distance_m": best if count else None, "at_sim_time": at, "states_compared": count,
+            "sphere_margin_m": margin, "arms": list(arms)}
+
+
+class CGRASMultiMission(MultiArmMissionRunner):
+    """Each arm: calibrate, capture its share of the tiles, stow; calibration errors, images and
+    the arms' minimum distance in the summary."""
+
+    name = "cgras-multi"
+    bag_topics = BAG_TOPICS
+
+    def __init__(self, run_dir: pathlib.Path, missions: Dict[str, Sequence], **kwargs: Any) -> None:
+        super().__init__(run_dir, CELL_MULTI_LAUNCH, missions, **kwargs)
+        self.scenes = {arm: scene_of(arm) for arm in self.arms}
+        self.stow = {arm: np.asarray(self.scenes[arm].named_pose("stow"), dtype=float) for arm in self.arms}
+
+    def make_arm_observer(self, arm: str) -> MissionObserver:
+        return MissionObserver(f"/{arm}/joint_states", f"/{arm}/ur_hardware_interface/safety_mode",
+                               f"/{arm}/scaled_pos_joint_traj_controller/follow_joint_trajectory",
+                               calibration=f"/{arm}/tank_calibration")
+
+    def wait_until_arm_ready(self, arm: str) -> None:
+        self.log(f"{arm}: task server up; waiting for the arm to rest at stow (init branch)")
+        if not self.observers[arm].wait_at_rest(self.stow[arm], self.startup_timeout):
+            raise MissionError(f"{arm} did not come to rest at stow within {self.startup_timeout:g} s")
+
+    def after_arm_task(self, arm: str, entry: dict, goal: TaskGoal) -> None:
+        if entry["name"] != "CalibrateTask":
+            return
+        from arm_commander.ros.arm_observer import wait_for
+        observer = self.observers[arm]
+        calibrated = wait_for(lambda: bool((observer.calibration or {}).get("calibrated")), 10.0)
+        calibration = observer.calibration or {}
+        if not calibrated:
+            self.arm_error(arm, "CalibrateTask succeeded but no calibrated tank pose was published")
+            return
+        part = self.summary["arms"][arm]
+        part["calibration"] = {**calibration_error(np.asarray(calibration["tank_pose_matrix"]), CELL_CONFIG),
+                               "tags": calibration.get("tag_ids"),
+                               "reprojection_error_px": calibration.get("reprojection_error_px")}
+        c = part["calibration"]
+        self.log(f"{arm}: calibration error {c['position_error_m'] * 1000:.2f} mm, {c['rotation_error_deg']:.3f} deg")
+
+    def finish(self, tasks_ok: bool) -> None:
+        if not tasks_ok:
+            return
+        for arm in self.arms:
+            if not self.summary["arms"][arm].get("calibration", {}).get("within_tolerance"):
+                self.arm_error(arm, "calibration error out of tolerance (or missing)")
+
+    def collect_outputs(self) -> None:
+        summary = self.summary
+        imaged: Dict[str, list] = {}
+        for arm in self.arms:
+            images = self.run_dir / arm / "images"
+            files = sorted(p.relative_to(self.run_dir).as_posix() for p in images.rglob("*.png")) \
+                if images.exists() else []
+            summary["arms"][arm]["images"] = files
+            imaged[arm] = [pathlib.Path(f).stem for f in files]
+            tree = self.run_dir / arm / "tree"
+            summary["arms"][arm]["tree_picture"] = sorted(p.relative_to(self.run_dir).as_posix()
+                                                          for p in tree.glob("*")) if tree.exists() else []
+        summary["images"] = [f for arm in self.arms for f in summary["arms"][arm]["images"]]
+        if summary.get("mission_sim_duration") is not None and all(
+                self.summary["arms"][a].get("tasks_ok") for a in self.arms) and self._captures_all():
+            everything = sorted(f"tile_{x}_{y}" for x, y in self.scenes[self.arms[0]].tile_indices())
+            got = sorted(t for arm in self.arms for t in imaged[arm])
+            if got != everything:
+                summary["errors"].append(f"the arms imaged {got}, not every tile once ({everything})")
+                summary["succeeded"] = False
+        bag = self.run_dir / "mission.bag"
+        if bag.exists():
+            try:
+                summary["arm_distance"] = arm_distances(bag, tuple(self.arms))
+            except Exception as exc:  # noqa: BLE001 - a figure of the run, not its outcome
+                summary["arm_distance"] = {"min_distance_m": None, "error": f"{type(exc).__name__}: {exc}"}
+            d = summary["arm_distance"].get("min_distance_m")
+            if d is not None:
+                self.log(f"minimum distance between the arms' sphere models: {d * 1000:.0f} mm")
+
+    def _captures_all(self) -> bool:
+        return all(any(n == "CaptureAllTask" and not p for n, p in self.missions[a]) for a in self.arms)
+
+
+def run_multi_mission(run_dir: pathlib.Path, *, real_time_factor: float = 4.0, gui: bool = False,
+                      concurrent: bool = True, task_timeout: float = 900.0, startup_timeout: float = 240.0,
+                      missions: Optional[Dict[str, Sequence]] = None, tick_rate_hz: float = 50.0,
+                      log: Callable[[str], None] = print) -> dict:
+    """Run the two-arm mission in a private ROS graph; the summary (also run_dir/summary.json)."""
+    missions = missions or {arm: MISSION for arm in ARMS}
+    runner = CGRASMultiMission(pathlib.Path(run_dir), missions, concurrent=concurrent, task_timeout=task_timeout,
+                               startup_timeout=startup_timeout, log=log,
+                               settings={"real_time_factor": real_time_factor, "tick_rate_hz": tick_rate_hz},
+                               launch_args={"real_time_factor": str(real_time_factor), "gui": str(gui).lower(),
+                                            "tick_rate_hz": str(tick_rate_hz)},
+                               launch_note=f"real-time factor {real_time_factor:g}, "
+                                           f"{'concurrent' if concurrent else 'one arm after the other'}")
+    return runner.run()
+
+
+def main(argv=None) -> int:
+    parser = mission_arguments(__doc__.splitlines()[0], ROOT / "runs")
+    parser.add_argument("--tick-rate-hz", type=float, default=50.0, help="tick rate of the CGRAS trees")
+    parser.add_argument("--sequential", action="store_true", help="arm1's whole mission, then arm2's")
+    args = parser.parse_args(argv)
+    run_dir = run_dir_of(args)
+    print(f"cgras multi-arm mission: output in {run_dir}", flush=True)
+    summary = run_multi_mission(run_dir, real_time_factor=args.real_time_factor, gui=args.gui,
+                                concurrent=not args.sequential, task_timeout=args.task_timeout,
+                                tick_rate_hz=args.tick_rate_hz, log=lambda s: print(s, flush=True))
+    distance = (summary.get("arm_distance") or {}).get("min_distance_m")
+    print(f"cgras multi-arm mission: {'SUCCEEDED' if summary['succeeded'] else 'FAILED'}; "
+          f"{len(summary.get('images', []))} images"
+          + (f", mission sim {summary['mission_sim_duration']:.1f} s" if "mission_sim_duration" in summary else "")
+          + (f", minimum distance between the arms {distance * 1000:.0f} mm" if distance is not None else ""))
+    print_errors(summary, "cgras multi-arm mission")
+    return 0 if summary["succeeded"] else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

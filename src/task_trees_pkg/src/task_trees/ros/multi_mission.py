@@ -1,0 +1,203 @@
+"""Several arms' missions on one ROS graph: one task server per arm, each in the arm's namespace.
+
+`MultiArmMissionRunner` is the `MissionRunner` (private master, one launch file, the bag, node
+deaths, summary.json) for a cell of several arms: ``missions`` maps each arm's namespace to its
+tasks; each arm's tasks go one after the other to ``/<arm>/<action>``, the arms at the same time
+(``concurrent=True``, one thread per arm) or one arm's whole mission after the other's
+(``concurrent=False``: the baseline a concurrent run is compared with). The run folder gets
+
+    summary.json          the settings, per arm its tasks, mission sim duration, trajectory and motion
+                          times, protective stops; the mission's sim and wall durations; node events
+    <arm>/summary.json    that arm's part (the same keys as a single-arm mission's summary)
+    mission.bag           every arm's topics (joint states, safety mode, task status) and /tf
+    <arm>/tree/           that arm's task server's tree picture (the launch file points it there)
+
+Applications fill in the per-arm hooks (`make_arm_observer`, `wait_until_arm_ready`,
+`after_arm_task`) and the run hooks of MissionRunner (`finish`, `collect_outputs`). Every wait has
+a wall-clock bound. The run fails when a task of any arm does not succeed, an arm enters a
+protective stop, a node dies or a hook reports an error.
+"""
+from __future__ import annotations
+
+import json
+import pathlib
+import sys
+import threading
+import time
+from typing import Any, Dict, Mapping, Sequence
+
+from arm_commander.ros.arm_observer import ArmObserver, wait_for
+from task_trees.ros.mission_runner import (
+    ARM_BAG_TOPICS,
+    MissionError,
+    MissionRunner,
+    Task,
+    node_deaths,
+    report_node_events,
+)
+from task_trees.ros.task_goals import TaskClient, TaskGoal
+
+__all__ = ["MultiArmMissionRunner", "arm_bag_topics"]
+
+
+def arm_bag_topics(arms: Sequence[str], per_arm: Sequence[str] = ARM_BAG_TOPICS) -> list:
+    """The bag topics of every arm: relative names under each arm's namespace, absolute once."""
+    topics: list = [t for t in per_arm if t.startswith("/")]
+    for arm in arms:
+        topics += [f"/{arm}/{t}" for t in per_arm if not t.startswith("/")]
+    return topics
+
+
+class MultiArmMissionRunner(MissionRunner):
+    """The missions of several arms in one graph (see the module docstring)."""
+
+    name = "multi-arm"
+
+    def __init__(self, run_dir: pathlib.Path, launch_file: pathlib.Path, missions: Mapping[str, Sequence[Task]], *,
+                 concurrent: bool = True, **kwargs: Any) -> None:
+        """``missions``: arm namespace -> its tasks [(name, parameters), ...]; other keywords as
+        MissionRunner's (``action``: the task action's name inside each arm's namespace)."""
+        if not missions:
+            raise ValueError("MultiArmMissionRunner: no arm in missions")
+        super().__init__(run_dir, launch_file, [], **kwargs)
+        self.arms = [str(a).strip("/") for a in missions]
+        self.missions = {a: [(str(n), dict(p)) for n, p in missions[arm]] for a, arm in zip(self.arms, missions, strict=True)}
+        self.concurrent = bool(concurrent)
+        self.summary["mission"] = {a: [{"name": n, "parameters": p} for n, p in m] for a, m in self.missions.items()}
+        self.summary["concurrent"] = self.concurrent
+        self.summary["arms"] = {a: {"tasks": [], "errors": []} for a in self.arms}
+        self.observers: Dict[str, ArmObserver] = {}
+        self.clients: Dict[str, TaskClient] = {}
+        self._lock = threading.Lock()
+
+    # -- hooks ----------------------------------------------------------------------------
+    def make_arm_observer(self, arm: str) -> ArmObserver:
+        """What watches one arm (after rospy.init_node)."""
+        return ArmObserver(f"/{arm}/joint_states", f"/{arm}/ur_hardware_interface/safety_mode",
+                           f"/{arm}/scaled_pos_joint_traj_controller/follow_joint_trajectory")
+
+    def wait_until_arm_ready(self, arm: str) -> None:
+        """After the arm's task server is up; raise MissionError if the arm does not get ready."""
+        if not self.observers[arm].wait_at_rest(None, self.startup_timeout):
+            raise MissionError(f"{arm} did not come to rest within {self.startup_timeout:g} s")
+
+    def after_arm_task(self, arm: str, entry: dict, goal: TaskGoal) -> None:
+        """After each task of an arm (``entry`` is in the arm's summary already; runs in the arm's
+        thread: touch only ``self.summary['arms'][arm]``)."""
+
+    def arm_error(self, arm: str, message: str) -> None:
+        """Record an error of one arm (thread-safe)."""
+        with self._lock:
+            self.summary["arms"][arm]["errors"].append(message)
+            self.summary["errors"].append(f"{arm}: {message}")
+
+    # -- the run --------------------------------------------------------------------------
+    def run(self) -> dict:
+        summary = super().run()
+        for arm in self.arms:
+            part = {"run_dir": summary["run_dir"], "arm": arm, "concurrent": self.concurrent,
+                    "mission": summary["mission"][arm], **summary["arms"][arm]}
+            (self.run_dir / arm).mkdir(parents=True, exist_ok=True)
+            (self.run_dir / arm / "summary.json").write_text(json.dumps(part, indent=2) + "\n")
+        return summary
+
+    def _run_in(self, ros: Any) -> None:
+        # long: the mission script, read top to bottom: start the graph, run every arm's tasks, record.
+        summary = self.summary
+        note = f" ({self.launch_note})" if self.launch_note else ""
+        self.log(f"ROS master {ros.master_uri}; starting {self.launch_file.parent.name}/{self.launch_file.name}"
+                 f"{note} with arms {', '.join(self.arms)}; logs in {self.run_dir / 'logs'}")
+        ros.launch(self.launch_file, **self.launch_args)
+        for arm in self.arms:
+            ros.wait_for_topic(f"/{arm}/joint_states", timeout=self.startup_timeout)
+        bag = ros.run([sys.executable, "-m", "arm_commander.ros.bag_recorder", "-O", str(self.run_dir / "mission.bag")]
+                      + ["/" + t.lstrip("/") for t in self.bag_topics], "rosbag")
+        import rospy
+        rospy.init_node(f"{self.name.replace('-', '_')}_mission", disable_signals=True)
+        for arm in self.arms:
+            self.observers[arm] = self.make_arm_observer(arm)
+        self.observer = self.observers[self.arms[0]]
+        self.after_launch()
+        for arm in self.arms:
+            action = f"/{arm}/{self.action}"
+            self.clients[arm] = TaskClient(action)
+            ros.wait_for_topic(f"{action}/status", timeout=self.startup_timeout)
+            if not self.clients[arm].wait_for_server(self.startup_timeout):
+                raise MissionError(f"no task server at {action} within {self.startup_timeout:g} s")
+        for arm in self.arms:
+            self.wait_until_arm_ready(arm)
+        sim0, wall0 = rospy.get_time(), time.monotonic()
+        ok = self._run_arms(sim0)
+        summary["mission_sim_duration"] = rospy.get_time() - sim0
+        summary["mission_wall_duration"] = time.monotonic() - wall0
+        summary["protective_stops"] = []
+        for arm in self.arms:
+            part = summary["arms"][arm]
+            part["trajectory_time"] = sum(t["trajectory_time"] for t in part["tasks"])
+            part["motion_time"] = sum(t["motion_time"] for t in part["tasks"])
+            part["protective_stops"] = [{"stamp": s, "mode": m, "message": msg}
+                                        for s, m, msg in self.observers[arm].protective_stops()]
+            summary["protective_stops"] += [{"arm": arm, **s} for s in part["protective_stops"]]
+        summary["trajectory_time"] = sum(summary["arms"][a]["trajectory_time"] for a in self.arms)
+        summary["motion_time"] = sum(summary["arms"][a]["motion_time"] for a in self.arms)
+        self.finish(ok)
+        for observer in self.observers.values():
+            observer.shutdown()
+        ros.stop(bag)
+        report_node_events(summary, ros.node_events(), self._log, f"{self.name} mission")
+        for arm in self.arms:
+            part = summary["arms"][arm]
+            part["succeeded"] = bool(part.get("tasks_ok") and not part["protective_stops"] and not part["errors"])
+        summary["succeeded"] = bool(ok and not summary["protective_stops"] and not summary["errors"])
+
+    def _run_arms(self, sim0: float) -> bool:
+        """Every arm's tasks, concurrently (one thread per arm) or one arm after the other; True
+        if every task succeeded."""
+        bound = self.task_timeout * max(len(m) for m in self.missions.values()) + 60.0
+        if not self.concurrent:
+            for arm in self.arms:
+                self._run_arm(arm, sim0)
+        else:
+            threads = [threading.Thread(target=self._run_arm, args=(arm, sim0), name=f"mission_{arm}", daemon=True)
+                       for arm in self.arms]
+            for t in threads:
+                t.start()
+            deadline = time.monotonic() + bound
+            for t, arm in zip(threads, self.arms, strict=True):
+                t.join(max(0.0, deadline - time.monotonic()))
+                if t.is_alive():
+                    self.arm_error(arm, f"its mission did not end within {bound:g} wall s")
+        return all(self.summary["arms"][a].get("tasks_ok") for a in self.arms)
+
+    def _run_arm(self, arm: str, sim0: float) -> None:
+        import rospy
+        part, observer, client = self.summary["arms"][arm], self.observers[arm], self.clients[arm]
+        part["tasks_ok"] = False
+        start = rospy.get_time()
+        try:
+            for name, parameters in self.missions[arm]:
+                before = observer.snapshot()
+                self.log(f"{arm}: {name} {json.dumps(parameters)} ...")
+                goal = client.run(name, parameters, timeout=self.task_timeout)
+                done = goal.done.is_set()
+                if done and not wait_for(observer.at_rest, 30.0):
+                    self.arm_error(arm, f"{name}: the arm was still moving 30 s after the result")
+                motion = ArmObserver.difference(before, observer.snapshot())
+                entry = {"name": name, "parameters": parameters, "state": goal.state or "NO RESULT",
+                         "result": goal.text, "completed": done, **goal.durations(), **motion}
+                part["tasks"].append(entry)
+                sim = entry["sim_duration"]
+                self.log(f"{arm}: {name}: {entry['state']}: {entry['result'][:300]}"
+                         + (f" (sim {sim:.1f} s, {motion['trajectories']} trajectories "
+                            f"{motion['trajectory_time']:.1f} s)" if sim is not None else ""))
+                if entry["state"] != "SUCCEEDED":
+                    return
+                self.after_arm_task(arm, entry, goal)
+            part["tasks_ok"] = True
+        except Exception as exc:  # noqa: BLE001 - one arm's failure is recorded, the other arm goes on
+            self.arm_error(arm, f"{type(exc).__name__}: {exc}")
+        finally:
+            end = rospy.get_time()
+            part["mission_sim_start"] = start - sim0
+            part["mission_sim_duration"] = end - start
+            part["node_deaths"] = node_deaths(self.ros.node_events()) if self.ros is not None else []
