@@ -61,7 +61,8 @@ class MultiArmMissionRunner(MissionRunner):
             raise ValueError("MultiArmMissionRunner: no arm in missions")
         super().__init__(run_dir, launch_file, [], **kwargs)
         self.arms = [str(a).strip("/") for a in missions]
-        self.missions = {a: [(str(n), dict(p)) for n, p in missions[arm]] for a, arm in zip(self.arms, missions, strict=True)}
+        self.missions = {a: [(str(n), dict(p)) for n, p in missions[arm]]
+                         for a, arm in zip(self.arms, missions, strict=True)}
         self.concurrent = bool(concurrent)
         self.summary["mission"] = {a: [{"name": n, "parameters": p} for n, p in m] for a, m in self.missions.items()}
         self.summary["concurrent"] = self.concurrent
