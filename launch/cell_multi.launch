@@ -31,6 +31,7 @@
   <arg name="output_dir" default="$(optenv ROS_HOME /tmp)/cgras_multi" doc="OUTPUT_DIR/ARM/images, OUTPUT_DIR/ARM/tree"/>
   <arg name="tick_rate_hz" default="50.0"/>
   <arg name="shared_workspace" default="/workspace_arbiter" doc="empty: no arbiter, no shared-workspace planning"/>
+  <arg name="task_servers" default="true" doc="false: no task servers (commanders only, for tests)"/>
   <arg name="respawn" default="true"/>
   <arg name="respawn_driver" default="$(arg respawn)"/>
   <arg name="respawn_delay" default="2.0"/>
@@ -58,6 +59,7 @@
     <arg name="use_sim_time" value="$(arg use_sim_time)"/>
     <arg name="output_dir" value="$(arg output_dir)"/>
     <arg name="tick_rate_hz" value="$(arg tick_rate_hz)"/>
+    <arg name="task_server" value="$(arg task_servers)"/>
     <arg name="respawn" value="$(arg respawn)"/>
     <arg name="respawn_delay" value="$(arg respawn_delay)"/>
   </include>
@@ -69,6 +71,7 @@
     <arg name="use_sim_time" value="$(arg use_sim_time)"/>
     <arg name="output_dir" value="$(arg output_dir)"/>
     <arg name="tick_rate_hz" value="$(arg tick_rate_hz)"/>
+    <arg name="task_server" value="$(arg task_servers)"/>
     <arg name="respawn" value="$(arg respawn)"/>
     <arg name="respawn_delay" value="$(arg respawn_delay)"/>
   </include>

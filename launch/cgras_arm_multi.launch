@@ -23,6 +23,7 @@
   <arg name="initial_pose" default="stow"/>
   <arg name="commander_ready_timeout" default="120.0"/>
   <arg name="tf_publish_frequency" default="50.0"/>
+  <arg name="task_server" default="true" doc="false: no task server (the commander alone, for tests)"/>
   <arg name="respawn" default="true"/>
   <arg name="respawn_delay" default="2.0"/>
 
@@ -46,7 +47,7 @@
     <arg name="respawn" value="$(arg respawn)"/>
     <arg name="respawn_delay" value="$(arg respawn_delay)"/>
   </include>
-  <include file="$(dirname)/task_server.launch">
+  <include if="$(arg task_server)" file="$(dirname)/task_server.launch">
     <arg name="namespace" value="$(arg arm)"/>
     <arg name="factory" value="cgras.ros.task_factory:build_cgras_task_manager"/>
     <arg name="factory_args" value="{scene_config: '$(arg scene_config)', output_dir: '$(arg output_dir)/$(arg arm)/images', name: 'cgras_$(arg arm)', tick_rate_hz: $(arg tick_rate_hz), initial_pose: '$(arg initial_pose)', range_topic: 'sim/range_finder', capture_service: 'sim/camera/capture', calibration_topic: 'tank_calibration'}"/>
