@@ -31,7 +31,8 @@ def _nodes(launch: str, *args: str) -> dict:
     ("cgras.launch", ALL_NODES), ("pickplace.launch", ALL_NODES | {"perception"}),
     ("arm.launch", ALL_NODES - {"task_server"}),
     ("sim.launch", {"sim_driver", "robot_state_publisher"}), ("commander.launch", {"commander"}),
-    ("task_server.launch", {"task_server"})])
+    ("task_server.launch", {"task_server"}),
+    ("cell_multi.launch", {"sim_driver", "workspace_arbiter", "robot_state_publisher", "commander", "task_server"})])
 def test_no_node_is_required_and_every_node_respawns_by_default(launch, expected):
     nodes = _nodes(launch)
     assert set(nodes) == expected
