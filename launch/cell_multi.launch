@@ -13,16 +13,17 @@
   between the arms is a protective stop of both), each with ur_robot_driver's interfaces in its
   namespace (/arm1/joint_states, /arm1/scaled_pos_joint_traj_controller/follow_joint_trajectory,
   /arm1/ur_hardware_interface/..., /arm1/sim/camera/capture, ...). The workspace arbiter
-  (/workspace_arbiter) reads the same file: each commander plans around the other arms' current
-  spheres and reserved sweeps, and a move that would cross another arm's waits (bounded) for it.
+  (/workspace_arbiter): each commander plans around the other arms' current
+  spheres and reserved sweeps, and a move that would cross another arm's waits (bounded) for it;
+  its arms (name, robot config, joint states) are listed below.
   Each arm (launch/cgras_arm_multi.launch): state publisher, commander (/arm1/commander, frames it
   broadcasts prefixed: arm1_cgras_tank), task server (/arm1/task). Adding an arm: an entry in
-  arms_file, its prefixed URDF and robot config (python -m arm_commander.planning.robot_prefix),
+  arms_file and in the arbiter's arms, its prefixed URDF and robot config (python -m arm_commander.planning.robot_prefix),
   its scene and one include block below.
 -->
 <launch>
   <arg name="config_dir" default="$(dirname)/../config"/>
-  <arg name="arms_file" default="$(arg config_dir)/cell_multi.yaml" doc="the arms: the sim driver's robots, the arbiter's arms"/>
+  <arg name="arms_file" default="$(arg config_dir)/cell_multi.yaml" doc="the arms the sim driver hosts (its robots parameter)"/>
   <arg name="cell_config" default="$(arg config_dir)/cgras_cell_multi.yaml"/>
   <arg name="driver_config" default="$(arg config_dir)/sim_driver.yaml" doc="sim_driver parameters every robot shares (its prefix applied)"/>
   <arg name="use_sim_time" default="true"/>
@@ -40,7 +41,7 @@
   <node name="sim_driver" pkg="arm_commander_pkg" type="sim_driver" output="screen"
         respawn="$(arg respawn_driver)" respawn_delay="$(arg respawn_delay)">
     <rosparam command="load" file="$(arg driver_config)"/>
-    <rosparam command="load" file="$(arg arms_file)" subst_value="true"/>
+    <rosparam command="load" file="$(arg arms_file)"/>
     <param name="gui" value="$(arg gui)"/>
     <param name="real_time_factor" value="$(arg real_time_factor)"/>
     <param name="cell_config" value="cgras.cell:cell_description"/>
@@ -48,7 +49,10 @@
   </node>
   <node if="$(eval shared_workspace != '')" name="$(eval shared_workspace.strip('/'))" pkg="arm_commander_pkg"
         type="workspace_arbiter" output="screen" respawn="$(arg respawn)" respawn_delay="$(arg respawn_delay)">
-    <rosparam command="load" file="$(arg arms_file)" subst_value="true"/>
+    <rosparam param="arms" subst_value="true">
+      - {name: arm1, robot_config: $(arg config_dir)/robots/multi/arm1_ur10_camera.yaml, joint_states: /arm1/joint_states}
+      - {name: arm2, robot_config: $(arg config_dir)/robots/multi/arm2_ur10_camera.yaml, joint_states: /arm2/joint_states}
+    </rosparam>
   </node>
 
   <include file="$(dirname)/cgras_arm_multi.launch">
