@@ -32,6 +32,7 @@
   <arg name="joint_states_topic" default="" doc="the driver's joint states; empty: the robot config's driver section"/>
   <arg name="trajectory_action" default="" doc="the driver's control_msgs/FollowJointTrajectory action; empty: the robot config's (UR: scaled_pos_joint_traj_controller/follow_joint_trajectory)"/>
   <arg name="tf_rate" default="10.0" doc="/tf broadcast rate of scene objects and custom frames [Hz]"/>
+  <arg name="frame_prefix" default="" doc="prefix of the frames this commander puts on /tf (objects, custom and cell frames), e.g. arm1_ when several arms share one /tf tree"/>
   <arg name="respawn" default="true" doc="restart the node when it dies (run-time scene changes are lost)"/>
   <arg name="respawn_delay" default="2.0" doc="wall s between its death and its restart"/>
 
@@ -48,6 +49,7 @@
       <param name="joint_states_topic" value="$(arg joint_states_topic)"/>
       <param name="trajectory_action" value="$(arg trajectory_action)"/>
       <param name="tf_rate" value="$(arg tf_rate)"/>
+      <param name="frame_prefix" value="$(arg frame_prefix)"/>
     </node>
   </group>
 </launch>

@@ -7,6 +7,8 @@ until /tf carries it (the registry's stamp, the "fence"). Poses of robot links a
 the latest joint state with the robot model when the core has one (what MoveIt's
 move_group_interface does with its RobotState); frames carried by the robot are left to the
 node, as it computes them from its joint state when it detaches or plans, so both agree.
+A node's ``~frame_prefix`` is undone here: the registry and the API use the commander's own
+names, tf2 lookups the prefixed ones (:mod:`arm_commander.ros.frame_prefix`).
 """
 from __future__ import annotations
 
@@ -20,6 +22,7 @@ import tf2_ros
 from arm_commander_pkg.msg import FrameRegistry
 
 from arm_commander.ros.convert import matrix_from_transform
+from arm_commander.ros.frame_prefix import tf_name, unprefixed_parents
 
 __all__ = ["FrameView", "FRAME_REGISTRY_WAIT"]
 
@@ -34,10 +37,12 @@ class FrameView:
         registry_topic: the node's latched FrameRegistry topic.
         planning_frame: the node's planning frame.
         tf_timeout: wall seconds to wait for tf data of a frame (then the caller asks the node).
+        frame_prefix: the node's ``~frame_prefix`` (its own frames' prefix on /tf and in the registry).
     """
 
-    def __init__(self, registry_topic: str, planning_frame: str, tf_timeout: float) -> None:
+    def __init__(self, registry_topic: str, planning_frame: str, tf_timeout: float, frame_prefix: str = "") -> None:
         self.planning_frame = planning_frame
+        self.frame_prefix = frame_prefix
         self.tf_timeout = tf_timeout
         self._registry: Optional[FrameRegistry] = None
         self._cond = threading.Condition()
@@ -85,7 +90,7 @@ class FrameView:
 
     def registry_frames(self) -> Dict[str, str]:
         """Registry frame -> its parent frame (objects: the planning frame; attached objects: their
-        link; custom frames: their parent)."""
+        link; custom frames: their parent), in the commander's own (unprefixed) names."""
         with self._cond:
             reg = self._registry
         if reg is None:
@@ -93,11 +98,15 @@ class FrameView:
         out = {n: reg.planning_frame for n in reg.objects}
         out.update(zip(reg.attached_objects, reg.attached_links, strict=False))
         out.update(zip(reg.custom_frames, reg.custom_parents, strict=False))
-        return out
+        return unprefixed_parents(out, self.frame_prefix)
 
     def transform(self, parent: str, child: str) -> Optional[np.ndarray]:
         """T_parent_child from tf2, at least as new as the changes made through this core; None
-        when tf2 does not have it within tf_timeout."""
+        when tf2 does not have it within tf_timeout. Names are the commander's own: its frames are
+        looked up by their prefixed /tf names."""
+        if self.frame_prefix:
+            own = self.registry_frames()
+            parent, child = tf_name(parent, own, self.frame_prefix), tf_name(child, own, self.frame_prefix)
         fence = self._fence
         deadline = time.monotonic() + self.tf_timeout
         while True:

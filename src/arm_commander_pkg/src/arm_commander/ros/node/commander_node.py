@@ -54,6 +54,11 @@ Parameters (private):
   reset_timeout (10.0)     wait for the dashboard and the robot state on reset_robot [wall s]
   state_timeout (1.0)      lower bound of state_sync_timeout (kept for compatibility) [wall s]
   tf_rate (10.0)           /tf re-broadcast of the frames [Hz of ROS time]
+  frame_prefix ("")        put before every frame this node broadcasts on /tf and lists in the
+                           registry that is not a robot link nor the planning frame (objects,
+                           attached objects, custom and cell frames): two arms' commanders with
+                           one cell publish arm1_<frame> and arm2_<frame>; the API and services
+                           keep the unprefixed names (arm_commander.ros.frame_prefix)
   marker_period (1.0)      re-publication of the markers [s]; 0 = on change only
   cancel_timeout (5.0)     wait for the driver to confirm a stop [wall s]
   deadline_margin (5.0)    ROS seconds after a trajectory's end before it counts as hung
@@ -98,6 +103,7 @@ from arm_commander.moves.scene_colours import SceneColours
 from arm_commander.planning.driver_interfaces import DriverInterfaces, with_overrides
 from arm_commander.planning.end_effector_config import parse_end_effector_commands
 from arm_commander.planning.robot_config import RobotConfig
+from arm_commander.planning.urdf_prefix import check_prefix
 from arm_commander.ros.action_util import guarded_service
 from arm_commander.ros.errors import CommanderNodeError
 from arm_commander.ros.joint_states import JointStateMonitor
@@ -139,6 +145,7 @@ class NodeParams:
     reset_timeout: float = spec(10.0, positive=True)
     state_timeout: float = spec(1.0, **_PERIOD)
     tf_rate: float = spec(10.0, positive=True)
+    frame_prefix: str = ""
     marker_period: float = spec(1.0, **_PERIOD)
     cancel_timeout: float = spec(5.0, **_PERIOD)
     deadline_margin: float = spec(5.0, **_PERIOD)
@@ -164,6 +171,7 @@ class NodeParams:
             if path and not os.path.isfile(path):
                 raise ValueError(f"{key} = {path!r}: no such file")
         merged(self.names, "names")
+        check_prefix(self.frame_prefix, "frame_prefix")
 
     def named_pose_area(self) -> AllowedDirs:
         """Where the named-pose services may read and write (see the module docstring)."""
@@ -231,7 +239,8 @@ class CommanderNode:
                                                       joint_state_age=self.state.age_wall,
                                                       joint_state_topic=self.state.topic,
                                                       driver_timeout=p.driver_timeout)
-        self.frames = FrameBroadcaster(group, self.scene_lock, names["frame_registry"], p.tf_rate)
+        self.frames = FrameBroadcaster(group, self.scene_lock, names["frame_registry"], p.tf_rate,
+                                       frame_prefix=p.frame_prefix)
         self.colours = SceneColours()   # display colours (rgba=): the scene services set, the markers draw
         self.markers = SceneMarkerPublisher(names["scene_markers"], lambda: group.scene, p.marker_period,
                                             scene_lock=self.scene_lock, colours=self.colours)
@@ -291,7 +300,7 @@ class CommanderNode:
                 "robot_blocked": self.robot_state.monitor.blocking_reason(),
                 "driver_interfaces": self.driver.as_dict(),
                 "active_motion_goal": self.arbiter.active, "interfaces": self.names,
-                "default_scaling": self.default_scaling}
+                "default_scaling": self.default_scaling, "frame_prefix": self.params.frame_prefix}
 
     def wait_for_driver(self, timeout: float) -> bool:
         """Block (in the main thread, the callbacks keep running) until the driver is up."""

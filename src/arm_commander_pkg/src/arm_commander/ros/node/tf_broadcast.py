@@ -4,7 +4,9 @@ frame, the cell's frames included) and latches the FrameRegistry that lists them
 A move can then be given relative to a cell frame or any object, by this commander or by any
 node through tf2. Frames are re-broadcast periodically on /tf (not /tf_static): attached objects
 move with the arm, and a removed frame must stop being published (a static transform would stay
-latched forever). After every change the node calls :meth:`FrameBroadcaster.changed`, which
+latched forever). With a ``frame_prefix`` (several commanders on one /tf tree) every frame but the
+robot's links and the planning frame is broadcast and registered as ``<prefix><name>``
+(:mod:`arm_commander.ros.frame_prefix`). After every change the node calls :meth:`FrameBroadcaster.changed`, which
 broadcasts at once and publishes the registry with the stamp of that broadcast, so a client knows
 from when on /tf carries the change.
 
@@ -22,6 +24,7 @@ import tf2_ros
 from arm_commander_pkg.msg import FrameRegistry
 
 from arm_commander.ros.convert import transform_stamped
+from arm_commander.ros.frame_prefix import prefixed_frames
 from arm_commander.validation.checks import finite_float
 
 FrameList = List[Tuple[str, str, np.ndarray]]
@@ -58,12 +61,14 @@ class FrameBroadcaster:
     """/tf broadcaster of ``frames()`` at ``rate`` Hz plus the latched FrameRegistry topic.
 
     ``lock`` is held while ``frames()`` is read (the node's scene lock, so a half-applied
-    change is never broadcast).
+    change is never broadcast). ``frame_prefix`` is put before the commander's own frame names on
+    /tf and in the registry (see the module docstring).
     """
 
     def __init__(self, group, lock, registry_topic: str, rate: float,
-                 frames: Callable[[object], FrameList] = move_group_frames):
+                 frames: Callable[[object], FrameList] = move_group_frames, frame_prefix: str = ""):
         rate = finite_float(rate, "tf_rate [Hz]", positive=True)
+        self.frame_prefix = frame_prefix
         self._group = group
         self._lock = lock
         self._frames = frames
@@ -82,7 +87,8 @@ class FrameBroadcaster:
         return self._version
 
     def _broadcast(self):
-        """Send every frame with a fresh stamp; returns (stamp, frames) (None if none to send)."""
+        """Send every frame (prefixed) with a fresh stamp; returns (stamp, frames) with the frames
+        in the commander's own names (stamp None if they cannot be listed)."""
         try:
             with self._lock:
                 frames = self._frames(self._group)
@@ -92,8 +98,8 @@ class FrameBroadcaster:
         with self._send_lock:
             stamp = self._stamps.next()
             if frames:
-                self._broadcaster.sendTransform([transform_stamped(T, parent, child, stamp)
-                                                 for parent, child, T in frames])
+                self._broadcaster.sendTransform([transform_stamped(T, parent, child, stamp) for parent, child, T
+                                                 in prefixed_frames(frames, self.frame_prefix)])
         return stamp, frames
 
     def changed(self) -> None:
@@ -107,15 +113,17 @@ class FrameBroadcaster:
             msg = FrameRegistry(version=version, stamp=stamp, planning_frame=self._group.planning_frame)
             scene = self._group.scene
             attached = scene.attached_objects
-            for parent, child, _ in frames:
+            # Classified by the own names, registered by the /tf names.
+            for (parent, child, _), (tf_parent, tf_child, _) in zip(
+                    frames, prefixed_frames(frames, self.frame_prefix), strict=True):
                 if child in attached:
-                    msg.attached_objects.append(child)
-                    msg.attached_links.append(parent)
+                    msg.attached_objects.append(tf_child)
+                    msg.attached_links.append(tf_parent)
                 elif parent == scene.frame and child in scene.objects:
-                    msg.objects.append(child)
+                    msg.objects.append(tf_child)
                 else:
-                    msg.custom_frames.append(child)
-                    msg.custom_parents.append(parent)
+                    msg.custom_frames.append(tf_child)
+                    msg.custom_parents.append(tf_parent)
             self._registry_pub.publish(msg)
 
     def shutdown(self) -> None:
