@@ -15,7 +15,7 @@ from __future__ import annotations
 import os
 import re
 import xml.etree.ElementTree as ET
-from typing import Dict, Iterable, Optional, Sequence
+from typing import Dict, Iterable, Mapping, Optional, Sequence
 
 import numpy as np
 
@@ -60,26 +60,36 @@ def _parse(urdf_text: str) -> ET.Element:
     return root
 
 
+def _rename(element: ET.Element, attr: str, names: Mapping[str, str]) -> None:
+    """Rename ``element``'s attribute ``attr`` through ``names`` (left alone when not in it)."""
+    value = element.get(attr)
+    if value is not None and value in names:
+        element.set(attr, names[value])
+
+
+def _prefix_attr(element: ET.Element, attr: str, prefix: str) -> None:
+    value = element.get(attr)
+    if value:
+        element.set(attr, prefix + value)
+
+
 def _rename_references(root: ET.Element, prefix: str, links: Dict[str, str], joints: Dict[str, str]) -> None:
     """Rename every reference to a link or joint below ``root`` (not the definitions); the
     transmissions and their actuators are prefixed too (as ur_description's are)."""
     both = {**links, **joints}
     for element in root.iter():
-        if element.tag in ("parent", "child") and element.get("link") in links:
-            element.set("link", links[element.get("link")])
-        elif element.tag == "mimic" and element.get("joint") in joints:
-            element.set("joint", joints[element.get("joint")])
-        elif element.get("reference") in both:       # <gazebo reference="link_or_joint">
-            element.set("reference", both[element.get("reference")])
+        if element.tag in ("parent", "child"):
+            _rename(element, "link", links)
+        elif element.tag == "mimic":
+            _rename(element, "joint", joints)
+        else:
+            _rename(element, "reference", both)       # <gazebo reference="link_or_joint">
     for transmission in root.findall("transmission"):
-        if transmission.get("name"):
-            transmission.set("name", prefix + transmission.get("name"))
+        _prefix_attr(transmission, "name", prefix)
         for joint in transmission.iter("joint"):
-            if joint.get("name") in joints:
-                joint.set("name", joints[joint.get("name")])
+            _rename(joint, "name", joints)
         for actuator in transmission.iter("actuator"):
-            if actuator.get("name"):
-                actuator.set("name", prefix + actuator.get("name"))
+            _prefix_attr(actuator, "name", prefix)
 
 
 def _number(value: float) -> str:
@@ -152,10 +162,10 @@ def prefix_urdf(urdf_text: str, prefix: str, base_pose: Optional[Sequence[float]
     """
     prefix = check_prefix(prefix)
     root = _parse(urdf_text)
-    link_names = [link.get("name") for link in root.findall("link")]
-    joint_names = [joint.get("name") for joint in root.findall("joint")]
-    if None in link_names or None in joint_names:
+    if any(e.get("name") is None for e in root.findall("link") + root.findall("joint")):
         raise ModelError("URDF: a <link> or <joint> has no name attribute")
+    link_names = [str(link.get("name")) for link in root.findall("link")]
+    joint_names = [str(joint.get("name")) for joint in root.findall("joint")]
     where = f"URDF {root.get('name')!r}"
     missing = [k for k in keep if k not in link_names]
     if missing:
@@ -172,9 +182,9 @@ def prefix_urdf(urdf_text: str, prefix: str, base_pose: Optional[Sequence[float]
         raise ModelError(f"{where}: prefix {prefix!r} makes names clash (or the URDF repeats one): "
                          f"{sorted({n for n in renamed if renamed.count(n) > 1})[:5]}")
     for element in root.findall("link"):
-        element.set("name", links[element.get("name")])
+        _rename(element, "name", links)
     for element in root.findall("joint"):
-        element.set("name", joints[element.get("name")])
+        _rename(element, "name", joints)
     _rename_references(root, prefix, links, joints)
     if base_pose is not None:
         if roots[0] not in keep:
