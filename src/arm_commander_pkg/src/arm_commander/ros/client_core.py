@@ -138,14 +138,13 @@ class RosCore(client_end_effector.EndEffectorClient, TrackingCore, CommanderCore
         self._ee = info.end_effector_link
         self._links = tuple(info.link_names)
         self._robot_name = info.robot_name
-        extras = json.loads(info.info_json or "{}")
-        scaling = extras.get("default_scaling")   # the node's robot config's
+        scaling = (extras := json.loads(info.info_json or "{}")).get("default_scaling")   # the node's robot config's
         self._default_scaling = (float(scaling[0]), float(scaling[1])) if scaling else super().default_scaling()
         self.robot = self._load_robot_model()
 
         self.state = JointStateMonitor(joint_states_topic, self._joint_names, self.joint_states)
         self.frames = FrameView(self.names["frame_registry"], self._planning_frame, self.tf_timeout,
-                                frame_prefix=str(extras.get("frame_prefix") or ""))   # the node's ~frame_prefix
+                                str(extras.get("frame_prefix") or ""))   # the node's ~frame_prefix
         self.tf_buffer = self.frames.tf_buffer
         self.motion = MotionClient(self.names, self.ns, self.joint_states, state_sync_timeout=self.state_sync_timeout,
                                    lost_node_timeout=self.lost_node_timeout, core_id=self.core_id)
