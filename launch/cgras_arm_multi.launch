@@ -35,8 +35,10 @@
     </node>
     <!-- the commander node's multi-arm parameters (launch/commander.launch has no args for them) -->
     <param name="commander/frame_prefix" value="$(arg frame_prefix)"/>
-    <param name="commander/shared_workspace" value="$(arg shared_workspace)"/>
-    <param name="commander/arm_name" value="$(arg arm)"/>
+    <group if="$(eval shared_workspace != '')">
+      <param name="commander/shared_workspace" value="$(arg shared_workspace)"/>
+      <param name="commander/arm_name" value="$(arg arm)"/>
+    </group>
   </group>
   <include file="$(dirname)/commander.launch">
     <arg name="namespace" value="$(arg arm)"/>
