@@ -27,24 +27,20 @@ lacks is a ConfigError naming it.
 """
 from __future__ import annotations
 
-import os
 import queue
-import tempfile
 import threading
 import traceback
 from concurrent.futures import Future
 from dataclasses import dataclass
-from typing import Callable, Dict, Hashable, Optional, Set, Tuple
+from typing import Any, Callable, Dict, Hashable, List, Optional, Set, Tuple
 
 import numpy as np
 
-from arm_commander.sim import plugins
-from arm_commander.sim.camera import Camera, PinholeModel
 from arm_commander.sim.captures import CameraCaptures
-from arm_commander.sim.config import CameraConfig, ConfigError, RangeFinderConfig, SimDriverConfig
-from arm_commander.sim.contacts import ContactMonitor, describe_contacts
+from arm_commander.sim.config import ConfigError, SimDriverConfig
+from arm_commander.sim.contacts import Contact, ContactMonitor, describe_contacts
 from arm_commander.sim.controllers import ControllerManager
-from arm_commander.sim.fixed_cameras import build_fixed_cameras, fixed_camera_specs
+from arm_commander.sim.driver_build import HostedIn, build_world
 from arm_commander.sim.io import IOState
 from arm_commander.sim.joint_limits import JointLimits, limits_from_urdf
 from arm_commander.sim.listener import CapturedImage, DriverListener, DriverStatus, Feedback
@@ -86,15 +82,25 @@ class SimDriver(SimOnlyBodies, CameraCaptures, URController):
     `URController`'s (`dashboard`, `set_speed_slider`, `set_io`, `switch_controllers`,
     `velocity_command`, `trigger_protective_stop`, `robot_state`)."""
 
+    # Set by `build_world` (sim/driver_build.py).
+    contacts: ContactMonitor
+    range_finder: Optional[RangeFinder]
+    cell_bodies: Any
+    cell_plugins: List[Any]
+    plugins: List[Any]
+    _step_hooks: List[Callable[..., None]]
+
     def __init__(self, config: SimDriverConfig, urdf_text: str, listener: Optional[DriverListener] = None,
                  cell=None, package_resolver: Optional[Callable[[str], str]] = None,
-                 add_bodies: Optional[Callable[[SimWorld], None]] = None, urdf_dir: Optional[str] = None):
+                 add_bodies: Optional[Callable[[SimWorld], None]] = None, urdf_dir: Optional[str] = None,
+                 hosted: Optional[HostedIn] = None):
         """Build the world: robot from `urdf_text`, the cell from `cell` (an
         arm_commander.cell.CellDescription, or None for the robot alone; its sim plug-ins and
         those of `config.sim_plugins` are loaded and run), then `add_bodies(world)`
         (extra named bodies, e.g. for tests). `urdf_dir`: directory that relative mesh paths of
         the URDF are relative to. Raises ConfigError / RobotDescriptionError naming the problem,
-        including an initial configuration outside the limits or in contact."""
+        including an initial configuration outside the limits or in contact. `hosted`: the
+        robot joins a shared world (`arm_commander.sim.multi.MultiRobotSim`; `sim/driver_build.py`)."""
         # long: one attribute per line for the driver's parts (world, motion, UR controller, rates).
         self.config = config
         self.listener = listener or DriverListener()
@@ -113,9 +119,10 @@ class SimDriver(SimOnlyBodies, CameraCaptures, URController):
                                   f"[{self.limits.lower[j]}, {self.limits.upper[j]}]")
         self.world = SimWorld(urdf_text, names, config.physics_dt, config.gravity, gui=config.gui,
                               package_resolver=package_resolver,
-                              self_collision=config.safety.check_self_collision, urdf_dir=urdf_dir)
+                              self_collision=config.safety.check_self_collision, urdf_dir=urdf_dir,
+                              client=None if hosted is None else hosted.client)
         try:
-            self._build_world(cell, add_bodies, q0)
+            build_world(self, cell, add_bodies, q0, hosted)
         except Exception:
             self.world.close()
             raise
@@ -150,62 +157,8 @@ class SimDriver(SimOnlyBodies, CameraCaptures, URController):
         self._status_steps = max(1, int(round(config.physics_rate / config.status_rate)))
         self._last_status: Optional[DriverStatus] = None
         self._goal_start = 0.0
+        self._velocity_mode = False
         self.measurement = self.world.measure()
-
-    def _build_world(self, cell, add_bodies, q0) -> None:
-        config, world = self.config, self.world
-        self.cell_bodies = None
-        if cell is not None:
-            from arm_commander.sim.cell_bodies import build_cell  # the cell's bodies are another module's business
-            mesh_dir = config.texture_dir or os.path.join(tempfile.gettempdir(), "arm_commander_cell_meshes")
-            bodies = self.cell_bodies = build_cell(world.client_id, cell, mesh_dir,
-                                                   use_true_pose=config.use_true_cell_pose)
-            for name, body_id in bodies.bodies.items():
-                world.add_body_name(body_id, name)
-        specs = (tuple(cell.sim_plugins) if cell is not None else ()) + tuple(config.sim_plugins)
-        self.plugins = plugins.load_plugins(specs, cell)
-        self._step_hooks = plugins.step_hooks(self.plugins)
-        plugins.after_world_built(self.plugins, world, self.cell_bodies)
-        if add_bodies is not None:
-            add_bodies(world)
-        world.reset_joints(q0)
-        world.command(q0, np.zeros(len(q0)), config.control.position_gain, config.control.velocity_gain)
-        safety = config.safety
-        self.contacts = ContactMonitor(world, safety.contact_distance, safety.allowed_contacts,
-                                       safety.check_self_collision, safety.reset_depth_margin,
-                                       plugins.contact_hooks(self.plugins))
-        world.client.performCollisionDetection()
-        touching = self.contacts.current_contacts()
-        if touching:
-            raise ConfigError(f"joints.initial_positions: the arm starts in contact: {describe_contacts(touching)}")
-        rf = config.range_finder
-        self.range_finder: Optional[RangeFinder] = None
-        if self._sensor_frame("range_finder", rf.frame, RangeFinderConfig.frame):
-            self.range_finder = RangeFinder(world, rf.frame, rf.min_range, rf.max_range)
-        cam = config.camera
-        self.camera: Optional[Camera] = None
-        if self._sensor_frame("camera", cam.frame, CameraConfig.frame):
-            self.camera = Camera(world, cam.frame, PinholeModel(cam.width, cam.height, cam.vertical_fov_deg,
-                                                                cam.near, cam.far),
-                                 plugins.image_hooks(self.plugins))
-        self._fixed_specs = fixed_camera_specs(cell)
-        self.fixed_cameras = build_fixed_cameras(world, self.cell_bodies, self._fixed_specs,
-                                                 plugins.image_hooks(self.plugins))
-        with self._body_names_lock:
-            self._reserved_body_names.update(world.body_names.values())
-
-    def _sensor_frame(self, sensor: str, frame: str, default: str) -> bool:
-        """Whether the sensor is enabled (see the module docstring)."""
-        if not frame:
-            return False
-        if frame in self.world.link_index:
-            return True
-        if frame == default:
-            self.listener.on_log("info", f"{sensor} disabled: the robot has no link {frame!r} "
-                                         f"(set {sensor}.frame to one of its links to enable it)")
-            return False
-        raise ConfigError(f"{sensor}.frame: the robot has no link {frame!r} (links: "
-                          f"{', '.join(sorted(self.world.link_index))}; \"\" disables the {sensor})")
 
     # ------------------------------------------------------------------ thread-safe requests
 
@@ -305,6 +258,13 @@ class SimDriver(SimOnlyBodies, CameraCaptures, URController):
 
     def step(self) -> None:
         """Run queued requests, then advance the simulation by one physics step."""
+        self.step_before_physics()
+        self.world.step()
+        self.step_after_physics()
+
+    def step_before_physics(self) -> None:
+        """The first phase of `step`: queued requests, motor commands, plug-ins' step hooks (a
+        shared world steps its physics once between every robot's two phases)."""
         self._run_requests()
         cfg = self.config
         dt = cfg.physics_dt
@@ -312,7 +272,7 @@ class SimDriver(SimOnlyBodies, CameraCaptures, URController):
             factor = self._speed_factor()
         # The mode of the last hand-over run, not controllers.active: a switch landing after the
         # requests were drained must not step the new mode on the old mode's references.
-        velocity_mode = self._claiming == self.controllers.velocity
+        velocity_mode = self._velocity_mode = self._claiming == self.controllers.velocity
         if velocity_mode:
             q_cmd, v_cmd = self.velocity.step(self.time, dt, factor)
             rate = 1.0
@@ -328,7 +288,11 @@ class SimDriver(SimOnlyBodies, CameraCaptures, URController):
             with self._state_lock:
                 for hook in self._step_hooks:
                     hook(self.world, self.time, dt, self.io)
-        self.world.step()
+
+    def step_after_physics(self) -> List[Contact]:
+        """The second phase of `step`: time, measurement, contacts (a protective stop), goal
+        outcomes and the outputs due. Returns the contacts that stopped the arm (none: [])."""
+        dt, rate = self.config.physics_dt, self._rate
         self.steps += 1
         self.time = self.steps * dt  # no drift from summing dt
         self.motion_time += dt * rate
@@ -336,10 +300,11 @@ class SimDriver(SimOnlyBodies, CameraCaptures, URController):
         contacts = self.contacts.check()
         if contacts:
             self._protective_stop("contact: " + describe_contacts(contacts))
-        if not velocity_mode:
+        if not self._velocity_mode:
             for outcome in self.motion.update(self.motion_time, m.position, m.velocity, rate):
                 self._emit_outcome(outcome)
         self._publish_due(m)
+        return contacts
 
     def run(self, should_stop: Callable[[], bool]) -> None:
         """Step until should_stop() is true, paced by the real-time factor."""

@@ -74,6 +74,16 @@ def resolve_relative_paths(urdf_text: str, urdf_dir: Optional[str]) -> str:
     return re.sub(r"""(filename\s*=\s*["'])([^"']+)(["'])""", relative, urdf_text)
 
 
+def open_client(physics_dt: float, gravity: Sequence[float] = (0.0, 0.0, -9.81), gui: bool = False) -> BulletClient:
+    """A PyBullet client with the driver's fixed step and gravity."""
+    c = BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
+    c.setTimeStep(float(physics_dt))
+    c.setGravity(*gravity)
+    # A fixed step: no substeps, so one stepSimulation() is exactly physics_dt.
+    c.setPhysicsEngineParameter(numSubSteps=0, deterministicOverlappingPairs=1)
+    return c
+
+
 class SimWorld:
     """PyBullet client with the robot loaded; other bodies are added by the cell builder.
 
@@ -83,15 +93,15 @@ class SimWorld:
     def __init__(self, urdf_text: str, joint_names: Sequence[str], physics_dt: float,
                  gravity: Sequence[float] = (0.0, 0.0, -9.81), gui: bool = False,
                  package_resolver: Optional[Callable[[str], str]] = None,
-                 self_collision: bool = True, urdf_dir: Optional[str] = None):
-        self.client = BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
+                 self_collision: bool = True, urdf_dir: Optional[str] = None,
+                 client: Optional[BulletClient] = None):
+        """`client`: a shared PyBullet client (several robots in one world, `sim/multi.py`):
+        its owner sets the time step and gravity and disconnects it; `close()` leaves it alone."""
+        self.owns_client = client is None
+        self.client = open_client(physics_dt, gravity, gui) if client is None else client
         self.client_id = self.client._client
         self.physics_dt = float(physics_dt)
         c = self.client
-        c.setTimeStep(self.physics_dt)
-        c.setGravity(*gravity)
-        # A fixed step: no substeps, so one stepSimulation() is exactly physics_dt.
-        c.setPhysicsEngineParameter(numSubSteps=0, deterministicOverlappingPairs=1)
         text = resolve_package_uris(resolve_relative_paths(urdf_text, urdf_dir), package_resolver)
         flags = c.URDF_USE_INERTIA_FROM_FILE
         if self_collision:
@@ -130,6 +140,10 @@ class SimWorld:
             c.changeDynamics(self.robot, link, linearDamping=0.0, angularDamping=0.0, frictionAnchor=1)
         # Bodies other than the robot, by id: name for contact messages ("table", "floor", ...).
         self.body_names: Dict[int, str] = {}
+        # Other robots in a shared world, by id: name for contact messages ("arm2/arm2_wrist_3_link").
+        # Not in body_names: the contact monitor's filters for the fixed part of this robot must
+        # not hide the other robot's moving links.
+        self.robot_names: Dict[int, str] = {}
         self.hidden_in_renders: List[Tuple[int, int, Tuple[float, ...]]] = []
 
     # ------------------------------------------------------------------ bodies
@@ -138,10 +152,18 @@ class SimWorld:
         """Name a non-robot body for contact messages."""
         self.body_names[int(body_id)] = name
 
+    def add_robot_name(self, body_id: int, name: str) -> None:
+        """Name another robot of a shared world for contact messages (``name/link``)."""
+        self.robot_names[int(body_id)] = name
+
     def body_label(self, body_id: int, link: int) -> str:
-        """Readable name of (body, link): a robot link name or the cell body's name."""
+        """Readable name of (body, link): a robot link name, ``robot/link`` of another robot, or
+        the cell body's name."""
         if body_id == self.robot:
             return self.link_name.get(link, f"link {link}")
+        if body_id in self.robot_names:
+            info = self.client.getBodyInfo(body_id)[0] if link < 0 else self.client.getJointInfo(body_id, link)[12]
+            return f"{self.robot_names[body_id]}/{info.decode()}"
         name = self.body_names.get(body_id, f"body {body_id}")
         if link >= 0:
             link_name = self.client.getJointInfo(body_id, link)[12].decode()
@@ -194,7 +216,9 @@ class SimWorld:
         return np.array(pos), np.array(c.getMatrixFromQuaternion(orn)).reshape(3, 3)
 
     def close(self) -> None:
-        """Disconnect the PyBullet client."""
+        """Disconnect the PyBullet client (unless it is shared: its owner does)."""
+        if not self.owns_client:
+            return
         try:
             self.client.disconnect()
         except pybullet.error:
