@@ -22,6 +22,7 @@ The base pose of each robot is in its URDF (the origin of the fixed joint from t
 from __future__ import annotations
 
 import dataclasses
+import re
 from dataclasses import dataclass
 from typing import Callable, Dict, Iterable, List, Optional, Sequence
 
@@ -125,7 +126,8 @@ class MultiRobotSim:
             raise ConfigError(f"robot {name}: physics_rate {config.physics_rate} Hz differs from the world's "
                               f"{self.physics_rate} Hz (one world, one clock)")
         if spec.prefix:
-            config = prefix_driver_config(config, spec.prefix)
+            config = prefix_driver_config(config, spec.prefix, re.findall(r"<link\s+name\s*=\s*[\"']([^\"']+)",
+                                                                          spec.urdf_text))
         hosted = HostedIn(self.client, robots={b: n for n, b in self._body_ids.items()}) if self._hosted is None \
             else dataclasses.replace(self._hosted, robots={b: n for n, b in self._body_ids.items()})
         try:
@@ -135,7 +137,7 @@ class MultiRobotSim:
             raise ConfigError(f"robot {name}: {exc}") from None
         if self._hosted is None:  # the first robot built the cell: the others share it
             self._hosted = HostedIn(self.client, driver.cell_bodies, driver.cell_plugins)
-        for other, other_driver in self.drivers.items():
+        for other_driver in self.drivers.values():
             other_driver.world.add_robot_name(driver.world.robot, name)
         self.drivers[name] = driver
         self._body_ids[name] = driver.world.robot
