@@ -37,6 +37,7 @@ from arm_commander.api.core import CommanderCore, MoveHandle, MoveResult, SceneO
 from arm_commander.api.poses import TargetError
 from arm_commander.api.requests import MoveRequest, ServoRequest
 from arm_commander.api.states import CommanderErrorCode, GeneralCommanderStates
+from arm_commander.inprocess.controller_switch import InProcessControllerSwitch
 from arm_commander.inprocess.driver_setup import driver_joints_for, load_sim_config
 from arm_commander.inprocess.end_effector import InProcessEndEffector
 from arm_commander.inprocess.sim_executor import ExecutionBudget, SimTrajectoryExecutor
@@ -71,16 +72,17 @@ def default_paths() -> Dict[str, str]:
             "sim_config": os.path.join(_ROOT, "config", "sim_driver.yaml")}
 
 
-class InProcessCore(InProcessEndEffector, CommanderCore):
+class InProcessCore(InProcessControllerSwitch, InProcessEndEffector, CommanderCore):
     """CommanderCore over the planning library and an in-process PyBullet SimDriver."""
 
     _ids = itertools.count(1)
 
-    def __init__(self, robot_config: Optional[str] = None, cell: Any = None, *, cell_arg: str = "",
+    def __init__(self, robot_config: Any = None, cell: Any = None, *, cell_arg: str = "",
                  sim_config: Any = None, real_time_factor: Optional[float] = None,
                  planning_backend: str = "worker", worker_options: Optional[dict] = None,
                  planner_options: Any = None, ready_timeout: float = 120.0,
-                 initial_positions: Optional[Sequence[float]] = None) -> None:
+                 initial_positions: Optional[Sequence[float]] = None, hosted: Any = None,
+                 shared_workspace: Any = None, arm_name: Optional[str] = None) -> None:
         """Build and start everything (the worker process takes a few seconds).
 
         Args:
@@ -93,6 +95,11 @@ class InProcessCore(InProcessEndEffector, CommanderCore):
             planning_backend: "worker" (a planning process) or "local" (the move thread).
             initial_positions: start configuration of the simulated arm (group order).
             ready_timeout: seconds to wait for the first joint state.
+            hosted: a driver host (:class:`~.multi.InProcessCell`'s): the core's robot joins the
+                host's shared world (``hosted.add_robot``) instead of a SimDriver and a thread of
+                its own; the host runs the world, and waits for the core to be ready.
+            shared_workspace, arm_name: the shared workspace of several arms and this arm's name
+                in it (stored for the move pipeline).
         """
         super().__init__()
         from arm_commander.cell import resolve_cell
@@ -105,6 +112,7 @@ class InProcessCore(InProcessEndEffector, CommanderCore):
         if real_time_factor is not None:
             config = config.replace(real_time_factor=float(real_time_factor))
         self.core_id = f"inprocess{next(self._ids)}"
+        self.shared_workspace, self.arm_name, self._host = shared_workspace, arm_name, hosted
         robot_cfg = robot_config if isinstance(robot_config, RobotConfig) else RobotConfig.load(robot_config)
         self.robot_config = robot_cfg
         self.colours = SceneColours()   # display colours of objects and walls (rgba=)
@@ -123,6 +131,8 @@ class InProcessCore(InProcessEndEffector, CommanderCore):
         except Exception:
             self.move_group.close()
             raise
+        if hosted is not None:
+            return
         self._sim_thread = threading.Thread(target=self._run_sim, name=f"{self.core_id}-sim", daemon=True)
         self._sim_thread.start()
         if not self.wait_until_ready(ready_timeout):
@@ -150,8 +160,9 @@ class InProcessCore(InProcessEndEffector, CommanderCore):
             urdf_text = fh.read()
         events = DriverEvents(self.joint_states, lambda reading: setattr(self, "_range", reading),
                               lambda status: setattr(self, "_status", status))
-        driver = SimDriver(config, urdf_text, events, cell=cell_obj,
-                           urdf_dir=os.path.dirname(os.path.abspath(robot.urdf_path)))
+        urdf_dir = os.path.dirname(os.path.abspath(robot.urdf_path))
+        driver = SimDriver(config, urdf_text, events, cell=cell_obj, urdf_dir=urdf_dir) if self._host is None \
+            else self._host.add_robot(self.arm_name or self.core_id, config, urdf_text, urdf_dir, events)
         budget = ExecutionBudget(real_time_factor=config.real_time_factor,
                                  margin=config.tolerances.goal_time + config.stop.settle_timeout + 2.0)
         self.robot_state = events.robot_state
@@ -168,7 +179,8 @@ class InProcessCore(InProcessEndEffector, CommanderCore):
     def _not_ready(self) -> Optional[str]:
         if self.is_ready():
             return None
-        return f"the in-process core is not ready ({self._sim_error or 'no robot state'})"
+        error = self._sim_error or (None if self._host is None else self._host.error)
+        return f"the in-process core is not ready ({error or 'no robot state'})"
 
     def _run_sim(self) -> None:
         try:
@@ -188,13 +200,17 @@ class InProcessCore(InProcessEndEffector, CommanderCore):
         return self.is_ready()
 
     def is_ready(self) -> bool:
-        return (not self._closed and self._sim_thread.is_alive() and self.joint_states.latest() is not None
+        sim_alive = self._sim_thread.is_alive() if self._host is None else self._host.alive()
+        return (not self._closed and sim_alive and self.joint_states.latest() is not None
                 and self.move_group.backend.alive)
 
     def shutdown(self, timeout: float = 5.0) -> None:
         if self._closed:
             return
         self._closed = True
+        if self._host is not None:  # the host stops and closes the shared world
+            self.move_group.close()
+            return
         self._stop.set()
         self._sim_thread.join(timeout)
         try:
@@ -450,13 +466,6 @@ class InProcessCore(InProcessEndEffector, CommanderCore):
         if not ok:
             _log.warning("servo: velocity command refused: %s", message)
 
-    def select_controller(self, servo: bool, timeout: float = 10.0) -> Tuple[bool, str]:
-        """The sim driver's controller switch (velocity controller for ``servo``)."""
-        c = self.driver.controllers
-        wanted = c.velocity if servo else c.trajectory
-        why = self._switch(velocity=bool(servo))
-        return (False, why) if why else (True, f"controllers: {wanted} running")
-
     @classmethod
     def for_robot(cls, robot_name: str, *, robot_config_dirs: Optional[Sequence[str]] = None,
                   **options: Any) -> "InProcessCore":
@@ -466,22 +475,6 @@ class InProcessCore(InProcessEndEffector, CommanderCore):
 
         return cls(find_robot_config(robot_name, robot_config_dirs), **options)
 
-    def _switch(self, velocity: bool) -> str:
-        """The sim's controller switch to (velocity=True, STRICT) or from the velocity controller
-        (BEST_EFFORT: after a stop during servo the controller stopper already stopped it)."""
-        c = self.driver.controllers
-        start, stop = (c.velocity, c.trajectory) if velocity else (c.trajectory, c.velocity)
-        ok, message = self.driver.switch_controllers([start], [stop], 2 if velocity else 1)
-        return "" if ok else f"switching the controllers (start {start}, stop {stop}) failed: {message}"
-
-    def _restore_trajectory_controller(self) -> Tuple[bool, str]:
-        """After a reset's play: the trajectory controller running again, the velocity one not."""
-        c = self.driver.controllers
-        running = {info.name for info in self.driver.list_controllers() if info.state == "running"}
-        if c.trajectory in running and c.velocity not in running:
-            return True, f"controllers: {c.trajectory} running"
-        why = self._switch(velocity=False)
-        return (False, why) if why else (True, f"controllers: switched back to {c.trajectory}")
 
 
 def _shape(name: str, cls, *args):

@@ -81,6 +81,10 @@ def prefix_driver_config(config: SimDriverConfig, prefix: str,
                           camera=dataclasses.replace(config.camera, frame=p(config.camera.frame)))
 
 
+def _has_requests(driver: SimDriver) -> Callable[[], bool]:
+    return lambda: not driver._requests.empty()
+
+
 class MultiRobotSim:
     """N `SimDriver`s in one PyBullet world with one clock (see the module docstring).
 
@@ -109,14 +113,17 @@ class MultiRobotSim:
         self.steps = 0
         self.time = 0.0
         self.pacer = Pacer(first.real_time_factor if real_time_factor is None else float(real_time_factor))
+        self._cell = cell
         try:
             for spec in robots:
-                self._add(spec, cell)
+                self.add_robot(spec)
         except Exception:
             self.close()
             raise
 
-    def _add(self, spec: RobotSpec, cell) -> None:
+    def add_robot(self, spec: RobotSpec) -> SimDriver:
+        """Add a robot to the world (before the loop runs; the constructor adds its `robots` so):
+        its driver, also ``drivers[spec.name]``. Raises ConfigError naming the robot."""
         name = check_name(spec.name, "robot name", error=ConfigError)
         if name in self.drivers or "/" in name:
             raise ConfigError(f"robot name {short_repr(name)}: " + ("used twice" if name in self.drivers
@@ -131,7 +138,7 @@ class MultiRobotSim:
         hosted = HostedIn(self.client, robots={b: n for n, b in self._body_ids.items()}) if self._hosted is None \
             else dataclasses.replace(self._hosted, robots={b: n for n, b in self._body_ids.items()})
         try:
-            driver = SimDriver(config, spec.urdf_text, spec.listener, cell=cell if self._hosted is None else None,
+            driver = SimDriver(config, spec.urdf_text, spec.listener, cell=self._cell if self._hosted is None else None,
                                package_resolver=spec.package_resolver, urdf_dir=spec.urdf_dir, hosted=hosted)
         except ConfigError as exc:
             raise ConfigError(f"robot {name}: {exc}") from None
@@ -141,6 +148,7 @@ class MultiRobotSim:
             other_driver.world.add_robot_name(driver.world.robot, name)
         self.drivers[name] = driver
         self._body_ids[name] = driver.world.robot
+        return driver
 
     # ------------------------------------------------------------------ the loop
 
@@ -174,7 +182,7 @@ class MultiRobotSim:
             waited = False
             for driver in self.drivers.values():
                 if driver._claiming == driver.controllers.velocity and driver.lockstep.wait(
-                        driver.velocity, driver.time, lambda d=driver: not d._requests.empty()):
+                        driver.velocity, driver.time, _has_requests(driver)):
                     waited = True
             if waited:
                 self.pacer.anchor(self.time)    # the wait is not lag to catch up on
