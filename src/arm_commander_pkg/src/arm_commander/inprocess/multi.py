@@ -20,7 +20,6 @@ driver config serves every arm (its start configuration, sensors on the arm's ow
 from __future__ import annotations
 
 import logging
-import re
 import threading
 import time
 from dataclasses import dataclass
@@ -122,7 +121,7 @@ class InProcessCell:
         from arm_commander.inprocess.core import InProcessCore, default_paths
         from arm_commander.inprocess.driver_setup import load_sim_config
         from arm_commander.planning.setup_assistant import RobotConfig
-        from arm_commander.sim.multi import prefix_driver_config
+        from arm_commander.sim.multi import prefix_driver_config, urdf_link_names
         from arm_commander.validation.checks import check_name, short_repr
 
         names = [check_name(getattr(a, "name", None), "arms[].name") for a in arms]
@@ -143,7 +142,7 @@ class InProcessCell:
                 robot_cfg = arm.robot_config if isinstance(arm.robot_config, RobotConfig) \
                     else RobotConfig.load(arm.robot_config)
                 with open(robot_cfg.urdf_path, "r", encoding="utf-8") as fh:
-                    links = re.findall(r"<link\s+name\s*=\s*[\"']([^\"']+)", fh.read())
+                    links = urdf_link_names(fh.read())
                 config = prefix_driver_config(base, _prefix_of(arm, robot_cfg), links)
                 try:
                     core = InProcessCore(robot_cfg, cell_obj, sim_config=config, hosted=self._host,

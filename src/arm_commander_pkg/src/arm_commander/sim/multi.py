@@ -35,7 +35,7 @@ from arm_commander.sim.pacing import Pacer
 from arm_commander.sim.world import open_client
 from arm_commander.validation.checks import check_name, short_repr
 
-__all__ = ["RobotSpec", "MultiRobotSim", "prefix_driver_config"]
+__all__ = ["RobotSpec", "MultiRobotSim", "prefix_driver_config", "urdf_link_names"]
 
 
 @dataclass
@@ -51,6 +51,11 @@ class RobotSpec:
     listener: Optional[DriverListener] = None
     prefix: str = ""
     package_resolver: Optional[Callable[[str], str]] = None
+
+
+def urdf_link_names(urdf_text: str) -> List[str]:
+    """The names of the links of a URDF (for `prefix_driver_config`)."""
+    return re.findall(r"<link\s+name\s*=\s*[\"']([^\"']+)", urdf_text)
 
 
 def prefix_driver_config(config: SimDriverConfig, prefix: str,
@@ -133,8 +138,7 @@ class MultiRobotSim:
             raise ConfigError(f"robot {name}: physics_rate {config.physics_rate} Hz differs from the world's "
                               f"{self.physics_rate} Hz (one world, one clock)")
         if spec.prefix:
-            config = prefix_driver_config(config, spec.prefix, re.findall(r"<link\s+name\s*=\s*[\"']([^\"']+)",
-                                                                          spec.urdf_text))
+            config = prefix_driver_config(config, spec.prefix, urdf_link_names(spec.urdf_text))
         hosted = HostedIn(self.client, robots={b: n for n, b in self._body_ids.items()}) if self._hosted is None \
             else dataclasses.replace(self._hosted, robots={b: n for n, b in self._body_ids.items()})
         try:

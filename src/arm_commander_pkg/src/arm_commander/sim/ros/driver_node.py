@@ -83,14 +83,20 @@ def _invalid_goal_result(reason: str):
 class SimDriverNode(DriverListener):
     """Publishers, subscribers, services and the action server around one SimDriver."""
 
-    def __init__(self):
-        params = rospy.get_param("~", {})
-        source = f"{rospy.get_name()} private parameters"
-        self.config = config = SimDriverConfig.from_mapping(params, source)
+    def __init__(self, hosted: Optional[SimDriverConfig] = None, publish_clock: bool = True):
+        """Alone (`hosted` None): read the private parameters and build the driver. Hosted (one
+        robot of a shared world, `multi_driver_node.py`): `hosted` is the robot's config (topic
+        names already in its namespace); `attach(driver)` once the world is built. Only one
+        robot of a world publishes /clock (`publish_clock`)."""
+        if hosted is None:
+            params = rospy.get_param("~", {})
+            hosted = SimDriverConfig.from_mapping(params, f"{rospy.get_name()} private parameters")
+            alone = True
+        else:
+            alone = False
+        self.config = config = hosted
         self.use_sim_time = bool(rospy.get_param("/use_sim_time", False))
-        self.publish_clock = self.use_sim_time and config.publish_clock
-        urdf = self._robot_description(config.robot_description_param)
-        cell = resolve_cell(config.cell_config, config.cell_arg)
+        self.publish_clock = self.use_sim_time and config.publish_clock and publish_clock
         self._lock = threading.Lock()
         # goal id -> (handle, message module: control_msgs or the deprecated arm_commander_pkg)
         self._handles: Dict[str, Tuple[actionlib.ServerGoalHandle, Any]] = {}
@@ -98,8 +104,17 @@ class SimDriverNode(DriverListener):
         self._goal_queue: "queue.SimpleQueue[Tuple[actionlib.ServerGoalHandle, Any]]" = queue.SimpleQueue()
         self._preparing: Set[str] = set()
         self._cancelled: Set[str] = set()
-        self.driver = SimDriver(config, urdf, self, cell=cell, package_resolver=rospkg.RosPack().get_path,
-                                urdf_dir=config.urdf_dir or None)
+        if alone:
+            urdf = self._robot_description(config.robot_description_param)
+            cell = resolve_cell(config.cell_config, config.cell_arg)
+            self.attach(SimDriver(config, urdf, self, cell=cell, package_resolver=rospkg.RosPack().get_path,
+                                  urdf_dir=config.urdf_dir or None))
+
+    def attach(self, driver: SimDriver) -> None:
+        """Serve `driver`'s ROS interfaces (the names of ``config.topics``)."""
+        # long: one line per interface of the driver (publishers, servers, watchdog, plug-ins).
+        config = self.config
+        self.driver = driver
 
         t = config.topics
         self.hardware = HardwareInterfaceServer(self.driver, t)
@@ -399,7 +414,11 @@ def main() -> int:
     """Entry point of nodes/sim_driver (remapping arguments are read from sys.argv)."""
     rospy.init_node("sim_driver")
     try:
-        node = SimDriverNode()
+        if rospy.has_param("~robots"):   # several robots in one world: multi_driver_node.py
+            from arm_commander.sim.ros.multi_driver_node import MultiSimDriverNode
+            node: Any = MultiSimDriverNode()
+        else:
+            node = SimDriverNode()
     except (ConfigError, RobotDescriptionError, CellDescriptionError, PluginError, KeyError, OSError) as exc:
         rospy.logfatal(f"sim_driver cannot start: {exc}")
         return 1
