@@ -95,11 +95,9 @@ class InProcessCore(InProcessControllerSwitch, InProcessEndEffector, CommanderCo
             planning_backend: "worker" (a planning process) or "local" (the move thread).
             initial_positions: start configuration of the simulated arm (group order).
             ready_timeout: seconds to wait for the first joint state.
-            hosted: a driver host (:class:`~.multi.InProcessCell`'s): the core's robot joins the
-                host's shared world (``hosted.add_robot``) instead of a SimDriver and a thread of
-                its own; the host runs the world, and waits for the core to be ready.
-            shared_workspace, arm_name: the shared workspace of several arms and this arm's name
-                in it (stored for the move pipeline).
+            hosted: a driver host (:class:`~.multi.InProcessCell`'s): the robot joins its shared
+                world (``hosted.add_robot``); the host runs it and waits for the core to be ready.
+            shared_workspace, arm_name: the arms' shared workspace and this arm's name in it.
         """
         super().__init__()
         from arm_commander.cell import resolve_cell
