@@ -5,7 +5,9 @@ The loop owns simulated time. Each step it runs the requests queued by other thr
 motors towards the reference, steps the physics by exactly one `physics_dt`, measures the
 joints, checks for contacts (protective stop) and tolerances, and emits what is due to a
 `DriverListener`: joint states every 1/joint_state_rate s, the clock, range readings,
-goal feedback and results, and the safety status.
+goal feedback and results, and the safety status. `step_before_physics` and
+`step_after_physics` are the two halves around the physics step;
+`arm_commander.sim.multi.MultiRobotSim` runs them for several robots in one world.
 
 Every public method except `step`, `run` and `run_for` is thread-safe and never blocks: it
 queues the request for the next step. `reset()`, `capture()`, `capture_camera(name)` (a fixed
@@ -258,6 +260,8 @@ class SimDriver(SimOnlyBodies, CameraCaptures, URController):
 
     def step(self) -> None:
         """Run queued requests, then advance the simulation by one physics step."""
+        if not self.world.owns_client:  # stepping a shared world here would step every other robot
+            raise RuntimeError("a robot of a MultiRobotSim steps with its world: call MultiRobotSim.step/run")
         self.step_before_physics()
         self.world.step()
         self.step_after_physics()
