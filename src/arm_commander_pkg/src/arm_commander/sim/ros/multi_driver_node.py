@@ -31,7 +31,7 @@ from arm_commander.cell import resolve_cell
 from arm_commander.sim.config import ConfigError, SimDriverConfig, TopicsConfig
 from arm_commander.sim.multi import MultiRobotSim, RobotSpec, prefix_driver_config, urdf_link_names
 from arm_commander.sim.ros.driver_node import SimDriverNode
-from arm_commander.validation.checks import check_name, short_repr
+from arm_commander.validation.checks import check_name, finite_float, short_repr
 from arm_commander.validation.config_loader import read_yaml_file
 
 __all__ = ["RobotEntry", "parse_robot_entries", "namespaced_topics", "MultiSimDriverNode"]
@@ -103,12 +103,16 @@ def robot_config(entry: RobotEntry, params: Mapping[str, Any], first: bool, sour
     base = dict(params) if first else {k: v for k, v in params.items() if k != "ros_plugins"}
     if entry.config:
         base = _merge(base, read_yaml_file(entry.config, error=ConfigError, what="driver config") or {})
-    merged = _merge(base, entry.overrides)
-    if entry.initial_positions:
-        q0 = {(k[len(entry.prefix):] if entry.prefix and k.startswith(entry.prefix) else k): v
+    config = SimDriverConfig.from_mapping(_merge(base, entry.overrides), f"{source} ({entry.name})")
+    if entry.initial_positions:  # over the config's start configuration, joint names without the prefix
+        q0 = {(k[len(entry.prefix):] if entry.prefix and k.startswith(entry.prefix) else k):
+              finite_float(v, f"{source} ({entry.name}): initial_positions.{k}", error=ConfigError)
               for k, v in entry.initial_positions.items()}
-        merged = _merge(merged, {"joints": {"initial_positions": q0}})
-    config = SimDriverConfig.from_mapping(merged, f"{source} ({entry.name})")
+        try:
+            config = config.replace(joints=dataclasses.replace(
+                config.joints, initial_positions={**config.joints.initial_positions, **q0}))
+        except ConfigError as exc:
+            raise ConfigError(f"{source} ({entry.name}): initial_positions: {exc}") from None
     return config.replace(topics=namespaced_topics(config.topics, entry.namespace))
 
 
