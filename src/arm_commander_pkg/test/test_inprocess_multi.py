@@ -78,3 +78,11 @@ def test_a_protective_stop_of_one_arm_leaves_the_other_running(cell):
     ok, message = cell.commander("arm1").reset_robot(timeout=20.0)
     assert ok, message
     assert d1.status.mode is SafetyMode.NORMAL
+
+
+def test_bad_arm_lists_are_errors_naming_them(tmp_path):
+    spec = ArmSpec("arm1", str(CONFIGS / "arm1_ur10_camera.yaml"))
+    with pytest.raises(ValueError, match="distinct arm names"):
+        InProcessCell([spec, spec], planning_backend="local")
+    with pytest.raises(Exception, match="arm2"):
+        InProcessCell([spec, ArmSpec("arm2", str(tmp_path / "missing.yaml"))], planning_backend="local")

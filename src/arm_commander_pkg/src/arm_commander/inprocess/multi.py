@@ -120,8 +120,6 @@ class InProcessCell:
         from arm_commander.cell import resolve_cell
         from arm_commander.inprocess.core import InProcessCore, default_paths
         from arm_commander.inprocess.driver_setup import load_sim_config
-        from arm_commander.planning.setup_assistant import RobotConfig
-        from arm_commander.sim.multi import prefix_driver_config, urdf_link_names
         from arm_commander.validation.checks import check_name, short_repr
 
         names = [check_name(getattr(a, "name", None), "arms[].name") for a in arms]
@@ -139,15 +137,8 @@ class InProcessCell:
         self._commanders: Dict[str, Any] = {}
         try:
             for arm in arms:
-                robot_cfg = arm.robot_config if isinstance(arm.robot_config, RobotConfig) \
-                    else RobotConfig.load(arm.robot_config)
-                with open(robot_cfg.urdf_path, "r", encoding="utf-8") as fh:
-                    links = urdf_link_names(fh.read())
-                config = prefix_driver_config(base, _prefix_of(arm, robot_cfg), links)
                 try:
-                    core = InProcessCore(robot_cfg, cell_obj, sim_config=config, hosted=self._host,
-                                         initial_positions=arm.initial_positions, shared_workspace=shared_workspace,
-                                         arm_name=arm.name, **core_options)
+                    core = self._core(arm, base, cell_obj, shared_workspace, core_options)
                 except (ValueError, RuntimeError, OSError) as exc:   # the arm named, the type kept
                     raise _named(exc, arm.name) from exc
                 self.cores[arm.name] = core
@@ -161,6 +152,22 @@ class InProcessCell:
         except BaseException:
             self.shutdown()
             raise
+
+    def _core(self, arm: ArmSpec, base: Any, cell_obj: Any, shared_workspace: Any, core_options: Any) -> Any:
+        """The arm's core on the host, with the driver config prefixed for it."""
+        from arm_commander.inprocess.core import InProcessCore
+        from arm_commander.planning.setup_assistant import RobotConfig
+        from arm_commander.sim.multi import prefix_driver_config, urdf_link_names
+
+        robot_cfg = arm.robot_config
+        if not isinstance(robot_cfg, RobotConfig):
+            robot_cfg = RobotConfig.load(robot_cfg)
+        with open(robot_cfg.urdf_path, "r", encoding="utf-8") as fh:
+            links = urdf_link_names(fh.read())
+        config = prefix_driver_config(base, _prefix_of(arm, robot_cfg), links)
+        return InProcessCore(robot_cfg, cell_obj, sim_config=config, hosted=self._host,
+                             initial_positions=arm.initial_positions, shared_workspace=shared_workspace,
+                             arm_name=arm.name, **core_options)
 
     @property
     def sim(self) -> Any:
