@@ -31,7 +31,8 @@
   <arg name="gui" default="false"/>
   <arg name="output_dir" default="$(optenv ROS_HOME /tmp)/cgras_multi" doc="OUTPUT_DIR/ARM/images, OUTPUT_DIR/ARM/tree"/>
   <arg name="tick_rate_hz" default="50.0"/>
-  <arg name="shared_workspace" default="/workspace_arbiter" doc="empty: no arbiter, no shared-workspace planning"/>
+  <arg name="arbiter" default="true" doc="false: no workspace arbiter, no shared-workspace planning (the arms may collide)"/>
+  <arg name="shared_workspace" default="$(eval '/workspace_arbiter' if arg('arbiter') else '')" doc="the arbiter's name"/>
   <arg name="task_servers" default="true" doc="false: no task servers (commanders only, for tests)"/>
   <arg name="respawn" default="true"/>
   <arg name="respawn_driver" default="$(arg respawn)"/>

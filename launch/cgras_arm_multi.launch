@@ -33,8 +33,7 @@
           respawn="$(arg respawn)" respawn_delay="$(arg respawn_delay)">
       <param name="publish_frequency" value="$(arg tf_publish_frequency)"/>
     </node>
-    <!-- the commander node's multi-arm parameters (launch/commander.launch has no args for them) -->
-    <param name="commander/frame_prefix" value="$(arg frame_prefix)"/>
+    <!-- the commander node's shared-workspace parameters (launch/commander.launch has no args for them) -->
     <group if="$(eval shared_workspace != '')">
       <param name="commander/shared_workspace" value="$(arg shared_workspace)"/>
       <param name="commander/arm_name" value="$(arg arm)"/>
@@ -44,6 +43,7 @@
     <arg name="namespace" value="$(arg arm)"/>
     <arg name="use_sim_time" value="$(arg use_sim_time)"/>
     <arg name="robot_config" value="$(arg robot_config)"/>
+    <arg name="frame_prefix" value="$(arg frame_prefix)"/>
     <arg name="scene_config" value="cgras.cell:cell_description"/>
     <arg name="cell_arg" value="$(arg cell_config)"/>
     <arg name="respawn" value="$(arg respawn)"/>
