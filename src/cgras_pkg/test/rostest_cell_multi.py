@@ -79,9 +79,8 @@ class TestCellMulti(unittest.TestCase):
             cls.commanders[arm].set_scaling(1.0, 1.0)
             assert cls.observers[arm].wait_at_rest(None, STARTUP), f"{arm}: no joint states at rest"
         cls.expected_stops = {arm: 0 for arm in ARMS}
-        cls.spheres = cls._sphere_models()
+        cls.spheres = None
         cls.min_gap = [np.inf]
-        cls._watch = rospy.Timer(rospy.Duration(0.02), cls._track_gap)
 
     @classmethod
     def _sphere_models(cls):
@@ -108,7 +107,10 @@ class TestCellMulti(unittest.TestCase):
 
     # -- helpers ------------------------------------------------------------------------------
     def move(self, arm, pose, wait=True):
-        return self.commanders[arm].move_to_pose(pose, "world", wait=wait)
+        commander = self.commanders[arm]
+        if commander.get_commander_state() != S.BUSY:
+            commander.reset_state()   # the previous command's outcome has been read
+        return commander.move_to_pose(pose, "world", wait=wait)
 
     def wait_end(self, arm, outcome, what):
         commander = self.commanders[arm]
@@ -125,9 +127,15 @@ class TestCellMulti(unittest.TestCase):
         self.expected_stops[arm] += 1
 
     def unlock(self, arm):
-        name = f"/{arm}/ur_hardware_interface/dashboard/unlock_protective_stop"
-        rospy.wait_for_service(name, 30.0)
-        self.assertTrue(rospy.ServiceProxy(name, Trigger)().success, f"{arm}: unlock refused")
+        """Unlock the protective stop and play the program again (as on a UR)."""
+        for service in ("unlock_protective_stop", "play"):
+            name = f"/{arm}/ur_hardware_interface/dashboard/{service}"
+            rospy.wait_for_service(name, 30.0)
+            self.assertTrue(rospy.ServiceProxy(name, Trigger)().success, f"{arm}: {service} refused")
+        from std_msgs.msg import Bool
+        topic = f"/{arm}/ur_hardware_interface/robot_program_running"
+        self.assertTrue(wait_for(lambda: rospy.wait_for_message(topic, Bool, timeout=10.0).data, 30.0, 0.1),
+                        f"{arm}: the program did not run again")
 
     # -- cases, in order ------------------------------------------------------------------------
     def test_1_tf_has_no_duplicate_or_clashing_frames(self):
@@ -195,9 +203,14 @@ class TestCellMulti(unittest.TestCase):
         goals = {"arm1": tank_pose(-0.05, 0.25), "arm2": tank_pose(0.05, -0.25, yaw=np.pi)}
         for arm in ARMS:
             self.assert_succeeded(arm, self.move(arm, starts[arm]), "the move to the start")
+        type(self).spheres = self._sphere_models()
         self.min_gap[0] = np.inf
-        outcomes = {arm: self.move(arm, goals[arm], wait=False) for arm in ARMS}
-        ended = {arm: self.wait_end(arm, outcomes[arm], "the crossing move") for arm in ARMS}
+        watch = rospy.Timer(rospy.Duration(0.02), self._track_gap)   # sim time: 50 joint-state pairs per sim s
+        try:
+            outcomes = {arm: self.move(arm, goals[arm], wait=False) for arm in ARMS}
+            ended = {arm: self.wait_end(arm, outcomes[arm], "the crossing move") for arm in ARMS}
+        finally:
+            watch.shutdown()
         for arm in ARMS:
             self.assert_succeeded(arm, ended[arm], "the crossing move")
         rospy.loginfo(f"crossing moves: the arms' spheres came within {self.min_gap[0] * 1000:.0f} mm")
