@@ -13,8 +13,9 @@ capture_tiles: [[2, 0], [2, 1], [2, 2], [2, 3], [1, 2], [1, 3]]
 
 middle_position: [0.12, 0.0]
 
-# home: arm1's joint values, i.e. ee_tip at tank-frame (0.18, 0, 1.10), rpy (pi, 0, 0) (alpha),
-#       world (0.93, 0, 1.60). stow: arm1's joint values, ee_tip at world (1.34, 0.69, 1.30).
+# home: arm1's joint values, i.e. ee_tip at tank-frame (0.18, 0, 1.10), rpy (pi, 0, pi) (beta: the
+#       rotation of arm2's first tiles), world (0.93, 0, 1.60). stow: arm1's joint values, ee_tip at
+#       world (1.34, 0.69, 1.30).
 named_poses:
-  home: [-0.2917, -1.6589, 1.0963, -1.0082, -1.5708, 1.2791]
+  home: [-0.2917, -1.6589, 1.0963, -1.0082, -1.5708, -1.8625]
   stow: [-1.5708, -1.5708, 1.5708, -1.5708, -1.5708, 0.0]

@@ -83,7 +83,12 @@ def test_the_arms_split_the_grid_and_keep_their_own_frames_and_homes(scenes, mod
         scene = scenes[arm]
         assert scene.camera_frame == f"{arm}_camera_optical_frame" and models[arm].has_frame(scene.camera_frame)
         assert scene.cell.source.endswith("cgras_cell_multi.yaml")
-        tips[arm] = models[arm].frame_pose(np.asarray(scene.named_pose("home")))[:3, 3]
+        home = models[arm].frame_pose(np.asarray(scene.named_pose("home")))
+        tips[arm] = home[:3, 3]
+        # home has the rotation of the arm's first tile: the first move needs no half turn of the
+        # wrist (the planner's nearest goal by the largest joint change would take another branch)
+        first = scene.tank_to_world(scene.tile_pose_in_tank(*scene.capture_order()[0], "hover"))
+        assert np.allclose(home[:3, :3], first[:3, :3], atol=1e-3), arm
     # near halves: arm1's home over the tank's -x side, arm2's over +x, far enough apart to calibrate at once
     assert tips["arm1"][0] < 0.75 < tips["arm2"][0]
     assert np.linalg.norm(tips["arm1"] - tips["arm2"]) > 0.3

@@ -16,7 +16,7 @@ config/cgras_scene_<arm>.yaml capture_tiles), MoveNamedPoseTask stow. It writes 
                               mode, task status, range finder and calibration topics
     logs/                     every process's output
 
-    scripts/with-env.sh python -m cgras.ros.mission_multi [--real-time-factor 4] [--sequential]
+    scripts/with-env.sh python -m cgras.ros.mission_multi [--real-time-factor 4] [--sequential] [--no-arbiter]
 
 --sequential runs arm1's whole mission, then arm2's (the other arm waits at stow): the baseline of
 bench/multi_arm.py. Exit code 0 only if every task of both arms SUCCEEDED, both calibrations are
@@ -170,16 +170,18 @@ class CGRASMultiMission(MultiArmMissionRunner):
 
 
 def run_multi_mission(run_dir: pathlib.Path, *, real_time_factor: float = 4.0, gui: bool = False,
-                      concurrent: bool = True, task_timeout: float = 900.0, startup_timeout: float = 240.0,
+                      concurrent: bool = True, arbiter: bool = True, task_timeout: float = 900.0,
+                      startup_timeout: float = 240.0,
                       missions: Optional[Dict[str, Sequence]] = None, tick_rate_hz: float = 50.0,
                       log: Callable[[str], None] = print) -> dict:
     """Run the two-arm mission in a private ROS graph; the summary (also run_dir/summary.json)."""
     missions = missions or {arm: MISSION for arm in ARMS}
     runner = CGRASMultiMission(pathlib.Path(run_dir), missions, concurrent=concurrent, task_timeout=task_timeout,
                                startup_timeout=startup_timeout, log=log,
-                               settings={"real_time_factor": real_time_factor, "tick_rate_hz": tick_rate_hz},
+                               settings={"real_time_factor": real_time_factor, "tick_rate_hz": tick_rate_hz,
+                                         "arbiter": arbiter},
                                launch_args={"real_time_factor": str(real_time_factor), "gui": str(gui).lower(),
-                                            "tick_rate_hz": str(tick_rate_hz)},
+                                            "tick_rate_hz": str(tick_rate_hz), "arbiter": str(arbiter).lower()},
                                launch_note=f"real-time factor {real_time_factor:g}, "
                                            f"{'concurrent' if concurrent else 'one arm after the other'}")
     return runner.run()
@@ -189,11 +191,14 @@ def main(argv=None) -> int:
     parser = mission_arguments(__doc__.splitlines()[0], ROOT / "runs")
     parser.add_argument("--tick-rate-hz", type=float, default=50.0, help="tick rate of the CGRAS trees")
     parser.add_argument("--sequential", action="store_true", help="arm1's whole mission, then arm2's")
+    parser.add_argument("--no-arbiter", action="store_true",
+                        help="without the workspace arbiter (nothing keeps the arms apart but their scenes)")
     args = parser.parse_args(argv)
     run_dir = run_dir_of(args)
     print(f"cgras multi-arm mission: output in {run_dir}", flush=True)
     summary = run_multi_mission(run_dir, real_time_factor=args.real_time_factor, gui=args.gui,
-                                concurrent=not args.sequential, task_timeout=args.task_timeout,
+                                concurrent=not args.sequential, arbiter=not args.no_arbiter,
+                                task_timeout=args.task_timeout,
                                 tick_rate_hz=args.tick_rate_hz, log=lambda s: print(s, flush=True))
     distance = (summary.get("arm_distance") or {}).get("min_distance_m")
     print(f"cgras multi-arm mission: {'SUCCEEDED' if summary['succeeded'] else 'FAILED'}; "
