@@ -1,0 +1,311 @@
+"""A workspace shared by several arms: each arm an obstacle in the others' planning (ROS-free).
+
+:class:`SharedWorkspace` knows every registered arm's sphere model
+(:class:`~.arm_spheres.SphereModel`), its current configuration (fed continuously from its
+joint states) and the motions it has reserved. The protocol of one move:
+
+1. ``obstacles_for(arm)``: the other arms' current spheres plus their reserved sweeps, merged
+   into at most ``max_obstacles`` enclosing spheres (conservative), grown by the padding and the
+   planning inflation, as planning-scene spheres named ``<other_arm>/...`` (so a planning failure
+   on them names the arm);
+2. ``reserve(arm, path_q)``: the planned trajectory's configurations, densified so no sphere
+   moves more than ``sweep_step`` between two of them, are checked *atomically* against every
+   other arm's current spheres and reserved sweeps (a time-agnostic swept volume:
+   conservative): a :class:`Reservation`, or :class:`WorkspaceConflict` naming the other arm and
+   the distance;
+3. ``release(arm, reservation_id)`` when the move ends, whatever the end.
+
+``wait_for_change(timeout)`` returns when a reservation, release, registration or a
+significant state change (``notify_motion`` rad on any joint) happened; a blocked move waits on
+it and re-plans. Every method is thread-safe (one lock; the sphere FK runs outside it).
+"""
+from __future__ import annotations
+
+import itertools
+import threading
+import time
+from dataclasses import dataclass, field
+from typing import Dict, List, Optional, Tuple
+
+import numpy as np
+
+from arm_commander.planning.arm_spheres import SphereModel
+from arm_commander.planning.collision.shapes import Sphere, WorldBody
+from arm_commander.planning.errors import InvalidInputError, UnknownNameError
+from arm_commander.validation.checks import check_name, finite_float, short_repr
+
+__all__ = ["SharedWorkspace", "Reservation", "WorkspaceConflict", "decimate_spheres", "min_gap"]
+
+
+class WorkspaceConflict(Exception):
+    """A reservation refused: ``blocking_arm`` is within ``distance`` [m] (< the padding) of it."""
+
+    def __init__(self, arm: str, blocking_arm: str, distance: float, detail: str, padding: float) -> None:
+        super().__init__(f"{arm}: the motion would come within {distance:.3f} m of arm {blocking_arm!r} "
+                         f"({detail}; padding {padding:.3f} m)")
+        self.arm, self.blocking_arm, self.distance, self.detail = arm, blocking_arm, distance, detail
+
+
+@dataclass(frozen=True)
+class Reservation:
+    """A granted motion: its id, arm, and swept spheres (centres (k, 3), radii (k,))."""
+
+    id: str
+    arm: str
+    centres: np.ndarray = field(repr=False)
+    radii: np.ndarray = field(repr=False)
+
+
+@dataclass
+class _Arm:
+    model: SphereModel
+    q: Optional[np.ndarray] = None
+    centres: Optional[np.ndarray] = None
+    notified_q: Optional[np.ndarray] = None
+    reservations: Dict[str, Reservation] = field(default_factory=dict)
+
+
+def min_gap(ca: np.ndarray, ra: np.ndarray, cb: np.ndarray, rb: np.ndarray,
+            cutoff: Optional[float] = None) -> Tuple[float, int, int]:
+    """Smallest surface gap between two sphere sets (negative: overlap) and the pair (i, j).
+
+    With ``cutoff``, only pairs closer than it are examined (a KD-tree query): inf and (-1, -1)
+    mean "no gap below ``cutoff``"."""
+    if len(ca) == 0 or len(cb) == 0:
+        return float("inf"), -1, -1
+    if cutoff is None:
+        gaps = np.linalg.norm(ca[:, None, :] - cb[None, :, :], axis=2) - ra[:, None] - rb[None, :]
+        i, j = divmod(int(np.argmin(gaps)), len(cb))
+        return float(gaps[i, j]), i, j
+    from scipy.spatial import cKDTree
+
+    near = cKDTree(cb).query_ball_point(ca, ra + float(rb.max()) + cutoff)
+    rows = np.repeat(np.arange(len(ca)), [len(n) for n in near])
+    if len(rows) == 0:
+        return float("inf"), -1, -1
+    cols = np.fromiter(itertools.chain.from_iterable(near), dtype=np.int64, count=len(rows))
+    gaps = np.linalg.norm(ca[rows] - cb[cols], axis=1) - ra[rows] - rb[cols]
+    k = int(np.argmin(gaps))
+    return float(gaps[k]), int(rows[k]), int(cols[k])
+
+
+def decimate_spheres(centres: np.ndarray, radii: np.ndarray, max_count: int,
+                     cell: float = 0.05) -> Tuple[np.ndarray, np.ndarray]:
+    """At most ``max_count`` spheres enclosing the given ones (grid clustering, the cell growing
+    by 1.5 until few enough clusters; each cluster's sphere encloses its members)."""
+    centres, radii = np.asarray(centres, dtype=float).reshape(-1, 3), np.asarray(radii, dtype=float).reshape(-1)
+    if len(centres) <= max_count:
+        return centres, radii
+    while True:
+        keys = np.floor(centres / cell).astype(np.int64)
+        _, inverse = np.unique(keys, axis=0, return_inverse=True)
+        inverse = inverse.reshape(-1)
+        count = int(inverse.max()) + 1
+        if count <= max_count:
+            break
+        cell *= 1.5
+    lo = np.full((count, 3), np.inf)
+    hi = np.full((count, 3), -np.inf)
+    np.minimum.at(lo, inverse, centres)
+    np.maximum.at(hi, inverse, centres)
+    mid = (lo + hi) / 2.0
+    out = np.zeros(count)
+    np.maximum.at(out, inverse, np.linalg.norm(centres - mid[inverse], axis=1) + radii)
+    return mid, out
+
+
+class SharedWorkspace:
+    """The arms of one cell, their states and reserved motions (see the module docstring)."""
+
+    def __init__(self, padding: float = 0.05, *, planning_inflation: float = 0.04, max_obstacles: int = 160,
+                 sweep_step: float = 0.03, notify_motion: float = 0.02) -> None:
+        """Args:
+            padding: the smallest allowed gap between two arms' sphere models [m].
+            planning_inflation: added to the obstacles' radii beyond the padding, for the gap
+                between the planning arm's collision geometry and its own (larger) spheres [m].
+            max_obstacles: bound on the spheres :meth:`obstacles_for` returns.
+            sweep_step: largest motion of a sphere between two checked configurations [m].
+            notify_motion: a state change of this much on a joint wakes :meth:`wait_for_change` [rad].
+        """
+        self.padding = finite_float(padding, "padding", error=InvalidInputError, non_negative=True)
+        self.planning_inflation = finite_float(planning_inflation, "planning_inflation", error=InvalidInputError,
+                                               non_negative=True)
+        if not isinstance(max_obstacles, int) or max_obstacles < 1:
+            raise InvalidInputError(f"max_obstacles: expected a positive integer, got {short_repr(max_obstacles)}")
+        self.max_obstacles = max_obstacles
+        self.sweep_step = finite_float(sweep_step, "sweep_step", error=InvalidInputError, positive=True)
+        self.notify_motion = finite_float(notify_motion, "notify_motion", error=InvalidInputError, positive=True)
+        self._arms: Dict[str, _Arm] = {}
+        self._cond = threading.Condition(threading.Lock())
+        self._version = 0
+        self._ids = itertools.count(1)
+
+    # ------------------------------------------------------------------ arms and states
+    def register(self, arm: str, sphere_model: SphereModel) -> None:
+        """Add ``arm`` (a unique name) with its sphere model; re-registering replaces the model."""
+        check_name(arm, "arm name", error=InvalidInputError)
+        if not isinstance(sphere_model, SphereModel):
+            raise InvalidInputError(f"register {arm!r}: expected a SphereModel, got {short_repr(sphere_model)}")
+        with self._cond:
+            self._arms[arm] = _Arm(sphere_model)
+            self._changed()
+
+    def arms(self) -> Tuple[str, ...]:
+        with self._cond:
+            return tuple(self._arms)
+
+    def _arm(self, arm: str) -> _Arm:
+        entry = self._arms.get(arm)
+        if entry is None:
+            raise UnknownNameError("arm", arm, tuple(self._arms))
+        return entry
+
+    def update_state(self, arm: str, q) -> None:
+        """The arm's current configuration (call it with every joint state)."""
+        with self._cond:
+            model = self._arm(arm).model
+        q = model.robot.check_configuration(q, f"{arm} configuration")
+        centres = model.centres(q)
+        with self._cond:
+            entry = self._arm(arm)
+            entry.q, entry.centres = q, centres
+            if entry.notified_q is None or float(np.max(np.abs(q - entry.notified_q))) > self.notify_motion:
+                entry.notified_q = q
+                self._changed()
+
+    def _changed(self) -> None:
+        self._version += 1
+        self._cond.notify_all()
+
+    @property
+    def version(self) -> int:
+        """Counts the changes :meth:`wait_for_change` reports."""
+        with self._cond:
+            return self._version
+
+    def wait_for_change(self, timeout: float, since: Optional[int] = None) -> bool:
+        """Wait at most ``timeout`` [wall s] for a change after version ``since`` (default: now);
+        True if one happened."""
+        deadline = time.monotonic() + max(0.0, float(timeout))
+        with self._cond:
+            start = self._version if since is None else since
+            while self._version == start:
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    return False
+                self._cond.wait(left)
+            return True
+
+    # ------------------------------------------------------------------ reservations
+    def _sweep(self, model: SphereModel, path_q: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+        """Spheres over the path, densified so no centre moves more than sweep_step between samples."""
+        C = model.centres_many(path_q)
+        if len(path_q) > 1:
+            moves = np.linalg.norm(np.diff(C, axis=0), axis=2).max(axis=1)
+            parts = [C[:1]]
+            for i, move in enumerate(moves):
+                k = int(np.ceil(move / self.sweep_step))
+                if k > 1:
+                    s = np.linspace(0.0, 1.0, k + 1)[1:-1, None]
+                    parts.append(model.centres_many(path_q[i] + s * (path_q[i + 1] - path_q[i])))
+                parts.append(C[i + 1:i + 2])
+            C = np.concatenate(parts)
+        radii = np.tile(model.radii + self.sweep_step / 2.0, len(C))
+        return C.reshape(-1, 3), radii
+
+    def reserve(self, arm: str, path_q) -> Reservation:
+        """Reserve the motion through configurations ``path_q`` (m, nq), or raise
+        :class:`WorkspaceConflict` naming the closest other arm (nothing reserved then)."""
+        with self._cond:
+            model = self._arm(arm).model
+        Q = np.asarray(path_q, dtype=float)
+        if Q.ndim != 2 or Q.shape[1] != model.robot.nq or len(Q) == 0 or not np.all(np.isfinite(Q)):
+            raise InvalidInputError(f"reserve {arm!r}: path_q must be a finite (m, {model.robot.nq}) array "
+                                    f"with m >= 1, got {short_repr(path_q)}")
+        centres, radii = self._sweep(model, Q)
+        with self._cond:
+            self._arm(arm)
+            for other, entry in self._arms.items():
+                if other == arm:
+                    continue
+                self._check_against(arm, centres, radii, other, entry, model)
+            res = Reservation(f"{arm}-{next(self._ids)}", arm, centres, radii)
+            self._arms[arm].reservations[res.id] = res
+            self._changed()
+            return res
+
+    def _check_against(self, arm: str, centres, radii, other: str, entry: _Arm, model: SphereModel) -> None:
+        sets = []
+        if entry.centres is not None:
+            sets.append(("at its current state", entry.centres, entry.model.radii, entry.model.links))
+        for res in entry.reservations.values():
+            sets.append((f"its reserved motion {res.id}", res.centres, res.radii, None))
+        for what, oc, orad, olinks in sets:
+            gap, i, j = min_gap(centres, radii, oc, orad, cutoff=self.padding)
+            if gap < self.padding:
+                mine = model.links[i % len(model.links)]
+                theirs = f" ({olinks[j]})" if olinks is not None else ""
+                raise WorkspaceConflict(arm, other, gap, f"{mine} near {other}{theirs} {what}", self.padding)
+
+    def release(self, arm: str, reservation_id: str) -> bool:
+        """Drop a reservation; False if it was not held (already released)."""
+        with self._cond:
+            held = self._arm(arm).reservations.pop(reservation_id, None)
+            if held is not None:
+                self._changed()
+            return held is not None
+
+    def reservations(self, arm: str) -> Tuple[str, ...]:
+        with self._cond:
+            return tuple(self._arm(arm).reservations)
+
+    # ------------------------------------------------------------------ obstacles and distances
+    def obstacles_for(self, arm: str) -> List[WorldBody]:
+        """The other arms as planning-scene spheres (current state + reserved sweeps), at most
+        ``max_obstacles`` in all, radii grown by padding + planning_inflation, named
+        ``<other_arm>/<link>/<k>`` (current spheres) or ``<other_arm>/motion/<k>`` (merged)."""
+        with self._cond:
+            self._arm(arm)
+            others = [(name, e.model, e.centres, list(e.reservations.values()))
+                      for name, e in self._arms.items() if name != arm]
+        others = [o for o in others if o[2] is not None or o[3]]
+        if not others:
+            return []
+        share = max(1, self.max_obstacles // len(others))
+        grow = self.padding + self.planning_inflation
+        bodies: List[WorldBody] = []
+        for name, model, current, reservations in others:
+            parts_c = [current] if current is not None else []
+            parts_r = [model.radii] if current is not None else []
+            parts_c += [r.centres for r in reservations]
+            parts_r += [r.radii for r in reservations]
+            C, R = np.concatenate(parts_c), np.concatenate(parts_r)
+            if not reservations and len(C) <= share:
+                labels = list(model.labels)
+            else:
+                C, R = decimate_spheres(C, R, share)
+                labels = [f"motion/{k}" for k in range(len(C))]
+            for label, c, r in zip(labels, C, R, strict=True):
+                pose = np.eye(4)
+                pose[:3, 3] = c
+                bodies.append(WorldBody(f"{name}/{label}", Sphere(float(r + grow)), pose))
+        return bodies
+
+    def min_distance(self) -> Tuple[float, str, str]:
+        """Closest approach between any two arms' current sphere models now [m] (inf when fewer
+        than two have a state), and the two arms."""
+        with self._cond:
+            current = [(n, e.centres, e.model.radii) for n, e in self._arms.items() if e.centres is not None]
+        best = (float("inf"), "", "")
+        for (a, ca, ra), (b, cb, rb) in itertools.combinations(current, 2):
+            gap = min_gap(ca, ra, cb, rb)[0]
+            if gap < best[0]:
+                best = (gap, a, b)
+        return best
+
+    def blocking_arm(self, message: str, arm: str) -> Optional[str]:
+        """The other arm whose obstacle a planning failure message names (``<other>/...``), if any."""
+        for other in self.arms():
+            if other != arm and f"{other}/" in message:
+                return other
+        return None
