@@ -39,6 +39,7 @@ from arm_commander.api.requests import MoveRequest, ServoRequest
 from arm_commander.api.states import CommanderErrorCode, GeneralCommanderStates
 from arm_commander.inprocess.driver_setup import driver_joints_for, load_sim_config
 from arm_commander.inprocess.end_effector import InProcessEndEffector
+from arm_commander.inprocess.shared import join_workspace, servo_refusal
 from arm_commander.inprocess.sim_executor import ExecutionBudget, SimTrajectoryExecutor
 from arm_commander.moves.execution import StateSync
 from arm_commander.moves.move_group import MoveGroup
@@ -80,7 +81,8 @@ class InProcessCore(InProcessEndEffector, CommanderCore):
                  sim_config: Any = None, real_time_factor: Optional[float] = None,
                  planning_backend: str = "worker", worker_options: Optional[dict] = None,
                  planner_options: Any = None, ready_timeout: float = 120.0,
-                 initial_positions: Optional[Sequence[float]] = None) -> None:
+                 initial_positions: Optional[Sequence[float]] = None, shared_workspace: Any = None,
+                 arm_name: Optional[str] = None, workspace_wait: float = 60.0) -> None:
         """Build and start everything (the worker process takes a few seconds).
 
         Args:
@@ -93,6 +95,7 @@ class InProcessCore(InProcessEndEffector, CommanderCore):
             planning_backend: "worker" (a planning process) or "local" (the move thread).
             initial_positions: start configuration of the simulated arm (group order).
             ready_timeout: seconds to wait for the first joint state.
+            shared_workspace, arm_name, workspace_wait: :func:`~.shared.join_workspace`.
         """
         super().__init__()
         from arm_commander.cell import resolve_cell
@@ -120,6 +123,8 @@ class InProcessCore(InProcessEndEffector, CommanderCore):
         try:
             self.sim_config = config = self._robot_driver_config(config, robot_cfg, initial_positions)
             self.driver = self._start_driver(config, cell_obj)
+            if shared_workspace is not None:
+                self.move_context.workspace = join_workspace(self, shared_workspace, arm_name, workspace_wait)
         except Exception:
             self.move_group.close()
             raise
@@ -432,7 +437,8 @@ class InProcessCore(InProcessEndEffector, CommanderCore):
                        frame_pose=lambda frame, q: self.move_group.frame_pose(frame, None, q),
                        state_problem=self._state_problem, stream=self._stream,
                        wait_until_at_rest=lambda timeout: self.wait_until_at_rest(timeout),
-                       prepare=lambda: self._switch(velocity=True), release=lambda: self._switch(velocity=False),
+                       prepare=lambda: servo_refusal(self.move_context) or self._switch(velocity=True),
+                       release=lambda: self._switch(velocity=False),
                        robot_stopped=self.robot_state.blocking_reason)
 
     def track(self, request):

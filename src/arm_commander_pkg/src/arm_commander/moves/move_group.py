@@ -48,7 +48,7 @@ from arm_commander.planning.cartesian import CartesianStatus
 from arm_commander.planning.collision import Box, Cylinder, Mesh, Sphere
 from arm_commander.planning.errors import InvalidInputError, UnknownNameError
 from arm_commander.planning.planner import PlanStatus
-from arm_commander.planning.scene import PlanningScene
+from arm_commander.planning.scene import PlanningScene, with_obstacles
 from arm_commander.planning.time_parameterization import Trajectory
 from arm_commander.planning.workspace_bound import WorkspaceBound, default_bound
 
@@ -407,16 +407,17 @@ class MoveGroup:
                 raise MoveError(C.UNREACHABLE, f"{what} position {np.round(p, 4).tolist()} of {problem.link} is "
                                 f"outside the workspace walls [{list(bounds.minimum)}, {list(bounds.maximum)}]")
 
-    def plan_move(self, request: MoveRequest, q, token: Optional[CancelToken] = None) -> MovePlan:
+    def plan_move(self, request: MoveRequest, q, token: Optional[CancelToken] = None, obstacles=()) -> MovePlan:
         """The whole pipeline for ``request`` from configuration ``q``; MoveError on failure
-        (code CANCELLED when ``token`` was set); ``q`` a hair past a limit counts as on it."""
+        (code CANCELLED when ``token`` was set); ``q`` a hair past a limit counts as on it; ``obstacles``:
+        WorldBodies for this plan only (the other arms of a shared workspace)."""
         t0 = time.perf_counter()
         token = token or CancelToken()
         q = start_within_limits(self.robot, q)
         request = self._request_link(request)
         problem = self.resolve(request, q)
         with self._lock:
-            snapshot = self.scene.snapshot()
+            snapshot = with_obstacles(self.scene.snapshot(), obstacles)
         if token.is_set():
             raise MoveError(C.CANCELLED, "cancelled before planning")
         message, fraction = "", 1.0

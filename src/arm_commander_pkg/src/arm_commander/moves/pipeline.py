@@ -50,6 +50,7 @@ from arm_commander.moves.outcomes import (
     failure_state,
 )
 from arm_commander.moves.resolve import MoveError, error_from_exception
+from arm_commander.moves.shared_moves import WorkspaceGate
 from arm_commander.planning.time_parameterization import Trajectory
 
 __all__ = ["MoveContext", "MoveRun", "MoveOutcome", "FeedbackFn"]
@@ -68,12 +69,15 @@ class MoveContext:
     """What the moves of one core share: its move group, executor and joint-state rules.
 
     not_ready: returns why the core cannot move now ("" or None when it can), checked first.
+    workspace: the arm's gate to a workspace shared with other arms (None: the arm is alone):
+    their spheres are obstacles of the plan, the plan is reserved before it executes.
     """
 
     group: MoveGroup
     executor: TrajectoryExecutor
     states: StateSync
     not_ready: Callable[[], Optional[str]] = field(default=lambda: None)
+    workspace: Optional[WorkspaceGate] = None
 
 
 @dataclass(frozen=True)
@@ -108,6 +112,7 @@ class MoveRun:
         self._t0 = time.perf_counter()
         self._last_progress = 0.0
         self._last_scaling = 1.0
+        self.reservation: Optional[str] = None
 
     def cancel(self) -> None:
         """Cancel the planning or the motion (returns at once; :meth:`run` then ends ABORTED /
@@ -136,6 +141,9 @@ class MoveRun:
             _log.exception("%s: failed", self.name)
             return self._outcome(S.ERROR, C.INTERNAL, f"{type(exc).__name__}: {exc}",
                                  planning_time=time.perf_counter() - self._t0)
+        finally:  # the motion is over (or never started): the other arms may use its volume
+            if self.context.workspace is not None:
+                self.context.workspace.release(self.reservation)
 
     def _plan(self):
         """The MovePlan, or the MoveOutcome of a move that ends before execution."""
@@ -149,7 +157,12 @@ class MoveRun:
             self._feedback(MovePhase.PLANNING, 0.0, f"planning {request.description}")
             sample = ctx.states.plan_state(self.request_time, self.request_epoch, cancelled=self.token.is_set)
             self.plan_state_time = sample.time
-            return ctx.group.plan_move(request, np.array(sample.position, dtype=float), self.token)
+            q = np.array(sample.position, dtype=float)
+            if ctx.workspace is None:
+                return ctx.group.plan_move(request, q, self.token)
+            plan, self.reservation = ctx.workspace.plan_and_reserve(
+                lambda obstacles: self._plan_or_error(q, obstacles), self.token, ctx.states.latest_time)
+            return plan
         except StaleStateError as exc:
             return self._outcome(S.ERROR, C.NOT_READY, str(exc), planning_time=self._elapsed())
         except StateWaitCancelled as exc:
@@ -159,6 +172,13 @@ class MoveRun:
             if err.code is C.INTERNAL:
                 _log.error("%s: planning failed: %s", self.name, err.message)
             return self._outcome(failure_state(err.code), err.code, err.message, planning_time=self._elapsed())
+
+    def _plan_or_error(self, q: np.ndarray, obstacles):
+        """A plan with the other arms' spheres as obstacles, or the MoveError why not."""
+        try:
+            return self.context.group.plan_move(self.request, q, self.token, obstacles=obstacles)
+        except Exception as exc:
+            return error_from_exception(exc)
 
     def _execute(self, plan: MovePlan) -> MoveOutcome:
         ctx, request, traj = self.context, self.request, plan.trajectory

@@ -58,7 +58,7 @@ from arm_commander.planning.collision import (
 )
 from arm_commander.planning.errors import InvalidInputError, UnknownNameError
 
-__all__ = ["PlanningScene", "SceneSnapshot", "StateValidity", "pose_matrix",
+__all__ = ["PlanningScene", "SceneSnapshot", "StateValidity", "pose_matrix", "with_obstacles",
            "Box", "Sphere", "Cylinder", "Mesh", "WorkspaceBounds"]
 
 
@@ -456,6 +456,13 @@ class PlanningScene:
     def __repr__(self) -> str:
         return (f"PlanningScene(frame={self.frame!r}, objects={list(self._objects)}, "
                 f"attached={list(self._attached)}, bounds={self._bounds}, backend={self._backend_name!r})")
+
+
+def with_obstacles(snapshot: SceneSnapshot, obstacles: Sequence[WorldBody]) -> SceneSnapshot:
+    """``snapshot`` with extra world bodies (a new version, so a worker rebuilds it); itself for none."""
+    if not obstacles:
+        return snapshot
+    return dataclasses.replace(snapshot, objects=snapshot.objects + tuple(obstacles), version=_next_version())
 
 
 def _is_seq(value) -> bool:

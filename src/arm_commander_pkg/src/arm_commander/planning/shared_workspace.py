@@ -210,7 +210,7 @@ class SharedWorkspace:
                     parts.append(model.centres_many(path_q[i] + s * (path_q[i + 1] - path_q[i])))
                 parts.append(C[i + 1:i + 2])
             C = np.concatenate(parts)
-        radii = np.tile(model.radii + self.sweep_step / 2.0, len(C))
+        radii = np.broadcast_to(model.radii + self.sweep_step / 2.0, C.shape[:2]).reshape(-1)
         return C.reshape(-1, 3), radii
 
     def reserve(self, arm: str, path_q) -> Reservation:
@@ -237,15 +237,15 @@ class SharedWorkspace:
     def _check_against(self, arm: str, centres, radii, other: str, entry: _Arm, model: SphereModel) -> None:
         sets = []
         if entry.centres is not None:
-            sets.append(("at its current state", entry.centres, entry.model.radii, entry.model.links))
+            sets.append(("{link} where it is now", entry.centres, entry.model.radii, entry.model.links))
         for res in entry.reservations.values():
-            sets.append((f"its reserved motion {res.id}", res.centres, res.radii, None))
+            sets.append((f"reserved motion {res.id} ({{link}})", res.centres, res.radii, entry.model.links))
         for what, oc, orad, olinks in sets:
             gap, i, j = min_gap(centres, radii, oc, orad, cutoff=self.padding)
             if gap < self.padding:
-                mine = model.links[i % len(model.links)]
-                theirs = f" ({olinks[j]})" if olinks is not None else ""
-                raise WorkspaceConflict(arm, other, gap, f"{mine} near {other}{theirs} {what}", self.padding)
+                mine, theirs = model.links[i % len(model.links)], olinks[j % len(olinks)]
+                raise WorkspaceConflict(arm, other, gap, f"{mine} near {other}'s " + what.format(link=theirs),
+                                        self.padding)
 
     def release(self, arm: str, reservation_id: str) -> bool:
         """Drop a reservation; False if it was not held (already released)."""
@@ -263,9 +263,10 @@ class SharedWorkspace:
     def obstacles_for(self, arm: str) -> List[WorldBody]:
         """The other arms as planning-scene spheres (current state + reserved sweeps), at most
         ``max_obstacles`` in all, radii grown by padding + planning_inflation, named
-        ``<other_arm>/<link>/<k>`` (current spheres) or ``<other_arm>/motion/<k>`` (merged)."""
+        ``<other_arm>/<link>/<k>`` (current spheres) or ``<other_arm>/motion/<k>`` (merged), posed in
+        ``arm``'s base frame (its sphere model's ``base_pose`` undone)."""
         with self._cond:
-            self._arm(arm)
+            to_base = np.linalg.inv(self._arm(arm).model.base_pose)
             others = [(name, e.model, e.centres, list(e.reservations.values()))
                       for name, e in self._arms.items() if name != arm]
         others = [o for o in others if o[2] is not None or o[3]]
@@ -287,7 +288,7 @@ class SharedWorkspace:
                 labels = [f"motion/{k}" for k in range(len(C))]
             for label, c, r in zip(labels, C, R, strict=True):
                 pose = np.eye(4)
-                pose[:3, 3] = c
+                pose[:3, 3] = to_base[:3, :3] @ c + to_base[:3, 3]
                 bodies.append(WorldBody(f"{name}/{label}", Sphere(float(r + grow)), pose))
         return bodies
 

@@ -1,0 +1,144 @@
+"""The move pipeline's side of a shared workspace (ROS-free): the other arms as obstacles before
+planning, a reservation of the planned motion after it, a bounded wait and re-plan when another
+arm is in the way, and the arm's state fed continuously.
+
+The workspace is anything with :class:`~arm_commander.planning.shared_workspace.SharedWorkspace`'s
+interface: the in-process object itself, or the ROS client of the ``workspace_arbiter`` node
+(:mod:`arm_commander.ros.workspace_client`), so the pipeline code is the same for both cores.
+"""
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass
+from typing import Any, Callable, Optional, Sequence, Tuple
+
+import numpy as np
+
+from arm_commander.api.joint_states import JointStateSample
+from arm_commander.api.states import CommanderErrorCode
+from arm_commander.moves.backends import CancelToken
+from arm_commander.moves.resolve import MoveError
+from arm_commander.planning.shared_workspace import WorkspaceConflict
+from arm_commander.validation.checks import check_name, finite_float
+
+__all__ = ["WorkspaceGate", "StateFeed", "CLOCK_STALL_TIMEOUT"]
+
+C = CommanderErrorCode
+_log = logging.getLogger(__name__)
+
+#: [wall s] a wait for another arm ends when the robot clock has not advanced for this long.
+CLOCK_STALL_TIMEOUT = 10.0
+
+
+@dataclass
+class WorkspaceGate:
+    """One arm's access to a shared workspace, used by :class:`~.pipeline.MoveRun`.
+
+    wait_timeout: how long a blocked move waits for the other arm [robot s] before it fails
+    naming it. poll: the wall period of the wait loop's checks (cancel, clock) [s].
+    """
+
+    workspace: Any
+    arm: str
+    wait_timeout: float = 60.0
+    poll: float = 0.25
+
+    def __post_init__(self) -> None:
+        check_name(self.arm, "arm_name")
+        self.wait_timeout = finite_float(self.wait_timeout, "workspace wait timeout", non_negative=True)
+        self.poll = finite_float(self.poll, "workspace poll", positive=True)
+
+    def plan_and_reserve(self, plan: Callable[[Sequence[Any]], Any], token: CancelToken,
+                         robot_time: Callable[[], float]) -> Tuple[Any, Optional[str]]:
+        """``plan(obstacles)`` (a MovePlan, or MoveError) with the other arms as obstacles, its
+        trajectory reserved: (plan, reservation id; None for an empty motion). Blocked by another
+        arm (a refused reservation, or a plan failing on its spheres), it waits for a change in
+        the workspace and re-plans, up to ``wait_timeout`` robot seconds; then MoveError
+        TIMEOUT naming the arm. A cancel ends the wait (MoveError CANCELLED)."""
+        deadline = robot_time() + self.wait_timeout
+        while True:
+            since = self.workspace.version
+            result = plan(self.workspace.obstacles_for(self.arm))
+            blocked = self._try_reserve(result) if not isinstance(result, MoveError) else self._blocked_by(result)
+            if not isinstance(blocked, tuple):
+                return result, blocked
+            self._wait(blocked, since, token, robot_time, deadline)
+
+    def _try_reserve(self, plan) -> Any:
+        if len(plan.trajectory) < 2:
+            return None
+        try:
+            return self.workspace.reserve(self.arm, np.asarray(plan.trajectory.positions)).id
+        except WorkspaceConflict as exc:
+            return (exc.blocking_arm, str(exc))
+
+    def _blocked_by(self, err: MoveError):
+        other = None if err.code is C.CANCELLED else self.workspace.blocking_arm(err.message, self.arm)
+        if other is None:
+            raise err
+        return (other, err.message)
+
+    def _wait(self, blocked: Tuple[str, str], since: int, token: CancelToken,
+              robot_time: Callable[[], float], deadline: float) -> None:
+        other, why = blocked[0], blocked[1] if len(blocked[1]) <= 400 else blocked[1][:400] + " ..."
+        _log.info("%s: waiting for arm %r: %s", self.arm, other, why)
+        last_t, last_wall = robot_time(), time.monotonic()
+        while True:
+            if token.is_set():
+                raise MoveError(C.CANCELLED, f"cancelled while waiting for arm {other!r}")
+            now = robot_time()
+            if now >= deadline:
+                raise MoveError(C.TIMEOUT, f"blocked by arm {other!r} for {self.wait_timeout:g} s of robot time: {why}")
+            if now > last_t:
+                last_t, last_wall = now, time.monotonic()
+            elif time.monotonic() - last_wall > CLOCK_STALL_TIMEOUT:
+                raise MoveError(C.TIMEOUT, f"waiting for arm {other!r}: the robot clock stalled for "
+                                f"{CLOCK_STALL_TIMEOUT:g} s ({why})")
+            if self.workspace.wait_for_change(self.poll, since):
+                return
+
+    def release(self, reservation_id: Optional[str]) -> None:
+        """Drop the move's reservation (never raises: a failed release is logged)."""
+        if reservation_id is None:
+            return
+        try:
+            self.workspace.release(self.arm, reservation_id)
+        except Exception:
+            _log.exception("%s: releasing reservation %s failed", self.arm, reservation_id)
+
+    def servo_refusal(self) -> str:
+        """Why a servo or tracking session is refused here (velocity streaming has no plan to reserve)."""
+        return (f"refused: arm {self.arm!r} shares its workspace (the other arms cannot know where a "
+                "velocity-streamed motion goes); use planned moves")
+
+
+class StateFeed:
+    """Feeds an arm's joint states to the workspace: at most every ``period`` robot seconds while
+    it moves, and always the state it comes to rest in (nothing when it does not move)."""
+
+    def __init__(self, workspace: Any, arm: str, joint_names: Sequence[str], period: float = 0.02,
+                 rest_velocity: float = 1e-3) -> None:
+        self.workspace, self.arm = workspace, arm
+        self.joint_names = tuple(joint_names)
+        self.period, self.rest_velocity = float(period), float(rest_velocity)
+        self._last_q: Optional[np.ndarray] = None
+        self._last_t = -np.inf
+
+    def __call__(self, sample: JointStateSample) -> None:
+        if tuple(sample.names) != self.joint_names:
+            index = {n: i for i, n in enumerate(sample.names)}
+            if not all(n in index for n in self.joint_names):
+                return
+            q = np.array([sample.position[index[n]] for n in self.joint_names])
+        else:
+            q = np.asarray(sample.position, dtype=float)
+        moved = self._last_q is None or float(np.max(np.abs(q - self._last_q))) > 1e-4
+        resting = not sample.velocity or float(np.max(np.abs(sample.velocity))) < self.rest_velocity
+        if moved and (resting or sample.time - self._last_t >= self.period or sample.time < self._last_t):
+            try:
+                self.workspace.update_state(self.arm, q)
+            except Exception:
+                _log.exception("%s: workspace state update failed", self.arm)
+                return
+            self._last_q, self._last_t = q, sample.time

@@ -1,0 +1,135 @@
+"""Shared-workspace planning through the move pipeline: two in-process commanders (the prefixed
+UR10s arm1 and arm2 facing each other) sharing one SharedWorkspace.
+
+Each core has its own PyBullet world here (the two arms cannot touch in the sim): what is tested
+is that the pipeline never lets the two sphere models come closer than the padding (a monitor
+samples ``min_distance`` throughout), that a blocked move waits and re-plans, that a move blocked
+for longer than its wait fails naming the other arm, that reservations are released on every end,
+and that servo is refused. No timing assertions: bounded generous waits only.
+"""
+from __future__ import annotations
+
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from arm_commander.api.general_commander import GeneralCommander
+from arm_commander.api.states import CommanderErrorCode, GeneralCommanderStates
+from arm_commander.inprocess.core import InProcessCore
+from arm_commander.planning.shared_workspace import SharedWorkspace
+
+S, C = GeneralCommanderStates, CommanderErrorCode
+ROOT = Path(__file__).resolve().parents[3]
+CONFIGS = {arm: str(ROOT / "config" / "robots" / "multi" / f"{arm}_ur10_camera.yaml") for arm in ("arm1", "arm2")}
+#: leaning back, apart; reaching towards the other arm (both there overlap: see test_shared_workspace.py).
+TUCKED = [0.0, -2.4, 1.57, -1.57, -1.57, 0.0]
+REACH = [0.0, -1.0, 1.0, -1.57, -1.57, 0.0]
+
+
+class Closest:
+    """Samples the workspace's closest approach between the arms in a thread."""
+
+    def __init__(self, ws: SharedWorkspace) -> None:
+        self.ws, self.low, self._stop = ws, float("inf"), threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            self.low = min(self.low, self.ws.min_distance()[0])
+            time.sleep(0.002)
+
+    def __enter__(self) -> "Closest":
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._stop.set()
+        self._thread.join(10)
+
+
+@pytest.fixture(scope="module")
+def cell():
+    ws = SharedWorkspace(padding=0.05)
+    cores = {}
+    try:
+        for arm, config in CONFIGS.items():
+            cores[arm] = InProcessCore(config, cell=None, real_time_factor=10.0, planning_backend="local",
+                                       initial_positions=TUCKED, shared_workspace=ws, arm_name=arm,
+                                       workspace_wait=600.0)
+        commanders = {arm: GeneralCommander(core, name=arm) for arm, core in cores.items()}
+        for g in commanders.values():
+            g.set_scaling(1.0, 1.0)
+        yield ws, cores, commanders
+    finally:
+        for core in cores.values():
+            core.shutdown()
+
+
+def _wait_for_states(ws: SharedWorkspace, timeout: float = 30.0) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and not np.isfinite(ws.min_distance()[0]):
+        time.sleep(0.01)
+    assert np.isfinite(ws.min_distance()[0]), "no joint states reached the workspace"
+
+
+def _sequence(g: GeneralCommander, out: dict) -> None:
+    for i, target in enumerate((REACH, TUCKED)):
+        out[i] = g.move_to_joint_pose(target)
+        g.reset_state()
+
+
+def test_crossing_moves_wait_for_each_other(cell):
+    ws, cores, commanders = cell
+    _wait_for_states(ws)
+    results = {arm: {} for arm in commanders}
+    with Closest(ws) as closest:
+        threads = [threading.Thread(target=_sequence, args=(g, results[arm])) for arm, g in commanders.items()]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join(300)
+    for arm, outcomes in results.items():
+        assert [o.state for o in outcomes.values()] == [S.SUCCEEDED, S.SUCCEEDED], (arm, outcomes)
+    # Both reached REACH, where the two would overlap: one waited for the other's return.
+    assert closest.low >= ws.padding, f"the arms came within {closest.low:.3f} m (padding {ws.padding} m)"
+    assert ws.reservations("arm1") == ws.reservations("arm2") == ()
+    print(f"closest approach over the crossing moves: {closest.low:.3f} m")
+
+
+def test_blocked_move_times_out_naming_the_other_arm(cell):
+    ws, cores, commanders = cell
+    g1, g2 = commanders["arm1"], commanders["arm2"]
+    assert g1.move_to_joint_pose(REACH).state is S.SUCCEEDED
+    g1.reset_state()
+    gate = cores["arm2"].move_context.workspace
+    gate.wait_timeout = 2.0
+    try:
+        outcome = g2.move_to_joint_pose(REACH)
+    finally:
+        gate.wait_timeout = 600.0
+        g2.reset_state()
+    assert outcome.state is S.ABORTED and outcome.error_code is C.TIMEOUT, outcome
+    assert "arm 'arm1'" in outcome.message and "2 s of robot time" in outcome.message
+    assert ws.reservations("arm2") == ()
+    assert g1.move_to_joint_pose(TUCKED).state is S.SUCCEEDED
+    g1.reset_state()
+
+
+def test_cancel_releases_the_reservation_and_servo_is_refused(cell):
+    ws, cores, commanders = cell
+    g1 = commanders["arm1"]
+    g1.move_to_joint_pose(REACH, wait=False)
+    deadline = time.monotonic() + 60.0
+    while not ws.reservations("arm1") and time.monotonic() < deadline:
+        time.sleep(0.005)
+    assert ws.reservations("arm1"), "the move never reserved its motion"
+    assert g1.abort_move(wait=True, timeout=60.0)
+    assert ws.reservations("arm1") == ()
+    g1.reset_state()
+    outcome = g1.servo_robot([0.0, 0.0, 0.02, 0.0, 0.0, 0.0], time=0.5)
+    assert outcome.state is not S.SUCCEEDED and "shares its workspace" in outcome.message, outcome
+    g1.reset_state()
+    assert g1.move_to_joint_pose(TUCKED).state is S.SUCCEEDED
