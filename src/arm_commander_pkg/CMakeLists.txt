@@ -19,7 +19,9 @@ add_service_files(FILES CaptureImage.srv
   AddCustomFrame.srv UpdateCustomFrame.srv RemoveCustomFrame.srv ListCustomFrames.srv GetFramePose.srv
   SetCellFramePose.srv
   ComputeFK.srv ComputeIK.srv CheckStateValidity.srv GetRobotInfo.srv
-  ListEndEffectorCommands.srv SetEndEffector.srv GetEndEffectorState.srv)
+  ListEndEffectorCommands.srv SetEndEffector.srv GetEndEffectorState.srv
+  # workspace_arbiter (shared-workspace planning)
+  ReserveMotion.srv ReleaseMotion.srv GetWorkspaceObstacles.srv)
 add_action_files(FILES FollowJointTrajectory.action
   # commander node
   Move.action Servo.action Track.action)
@@ -35,6 +37,7 @@ catkin_package(CATKIN_DEPENDS message_runtime actionlib_msgs geometry_msgs senso
 catkin_install_python(PROGRAMS
   nodes/sim_driver
   nodes/commander_node
+  nodes/workspace_arbiter
   nodes/setup_assistant
   nodes/launch_check
   nodes/rosout

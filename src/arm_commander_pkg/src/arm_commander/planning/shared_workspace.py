@@ -40,8 +40,9 @@ __all__ = ["SharedWorkspace", "Reservation", "WorkspaceConflict", "decimate_sphe
 class WorkspaceConflict(Exception):
     """A reservation refused: ``blocking_arm`` is within ``distance`` [m] (< the padding) of it."""
 
-    def __init__(self, arm: str, blocking_arm: str, distance: float, detail: str, padding: float) -> None:
-        super().__init__(f"{arm}: the motion would come within {distance:.3f} m of arm {blocking_arm!r} "
+    def __init__(self, arm: str, blocking_arm: str, distance: float, detail: str, padding: float,
+                 message: Optional[str] = None) -> None:
+        super().__init__(message or f"{arm}: the motion would come within {distance:.3f} m of arm {blocking_arm!r} "
                          f"({detail}; padding {padding:.3f} m)")
         self.arm, self.blocking_arm, self.distance, self.detail = arm, blocking_arm, distance, detail
 

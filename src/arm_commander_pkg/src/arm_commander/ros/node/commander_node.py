@@ -69,6 +69,11 @@ Parameters (private):
   end_effector_commands ({}) the named end-effector commands (the robot config's format,
                            arm_commander.planning.end_effector_config); {} = the robot config's
   io_timeout (2.0)         wait for the driver's set_io answer and for io_states to show a switch [wall s]
+  shared_workspace ("")    the workspace_arbiter node's name (e.g. /workspace_arbiter): the other arms
+                           are obstacles of every plan, planned motions are reserved there before they
+                           run, a blocked move waits (workspace_wait robot s, 60) and re-plans, then fails
+                           naming the arm; servo and track are refused. "" = the arm is alone
+  arm_name ("")            this arm's name at the arbiter ("" = the robot config's robot_name)
   driver_timeout (3.0)     no joint state for this long [wall s] (a hung driver; a loaded machine
                            stalls a healthy one for over 1 s), or the trajectory action not
                            connected (a dead driver, at once): the driver is gone; the move in
@@ -115,6 +120,7 @@ from arm_commander.ros.node.tf_broadcast import FrameBroadcaster
 from arm_commander.ros.node.track_action import TrackActionServer
 from arm_commander.ros.robot_state import RobotStateSubscriber, reset_robot
 from arm_commander.ros.trajectory_client import FollowJointTrajectoryExecutor
+from arm_commander.ros.workspace_client import workspace_gate
 from arm_commander.validation.config_loader import from_mapping, spec
 from arm_commander.validation.imports import is_import_spec
 from arm_commander.validation.safe_files import AllowedDirs, split_dirs
@@ -153,6 +159,9 @@ class NodeParams:
     end_effector_commands: Dict[str, Any] = dataclasses.field(default_factory=dict)   # {} = the robot config's
     io_timeout: float = spec(2.0, positive=True)
     names: Dict[str, str] = dataclasses.field(default_factory=dict)   # overrides of DEFAULT_NAMES
+    shared_workspace: str = ""        # the workspace_arbiter's name; "" = the arm is alone
+    arm_name: str = ""                # this arm's name at the arbiter; "" = the robot config's robot_name
+    workspace_wait: float = spec(60.0, non_negative=True)
 
     def check(self) -> None:
         if not self.robot_config:
@@ -197,6 +206,7 @@ class CommanderNode:
         self.names = names
         config = RobotConfig.load(p.robot_config)
         self.default_scaling = [config.default_velocity_scaling, config.default_acceleration_scaling]
+        self.robot_name = config.robot_name
         self.driver = p.driver_names(config.driver, f"{rospy.get_name()} ~driver parameters over {p.robot_config}")
         self.end_effector_commands = (parse_end_effector_commands(
             p.end_effector_commands, f"{rospy.get_name()} ~end_effector_commands parameter")
@@ -257,6 +267,11 @@ class CommanderNode:
         self.liveness = CommanderLiveness(names["status"], self.executor.driver_problem, self.state.buffer,
                                           self.move.abort_all)
         self.move.context.not_ready = self.liveness.not_ready
+        if p.shared_workspace:   # the other arms are obstacles; planned motions are reserved there
+            gate = workspace_gate(p.shared_workspace, p.arm_name or self.robot_name, group.robot.joint_names,
+                                  p.workspace_wait)
+            self.move.context.workspace = gate
+            self.servo.refusal = gate.servo_refusal
         self.move.clock_watch = self.liveness.clock
         self.markers.publish_now()
 

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import dataclasses
 import threading
-from typing import Dict, List, Optional, Sequence
+from typing import Callable, Dict, List, Optional, Sequence
 
 import actionlib
 import rospy
@@ -84,6 +84,7 @@ class ServoActionServer:
         self.driver = driver
         self.robot_state = robot_state
         self.switch_timeout = switch_timeout
+        self.refusal: Callable[[], str] = lambda: ""   # why servo may not start ("" = it may): a shared workspace
         self._sessions: Dict[str, ServoSession] = {}
         self._order: Optional[List[int]] = None   # the velocity controller's order (None: the commander's)
         self._lock = threading.Lock()
@@ -123,7 +124,7 @@ class ServoActionServer:
 
     def _prepare(self) -> str:
         d = self.driver
-        why = self._joint_order()
+        why = self.refusal() or self._joint_order()
         if why:
             return why
         why = switch_controllers(d, d.velocity_controller, d.trajectory_controller, STRICT, self.switch_timeout)
