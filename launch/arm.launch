@@ -41,6 +41,9 @@
   <arg name="respawn" default="true" doc="restart a dead node (commander, robot_state_publisher, sim driver)"/>
   <arg name="respawn_driver" default="$(arg respawn)" doc="robot:=sim: restart a dead sim driver (a new sim world)"/>
   <arg name="respawn_delay" default="2.0" doc="wall s between a node's death and its restart"/>
+  <arg name="shared_workspace" default="" doc="the workspace_arbiter of a cell shared with other arms (launch/commander.launch); empty = the arm is alone"/>
+  <arg name="arm_name" default="" doc="this arm's name at the arbiter; empty = the robot config's robot_name"/>
+  <arg name="workspace_wait" default="60.0" doc="a move blocked by another arm waits this long [robot s], then fails naming it"/>
   <arg name="state_publisher" default="state_publisher" doc="robot:=sim: state_publisher (ours, loopback) or robot_state_publisher (C++, listens on 0.0.0.0)"/>
 
   <param name="launch_checks/robot" command="$(find arm_commander_pkg)/nodes/launch_check choice robot $(arg robot) sim real"/>
@@ -74,5 +77,8 @@
     <arg name="named_poses_dirs" value="$(arg named_poses_dirs)"/>
     <arg name="respawn" value="$(arg respawn)"/>
     <arg name="respawn_delay" value="$(arg respawn_delay)"/>
+    <arg name="shared_workspace" value="$(arg shared_workspace)"/>
+    <arg name="arm_name" value="$(arg arm_name)"/>
+    <arg name="workspace_wait" value="$(arg workspace_wait)"/>
   </include>
 </launch>
