@@ -214,3 +214,23 @@ def test_wait_for_change(models):
     timer.join()
     ws.update_state("arm1", TUCKED + 1e-4)          # a tiny change wakes nobody
     assert ws.wait_for_change(0.05) is False
+
+
+def test_an_arm_already_within_the_padding_may_move_away(models):
+    """Arms placed closer than the padding (or moved without a reservation) are not stuck: a
+    motion that never comes closer than its start is granted, one that does is refused, and the
+    planning arm's start state is free of the other arm's (grown) obstacle spheres."""
+    near = np.array([0.0, -1.8, 1.6, -1.57, -1.57, 0.0])        # arm2 here is 0.03 m from arm1 at REACH
+    ws = _workspace(models)
+    ws.update_state("arm1", REACH)
+    ws.update_state("arm2", near)
+    assert 0.0 < ws.min_distance()[0] < ws.padding
+    away = ws.reserve("arm2", np.linspace(near, TUCKED, 10))
+    ws.release("arm2", away.id)
+    with pytest.raises(WorkspaceConflict, match="arm 'arm1'"):
+        ws.reserve("arm2", np.linspace(near, REACH, 10))
+    mine = models["arm2"].centres(near)
+    for body in ws.obstacles_for("arm2"):
+        gaps = np.linalg.norm(mine - body.pose[:3, 3], axis=1) - models["arm2"].radii - body.shape.radius
+        assert gaps.min() >= 0.0, f"{body.name} reaches arm2's current spheres"
+    assert ws.reservations("arm2") == ()

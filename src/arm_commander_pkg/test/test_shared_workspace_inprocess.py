@@ -1,11 +1,12 @@
 """Shared-workspace planning through the move pipeline: two in-process commanders (the prefixed
-UR10s arm1 and arm2 facing each other) sharing one SharedWorkspace.
+UR10s arm1 and arm2 facing each other) sharing one SharedWorkspace, on one InProcessCell (one
+MultiRobotSim: the arms can touch, and a contact would be a protective stop of both).
 
-Each core has its own PyBullet world here (the two arms cannot touch in the sim): what is tested
-is that the pipeline never lets the two sphere models come closer than the padding (a monitor
-samples ``min_distance`` throughout), that a blocked move waits and re-plans, that a move blocked
-for longer than its wait fails naming the other arm, that reservations are released on every end,
-and that servo is refused. No timing assertions: bounded generous waits only.
+Tested: the pipeline never lets the two sphere models come closer than the padding (a monitor
+samples ``min_distance`` throughout) while both arms go to where they would overlap (one waits
+for the other and re-plans), neither arm is ever protectively stopped, a move blocked for longer
+than its wait fails naming the other arm, reservations are released on every end (success,
+timeout, cancel), and servo is refused. No timing assertions: bounded generous waits only.
 """
 from __future__ import annotations
 
@@ -18,8 +19,9 @@ import pytest
 
 from arm_commander.api.general_commander import GeneralCommander
 from arm_commander.api.states import CommanderErrorCode, GeneralCommanderStates
-from arm_commander.inprocess.core import InProcessCore
+from arm_commander.inprocess.multi import ArmSpec, InProcessCell
 from arm_commander.planning.shared_workspace import SharedWorkspace
+from arm_commander.sim.safety import SafetyMode
 
 S, C = GeneralCommanderStates, CommanderErrorCode
 ROOT = Path(__file__).resolve().parents[3]
@@ -53,19 +55,23 @@ class Closest:
 @pytest.fixture(scope="module")
 def cell():
     ws = SharedWorkspace(padding=0.05)
-    cores = {}
+    arms = [ArmSpec(arm, config, initial_positions=TUCKED) for arm, config in CONFIGS.items()]
+    rig = InProcessCell(arms, real_time_factor=10.0, planning_backend="local", shared_workspace=ws,
+                        workspace_wait=600.0)
     try:
-        for arm, config in CONFIGS.items():
-            cores[arm] = InProcessCore(config, cell=None, real_time_factor=10.0, planning_backend="local",
-                                       initial_positions=TUCKED, shared_workspace=ws, arm_name=arm,
-                                       workspace_wait=600.0)
-        commanders = {arm: GeneralCommander(core, name=arm) for arm, core in cores.items()}
+        commanders = {arm: rig.commander(arm) for arm in CONFIGS}
         for g in commanders.values():
             g.set_scaling(1.0, 1.0)
-        yield ws, cores, commanders
+        yield ws, rig.cores, commanders
+        for arm, driver in rig.sim.drivers.items():
+            assert driver.status.mode is SafetyMode.NORMAL, f"{arm}: {driver.status}"
     finally:
-        for core in cores.values():
-            core.shutdown()
+        rig.shutdown()
+
+
+def _no_protective_stop(cores) -> None:
+    for arm, core in cores.items():
+        assert core.driver.status.mode is SafetyMode.NORMAL, f"{arm} was stopped: {core.driver.status}"
 
 
 def _wait_for_states(ws: SharedWorkspace, timeout: float = 30.0) -> None:
@@ -93,10 +99,12 @@ def test_crossing_moves_wait_for_each_other(cell):
             t.join(300)
     for arm, outcomes in results.items():
         assert [o.state for o in outcomes.values()] == [S.SUCCEEDED, S.SUCCEEDED], (arm, outcomes)
+    _no_protective_stop(cores)
     # Both reached REACH, where the two would overlap: one waited for the other's return.
     assert closest.low >= ws.padding, f"the arms came within {closest.low:.3f} m (padding {ws.padding} m)"
     assert ws.reservations("arm1") == ws.reservations("arm2") == ()
     print(f"closest approach over the crossing moves: {closest.low:.3f} m")
+
 
 
 def test_blocked_move_times_out_naming_the_other_arm(cell):
@@ -116,6 +124,7 @@ def test_blocked_move_times_out_naming_the_other_arm(cell):
     assert ws.reservations("arm2") == ()
     assert g1.move_to_joint_pose(TUCKED).state is S.SUCCEEDED
     g1.reset_state()
+    _no_protective_stop(cores)
 
 
 def test_cancel_releases_the_reservation_and_servo_is_refused(cell):

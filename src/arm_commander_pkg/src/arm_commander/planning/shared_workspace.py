@@ -16,8 +16,13 @@ joint states) and the motions it has reserved. The protocol of one move:
 3. ``release(arm, reservation_id)`` when the move ends, whatever the end.
 
 ``wait_for_change(timeout)`` returns when a reservation, release, registration or a
-significant state change (``notify_motion`` rad on any joint) happened; a blocked move waits on
-it and re-plans. Every method is thread-safe (one lock; the sphere FK runs outside it).
+significant state change (``notify_motion`` rad on any joint of an arm that holds no
+reservation) happened; a blocked move waits on it and re-plans.
+
+An arm already closer than the padding (placed so, or moved without a reservation) may still
+move away: its reservation is refused only if it comes closer than at its start, and its
+obstacles never grow into its current spheres. Every method is thread-safe (one lock; the
+sphere FK runs outside it).
 """
 from __future__ import annotations
 
@@ -170,6 +175,10 @@ class SharedWorkspace:
         with self._cond:
             entry = self._arm(arm)
             entry.q, entry.centres = q, centres
+            # A motion inside its own reservation changes nothing for the others (its sweep is
+            # already their obstacle): only an arm moving without one wakes the waiting moves.
+            if entry.reservations:
+                return
             if entry.notified_q is None or float(np.max(np.abs(q - entry.notified_q))) > self.notify_motion:
                 entry.notified_q = q
                 self._changed()
@@ -236,14 +245,22 @@ class SharedWorkspace:
             return res
 
     def _check_against(self, arm: str, centres, radii, other: str, entry: _Arm, model: SphereModel) -> None:
+        """Refuse a sweep closer than the padding to ``other`` -- or, when its start is already
+        closer (arms placed close, or moved without a reservation), closer than at its start:
+        an arm may always move away."""
+        n = len(model.radii)
         sets = []
         if entry.centres is not None:
             sets.append(("{link} where it is now", entry.centres, entry.model.radii, entry.model.links))
         for res in entry.reservations.values():
             sets.append((f"reserved motion {res.id} ({{link}})", res.centres, res.radii, entry.model.links))
         for what, oc, orad, olinks in sets:
+            limit = self.padding
+            start_gap = min_gap(centres[:n], model.radii, oc, orad, cutoff=self.padding)[0]
+            if start_gap < self.padding:
+                limit = start_gap - self.sweep_step / 2.0 - 1e-3
             gap, i, j = min_gap(centres, radii, oc, orad, cutoff=self.padding)
-            if gap < self.padding:
+            if gap < limit:
                 mine, theirs = model.links[i % len(model.links)], olinks[j % len(olinks)]
                 raise WorkspaceConflict(arm, other, gap, f"{mine} near {other}'s " + what.format(link=theirs),
                                         self.padding)
@@ -263,13 +280,15 @@ class SharedWorkspace:
     # ------------------------------------------------------------------ obstacles and distances
     def obstacles_for(self, arm: str) -> List[WorldBody]:
         """The other arms as planning-scene spheres (current state + reserved sweeps), at most
-        ``max_obstacles`` in all, radii grown by padding + planning_inflation, named
+        ``max_obstacles`` in all, radii grown by padding + planning_inflation (less where that would
+        reach ``arm``'s own current spheres: its start state stays free), named
         ``<other_arm>/<link>/<k>`` (current spheres) or ``<other_arm>/motion/<k>`` (merged), posed in
         ``arm``'s base frame (its sphere model's ``base_pose`` undone)."""
         with self._cond:
             to_base = np.linalg.inv(self._arm(arm).model.base_pose)
             others = [(name, e.model, e.centres, list(e.reservations.values()))
                       for name, e in self._arms.items() if name != arm]
+            mine = self._arms[arm].centres, self._arms[arm].model.radii
         others = [o for o in others if o[2] is not None or o[3]]
         if not others:
             return []
@@ -287,10 +306,14 @@ class SharedWorkspace:
             else:
                 C, R = decimate_spheres(C, R, share)
                 labels = [f"motion/{k}" for k in range(len(C))]
-            for label, c, r in zip(labels, C, R, strict=True):
+            room = np.full(len(C), grow)
+            if mine[0] is not None:   # never grown into the planning arm where it is now (it may leave)
+                near = np.linalg.norm(C[:, None, :] - mine[0][None], axis=2) - R[:, None] - mine[1][None]
+                room = np.clip(near.min(axis=1) - 0.005, 0.0, grow)
+            for label, c, r, extra in zip(labels, C, R, room, strict=True):
                 pose = np.eye(4)
                 pose[:3, 3] = to_base[:3, :3] @ c + to_base[:3, 3]
-                bodies.append(WorldBody(f"{name}/{label}", Sphere(float(r + grow)), pose))
+                bodies.append(WorldBody(f"{name}/{label}", Sphere(float(r + extra)), pose))
         return bodies
 
     def min_distance(self) -> Tuple[float, str, str]:
