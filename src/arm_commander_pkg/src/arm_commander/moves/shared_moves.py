@@ -117,7 +117,7 @@ class StateFeed:
     """Feeds an arm's joint states to the workspace: at most every ``period`` robot seconds while
     it moves, and always the state it comes to rest in (nothing when it does not move)."""
 
-    def __init__(self, workspace: Any, arm: str, joint_names: Sequence[str], period: float = 0.02,
+    def __init__(self, workspace: Any, arm: str, joint_names: Sequence[str], period: float = 0.05,
                  rest_velocity: float = 1e-3) -> None:
         self.workspace, self.arm = workspace, arm
         self.joint_names = tuple(joint_names)
@@ -136,8 +136,9 @@ class StateFeed:
         moved = self._last_q is None or float(np.max(np.abs(q - self._last_q))) > 1e-4
         resting = not sample.velocity or float(np.max(np.abs(sample.velocity))) < self.rest_velocity
         if moved and (resting or sample.time - self._last_t >= self.period or sample.time < self._last_t):
-            try:
-                self.workspace.update_state(self.arm, q)
+            try:   # never blocks the driver's thread: a busy workspace gets the next state instead
+                if self.workspace.update_state(self.arm, q, wait=False) is False:
+                    return
             except Exception:
                 _log.exception("%s: workspace state update failed", self.arm)
                 return

@@ -71,12 +71,25 @@ class _Arm:
     reservations: Dict[str, Reservation] = field(default_factory=dict)
 
 
+def _radius_classes(radii: np.ndarray, ratio: float = 1.25) -> List[np.ndarray]:
+    """Indices of ``radii`` in classes whose largest radius is at most ``ratio`` times the smallest."""
+    order = np.argsort(radii)
+    classes, start = [], 0
+    for k in range(1, len(order) + 1):
+        if k == len(order) or radii[order[k]] > ratio * max(radii[order[start]], 1e-6):
+            classes.append(order[start:k])
+            start = k
+    return classes
+
+
 def min_gap(ca: np.ndarray, ra: np.ndarray, cb: np.ndarray, rb: np.ndarray,
-            cutoff: Optional[float] = None) -> Tuple[float, int, int]:
+            cutoff: Optional[float] = None, stop_below: Optional[float] = None) -> Tuple[float, int, int]:
     """Smallest surface gap between two sphere sets (negative: overlap) and the pair (i, j).
 
-    With ``cutoff``, only pairs closer than it are examined (a KD-tree query): inf and (-1, -1)
-    mean "no gap below ``cutoff``"."""
+    With ``cutoff``, only pairs closer than it are examined: inf and (-1, -1) mean "no gap below
+    ``cutoff``". KD-trees per class of similar radii: the nearest centre rules most spheres out,
+    the exact pairs are computed for the rest only (a sweep holds thousands of spheres). With
+    ``stop_below``, the search ends at the first class with a gap below it (a refusal needs no more)."""
     if len(ca) == 0 or len(cb) == 0:
         return float("inf"), -1, -1
     if cutoff is None:
@@ -85,14 +98,25 @@ def min_gap(ca: np.ndarray, ra: np.ndarray, cb: np.ndarray, rb: np.ndarray,
         return float(gaps[i, j]), i, j
     from scipy.spatial import cKDTree
 
-    near = cKDTree(cb).query_ball_point(ca, ra + float(rb.max()) + cutoff)
-    rows = np.repeat(np.arange(len(ca)), [len(n) for n in near])
-    if len(rows) == 0:
-        return float("inf"), -1, -1
-    cols = np.fromiter(itertools.chain.from_iterable(near), dtype=np.int64, count=len(rows))
-    gaps = np.linalg.norm(ca[rows] - cb[cols], axis=1) - ra[rows] - rb[cols]
-    k = int(np.argmin(gaps))
-    return float(gaps[k]), int(rows[k]), int(cols[k])
+    best: Tuple[float, int, int] = (float("inf"), -1, -1)
+    for idx in _radius_classes(rb):
+        tree, rmax = cKDTree(cb[idx]), float(rb[idx].max())
+        nearest, _ = tree.query(ca, k=1)
+        unsure = np.flatnonzero(nearest - ra - rmax < cutoff)
+        if len(unsure) == 0:
+            continue
+        near = tree.query_ball_point(ca[unsure], ra[unsure] + rmax + cutoff)
+        rows = np.repeat(unsure, [len(n) for n in near])
+        if len(rows) == 0:
+            continue
+        cols = idx[np.fromiter(itertools.chain.from_iterable(near), dtype=np.int64, count=len(rows))]
+        gaps = np.linalg.norm(ca[rows] - cb[cols], axis=1) - ra[rows] - rb[cols]
+        k = int(np.argmin(gaps))
+        if gaps[k] < best[0]:
+            best = (float(gaps[k]), int(rows[k]), int(cols[k]))
+        if stop_below is not None and best[0] < stop_below:
+            break
+    return best
 
 
 def decimate_spheres(centres: np.ndarray, radii: np.ndarray, max_count: int,
@@ -166,22 +190,32 @@ class SharedWorkspace:
             raise UnknownNameError("arm", arm, tuple(self._arms))
         return entry
 
-    def update_state(self, arm: str, q) -> None:
-        """The arm's current configuration (call it with every joint state)."""
+    def update_state(self, arm: str, q, wait: bool = True) -> bool:
+        """The arm's current configuration (call it with every joint state). ``wait=False``
+        (a driver's thread): skipped, returning False, while another call holds the lock
+        (a reservation check); the caller gives the next state instead."""
         with self._cond:
             model = self._arm(arm).model
         q = model.robot.check_configuration(q, f"{arm} configuration")
         centres = model.centres(q)
-        with self._cond:
-            entry = self._arm(arm)
-            entry.q, entry.centres = q, centres
-            # A motion inside its own reservation changes nothing for the others (its sweep is
-            # already their obstacle): only an arm moving without one wakes the waiting moves.
-            if entry.reservations:
-                return
-            if entry.notified_q is None or float(np.max(np.abs(q - entry.notified_q))) > self.notify_motion:
-                entry.notified_q = q
-                self._changed()
+        if not self._cond.acquire(blocking=wait):
+            return False
+        try:
+            self._update_locked(arm, q, centres)
+        finally:
+            self._cond.release()
+        return True
+
+    def _update_locked(self, arm: str, q: np.ndarray, centres: np.ndarray) -> None:
+        entry = self._arm(arm)
+        entry.q, entry.centres = q, centres
+        # A motion inside its own reservation changes nothing for the others (its sweep is
+        # already their obstacle): only an arm moving without one wakes the waiting moves.
+        if entry.reservations:
+            return
+        if entry.notified_q is None or float(np.max(np.abs(q - entry.notified_q))) > self.notify_motion:
+            entry.notified_q = q
+            self._changed()
 
     def _changed(self) -> None:
         self._version += 1
@@ -259,7 +293,7 @@ class SharedWorkspace:
             start_gap = min_gap(centres[:n], model.radii, oc, orad, cutoff=self.padding)[0]
             if start_gap < self.padding:
                 limit = start_gap - self.sweep_step / 2.0 - 1e-3
-            gap, i, j = min_gap(centres, radii, oc, orad, cutoff=self.padding)
+            gap, i, j = min_gap(centres, radii, oc, orad, cutoff=self.padding, stop_below=limit)
             if gap < limit:
                 mine, theirs = model.links[i % len(model.links)], olinks[j % len(olinks)]
                 raise WorkspaceConflict(arm, other, gap, f"{mine} near {other}'s " + what.format(link=theirs),

@@ -118,8 +118,9 @@ class WorkspaceClient:
     def register(self, arm: str, sphere_model) -> None:
         """Nothing: the arbiter registers the arms of its configuration."""
 
-    def update_state(self, arm: str, q) -> None:
+    def update_state(self, arm: str, q, wait: bool = True) -> bool:
         """Nothing: the arbiter follows the arms' joint states itself."""
+        return True
 
     def close(self) -> None:
         self._sub.unregister()
