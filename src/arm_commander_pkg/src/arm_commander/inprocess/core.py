@@ -40,6 +40,7 @@ from arm_commander.api.states import CommanderErrorCode, GeneralCommanderStates
 from arm_commander.inprocess.controller_switch import InProcessControllerSwitch
 from arm_commander.inprocess.driver_setup import driver_joints_for, load_sim_config
 from arm_commander.inprocess.end_effector import InProcessEndEffector
+from arm_commander.inprocess.shared import join_workspace, servo_refusal
 from arm_commander.inprocess.sim_executor import ExecutionBudget, SimTrajectoryExecutor
 from arm_commander.moves.execution import StateSync
 from arm_commander.moves.move_group import MoveGroup
@@ -82,7 +83,7 @@ class InProcessCore(InProcessControllerSwitch, InProcessEndEffector, CommanderCo
                  planning_backend: str = "worker", worker_options: Optional[dict] = None,
                  planner_options: Any = None, ready_timeout: float = 120.0,
                  initial_positions: Optional[Sequence[float]] = None, hosted: Any = None,
-                 shared_workspace: Any = None, arm_name: Optional[str] = None) -> None:
+                 shared_workspace: Any = None, arm_name: Optional[str] = None, workspace_wait: float = 60.0) -> None:
         """Build and start everything (the worker process takes a few seconds).
 
         Args:
@@ -97,7 +98,7 @@ class InProcessCore(InProcessControllerSwitch, InProcessEndEffector, CommanderCo
             ready_timeout: seconds to wait for the first joint state.
             hosted: a driver host (:class:`~.multi.InProcessCell`'s): the robot joins its shared
                 world (``hosted.add_robot``); the host runs it and waits for the core to be ready.
-            shared_workspace, arm_name: the arms' shared workspace and this arm's name in it.
+            shared_workspace, arm_name, workspace_wait: :func:`~.shared.join_workspace`.
         """
         super().__init__()
         from arm_commander.cell import resolve_cell
@@ -125,7 +126,7 @@ class InProcessCore(InProcessControllerSwitch, InProcessEndEffector, CommanderCo
         self._sim_error: Optional[str] = None
         try:
             self.sim_config = config = self._robot_driver_config(config, robot_cfg, initial_positions)
-            self.driver = self._start_driver(config, cell_obj)
+            self.driver = self._start_driver(config, cell_obj, workspace_wait)
         except Exception:
             self.move_group.close()
             raise
@@ -147,7 +148,7 @@ class InProcessCore(InProcessControllerSwitch, InProcessEndEffector, CommanderCo
                 zip(robot.joint_names, (float(v) for v in q0), strict=True))))
         return config
 
-    def _start_driver(self, config, cell_obj):
+    def _start_driver(self, config, cell_obj, workspace_wait: float = 60.0):
         """The SimDriver, its listener, the executor and the move context (the sim thread is not
         started yet)."""
         from arm_commander.inprocess.driver_events import DriverEvents
@@ -171,6 +172,8 @@ class InProcessCore(InProcessControllerSwitch, InProcessEndEffector, CommanderCo
                                 sync_timeout=STATE_SYNC_TIMEOUT * budget.slow, rest_velocity=REST_VELOCITY,
                                 rest_timeout=REST_TIMEOUT * budget.slow)
         self.move_context = MoveContext(self.move_group, self.executor, self.states, self._not_ready)
+        if self.shared_workspace is not None:   # the other arms: obstacles of its plans, its motions reserved
+            self.move_context.workspace = join_workspace(self, self.shared_workspace, self.arm_name, workspace_wait)
         self.move_group.frames.clock = self.robot_time   # moving frames are extrapolated to robot time
         return driver
 
@@ -446,7 +449,8 @@ class InProcessCore(InProcessControllerSwitch, InProcessEndEffector, CommanderCo
                        frame_pose=lambda frame, q: self.move_group.frame_pose(frame, None, q),
                        state_problem=self._state_problem, stream=self._stream,
                        wait_until_at_rest=lambda timeout: self.wait_until_at_rest(timeout),
-                       prepare=lambda: self._switch(velocity=True), release=lambda: self._switch(velocity=False),
+                       prepare=lambda: servo_refusal(self.move_context) or self._switch(velocity=True),
+                       release=lambda: self._switch(velocity=False),
                        robot_stopped=self.robot_state.blocking_reason)
 
     def track(self, request):
