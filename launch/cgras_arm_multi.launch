@@ -17,6 +17,7 @@
   <arg name="cell_config" default="$(arg config_dir)/cgras_cell_multi.yaml"/>
   <arg name="frame_prefix" default="$(arg arm)_" doc="prefix of the frames the commander broadcasts (scene objects, custom frames)"/>
   <arg name="shared_workspace" default="/workspace_arbiter" doc="the workspace arbiter's namespace; empty: none"/>
+  <arg name="workspace_wait" default="60.0" doc="a move blocked by another arm waits this long [robot s], then fails naming it"/>
   <arg name="use_sim_time" default="true"/>
   <arg name="output_dir" default="$(optenv ROS_HOME /tmp)/cgras_multi"/>
   <arg name="tick_rate_hz" default="50.0"/>
@@ -33,17 +34,15 @@
           respawn="$(arg respawn)" respawn_delay="$(arg respawn_delay)">
       <param name="publish_frequency" value="$(arg tf_publish_frequency)"/>
     </node>
-    <!-- the commander node's shared-workspace parameters (launch/commander.launch has no args for them) -->
-    <group if="$(eval shared_workspace != '')">
-      <param name="commander/shared_workspace" value="$(arg shared_workspace)"/>
-      <param name="commander/arm_name" value="$(arg arm)"/>
-    </group>
   </group>
   <include file="$(dirname)/commander.launch">
     <arg name="namespace" value="$(arg arm)"/>
     <arg name="use_sim_time" value="$(arg use_sim_time)"/>
     <arg name="robot_config" value="$(arg robot_config)"/>
     <arg name="frame_prefix" value="$(arg frame_prefix)"/>
+    <arg name="shared_workspace" value="$(arg shared_workspace)"/>
+    <arg name="arm_name" value="$(arg arm)"/>
+    <arg name="workspace_wait" value="$(arg workspace_wait)"/>
     <arg name="scene_config" value="cgras.cell:cell_description"/>
     <arg name="cell_arg" value="$(arg cell_config)"/>
     <arg name="respawn" value="$(arg respawn)"/>
