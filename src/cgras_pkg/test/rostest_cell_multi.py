@@ -6,8 +6,8 @@ Ordered cases over one launch (the arms keep their state between them):
 /tf has no duplicate or clashing frames (one parent and one publisher per child frame, both
 arms' links under `world`, each commander's scene objects and cell frames with its prefix);
 commands, cancels and protective stops of arm1 leave arm2's joints and safety mode unchanged,
-and arm2's move running meanwhile succeeds; moves of the two arms whose straight paths cross,
-sent at the same time, both end SUCCEEDED with no protective stop and the arms' sphere models
+and arm2's move running meanwhile succeeds; moves of the two arms whose straight paths would
+collide, sent at the same time, both end SUCCEEDED with no protective stop and the arms' sphere models
 never overlapping (one waits for the other or plans around it); killing arm1's commander leaves
 arm2's commander and its move running. After every case: no protective stop that the case did
 not trigger itself.
@@ -91,14 +91,27 @@ class TestCellMulti(unittest.TestCase):
             config_dir, "robots", "multi", f"{arm}_ur10_camera.yaml")).robot_model(), margin=0.0) for arm in ARMS}
 
     @classmethod
+    def _gap(cls, q1, q2):
+        """Closest approach of the two arms' sphere models (surfaces; < 0: they overlap)."""
+        c1, c2 = cls.spheres["arm1"].centres(q1), cls.spheres["arm2"].centres(q2)
+        r1, r2 = cls.spheres["arm1"].radii, cls.spheres["arm2"].radii
+        return float((np.linalg.norm(c1[:, None] - c2[None], axis=2) - r1[:, None] - r2[None]).min())
+
+    @classmethod
+    def _ik(cls, arm, pose):
+        from arm_commander.geometry import transforms as tf
+        from arm_commander.planning.kinematics import solve_ik
+        robot = cls.spheres[arm].robot
+        result = solve_ik(robot, tf.xyzrpy_to_matrix(pose), seed=cls.observers[arm].joint_positions())
+        assert result.success, f"{arm}: no IK for {pose}"
+        return result.q
+
+    @classmethod
     def _track_gap(cls, _event):
         q = {arm: cls.observers[arm].joint_positions() for arm in ARMS}
         if any(v is None for v in q.values()):
             return
-        c = {arm: cls.spheres[arm].centres(q[arm]) for arm in ARMS}
-        r1, r2 = cls.spheres["arm1"].radii, cls.spheres["arm2"].radii
-        gap = float((np.linalg.norm(c["arm1"][:, None] - c["arm2"][None], axis=2) - r1[:, None] - r2[None]).min())
-        cls.min_gap[0] = min(cls.min_gap[0], gap)
+        cls.min_gap[0] = min(cls.min_gap[0], cls._gap(q["arm1"], q["arm2"]))
 
     def tearDown(self):
         for arm in ARMS:
@@ -197,13 +210,17 @@ class TestCellMulti(unittest.TestCase):
                         f"arm2's commander is {a2.get_commander_state()}")
 
     def test_3_crossing_moves_end_without_contact(self):
-        # arm1 near the tank's -y wall, arm2 near +y, 0.1 apart in x: the straight paths of the
-        # swap cross in the middle of the tank.
-        starts = {"arm1": tank_pose(-0.05, -0.25), "arm2": tank_pose(0.05, 0.25, yaw=np.pi)}
-        goals = {"arm1": tank_pose(-0.05, 0.25), "arm2": tank_pose(0.05, -0.25, yaw=np.pi)}
+        # arm1 sweeps along the tank's y at x = -0.05 while arm2 comes in along x to x = 0.05: at
+        # the same time arm1 would hit arm2 halfway (checked below on the sphere models). Starts
+        # and goals are clear of each other, so each move can end: one arm waits for the other's
+        # reserved motion or plans around it.
+        starts = {"arm1": tank_pose(-0.05, -0.25), "arm2": tank_pose(0.22, 0.0, yaw=np.pi)}
+        goals = {"arm1": tank_pose(-0.05, 0.25), "arm2": tank_pose(0.05, 0.0, yaw=np.pi)}
+        type(self).spheres = self._sphere_models()
+        halfway = self._gap(self._ik("arm1", tank_pose(-0.05, 0.0)), self._ik("arm2", goals["arm2"]))
+        self.assertLess(halfway, 0.0, "the test's paths would not meet: it would not test anything")
         for arm in ARMS:
             self.assert_succeeded(arm, self.move(arm, starts[arm]), "the move to the start")
-        type(self).spheres = self._sphere_models()
         self.min_gap[0] = np.inf
         watch = rospy.Timer(rospy.Duration(0.02), self._track_gap)   # sim time: 50 joint-state pairs per sim s
         try:
