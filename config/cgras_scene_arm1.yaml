@@ -6,9 +6,12 @@ cell_config: cgras_cell_multi.yaml
 camera_frame: arm1_camera_optical_frame
 
 # The grid is split between the arms along the tank's x (arm1 at x = 0 works the near half): row
-# tile_x = 0 and the -y half of the middle row. Capture order: the alpha tiles (0,0) (0,1) (1,1)
-# (1,0) (the -y half) then beta (0,2) (0,3); arm2's order keeps it on the other half meanwhile.
-capture_tiles: [[0, 0], [0, 1], [0, 2], [0, 3], [1, 0], [1, 1]]
+# tile_x = 0 and the -y half of the middle row, in this order. Both arms' schedules keep them on
+# opposite halves of the tank's y and never both in the middle row over its inner tiles (the
+# workspace arbiter would hold one of them back there): first the -y side, the middle row first
+# (alpha), while arm2 does the +y side, its middle tiles last; then arm1's +y side (beta) while
+# arm2 does its -y side.
+capture_tiles: [[1, 0], [1, 1], [0, 1], [0, 0], [0, 2], [0, 3]]
 
 # Where the rotation changes at the hover level: on arm1's half, clear of arm2's.
 middle_position: [-0.12, 0.0]

@@ -7,9 +7,10 @@ base_scene: cgras_scene.yaml
 cell_config: cgras_cell_multi.yaml
 camera_frame: arm2_camera_optical_frame
 
-# arm2 (at x = 1.5) works the far half: row tile_x = 2 and the +y half of the middle row. Capture
-# order: beta (1,2) (1,3) (2,3) (2,2) (the +y half, while arm1 is on the -y half) then alpha (2,0) (2,1).
-capture_tiles: [[2, 0], [2, 1], [2, 2], [2, 3], [1, 2], [1, 3]]
+# arm2 (at x = 1.5) works the far half: row tile_x = 2 and the +y half of the middle row, in this
+# order: the +y side (beta), its middle tiles last, while arm1 is on the -y side; then the -y side
+# of row 2 (alpha) while arm1 is on the +y side (config/cgras_scene_arm1.yaml).
+capture_tiles: [[2, 3], [2, 2], [1, 2], [1, 3], [2, 1], [2, 0]]
 
 middle_position: [0.12, 0.0]
 

@@ -89,6 +89,10 @@ def test_the_arms_split_the_grid_and_keep_their_own_frames_and_homes(scenes, mod
         # wrist (the planner's nearest goal by the largest joint change would take another branch)
         first = scene.tank_to_world(scene.tile_pose_in_tank(*scene.capture_order()[0], "hover"))
         assert np.allclose(home[:3, :3], first[:3, :3], atol=1e-3), arm
+    # the two schedules: the same rotation changes, never both arms on the same half of y at one step
+    orders = [scenes[arm].capture_order() for arm in ARMS]
+    for (x1, y1), (x2, y2) in zip(*orders, strict=True):
+        assert (y1 < 2) != (y2 < 2) and not (x1 == x2 == 1), (x1, y1, x2, y2)
     # near halves: arm1's home over the tank's -x side, arm2's over +x, far enough apart to calibrate at once
     assert tips["arm1"][0] < 0.75 < tips["arm2"][0]
     assert np.linalg.norm(tips["arm1"] - tips["arm2"]) > 0.3
@@ -141,8 +145,10 @@ def test_capture_all_takes_a_tile_subset_and_validates_it(scenes):
     assert "tile_x must be an integer in 0..2" in validate({"tiles": [[5, 0]]})
     assert "unknown parameter(s) ['tile']" in validate({"tile": [0, 0]})
     assert "non-empty list" in validate({"tiles": []})
-    assert scene.capture_order([[2, 3], [0, 0], [0, 1]]) == [(0, 0), (0, 1), (2, 3)]
-    assert len(scene.capture_order()) == 6
+    assert scene.capture_order([[2, 3], [0, 0], [0, 1]]) == [(2, 3), (0, 0), (0, 1)]   # as given
+    assert scene.capture_order() == [(1, 0), (1, 1), (0, 1), (0, 0), (0, 2), (0, 3)]   # capture_tiles, as given
+    single = CGRASSceneModel.load(os.path.join(CONFIG, "cgras_scene.yaml"))
+    assert len(single.capture_order()) == 12 and single.capture_order()[:4] == [(0, 0), (0, 1), (1, 1), (1, 0)]
 
 
 def test_the_task_context_walks_the_tasks_tiles(scenes):
@@ -163,7 +169,7 @@ def test_the_task_context_walks_the_tasks_tiles(scenes):
     assert context.all_tiles_done()
     writer.set(keys.TASK, Task("CaptureAllTask", {}))
     context.reset_cursor()
-    assert context.target_tile() == scene.capture_order()[0] == (1, 2)
+    assert context.target_tile() == scene.capture_order()[0] == (2, 3)
 
 
 def test_arm2_calibrates_from_its_home_on_a_rendered_image(scenes, models, tmp_path_factory):

@@ -9,8 +9,9 @@ logical entities of the application, read from `config/cgras_scene.yaml`:
 * ``z_level_poses``: heights of the end-effector tip in the tank frame (``hover``, ``submerged``).
 * ``ee_rotation_poses``: [roll, pitch, yaw] in the tank frame, ``null`` = current value at use.
 * ``tiles``: the report's list of ``{tile_x, tile_y, origin_position: [x, y], ee_rotation}``.
-* ``capture_tiles`` (optional, default every tile): the tiles this arm's CaptureAllTask images
-  (a two-arm cell splits the grid, config/cgras_scene_arm{1,2}.yaml); ``camera_frame`` (optional,
+* ``capture_tiles`` (optional, default every tile): the tiles this arm's CaptureAllTask images,
+  in this order (a two-arm cell splits the grid and schedules each arm's share so that the arms
+  work apart, config/cgras_scene_arm{1,2}.yaml); ``camera_frame`` (optional,
   default ``camera_optical_frame``): the camera's link in the robot model (``arm2_camera_optical_frame``
   for a prefixed robot).
 * ``base_scene`` (optional): a scene file (relative to this one) whose top-level keys this file
@@ -234,6 +235,7 @@ class CGRASSceneModel(TaskSceneModel):
 
     def _capture_tiles(self) -> tuple:
         raw = self._data.get("capture_tiles")
+        self.capture_tiles_given = raw is not None
         if raw is None:
             return tuple(self.tile_indices())
         try:
@@ -335,13 +337,17 @@ class CGRASSceneModel(TaskSceneModel):
         return [self.middle_xy[0], self.middle_xy[1], z]
 
     def capture_order(self, tiles: Optional[Sequence[Sequence[int]]] = None) -> list[tuple]:
-        """The tiles in the order CaptureAllTask images them: grouped by rotation (one rotation
-        change per group, in the order of first appearance), serpentine within a group (along
-        tile_y, reversing direction on each row of tile_x). `tiles`: the subset to order (default
-        the scene's ``capture_tiles``, every tile unless the scene says otherwise)."""
-        subset = set(self.capture_tiles if tiles is None else self.parse_tile_list(list(tiles)))
+        """The tiles in the order CaptureAllTask images them: `tiles` (a list [[x, y], ...]) or
+        the scene's ``capture_tiles`` in the order given (an arm sharing the tank with another
+        follows the schedule written for it); without either every tile grouped by rotation (one
+        rotation change per group, in the order of first appearance), serpentine within a group
+        (along tile_y, reversing direction on each row of tile_x)."""
+        if tiles is not None:
+            return list(self.parse_tile_list(list(tiles)))
+        if self.capture_tiles_given:
+            return list(self.capture_tiles)
         groups: dict[str, list[tuple]] = {}
-        for index in (i for i in self.tile_indices() if i in subset):
+        for index in self.tile_indices():
             groups.setdefault(self.tiles[index].ee_rotation, []).append(index)
         order: list[tuple] = []
         for members in groups.values():

@@ -10,9 +10,9 @@ CalibrateTask      none                                   home, capture, detect,
 MoveNamedPoseTask  named_pose: 'home' or 'stow'           rise out of the water, home, the pose
 CaptureTask        tile_x, tile_y (or tile: [x, y])       converge over the tile, tilt, submerge,
                                                           capture
-CaptureAllTask     none, or tiles: [[x, y], ...]          the scene's capture_tiles (every tile unless
-                                                          the scene says otherwise) or the given ones,
-                                                          serpentine per rotation
+CaptureAllTask     none, or tiles: [[x, y], ...]          the given tiles in that order, else the
+                                                          scene's capture_tiles, else every tile
+                                                          (serpentine per rotation)
 =================  =====================================  ==========================================
 
 Validators run before anything moves: a bad parameter makes the task INVALID with the reason
