@@ -6,12 +6,12 @@ cell_config: cgras_cell_multi.yaml
 camera_frame: arm1_camera_optical_frame
 
 # The grid is split between the arms along the tank's x (arm1 at x = 0 works the near half): row
-# tile_x = 0 and the -y half of the middle row, in this order. Both arms' schedules keep them on
-# opposite halves of the tank's y and never both in the middle row over its inner tiles (the
-# workspace arbiter would hold one of them back there): first the -y side, the middle row first
-# (alpha), while arm2 does the +y side, its middle tiles last; then arm1's +y side (beta) while
-# arm2 does its -y side.
-capture_tiles: [[1, 0], [1, 1], [0, 1], [0, 0], [0, 2], [0, 3]]
+# tile_x = 0 and the -y half of the middle row, in this order. The two schedules (with
+# config/cgras_scene_arm2.yaml, step by step) keep the arms on opposite halves of the tank's y,
+# never both in the middle row, and a tile of the middle row only opposite a tile of the other
+# half's far side: the housings, tilted towards the tank's centre line, and the wrists above them
+# then stay clear of the workspace arbiter's padding, so at most one arm waits and never both.
+capture_tiles: [[0, 1], [0, 0], [0, 2], [0, 3], [1, 1], [1, 0]]
 
 # Where the rotation changes at the hover level: on arm1's half, clear of arm2's.
 middle_position: [-0.12, 0.0]

@@ -8,9 +8,9 @@ cell_config: cgras_cell_multi.yaml
 camera_frame: arm2_camera_optical_frame
 
 # arm2 (at x = 1.5) works the far half: row tile_x = 2 and the +y half of the middle row, in this
-# order: the +y side (beta), its middle tiles last, while arm1 is on the -y side; then the -y side
-# of row 2 (alpha) while arm1 is on the +y side (config/cgras_scene_arm1.yaml).
-capture_tiles: [[2, 3], [2, 2], [1, 2], [1, 3], [2, 1], [2, 0]]
+# order, step by step against arm1's schedule (config/cgras_scene_arm1.yaml): its middle tiles
+# first, opposite arm1's -y side of row 0, then row 2.
+capture_tiles: [[1, 3], [1, 2], [2, 1], [2, 0], [2, 3], [2, 2]]
 
 middle_position: [0.12, 0.0]
 

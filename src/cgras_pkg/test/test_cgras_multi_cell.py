@@ -93,6 +93,8 @@ def test_the_arms_split_the_grid_and_keep_their_own_frames_and_homes(scenes, mod
     orders = [scenes[arm].capture_order() for arm in ARMS]
     for (x1, y1), (x2, y2) in zip(*orders, strict=True):
         assert (y1 < 2) != (y2 < 2) and not (x1 == x2 == 1), (x1, y1, x2, y2)
+        if 1 in (x1, x2):   # a middle-row tile only opposite the other half's outer tile
+            assert abs(y1 - y2) >= 2, (x1, y1, x2, y2)
     # near halves: arm1's home over the tank's -x side, arm2's over +x, far enough apart to calibrate at once
     assert tips["arm1"][0] < 0.75 < tips["arm2"][0]
     assert np.linalg.norm(tips["arm1"] - tips["arm2"]) > 0.3
@@ -146,7 +148,7 @@ def test_capture_all_takes_a_tile_subset_and_validates_it(scenes):
     assert "unknown parameter(s) ['tile']" in validate({"tile": [0, 0]})
     assert "non-empty list" in validate({"tiles": []})
     assert scene.capture_order([[2, 3], [0, 0], [0, 1]]) == [(2, 3), (0, 0), (0, 1)]   # as given
-    assert scene.capture_order() == [(1, 0), (1, 1), (0, 1), (0, 0), (0, 2), (0, 3)]   # capture_tiles, as given
+    assert scene.capture_order() == [(0, 1), (0, 0), (0, 2), (0, 3), (1, 1), (1, 0)]   # capture_tiles, as given
     single = CGRASSceneModel.load(os.path.join(CONFIG, "cgras_scene.yaml"))
     assert len(single.capture_order()) == 12 and single.capture_order()[:4] == [(0, 0), (0, 1), (1, 1), (1, 0)]
 
@@ -169,7 +171,7 @@ def test_the_task_context_walks_the_tasks_tiles(scenes):
     assert context.all_tiles_done()
     writer.set(keys.TASK, Task("CaptureAllTask", {}))
     context.reset_cursor()
-    assert context.target_tile() == scene.capture_order()[0] == (2, 3)
+    assert context.target_tile() == scene.capture_order()[0] == (1, 3)
 
 
 def test_arm2_calibrates_from_its_home_on_a_rendered_image(scenes, models, tmp_path_factory):
