@@ -11,21 +11,23 @@ camera_frame: arm1_camera_optical_frame
 # never both in the middle row, and a tile of the middle row only opposite a tile of the other
 # half's far side: the housings, tilted towards the tank's centre line, and the wrists above them
 # then stay clear of the workspace arbiter's padding, so at most one arm waits and never both.
-capture_tiles: [[0, 1], [0, 0], [0, 2], [0, 3], [1, 1], [1, 0]]
+# Each arm starts on its own outer row, near its home (a first move across the tank swings the
+# joint-space path over the middle, into the other arm's spheres).
+capture_tiles: [[0, 3], [0, 2], [0, 1], [0, 0], [1, 1], [1, 0]]
 
 # Where the rotation changes at the hover level: on arm1's half, clear of arm2's.
 middle_position: [-0.12, 0.0]
 
-# home: ee_tip at tank-frame (-0.18, 0, 1.10) with rpy (pi, 0, 0) (alpha), world (0.57, 0, 1.60):
+# home: ee_tip at tank-frame (-0.18, 0, 1.10) with rpy (pi, 0, pi) (beta), world (0.57, 0, 1.60):
 #       the camera looks straight down with the image's long side along the tank's x; 0.845 above
 #       the AprilTags all four tags and the few cm / degrees the tank may be off lie within the
 #       image (x: 0.55 of the 0.65 half-width, y: 0.45 of the 0.49 half-height) at ~29 px per
 #       tag. The single arm's home (over the centre) is where arm2's would be too: off-centre
 #       homes let both calibrate at once, 0.36 apart. Its rotation is that of the arm's first
-#       tiles (alpha): the move from home to the first tile then needs no half turn of wrist_3,
+#       tiles (beta): the move from home to the first tile then needs no half turn of wrist_3,
 #       which the planner's nearest-goal rule (largest joint change) would trade for another arm
 #       configuration far over the tank.
 # stow: as the single arm's (turned -90 deg away from the tank).
 named_poses:
-  home: [-0.2917, -1.6589, 1.0963, -1.0082, -1.5708, -1.8625]
+  home: [-0.2917, -1.6589, 1.0963, -1.0082, -1.5708, 1.2791]
   stow: [-1.5708, -1.5708, 1.5708, -1.5708, -1.5708, 0.0]

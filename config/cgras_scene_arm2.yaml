@@ -8,15 +8,15 @@ cell_config: cgras_cell_multi.yaml
 camera_frame: arm2_camera_optical_frame
 
 # arm2 (at x = 1.5) works the far half: row tile_x = 2 and the +y half of the middle row, in this
-# order, step by step against arm1's schedule (config/cgras_scene_arm1.yaml): its middle tiles
-# first, opposite arm1's -y side of row 0, then row 2.
-capture_tiles: [[1, 3], [1, 2], [2, 1], [2, 0], [2, 3], [2, 2]]
+# order, step by step against arm1's schedule (config/cgras_scene_arm1.yaml): the -y side of row 2
+# (alpha), its middle tiles opposite arm1's -y side of row 0, then the +y side of row 2 (beta).
+capture_tiles: [[2, 0], [2, 1], [1, 3], [1, 2], [2, 3], [2, 2]]
 
 middle_position: [0.12, 0.0]
 
-# home: arm1's joint values, i.e. ee_tip at tank-frame (0.18, 0, 1.10), rpy (pi, 0, pi) (beta: the
+# home: arm1's joint values, i.e. ee_tip at tank-frame (0.18, 0, 1.10), rpy (pi, 0, 0) (alpha: the
 #       rotation of arm2's first tiles), world (0.93, 0, 1.60). stow: arm1's joint values, ee_tip at
 #       world (1.34, 0.69, 1.30).
 named_poses:
-  home: [-0.2917, -1.6589, 1.0963, -1.0082, -1.5708, -1.8625]
+  home: [-0.2917, -1.6589, 1.0963, -1.0082, -1.5708, 1.2791]
   stow: [-1.5708, -1.5708, 1.5708, -1.5708, -1.5708, 0.0]

@@ -148,7 +148,7 @@ def test_capture_all_takes_a_tile_subset_and_validates_it(scenes):
     assert "unknown parameter(s) ['tile']" in validate({"tile": [0, 0]})
     assert "non-empty list" in validate({"tiles": []})
     assert scene.capture_order([[2, 3], [0, 0], [0, 1]]) == [(2, 3), (0, 0), (0, 1)]   # as given
-    assert scene.capture_order() == [(0, 1), (0, 0), (0, 2), (0, 3), (1, 1), (1, 0)]   # capture_tiles, as given
+    assert scene.capture_order() == [(0, 3), (0, 2), (0, 1), (0, 0), (1, 1), (1, 0)]   # capture_tiles, as given
     single = CGRASSceneModel.load(os.path.join(CONFIG, "cgras_scene.yaml"))
     assert len(single.capture_order()) == 12 and single.capture_order()[:4] == [(0, 0), (0, 1), (1, 1), (1, 0)]
 
@@ -171,7 +171,7 @@ def test_the_task_context_walks_the_tasks_tiles(scenes):
     assert context.all_tiles_done()
     writer.set(keys.TASK, Task("CaptureAllTask", {}))
     context.reset_cursor()
-    assert context.target_tile() == scene.capture_order()[0] == (1, 3)
+    assert context.target_tile() == scene.capture_order()[0] == (2, 0)
 
 
 def test_arm2_calibrates_from_its_home_on_a_rendered_image(scenes, models, tmp_path_factory):
