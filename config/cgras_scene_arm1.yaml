@@ -6,14 +6,15 @@ cell_config: cgras_cell_multi.yaml
 camera_frame: arm1_camera_optical_frame
 
 # The grid is split between the arms along the tank's x (arm1 at x = 0 works the near half): row
-# tile_x = 0 and the -y half of the middle row, in this order. The two schedules (with
-# config/cgras_scene_arm2.yaml, step by step) keep the arms on opposite halves of the tank's y,
-# never both in the middle row, and a tile of the middle row only opposite a tile of the other
-# half's far side: the housings, tilted towards the tank's centre line, and the wrists above them
-# then stay clear of the workspace arbiter's padding, so at most one arm waits and never both.
-# Each arm starts on its own outer row, near its home (a first move across the tank swings the
-# joint-space path over the middle, into the other arm's spheres).
-capture_tiles: [[0, 3], [0, 2], [0, 1], [0, 0], [1, 1], [1, 0]]
+# tile_x = 0 and two tiles of the middle row, in this order. The workspace arbiter keeps the
+# arms' spheres (grown by its padding and planning inflation: about 0.3 m between the arms) apart,
+# and an arm in the middle row leans its wrist towards the other: two arms near each other that
+# both want to move wait for each other. So the two-arm mission (cgras.ros.mission_multi) runs
+# each share in two CaptureAllTasks: the first five tiles at the same time as arm2's first five
+# (step by step: opposite halves of the tank's y, rows 0 and 2 apart, the middle row's outer
+# tiles together), then home; then the last tile, an inner tile of the middle row, which the
+# arbiter serialises with arm2's last tile (the other arm waits at home, out of the way).
+capture_tiles: [[0, 2], [0, 3], [0, 1], [0, 0], [1, 0], [1, 2]]
 
 # Where the rotation changes at the hover level: on arm1's half, clear of arm2's.
 middle_position: [-0.12, 0.0]

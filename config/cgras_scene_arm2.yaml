@@ -7,10 +7,9 @@ base_scene: cgras_scene.yaml
 cell_config: cgras_cell_multi.yaml
 camera_frame: arm2_camera_optical_frame
 
-# arm2 (at x = 1.5) works the far half: row tile_x = 2 and the +y half of the middle row, in this
-# order, step by step against arm1's schedule (config/cgras_scene_arm1.yaml): the -y side of row 2
-# (alpha), its middle tiles opposite arm1's -y side of row 0, then the +y side of row 2 (beta).
-capture_tiles: [[2, 0], [2, 1], [1, 3], [1, 2], [2, 3], [2, 2]]
+# arm2 (at x = 1.5) works the far half: row tile_x = 2 and two tiles of the middle row, in this
+# order, step by step against arm1's schedule (config/cgras_scene_arm1.yaml, which says why).
+capture_tiles: [[2, 1], [2, 0], [2, 2], [2, 3], [1, 3], [1, 1]]
 
 middle_position: [0.12, 0.0]
 

@@ -3,8 +3,9 @@
 Starts a private ROS master, launch/cell_multi.launch (two UR10s with cameras across one tank in
 one sim world, a commander and a CGRAS task server per arm, the workspace arbiter; headless, sim
 time, faster than real time) and a rosbag recorder, then sends each arm its mission at the same
-time (task_trees.ros.multi_mission): CalibrateTask, CaptureAllTask (the arm's share of the tiles,
-config/cgras_scene_<arm>.yaml capture_tiles), MoveNamedPoseTask stow. It writes runs/<timestamp>/:
+time (task_trees.ros.multi_mission): CalibrateTask, CaptureAllTask of the first five tiles of the arm's
+share (config/cgras_scene_<arm>.yaml capture_tiles), MoveNamedPoseTask home, CaptureAllTask of its
+last tile, MoveNamedPoseTask stow (MISSION_OF). It writes runs/<timestamp>/:
 
     summary.json              per arm its tasks, durations, calibration error, protective stops; the
                               mission's sim and wall durations; the minimum distance between the
@@ -42,6 +43,19 @@ CELL_MULTI_LAUNCH = ROOT / "launch" / "cell_multi.launch"
 CELL_CONFIG = ROOT / "config" / "cgras_cell_multi.yaml"
 ARMS = ("arm1", "arm2")
 MISSION = (("CalibrateTask", {}), ("CaptureAllTask", {}), ("MoveNamedPoseTask", {"named_pose": "stow"}))
+
+
+def _two_batches(first: list, last: list) -> tuple:
+    return (("CalibrateTask", {}), ("CaptureAllTask", {"tiles": first}), ("MoveNamedPoseTask", {"named_pose": "home"}),
+            ("CaptureAllTask", {"tiles": last}), ("MoveNamedPoseTask", {"named_pose": "stow"}))
+
+
+#: Each arm's mission: its share of the tiles (config/cgras_scene_<arm>.yaml capture_tiles) in two
+#: CaptureAllTasks: the first five tiles at the same time as the other arm's (step by step apart),
+#: then home, out of the way; then the last tile, an inner tile of the middle row, that the
+#: workspace arbiter lets one arm do at a time (the other waits at home). Why: the scene files.
+MISSION_OF = {"arm1": _two_batches([[0, 2], [0, 3], [0, 1], [0, 0], [1, 0]], [[1, 2]]),
+              "arm2": _two_batches([[2, 1], [2, 0], [2, 2], [2, 3], [1, 3]], [[1, 1]])}
 BAG_TOPICS = arm_bag_topics(ARMS, ARM_BAG_TOPICS + ("sim/range_finder", "tank_calibration"))
 
 
@@ -149,7 +163,7 @@ class CGRASMultiMission(MultiArmMissionRunner):
                                                           for p in tree.glob("*")) if tree.exists() else []
         summary["images"] = [f for arm in self.arms for f in summary["arms"][arm]["images"]]
         if summary.get("mission_sim_duration") is not None and all(
-                self.summary["arms"][a].get("tasks_ok") for a in self.arms) and self._captures_all():
+                self.summary["arms"][a].get("tasks_ok") for a in self.arms):
             everything = sorted(f"tile_{x}_{y}" for x, y in self.scenes[self.arms[0]].tile_indices())
             got = sorted(t for arm in self.arms for t in imaged[arm])
             if got != everything:
@@ -165,9 +179,6 @@ class CGRASMultiMission(MultiArmMissionRunner):
             if d is not None:
                 self.log(f"minimum distance between the arms' sphere models: {d * 1000:.0f} mm")
 
-    def _captures_all(self) -> bool:
-        return all(any(n == "CaptureAllTask" and not p for n, p in self.missions[a]) for a in self.arms)
-
 
 def run_multi_mission(run_dir: pathlib.Path, *, real_time_factor: float = 4.0, gui: bool = False,
                       concurrent: bool = True, arbiter: bool = True, task_timeout: float = 900.0,
@@ -175,7 +186,7 @@ def run_multi_mission(run_dir: pathlib.Path, *, real_time_factor: float = 4.0, g
                       missions: Optional[Dict[str, Sequence]] = None, tick_rate_hz: float = 50.0,
                       log: Callable[[str], None] = print) -> dict:
     """Run the two-arm mission in a private ROS graph; the summary (also run_dir/summary.json)."""
-    missions = missions or {arm: MISSION for arm in ARMS}
+    missions = missions or dict(MISSION_OF)
     runner = CGRASMultiMission(pathlib.Path(run_dir), missions, concurrent=concurrent, task_timeout=task_timeout,
                                startup_timeout=startup_timeout, log=log,
                                settings={"real_time_factor": real_time_factor, "tick_rate_hz": tick_rate_hz,
