@@ -6,29 +6,29 @@ cell_config: cgras_cell_multi.yaml
 camera_frame: arm1_camera_optical_frame
 
 # The grid is split between the arms along the tank's x (arm1 at x = 0 works the near half): row
-# tile_x = 0 and two tiles of the middle row, in this order. The workspace arbiter keeps the
-# arms' spheres (grown by its padding and planning inflation: about 0.3 m between the arms) apart,
-# and an arm in the middle row leans its wrist towards the other: two arms near each other that
-# both want to move wait for each other. So the two-arm mission (cgras.ros.mission_multi) runs
-# each share in two CaptureAllTasks: the first five tiles at the same time as arm2's first five
-# (step by step: opposite halves of the tank's y, rows 0 and 2 apart, the middle row's outer
-# tiles together), then home; then the last tile, an inner tile of the middle row, which the
-# arbiter serialises with arm2's last tile (the other arm waits at home, out of the way).
-capture_tiles: [[0, 2], [0, 3], [0, 1], [0, 0], [1, 0], [1, 2]]
+# tile_x = 0 and the -y half of the middle row, in this order. The workspace arbiter keeps the
+# arms' sphere models apart by its padding, and over this small tank most pairs of tiles of the
+# two arms are closer than that (the housings tilt and the wrists lean towards the other arm):
+# two arms near each other that both want to move wait for each other. Only a few pairs are
+# clear of each other, so the two-arm mission (cgras.ros.mission_multi.MISSION_OF) runs each
+# share in two CaptureAllTasks: the first three tiles at the same time as arm2's first three, step
+# by step clear of each other ((0,1)|(2,2), (0,0)|(1,3), (1,0)|(2,3)); then arm1's last three while
+# arm2 waits at its home, out of the way; then arm2's last three while arm1 stows.
+capture_tiles: [[0, 1], [0, 0], [1, 0], [1, 1], [0, 2], [0, 3]]
 
 # Where the rotation changes at the hover level: on arm1's half, clear of arm2's.
 middle_position: [-0.12, 0.0]
 
-# home: ee_tip at tank-frame (-0.18, 0, 1.10) with rpy (pi, 0, pi) (beta), world (0.57, 0, 1.60):
+# home: ee_tip at tank-frame (-0.18, 0, 1.10) with rpy (pi, 0, 0) (alpha), world (0.57, 0, 1.60):
 #       the camera looks straight down with the image's long side along the tank's x; 0.845 above
 #       the AprilTags all four tags and the few cm / degrees the tank may be off lie within the
 #       image (x: 0.55 of the 0.65 half-width, y: 0.45 of the 0.49 half-height) at ~29 px per
 #       tag. The single arm's home (over the centre) is where arm2's would be too: off-centre
 #       homes let both calibrate at once, 0.36 apart. Its rotation is that of the arm's first
-#       tiles (beta): the move from home to the first tile then needs no half turn of wrist_3,
+#       tiles (alpha): the move from home to the first tile then needs no half turn of wrist_3,
 #       which the planner's nearest-goal rule (largest joint change) would trade for another arm
 #       configuration far over the tank.
 # stow: as the single arm's (turned -90 deg away from the tank).
 named_poses:
-  home: [-0.2917, -1.6589, 1.0963, -1.0082, -1.5708, 1.2791]
+  home: [-0.2917, -1.6589, 1.0963, -1.0082, -1.5708, -1.8625]
   stow: [-1.5708, -1.5708, 1.5708, -1.5708, -1.5708, 0.0]

@@ -7,15 +7,16 @@ base_scene: cgras_scene.yaml
 cell_config: cgras_cell_multi.yaml
 camera_frame: arm2_camera_optical_frame
 
-# arm2 (at x = 1.5) works the far half: row tile_x = 2 and two tiles of the middle row, in this
-# order, step by step against arm1's schedule (config/cgras_scene_arm1.yaml, which says why).
-capture_tiles: [[2, 1], [2, 0], [2, 2], [2, 3], [1, 3], [1, 1]]
+# arm2 (at x = 1.5) works the far half: row tile_x = 2 and the +y half of the middle row, in this
+# order: its first three at the same time as arm1's first three, the last three after arm1's (the
+# first after its home with home's rotation); config/cgras_scene_arm1.yaml says why.
+capture_tiles: [[2, 2], [1, 3], [2, 3], [1, 2], [2, 1], [2, 0]]
 
 middle_position: [0.12, 0.0]
 
-# home: arm1's joint values, i.e. ee_tip at tank-frame (0.18, 0, 1.10), rpy (pi, 0, 0) (alpha: the
-#       rotation of arm2's first tiles), world (0.93, 0, 1.60). stow: arm1's joint values, ee_tip at
+# home: arm1's joint values, i.e. ee_tip at tank-frame (0.18, 0, 1.10), rpy (pi, 0, pi) (beta: the
+#       rotation of arm2's first tile and of its first after home), world (0.93, 0, 1.60). stow: arm1's joint values, ee_tip at
 #       world (1.34, 0.69, 1.30).
 named_poses:
-  home: [-0.2917, -1.6589, 1.0963, -1.0082, -1.5708, 1.2791]
+  home: [-0.2917, -1.6589, 1.0963, -1.0082, -1.5708, -1.8625]
   stow: [-1.5708, -1.5708, 1.5708, -1.5708, -1.5708, 0.0]

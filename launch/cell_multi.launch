@@ -33,6 +33,8 @@
   <arg name="tick_rate_hz" default="50.0"/>
   <arg name="arbiter" default="true" doc="false: no workspace arbiter, no shared-workspace planning (the arms may collide)"/>
   <arg name="shared_workspace" default="$(eval '/workspace_arbiter' if arg('arbiter') else '')" doc="the arbiter's name"/>
+  <arg name="padding" default="0.03" doc="the arbiter's least gap between the arms' sphere models [m] (its default 0.05 holds the arms apart over the small tank: an arm in the middle row leans its wrist towards the other)"/>
+  <arg name="planning_inflation" default="0.01" doc="the arbiter's growth of the other arms' spheres in each plan [m]"/>
   <arg name="task_servers" default="true" doc="false: no task servers (commanders only, for tests)"/>
   <arg name="respawn" default="true"/>
   <arg name="respawn_driver" default="$(arg respawn)"/>
@@ -50,6 +52,8 @@
   </node>
   <node if="$(eval shared_workspace != '')" name="$(eval shared_workspace.strip('/'))" pkg="arm_commander_pkg"
         type="workspace_arbiter" output="screen" respawn="$(arg respawn)" respawn_delay="$(arg respawn_delay)">
+    <param name="padding" value="$(arg padding)"/>
+    <param name="planning_inflation" value="$(arg planning_inflation)"/>
     <rosparam param="arms" subst_value="true">
       - {name: arm1, robot_config: $(arg config_dir)/robots/multi/arm1_ur10_camera.yaml, joint_states: /arm1/joint_states}
       - {name: arm2, robot_config: $(arg config_dir)/robots/multi/arm2_ur10_camera.yaml, joint_states: /arm2/joint_states}

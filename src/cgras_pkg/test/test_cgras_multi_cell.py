@@ -87,21 +87,19 @@ def test_the_arms_split_the_grid_and_keep_their_own_frames_and_homes(scenes, mod
         tips[arm] = home[:3, 3]
         # home has the rotation of the arm's first tile: the first move needs no half turn of the
         # wrist (the planner's nearest goal by the largest joint change would take another branch)
-        for index in (scene.capture_order()[0], scene.capture_order()[5]):   # the first after home
+        after_home = [0] if arm == "arm1" else [0, 3]   # arm2 waits at home between its batches
+        for index in (scene.capture_order()[k] for k in after_home):
             first = scene.tank_to_world(scene.tile_pose_in_tank(*index, "hover"))
             assert np.allclose(home[:3, :3], first[:3, :3], atol=1e-3), (arm, index)
-    # the two schedules (cgras.ros.mission_multi: the first five tiles of each at the same time,
-    # step by step on opposite halves of y, the middle row only as its outer pair; the last tile
-    # of each alone) and each arm's home with the rotation of its first tile after home
+    # the two-arm mission (cgras.ros.mission_multi.MISSION_OF): each share in two batches of three,
+    # the first batches at the same time step by step on tiles clear of each other
     from cgras.ros.mission_multi import MISSION_OF
     orders = [scenes[arm].capture_order() for arm in ARMS]
-    for (x1, y1), (x2, y2) in zip(*[o[:5] for o in orders], strict=True):
-        assert (y1 < 2) != (y2 < 2), (x1, y1, x2, y2)
-        if 1 in (x1, x2):
-            assert x1 == x2 == 1 and abs(y1 - y2) == 3, (x1, y1, x2, y2)
+    assert list(zip(orders[0][:3], orders[1][:3], strict=True)) == [((0, 1), (2, 2)), ((0, 0), (1, 3)),
+                                                                    ((1, 0), (2, 3))]
     for arm, order in zip(ARMS, orders, strict=True):
         batches = [p["tiles"] for n, p in MISSION_OF[arm] if n == "CaptureAllTask"]
-        assert [tuple(t) for b in batches for t in b] == order and [len(b) for b in batches] == [5, 1], arm
+        assert [tuple(t) for b in batches for t in b] == order and [len(b) for b in batches] == [3, 3], arm
     # near halves: arm1's home over the tank's -x side, arm2's over +x, far enough apart to calibrate at once
     assert tips["arm1"][0] < 0.75 < tips["arm2"][0]
     assert np.linalg.norm(tips["arm1"] - tips["arm2"]) > 0.3
@@ -155,7 +153,7 @@ def test_capture_all_takes_a_tile_subset_and_validates_it(scenes):
     assert "unknown parameter(s) ['tile']" in validate({"tile": [0, 0]})
     assert "non-empty list" in validate({"tiles": []})
     assert scene.capture_order([[2, 3], [0, 0], [0, 1]]) == [(2, 3), (0, 0), (0, 1)]   # as given
-    assert scene.capture_order() == [(0, 2), (0, 3), (0, 1), (0, 0), (1, 0), (1, 2)]   # capture_tiles, as given
+    assert scene.capture_order() == [(0, 1), (0, 0), (1, 0), (1, 1), (0, 2), (0, 3)]   # capture_tiles, as given
     single = CGRASSceneModel.load(os.path.join(CONFIG, "cgras_scene.yaml"))
     assert len(single.capture_order()) == 12 and single.capture_order()[:4] == [(0, 0), (0, 1), (1, 1), (1, 0)]
 
@@ -178,7 +176,7 @@ def test_the_task_context_walks_the_tasks_tiles(scenes):
     assert context.all_tiles_done()
     writer.set(keys.TASK, Task("CaptureAllTask", {}))
     context.reset_cursor()
-    assert context.target_tile() == scene.capture_order()[0] == (2, 1)
+    assert context.target_tile() == scene.capture_order()[0] == (2, 2)
 
 
 def test_arm2_calibrates_from_its_home_on_a_rendered_image(scenes, models, tmp_path_factory):

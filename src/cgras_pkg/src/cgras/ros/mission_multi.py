@@ -3,9 +3,10 @@
 Starts a private ROS master, launch/cell_multi.launch (two UR10s with cameras across one tank in
 one sim world, a commander and a CGRAS task server per arm, the workspace arbiter; headless, sim
 time, faster than real time) and a rosbag recorder, then sends each arm its mission at the same
-time (task_trees.ros.multi_mission): CalibrateTask, CaptureAllTask of the first five tiles of the arm's
-share (config/cgras_scene_<arm>.yaml capture_tiles), MoveNamedPoseTask home, CaptureAllTask of its
-last tile, MoveNamedPoseTask stow (MISSION_OF). It writes runs/<timestamp>/:
+time (task_trees.ros.multi_mission): CalibrateTask, CaptureAllTask of the first three tiles of the
+arm's share (config/cgras_scene_<arm>.yaml capture_tiles) at the same time, then the last three of
+arm1 while arm2 waits at home, then arm2's while arm1 stows (MISSION_OF; the scene files say why).
+It writes runs/<timestamp>/:
 
     summary.json              per arm its tasks, durations, calibration error, protective stops; the
                               mission's sim and wall durations; the minimum distance between the
@@ -33,7 +34,7 @@ import numpy as np
 
 from cgras.ros.mission import MissionObserver, calibration_error
 from task_trees.ros.mission_runner import ARM_BAG_TOPICS, MissionError, mission_arguments, print_errors, run_dir_of
-from task_trees.ros.multi_mission import MultiArmMissionRunner, arm_bag_topics
+from task_trees.ros.multi_mission import WAIT_FOR, MultiArmMissionRunner, arm_bag_topics
 from task_trees.ros.task_goals import TaskGoal
 
 __all__ = ["CGRASMultiMission", "arm_distances", "run_multi_mission", "main", "ARMS"]
@@ -45,17 +46,18 @@ ARMS = ("arm1", "arm2")
 MISSION = (("CalibrateTask", {}), ("CaptureAllTask", {}), ("MoveNamedPoseTask", {"named_pose": "stow"}))
 
 
-def _two_batches(first: list, last: list) -> tuple:
-    return (("CalibrateTask", {}), ("CaptureAllTask", {"tiles": first}), ("MoveNamedPoseTask", {"named_pose": "home"}),
-            ("CaptureAllTask", {"tiles": last}), ("MoveNamedPoseTask", {"named_pose": "stow"}))
-
-
-#: Each arm's mission: its share of the tiles (config/cgras_scene_<arm>.yaml capture_tiles) in two
-#: CaptureAllTasks: the first five tiles at the same time as the other arm's (step by step apart),
-#: then home, out of the way; then the last tile, an inner tile of the middle row, that the
-#: workspace arbiter lets one arm do at a time (the other waits at home). Why: the scene files.
-MISSION_OF = {"arm1": _two_batches([[0, 2], [0, 3], [0, 1], [0, 0], [1, 0]], [[1, 2]]),
-              "arm2": _two_batches([[2, 1], [2, 0], [2, 2], [2, 3], [1, 3]], [[1, 1]])}
+#: Each arm's mission (why: config/cgras_scene_arm1.yaml): its share of the tiles (the scene's
+#: capture_tiles) in two CaptureAllTasks: the first three at the same time as the other arm's
+#: first three (pairs clear of each other); then arm1's last three while arm2 waits at home; then
+#: arm2's last three while arm1 stows.
+MISSION_OF = {
+    "arm1": (("CalibrateTask", {}), ("CaptureAllTask", {"tiles": [[0, 1], [0, 0], [1, 0]]}),
+             (WAIT_FOR, {"arm": "arm2", "tasks": 3}),
+             ("CaptureAllTask", {"tiles": [[1, 1], [0, 2], [0, 3]]}), ("MoveNamedPoseTask", {"named_pose": "stow"})),
+    "arm2": (("CalibrateTask", {}), ("CaptureAllTask", {"tiles": [[2, 2], [1, 3], [2, 3]]}),
+             ("MoveNamedPoseTask", {"named_pose": "home"}), (WAIT_FOR, {"arm": "arm1", "tasks": 3}),
+             ("CaptureAllTask", {"tiles": [[1, 2], [2, 1], [2, 0]]}), ("MoveNamedPoseTask", {"named_pose": "stow"})),
+}
 BAG_TOPICS = arm_bag_topics(ARMS, ARM_BAG_TOPICS + ("sim/range_finder", "tank_calibration"))
 
 

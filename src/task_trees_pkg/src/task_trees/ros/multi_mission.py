@@ -12,6 +12,10 @@ tasks; each arm's tasks go one after the other to ``/<arm>/<action>``, the arms 
     mission.bag           every arm's topics (joint states, safety mode, task status) and /tf
     <arm>/tree/           that arm's task server's tree picture (the launch file points it there)
 
+An arm's mission may hold the entry ``(WAIT_FOR, {"arm": other, "tasks": n})``: the arm waits
+(bounded by the task timeout, in wall time) until the other arm has ended its first n tasks, so
+that two arms which would block each other in a shared workspace take turns there.
+
 Applications fill in the per-arm hooks (`make_arm_observer`, `wait_until_arm_ready`,
 `after_arm_task`) and the run hooks of MissionRunner (`finish`, `collect_outputs`). Every wait has
 a wall-clock bound. The run fails when a task of any arm does not succeed, an arm enters a
@@ -37,7 +41,10 @@ from task_trees.ros.mission_runner import (
 )
 from task_trees.ros.task_goals import TaskClient, TaskGoal
 
-__all__ = ["MultiArmMissionRunner", "arm_bag_topics"]
+__all__ = ["MultiArmMissionRunner", "arm_bag_topics", "WAIT_FOR"]
+
+#: The mission entry that waits for another arm's tasks (see the module docstring).
+WAIT_FOR = "WaitFor"
 
 
 def arm_bag_topics(arms: Sequence[str], per_arm: Sequence[str] = ARM_BAG_TOPICS) -> list:
@@ -67,6 +74,12 @@ class MultiArmMissionRunner(MissionRunner):
         self.summary["mission"] = {a: [{"name": n, "parameters": p} for n, p in m] for a, m in self.missions.items()}
         self.summary["concurrent"] = self.concurrent
         self.summary["arms"] = {a: {"tasks": [], "errors": []} for a in self.arms}
+        for arm, tasks in self.missions.items():
+            for name, parameters in tasks:
+                if name == WAIT_FOR and (parameters.get("arm") not in self.arms or parameters.get("arm") == arm
+                                         or not isinstance(parameters.get("tasks"), int)):
+                    raise ValueError(f"{arm}: {WAIT_FOR} {parameters!r}: expected another arm of {self.arms} "
+                                     f"and a number of its tasks")
         self.observers: Dict[str, ArmObserver] = {}
         self.clients: Dict[str, TaskClient] = {}
         self._lock = threading.Lock()
@@ -170,6 +183,20 @@ class MultiArmMissionRunner(MissionRunner):
                     self.arm_error(arm, f"its mission did not end within {bound:g} wall s")
         return all(self.summary["arms"][a].get("tasks_ok") for a in self.arms)
 
+    def _wait_for(self, arm: str, parameters: Mapping[str, Any]) -> bool:
+        """Wait until the other arm has ended its first n tasks (or has stopped its mission);
+        False, with an error, if it does not within the task timeout or it failed."""
+        other, count = str(parameters["arm"]), int(parameters["tasks"])
+        part = self.summary["arms"][other]
+        self.log(f"{arm}: waiting for {other} to end {count} task(s) ...")
+        if not wait_for(lambda: len(part["tasks"]) >= count or "mission_sim_duration" in part, self.task_timeout, 0.1):
+            self.arm_error(arm, f"{other} did not end {count} task(s) within {self.task_timeout:g} wall s")
+            return False
+        if len(part["tasks"]) < count:
+            self.arm_error(arm, f"{other} stopped its mission before ending {count} task(s)")
+            return False
+        return True
+
     def _run_arm(self, arm: str, sim0: float) -> None:
         import rospy
         part, observer, client = self.summary["arms"][arm], self.observers[arm], self.clients[arm]
@@ -177,6 +204,10 @@ class MultiArmMissionRunner(MissionRunner):
         start = rospy.get_time()
         try:
             for name, parameters in self.missions[arm]:
+                if name == WAIT_FOR:
+                    if not self._wait_for(arm, parameters):
+                        return
+                    continue
                 before = observer.snapshot()
                 self.log(f"{arm}: {name} {json.dumps(parameters)} ...")
                 goal = client.run(name, parameters, timeout=self.task_timeout)
