@@ -12,7 +12,7 @@ Figures: the ratio of the concurrent mission's sim duration to the sequential on
 each run (from the bag's joint states), per-arm task durations and the waits the arbiter caused
 (concurrent arm time beyond its sequential time).
 
-    scripts/with-env.sh python bench/multi_arm.py [--real-time-factor 4]
+    scripts/with-env.sh python bench/multi_arm.py [--real-time-factor 2]
 
 Writes bench/results/multi_arm.json and prints a table (the ratio first).
 """
@@ -81,7 +81,7 @@ def _figures(s: dict) -> dict:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--real-time-factor", type=float, default=4.0)
+    parser.add_argument("--real-time-factor", type=float, default=2.0, help="the mission's default (see it)")
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     concurrent = _figures(run(args.real_time_factor, sequential=False))
     sequential = _figures(run(args.real_time_factor, sequential=True))

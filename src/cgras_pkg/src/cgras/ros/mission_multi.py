@@ -18,7 +18,7 @@ It writes runs/<timestamp>/:
                               mode, task status, range finder and calibration topics
     logs/                     every process's output
 
-    scripts/with-env.sh python -m cgras.ros.mission_multi [--real-time-factor 4] [--sequential] [--no-arbiter]
+    scripts/with-env.sh python -m cgras.ros.mission_multi [--real-time-factor 2] [--sequential] [--no-arbiter]
 
 --sequential runs arm1's whole mission, then arm2's (the other arm waits at stow): the baseline of
 bench/multi_arm.py. Exit code 0 only if every task of both arms SUCCEEDED, both calibrations are
@@ -182,7 +182,7 @@ class CGRASMultiMission(MultiArmMissionRunner):
                 self.log(f"minimum distance between the arms' sphere models: {d * 1000:.0f} mm")
 
 
-def run_multi_mission(run_dir: pathlib.Path, *, real_time_factor: float = 4.0, gui: bool = False,
+def run_multi_mission(run_dir: pathlib.Path, *, real_time_factor: float = 2.0, gui: bool = False,
                       concurrent: bool = True, arbiter: bool = True, task_timeout: float = 900.0,
                       startup_timeout: float = 240.0,
                       missions: Optional[Dict[str, Sequence]] = None, tick_rate_hz: float = 50.0,
@@ -201,7 +201,9 @@ def run_multi_mission(run_dir: pathlib.Path, *, real_time_factor: float = 4.0, g
 
 
 def main(argv=None) -> int:
-    parser = mission_arguments(__doc__.splitlines()[0], ROOT / "runs")
+    # 2, not 4 as the single arm: two task servers and commanders share the machine, and the range
+    # check's reaction time (config/cgras_scene.yaml range_finder) holds up to a factor of about 3.
+    parser = mission_arguments(__doc__.splitlines()[0], ROOT / "runs", real_time_factor=2.0)
     parser.add_argument("--tick-rate-hz", type=float, default=50.0, help="tick rate of the CGRAS trees")
     parser.add_argument("--sequential", action="store_true", help="arm1's whole mission, then arm2's")
     parser.add_argument("--no-arbiter", action="store_true",
