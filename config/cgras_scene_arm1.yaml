@@ -6,14 +6,8 @@ cell_config: cgras_cell_multi.yaml
 camera_frame: arm1_camera_optical_frame
 
 # The grid is split between the arms along the tank's x (arm1 at x = 0 works the near half): row
-# tile_x = 0 and the -y half of the middle row, in this order. The workspace arbiter keeps the
-# arms' sphere models apart by its padding, and over this small tank most pairs of tiles of the
-# two arms are closer than that (the housings tilt and the wrists lean towards the other arm):
-# two arms near each other that both want to move wait for each other. Only a few pairs are
-# clear of each other, so the two-arm mission (cgras.ros.mission_multi.MISSION_OF) runs each
-# share in two CaptureAllTasks: the first three tiles at the same time as arm2's first three, step
-# by step clear of each other ((0,1)|(2,2), (0,0)|(1,3), (1,0)|(2,3)); then arm1's last three while
-# arm2 waits at its home, out of the way; then arm2's last three while arm1 stows.
+# tile_x = 0 and the -y half of the middle row, in this order. The two-arm mission
+# (cgras.ros.mission_multi.MISSION_OF) lets the arms take turns in the tank (it says why).
 capture_tiles: [[0, 1], [0, 0], [1, 0], [1, 1], [0, 2], [0, 3]]
 
 # Where the rotation changes at the hover level: on arm1's half, clear of arm2's.

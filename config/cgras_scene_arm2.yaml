@@ -8,8 +8,7 @@ cell_config: cgras_cell_multi.yaml
 camera_frame: arm2_camera_optical_frame
 
 # arm2 (at x = 1.5) works the far half: row tile_x = 2 and the +y half of the middle row, in this
-# order: its first three at the same time as arm1's first three, the last three after arm1's (the
-# first after its home with home's rotation); config/cgras_scene_arm1.yaml says why.
+# order (cgras.ros.mission_multi.MISSION_OF: after arm1's share, from its home).
 capture_tiles: [[2, 2], [1, 3], [2, 3], [1, 2], [2, 1], [2, 0]]
 
 middle_position: [0.12, 0.0]

@@ -87,19 +87,14 @@ def test_the_arms_split_the_grid_and_keep_their_own_frames_and_homes(scenes, mod
         tips[arm] = home[:3, 3]
         # home has the rotation of the arm's first tile: the first move needs no half turn of the
         # wrist (the planner's nearest goal by the largest joint change would take another branch)
-        after_home = [0] if arm == "arm1" else [0, 3]   # arm2 waits at home between its batches
-        for index in (scene.capture_order()[k] for k in after_home):
+        for index in scene.capture_order()[:1]:
             first = scene.tank_to_world(scene.tile_pose_in_tank(*index, "hover"))
             assert np.allclose(home[:3, :3], first[:3, :3], atol=1e-3), (arm, index)
-    # the two-arm mission (cgras.ros.mission_multi.MISSION_OF): each share in two batches of three,
-    # the first batches at the same time step by step on tiles clear of each other
+    # the two-arm mission (cgras.ros.mission_multi.MISSION_OF): each arm's CaptureAllTask takes its
+    # share from the scene; arm2 waits for arm1's capture before its own
     from cgras.ros.mission_multi import MISSION_OF
-    orders = [scenes[arm].capture_order() for arm in ARMS]
-    assert list(zip(orders[0][:3], orders[1][:3], strict=True)) == [((0, 1), (2, 2)), ((0, 0), (1, 3)),
-                                                                    ((1, 0), (2, 3))]
-    for arm, order in zip(ARMS, orders, strict=True):
-        batches = [p["tiles"] for n, p in MISSION_OF[arm] if n == "CaptureAllTask"]
-        assert [tuple(t) for b in batches for t in b] == order and [len(b) for b in batches] == [3, 3], arm
+    assert [n for n, _ in MISSION_OF["arm2"]][:3] == ["CalibrateTask", "WaitFor", "CaptureAllTask"]
+    assert all(p == {} for arm in ARMS for n, p in MISSION_OF[arm] if n == "CaptureAllTask")
     # near halves: arm1's home over the tank's -x side, arm2's over +x, far enough apart to calibrate at once
     assert tips["arm1"][0] < 0.75 < tips["arm2"][0]
     assert np.linalg.norm(tips["arm1"] - tips["arm2"]) > 0.3

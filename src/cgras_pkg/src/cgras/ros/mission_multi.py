@@ -3,9 +3,9 @@
 Starts a private ROS master, launch/cell_multi.launch (two UR10s with cameras across one tank in
 one sim world, a commander and a CGRAS task server per arm, the workspace arbiter; headless, sim
 time, faster than real time) and a rosbag recorder, then sends each arm its mission at the same
-time (task_trees.ros.multi_mission): CalibrateTask, CaptureAllTask of the first three tiles of the
-arm's share (config/cgras_scene_<arm>.yaml capture_tiles) at the same time, then the last three of
-arm1 while arm2 waits at home, then arm2's while arm1 stows (MISSION_OF; the scene files say why).
+time (task_trees.ros.multi_mission): both CalibrateTask at once, then arm1's CaptureAllTask (its
+share of the tiles, config/cgras_scene_arm1.yaml capture_tiles) while arm2 waits at home, then
+arm2's while arm1 stows (MoveNamedPoseTask stow): MISSION_OF says why they take turns.
 It writes runs/<timestamp>/:
 
     summary.json              per arm its tasks, durations, calibration error, protective stops; the
@@ -46,17 +46,17 @@ ARMS = ("arm1", "arm2")
 MISSION = (("CalibrateTask", {}), ("CaptureAllTask", {}), ("MoveNamedPoseTask", {"named_pose": "stow"}))
 
 
-#: Each arm's mission (why: config/cgras_scene_arm1.yaml): its share of the tiles (the scene's
-#: capture_tiles) in two CaptureAllTasks: the first three at the same time as the other arm's
-#: first three (pairs clear of each other); then arm1's last three while arm2 waits at home; then
-#: arm2's last three while arm1 stows.
+#: Each arm's mission: both calibrate at the same time (their homes are apart), then arm1 captures
+#: its share of the tiles (config/cgras_scene_arm1.yaml capture_tiles) while arm2 waits at its
+#: home, out of the way, then arm2 its share while arm1 stows. Over this small tank nearly every
+#: pair of the two arms' tile poses is within the workspace arbiter's padding (the housings tilt
+#: and the wrists lean towards the other arm), and two arms near each other that both want to
+#: move each wait for the other (a deadlock the arbiter does not break: both moves end TIMEOUT
+#: naming the other arm); so the arms take turns in the tank and the arbiter guards the handovers.
 MISSION_OF = {
-    "arm1": (("CalibrateTask", {}), ("CaptureAllTask", {"tiles": [[0, 1], [0, 0], [1, 0]]}),
-             (WAIT_FOR, {"arm": "arm2", "tasks": 3}),
-             ("CaptureAllTask", {"tiles": [[1, 1], [0, 2], [0, 3]]}), ("MoveNamedPoseTask", {"named_pose": "stow"})),
-    "arm2": (("CalibrateTask", {}), ("CaptureAllTask", {"tiles": [[2, 2], [1, 3], [2, 3]]}),
-             ("MoveNamedPoseTask", {"named_pose": "home"}), (WAIT_FOR, {"arm": "arm1", "tasks": 3}),
-             ("CaptureAllTask", {"tiles": [[1, 2], [2, 1], [2, 0]]}), ("MoveNamedPoseTask", {"named_pose": "stow"})),
+    "arm1": (("CalibrateTask", {}), ("CaptureAllTask", {}), ("MoveNamedPoseTask", {"named_pose": "stow"})),
+    "arm2": (("CalibrateTask", {}), (WAIT_FOR, {"arm": "arm1", "tasks": 2}), ("CaptureAllTask", {}),
+             ("MoveNamedPoseTask", {"named_pose": "stow"})),
 }
 BAG_TOPICS = arm_bag_topics(ARMS, ARM_BAG_TOPICS + ("sim/range_finder", "tank_calibration"))
 
