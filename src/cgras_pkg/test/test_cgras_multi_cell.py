@@ -91,7 +91,7 @@ def test_the_arms_split_the_grid_and_keep_their_own_frames_and_homes(scenes, mod
             first = scene.tank_to_world(scene.tile_pose_in_tank(*index, "hover"))
             assert np.allclose(home[:3, :3], first[:3, :3], atol=1e-3), (arm, index)
     # the two-arm mission (cgras.ros.mission_multi.MISSION_OF): each arm's CaptureAllTask takes its
-    # share from the scene; arm2 waits for arm1's capture before its own
+    # share from the scene; arm2 waits for arm1's capture and stow before its own
     from cgras.ros.mission_multi import MISSION_OF
     assert [n for n, _ in MISSION_OF["arm2"]][:3] == ["CalibrateTask", "WaitFor", "CaptureAllTask"]
     assert all(p == {} for arm in ARMS for n, p in MISSION_OF[arm] if n == "CaptureAllTask")

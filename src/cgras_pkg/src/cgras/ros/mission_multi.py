@@ -5,7 +5,7 @@ one sim world, a commander and a CGRAS task server per arm, the workspace arbite
 time, faster than real time) and a rosbag recorder, then sends each arm its mission at the same
 time (task_trees.ros.multi_mission): both CalibrateTask at once, then arm1's CaptureAllTask (its
 share of the tiles, config/cgras_scene_arm1.yaml capture_tiles) while arm2 waits at home, then
-arm2's while arm1 stows (MoveNamedPoseTask stow): MISSION_OF says why they take turns.
+arm2's once arm1 has stowed (MoveNamedPoseTask stow): MISSION_OF says why they take turns.
 It writes runs/<timestamp>/:
 
     summary.json              per arm its tasks, durations, calibration error, protective stops; the
@@ -47,15 +47,16 @@ MISSION = (("CalibrateTask", {}), ("CaptureAllTask", {}), ("MoveNamedPoseTask", 
 
 
 #: Each arm's mission: both calibrate at the same time (their homes are apart), then arm1 captures
-#: its share of the tiles (config/cgras_scene_arm1.yaml capture_tiles) while arm2 waits at its
-#: home, out of the way, then arm2 its share while arm1 stows. Over this small tank nearly every
+#: its share of the tiles (config/cgras_scene_arm1.yaml capture_tiles) and stows while arm2 waits
+#: at its home, out of the way, then arm2 its share (leaving home while arm1 stowed, its plan went
+#: around arm1's sweep and the range check stopped the detour). Over this small tank nearly every
 #: pair of the two arms' tile poses is within the workspace arbiter's padding (the housings tilt
 #: and the wrists lean towards the other arm), and two arms near each other that both want to
 #: move each wait for the other (a deadlock the arbiter does not break: both moves end TIMEOUT
 #: naming the other arm); so the arms take turns in the tank and the arbiter guards the handovers.
 MISSION_OF = {
     "arm1": (("CalibrateTask", {}), ("CaptureAllTask", {}), ("MoveNamedPoseTask", {"named_pose": "stow"})),
-    "arm2": (("CalibrateTask", {}), (WAIT_FOR, {"arm": "arm1", "tasks": 2}), ("CaptureAllTask", {}),
+    "arm2": (("CalibrateTask", {}), (WAIT_FOR, {"arm": "arm1", "tasks": 3}), ("CaptureAllTask", {}),
              ("MoveNamedPoseTask", {"named_pose": "stow"})),
 }
 BAG_TOPICS = arm_bag_topics(ARMS, ARM_BAG_TOPICS + ("sim/range_finder", "tank_calibration"))
