@@ -324,6 +324,7 @@ def _servo_server(monkeypatch, switch):
     from arm_commander.ros.node import servo_action
     server = servo_action.ServoActionServer.__new__(servo_action.ServoActionServer)
     server.driver, server.switch_timeout, server._order = UR_DRIVER, 0.5, None
+    server.refusal = lambda: ""   # no shared workspace
     server.group = types.SimpleNamespace(robot=types.SimpleNamespace(joint_names=["a", "b", "c"]))
     monkeypatch.setattr(server, "_joint_order", lambda: "")
     monkeypatch.setattr(servo_action, "switch_controllers", switch)
