@@ -30,7 +30,7 @@ import itertools
 import threading
 import time
 from dataclasses import dataclass, field
-from typing import Dict, List, Optional, Tuple
+from typing import Callable, Dict, List, Optional, Tuple
 
 import numpy as np
 
@@ -144,6 +144,22 @@ def decimate_spheres(centres: np.ndarray, radii: np.ndarray, max_count: int,
     return mid, out
 
 
+
+def wait_for_version(cond: threading.Condition, current: Callable[[], int], timeout: float,
+                     since: Optional[int] = None) -> bool:
+    """Wait on ``cond`` at most ``timeout`` wall seconds for ``current()`` (read under ``cond``) to
+    differ from ``since`` (default: its value now); True if it did. Shared by the in-process
+    workspace and the arbiter's ROS client."""
+    deadline = time.monotonic() + max(0.0, float(timeout))
+    with cond:
+        start = current() if since is None else since
+        while current() == start:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                return False
+            cond.wait(left)
+        return True
+
 class SharedWorkspace:
     """The arms of one cell, their states and reserved motions (see the module docstring)."""
 
@@ -230,15 +246,7 @@ class SharedWorkspace:
     def wait_for_change(self, timeout: float, since: Optional[int] = None) -> bool:
         """Wait at most ``timeout`` [wall s] for a change after version ``since`` (default: now);
         True if one happened."""
-        deadline = time.monotonic() + max(0.0, float(timeout))
-        with self._cond:
-            start = self._version if since is None else since
-            while self._version == start:
-                left = deadline - time.monotonic()
-                if left <= 0:
-                    return False
-                self._cond.wait(left)
-            return True
+        return wait_for_version(self._cond, lambda: self._version, timeout, since)
 
     # ------------------------------------------------------------------ reservations
     def _sweep(self, model: SphereModel, path_q: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:

@@ -11,7 +11,6 @@ Every call is bounded (``timeout`` wall seconds); an arbiter that does not answe
 from __future__ import annotations
 
 import threading
-import time
 from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
@@ -22,7 +21,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from arm_commander.moves.shared_moves import WorkspaceGate
 from arm_commander.planning.collision.shapes import Sphere, WorldBody
-from arm_commander.planning.shared_workspace import Reservation, WorkspaceConflict
+from arm_commander.planning.shared_workspace import Reservation, WorkspaceConflict, wait_for_version
 
 __all__ = ["WorkspaceClient", "workspace_gate"]
 
@@ -56,15 +55,7 @@ class WorkspaceClient:
 
     def wait_for_change(self, timeout: float, since: Optional[int] = None) -> bool:
         """Wait at most ``timeout`` wall seconds for the arbiter's change count to differ from ``since``."""
-        deadline = time.monotonic() + max(0.0, float(timeout))
-        with self._cond:
-            start = self._version if since is None else since
-            while self._version == start:
-                left = deadline - time.monotonic()
-                if left <= 0:
-                    return False
-                self._cond.wait(left)
-            return True
+        return wait_for_version(self._cond, lambda: self._version, timeout, since)
 
     # ------------------------------------------------------------------ calls
     def _call(self, proxy, what: str, *args):
