@@ -234,3 +234,19 @@ def test_an_arm_already_within_the_padding_may_move_away(models):
         gaps = np.linalg.norm(mine - body.pose[:3, 3], axis=1) - models["arm2"].radii - body.shape.radius
         assert gaps.min() >= 0.0, f"{body.name} reaches arm2's current spheres"
     assert ws.reservations("arm2") == ()
+
+
+def test_an_arm_without_a_state_blocks_and_a_new_reservation_replaces_the_old(models):
+    ws = SharedWorkspace()
+    ws.register("arm1", models["arm1"])
+    ws.register("arm2", models["arm2"])
+    ws.update_state("arm1", TUCKED)
+    # Where arm2 is is unknown (its joint states never came): nothing is granted near it.
+    with pytest.raises(WorkspaceConflict, match="arm 'arm2' has no joint state yet") as refused:
+        ws.reserve("arm1", np.linspace(TUCKED, REACH, 5))
+    assert refused.value.blocking_arm == "arm2" and ws.reservations("arm1") == ()
+    ws.update_state("arm2", TUCKED)
+    first = ws.reserve("arm1", np.linspace(TUCKED, REACH, 5))
+    # One motion at a time per arm: a reservation a failed release left behind is replaced.
+    second = ws.reserve("arm1", np.linspace(TUCKED, REACH, 5))
+    assert ws.reservations("arm1") == (second.id,) and first.id != second.id

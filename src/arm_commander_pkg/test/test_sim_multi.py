@@ -140,6 +140,17 @@ def test_contact_between_the_arms_stops_both_naming_the_other(sim):
         assert status.message.split(" touched ")[0].split()[-1].startswith(f"{me}_"), status.message
     # arm2 was never commanded: it stays where it was (the impact may nudge it by little).
     assert np.allclose(q(sim, "arm2"), HOME, atol=0.05)
+    # A reset of one arm holds while the other is still stopped (its contact is not mirrored again).
+    future = d1.reset()
+    sim.run_for(0.5)
+    ok, message = future.result(timeout=1)
+    assert ok, message
+    assert d1.status.mode is SafetyMode.NORMAL, d1.status
+    assert sim.drivers["arm2"].status.mode is SafetyMode.PROTECTIVE_STOP
+    future = sim.drivers["arm2"].reset()
+    sim.run_for(0.5)
+    assert future.result(timeout=1)[0]
+    assert d1.status.mode is SafetyMode.NORMAL and sim.drivers["arm2"].status.mode is SafetyMode.NORMAL
 
 
 def test_closing_a_hosted_driver_keeps_the_shared_world(sim):
@@ -149,14 +160,21 @@ def test_closing_a_hosted_driver_keeps_the_shared_world(sim):
     assert sim.drivers["arm2"].time == sim.time
 
 
+LINKS = ["arm2_upper_arm_link", "arm2_camera_optical_frame", "arm2_range_finder_frame"]
+
+
 def test_prefix_driver_config(config):
     p = prefix_driver_config(config.replace(safety=config.safety.__class__(
-        allowed_contacts=(("upper_arm_link", "table"),))), "arm2_", links=["arm2_upper_arm_link"])
+        allowed_contacts=(("upper_arm_link", "table"),))), "arm2_", links=LINKS)
     assert p.joints.names[0] == "arm2_shoulder_pan_joint"
     assert set(p.joints.initial_positions) == set(p.joints.acceleration_limits) == set(p.joints.names)
     assert p.camera.frame == "arm2_camera_optical_frame" and p.range_finder.frame == "arm2_range_finder_frame"
     assert p.safety.allowed_contacts == (("arm2_upper_arm_link", "table"),)
-    assert prefix_driver_config(p, "arm2_", links=["arm2_upper_arm_link"]) == p   # idempotent
+    assert prefix_driver_config(p, "arm2_", links=LINKS) == p   # idempotent
+    # A robot without the sensor links (a prefixed Panda): the frames stay, and the driver
+    # disables those sensors as it does for a single robot, instead of naming unknown links.
+    bare = prefix_driver_config(config, "p1_", links=["p1_panda_link0", "p1_panda_link8"])
+    assert bare.camera.frame == config.camera.frame and bare.range_finder.frame == config.range_finder.frame
 
 
 def test_bad_robots_are_errors_naming_them(cell, config):

@@ -157,6 +157,7 @@ class InProcessCell:
         """The arm's core on the host, with the driver config prefixed for it."""
         from arm_commander.inprocess.core import InProcessCore
         from arm_commander.planning.setup_assistant import RobotConfig
+        from arm_commander.sim.config import JointsConfig
         from arm_commander.sim.multi import prefix_driver_config, urdf_link_names
 
         robot_cfg = arm.robot_config
@@ -165,6 +166,10 @@ class InProcessCell:
         with open(robot_cfg.urdf_path, "r", encoding="utf-8") as fh:
             links = urdf_link_names(fh.read())
         config = prefix_driver_config(base, _prefix_of(arm, robot_cfg), links)
+        if base.joints == JointsConfig() and tuple(config.joints.names) != tuple(robot_cfg.joint_names):
+            # The default (UR) joints are not this robot's: the core takes them from its robot
+            # config (driver_joints_for), as for a single robot.
+            config = config.replace(joints=JointsConfig())
         return InProcessCore(robot_cfg, cell_obj, sim_config=config, hosted=self._host,
                              initial_positions=arm.initial_positions, shared_workspace=shared_workspace,
                              arm_name=arm.name, **core_options)

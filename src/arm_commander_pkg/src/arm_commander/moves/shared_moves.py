@@ -124,11 +124,16 @@ class StateFeed:
         self.period, self.rest_velocity = float(period), float(rest_velocity)
         self._last_q: Optional[np.ndarray] = None
         self._last_t = -np.inf
+        self._warned = False
 
     def __call__(self, sample: JointStateSample) -> None:
         if tuple(sample.names) != self.joint_names:
             index = {n: i for i, n in enumerate(sample.names)}
             if not all(n in index for n in self.joint_names):
+                if not self._warned:   # the other arms would not see this one: say so, once
+                    self._warned = True
+                    _log.error("%s: joint states %s lack the arm's joints %s: the shared workspace does "
+                               "not see this arm", self.arm, list(sample.names)[:8], list(self.joint_names))
                 return
             q = np.array([sample.position[index[n]] for n in self.joint_names])
         else:

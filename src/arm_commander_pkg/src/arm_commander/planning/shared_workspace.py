@@ -210,8 +210,9 @@ class SharedWorkspace:
         """The arm's current configuration (call it with every joint state). ``wait=False``
         (a driver's thread): skipped, returning False, while another call holds the lock
         (a reservation check); the caller gives the next state instead."""
-        with self._cond:
-            model = self._arm(arm).model
+        # The model read without the lock (a dict read is atomic; a re-registration meanwhile
+        # gets the next state): a driver thread must not wait here while a reservation is checked.
+        model = self._arm(arm).model
         q = model.robot.check_configuration(q, f"{arm} configuration")
         centres = model.centres(q)
         if not self._cond.acquire(blocking=wait):
@@ -267,7 +268,9 @@ class SharedWorkspace:
 
     def reserve(self, arm: str, path_q) -> Reservation:
         """Reserve the motion through configurations ``path_q`` (m, nq), or raise
-        :class:`WorkspaceConflict` naming the closest other arm (nothing reserved then)."""
+        :class:`WorkspaceConflict` naming the closest other arm, or an other arm whose state is not
+        known yet (nothing reserved then). The arm's earlier reservations are dropped (one motion
+        at a time)."""
         with self._cond:
             model = self._arm(arm).model
         Q = np.asarray(path_q, dtype=float)
@@ -276,13 +279,20 @@ class SharedWorkspace:
                                     f"with m >= 1, got {short_repr(path_q)}")
         centres, radii = self._sweep(model, Q)
         with self._cond:
-            self._arm(arm)
+            own = self._arm(arm)
             for other, entry in self._arms.items():
                 if other == arm:
                     continue
+                if entry.centres is None:   # where it is is unknown: nothing may be granted near it
+                    raise WorkspaceConflict(arm, other, float("nan"), "", self.padding,
+                                            message=f"{arm}: arm {other!r} has no joint state yet (its joint "
+                                                    "states never reached the workspace): nothing is reserved")
                 self._check_against(arm, centres, radii, other, entry, model)
+            # An arm runs one motion at a time: a new reservation replaces what a failed release
+            # may have left behind (it would block the others for good).
+            own.reservations.clear()
             res = Reservation(f"{arm}-{next(self._ids)}", arm, centres, radii)
-            self._arms[arm].reservations[res.id] = res
+            own.reservations[res.id] = res
             self._changed()
             return res
 

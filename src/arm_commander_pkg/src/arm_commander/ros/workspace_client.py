@@ -22,6 +22,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from arm_commander.moves.shared_moves import WorkspaceGate
 from arm_commander.planning.collision.shapes import Sphere, WorldBody
 from arm_commander.planning.shared_workspace import Reservation, WorkspaceConflict, wait_for_version
+from arm_commander.ros.service_call import CallTimeout, bounded
 
 __all__ = ["WorkspaceClient", "workspace_gate"]
 
@@ -61,8 +62,10 @@ class WorkspaceClient:
     def _call(self, proxy, what: str, *args):
         try:
             proxy.wait_for_service(self.timeout)
-            return proxy(*args)
-        except (rospy.ROSException, rospy.ServiceException) as exc:
+            # rospy's call itself has no timeout: a hung arbiter must not hang the move thread
+            # (nor the release at the end of every move).
+            return bounded(lambda: proxy(*args), self.timeout, f"the arbiter's {what} service")
+        except (rospy.ROSException, rospy.ServiceException, CallTimeout) as exc:
             raise RuntimeError(f"workspace arbiter {self.namespace}: {what} failed: {exc}") from None
 
     def obstacles_for(self, arm: str) -> List[WorldBody]:

@@ -295,15 +295,18 @@ class SimDriver(SimOnlyBodies, CameraCaptures, URController):
 
     def step_after_physics(self) -> List[Contact]:
         """The second phase of `step`: time, measurement, contacts (a protective stop), goal
-        outcomes and the outputs due. Returns the contacts that stopped the arm (none: [])."""
+        outcomes and the outputs due. Returns the contacts that stopped the arm in this step (none,
+        or the arm was already stopped: [])."""
         dt, rate = self.config.physics_dt, self._rate
         self.steps += 1
         self.time = self.steps * dt  # no drift from summing dt
         self.motion_time += dt * rate
         m = self.measurement = self.world.measure()
         contacts = self.contacts.check()
-        if contacts:
-            self._protective_stop("contact: " + describe_contacts(contacts))
+        # Only a contact that stops the arm now is returned: a robot still in its protective stop
+        # keeps seeing the contact, and must not stop again a robot that was reset meanwhile.
+        if not (contacts and self._protective_stop("contact: " + describe_contacts(contacts))):
+            contacts = []
         if not self._velocity_mode:
             for outcome in self.motion.update(self.motion_time, m.position, m.velocity, rate):
                 self._emit_outcome(outcome)

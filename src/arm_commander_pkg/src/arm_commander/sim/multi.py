@@ -63,8 +63,9 @@ def prefix_driver_config(config: SimDriverConfig, prefix: str,
     """`config` for a robot whose links and joints carry `prefix` (``arm1_``): the joint names
     and the keys of the initial positions and acceleration limits, the sensor frames and the
     link names of the allowed contacts get the prefix. With `links` (the prefixed robot's link
-    names), an allowed-contacts name is prefixed only when the prefixed name is one of them (the
-    others name cell bodies). Names already carrying the prefix are unchanged."""
+    names), an allowed-contacts name or a sensor frame is prefixed only when the prefixed name is
+    one of them (the others name cell bodies; a default sensor frame the robot lacks then disables
+    the sensor as for a single robot). Names already carrying the prefix are unchanged."""
     if not prefix:
         return config
     known = None if links is None else set(links)
@@ -82,8 +83,9 @@ def prefix_driver_config(config: SimDriverConfig, prefix: str,
     safety = dataclasses.replace(config.safety, allowed_contacts=tuple(
         (contact(a), contact(b)) for a, b in config.safety.allowed_contacts))
     return config.replace(joints=joints, safety=safety,
-                          range_finder=dataclasses.replace(config.range_finder, frame=p(config.range_finder.frame)),
-                          camera=dataclasses.replace(config.camera, frame=p(config.camera.frame)))
+                          range_finder=dataclasses.replace(config.range_finder,
+                                                           frame=contact(config.range_finder.frame)),
+                          camera=dataclasses.replace(config.camera, frame=contact(config.camera.frame)))
 
 
 def _has_requests(driver: SimDriver) -> Callable[[], bool]:
