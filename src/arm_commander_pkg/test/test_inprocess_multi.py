@@ -86,3 +86,21 @@ def test_bad_arm_lists_are_errors_naming_them(tmp_path):
         InProcessCell([spec, spec], planning_backend="local")
     with pytest.raises(Exception, match="arm2"):
         InProcessCell([spec, ArmSpec("arm2", str(tmp_path / "missing.yaml"))], planning_backend="local")
+
+
+def test_a_prefixed_panda_beside_a_prefixed_ur10(tmp_path):
+    """Not only UR10s: a prefixed Panda takes its joints from its robot config and has no camera
+    or range finder (the UR's default sensor frames are not forced on it), next to arm1."""
+    from arm_commander.planning.robot_prefix import write_prefixed_robot
+
+    write_prefixed_robot(str(REPO / "config" / "robots" / "panda_suction.yaml"), "p1_", "p1",
+                         [0.0, 1.2, 0.0, 0.0, 0.0, 0.0], str(tmp_path / "p1.urdf"), str(tmp_path / "p1.yaml"))
+    arms = [ArmSpec("arm1", str(CONFIGS / "arm1_ur10_camera.yaml")), ArmSpec("p1", str(tmp_path / "p1.yaml"))]
+    c = InProcessCell(arms, real_time_factor=0, planning_backend="local")
+    try:
+        panda = c.sim.drivers["p1"]
+        assert panda.limits.names[0] == "p1_panda_joint1"
+        assert panda.camera is None and panda.range_finder is None
+        assert c.sim.drivers["arm1"].camera is not None
+    finally:
+        c.shutdown()
