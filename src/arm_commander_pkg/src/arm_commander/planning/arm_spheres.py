@@ -105,20 +105,15 @@ class SphereModel:
         prefixed robots carry their base pose in the URDF). Raises ModelError when the URDF has
         no collision geometry, InvalidInputError on a bad margin or pose.
         """
-        import pinocchio as pin
 
-        from arm_commander.planning.collision.coal_backend import _package_dirs
+        from arm_commander.planning.collision.coal_backend import collision_geometry
 
         margin = finite_float(margin, "sphere model margin", error=InvalidInputError, non_negative=True)
         T = np.eye(4) if base_pose is None else np.array(base_pose, dtype=float)
         if T.shape != (4, 4) or not np.all(np.isfinite(T)):
             raise InvalidInputError(f"sphere model base_pose: expected a finite 4x4 matrix, got shape {T.shape}")
         model = robot_model.model
-        try:
-            geometry = pin.buildGeomFromUrdf(model, robot_model.urdf_path, pin.GeometryType.COLLISION,
-                                             package_dirs=_package_dirs(robot_model.urdf_path))
-        except Exception as exc:
-            raise ModelError(f"{robot_model.urdf_path}: cannot build the collision geometry: {exc}") from exc
+        geometry = collision_geometry(robot_model)
         joints: List[int] = []
         local: List[np.ndarray] = []
         radii: List[float] = []

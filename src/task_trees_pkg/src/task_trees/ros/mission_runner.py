@@ -157,18 +157,26 @@ class MissionRunner:
         (self.run_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
         return summary
 
-    def _run_in(self, ros: Any) -> None:
-        # long: the mission script, read top to bottom: start the graph, run the tasks, record each.
-        summary = self.summary
+    def _start_graph(self, ros: Any, joint_state_topics: Sequence[str], what: str = "") -> Any:
+        """Launch the graph, wait for its joint states, start the bag and this node (the mission
+        runners' common start); returns the bag recorder's process."""
         note = f" ({self.launch_note})" if self.launch_note else ""
         self.log(f"ROS master {ros.master_uri}; starting {self.launch_file.parent.name}/{self.launch_file.name}"
-                 f"{note}; logs in {self.run_dir / 'logs'}")
+                 f"{note}{what}; logs in {self.run_dir / 'logs'}")
         ros.launch(self.launch_file, **self.launch_args)
-        ros.wait_for_topic("/joint_states", timeout=self.startup_timeout)
+        for topic in joint_state_topics:
+            ros.wait_for_topic(topic, timeout=self.startup_timeout)
         bag = ros.run([sys.executable, "-m", "arm_commander.ros.bag_recorder", "-O", str(self.run_dir / "mission.bag")]
                       + ["/" + t.lstrip("/") for t in self.bag_topics], "rosbag")
         import rospy
-        rospy.init_node(f"{self.name}_mission", disable_signals=True)
+        rospy.init_node(f"{self.name.replace('-', '_')}_mission", disable_signals=True)
+        return bag
+
+    def _run_in(self, ros: Any) -> None:
+        # long: the mission script, read top to bottom: start the graph, run the tasks, record each.
+        summary = self.summary
+        bag = self._start_graph(ros, ["/joint_states"])
+        import rospy
         self.observer = observer = self.make_observer()
         self.after_launch()
         self.client = client = TaskClient(self.action)

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import json
 import pathlib
-import sys
 import threading
 import time
 from typing import Any, Dict, Mapping, Sequence
@@ -118,16 +117,9 @@ class MultiArmMissionRunner(MissionRunner):
     def _run_in(self, ros: Any) -> None:
         # long: the mission script, read top to bottom: start the graph, run every arm's tasks, record.
         summary = self.summary
-        note = f" ({self.launch_note})" if self.launch_note else ""
-        self.log(f"ROS master {ros.master_uri}; starting {self.launch_file.parent.name}/{self.launch_file.name}"
-                 f"{note} with arms {', '.join(self.arms)}; logs in {self.run_dir / 'logs'}")
-        ros.launch(self.launch_file, **self.launch_args)
-        for arm in self.arms:
-            ros.wait_for_topic(f"/{arm}/joint_states", timeout=self.startup_timeout)
-        bag = ros.run([sys.executable, "-m", "arm_commander.ros.bag_recorder", "-O", str(self.run_dir / "mission.bag")]
-                      + ["/" + t.lstrip("/") for t in self.bag_topics], "rosbag")
+        bag = self._start_graph(ros, [f"/{arm}/joint_states" for arm in self.arms],
+                                f" with arms {', '.join(self.arms)}")
         import rospy
-        rospy.init_node(f"{self.name.replace('-', '_')}_mission", disable_signals=True)
         for arm in self.arms:
             self.observers[arm] = self.make_arm_observer(arm)
         self.observer = self.observers[self.arms[0]]

@@ -49,6 +49,18 @@ def coal_geometry(shape: Shape):
 
 
 
+def collision_geometry(robot):
+    """Pinocchio's collision GeometryModel of a RobotModel's URDF (meshes found through the
+    package directories around it); ModelError naming the file when it cannot be built."""
+    import pinocchio as pin
+
+    try:
+        return pin.buildGeomFromUrdf(robot.model, robot.urdf_path, pin.GeometryType.COLLISION,
+                                     package_dirs=_package_dirs(robot.urdf_path))
+    except Exception as exc:
+        raise ModelError(f"{robot.urdf_path}: cannot build the collision geometry: {exc}") from exc
+
+
 def _package_dirs(urdf_path: str) -> list[str]:
     """Where ``package://`` mesh URIs may resolve: next to the URDF, its parent, and the
     example-robot-data share directory (the fallback robot of the tests)."""
@@ -132,11 +144,7 @@ class CoalBackend(CollisionBackend):
 
         self._pin = pin
         model = robot.model
-        try:
-            robot_geometry = pin.buildGeomFromUrdf(model, robot.urdf_path, pin.GeometryType.COLLISION,
-                                                   package_dirs=_package_dirs(robot.urdf_path))
-        except Exception as exc:
-            raise ModelError(f"{robot.urdf_path}: cannot build the collision geometry: {exc}") from exc
+        robot_geometry = collision_geometry(robot)
         self._robot_objects = []
         for obj in robot_geometry.geometryObjects:
             if convex_robot_meshes and hasattr(obj.geometry, "buildConvexHull"):
