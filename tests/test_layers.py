@@ -24,6 +24,7 @@ SRC_DIRS = {
     "task_trees": ROOT / "src/task_trees_pkg/src/task_trees",
     "cgras": ROOT / "src/cgras_pkg/src/cgras",
     "pickplace": ROOT / "src/pickplace_pkg/src/pickplace",
+    "mixed_cell": ROOT / "src/mixed_cell_pkg/src/mixed_cell",
 }
 # The folder that holds every ROS edge of a package (arm_commander/ros/, sim/ros/, task_trees/ros/, ...).
 ROS_FOLDER = "ros"
@@ -163,11 +164,17 @@ def test_generic_packages_import_no_application_and_task_trees_sees_only_the_com
     assert not bad, "\n".join(sorted(set(bad)))
 
 
+#: Cells of several applications: they may use the applications they combine (and nothing else
+#: may use them).
+CELLS = ("mixed_cell",)
+
+
 def test_applications_import_no_other_application():
-    """pickplace is built on the public platform APIs alone: it never reaches into cgras (nor back)."""
-    apps = [p for p in SRC_DIRS if p not in ("arm_commander", "task_trees")]
+    """pickplace is built on the public platform APIs alone: it never reaches into cgras (nor back);
+    a cell of applications (mixed_cell) uses them, none of them uses it."""
+    apps = [p for p in SRC_DIRS if p not in ("arm_commander", "task_trees") + CELLS]
     bad = [f"{py.relative_to(ROOT)} imports {mod}" for app in apps for py, _ in _sources(app)
-           for mod in _imports(py) if mod.split(".")[0] in apps and mod.split(".")[0] != app]
+           for mod in _imports(py) if mod.split(".")[0] in (*apps, *CELLS) and mod.split(".")[0] != app]
     assert not bad, "\n".join(sorted(set(bad)))
 
 

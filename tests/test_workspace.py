@@ -9,7 +9,7 @@ from catkin_pkg.package import parse_package
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PACKAGES = {"arm_commander_pkg": "arm_commander", "task_trees_pkg": "task_trees", "cgras_pkg": "cgras",
-            "pickplace_pkg": "pickplace"}
+            "pickplace_pkg": "pickplace", "mixed_cell_pkg": "mixed_cell"}
 # Dependencies that are system (rosdep-style) keys, not ROS packages rospack can find.
 SYSTEM_KEYS = {"python3-numpy", "python3-yaml", "python3-setuptools"}
 

@@ -28,8 +28,10 @@ URDF = REPO / "urdf"
 ROBOTS = REPO / "config" / "robots"
 ARM2_POSE = [1.5, 0.0, 0.0, 0.0, 0.0, np.pi]
 
-#: The committed multi-arm robots: (name, base pose) as issue 14's cell places them.
-MULTI = {"arm1": [0.0] * 6, "arm2": ARM2_POSE}
+#: The committed multi-arm robots: (folder, name, source robot, base pose) as the cells place
+#: them: two camera arms across the tank (urdf/multi), a camera arm and a suction arm (urdf/mixed).
+MULTI = {"multi/arm1": ("ur10_camera", [0.0] * 6), "multi/arm2": ("ur10_camera", ARM2_POSE),
+         "mixed/arm1": ("ur10_camera", [0.0, 2.4, 0.0, 0.0, 0.0, 0.0]), "mixed/arm2": ("ur10_suction", [0.0] * 6)}
 
 SYNTHETIC = """<?xml version="1.0"?>
 <robot name="two_finger">
@@ -171,9 +173,11 @@ def test_explicit_workspace_bound_moves_with_the_base(tmp_path):
 
 @pytest.mark.parametrize("name", sorted(MULTI))
 def test_committed_multi_arm_files_equal_a_regeneration(name):
-    urdf_out = URDF / "multi" / f"{name}_ur10_camera.urdf"
-    config_out = ROBOTS / "multi" / f"{name}_ur10_camera.yaml"
-    urdf, config = prefixed_robot_files(str(ROBOTS / "ur10_camera.yaml"), f"{name}_", name, MULTI[name],
+    robot, pose = MULTI[name]
+    folder, name = name.split("/")
+    urdf_out = URDF / folder / f"{name}_{robot}.urdf"
+    config_out = ROBOTS / folder / f"{name}_{robot}.yaml"
+    urdf, config = prefixed_robot_files(str(ROBOTS / f"{robot}.yaml"), f"{name}_", name, pose,
                                         str(urdf_out), str(config_out))
     assert urdf_out.read_text() == urdf, f"{urdf_out} is stale: regenerate it (command in {config_out})"
     assert config_out.read_text() == config, f"{config_out} is stale: regenerate it (command in its header)"

@@ -51,13 +51,14 @@ class _Host:
         self.sim: Any = None
         self.error: Optional[str] = None
         self.failure_handlers: List[Callable[[str], None]] = []
+        self.prefixes: Dict[str, str] = {}     # arm -> link prefix (the world's robot plug-ins use it)
         self._stop = threading.Event()
         self._thread: Optional[threading.Thread] = None
 
     def add_robot(self, name: str, config: Any, urdf_text: str, urdf_dir: str, listener: Any) -> Any:
         from arm_commander.sim.multi import MultiRobotSim, RobotSpec
 
-        spec = RobotSpec(name, config, urdf_text, urdf_dir, listener)
+        spec = RobotSpec(name, config, urdf_text, urdf_dir, listener, prefix=self.prefixes.get(name, ""))
         if self.sim is None:
             self.sim = MultiRobotSim([spec], cell=self.cell_obj)
         else:
@@ -165,7 +166,8 @@ class InProcessCell:
             robot_cfg = RobotConfig.load(robot_cfg)
         with open(robot_cfg.urdf_path, "r", encoding="utf-8") as fh:
             links = urdf_link_names(fh.read())
-        config = prefix_driver_config(base, _prefix_of(arm, robot_cfg), links)
+        prefix = self._host.prefixes[arm.name] = _prefix_of(arm, robot_cfg)
+        config = prefix_driver_config(base, prefix, links)
         if base.joints == JointsConfig() and tuple(config.joints.names) != tuple(robot_cfg.joint_names):
             # The default (UR) joints are not this robot's: the core takes them from its robot
             # config (driver_joints_for), as for a single robot.

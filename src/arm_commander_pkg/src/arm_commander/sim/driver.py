@@ -90,6 +90,7 @@ class SimDriver(SimOnlyBodies, CameraCaptures, URController):
     cell_bodies: Any
     cell_plugins: List[Any]
     plugins: List[Any]
+    robot_plugin_specs: Tuple[str, ...]
     _step_hooks: List[Callable[..., None]]
 
     def __init__(self, config: SimDriverConfig, urdf_text: str, listener: Optional[DriverListener] = None,

@@ -5,7 +5,8 @@ controller, dashboard, I/O, protective stop, e-stop, reset, sensors on its own l
 per-robot API is ``sim.drivers[name]``. A step runs every robot's requests and motor commands
 (`SimDriver.step_before_physics`), ONE physics step, then every robot's measurement, contacts
 and outputs (`SimDriver.step_after_physics`). The cell and its plug-ins are built once (by the
-first robot, see `sim/driver_build.py`).
+first robot, see `sim/driver_build.py`), but for the robot plug-ins (``per_robot``: a suction
+cup), of which every robot that has what they need runs its own, with its own I/O.
 
 Robots see each other as named bodies: a contact reads ``arm1_forearm_link touched
 arm2/arm2_wrist_3_link``. Contact between two robots is a protective stop of BOTH, each naming
@@ -141,15 +142,17 @@ class MultiRobotSim:
                               f"{self.physics_rate} Hz (one world, one clock)")
         if spec.prefix:
             config = prefix_driver_config(config, spec.prefix, urdf_link_names(spec.urdf_text))
-        hosted = HostedIn(self.client, robots={b: n for n, b in self._body_ids.items()}) if self._hosted is None \
-            else dataclasses.replace(self._hosted, robots={b: n for n, b in self._body_ids.items()})
+        robots = {b: n for n, b in self._body_ids.items()}
+        hosted = HostedIn(self.client, robots=robots, prefix=spec.prefix) if self._hosted is None \
+            else dataclasses.replace(self._hosted, robots=robots, prefix=spec.prefix)
         try:
             driver = SimDriver(config, spec.urdf_text, spec.listener, cell=self._cell if self._hosted is None else None,
                                package_resolver=spec.package_resolver, urdf_dir=spec.urdf_dir, hosted=hosted)
         except ConfigError as exc:
             raise ConfigError(f"robot {name}: {exc}") from None
         if self._hosted is None:  # the first robot built the cell: the others share it
-            self._hosted = HostedIn(self.client, driver.cell_bodies, driver.cell_plugins)
+            self._hosted = HostedIn(self.client, driver.cell_bodies, driver.cell_plugins,
+                                    robot_plugin_specs=driver.robot_plugin_specs, body_names=driver.world.body_names)
         for other_driver in self.drivers.values():
             other_driver.world.add_robot_name(driver.world.robot, name)
         self.drivers[name] = driver

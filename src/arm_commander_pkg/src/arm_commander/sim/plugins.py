@@ -19,6 +19,10 @@ Hooks, in the simulation thread:
   another body that would otherwise be a protective stop; True exempts it (a suction cup
   touching or holding an object).
 
+A cell plug-in with ``per_robot = True`` is a robot plug-in: in a world of several robots each
+robot runs its own instance (with its I/O) if its optional ``applies_to(world) -> bool`` says
+so; `robot_link` finds a link by its unprefixed name (see ``arm_commander.sim.driver_build``).
+
 A plug-in's ROS side (topics, services in the driver process) is offered through the driver
 node's ``ros_plugins`` parameter, see ``arm_commander.sim.ros.driver_node``.
 """
@@ -31,7 +35,7 @@ import numpy as np
 
 from arm_commander.validation.imports import import_spec
 
-__all__ = ["SimPlugin", "RenderedImage", "load_plugins", "PluginError", "step_hooks", "contact_hooks"]
+__all__ = ["SimPlugin", "RenderedImage", "load_plugins", "PluginError", "step_hooks", "contact_hooks", "robot_link"]
 
 
 class PluginError(ValueError):
@@ -115,3 +119,12 @@ def step_hooks(plugins: Sequence[Any]) -> List[Any]:
 def contact_hooks(plugins: Sequence[Any]) -> List[Any]:
     """The ``contact_allowed`` hooks of ``plugins``, in order."""
     return [p.contact_allowed for p in plugins if getattr(p, "contact_allowed", None) is not None]
+
+
+def robot_link(world: Any, name: str) -> Optional[str]:
+    """The robot's link `name`, or its prefixed name in a shared world (``arm2_`` + `name`); None
+    if the robot has neither."""
+    if name in world.link_index:
+        return name
+    prefixed = getattr(world, "prefix", "") + name
+    return prefixed if prefixed in world.link_index else None

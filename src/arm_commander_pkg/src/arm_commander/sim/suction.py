@@ -36,6 +36,7 @@ from typing import Any, Optional, Tuple
 import numpy as np
 
 from arm_commander.sim.contacts import rigid_groups
+from arm_commander.sim.plugins import robot_link
 from arm_commander.validation.config_loader import ConfigError, from_mapping, spec
 
 __all__ = ["SuctionConfig", "SuctionGripper", "suction_plugin", "SUCTION_EXTRA"]
@@ -71,14 +72,21 @@ class Grasp:
 class SuctionGripper:
     """The plug-in (hooks ``after_world_built``, ``before_step``, ``contact_allowed``).
 
+    A robot plug-in (``per_robot``): in a world of several robots, each robot that has the cup
+    link (``cup_link`` or its prefixed name, e.g. ``arm2_suction_cup``) runs its own gripper on
+    its own I/O; the others have none (`applies_to`).
+
     State readable from any thread: `held` (a Grasp or None), `attempts`, `misses`.
     """
+
+    per_robot = True
 
     def __init__(self, config: SuctionConfig):
         self.config = config
         self._rng = np.random.default_rng(config.seed)
         self._lock = threading.Lock()
         self._world: Any = None
+        self._tool_frame = config.tool_frame
         self._cup = -2
         self._tip = -2
         self._group: set = set()
@@ -97,14 +105,21 @@ class SuctionGripper:
             return self._held
 
     # ------------------------------------------------------------------ hooks
+    def applies_to(self, world: Any) -> bool:
+        """Whether the robot of `world` has the cup link (with or without its prefix)."""
+        return robot_link(world, self.config.cup_link) is not None
+
     def after_world_built(self, world: Any, bodies: Any) -> None:
         cfg = self.config
+        links = {}
         for key, link in (("cup_link", cfg.cup_link), ("tool_frame", cfg.tool_frame)):
-            if link not in world.link_index:
+            links[key] = robot_link(world, link)
+            if links[key] is None:
                 raise ConfigError(f"suction.{key}: the robot has no link {link!r} "
                                   f"(links: {', '.join(sorted(world.link_index))})")
         self._world = world
-        self._cup, self._tip = world.link_index[cfg.cup_link], world.link_index[cfg.tool_frame]
+        self._tool_frame = links["tool_frame"]
+        self._cup, self._tip = world.link_index[links["cup_link"]], world.link_index[links["tool_frame"]]
         group = rigid_groups(world)
         self._group = {world.link_name[i] for i, g in group.items() if g == group[self._cup]}
 
@@ -145,7 +160,7 @@ class SuctionGripper:
         """(body, gap) of the nearest dynamic body within the gap of the cup and aligned."""
         w, cfg = self._world, self.config
         c = w.client
-        _, rotation = w.link_pose(cfg.tool_frame)
+        _, rotation = w.link_pose(self._tool_frame)
         axis = rotation[:, 2]
         best: Optional[Tuple[int, float]] = None
         for i in range(c.getNumBodies()):

@@ -144,6 +144,7 @@ class SimWorld:
         # Not in body_names: the contact monitor's filters for the fixed part of this robot must
         # not hide the other robot's moving links.
         self.robot_names: Dict[int, str] = {}
+        self.prefix = ""    # the robot's link prefix in a shared world (robot plug-ins resolve links with it)
         self.hidden_in_renders: List[Tuple[int, int, Tuple[float, ...]]] = []
 
     # ------------------------------------------------------------------ bodies

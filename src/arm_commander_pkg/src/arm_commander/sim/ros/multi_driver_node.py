@@ -131,7 +131,7 @@ class MultiSimDriverNode:
             urdf = SimDriverNode._robot_description(entry.robot_description)
             config = prefix_driver_config(config, entry.prefix, urdf_link_names(urdf))
             node = self.nodes[entry.name] = SimDriverNode(hosted=config, publish_clock=i == 0)
-            specs.append(RobotSpec(entry.name, config, urdf, config.urdf_dir or None, node,
+            specs.append(RobotSpec(entry.name, config, urdf, config.urdf_dir or None, node, prefix=entry.prefix,
                                    package_resolver=rospkg.RosPack().get_path))
         self.sim = MultiRobotSim(specs, cell=cell, real_time_factor=world.real_time_factor)
         for name, node in self.nodes.items():

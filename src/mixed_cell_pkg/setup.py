@@ -1,0 +1,5 @@
+"""Installs the Python package `mixed_cell` and its subpackages (catkin_python_setup)."""
+from catkin_pkg.python_setup import generate_distutils_setup
+from setuptools import find_packages, setup
+
+setup(**generate_distutils_setup(packages=find_packages("src"), package_dir={"": "src"}))

@@ -1,0 +1,1 @@
+"""The mixed cell's ROS edge: its mission runner."""
