@@ -31,7 +31,7 @@ from __future__ import annotations
 import math
 import threading
 from dataclasses import dataclass
-from typing import Any, Optional, Tuple
+from typing import Any, Dict, Optional, Tuple
 
 import numpy as np
 
@@ -111,12 +111,13 @@ class SuctionGripper:
 
     def after_world_built(self, world: Any, bodies: Any) -> None:
         cfg = self.config
-        links = {}
+        links: Dict[str, str] = {}
         for key, link in (("cup_link", cfg.cup_link), ("tool_frame", cfg.tool_frame)):
-            links[key] = robot_link(world, link)
-            if links[key] is None:
+            found = robot_link(world, link)
+            if found is None:
                 raise ConfigError(f"suction.{key}: the robot has no link {link!r} "
                                   f"(links: {', '.join(sorted(world.link_index))})")
+            links[key] = found
         self._world = world
         self._tool_frame = links["tool_frame"]
         self._cup, self._tip = world.link_index[links["cup_link"]], world.link_index[links["tool_frame"]]
