@@ -4,13 +4,17 @@
 # PICKPLACE_ARGS, e.g. make demo-pickplace PICKPLACE_ARGS="--objects 10 --belt-speed 0.2 --arm panda".
 # `make demo-multi` runs two UR10s sharing one CGRAS tank in one sim world (launch/cell_multi.launch);
 # options through MULTI_ARGS, e.g. make demo-multi MULTI_ARGS="--real-time-factor 2 --sequential".
+# `make demo-mixed` runs the mixed cell: one UR10 doing CGRAS on its tank while another picks from
+# the conveyor, in one sim world (launch/cell_mixed.launch); options through MIXED_ARGS, e.g.
+# make demo-mixed MIXED_ARGS="--objects 6 --sequential".
 SHELL := /bin/bash
 ENV := scripts/with-env.sh
 PYTEST_ARGS ?=
 PICKPLACE_ARGS ?=
 MULTI_ARGS ?=
+MIXED_ARGS ?=
 
-.PHONY: all setup build demo demo-pickplace demo-multi test test-fast lint bench clean
+.PHONY: all setup build demo demo-pickplace demo-multi demo-mixed test test-fast lint bench clean
 all: demo
 
 setup:
@@ -26,6 +30,9 @@ demo-pickplace: setup
 
 demo-multi: setup
 	@$(ENV) python -m cgras.ros.mission_multi $(MULTI_ARGS)
+
+demo-mixed: setup
+	@$(ENV) python -m mixed_cell.ros.mission $(MIXED_ARGS)
 
 # Two workers: every ROS-master test in one group, in order on one worker; the other tests by
 # file on the other (conftest.py).

@@ -67,6 +67,8 @@ arm_speed:
 
 robots:
   ur10_suction: {}
+  arm2_ur10_suction:     # arm2 of the mixed cell (config/mixed_cell.yaml): ur10_suction with the prefix arm2_
+    end_effector: {touch_links: [arm2_suction_cup]}
   panda_suction:         # belt at y = -0.45, its top at z = 0.02; bin at [0.40, 0.22]
     ready_pose: [-0.15, -0.40, 0.30, 3.14159, 0.0, 0.0]
     # The ready pose's IK solution away from joint limits (panda_joint3, 7 near 0): tracking

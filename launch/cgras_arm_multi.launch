@@ -1,11 +1,12 @@
 <?xml version="1.0"?>
 <!--
-  One arm of the two-arm CGRAS cell (launch/cell_multi.launch includes it once per arm), all in
+  One CGRAS arm of a cell of several arms (launch/cell_multi.launch includes it once per arm,
+  launch/cell_mixed.launch once, beside a pick-and-place arm), all in
   the arm's namespace: its prefixed robot description, a robot state publisher (/tf under `world`,
   links arm1_base_link ...), its commander node (launch/commander.launch: frames it broadcasts are
   prefixed with frame_prefix, the other arms are obstacles from the workspace arbiter) and the
   generic task server serving the CGRAS tree over the arm's scene (config/cgras_scene_<arm>.yaml).
-  The arm's driver interfaces come from the one sim driver of cell_multi.launch (/<arm>/joint_states,
+  The arm's driver interfaces come from the one sim driver of the including file (/<arm>/joint_states,
   /<arm>/scaled_pos_joint_traj_controller/follow_joint_trajectory, /<arm>/sim/camera/capture, ...).
 -->
 <launch>
@@ -15,6 +16,8 @@
   <arg name="robot_config" default="$(arg config_dir)/robots/multi/$(arg arm)_ur10_camera.yaml"/>
   <arg name="scene_config" default="$(arg config_dir)/cgras_scene_$(arg arm).yaml" doc="the arm's CGRAS task scene"/>
   <arg name="cell_config" default="$(arg config_dir)/cgras_cell_multi.yaml"/>
+  <arg name="cell_factory" default="cgras.cell:cell_description" doc="the commander's cell: a factory (or a cell YAML) whose argument is cell_arg"/>
+  <arg name="cell_arg" default="$(arg cell_config)" doc="e.g. config/mixed_cell.yaml with cell_factory arm_commander.cell.compose:cell_description"/>
   <arg name="frame_prefix" default="$(arg arm)_" doc="prefix of the frames the commander broadcasts (scene objects, custom frames)"/>
   <arg name="shared_workspace" default="/workspace_arbiter" doc="the workspace arbiter's namespace; empty: none"/>
   <arg name="workspace_wait" default="60.0" doc="a move blocked by another arm waits this long [robot s], then fails naming it"/>
@@ -43,8 +46,8 @@
     <arg name="shared_workspace" value="$(arg shared_workspace)"/>
     <arg name="arm_name" value="$(arg arm)"/>
     <arg name="workspace_wait" value="$(arg workspace_wait)"/>
-    <arg name="scene_config" value="cgras.cell:cell_description"/>
-    <arg name="cell_arg" value="$(arg cell_config)"/>
+    <arg name="scene_config" value="$(arg cell_factory)"/>
+    <arg name="cell_arg" value="$(arg cell_arg)"/>
     <arg name="respawn" value="$(arg respawn)"/>
     <arg name="respawn_delay" value="$(arg respawn_delay)"/>
   </include>

@@ -55,3 +55,29 @@ def test_object_table_joins_tracks_and_the_trees_records():
     assert rows[4]["detected"] and not rows[4]["picked"] and rows[4]["reason"] == "never handled by the tree"
     assert rows[9]["missed"] and rows[9]["reason"] == "out of reach" and rows[9]["truth_id"] is None
     assert object_records(None, {}) == []
+
+
+def test_arm_roles_give_each_arm_its_applications_topics_and_refuse_unknown_arms(tmp_path):
+    from cgras.ros.mission_roles import CGRASArmRole
+    from mixed_cell.ros.mission import CGRAS_CELL, CGRAS_SCENE, mission_of
+    from pickplace.ros.mission_roles import PickPlaceArmRole
+    from task_trees.ros.arm_roles import ArmRole
+    from task_trees.ros.multi_mission import MultiArmMissionRunner
+    roles = {"arm1": CGRASArmRole(CGRAS_SCENE, CGRAS_CELL), "arm2": PickPlaceArmRole(4, 0.1)}
+    runner = MultiArmMissionRunner(tmp_path, tmp_path / "x.launch", mission_of(4), roles=roles)
+    topics = runner.bag_topics
+    assert "/arm1/tank_calibration" in topics and "/arm1/sim/range_finder" in topics
+    assert {"/arm2/objects", "/arm2/pick_report", "/arm2/ur_hardware_interface/io_states"} <= set(topics)
+    assert topics.count("/conveyor/state") == 1 and "/sim/object_truth" in topics
+    assert "/arm2/tank_calibration" not in topics
+    assert topics.count("/tf") == 1
+    assert runner.role("arm1") is roles["arm1"] and type(MultiArmMissionRunner(
+        tmp_path, tmp_path / "x.launch", mission_of(4)).role("arm2")) is ArmRole
+    # The CGRAS arm of the mixed cell images every tile (its scene names no share).
+    assert len(roles["arm1"].scene.capture_order()) == 12
+    with pytest.raises(ValueError, match=r"roles for \['arm3'\]"):
+        MultiArmMissionRunner(tmp_path, tmp_path / "x.launch", mission_of(4), roles={"arm3": ArmRole()})
+    with pytest.raises(ValueError, match="objects must be >= 1, got 0"):
+        PickPlaceArmRole(0, 0.1)
+    with pytest.raises(ValueError, match="belt_speed .* got nan"):
+        PickPlaceArmRole(3, float("nan"))

@@ -68,6 +68,27 @@ class SimMulti(unittest.TestCase):
         self.assertTrue(np.allclose(self.state("arm1")[1], target, atol=0.01))
         self.assertTrue(np.allclose(self.state("arm2")[1], q2, atol=1e-3))
 
+    def test_2b_controllers_switch_per_arm_under_ur_robot_drivers_names(self):
+        from controller_manager_msgs.srv import ListControllers, SwitchController
+        switch = rospy.ServiceProxy("/arm2/controller_manager/switch_controller", SwitchController)
+        listing = rospy.ServiceProxy("/arm2/controller_manager/list_controllers", ListControllers)
+        switch.wait_for_service(WALL_TIMEOUT)
+
+        def running(arm):
+            proxy = rospy.ServiceProxy(f"/{arm}/controller_manager/list_controllers", ListControllers)
+            return sorted(c.name for c in proxy().controller if c.state == "running")
+
+        self.assertIn("scaled_pos_joint_traj_controller", [c.name for c in listing().controller])
+        self.assertTrue(switch(start_controllers=["joint_group_vel_controller"],
+                               stop_controllers=["scaled_pos_joint_traj_controller"], strictness=2).ok)
+        self.assertIn("joint_group_vel_controller", running("arm2"))
+        # arm1's controllers are its own: untouched.
+        self.assertIn("scaled_pos_joint_traj_controller", running("arm1"))
+        self.assertNotIn("joint_group_vel_controller", running("arm1"))
+        self.assertTrue(switch(start_controllers=["scaled_pos_joint_traj_controller"],
+                               stop_controllers=["joint_group_vel_controller"], strictness=2).ok)
+        self.assertIn("scaled_pos_joint_traj_controller", running("arm2"))
+
     def test_3_a_protective_stop_of_arm2_leaves_arm1_running(self):
         stop = rospy.ServiceProxy("/arm2/sim/trigger_protective_stop", Trigger)
         stop.wait_for_service(WALL_TIMEOUT)

@@ -7,8 +7,8 @@ The arbiter through the commander's client (WorkspaceClient): obstacles named af
 arm; a reservation granted, the other arm's refused naming it and the distance, granted after the
 release; ~changes counts; bad requests answered; a reservation held by a node that is then killed
 (SIGKILL) is released. The move pipeline: a blocked move fails naming arm2 (after the node's
-workspace_wait), a waiting move goes once arm2 has left, servo is refused. Every wait is bounded
-in wall time; no assertion is about how long something took.
+workspace_wait), a waiting move goes once arm2 has left, a servo session reserves a zone (refused
+next to arm2). Every wait is bounded in wall time; no assertion is about how long something took.
 """
 import os
 import signal
@@ -173,11 +173,22 @@ def test_b_a_waiting_move_goes_once_the_other_arm_left(rig):
     g.reset_state()
 
 
-def test_c_servo_is_refused_in_a_shared_workspace(rig):
-    g, _, _ = rig
-    outcome = g.servo_robot([0.0, 0.0, 0.02, 0.0, 0.0, 0.0], time=0.5)
+def test_c_servo_reserves_a_zone_and_is_refused_next_to_the_other_arm(rig):
+    g, arm2, two = rig
+    arm2.q = list(TUCKED)
+    time.sleep(0.5)
+    before = two.version
+    outcome = g.servo_robot([0.0, 0.0, 0.03, 0.0, 0.0, 0.0], time=1.0)
     g.reset_state()
-    assert outcome.state is not S.SUCCEEDED and "shares its workspace" in outcome.message, outcome
+    assert outcome.state is S.SUCCEEDED, outcome
+    assert two.wait_for_change(WALL, before) and two.version >= before + 2, \
+        "the servo session reserved and released no zone at the arbiter"
+    arm2.q = [0.0, -1.0, 1.0, -1.57, -1.57, 0.0]     # arm2 reaching towards arm1
+    time.sleep(0.5)
+    outcome = g.servo_robot([0.0, 0.0, 0.03, 0.0, 0.0, 0.0], time=1.0)
+    g.reset_state()
+    assert outcome.error_code is C.NOT_READY and "blocked by arm 'arm2'" in outcome.message, outcome
+    arm2.q = list(TUCKED)
 
 
 if __name__ == "__main__":

@@ -6,7 +6,8 @@ Tested: the pipeline never lets the two sphere models come closer than the paddi
 samples ``min_distance`` throughout) while both arms go to where they would overlap (one waits
 for the other and re-plans), neither arm is ever protectively stopped, a move blocked for longer
 than its wait fails naming the other arm, reservations are released on every end (success,
-timeout, cancel), and servo is refused. No timing assertions: bounded generous waits only.
+timeout, cancel), and a servo session reserves a zone that moves with the arm and stops short of
+the other arm, naming it. No timing assertions: bounded generous waits only.
 """
 from __future__ import annotations
 
@@ -29,6 +30,8 @@ CONFIGS = {arm: str(ROOT / "config" / "robots" / "multi" / f"{arm}_ur10_camera.y
 #: leaning back, apart; reaching towards the other arm (both there overlap: see test_shared_workspace.py).
 TUCKED = [0.0, -2.4, 1.57, -1.57, -1.57, 0.0]
 REACH = [0.0, -1.0, 1.0, -1.57, -1.57, 0.0]
+#: upright, clear of singularities (servo starts here).
+MID = [0.0, -1.5, 1.3, -1.37, -1.57, 0.0]
 
 
 class Closest:
@@ -127,7 +130,7 @@ def test_blocked_move_times_out_naming_the_other_arm(cell):
     _no_protective_stop(cores)
 
 
-def test_cancel_releases_the_reservation_and_servo_is_refused(cell):
+def test_cancel_releases_the_reservation(cell):
     ws, cores, commanders = cell
     g1 = commanders["arm1"]
     g1.move_to_joint_pose(REACH, wait=False)
@@ -138,7 +141,69 @@ def test_cancel_releases_the_reservation_and_servo_is_refused(cell):
     assert g1.abort_move(wait=True, timeout=60.0)
     assert ws.reservations("arm1") == ()
     g1.reset_state()
-    outcome = g1.servo_robot([0.0, 0.0, 0.02, 0.0, 0.0, 0.0], time=0.5)
-    assert outcome.state is not S.SUCCEEDED and "shares its workspace" in outcome.message, outcome
-    g1.reset_state()
     assert g1.move_to_joint_pose(TUCKED).state is S.SUCCEEDED
+    g1.reset_state()
+
+
+def _ee(core, q) -> np.ndarray:
+    import pinocchio as pin
+    robot = core.move_group.robot
+    data = robot.new_data()
+    pin.framesForwardKinematics(robot.model, data, np.asarray(q, dtype=float))
+    return np.array(data.oMf[robot.model.getFrameId(robot.end_effector_link)].translation)
+
+
+def test_servo_reserves_a_zone_that_moves_with_the_arm(cell):
+    ws, cores, commanders = cell
+    g1 = commanders["arm1"]
+    seen = []
+    watcher = threading.Thread(target=lambda: [seen.append(ws.reservations("arm1")) or time.sleep(0.01)
+                                               for _ in range(400)], daemon=True)
+    assert g1.move_to_joint_pose(MID).state is S.SUCCEEDED
+    g1.reset_state()
+    watcher.start()
+    outcome = g1.servo_robot([0.0, 0.0, 0.05, 0.0, 0.0, 0.0], time=2.0)
+    watcher.join(30)
+    g1.reset_state()
+    assert outcome.state is S.SUCCEEDED, outcome
+    held = {r for rs in seen for r in rs}
+    assert held, "the servo session never reserved a zone"
+    assert len(held) >= 2, f"the zone was never renewed as the arm moved 0.1 m: {held}"
+    assert ws.reservations("arm1") == ()     # released at the end
+    assert g1.move_to_joint_pose(TUCKED).state is S.SUCCEEDED
+    g1.reset_state()
+    _no_protective_stop(cores)
+
+
+def test_servo_towards_the_other_arm_stops_naming_it(cell):
+    ws, cores, commanders = cell
+    g1, g2 = commanders["arm1"], commanders["arm2"]
+    assert g1.move_to_joint_pose(MID).state is S.SUCCEEDED
+    g1.reset_state()
+    # Next to arm2 the zone cannot be reserved: the session does not start, nothing moves.
+    assert g2.move_to_joint_pose(REACH).state is S.SUCCEEDED
+    g2.reset_state()
+    outcome = g1.servo_robot([0.0, 0.0, 0.05, 0.0, 0.0, 0.0], time=1.0)
+    g1.reset_state()
+    assert outcome.error_code is C.NOT_READY and "blocked by arm 'arm2'" in outcome.message, outcome
+    assert ws.reservations("arm1") == ()
+    # arm2 a quarter of the way out: arm1 servoes towards it and is stopped on the way, short of it.
+    assert g2.move_to_joint_pose(list(np.add(TUCKED, 0.25 * np.subtract(REACH, TUCKED)))).state is S.SUCCEEDED
+    g2.reset_state()
+    start = _ee(cores["arm1"], MID)
+    towards = _ee(cores["arm1"], REACH) - start
+    twist = list(0.15 * towards / np.linalg.norm(towards)) + [0.0, 0.0, 0.0]
+    with Closest(ws) as closest:
+        outcome = g1.servo_robot(twist, time=20.0)
+    g1.reset_state()
+    assert outcome.state is S.ABORTED and "blocked by arm 'arm2'" in outcome.message, outcome
+    travelled = float(np.linalg.norm(_ee(cores["arm1"], cores["arm1"].joint_states.latest().position) - start))
+    assert travelled > 0.02, f"arm1 hardly moved ({travelled:.3f} m) before it was stopped"
+    assert ws.reservations("arm1") == ()
+    assert closest.low >= ws.padding, f"the arms came within {closest.low:.3f} m (padding {ws.padding} m)"
+    _no_protective_stop(cores)
+    print(f"servo towards arm2: {travelled:.3f} m, then stopped {closest.low:.3f} m from it: {outcome.message[:160]}")
+    assert g2.move_to_joint_pose(TUCKED).state is S.SUCCEEDED
+    g2.reset_state()
+    assert g1.move_to_joint_pose(TUCKED).state is S.SUCCEEDED
+    g1.reset_state()

@@ -29,6 +29,10 @@ def test_topics_in_the_robot_namespace():
     assert t.trajectory_action == "/arm2/scaled_pos_joint_traj_controller/follow_joint_trajectory"
     assert t.estop == "/global/estop" and t.command == ""
     assert t.fixed_camera_image == TopicsConfig().fixed_camera_image   # the world's cameras: node namespace
+    # Controller names are names, not topics: switch_controller under /arm2 names them as ur_robot_driver.
+    assert t.velocity_command == "/arm2/joint_group_vel_controller/command"
+    assert (t.trajectory_controller, t.velocity_controller) == ("scaled_pos_joint_traj_controller",
+                                                                "joint_group_vel_controller")
 
 
 def test_robot_config_merges_and_namespaces():

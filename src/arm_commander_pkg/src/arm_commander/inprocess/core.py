@@ -40,7 +40,7 @@ from arm_commander.api.states import CommanderErrorCode, GeneralCommanderStates
 from arm_commander.inprocess.controller_switch import InProcessControllerSwitch
 from arm_commander.inprocess.driver_setup import driver_joints_for, load_sim_config
 from arm_commander.inprocess.end_effector import InProcessEndEffector
-from arm_commander.inprocess.shared import join_workspace, servo_refusal
+from arm_commander.inprocess.shared import join_workspace, stream_zone
 from arm_commander.inprocess.sim_executor import ExecutionBudget, SimTrajectoryExecutor
 from arm_commander.moves.execution import StateSync
 from arm_commander.moves.move_group import MoveGroup
@@ -49,6 +49,7 @@ from arm_commander.moves.resolve import MoveError, error_from_exception
 from arm_commander.moves.robot_state import reset_sequence
 from arm_commander.moves.scene_colours import SceneColours
 from arm_commander.moves.servo import ServoIO, ServoSession
+from arm_commander.moves.shared_moves import zoned_io
 from arm_commander.moves.track import start_tracking
 from arm_commander.planning.collision import Box, Cylinder, Mesh, Sphere
 
@@ -445,13 +446,14 @@ class InProcessCore(InProcessControllerSwitch, InProcessEndEffector, CommanderCo
         return handle
 
     def _servo_io(self) -> ServoIO:
-        return ServoIO(robot=self.move_group.robot, joint_states=self.joint_states,
-                       frame_pose=lambda frame, q: self.move_group.frame_pose(frame, None, q),
-                       state_problem=self._state_problem, stream=self._stream,
-                       wait_until_at_rest=lambda timeout: self.wait_until_at_rest(timeout),
-                       prepare=lambda: servo_refusal(self.move_context) or self._switch(velocity=True),
-                       release=lambda: self._switch(velocity=False),
-                       robot_stopped=self.robot_state.blocking_reason)
+        io = ServoIO(robot=self.move_group.robot, joint_states=self.joint_states,
+                     frame_pose=lambda frame, q: self.move_group.frame_pose(frame, None, q),
+                     state_problem=self._state_problem, stream=self._stream,
+                     wait_until_at_rest=lambda timeout: self.wait_until_at_rest(timeout),
+                     prepare=lambda: self._switch(velocity=True),
+                     release=lambda: self._switch(velocity=False),
+                     robot_stopped=self.robot_state.blocking_reason)
+        return zoned_io(io, stream_zone(self.move_context))
 
     def track(self, request):
         """A tracking session (:mod:`arm_commander.moves.track`) through the sim's velocity controller."""

@@ -1,14 +1,15 @@
 """An in-process core joining a shared workspace (the keywords ``shared_workspace``, ``arm_name``
 of :class:`~.core.InProcessCore`): register the arm's sphere model (unless the caller already
-registered one, e.g. a robot placed by hand), feed its joint states, and gate its moves."""
+registered one, e.g. a robot placed by hand), feed its joint states, gate its moves, and give its
+servo and tracking sessions a zone."""
 from __future__ import annotations
 
 from typing import Any, Optional
 
-from arm_commander.moves.shared_moves import StateFeed, WorkspaceGate
+from arm_commander.moves.shared_moves import StateFeed, StreamZone, WorkspaceGate
 from arm_commander.planning.arm_spheres import SphereModel
 
-__all__ = ["join_workspace", "servo_refusal"]
+__all__ = ["join_workspace", "stream_zone"]
 
 
 def join_workspace(core: Any, workspace: Any, arm_name: Optional[str], wait_timeout: float) -> WorkspaceGate:
@@ -24,8 +25,8 @@ def join_workspace(core: Any, workspace: Any, arm_name: Optional[str], wait_time
     return gate
 
 
-def servo_refusal(context: Any) -> str:
-    """Why a servo / tracking session may not start on a move context ("" when it may: no shared
-    workspace). Velocity streaming has no plan to reserve, so it is refused when the workspace is shared."""
+def stream_zone(context: Any) -> Optional[StreamZone]:
+    """A zone for a servo / tracking session on a move context (None without a shared workspace):
+    velocity streaming has no plan to reserve, so it reserves a zone moving with the arm."""
     gate = getattr(context, "workspace", None)
-    return "" if gate is None else gate.servo_refusal()
+    return None if gate is None else gate.stream_zone()

@@ -1,6 +1,7 @@
 """The move pipeline's side of a shared workspace (ROS-free): the other arms as obstacles before
 planning, a reservation of the planned motion after it, a bounded wait and re-plan when another
-arm is in the way, and the arm's state fed continuously.
+arm is in the way, a moving zone reserved around a velocity-streamed motion (`StreamZone`), and
+the arm's state fed continuously.
 
 The workspace is anything with :class:`~arm_commander.planning.shared_workspace.SharedWorkspace`'s
 interface: the in-process object itself, or the ROS client of the ``workspace_arbiter`` node
@@ -19,10 +20,11 @@ from arm_commander.api.joint_states import JointStateSample
 from arm_commander.api.states import CommanderErrorCode
 from arm_commander.moves.backends import CancelToken
 from arm_commander.moves.resolve import MoveError
+from arm_commander.moves.servo import ServoIO
 from arm_commander.planning.shared_workspace import WorkspaceConflict
 from arm_commander.validation.checks import check_name, finite_float
 
-__all__ = ["WorkspaceGate", "StateFeed", "CLOCK_STALL_TIMEOUT"]
+__all__ = ["WorkspaceGate", "StreamZone", "StateFeed", "zoned_io", "CLOCK_STALL_TIMEOUT"]
 
 C = CommanderErrorCode
 _log = logging.getLogger(__name__)
@@ -107,10 +109,97 @@ class WorkspaceGate:
         except Exception:
             _log.exception("%s: releasing reservation %s failed", self.arm, reservation_id)
 
-    def servo_refusal(self) -> str:
-        """Why a servo or tracking session is refused here (velocity streaming has no plan to reserve)."""
-        return (f"refused: arm {self.arm!r} shares its workspace (the other arms cannot know where a "
-                "velocity-streamed motion goes); use planned moves")
+    def stream_zone(self) -> "StreamZone":
+        """A zone for one velocity-streamed session (servo, track) of this arm."""
+        return StreamZone(self)
+
+
+class StreamZone:
+    """What a velocity-streamed motion (servo, track) reserves in a shared workspace.
+
+    A streamed motion has no plan to reserve, so it reserves a *zone*: the sweep of the arm
+    through a star of configurations around where it is (each joint ``span`` rad either way). It
+    is reserved before the stream starts (`begin`: refused, the session does not start, naming
+    the other arm) and renewed around the arm whenever a configuration the stream is about to
+    reach (the servo's look-ahead) has left the zone's inner half (`check`: refused, the stream
+    brakes and ends naming the other arm); `end` releases it. While it holds, the other arms plan
+    around it and cannot reserve into it. A renewal replaces the arm's reservation (one motion at
+    a time), so a stream across the cell moves its zone along.
+    """
+
+    def __init__(self, gate: WorkspaceGate, span: float = 0.2) -> None:
+        self.gate = gate
+        self.span = finite_float(span, "stream zone span", positive=True)
+        self._centre: Optional[np.ndarray] = None
+        self._id: Optional[str] = None
+
+    def _star(self, q: np.ndarray) -> np.ndarray:
+        steps = [q]
+        for i in range(len(q)):
+            for sign in (1.0, -1.0):
+                corner = q.copy()
+                corner[i] += sign * self.span
+                steps += [corner, q]
+        return np.array(steps)
+
+    def _reserve(self, q: np.ndarray) -> str:
+        try:
+            self._id = self.gate.workspace.reserve(self.gate.arm, self._star(q)).id
+        except WorkspaceConflict as exc:
+            return f"blocked by arm {exc.blocking_arm!r}: {exc}"
+        self._centre = q
+        return ""
+
+    def begin(self, q: Sequence[float]) -> str:
+        """Reserve the zone around ``q``; why not ("" = reserved)."""
+        return self._reserve(np.asarray(q, dtype=float))
+
+    def check(self, q: Sequence[float]) -> str:
+        """Before the stream reaches ``q``: renew the zone around it if ``q`` left the inner half;
+        why the stream must stop ("" = it may go on)."""
+        at = np.asarray(q, dtype=float)
+        if self._centre is not None and float(np.max(np.abs(at - self._centre))) <= self.span / 2.0:
+            return ""
+        return self._reserve(at)
+
+    def end(self) -> None:
+        """Release the zone (never raises)."""
+        self.gate.release(self._id)
+        self._id, self._centre = None, None
+
+
+def zoned_io(io: ServoIO, zone: Optional[StreamZone]) -> ServoIO:
+    """``io`` with `zone` reserved around the session's motion (None: ``io`` itself): reserved
+    before the core's own prepare, renewed by the look-ahead's state check, released after the
+    core's own release (and when the core's prepare fails)."""
+    if zone is None:
+        return io
+    prepare, state_problem, release = io.prepare, io.state_problem, io.release
+
+    def zoned_prepare() -> str:
+        sample = io.joint_states.latest()
+        if sample is None:
+            return "no joint state yet"
+        why = zone.begin(sample.position)
+        if why:
+            return why
+        why = prepare()
+        if why:
+            zone.end()
+        return why
+
+    def zoned_state_problem(q) -> Optional[str]:
+        return state_problem(q) or zone.check(q) or None
+
+    def zoned_release() -> str:
+        try:
+            return release()
+        finally:
+            zone.end()
+
+    return ServoIO(robot=io.robot, joint_states=io.joint_states, frame_pose=io.frame_pose,
+                   state_problem=zoned_state_problem, stream=io.stream, wait_until_at_rest=io.wait_until_at_rest,
+                   prepare=zoned_prepare, release=zoned_release, robot_stopped=io.robot_stopped)
 
 
 class StateFeed:

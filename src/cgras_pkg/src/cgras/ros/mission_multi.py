@@ -32,12 +32,11 @@ from typing import Any, Callable, Dict, Optional, Sequence
 
 import numpy as np
 
-from cgras.ros.mission import MissionObserver, calibration_error
-from task_trees.ros.mission_runner import ARM_BAG_TOPICS, MissionError, mission_arguments, print_errors, run_dir_of
-from task_trees.ros.multi_mission import WAIT_FOR, MultiArmMissionRunner, arm_bag_topics
-from task_trees.ros.task_goals import TaskGoal
+from cgras.ros.mission_roles import CGRASArmRole
+from task_trees.ros.mission_runner import mission_arguments, print_errors, run_dir_of
+from task_trees.ros.multi_mission import WAIT_FOR, MultiArmMissionRunner
 
-__all__ = ["CGRASMultiMission", "arm_distances", "run_multi_mission", "main", "ARMS"]
+__all__ = ["CGRASMultiMission", "arm_distances", "record_arm_distance", "run_multi_mission", "main", "ARMS"]
 
 ROOT = pathlib.Path(__file__).resolve().parents[5]  # cgras/ros/mission_multi.py -> the repository
 CELL_MULTI_LAUNCH = ROOT / "launch" / "cell_multi.launch"
@@ -59,12 +58,6 @@ MISSION_OF = {
     "arm2": (("CalibrateTask", {}), (WAIT_FOR, {"arm": "arm1", "tasks": 3}), ("CaptureAllTask", {}),
              ("MoveNamedPoseTask", {"named_pose": "stow"})),
 }
-BAG_TOPICS = arm_bag_topics(ARMS, ARM_BAG_TOPICS + ("sim/range_finder", "tank_calibration"))
-
-
-def scene_of(arm: str) -> Any:
-    from cgras.scene import CGRASSceneModel
-    return CGRASSceneModel.load(str(ROOT / "config" / f"cgras_scene_{arm}.yaml"))
 
 
 def robot_config_of(arm: str) -> str:
@@ -72,17 +65,19 @@ def robot_config_of(arm: str) -> str:
 
 
 def arm_distances(bag_path: pathlib.Path, arms: Sequence[str] = ARMS, margin: float = 0.0,
-                  every: int = 1) -> Dict[str, Any]:
+                  every: int = 1, robot_configs: Optional[Sequence[str]] = None) -> Dict[str, Any]:
     """The closest approach between two arms over a run: their sphere models
-    (`arm_commander.planning.arm_spheres.SphereModel`, radii + `margin`) at every joint state of
-    one arm against the latest of the other, read from the bag. Returns the minimum surface
-    distance [m] (negative: spheres overlap), its sim time and the number of states compared."""
+    (`arm_commander.planning.arm_spheres.SphereModel`, radii + `margin`; the robots of
+    `robot_configs`, default this cell's) at every joint state of one arm against the latest of
+    the other, read from the bag. Returns the minimum surface distance [m] (negative: spheres
+    overlap), its sim time and the number of states compared."""
     import rosbag
 
     from arm_commander.planning.arm_spheres import SphereModel
     from arm_commander.planning.robot_config import RobotConfig
     a, b = arms
-    models = {arm: SphereModel.from_robot(RobotConfig.load(robot_config_of(arm)).robot_model(), margin=margin)
+    configs = dict(zip(arms, robot_configs or [robot_config_of(arm) for arm in arms], strict=True))
+    models = {arm: SphereModel.from_robot(RobotConfig.load(configs[arm]).robot_model(), margin=margin)
               for arm in (a, b)}
     names = {arm: list(models[arm].robot.joint_names) for arm in (a, b)}
     latest: Dict[str, Optional[np.ndarray]] = {a: None, b: None}
@@ -107,80 +102,43 @@ def arm_distances(bag_path: pathlib.Path, arms: Sequence[str] = ARMS, margin: fl
 
 
 class CGRASMultiMission(MultiArmMissionRunner):
-    """Each arm: calibrate, capture its share of the tiles, stow; calibration errors, images and
-    the arms' minimum distance in the summary."""
+    """Each arm (a `CGRASArmRole`): calibrate, capture its share of the tiles, stow; calibration
+    errors, images and the arms' minimum distance in the summary."""
 
     name = "cgras-multi"
-    bag_topics = BAG_TOPICS
 
     def __init__(self, run_dir: pathlib.Path, missions: Dict[str, Sequence], **kwargs: Any) -> None:
-        super().__init__(run_dir, CELL_MULTI_LAUNCH, missions, **kwargs)
-        self.scenes = {arm: scene_of(arm) for arm in self.arms}
-        self.stow = {arm: np.asarray(self.scenes[arm].named_pose("stow"), dtype=float) for arm in self.arms}
-
-    def make_arm_observer(self, arm: str) -> MissionObserver:
-        return MissionObserver(f"/{arm}/joint_states", f"/{arm}/ur_hardware_interface/safety_mode",
-                               f"/{arm}/scaled_pos_joint_traj_controller/follow_joint_trajectory",
-                               calibration=f"/{arm}/tank_calibration")
-
-    def wait_until_arm_ready(self, arm: str) -> None:
-        self.log(f"{arm}: task server up; waiting for the arm to rest at stow (init branch)")
-        if not self.observers[arm].wait_at_rest(self.stow[arm], self.startup_timeout):
-            raise MissionError(f"{arm} did not come to rest at stow within {self.startup_timeout:g} s")
-
-    def after_arm_task(self, arm: str, entry: dict, goal: TaskGoal) -> None:
-        if entry["name"] != "CalibrateTask":
-            return
-        from arm_commander.ros.arm_observer import wait_for
-        observer = self.observers[arm]
-        calibrated = wait_for(lambda: bool((observer.calibration or {}).get("calibrated")), 10.0)
-        calibration = observer.calibration or {}
-        if not calibrated:
-            self.arm_error(arm, "CalibrateTask succeeded but no calibrated tank pose was published")
-            return
-        part = self.summary["arms"][arm]
-        part["calibration"] = {**calibration_error(np.asarray(calibration["tank_pose_matrix"]), CELL_CONFIG),
-                               "tags": calibration.get("tag_ids"),
-                               "reprojection_error_px": calibration.get("reprojection_error_px")}
-        c = part["calibration"]
-        self.log(f"{arm}: calibration error {c['position_error_m'] * 1000:.2f} mm, {c['rotation_error_deg']:.3f} deg")
-
-    def finish(self, tasks_ok: bool) -> None:
-        if not tasks_ok:
-            return
-        for arm in self.arms:
-            if not self.summary["arms"][arm].get("calibration", {}).get("within_tolerance"):
-                self.arm_error(arm, "calibration error out of tolerance (or missing)")
+        roles = {arm: CGRASArmRole(ROOT / "config" / f"cgras_scene_{arm}.yaml", CELL_CONFIG) for arm in missions}
+        super().__init__(run_dir, CELL_MULTI_LAUNCH, missions, roles=roles, **kwargs)
+        self.scenes = {arm: roles[arm].scene for arm in self.arms}
 
     def collect_outputs(self) -> None:
+        super().collect_outputs()
         summary = self.summary
-        imaged: Dict[str, list] = {}
-        for arm in self.arms:
-            images = self.run_dir / arm / "images"
-            files = sorted(p.relative_to(self.run_dir).as_posix() for p in images.rglob("*.png")) \
-                if images.exists() else []
-            summary["arms"][arm]["images"] = files
-            imaged[arm] = [pathlib.Path(f).stem for f in files]
-            tree = self.run_dir / arm / "tree"
-            summary["arms"][arm]["tree_picture"] = sorted(p.relative_to(self.run_dir).as_posix()
-                                                          for p in tree.glob("*")) if tree.exists() else []
         summary["images"] = [f for arm in self.arms for f in summary["arms"][arm]["images"]]
         if summary.get("mission_sim_duration") is not None and all(
                 self.summary["arms"][a].get("tasks_ok") for a in self.arms):
             everything = sorted(f"tile_{x}_{y}" for x, y in self.scenes[self.arms[0]].tile_indices())
-            got = sorted(t for arm in self.arms for t in imaged[arm])
+            got = sorted(pathlib.Path(f).stem for f in summary["images"])
             if got != everything:
                 summary["errors"].append(f"the arms imaged {got}, not every tile once ({everything})")
                 summary["succeeded"] = False
-        bag = self.run_dir / "mission.bag"
-        if bag.exists():
-            try:
-                summary["arm_distance"] = arm_distances(bag, tuple(self.arms))
-            except Exception as exc:  # noqa: BLE001 - a figure of the run, not its outcome
-                summary["arm_distance"] = {"min_distance_m": None, "error": f"{type(exc).__name__}: {exc}"}
-            d = summary["arm_distance"].get("min_distance_m")
-            if d is not None:
-                self.log(f"minimum distance between the arms' sphere models: {d * 1000:.0f} mm")
+        record_arm_distance(self, [robot_config_of(arm) for arm in self.arms])
+
+
+def record_arm_distance(runner: Any, robot_configs: Sequence[str]) -> None:
+    """The arms' closest approach over the run (`arm_distances` of the bag) in the summary."""
+    summary = runner.summary
+    bag = runner.run_dir / "mission.bag"
+    if not bag.exists():
+        return
+    try:
+        summary["arm_distance"] = arm_distances(bag, tuple(runner.arms), robot_configs=robot_configs)
+    except Exception as exc:  # noqa: BLE001 - a figure of the run, not its outcome
+        summary["arm_distance"] = {"min_distance_m": None, "error": f"{type(exc).__name__}: {exc}"}
+    d = summary["arm_distance"].get("min_distance_m")
+    if d is not None:
+        runner.log(f"minimum distance between the arms' sphere models: {d * 1000:.0f} mm")
 
 
 def run_multi_mission(run_dir: pathlib.Path, *, real_time_factor: float = 2.0, gui: bool = False,

@@ -44,7 +44,8 @@ from task_trees.ros.mission_runner import (
 )
 from task_trees.ros.task_goals import TaskGoal
 
-__all__ = ["PickPlaceObserver", "PickPlaceMission", "object_records", "set_belt_speed", "run_mission", "main"]
+__all__ = ["PickPlaceObserver", "PickPlaceMission", "object_records", "score_objects", "set_belt_speed", "run_mission",
+           "main"]
 
 ROOT = pathlib.Path(__file__).resolve().parents[5]  # pickplace/ros/mission.py -> the repository
 PICKPLACE_LAUNCH = ROOT / "launch" / "pickplace.launch"
@@ -215,31 +216,39 @@ class PickPlaceMission(MissionRunner):
             self.summary["throughput_picks_per_min"] = 60.0 * placed / entry["sim_duration"]
 
     def finish(self, tasks_ok: bool) -> None:
-        # the bin's count needs the last objects to land: a few s of sim time at most
-        wait_for(lambda: (self.observer.conveyor_counts() or {}).get("in_bin", 0) >= self.objects, 10.0, 0.1)
-        records = object_records(self.observer.report, self.observer.track_table())
-        counts = self.observer.conveyor_counts() or {}
-        summary = self.summary
-        summary["objects"] = records
-        summary["conveyor"] = counts
-        placed = sum(r["placed"] for r in records)
-        errors = [r["tracking_error_at_grasp_mm"] for r in records if r["tracking_error_at_grasp_mm"] is not None]
-        summary["totals"] = {"detected": sum(r["detected"] for r in records),
-                             "picked": sum(r["picked"] for r in records), "placed": placed,
-                             "missed": sum(r["missed"] for r in records),
-                             "grasp_attempts": sum(r["grasp_attempts"] for r in records),
-                             "tracking_error_at_grasp_mm_median": float(np.median(errors)) if errors else None,
-                             "tracking_error_at_grasp_mm_max": max(errors) if errors else None}
-        self.log(f"{placed} of {self.objects} objects placed; conveyor {counts}")
-        summary["objects_not_in_bin"] = self.observer.truth_table()
-        if not tasks_ok:
-            return
-        if counts.get("in_bin", 0) < self.objects or placed < self.objects:
-            summary["errors"].append(f"{placed} objects placed by the tree, {counts.get('in_bin', 0)} in the bin: "
-                                     f"expected {self.objects}")
-        for key in ("rejected", "dropped"):
-            if counts.get(key, 0):
-                summary["errors"].append(f"{counts[key]} objects {key} (fell off the belt's end or outside the bin)")
+        section, errors = score_objects(self.observer, self.objects, tasks_ok)
+        self.summary.update(section)
+        self.summary["errors"] += errors
+        self.log(f"{section['totals']['placed']} of {self.objects} objects placed; conveyor {section['conveyor']}")
+
+
+def score_objects(observer: PickPlaceObserver, objects: int, tasks_ok: bool) -> Tuple[dict, List[str]]:
+    """After the task, still in the graph: the summary's per-object records, conveyor counts and
+    totals, and the errors that fail the mission (fewer than `objects` placed and in the bin, an
+    object rejected or dropped), once the last objects have landed (bounded wait)."""
+    # the bin's count needs the last objects to land: a few s of sim time at most
+    wait_for(lambda: (observer.conveyor_counts() or {}).get("in_bin", 0) >= objects, 10.0, 0.1)
+    records = object_records(observer.report, observer.track_table())
+    counts = observer.conveyor_counts() or {}
+    placed = sum(r["placed"] for r in records)
+    grasp_errors = [r["tracking_error_at_grasp_mm"] for r in records if r["tracking_error_at_grasp_mm"] is not None]
+    section = {"objects": records, "conveyor": counts,
+               "totals": {"detected": sum(r["detected"] for r in records),
+                          "picked": sum(r["picked"] for r in records), "placed": placed,
+                          "missed": sum(r["missed"] for r in records),
+                          "grasp_attempts": sum(r["grasp_attempts"] for r in records),
+                          "tracking_error_at_grasp_mm_median": float(np.median(grasp_errors)) if grasp_errors else None,
+                          "tracking_error_at_grasp_mm_max": max(grasp_errors) if grasp_errors else None},
+               "objects_not_in_bin": observer.truth_table()}
+    errors: List[str] = []
+    if not tasks_ok:
+        return section, errors
+    if counts.get("in_bin", 0) < objects or placed < objects:
+        errors.append(f"{placed} objects placed by the tree, {counts.get('in_bin', 0)} in the bin: expected {objects}")
+    for key in ("rejected", "dropped"):
+        if counts.get(key, 0):
+            errors.append(f"{counts[key]} objects {key} (fell off the belt's end or outside the bin)")
+    return section, errors
 
 
 def run_mission(run_dir: pathlib.Path, *, objects: int = 6, belt_speed: float = 0.1, spawn_interval: float = 8.0,

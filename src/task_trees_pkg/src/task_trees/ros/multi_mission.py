@@ -17,7 +17,9 @@ An arm's mission may hold the entry ``(WAIT_FOR, {"arm": other, "tasks": n})``: 
 that two arms which would block each other in a shared workspace take turns there.
 
 Applications fill in the per-arm hooks (`make_arm_observer`, `wait_until_arm_ready`,
-`after_arm_task`) and the run hooks of MissionRunner (`finish`, `collect_outputs`). Every wait has
+`after_arm_task`) and the run hooks of MissionRunner (`finish`, `collect_outputs`), or give each
+arm its application's `task_trees.ros.arm_roles.ArmRole` (``roles``: a cell of arms of different
+applications), whose hooks the runner's defaults call. Every wait has
 a wall-clock bound. The run fails when a task of any arm does not succeed, an arm enters a
 protective stop, a node dies or a hook reports an error.
 """
@@ -27,9 +29,10 @@ import json
 import pathlib
 import threading
 import time
-from typing import Any, Dict, Mapping, Sequence
+from typing import Any, Dict, Mapping, Optional, Sequence
 
 from arm_commander.ros.arm_observer import ArmObserver, wait_for
+from task_trees.ros.arm_roles import ArmRole
 from task_trees.ros.mission_runner import (
     ARM_BAG_TOPICS,
     MissionError,
@@ -40,10 +43,20 @@ from task_trees.ros.mission_runner import (
 )
 from task_trees.ros.task_goals import TaskClient, TaskGoal
 
-__all__ = ["MultiArmMissionRunner", "arm_bag_topics", "WAIT_FOR"]
+__all__ = ["MultiArmMissionRunner", "arm_bag_topics", "WAIT_FOR", "ArmRole"]
 
 #: The mission entry that waits for another arm's tasks (see the module docstring).
 WAIT_FOR = "WaitFor"
+
+
+def _role_bag_topics(arms: Sequence[str], roles: Mapping[str, ArmRole]) -> list:
+    """Every arm's topics (its role's, else ARM_BAG_TOPICS) under its namespace, absolute ones once."""
+    topics: list = []
+    for arm in arms:
+        for t in arm_bag_topics([arm], roles[arm].bag_topics if arm in roles else ARM_BAG_TOPICS):
+            if t not in topics:
+                topics.append(t)
+    return topics
 
 
 def arm_bag_topics(arms: Sequence[str], per_arm: Sequence[str] = ARM_BAG_TOPICS) -> list:
@@ -54,19 +67,29 @@ def arm_bag_topics(arms: Sequence[str], per_arm: Sequence[str] = ARM_BAG_TOPICS)
     return topics
 
 
+_DEFAULT_ROLE = ArmRole()
+
+
 class MultiArmMissionRunner(MissionRunner):
     """The missions of several arms in one graph (see the module docstring)."""
 
     name = "multi-arm"
 
     def __init__(self, run_dir: pathlib.Path, launch_file: pathlib.Path, missions: Mapping[str, Sequence[Task]], *,
-                 concurrent: bool = True, **kwargs: Any) -> None:
-        """``missions``: arm namespace -> its tasks [(name, parameters), ...]; other keywords as
+                 concurrent: bool = True, roles: Optional[Mapping[str, ArmRole]] = None, **kwargs: Any) -> None:
+        """``missions``: arm namespace -> its tasks [(name, parameters), ...]; ``roles``: arm ->
+        its application's ArmRole (an arm without one gets the defaults); other keywords as
         MissionRunner's (``action``: the task action's name inside each arm's namespace)."""
         if not missions:
             raise ValueError("MultiArmMissionRunner: no arm in missions")
         super().__init__(run_dir, launch_file, [], **kwargs)
         self.arms = [str(a).strip("/") for a in missions]
+        self.roles: Dict[str, ArmRole] = {str(a).strip("/"): r for a, r in (roles or {}).items()}
+        unknown = sorted(set(self.roles) - set(self.arms))
+        if unknown:
+            raise ValueError(f"MultiArmMissionRunner: roles for {unknown}, which have no mission (arms: {self.arms})")
+        if self.roles:
+            self.bag_topics = _role_bag_topics(self.arms, self.roles)
         self.missions = {a: [(str(n), dict(p)) for n, p in missions[arm]]
                          for a, arm in zip(self.arms, missions, strict=True)}
         self.concurrent = bool(concurrent)
@@ -83,20 +106,39 @@ class MultiArmMissionRunner(MissionRunner):
         self.clients: Dict[str, TaskClient] = {}
         self._lock = threading.Lock()
 
-    # -- hooks ----------------------------------------------------------------------------
+    # -- hooks (each default: the arm's role's, or ArmRole's) -------------------------------
+    def role(self, arm: str) -> ArmRole:
+        """The arm's role (the defaults of ArmRole for an arm without one)."""
+        return self.roles.get(arm) or _DEFAULT_ROLE
+
     def make_arm_observer(self, arm: str) -> ArmObserver:
         """What watches one arm (after rospy.init_node)."""
-        return ArmObserver(f"/{arm}/joint_states", f"/{arm}/ur_hardware_interface/safety_mode",
-                           f"/{arm}/scaled_pos_joint_traj_controller/follow_joint_trajectory")
+        return self.role(arm).make_observer(self, arm)
 
     def wait_until_arm_ready(self, arm: str) -> None:
         """After the arm's task server is up; raise MissionError if the arm does not get ready."""
-        if not self.observers[arm].wait_at_rest(None, self.startup_timeout):
-            raise MissionError(f"{arm} did not come to rest within {self.startup_timeout:g} s")
+        self.role(arm).wait_until_ready(self, arm)
+
+    def before_arm_tasks(self, arm: str) -> None:
+        """Right before the arm's first task, in the arm's thread."""
+        self.role(arm).before_tasks(self, arm)
 
     def after_arm_task(self, arm: str, entry: dict, goal: TaskGoal) -> None:
         """After each task of an arm (``entry`` is in the arm's summary already; runs in the arm's
         thread: touch only ``self.summary['arms'][arm]``)."""
+        self.role(arm).after_task(self, arm, entry, goal)
+
+    def after_launch(self) -> None:
+        for arm in self.arms:
+            self.role(arm).after_launch(self, arm)
+
+    def finish(self, tasks_ok: bool) -> None:
+        for arm in self.arms:
+            self.role(arm).finish(self, arm, tasks_ok)
+
+    def collect_outputs(self) -> None:
+        for arm in self.arms:
+            self.role(arm).collect_outputs(self, arm)
 
     def arm_error(self, arm: str, message: str) -> None:
         """Record an error of one arm (thread-safe)."""
@@ -195,6 +237,7 @@ class MultiArmMissionRunner(MissionRunner):
         part["tasks_ok"] = False
         start = rospy.get_time()
         try:
+            self.before_arm_tasks(arm)
             for name, parameters in self.missions[arm]:
                 if name == WAIT_FOR:
                     if not self._wait_for(arm, parameters):

@@ -280,7 +280,7 @@ class CommanderNode:
             gate = workspace_gate(p.shared_workspace, p.arm_name or self.robot_name, group.robot.joint_names,
                                   p.workspace_wait)
             self.move.context.workspace = gate
-            self.servo.refusal = gate.servo_refusal
+            self.servo.zone_factory = gate.stream_zone   # servo / track reserve a zone moving with the arm
         self.move.clock_watch = self.liveness.clock
         self.markers.publish_now()
 

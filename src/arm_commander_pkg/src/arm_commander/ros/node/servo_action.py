@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import dataclasses
 import threading
-from typing import Callable, Dict, List, Optional, Sequence
+from typing import Any, Callable, Dict, List, Optional, Sequence
 
 import actionlib
 import rospy
@@ -39,6 +39,7 @@ from arm_commander.api.states import CommanderErrorCode, GeneralCommanderStates
 from arm_commander.moves.execution import wait_until_at_rest
 from arm_commander.moves.robot_state import RobotStateMonitor
 from arm_commander.moves.servo import ServoIO, ServoSession
+from arm_commander.moves.shared_moves import zoned_io
 from arm_commander.planning.driver_interfaces import DriverInterfaces
 from arm_commander.ros.action_util import fail_goal, guarded_cancel, guarded_goal, wall_status_heartbeat
 from arm_commander.ros.controller_switch import BEST_EFFORT, STRICT, switch_controllers
@@ -84,7 +85,8 @@ class ServoActionServer:
         self.driver = driver
         self.robot_state = robot_state
         self.switch_timeout = switch_timeout
-        self.refusal: Callable[[], str] = lambda: ""   # why servo may not start ("" = it may): a shared workspace
+        # A shared workspace's zone for each session (None: no shared workspace): see moves/shared_moves.py.
+        self.zone_factory: Optional[Callable[[], Any]] = None
         self._sessions: Dict[str, ServoSession] = {}
         self._order: Optional[List[int]] = None   # the velocity controller's order (None: the commander's)
         self._lock = threading.Lock()
@@ -124,7 +126,7 @@ class ServoActionServer:
 
     def _prepare(self) -> str:
         d = self.driver
-        why = self.refusal() or self._joint_order()
+        why = self._joint_order()
         if why:
             return why
         why = switch_controllers(d, d.velocity_controller, d.trajectory_controller, STRICT, self.switch_timeout)
@@ -143,13 +145,14 @@ class ServoActionServer:
         return "" if validity.valid else validity.describe()
 
     def _io(self) -> ServoIO:
-        return ServoIO(robot=self.group.robot, joint_states=self.buffer,
-                       frame_pose=lambda frame, q: self.group.frame_pose(frame, None, q),
-                       state_problem=self._state_problem, stream=self._stream,
-                       wait_until_at_rest=lambda timeout: wait_until_at_rest(self.buffer, timeout,
-                                                                              stop=rospy.is_shutdown),
-                       prepare=self._prepare, release=self._release,
-                       robot_stopped=self.robot_state.blocking_reason)
+        io = ServoIO(robot=self.group.robot, joint_states=self.buffer,
+                     frame_pose=lambda frame, q: self.group.frame_pose(frame, None, q),
+                     state_problem=self._state_problem, stream=self._stream,
+                     wait_until_at_rest=lambda timeout: wait_until_at_rest(self.buffer, timeout,
+                                                                            stop=rospy.is_shutdown),
+                     prepare=self._prepare, release=self._release,
+                     robot_stopped=self.robot_state.blocking_reason)
+        return zoned_io(io, None if self.zone_factory is None else self.zone_factory())
 
     def _error_result(self, reason: str) -> ServoResult:
         """The result of a goal whose callback or session failed (guarded_goal)."""

@@ -38,6 +38,9 @@ __all__ = ["RobotEntry", "parse_robot_entries", "namespaced_topics", "MultiSimDr
 
 # The cell's fixed cameras are the world's, not a robot's: their topics stay in the node's namespace.
 _WORLD_TOPICS = ("fixed_camera_image", "fixed_camera_info")
+# Controller names, not topics: switch_controller and list_controllers of /arm1/controller_manager
+# name them as ur_robot_driver does ("scaled_pos_joint_traj_controller"), whatever the namespace.
+_CONTROLLER_NAMES = ("trajectory_controller", "velocity_controller")
 _KEYS = ("name", "namespace", "robot_description", "config", "overrides", "prefix", "initial_positions")
 
 
@@ -81,11 +84,11 @@ def parse_robot_entries(value: Any, source: str = "~robots") -> List[RobotEntry]
 
 def namespaced_topics(topics: TopicsConfig, namespace: str) -> TopicsConfig:
     """`topics` with every relative name (not "", not absolute, not private) under `namespace`,
-    but for the world's fixed-camera topics."""
+    but for the world's fixed-camera topics and the controllers' names."""
     changes = {}
     for f in dataclasses.fields(topics):
         value = getattr(topics, f.name)
-        if f.name not in _WORLD_TOPICS and value and not value.startswith(("/", "~")):
+        if f.name not in _WORLD_TOPICS + _CONTROLLER_NAMES and value and not value.startswith(("/", "~")):
             changes[f.name] = f"{namespace.rstrip('/')}/{value}"
     return dataclasses.replace(topics, **changes)
 
