@@ -17,11 +17,10 @@
   max_objects / spawn_interval) and the overhead camera (/overhead_camera/image_raw). The belt
   and the water run once for the world; the suction cup is arm2's, on arm2's I/O.
 
-  The workspace arbiter (/workspace_arbiter) watches both arms: arm1 plans around arm2's spheres
-  and reserves each of its motions. arm2 streams its motions while it tracks objects (the
-  commander's track), which a shared workspace refuses for want of a plan to reserve; so arm2's
-  commander plans without the arbiter (shared_workspace of arm2 empty) and the cell keeps arm2's
-  reach (the belt and the bin, y < 0.3 m) apart from arm1's (y > 1.6 m).
+  The workspace arbiter (/workspace_arbiter) holds both arms: each commander plans around the
+  other arm's spheres and reservations and reserves each of its planned motions; arm2's tracking
+  sessions (velocity-streamed) reserve a zone that moves with the arm. The layout keeps arm2's
+  reach (the belt and the bin, y < 0.3 m) apart from arm1's (y > 1.6 m), so neither waits.
 -->
 <launch>
   <arg name="config_dir" default="$(dirname)/../config"/>
@@ -98,6 +97,7 @@
     <arg name="cell_factory" value="arm_commander.cell.compose:cell_description"/>
     <arg name="cell_arg" value="$(arg cell_file)"/>
     <arg name="conveyor_ns" value="/$(arg conveyor_ns)"/>
+    <arg name="shared_workspace" value="$(arg shared_workspace)"/>
     <arg name="use_sim_time" value="$(arg use_sim_time)"/>
     <arg name="output_dir" value="$(arg output_dir)"/>
     <arg name="tick_rate_hz" value="$(arg tick_rate_hz)"/>

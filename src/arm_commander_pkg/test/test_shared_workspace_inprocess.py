@@ -180,8 +180,8 @@ def test_servo_towards_the_other_arm_stops_naming_it(cell):
     g1, g2 = commanders["arm1"], commanders["arm2"]
     assert g1.move_to_joint_pose(MID).state is S.SUCCEEDED
     g1.reset_state()
-    # Next to arm2 the zone cannot be reserved: the session does not start, nothing moves.
-    assert g2.move_to_joint_pose(REACH).state is S.SUCCEEDED
+    # Next to arm2 (0.13 m apart) the zone cannot be reserved: the session does not start.
+    assert g2.move_to_joint_pose(list(np.add(TUCKED, 0.55 * np.subtract(REACH, TUCKED)))).state is S.SUCCEEDED
     g2.reset_state()
     outcome = g1.servo_robot([0.0, 0.0, 0.05, 0.0, 0.0, 0.0], time=1.0)
     g1.reset_state()

@@ -10,6 +10,7 @@ interface: the in-process object itself, or the ROS client of the ``workspace_ar
 from __future__ import annotations
 
 import logging
+import threading
 import time
 from dataclasses import dataclass
 from typing import Any, Callable, Optional, Sequence, Tuple
@@ -120,18 +121,27 @@ class StreamZone:
     A streamed motion has no plan to reserve, so it reserves a *zone*: the sweep of the arm
     through a star of configurations around where it is (each joint ``span`` rad either way). It
     is reserved before the stream starts (`begin`: refused, the session does not start, naming
-    the other arm) and renewed around the arm whenever a configuration the stream is about to
-    reach (the servo's look-ahead) has left the zone's inner half (`check`: refused, the stream
-    brakes and ends naming the other arm); `end` releases it. While it holds, the other arms plan
-    around it and cannot reserve into it. A renewal replaces the arm's reservation (one motion at
-    a time), so a stream across the cell moves its zone along.
+    the other arm) and renewed around the arm as it moves (`check`, with each configuration the
+    stream is about to reach, the servo's look-ahead); `end` releases it. While it holds, the
+    other arms plan around it and cannot reserve into it. A renewal replaces the arm's
+    reservation (one motion at a time), so a stream across the cell moves its zone along.
+
+    A renewal never holds up the stream loop while the arm is still inside its zone: once the
+    look-ahead leaves the zone's inner half, the renewal runs in a thread and the loop goes on;
+    only a look-ahead outside the zone waits for it (bounded by ``wait``). A refused renewal ends
+    the stream (the next `check` says why, naming the other arm).
     """
 
-    def __init__(self, gate: WorkspaceGate, span: float = 0.2) -> None:
+    def __init__(self, gate: WorkspaceGate, span: float = 0.2, wait: float = 5.0) -> None:
         self.gate = gate
         self.span = finite_float(span, "stream zone span", positive=True)
+        self.wait = finite_float(wait, "stream zone wait", positive=True)
+        self._lock = threading.Lock()
         self._centre: Optional[np.ndarray] = None
         self._id: Optional[str] = None
+        self._failed = ""
+        self._ended = False
+        self._renewal: Optional[threading.Thread] = None
 
     def _star(self, q: np.ndarray) -> np.ndarray:
         steps = [q]
@@ -143,29 +153,72 @@ class StreamZone:
         return np.array(steps)
 
     def _reserve(self, q: np.ndarray) -> str:
+        """Reserve around ``q`` (in any thread); why not ("")."""
         try:
-            self._id = self.gate.workspace.reserve(self.gate.arm, self._star(q)).id
+            reservation_id = self.gate.workspace.reserve(self.gate.arm, self._star(q)).id
         except WorkspaceConflict as exc:
-            return f"blocked by arm {exc.blocking_arm!r}: {exc}"
-        self._centre = q
-        return ""
+            why = f"blocked by arm {exc.blocking_arm!r}: {exc}"
+        except Exception as exc:  # the arbiter gone or slow: the stream must not go on unguarded
+            why = f"the shared workspace did not answer: {type(exc).__name__}: {exc}"
+        else:
+            with self._lock:
+                if not self._ended:
+                    self._id, self._centre = reservation_id, q
+                    return ""
+            self.gate.release(reservation_id)   # the session ended meanwhile
+            return ""
+        with self._lock:
+            self._failed = self._failed or why
+        return why
+
+    def _offset(self, at: np.ndarray) -> float:
+        with self._lock:
+            centre = self._centre
+        return float("inf") if centre is None else float(np.max(np.abs(at - centre)))
 
     def begin(self, q: Sequence[float]) -> str:
         """Reserve the zone around ``q``; why not ("" = reserved)."""
         return self._reserve(np.asarray(q, dtype=float))
 
     def check(self, q: Sequence[float]) -> str:
-        """Before the stream reaches ``q``: renew the zone around it if ``q`` left the inner half;
-        why the stream must stop ("" = it may go on)."""
+        """Before the stream reaches ``q``: renew the zone around it once ``q`` has left the inner
+        half; why the stream must stop ("" = it may go on)."""
         at = np.asarray(q, dtype=float)
-        if self._centre is not None and float(np.max(np.abs(at - self._centre))) <= self.span / 2.0:
+        with self._lock:
+            failed, renewal = self._failed, self._renewal
+        if failed:
+            return failed
+        offset = self._offset(at)
+        if offset <= self.span / 2.0:
             return ""
-        return self._reserve(at)
+        if renewal is None or not renewal.is_alive():
+            renewal = threading.Thread(target=self._reserve, args=(at,), name=f"{self.gate.arm}-zone", daemon=True)
+            with self._lock:
+                self._renewal = renewal
+            renewal.start()
+        if offset <= self.span:
+            return ""
+        renewal.join(self.wait)     # outside the zone: the stream may not go on before the renewal
+        with self._lock:
+            failed = self._failed
+        if failed:
+            return failed
+        if renewal.is_alive() or self._offset(at) > self.span:
+            return f"the zone around arm {self.gate.arm!r} was not renewed within {self.wait:g} s"
+        return ""
 
     def end(self) -> None:
-        """Release the zone (never raises)."""
-        self.gate.release(self._id)
-        self._id, self._centre = None, None
+        """Release the zone (never raises). A renewal still running is waited for (bounded):
+        its reservation would replace the arm's next motion's; one that outlasts the wait
+        releases its own."""
+        with self._lock:
+            self._ended = True
+            renewal = self._renewal
+        if renewal is not None:
+            renewal.join(self.wait)
+        with self._lock:
+            reservation_id, self._id, self._centre = self._id, None, None
+        self.gate.release(reservation_id)
 
 
 def zoned_io(io: ServoIO, zone: Optional[StreamZone]) -> ServoIO:

@@ -1,0 +1,30 @@
+"""The mixed cell over ROS, end to end but short: launch/cell_mixed.launch on a private master
+(one sim driver hosting both arms, the workspace arbiter, both commanders, task servers, the
+perception), arm1 calibrating the tank while arm2 picks two objects off the belt, both at once
+(`mixed_cell.ros.mission` with a shorter mission). Every wait is the runner's, bounded; no
+assertion is about how long something took."""
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from mixed_cell.ros.mission import run_mixed_mission
+
+
+@pytest.mark.ros
+def test_both_applications_run_at_once_in_one_world(tmp_path):
+    missions = {"arm1": (("CalibrateTask", {}),), "arm2": (("PickAllTask", {"count": 2}),)}
+    said = []
+    summary = run_mixed_mission(tmp_path / "run", objects=2, spawn_interval=6.0, real_time_factor=2.0,
+                                missions=missions, task_timeout=400.0, log=said.append)
+    assert summary["succeeded"], (summary["errors"], said[-20:])
+    arm1, arm2 = summary["arms"]["arm1"], summary["arms"]["arm2"]
+    assert arm1["calibration"]["within_tolerance"] and arm1["tasks"][0]["state"] == "SUCCEEDED"
+    assert arm2["totals"]["placed"] == 2 and arm2["conveyor"]["in_bin"] == 2 and arm2["conveyor"]["rejected"] == 0
+    # Both at once: arm2's task began before arm1's ended.
+    assert arm2["mission_sim_start"] < arm1["mission_sim_start"] + arm1["mission_sim_duration"]
+    assert summary["protective_stops"] == [] and summary["arm_distance"]["min_distance_m"] > 0.5
+    written = json.loads((tmp_path / "run" / "arm2" / "summary.json").read_text())
+    assert written["arm"] == "arm2" and written["totals"]["placed"] == 2
+    assert arm2["tree_picture"] and arm1["tree_picture"]
