@@ -4,7 +4,11 @@ Figures:
     * Tick cost of a 100-node tree: a Sequence root over 9 Sequences of 10 ConditionalBehaviours
       each (conditions: a bound method, a dict form with a keyword argument and a list AND of
       both; every node is ticked on every tick), ticked through py_trees' BehaviourTree.tick()
-      as the task manager does. Microseconds per tick (median, p95) and per node.
+      as the task manager does. Microseconds per tick (median, p95) and per node. In-run
+      baseline: the same tree of bare py_trees behaviours whose update() calls the same
+      predicates directly (what one would write without ConditionalBehaviour), ticked in
+      alternating blocks with the conditional tree in the same process; the figure that leads
+      is the ratio of the medians, conditional / bare (target <= 1.2, quiet or loaded).
     * Tick cost of the same tree inside the A.3 skeleton of a TaskManager (guard branch, task
       branch, handlers), i.e. what one tick of a manager with that task costs (median).
     * Submit-to-WORKING latency: TaskManager.submit_task() to the task's WORKING transition, for
@@ -15,7 +19,7 @@ Figures:
       (joint speed > 0.1 rad/s) to the first recorded joint state with every joint below 1e-3
       rad/s, in wall seconds and in robot (simulated) seconds, with the in-process commander.
 
-Run: scripts/with-env.sh python bench/task_trees.py
+Run: scripts/with-env.sh python bench/task_trees.py [--tick-only]
 """
 from __future__ import annotations
 
@@ -95,19 +99,67 @@ def hundred_node_tree() -> py_trees.behaviour.Behaviour:
     return root
 
 
+class _BareLeaf(py_trees.behaviour.Behaviour):
+    """The baseline leaf: a bare py_trees behaviour doing the same work as a ConditionalBehaviour
+    of the benchmark tree (its predicates called directly, SUCCESS either way)."""
+
+    def __init__(self, name: str, checks) -> None:
+        super().__init__(name)
+        self.checks = checks
+
+    def update(self) -> Status:
+        for fn, kwargs in self.checks:
+            if not fn(**kwargs):
+                return Status.SUCCESS
+        return Status.SUCCESS
+
+
+def bare_hundred_node_tree() -> py_trees.behaviour.Behaviour:
+    """The baseline: hundred_node_tree() with bare py_trees leaves calling the same predicates."""
+    facts = _Facts()
+    forms = [[(facts.ready, {})], [(facts.above, {"threshold": 0.1})],
+             [(facts.ready, {}), (facts.above, {"threshold": 0.2})]]
+    groups = []
+    for g in range(9):
+        leaves = [_BareLeaf(f"leaf_{g}_{i}", forms[(g + i) % 3]) for i in range(10)]
+        groups.append(py_trees.composites.Sequence(f"group_{g}", memory=False, children=leaves))
+    root = py_trees.composites.Sequence("bench_root", memory=False, children=groups)
+    assert sum(1 for _ in root.iterate()) == 100
+    return root
+
+
 def bench_tick() -> dict:
-    root = hundred_node_tree()
-    tree = py_trees.trees.BehaviourTree(root)
-    tree.setup()
-    times = []
-    for _ in range(N_TICKS):
-        t0 = time.perf_counter()
-        tree.tick()
-        times.append(time.perf_counter() - t0)
-    assert root.status == Status.SUCCESS
-    median = percentile(times, 50) * 1e6
-    return {"tick_100_nodes_median_us": median, "tick_100_nodes_p95_us": percentile(times, 95) * 1e6,
-            "tick_per_node_median_us": median / 100.0}
+    """Conditional and bare trees side by side: blocks of ticks alternate between them, so both
+    see the same machine load; medians of the per-tick times, ratio conditional / bare."""
+    trees = {}
+    for label, build in (("conditional", hundred_node_tree), ("bare", bare_hundred_node_tree)):
+        trees[label] = py_trees.trees.BehaviourTree(build())
+        trees[label].setup()
+    times: dict[str, list[float]] = {label: [] for label in trees}
+    block = 50
+    for _ in range(N_TICKS // block):
+        for label, tree in trees.items():
+            tick, samples = tree.tick, times[label]
+            for _ in range(block):
+                t0 = time.perf_counter()
+                tick()
+                samples.append(time.perf_counter() - t0)
+    for tree in trees.values():
+        assert tree.root.status == Status.SUCCESS
+    median = percentile(times["conditional"], 50) * 1e6
+    bare = percentile(times["bare"], 50) * 1e6
+    return {"tick_ratio_conditional_over_bare": median / bare,
+            "tick_100_nodes_median_us": median, "tick_100_nodes_p95_us": percentile(times["conditional"], 95) * 1e6,
+            "tick_per_node_median_us": median / 100.0,
+            "bare_tick_100_nodes_median_us": bare, "bare_tick_100_nodes_p95_us": percentile(times["bare"], 95) * 1e6,
+            "loadavg_1min": _loadavg()}
+
+
+def _loadavg() -> float:
+    try:
+        return float(pathlib.Path("/proc/loadavg").read_text().split()[0])
+    except (OSError, ValueError, IndexError):
+        return math.nan
 
 
 def bench_manager_tick() -> dict:
@@ -142,14 +194,17 @@ def main() -> None:
     sys.modules["task_trees"] = _TASK_TREES   # later benchmarks of run_all import the real package
     figures = {}
     figures.update(bench_tick())
-    figures.update(bench_manager_tick())
-    figures.update(bench_commander())
+    if "--tick-only" not in sys.argv[1:]:
+        figures.update(bench_manager_tick())
+        figures.update(bench_commander())
     rows = [(k, v, TARGETS.get(k)) for k, v in figures.items() if not k.startswith("_")]
-    write_result("task_trees", figures)
+    if "--tick-only" not in sys.argv[1:]:   # a partial run keeps the last full result file
+        write_result("task_trees", figures)
     print_table("task_trees", rows)
 
 
-TARGETS = {"tick_100_nodes_median_us": "<= 5000 (10 % of a 20 Hz tick)",
+TARGETS = {"tick_ratio_conditional_over_bare": "<= 1.2 (same run)",
+           "tick_100_nodes_median_us": "<= 5000 (10 % of a 20 Hz tick)",
            "submit_to_working_median_s": "<= 0.06 (20 Hz tick)",
            "cancel_to_arm_stopped_median_robot_s": "<= 1.0"}
 

@@ -144,3 +144,30 @@ def test_no_blackboard_task_still_records_on_the_behaviour():
     b = Work("alone", broken)
     assert tick(b) == Status.FAILURE
     assert b.failure_message == "exception in condition: RuntimeError: x"
+
+
+def test_default_policy_follows_a_new_parent():
+    # The default policy is remembered per parent; moving the behaviour to another composite
+    # (or under a decorator whose parent changes) must give the new parent's policy.
+    moved = Work("moved", False, ticks=0)
+    seq = py_trees.composites.Sequence("seq", memory=False, children=[moved])
+    assert tick(seq) == Status.SUCCESS and moved.resolved_policy is Policy.SUCCESS_IF_FALSE
+    seq.remove_child(moved)
+    sel = py_trees.composites.Selector("sel", memory=False, children=[moved])
+    assert tick(sel) == Status.FAILURE and moved.resolved_policy is Policy.FAILURE_IF_FALSE
+
+    wrapped = Work("wrapped", False, ticks=0)
+    deco = py_trees.decorators.PassThrough("pass", wrapped)
+    first = py_trees.composites.Selector("first", memory=False, children=[deco])
+    assert tick(first) == Status.FAILURE and wrapped.resolved_policy is Policy.FAILURE_IF_FALSE
+    first.remove_child(deco)
+    second = py_trees.composites.Sequence("second", memory=False, children=[deco])
+    assert tick(second) == Status.SUCCESS and wrapped.resolved_policy is Policy.SUCCESS_IF_FALSE
+
+
+def test_explicit_policy_set_after_construction_wins_over_the_remembered_default():
+    b = Work("b", False, ticks=0)
+    sel = py_trees.composites.Selector("sel", memory=False, children=[b])
+    assert tick(sel) == Status.FAILURE
+    b.policy = Policy.SUCCESS_IF_FALSE
+    assert tick(sel) == Status.SUCCESS and b.resolved_policy is Policy.SUCCESS_IF_FALSE

@@ -115,3 +115,26 @@ def test_a_predicate_returning_a_non_bool_is_an_evaluation_error():
     cond = Condition(lambda: None)
     with pytest.raises(ConditionEvaluationError, match="returned None"):
         cond.evaluate()
+
+
+def test_one_term_and_several_terms_evaluate_alike():
+    robot = Robot()
+    robot.z = 0.5
+    one = Condition(robot.at_hover_level)
+    several = Condition([True, robot.at_hover_level])
+    assert one.evaluate() is several.evaluate()
+    robot.z = 0.0
+    assert one.evaluate() is several.evaluate()
+    assert Condition(lambda: np.bool_(True)).evaluate() is True
+    assert Condition({"_not_fn": lambda: np.bool_(True)}).evaluate() is False
+
+
+def test_description_of_a_mutable_argument_follows_its_value():
+    # Descriptions of constant arguments are kept (feedback on every tick); one of a list is not.
+    regions = ["work"]
+    cond = Condition([{"_fn": lambda names: True, "names": regions}, {"_fn": lambda n: True, "n": 3}])
+    assert cond.describe() == "<lambda>(names=['work']) and <lambda>(n=3)"
+    regions.append("home")
+    assert cond.describe() == "<lambda>(names=['work', 'home']) and <lambda>(n=3)"
+    fixed = Condition({"_fn": lambda n, name: True, "n": 3, "name": "a"})
+    assert fixed.describe() == fixed.describe() == "<lambda>(n=3, name='a')"

@@ -49,6 +49,9 @@ def default_policy_for(behaviour: py_trees.behaviour.Behaviour) -> Policy:
     return Policy.SUCCESS_IF_FALSE
 
 
+_NO_PARENT = object()   # "no parent seen yet" (None is a valid parent: a root behaviour)
+
+
 def _check_policy(policy: Any, owner: str) -> Optional[Policy]:
     if policy is None or isinstance(policy, Policy):
         return policy
@@ -100,6 +103,10 @@ class ConditionalBehaviour(py_trees.behaviour.Behaviour):
         self._namespace_fixed = namespace is not None
         self._client: Optional[py_trees.blackboard.Client] = None
         self._condition_checked = False
+        # The default policy of the last parent seen (see _resolve_policy): the parent is known
+        # only once the tree is built, and asking for it on every activation is the tick's cost.
+        self._policy_parent: Any = _NO_PARENT
+        self._parent_policy: Policy = Policy.SUCCESS_IF_FALSE
 
     # -- py_trees lifecycle ------------------------------------------------------------------
     def setup(self, **kwargs: Any) -> None:
@@ -108,13 +115,27 @@ class ConditionalBehaviour(py_trees.behaviour.Behaviour):
         if namespace and not self._namespace_fixed and namespace != self._namespace:
             self._namespace = namespace
             self._drop_client()
-        self.resolved_policy = self.policy or default_policy_for(self)
+        self.resolved_policy = self._resolve_policy()
 
     def initialise(self) -> None:
         self._condition_checked = False
         self.failure_message = ""
         self.feedback_message = ""
-        self.resolved_policy = self.policy or default_policy_for(self)
+        self.resolved_policy = self._resolve_policy()
+
+    def _resolve_policy(self) -> Policy:
+        """The explicit policy, else default_policy_for(self), remembered per parent: a parent
+        that is a composite decides alone and is cached; through a decorator the ancestors
+        decide, and they may be re-parented, so that case is looked up every time."""
+        if self.policy is not None:
+            return self.policy
+        parent = self.parent
+        if parent is not self._policy_parent:
+            policy = default_policy_for(self)
+            if isinstance(parent, py_trees.decorators.Decorator):
+                return policy
+            self._policy_parent, self._parent_policy = parent, policy
+        return self._parent_policy
 
     def update(self) -> Status:
         phase = "condition"

@@ -55,6 +55,10 @@ def _format_value(value: Any) -> str:
     return repr(value)
 
 
+#: Argument types whose repr() never changes (a condition's description of them is kept).
+_FIXED_TEXT_TYPES = (bool, int, float, complex, str, bytes, type(None))
+
+
 @dataclass(frozen=True)
 class Predicate:
     """One term of a condition: a constant, or a predicate call with fixed keyword arguments."""
@@ -63,13 +67,23 @@ class Predicate:
     fn: Optional[Callable[..., Any]] = None
     kwargs: Mapping[str, Any] = field(default_factory=lambda: types.MappingProxyType({}))
     negate: bool = False
+    # A plain dict of the keyword arguments for the call (evaluated on every tick: unpacking a
+    # dict is cheaper than unpacking the read-only mapping proxy, which is what callers see).
+    _call_kwargs: dict = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_call_kwargs", dict(self.kwargs))
 
     def evaluate(self) -> bool:
         """The truth value of this term now. Raises ConditionEvaluationError on a bad result."""
-        if self.fn is None:
+        fn = self.fn
+        if fn is None:
             return bool(self.constant)
-        result = self.fn(**self.kwargs)
-        if isinstance(result, (bool, np.bool_)):
+        kwargs = self._call_kwargs
+        result = fn(**kwargs) if kwargs else fn()
+        if result is True or result is False:   # the common case, without the isinstance check
+            value = result
+        elif isinstance(result, (bool, np.bool_)):
             value = bool(result)
         else:
             # None usually means a predicate that forgot its return statement: say so, do not
@@ -78,6 +92,12 @@ class Predicate:
                 f"condition {self.describe()} returned {result!r} ({type(result).__name__}), "
                 f"expected a bool")
         return not value if self.negate else value
+
+    @property
+    def has_fixed_description(self) -> bool:
+        """True when describe() cannot change: every argument is a number, a string, a bool,
+        None or a callable (described by its name)."""
+        return all(isinstance(v, _FIXED_TEXT_TYPES) or callable(v) for v in self._call_kwargs.values())
 
     def describe(self) -> str:
         """Readable text: `True`, `f()`, `f(a=1)`, `not f(a=1)`."""
@@ -100,6 +120,10 @@ class Condition:
         terms: list[Predicate] = []
         self._compile(form, terms, path="condition_fn")
         self.terms: tuple[Predicate, ...] = tuple(terms)
+        self._description: Optional[str] = None
+        if len(self.terms) == 1:
+            # One term (the usual case): its evaluate is this condition's, one call less per tick.
+            self.evaluate = self.terms[0].evaluate  # type: ignore[method-assign]
 
     # -- compilation -------------------------------------------------------------------------
     def _error(self, path: str, problem: str) -> ConditionFormError:
@@ -163,7 +187,11 @@ class Condition:
     # -- use ---------------------------------------------------------------------------------
     def evaluate(self) -> bool:
         """True when every term is true. Exceptions of predicates propagate to the caller."""
-        return all(term.evaluate() for term in self.terms)
+        # A plain loop, not all(<generator>): this runs on every activation of every behaviour.
+        for term in self.terms:
+            if not term.evaluate():
+                return False
+        return True
 
     @property
     def is_constant_true(self) -> bool:
@@ -172,7 +200,14 @@ class Condition:
 
     def describe(self) -> str:
         """Readable text of the condition, terms joined with ' and '."""
-        return " and ".join(term.describe() for term in self.terms)
+        if self._description is not None:
+            return self._description
+        text = " and ".join(term.describe() for term in self.terms)
+        # Kept when no argument's text can change (the feedback of a false condition asks for it
+        # on every activation); an argument such as a list is described afresh each time.
+        if all(term.has_fixed_description for term in self.terms):
+            self._description = text
+        return text
 
     def __repr__(self) -> str:
         return f"Condition({self.describe()})"
