@@ -252,3 +252,63 @@ def test_retime_an_existing_trajectory_slower(ur10):
     np.testing.assert_allclose(slow.positions[-1], path[-1])
     check_limits_by_finite_differences(slow, ur10.velocity_limits * 0.25,
                                        ur10.acceleration_limits * 0.25, rel_tol=0.02)
+
+
+def _dense_toppra_duration(path, vmax, amax, n_grid=6000):
+    """Duration of a dense-grid toppra solve of the same spline and limits (the reference)."""
+    import toppra as ta
+    import toppra.algorithm as algo
+    import toppra.constraint as constraint
+
+    knots = np.concatenate(([0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))))
+    grid = np.union1d(np.linspace(0.0, knots[-1], n_grid + 1), knots)
+    instance = algo.TOPPRA([constraint.JointVelocityConstraint(np.stack([-vmax, vmax], axis=1)),
+                            constraint.JointAccelerationConstraint(np.stack([-amax, amax], axis=1))],
+                           ta.SplineInterpolator(knots, path, bc_type="not-a-knot"), gridpoints=grid)
+    instance.compute_parameterization(0.0, 0.0)
+    sd, ss = instance.problem_data.sd_vec, instance.problem_data.gridpoints
+    return float(np.sum(2.0 * np.diff(ss) / np.maximum(sd[:-1] + sd[1:], 1e-300)))
+
+
+@pytest.mark.parametrize("seed, n, scale", [(5, 2, 1.0), (6, 3, 0.2), (7, 6, 0.6), (8, 25, 0.05)])
+def test_duration_is_within_five_per_cent_of_a_dense_grid_solve(ur10, seed, n, scale):
+    # The grid follows the path's length and turning (tens of points on a short gentle path):
+    # the duration stays near the time-optimal one of a dense grid.
+    path = random_path(np.random.default_rng(seed), n, scale, ur10)
+    traj = parameterize_path(path, ur10.velocity_limits, ur10.acceleration_limits, ur10.joint_names,
+                             method=TimingMethod.TOPPRA)
+    reference = _dense_toppra_duration(path, ur10.velocity_limits, ur10.acceleration_limits)
+    assert 0.999 <= traj.duration / reference <= 1.05, traj.duration / reference
+
+
+def test_gridpoints_follow_length_and_turning():
+    from arm_commander.planning import toppra_path as tp
+
+    straight = tp.SplinePath.through(np.array([np.zeros(6), np.full(6, 0.1)]))
+    assert tp.turning(straight) == pytest.approx(0.0, abs=1e-12)
+    assert len(tp.gridpoints(straight)) == tp.MIN_GRIDPOINTS + 1
+    # A quarter circle in the plane of joints 1 and 2 (radius 1): the tangent turns by pi / 2.
+    angles = np.linspace(0.0, math.pi / 2, 30)
+    arc_points = np.zeros((30, 6))
+    arc_points[:, 0], arc_points[:, 1] = np.cos(angles), np.sin(angles)
+    arc = tp.SplinePath.through(arc_points)
+    assert tp.turning(arc) == pytest.approx(math.pi / 2, rel=0.02)
+    grid = tp.gridpoints(arc)
+    assert np.all(np.isin(arc.knots, grid)) and grid[0] == 0.0 and grid[-1] == arc.length
+    expected = math.ceil(tp.GRIDPOINTS_PER_UNIT * arc.length + tp.GRIDPOINTS_PER_TURN * tp.turning(arc))
+    assert expected > tp.MIN_GRIDPOINTS and expected + 1 <= len(grid) <= expected + 1 + len(arc.knots)
+
+
+def test_constraints_are_built_once_per_limits_and_results_do_not_depend_on_the_cache(ur10):
+    from arm_commander.planning import toppra_path as tp
+
+    vmax, amax = ur10.velocity_limits * 0.7, ur10.acceleration_limits * 0.3
+    first = tp.constraints(vmax, amax)
+    assert tp.constraints(vmax.copy(), amax.copy()) is first
+    assert tp.constraints(vmax * 0.5, amax) is not first
+    path = random_path(np.random.default_rng(9), 4, 0.4, ur10)
+    cached = parameterize_path(path, ur10.velocity_limits, ur10.acceleration_limits, ur10.joint_names, 0.7, 0.3)
+    tp._CONSTRAINTS.clear()
+    fresh = parameterize_path(path, ur10.velocity_limits, ur10.acceleration_limits, ur10.joint_names, 0.7, 0.3)
+    np.testing.assert_array_equal(cached.times, fresh.times)
+    np.testing.assert_array_equal(cached.positions, fresh.positions)

@@ -91,10 +91,13 @@ def within_effort(robot, trajectory, retime, fraction: float = EFFORT_FRACTION):
         return trajectory
     vs, acc = trajectory.velocity_scaling, trajectory.acceleration_scaling
     total = 1.0
-    for _ in range(4):
+    for attempt in range(4):
         k = effort_stretch(robot, trajectory, fraction)
         if k <= 1.0 + 1e-6:
             return dataclasses.replace(trajectory, effort_stretch=total) if total > 1.0 else trajectory
-        total *= k * (1.0 + 1e-3)
+        # The retimed samples fall elsewhere on the path than the ones k came from, so the peak
+        # they see moves by up to a few 1e-3 (more on a coarse TOPP-RA grid): a margin that grows
+        # with each attempt ends the loop (0.1 %, 0.3 %, 0.9 %, 2.7 % longer than k alone).
+        total *= k * (1.0 + 1e-3 * 3 ** attempt)
         trajectory = retime(vs / total, acc / (total * total))
     raise TrajectoryError(f"no timing within {fraction:g} of the effort limits found (stretched {total:.3g} times)")

@@ -8,7 +8,8 @@ times, positions / velocities / accelerations per point.
 Methods (``TimingMethod``):
     * ``toppra``: a cubic spline through the waypoints (parameter: cumulative joint-space chord
       length), parameterized close to time-optimally by TOPP-RA (toppra) under
-      JointVelocityConstraint + JointAccelerationConstraint. The result is checked on all
+      JointVelocityConstraint + JointAccelerationConstraint, on a grid sized by the path's
+      length and turning (:mod:`.toppra_path`). The result is checked on all
       samples and on every TOPP-RA gridpoint; if the discretisation overshoots a limit by a
       hair, time is stretched uniformly by the smallest factor that restores it.
     * ``trapezoidal``: straight segments between the waypoints, each with a synchronized
@@ -29,10 +30,10 @@ from enum import Enum
 from typing import Sequence, TypedDict
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from arm_commander.planning.errors import InvalidInputError, TrajectoryError
 from arm_commander.planning.robot_model import RobotModel
+from arm_commander.planning.toppra_path import ConstAccelProfile, SplinePath, constraints, gridpoints
 from arm_commander.validation.checks import finite_matrix, finite_vector, is_number, is_sequence
 
 #: Consecutive waypoints closer than this (max-abs over joints) are merged.
@@ -44,10 +45,6 @@ POSITION_LIMIT_TOLERANCE = 1e-9
 #: Relative slack in the limit checks (floating point at the switching instants).
 LIMIT_CHECK_SLACK = 1e-6
 
-#: Target number of TOPP-RA gridpoints per unit of path length (rad) and bounds on the total.
-GRIDPOINTS_PER_UNIT = 200
-MIN_GRIDPOINTS = 200
-MAX_GRIDPOINTS = 3000
 
 _log = logging.getLogger(__name__)
 
@@ -225,33 +222,6 @@ def _sample_times(duration: float, period: float, must: Sequence[float] | np.nda
     return ts
 
 
-# ---------------------------------------------------------------------- geometric path
-@dataclass(frozen=True)
-class SplinePath:
-    """Cubic spline q(s) through the waypoints; s = cumulative Euclidean joint-space distance.
-
-    ``knots`` are the s values of the waypoints; ``spline`` is the scipy CubicSpline
-    (not-a-knot ends: with two waypoints the path is the straight segment).
-    """
-
-    knots: np.ndarray
-    spline: CubicSpline
-
-    @classmethod
-    def through(cls, waypoints: np.ndarray) -> "SplinePath":
-        """The spline through (de-duplicated) waypoints, at least two."""
-        seg = np.linalg.norm(np.diff(waypoints, axis=0), axis=1)
-        knots = np.concatenate(([0.0], np.cumsum(seg)))
-        return cls(knots, CubicSpline(knots, waypoints, bc_type="not-a-knot"))
-
-    @property
-    def length(self) -> float:
-        return float(self.knots[-1])
-
-    def __call__(self, s, order: int = 0) -> np.ndarray:
-        return self.spline(s, order)
-
-
 def preload() -> None:
     """Import TOPP-RA now (it takes seconds, up to 15 s on a loaded machine): a move group calls
     this in a background thread at start, so the first move's timing does not pay for it while a
@@ -352,25 +322,19 @@ def retime(trajectory_or_path, robot: RobotModel, velocity_scaling: float = 1.0,
 
 # ---------------------------------------------------------------------- TOPP-RA
 def _toppra(waypoints, vmax, amax, joint_names, period, common: _Scaling, position_limits) -> Trajectory:
-    import toppra as ta
     import toppra.algorithm as algo
-    import toppra.constraint as constraint
 
     path = SplinePath.through(waypoints)
     L = path.length
-    n_grid = int(np.clip(math.ceil(GRIDPOINTS_PER_UNIT * L), MIN_GRIDPOINTS, MAX_GRIDPOINTS))
-    # Gridpoints uniform in s, plus every waypoint knot (the curvature changes there).
-    grid = np.union1d(np.linspace(0.0, L, n_grid + 1), path.knots)
-    geometric = ta.SplineInterpolator(path.knots, waypoints, bc_type="not-a-knot")
-    vel_c = constraint.JointVelocityConstraint(np.stack([-vmax, vmax], axis=1))
-    acc_c = constraint.JointAccelerationConstraint(np.stack([-amax, amax], axis=1))
+    grid = gridpoints(path)
     try:
-        instance = algo.TOPPRA([vel_c, acc_c], geometric, gridpoints=grid,
-                               parametrizer="ParametrizeConstAccel")
-        out = instance.compute_trajectory(0.0, 0.0)
+        instance = algo.TOPPRA(constraints(vmax, amax), path, gridpoints=grid)
+        # Only the path velocities at the gridpoints are used (ConstAccelProfile), so toppra's
+        # own output trajectory (compute_trajectory) is not built.
+        instance.compute_parameterization(0.0, 0.0)
     except Exception as exc:  # toppra raises assorted errors on degenerate input
         raise TrajectoryError(f"toppra raised {type(exc).__name__}: {exc}") from exc
-    if out is None:
+    if instance.problem_data.return_code != algo.ParameterizationReturnCode.Ok:
         raise TrajectoryError(f"toppra found no parameterization "
                               f"(return code {instance.problem_data.return_code})")
     ss = np.asarray(instance.problem_data.gridpoints, dtype=float)
@@ -378,7 +342,7 @@ def _toppra(waypoints, vmax, amax, joint_names, period, common: _Scaling, positi
     if not (np.all(np.isfinite(sd)) and np.all(sd >= -1e-12)):
         raise TrajectoryError("toppra returned a non-finite or negative path velocity")
     sd = np.maximum(sd, 0.0)
-    profile = _ConstAccelProfile(ss, sd)
+    profile = ConstAccelProfile(ss, sd)
     if not math.isfinite(profile.duration) or profile.duration <= 0:
         raise TrajectoryError(f"toppra returned a degenerate duration {profile.duration}")
 
@@ -410,41 +374,6 @@ def _toppra(waypoints, vmax, amax, joint_names, period, common: _Scaling, positi
                                   f"limits by {max(below, above):.3g}")
     return Trajectory(tuple(joint_names), ts, q, qd, qdd, TimingMethod.TOPPRA,
                       time_stretch=stretch, waypoint_times=knot_times, **common)
-
-
-class _ConstAccelProfile:
-    """s(t) with constant path acceleration between gridpoints (what TOPP-RA's x = sd^2 profile
-    means), evaluated vectorised."""
-
-    def __init__(self, ss: np.ndarray, sd: np.ndarray):
-        self.ss, self.sd = ss, sd
-        ds = np.diff(ss)
-        denom = sd[:-1] + sd[1:]
-        with np.errstate(divide="ignore"):
-            dt = np.where(denom > 0, 2.0 * ds / np.where(denom > 0, denom, 1.0), np.inf)
-        self.ts = np.concatenate(([0.0], np.cumsum(dt)))
-        self.us = np.where(ds > 0, 0.5 * (sd[1:] ** 2 - sd[:-1] ** 2) / ds, 0.0)
-        self.duration = float(self.ts[-1])
-
-    def params(self, t: np.ndarray):
-        k = np.clip(np.searchsorted(self.ts, t, side="right") - 1, 0, len(self.us) - 1)
-        dt = t - self.ts[k]
-        u = self.us[k]
-        v = self.sd[k] + u * dt
-        s = self.ss[k] + self.sd[k] * dt + 0.5 * u * dt * dt
-        return np.clip(s, self.ss[0], self.ss[-1]), np.maximum(v, 0.0), u
-
-    def evaluate(self, path: SplinePath, t: np.ndarray):
-        s, v, u = self.params(np.asarray(t, dtype=float))
-        d1 = path(s, 1)
-        q = path(s)
-        qd = d1 * v[:, None]
-        qdd = path(s, 2) * (v * v)[:, None] + d1 * u[:, None]
-        return q, qd, qdd
-
-    def time_at(self, s: np.ndarray) -> np.ndarray:
-        """Times at which the profile passes the path parameters s (monotone)."""
-        return np.interp(s, self.ss, self.ts)
 
 
 # ---------------------------------------------------------------------- trapezoidal segments
