@@ -1,7 +1,7 @@
 """Benchmark of time_parameterize (TOPP-RA) on the moves of a real CGRAS mission.
 
 The paths are the ones the move pipeline timed during a CGRAS mission on the in-process core
-(bench/data/cgras_paths.json, recorded by bench/record_cgras_paths.py), on the UR10 of
+(bench/data/cgras_paths.json, recorded by bench/_record_cgras_paths.py), on the UR10 of
 config/robots/ur10_camera.yaml, each with the scaling its move asked for. Figures:
 
 * Wall time of `time_parameterize` per move (the pipeline's call: TOPP-RA, limits check, effort

@@ -7,9 +7,10 @@ waypoints, with the request's velocity and acceleration scaling) in
 bench/data/cgras_paths.json. Retimings of the same path within one move (the end-effector speed
 cap, the effort stretch, the straight-segment fallback) are recorded once.
 
-    scripts/with-env.sh python bench/record_cgras_paths.py [--real-time-factor 4]
+    scripts/with-env.sh python bench/_record_cgras_paths.py [--real-time-factor 4]
 
-The recording is committed (small); re-run it when the planner or the mission changes.
+The recording is committed (small); re-run it when the planner or the mission changes. The
+leading underscore keeps it out of `make bench` (bench/run_all.py).
 """
 from __future__ import annotations
 
@@ -79,7 +80,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     moves = record(args.real_time_factor)
     OUT.parent.mkdir(parents=True, exist_ok=True)
-    doc = {"source": "bench/record_cgras_paths.py: CGRAS mission on the in-process core",
+    doc = {"source": "bench/_record_cgras_paths.py: CGRAS mission on the in-process core",
            "robot_urdf": "urdf/ur10_camera.urdf", "moves": moves}
     OUT.write_text(json.dumps(doc, separators=(",", ":")) + "\n")
     print(f"{len(moves)} paths -> {OUT} ({OUT.stat().st_size} bytes)")
