@@ -138,3 +138,12 @@ def test_description_of_a_mutable_argument_follows_its_value():
     assert cond.describe() == "<lambda>(names=['work', 'home']) and <lambda>(n=3)"
     fixed = Condition({"_fn": lambda n, name: True, "n": 3, "name": "a"})
     assert fixed.describe() == fixed.describe() == "<lambda>(n=3, name='a')"
+
+
+def test_a_subclass_overriding_evaluate_keeps_its_override():
+    class Inverted(Condition):
+        def evaluate(self) -> bool:
+            return not super().evaluate()
+
+    assert Inverted(True).evaluate() is False
+    assert Inverted([True, False]).evaluate() is True

@@ -121,8 +121,9 @@ class Condition:
         self._compile(form, terms, path="condition_fn")
         self.terms: tuple[Predicate, ...] = tuple(terms)
         self._description: Optional[str] = None
-        if len(self.terms) == 1:
-            # One term (the usual case): its evaluate is this condition's, one call less per tick.
+        if len(self.terms) == 1 and type(self).evaluate is Condition.evaluate:
+            # One term (the usual case): its evaluate is this condition's, one call less per tick
+            # (not when a subclass overrides evaluate: the instance attribute would hide it).
             self.evaluate = self.terms[0].evaluate  # type: ignore[method-assign]
 
     # -- compilation -------------------------------------------------------------------------
