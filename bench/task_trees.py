@@ -8,7 +8,8 @@ Figures:
       baseline: the same tree of bare py_trees behaviours whose update() calls the same
       predicates directly (what one would write without ConditionalBehaviour), ticked in
       alternating blocks with the conditional tree in the same process; the figure that leads
-      is the ratio of the medians, conditional / bare (target <= 1.2, quiet or loaded).
+      is the ratio of the medians, conditional / bare (target <= 1.2, quiet or loaded); also
+      the ratio to a tree of py_trees' Success leaves (no predicate work at all).
     * Tick cost of the same tree inside the A.3 skeleton of a TaskManager (guard branch, task
       branch, handlers), i.e. what one tick of a manager with that task costs (median).
     * Submit-to-WORKING latency: TaskManager.submit_task() to the task's WORKING transition, for
@@ -128,11 +129,21 @@ def bare_hundred_node_tree() -> py_trees.behaviour.Behaviour:
     return root
 
 
+def success_hundred_node_tree() -> py_trees.behaviour.Behaviour:
+    """A second baseline: the same shape with py_trees' own Success leaves (no predicate work)."""
+    groups = [py_trees.composites.Sequence(f"group_{g}", memory=False,
+                                           children=[py_trees.behaviours.Success(f"leaf_{g}_{i}") for i in range(10)])
+              for g in range(9)]
+    return py_trees.composites.Sequence("bench_root", memory=False, children=groups)
+
+
 def bench_tick() -> dict:
-    """Conditional and bare trees side by side: blocks of ticks alternate between them, so both
-    see the same machine load; medians of the per-tick times, ratio conditional / bare."""
+    """Conditional and bare trees side by side: blocks of ticks alternate between them, so all
+    see the same machine load; medians of the per-tick times, ratio conditional / bare (and
+    conditional / a tree of py_trees Success leaves)."""
     trees = {}
-    for label, build in (("conditional", hundred_node_tree), ("bare", bare_hundred_node_tree)):
+    for label, build in (("conditional", hundred_node_tree), ("bare", bare_hundred_node_tree),
+                         ("success", success_hundred_node_tree)):
         trees[label] = py_trees.trees.BehaviourTree(build())
         trees[label].setup()
     times: dict[str, list[float]] = {label: [] for label in trees}
@@ -152,6 +163,7 @@ def bench_tick() -> dict:
             "tick_100_nodes_median_us": median, "tick_100_nodes_p95_us": percentile(times["conditional"], 95) * 1e6,
             "tick_per_node_median_us": median / 100.0,
             "bare_tick_100_nodes_median_us": bare, "bare_tick_100_nodes_p95_us": percentile(times["bare"], 95) * 1e6,
+            "tick_ratio_conditional_over_success_leaves": median / (percentile(times["success"], 50) * 1e6),
             "loadavg_1min": _loadavg()}
 
 
