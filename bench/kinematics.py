@@ -5,7 +5,11 @@ Figures:
       UR10 with tool0 while that URDF is missing) on 10,000 reachable poses: FK of random
       configurations within limits (seeded), seed = a random other configuration for half the
       queries and the home pose for the other half. Success = solution returned and its FK
-      matches the pose to 1e-9 m / 1e-9 rad. Targets: success >= 99.9 %, median <= 200 us.
+      matches the pose to 1e-9 m / 1e-9 rad. In-run baseline: PyBullet's
+      calculateInverseKinematics on the same URDF, poses and seeds, interleaved query by query
+      (see PB_TUNED, PB_DEFAULTS; its success: its own FK within 1e-4 m / 1e-3 rad, within
+      limits). The table leads with the ratio ours / PyBullet (medians, same run).
+      Targets: ratio <= 0.1, success 100 %, median <= 100 us (quiet machine).
     * Numerical IK on the Franka Panda (pose, position-only, orientation-only): success rate and
       median time on random reachable targets from random seeds.
     * Time parameterization: duration of time_parameterize (TOPP-RA) relative to an independent
@@ -20,6 +24,7 @@ Run: scripts/with-env.sh python bench/kinematics.py
 from __future__ import annotations
 
 import math
+import os
 import pathlib
 import sys
 import time
@@ -41,6 +46,15 @@ ERD_UR10 = (ROOT / ".venv/lib/python3.11/site-packages/cmeel.prefix/share/exampl
 CGRAS_URDF = ROOT / "urdf/ur10_camera.urdf"
 HOME = np.array([0.0, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2, 0.0])
 N_IK = 10_000
+#: PyBullet's IK settings (max iterations, residual threshold). Its defaults (20, 1e-4) reach no
+#: pose to PB_*_TOL, so the baseline of the ratio is PyBullet given 200 iterations and a 1e-9
+#: threshold, the closest it gets to our 1e-9 answers; the defaults are measured too.
+PB_TUNED = (200, 1e-9)
+PB_DEFAULTS = (20, 1e-4)
+#: PyBullet's success: its FK within 0.1 mm / 1 mrad of the target (it builds its model in
+#: single-precision-ish steps, about 3e-8 m off Pinocchio at best; 1e-9 would fail it always).
+PB_POSITION_TOL = 1e-4
+PB_ORIENTATION_TOL = 1e-3
 
 
 def load_ur10() -> tuple[RobotModel, str]:
@@ -53,34 +67,106 @@ def load_ur10() -> tuple[RobotModel, str]:
 
 def pose_error(robot, q, T, frame, data):
     M = robot.frame_pose(q, frame, data)
-    dp = float(np.linalg.norm(M[:3, 3] - T[:3, 3]))
-    R = M[:3, :3].T @ T[:3, :3]
+    return float(np.linalg.norm(M[:3, 3] - T[:3, 3])), _angle(M[:3, :3].T @ T[:3, :3])
+
+
+class PyBulletIk:
+    """The in-run baseline: PyBullet's ``calculateInverseKinematics`` on the same URDF and frame,
+    started from the same seed (``currentPositions``), checked by PyBullet's own FK."""
+
+    def __init__(self, robot: RobotModel, frame: str):
+        import pybullet as pb
+
+        self.pb = pb
+        self.cid = pb.connect(pb.DIRECT)
+        self.body = pb.loadURDF(str(robot.urdf_path), useFixedBase=True, physicsClientId=self.cid)
+        info = [pb.getJointInfo(self.body, j, physicsClientId=self.cid)
+                for j in range(pb.getNumJoints(self.body, physicsClientId=self.cid))]
+        by_name = {i[1].decode(): i[0] for i in info}
+        self.link = {i[12].decode(): i[0] for i in info}[frame]
+        self.joints = [by_name[n] for n in robot.joint_names]
+        movable = [i[0] for i in info if i[2] != pb.JOINT_FIXED]
+        # calculateInverseKinematics returns one value per movable joint, in index order.
+        assert movable == sorted(self.joints), "the group must be the URDF's movable joints"
+
+    def solve(self, T: np.ndarray, seed: np.ndarray, iterations: int, threshold: float) -> list:
+        orn = _quaternion(T[:3, :3])
+        return list(self.pb.calculateInverseKinematics(
+            self.body, self.link, T[:3, 3].tolist(), orn, currentPositions=seed.tolist(),
+            maxNumIterations=iterations, residualThreshold=threshold, physicsClientId=self.cid))
+
+    def pose_error(self, q, T) -> tuple[float, float]:
+        pb = self.pb
+        for j, v in zip(self.joints, q, strict=True):
+            pb.resetJointState(self.body, j, v, physicsClientId=self.cid)
+        st = pb.getLinkState(self.body, self.link, computeForwardKinematics=True,
+                             physicsClientId=self.cid)
+        R = np.array(pb.getMatrixFromQuaternion(st[5])).reshape(3, 3)
+        return float(np.linalg.norm(np.array(st[4]) - T[:3, 3])), _angle(R.T @ T[:3, :3])
+
+    def close(self):
+        self.pb.disconnect(self.cid)
+
+
+def _quaternion(R: np.ndarray) -> list:
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_matrix(R).as_quat().tolist()
+
+
+def _angle(R: np.ndarray) -> float:
     # atan2 form: acos(trace) loses half the digits near zero angle.
     s = 0.5 * np.linalg.norm([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
-    dr = math.atan2(s, 0.5 * (np.trace(R) - 1.0))
-    return dp, dr
+    return math.atan2(s, 0.5 * (np.trace(R) - 1.0))
+
+
+def _summary(times, ok, n) -> dict:
+    return {"success_rate": ok / n, "median_us": percentile(times, 50),
+            "p90_us": percentile(times, 90), "p99_us": percentile(times, 99)}
 
 
 def bench_ur_ik():
+    # long: one interleaved measurement loop (ours, then each PyBullet setting, on the same query,
+    # so that load hits all alike) and the success checks of each.
     robot, frame = load_ur10()
     solver_for(robot)  # UR detection once, outside the timing
     data = robot.new_data()
     rng = np.random.default_rng(20240611)
     targets = [robot.frame_pose(robot.random_configuration(rng), frame, data) for _ in range(N_IK)]
     seeds = [robot.random_configuration(rng) if i % 2 == 0 else HOME for i in range(N_IK)]
+    pyb = PyBulletIk(robot, frame)
+    settings = {"tuned": PB_TUNED, "defaults": PB_DEFAULTS}
     times, ok, max_err = [], 0, 0.0
+    pb_times: dict = {k: [] for k in settings}
+    pb_ok = dict.fromkeys(settings, 0)
+    clock = time.perf_counter
     for T, seed in zip(targets, seeds, strict=False):
-        t0 = time.perf_counter()
+        t0 = clock()
         res = solve_ik(robot, T, frame, seed)
-        times.append((time.perf_counter() - t0) * 1e6)
+        times.append((clock() - t0) * 1e6)
+        for key, (iters, thr) in settings.items():
+            t0 = clock()
+            q = pyb.solve(T, seed, iters, thr)
+            pb_times[key].append((clock() - t0) * 1e6)
+            dp, dr = pyb.pose_error(q, T)
+            pb_ok[key] += dp <= PB_POSITION_TOL and dr <= PB_ORIENTATION_TOL and robot.within_limits(q)
         if res.success:
             dp, dr = pose_error(robot, res.q, T, frame, data)
             max_err = max(max_err, dp, dr)
             ok += dp <= 1e-9 and dr <= 1e-9 and robot.within_limits(res.q)
+    pyb.close()
+    ours = _summary(times, ok, N_IK)
+    base = {k: {**_summary(pb_times[k], pb_ok[k], N_IK), "max_iterations": settings[k][0],
+                "residual_threshold": settings[k][1]} for k in settings}
     return {
         "urdf": str(robot.urdf_path), "frame": frame, "queries": N_IK,
-        "success_rate": ok / N_IK, "median_us": percentile(times, 50),
-        "p99_us": percentile(times, 99), "max_pose_error": max_err,
+        **ours, "max_pose_error": max_err,
+        "ratio_median": ours["median_us"] / base["tuned"]["median_us"],
+        "ratio_p90": ours["p90_us"] / base["tuned"]["p90_us"],
+        "ratio_median_vs_defaults": ours["median_us"] / base["defaults"]["median_us"],
+        "pybullet": base,
+        "pybullet_success_tolerance": {"position_m": PB_POSITION_TOL,
+                                       "orientation_rad": PB_ORIENTATION_TOL},
     }
 
 
@@ -184,13 +270,24 @@ def main():
     ur = bench_ur_ik()
     panda = bench_panda_ik()
     timing = bench_timing()
-    figures = {"ur10_ik": ur, "panda_ik": panda, "time_parameterization": timing}
+    figures = {"ur10_ik": ur, "panda_ik": panda, "time_parameterization": timing,
+               "load_average": os.getloadavg()[0]}
     write_result("kinematics", figures)
+    tuned, defaults = ur["pybullet"]["tuned"], ur["pybullet"]["defaults"]
     rows = [
-        ("UR10 IK success rate", ur["success_rate"], ">= 0.999"),
-        ("UR10 IK median [us]", ur["median_us"], "<= 200"),
+        ("UR10 IK ratio ours / PyBullet, median", ur["ratio_median"], "<= 0.1"),
+        ("UR10 IK ratio ours / PyBullet, p90", ur["ratio_p90"], None),
+        ("UR10 IK ratio ours / PyBullet defaults", ur["ratio_median_vs_defaults"], None),
+        ("UR10 IK median [us] ours / PyBullet", f"{ur['median_us']:.1f} / {tuned['median_us']:.1f}",
+         "<= 100 ours"),
+        ("UR10 IK p90 [us] ours / PyBullet", f"{ur['p90_us']:.1f} / {tuned['p90_us']:.1f}", None),
+        ("UR10 IK success ours / PyBullet", f"{ur['success_rate']:.4f} / {tuned['success_rate']:.4f}",
+         "1.0 ours"),
+        ("PyBullet defaults median [us] / success",
+         f"{defaults['median_us']:.1f} / {defaults['success_rate']:.4f}", None),
         ("UR10 IK p99 [us]", ur["p99_us"], None),
         ("UR10 IK max pose error", ur["max_pose_error"], "<= 1e-9"),
+        ("load average (1 min) at the end", figures["load_average"], None),
     ]
     for mode, f in panda.items():
         rows.append((f"Panda {mode} IK success", f["success_rate"], None))
