@@ -30,7 +30,8 @@ giving up to 8 solutions. Joints of UR arms have ±2π ranges, so each solution 
 within the limits (optimal because the limits are a box and the distance is a sum over joints).
 
 The arithmetic is scalar ``math`` on purpose: for 8 solutions of 6 joints, numpy's per-call
-overhead dominates the flops, and this path is the hot loop of IK-heavy planning.
+overhead dominates the flops (a numpy version over the 8 branches costs more than this loop), and
+this path is the hot loop of IK-heavy planning; the front-end's side of it is in ik_fast.
 """
 from __future__ import annotations
 
@@ -185,7 +186,7 @@ class URKinematics:
         self._tool = tools
         self._tool_inv = {k: np.linalg.inv(v) for k, v in tools.items()}
         self.tool_frames = tuple(tools)
-
+        self._dh = (d1, a2, a3, d4, d5, d6, *signs.tolist(), *offsets.tolist())  # floats, hot path
         self._verify(verify_tolerance if verify_tolerance is not None else 1000.0 * tol,
                      verify_samples)
 
@@ -250,21 +251,28 @@ class URKinematics:
     def raw_solutions(self, target_pose: np.ndarray, frame: str | None = None,
                       seed_q6: float = 0.0) -> list[list[float]]:
         """Like :meth:`solutions` but without wrapping the angles (any 2π shift)."""
+        return self._solve_dh(self.dh_target(target_pose, frame), seed_q6)
+
+    def dh_target(self, target_pose: np.ndarray, frame: str | None = None) -> list[list[float]]:
+        """The DH flange pose (rows of a 4x4, DH base frame) that puts ``frame`` at
+        ``target_pose`` (model base frame)."""
         frame = self.robot.end_effector_link if frame is None else frame
         Ti = self._tool_inv.get(frame)
         if Ti is None:
             self.tool_transform(frame)  # raises the error that names the frame
-        T = self._base_inv @ target_pose @ Ti
-        return self._solve_dh(T.tolist(), seed_q6)
+        return (self._base_inv @ target_pose @ Ti).tolist()
+
+    def solve_dh(self, T: list[list[float]], seed_q6: float) -> list[list[float]]:
+        """The branches (unwrapped, model joint values) for the DH flange pose ``T`` of
+        :meth:`dh_target`; the front-end's hot path calls the two steps itself."""
+        return self._solve_dh(T, seed_q6)
 
     def _solve_dh(self, T: list[list[float]], seed_q6: float) -> list[list[float]]:
         # long: one closed-form derivation (shoulder -> wrist 5 -> wrist 6 -> planar elbow), its
         # eight branches nested as the algebra branches; split, the geometric steps that share
         # c1/s1, c5/s5 and c6/s6 would be scattered, and this is the hot path in plain floats.
-        P = self.params
-        d1, a2, a3, d4, d5, d6 = P.d1, P.a2, P.a3, P.d4, P.d5, P.d6
-        sg0, sg1, sg2, sg3, sg4, sg5 = self.joint_signs.tolist()
-        of0, of1, of2, of3, of4, of5 = self.joint_offsets.tolist()
+        (d1, a2, a3, d4, d5, d6, sg0, sg1, sg2, sg3, sg4, sg5,
+         of0, of1, of2, of3, of4, of5) = self._dh
         cos, sin, atan2, acos, asin = math.cos, math.sin, math.atan2, math.acos, math.asin
         r00, r01, r02, px = T[0]
         r10, r11, r12, py = T[1]
@@ -332,17 +340,25 @@ def nearest_equivalent(q: list[float], seed: list[float], lower: list[float],
     computed at a limit land there up to rounding).
     """
     out = []
-    floor, ceil = math.floor, math.ceil
     for v, s, lo, hi in zip(q, seed, lower, upper, strict=False):
-        k = round((s - v) / TWO_PI)
-        kmin = ceil((lo - tol - v) / TWO_PI)
-        kmax = floor((hi + tol - v) / TWO_PI)
-        if kmin > kmax:
+        x = joint_variant(v, s, lo, hi, tol)
+        if x is None:
             return None
-        k = kmin if k < kmin else (kmax if k > kmax else k)
-        x = v + k * TWO_PI
-        out.append(lo if x < lo else (hi if x > hi else x))
+        out.append(x)
     return out
+
+
+def joint_variant(v: float, s: float, lo: float, hi: float, tol: float = 1e-9) -> float | None:
+    """The value v + 2πk nearest ``s`` within [lo - tol, hi + tol], clipped onto [lo, hi]; None
+    when no k puts it there (the one-joint rule of :func:`nearest_equivalent`)."""
+    k = round((s - v) / TWO_PI)
+    kmin = math.ceil((lo - tol - v) / TWO_PI)
+    kmax = math.floor((hi + tol - v) / TWO_PI)
+    if kmin > kmax:
+        return None
+    k = kmin if k < kmin else (kmax if k > kmax else k)
+    x = v + k * TWO_PI
+    return lo if x < lo else (hi if x > hi else x)
 
 
 def nearest_equivalents(solutions: np.ndarray, seed: np.ndarray, lower: np.ndarray,

@@ -23,26 +23,32 @@ from __future__ import annotations
 import math
 import threading
 import weakref
-from dataclasses import dataclass, field, replace
-from enum import Enum
-from typing import Any, Callable
+from dataclasses import replace
 
 import numpy as np
 import pinocchio as pin
 
-from arm_commander.planning.errors import (
-    CollisionError,
-    InvalidInputError,
-    JointLimitError,
-    UnreachableError,
-    UnsupportedKinematicsError,
+from arm_commander.planning.errors import InvalidInputError, UnsupportedKinematicsError
+from arm_commander.planning.ik_fast import pose_errors, quick_pose, quick_vector, ranked_candidates
+from arm_commander.planning.ik_numeric import (
+    IkMode,
+    NumericIkAttempt,
+    NumericIkOptions,
+    attempts,
+    rotation_from,
+    solve_from,
 )
-from arm_commander.planning.ik_numeric import IkMode, NumericIkOptions, attempts, rotation_from, solve_from
+from arm_commander.planning.ik_result import (
+    IkResult,
+    IkStatus,
+    Tally,
+    ValidityFn,
+    check_validity,
+    collision_message,
+)
 from arm_commander.planning.ik_ur import URKinematics, nearest_equivalents
 from arm_commander.planning.robot_model import RobotModel, check_pose
 from arm_commander.validation.checks import finite_vector
-
-ValidityFn = Callable[[np.ndarray], Any]
 
 #: Newton iterations allowed to polish a closed-form solution (it is exact for a nominal UR, so
 #: this matters only for URDFs that deviate slightly from the ideal UR geometry).
@@ -51,109 +57,6 @@ REFINE_ITERATIONS = 10
 #: Unconstrained attempts made after the numerical solver failed within limits, to tell
 #: "joint limits" from "unreachable".
 LIMIT_PROBE_ATTEMPTS = 8
-
-
-class IkStatus(str, Enum):
-    """Outcome of an IK query (a str, so ``result.reason == "unreachable"`` works)."""
-
-    SUCCESS = "success"
-    UNREACHABLE = "unreachable"
-    JOINT_LIMITS = "joint limits"
-    COLLISION = "collision"
-
-
-@dataclass(frozen=True)
-class IkResult:
-    """Result of an IK query.
-
-    Attributes:
-        success: True when ``q`` is a valid solution.
-        q: the solution (within limits, accepted by validity_fn), or None.
-        reason: an :class:`IkStatus` (str): success / unreachable / joint limits / collision.
-        message: human-readable detail (which limits, what collides, the errors reached).
-        frame: the IK frame.
-        mode: the goal kind (pose / position / orientation).
-        solver: "ur_analytic" or "numeric".
-        candidates: solutions found before the limit and validity filters (closed form: up to
-            8 analytic branches; numeric: converged attempts).
-        rejected_by_limits: candidates without an equivalent inside the limits.
-        rejected_by_validity: candidates within limits that validity_fn rejected.
-        attempts: numerical attempts made (0 for a pure closed-form answer).
-        contacts: what validity_fn reported for the rejected candidates (names, de-duplicated).
-        position_error, orientation_error: residual of ``q`` [m, rad] (inf without q).
-    """
-
-    success: bool
-    q: np.ndarray | None
-    reason: IkStatus
-    message: str = ""
-    frame: str = ""
-    mode: IkMode = IkMode.POSE
-    solver: str = ""
-    candidates: int = 0
-    rejected_by_limits: int = 0
-    rejected_by_validity: int = 0
-    attempts: int = 0
-    contacts: tuple[str, ...] = ()
-    position_error: float = math.inf
-    orientation_error: float = math.inf
-
-    def __bool__(self) -> bool:
-        return self.success
-
-    def raise_for_status(self) -> np.ndarray:
-        """Return ``q`` on success, else raise UnreachableError / JointLimitError /
-        CollisionError (with ``contacts``) carrying the message."""
-        if self.success and self.q is not None:
-            return self.q
-        if self.reason is IkStatus.JOINT_LIMITS:
-            raise JointLimitError(self.message)
-        if self.reason is IkStatus.COLLISION:
-            raise CollisionError(self.message, self.contacts)
-        raise UnreachableError(self.message)
-
-
-@dataclass
-class _Tally:
-    candidates: int = 0
-    rejected_by_limits: int = 0
-    rejected_by_validity: int = 0
-    attempts: int = 0
-    contacts: list = field(default_factory=list)
-    details: list = field(default_factory=list)
-
-    def add_contacts(self, detail):
-        for name in detail:
-            if name not in self.contacts:
-                self.contacts.append(name)
-
-    def counts(self, result: IkResult) -> IkResult:
-        """``result`` with this tally's counts and contacts."""
-        return replace(result, candidates=self.candidates, rejected_by_limits=self.rejected_by_limits,
-                       rejected_by_validity=self.rejected_by_validity, attempts=self.attempts,
-                       contacts=tuple(self.contacts))
-
-
-def _check_validity(fn: ValidityFn | None, q: np.ndarray) -> tuple[bool, tuple[str, ...]]:
-    if fn is None:
-        return True, ()
-    out = fn(q.copy())
-    detail: Any = ()
-    if isinstance(out, tuple):
-        ok = out[0]
-        detail = out[1] if len(out) > 1 else ()
-    elif hasattr(out, "valid"):
-        ok = out.valid
-        detail = getattr(out, "contacts", None) or getattr(out, "reason", None) or ()
-    else:
-        ok = out
-    if detail is None:
-        detail = ()
-    if isinstance(detail, str):
-        detail = (detail,) if detail else ()
-    else:
-        detail = tuple(str(d) for d in detail)
-    return bool(ok), detail
 
 
 class KinematicsSolver:
@@ -175,6 +78,7 @@ class KinematicsSolver:
             structure_tolerance: see URKinematics.
         """
         self.robot = robot
+        self._lower, self._upper = robot.lower.tolist(), robot.upper.tolist()
         numeric_options = numeric_options if numeric_options is not None else NumericIkOptions()
         self.options = numeric_options
         self._refine = _refine_options(numeric_options)
@@ -194,18 +98,19 @@ class KinematicsSolver:
               rng: np.random.Generator | int | None = None, data: pin.Data | None = None,
               options: NumericIkOptions | None = None) -> IkResult:
         """See :func:`solve_ik`."""
+        # Validated once here; nothing below re-checks (the closed form is the hot path).
         robot = self.robot
-        mode = _mode(mode)
-        T = check_pose(target_pose, "target_pose")
+        if mode is not IkMode.POSE:
+            mode = _mode(mode)
+        T = _target(target_pose)
         frame = robot.end_effector_link if frame is None else frame
         fid = robot.frame_id(frame)
         seed = self._seed(seed)
         opts = self.options if options is None else options
         data = robot.workspace(data)
-        target = pin.SE3(T[:3, :3], T[:3, 3])
         if mode is IkMode.POSE and self.ur is not None and self.ur.supports_frame(frame):
-            return self._solve_ur(self.ur, target, T, frame, fid, seed, validity_fn, data, opts)
-        return self._solve_numeric(target, frame, fid, seed, validity_fn, mode, rng, data, opts)
+            return self._solve_ur(self.ur, T, frame, fid, seed, validity_fn, data, opts)
+        return self._solve_numeric(_se3(T), frame, fid, seed, validity_fn, mode, rng, data, opts)
 
     def solutions(self, target_pose, frame: str | None = None, seed=None,
                   validity_fn: ValidityFn | None = None, *, max_solutions: int = 8,
@@ -218,26 +123,26 @@ class KinematicsSolver:
         ``max_solutions``.
         """
         robot = self.robot
-        T = check_pose(target_pose, "target_pose")
+        T = _target(target_pose)
         frame = robot.end_effector_link if frame is None else frame
         fid = robot.frame_id(frame)
         seed = self._seed(seed)
         opts = self.options if options is None else options
         data = robot.workspace(data)
-        target = pin.SE3(T[:3, :3], T[:3, 3])
         out: list[np.ndarray] = []
         if self.ur is not None and self.ur.supports_frame(frame):
-            for q in self._ur_candidates(self.ur, T, frame, seed, _Tally()):
-                a = solve_from(robot, q, target, fid, data, IkMode.POSE,
-                               self._refine if opts is self.options else _refine_options(opts),
-                               True, "analytic")
-                if a.converged and _check_validity(validity_fn, a.q)[0] and \
+            rows = T.tolist()
+            target = _LazySE3(T)
+            for q in self._ur_candidates(self.ur, T, frame, seed, Tally()):
+                a = self._closed_form(q, rows, target, fid, data, opts)
+                if a.converged and check_validity(validity_fn, a.q)[0] and \
                         not any(np.max(np.abs(a.q - o)) < 1e-6 for o in out):
                     out.append(a.q)
             return out[:max_solutions]
+        target = _se3(T)
         rng = _rng(rng)
         for a in attempts(robot, target, fid, seed, data, rng, IkMode.POSE, opts):
-            if a.converged and _check_validity(validity_fn, a.q)[0] and \
+            if a.converged and check_validity(validity_fn, a.q)[0] and \
                     not any(np.max(np.abs(a.q - o)) < 1e-6 for o in out):
                 out.append(a.q)
                 if len(out) >= max_solutions:
@@ -251,69 +156,86 @@ class KinematicsSolver:
         if seed is None:
             # Middle of the limits: the neutral choice for symmetric (UR: 0) ranges.
             return 0.5 * (robot.lower + robot.upper)
-        seed = robot.check_configuration(seed, "seed")
-        return seed
+        quick = quick_vector(seed, robot.nq)
+        return quick if quick is not None else robot.check_configuration(seed, "seed")
 
     def _ur_candidates(self, ur: URKinematics, T: np.ndarray, frame: str, seed: np.ndarray,
-                       tally: _Tally) -> list[np.ndarray]:
+                       tally: Tally) -> list[list[float]]:
         """Closed-form solutions mapped to their equivalent nearest the seed within limits,
-        sorted by distance to the seed."""
-        robot = self.robot
-        raw = ur.raw_solutions(T, frame, seed_q6=float(seed[5]))
+        sorted by distance to the seed (plain float lists: see ik_fast)."""
+        seed_l = seed.tolist()
+        raw = ur.solve_dh(ur.dh_target(T, frame), seed_l[5])
         tally.candidates = len(raw)
         if not raw:
             return []
-        shifted, ok = nearest_equivalents(np.array(raw), seed, robot.lower, robot.upper)
-        tally.rejected_by_limits = int(len(raw) - np.count_nonzero(ok))
-        for q in shifted[~ok]:
-            text = ", ".join(str(v) for v in robot.limit_violations(q))
-            if text not in tally.details and len(tally.details) < 3:
-                tally.details.append(text)
-        good = shifted[ok]
-        order = np.argsort(np.sum((good - seed) ** 2, axis=1), kind="stable")
-        return list(good[order])
+        good, rejected = ranked_candidates(raw, seed_l, self._lower, self._upper)
+        tally.rejected_by_limits = len(rejected)
+        if rejected and not good:  # the limits named in the message (rare: skip otherwise)
+            robot = self.robot
+            shifted, _ = nearest_equivalents(np.array([raw[i] for i in rejected]), seed,
+                                             robot.lower, robot.upper)
+            for q in shifted:
+                text = ", ".join(str(v) for v in robot.limit_violations(q))
+                if text not in tally.details and len(tally.details) < 3:
+                    tally.details.append(text)
+        return good
 
-    def _solve_ur(self, ur: URKinematics, target, T, frame, fid, seed, validity_fn, data, opts) -> IkResult:
+    def _closed_form(self, q: list[float], rows: list, target: _LazySE3, fid: int, data: pin.Data,
+                     opts: NumericIkOptions) -> NumericIkAttempt:
+        """A closed-form candidate checked by FK; refined by Newton steps only if it misses the
+        tolerances (URDFs off the ideal UR geometry)."""
         robot = self.robot
-        tally = _Tally()
+        qa = np.array(q)
+        pos_err, rot_err = pose_errors(robot.model, data, qa, fid, rows)
+        if pos_err <= opts.position_tolerance and rot_err <= opts.orientation_tolerance:
+            return NumericIkAttempt(qa, True, pos_err, rot_err, 0, "analytic")
+        ropts = self._refine if opts is self.options else _refine_options(opts)
+        return solve_from(robot, qa, target.get(), fid, data, IkMode.POSE, ropts, True, "analytic")
+
+    def _solve_ur(self, ur: URKinematics, T, frame, fid, seed, validity_fn, data, opts) -> IkResult:
+        tally = Tally()
         cands = self._ur_candidates(ur, T, frame, seed, tally)
-        # Every result of this query carries these labels; each return fills in the rest.
+        rows = T.tolist()
+        target = _LazySE3(T)
+        for q in cands:
+            a = self._closed_form(q, rows, target, fid, data, opts)
+            tally.attempts += 1 if a.iterations else 0
+            if not a.converged:
+                continue
+            ok, detail = check_validity(validity_fn, a.q)
+            if not ok:
+                tally.rejected_by_validity += 1
+                tally.add_contacts(detail)
+                continue
+            # Built directly (not by replace() of a base result): the common return of the hot path.
+            return IkResult(True, a.q, IkStatus.SUCCESS, "", frame, IkMode.POSE, "ur_analytic",
+                            tally.candidates, tally.rejected_by_limits, tally.rejected_by_validity,
+                            tally.attempts, tuple(tally.contacts), a.position_error,
+                            a.orientation_error)
+        # Every failure of this query carries these labels; each return fills in the rest.
         base = IkResult(False, None, IkStatus.UNREACHABLE, "", frame=frame, mode=IkMode.POSE,
                         solver="ur_analytic")
         if tally.candidates == 0:
             return replace(base, message=f"pose of {frame!r} out of reach (no closed-form solution): "
-                                         f"position {T[:3, 3].tolist()} in {robot.base_frame!r}")
+                                         f"position {T[:3, 3].tolist()} in {self.robot.base_frame!r}")
         if not cands:
             return replace(base, reason=IkStatus.JOINT_LIMITS,
                            message=f"all {tally.candidates} closed-form solutions for {frame!r} are "
                                    f"outside the joint limits (e.g. {'; '.join(tally.details)})",
                            candidates=tally.candidates, rejected_by_limits=tally.rejected_by_limits)
-        ropts = self._refine if opts is self.options else _refine_options(opts)
-        for q in cands:
-            a = solve_from(robot, q, target, fid, data, IkMode.POSE, ropts, True, "analytic")
-            tally.attempts += 1 if a.iterations else 0
-            if not a.converged:
-                continue
-            ok, detail = _check_validity(validity_fn, a.q)
-            if not ok:
-                tally.rejected_by_validity += 1
-                tally.add_contacts(detail)
-                continue
-            return replace(tally.counts(base), success=True, q=a.q, reason=IkStatus.SUCCESS,
-                           position_error=a.position_error, orientation_error=a.orientation_error)
         if tally.rejected_by_validity:
             return replace(tally.counts(base), reason=IkStatus.COLLISION,
-                           message=_collision_message(frame, tally))
+                           message=collision_message(frame, tally))
         # Only reachable for URDFs far from the ideal UR geometry: hand over to the numeric
         # solver, seeded as usual.
-        return self._solve_numeric(target, frame, fid, seed, validity_fn, IkMode.POSE, None,
+        return self._solve_numeric(target.get(), frame, fid, seed, validity_fn, IkMode.POSE, None,
                                    data, opts)
 
     def _solve_numeric(self, target, frame, fid, seed, validity_fn, mode, rng, data,
                        opts) -> IkResult:
         robot = self.robot
         rng = _rng(rng)
-        tally = _Tally()
+        tally = Tally()
         base = IkResult(False, None, IkStatus.UNREACHABLE, "", frame=frame, mode=mode, solver="numeric")
         best_err = (math.inf, math.inf)
         for a in attempts(robot, target, fid, seed, data, rng, mode, opts):
@@ -323,7 +245,7 @@ class KinematicsSolver:
                     best_err = (a.position_error, a.orientation_error)
                 continue
             tally.candidates += 1
-            ok, detail = _check_validity(validity_fn, a.q)
+            ok, detail = check_validity(validity_fn, a.q)
             if not ok:
                 tally.rejected_by_validity += 1
                 tally.add_contacts(detail)
@@ -332,18 +254,18 @@ class KinematicsSolver:
                            position_error=a.position_error, orientation_error=a.orientation_error)
         if tally.rejected_by_validity:
             return replace(tally.counts(base), reason=IkStatus.COLLISION,
-                           message=_collision_message(frame, tally))
+                           message=collision_message(frame, tally))
         probed = self._probe_without_limits(base, tally, target, fid, seed, validity_fn, rng, data, opts)
         if probed is not None:
             return probed
         if tally.rejected_by_validity:
             return replace(tally.counts(base), reason=IkStatus.COLLISION,
-                           message=_collision_message(frame, tally))
+                           message=collision_message(frame, tally))
         return replace(base, attempts=tally.attempts,
                        message=f"no {mode.value} solution for {frame!r} in {tally.attempts} attempts "
                                f"(smallest error reached: {best_err[0]:.3g} m, {best_err[1]:.3g} rad)")
 
-    def _probe_without_limits(self, base: IkResult, tally: _Tally, target, fid, seed, validity_fn,
+    def _probe_without_limits(self, base: IkResult, tally: Tally, target, fid, seed, validity_fn,
                               rng, data, opts) -> IkResult | None:
         """Nothing converged within the limits: does anything converge without them?
 
@@ -364,7 +286,7 @@ class KinematicsSolver:
                                candidates=tally.candidates + 1, attempts=tally.attempts,
                                rejected_by_limits=1)
             tally.candidates += 1
-            ok, detail = _check_validity(validity_fn, a.q)
+            ok, detail = check_validity(validity_fn, a.q)
             if ok:
                 return replace(base, success=True, q=a.q, reason=IkStatus.SUCCESS,
                                candidates=tally.candidates, attempts=tally.attempts,
@@ -374,18 +296,37 @@ class KinematicsSolver:
         return None
 
 
-def _collision_message(frame: str, tally: _Tally) -> str:
-    n = tally.rejected_by_validity
-    what = f": in collision with {', '.join(tally.contacts)}" if tally.contacts else ""
-    return f"all {n} solution(s) for {frame!r} within limits were rejected as invalid{what}"
-
-
 def _refine_options(opts: NumericIkOptions) -> NumericIkOptions:
     return NumericIkOptions(max_iterations=REFINE_ITERATIONS, max_attempts=1,
                             position_tolerance=opts.position_tolerance,
                             orientation_tolerance=opts.orientation_tolerance,
                             min_damping=opts.min_damping, max_step=opts.max_step,
                             stall_iterations=REFINE_ITERATIONS)
+
+
+def _target(target_pose) -> np.ndarray:
+    """The validated target: the caller's array as is when it passes the quick scalar checks
+    (never modified here), else check_pose's copy (or its error)."""
+    T = quick_pose(target_pose)
+    return T if T is not None else check_pose(target_pose, "target_pose")
+
+
+def _se3(T: np.ndarray) -> pin.SE3:
+    return pin.SE3(T[:3, :3], T[:3, 3])
+
+
+class _LazySE3:
+    """The target as a pin.SE3, built only when a refinement or the numeric solver needs it."""
+
+    __slots__ = ("_T", "_se3")
+
+    def __init__(self, T: np.ndarray):
+        self._T, self._se3 = T, None
+
+    def get(self) -> pin.SE3:
+        if self._se3 is None:
+            self._se3 = _se3(self._T)
+        return self._se3
 
 
 def _rng(rng) -> np.random.Generator:
