@@ -6,9 +6,11 @@ Figures:
       configurations within limits (seeded), seed = a random other configuration for half the
       queries and the home pose for the other half. Success = solution returned and its FK
       matches the pose to 1e-9 m / 1e-9 rad. In-run baseline: PyBullet's
-      calculateInverseKinematics on the same URDF, poses and seeds, interleaved query by query
-      (see PB_TUNED, PB_DEFAULTS; its success: its own FK within 1e-4 m / 1e-3 rad, within
-      limits). The table leads with the ratio ours / PyBullet (medians, same run).
+      calculateInverseKinematics on the same URDF, poses and seeds, in blocks of BLOCK queries
+      that each solver runs in turn (see PB_TUNED, PB_DEFAULTS; its success: its own FK within
+      1e-4 m / 1e-3 rad, within limits). The table leads with the
+      ratio ours / PyBullet (medians, same run); a second pass alternates the two query by
+      query ("cold calls": each evicts the other from the CPU caches).
       Targets: ratio <= 0.1, success 100 %, median <= 100 us (quiet machine).
     * Numerical IK on the Franka Panda (pose, position-only, orientation-only): success rate and
       median time on random reachable targets from random seeds.
@@ -50,6 +52,10 @@ N_IK = 10_000
 #: pose to PB_*_TOL, so the baseline of the ratio is PyBullet given 200 iterations and a 1e-9
 #: threshold, the closest it gets to our 1e-9 answers; the defaults are measured too.
 PB_TUNED = (200, 1e-9)
+#: Queries per block of the main measurement (each solver runs the block in turn), and queries of
+#: the cold-call pass.
+BLOCK = 250
+N_COLD = 2000
 PB_DEFAULTS = (20, 1e-4)
 #: PyBullet's success: its FK within 0.1 mm / 1 mrad of the target (it builds its model in
 #: single-precision-ish steps, about 3e-8 m off Pinocchio at best; 1e-9 would fail it always).
@@ -125,45 +131,71 @@ def _summary(times, ok, n) -> dict:
             "p90_us": percentile(times, 90), "p99_us": percentile(times, 99)}
 
 
+def _timed(fn, queries) -> tuple[list, list]:
+    """(answers, times [us]) of fn(T, seed) on each query, back to back."""
+    clock = time.perf_counter
+    out, times = [], []
+    for T, seed in queries:
+        t0 = clock()
+        out.append(fn(T, seed))
+        times.append((clock() - t0) * 1e6)
+    return out, times
+
+
 def bench_ur_ik():
-    # long: one interleaved measurement loop (ours, then each PyBullet setting, on the same query,
-    # so that load hits all alike) and the success checks of each.
+    # long: the measurement in blocks, the cold-call pass and the success checks of each solver.
     robot, frame = load_ur10()
     solver_for(robot)  # UR detection once, outside the timing
     data = robot.new_data()
     rng = np.random.default_rng(20240611)
     targets = [robot.frame_pose(robot.random_configuration(rng), frame, data) for _ in range(N_IK)]
     seeds = [robot.random_configuration(rng) if i % 2 == 0 else HOME for i in range(N_IK)]
+    queries = list(zip(targets, seeds, strict=True))
     pyb = PyBulletIk(robot, frame)
-    settings = {"tuned": PB_TUNED, "defaults": PB_DEFAULTS}
-    times, ok, max_err = [], 0, 0.0
-    pb_times: dict = {k: [] for k in settings}
-    pb_ok = dict.fromkeys(settings, 0)
-    clock = time.perf_counter
-    for T, seed in zip(targets, seeds, strict=False):
-        t0 = clock()
-        res = solve_ik(robot, T, frame, seed)
-        times.append((clock() - t0) * 1e6)
-        for key, (iters, thr) in settings.items():
-            t0 = clock()
-            q = pyb.solve(T, seed, iters, thr)
-            pb_times[key].append((clock() - t0) * 1e6)
-            dp, dr = pyb.pose_error(q, T)
-            pb_ok[key] += dp <= PB_POSITION_TOL and dr <= PB_ORIENTATION_TOL and robot.within_limits(q)
+    solvers = {"ours": lambda T, seed: solve_ik(robot, T, frame, seed)}
+    for key, (iters, thr) in (("tuned", PB_TUNED), ("defaults", PB_DEFAULTS)):
+        solvers[key] = lambda T, seed, i=iters, t=thr: pyb.solve(T, seed, i, t)
+    answers: dict = {k: [] for k in solvers}
+    times: dict = {k: [] for k in solvers}
+    # Blocks of queries, each solver on the same block in turn: every solver runs warm, and a
+    # change of load during the run hits all of them alike.
+    for start in range(0, N_IK, BLOCK):
+        block = queries[start:start + BLOCK]
+        for key, fn in solvers.items():
+            out, t = _timed(fn, block)
+            answers[key] += out
+            times[key] += t
+    # Cold calls: ours and PyBullet's alternating query by query (each evicts the other from
+    # the caches, as other work between IK calls does in a planner).
+    cold: dict = {"ours": [], "tuned": []}
+    for T, seed in queries[:N_COLD]:
+        for key in cold:
+            cold[key] += _timed(solvers[key], [(T, seed)])[1]
+    ok, max_err = 0, 0.0
+    for res, (T, _) in zip(answers["ours"], queries, strict=True):
         if res.success:
             dp, dr = pose_error(robot, res.q, T, frame, data)
             max_err = max(max_err, dp, dr)
             ok += dp <= 1e-9 and dr <= 1e-9 and robot.within_limits(res.q)
+    base = {}
+    for key, (iters, thr) in (("tuned", PB_TUNED), ("defaults", PB_DEFAULTS)):
+        good = 0
+        for q, (T, _) in zip(answers[key], queries, strict=True):
+            dp, dr = pyb.pose_error(q, T)
+            good += dp <= PB_POSITION_TOL and dr <= PB_ORIENTATION_TOL and robot.within_limits(q)
+        base[key] = {**_summary(times[key], good, N_IK), "max_iterations": iters,
+                     "residual_threshold": thr}
     pyb.close()
-    ours = _summary(times, ok, N_IK)
-    base = {k: {**_summary(pb_times[k], pb_ok[k], N_IK), "max_iterations": settings[k][0],
-                "residual_threshold": settings[k][1]} for k in settings}
+    ours = _summary(times["ours"], ok, N_IK)
+    cold_ours, cold_pb = percentile(cold["ours"], 50), percentile(cold["tuned"], 50)
     return {
-        "urdf": str(robot.urdf_path), "frame": frame, "queries": N_IK,
+        "urdf": str(robot.urdf_path), "frame": frame, "queries": N_IK, "block": BLOCK,
         **ours, "max_pose_error": max_err,
         "ratio_median": ours["median_us"] / base["tuned"]["median_us"],
         "ratio_p90": ours["p90_us"] / base["tuned"]["p90_us"],
         "ratio_median_vs_defaults": ours["median_us"] / base["defaults"]["median_us"],
+        "cold": {"queries": N_COLD, "median_us": cold_ours, "pybullet_median_us": cold_pb,
+                 "ratio_median": cold_ours / cold_pb},
         "pybullet": base,
         "pybullet_success_tolerance": {"position_m": PB_POSITION_TOL,
                                        "orientation_rad": PB_ORIENTATION_TOL},
@@ -286,6 +318,9 @@ def main():
         ("PyBullet defaults median [us] / success",
          f"{defaults['median_us']:.1f} / {defaults['success_rate']:.4f}", None),
         ("UR10 IK p99 [us]", ur["p99_us"], None),
+        ("cold calls: ratio ours / PyBullet, median", ur["cold"]["ratio_median"], None),
+        ("cold calls: median [us] ours / PyBullet",
+         f"{ur['cold']['median_us']:.1f} / {ur['cold']['pybullet_median_us']:.1f}", None),
         ("UR10 IK max pose error", ur["max_pose_error"], "<= 1e-9"),
         ("load average (1 min) at the end", figures["load_average"], None),
     ]
