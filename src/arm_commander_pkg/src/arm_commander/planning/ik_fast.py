@@ -22,6 +22,7 @@ import pinocchio as pin
 
 from arm_commander.planning.ik_ur import joint_variant
 
+PI = math.pi
 TWO_PI = 2.0 * math.pi
 
 #: check_transform projects a rotation block that is off orthonormal by more than 1e-12 onto the
@@ -69,7 +70,9 @@ def ranked_candidates(raw: Sequence[Sequence[float]], seed: Sequence[float],
     Same result as ik_ur.nearest_equivalents followed by a stable sort on the squared distance.
     """
     # long: the six joints unrolled (this is the costliest step of a closed-form query; a loop
-    # over joints costs twice as much); the one-joint rule is ik_ur.joint_variant.
+    # over joints costs twice as much); the one-joint rule is ik_ur.joint_variant. The seed's
+    # variant is v + 2π floor((s - v + π) / 2π): round((s - v) / 2π) without a call (the two
+    # differ only where both variants are exactly π from the seed).
     s0, s1, s2, s3, s4, s5 = seed
     l0, l1, l2, l3, l4, l5 = lower
     h0, h1, h2, h3, h4, h5 = upper
@@ -77,12 +80,12 @@ def ranked_candidates(raw: Sequence[Sequence[float]], seed: Sequence[float],
     rejected: list[int] = []
     for index, sol in enumerate(raw):
         v0, v1, v2, v3, v4, v5 = sol
-        x0 = v0 + round((s0 - v0) / TWO_PI) * TWO_PI
-        x1 = v1 + round((s1 - v1) / TWO_PI) * TWO_PI
-        x2 = v2 + round((s2 - v2) / TWO_PI) * TWO_PI
-        x3 = v3 + round((s3 - v3) / TWO_PI) * TWO_PI
-        x4 = v4 + round((s4 - v4) / TWO_PI) * TWO_PI
-        x5 = v5 + round((s5 - v5) / TWO_PI) * TWO_PI
+        x0 = v0 + (s0 - v0 + PI) // TWO_PI * TWO_PI
+        x1 = v1 + (s1 - v1 + PI) // TWO_PI * TWO_PI
+        x2 = v2 + (s2 - v2 + PI) // TWO_PI * TWO_PI
+        x3 = v3 + (s3 - v3 + PI) // TWO_PI * TWO_PI
+        x4 = v4 + (s4 - v4 + PI) // TWO_PI * TWO_PI
+        x5 = v5 + (s5 - v5 + PI) // TWO_PI * TWO_PI
         # Most seed-nearest variants are within the limits; the others (a few per query, for
         # seeds near the ±2π limits of a UR) take the general one-joint rule.
         y0 = x0 if l0 <= x0 <= h0 else joint_variant(v0, s0, l0, h0, tol)

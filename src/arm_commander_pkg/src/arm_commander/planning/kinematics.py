@@ -12,7 +12,9 @@ Solvers: for UR-type arms (detected once per RobotModel, see ik_ur) full-pose go
 rigidly attached to the last joint use the closed form (up to 8 solutions, each shifted by 2π
 per joint to the variant nearest the seed within limits), ranked by distance to the seed and
 refined by a few Newton steps only as far as needed; every other case uses the numerical
-solver of ik_numeric (seed first, then random restarts).
+solver of ik_numeric (seed first, then random restarts). Inputs are validated once, at this
+API; the closed-form path after that runs on plain floats (ik_fast), since at ~50 us a query
+numpy's per-call overhead on tiny arrays was most of its cost. Results: ik_result.
 
 A ``validity_fn(q)`` returns ``True``/``False``, or ``(valid, detail)`` where detail is a string
 or a sequence of names (e.g. the colliding bodies), or an object with ``valid`` and
