@@ -56,6 +56,23 @@ def test_ranked_candidates_equal_the_vectorised_shifts_and_sort(ur10, limits):
         assert rejected_seen > 0  # the narrow limits did exercise the rejection path
 
 
+def test_ranked_candidates_on_the_limit_tolerance_band_and_far_seeds():
+    lower, upper = [-1.0, -3.0, -6.0, -0.2, 0.0, -math.pi], [1.0, 3.0, 6.0, 0.2, 2.0, math.pi]
+    rng = np.random.default_rng(8)
+    raws = [[-1.0 - 5e-10, 3.0 + 5e-10, 6.0 + 2 * math.pi, 0.2 + 5e-10, 2.0 + 4 * math.pi, -math.pi],
+            [0.0, 0.0, 0.0, 0.2 + 2e-9, 0.0, 0.0]]  # in the 1e-9 band (clipped); beyond it
+    # (the first row's last joint is exactly π from a zero seed: the tie goes as numpy's round)
+    raws += rng.uniform(-20.0, 20.0, (200, 6)).tolist()
+    # seeds: inside, far outside, on the limits, and one 2π below the band (so the seed's
+    # variant of the first row is 2π below it, and the shift back must land in the band)
+    for seed in ([0.0] * 6, [20.0, -20.0, 15.0, -30.0, 9.0, 40.0], [-1.0, 3.0, 6.0, 0.2, 0.0, math.pi],
+                 [-1.0 - 2 * math.pi, 3.0 + 2 * math.pi, 0.0, 0.2 + 2 * math.pi, 0.0, 0.0]):
+        good, rejected = ranked_candidates(raws, seed, lower, upper)
+        expected, expected_rejected = reference_ranking(raws, seed, lower, upper)
+        assert rejected == expected_rejected and 0 < len(rejected) < len(raws)
+        assert np.max(np.abs(np.array(good) - expected)) <= 1e-12
+
+
 def test_quick_pose_accepts_exact_poses_only(ur10):
     T = ur10.frame_pose(np.array([0.3, -1.2, 1.1, -0.4, 1.3, 0.2]))
     assert quick_pose(T) is T

@@ -20,9 +20,6 @@ from typing import Sequence
 import numpy as np
 import pinocchio as pin
 
-from arm_commander.planning.ik_ur import joint_variant
-
-PI = math.pi
 TWO_PI = 2.0 * math.pi
 
 #: check_transform projects a rotation block that is off orthonormal by more than 1e-12 onto the
@@ -70,9 +67,8 @@ def ranked_candidates(raw: Sequence[Sequence[float]], seed: Sequence[float],
     Same result as ik_ur.nearest_equivalents followed by a stable sort on the squared distance.
     """
     # long: the six joints unrolled (this is the costliest step of a closed-form query; a loop
-    # over joints costs twice as much); the one-joint rule is ik_ur.joint_variant. The seed's
-    # variant is v + 2π floor((s - v + π) / 2π): round((s - v) / 2π) without a call (the two
-    # differ only where both variants are exactly π from the seed).
+    # over joints costs twice as much). round(), not floor(. + 1/2): a value exactly π from the
+    # seed (a pose with a clean half turn, a seed of 0) must take the variant the old code took.
     s0, s1, s2, s3, s4, s5 = seed
     l0, l1, l2, l3, l4, l5 = lower
     h0, h1, h2, h3, h4, h5 = upper
@@ -80,20 +76,20 @@ def ranked_candidates(raw: Sequence[Sequence[float]], seed: Sequence[float],
     rejected: list[int] = []
     for index, sol in enumerate(raw):
         v0, v1, v2, v3, v4, v5 = sol
-        x0 = v0 + (s0 - v0 + PI) // TWO_PI * TWO_PI
-        x1 = v1 + (s1 - v1 + PI) // TWO_PI * TWO_PI
-        x2 = v2 + (s2 - v2 + PI) // TWO_PI * TWO_PI
-        x3 = v3 + (s3 - v3 + PI) // TWO_PI * TWO_PI
-        x4 = v4 + (s4 - v4 + PI) // TWO_PI * TWO_PI
-        x5 = v5 + (s5 - v5 + PI) // TWO_PI * TWO_PI
+        x0 = v0 + round((s0 - v0) / TWO_PI) * TWO_PI
+        x1 = v1 + round((s1 - v1) / TWO_PI) * TWO_PI
+        x2 = v2 + round((s2 - v2) / TWO_PI) * TWO_PI
+        x3 = v3 + round((s3 - v3) / TWO_PI) * TWO_PI
+        x4 = v4 + round((s4 - v4) / TWO_PI) * TWO_PI
+        x5 = v5 + round((s5 - v5) / TWO_PI) * TWO_PI
         # Most seed-nearest variants are within the limits; the others (a few per query, for
-        # seeds near the ±2π limits of a UR) take the general one-joint rule.
-        y0 = x0 if l0 <= x0 <= h0 else joint_variant(v0, s0, l0, h0, tol)
-        y1 = x1 if l1 <= x1 <= h1 else joint_variant(v1, s1, l1, h1, tol)
-        y2 = x2 if l2 <= x2 <= h2 else joint_variant(v2, s2, l2, h2, tol)
-        y3 = x3 if l3 <= x3 <= h3 else joint_variant(v3, s3, l3, h3, tol)
-        y4 = x4 if l4 <= x4 <= h4 else joint_variant(v4, s4, l4, h4, tol)
-        y5 = x5 if l5 <= x5 <= h5 else joint_variant(v5, s5, l5, h5, tol)
+        # seeds near the ±2π limits of a UR) are shifted to the nearest limit's side.
+        y0 = x0 if l0 <= x0 <= h0 else _into_limits(x0, l0, h0, tol)
+        y1 = x1 if l1 <= x1 <= h1 else _into_limits(x1, l1, h1, tol)
+        y2 = x2 if l2 <= x2 <= h2 else _into_limits(x2, l2, h2, tol)
+        y3 = x3 if l3 <= x3 <= h3 else _into_limits(x3, l3, h3, tol)
+        y4 = x4 if l4 <= x4 <= h4 else _into_limits(x4, l4, h4, tol)
+        y5 = x5 if l5 <= x5 <= h5 else _into_limits(x5, l5, h5, tol)
         if y0 is None or y1 is None or y2 is None or y3 is None or y4 is None or y5 is None:
             rejected.append(index)
             continue
@@ -102,6 +98,24 @@ def ranked_candidates(raw: Sequence[Sequence[float]], seed: Sequence[float],
                      [y0, y1, y2, y3, y4, y5]))
     good.sort()  # (distance, index): stable for equal distances; lists are never compared
     return [q for _, _, q in good], rejected
+
+
+def _into_limits(x: float, lo: float, hi: float, tol: float) -> float | None:
+    """The variant x + 2πm within [lo - tol, hi + tol] nearest x, clipped onto [lo, hi], or None.
+
+    For x = the variant nearest the seed this is ik_ur.nearest_equivalent's rule for one joint:
+    the shift k toward the seed clamped to the feasible range [kmin, kmax] is kmin when x lies
+    below the range, kmax above it.
+    """
+    if x < lo - tol:
+        x += math.ceil((lo - tol - x) / TWO_PI) * TWO_PI
+        if x > hi + tol:
+            return None
+    elif x > hi + tol:
+        x -= math.ceil((x - hi - tol) / TWO_PI) * TWO_PI
+        if x < lo - tol:
+            return None
+    return lo if x < lo else (hi if x > hi else x)
 
 
 def pose_errors(model: pin.Model, data: pin.Data, q: np.ndarray, frame_id: int,

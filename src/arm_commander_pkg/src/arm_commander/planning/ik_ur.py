@@ -340,25 +340,17 @@ def nearest_equivalent(q: list[float], seed: list[float], lower: list[float],
     computed at a limit land there up to rounding).
     """
     out = []
+    floor, ceil = math.floor, math.ceil
     for v, s, lo, hi in zip(q, seed, lower, upper, strict=False):
-        x = joint_variant(v, s, lo, hi, tol)
-        if x is None:
+        k = round((s - v) / TWO_PI)
+        kmin = ceil((lo - tol - v) / TWO_PI)
+        kmax = floor((hi + tol - v) / TWO_PI)
+        if kmin > kmax:
             return None
-        out.append(x)
+        k = kmin if k < kmin else (kmax if k > kmax else k)
+        x = v + k * TWO_PI
+        out.append(lo if x < lo else (hi if x > hi else x))
     return out
-
-
-def joint_variant(v: float, s: float, lo: float, hi: float, tol: float = 1e-9) -> float | None:
-    """The value v + 2πk nearest ``s`` within [lo - tol, hi + tol], clipped onto [lo, hi]; None
-    when no k puts it there (the one-joint rule of :func:`nearest_equivalent`)."""
-    k = round((s - v) / TWO_PI)
-    kmin = math.ceil((lo - tol - v) / TWO_PI)
-    kmax = math.floor((hi + tol - v) / TWO_PI)
-    if kmin > kmax:
-        return None
-    k = kmin if k < kmin else (kmax if k > kmax else k)
-    x = v + k * TWO_PI
-    return lo if x < lo else (hi if x > hi else x)
 
 
 def nearest_equivalents(solutions: np.ndarray, seed: np.ndarray, lower: np.ndarray,
