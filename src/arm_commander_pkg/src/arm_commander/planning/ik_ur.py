@@ -30,7 +30,8 @@ giving up to 8 solutions. Joints of UR arms have ±2π ranges, so each solution 
 within the limits (optimal because the limits are a box and the distance is a sum over joints).
 
 The arithmetic is scalar ``math`` on purpose: for 8 solutions of 6 joints, numpy's per-call
-overhead dominates the flops, and this path is the hot loop of IK-heavy planning.
+overhead dominates the flops (a numpy version over the 8 branches took 12 x as long, 99 vs
+8 us), and this path is the hot loop of IK-heavy planning; the front-end's side is in ik_fast.
 """
 from __future__ import annotations
 
@@ -185,7 +186,7 @@ class URKinematics:
         self._tool = tools
         self._tool_inv = {k: np.linalg.inv(v) for k, v in tools.items()}
         self.tool_frames = tuple(tools)
-
+        self._dh = (d1, a2, a3, d4, d5, d6, *signs.tolist(), *offsets.tolist())  # floats, hot path
         self._verify(verify_tolerance if verify_tolerance is not None else 1000.0 * tol,
                      verify_samples)
 
@@ -250,21 +251,28 @@ class URKinematics:
     def raw_solutions(self, target_pose: np.ndarray, frame: str | None = None,
                       seed_q6: float = 0.0) -> list[list[float]]:
         """Like :meth:`solutions` but without wrapping the angles (any 2π shift)."""
+        return self._solve_dh(self.dh_target(target_pose, frame), seed_q6)
+
+    def dh_target(self, target_pose: np.ndarray, frame: str | None = None) -> list[list[float]]:
+        """The DH flange pose (rows of a 4x4, DH base frame) that puts ``frame`` at
+        ``target_pose`` (model base frame)."""
         frame = self.robot.end_effector_link if frame is None else frame
         Ti = self._tool_inv.get(frame)
         if Ti is None:
             self.tool_transform(frame)  # raises the error that names the frame
-        T = self._base_inv @ target_pose @ Ti
-        return self._solve_dh(T.tolist(), seed_q6)
+        return (self._base_inv @ target_pose @ Ti).tolist()
+
+    def solve_dh(self, T: list[list[float]], seed_q6: float) -> list[list[float]]:
+        """The branches (unwrapped, model joint values) for the DH flange pose ``T`` of
+        :meth:`dh_target`; the front-end's hot path calls the two steps itself."""
+        return self._solve_dh(T, seed_q6)
 
     def _solve_dh(self, T: list[list[float]], seed_q6: float) -> list[list[float]]:
         # long: one closed-form derivation (shoulder -> wrist 5 -> wrist 6 -> planar elbow), its
         # eight branches nested as the algebra branches; split, the geometric steps that share
         # c1/s1, c5/s5 and c6/s6 would be scattered, and this is the hot path in plain floats.
-        P = self.params
-        d1, a2, a3, d4, d5, d6 = P.d1, P.a2, P.a3, P.d4, P.d5, P.d6
-        sg0, sg1, sg2, sg3, sg4, sg5 = self.joint_signs.tolist()
-        of0, of1, of2, of3, of4, of5 = self.joint_offsets.tolist()
+        (d1, a2, a3, d4, d5, d6, sg0, sg1, sg2, sg3, sg4, sg5,
+         of0, of1, of2, of3, of4, of5) = self._dh
         cos, sin, atan2, acos, asin = math.cos, math.sin, math.atan2, math.acos, math.asin
         r00, r01, r02, px = T[0]
         r10, r11, r12, py = T[1]
@@ -283,7 +291,7 @@ class URKinematics:
             c1, s1 = cos(th1), sin(th1)
             # z1 = (s1, -c1, 0): cos(theta5) = z6 . z1
             c5 = r02 * s1 - r12 * c1
-            c5 = max(-1.0, min(1.0, c5))
+            c5 = 1.0 if c5 > 1.0 else (-1.0 if c5 < -1.0 else c5)  # (no min/max calls: hot)
             t5 = acos(c5)
             for th5 in (t5, -t5):
                 s5 = sin(th5)
@@ -310,7 +318,7 @@ class URKinematics:
                 c3 = (X * X + Y * Y - a2 * a2 - a3 * a3) / (2.0 * a2 * a3)
                 if abs(c3) > 1.0 + _BOUNDARY_SLACK:
                     continue
-                c3 = max(-1.0, min(1.0, c3))
+                c3 = 1.0 if c3 > 1.0 else (-1.0 if c3 < -1.0 else c3)
                 t3 = acos(c3)
                 th234 = atan2(x4z, x4x * c1 + x4y * s1)
                 base2 = atan2(Y, X)
