@@ -250,3 +250,28 @@ def test_an_arm_without_a_state_blocks_and_a_new_reservation_replaces_the_old(mo
     # One motion at a time per arm: a reservation a failed release left behind is replaced.
     second = ws.reserve("arm1", np.linspace(TUCKED, REACH, 5))
     assert ws.reservations("arm1") == (second.id,) and first.id != second.id
+
+
+def test_a_margin_grows_the_reserved_spheres_and_stream_zones_use_it(models):
+    from arm_commander.moves.shared_moves import StreamZone, WorkspaceGate
+    ws = _workspace(models)
+    gap = ws.min_distance()[0]
+    at = TUCKED[None, :]
+    ws.release("arm1", ws.reserve("arm1", at, margin=gap - ws.padding - 0.05).id)   # fits
+    with pytest.raises(WorkspaceConflict, match="arm 'arm2'"):
+        ws.reserve("arm1", at, margin=gap)                                         # grown into arm2
+    for bad in (float("nan"), -0.1, 2.5):
+        with pytest.raises(InvalidInputError, match="margin"):
+            ws.reserve("arm1", at, margin=bad)
+    assert ws.reservations("arm1") == ()
+    # A stream zone with the sphere model: one grown configuration, as wide as the star it stands for.
+    zone = StreamZone(WorkspaceGate(ws, "arm1", sphere_model=models["arm1"]), span=0.1)
+    margin = zone._margin(TUCKED)
+    assert 0.05 < margin < 0.3
+    assert zone.begin(TUCKED) == "" and len(ws.reservations("arm1")) == 1
+    assert zone.check(TUCKED + 0.02) == ""            # inside the inner half: no renewal
+    first = ws.reservations("arm1")
+    assert zone.check(TUCKED + 0.07) == ""            # outside the inner half, inside the zone: renewed in a thread
+    zone.end()
+    assert ws.reservations("arm1") == ()
+    assert first != ()

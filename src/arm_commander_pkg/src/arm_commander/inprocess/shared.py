@@ -17,10 +17,11 @@ def join_workspace(core: Any, workspace: Any, arm_name: Optional[str], wait_time
     (a SharedWorkspace or its ROS client) as ``arm_name`` (default: the robot config's
     ``robot_name``); a blocked move waits ``wait_timeout`` robot seconds, then fails naming the arm."""
     arm = arm_name if arm_name is not None else core.robot_config.robot_name
-    gate = WorkspaceGate(workspace, arm, wait_timeout)
     robot = core.move_group.robot
+    model = SphereModel.from_robot(robot)
+    gate = WorkspaceGate(workspace, arm, wait_timeout, sphere_model=model)
     if arm not in workspace.arms():
-        workspace.register(arm, SphereModel.from_robot(robot))
+        workspace.register(arm, model)
     core.joint_states.add_listener(StateFeed(workspace, arm, robot.joint_names))
     return gate
 

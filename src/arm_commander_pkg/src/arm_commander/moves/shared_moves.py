@@ -46,6 +46,7 @@ class WorkspaceGate:
     arm: str
     wait_timeout: float = 60.0
     poll: float = 0.25
+    sphere_model: Any = None    # the arm's SphereModel: its stream zones are grown spheres, not sweeps
 
     def __post_init__(self) -> None:
         check_name(self.arm, "arm_name")
@@ -118,8 +119,10 @@ class WorkspaceGate:
 class StreamZone:
     """What a velocity-streamed motion (servo, track) reserves in a shared workspace.
 
-    A streamed motion has no plan to reserve, so it reserves a *zone*: the sweep of the arm
-    through a star of configurations around where it is (each joint ``span`` rad either way). It
+    A streamed motion has no plan to reserve, so it reserves a *zone*: the arm's spheres where it
+    is, each grown by the farthest any sphere moves when a joint turns ``span`` rad either way
+    (with the gate's sphere model; without one, the sweep of the arm through that star of
+    configurations, dearer to check). It
     is reserved before the stream starts (`begin`: refused, the session does not start, naming
     the other arm) and renewed around the arm as it moves (`check`, with each configuration the
     stream is about to reach, the servo's look-ahead); `end` releases it. While it holds, the
@@ -152,10 +155,20 @@ class StreamZone:
                 steps += [corner, q]
         return np.array(steps)
 
+    def _margin(self, q: np.ndarray) -> float:
+        """How far any sphere of the arm moves over the star around ``q`` [m]."""
+        model = self.gate.sphere_model
+        moved = model.centres_many(self._star(q)) - model.centres(q)[None, :, :]
+        return float(np.linalg.norm(moved, axis=2).max())
+
     def _reserve(self, q: np.ndarray) -> str:
         """Reserve around ``q`` (in any thread); why not ("")."""
+        workspace, arm = self.gate.workspace, self.gate.arm
         try:
-            reservation_id = self.gate.workspace.reserve(self.gate.arm, self._star(q)).id
+            if self.gate.sphere_model is not None:
+                reservation_id = workspace.reserve(arm, q[None, :], margin=self._margin(q)).id
+            else:
+                reservation_id = workspace.reserve(arm, self._star(q)).id
         except WorkspaceConflict as exc:
             why = f"blocked by arm {exc.blocking_arm!r}: {exc}"
         except Exception as exc:  # the arbiter gone or slow: the stream must not go on unguarded

@@ -39,7 +39,10 @@ from arm_commander.planning.collision.shapes import Sphere, WorldBody
 from arm_commander.planning.errors import InvalidInputError, UnknownNameError
 from arm_commander.validation.checks import check_name, finite_float, short_repr
 
-__all__ = ["SharedWorkspace", "Reservation", "WorkspaceConflict", "decimate_spheres", "min_gap"]
+__all__ = ["SharedWorkspace", "Reservation", "WorkspaceConflict", "decimate_spheres", "min_gap", "MAX_MARGIN"]
+
+#: The largest growth of a reservation's spheres [m] (a zone wider than this is a mistake).
+MAX_MARGIN = 2.0
 
 
 class WorkspaceConflict(Exception):
@@ -266,11 +269,14 @@ class SharedWorkspace:
         radii = np.broadcast_to(model.radii + self.sweep_step / 2.0, C.shape[:2]).reshape(-1)
         return C.reshape(-1, 3), radii
 
-    def reserve(self, arm: str, path_q) -> Reservation:
-        """Reserve the motion through configurations ``path_q`` (m, nq), or raise
-        :class:`WorkspaceConflict` naming the closest other arm, or an other arm whose state is not
-        known yet (nothing reserved then). The arm's earlier reservations are dropped (one motion
-        at a time)."""
+    def reserve(self, arm: str, path_q, margin: float = 0.0) -> Reservation:
+        """Reserve the motion through configurations ``path_q`` (m, nq), every swept sphere grown
+        by ``margin`` [m] (a zone around a streamed motion), or raise :class:`WorkspaceConflict`
+        naming the closest other arm, or an other arm whose state is not known yet (nothing
+        reserved then). The arm's earlier reservations are dropped (one motion at a time)."""
+        margin = finite_float(margin, f"reserve {arm!r}: margin", non_negative=True, error=InvalidInputError)
+        if margin > MAX_MARGIN:
+            raise InvalidInputError(f"reserve {arm!r}: margin {margin:g} m is over {MAX_MARGIN:g} m")
         with self._cond:
             model = self._arm(arm).model
         Q = np.asarray(path_q, dtype=float)
@@ -278,6 +284,7 @@ class SharedWorkspace:
             raise InvalidInputError(f"reserve {arm!r}: path_q must be a finite (m, {model.robot.nq}) array "
                                     f"with m >= 1, got {short_repr(path_q)}")
         centres, radii = self._sweep(model, Q)
+        radii = radii + margin
         with self._cond:
             own = self._arm(arm)
             for other, entry in self._arms.items():

@@ -170,7 +170,7 @@ class WorkspaceArbiter:
         Q = np.stack([joint_vector(traj.joint_names, p.positions, self.joints[arm], f"trajectory point {i}")
                       for i, p in enumerate(traj.points)])
         try:
-            res = self.ws.reserve(arm, Q)
+            res = self.ws.reserve(arm, Q, margin=float(req.margin))
         except WorkspaceConflict as exc:
             return ReserveMotionResponse(granted=False, blocking_arm=exc.blocking_arm, distance=exc.distance,
                                          message=str(exc))

@@ -11,7 +11,7 @@ Every call is bounded (``timeout`` wall seconds); an arbiter that does not answe
 from __future__ import annotations
 
 import threading
-from typing import List, Optional, Sequence, Tuple
+from typing import Any, List, Optional, Sequence, Tuple
 
 import numpy as np
 import rospy
@@ -84,11 +84,11 @@ class WorkspaceClient:
                 self._version = int(resp.version)
         return bodies
 
-    def reserve(self, arm: str, path_q) -> Reservation:
+    def reserve(self, arm: str, path_q, margin: float = 0.0) -> Reservation:
         Q = np.asarray(path_q, dtype=float)
         traj = JointTrajectory(joint_names=list(self.joint_names),
                                points=[JointTrajectoryPoint(positions=list(q)) for q in Q])
-        resp = self._call(self._reserve, "reserve", arm, traj)
+        resp = self._call(self._reserve, "reserve", arm, traj, float(margin))
         if resp.granted:
             return Reservation(resp.reservation_id, arm, np.zeros((0, 3)), np.zeros(0))
         if resp.blocking_arm:
@@ -122,7 +122,10 @@ class WorkspaceClient:
             proxy.close()
 
 
-def workspace_gate(namespace: str, arm: str, joint_names: Sequence[str], wait_timeout: float) -> WorkspaceGate:
+def workspace_gate(namespace: str, arm: str, joint_names: Sequence[str], wait_timeout: float,
+                   sphere_model: Any = None) -> WorkspaceGate:
     """The move pipeline's gate for arm ``arm`` through the arbiter ``namespace`` (a name relative
-    to the node's namespace, as ROS resolves it)."""
-    return WorkspaceGate(WorkspaceClient(rospy.resolve_name(namespace), joint_names), arm, wait_timeout)
+    to the node's namespace, as ROS resolves it); ``sphere_model``: the arm's (its stream zones'
+    margins)."""
+    return WorkspaceGate(WorkspaceClient(rospy.resolve_name(namespace), joint_names), arm, wait_timeout,
+                         sphere_model=sphere_model)

@@ -277,8 +277,9 @@ class CommanderNode:
                                           self.move.abort_all)
         self.move.context.not_ready = self.liveness.not_ready
         if p.shared_workspace:   # the other arms are obstacles; planned motions are reserved there
+            from arm_commander.planning.arm_spheres import SphereModel
             gate = workspace_gate(p.shared_workspace, p.arm_name or self.robot_name, group.robot.joint_names,
-                                  p.workspace_wait)
+                                  p.workspace_wait, sphere_model=SphereModel.from_robot(group.robot))
             self.move.context.workspace = gate
             self.servo.zone_factory = gate.stream_zone   # servo / track reserve a zone moving with the arm
         self.move.clock_watch = self.liveness.clock
