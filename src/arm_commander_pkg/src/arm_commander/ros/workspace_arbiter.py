@@ -174,8 +174,14 @@ class WorkspaceArbiter:
         except WorkspaceConflict as exc:
             return ReserveMotionResponse(granted=False, blocking_arm=exc.blocking_arm, distance=exc.distance,
                                          message=str(exc))
+        # The new reservation replaced the arm's earlier ones (one motion at a time; a stream zone
+        # renews itself so): forget them, or the owner watchdog would track them for ever.
+        current = set(self.ws.reservations(arm))
         with self._lock:
+            replaced = [rid for rid, a in self._held.items() if a == arm and rid not in current]
             self._held[res.id] = arm
+        for rid in replaced:
+            self._forget(rid)
         owner = str((getattr(req, "_connection_header", None) or {}).get("callerid", ""))
         self._owners.track(res.id, owner)
         return ReserveMotionResponse(granted=True, reservation_id=res.id, message=f"{arm}: reserved {res.id}")

@@ -38,6 +38,7 @@ class WorkspaceClient:
         self._cond = threading.Condition()
         self._version = 0
         self._arms: set = set()
+        self._found: set = set()      # the services found once (looked up again after a failure)
         self._reserve = rospy.ServiceProxy(f"{ns}/reserve", ReserveMotion)
         self._release = rospy.ServiceProxy(f"{ns}/release", ReleaseMotion)
         self._obstacles = rospy.ServiceProxy(f"{ns}/obstacles", GetWorkspaceObstacles)
@@ -61,11 +62,15 @@ class WorkspaceClient:
     # ------------------------------------------------------------------ calls
     def _call(self, proxy, what: str, *args):
         try:
-            proxy.wait_for_service(self.timeout)
+            # Looking the service up costs a master call and a connection: once, until a call fails.
+            if what not in self._found:
+                proxy.wait_for_service(self.timeout)
+                self._found.add(what)
             # rospy's call itself has no timeout: a hung arbiter must not hang the move thread
             # (nor the release at the end of every move).
             return bounded(lambda: proxy(*args), self.timeout, f"the arbiter's {what} service")
         except (rospy.ROSException, rospy.ServiceException, CallTimeout) as exc:
+            self._found.discard(what)
             raise RuntimeError(f"workspace arbiter {self.namespace}: {what} failed: {exc}") from None
 
     def obstacles_for(self, arm: str) -> List[WorldBody]:
