@@ -30,7 +30,7 @@ __all__ = ["WorkspaceClient", "workspace_gate"]
 class WorkspaceClient:
     """SharedWorkspace's interface over the arbiter ``namespace`` (e.g. ``/workspace_arbiter``)."""
 
-    def __init__(self, namespace: str, joint_names: Sequence[str], timeout: float = 5.0) -> None:
+    def __init__(self, namespace: str, joint_names: Sequence[str], timeout: float = 10.0) -> None:
         ns = namespace.rstrip("/")
         self.namespace = ns
         self.joint_names = tuple(joint_names)
