@@ -1,6 +1,6 @@
 """One world of several cells: `compose_cells` and the cell factory ``arm_commander.cell.compose:cell_description``.
 
-A work cell where two applications stand side by side (a tank at one arm, a conveyor at another)
+A work cell where two applications stand side by side (a fixture at one arm, a belt at another)
 is the union of their descriptions, each made by its own factory: every frame, object, sim
 plug-in and extra of every part, under the one root. Nothing is moved: each part places its own
 frames in the root frame (its config says where). Names must not clash across parts (a frame,
@@ -10,8 +10,8 @@ part's objects that another part has too (the floor).
 The factory's argument is the path of a composition YAML::
 
     parts:
-      - cell: pickplace.cell:cell_description      # a 'module:function' factory or a description YAML
-        arg: pickplace_cell.yaml#ur10_suction      # the factory's argument; a relative YAML path in it
+      - cell: belt_app.cell:cell_description       # a 'module:function' factory or a description YAML
+        arg: belt_cell.yaml#ur10_suction           # the factory's argument; a relative YAML path in it
                                                    # is relative to this file
         exclude: [floor]                           # objects of this part left out (each must exist)
       - cell: other.cell:cell_description

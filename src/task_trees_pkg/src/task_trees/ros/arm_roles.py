@@ -1,6 +1,6 @@
 """An arm's application part of a multi-arm mission: `ArmRole`.
 
-A cell may hold arms of different applications (one imaging a tank, one picking from a belt).
+A cell may hold arms of different applications (one imaging a fixture, one picking from a belt).
 `task_trees.ros.multi_mission.MultiArmMissionRunner` runs them all; what is one application's,
 for its arm, is that application's `ArmRole`: what watches the arm, what the arm needs before its
 first task, what each task adds to the arm's summary, which checks make the mission fail, and
