@@ -38,6 +38,8 @@
   <arg name="snapshot_dir" default="" doc="where tree snapshots (dot, png, ascii, table) go; empty: none"/>
   <arg name="snapshot_at_start" default="true"/>
   <arg name="snapshot_png" default="true"/>
+  <arg name="snapshot_max_width" default="2000"
+       doc="widest tree PNG in px: the tree is cut into parts that fit (plus the whole tree as SVG, an html index); 0: one PNG"/>
   <arg name="introspection_rate" default="2.0"/>
   <arg name="monitor_rate" default="20.0"/>
   <arg name="stop_timeout" default="5.0"/>
@@ -61,6 +63,7 @@
       <param name="snapshot_dir" value="$(arg snapshot_dir)"/>
       <param name="snapshot_at_start" value="$(arg snapshot_at_start)"/>
       <param name="snapshot_png" value="$(arg snapshot_png)"/>
+      <param name="snapshot_max_width" value="$(arg snapshot_max_width)"/>
       <param name="introspection_rate" value="$(arg introspection_rate)"/>
       <param name="monitor_rate" value="$(arg monitor_rate)"/>
       <param name="stop_timeout" value="$(arg stop_timeout)"/>

@@ -1,21 +1,30 @@
-"""Pictures of the CGRAS tree from the code: ``python -m cgras.tree_picture OUT_DIR``.
+"""Pictures of the CGRAS tree from the code: ``python -m cgras.tree_picture OUT_DIR [MAX_WIDTH]``.
 
-Writes ``cgras_tree.dot`` (and ``cgras_tree.png`` when Graphviz is installed), the tabulated view
-``cgras_tree.md`` (report 5.5) and ``cgras_tree.txt``. The tree is built over a commander-shaped
-real GeneralCommander over the in-process core (no ROS); nothing is ticked, nothing moves.
+Writes, as the task server's snapshot does (task_trees.views.display.snapshot): ``cgras_tree.dot``
+and ``cgras_tree.svg`` (the whole tree), ``cgras_tree.png`` (the top of the tree) and
+``cgras_tree.partNN.<node>.png``/``.svg`` (the other parts, each at most MAX_WIDTH px wide,
+default 2000), ``cgras_tree.html`` (the parts and the table), ``cgras_tree.md`` (links and the
+tabulated view, report 5.5) and ``cgras_tree.txt`` (the ascii tree). Without Graphviz only the
+dot, ascii and table files. The tree is built over a real GeneralCommander over the in-process
+core (no ROS); nothing is ticked, nothing moves.
 """
 from __future__ import annotations
 
 import os
+import shutil
 import sys
 
+import py_trees
+
 from cgras.tree import build_cgras_manager
-from task_trees.views import display, tabulate
+from task_trees.views import display
+
+NAME = "cgras_tree"
+MAX_WIDTH = 2000
 
 
-def write_pictures(out_dir: str) -> list:
-    """Build the tree and write its views into `out_dir`; the paths written."""
-    os.makedirs(out_dir, exist_ok=True)
+def build_root(out_dir: str) -> py_trees.behaviour.Behaviour:
+    """The CGRAS tree's root, built over the in-process core (shut down before returning)."""
     from arm_commander.api.general_commander import GeneralCommander
     from arm_commander.inprocess.core import InProcessCore
     from cgras.cell import cell_description
@@ -23,30 +32,27 @@ def write_pictures(out_dir: str) -> list:
     try:
         manager = build_cgras_manager(GeneralCommander(core), None, output_dir=os.path.join(out_dir, "images"),
                                       name="cgras_picture", idle_timeout=300.0)
-        root = manager.build().root
+        return manager.build().root
     finally:
         core.shutdown()
-    written = []
-    dot = display.dot_text(root)
-    for name, text in (("cgras_tree.dot", dot), ("cgras_tree.md", tabulate.as_markdown(root)),
-                       ("cgras_tree.txt", tabulate.as_text(root))):
-        path = os.path.join(out_dir, name)
-        with open(path, "w", encoding="utf-8") as f:
-            f.write(text)
-        written.append(path)
-    try:
-        written.append(display.render_png(dot, os.path.join(out_dir, "cgras_tree.png")))
-    except Exception as exc:  # noqa: BLE001 - Graphviz missing: the dot file is still there
-        print(f"no PNG: {exc}", file=sys.stderr)
-    return written
+
+
+def write_pictures(out_dir: str, max_width: float = MAX_WIDTH) -> dict:
+    """Build the tree and write its views into `out_dir`; the paths written by key."""
+    os.makedirs(out_dir, exist_ok=True)
+    root = build_root(out_dir)
+    graphviz = shutil.which("dot") is not None
+    if not graphviz:
+        print("no PNG/SVG: graphviz 'dot' is not on PATH", file=sys.stderr)
+    return display.snapshot(root, out_dir, NAME, png=graphviz, max_width=max_width)
 
 
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
-    if len(argv) != 1:
-        print("usage: python -m cgras.tree_picture OUT_DIR", file=sys.stderr)
+    if len(argv) not in (1, 2):
+        print("usage: python -m cgras.tree_picture OUT_DIR [MAX_WIDTH]", file=sys.stderr)
         return 2
-    for path in write_pictures(argv[0]):
+    for _, path in sorted(write_pictures(argv[0], float(argv[1]) if len(argv) == 2 else MAX_WIDTH).items()):
         print(path)
     return 0
 

@@ -308,12 +308,14 @@ class TaskTreesManager:
 
     # -- views -----------------------------------------------------------------------------------
     def display_tree(self, branch: Optional[py_trees.behaviour.Behaviour] = None,
-                     target_directory: Optional[str] = None) -> dict:
-        """Write the tree (or `branch`) as dot, ascii, a table and, with graphviz, a PNG into
-        `target_directory` (default: the current directory); returns the paths."""
+                     target_directory: Optional[str] = None, max_width: Optional[float] = 2000) -> dict:
+        """Write the tree (or `branch`) as dot, ascii, a table and, with graphviz, the whole tree
+        as SVG and PNGs of its parts at most `max_width` px wide (None: one PNG) with an html
+        index, into `target_directory` (default: the current directory); returns the paths."""
         from task_trees.views import display  # the views are needed only here
         root = branch if branch is not None else self.task_manager.build().root
-        return display.snapshot(root, target_directory or ".", png=shutil.which("dot") is not None)
+        return display.snapshot(root, target_directory or ".", png=shutil.which("dot") is not None,
+                                max_width=max_width)
 
 
 def _scene_call(scene: Any, method: str) -> Any:

@@ -10,7 +10,10 @@ Interfaces (names relative to the node, given by the caller from params):
 * `<prefix>/table` (std_srvs/Trigger): the tabulated view (node name, behaviour class,
   condition, parameters) as aligned text in `message`;
 * `<prefix>/snapshot` (std_srvs/Trigger): writes <root>.dot, .png (if enabled), .txt (ascii) and
-  .md (the table) into the snapshot directory; `message` lists the paths as JSON.
+  .md (the table) into the snapshot directory; with `snapshot_max_width` (px) also <root>.svg (the
+  whole tree), and <root>.png is the top part of the tree with <root>.partNN.<node>.png the
+  others, each at most that wide, listed in <root>.html and <root>.md beside the table;
+  `message` lists the paths as JSON.
 
 Publishing runs in its own thread at `rate_hz` (wall clock, so it also runs while a simulated
 clock is paused), never inside a tree tick. Reading the tree from that thread is read-only.
@@ -34,7 +37,7 @@ class TreeIntrospection:
     """Latched ascii/tip topics and dot/table/snapshot services for one py_trees tree."""
 
     def __init__(self, tree: py_trees.trees.BehaviourTree, *, prefix: str = "~tree", rate_hz: float = 2.0,
-                 snapshot_dir: str = "", snapshot_png: bool = True) -> None:
+                 snapshot_dir: str = "", snapshot_png: bool = True, snapshot_max_width: float = 0.0) -> None:
         if not (isinstance(rate_hz, (int, float)) and 0 < rate_hz <= 100):
             raise ValueError(f"introspection rate_hz must be in (0, 100], got {rate_hz!r}")
         self.tree = tree
@@ -42,6 +45,10 @@ class TreeIntrospection:
         self.period = 1.0 / float(rate_hz)
         self.snapshot_dir = snapshot_dir
         self.snapshot_png = bool(snapshot_png)
+        if not (isinstance(snapshot_max_width, (int, float)) and snapshot_max_width >= 0):
+            raise ValueError(f"introspection snapshot_max_width must be >= 0 px (0: one picture), "
+                             f"got {snapshot_max_width!r}")
+        self.snapshot_max_width = float(snapshot_max_width)
         self._ascii_pub = rospy.Publisher(f"{self.prefix}/ascii", String, queue_size=1, latch=True)
         self._tip_pub = rospy.Publisher(f"{self.prefix}/tip", String, queue_size=1, latch=True)
         self._services = [
@@ -105,9 +112,11 @@ class TreeIntrospection:
         return TriggerResponse(success=True, message=json.dumps(paths, sort_keys=True))
 
     def write_snapshot(self, name: Optional[str] = None) -> dict:
-        """Write dot/png/ascii/table files into the snapshot directory; the paths by extension."""
+        """Write dot/png/ascii/table files (and with a width bound svg, part PNGs and the html
+        index) into the snapshot directory; the paths by key."""
         with self._snapshot_lock:
-            return display.snapshot(self.tree.root, self.snapshot_dir, name, png=self.snapshot_png)
+            return display.snapshot(self.tree.root, self.snapshot_dir, name, png=self.snapshot_png,
+                                    max_width=self.snapshot_max_width or None)
 
     def shutdown(self, timeout: float = 2.0) -> None:
         self._stop.set()

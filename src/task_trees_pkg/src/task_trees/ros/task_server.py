@@ -202,6 +202,8 @@ def main() -> int:
       snapshot_dir (str)           where snapshots go ('' = no files)
       snapshot_at_start (bool)     write a snapshot (dot, png, ascii, table) at start (default true)
       snapshot_png (bool)          render PNGs with graphviz (default true)
+      snapshot_max_width (px)      widest PNG: the tree is cut into parts that fit, beside the
+                                   whole tree as SVG and an html index (default 2000; 0: one PNG)
       monitor_rate (Hz)            feedback/status polling rate (default 20)
       stop_timeout (s)             longest wait for the arm to stop before a result (default 5)
       estop_topic (str)            std_msgs/Bool e-stop topic ('' = none)
@@ -292,7 +294,8 @@ def _introspection(manager: Any) -> Any:
     introspection = TreeIntrospection(manager.tree, prefix=rospy.get_param("~tree_prefix", "~tree"),
                                       rate_hz=float(rospy.get_param("~introspection_rate", 2.0)),
                                       snapshot_dir=snapshot_dir,
-                                      snapshot_png=bool(rospy.get_param("~snapshot_png", True)))
+                                      snapshot_png=bool(rospy.get_param("~snapshot_png", True)),
+                                      snapshot_max_width=float(rospy.get_param("~snapshot_max_width", 2000)))
     if snapshot_dir and rospy.get_param("~snapshot_at_start", True):
         try:
             paths = introspection.write_snapshot()

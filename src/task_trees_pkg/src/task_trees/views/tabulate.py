@@ -40,10 +40,11 @@ class Row:
     parameters: str
 
 
-def _walk(node: py_trees.behaviour.Behaviour, depth: int = 0) -> Iterator[tuple[int, py_trees.behaviour.Behaviour]]:
+def walk(node: py_trees.behaviour.Behaviour, depth: int = 0) -> Iterator[tuple[int, py_trees.behaviour.Behaviour]]:
+    """(depth, node) for the subtree under `node`, depth first (the table's row order)."""
     yield depth, node
     for child in node.children:
-        yield from _walk(child, depth + 1)
+        yield from walk(child, depth + 1)
 
 
 def condition_text(node: py_trees.behaviour.Behaviour) -> str:
@@ -98,12 +99,12 @@ def parameters_text(node: py_trees.behaviour.Behaviour) -> str:
 
 def tabulate(root: py_trees.behaviour.Behaviour, *, leaves_only: bool = False) -> list[Row]:
     """The rows of the subtree under `root` (composites and decorators included unless leaves_only)."""
-    rows = []
-    for depth, node in _walk(root):
-        if leaves_only and node.children:
-            continue
-        rows.append(Row(depth, node.name, type(node).__name__, condition_text(node), parameters_text(node)))
-    return rows
+    return [row_of(node, depth) for depth, node in walk(root) if not (leaves_only and node.children)]
+
+
+def row_of(node: py_trees.behaviour.Behaviour, depth: int = 0) -> Row:
+    """The table row of one node at `depth`."""
+    return Row(depth, node.name, type(node).__name__, condition_text(node), parameters_text(node))
 
 
 HEADERS = ("Node Names", "Behaviour Classes", "Conditions", "Parameters")
