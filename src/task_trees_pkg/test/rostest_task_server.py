@@ -29,6 +29,8 @@ from std_msgs.msg import String  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 from task_trees_pkg.msg import TaskAction, TaskGoal  # noqa: E402
 
+from task_trees.views import tree_pictures  # noqa: E402
+
 WAIT = 120.0
 CLIENT = pathlib.Path(__file__).resolve().parents[1] / "nodes" / "task_client"
 START_PAN_OFFSET = 2.5
@@ -216,6 +218,16 @@ class TestTaskServer(unittest.TestCase):
             self.assertTrue(paths[ext].startswith(self.snapshot_dir))
         with open(paths["md"], encoding="utf-8") as f:
             self.assertIn("| Node Names | Behaviour Classes | Conditions | Parameters |", f.read())
+        # task_server.launch's snapshot_max_width (2000 px): the whole tree as SVG, PNGs of parts
+        # that fit, the index; every behaviour drawn in some part.
+        self.assertTrue(os.path.getsize(paths["svg"]) > 0 and os.path.getsize(paths["html"]) > 0, paths)
+        widths = [tree_pictures.png_size(p)[0] for p in paths.values() if p.endswith(".png")]
+        self.assertTrue(widths and max(widths) <= 2000, widths)
+        drawn = set()
+        for key, path in paths.items():
+            if key.startswith("part") and key.endswith(".svg"):
+                drawn.update(tree_pictures.svg_texts(path))
+        self.assertIn("task_MoveNamedPoseTask", drawn)
 
     # -- the CLI ---------------------------------------------------------------------------
     def _client(self, *args):
