@@ -8,6 +8,7 @@
 
     roslaunch launch/cgras.launch                                  # headless, sim time
     roslaunch launch/cgras.launch gui:=true real_time_factor:=1.0 output_dir:=/tmp/cgras
+    roslaunch launch/cgras.launch rviz:=true                       # and RViz (config/rviz/cgras.rviz)
     rosrun task_trees_pkg task_client CalibrateTask
     rosrun task_trees_pkg task_client CaptureTask '{"tile_x": 1, "tile_y": 2}'
     rosrun task_trees_pkg task_client CaptureAllTask
@@ -49,6 +50,10 @@
   <arg name="respawn_driver" default="$(arg respawn)" doc="restart a dead sim driver (a new sim world)"/>
   <arg name="respawn_delay" default="2.0" doc="wall s between a node's death and its restart"/>
   <arg name="state_publisher" default="state_publisher" doc="robot:=sim: state_publisher (ours, loopback) or robot_state_publisher (C++, listens on 0.0.0.0)"/>
+  <arg name="rviz" default="false" doc="true: RViz with rviz_config and the task status as a text marker (launch/rviz.launch)"/>
+  <arg name="rviz_config" default="$(dirname)/../config/rviz/cgras.rviz" doc="the RViz configuration of rviz:=true"/>
+  <arg name="rviz_args" default="" doc="more arguments of the viewer (launch/rviz.launch)"/>
+  <arg name="rviz_viewer" default="rviz" doc="rviz, or rviz_check (RViz reporting its displays' status: the test)"/>
 
   <include file="$(dirname)/arm.launch">
     <arg name="robot" value="$(arg robot)"/>
@@ -80,5 +85,14 @@
     <arg name="snapshot_dir" value="$(arg output_dir)/tree"/>
     <arg name="respawn" value="$(arg respawn)"/>
     <arg name="respawn_delay" value="$(arg respawn_delay)"/>
+  </include>
+
+  <include if="$(arg rviz)" file="$(dirname)/rviz.launch">
+    <arg name="rviz_config" value="$(arg rviz_config)"/>
+    <arg name="namespace" value="$(arg namespace)"/>
+    <arg name="status_topic" value="$(arg status_topic)"/>
+    <arg name="rviz_args" value="$(arg rviz_args)"/>
+    <arg name="viewer_pkg" value="$(eval 'rviz' if arg('rviz_viewer') == 'rviz' else 'arm_commander_pkg')"/>
+    <arg name="viewer_type" value="$(arg rviz_viewer)"/>
   </include>
 </launch>

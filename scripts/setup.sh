@@ -40,7 +40,7 @@ fi
 # Our wire-compatible message packages stand in for ROS packages Debian lacks. Where a ROS
 # installation provides a package of the same name, build the real one's consumers against it:
 # ignore ours (CATKIN_IGNORE with a marker line), and take our marker away once it is gone again.
-overlay_msgs=(control_msgs ur_msgs ur_dashboard_msgs controller_manager_msgs moveit_msgs)
+overlay_msgs=(control_msgs ur_msgs ur_dashboard_msgs controller_manager_msgs object_recognition_msgs moveit_msgs)
 ignore_marker="# written by scripts/setup.sh: the system provides this package"
 under_root() { case "$1" in "$root"|"$root"/*) return 0 ;; *) return 1 ;; esac; }
 without_root() {  # a colon-separated path list without the entries inside this workspace

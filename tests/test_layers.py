@@ -50,7 +50,8 @@ BLOCKER = r'''
 import importlib, importlib.abc, sys, traceback
 BLOCKED = ("rospy", "roslib", "rosgraph", "actionlib", "tf2_ros", "rosbag",
            "std_msgs", "sensor_msgs", "geometry_msgs", "trajectory_msgs", "visualization_msgs",
-           "moveit_msgs", "shape_msgs", "arm_commander_pkg", "task_trees_pkg", "pickplace_pkg")
+           "moveit_msgs", "object_recognition_msgs", "shape_msgs", "arm_commander_pkg", "task_trees_pkg",
+           "pickplace_pkg")
 class Block(importlib.abc.MetaPathFinder):
     def find_spec(self, name, path=None, target=None):
         if name.split(".")[0] in BLOCKED:

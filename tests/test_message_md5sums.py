@@ -1,4 +1,5 @@
-"""Our stand-ins for control_msgs, ur_msgs, ur_dashboard_msgs, controller_manager_msgs and moveit_msgs are
+"""Our stand-ins for control_msgs, ur_msgs, ur_dashboard_msgs, controller_manager_msgs, moveit_msgs and
+object_recognition_msgs are
 wire-compatible with ROS Noetic's: every type's md5sum equals the one upstream's generated code
 carries, so a real ur_robot_driver (or any Noetic node) talks to our nodes and vice versa.
 
@@ -20,11 +21,13 @@ import pathlib
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-PACKAGES = ("control_msgs", "ur_msgs", "ur_dashboard_msgs", "controller_manager_msgs", "moveit_msgs")
+PACKAGES = ("control_msgs", "ur_msgs", "ur_dashboard_msgs", "controller_manager_msgs", "moveit_msgs",
+            "object_recognition_msgs")
 ACTION_PARTS = ("Action", "ActionGoal", "ActionResult", "ActionFeedback", "Goal", "Result", "Feedback")
 EMPTY = "d41d8cd98f00b204e9800998ecf8427e"  # md5 of the empty text: every empty request
 
 ROSSERIAL = "rosserial ros_lib header getMD5()"
+ROSJAVA = "rosjava @MessageMetadata md5sum"
 NODEJS = "gennodejs md5sum()"
 LISP = "genlisp roslisp-msg-protocol:md5sum"
 EUS = "geneus :md5sum-"
@@ -163,6 +166,17 @@ _BY_PACKAGE = {
         "OrientationConstraint": ("183479d9281e5b4f23dc584f711d8a64", f"{ROSSERIAL} (with parameterization)"),
         "PositionConstraint": ("c83edf208d87d3aa3169f47775a58e6a", f"{ROSSERIAL}, {EUS}, C# RosMd5Sum"),
         "VisibilityConstraint": ("62cda903bfe31ff2e5fcdc3810d577ad", f"{ROSSERIAL}, {NODEJS}, {LISP}"),
+        # the planned-path display (the commander's display_planned_path)
+        "DisplayTrajectory": ("41936b74e168ba754279ae683ce3f121", f"{ROSJAVA} DisplayTrajectoryMessage"),
+        "RobotTrajectory": ("dfa9556423d709a3729bcef664bddf67", f"{ROSSERIAL}, {NODEJS}, {EUS}, {LISP}"),
+        "RobotState": ("968156f4aa4cb4018f1f2293eebcea8f", f"{ROSJAVA} RobotStateMessage"),
+        "AttachedCollisionObject": ("30199ef516f64c8bc1edb1084ce4584e",
+                                    f"{EUS}, {ROSJAVA} AttachedCollisionObjectMessage"),
+        "CollisionObject": ("dbba710596087da521c07564160dfccb", f"{NODEJS}, {EUS} (with pose and subframes)"),
+    },
+    # object_recognition_msgs 0.4.2 (the Noetic release): the one type moveit_msgs/CollisionObject uses
+    "object_recognition_msgs": {
+        "ObjectType": ("ac757ec5be1998b0167e7efcda79e3cf", f"{ROSSERIAL}, {EUS}, {LISP}, C# RosMd5Sum"),
     },
 }
 
@@ -172,7 +186,7 @@ DERIVED = frozenset(name for name, (_md5, found) in REFERENCE.items() if found.s
 
 
 def _types_defined_by_files():
-    """Every ROS type the .msg/.srv/.action files of our four packages produce."""
+    """Every ROS type the .msg/.srv/.action files of our stand-in packages produce."""
     types = set()
     for package in PACKAGES:
         base = ROOT / "src" / package

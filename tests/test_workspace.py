@@ -77,7 +77,8 @@ def test_python_imports_are_declared(package):
 
 
 # The wire-compatible message packages (issue 12): message-only, no Python of their own.
-MESSAGE_PACKAGES = ("control_msgs", "controller_manager_msgs", "moveit_msgs", "ur_dashboard_msgs", "ur_msgs")
+MESSAGE_PACKAGES = ("control_msgs", "controller_manager_msgs", "moveit_msgs", "object_recognition_msgs",
+                    "ur_dashboard_msgs", "ur_msgs")
 
 
 @pytest.mark.parametrize("package", MESSAGE_PACKAGES)

@@ -38,6 +38,7 @@ catkin_install_python(PROGRAMS
   nodes/sim_driver
   nodes/commander_node
   nodes/workspace_arbiter
+  nodes/rviz_check
   nodes/setup_assistant
   nodes/launch_check
   nodes/rosout

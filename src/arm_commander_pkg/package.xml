@@ -37,6 +37,8 @@
   <exec_depend>rosbag</exec_depend>
   <exec_depend>tf2_ros</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
+  <exec_depend>rviz</exec_depend>  <!-- nodes/rviz_check: librviz through python3-rviz -->
+  <exec_depend>python_qt_binding</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <!-- pybullet, pin (Pinocchio), ompl and toppra come from PyPI (requirements.txt). -->

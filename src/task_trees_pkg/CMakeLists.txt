@@ -13,4 +13,5 @@ catkin_package(CATKIN_DEPENDS message_runtime actionlib_msgs std_msgs)
 catkin_install_python(PROGRAMS
   nodes/task_server
   nodes/task_client
+  nodes/status_marker
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

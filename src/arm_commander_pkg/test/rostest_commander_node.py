@@ -338,7 +338,7 @@ def test_scene_markers(at_start):
         def marker_of(name):
             if not arrays:
                 return None
-            return next((m for m in arrays[-1].markers if m.text == name), None)
+            return next((m for m in arrays[-1].markers if m.ns == f"scene/{name}"), None)
 
         m = wait_for(lambda: marker_of(P + "marked"), "a marker of the new object")
         assert m.type == Marker.CUBE and (m.scale.x, m.scale.y, m.scale.z) == (0.1, 0.2, 0.3)

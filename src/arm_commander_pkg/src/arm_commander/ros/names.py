@@ -26,7 +26,8 @@ DEFAULT_NAMES: Dict[str, str] = {
     "load_named_poses": "named_poses/load",
     "compute_fk": "kinematics/compute_fk", "compute_ik": "kinematics/compute_ik",
     "check_state_validity": "kinematics/check_state_validity", "get_robot_info": "get_robot_info",
-    "scene_markers": "scene_markers", "reset_robot": "reset_robot", "status": "status",
+    "scene_markers": "scene_markers", "display_planned_path": "display_planned_path",
+    "planned_path_marker": "planned_path_marker", "reset_robot": "reset_robot", "status": "status",
     "list_end_effector_commands": "end_effector/list", "set_end_effector": "end_effector/set",
     "get_end_effector_state": "end_effector/get_state",
 }

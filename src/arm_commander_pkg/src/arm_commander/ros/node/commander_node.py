@@ -17,6 +17,8 @@ process) and hands it to separate capabilities, each in its own module:
   tf_broadcast.FrameBroadcaster    /tf (objects, attached objects, custom frames incl. cell frames),
                                    ~frames/registry (FrameRegistry, latched)
   markers.SceneMarkerPublisher     ~scene_markers (visualization_msgs/MarkerArray, latched)
+  planned_path.PlannedPathPublisher ~display_planned_path (moveit_msgs/DisplayTrajectory, latched) and
+                                   ~planned_path_marker (the end-effector path, Marker): each executed plan
 
   liveness.CommanderLiveness        ~status (std_msgs/String, latched): READY or ERROR: <reason>
                                    (the driver gone); clock jumps back handled as a restart
@@ -120,6 +122,7 @@ from arm_commander.ros.node.liveness import CommanderLiveness
 from arm_commander.ros.node.markers import SceneMarkerPublisher
 from arm_commander.ros.node.move_action import MotionArbiter, MoveActionServer
 from arm_commander.ros.node.named_pose_services import NamedPoseServices
+from arm_commander.ros.node.planned_path import PathShowingExecutor, PlannedPathPublisher
 from arm_commander.ros.node.scene_services import SceneServices
 from arm_commander.ros.node.servo_action import ServoActionServer
 from arm_commander.ros.node.tf_broadcast import FrameBroadcaster
@@ -267,6 +270,10 @@ class CommanderNode:
         self.move = MoveActionServer(names["move"], group, self.state, self.executor, self.arbiter,
                                      state_sync_timeout=max(p.state_sync_timeout, p.state_timeout),
                                      rest_velocity=p.rest_velocity, rest_timeout=p.rest_timeout)
+        # Every trajectory the moves execute is shown on display_planned_path (RViz) first.
+        self.planned_path = PlannedPathPublisher(names["display_planned_path"], names["planned_path_marker"],
+                                                 group.robot, group.scene.frame, self.robot_name)
+        self.move.context.executor = PathShowingExecutor(self.executor, self.planned_path)
         self.servo = ServoActionServer(names["servo"], names["servo_twist"], d, group, self.state.buffer,
                                        self.arbiter, self.robot_state.monitor, switch_timeout=p.switch_timeout)
         group.frames.clock = self.state.buffer.latest_time   # moving frames: extrapolated to robot time

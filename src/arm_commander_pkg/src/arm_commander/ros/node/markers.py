@@ -4,6 +4,8 @@ World objects are drawn in the scene frame at their pose, attached objects in th
 link carrying them (so they move with the arm without re-publishing). Each publication starts
 with a DELETEALL marker, so removed objects disappear. An object given a colour (``rgba``) is
 drawn in it; the workspace walls, when set, are one translucent box named ``workspace_walls``.
+A marker's name is its namespace, ``<namespace>/<object name>`` (``scene/table``): its text
+stays empty, as RViz warns about (and ignores) text on a shape marker.
 """
 from __future__ import annotations
 
@@ -58,9 +60,13 @@ def _walls_marker(scene, namespace: str, marker_id: int, rgba, stamp) -> Optiona
     lo, hi = np.asarray(bounds.minimum, dtype=float), np.asarray(bounds.maximum, dtype=float)
     pose = np.eye(4)
     pose[:3, 3] = (lo + hi) / 2.0
-    m = shape_marker(Box(tuple(float(v) for v in hi - lo)), pose, scene.frame, namespace, marker_id, rgba, stamp)
-    m.text = WALLS_MARKER
-    return m
+    return shape_marker(Box(tuple(float(v) for v in hi - lo)), pose, scene.frame,
+                        marker_namespace(namespace, WALLS_MARKER), marker_id, rgba, stamp)
+
+
+def marker_namespace(namespace: str, name: str) -> str:
+    """The namespace of the marker of object ``name``: ``<namespace>/<name>``."""
+    return f"{namespace}/{name}"
 
 
 def scene_markers(scene, stamp, namespace: str = "scene", colours: Optional[SceneColours] = None) -> MarkerArray:
@@ -75,16 +81,12 @@ def scene_markers(scene, stamp, namespace: str = "scene", colours: Optional[Scen
     marker_id = 0
     for name, body in sorted(scene.objects.items()):
         marker_id += 1
-        m = shape_marker(body.shape, body.pose, scene.frame, namespace, marker_id,
-                         colours.object(name) or WORLD_COLOUR, stamp)
-        m.text = name
-        out.markers.append(m)
+        out.markers.append(shape_marker(body.shape, body.pose, scene.frame, marker_namespace(namespace, name),
+                                        marker_id, colours.object(name) or WORLD_COLOUR, stamp))
     for name, body in sorted(scene.attached_objects.items()):
         marker_id += 1
-        m = shape_marker(body.shape, body.link_pose, body.link, namespace, marker_id,
-                         colours.object(name) or ATTACHED_COLOUR, stamp)
-        m.text = name
-        out.markers.append(m)
+        out.markers.append(shape_marker(body.shape, body.link_pose, body.link, marker_namespace(namespace, name),
+                                        marker_id, colours.object(name) or ATTACHED_COLOUR, stamp))
     walls = _walls_marker(scene, namespace, marker_id + 1, colours.walls(), stamp)
     if walls is not None:
         out.markers.append(walls)

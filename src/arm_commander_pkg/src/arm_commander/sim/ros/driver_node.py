@@ -125,7 +125,8 @@ class SimDriverNode(DriverListener):
         # unlimited). Clock subscribers only read 8 bytes; the socket buffer absorbs a slow one.
         self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=None) if self.publish_clock else None
         self.range_pub = rospy.Publisher(t.range, Range, queue_size=5)
-        self.image_pub = rospy.Publisher(t.image, Image, queue_size=2)
+        # latched: a viewer started later (RViz) still shows the last captured image
+        self.image_pub = rospy.Publisher(t.image, Image, queue_size=2, latch=True)
         self.info_pub = rospy.Publisher(t.camera_info, CameraInfo, queue_size=2)
         threading.Thread(target=self._prepare_loop, name="trajectory-goals", daemon=True).start()
         self.servers = [self._action_server(t.trajectory_action, control_msgs)]
