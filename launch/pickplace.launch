@@ -11,6 +11,7 @@
     roslaunch launch/pickplace.launch arm:=panda                        # the Franka Panda
     roslaunch launch/pickplace.launch robot_config:=/path/to/ur10_suction.yaml gui:=true real_time_factor:=1.0
     roslaunch launch/pickplace.launch max_objects:=6 spawn_interval:=8  # 6 objects, 8 s of belt travel apart
+    roslaunch launch/pickplace.launch rviz:=true                        # and RViz (config/rviz/pickplace.rviz)
     rosservice call /conveyor/set_speed 0.2                             # or rostopic pub /conveyor/speed_command
     rosrun task_trees_pkg task_client PickAllTask '{"count": 6}'
 
@@ -62,6 +63,10 @@
   <arg name="respawn_driver" default="$(arg respawn)" doc="restart a dead sim driver (a new sim world)"/>
   <arg name="respawn_delay" default="2.0" doc="wall s between a node's death and its restart"/>
   <arg name="state_publisher" default="state_publisher"/>
+  <arg name="rviz" default="false" doc="true: RViz with rviz_config and the task status as a text marker (launch/rviz.launch)"/>
+  <arg name="rviz_config" default="$(dirname)/../config/rviz/pickplace.rviz" doc="the RViz configuration of rviz:=true"/>
+  <arg name="rviz_args" default="" doc="more arguments of the viewer (launch/rviz.launch)"/>
+  <arg name="rviz_viewer" default="rviz" doc="rviz, or rviz_check (RViz reporting its displays' status)"/>
 
   <include file="$(dirname)/arm.launch">
     <arg name="robot" value="sim"/>
@@ -119,5 +124,14 @@
     <arg name="snapshot_dir" value="$(arg output_dir)/tree"/>
     <arg name="respawn" value="$(arg respawn)"/>
     <arg name="respawn_delay" value="$(arg respawn_delay)"/>
+  </include>
+
+  <include if="$(arg rviz)" file="$(dirname)/rviz.launch">
+    <arg name="rviz_config" value="$(arg rviz_config)"/>
+    <arg name="namespace" value="$(arg namespace)"/>
+    <arg name="status_topic" value="$(arg status_topic)"/>
+    <arg name="rviz_args" value="$(arg rviz_args)"/>
+    <arg name="viewer_pkg" value="$(eval 'rviz' if arg('rviz_viewer') == 'rviz' else 'arm_commander_pkg')"/>
+    <arg name="viewer_type" value="$(arg rviz_viewer)"/>
   </include>
 </launch>
