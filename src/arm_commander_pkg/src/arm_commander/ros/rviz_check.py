@@ -20,6 +20,7 @@ import argparse
 import json
 import os
 import pathlib
+import signal
 import sys
 import time
 from typing import Dict, List, Optional
@@ -129,6 +130,10 @@ def main(argv: Optional[List[str]] = None) -> int:
     frame.initialize(os.path.abspath(args.display_config))
     frame.resize(width, height)
     frame.show()
+    # Qt's loop runs no Python signal handler by itself: the poll timer gives it a turn, so
+    # roslaunch's SIGINT ends the window at once instead of after its SIGTERM grace period.
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: app.quit())
     check = _Check(app, frame, args)
     timer = QTimer()
     timer.timeout.connect(check.poll)
