@@ -35,6 +35,10 @@ class OmplSearch:
     def __init__(self, robot) -> None:
         self.robot = robot
         self._ob, self._og = load_ompl()
+        #: simplifications whose one-pass result failed the dense check (then done step by step)
+        self.stepwise_simplifications = 0
+        #: simplifications that kept the shortcut path without the smoothing (it failed densely)
+        self.unsmoothed_simplifications = 0
 
     # -- adapters -------------------------------------------------------------------------------
 
@@ -177,9 +181,39 @@ class OmplSearch:
         checked at the dense resolution and kept only if it is no worse than what it
         replaces: densely valid, or (when the input already failed densely, to be repaired
         segment-wise) with every waypoint valid. Otherwise the step is undone.
+
+        Checked lazily: the whole sequence runs first and its result is checked once; only
+        when that fails are the steps redone one by one, each checked as above. Most paths
+        pass, and one dense check instead of one per step took the searched CGRAS queries
+        from ~50 to ~NN ms (bench/planning.py).
         """
+        og = self._og
+        simplifier = og.PathSimplifier(si)
+        steps = (simplifier.reduceVertices, simplifier.partialShortcutPath, simplifier.reduceVertices,
+                 simplifier.collapseCloseVertices, lambda p: simplifier.smoothBSpline(p, 3))
+        original = og.PathGeometric(path)
+        shortcut = None
+        for step in steps:
+            if time.perf_counter() >= deadline:
+                break
+            if step is steps[-1]:
+                shortcut = og.PathGeometric(path)
+            step(path)
+        states = _path_array(path, self.robot.nq)
+        if state_checker.check_path(states)[0] < 0:
+            return states
+        if shortcut is not None:  # the smoothing is what fails most: the shortcut path without it
+            states = _path_array(shortcut, self.robot.nq)
+            if state_checker.check_path(states)[0] < 0:
+                self.unsmoothed_simplifications += 1
+                return states
+        self.stepwise_simplifications += 1
+        path.assign(original)
+        return self._simplify_stepwise(path, steps, state_checker, deadline)
+
+    def _simplify_stepwise(self, path, steps, state_checker: StateChecker, deadline: float) -> np.ndarray:
+        """The steps one at a time, each kept only if its result is no worse (see simplify)."""
         n = self.robot.nq
-        simplifier = self._og.PathSimplifier(si)
         og = self._og
 
         def quality(states: np.ndarray) -> int:  # 2 densely valid, 1 valid waypoints, 0 neither
@@ -189,8 +223,6 @@ class OmplSearch:
 
         best = _path_array(path, n)
         best_quality = quality(best)
-        steps = (simplifier.reduceVertices, simplifier.partialShortcutPath, simplifier.reduceVertices,
-                 simplifier.collapseCloseVertices, lambda p: simplifier.smoothBSpline(p, 3))
         for step in steps:
             if time.perf_counter() >= deadline:
                 break

@@ -14,6 +14,10 @@ from arm_commander.planning.constraints import ConstraintChecker
 
 __all__ = ["StateChecker", "reach_bounds", "reach_sphere", "collision_phrase"]
 
+#: Segments whose dense results a checker remembers (then it starts afresh): one plan call
+#: checks a few hundred.
+_SEGMENT_CACHE_SIZE = 4096
+
 
 class StateChecker:
     """Collision + constraint checks of states and of densely interpolated motions.
@@ -37,6 +41,11 @@ class StateChecker:
         self._reach = reach_bounds(self.robot, self.ee_link)
         self._data = self.robot.new_data()
         self.checks = 0
+        # Dense results of segments already checked, keyed by their end states' bytes: the
+        # simplifier's steps and the final re-check look at the same segments again and again
+        # (bench/planning.py). Valid while the scene keeps its version.
+        self._segments: dict = {}
+        self._segments_version = scene.version
 
     def valid(self, q: np.ndarray) -> bool:
         """Collision free and within the constraints (``q`` a validated array within limits)."""
@@ -81,9 +90,19 @@ class StateChecker:
 
     def first_invalid_on_segment(self, a: np.ndarray, b: np.ndarray) -> np.ndarray | None:
         """The first invalid state of the dense interpolation a -> b (``b`` included), or None."""
+        a = np.asarray(a, dtype=float)
+        b = np.asarray(b, dtype=float)
+        key = a.tobytes() + b.tobytes()
+        if self.scene.version != self._segments_version or len(self._segments) >= _SEGMENT_CACHE_SIZE:
+            self._segments.clear()
+            self._segments_version = self.scene.version
+        if key in self._segments:
+            return self._segments[key]
         states = self.segment_states(a, b)
         k = self.first_invalid(states)
-        return None if k < 0 else states[k]
+        bad = None if k < 0 else states[k].copy()
+        self._segments[key] = bad
+        return bad
 
     def check_path(self, path: np.ndarray) -> Tuple[int, np.ndarray | None]:
         """(index of the first segment with an invalid dense state, that state) or (-1, None).
