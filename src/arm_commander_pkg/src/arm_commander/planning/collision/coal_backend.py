@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 import os
-from typing import Any, Sequence, Tuple
+from typing import Sequence, Tuple
 
 import numpy as np
 
@@ -271,14 +271,16 @@ class CoalBackend(CollisionBackend):
         for k in world_pairs:
             self._gd_distance.activateCollisionPair(k)
         self._gd_contacts = pin.GeometryData(gm)
-        # The boolean check goes through coal's dynamic AABB tree: it culls the pairs whose
-        # bounding boxes are apart before any narrow phase (4x faster than checking every
-        # pair on the UR10 in the benchmark cell; bench/planning.py) and honours the pair list.
+        # The boolean check goes through a broad phase that culls the pairs whose bounding boxes
+        # are apart before any narrow phase, and honours the pair list. The naive manager (every
+        # pair's AABBs compared, no tree to update) beats coal's dynamic AABB tree on a robot of
+        # a few dozen primitives: 6.8 instead of 15.5 us per state on path states of the UR10 in
+        # the benchmark cell, and 10 instead of 20 us on random states (same answers on 15,000
+        # states; bench/planning.py); both are far below checking every pair (43 us).
         self._gd_broadphase = pin.GeometryData(gm)
         _configure_requests(self._gd_broadphase, self._margins)
-        self._broadphase = (pin.BroadPhaseManager_DynamicAABBTreeCollisionManager(model, gm, self._gd_broadphase)
+        self._broadphase = (pin.BroadPhaseManager_NaiveCollisionManager(model, gm, self._gd_broadphase)
                             if self.use_broadphase and pairs else None)
-        self._pool: Any = None  # batch checker, built on first use (it copies the geometry model)
 
     # -- queries -------------------------------------------------------------------------------
 
@@ -293,20 +295,16 @@ class CoalBackend(CollisionBackend):
         states = np.asarray(states, dtype=float).reshape(-1, self.robot.nq)
         if not self._pairs or len(states) == 0:
             return -1
-        if len(states) < 4 or not self.use_broadphase:
+        if self._broadphase is None:
             return super().first_collision(states)
-        pin = self._pin
-        if self._pool is None:
-            pool = pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager(self.robot.model, self._gm, 1)
-            for geometry_data in pool.getGeometryDatas():  # references into the pool
-                _configure_requests(geometry_data, self._margins)
-            self._pool = pool
-        # One thread: the batch is then checked in order and stops at the first collision, so
-        # the first True is the first colliding state. The loop runs in C++ (no Python call
-        # per state): 8 us instead of 12.5 us per free state of the UR10 in the benchmark cell.
-        hits = pin.computeCollisionsInParallel(1, self._pool, np.asfortranarray(states.T), True, True)
-        index = np.flatnonzero(np.asarray(hits, dtype=bool))
-        return int(index[0]) if len(index) else -1
+        # A Python loop over the naive broad phase: 6.8 us per path state, where the batched
+        # call of the bindings (computeCollisionsInParallel, which only takes a dynamic-tree
+        # pool) takes 9.5 us.
+        compute, model, data, manager = self._pin.computeCollisions, self.robot.model, self._data, self._broadphase
+        for k in range(len(states)):
+            if compute(model, data, manager, states[k], True):
+                return k
+        return -1
 
     def colliding_pairs(self, q: np.ndarray) -> list[Tuple[str, str]]:
         if not self._pairs or not self.in_collision(q):
