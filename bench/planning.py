@@ -4,6 +4,10 @@ Setting: the UR10 of urdf/ur10_camera.urdf with the ACM of config/robots/ur10_ca
 CGRAS cell of config/cgras_cell.yaml (floor, tank floor and four walls, tank stand; the pedestal
 is a robot link). Figures:
 
+* Searched queries (leading figure): the queries the default planner really searches, planned
+  on coal and, alternately in the same run, by the same planner on PyBullet checks: the ratio
+  of the median planning times (target <= 0.3), medians and p99 (targets 20 ms / 150 ms on
+  coal), CPU-time medians (less sensitive to the machine's load), dense re-check failures.
 * Collision backends: time per state-validity check (the boolean check the planner calls) for
   coal (through Pinocchio, broad phase + narrow phase; also batched) and a private PyBullet
   DIRECT client, on 3,000 seeded random configurations, split into free and colliding ones,
@@ -153,6 +157,42 @@ def bench_backends(config, robot, cell, queries):
     return out
 
 
+def bench_searched(config, robot, cell, scene, queries, repeats=5):
+    """The queries the default planner really searches (no straight joint path), planned on coal
+    and, alternately with it in the same run, by the same planner on PyBullet checks (the
+    baseline): wall and CPU time per plan, their ratios, and the coal paths' dense re-check."""
+    baseline = build_scene(config, robot, cell, "pybullet")
+    planners = {"coal": MotionPlanner(scene), "pybullet": MotionPlanner(baseline)}
+    searched = [(n, s, g) for n, s, g in queries if planners["coal"].plan(s, g).method == "planner"]
+    wall: dict = {"coal": [], "pybullet": []}
+    cpu: dict = {"coal": [], "pybullet": []}
+    ok: dict = {"coal": 0, "pybullet": 0}
+    paths = []
+    for _, start, goal in searched:
+        for _ in range(repeats):
+            for name, planner in planners.items():  # alternately: both see the same load
+                c0 = time.process_time()
+                result = planner.plan(start, goal)
+                cpu[name].append(time.process_time() - c0)
+                wall[name].append(result.planning_time)
+                ok[name] += bool(result.success)
+                if name == "coal" and result.success:
+                    paths.append(result.path)
+    out = {"queries": [n for n, _, _ in searched], "repeats": repeats,
+           "dense_recheck_failures": sum(dense_failures(scene, p) for p in paths)}
+    for name in planners:
+        plans = max(1, len(wall[name]))
+        out[name] = {"success_rate": ok[name] / plans,
+                     **{f"{k}_ms": percentile(wall[name], q) * 1e3 for k, q in (("median", 50), ("p90", 90),
+                                                                                ("p99", 99))},
+                     "cpu_median_ms": percentile(cpu[name], 50) * 1e3, "cpu_p99_ms": percentile(cpu[name], 99) * 1e3}
+    c, p = out["coal"], out["pybullet"]
+    out["ratio_median"] = c["median_ms"] / p["median_ms"]
+    out["ratio_p99"] = c["p99_ms"] / p["p99_ms"]
+    out["ratio_cpu_median"] = c["cpu_median_ms"] / p["cpu_median_ms"]
+    return out
+
+
 def dense_failures(scene, path, step=0.004):
     for a, b in zip(path[:-1], path[1:], strict=False):
         n = max(1, int(math.ceil(float(np.max(np.abs(b - a))) / step)))
@@ -274,16 +314,29 @@ def main():
     cell = load_cell(CELL)
     scene = build_scene(config, robot, cell)
     queries, infeasible = make_queries(config, robot, cell, scene)
+    searched = bench_searched(config, robot, cell, scene, queries)
     backends = bench_backends(config, robot, cell, queries)
     planning, paths = bench_planning(scene, queries)
     planning["queries_dropped_start_not_valid"] = infeasible
     starvation = bench_starvation(config, robot, scene, queries)
     durations = bench_durations(robot, [p.path for p in paths if len(p.path) > 2] + [p.path for p in paths])
-    figures = {"collision_backends": backends, "default_backend": scene.backend_name, "planning": planning,
+    figures = {"searched_queries": searched, "collision_backends": backends, "default_backend": scene.backend_name,
+               "planning": planning,
                "timer_starvation_1ms": starvation, "trajectory_duration_vs_optimal": durations}
     write_result("planning", figures)
     c, p = backends["coal"], backends["pybullet"]
+    sc, sp = searched["coal"], searched["pybullet"]
     print_table("planning", [
+        ("searched queries: coal / same planner on PyBullet checks, median", searched["ratio_median"], "<= 0.3"),
+        ("  p99 ratio / CPU-time median ratio", f"{searched['ratio_p99']:.3f} / {searched['ratio_cpu_median']:.3f}",
+         None),
+        (f"searched queries ({len(searched['queries'])} x{searched['repeats']}) median coal / pybullet [ms]",
+         f"{sc['median_ms']:.1f} / {sp['median_ms']:.1f}", "<= 20 (coal)"),
+        ("searched queries p99 coal / pybullet [ms]", f"{sc['p99_ms']:.1f} / {sp['p99_ms']:.1f}", "<= 150 (coal)"),
+        ("searched queries CPU median coal / pybullet [ms]", f"{sc['cpu_median_ms']:.1f} / {sp['cpu_median_ms']:.1f}",
+         None),
+        ("searched queries success coal / pybullet", f"{sc['success_rate']:.3f} / {sp['success_rate']:.3f}", "1.0"),
+        ("searched paths failing dense re-check", searched["dense_recheck_failures"], "0"),
         ("check per state, coal [us]", c["check_us"], None),
         ("  free / colliding / batched free", f"{c['check_free_us']:.1f} / {c['check_colliding_us']:.1f} / "
                                               f"{c['batch_free_us']:.1f}", None),

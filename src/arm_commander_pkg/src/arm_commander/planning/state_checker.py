@@ -6,6 +6,7 @@ re-check of a path and by Cartesian paths.
 from __future__ import annotations
 
 import math
+import weakref
 from typing import Sequence, Tuple
 
 import numpy as np
@@ -38,7 +39,7 @@ class StateChecker:
         self.joint_step = float(dense_joint_step)
         self.ee_step = float(dense_ee_step)
         self.ee_link = ee_link or self.robot.end_effector_link
-        self._reach = reach_bounds(self.robot, self.ee_link)
+        self._reach = _cached_reach(self.robot, self.ee_link)
         self._data = self.robot.new_data()
         self.checks = 0
         # Dense results of segments already checked, keyed by their end states' bytes: the
@@ -72,9 +73,9 @@ class StateChecker:
         delta = b - a
         js = self.joint_step if joint_step is None else joint_step
         es = self.ee_step if ee_step is None else ee_step
-        n = max(1, int(math.ceil(float(np.max(np.abs(delta))) / js)),
-                int(math.ceil(float(np.dot(self._reach, np.abs(delta))) / es)))
-        return a + np.outer(np.arange(1, n + 1) / n, delta)
+        size = np.abs(delta)  # few numpy calls: this runs once per motion the search checks
+        n = max(1, math.ceil(float(size.max()) / js), math.ceil(float(size @ self._reach) / es))
+        return a + (np.arange(1, n + 1) / n)[:, None] * delta
 
     def first_invalid(self, states: np.ndarray) -> int:
         """Index of the first invalid state of ``states`` (in order), or -1."""
@@ -118,6 +119,19 @@ class StateChecker:
             if bad is not None:
                 return k, bad
         return -1, None
+
+
+_REACH: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def _cached_reach(robot, link: str) -> np.ndarray:
+    """:func:`reach_bounds`, computed once per robot model and link (a checker is made per plan)."""
+    per_link = _REACH.setdefault(robot, {})
+    if link not in per_link:
+        reach = reach_bounds(robot, link)
+        reach.setflags(write=False)
+        per_link[link] = reach
+    return per_link[link]
 
 
 def reach_bounds(robot, link: str) -> np.ndarray:
