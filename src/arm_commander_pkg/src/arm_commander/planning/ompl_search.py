@@ -182,10 +182,12 @@ class OmplSearch:
         replaces: densely valid, or (when the input already failed densely, to be repaired
         segment-wise) with every waypoint valid. Otherwise the step is undone.
 
-        Checked lazily: the whole sequence runs first and its result is checked once; only
-        when that fails are the steps redone one by one, each checked as above. Most paths
-        pass, and one dense check instead of one per step took the searched CGRAS queries
-        from ~50 to ~NN ms (bench/planning.py).
+        Checked lazily: the whole sequence runs first and its result is checked once; when
+        that fails, the path before the smoothing is checked; only when that fails too are the
+        steps redone one by one, each checked as above. Most paths pass the first check: one
+        dense check instead of one per step (plus the cached segment results of the
+        StateChecker) cut the CPU time of the searched queries of the benchmark cell from 57
+        to 16 ms (bench/planning.py).
         """
         og = self._og
         simplifier = og.PathSimplifier(si)

@@ -98,7 +98,9 @@ class MotionPlanner:
         self.scene = scene
         self.robot = scene.robot
         self.options = (options or PlannerOptions()).validated()
-        self._search = OmplSearch(self.robot).search
+        #: the OMPL runs of this planner (its counters say how often a simplification fell back)
+        self.ompl = OmplSearch(self.robot)
+        self._search = self.ompl.search
 
     # -- public --------------------------------------------------------------------------------
 
