@@ -62,3 +62,16 @@ def test_searched_submerged_to_home_paths_are_densely_valid(scene, robot, cell, 
         assert result.method == "planner"  # the straight joint path hits the tank
         np.testing.assert_allclose(result.path[-1], home, atol=1e-9)
         assert result.path_length() < 3.0 * math.dist(result.path[0], result.path[-1])
+
+
+def test_coarse_to_fine_segment_check_agrees_with_the_sequential_one(scene, robot):
+    rng = np.random.default_rng(4)
+    free = [q for q in (robot.random_configuration(rng) for _ in range(200)) if scene.is_state_valid(q).valid]
+    pairs = [(free[k], free[k] + 0.6 * rng.uniform(-1.0, 1.0, robot.nq) * (k % 3 + 1)) for k in range(60)]
+    pairs = [(a, np.clip(b, robot.lower, robot.upper)) for a, b in pairs]
+    coarse = StateChecker(scene, ConstraintChecker(robot, None))
+    sequential = StateChecker(scene, ConstraintChecker(robot, None))  # its own remembered results
+    answers = [coarse.segment_valid(a, b) for a, b in pairs]
+    assert answers == [sequential.first_invalid_on_segment(a, b) is None for a, b in pairs]
+    assert 0 < sum(answers) < len(answers)  # both kinds, long and short segments
+    assert answers == [coarse.segment_valid(a, b) for a, b in pairs]  # remembered: the same

@@ -168,7 +168,7 @@ class MotionPlanner:
     def _direct(q_start, goals, state_checker: StateChecker, deadline: float):
         """The nearest goal whose straight joint-space segment from the start is densely valid, or None."""
         for q_goal in sorted(goals, key=lambda g: float(np.max(np.abs(g - q_start)))):
-            if state_checker.first_invalid_on_segment(q_start, q_goal) is None:
+            if state_checker.segment_valid(q_start, q_goal):
                 return q_goal
             if time.perf_counter() > deadline:
                 raise PlanFailure(PlanStatus.TIMEOUT, "timeout")

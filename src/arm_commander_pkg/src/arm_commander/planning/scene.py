@@ -20,15 +20,16 @@ the scene as it was. :meth:`PlanningScene.snapshot` returns a picklable
 :class:`SceneSnapshot`, from which :meth:`PlanningScene.from_snapshot` rebuilds an equal scene
 (in a planning worker process, for instance).
 
-Collision backend: coal (through a Pinocchio GeometryModel, with coal's dynamic AABB tree as
-broad phase) is the default; a private PyBullet DIRECT client is available as
-``backend="pybullet"``. The choice was made by measurement (``bench/planning.py``, figures in
-``bench/results/planning.json``): on the UR10 in the benchmark cell, per boolean state check over
-3,000 random configurations, coal took 15 us (13 us free, 15 us colliding, 10 us per state
-batched) against PyBullet's 74 us (20 us free, 160 us colliding: Bullet collects every contact
-point before it can answer); the first 24 benchmark plans took a median of 1.8 ms with coal and
-3.2 ms with PyBullet. coal also keeps one kinematic model: FK, IK and collision geometry all
-come from the same Pinocchio model, where PyBullet is a second model that has to agree.
+Collision backend: coal (through a Pinocchio GeometryModel, with coal's naive broad phase: every
+pair of bounding boxes compared, see :mod:`.collision.coal_backend`) is the default; a private
+PyBullet DIRECT client is available as ``backend="pybullet"``. The choice was made by
+measurement (``bench/planning.py``, figures in ``bench/results/planning.json``): on the UR10 in
+the benchmark cell, per boolean state check over 3,000 random configurations, coal took 15 us
+(13 us free, 15 us colliding, 10 us per state batched) against PyBullet's 74 us (20 us free, 160
+us colliding: Bullet collects every contact point before it can answer); the first 24 benchmark
+plans took a median of 1.8 ms with coal and 3.2 ms with PyBullet. coal also keeps one kinematic
+model: FK, IK and collision geometry all come from the same Pinocchio model, where PyBullet is a
+second model that has to agree.
 """
 from __future__ import annotations
 

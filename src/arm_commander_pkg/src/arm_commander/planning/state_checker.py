@@ -18,6 +18,8 @@ __all__ = ["StateChecker", "reach_bounds", "reach_sphere", "collision_phrase"]
 #: Segments whose dense results a checker remembers (then it starts afresh): one plan call
 #: checks a few hundred.
 _SEGMENT_CACHE_SIZE = 4096
+#: The coarse pass of :meth:`StateChecker.segment_valid` checks every this many dense states.
+_COARSE_STRIDE = 16
 
 
 class StateChecker:
@@ -94,16 +96,44 @@ class StateChecker:
         a = np.asarray(a, dtype=float)
         b = np.asarray(b, dtype=float)
         key = a.tobytes() + b.tobytes()
-        if self.scene.version != self._segments_version or len(self._segments) >= _SEGMENT_CACHE_SIZE:
-            self._segments.clear()
-            self._segments_version = self.scene.version
-        if key in self._segments:
-            return self._segments[key]
+        segments = self._remembered()
+        if key in segments:
+            return segments[key]
         states = self.segment_states(a, b)
         k = self.first_invalid(states)
         bad = None if k < 0 else states[k].copy()
-        self._segments[key] = bad
+        segments[key] = bad
         return bad
+
+    def _remembered(self) -> dict:
+        """The remembered segment results, emptied when the scene changed or they are many."""
+        if self.scene.version != self._segments_version or len(self._segments) >= _SEGMENT_CACHE_SIZE:
+            self._segments.clear()
+            self._segments_version = self.scene.version
+        return self._segments
+
+    def segment_valid(self, a: np.ndarray, b: np.ndarray) -> bool:
+        """Whether the dense interpolation a -> b (``b`` included) is valid, checked coarse to
+        fine: every :data:`_COARSE_STRIDE`-th state first, then the others. An obstacle across
+        a segment spans many dense states, so an invalid segment is usually refuted by the coarse
+        pass (the straight submerged-to-named-pose moves of the benchmark cell: ~40 states
+        instead of ~550); a valid one costs the same states as :meth:`first_invalid_on_segment`."""
+        a = np.asarray(a, dtype=float)
+        b = np.asarray(b, dtype=float)
+        key = a.tobytes() + b.tobytes()
+        segments = self._remembered()
+        if key in segments:
+            return segments[key] is None
+        states = self.segment_states(a, b)
+        if len(states) > 2 * _COARSE_STRIDE:
+            coarse = np.arange(_COARSE_STRIDE - 1, len(states), _COARSE_STRIDE)
+            if self.first_invalid(states[coarse]) >= 0:
+                return False
+            states = np.delete(states, coarse, axis=0)
+        if self.first_invalid(states) >= 0:
+            return False
+        segments[key] = None
+        return True
 
     def check_path(self, path: np.ndarray) -> Tuple[int, np.ndarray | None]:
         """(index of the first segment with an invalid dense state, that state) or (-1, None).
