@@ -6,6 +6,7 @@ re-check of a path and by Cartesian paths.
 from __future__ import annotations
 
 import math
+import weakref
 from typing import Sequence, Tuple
 
 import numpy as np
@@ -13,6 +14,12 @@ import numpy as np
 from arm_commander.planning.constraints import ConstraintChecker
 
 __all__ = ["StateChecker", "reach_bounds", "reach_sphere", "collision_phrase"]
+
+#: Segments whose dense results a checker remembers (then it starts afresh): one plan call
+#: checks a few hundred.
+_SEGMENT_CACHE_SIZE = 4096
+#: The coarse pass of :meth:`StateChecker.segment_valid` checks every this many dense states.
+_COARSE_STRIDE = 16
 
 
 class StateChecker:
@@ -34,9 +41,14 @@ class StateChecker:
         self.joint_step = float(dense_joint_step)
         self.ee_step = float(dense_ee_step)
         self.ee_link = ee_link or self.robot.end_effector_link
-        self._reach = reach_bounds(self.robot, self.ee_link)
+        self._reach = _cached_reach(self.robot, self.ee_link)
         self._data = self.robot.new_data()
         self.checks = 0
+        # Dense results of segments already checked, keyed by their end states' bytes: the
+        # simplifier's steps and the final re-check look at the same segments again and again
+        # (bench/planning.py). Valid while the scene keeps its version.
+        self._segments: dict = {}
+        self._segments_version = scene.version
 
     def valid(self, q: np.ndarray) -> bool:
         """Collision free and within the constraints (``q`` a validated array within limits)."""
@@ -63,9 +75,9 @@ class StateChecker:
         delta = b - a
         js = self.joint_step if joint_step is None else joint_step
         es = self.ee_step if ee_step is None else ee_step
-        n = max(1, int(math.ceil(float(np.max(np.abs(delta))) / js)),
-                int(math.ceil(float(np.dot(self._reach, np.abs(delta))) / es)))
-        return a + np.outer(np.arange(1, n + 1) / n, delta)
+        size = np.abs(delta)  # few numpy calls: this runs once per motion the search checks
+        n = max(1, math.ceil(float(size.max()) / js), math.ceil(float(size @ self._reach) / es))
+        return a + (np.arange(1, n + 1) / n)[:, None] * delta
 
     def first_invalid(self, states: np.ndarray) -> int:
         """Index of the first invalid state of ``states`` (in order), or -1."""
@@ -81,9 +93,47 @@ class StateChecker:
 
     def first_invalid_on_segment(self, a: np.ndarray, b: np.ndarray) -> np.ndarray | None:
         """The first invalid state of the dense interpolation a -> b (``b`` included), or None."""
+        a = np.asarray(a, dtype=float)
+        b = np.asarray(b, dtype=float)
+        key = a.tobytes() + b.tobytes()
+        segments = self._remembered()
+        if key in segments:
+            return segments[key]
         states = self.segment_states(a, b)
         k = self.first_invalid(states)
-        return None if k < 0 else states[k]
+        bad = None if k < 0 else states[k].copy()
+        segments[key] = bad
+        return bad
+
+    def _remembered(self) -> dict:
+        """The remembered segment results, emptied when the scene changed or they are many."""
+        if self.scene.version != self._segments_version or len(self._segments) >= _SEGMENT_CACHE_SIZE:
+            self._segments.clear()
+            self._segments_version = self.scene.version
+        return self._segments
+
+    def segment_valid(self, a: np.ndarray, b: np.ndarray) -> bool:
+        """Whether the dense interpolation a -> b (``b`` included) is valid, checked coarse to
+        fine: every :data:`_COARSE_STRIDE`-th state first, then the others. An obstacle across
+        a segment spans many dense states, so an invalid segment is usually refuted by the coarse
+        pass (the straight submerged-to-named-pose moves of the benchmark cell: ~40 states
+        instead of ~550); a valid one costs the same states as :meth:`first_invalid_on_segment`."""
+        a = np.asarray(a, dtype=float)
+        b = np.asarray(b, dtype=float)
+        key = a.tobytes() + b.tobytes()
+        segments = self._remembered()
+        if key in segments:
+            return segments[key] is None
+        states = self.segment_states(a, b)
+        if len(states) > 2 * _COARSE_STRIDE:
+            coarse = np.arange(_COARSE_STRIDE - 1, len(states), _COARSE_STRIDE)
+            if self.first_invalid(states[coarse]) >= 0:
+                return False
+            states = np.delete(states, coarse, axis=0)
+        if self.first_invalid(states) >= 0:
+            return False
+        segments[key] = None
+        return True
 
     def check_path(self, path: np.ndarray) -> Tuple[int, np.ndarray | None]:
         """(index of the first segment with an invalid dense state, that state) or (-1, None).
@@ -99,6 +149,19 @@ class StateChecker:
             if bad is not None:
                 return k, bad
         return -1, None
+
+
+_REACH: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def _cached_reach(robot, link: str) -> np.ndarray:
+    """:func:`reach_bounds`, computed once per robot model and link (a checker is made per plan)."""
+    per_link = _REACH.setdefault(robot, {})
+    if link not in per_link:
+        reach = reach_bounds(robot, link)
+        reach.setflags(write=False)
+        per_link[link] = reach
+    return per_link[link]
 
 
 def reach_bounds(robot, link: str) -> np.ndarray:
