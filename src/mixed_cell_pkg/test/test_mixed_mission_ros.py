@@ -16,7 +16,7 @@ from mixed_cell.ros.mission import run_mixed_mission
 def test_both_applications_run_at_once_in_one_world(tmp_path):
     missions = {"arm1": (("CalibrateTask", {}),), "arm2": (("PickAllTask", {"count": 2}),)}
     said = []
-    summary = run_mixed_mission(tmp_path / "run", objects=2, spawn_interval=6.0, real_time_factor=2.0,
+    summary = run_mixed_mission(tmp_path / "run", objects=2, spawn_interval=6.0, real_time_factor=1.0,
                                 missions=missions, task_timeout=400.0, log=said.append)
     assert summary["succeeded"], (summary["errors"], said[-20:])
     arm1, arm2 = summary["arms"]["arm1"], summary["arms"]["arm2"]
