@@ -27,10 +27,7 @@ def test_every_png_fits_the_width(pictures):
 def test_every_behaviour_is_drawn_in_some_part_and_listed(pictures):
     root, paths = pictures
     assert tree_pictures.check(paths, root, MAX_WIDTH) == []
-    drawn = set()
-    for key, path in paths.items():
-        if key.startswith("part") and key.endswith(".svg"):
-            drawn.update(tree_pictures.svg_texts(path))
+    drawn = tree_pictures.drawn_in_parts(paths)
     behaviours = {node.name for _, node in tabulate.walk(root)}
     assert {"hunt", "follow_sense", "suction_on", "bin_release", "task_PickAllTask"} <= behaviours
     assert behaviours <= drawn

@@ -11,7 +11,6 @@ core (no ROS); nothing is ticked, nothing moves.
 from __future__ import annotations
 
 import os
-import shutil
 import sys
 
 import py_trees
@@ -41,10 +40,7 @@ def write_pictures(out_dir: str, max_width: float = MAX_WIDTH) -> dict:
     """Build the tree and write its views into `out_dir`; the paths written by key."""
     os.makedirs(out_dir, exist_ok=True)
     root = build_root(out_dir)
-    graphviz = shutil.which("dot") is not None
-    if not graphviz:
-        print("no PNG/SVG: graphviz 'dot' is not on PATH", file=sys.stderr)
-    return display.snapshot(root, out_dir, NAME, png=graphviz, max_width=max_width)
+    return display.snapshot_where_possible(root, out_dir, NAME, max_width=max_width)
 
 
 def main(argv=None) -> int:

@@ -10,7 +10,6 @@ manager not started: nothing is ticked, nothing moves.
 """
 from __future__ import annotations
 
-import shutil
 import sys
 
 import py_trees
@@ -36,10 +35,7 @@ def build_root(robot: str = ROBOT) -> py_trees.behaviour.Behaviour:
 def write_pictures(out_dir: str, robot: str = ROBOT, max_width: float = MAX_WIDTH) -> dict:
     """Build the tree and write its views into `out_dir`; the paths written by key."""
     root = build_root(robot)
-    graphviz = shutil.which("dot") is not None
-    if not graphviz:
-        print("no PNG/SVG: graphviz 'dot' is not on PATH", file=sys.stderr)
-    return display.snapshot(root, out_dir, NAME, png=graphviz, max_width=max_width)
+    return display.snapshot_where_possible(root, out_dir, NAME, max_width=max_width)
 
 
 def main(argv=None) -> int:

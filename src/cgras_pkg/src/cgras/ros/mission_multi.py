@@ -33,8 +33,8 @@ from typing import Any, Callable, Dict, Optional, Sequence
 import numpy as np
 
 from cgras.ros.mission_roles import CGRASArmRole
-from task_trees.ros.mission_runner import mission_arguments, print_errors, run_dir_of
-from task_trees.ros.multi_mission import WAIT_FOR, MultiArmMissionRunner
+from task_trees.ros.mission_runner import print_errors, run_dir_of
+from task_trees.ros.multi_mission import WAIT_FOR, MultiArmMissionRunner, multi_arm_arguments, multi_arm_outcome
 
 __all__ = ["CGRASMultiMission", "arm_distances", "record_arm_distance", "run_multi_mission", "main", "ARMS"]
 
@@ -162,23 +162,15 @@ def run_multi_mission(run_dir: pathlib.Path, *, real_time_factor: float = 2.0, g
 def main(argv=None) -> int:
     # 2, not 4 as the single arm: two task servers and commanders share the machine, and the range
     # check's reaction time (config/cgras_scene.yaml range_finder) holds up to a factor of about 3.
-    parser = mission_arguments(__doc__.splitlines()[0], ROOT / "runs", real_time_factor=2.0)
-    parser.add_argument("--tick-rate-hz", type=float, default=50.0, help="tick rate of the CGRAS trees")
-    parser.add_argument("--sequential", action="store_true", help="arm1's whole mission, then arm2's")
-    parser.add_argument("--no-arbiter", action="store_true",
-                        help="without the workspace arbiter (nothing keeps the arms apart but their scenes)")
-    args = parser.parse_args(argv)
+    args = multi_arm_arguments(__doc__.splitlines()[0], ROOT / "runs", real_time_factor=2.0).parse_args(argv)
     run_dir = run_dir_of(args)
     print(f"cgras multi-arm mission: output in {run_dir}", flush=True)
     summary = run_multi_mission(run_dir, real_time_factor=args.real_time_factor, gui=args.gui,
                                 concurrent=not args.sequential, arbiter=not args.no_arbiter,
                                 task_timeout=args.task_timeout,
                                 tick_rate_hz=args.tick_rate_hz, log=lambda s: print(s, flush=True))
-    distance = (summary.get("arm_distance") or {}).get("min_distance_m")
     print(f"cgras multi-arm mission: {'SUCCEEDED' if summary['succeeded'] else 'FAILED'}; "
-          f"{len(summary.get('images', []))} images"
-          + (f", mission sim {summary['mission_sim_duration']:.1f} s" if "mission_sim_duration" in summary else "")
-          + (f", minimum distance between the arms {distance * 1000:.0f} mm" if distance is not None else ""))
+          f"{len(summary.get('images', []))} images" + multi_arm_outcome(summary))
     print_errors(summary, "cgras multi-arm mission")
     return 0 if summary["succeeded"] else 1
 

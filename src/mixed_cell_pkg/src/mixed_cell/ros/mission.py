@@ -33,9 +33,10 @@ from typing import Callable, Dict, Optional, Sequence
 
 from cgras.ros.mission_multi import record_arm_distance
 from cgras.ros.mission_roles import CGRASArmRole
+from pickplace.ros.mission import add_belt_arguments, check_belt_arguments
 from pickplace.ros.mission_roles import PickPlaceArmRole
-from task_trees.ros.mission_runner import mission_arguments, print_errors, run_dir_of
-from task_trees.ros.multi_mission import MultiArmMissionRunner
+from task_trees.ros.mission_runner import print_errors, run_dir_of
+from task_trees.ros.multi_mission import MultiArmMissionRunner, multi_arm_arguments, multi_arm_outcome
 
 __all__ = ["MixedCellMission", "run_mixed_mission", "mission_of", "main", "ARMS"]
 
@@ -91,20 +92,10 @@ def run_mixed_mission(run_dir: pathlib.Path, *, objects: int = 8, belt_speed: fl
 
 
 def main(argv=None) -> int:
-    parser = mission_arguments(__doc__.splitlines()[0], ROOT / "runs", real_time_factor=2.0)
-    parser.add_argument("--objects", type=int, default=8, help="objects arm2 picks from the belt")
-    parser.add_argument("--belt-speed", type=float, default=0.1, help="m/s (0 .. 0.3]")
-    parser.add_argument("--spawn-interval", type=float, default=8.0, help="s of belt running time between objects")
-    parser.add_argument("--tick-rate-hz", type=float, default=50.0, help="tick rate of both trees")
-    parser.add_argument("--sequential", action="store_true", help="arm1's whole mission, then arm2's")
-    parser.add_argument("--no-arbiter", action="store_true", help="without the workspace arbiter")
+    parser = multi_arm_arguments(__doc__.splitlines()[0], ROOT / "runs", real_time_factor=2.0)
+    add_belt_arguments(parser, objects=8)
     args = parser.parse_args(argv)
-    if args.objects < 1:
-        parser.error(f"--objects must be >= 1, got {args.objects}")
-    if not 0.0 < args.belt_speed <= 0.3:
-        parser.error(f"--belt-speed must be within (0, 0.3] m/s, got {args.belt_speed}")
-    if not args.spawn_interval > 0:
-        parser.error(f"--spawn-interval must be > 0 s, got {args.spawn_interval}")
+    check_belt_arguments(parser, args)
     run_dir = run_dir_of(args)
     print(f"mixed-cell mission: output in {run_dir}", flush=True)
     summary = run_mixed_mission(run_dir, objects=args.objects, belt_speed=args.belt_speed,
@@ -113,11 +104,9 @@ def main(argv=None) -> int:
                                 task_timeout=args.task_timeout, tick_rate_hz=args.tick_rate_hz,
                                 log=lambda s: print(s, flush=True))
     placed = (summary["arms"]["arm2"].get("totals") or {}).get("placed", 0)
-    distance = (summary.get("arm_distance") or {}).get("min_distance_m")
     print(f"mixed-cell mission: {'SUCCEEDED' if summary['succeeded'] else 'FAILED'}; "
           f"{len(summary.get('images', []))} images, {placed}/{args.objects} objects placed"
-          + (f", mission sim {summary['mission_sim_duration']:.1f} s" if "mission_sim_duration" in summary else "")
-          + (f", minimum distance between the arms {distance * 1000:.0f} mm" if distance is not None else ""))
+          + multi_arm_outcome(summary))
     print_errors(summary, "mixed-cell mission")
     return 0 if summary["succeeded"] else 1
 

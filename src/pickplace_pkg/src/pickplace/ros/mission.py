@@ -45,7 +45,7 @@ from task_trees.ros.mission_runner import (
 from task_trees.ros.task_goals import TaskGoal
 
 __all__ = ["PickPlaceObserver", "PickPlaceMission", "object_records", "score_objects", "set_belt_speed", "run_mission",
-           "main"]
+           "add_belt_arguments", "check_belt_arguments", "main"]
 
 ROOT = pathlib.Path(__file__).resolve().parents[5]  # pickplace/ros/mission.py -> the repository
 PICKPLACE_LAUNCH = ROOT / "launch" / "pickplace.launch"
@@ -272,20 +272,30 @@ def run_mission(run_dir: pathlib.Path, *, objects: int = 6, belt_speed: float = 
     return runner.run()
 
 
+def add_belt_arguments(parser: Any, objects: int = 6) -> None:
+    """--objects, --belt-speed, --spawn-interval: the options of a mission with the conveyor."""
+    parser.add_argument("--objects", type=int, default=objects, help="objects to spawn and pick")
+    parser.add_argument("--belt-speed", type=float, default=0.1, help="m/s (0 .. 0.3]")
+    parser.add_argument("--spawn-interval", type=float, default=8.0, help="s of belt running time between objects")
+
+
+def check_belt_arguments(parser: Any, args: Any) -> None:
+    """parser.error naming a bad --objects, --belt-speed or --spawn-interval."""
+    if args.objects < 1:
+        parser.error(f"--objects must be >= 1, got {args.objects}")
+    if not 0.0 < args.belt_speed <= 0.3:
+        parser.error(f"--belt-speed must be within (0, 0.3] m/s, got {args.belt_speed}")
+    if not args.spawn_interval > 0:
+        parser.error(f"--spawn-interval must be > 0 s, got {args.spawn_interval}")
+
+
 def main(argv: Optional[List[str]] = None) -> int:
     parser = mission_arguments(__doc__.splitlines()[0], ROOT / "runs", task_timeout=600.0)
-    parser.add_argument("--objects", type=int, default=6, help="objects to spawn and pick")
-    parser.add_argument("--belt-speed", type=float, default=0.1, help="m/s (0 .. 0.3)")
-    parser.add_argument("--spawn-interval", type=float, default=8.0, help="sim s between objects (> 0)")
+    add_belt_arguments(parser)
     parser.add_argument("--arm", choices=("ur10", "panda"), default="ur10")
     parser.add_argument("--robot-config", default="", help="robot config YAML (default: the arm's)")
     args = parser.parse_args(argv)
-    if args.objects < 1:
-        parser.error(f"--objects must be >= 1, got {args.objects}")
-    if not 0.0 <= args.belt_speed <= 0.3:
-        parser.error(f"--belt-speed must be within 0 .. 0.3 m/s, got {args.belt_speed}")
-    if not args.spawn_interval > 0:
-        parser.error(f"--spawn-interval must be > 0 s, got {args.spawn_interval}")
+    check_belt_arguments(parser, args)
     run_dir = run_dir_of(args)
     print(f"pickplace mission: output in {run_dir}", flush=True)
     summary = run_mission(run_dir, objects=args.objects, belt_speed=args.belt_speed,

@@ -38,15 +38,35 @@ from task_trees.ros.mission_runner import (
     MissionError,
     MissionRunner,
     Task,
+    mission_arguments,
     node_deaths,
     report_node_events,
 )
 from task_trees.ros.task_goals import TaskClient, TaskGoal
 
-__all__ = ["MultiArmMissionRunner", "arm_bag_topics", "WAIT_FOR", "ArmRole"]
+__all__ = ["MultiArmMissionRunner", "arm_bag_topics", "WAIT_FOR", "ArmRole", "multi_arm_arguments",
+           "multi_arm_outcome"]
 
 #: The mission entry that waits for another arm's tasks (see the module docstring).
 WAIT_FOR = "WaitFor"
+
+
+def multi_arm_arguments(description: str, runs_dir: pathlib.Path, real_time_factor: float = 2.0):
+    """mission_arguments plus the options of every multi-arm mission: --tick-rate-hz,
+    --sequential (the baseline: one arm's whole mission after the other's), --no-arbiter."""
+    parser = mission_arguments(description, runs_dir, real_time_factor=real_time_factor)
+    parser.add_argument("--tick-rate-hz", type=float, default=50.0, help="tick rate of the arms' trees")
+    parser.add_argument("--sequential", action="store_true", help="arm1's whole mission, then arm2's")
+    parser.add_argument("--no-arbiter", action="store_true",
+                        help="without the workspace arbiter (nothing keeps the arms apart but their scenes)")
+    return parser
+
+
+def multi_arm_outcome(summary: Mapping[str, Any]) -> str:
+    """The tail of a multi-arm mission's last line: its sim duration and the arms' closest approach."""
+    distance = (summary.get("arm_distance") or {}).get("min_distance_m")
+    return ((f", mission sim {summary['mission_sim_duration']:.1f} s" if "mission_sim_duration" in summary else "")
+            + (f", minimum distance between the arms {distance * 1000:.0f} mm" if distance is not None else ""))
 
 
 def _role_bag_topics(arms: Sequence[str], roles: Mapping[str, ArmRole]) -> list:

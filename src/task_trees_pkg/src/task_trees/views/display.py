@@ -6,6 +6,7 @@ from __future__ import annotations
 import os
 import shutil
 import subprocess
+import sys
 from typing import Optional
 
 import py_trees
@@ -72,3 +73,13 @@ def snapshot(root: py_trees.behaviour.Behaviour, directory: str, name: Optional[
         paths["png"] = render_png(source, base + ".png")
     paths["md"] = _write(base + ".md", f"# {root.name}\n\n" + tabulate.as_markdown(root))
     return paths
+
+
+def snapshot_where_possible(root: py_trees.behaviour.Behaviour, directory: str, name: Optional[str] = None, *,
+                            max_width: Optional[float] = None) -> dict[str, str]:
+    """`snapshot`, with the PNG/SVG pictures only where graphviz's ``dot`` is installed (said on
+    stderr otherwise): for the tree-picture tools of the applications."""
+    graphviz = shutil.which("dot") is not None
+    if not graphviz:
+        print("no PNG/SVG: graphviz 'dot' is not on PATH", file=sys.stderr)
+    return snapshot(root, directory, name, png=graphviz, max_width=max_width)

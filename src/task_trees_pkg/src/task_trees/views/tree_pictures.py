@@ -147,6 +147,15 @@ def svg_texts(path: str) -> list[str]:
     return [element.text for element in root.iter() if element.tag.endswith("}text") and element.text]
 
 
+def drawn_in_parts(paths: dict[str, str]) -> set[str]:
+    """Every text drawn in the part SVGs of a snapshot (its ``partNN...svg`` keys)."""
+    drawn: set[str] = set()
+    for key, path in paths.items():
+        if key.startswith("part") and key.endswith(".svg"):
+            drawn.update(svg_texts(path))
+    return drawn
+
+
 def check(paths: dict[str, str], root: py_trees.behaviour.Behaviour, max_width_px: float) -> list[str]:
     """What is wrong with a picture set written by write_parts/snapshot for `root` (empty: none):
     a PNG wider than `max_width_px`, an SVG that does not parse, a behaviour drawn in no part's
