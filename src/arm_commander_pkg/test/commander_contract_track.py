@@ -117,9 +117,7 @@ def test_a_custom_frame_with_a_velocity_moves(commander):
     assert P + "bad" not in commander.list_custom_transforms()
 
 
-# The fast object comes towards the arm from 0.95 m: from 1.05 m a descent that began at once
-# (converged quickly) met the arm stretched near its reach, a singularity (seen at CI load).
-@pytest.mark.parametrize("speed,x0", [(0.1, 0.5), (-0.2, 0.95)])
+@pytest.mark.parametrize("speed,x0", [(0.1, 0.5), (-0.2, 1.05)])
 def test_track_pose_converges_follows_descends_and_stops(commander, mover, speed, x0):
     m = mover(x0, speed)
     outcome = commander.track_pose(ABOVE, m.name, stale_after=STALE, wait=True, timeout=30.0)

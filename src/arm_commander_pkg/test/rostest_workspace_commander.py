@@ -177,12 +177,18 @@ def test_c_servo_reserves_a_zone_and_is_refused_next_to_the_other_arm(rig):
     g, arm2, two = rig
     arm2.q = list(TUCKED)
     time.sleep(0.5)
-    before = two.version
-    outcome = g.servo_robot([0.0, 0.0, 0.03, 0.0, 0.0, 0.0], time=1.0)
+    g.servo_robot([0.0, 0.0, 0.03, 0.0, 0.0, 0.0], time=2.0, wait=False)
+    zoned = False            # arm2 sees arm1's zone as reserved spheres ("arm1/motion/k") while it servoes
+    deadline = time.monotonic() + WALL
+    while g.get_commander_state() is S.BUSY and time.monotonic() < deadline:
+        zoned = zoned or any(b.name.startswith("arm1/motion/") for b in two.obstacles_for("arm2"))
+    outcome = g.get_latest_outcome()
     g.reset_state()
     assert outcome.state is S.SUCCEEDED, outcome
-    assert two.wait_for_change(WALL, before) and two.version >= before + 2, \
-        "the servo session reserved and released no zone at the arbiter"
+    assert zoned, "the servo session reserved no zone at the arbiter"
+    while any(b.name.startswith("arm1/motion/") for b in two.obstacles_for("arm2")):
+        assert time.monotonic() < deadline, "the zone was not released after the servo session"
+        time.sleep(0.05)
     arm2.q = [0.0, -1.0, 1.0, -1.57, -1.57, 0.0]     # arm2 reaching towards arm1
     time.sleep(0.5)
     outcome = g.servo_robot([0.0, 0.0, 0.03, 0.0, 0.0, 0.0], time=1.0)
