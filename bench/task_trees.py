@@ -88,16 +88,21 @@ class _Facts:
         return self.level > threshold
 
 
-def hundred_node_tree() -> py_trees.behaviour.Behaviour:
-    facts = _Facts()
-    forms = [facts.ready, {"_fn": facts.above, "threshold": 0.1}, [facts.ready, {"_fn": facts.above, "threshold": 0.2}]]
-    groups = []
-    for g in range(9):
-        leaves = [ConditionalBehaviour(f"leaf_{g}_{i}", forms[(g + i) % 3]) for i in range(10)]
-        groups.append(py_trees.composites.Sequence(f"group_{g}", memory=False, children=leaves))
+def _tree_of(leaf) -> py_trees.behaviour.Behaviour:
+    """The benchmark's shape: a root Sequence of 9 Sequences of 10 leaves (100 nodes), leaf (g, i)
+    made by ``leaf(name, k)`` with k = (g + i) % 3 choosing one of three condition forms."""
+    groups = [py_trees.composites.Sequence(f"group_{g}", memory=False,
+                                           children=[leaf(f"leaf_{g}_{i}", (g + i) % 3) for i in range(10)])
+              for g in range(9)]
     root = py_trees.composites.Sequence("bench_root", memory=False, children=groups)
     assert sum(1 for _ in root.iterate()) == 100
     return root
+
+
+def hundred_node_tree() -> py_trees.behaviour.Behaviour:
+    facts = _Facts()
+    forms = [facts.ready, {"_fn": facts.above, "threshold": 0.1}, [facts.ready, {"_fn": facts.above, "threshold": 0.2}]]
+    return _tree_of(lambda name, k: ConditionalBehaviour(name, forms[k]))
 
 
 class _BareLeaf(py_trees.behaviour.Behaviour):
@@ -120,21 +125,12 @@ def bare_hundred_node_tree() -> py_trees.behaviour.Behaviour:
     facts = _Facts()
     forms = [[(facts.ready, {})], [(facts.above, {"threshold": 0.1})],
              [(facts.ready, {}), (facts.above, {"threshold": 0.2})]]
-    groups = []
-    for g in range(9):
-        leaves = [_BareLeaf(f"leaf_{g}_{i}", forms[(g + i) % 3]) for i in range(10)]
-        groups.append(py_trees.composites.Sequence(f"group_{g}", memory=False, children=leaves))
-    root = py_trees.composites.Sequence("bench_root", memory=False, children=groups)
-    assert sum(1 for _ in root.iterate()) == 100
-    return root
+    return _tree_of(lambda name, k: _BareLeaf(name, forms[k]))
 
 
 def success_hundred_node_tree() -> py_trees.behaviour.Behaviour:
     """A second baseline: the same shape with py_trees' own Success leaves (no predicate work)."""
-    groups = [py_trees.composites.Sequence(f"group_{g}", memory=False,
-                                           children=[py_trees.behaviours.Success(f"leaf_{g}_{i}") for i in range(10)])
-              for g in range(9)]
-    return py_trees.composites.Sequence("bench_root", memory=False, children=groups)
+    return _tree_of(lambda name, k: py_trees.behaviours.Success(name))
 
 
 def bench_tick() -> dict:
