@@ -5,7 +5,7 @@ find_package(catkin REQUIRED COMPONENTS message_generation std_msgs geometry_msg
 
 catkin_python_setup()
 
-add_message_files(FILES DetectedObject.msg DetectedObjects.msg ConveyorState.msg)
+add_message_files(FILES DetectedObject.msg DetectedObjects.msg ConveyorState.msg ObjectOutcome.msg PickReport.msg)
 add_service_files(FILES SetConveyorSpeed.srv)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
 

@@ -5,6 +5,7 @@ find_package(catkin REQUIRED COMPONENTS message_generation actionlib_msgs std_ms
 
 catkin_python_setup()
 
+add_message_files(FILES TaskProgress.msg TaskStatus.msg)
 add_action_files(FILES Task.action)
 generate_messages(DEPENDENCIES actionlib_msgs std_msgs)
 
