@@ -213,6 +213,21 @@ class TestSimDriver(unittest.TestCase):
         start = self.obs.clock
         wait_for(lambda: self.obs.clock >= start + seconds, what=f"{seconds} s of sim time")
 
+    def wait_settled(self, tolerance, window):
+        """The joint positions once two samples `window` s of sim time apart differ by less than
+        `tolerance` rad (bounded by wait_for's wall timeout)."""
+        state = {"last": self.obs.positions(), "clock": self.obs.clock}
+
+        def settled():
+            if self.obs.clock < state["clock"] + window:
+                return False
+            now = self.obs.positions()
+            done = np.max(np.abs(now - state["last"])) < tolerance
+            state.update(last=now, clock=self.obs.clock)
+            return done
+        wait_for(settled, what=f"the arm settled within {tolerance} rad over {window} s")
+        return state["last"]
+
     def send_long_goal_and_wait_until_moving(self, q1):
         """A goal long enough (STOP_GOAL_DURATION) that a stop sent once the arm moves arrives
         while it runs, even when this client lags the 4x-real-time sim by a second of sim time."""
@@ -370,8 +385,10 @@ class TestSimDriver(unittest.TestCase):
         self.assertIn("command", result.error_string)
         wait_for(lambda: np.max(np.abs(self.obs.positions() - q2)) < 0.005 and not self.obs.status.moving,
                  what="the streamed target")
-        # A bad command is refused with a status message and does not move the arm.
-        held = self.obs.positions()
+        # A bad command is refused with a status message and does not move the arm. The driver's
+        # "not moving" flag has its own threshold; the check below is tighter, so first wait until
+        # the arm has settled to it (two samples 0.2 s of sim time apart within 2e-5 rad).
+        held = self.wait_settled(2e-5, 0.2)
         bad = JointTrajectory(joint_names=self.names)
         bad.points.append(JointTrajectoryPoint(positions=list(held[:-1]) + [9.0],
                                                time_from_start=rospy.Duration(1.0)))
