@@ -117,7 +117,11 @@ def test_a_custom_frame_with_a_velocity_moves(commander):
     assert P + "bad" not in commander.list_custom_transforms()
 
 
-@pytest.mark.parametrize("speed,x0", [(0.1, 0.5), (-0.2, 1.05)])
+# The target's travel during the test depends on how soon tracking converges (robot seconds vary
+# with load), so both cases keep the frame inside 0.35..0.9 m for any travel up to 0.5 m: starting at
+# 1.05 m at -0.2 m/s met the arm stretched near its reach after a quick convergence, and too near
+# the base after a slow one.
+@pytest.mark.parametrize("speed,x0", [(0.1, 0.5), (-0.1, 0.85)])
 def test_track_pose_converges_follows_descends_and_stops(commander, mover, speed, x0):
     m = mover(x0, speed)
     outcome = commander.track_pose(ABOVE, m.name, stale_after=STALE, wait=True, timeout=30.0)
