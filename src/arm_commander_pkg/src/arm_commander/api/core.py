@@ -352,6 +352,19 @@ class CommanderCore(abc.ABC):
         are reported through the handle (ERROR), not raised, so every accepted call yields a
         handle and a result."""
 
+    def plan_ahead(self, request: MoveRequest, start_state: Optional[Sequence[float]] = None) -> MoveHandle:
+        """Plan ``request`` from ``start_state`` (joint positions in :meth:`joint_names` order; None:
+        the measured state) without executing it, asynchronously (MoveIt's ``plan_only`` with a
+        ``start_state``; it may run while another move executes). The result (moved False) names
+        the stored plan (``plan_id``); a later :meth:`execute` of the same request uses it if it
+        still applies when it starts (the same request, the scene unchanged, the measured state
+        within tolerance of the plan's start: :mod:`arm_commander.moves.plan_store`), else plans
+        afresh. A core that cannot plan ahead ends the handle NOT_READY."""
+        handle = MoveHandle(f"{type(self).__name__}-plan", request)
+        handle._finish(MoveResult(GeneralCommanderStates.ERROR, CommanderErrorCode.NOT_READY,
+                                  f"{type(self).__name__} cannot plan ahead"))
+        return handle
+
     def track(self, request: TrackRequest) -> TrackHandle:
         """Start a tracking move asynchronously (:mod:`~.tracking`): a TrackHandle; a request
         that cannot be tracked ends it at once (nothing moves)."""

@@ -54,6 +54,7 @@ from arm_commander.api.constraints import (
 from arm_commander.api.core import CommanderCore, MoveHandle, MoveResult
 from arm_commander.api.end_effector import EndEffectorState
 from arm_commander.api.moveit_constraints import is_moveit_constraint, specs_from_moveit
+from arm_commander.api.plan_ahead import AheadView
 from arm_commander.api.poses import (
     Header,
     Pose,
@@ -155,6 +156,7 @@ class GeneralCommander:
         self._constraints: List[ConstraintSpec] = []
         self._constraints_enabled = True
         self._eef_result: Tuple[bool, str] = (True, "")
+        self._ahead = threading.local()   # the planning_ahead view of the calling thread
         self._refresh_init()
 
     # ================================================================== published attributes
@@ -309,6 +311,9 @@ class GeneralCommander:
              servo: bool = False, start: Optional[Callable[[Any], MoveHandle]] = None) -> CommandOutcome:
         """Register a command, build its request (parse errors end it in ERROR), hand it to the
         core and optionally wait for its end. Returns a snapshot of its outcome."""
+        view = getattr(self._ahead, "view", None)
+        if view is not None:   # planning ahead in this thread: no command, a plan-only request
+            return view.issue(description, build, plannable=not servo and start is None)
         outcome = self._begin(description)
         cid = outcome.command_id
         try:
@@ -511,6 +516,35 @@ class GeneralCommander:
         if not isinstance(request, MoveRequest):
             raise TypeError(f"request: expected a MoveRequest, got {type(request).__name__}")
         return self._run(request.description or request.kind.value, lambda: request.validated(), wait)
+
+    # ------------------------------------------------------------------ planning ahead
+    def plan_ahead(self, request: MoveRequest, start_state: Optional[Sequence[float]] = None) -> MoveHandle:
+        """Plan ``request`` from ``start_state`` (joint positions in group order; None: the
+        measured state) without executing it and without a command (the commander's state is
+        unchanged; it may run while a move executes): :meth:`CommanderCore.plan_ahead`. A later
+        move of the same request executes the plan if it still applies, else plans afresh.
+        ValueError naming a bad request or start state."""
+        if not isinstance(request, MoveRequest):
+            raise TypeError(f"plan_ahead: request: expected a MoveRequest, got {type(request).__name__}")
+        request = request.validated()
+        if start_state is not None:
+            n = len(self.core.joint_names())
+            start_state = [float(v) for v in finite_vector(start_state, n, "plan_ahead: start_state")]
+        return self.core.plan_ahead(request, start_state)
+
+    def planning_ahead(self, start_state: Sequence[float]) -> AheadView:
+        """A context manager: in the calling thread, queries answer at ``start_state`` and move
+        commands plan ahead from it instead of moving (:mod:`arm_commander.api.plan_ahead`).
+        ValueError naming a start state that is not one finite value per joint."""
+        return AheadView(self, start_state, self._ahead)
+
+    def trajectory_end(self) -> Optional[List[float]]:
+        """Where the trajectory of the active move ends (joint positions), once it executes;
+        None when no move of this commander executes (or the core does not say)."""
+        with self._lock:
+            handle = self._handles.get(self._active_id) if self._active_id is not None else None
+        end = None if handle is None else handle.trajectory_end
+        return None if end is None else list(end)
 
     # ------------------------------------------------------------------ servo
     def servo_robot(self, twist: Any, frame: Optional[str] = None, time: Optional[float] = None,  # noqa: A002
@@ -730,16 +764,20 @@ class GeneralCommander:
         self._constraints_enabled = True
 
     # ================================================================== queries
+    def _joint_values(self) -> Dict[str, float]:
+        view = getattr(self._ahead, "view", None)
+        return self.core.current_joint_positions() if view is None else view.joint_values()
+
     def current_joint_positions(self, print: bool = False) -> Dict[str, float]:  # noqa: A002
         """Measured joint positions by joint name."""
-        values = self.core.current_joint_positions()
+        values = self._joint_values()
         if print:
             echo(f"{self.name} joints: {values}")
         return values
 
     def current_joint_positions_as_list(self, print: bool = False) -> List[float]:  # noqa: A002
         """Measured joint positions in the planning group's order."""
-        values = self.core.current_joint_positions()
+        values = self._joint_values()
         out = [float(values[n]) for n in self.core.joint_names()]
         if print:
             echo(f"{self.name} joints: {out}")
@@ -752,7 +790,8 @@ class GeneralCommander:
     def _pose_matrix(self, link_name: Optional[str], reference_frame: Optional[str]) -> Tuple[np.ndarray, str]:
         link = self.get_end_effector_link() if link_name is None else link_name
         frame = self.core.planning_frame() if reference_frame is None else reference_frame
-        return self.core.frame_pose(link, frame), frame
+        view = getattr(self._ahead, "view", None)
+        return (self.core.frame_pose(link, frame) if view is None else view.pose(link, frame)), frame
 
     @published_keywords(query_link="link_name")
     def pose_in_frame(self, link_name: Optional[str] = None, reference_frame: Optional[str] = None,
@@ -946,6 +985,8 @@ class GeneralCommander:
         where it is. An unknown command, state or object raises ValueError naming it and the known
         ones, nothing switched. A driver refusal returns False (nothing stays half switched);
         the reason is logged and in :meth:`get_end_effector_result`."""
+        if getattr(self._ahead, "view", None) is not None:
+            raise RuntimeError(f"set_end_effector({command!r}, {state!r}): not while planning ahead")
         ok, message = self.core.set_end_effector(command, state, attach_object, self.get_end_effector_link(),
                                                  tuple(touch_links))
         with self._lock:

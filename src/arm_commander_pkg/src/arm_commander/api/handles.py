@@ -41,6 +41,7 @@ class MoveResult:
     execution_time: robot time the execution took [s] (0 if it never started).
     moved: whether a trajectory was sent to the robot.
     final_positions: measured joint positions at the end (None if unknown).
+    plan_id: the stored plan it made (``plan_only``) or executed ("" when none; :mod:`arm_commander.moves.plan_store`).
     """
 
     state: GeneralCommanderStates
@@ -50,6 +51,7 @@ class MoveResult:
     execution_time: float = 0.0
     moved: bool = False
     final_positions: Optional[Tuple[float, ...]] = None
+    plan_id: str = ""
 
     def __post_init__(self) -> None:
         if not self.state.is_final:
@@ -78,8 +80,15 @@ class MoveHandle:
         self._result: Optional[MoveResult] = None
         self._callbacks: List[Callable[[MoveResult], None]] = []
         self._cancel_requested = False
+        self._trajectory_end: Optional[Tuple[float, ...]] = None
 
     # -------------------------------------------------------------- client side
+    @property
+    def trajectory_end(self) -> Optional[Tuple[float, ...]]:
+        """The joint positions the trajectory being executed ends in (None before it executes,
+        or when the core does not say): where a move planned ahead of the next one starts."""
+        return self._trajectory_end
+
     @property
     def phase(self) -> MovePhase:
         return self._phase
@@ -132,6 +141,9 @@ class MoveHandle:
         with self._lock:
             if not self._done.is_set():
                 self._phase = phase
+
+    def _set_trajectory_end(self, positions: Optional[Sequence[float]]) -> None:
+        self._trajectory_end = None if positions is None else tuple(float(v) for v in positions)
 
     def _finish(self, result: MoveResult) -> bool:
         """Record the result (first call wins) and run the callbacks; False if already done."""

@@ -44,7 +44,8 @@ from arm_commander.inprocess.shared import join_workspace, stream_zone
 from arm_commander.inprocess.sim_executor import ExecutionBudget, SimTrajectoryExecutor
 from arm_commander.moves.execution import StateSync
 from arm_commander.moves.move_group import MoveGroup
-from arm_commander.moves.pipeline import MoveContext, MoveRun
+from arm_commander.moves.pipeline import MoveContext, start_move
+from arm_commander.moves.plan_store import PlanStore
 from arm_commander.moves.resolve import MoveError, error_from_exception
 from arm_commander.moves.robot_state import reset_sequence
 from arm_commander.moves.scene_colours import SceneColours
@@ -172,7 +173,8 @@ class InProcessCore(InProcessControllerSwitch, InProcessEndEffector, CommanderCo
         self.states = StateSync(self.joint_states, "the simulated driver",
                                 sync_timeout=STATE_SYNC_TIMEOUT * budget.slow, rest_velocity=REST_VELOCITY,
                                 rest_timeout=REST_TIMEOUT * budget.slow)
-        self.move_context = MoveContext(self.move_group, self.executor, self.states, self._not_ready)
+        self.move_context = MoveContext(self.move_group, self.executor, self.states, self._not_ready,
+                                        plans=PlanStore())
         if self.shared_workspace is not None:   # the other arms: obstacles of its plans, its motions reserved
             self.move_context.workspace = join_workspace(self, self.shared_workspace, self.arm_name, workspace_wait)
         self.move_group.frames.clock = self.robot_time   # moving frames are extrapolated to robot time
@@ -406,13 +408,11 @@ class InProcessCore(InProcessControllerSwitch, InProcessEndEffector, CommanderCo
         return f"{self.core_id}-{what}{next(self._moves)}"
 
     def execute(self, request: MoveRequest) -> MoveHandle:
-        rid = self._new_id("move")
-        # The handle's phase follows the run's feedback (PLANNING, EXECUTING).
-        run = MoveRun(self.move_context, request, self.robot_time(), name=f"move {rid}",
-                      on_feedback=lambda phase, _progress, _text: handle._set_phase(phase))
-        handle = MoveHandle(rid, request, cancel_fn=run.cancel)
-        threading.Thread(target=lambda: handle._finish(run.run().result), name=f"move-{rid}", daemon=True).start()
-        return handle
+        return start_move(self.move_context, request, self.robot_time(), self._new_id("move"))
+
+    def plan_ahead(self, request: MoveRequest, start_state: Optional[Sequence[float]] = None) -> MoveHandle:
+        return start_move(self.move_context, request, self.robot_time(), self._new_id("plan"), plan_only=True,
+                          start_state=start_state)
 
     # ================================================================== servo
     def servo(self, request: ServoRequest) -> MoveHandle:
@@ -478,7 +478,6 @@ class InProcessCore(InProcessControllerSwitch, InProcessEndEffector, CommanderCo
         from arm_commander.planning.robot_registry import find_robot_config
 
         return cls(find_robot_config(robot_name, robot_config_dirs), **options)
-
 
 
 def _shape(name: str, cls, *args):

@@ -21,14 +21,16 @@ a result naming the value.
 """
 from __future__ import annotations
 
+import dataclasses
 import logging
+import threading
 import time
 from dataclasses import dataclass, field
 from typing import Callable, Optional
 
 import numpy as np
 
-from arm_commander.api.core import MovePhase, MoveResult
+from arm_commander.api.core import MoveHandle, MovePhase, MoveResult
 from arm_commander.api.requests import MoveRequest
 from arm_commander.api.states import CommanderErrorCode, GeneralCommanderStates
 from arm_commander.moves.backends import CancelToken
@@ -49,11 +51,12 @@ from arm_commander.moves.outcomes import (
     ExecutionOutcome,
     failure_state,
 )
+from arm_commander.moves.plan_store import PlanStore, scene_revision
 from arm_commander.moves.resolve import MoveError, error_from_exception
 from arm_commander.moves.shared_moves import WorkspaceGate
 from arm_commander.planning.time_parameterization import Trajectory
 
-__all__ = ["MoveContext", "MoveRun", "MoveOutcome", "FeedbackFn"]
+__all__ = ["MoveContext", "MoveRun", "MoveOutcome", "FeedbackFn", "start_move"]
 
 S, C = GeneralCommanderStates, CommanderErrorCode
 _log = logging.getLogger(__name__)
@@ -78,6 +81,8 @@ class MoveContext:
     states: StateSync
     not_ready: Callable[[], Optional[str]] = field(default=lambda: None)
     workspace: Optional[WorkspaceGate] = None
+    #: plans made ahead and plans that repeat (None: every move plans afresh)
+    plans: Optional[PlanStore] = None
 
 
 @dataclass(frozen=True)
@@ -96,10 +101,18 @@ class MoveRun:
     """One move, from its request to its outcome (see the module docstring)."""
 
     def __init__(self, context: MoveContext, request: MoveRequest, request_time: float,
-                 on_feedback: Optional[FeedbackFn] = None, name: str = "move") -> None:
+                 on_feedback: Optional[FeedbackFn] = None, name: str = "move", *,
+                 plan_only: bool = False, start_state=None) -> None:
         """``request_time``: robot time of the request's arrival (the plan starts from a joint
-        state at least this new). ``on_feedback`` must return quickly."""
+        state at least this new). ``on_feedback`` must return quickly. ``plan_only``: plan from
+        ``start_state`` (joint positions; None: the measured state) and store the plan in the
+        context's PlanStore without executing it (the result's plan_id names it); a later move
+        of the same request uses it if it still applies (:mod:`.plan_store`)."""
         self.context = context
+        self.plan_only = bool(plan_only)
+        self.start_state = start_state
+        self.plan_id = ""
+        self.used_plan = ""
         self.request = request
         self.request_time = float(request_time)
         # The joint-state clock's restart count at the request (a restart makes request_time moot).
@@ -113,6 +126,10 @@ class MoveRun:
         self._last_progress = 0.0
         self._last_scaling = 1.0
         self.reservation: Optional[str] = None
+        #: the last point of the trajectory being executed (None before execution starts)
+        self.trajectory_end: Optional[tuple] = None
+        #: wall seconds of each step: state (the wait for a state to plan from), plan, execute, rest
+        self.timings: dict = {}
 
     def cancel(self) -> None:
         """Cancel the planning or the motion (returns at once; :meth:`run` then ends ABORTED /
@@ -136,6 +153,10 @@ class MoveRun:
             plan = self._plan()
             if isinstance(plan, MoveOutcome):
                 return plan
+            if self.plan_only:
+                note = f"; {plan.message}" if plan.message else ""
+                return self._outcome(S.SUCCEEDED, C.SUCCESS, f"planned ({self.plan_id}), not executed{note}",
+                                     planning_time=plan.planning_time, plan=plan, trajectory=plan.trajectory)
             return self._execute(plan)
         except Exception as exc:  # never leave a move without a result
             _log.exception("%s: failed", self.name)
@@ -155,11 +176,17 @@ class MoveRun:
             if problem:
                 raise MoveError(C.NOT_READY, problem)
             self._feedback(MovePhase.PLANNING, 0.0, f"planning {request.description}")
-            sample = ctx.states.plan_state(self.request_time, self.request_epoch, cancelled=self.token.is_set)
-            self.plan_state_time = sample.time
-            q = np.array(sample.position, dtype=float)
+            if self.plan_only and self.start_state is not None:
+                q = self._given_start()
+            else:
+                sample = ctx.states.plan_state(self.request_time, self.request_epoch, cancelled=self.token.is_set)
+                self.plan_state_time = sample.time
+                q = np.array(sample.position, dtype=float)
+            self.timings["state"] = self._elapsed()
             if ctx.workspace is None:
-                return ctx.group.plan_move(request, q, self.token)
+                plan = self._plan_with_store(q)
+                self.timings["plan"] = self._elapsed() - self.timings["state"]
+                return plan
             plan, self.reservation = ctx.workspace.plan_and_reserve(
                 lambda obstacles: self._plan_or_error(q, obstacles), self.token, ctx.states.latest_time)
             return plan
@@ -172,6 +199,52 @@ class MoveRun:
             if err.code is C.INTERNAL:
                 _log.error("%s: planning failed: %s", self.name, err.message)
             return self._outcome(failure_state(err.code), err.code, err.message, planning_time=self._elapsed())
+
+    def describe_timings(self) -> str:
+        """The wall time of each step, e.g. ``state 0.002 s, plan 0.041 s (stored plan2), ...``."""
+        parts = [f"{k} {v:.3f} s" for k, v in self.timings.items()]
+        if self.used_plan:
+            parts.append(f"stored plan {self.used_plan}")
+        return ", ".join(parts)
+
+    def _given_start(self) -> np.ndarray:
+        names = self.context.group.robot.joint_names
+        try:
+            q = np.array(self.start_state, dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            raise MoveError(C.INVALID_INPUT, f"start_state: expected {len(names)} joint positions, "
+                            f"got {self.start_state!r}") from None
+        if q.size != len(names) or not np.all(np.isfinite(q)):
+            raise MoveError(C.INVALID_INPUT, f"start_state: expected {len(names)} finite joint positions "
+                            f"({', '.join(names)}), got {np.round(q, 6).tolist()}")
+        return q
+
+    def _plan_with_store(self, q: np.ndarray) -> MovePlan:
+        """A stored plan that still applies (not for plan_only runs), else a new one (stored)."""
+        store, group = self.context.plans, self.context.group
+        if store is None:
+            if self.plan_only:
+                raise MoveError(C.NOT_READY, "planning ahead is switched off (no plan store: param plan_ahead false)")
+            return group.plan_move(self.request, q, self.token)
+        if self.plan_only:
+            with store.planning_ahead(self.request):
+                revision = scene_revision(group)
+                plan = group.plan_move(self.request, q, self.token)
+                self.plan_id = store.add(self.request, plan, revision, ahead=True)
+            return plan
+        # The same move being planned ahead now: its plan, not a second search.
+        store.wait_pending(self.request, self.request.planning_time + 5.0, self.token.is_set)
+        revision = scene_revision(group)
+        entry, why = store.lookup(self.request, q, revision)
+        if entry is not None:
+            self.used_plan = entry.plan_id
+            _log.info("%s: executing stored plan %s (%s)", self.name, entry.plan_id,
+                      "planned ahead" if entry.ahead else "a repeated move")
+            return dataclasses.replace(entry.plan, planning_time=self._elapsed())
+        _log.debug("%s: planning (%s)", self.name, why)
+        plan = group.plan_move(self.request, q, self.token)
+        self.plan_id = store.add(self.request, plan, revision, ahead=False)
+        return plan
 
     def _plan_or_error(self, q: np.ndarray, obstacles):
         """A plan with the other arms' spheres as obstacles, or the MoveError why not."""
@@ -190,9 +263,12 @@ class MoveRun:
         if self.token.is_set():
             return self._outcome(S.ABORTED, C.CANCELLED, "cancelled before execution", planning_time=planning_time,
                                  plan=plan, trajectory=traj)
+        self.trajectory_end = tuple(float(v) for v in traj.positions[-1])
         self._feedback(MovePhase.EXECUTING, 0.0, f"executing a {traj.duration:.2f} s trajectory")
+        t0 = time.perf_counter()
         result = ctx.executor.execute(traj, self.token, goal_joint_tolerance=request.goal_joint_tolerance,
                                       on_progress=self._progress)
+        self.timings["execute"] = time.perf_counter() - t0
         return self._finish_execution(plan, result)
 
     def _finish_execution(self, plan: MovePlan, result: ExecutionResult) -> MoveOutcome:
@@ -202,7 +278,9 @@ class MoveRun:
         if status in REST_CHECKED:
             # The move ends only once a joint state measured after the driver's result shows the
             # arm at rest; if it does not come to rest in time, that is the result (an error).
+            t0 = time.perf_counter()
             rest = ctx.states.wait_for_rest(result.result_stamp)
+            self.timings["rest"] = time.perf_counter() - t0
             if rest is not None:
                 row, message = NOT_AT_REST, f"{rest} (driver outcome: {status.value}: {result.message})"
         if row.code is C.SUCCESS:
@@ -243,5 +321,24 @@ class MoveRun:
             state, code, message = S.ABORTED, C.EXECUTION_FAILED, f"aborted: {self.abort_reason} ({message})"
         s = self.context.states.latest()
         result = MoveResult(state, code, message, planning_time, execution_time, moved,
-                            None if s is None else tuple(s.position))
+                            None if s is None else tuple(s.position), plan_id=self.plan_id or self.used_plan)
         return MoveOutcome(result, plan, trajectory, 0.0 if s is None else s.time)
+
+
+def start_move(context: MoveContext, request: MoveRequest, request_time: float, rid: str, *,
+               plan_only: bool = False, start_state=None) -> MoveHandle:
+    """A MoveRun of ``request`` in its own thread (``move-<rid>``) and its handle: the handle's
+    phase follows the run's feedback, its ``trajectory_end`` is set when execution starts."""
+    holder: dict = {}
+
+    def feedback(phase: MovePhase, _progress: float, _text: str) -> None:
+        if phase is MovePhase.EXECUTING and holder["run"].trajectory_end is not None:
+            handle._set_trajectory_end(holder["run"].trajectory_end)
+        handle._set_phase(phase)
+
+    run = MoveRun(context, request, request_time, feedback, name=f"{'plan' if plan_only else 'move'} {rid}",
+                  plan_only=plan_only, start_state=start_state)
+    holder["run"] = run
+    handle = MoveHandle(rid, request, cancel_fn=run.cancel)
+    threading.Thread(target=lambda: handle._finish(run.run().result), name=f"move-{rid}", daemon=True).start()
+    return handle

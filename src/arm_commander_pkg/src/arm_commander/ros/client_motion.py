@@ -24,8 +24,9 @@ from arm_commander.api.poses import TargetError, parse_twist
 from arm_commander.api.states import CommanderErrorCode, GeneralCommanderStates
 from arm_commander.ros.action_util import StatusHeartbeat, action_server_connected, wait_for_action_server
 from arm_commander.ros.track_convert import feedback_from_msg
+from arm_commander.validation.checks import finite_vector
 
-__all__ = ["MotionClient"]
+__all__ = ["MotionClient", "plan_only_goal"]
 
 S, C = GeneralCommanderStates, CommanderErrorCode
 
@@ -148,11 +149,11 @@ class MotionClient:
 
     # ------------------------------------------------------------------ results
     def _result(self, state, code, message: str, moved: bool = False, planning_time: float = 0.0,
-                execution_time: float = 0.0, final=None) -> MoveResult:
+                execution_time: float = 0.0, final=None, plan_id: str = "") -> MoveResult:
         if final is None:
             s = self.joint_states.latest()
             final = None if s is None else tuple(s.position)
-        return MoveResult(state, code, message, planning_time, execution_time, moved, final)
+        return MoveResult(state, code, message, planning_time, execution_time, moved, final, plan_id=plan_id)
 
     def _finish(self, rid: str, handle: MoveHandle, gh) -> None:
         """Turn the terminal status and result of goal ``gh`` into the handle's MoveResult, once
@@ -180,7 +181,7 @@ class MotionClient:
             return self._result(S[result.state], C(int(result.error_code)), result.message, bool(result.moved),
                                 float(getattr(result, "planning_time", 0.0)),
                                 float(getattr(result, "execution_time", 0.0)),
-                                tuple(result.final_joint_positions) or None)
+                                tuple(result.final_joint_positions) or None, getattr(result, "plan_id", ""))
         if status == GoalStatus.RECALLED:
             return self._result(S.ABORTED, C.CANCELLED, "cancelled before the node started it")
         if status == GoalStatus.REJECTED:
@@ -214,6 +215,18 @@ class MotionClient:
                                             f"lost the commander node {self.ns}: {problem}"))
 
 
+def plan_only_goal(to_goal: Callable[[Any], Any], start_state) -> Callable[[Any], Any]:
+    """``to_goal`` (request -> Move goal) for a plan_only goal from ``start_state`` (None: the
+    measured state); a start state that is not a list of finite numbers raises naming it."""
+    def convert(request: Any) -> Any:
+        goal = to_goal(request)
+        goal.plan_only = True
+        if start_state is not None:
+            goal.start_state = [float(v) for v in finite_vector(start_state, None, "start_state", error=TargetError)]
+        return goal
+    return convert
+
+
 def _on_feedback(handle: MoveHandle, feedback) -> None:
     """The handle's phase from the node's feedback (move: an int phase; servo, track: a phase
     name), and a tracking move's TrackFeedback."""
@@ -224,6 +237,9 @@ def _on_feedback(handle: MoveHandle, feedback) -> None:
     if isinstance(phase, str):
         handle._set_phase(MovePhase.STOPPING if phase == "STOPPING" else MovePhase.EXECUTING)
     elif phase == MoveFeedback.EXECUTING:
+        end = getattr(feedback, "trajectory_end", ())
+        if end:   # the first EXECUTING feedback: where the trajectory ends (for planning ahead)
+            handle._set_trajectory_end(end)
         handle._set_phase(MovePhase.EXECUTING)
     elif phase == MoveFeedback.PLANNING:
         handle._set_phase(MovePhase.PLANNING)

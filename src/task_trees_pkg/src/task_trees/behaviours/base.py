@@ -19,7 +19,7 @@ import py_trees
 from py_trees.common import Access, Status
 
 from arm_commander.api.states import GeneralCommanderStates
-from task_trees.behaviours import published
+from task_trees.behaviours import plan_ahead, published
 from task_trees.behaviours.conditions import Condition, ConditionForm, as_condition
 from task_trees.manager import blackboard_keys as keys
 
@@ -373,6 +373,7 @@ class ConditionalCommanderBehaviour(ConditionalBehaviour):
                              f"command is #{latest} (another client commanded the arm)")
         state = outcome.state
         if state is GeneralCommanderStates.BUSY:
+            plan_ahead.offer(self)   # once it executes: plan the next move from where it ends
             return self.update_when_busy()
         self._command_done = True
         if state is GeneralCommanderStates.SUCCEEDED:

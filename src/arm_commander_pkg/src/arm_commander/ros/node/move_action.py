@@ -23,7 +23,12 @@ Per goal:
   comes from the pipeline's one result-code table, so GeneralCommander behaves the same over
   both cores;
 * a goal whose client has gone (killed mid-move) is cancelled: the arm stops
-  (:mod:`arm_commander.validation.ros.goal_owners`, as the driver does for its goals).
+  (:mod:`arm_commander.validation.ros.goal_owners`, as the driver does for its goals);
+* ``plan_only`` goals plan from ``start_state`` (empty: the measured state) and store the plan
+  (:mod:`arm_commander.moves.plan_store`) without moving: they do not take the motion arbiter,
+  so they run while a move executes (the node's plan-ahead); a later move goal of the same
+  request executes the stored plan if it still applies (result ``plan_id``). Param
+  ``plan_ahead`` false: no plan store (plan_only goals end NOT_READY, every move plans).
 """
 from __future__ import annotations
 
@@ -40,6 +45,7 @@ from arm_commander.api.states import CommanderErrorCode, GeneralCommanderStates
 from arm_commander.moves.execution import StateSync, TrajectoryExecutor
 from arm_commander.moves.move_group import MoveGroup
 from arm_commander.moves.pipeline import MoveContext, MoveRun
+from arm_commander.moves.plan_store import PlanStore
 from arm_commander.ros.action_util import fail_goal, guarded_cancel, guarded_goal, wall_status_heartbeat
 from arm_commander.ros.convert import trajectory_to_msg
 from arm_commander.ros.joint_states import JointStateMonitor
@@ -91,6 +97,7 @@ def result_msg(result: MoveResult, trajectory=None, final_time: float = 0.0) -> 
     if result.final_positions is not None:
         msg.final_joint_positions = [float(v) for v in result.final_positions]
     msg.final_time = float(final_time)
+    msg.plan_id = result.plan_id
     return msg
 
 
@@ -113,14 +120,15 @@ class MoveActionServer:
 
     def __init__(self, name: str, group: MoveGroup, state: JointStateMonitor, executor: TrajectoryExecutor,
                  arbiter: MotionArbiter, *, state_sync_timeout: float = 5.0, rest_velocity: float = 1e-3,
-                 rest_timeout: float = 5.0, on_goal_end: Optional[Callable[[str], None]] = None):
+                 rest_timeout: float = 5.0, on_goal_end: Optional[Callable[[str], None]] = None,
+                 plan_ahead: bool = True):
         self.group = group
         self.state = state
         self.executor = executor
         self.arbiter = arbiter
         self.sync = StateSync(state.buffer, state.topic, sync_timeout=state_sync_timeout,
                               rest_velocity=rest_velocity, rest_timeout=rest_timeout)
-        self.context = MoveContext(group, executor, self.sync)
+        self.context = MoveContext(group, executor, self.sync, plans=PlanStore() if plan_ahead else None)
         self._on_goal_end = on_goal_end
         #: a RosClockWatch (set by the node): polled when a goal arrives
         self.clock_watch = None
@@ -150,6 +158,10 @@ class MoveActionServer:
             rospy.logwarn(f"commander: move goal {goal_id} rejected: {message}")
             handle.set_rejected(result_msg(self._result(S.ABORTED, C.INVALID_INPUT, message)), message)
             return
+        goal = handle.get_goal()
+        if getattr(goal, "plan_only", False):   # no motion: it does not wait for the arbiter
+            self._start(handle, goal_id, request, plan_only=True, start_state=list(goal.start_state) or None)
+            return
         busy = self.arbiter.acquire(goal_id, request.description)
         if busy is not None:
             handle.set_rejected(result_msg(self._result(S.ERROR, C.NOT_READY, busy)), busy)
@@ -160,15 +172,19 @@ class MoveActionServer:
             self._finished(goal_id)  # the arbiter must not stay taken by a goal that never ran
             raise
 
-    def _start(self, handle: actionlib.ServerGoalHandle, goal_id: str, request) -> None:
+    def _start(self, handle: actionlib.ServerGoalHandle, goal_id: str, request, *, plan_only: bool = False,
+               start_state=None) -> None:
 
         def feedback(phase: MovePhase, progress: float, text: str) -> None:
-            handle.publish_feedback(MoveFeedback(phase=_PHASES[phase], progress=progress, state=text))
+            end = run.trajectory_end if phase is MovePhase.EXECUTING and progress == 0.0 else None
+            handle.publish_feedback(MoveFeedback(phase=_PHASES[phase], progress=progress, state=text,
+                                                 trajectory_end=list(end or ())))
 
         if self.clock_watch is not None:
             self.clock_watch.poll()  # a ROS time that jumped back clears the old clock's joint states first
         # Robot (ROS) time of the goal's arrival: the plan starts from a joint state at least this new.
-        run = MoveRun(self.context, request, rospy.get_time(), feedback, name=f"commander: move goal {goal_id}")
+        run = MoveRun(self.context, request, rospy.get_time(), feedback, name=f"commander: move goal {goal_id}",
+                      plan_only=plan_only, start_state=start_state)
         with self._lock:
             self._runs[goal_id] = run
         handle.set_accepted(f"planning {request.description}")
@@ -181,7 +197,9 @@ class MoveActionServer:
             try:
                 outcome = run.run()
             finally:
-                self._finished(goal_id)  # before the result: the client's next goal must not be busy
+                self._finished(goal_id, run.plan_only)  # before the result: the client's next goal must not be busy
+            rospy.loginfo(f"commander: {'plan' if run.plan_only else 'move'} goal {goal_id}: "
+                          f"{outcome.result.state.name}: {run.describe_timings()}")
             trajectory = trajectory_to_msg(outcome.trajectory) if outcome.trajectory is not None else None
             send_result(handle, outcome.result, trajectory, outcome.final_time)
         except Exception as exc:  # noqa: BLE001 - the goal ends ABORTED with the reason, never stays ACTIVE
@@ -200,10 +218,12 @@ class MoveActionServer:
         if run is not None:
             run.cancel()
 
-    def _finished(self, goal_id: str) -> None:
+    def _finished(self, goal_id: str, plan_only: bool = False) -> None:
         self.owners.forget(goal_id)
         with self._lock:
             self._runs.pop(goal_id, None)
+        if plan_only:
+            return
         self.arbiter.release(goal_id)
         if self._on_goal_end is not None:
             self._on_goal_end(goal_id)

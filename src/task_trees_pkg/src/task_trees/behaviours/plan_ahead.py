@@ -1,0 +1,96 @@
+"""Planning the next move of a tree while the current one executes.
+
+When the command of a ConditionalCommanderBehaviour starts executing (the commander reports where
+its trajectory ends: ``GeneralCommander.trajectory_end()``), :func:`offer` looks at the
+behaviours that follow it in its Sequence and plans the first one that will move, *from the
+state the current trajectory ends in*, without executing it:
+
+* inside ``commander.planning_ahead(end)`` (``arm_commander.api.plan_ahead``) the following
+  behaviour's condition is evaluated (a prediction: conditions that read the arm's pose see it at
+  the trajectory's end); a behaviour predicted to be skipped (SUCCESS_IF_FALSE) passes the offer
+  on to its next sibling, one predicted to fail stops it;
+* the first behaviour predicted to run has its ``update_when_ready()`` called inside the same
+  view: the move it would issue becomes a plan-only request from ``end``; the behaviour's
+  attributes are restored afterwards (it has not started).
+
+Nothing of the tree's semantics changes: when the next behaviour ticks, its condition is
+evaluated as always and its ``update_when_ready()`` issues its move as always; the core executes
+the pre-planned trajectory only if it still applies (the same request, the scene unchanged, the
+measured start within tolerance: ``arm_commander.moves.plan_store``), else it plans afresh. A
+pre-planned move whose behaviour is skipped, or whose target changed meanwhile, is never executed.
+Behaviours other than commander behaviours (a capture, a cursor) end the look-ahead: what they do
+may change the next target. ``ENABLED`` (or a commander's ``plan_ahead_enabled = False``)
+switches it off.
+"""
+from __future__ import annotations
+
+import logging
+from typing import Any, Optional
+
+import py_trees
+
+__all__ = ["ENABLED", "offer", "next_mover"]
+
+#: switch for every tree of this process (the commander node's param ``plan_ahead`` is the other)
+ENABLED = True
+_log = logging.getLogger(__name__)
+
+
+def _is_mover(behaviour: Any, commander: Any) -> bool:
+    return getattr(behaviour, "arm_commander", None) is commander and callable(
+        getattr(behaviour, "update_when_ready", None)) and hasattr(behaviour, "is_condition_satisfied")
+
+
+def next_mover(current: py_trees.behaviour.Behaviour) -> Optional[Any]:
+    """The siblings after ``current`` in its Sequence that are commander behaviours of the same
+    commander, in order, up to the first that is not (a generator)."""
+    parent = current.parent
+    if not isinstance(parent, py_trees.composites.Sequence):
+        return
+    children = list(parent.children)
+    for behaviour in children[children.index(current) + 1:]:
+        if not _is_mover(behaviour, current.arm_commander):
+            return
+        yield behaviour
+
+
+def offer(current: Any) -> list:
+    """Plan ahead the move that follows ``current`` (see the module docstring), once per command
+    of ``current``; the plan-only handles started (empty when nothing was planned). Never raises."""
+    commander = current.arm_commander
+    if not ENABLED or not getattr(commander, "plan_ahead_enabled", True) or \
+            getattr(current, "_ahead_offered_for", None) == current.command_id:
+        return []
+    end_of = getattr(commander, "trajectory_end", None)
+    end = end_of() if callable(end_of) else None
+    if end is None:
+        return []   # not executing yet: the next tick offers again
+    current._ahead_offered_for = current.command_id
+    try:
+        return _plan_next(current, commander, end)
+    except Exception as exc:  # noqa: BLE001 - planning ahead is an optimisation: never break the tick
+        _log.warning("%s: planning ahead failed: %s: %s", current.name, type(exc).__name__, exc)
+        return []
+
+
+def _plan_next(current: Any, commander: Any, end: list) -> list:
+    from task_trees.behaviours.base import Policy
+
+    with commander.planning_ahead(end) as ahead:
+        for behaviour in next_mover(current):
+            saved = dict(behaviour.__dict__)
+            try:
+                if not behaviour.is_condition_satisfied():
+                    if behaviour._resolve_policy() is Policy.SUCCESS_IF_FALSE:
+                        continue   # predicted to be skipped: the one after it may move
+                    return []
+                behaviour.update_when_ready()
+            finally:
+                behaviour.__dict__.clear()
+                behaviour.__dict__.update(saved)
+            if ahead.refused:
+                _log.debug("%s: %s not planned ahead: %s", current.name, behaviour.name, ahead.refused)
+            elif ahead.handles:
+                _log.debug("%s: planning %s ahead", current.name, behaviour.name)
+            return list(ahead.handles)
+    return []
