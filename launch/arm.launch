@@ -43,6 +43,7 @@
   <arg name="respawn_delay" default="2.0" doc="wall s between a node's death and its restart"/>
   <arg name="shared_workspace" default="" doc="the workspace_arbiter of a cell shared with other arms (launch/commander.launch); empty = the arm is alone"/>
   <arg name="arm_name" default="" doc="this arm's name at the arbiter; empty = the robot config's robot_name"/>
+  <arg name="plan_ahead" default="true" doc="the commander plans the next move while one executes (launch/commander.launch)"/>
   <arg name="workspace_wait" default="60.0" doc="a move blocked by another arm waits this long [robot s], then fails naming it"/>
   <arg name="state_publisher" default="state_publisher" doc="robot:=sim: state_publisher (ours, loopback) or robot_state_publisher (C++, listens on 0.0.0.0)"/>
 
@@ -80,5 +81,6 @@
     <arg name="shared_workspace" value="$(arg shared_workspace)"/>
     <arg name="arm_name" value="$(arg arm_name)"/>
     <arg name="workspace_wait" value="$(arg workspace_wait)"/>
+    <arg name="plan_ahead" value="$(arg plan_ahead)"/>
   </include>
 </launch>

@@ -44,6 +44,7 @@
   <arg name="capture_service" default="sim/camera/capture" doc="the sim-only camera (CaptureImage)"/>
   <arg name="calibration_topic" default="tank_calibration" doc="latched JSON of the current tank pose"/>
   <arg name="tick_rate_hz" default="50.0"/>
+  <arg name="plan_ahead" default="true" doc="the commander plans the next move while one executes (launch/commander.launch); false: the baseline"/>
   <arg name="initial_pose" default="stow" doc="named pose the arm converges to when the server starts"/>
   <arg name="commander_ready_timeout" default="120.0"/>
   <arg name="respawn" default="true" doc="restart a dead node (sim driver, robot_state_publisher, commander, task server)"/>
@@ -70,6 +71,7 @@
     <arg name="respawn_driver" value="$(arg respawn_driver)"/>
     <arg name="respawn_delay" value="$(arg respawn_delay)"/>
     <arg name="state_publisher" value="$(arg state_publisher)"/>
+    <arg name="plan_ahead" value="$(arg plan_ahead)"/>
   </include>
 
   <include file="$(dirname)/task_server.launch">

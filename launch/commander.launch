@@ -35,6 +35,7 @@
   <arg name="frame_prefix" default="" doc="prefix of the frames this commander puts on /tf (objects, custom and cell frames), e.g. arm1_ when several arms share one /tf tree"/>
   <arg name="shared_workspace" default="" doc="the workspace_arbiter node (e.g. /workspace_arbiter) of a cell shared with other arms: they are obstacles of every plan, motions are reserved there first; empty = the arm is alone"/>
   <arg name="arm_name" default="" doc="this arm's name at the arbiter; empty = the robot config's robot_name"/>
+  <arg name="plan_ahead" default="true" doc="plan the next move while one executes and reuse repeated plans (param plan_ahead); false: every move plans afresh (the baseline)"/>
   <arg name="workspace_wait" default="60.0" doc="a move blocked by another arm waits this long [robot s], re-planning, then fails naming it"/>
   <arg name="respawn" default="true" doc="restart the node when it dies (run-time scene changes are lost)"/>
   <arg name="respawn_delay" default="2.0" doc="wall s between its death and its restart"/>
@@ -56,6 +57,7 @@
       <param name="shared_workspace" value="$(arg shared_workspace)"/>
       <param name="arm_name" value="$(arg arm_name)"/>
       <param name="workspace_wait" value="$(arg workspace_wait)"/>
+      <param name="plan_ahead" value="$(arg plan_ahead)"/>
     </node>
   </group>
 </launch>

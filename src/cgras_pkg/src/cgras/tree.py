@@ -55,10 +55,15 @@ class CGRASTreeBuilder:
 
     # -- shorthands -------------------------------------------------------------------------
     def _tank(self, cls, name, condition=True, **kwargs):
-        return cls(name, condition, arm_commander=self.arm_commander, conditions=self.c, **kwargs)
+        behaviour = cls(name, condition, arm_commander=self.arm_commander, conditions=self.c, **kwargs)
+        # Its targets and conditions are pure reads (the tile cursor, the scene, the arm's pose):
+        # it may be planned while the move before it executes (task_trees.behaviours.plan_ahead).
+        behaviour.plan_ahead = True
+        return behaviour
 
     def _named(self, name, condition=True, named_pose: Any = "home"):
-        return DoMoveNamedPose(name, condition, arm_commander=self.arm_commander, named_pose=named_pose)
+        return DoMoveNamedPose(name, condition, arm_commander=self.arm_commander, named_pose=named_pose,
+                               plan_ahead=True)
 
     def _in_work(self, negate: bool = False) -> dict:
         return {"_not_fn" if negate else "_fn": self.c.in_a_region, "logical_region": "work"}

@@ -127,15 +127,16 @@ class CGRASMission(MissionRunner):
 
 def run_mission(run_dir: pathlib.Path, *, real_time_factor: float = 4.0, gui: bool = False,
                 task_timeout: float = 900.0, startup_timeout: float = 180.0, mission=MISSION,
-                tick_rate_hz: float = 50.0, log: Callable[[str], None] = print) -> dict:
+                tick_rate_hz: float = 50.0, log: Callable[[str], None] = print, plan_ahead: bool = True) -> dict:
     """Run the mission in a private ROS graph; the summary (also written to run_dir/summary.json)."""
     from cgras.scene import CGRASSceneModel
     stow = np.asarray(CGRASSceneModel.load().named_pose("stow"), dtype=float)
     runner = CGRASMission(pathlib.Path(run_dir), stow, mission=mission, task_timeout=task_timeout,
                           startup_timeout=startup_timeout, log=log,
-                          settings={"real_time_factor": real_time_factor, "tick_rate_hz": tick_rate_hz},
+                          settings={"real_time_factor": real_time_factor, "tick_rate_hz": tick_rate_hz,
+                                    "plan_ahead": plan_ahead},
                           launch_args={"real_time_factor": str(real_time_factor), "gui": str(gui).lower(),
-                                       "tick_rate_hz": str(tick_rate_hz)},
+                                       "tick_rate_hz": str(tick_rate_hz), "plan_ahead": str(plan_ahead).lower()},
                           launch_note=f"real-time factor {real_time_factor:g}, {'GUI' if gui else 'headless'}")
     return runner.run()
 
@@ -143,12 +144,14 @@ def run_mission(run_dir: pathlib.Path, *, real_time_factor: float = 4.0, gui: bo
 def main(argv=None) -> int:
     parser = mission_arguments(__doc__.splitlines()[0], ROOT / "runs")
     parser.add_argument("--tick-rate-hz", type=float, default=50.0, help="tick rate of the CGRAS tree")
+    parser.add_argument("--no-plan-ahead", dest="plan_ahead", action="store_false",
+                        help="the commander plans every move afresh (the baseline of the plan-ahead)")
     args = parser.parse_args(argv)
     run_dir = run_dir_of(args)
     print(f"cgras mission: output in {run_dir}", flush=True)
     summary = run_mission(run_dir, real_time_factor=args.real_time_factor, gui=args.gui,
                           task_timeout=args.task_timeout, tick_rate_hz=args.tick_rate_hz,
-                          log=lambda s: print(s, flush=True))
+                          log=lambda s: print(s, flush=True), plan_ahead=args.plan_ahead)
     cal = summary.get("calibration")
     print(f"cgras mission: {'SUCCEEDED' if summary['succeeded'] else 'FAILED'}; "
           f"{len(summary['images'])} images, {len(summary['tree_picture'])} tree files, bag "

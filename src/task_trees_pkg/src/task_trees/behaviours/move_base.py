@@ -7,7 +7,10 @@
   manager's blackboard, looked up at tick time);
 * `constraint_fn=`: a function returning path constraints (one or a list) added to the commander
   just before the command is issued; they are cleared when the behaviour ends (terminate);
-* `compute_physical_target(...)`: the published compositional target resolution.
+* `compute_physical_target(...)`: the published compositional target resolution;
+* `plan_ahead=`: whether the move may be planned while the move before it executes
+  (`task_trees.behaviours.plan_ahead`): None (default) when its condition is constant and its
+  targets have no function, True when its functions and condition are pure reads of the state, False never.
 
 `SceneConditionalCommanderBehaviour` is the published name of this base, with the published
 positional order ``(name, condition_fn, condition_policy, arm_commander, scene, reference_frame)``.
@@ -38,9 +41,14 @@ class MoveBehaviour(ConditionalCommanderBehaviour):
     def __init__(self, name: str, condition_fn: Union[ConditionForm, Condition] = True,
                  policy: Optional[Policy] = None, *, arm_commander: Any, reference_frame: Frame = None,
                  scene: Any = None, constraint_fn: Optional[Callable[[], Any]] = None,
-                 namespace: Optional[str] = None, ready_timeout: float = 10.0) -> None:
+                 namespace: Optional[str] = None, ready_timeout: float = 10.0,
+                 plan_ahead: Optional[bool] = None) -> None:
         super().__init__(name, condition_fn, policy, arm_commander=arm_commander, namespace=namespace,
                          ready_timeout=ready_timeout)
+        if plan_ahead is not None and not isinstance(plan_ahead, bool):
+            raise TypeError(f"{type(self).__name__} '{name}': plan_ahead: expected None, True or False, "
+                            f"got {plan_ahead!r}")
+        self.plan_ahead = plan_ahead
         if not (reference_frame is None or isinstance(reference_frame, str) or binding.is_function(reference_frame)):
             raise TypeError(f"{self._what('reference_frame')}: expected a frame name, None or a function, "
                             f"got {reference_frame!r}")

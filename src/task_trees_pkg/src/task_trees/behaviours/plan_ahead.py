@@ -5,10 +5,16 @@ its trajectory ends: ``GeneralCommander.trajectory_end()``), :func:`offer` looks
 behaviours that follow it in its Sequence and plans the first one that will move, *from the
 state the current trajectory ends in*, without executing it:
 
-* inside ``commander.planning_ahead(end)`` (``arm_commander.api.plan_ahead``) the following
-  behaviour's condition is evaluated (a prediction: conditions that read the arm's pose see it at
-  the trajectory's end); a behaviour predicted to be skipped (SUCCESS_IF_FALSE) passes the offer
-  on to its next sibling, one predicted to fail stops it;
+* which behaviours may be planned ahead: planning ahead calls a behaviour's target functions
+  (and its condition) before its tick, so by default (``plan_ahead`` None) only a behaviour whose
+  condition is constant true and whose targets have no function (constants, scene names) is;
+  ``plan_ahead=True`` (a behaviour's attribute or MoveBehaviour keyword) says its functions and
+  condition are pure reads of the state (the tree's cursor, the arm's pose) that may be called
+  ahead; ``plan_ahead=False`` never;
+* inside ``commander.planning_ahead(end)`` (``arm_commander.api.plan_ahead``) the condition of a
+  ``plan_ahead=True`` behaviour is evaluated (a prediction: conditions that read the arm's pose
+  see it at the trajectory's end); one predicted to be skipped (SUCCESS_IF_FALSE) passes the
+  offer on to its next sibling, one predicted to fail stops it;
 * the first behaviour predicted to run has its ``update_when_ready()`` called inside the same
   view: the move it would issue becomes a plan-only request from ``end``; the behaviour's
   attributes are restored afterwards (it has not started).
@@ -25,11 +31,11 @@ switches it off.
 from __future__ import annotations
 
 import logging
-from typing import Any, Optional
+from typing import Any, Iterator
 
 import py_trees
 
-__all__ = ["ENABLED", "offer", "next_mover"]
+__all__ = ["ENABLED", "offer", "next_mover", "may_plan_ahead"]
 
 #: switch for every tree of this process (the commander node's param ``plan_ahead`` is the other)
 ENABLED = True
@@ -41,7 +47,7 @@ def _is_mover(behaviour: Any, commander: Any) -> bool:
         getattr(behaviour, "update_when_ready", None)) and hasattr(behaviour, "is_condition_satisfied")
 
 
-def next_mover(current: py_trees.behaviour.Behaviour) -> Optional[Any]:
+def next_mover(current: Any) -> Iterator[Any]:
     """The siblings after ``current`` in its Sequence that are commander behaviours of the same
     commander, in order, up to the first that is not (a generator)."""
     parent = current.parent
@@ -73,11 +79,34 @@ def offer(current: Any) -> list:
         return []
 
 
+def may_plan_ahead(behaviour: Any) -> bool:
+    """Whether ``behaviour`` may be planned ahead (see the module docstring)."""
+    from task_trees.behaviours import binding
+
+    flag = getattr(behaviour, "plan_ahead", None)
+    if flag is not None:
+        return bool(flag)
+    condition = getattr(behaviour, "condition", None)
+    if condition is None or not condition.is_constant_true:
+        return False
+    values = list(getattr(behaviour, "_parameters", {}).values())
+    values += [getattr(behaviour, "reference_frame", None), getattr(behaviour, "constraint_fn", None)]
+    return not any(_has_function(v, binding) for v in values)
+
+
+def _has_function(value: Any, binding: Any) -> bool:
+    if isinstance(value, (list, tuple)):
+        return any(_has_function(v, binding) for v in value)
+    return binding.is_function(value)
+
+
 def _plan_next(current: Any, commander: Any, end: list) -> list:
     from task_trees.behaviours.base import Policy
 
     with commander.planning_ahead(end) as ahead:
         for behaviour in next_mover(current):
+            if not may_plan_ahead(behaviour):
+                return []
             saved = dict(behaviour.__dict__)
             try:
                 if not behaviour.is_condition_satisfied():

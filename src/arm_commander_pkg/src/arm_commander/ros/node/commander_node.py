@@ -73,6 +73,9 @@ Parameters (private):
   rest_velocity (1e-3), rest_timeout (5.0)  after the driver's result, a move ends once a joint
                            state received after it shows every joint below rest_velocity [rad/s];
                            not within rest_timeout [wall s]: the move ends with an ERROR
+  plan_ahead (true)        a plan store: plan_only goals (planning the next move while one executes) and
+                           repeated moves reuse their plans while they apply (arm_commander.moves.plan_store);
+                           false: every move plans afresh, plan_only goals end NOT_READY
   end_effector_commands ({}) the named end-effector commands (the robot config's format,
                            arm_commander.planning.end_effector_config); {} = the robot config's
   io_timeout (2.0)         wait for the driver's set_io answer and for io_states to show a switch [wall s]
@@ -165,6 +168,7 @@ class NodeParams:
     state_sync_timeout: float = spec(5.0, **_PERIOD)
     rest_velocity: float = spec(1e-3, **_PERIOD)
     rest_timeout: float = spec(5.0, **_PERIOD)
+    plan_ahead: bool = True
     driver_timeout: float = spec(3.0, positive=True)
     end_effector_commands: Dict[str, Any] = dataclasses.field(default_factory=dict)   # {} = the robot config's
     io_timeout: float = spec(2.0, positive=True)
@@ -269,7 +273,8 @@ class CommanderNode:
         ]
         self.move = MoveActionServer(names["move"], group, self.state, self.executor, self.arbiter,
                                      state_sync_timeout=max(p.state_sync_timeout, p.state_timeout),
-                                     rest_velocity=p.rest_velocity, rest_timeout=p.rest_timeout)
+                                     rest_velocity=p.rest_velocity, rest_timeout=p.rest_timeout,
+                                     plan_ahead=p.plan_ahead)
         # Every trajectory the moves execute is shown on display_planned_path (RViz) first.
         self.planned_path = PlannedPathPublisher(names["display_planned_path"], names["planned_path_marker"],
                                                  group.robot, group.scene.frame, self.robot_name)
