@@ -72,7 +72,7 @@ _STEP = re.compile(r"commander: move goal \S+: (\w+): (.*)")
 def move_steps(logs: pathlib.Path) -> dict:
     """From the commander's log lines (one per move goal): the number of moves, of moves that
     executed a stored plan, and the wall seconds of the steps summed."""
-    steps = {"moves": 0, "stored_plans": 0, "state_s": 0.0, "plan_s": 0.0, "rest_s": 0.0}
+    steps = {"moves": 0, "stored_plans": 0, "planned_ahead": 0, "state_s": 0.0, "plan_s": 0.0, "rest_s": 0.0}
     for path in sorted(logs.glob("*.log")):
         for line in path.read_text(errors="replace").splitlines():
             m = _STEP.search(line)
@@ -80,6 +80,7 @@ def move_steps(logs: pathlib.Path) -> dict:
                 continue
             steps["moves"] += 1
             steps["stored_plans"] += int("stored plan" in m.group(2))
+            steps["planned_ahead"] += int("(planned ahead)" in m.group(2))
             for key, value in re.findall(r"(state|plan|rest) ([\d.]+) s", m.group(2)):
                 steps[f"{key}_s"] += float(value)
     return steps
@@ -143,8 +144,8 @@ def _rows(f: dict) -> list:
     rows = [(f"{tag}: mission sim duration [s]", f["mission_sim_duration_s"], None),
             (f"{tag}: sum of trajectory durations [s]", f["trajectory_time_s"], None),
             (f"{tag}: overhead ratio (sim / trajectories)", f["overhead_ratio"], f"<= {f['overhead_ratio_target']}"),
-            (f"{tag}: moves from stored plans / moves", f"{steps.get('stored_plans', '?')} / {steps.get('moves', '?')}",
-             None),
+            (f"{tag}: moves from stored plans (planned ahead) / moves",
+             f"{steps.get('stored_plans', '?')} ({steps.get('planned_ahead', '?')}) / {steps.get('moves', '?')}", None),
             (f"{tag}: wall s in state wait / plan / rest wait",
              f"{steps.get('state_s', 0):.2f} / {steps.get('plan_s', 0):.2f} / {steps.get('rest_s', 0):.2f}", None),
             (f"{tag}: load average at the end", f["load_average"], None),

@@ -5,7 +5,9 @@ Ordered cases over one launch of launch/cgras.launch (the arm keeps its state be
 bad goals are rejected with a reason and nothing moves; capture before calibration is refused;
 calibration finds the injected tank offset within 5 mm and 0.5 deg; a tile out of range is
 refused after calibration too; cancel in the middle of CaptureAllTask stops the arm (joint
-velocities < 1e-3 rad/s) and the next task succeeds; the whole mission (every tile, then stow).
+velocities < 1e-3 rad/s) and the next task succeeds; the whole mission (every tile, then stow),
+with moves the tree planned while the move before executed (plan-ahead over the Move action:
+the commander's log line of such a move names the stored plan it executed).
 After every case: no PROTECTIVE_STOP (or e-stop) on ur_hardware_interface/safety_mode, i.e. the end-effector never
 touched the tank.
 """
@@ -21,6 +23,7 @@ import numpy as np  # noqa: E402
 import rospy  # noqa: E402
 import rostest  # noqa: E402
 from actionlib_msgs.msg import GoalStatus  # noqa: E402
+from rosgraph_msgs.msg import Log  # noqa: E402
 
 from cgras.ros.mission import MissionObserver, TaskClient, calibration_error, wait_for  # noqa: E402
 from cgras.scene import CGRASSceneModel  # noqa: E402
@@ -39,6 +42,9 @@ class TestCGRASMission(unittest.TestCase):
         cls.scene = CGRASSceneModel.load()
         cls.stow = np.asarray(cls.scene.named_pose("stow"), dtype=float)
         cls.observer = MissionObserver()
+        cls.move_logs = []   # the commander's one line per move goal (arm_commander.ros.node.move_action)
+        cls._rosout = rospy.Subscriber("/rosout", Log, lambda m: cls.move_logs.append(m.msg)
+                                       if "commander: move goal" in m.msg else None, queue_size=200)
         cls.client = TaskClient(rospy.get_param("~action", "task"))
         assert cls.client.wait_for_server(STARTUP), "no task server"
         assert wait_for(lambda: cls.observer.joint_positions() is not None and cls.observer.at_rest()
@@ -150,6 +156,7 @@ class TestCGRASMission(unittest.TestCase):
         self.assertEqual([p.name for p in self.images_of(nxt)], ["tile_2_2.png"])
 
     def test_06_the_whole_mission_captures_every_tile_and_stows(self):
+        logged = len(self.move_logs)
         calibrate = self.run_task("CalibrateTask")
         self.assertEqual(calibrate.state, "SUCCEEDED", calibrate.text)
         capture_all = self.run_task("CaptureAllTask")
@@ -164,6 +171,9 @@ class TestCGRASMission(unittest.TestCase):
         self.assertEqual(stow.state, "SUCCEEDED", stow.text)
         self.assertTrue(wait_for(lambda: self.observer.at_rest(), 30.0))
         self.assertLess(float(np.max(np.abs(self.observer.joint_positions() - self.stow))), 0.02)
+        moves = self.move_logs[logged:]
+        self.assertTrue(any("(planned ahead)" in line for line in moves),
+                        f"no move of the mission executed a plan made ahead: {moves[:5]}")
 
 
 if __name__ == "__main__":

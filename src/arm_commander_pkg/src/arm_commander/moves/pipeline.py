@@ -112,7 +112,8 @@ class MoveRun:
         self.plan_only = bool(plan_only)
         self.start_state = start_state
         self.plan_id = ""
-        self.used_plan = ""
+        self.used_plan = ""       # the stored plan executed ("" when planned afresh) ...
+        self.used_ahead = False   # ... and whether it was planned ahead
         self.request = request
         self.request_time = float(request_time)
         # The joint-state clock's restart count at the request (a restart makes request_time moot).
@@ -175,6 +176,9 @@ class MoveRun:
             problem = ctx.not_ready()
             if problem:
                 raise MoveError(C.NOT_READY, problem)
+            if self.plan_only and ctx.workspace is not None:
+                raise MoveError(C.NOT_READY, "planning ahead is not available in a shared workspace "
+                                "(the other arms' positions at the start are not known ahead)")
             self._feedback(MovePhase.PLANNING, 0.0, f"planning {request.description}")
             if self.plan_only and self.start_state is not None:
                 q = self._given_start()
@@ -204,7 +208,7 @@ class MoveRun:
         """The wall time of each step, e.g. ``state 0.002 s, plan 0.041 s (stored plan2), ...``."""
         parts = [f"{k} {v:.3f} s" for k, v in self.timings.items()]
         if self.used_plan:
-            parts.append(f"stored plan {self.used_plan}")
+            parts.append(f"stored plan {self.used_plan} ({'planned ahead' if self.used_ahead else 'a repeated move'})")
         return ", ".join(parts)
 
     def _given_start(self) -> np.ndarray:
@@ -237,7 +241,7 @@ class MoveRun:
         revision = scene_revision(group)
         entry, why = store.lookup(self.request, q, revision)
         if entry is not None:
-            self.used_plan = entry.plan_id
+            self.used_plan, self.used_ahead = entry.plan_id, entry.ahead
             _log.info("%s: executing stored plan %s (%s)", self.name, entry.plan_id,
                       "planned ahead" if entry.ahead else "a repeated move")
             return dataclasses.replace(entry.plan, planning_time=self._elapsed())

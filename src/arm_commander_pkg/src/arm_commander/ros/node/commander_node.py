@@ -235,7 +235,7 @@ class CommanderNode:
             self.group.close()
             raise
 
-    def _build(self, p: NodeParams, names: Dict[str, str]) -> None:
+    def _build(self, p: NodeParams, names: Dict[str, str]) -> None:  # long: the node's parts, in their start order
         group = self.group
         if p.named_poses_file and os.path.isfile(p.named_poses_file):
             loaded = group.named_poses.load(p.named_poses_file)
