@@ -15,4 +15,5 @@ catkin_install_python(PROGRAMS
   nodes/task_server
   nodes/task_client
   nodes/status_marker
+  nodes/run_report
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

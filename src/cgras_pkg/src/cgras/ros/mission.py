@@ -86,6 +86,7 @@ class CGRASMission(MissionRunner):
 
     name = "cgras"
     bag_topics = BAG_TOPICS
+    report_plugins = ("cgras.report:plugin",)
 
     def __init__(self, run_dir: pathlib.Path, stow: np.ndarray, **kwargs: Any) -> None:
         super().__init__(run_dir, CGRAS_LAUNCH, **kwargs)

@@ -173,6 +173,7 @@ class PickPlaceMission(MissionRunner):
 
     name = "pickplace"
     bag_topics = BAG_TOPICS
+    report_plugins = ("pickplace.report:plugin",)
 
     def __init__(self, run_dir: pathlib.Path, *, objects: int, belt_speed: float, **kwargs: Any) -> None:
         super().__init__(run_dir, PICKPLACE_LAUNCH, **kwargs)

@@ -34,8 +34,17 @@ __all__ = ["ARM_BAG_TOPICS", "MissionRunner", "MissionError", "node_deaths", "re
            "mission_arguments", "run_dir_of", "print_errors"]
 
 # What every mission records of the arm (relative names resolve in the root namespace).
+# The commander's and the driver's action goals and results are what the run report's command
+# timeline is drawn from (task_trees.report); both trajectory controllers' names are listed, as the
+# robot configs use one or the other (a topic nobody publishes costs nothing).
 ARM_BAG_TOPICS = ("joint_states", "/tf", "/tf_static", "task_status", "ur_hardware_interface/safety_mode",
-                  "ur_hardware_interface/robot_mode", "speed_scaling_factor")
+                  "ur_hardware_interface/robot_mode", "speed_scaling_factor", "commander/status",
+                  "commander/move/goal", "commander/move/result", "commander/servo/goal", "commander/servo/result",
+                  "commander/track/goal", "commander/track/result",
+                  "scaled_pos_joint_traj_controller/follow_joint_trajectory/goal",
+                  "scaled_pos_joint_traj_controller/follow_joint_trajectory/result",
+                  "position_joint_trajectory_controller/follow_joint_trajectory/goal",
+                  "position_joint_trajectory_controller/follow_joint_trajectory/result")
 
 Task = Tuple[str, Mapping[str, Any]]
 
@@ -74,6 +83,8 @@ class MissionRunner:
 
     name = "arm"
     bag_topics: Sequence[str] = ARM_BAG_TOPICS
+    #: The run report's plug-ins (``module:attr``, task_trees.report.plugins), recorded in the summary.
+    report_plugins: Sequence[str] = ()
 
     def __init__(self, run_dir: pathlib.Path, launch_file: pathlib.Path, mission: Sequence[Task], *,
                  launch_args: Optional[Mapping[str, str]] = None, settings: Optional[Mapping[str, Any]] = None,
@@ -92,7 +103,8 @@ class MissionRunner:
         self._log = log
         self.summary: dict = {"run_dir": str(self.run_dir), **(settings or {}),
                               "mission": [{"name": n, "parameters": p} for n, p in self.mission],
-                              "tasks": [], "succeeded": False, "errors": []}
+                              "tasks": [], "succeeded": False, "errors": [],
+                              "report_plugins": list(self.report_plugins)}
         self.ros: Any = None
         self.observer: Any = None
         self.client: Any = None
@@ -155,7 +167,21 @@ class MissionRunner:
         summary["tree_picture"] = sorted(p.relative_to(self.run_dir).as_posix() for p in tree.glob("*")) \
             if tree.exists() else []
         (self.run_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        if summary["bag"]:
+            self._build_report()
         return summary
+
+    def _build_report(self) -> None:
+        """The run report (task_trees.report) from the closed bag; a failure is logged and
+        recorded as summary ``report.error``, never the mission's."""
+        try:
+            from task_trees.report.ros.cli import make_report
+            result = make_report(self.run_dir, summary=self.summary, log=self.log)
+            self.summary["report"] = {"html": result.html.name, "targets_met": result.met, "errors": result.errors}
+        except Exception as exc:  # the report is a view of the run: it never fails the mission
+            self.summary["report"] = {"error": f"{type(exc).__name__}: {exc}"}
+            self.log(f"run report not written: {type(exc).__name__}: {exc}")
+        (self.run_dir / "summary.json").write_text(json.dumps(self.summary, indent=2) + "\n")
 
     def _start_graph(self, ros: Any, joint_state_topics: Sequence[str], what: str = "") -> Any:
         """Launch the graph, wait for its joint states, start the bag and this node (the mission
