@@ -7,14 +7,18 @@
 # `make demo-mixed` runs the mixed cell: one UR10 doing CGRAS on its tank while another picks from
 # the conveyor, in one sim world (launch/cell_mixed.launch); options through MIXED_ARGS, e.g.
 # make demo-mixed MIXED_ARGS="--objects 6 --sequential".
+# Every mission writes its run report (runs/<ts>/report.html); `make report` (re)builds it from a run
+# folder or bag: make report RUN=runs/20261218-120000 REPORT_ARGS="--plugin module:attr" (default: the newest run).
 SHELL := /bin/bash
 ENV := scripts/with-env.sh
 PYTEST_ARGS ?=
 PICKPLACE_ARGS ?=
 MULTI_ARGS ?=
 MIXED_ARGS ?=
+RUN ?= $(lastword $(sort $(wildcard runs/2*)))
+REPORT_ARGS ?=
 
-.PHONY: all setup build demo demo-pickplace demo-multi demo-mixed test test-fast lint bench clean
+.PHONY: all setup build demo demo-pickplace demo-multi demo-mixed report test test-fast lint bench clean
 all: demo
 
 setup:
@@ -33,6 +37,10 @@ demo-multi: setup
 
 demo-mixed: setup
 	@$(ENV) python -m mixed_cell.ros.mission $(MIXED_ARGS)
+
+report: setup
+	@test -n "$(RUN)" || { echo "make report: no run folder (give RUN=runs/<timestamp> or a bag)"; exit 2; }
+	@$(ENV) python -m task_trees.report $(RUN) $(REPORT_ARGS)
 
 # Two workers: every ROS-master test in one group, in order on one worker; the other tests by
 # file on the other (conftest.py).

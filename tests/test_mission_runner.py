@@ -81,3 +81,35 @@ def test_arm_roles_give_each_arm_its_applications_topics_and_refuse_unknown_arms
         PickPlaceArmRole(0, 0.1)
     with pytest.raises(ValueError, match="belt_speed .* got nan"):
         PickPlaceArmRole(3, float("nan"))
+
+
+def test_a_run_report_that_cannot_be_built_is_recorded_and_does_not_fail_the_mission(tmp_path):
+    said = []
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "mission.bag").write_text("not a bag")
+    runner = MissionRunner(run, tmp_path / "x.launch", [("MoveNamedPoseTask", {"named_pose": "home"})],
+                           log=said.append)
+    runner.report_plugins = ("cgras.report:plugin",)
+    runner.summary.update(succeeded=True)
+    runner._build_report()
+    [report] = runner.summary["report"]
+    assert report["html"] == "report.html" and "not a readable bag" in report["error"], report
+    assert runner.summary["succeeded"] is True and runner.summary["errors"] == []
+    assert json.loads((run / "summary.json").read_text())["report"] == [report]
+    assert any("run report report.html not written" in s for s in said), said
+
+
+def test_a_multi_arm_run_reports_each_arm_from_its_namespace_with_its_roles_plugins(tmp_path):
+    from cgras.ros.mission_roles import CGRASArmRole
+    from mixed_cell.ros.mission import CGRAS_CELL, CGRAS_SCENE, mission_of
+    from pickplace.ros.mission_roles import PickPlaceArmRole
+    from task_trees.ros.multi_mission import MultiArmMissionRunner
+    roles = {"arm1": CGRASArmRole(CGRAS_SCENE, CGRAS_CELL), "arm2": PickPlaceArmRole(4, 0.1)}
+    runner = MultiArmMissionRunner(tmp_path, tmp_path / "x.launch", mission_of(4), roles=roles)
+    parts = runner.report_parts()
+    assert [(html.relative_to(tmp_path).as_posix(), ns, tuple(plugins)) for html, ns, plugins, _ in parts] == [
+        ("arm1/report.html", "arm1", ("cgras.report:plugin",)),
+        ("arm2/report.html", "arm2", ("pickplace.report:plugin",))]
+    assert parts[0][3]["mission"] == runner.summary["mission"]["arm1"]
+    assert MissionRunner(tmp_path, tmp_path / "x.launch", []).summary["report_plugins"] == []

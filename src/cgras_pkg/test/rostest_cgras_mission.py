@@ -5,10 +5,13 @@ Ordered cases over one launch of launch/cgras.launch (the arm keeps its state be
 bad goals are rejected with a reason and nothing moves; capture before calibration is refused;
 calibration finds the injected tank offset within 5 mm and 0.5 deg; a tile out of range is
 refused after calibration too; cancel in the middle of CaptureAllTask stops the arm (joint
-velocities < 1e-3 rad/s) and the next task succeeds; the whole mission (every tile, then stow).
+velocities < 1e-3 rad/s) and the next task succeeds; the whole mission (every tile, then stow),
+recorded in a bag (the mission runner's topics); the run report built from that bag has every
+section, each plot drawn from it (task_trees.report, cgras.report).
 After every case: no PROTECTIVE_STOP (or e-stop) on ur_hardware_interface/safety_mode, i.e. the end-effector never
 touched the tank.
 """
+import json
 import pathlib
 import re
 import unittest
@@ -22,7 +25,7 @@ import rospy  # noqa: E402
 import rostest  # noqa: E402
 from actionlib_msgs.msg import GoalStatus  # noqa: E402
 
-from cgras.ros.mission import MissionObserver, TaskClient, calibration_error, wait_for  # noqa: E402
+from cgras.ros.mission import BAG_TOPICS, MissionObserver, TaskClient, calibration_error, wait_for  # noqa: E402
 from cgras.scene import CGRASSceneModel  # noqa: E402
 
 STARTUP = 240.0        # wall s: sim, commander, task server up and the arm at stow
@@ -150,6 +153,13 @@ class TestCGRASMission(unittest.TestCase):
         self.assertEqual([p.name for p in self.images_of(nxt)], ["tile_2_2.png"])
 
     def test_06_the_whole_mission_captures_every_tile_and_stows(self):
+        # The mission's bag, recorded with the mission runner's topics but /tf (the report reads
+        # /tf_static; /tf is the heaviest topic on a loaded machine), for the run report (test_07).
+        from task_trees.report.ros.recording import recorded_bag
+        with recorded_bag(self.output_dir / "mission.bag", [t for t in BAG_TOPICS if t != "/tf"]):
+            self.whole_mission()
+
+    def whole_mission(self):
         calibrate = self.run_task("CalibrateTask")
         self.assertEqual(calibrate.state, "SUCCEEDED", calibrate.text)
         capture_all = self.run_task("CaptureAllTask")
@@ -164,6 +174,42 @@ class TestCGRASMission(unittest.TestCase):
         self.assertEqual(stow.state, "SUCCEEDED", stow.text)
         self.assertTrue(wait_for(lambda: self.observer.at_rest(), 30.0))
         self.assertLess(float(np.max(np.abs(self.observer.joint_positions() - self.stow))), 0.02)
+
+    def test_07_the_run_report_of_the_whole_mission_has_every_section_with_data_from_its_bag(self):
+        from task_trees.report.ros.cli import make_report
+        self.assertTrue((self.output_dir / "mission.bag").is_file(), "test_06 left no bag")
+        result = make_report(self.output_dir, plugins=["cgras.report:plugin"])
+        self.assertEqual(result.errors, [])
+        html = (self.output_dir / "report.html").read_text()
+        record = json.loads((self.output_dir / "report.json").read_text())
+        titles = [s["title"] for s in record["sections"]]
+        self.assertEqual(titles, REPORT_SECTIONS)
+        for section in record["sections"]:
+            self.assertFalse(section["empty"], section)
+            self.assertIn(f">{section['title']}</h2>", html)
+            for plot in section["plots"]:
+                self.assertTrue((self.output_dir / plot["path"]).is_file(), plot)
+                self.assertIn(f"src='{plot['path']}'", html)
+                drawn = {k: v for k, v in plot["series"].items() if k not in ("cell_objects", "detected", "image")}
+                self.assertTrue(drawn and all(v > 0 for v in drawn.values()), f"{section['title']}: {plot}")
+        plots = {pathlib.Path(p["path"]).name: p["series"] for s in record["sections"] for p in s["plots"]}
+        self.assertEqual(set(plots), {"joint_positions.png", "joint_velocities.png", "ee_path_3d.png",
+                                      "ee_top_view.png", "timeline.png", "cgras_mosaic.png",
+                                      "cgras_calibration.png", "cgras_range.png"})
+        self.assertGreater(plots["ee_top_view.png"]["cell_objects"], 0)   # the tank under the path
+        rows, cols = self.scene.grid_shape
+        self.assertEqual(plots["cgras_mosaic.png"]["tiles"], rows * cols)
+        self.assertGreater(plots["timeline.png"]["move"], 10)
+        self.assertGreater(plots["timeline.png"]["driver trajectory"], 10)
+        self.assertGreater(plots["cgras_range.png"]["range_in_descents"], 0)
+        self.assertTrue(any("robot config ur10_camera" in n for n in record["notes"]), record["notes"])
+        targets = {t["target"]: t for t in record["targets"]}
+        self.assertTrue(all(t["met"] for t in targets.values()), targets)
+        self.assertIn("every tile imaged", targets)
+
+
+REPORT_SECTIONS = ["Joint positions", "Joint velocities", "End-effector path", "Timeline", "Tile mosaic",
+                   "Calibration", "Range finder"]
 
 
 if __name__ == "__main__":

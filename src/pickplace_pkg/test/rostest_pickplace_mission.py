@@ -9,8 +9,11 @@ goals are refused with a reason and nothing moves; PickAllTask for the 6 objects
 6 picked and placed in the bin (the tree's report and the conveyor's count agree), none fell off
 the belt's end (rejected) or anywhere else (dropped), every picked object was detected by the
 perception node as a real object of the sim (associated with its true pose). After every case: no
-PROTECTIVE_STOP (or e-stop) on ur_hardware_interface/safety_mode.
+PROTECTIVE_STOP (or e-stop) on ur_hardware_interface/safety_mode. The pick is recorded in a bag
+(the mission runner's topics); its run report has every section, each plot drawn from the bag.
 """
+import json
+import pathlib
 import unittest
 
 from arm_commander.workspace_venv import reexec_in_workspace_venv  # noqa: E402 - stdlib only
@@ -23,7 +26,7 @@ import rostest  # noqa: E402
 from actionlib_msgs.msg import GoalStatus  # noqa: E402
 
 from arm_commander.ros.arm_observer import wait_for  # noqa: E402
-from pickplace.ros.mission import PickPlaceObserver, object_records, set_belt_speed  # noqa: E402
+from pickplace.ros.mission import BAG_TOPICS, PickPlaceObserver, object_records, set_belt_speed  # noqa: E402
 from task_trees.ros.task_goals import TaskClient  # noqa: E402
 
 STARTUP = 300.0        # wall s: sim, commander, perception, task server up and the arm at rest
@@ -37,6 +40,7 @@ class TestPickPlaceMission(unittest.TestCase):
         rospy.init_node("rostest_pickplace_mission")
         cls.objects = int(rospy.get_param("~objects", 6))
         cls.belt_speed = float(rospy.get_param("~belt_speed", 0.1))
+        cls.output_dir = pathlib.Path(rospy.get_param("~output_dir"))
         response, problem = set_belt_speed(0.0, STARTUP)   # before anything can fall off the belt's end
         assert response is not None and response.success, problem or response.message
         cls.observer = PickPlaceObserver()
@@ -81,7 +85,11 @@ class TestPickPlaceMission(unittest.TestCase):
         self.assert_refused_and_still("PickObjectTask", {"object_id": 987654}, "987654")
 
     def test_03_all_objects_are_picked_and_placed_in_the_bin(self):
-        goal = self.client.run("PickAllTask", {"count": self.objects}, timeout=TASK_TIMEOUT)
+        # Recorded with the mission runner's topics but /tf (the report reads /tf_static), for the
+        # run report (test_04).
+        from task_trees.report.ros.recording import recorded_bag
+        with recorded_bag(self.output_dir / "mission.bag", [t for t in BAG_TOPICS if t != "/tf"]):
+            goal = self.client.run("PickAllTask", {"count": self.objects}, timeout=TASK_TIMEOUT)
         stopped, problem = set_belt_speed(0.0, 30.0)
         self.assertTrue(stopped is not None and stopped.success, problem)
         self.assertTrue(goal.done.is_set(), f"PickAllTask: no result within {TASK_TIMEOUT} s: {goal.text}")
@@ -105,6 +113,26 @@ class TestPickPlaceMission(unittest.TestCase):
             self.assertIsNotNone(record["truth_id"], f"track {record['track_id']} is no true object: {record}")
         self.assertEqual(len({r["truth_id"] for r in placed}), self.objects, f"one object placed twice: {records}")
         self.assertTrue(self.observer.wait_at_rest(None, 30.0), "the arm still moves after the task")
+
+    def test_04_the_run_report_has_every_section_with_data_from_the_bag(self):
+        from task_trees.report.ros.cli import make_report
+        result = make_report(self.output_dir, plugins=["pickplace.report:plugin"])
+        self.assertEqual(result.errors, [])
+        record = json.loads((self.output_dir / "report.json").read_text())
+        self.assertEqual([s["title"] for s in record["sections"]],
+                         ["Joint positions", "Joint velocities", "End-effector path", "Timeline", "Objects",
+                          "Tracking error at grasp"])
+        for section in record["sections"]:
+            self.assertFalse(section["empty"], section)
+            for plot in section["plots"]:
+                self.assertTrue((self.output_dir / plot["path"]).is_file(), plot)
+                drawn = {k: v for k, v in plot["series"].items() if k != "cell_objects"}
+                self.assertTrue(drawn and all(v > 0 for v in drawn.values()), f"{section['title']}: {plot}")
+        plots = {pathlib.Path(p["path"]).name: p["series"] for s in record["sections"] for p in s["plots"]}
+        self.assertEqual(plots["pickplace_outcomes.png"]["objects"], self.objects)
+        self.assertEqual(plots["pickplace_tracking_error.png"]["grasped"], self.objects)
+        self.assertGreater(plots["timeline.png"]["track"], 0)
+        self.assertTrue(all(t["met"] for t in record["targets"]), record["targets"])
 
 
 if __name__ == "__main__":

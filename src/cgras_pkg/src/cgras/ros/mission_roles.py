@@ -36,6 +36,7 @@ class CGRASArmRole(ArmRole):
     true tank pose its calibration is scored against."""
 
     bag_topics = BAG_TOPICS
+    report_plugins = ("cgras.report:plugin",)
 
     def __init__(self, scene_path: pathlib.Path, cell_config: pathlib.Path) -> None:
         from cgras.scene import CGRASSceneModel

@@ -33,6 +33,8 @@ __all__ = ["PickPlaceArmRole"]
 class PickPlaceArmRole(ArmRole):
     """A pick-and-place arm (see the module docstring): ``objects`` to place, ``belt_speed`` [m/s]."""
 
+    report_plugins = ("pickplace.report:plugin",)
+
     def __init__(self, objects: int, belt_speed: float, *, conveyor_ns: str = f"/{CONVEYOR_NS}",
                  truth_topic: str = f"/{TRUTH_TOPIC}") -> None:
         if int(objects) < 1:

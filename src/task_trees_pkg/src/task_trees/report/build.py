@@ -170,7 +170,7 @@ def build_report(data: RunData, out_html: pathlib.Path, plugins: Sequence[Report
     notes = [f"bag: {data.source}"] + list(data.notes)
     out_html.write_text(render(name, verdict, targets, groups, str(out_html.parent), notes))
     sections = [s for _, ss in groups for s in ss]
-    record = {"html": out_html.name, "bag": data.source, "met": met, "errors": errors,
+    record = {"html": out_html.name, "bag": data.source, "met": met, "errors": errors, "notes": notes,
               "targets": [vars(t) for t in targets],
               "sections": [{"title": s.title, "empty": s.empty, "text": s.text,
                             "plots": [{"path": pathlib.Path(p.path).relative_to(out_html.parent).as_posix(),

@@ -23,6 +23,8 @@ class ArmRole:
 
     #: Topics to record: relative names are under the arm's namespace, absolute ones as they are.
     bag_topics: Sequence[str] = ARM_BAG_TOPICS
+    #: The arm's run report plug-ins (``module:attr``, task_trees.report.plugins).
+    report_plugins: Sequence[str] = ()
 
     def make_observer(self, runner: Any, arm: str) -> ArmObserver:
         """What watches the arm (after rospy.init_node); default: its driver's topics."""

@@ -171,16 +171,27 @@ class MissionRunner:
             self._build_report()
         return summary
 
+    def report_parts(self) -> List[Tuple[pathlib.Path, str, Sequence[str], dict]]:
+        """The run reports to build: (HTML file, whose folder also holds the run's files it shows;
+        the arm's namespace in the bag; plug-ins; the summary it reports on); default: one report
+        of the whole run."""
+        return [(self.run_dir / "report.html", "", self.report_plugins, self.summary)]
+
     def _build_report(self) -> None:
-        """The run report (task_trees.report) from the closed bag; a failure is logged and
-        recorded as summary ``report.error``, never the mission's."""
-        try:
-            from task_trees.report.ros.cli import make_report
-            result = make_report(self.run_dir, summary=self.summary, log=self.log)
-            self.summary["report"] = {"html": result.html.name, "targets_met": result.met, "errors": result.errors}
-        except Exception as exc:  # the report is a view of the run: it never fails the mission
-            self.summary["report"] = {"error": f"{type(exc).__name__}: {exc}"}
-            self.log(f"run report not written: {type(exc).__name__}: {exc}")
+        """The run reports (task_trees.report) from the closed bag; a failure is logged and
+        recorded in the summary's ``report`` list, never the mission's."""
+        from task_trees.report.ros.cli import make_report
+        done = []
+        for html, namespace, plugins, summary in self.report_parts():
+            rel = html.relative_to(self.run_dir).as_posix()
+            try:
+                result = make_report(self.run_dir / "mission.bag", html, plugins, namespace=namespace,
+                                     summary=summary, files_dir=html.parent, log=self.log)
+                done.append({"html": rel, "targets_met": result.met, "errors": result.errors})
+            except Exception as exc:  # the report is a view of the run: it never fails the mission
+                done.append({"html": rel, "error": f"{type(exc).__name__}: {exc}"})
+                self.log(f"run report {rel} not written: {type(exc).__name__}: {exc}")
+        self.summary["report"] = done
         (self.run_dir / "summary.json").write_text(json.dumps(self.summary, indent=2) + "\n")
 
     def _start_graph(self, ros: Any, joint_state_topics: Sequence[str], what: str = "") -> Any:

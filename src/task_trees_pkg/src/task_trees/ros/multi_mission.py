@@ -166,6 +166,11 @@ class MultiArmMissionRunner(MissionRunner):
             self.summary["arms"][arm]["errors"].append(message)
             self.summary["errors"].append(f"{arm}: {message}")
 
+    def report_parts(self) -> list:
+        """One run report per arm, in its folder, from its namespace in the bag, with its role's plug-ins."""
+        return [(self.run_dir / arm / "report.html", arm, self.role(arm).report_plugins,
+                 {"mission": self.summary["mission"][arm], **self.summary["arms"][arm]}) for arm in self.arms]
+
     # -- the run --------------------------------------------------------------------------
     def run(self) -> dict:
         summary = super().run()

@@ -21,11 +21,14 @@ __all__ = ["make_report", "main"]
 
 def make_report(path: pathlib.Path, out: Optional[pathlib.Path] = None, plugins: Sequence[str] = (), *,
                 namespace: str = "", robot_config: str = "", summary: Optional[dict] = None,
-                log: Callable[[str], None] = lambda s: None) -> ReportResult:
+                files_dir: Optional[pathlib.Path] = None, log: Callable[[str], None] = lambda s: None) -> ReportResult:
     """Build the report of the bag or run folder ``path`` (see the module docstring); raises
-    ReportDataError / PluginError naming what is wrong."""
+    ReportDataError / PluginError naming what is wrong. ``files_dir``: where the run's files
+    (images, ...) are, when not beside the bag (one arm's folder of a multi-arm run)."""
     from task_trees.report.ros.bag_data import read_run
     data = read_run(pathlib.Path(path), namespace=namespace, robot_config=robot_config, summary=summary)
+    if files_dir is not None:
+        data.run_dir = pathlib.Path(files_dir)
     specs: List[str] = [str(s) for s in data.summary.get("report_plugins", [])] + list(plugins)
     loaded = load_plugins(specs)
     out = pathlib.Path(out) if out else (data.run_dir or pathlib.Path(data.source).parent) / "report.html"
