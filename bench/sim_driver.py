@@ -138,9 +138,8 @@ def bare_loop_rtf(seconds: float, cell_spec: str = "", cell_arg: str = "") -> fl
     driver = _bare_driver(cell_spec, cell_arg)
     try:
         for duration in (0.5, seconds):
-            deadline = time.monotonic() + duration
             t0, s0 = time.monotonic(), driver.time
-            driver.run(lambda: time.monotonic() >= deadline)
+            driver.run(lambda end=t0 + duration: time.monotonic() >= end)
         return (driver.time - s0) / (time.monotonic() - t0)
     finally:
         driver.close()
