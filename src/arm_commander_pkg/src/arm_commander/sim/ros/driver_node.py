@@ -30,7 +30,11 @@ SimDriver and its loaded sim plug-ins once the node is up, in this process (e.g.
 speed service); what it returns is kept, and its ``shutdown()`` (if any) called at the end.
 
 ROS callbacks only queue requests for the simulation thread; the services that need an answer
-(reset, capture) wait for it with a wall-clock timeout.
+(reset, capture) wait for it with a wall-clock timeout. The simulation thread's output (joint
+states, /clock, feedback, results, status) is published from an output thread, in the order the
+loop makes it (`output_thread.py`): the socket writes overlap the next physics steps. With sim
+time, /clock goes out at most ``clock_max_wall_rate`` times a wall second and before every joint
+state (`arm_commander.sim.pacing.ClockGate`); up to 2x real time that is every physics step.
 """
 from __future__ import annotations
 
