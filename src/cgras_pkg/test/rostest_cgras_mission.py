@@ -5,10 +5,14 @@ Ordered cases over one launch of launch/cgras.launch (the arm keeps its state be
 bad goals are rejected with a reason and nothing moves; capture before calibration is refused;
 calibration finds the injected tank offset within 5 mm and 0.5 deg; a tile out of range is
 refused after calibration too; cancel in the middle of CaptureAllTask stops the arm (joint
-velocities < 1e-3 rad/s) and the next task succeeds; the whole mission (every tile, then stow).
+velocities < 1e-3 rad/s) and the next task succeeds; the whole mission (every tile, then stow),
+its CaptureAllTask's feedback reporting tile k/12 as the tiles are done; the typed topics of the
+mission bag (task status, calibration), recorded by the mission runner's recorder from the start,
+hold task_trees_pkg/TaskStatus and cgras_pkg/TankCalibration messages with their fields.
 After every case: no PROTECTIVE_STOP (or e-stop) on ur_hardware_interface/safety_mode, i.e. the end-effector never
 touched the tank.
 """
+import math
 import pathlib
 import re
 import unittest
@@ -22,8 +26,11 @@ import rospy  # noqa: E402
 import rostest  # noqa: E402
 from actionlib_msgs.msg import GoalStatus  # noqa: E402
 
-from cgras.ros.mission import MissionObserver, TaskClient, calibration_error, wait_for  # noqa: E402
+from arm_commander.ros.bag_recorder import BagRecorder  # noqa: E402
+from cgras.ros.mission import BAG_TOPICS, MissionObserver, TaskClient, calibration_error, wait_for  # noqa: E402
 from cgras.scene import CGRASSceneModel  # noqa: E402
+
+TYPED_TOPICS = ("task_status", "tank_calibration")   # of the mission bag's topics: the typed results
 
 STARTUP = 240.0        # wall s: sim, commander, task server up and the arm at stow
 TASK_TIMEOUT = 400.0   # wall s per task
@@ -39,6 +46,12 @@ class TestCGRASMission(unittest.TestCase):
         cls.scene = CGRASSceneModel.load()
         cls.stow = np.asarray(cls.scene.named_pose("stow"), dtype=float)
         cls.observer = MissionObserver()
+        # The mission runner's recorder on the mission bag's typed topics, from the start (the
+        # calibration topic's first message, before any calibration, is latched).
+        assert set(TYPED_TOPICS) <= set(BAG_TOPICS), BAG_TOPICS
+        cls.bag_path = cls.output_dir / "typed_topics.bag"
+        cls.bag_path.parent.mkdir(parents=True, exist_ok=True)
+        cls.recorder = BagRecorder(str(cls.bag_path), ["/" + t for t in TYPED_TOPICS])
         cls.client = TaskClient(rospy.get_param("~action", "task"))
         assert cls.client.wait_for_server(STARTUP), "no task server"
         assert wait_for(lambda: cls.observer.joint_positions() is not None and cls.observer.at_rest()
@@ -154,6 +167,17 @@ class TestCGRASMission(unittest.TestCase):
         self.assertEqual(calibrate.state, "SUCCEEDED", calibrate.text)
         capture_all = self.run_task("CaptureAllTask")
         self.assertEqual(capture_all.state, "SUCCEEDED", capture_all.text)
+        # Progress came as feedback while it ran: tile k/12 for every k, increasing, to 12/12.
+        tiles = len(self.scene.capture_order())
+        done = [f.progress.done for f in capture_all.feedback if f.progress.unit == "tile"]
+        self.assertEqual(done, sorted(done), done)
+        self.assertEqual(sorted(set(done) - {0}), list(range(1, tiles + 1)), done)
+        self.assertEqual({f.progress.total for f in capture_all.feedback if f.progress.unit == "tile"}, {tiles})
+        self.assertEqual(capture_all.progress[-1][1], f"tile {tiles}/{tiles}", capture_all.progress)
+        times = [t for t, _ in capture_all.progress]
+        self.assertEqual(times, sorted(times), capture_all.progress)
+        status_text = capture_all.handle.get_goal_status_text()
+        type(self).capture_all_id = re.search(r"task (\S+) SUCCEEDED", status_text).group(1)
         images = self.images_of(capture_all)
         rows, cols = self.scene.grid_shape
         self.assertEqual(sorted(p.name for p in images),
@@ -164,6 +188,43 @@ class TestCGRASMission(unittest.TestCase):
         self.assertEqual(stow.state, "SUCCEEDED", stow.text)
         self.assertTrue(wait_for(lambda: self.observer.at_rest(), 30.0))
         self.assertLess(float(np.max(np.abs(self.observer.joint_positions() - self.stow))), 0.02)
+
+    def test_07_the_bag_holds_typed_task_status_and_calibration(self):
+        import rosbag
+        self.recorder.close()
+        status, calibration = [], []
+        with rosbag.Bag(str(self.bag_path)) as bag:
+            types = {t: i.msg_type for t, i in bag.get_type_and_topic_info().topics.items()}
+            for topic, msg, _t in bag.read_messages():
+                (status if topic == "/task_status" else calibration).append(msg)
+        self.assertEqual(types, {"/task_status": "task_trees_pkg/TaskStatus",
+                                 "/tank_calibration": "cgras_pkg/TankCalibration"})
+        # The task status: every task of the cases, the CaptureAllTask with its progress to the end.
+        capture = [m for m in status if m.task_id == getattr(self, "capture_all_id", "")]
+        self.assertTrue(capture, [(m.task_id, m.state) for m in status][-20:])
+        self.assertEqual(capture[-1].state, "SUCCEEDED")
+        self.assertEqual(capture[-1].name, "CaptureAllTask")
+        self.assertEqual((capture[-1].progress.done, capture[-1].progress.total, capture[-1].progress.text),
+                         (12, 12, "tile 12/12"))
+        self.assertTrue(any(m.running_behaviour == "all_capture" for m in capture))
+        self.assertTrue(all(m.goal_id for m in capture) and all(m.header.stamp.to_sec() > 0 for m in capture))
+        self.assertTrue(any(m.state == "INVALID" and "not calibrated" in m.message for m in status))
+        # The calibration: nothing before the first calibration, then a result with its detections.
+        self.assertFalse(calibration[0].has_result or calibration[0].calibrated)
+        self.assertTrue(math.isnan(calibration[0].reprojection_error_px))
+        done = [m for m in calibration if m.has_result and m.success]
+        self.assertTrue(done, "no successful calibration on the topic")
+        last = done[-1]
+        self.assertTrue(last.calibrated and last.reason == "" and last.header.frame_id)
+        self.assertGreaterEqual(len(last.tag_ids), 3)
+        self.assertTrue(0.0 <= last.reprojection_error_px < 2.0, last.reprojection_error_px)
+        self.assertEqual(sorted(d.id for d in last.detections), sorted(last.detected_ids))
+        self.assertEqual(sorted(d.id for d in last.detections if d.used), sorted(last.tag_ids))
+        self.assertTrue(all(len(d.corners_px) == 8 and all(v > 0 for v in d.corners_px) for d in last.detections))
+        self.assertTrue(last.image_path.endswith("calibration.png") and pathlib.Path(last.image_path).is_file(),
+                        last.image_path)
+        q = last.tank_pose.orientation
+        self.assertAlmostEqual(q.x ** 2 + q.y ** 2 + q.z ** 2 + q.w ** 2, 1.0, places=6)
 
 
 if __name__ == "__main__":

@@ -8,9 +8,9 @@ Sensing (ConditionalBehaviour subclasses, non-blocking: RUNNING while the camera
 worker thread is busy, each bounded by a timeout):
 
 * `DoCalibrate`: capture at home, detect the AprilTags, estimate the tank pose in a worker
-  thread; SUCCESS after updating the scene's tank pose and the commander's tank (cell frame,
-  collision objects, custom frame); FAILURE
-  with the calibration's reason.
+  thread (and save the image, with an output directory: ``<task id>/calibration.png``); SUCCESS
+  after updating the scene's tank pose and the commander's tank (cell frame, collision objects,
+  custom frame); FAILURE with the calibration's reason.
 * `DoCapture`: capture an image of the target tile and write PNG + JSON metadata.
 * `BroadcastAbort`: writes the abort signal (blackboard) and fails with the reason.
 """
@@ -21,6 +21,7 @@ import math
 import os
 import time
 from concurrent.futures import Future, ThreadPoolExecutor
+from dataclasses import replace
 from typing import Any, Callable, Optional, Union
 
 import numpy as np
@@ -163,23 +164,43 @@ class DoCalibrate(_AsyncSensing):
     RUNNING while capturing and estimating (worker thread). SUCCESS: the scene's tank pose and the
     commander's tank frame are updated and the CalibrationResult is on the blackboard. FAILURE:
     the reason (no tags, too few, high reprojection error, implausible pose, no image) is recorded
-    on the task; the scene keeps its previous tank pose.
+    on the task; the scene keeps its previous tank pose. With `output_dir`, the image is saved as
+    ``<output_dir>/<task id>/calibration.png`` (the result's `image_path`; a failed write only
+    leaves the path empty: the calibration does not depend on it).
     """
 
     def __init__(self, name: str, condition_fn: Form = True, policy: Optional[Policy] = None, *,
-                 camera: Any, context: TaskContext, arm_commander: Any, **kwargs: Any) -> None:
+                 camera: Any, context: TaskContext, arm_commander: Any, output_dir: Optional[str] = None,
+                 **kwargs: Any) -> None:
         super().__init__(name, condition_fn, policy, camera=camera, context=context, **kwargs)
         self.arm_commander = arm_commander
+        self.output_dir = output_dir or None
         self.result: Optional[CalibrationResult] = None
 
     def prepare(self, frame: Any) -> Any:
         scene = self.context.scene
         return dict(cell=scene.cell, min_tags=scene.calibration_min_tags,
                     max_reprojection_error_px=scene.calibration_max_error_px,
-                    nominal_pose=scene.cell.tank_nominal_pose())
+                    nominal_pose=scene.cell.tank_nominal_pose(), task_id=self.context.task_id() or "no_task")
 
     def work(self, frame: Any, inputs: Any) -> CalibrationResult:
-        return estimate_tank_pose(frame.rgb, frame.K, frame.camera_pose, inputs.pop("cell"), **inputs)
+        task_id = inputs.pop("task_id")
+        result = estimate_tank_pose(frame.rgb, frame.K, frame.camera_pose, inputs.pop("cell"), **inputs)
+        path = self._save(frame, task_id) if self.output_dir else ""
+        return replace(result, image_path=path) if path else result
+
+    def _save(self, frame: Any, task_id: str) -> str:
+        """The calibration image as PNG (worker thread); its path, "" if it could not be written."""
+        import cv2
+        assert self.output_dir is not None
+        path = os.path.join(self.output_dir, task_id, "calibration.png")
+        try:
+            os.makedirs(os.path.dirname(path), exist_ok=True)
+            if cv2.imwrite(path, np.ascontiguousarray(frame.rgb[:, :, ::-1])):
+                return path
+        except (OSError, cv2.error) as exc:
+            self.logger.warning(f"calibration image not saved to {path}: {exc}")
+        return ""
 
     def finish(self, result: CalibrationResult) -> Status:
         self.result = result

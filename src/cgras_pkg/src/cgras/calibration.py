@@ -17,7 +17,7 @@ the estimate is implausibly far from the nominal pose.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Optional, Sequence
 
 import numpy as np
@@ -49,6 +49,8 @@ class CalibrationResult:
     tag_ids: ids of the known tags used; `detected_ids`: every id detected.
     reprojection_error_px: RMS over the corners used (inf if no pose was computed).
     camera_from_tank: T_camera_tank (None without a pose).
+    detections: every tag detected in the image (ids and corners), whatever the outcome.
+    image_path: where the calibration image was saved ("" if it was not).
     """
 
     success: bool
@@ -58,6 +60,8 @@ class CalibrationResult:
     tag_ids: tuple = ()
     detected_ids: tuple = ()
     reprojection_error_px: float = math.inf
+    detections: tuple = field(default=(), compare=False)
+    image_path: str = field(default="", compare=False)
 
     @property
     def tag_count(self) -> int:
@@ -136,13 +140,23 @@ def estimate_tank_pose(rgb: np.ndarray, K: Sequence[float], camera_pose_in_world
     K: 3x3 intrinsics (or the 9 numbers of CameraInfo.K); the image is taken as undistorted.
     camera_pose_in_world: T_world_camera of the optical frame (z forward, REP-103) at capture.
     nominal_pose: if given, an estimate further than `max_deviation_*` from it fails.
+    The result holds the detections (`CalibrationResult.detections`).
     """
-    # long: one estimation read top to bottom: detect, solve PnP, pick the solution, check it.
+    detections = detect_tags(rgb, cell.tank.apriltags.family)
+    result = _estimate_from(detections, K, camera_pose_in_world, cell, min_tags=min_tags,
+                            max_reprojection_error_px=max_reprojection_error_px, nominal_pose=nominal_pose,
+                            max_deviation_m=max_deviation_m, max_deviation_rad=max_deviation_rad)
+    return replace(result, detections=tuple(detections))
+
+
+def _estimate_from(detections: list, K: Sequence[float], camera_pose_in_world: np.ndarray, cell: Cell, *,
+                   min_tags: int, max_reprojection_error_px: float, nominal_pose: Optional[np.ndarray],
+                   max_deviation_m: float, max_deviation_rad: float) -> CalibrationResult:
+    # long: one estimation read top to bottom: the tags, solve PnP, pick the solution, check it.
     cv2 = _cv2()
     K_mat = np.asarray(K, dtype=float).reshape(3, 3)
     T_world_camera = np.asarray(camera_pose_in_world, dtype=float)
     tags = cell.tank.apriltags
-    detections = detect_tags(rgb, tags.family)
     detected_ids = tuple(d.tag_id for d in detections)
     known = {m.id for m in tags.markers}
     used = [d for d in detections if d.tag_id in known]

@@ -93,7 +93,7 @@ class CGRASTreeBuilder:
         the abort signal (and fail with the reason)."""
         c = self.c
         calibrate = DoCalibrate("calibrate", True, camera=self.camera, context=self.context,
-                                arm_commander=self.arm_commander)
+                                arm_commander=self.arm_commander, output_dir=self.output_dir)
         return py_trees.composites.Sequence("calibrate_sequence", memory=True, children=[
             self._tank(DoMoveUpDown, "cal_move_up_if_in_water", [self._in_work(), c.below_hover_level],
                        z_level_pose="hover"),
@@ -139,9 +139,14 @@ class CGRASTreeBuilder:
 
     def capture_all_task(self) -> py_trees.behaviour.Behaviour:
         """Every tile in the scene's capture order: reset the cursor, then [converge and capture,
-        advance] until all tiles are done."""
+        advance, report "tile k/n"] until all tiles are done (the task's progress: tile 0/n at
+        the start, k/n once k tiles are captured)."""
         from task_trees.behaviours.flow import CycleUntil
+        from task_trees.behaviours.progress import ReportProgress
         context = self.context
+
+        def tiles() -> int:
+            return len(context.capture_order())
 
         class _ResetCursor(py_trees.behaviour.Behaviour):
             def update(self) -> py_trees.common.Status:
@@ -154,9 +159,11 @@ class CGRASTreeBuilder:
                 return py_trees.common.Status.SUCCESS
 
         one_tile = py_trees.composites.Sequence("all_one_tile", memory=True, children=[
-            self.capture_convergence("all"), _AdvanceCursor("all_next_tile")])
+            self.capture_convergence("all"), _AdvanceCursor("all_next_tile"),
+            ReportProgress("all_report_tiles_done", done=context.cursor, total=tiles, unit="tile")])
         return py_trees.composites.Sequence("capture_all_sequence", memory=True, children=[
             _ResetCursor("all_start_at_first_tile"),
+            ReportProgress("all_report_no_tile_yet", done=context.cursor, total=tiles, unit="tile"),
             CycleUntil("all_until_every_tile", one_tile, self.c.all_tiles_done),
         ])
 

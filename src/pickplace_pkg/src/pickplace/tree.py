@@ -60,6 +60,7 @@ from pickplace.tasks import TASK_NAMES, validator_for
 from task_trees.behaviours.flow import ConditionCheck, CycleUntil
 from task_trees.behaviours.move import DoMoveDisplaceXYZ, DoMoveJointPose, DoMovePose
 from task_trees.behaviours.patterns import Step, convergence, sense_and_move_cycle
+from task_trees.behaviours.progress import ReportProgress
 from task_trees.manager.task_manager import TaskManager
 
 __all__ = ["PickPlaceTreeBuilder", "PickPlaceTaskManager", "build_pickplace_manager", "StopArmOnInterrupt",
@@ -237,13 +238,37 @@ class PickPlaceTreeBuilder:
     def pick_one(self) -> py_trees.behaviour.Behaviour:
         return py_trees.composites.Selector("pick_one", memory=True, children=[self.pick_and_place(), self.recover()])
 
+    def handled_count(self) -> int:
+        """Objects of the run handled (placed or given up), at most the run's count."""
+        c = self.c
+        handled = c.handled()
+        return min(handled, c.task_count) if c.task_count is not None else handled
+
+    def run_count(self) -> int:
+        """The objects the run is to handle (0: a run with a time limit only)."""
+        return int(self.c.task_count or 0)
+
+    def _report(self, name: str) -> ReportProgress:
+        """PickAllTask's progress: "object k/n" (k handled of the n asked for), or "k objects
+        handled" for a run with a time limit only."""
+        def text() -> str:
+            return "" if self.c.task_count is not None else f"{self.handled_count()} objects handled"
+        return ReportProgress(name, done=self.handled_count, total=self.run_count, unit="object", text=text)
+
     def task_subtree(self, name: str) -> py_trees.behaviour.Behaviour:
-        """The subtree of PickAllTask / PickObjectTask: start the run, pick until done, ready."""
+        """The subtree of PickAllTask / PickObjectTask: start the run, pick until done, ready
+        (PickAllTask reports its progress after each pick, see `_report`)."""
+        one = self.pick_one()
+        if name == "PickAllTask":
+            one = py_trees.composites.Sequence(f"{name}_pick_and_report", memory=True,
+                                               children=[one, self._report(f"{name}_report_handled")])
         children = [
             StartRun(f"{name}_start", context=self.c),
-            CycleUntil(f"{name}_until_done", self.pick_one(), self.c.run_done),
+            CycleUntil(f"{name}_until_done", one, self.c.run_done),
             self.converge_to_ready(f"{name}_end"),
         ]
+        if name == "PickAllTask":
+            children.insert(1, self._report(f"{name}_report_start"))
         if name == "PickObjectTask":
             children.append(CheckPlaced(f"{name}_placed", context=self.c))
         run = py_trees.composites.Sequence(f"{name}_run", memory=True, children=children)

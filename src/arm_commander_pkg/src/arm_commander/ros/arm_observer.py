@@ -2,19 +2,18 @@
 
 `ArmObserver` subscribes the arm's joint states (motion intervals, velocities, rest), the
 driver's safety mode (protective stops and e-stops), the driver's trajectory action goals and
-results (their planned durations, how many were sent) and, optionally, latched JSON topics
-(std_msgs/String) an application publishes its results on. Its callbacks only record; the
+results (their planned durations, how many were sent) and, optionally, the latched topics an
+application publishes its results on (typed messages: the latest of each is kept). Its callbacks only record; the
 queries copy under a lock. `wait_for` is the one wall-clock bounded poll those programs share.
 
 Names are ur_robot_driver's (relative: resolved in the caller's namespace) unless given.
 """
 from __future__ import annotations
 
-import json
 import math
 import threading
 import time
-from typing import Any, Callable, Dict, Mapping, Optional
+from typing import Any, Callable, Dict, Mapping, Optional, Tuple
 
 import numpy as np
 
@@ -34,18 +33,17 @@ def wait_for(predicate: Callable[[], bool], timeout: float, interval: float = 0.
 
 
 class ArmObserver:
-    """Records joint states, non-NORMAL safety modes, trajectory goals and latched JSON topics.
+    """Records joint states, non-NORMAL safety modes, trajectory goals and an application's topics.
 
-    ``json_topics`` maps a key to a std_msgs/String topic carrying JSON; the latest parsed object
-    of each is ``latest_json(key)`` (a message that is not a JSON object is ignored)."""
+    ``topics`` maps a key to (topic, message class), e.g. ``{"report": ("pick_report",
+    PickReport)}``; the latest message of each is ``latest(key)``."""
 
     def __init__(self, joint_states: str = "joint_states", safety_mode: str = "ur_hardware_interface/safety_mode",
                  trajectory_action: str = "scaled_pos_joint_traj_controller/follow_joint_trajectory",
-                 json_topics: Optional[Mapping[str, str]] = None) -> None:
+                 topics: Optional[Mapping[str, Tuple[str, Any]]] = None) -> None:
         import rospy
         from control_msgs.msg import FollowJointTrajectoryActionGoal, FollowJointTrajectoryActionResult
         from sensor_msgs.msg import JointState
-        from std_msgs.msg import String
         from ur_dashboard_msgs.msg import SafetyMode
         self._rospy = rospy
         self._lock = threading.Lock()
@@ -55,7 +53,7 @@ class ArmObserver:
         self._last_moving = False
         self.stops: list = []              # (stamp, mode name, message) of non-NORMAL statuses
         self.trajectories: dict = {}       # goal id -> {"planned": s, "start": stamp, "result": code}
-        self._json: Dict[str, dict] = {}
+        self._latest: Dict[str, Any] = {}
         self._subs = [
             rospy.Subscriber(joint_states, JointState, self._on_joint_state, queue_size=50),
             rospy.Subscriber(safety_mode, SafetyMode, self._on_safety_mode, queue_size=20),
@@ -64,8 +62,8 @@ class ArmObserver:
             rospy.Subscriber(trajectory_action + "/result", FollowJointTrajectoryActionResult, self._on_traj_result,
                              queue_size=20),
         ]
-        for key, topic in (json_topics or {}).items():
-            self._subs.append(rospy.Subscriber(topic, String, self._on_json, callback_args=key, queue_size=5))
+        for key, (topic, msg_class) in (topics or {}).items():
+            self._subs.append(rospy.Subscriber(topic, msg_class, self._on_latest, callback_args=key, queue_size=5))
 
     # -- callbacks ------------------------------------------------------------------------
     def _on_joint_state(self, msg: Any) -> None:
@@ -98,20 +96,15 @@ class ArmObserver:
             entry["result"] = msg.result.error_code
             entry["status"] = msg.status.status
 
-    def _on_json(self, msg: Any, key: str) -> None:
-        try:
-            data = json.loads(msg.data)
-        except ValueError:
-            return
-        if isinstance(data, dict):
-            with self._lock:
-                self._json[key] = data
+    def _on_latest(self, msg: Any, key: str) -> None:
+        with self._lock:
+            self._latest[key] = msg
 
     # -- queries --------------------------------------------------------------------------
-    def latest_json(self, key: str) -> Optional[dict]:
-        """The latest JSON object on the topic of ``key`` (None before the first)."""
+    def latest(self, key: str) -> Any:
+        """The latest message on the topic of ``key`` (None before the first)."""
         with self._lock:
-            return self._json.get(key)
+            return self._latest.get(key)
 
     def joint_positions(self) -> Optional[np.ndarray]:
         with self._lock:

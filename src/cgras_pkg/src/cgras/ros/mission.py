@@ -6,6 +6,7 @@ CaptureAllTask, MoveNamedPoseTask stow (the generic runner: task_trees.ros.missi
 writes runs/<timestamp>/:
 
     images/<task id>/tile_<x>_<y>.png + .json   the captures and their metadata (DoCapture)
+    images/<task id>/calibration.png            the calibration image (DoCalibrate)
     tree/                                       the tree picture (dot, png, ascii, table) of the server
     mission.bag                                 /joint_states /tf /tf_static /sim/range_finder /task_status
                                                 /ur_hardware_interface/safety_mode /tank_calibration
@@ -70,15 +71,20 @@ def calibration_error(estimate: np.ndarray, cell_config: pathlib.Path = CELL_CON
 
 
 class MissionObserver(ArmObserver):
-    """The arm (ArmObserver) and the latched calibration topic of the CGRAS task server."""
+    """The arm (ArmObserver) and the latched calibration topic (cgras_pkg/TankCalibration) of
+    the CGRAS task server."""
 
     def __init__(self, *args: Any, calibration: str = "tank_calibration", **kwargs: Any) -> None:
-        super().__init__(*args, json_topics={"calibration": calibration}, **kwargs)
+        from cgras_pkg.msg import TankCalibration
+        super().__init__(*args, topics={"calibration": (calibration, TankCalibration)}, **kwargs)
 
     @property
     def calibration(self) -> Any:
-        """The latest calibration message (a dict), None before the first."""
-        return self.latest_json("calibration")
+        """The latest calibration message as a dict (`cgras.ros.calibration_msg.
+        calibration_of_message`), None before the first."""
+        from cgras.ros.calibration_msg import calibration_of_message
+        msg = self.latest("calibration")
+        return None if msg is None else calibration_of_message(msg)
 
 
 class CGRASMission(MissionRunner):
@@ -121,7 +127,9 @@ class CGRASMission(MissionRunner):
 
     def collect_outputs(self) -> None:
         images = self.run_dir / "images"
-        self.summary["images"] = sorted(p.relative_to(self.run_dir).as_posix() for p in images.rglob("*.png"))
+        self.summary["images"] = sorted(p.relative_to(self.run_dir).as_posix() for p in images.rglob("tile_*.png"))
+        self.summary["calibration_images"] = sorted(p.relative_to(self.run_dir).as_posix()
+                                                    for p in images.rglob("calibration.png"))
         self.summary["image_metadata"] = sorted(p.relative_to(self.run_dir).as_posix() for p in images.rglob("*.json"))
 
 

@@ -77,7 +77,8 @@ class CGRASArmRole(ArmRole):
 
     def collect_outputs(self, runner: Any, arm: str) -> None:
         part = runner.summary["arms"][arm]
-        part["images"] = run_files(runner.run_dir, runner.run_dir / arm / "images", "*.png")
+        part["images"] = run_files(runner.run_dir, runner.run_dir / arm / "images", "tile_*.png")
+        part["calibration_images"] = run_files(runner.run_dir, runner.run_dir / arm / "images", "calibration.png")
         part["tree_picture"] = run_files(runner.run_dir, runner.run_dir / arm / "tree")
         captured = any(t["name"] == "CaptureAllTask" for t in part.get("tasks", []))
         if not (captured and part.get("tasks_ok")):

@@ -7,10 +7,11 @@
 
 * the camera: `cgras.ros.camera.RosCamera` over the driver's CaptureImage service and tf2;
 * the range finder: `cgras.ros.range_listener.RangeListener` writing the manager's blackboard key;
-* the calibration result: a latched std_msgs/String JSON topic (`calibration_topic`) carrying the
-  scene's current tank pose (T_world_tank, xyzrpy, its source, tags and reprojection error),
-  re-published whenever a calibration produces a new result (polled in a rospy timer thread,
-  never in a tick).
+* the calibration result: a latched cgras_pkg/TankCalibration topic (`calibration_topic`)
+  carrying the scene's current tank pose (T_world_tank, its source) and the latest result (tags
+  used and detected with their corners, reprojection error, the calibration image's path;
+  `cgras.calibration_report`), re-published whenever a calibration produces a new result
+  (polled in a rospy timer thread, never in a tick).
 
 Why the generic server and not a CGRAS node: the server already owns the Task action, status,
 introspection and shutdown; what CGRAS adds is only the wiring above, which is exactly what a
@@ -19,52 +20,33 @@ relative names resolve in the server node's namespace.
 """
 from __future__ import annotations
 
-import json
-import math
 import os
 import tempfile
 import threading
 from typing import Any, Optional
 
-import numpy as np
 import rospy
-from std_msgs.msg import String
+from cgras_pkg.msg import TankCalibration
 
-from arm_commander.geometry import transforms as tf
+from cgras.calibration_report import calibration_record
+from cgras.ros.calibration_msg import calibration_message
 from cgras.ros.camera import RosCamera
 from cgras.ros.range_listener import RangeListener
 from cgras.scene import DEFAULT_SCENE_PATH, CGRASSceneModel
 from cgras.tree import build_cgras_manager
 from task_trees.manager.task_manager import TaskManager
 
-__all__ = ["build_cgras_task_manager", "CalibrationPublisher", "calibration_message"]
-
-
-def calibration_message(scene: CGRASSceneModel, result: Any = None) -> dict:
-    """What the calibration topic carries: the scene's current tank pose and the latest result."""
-    pose = scene.tank_pose()
-    record = scene.tank_pose_record()
-    message = {"calibrated": bool(scene.is_calibrated), "source": record.source,
-               "frame": scene.cell.frame if hasattr(scene.cell, "frame") else "world",
-               "tank_frame": scene.tank_frame,
-               "tank_pose_matrix": np.asarray(pose, dtype=float).tolist(),
-               "tank_pose_xyzrpy": [float(v) for v in tf.matrix_to_xyzrpy(pose)],
-               "stamp": rospy.get_time()}
-    if result is not None:
-        error = float(result.reprojection_error_px)
-        message.update(success=bool(result.success), reason=result.reason, tag_ids=list(result.tag_ids),
-                       detected_ids=list(result.detected_ids),
-                       reprojection_error_px=error if math.isfinite(error) else None)
-    return message
+__all__ = ["build_cgras_task_manager", "CalibrationPublisher"]
 
 
 class CalibrationPublisher:
-    """Publishes `calibration_message` latched on `topic` at start and after each new result."""
+    """Publishes the TankCalibration of `calibration_record(scene, latest result)` latched on
+    `topic` at start and after each new result."""
 
     def __init__(self, manager: TaskManager, topic: str, period: float = 0.5) -> None:
         self.scene = manager.scene
         self.context = manager.cgras.context
-        self._pub = rospy.Publisher(topic, String, queue_size=1, latch=True)
+        self._pub = rospy.Publisher(topic, TankCalibration, queue_size=1, latch=True)
         self._last: Any = object()
         self._lock = threading.Lock()
         self._publish(None)
@@ -79,7 +61,7 @@ class CalibrationPublisher:
         self._publish(result)
 
     def _publish(self, result: Any) -> None:
-        self._pub.publish(String(data=json.dumps(calibration_message(self.scene, result), sort_keys=True)))
+        self._pub.publish(calibration_message(calibration_record(self.scene, result)))
 
     def shutdown(self) -> None:
         self._timer.shutdown()

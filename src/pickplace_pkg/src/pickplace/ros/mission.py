@@ -66,8 +66,8 @@ class PickPlaceObserver(ArmObserver):
     def __init__(self, *, objects: str = OBJECTS_TOPIC, conveyor_state: str = f"{CONVEYOR_NS}/state",
                  truth: str = TRUTH_TOPIC, report: str = REPORT_TOPIC, **kwargs: Any) -> None:
         import rospy
-        from pickplace_pkg.msg import ConveyorState, DetectedObjects
-        super().__init__(json_topics={"report": report}, **kwargs)
+        from pickplace_pkg.msg import ConveyorState, DetectedObjects, PickReport
+        super().__init__(topics={"report": (report, PickReport)}, **kwargs)
         self._conveyor_lock = threading.Lock()
         self.conveyor: Any = None
         self._truth: Any = None
@@ -103,8 +103,11 @@ class PickPlaceObserver(ArmObserver):
 
     @property
     def report(self) -> Optional[dict]:
-        """The tree's latest report (the task factory's latched JSON), None before the first."""
-        return self.latest_json("report")
+        """The tree's latest report (the task factory's latched PickReport, as the dict of
+        `pickplace.report.pick_report`), None before the first."""
+        from pickplace.ros.report_msg import report_of_message
+        msg = self.latest("report")
+        return None if msg is None else report_of_message(msg)
 
     def conveyor_counts(self) -> Optional[dict]:
         """The conveyor's latest counts and speed, None before its first state message."""

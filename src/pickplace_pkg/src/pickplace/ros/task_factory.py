@@ -11,9 +11,10 @@
 * the belt: `RosBeltSource` over the conveyor's pickplace_pkg/ConveyorState topic (its speed;
   unknown when the state is older than ``belt_stale_after`` s, then the tree uses the objects'
   own velocities);
-* the report: a latched std_msgs/String JSON topic (``report_topic``) with the record of every
-  object (detected, picked, placed, missed and why, grasp attempts, tracking error at grasp) and
-  the totals, re-published on every change (task_trees.ros.json_report, a timer, never a tick).
+* the report: a latched pickplace_pkg/PickReport topic (``report_topic``) with the record of
+  every object (detected, picked, placed, missed and why, grasp attempts, tracking error at
+  grasp) and the totals (`pickplace.report.pick_report`), re-published on every change
+  (task_trees.ros.latched_report, a timer, never a tick).
 
 The callbacks only store the newest message; the tree reads it in its own threads. Every name
 comes from the factory arguments (launch/pickplace.launch sets them); relative names resolve in
@@ -25,13 +26,15 @@ import threading
 from typing import Any, Dict, Optional
 
 import rospy
-from pickplace_pkg.msg import ConveyorState, DetectedObjects
+from pickplace_pkg.msg import ConveyorState, DetectedObjects, PickReport
 
 from arm_commander.geometry import transforms as tf
+from pickplace.report import pick_report
+from pickplace.ros.report_msg import report_message
 from pickplace.targets import Observation, ObservedObject
 from pickplace.tree import build_pickplace_manager
 from task_trees.manager.task_manager import TaskManager
-from task_trees.ros.json_report import JsonReportPublisher
+from task_trees.ros.latched_report import LatchedReportPublisher
 
 __all__ = ["build_pickplace_task_manager", "RosObjectSource", "RosBeltSource", "observation_from_msg",
            "report_of"]
@@ -106,11 +109,7 @@ class RosBeltSource:
 
 def report_of(manager: Any) -> Dict[str, Any]:
     """The report topic's content: every object's record and the totals."""
-    records = [r.as_dict() for r in manager.book.records()]
-    return {"objects": records, "detected": len(records),
-            "picked": sum(1 for r in records if r["picked"]), "placed": sum(1 for r in records if r["placed"]),
-            "missed": sum(1 for r in records if r["missed"]),
-            "grasp_attempts": sum(int(r["grasp_attempts"]) for r in records)}
+    return pick_report(manager.book.records())
 
 
 def build_pickplace_task_manager(arm_commander: Any, *, scene_config: str = "", robot: str = "",
@@ -131,7 +130,8 @@ def build_pickplace_task_manager(arm_commander: Any, *, scene_config: str = "", 
     manager = build_pickplace_manager(arm_commander, objects, belt, scene_config or None, clock=rospy.get_time,
                                       robot=robot or None, name=name, tick_rate_hz=tick_rate_hz,
                                       frame_period=frame_period)
-    report = JsonReportPublisher(report_topic, lambda: report_of(manager), period=report_period)
+    report = LatchedReportPublisher(report_topic, PickReport, lambda: report_of(manager), report_message,
+                                    period=report_period)
     manager.ros_edge = {"objects": objects, "belt": belt, "report": report}
 
     def close() -> None:

@@ -23,6 +23,8 @@ import threading
 import time
 from typing import Any, Callable, Mapping, Optional
 
+from task_trees.manager.progress import NO_PROGRESS, TaskProgress
+
 _log = logging.getLogger("task_trees.task")
 WAIT_POLL = 0.5   # s: how often a wait without a timeout checks that its manager still runs
 
@@ -64,6 +66,7 @@ class Task:
     `name` defaults to the class name, so `class CalibrateTask(Task)` needs no arguments.
     `parameters` is copied (a dict of JSON-like values). Attributes for clients: `id`, `name`,
     `parameters`, `state`, `result` (final text), `feedback` (progress text), `running_behaviour`,
+    `progress` (a `TaskProgress`: how much of its work is done, set by its behaviours),
     `submit_time` (wall clock, s) and `completion_time`. `state` and `result` may also be
     assigned (the published task_trees idioms, e.g. `SetBlackboardVariable('task.state', ...)`):
     an assignment goes through the lifecycle rules of `set_state()`.
@@ -84,6 +87,7 @@ class Task:
         self._result = ""
         self._feedback = ""
         self._running_behaviour = ""
+        self._progress = NO_PROGRESS
         self._last_error = ""
         self._cancel_requested = False
         self.submit_time: Optional[float] = None
@@ -160,6 +164,12 @@ class Task:
     def running_behaviour(self) -> str:
         with self._cond:
             return self._running_behaviour
+
+    @property
+    def progress(self) -> TaskProgress:
+        """How much of its work is done (NO_PROGRESS until a behaviour reports some)."""
+        with self._cond:
+            return self._progress
 
     @property
     def last_error(self) -> str:
@@ -284,6 +294,15 @@ class Task:
                 self._feedback = feedback
             if running_behaviour is not None:
                 self._running_behaviour = running_behaviour
+
+    def set_progress(self, progress: Any, total: int = 0, unit: str = "", text: str = "") -> TaskProgress:
+        """Set how far the task is: a `TaskProgress`, or ``set_progress(done, total, unit, text)``
+        (validated: ValueError naming the bad count). Returns the progress set."""
+        if not isinstance(progress, TaskProgress):
+            progress = TaskProgress(progress, total, unit, text)
+        with self._cond:
+            self._progress = progress
+        return progress
 
     def record_error(self, message: str) -> None:
         """Remember a behaviour's failure message; the failure handler reports the latest one."""

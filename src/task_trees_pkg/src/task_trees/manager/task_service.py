@@ -9,9 +9,10 @@ The actionlib server (`task_trees.ros.task_server`) is a thin adapter over `Task
   time; a refusal is a `GoalRejected` with the manager's reason);
 * a monitor thread of `TaskService` polls the active task at `monitor_rate_hz` (never inside a
   tree tick or a ROS callback) and calls `on_update(task, status)` whenever the state, the
-  feedback text or the running behaviour changes, and `on_done(task, status)` once when the task
-  is complete and the arm has stopped: the commander has left BUSY and its core reports
-  every joint below 1e-3 rad/s (bounded by `stop_timeout`): a CANCELLED result therefore means the arm has stopped.
+  feedback text, the running behaviour or the progress (`TaskProgress`) changes, and
+  `on_done(task, status)` once when the task is complete and the arm has stopped: the commander
+  has left BUSY and its core reports every joint below 1e-3 rad/s (bounded by `stop_timeout`):
+  a CANCELLED result therefore means the arm has stopped.
 
 `load_factory('package.module:function')` imports the application's factory; the generic node
 calls it as `factory(arm_commander, **factory_args)` to get an (unstarted) TaskManager.
@@ -27,6 +28,7 @@ from typing import Any, Callable, Iterable, Optional
 
 from arm_commander.validation.bounded_json import parse_json
 from arm_commander.validation.checks import short_repr
+from task_trees.manager.progress import NO_PROGRESS, TaskProgress
 from task_trees.manager.task import Task, TaskStates
 from task_trees.manager.task_manager import TaskManager, TaskRefused
 
@@ -131,13 +133,18 @@ class TaskStatus:
     message: str
     running_behaviour: str
     stamp: float
+    progress: TaskProgress = NO_PROGRESS
+
+    def as_dict(self) -> dict:
+        """The fields as plain values (progress as a dict)."""
+        return asdict(self)
 
     def as_json(self) -> str:
-        return json.dumps(asdict(self), sort_keys=True)
+        return json.dumps(self.as_dict(), sort_keys=True)
 
     def progress_key(self) -> tuple:
-        """What changing counts as news (the stamp excluded)."""
-        return (self.state, self.message, self.running_behaviour, self.result)
+        """What changing counts as news (the stamp excluded): a new progress is news too."""
+        return (self.state, self.message, self.running_behaviour, self.result, self.progress)
 
 
 def task_status(task: Task, clock: Callable[[], float] = time.time) -> TaskStatus:
@@ -146,7 +153,7 @@ def task_status(task: Task, clock: Callable[[], float] = time.time) -> TaskStatu
     return TaskStatus(task_id=task.id, name=task.name, state=state.name, result=task.result,
                       message=task.last_error if state is TaskStates.FAILED and not task.feedback else task.feedback,
                       running_behaviour=task.running_behaviour if state is TaskStates.WORKING else "",
-                      stamp=float(clock()))
+                      stamp=float(clock()), progress=task.progress)
 
 
 Callback = Callable[[Task, TaskStatus], None]

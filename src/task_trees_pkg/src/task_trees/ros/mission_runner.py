@@ -6,7 +6,8 @@ recorder: `rosbag record` is a C++ node listening on 0.0.0.0), then sends the mi
 Task action goals one after the other and writes the run folder:
 
     summary.json    the settings, each task's state, result text, sim and wall durations, motion
-                    and trajectory times, node deaths; the mission's durations, protective stops,
+                    and trajectory times, node deaths, the progress it reported ([sim s since the
+                    goal, text] per change, e.g. [41.2, "tile 3/12"]); the mission's durations, protective stops,
                     every node event of roslaunch, errors, and what the application adds
     mission.bag     the bag topics (the arm's, plus the application's)
     tree/           the task server's tree picture (the launch file points snapshot_dir there)
@@ -15,8 +16,10 @@ Task action goals one after the other and writes the run folder:
 An application subclasses it and fills in the hooks (`make_observer`, `after_launch`,
 `wait_until_ready`, `progress`, `after_task`, `finish`, `collect_outputs`); the runner does the
 rest. Every wait has a wall-clock bound; the session stops every process on exit (also on
-Ctrl-C or an error). The run fails on a task that does not succeed, a protective stop, a node
-that died, or an error a hook reports.
+Ctrl-C or an error). While a task runs, its feedback is a live progress line
+(task_trees.views.progress_line: rewritten in place on a terminal, plain lines otherwise). The
+run fails on a task that does not succeed, a protective stop, a node that died, or an error a
+hook reports.
 """
 from __future__ import annotations
 
@@ -25,10 +28,11 @@ import json
 import pathlib
 import sys
 import time
-from typing import Any, Callable, List, Mapping, Optional, Sequence, Tuple
+from typing import Any, Callable, List, Mapping, Optional, Sequence, TextIO, Tuple
 
 from arm_commander.ros.arm_observer import ArmObserver, wait_for
 from task_trees.ros.task_goals import TaskClient, TaskGoal
+from task_trees.views.progress_line import ProgressLine
 
 __all__ = ["ARM_BAG_TOPICS", "MissionRunner", "MissionError", "node_deaths", "report_node_events",
            "mission_arguments", "run_dir_of", "print_errors"]
@@ -78,9 +82,11 @@ class MissionRunner:
     def __init__(self, run_dir: pathlib.Path, launch_file: pathlib.Path, mission: Sequence[Task], *,
                  launch_args: Optional[Mapping[str, str]] = None, settings: Optional[Mapping[str, Any]] = None,
                  task_timeout: float = 900.0, startup_timeout: float = 180.0, action: str = "task",
-                 launch_note: str = "", log: Callable[[str], None] = print) -> None:
+                 launch_note: str = "", log: Callable[[str], None] = print,
+                 progress_stream: Optional[TextIO] = None) -> None:
         """``launch_args``: roslaunch arguments (``output_dir`` defaults to the run folder);
-        ``settings``: recorded at the top of the summary; ``launch_note``: said when starting."""
+        ``settings``: recorded at the top of the summary; ``launch_note``: said when starting;
+        ``progress_stream``: where the live progress line goes (default: stdout)."""
         self.run_dir = pathlib.Path(run_dir)
         self.launch_file = pathlib.Path(launch_file)
         self.mission = [(str(n), dict(p)) for n, p in mission]
@@ -96,9 +102,11 @@ class MissionRunner:
         self.ros: Any = None
         self.observer: Any = None
         self.client: Any = None
+        self.progress_line = ProgressLine(progress_stream if progress_stream is not None else sys.stdout)
 
     # -- hooks ----------------------------------------------------------------------------
     def log(self, text: str) -> None:
+        self.progress_line.clear()   # a live progress line on a terminal gives way; the next poll redraws it
         self._log(f"{self.name} mission: {text}")
 
     def make_observer(self) -> ArmObserver:
@@ -116,7 +124,8 @@ class MissionRunner:
             raise MissionError(f"the arm did not come to rest within {self.startup_timeout:g} s")
 
     def progress(self) -> str:
-        """A progress line while a task runs ("" = none); printed when it changes."""
+        """The application's part of the progress line while a task runs ("" = none), after the
+        task's own (its state, progress and running behaviour)."""
         return ""
 
     def after_task(self, entry: dict, goal: TaskGoal) -> None:
@@ -190,7 +199,9 @@ class MissionRunner:
         for name, parameters in self.mission:
             before = observer.snapshot()
             self.log(f"{name} {json.dumps(parameters)} ...")
-            goal = client.run(name, parameters, timeout=self.task_timeout, on_poll=self._progress_printer())
+            goal = client.run(name, parameters, timeout=self.task_timeout, on_poll=self.show_progress)
+            self.show_progress(goal)
+            self.progress_line.end()
             done = goal.done.is_set()
             if done and not wait_for(observer.at_rest, 30.0):
                 summary["errors"].append(f"{name}: the arm was still moving 30 s after the result")
@@ -198,7 +209,7 @@ class MissionRunner:
             deaths = node_deaths(ros.node_events())
             entry = {"name": name, "parameters": parameters, "state": goal.state or "NO RESULT",
                      "result": goal.text, "completed": done, **goal.durations(), **motion,
-                     "node_deaths": deaths[len(deaths_before):]}
+                     "node_deaths": deaths[len(deaths_before):], "progress": list(goal.progress)}
             deaths_before = deaths
             summary["tasks"].append(entry)
             sim = entry["sim_duration"]
@@ -223,15 +234,15 @@ class MissionRunner:
         report_node_events(summary, ros.node_events(), self._log, f"{self.name} mission")
         summary["succeeded"] = bool(ok and not summary["protective_stops"] and not summary["errors"])
 
-    def _progress_printer(self) -> Callable[[], None]:
-        last = [""]
-
-        def poll() -> None:
-            line = self.progress()
-            if line and line != last[0]:
-                last[0] = line
-                self.log(line)
-        return poll
+    def show_progress(self, goal: TaskGoal) -> None:
+        """The live progress line of a running goal (with the application's `progress()`)."""
+        try:
+            extra = self.progress()
+        except Exception as exc:  # noqa: BLE001 - a progress hook must not end the mission
+            extra = f"(progress: {type(exc).__name__}: {exc})"
+        text, key = goal.progress_line(extra=extra)
+        self.progress_line.show(text, key)
+        self.progress_line.flush_pending()
 
 
 # -- the command line ---------------------------------------------------------------------

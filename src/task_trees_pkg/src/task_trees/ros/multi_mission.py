@@ -6,8 +6,9 @@ tasks; each arm's tasks go one after the other to ``/<arm>/<action>``, the arms 
 (``concurrent=True``, one thread per arm) or one arm's whole mission after the other's
 (``concurrent=False``: the baseline a concurrent run is compared with). The run folder gets
 
-    summary.json          the settings, per arm its tasks, mission sim duration, trajectory and motion
-                          times, protective stops; the mission's sim and wall durations; node events
+    summary.json          the settings, per arm its tasks (each with the progress it reported),
+                          mission sim duration, trajectory and motion times, protective stops; the
+                          mission's sim and wall durations; node events
     <arm>/summary.json    that arm's part (the same keys as a single-arm mission's summary)
     mission.bag           every arm's topics (joint states, safety mode, task status) and /tf
     <arm>/tree/           that arm's task server's tree picture (the launch file points it there)
@@ -122,6 +123,7 @@ class MultiArmMissionRunner(MissionRunner):
                                          or not isinstance(parameters.get("tasks"), int)):
                     raise ValueError(f"{arm}: {WAIT_FOR} {parameters!r}: expected another arm of {self.arms} "
                                      f"and a number of its tasks")
+        self._progress: Dict[str, tuple] = {}    # arm -> (text, key) of its running goal's progress
         self.observers: Dict[str, ArmObserver] = {}
         self.clients: Dict[str, TaskClient] = {}
         self._lock = threading.Lock()
@@ -237,6 +239,21 @@ class MultiArmMissionRunner(MissionRunner):
                     self.arm_error(arm, f"its mission did not end within {bound:g} wall s")
         return all(self.summary["arms"][a].get("tasks_ok") for a in self.arms)
 
+    def show_arm_progress(self, arm: str, goal: TaskGoal, ended: bool = False) -> None:
+        """The live progress line of every arm's running goal, one part per arm ("arm1: ... |
+        arm2: ..."); an arm whose goal `ended` leaves it (its result is logged)."""
+        with self._lock:
+            if ended:
+                self._progress.pop(arm, None)
+            else:
+                self._progress[arm] = goal.progress_line(label=f"{arm}:")
+            parts = [self._progress[a] for a in self.arms if a in self._progress]
+        if not parts:
+            self.progress_line.end()
+            return
+        self.progress_line.show(" | ".join(p[0] for p in parts), " | ".join(p[1] for p in parts))
+        self.progress_line.flush_pending()
+
     def _wait_for(self, arm: str, parameters: Mapping[str, Any]) -> bool:
         """Wait until the other arm has ended its first n tasks (or has stopped its mission);
         False, with an error, if it does not within the task timeout or it failed."""
@@ -265,13 +282,16 @@ class MultiArmMissionRunner(MissionRunner):
                     continue
                 before = observer.snapshot()
                 self.log(f"{arm}: {name} {json.dumps(parameters)} ...")
-                goal = client.run(name, parameters, timeout=self.task_timeout)
+                goal = client.run(name, parameters, timeout=self.task_timeout,
+                                  on_poll=lambda g, arm=arm: self.show_arm_progress(arm, g))
+                self.show_arm_progress(arm, goal, ended=True)
                 done = goal.done.is_set()
                 if done and not wait_for(observer.at_rest, 30.0):
                     self.arm_error(arm, f"{name}: the arm was still moving 30 s after the result")
                 motion = ArmObserver.difference(before, observer.snapshot())
                 entry = {"name": name, "parameters": parameters, "state": goal.state or "NO RESULT",
-                         "result": goal.text, "completed": done, **goal.durations(), **motion}
+                         "result": goal.text, "completed": done, **goal.durations(), **motion,
+                         "progress": list(goal.progress)}
                 part["tasks"].append(entry)
                 sim = entry["sim_duration"]
                 self.log(f"{arm}: {name}: {entry['state']}: {entry['result'][:300]}"

@@ -1,8 +1,8 @@
 """status_marker node: the task server's status as a text marker for RViz.
 
-It subscribes to the task server's status topic (std_msgs/String, JSON: the task server's
-report) and publishes a visualization_msgs/Marker TEXT_VIEW_FACING (latched) with the task, its
-state, the running behaviour and the message (`task_trees.views.status_text`), coloured by state.
+It subscribes to the task server's status topic (task_trees_pkg/TaskStatus) and publishes a
+visualization_msgs/Marker TEXT_VIEW_FACING (latched) with the task, its state, its progress, the
+running behaviour and the message (`task_trees.views.status_text`), coloured by state.
 It republishes every ``~period`` s, so an RViz started later, or a fixed frame that appears later,
 still shows it.
 
@@ -19,11 +19,13 @@ from __future__ import annotations
 import threading
 
 import rospy
-from std_msgs.msg import ColorRGBA, String
+from std_msgs.msg import ColorRGBA
+from task_trees_pkg.msg import TaskStatus
 from visualization_msgs.msg import Marker
 
-from arm_commander.validation.checks import finite_float, finite_vector, short_text
-from task_trees.views.status_text import IDLE_TEXT, parse_status, status_colour, status_text
+from arm_commander.validation.checks import finite_float, finite_vector
+from task_trees.ros.status_msg import status_fields
+from task_trees.views.status_text import IDLE_TEXT, status_colour, status_text
 
 __all__ = ["StatusMarker", "main"]
 
@@ -39,15 +41,12 @@ class StatusMarker:
         self._lock = threading.Lock()
         self._status: dict = {}
         self._pub = rospy.Publisher(marker_topic, Marker, queue_size=5, latch=True)
-        self._sub = rospy.Subscriber(status_topic, String, self._on_status, queue_size=20)
+        self._sub = rospy.Subscriber(status_topic, TaskStatus, self._on_status, queue_size=20)
         self._timer = rospy.Timer(rospy.Duration.from_sec(period), lambda _e: self.publish(), reset=True) \
             if period > 0 else None
 
-    def _on_status(self, msg: String) -> None:
-        try:
-            status = parse_status(msg.data)
-        except ValueError as exc:  # show the problem rather than an old state
-            status = {"state": "?", "message": short_text(exc)}
+    def _on_status(self, msg: TaskStatus) -> None:
+        status = status_fields(msg)
         with self._lock:
             self._status = status
         self.publish()

@@ -1,7 +1,9 @@
 """Command-line client of the Task action: `rosrun task_trees_pkg task_client NAME [JSON]`.
 
-Sends one goal, prints each feedback (state, running behaviour, message) and the result, and
-exits with:
+Sends one goal, shows its feedback as a live progress line (task, state, progress such as
+"tile 5/12", running behaviour, elapsed sim time: one line rewritten in place on a terminal,
+plain lines, at most two a second, otherwise; task_trees.views.progress_line), prints the result,
+and exits with:
 
 * 0  the task SUCCEEDED;
 * 1  the task ended otherwise (FAILED, ABORTED, GUARD_ABORTED, INVALID, CANCELLED);
@@ -29,6 +31,7 @@ from actionlib_msgs.msg import GoalStatus
 from task_trees_pkg.msg import TaskAction, TaskGoal
 
 from arm_commander.ros.action_util import StatusHeartbeat
+from task_trees.views.progress_line import ProgressLine, format_progress
 
 EXIT_SUCCEEDED, EXIT_FAILED, EXIT_REJECTED, EXIT_TIMEOUT, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
@@ -90,31 +93,58 @@ def main(argv: Optional[list] = None) -> int:
               file=sys.stderr)
         return EXIT_TIMEOUT
 
-    def on_feedback(feedback) -> None:
-        if not args.quiet:
-            print(f"[{feedback.state}] {feedback.running_behaviour}: {feedback.message}", flush=True)
-
-    client.send_goal(TaskGoal(name=args.name, parameters_json=args.parameters), feedback_cb=on_feedback)
-    code = _wait(client, args, interrupted)
+    progress = _Progress(args.name, None if args.quiet else ProgressLine(sys.stdout))
+    client.send_goal(TaskGoal(name=args.name, parameters_json=args.parameters), feedback_cb=progress.on_feedback)
+    code = _wait(client, args, interrupted, progress)
     rospy.signal_shutdown("task_client done")
     return code
 
 
-def _wait(client: actionlib.SimpleActionClient, args: argparse.Namespace, interrupted: threading.Event) -> int:
+class _Progress:
+    """The goal's feedback on a live progress line (nothing with --quiet)."""
+
+    def __init__(self, name: str, line: Optional[ProgressLine]) -> None:
+        self.name, self.line = name, line
+        self.start = rospy.get_time()
+        self.latest = None
+
+    def on_feedback(self, feedback) -> None:
+        self.latest = feedback
+        self.show()
+
+    def show(self) -> None:
+        feedback = self.latest
+        if self.line is None or feedback is None:
+            return
+        parts = dict(task=self.name, state=feedback.state, progress=feedback.progress.text,
+                     running=feedback.running_behaviour, extra=feedback.message[:200])
+        self.line.show(format_progress(elapsed=rospy.get_time() - self.start, **parts), format_progress(**parts))
+        self.line.flush_pending()
+
+    def end(self) -> None:
+        if self.line is not None:
+            self.line.end()
+
+
+def _wait(client: actionlib.SimpleActionClient, args: argparse.Namespace, interrupted: threading.Event,
+          progress: _Progress) -> int:
     deadline = time.monotonic() + args.timeout
     heartbeat = StatusHeartbeat(client.action_client, rospy.resolve_name(action_name(args.server, args.namespace)),
                                 timeout=args.lost_timeout)
     while True:
         # Wall-clock polling: the result must come even if a simulated clock stalls.
         if _done(client):
+            progress.end()
             return _report(client)
         lost = heartbeat.problem()
         if lost and not _done(client):
+            progress.end()
             print(f"task_client: lost the task server: {lost}; the task's outcome is unknown", file=sys.stderr,
                   flush=True)
             return EXIT_TIMEOUT
         if interrupted.is_set() or time.monotonic() > deadline:
             why = "interrupted" if interrupted.is_set() else f"no result within {args.timeout:g} s"
+            progress.end()
             print(f"task_client: {why}; cancelling the goal", file=sys.stderr, flush=True)
             client.cancel_goal()
             cancel_deadline = time.monotonic() + args.cancel_timeout
@@ -125,6 +155,7 @@ def _wait(client: actionlib.SimpleActionClient, args: argparse.Namespace, interr
             else:
                 print(f"task_client: no result within {args.cancel_timeout:g} s of the cancel", file=sys.stderr)
             return EXIT_INTERRUPTED if interrupted.is_set() else EXIT_TIMEOUT
+        progress.show()
         time.sleep(0.05)
 
 

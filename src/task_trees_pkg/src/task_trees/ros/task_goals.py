@@ -3,7 +3,8 @@
 `TaskClient` wraps actionlib's ActionClient of the Task action (task_trees_pkg/Task.action,
 served by task_trees/ros/task_server.py) with wall-clock bounded waits and the server's status
 heartbeat: a dead server ends the wait for a result instead of hanging it. `TaskGoal` is one goal
-followed through its own goal handle (transitions, feedback, result, sim and wall durations).
+followed through its own goal handle (transitions, feedback, result, sim and wall durations, the
+progress it reported: `progress`, one [sim s since the goal was sent, text] per change).
 
 The command-line client (task_client.py) is the interactive counterpart.
 """
@@ -14,7 +15,9 @@ import threading
 import time
 from typing import Any, Callable, Optional
 
-__all__ = ["TaskClient", "TaskGoal"]
+__all__ = ["TaskClient", "TaskGoal", "MAX_FEEDBACK"]
+
+MAX_FEEDBACK = 10000   # feedback messages kept per goal (the newest)
 
 
 class TaskGoal:
@@ -28,6 +31,9 @@ class TaskGoal:
         self.name = name
         self.parameters_json = parameters if isinstance(parameters, str) else json.dumps(parameters)
         self.feedback: list = []
+        self.latest: Any = None       # the latest feedback message
+        self.progress: list = []      # [sim s since sent, progress text] at each change of progress
+        self._progress_key: Any = None
         self.done = threading.Event()
         self.sim_start, self.wall_start = rospy.get_time(), time.monotonic()
         self.sim_end = self.wall_end = None
@@ -42,7 +48,34 @@ class TaskGoal:
             self.done.set()
 
     def _on_feedback(self, _handle: Any, feedback: Any) -> None:
+        import rospy
         self.feedback.append(feedback)
+        del self.feedback[:-MAX_FEEDBACK]
+        self.latest = feedback
+        progress = getattr(feedback, "progress", None)
+        key = (progress.done, progress.total, progress.text) if progress is not None else None
+        if key is not None and key != self._progress_key and (progress.text or progress.total):
+            self._progress_key = key
+            self.progress.append([round(rospy.get_time() - self.sim_start, 3), progress.text])
+
+    def elapsed(self) -> float:
+        """Sim s since the goal was sent (until its result, once it came)."""
+        import rospy
+        return (self.sim_end if self.sim_end is not None else rospy.get_time()) - self.sim_start
+
+    def progress_line(self, label: str = "", extra: str = "") -> tuple:
+        """(text, key) of the goal's live progress line (task_trees.views.progress_line): name,
+        state, progress, running behaviour, `extra`, elapsed sim s; `key` without the elapsed time."""
+        from task_trees.views.progress_line import format_progress
+        feedback = self.latest
+        if self.done.is_set():
+            state = self.state or "DONE"
+        else:
+            state = "SENT" if feedback is None else feedback.state
+        progress = getattr(getattr(feedback, "progress", None), "text", "") if feedback is not None else ""
+        running = "" if feedback is None or self.done.is_set() else feedback.running_behaviour
+        parts = dict(task=self.name, state=state, progress=progress, running=running, label=label, extra=extra)
+        return format_progress(elapsed=self.elapsed(), **parts), format_progress(**parts)
 
     def wait(self, timeout: float, server_problem: Optional[Callable[[], str]] = None,
              lost_after: float = 3.0, on_poll: Optional[Callable[[], None]] = None) -> bool:
@@ -125,12 +158,13 @@ class TaskClient:
         return TaskGoal(self.client, name, {} if parameters is None else parameters)
 
     def run(self, name: str, parameters: Any = None, timeout: float = 600.0,
-            on_poll: Optional[Callable[[], None]] = None) -> TaskGoal:
+            on_poll: Optional[Callable[[TaskGoal], None]] = None) -> TaskGoal:
         """Send a goal and wait for its end (cancelled if no result within `timeout`; given up,
-        with the reason in `goal.lost`, once the task server has gone away). `on_poll`: see
-        `TaskGoal.wait`."""
+        with the reason in `goal.lost`, once the task server has gone away). `on_poll(goal)` is
+        called every 0.1 s while waiting (e.g. to show `goal.progress_line()`)."""
         goal = self.send(name, parameters)
-        if not goal.wait(timeout, self.heartbeat.problem, on_poll=on_poll) and not goal.lost:
+        poll = (lambda: on_poll(goal)) if on_poll is not None else None
+        if not goal.wait(timeout, self.heartbeat.problem, on_poll=poll) and not goal.lost:
             goal.cancel()
             goal.wait(30.0, self.heartbeat.problem)
         return goal

@@ -11,25 +11,26 @@ A thin adapter over `task_trees.manager.task_service.TaskService`:
   which aborts the running command; the goal ends PREEMPTED with result state CANCELLED once
   the arm has stopped (commander not BUSY, every joint below 1e-3 rad/s; bounded by
   `stop_timeout`).
-* the monitor thread of TaskService publishes feedback (state, message, running behaviour) and
-  the task status topic (std_msgs/String JSON: task_id, name, state, result, message,
-  running_behaviour, goal_id, stamp) whenever they change, and ends the goal: SUCCEEDED ->
+* the monitor thread of TaskService publishes feedback (state, message, running behaviour,
+  progress: task_trees_pkg/TaskProgress) and the task status topic (task_trees_pkg/TaskStatus,
+  latched: task id, name, state, result, message, running behaviour, goal id, progress, stamp
+  in the header) whenever any of them changes, and ends the goal: SUCCEEDED ->
   succeeded; CANCELLED -> canceled; FAILED, ABORTED, GUARD_ABORTED, INVALID -> aborted.
 
 No callback blocks: the goal and cancel callbacks only take a short lock.
 """
 from __future__ import annotations
 
-import json
 import threading
 from typing import Any
 
 import actionlib
 import rospy
 from actionlib_msgs.msg import GoalStatus
-from std_msgs.msg import Bool, String
+from std_msgs.msg import Bool
 from std_srvs.srv import Trigger, TriggerResponse
 from task_trees_pkg.msg import TaskAction, TaskFeedback, TaskResult
+from task_trees_pkg.msg import TaskStatus as TaskStatusMsg
 
 from arm_commander.ros.action_util import wall_status_heartbeat
 from arm_commander.validation.bounded_json import MAX_JSON_BYTES
@@ -38,6 +39,7 @@ from arm_commander.validation.ros.callbacks import guarded_cancel, guarded_goal,
 from task_trees.manager.task import Task, TaskStates
 from task_trees.manager.task_manager import TaskManager
 from task_trees.manager.task_service import INVALID, MAX_TASK_NAME, GoalRejected, TaskService, TaskStatus
+from task_trees.ros.status_msg import progress_message, status_message
 
 
 class RosTaskServer:
@@ -53,7 +55,7 @@ class RosTaskServer:
         self.service = TaskService(manager, on_update=self._on_update, on_done=self._on_done,
                                    monitor_rate_hz=monitor_rate_hz, stop_timeout=stop_timeout,
                                    clock=lambda: rospy.get_time())
-        self._status_pub = rospy.Publisher(status_topic, String, queue_size=20, latch=True)
+        self._status_pub = rospy.Publisher(status_topic, TaskStatusMsg, queue_size=20, latch=True)
         self._server = actionlib.ActionServer(action_name, TaskAction, self._on_goal, self._on_cancel,
                                               auto_start=False)
         self._estop_topic = rospy.resolve_name(estop_topic) if estop_topic else ""
@@ -102,9 +104,9 @@ class RosTaskServer:
         reason = short_text(reason)
         rospy.logwarn(f"task server: goal {goal_id} ({short_repr(goal.name)}) rejected: {reason}")
         handle.set_rejected(TaskResult(state=kind, result=reason), reason)
-        self._publish_status({"task_id": "", "name": goal.name[:MAX_TASK_NAME], "state": kind, "result": reason,
-                              "message": reason, "running_behaviour": "", "goal_id": goal_id,
-                              "stamp": rospy.get_time()})
+        self._status_pub.publish(status_message(
+            {"task_id": "", "name": goal.name[:MAX_TASK_NAME], "state": kind, "result": reason, "message": reason,
+             "running_behaviour": "", "stamp": rospy.get_time()}, goal_id))
 
     @guarded_cancel("task server")
     def _on_cancel(self, handle) -> None:
@@ -139,17 +141,18 @@ class RosTaskServer:
         with self._lock:
             handle = self._handles.get(task.id)
             goal_id = self._goal_id_of(task)
-        self._publish_status(self._status_dict(status, goal_id))
+        self._status_pub.publish(status_message(status, goal_id))
         if handle is not None and not task.is_complete():
             handle.publish_feedback(TaskFeedback(state=status.state, message=status.message[:2000],
-                                                 running_behaviour=status.running_behaviour))
+                                                 running_behaviour=status.running_behaviour,
+                                                 progress=progress_message(status.progress)))
 
     def _on_done(self, task: Task, status: TaskStatus) -> None:
         with self._lock:
             handle = self._handles.pop(task.id, None)
             goal_id = self._goal_id_of(task)
             self._tasks.pop(goal_id, None)
-        self._publish_status(self._status_dict(status, goal_id))
+        self._status_pub.publish(status_message(status, goal_id))
         if handle is None:
             return
         result = TaskResult(state=status.state, result=status.result)
@@ -165,15 +168,6 @@ class RosTaskServer:
         else:
             handle.set_aborted(result, text)
         rospy.loginfo(f"task server: goal {goal_id}: {text}")
-
-    @staticmethod
-    def _status_dict(status: TaskStatus, goal_id: str) -> dict:
-        return {"task_id": status.task_id, "name": status.name, "state": status.state, "result": status.result,
-                "message": status.message, "running_behaviour": status.running_behaviour, "goal_id": goal_id,
-                "stamp": status.stamp}
-
-    def _publish_status(self, fields: dict) -> None:
-        self._status_pub.publish(String(data=json.dumps(fields, sort_keys=True)))
 
 
 
@@ -196,7 +190,7 @@ def main() -> int:
       commander_args (dict)        keyword arguments of the commander factory
       commander_ready_timeout (s)  longest wait for the commander to become READY (default 60)
       action_name (str)            the Task action (default 'task', resolved in the node's namespace)
-      status_topic (str)           task status JSON topic (default 'task_status')
+      status_topic (str)           task status topic, task_trees_pkg/TaskStatus (default 'task_status')
       tree_prefix (str)            introspection topics/services prefix (default '~tree')
       introspection_rate (Hz)      ascii/tip publication rate (default 2)
       snapshot_dir (str)           where snapshots go ('' = no files)

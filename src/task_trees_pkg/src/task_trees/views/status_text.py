@@ -2,7 +2,8 @@
 `task_trees.ros.status_marker`, shows in RViz as a text marker).
 
 The input is a status report as the task server publishes it (its fields: task_id, name, state,
-result, message, running_behaviour; missing fields are left out of the text).
+result, message, running_behaviour, progress (a dict with its text); missing fields are left out
+of the text).
 """
 from __future__ import annotations
 
@@ -44,6 +45,9 @@ def status_text(status: Mapping[str, Any]) -> str:
     head = task_id if name and task_id.startswith(name) else " ".join(v for v in (task_id, name and f"({name})") if v)
     state = str(status.get("state") or "?")
     lines = [f"task {head}: {state}" if head else f"task: {state}"]
+    progress = status.get("progress")
+    if isinstance(progress, Mapping) and progress.get("text"):
+        lines.append(f"progress: {short_text(progress['text'], LINE_LENGTH)}")
     if status.get("running_behaviour"):
         lines.append(f"running: {short_text(status['running_behaviour'], LINE_LENGTH)}")
     if status.get("message"):
