@@ -22,6 +22,7 @@ from cgras.cell import cell_description
 from cgras.inprocess import inprocess_sensors
 from cgras.tasks import CalibrateTask, CaptureAllTask, CaptureTask, MoveNamedPoseTask
 from cgras.tree import build_cgras_manager
+from task_trees.manager.progress import NO_PROGRESS, TaskProgress
 from task_trees.manager.task import Task, TaskStates
 
 TIMEOUT = 240.0
@@ -138,6 +139,20 @@ def test_calibrate_from_stow_finds_the_true_tank_pose(rig):
     floor = rig.commander.core.get_object("tank_floor").pose
     assert np.allclose(np.linalg.inv(cell_tank) @ floor, np.linalg.inv(nominal) @ _nominal_object("tank_floor", rig),
                        atol=1e-9)
+    # What the calibration topic says (cgras.calibration_report): the result with its detections
+    # and the calibration image saved beside the task's captures.
+    from cgras.calibration_report import calibration_record
+    result = rig.manager.cgras.context.calibration()
+    record = calibration_record(rig.scene, result)
+    assert record.calibrated and record.has_result and record.success and record.reason == ""
+    assert np.allclose(record.tank_pose, rig.scene.tank_pose()) and record.source.startswith("calibration")
+    assert len(record.tag_ids) >= 3 and 0.0 <= record.reprojection_error_px < 2.0
+    assert sorted(d.id for d in record.detections) == sorted(record.detected_ids)
+    assert {d.id for d in record.detections if d.used} == set(record.tag_ids)
+    assert all(len(d.corners_px) == 8 for d in record.detections)
+    assert record.image_path == os.path.join(rig.out, task.id, "calibration.png") and os.path.isfile(record.image_path)
+    import cv2
+    assert cv2.imread(record.image_path) is not None
 
 
 def test_capture_from_home(rig):
@@ -188,9 +203,16 @@ def test_cancel_in_the_middle_stops_the_arm_and_the_next_task_succeeds(rig):
     deadline = time.monotonic() + TIMEOUT
     # One tile captured and the next under way is the middle of the task (waiting for a second
     # capture cost another converge-and-capture cycle and asserted nothing more).
+    seen = []     # the task's progress as it changes (set by the tree's ReportProgress leaves)
     while rig.manager.cgras.context.cursor() < 1 and time.monotonic() < deadline and not task.is_complete():
+        if not seen or seen[-1] != task.progress:
+            seen.append(task.progress)
         time.sleep(0.05)
     assert task.state is TaskStates.WORKING and rig.manager.cgras.context.cursor() >= 1
+    assert wait_until_progress(task, 1)
+    tiles = len(rig.scene.capture_order())
+    assert seen[0] in (NO_PROGRESS, TaskProgress(0, tiles, "tile")), seen
+    assert TaskProgress(0, tiles, "tile") in seen and task.progress.text == f"tile 1/{tiles}", (seen, task.progress)
     task.cancel()
     assert task.wait_for_completion(60) and task.state is TaskStates.CANCELLED
     assert rig.core.wait_until_at_rest(30)
@@ -199,6 +221,15 @@ def test_cancel_in_the_middle_stops_the_arm_and_the_next_task_succeeds(rig):
     assert rig.commander.wait_for_busy_end(30).name != "BUSY"
     nxt = run(rig, CaptureTask(2, 2))
     assert nxt.state is TaskStates.SUCCEEDED, nxt.result
+
+
+def wait_until_progress(task, done, timeout=10.0):
+    """The task's progress reaches `done` (the report comes a tick after the cursor advanced)."""
+    import time
+    deadline = time.monotonic() + timeout
+    while task.progress.done < done and time.monotonic() < deadline:
+        time.sleep(0.01)
+    return task.progress.done >= done
 
 
 def add_sim_box(core, name, size, T_world):

@@ -28,3 +28,20 @@ def test_both_applications_run_at_once_in_one_world(tmp_path):
     written = json.loads((tmp_path / "run" / "arm2" / "summary.json").read_text())
     assert written["arm"] == "arm2" and written["totals"]["placed"] == 2
     assert arm2["tree_picture"] and arm1["tree_picture"]
+    # The progress each arm's runner saw as feedback, in the summary: [sim s, text] per change.
+    progress = arm2["tasks"][0]["progress"]
+    assert progress[-1][1] == "object 2/2" and [t for t, _ in progress] == sorted(t for t, _ in progress), progress
+    assert written["tasks"][0]["progress"] == progress
+    assert arm1["calibration_images"] == [f for f in arm1["calibration_images"] if f.endswith("calibration.png")]
+    assert len(arm1["calibration_images"]) == 1 and not arm1["images"]      # no tile captured by this mission
+    # The bag: each arm's typed topics with their types.
+    import rosbag
+    with rosbag.Bag(str(tmp_path / "run" / "mission.bag")) as bag:
+        types = {t: i.msg_type for t, i in bag.get_type_and_topic_info().topics.items()}
+        reports = [m for _, m, _ in bag.read_messages(topics=["/arm2/pick_report"])]
+        calibrations = [m for _, m, _ in bag.read_messages(topics=["/arm1/tank_calibration"])]
+    assert types["/arm1/task_status"] == types["/arm2/task_status"] == "task_trees_pkg/TaskStatus"
+    assert types["/arm1/tank_calibration"] == "cgras_pkg/TankCalibration"
+    assert types["/arm2/pick_report"] == "pickplace_pkg/PickReport"
+    assert types["/arm2/objects"] == "pickplace_pkg/DetectedObjects"
+    assert reports[-1].placed == 2 and calibrations[-1].success and calibrations[-1].detections

@@ -8,9 +8,14 @@ the belt speed is set to 0.1 m/s through conveyor/set_speed and conveyor/state r
 goals are refused with a reason and nothing moves; PickAllTask for the 6 objects succeeds with all
 6 picked and placed in the bin (the tree's report and the conveyor's count agree), none fell off
 the belt's end (rejected) or anywhere else (dropped), every picked object was detected by the
-perception node as a real object of the sim (associated with its true pose). After every case: no
-PROTECTIVE_STOP (or e-stop) on ur_hardware_interface/safety_mode.
+perception node as a real object of the sim (associated with its true pose), its feedback
+reporting object k/6 as they are handled; the typed topics of the mission bag (task status, pick
+report), recorded by the mission runner's recorder, hold task_trees_pkg/TaskStatus and
+pickplace_pkg/PickReport messages with their fields. After every case: no PROTECTIVE_STOP (or
+e-stop) on ur_hardware_interface/safety_mode.
 """
+import math
+import os
 import unittest
 
 from arm_commander.workspace_venv import reexec_in_workspace_venv  # noqa: E402 - stdlib only
@@ -23,12 +28,14 @@ import rostest  # noqa: E402
 from actionlib_msgs.msg import GoalStatus  # noqa: E402
 
 from arm_commander.ros.arm_observer import wait_for  # noqa: E402
-from pickplace.ros.mission import PickPlaceObserver, object_records, set_belt_speed  # noqa: E402
+from arm_commander.ros.bag_recorder import BagRecorder  # noqa: E402
+from pickplace.ros.mission import BAG_TOPICS, PickPlaceObserver, object_records, set_belt_speed  # noqa: E402
 from task_trees.ros.task_goals import TaskClient  # noqa: E402
 
 STARTUP = 300.0        # wall s: sim, commander, perception, task server up and the arm at rest
 TASK_TIMEOUT = 420.0   # wall s for the 6 objects
 NOTHING_MOVED = 1e-4   # rad: joint change allowed across a refused goal
+TYPED_TOPICS = ("task_status", "pick_report")   # of the mission bag's topics: the typed results
 
 
 class TestPickPlaceMission(unittest.TestCase):
@@ -40,6 +47,9 @@ class TestPickPlaceMission(unittest.TestCase):
         response, problem = set_belt_speed(0.0, STARTUP)   # before anything can fall off the belt's end
         assert response is not None and response.success, problem or response.message
         cls.observer = PickPlaceObserver()
+        assert set(TYPED_TOPICS) <= set(BAG_TOPICS), BAG_TOPICS
+        cls.bag_path = os.path.join(os.environ.get("ROS_HOME", "/tmp"), f"pickplace_typed_{os.getpid()}.bag")
+        cls.recorder = BagRecorder(cls.bag_path, ["/" + t for t in TYPED_TOPICS])
         cls.client = TaskClient(rospy.get_param("~action", "task"))
         assert cls.client.wait_for_server(STARTUP), "no task server"
         assert cls.observer.wait_at_rest(None, STARTUP), "the arm did not come to rest (init branch)"
@@ -105,6 +115,36 @@ class TestPickPlaceMission(unittest.TestCase):
             self.assertIsNotNone(record["truth_id"], f"track {record['track_id']} is no true object: {record}")
         self.assertEqual(len({r["truth_id"] for r in placed}), self.objects, f"one object placed twice: {records}")
         self.assertTrue(self.observer.wait_at_rest(None, 30.0), "the arm still moves after the task")
+        # Progress came as feedback while it ran: object k/6, increasing, to 6/6.
+        done = [f.progress.done for f in goal.feedback if f.progress.unit == "object"]
+        self.assertEqual(done, sorted(done), done)
+        self.assertEqual(done[-1], self.objects, done)
+        self.assertGreaterEqual(len(set(done)), 3, done)     # it was seen advancing, not only at the end
+        self.assertEqual(goal.progress[-1][1], f"object {self.objects}/{self.objects}", goal.progress)
+
+    def test_04_the_bag_holds_typed_task_status_and_pick_report(self):
+        import rosbag
+        self.recorder.close()
+        status, reports = [], []
+        with rosbag.Bag(self.bag_path) as bag:
+            types = {t: i.msg_type for t, i in bag.get_type_and_topic_info().topics.items()}
+            for topic, msg, _t in bag.read_messages():
+                (status if topic == "/task_status" else reports).append(msg)
+        os.remove(self.bag_path)
+        self.assertEqual(types, {"/task_status": "task_trees_pkg/TaskStatus",
+                                 "/pick_report": "pickplace_pkg/PickReport"})
+        pick_all = [m for m in status if m.name == "PickAllTask" and m.task_id]
+        self.assertEqual(pick_all[-1].state, "SUCCEEDED")
+        self.assertEqual(pick_all[-1].progress.text, f"object {self.objects}/{self.objects}")
+        self.assertTrue(any(m.state == "INVALID" and "six" in m.message for m in status))
+        last = reports[-1]
+        self.assertEqual((last.placed, last.picked), (self.objects, self.objects))
+        self.assertEqual(len([o for o in last.objects if o.placed]), self.objects)
+        for o in last.objects:
+            if o.placed:
+                self.assertTrue(math.isfinite(o.tracking_error_at_grasp_mm) and o.grasp_attempts >= 1, o)
+                self.assertTrue(o.shape and o.size.x > 0 and o.ended >= o.first_seen, o)
+        self.assertEqual([r.placed for r in reports], sorted(r.placed for r in reports))
 
 
 if __name__ == "__main__":

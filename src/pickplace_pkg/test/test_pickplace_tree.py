@@ -25,6 +25,7 @@ import pytest
 from pickplace.inprocess import PickPlaceRig
 from pickplace.scene import DEFAULT_SCENE_PATH, PickPlaceScene
 from pickplace.tasks import PickAllTask, PickObjectTask
+from task_trees.manager.progress import TaskProgress
 from task_trees.manager.task import TaskStates
 
 REAL_TIME_FACTOR = 3.0
@@ -175,6 +176,8 @@ def test_failed_grasp_retries_and_out_of_reach_is_skipped(rig):
     assert not far_record.placed and "out of reach" in far_record.missed and far_record.grasp_attempts == 0, \
         far_record
     assert near_record.placed and near_record.grasp_attempts == 2, near_record
+    # Its progress, reported after each pick: both objects handled of the two asked for.
+    assert task.progress == TaskProgress(2, 2, "object") and task.progress.text == "object 2/2", task.progress
     assert rig.wait_for(lambda: rig.conveyor.state().in_bin == in_bin + 1, 10), rig.conveyor.state()
 
 

@@ -37,10 +37,10 @@ from actionlib_msgs.msg import GoalStatus  # noqa: E402
 from arm_commander_pkg.msg import MoveAction, MoveActionResult  # noqa: E402
 from control_msgs.msg import FollowJointTrajectoryAction  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
-from std_msgs.msg import String  # noqa: E402
-from task_trees_pkg.msg import TaskAction, TaskGoal  # noqa: E402
+from task_trees_pkg.msg import TaskAction, TaskGoal, TaskStatus  # noqa: E402
 
 from arm_commander.ros.action_util import action_server_connected  # noqa: E402
+from task_trees.ros.status_msg import status_fields  # noqa: E402
 
 NO_ANSWER_BOUND = 10.0     # wall s: "the others report it" (the aim is about 1 s; measured, not asserted)
 RESTART_BOUND = 90.0       # wall s: the killed node is back (respawn_delay + its start-up)
@@ -110,7 +110,7 @@ class Recorder:
         self.task_status = []      # (wall, dict)
         self.move_results = []     # (wall, status, state, message)
         rospy.Subscriber("joint_states", JointState, self._on_joint_state, queue_size=20, tcp_nodelay=True)
-        rospy.Subscriber("task_status", String, self._on_status, queue_size=50)
+        rospy.Subscriber("task_status", TaskStatus, self._on_status, queue_size=50)
         rospy.Subscriber(commander_ns + "/move/result", MoveActionResult, self._on_move_result, queue_size=20)
 
     def _keep(self, store, item, size=3000):
@@ -123,7 +123,7 @@ class Recorder:
                                        tuple(msg.velocity)))
 
     def _on_status(self, msg):
-        self._keep(self.task_status, (time.monotonic(), json.loads(msg.data)))
+        self._keep(self.task_status, (time.monotonic(), status_fields(msg)))
 
     def _on_move_result(self, msg):
         self._keep(self.move_results, (time.monotonic(), msg.status.status, msg.result.state, msg.result.message))

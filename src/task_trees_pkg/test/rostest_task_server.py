@@ -27,8 +27,9 @@ from actionlib_msgs.msg import GoalStatus  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
-from task_trees_pkg.msg import TaskAction, TaskGoal  # noqa: E402
+from task_trees_pkg.msg import TaskAction, TaskGoal, TaskStatus  # noqa: E402
 
+from task_trees.ros.status_msg import status_fields  # noqa: E402
 from task_trees.views import tree_pictures  # noqa: E402
 
 WAIT = 120.0
@@ -79,7 +80,7 @@ class TestTaskServer(unittest.TestCase):
         cls.status = []
         cls.joint_states = []
         cls.lock = threading.Lock()
-        rospy.Subscriber("task_status", String, lambda m: cls._append(cls.status, json.loads(m.data)))
+        rospy.Subscriber("task_status", TaskStatus, lambda m: cls._append(cls.status, status_fields(m)))
         cls.joint_state_count = 0
         # queue_size: when this process falls behind, rospy drops the backlog instead of handing
         # out ever older messages (speed() should be about now).
@@ -136,6 +137,9 @@ class TestTaskServer(unittest.TestCase):
         goal_id = goal.handle.comm_state_machine.action_goal.goal_id.id
         self.assertTrue(wait_for(lambda: any(s["goal_id"] == goal_id and s["state"] == "SUCCEEDED"
                                              for s in list(self.status)), 10.0))
+        # task_trees_pkg/TaskStatus: the task's name and a stamp with every report
+        mine = [s for s in list(self.status) if s["goal_id"] == goal_id]
+        self.assertTrue(all(s["name"] == "MoveNamedPoseTask" and s["stamp"] > 0 for s in mine), mine)
 
     def test_2_unknown_task_and_malformed_json_are_rejected_naming_the_problem(self):
         status, result, text = Goal(self.client, "FlyTask", "{}").wait()
@@ -240,6 +244,10 @@ class TestTaskServer(unittest.TestCase):
         out, _ = proc.communicate(timeout=WAIT)
         self.assertEqual(proc.returncode, 0, out)
         self.assertIn("result: SUCCEEDED", out)
+        # Its output is a pipe, not a terminal: the progress as plain lines, no in-place rewriting.
+        self.assertRegex(out, r"(?m)^MoveNamedPoseTask (SUBMITTED|WORKING)")
+        self.assertNotIn("\r", out)
+        self.assertNotIn("\x1b[K", out)
         proc = self._client("FlyTask")
         out, _ = proc.communicate(timeout=WAIT)
         self.assertEqual(proc.returncode, 2, out)

@@ -29,3 +29,11 @@ def test_long_messages_are_cut_and_bad_reports_are_named():
         parse_status("{broken")
     with pytest.raises(ValueError, match="not a JSON object"):
         parse_status("[1, 2]")
+
+
+def test_the_text_says_the_progress_when_there_is_one():
+    status = {"task_id": "SortAllTask-2", "name": "SortAllTask", "state": "WORKING", "running_behaviour": "lift",
+              "progress": {"done": 5, "total": 12, "unit": "item", "text": "item 5/12"}}
+    assert status_text(status).splitlines()[:3] == ["task SortAllTask-2: WORKING", "progress: item 5/12",
+                                                    "running: lift"]
+    assert "progress" not in status_text({**status, "progress": {"done": 0, "total": 0, "unit": "", "text": ""}})

@@ -1,6 +1,6 @@
 """How far a long task is (report 2.6): `TaskProgress` and `report_progress`.
 
-A task's behaviours say how much of its work is done, e.g. 5 of 12 units counted as "tile", and
+A task's behaviours say how much of its work is done, e.g. 5 of 12 units counted as "item", and
 the task server carries it in the task status and the action feedback (`task_trees_pkg/
 TaskProgress`). The behaviour side needs no access to the manager: a behaviour calls
 `report_progress(task, done, total, unit)` with the running task (`ConditionalBehaviour.
@@ -8,7 +8,7 @@ current_task()`), or the tree holds a `task_trees.behaviours.progress.ReportProg
 
 `TaskProgress` is immutable and validated: non-negative whole numbers, ``done <= total`` unless
 ``total == 0`` (the task counts nothing, or does not know how much there is: the text may still
-say what it is doing, e.g. "object 3" for a run with a time limit only).
+say what it is doing, e.g. "part 3" for a run with a time limit only).
 """
 from __future__ import annotations
 
@@ -31,7 +31,7 @@ def _count(value: Any, what: str) -> int:
 
 @dataclass(frozen=True)
 class TaskProgress:
-    """`done` of `total` units of work, counted as `unit` ("tile", "object", ...); `text` for
+    """`done` of `total` units of work, counted as `unit` ("item", "part", ...); `text` for
     people (default: "<unit> <done>/<total>", or "<unit> <done>" when total is 0)."""
 
     done: int = 0

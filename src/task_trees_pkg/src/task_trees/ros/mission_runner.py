@@ -7,7 +7,7 @@ Task action goals one after the other and writes the run folder:
 
     summary.json    the settings, each task's state, result text, sim and wall durations, motion
                     and trajectory times, node deaths, the progress it reported ([sim s since the
-                    goal, text] per change, e.g. [41.2, "tile 3/12"]); the mission's durations, protective stops,
+                    goal, text] per change, e.g. [41.2, "item 3/12"]); the mission's durations, protective stops,
                     every node event of roslaunch, errors, and what the application adds
     mission.bag     the bag topics (the arm's, plus the application's)
     tree/           the task server's tree picture (the launch file points snapshot_dir there)

@@ -249,6 +249,7 @@ class MultiArmMissionRunner(MissionRunner):
                 self._progress[arm] = goal.progress_line(label=f"{arm}:")
             parts = [self._progress[a] for a in self.arms if a in self._progress]
         if not parts:
+            self.progress_line.clear()   # the ended goal's result is logged next
             self.progress_line.end()
             return
         self.progress_line.show(" | ".join(p[0] for p in parts), " | ".join(p[1] for p in parts))

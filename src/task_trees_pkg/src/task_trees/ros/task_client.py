@@ -1,7 +1,7 @@
 """Command-line client of the Task action: `rosrun task_trees_pkg task_client NAME [JSON]`.
 
 Sends one goal, shows its feedback as a live progress line (task, state, progress such as
-"tile 5/12", running behaviour, elapsed sim time: one line rewritten in place on a terminal,
+"item 5/12", running behaviour, elapsed sim time: one line rewritten in place on a terminal,
 plain lines, at most two a second, otherwise; task_trees.views.progress_line), prints the result,
 and exits with:
 
