@@ -7,8 +7,9 @@ calibration finds the injected tank offset within 5 mm and 0.5 deg; a tile out o
 refused after calibration too; cancel in the middle of CaptureAllTask stops the arm (joint
 velocities < 1e-3 rad/s) and the next task succeeds; the whole mission (every tile, then stow),
 its CaptureAllTask's feedback reporting tile k/12 as the tiles are done; the typed topics of the
-mission bag (task status, calibration), recorded by the mission runner's recorder from the start,
-hold task_trees_pkg/TaskStatus and cgras_pkg/TankCalibration messages with their fields.
+mission bag (task status, calibration), recorded by the mission runner's recorder (a process of
+its own) from the start, hold task_trees_pkg/TaskStatus and cgras_pkg/TankCalibration messages
+with their fields.
 After every case: no PROTECTIVE_STOP (or e-stop) on ur_hardware_interface/safety_mode, i.e. the end-effector never
 touched the tank.
 """
@@ -26,9 +27,9 @@ import rospy  # noqa: E402
 import rostest  # noqa: E402
 from actionlib_msgs.msg import GoalStatus  # noqa: E402
 
-from arm_commander.ros.bag_recorder import BagRecorder  # noqa: E402
 from cgras.ros.mission import BAG_TOPICS, MissionObserver, TaskClient, calibration_error, wait_for  # noqa: E402
 from cgras.scene import CGRASSceneModel  # noqa: E402
+from task_trees.ros.bag_recording import BagRecording  # noqa: E402
 
 TYPED_TOPICS = ("task_status", "tank_calibration")   # of the mission bag's topics: the typed results
 
@@ -51,7 +52,7 @@ class TestCGRASMission(unittest.TestCase):
         assert set(TYPED_TOPICS) <= set(BAG_TOPICS), BAG_TOPICS
         cls.bag_path = cls.output_dir / "typed_topics.bag"
         cls.bag_path.parent.mkdir(parents=True, exist_ok=True)
-        cls.recorder = BagRecorder(str(cls.bag_path), ["/" + t for t in TYPED_TOPICS])
+        cls.recorder = BagRecording(str(cls.bag_path), TYPED_TOPICS)
         cls.client = TaskClient(rospy.get_param("~action", "task"))
         assert cls.client.wait_for_server(STARTUP), "no task server"
         assert wait_for(lambda: cls.observer.joint_positions() is not None and cls.observer.at_rest()
@@ -191,7 +192,7 @@ class TestCGRASMission(unittest.TestCase):
 
     def test_07_the_bag_holds_typed_task_status_and_calibration(self):
         import rosbag
-        self.recorder.close()
+        self.recorder.stop()
         status, calibration = [], []
         with rosbag.Bag(str(self.bag_path)) as bag:
             types = {t: i.msg_type for t, i in bag.get_type_and_topic_info().topics.items()}

@@ -10,9 +10,9 @@ goals are refused with a reason and nothing moves; PickAllTask for the 6 objects
 the belt's end (rejected) or anywhere else (dropped), every picked object was detected by the
 perception node as a real object of the sim (associated with its true pose), its feedback
 reporting object k/6 as they are handled; the typed topics of the mission bag (task status, pick
-report), recorded by the mission runner's recorder, hold task_trees_pkg/TaskStatus and
-pickplace_pkg/PickReport messages with their fields. After every case: no PROTECTIVE_STOP (or
-e-stop) on ur_hardware_interface/safety_mode.
+report), recorded by the mission runner's recorder (a process of its own), hold
+task_trees_pkg/TaskStatus and pickplace_pkg/PickReport messages with their fields. After every
+case: no PROTECTIVE_STOP (or e-stop) on ur_hardware_interface/safety_mode.
 """
 import math
 import os
@@ -28,8 +28,8 @@ import rostest  # noqa: E402
 from actionlib_msgs.msg import GoalStatus  # noqa: E402
 
 from arm_commander.ros.arm_observer import wait_for  # noqa: E402
-from arm_commander.ros.bag_recorder import BagRecorder  # noqa: E402
 from pickplace.ros.mission import BAG_TOPICS, PickPlaceObserver, object_records, set_belt_speed  # noqa: E402
+from task_trees.ros.bag_recording import BagRecording  # noqa: E402
 from task_trees.ros.task_goals import TaskClient  # noqa: E402
 
 STARTUP = 300.0        # wall s: sim, commander, perception, task server up and the arm at rest
@@ -49,7 +49,7 @@ class TestPickPlaceMission(unittest.TestCase):
         cls.observer = PickPlaceObserver()
         assert set(TYPED_TOPICS) <= set(BAG_TOPICS), BAG_TOPICS
         cls.bag_path = os.path.join(os.environ.get("ROS_HOME", "/tmp"), f"pickplace_typed_{os.getpid()}.bag")
-        cls.recorder = BagRecorder(cls.bag_path, ["/" + t for t in TYPED_TOPICS])
+        cls.recorder = BagRecording(cls.bag_path, TYPED_TOPICS)
         cls.client = TaskClient(rospy.get_param("~action", "task"))
         assert cls.client.wait_for_server(STARTUP), "no task server"
         assert cls.observer.wait_at_rest(None, STARTUP), "the arm did not come to rest (init branch)"
@@ -124,7 +124,7 @@ class TestPickPlaceMission(unittest.TestCase):
 
     def test_04_the_bag_holds_typed_task_status_and_pick_report(self):
         import rosbag
-        self.recorder.close()
+        self.recorder.stop()
         status, reports = [], []
         with rosbag.Bag(self.bag_path) as bag:
             types = {t: i.msg_type for t, i in bag.get_type_and_topic_info().topics.items()}

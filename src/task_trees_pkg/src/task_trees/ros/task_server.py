@@ -12,10 +12,11 @@ A thin adapter over `task_trees.manager.task_service.TaskService`:
   the arm has stopped (commander not BUSY, every joint below 1e-3 rad/s; bounded by
   `stop_timeout`).
 * the monitor thread of TaskService publishes feedback (state, message, running behaviour,
-  progress: task_trees_pkg/TaskProgress) and the task status topic (task_trees_pkg/TaskStatus,
-  latched: task id, name, state, result, message, running behaviour, goal id, progress, stamp
-  in the header) whenever any of them changes, and ends the goal: SUCCEEDED ->
-  succeeded; CANCELLED -> canceled; FAILED, ABORTED, GUARD_ABORTED, INVALID -> aborted.
+  progress: task_trees_pkg/TaskProgress; the last one, before the result, with the final state)
+  and the task status topic (task_trees_pkg/TaskStatus, latched: task id, name, state, result,
+  message, running behaviour, goal id, progress, stamp in the header) whenever any of them
+  changes, and ends the goal: SUCCEEDED -> succeeded; CANCELLED -> canceled; FAILED, ABORTED,
+  GUARD_ABORTED, INVALID -> aborted.
 
 No callback blocks: the goal and cancel callbacks only take a short lock.
 """
@@ -142,7 +143,9 @@ class RosTaskServer:
             handle = self._handles.get(task.id)
             goal_id = self._goal_id_of(task)
         self._status_pub.publish(status_message(status, goal_id))
-        if handle is not None and not task.is_complete():
+        # Also once the task is complete: its result waits for the arm to stop (on_done), and the
+        # last feedback before it says the final state and progress (e.g. 12/12).
+        if handle is not None:
             handle.publish_feedback(TaskFeedback(state=status.state, message=status.message[:2000],
                                                  running_behaviour=status.running_behaviour,
                                                  progress=progress_message(status.progress)))
