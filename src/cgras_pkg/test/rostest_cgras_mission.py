@@ -209,7 +209,7 @@ class TestCGRASMission(unittest.TestCase):
                          (12, 12, "tile 12/12"))
         self.assertTrue(any(m.running_behaviour == "all_capture" for m in capture))
         self.assertTrue(all(m.goal_id for m in capture) and all(m.header.stamp.to_sec() > 0 for m in capture))
-        self.assertTrue(any(m.state == "INVALID" and "not calibrated" in m.message for m in status))
+        self.assertTrue(any(m.state == "INVALID" and "not calibrated" in m.result for m in status))
         # The calibration: nothing before the first calibration, then a result with its detections.
         self.assertFalse(calibration[0].has_result or calibration[0].calibrated)
         self.assertTrue(math.isnan(calibration[0].reprojection_error_px))

@@ -136,7 +136,7 @@ class TestPickPlaceMission(unittest.TestCase):
         pick_all = [m for m in status if m.name == "PickAllTask" and m.task_id]
         self.assertEqual(pick_all[-1].state, "SUCCEEDED")
         self.assertEqual(pick_all[-1].progress.text, f"object {self.objects}/{self.objects}")
-        self.assertTrue(any(m.state == "INVALID" and "six" in m.message for m in status))
+        self.assertTrue(any(m.state == "INVALID" and "six" in m.result for m in status))
         last = reports[-1]
         self.assertEqual((last.placed, last.picked), (self.objects, self.objects))
         self.assertEqual(len([o for o in last.objects if o.placed]), self.objects)
