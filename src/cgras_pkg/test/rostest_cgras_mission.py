@@ -7,13 +7,17 @@ calibration finds the injected tank offset within 5 mm and 0.5 deg; a tile out o
 refused after calibration too; cancel in the middle of CaptureAllTask stops the arm (joint
 velocities < 1e-3 rad/s) and the next task succeeds; the whole mission (every tile, then stow),
 with moves the tree planned while the move before executed (plan-ahead over the Move action:
-the commander's log line of such a move names the stored plan it executed), recorded in a bag
-(the mission runner's topics); the run report built from that bag has every section, each plot
-drawn from it (task_trees.report, cgras.report).
+the commander's log line of such a move names the stored plan it executed), its CaptureAllTask's
+feedback reporting tile k/12 as the tiles are done, recorded in a bag (the mission runner's
+topics); the run report built from that bag has every section, each plot drawn from it
+(task_trees.report, cgras.report); the typed topics of the mission bag (task status,
+calibration), recorded by the mission runner's recorder (a process of its own) from the start,
+hold task_trees_pkg/TaskStatus and cgras_pkg/TankCalibration messages with their fields.
 After every case: no PROTECTIVE_STOP (or e-stop) on ur_hardware_interface/safety_mode, i.e. the end-effector never
 touched the tank.
 """
 import json
+import math
 import pathlib
 import re
 import unittest
@@ -30,10 +34,16 @@ from rosgraph_msgs.msg import Log  # noqa: E402
 
 from cgras.ros.mission import BAG_TOPICS, MissionObserver, TaskClient, calibration_error, wait_for  # noqa: E402
 from cgras.scene import CGRASSceneModel  # noqa: E402
+from task_trees.ros.bag_recording import BagRecording  # noqa: E402
+
+TYPED_TOPICS = ("task_status", "tank_calibration")   # of the mission bag's topics: the typed results
 
 STARTUP = 240.0        # wall s: sim, commander, task server up and the arm at stow
 TASK_TIMEOUT = 400.0   # wall s per task
 NOTHING_MOVED = 1e-4   # rad: joint change allowed across a rejected goal
+
+REPORT_SECTIONS = ["Joint positions", "Joint velocities", "End-effector path", "Timeline", "Tile mosaic",
+                   "Calibration", "Range finder"]
 
 
 class TestCGRASMission(unittest.TestCase):
@@ -48,6 +58,12 @@ class TestCGRASMission(unittest.TestCase):
         cls.move_logs = []   # the commander's one line per move goal (arm_commander.ros.node.move_action)
         cls._rosout = rospy.Subscriber("/rosout", Log, lambda m: cls.move_logs.append(m.msg)
                                        if "commander: move goal" in m.msg else None, queue_size=200)
+        # The mission runner's recorder on the mission bag's typed topics, from the start (the
+        # calibration topic's first message, before any calibration, is latched).
+        assert set(TYPED_TOPICS) <= set(BAG_TOPICS), BAG_TOPICS
+        cls.bag_path = cls.output_dir / "typed_topics.bag"
+        cls.bag_path.parent.mkdir(parents=True, exist_ok=True)
+        cls.recorder = BagRecording(str(cls.bag_path), TYPED_TOPICS)
         cls.client = TaskClient(rospy.get_param("~action", "task"))
         assert cls.client.wait_for_server(STARTUP), "no task server"
         assert wait_for(lambda: cls.observer.joint_positions() is not None and cls.observer.at_rest()
@@ -161,8 +177,7 @@ class TestCGRASMission(unittest.TestCase):
     def test_06_the_whole_mission_captures_every_tile_and_stows(self):
         # The mission's bag, recorded with the mission runner's topics but /tf (the report reads
         # /tf_static; /tf is the heaviest topic on a loaded machine), for the run report (test_07).
-        from task_trees.report.ros.recording import recorded_bag
-        with recorded_bag(self.output_dir / "mission.bag", [t for t in BAG_TOPICS if t != "/tf"]):
+        with BagRecording(self.output_dir / "mission.bag", [t for t in BAG_TOPICS if t != "/tf"]):
             self.whole_mission()
 
     def whole_mission(self):
@@ -171,6 +186,17 @@ class TestCGRASMission(unittest.TestCase):
         self.assertEqual(calibrate.state, "SUCCEEDED", calibrate.text)
         capture_all = self.run_task("CaptureAllTask")
         self.assertEqual(capture_all.state, "SUCCEEDED", capture_all.text)
+        # Progress came as feedback while it ran: tile k/12 for every k, increasing, to 12/12.
+        tiles = len(self.scene.capture_order())
+        done = [f.progress.done for f in capture_all.feedback if f.progress.unit == "tile"]
+        self.assertEqual(done, sorted(done), done)
+        self.assertEqual(sorted(set(done) - {0}), list(range(1, tiles + 1)), done)
+        self.assertEqual({f.progress.total for f in capture_all.feedback if f.progress.unit == "tile"}, {tiles})
+        self.assertEqual(capture_all.progress[-1][1], f"tile {tiles}/{tiles}", capture_all.progress)
+        times = [t for t, _ in capture_all.progress]
+        self.assertEqual(times, sorted(times), capture_all.progress)
+        status_text = capture_all.handle.get_goal_status_text()
+        type(self).capture_all_id = re.search(r"task (\S+) SUCCEEDED", status_text).group(1)
         images = self.images_of(capture_all)
         rows, cols = self.scene.grid_shape
         self.assertEqual(sorted(p.name for p in images),
@@ -217,9 +243,42 @@ class TestCGRASMission(unittest.TestCase):
         self.assertTrue(all(t["met"] for t in targets.values()), targets)
         self.assertIn("every tile imaged", targets)
 
-
-REPORT_SECTIONS = ["Joint positions", "Joint velocities", "End-effector path", "Timeline", "Tile mosaic",
-                   "Calibration", "Range finder"]
+    def test_08_the_bag_holds_typed_task_status_and_calibration(self):
+        import rosbag
+        self.recorder.stop()
+        status, calibration = [], []
+        with rosbag.Bag(str(self.bag_path)) as bag:
+            types = {t: i.msg_type for t, i in bag.get_type_and_topic_info().topics.items()}
+            for topic, msg, _t in bag.read_messages():
+                (status if topic == "/task_status" else calibration).append(msg)
+        self.assertEqual(types, {"/task_status": "task_trees_pkg/TaskStatus",
+                                 "/tank_calibration": "cgras_pkg/TankCalibration"})
+        # The task status: every task of the cases, the CaptureAllTask with its progress to the end.
+        capture = [m for m in status if m.task_id == getattr(self, "capture_all_id", "")]
+        self.assertTrue(capture, [(m.task_id, m.state) for m in status][-20:])
+        self.assertEqual(capture[-1].state, "SUCCEEDED")
+        self.assertEqual(capture[-1].name, "CaptureAllTask")
+        self.assertEqual((capture[-1].progress.done, capture[-1].progress.total, capture[-1].progress.text),
+                         (12, 12, "tile 12/12"))
+        self.assertTrue(any(m.running_behaviour == "all_capture" for m in capture))
+        self.assertTrue(all(m.goal_id for m in capture) and all(m.header.stamp.to_sec() > 0 for m in capture))
+        self.assertTrue(any(m.state == "INVALID" and "not calibrated" in m.result for m in status))
+        # The calibration: nothing before the first calibration, then a result with its detections.
+        self.assertFalse(calibration[0].has_result or calibration[0].calibrated)
+        self.assertTrue(math.isnan(calibration[0].reprojection_error_px))
+        done = [m for m in calibration if m.has_result and m.success]
+        self.assertTrue(done, "no successful calibration on the topic")
+        last = done[-1]
+        self.assertTrue(last.calibrated and last.reason == "" and last.header.frame_id)
+        self.assertGreaterEqual(len(last.tag_ids), 3)
+        self.assertTrue(0.0 <= last.reprojection_error_px < 2.0, last.reprojection_error_px)
+        self.assertEqual(sorted(d.id for d in last.detections), sorted(last.detected_ids))
+        self.assertEqual(sorted(d.id for d in last.detections if d.used), sorted(last.tag_ids))
+        self.assertTrue(all(len(d.corners_px) == 8 and all(v > 0 for v in d.corners_px) for d in last.detections))
+        self.assertTrue(last.image_path.endswith("calibration.png") and pathlib.Path(last.image_path).is_file(),
+                        last.image_path)
+        q = last.tank_pose.orientation
+        self.assertAlmostEqual(q.x ** 2 + q.y ** 2 + q.z ** 2 + q.w ** 2, 1.0, places=6)
 
 
 if __name__ == "__main__":

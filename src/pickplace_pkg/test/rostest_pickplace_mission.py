@@ -8,11 +8,17 @@ the belt speed is set to 0.1 m/s through conveyor/set_speed and conveyor/state r
 goals are refused with a reason and nothing moves; PickAllTask for the 6 objects succeeds with all
 6 picked and placed in the bin (the tree's report and the conveyor's count agree), none fell off
 the belt's end (rejected) or anywhere else (dropped), every picked object was detected by the
-perception node as a real object of the sim (associated with its true pose). After every case: no
-PROTECTIVE_STOP (or e-stop) on ur_hardware_interface/safety_mode. The pick is recorded in a bag
-(the mission runner's topics); its run report has every section, each plot drawn from the bag.
+perception node as a real object of the sim (associated with its true pose), its feedback
+reporting object k/6 as they are handled; the typed topics of the mission bag (task status, pick
+report), recorded by the mission runner's recorder (a process of its own), hold
+task_trees_pkg/TaskStatus and pickplace_pkg/PickReport messages with their fields. The pick is
+also recorded in a bag of the mission runner's topics; its run report has every section, each
+plot drawn from the bag. After every case: no PROTECTIVE_STOP (or e-stop) on
+ur_hardware_interface/safety_mode.
 """
 import json
+import math
+import os
 import pathlib
 import unittest
 
@@ -27,11 +33,13 @@ from actionlib_msgs.msg import GoalStatus  # noqa: E402
 
 from arm_commander.ros.arm_observer import wait_for  # noqa: E402
 from pickplace.ros.mission import BAG_TOPICS, PickPlaceObserver, object_records, set_belt_speed  # noqa: E402
+from task_trees.ros.bag_recording import BagRecording  # noqa: E402
 from task_trees.ros.task_goals import TaskClient  # noqa: E402
 
 STARTUP = 300.0        # wall s: sim, commander, perception, task server up and the arm at rest
 TASK_TIMEOUT = 420.0   # wall s for the 6 objects
 NOTHING_MOVED = 1e-4   # rad: joint change allowed across a refused goal
+TYPED_TOPICS = ("task_status", "pick_report")   # of the mission bag's topics: the typed results
 
 
 class TestPickPlaceMission(unittest.TestCase):
@@ -44,6 +52,9 @@ class TestPickPlaceMission(unittest.TestCase):
         response, problem = set_belt_speed(0.0, STARTUP)   # before anything can fall off the belt's end
         assert response is not None and response.success, problem or response.message
         cls.observer = PickPlaceObserver()
+        assert set(TYPED_TOPICS) <= set(BAG_TOPICS), BAG_TOPICS
+        cls.bag_path = os.path.join(os.environ.get("ROS_HOME", "/tmp"), f"pickplace_typed_{os.getpid()}.bag")
+        cls.recorder = BagRecording(cls.bag_path, TYPED_TOPICS)
         cls.client = TaskClient(rospy.get_param("~action", "task"))
         assert cls.client.wait_for_server(STARTUP), "no task server"
         assert cls.observer.wait_at_rest(None, STARTUP), "the arm did not come to rest (init branch)"
@@ -86,9 +97,8 @@ class TestPickPlaceMission(unittest.TestCase):
 
     def test_03_all_objects_are_picked_and_placed_in_the_bin(self):
         # Recorded with the mission runner's topics but /tf (the report reads /tf_static), for the
-        # run report (test_04).
-        from task_trees.report.ros.recording import recorded_bag
-        with recorded_bag(self.output_dir / "mission.bag", [t for t in BAG_TOPICS if t != "/tf"]):
+        # run report (test_05).
+        with BagRecording(self.output_dir / "mission.bag", [t for t in BAG_TOPICS if t != "/tf"]):
             goal = self.client.run("PickAllTask", {"count": self.objects}, timeout=TASK_TIMEOUT)
         stopped, problem = set_belt_speed(0.0, 30.0)
         self.assertTrue(stopped is not None and stopped.success, problem)
@@ -113,8 +123,38 @@ class TestPickPlaceMission(unittest.TestCase):
             self.assertIsNotNone(record["truth_id"], f"track {record['track_id']} is no true object: {record}")
         self.assertEqual(len({r["truth_id"] for r in placed}), self.objects, f"one object placed twice: {records}")
         self.assertTrue(self.observer.wait_at_rest(None, 30.0), "the arm still moves after the task")
+        # Progress came as feedback while it ran: object k/6, increasing, to 6/6.
+        done = [f.progress.done for f in goal.feedback if f.progress.unit == "object"]
+        self.assertEqual(done, sorted(done), done)
+        self.assertEqual(done[-1], self.objects, done)
+        self.assertGreaterEqual(len(set(done)), 3, done)     # it was seen advancing, not only at the end
+        self.assertEqual(goal.progress[-1][1], f"object {self.objects}/{self.objects}", goal.progress)
 
-    def test_04_the_run_report_has_every_section_with_data_from_the_bag(self):
+    def test_04_the_bag_holds_typed_task_status_and_pick_report(self):
+        import rosbag
+        self.recorder.stop()
+        status, reports = [], []
+        with rosbag.Bag(self.bag_path) as bag:
+            types = {t: i.msg_type for t, i in bag.get_type_and_topic_info().topics.items()}
+            for topic, msg, _t in bag.read_messages():
+                (status if topic == "/task_status" else reports).append(msg)
+        os.remove(self.bag_path)
+        self.assertEqual(types, {"/task_status": "task_trees_pkg/TaskStatus",
+                                 "/pick_report": "pickplace_pkg/PickReport"})
+        pick_all = [m for m in status if m.name == "PickAllTask" and m.task_id]
+        self.assertEqual(pick_all[-1].state, "SUCCEEDED")
+        self.assertEqual(pick_all[-1].progress.text, f"object {self.objects}/{self.objects}")
+        self.assertTrue(any(m.state == "INVALID" and "six" in m.result for m in status))
+        last = reports[-1]
+        self.assertEqual((last.placed, last.picked), (self.objects, self.objects))
+        self.assertEqual(len([o for o in last.objects if o.placed]), self.objects)
+        for o in last.objects:
+            if o.placed:
+                self.assertTrue(math.isfinite(o.tracking_error_at_grasp_mm) and o.grasp_attempts >= 1, o)
+                self.assertTrue(o.shape and o.size.x > 0 and o.ended >= o.first_seen, o)
+        self.assertEqual([r.placed for r in reports], sorted(r.placed for r in reports))
+
+    def test_05_the_run_report_has_every_section_with_data_from_the_bag(self):
         from task_trees.report.ros.cli import make_report
         result = make_report(self.output_dir, plugins=["pickplace.report:plugin"])
         self.assertEqual(result.errors, [])
