@@ -44,7 +44,7 @@ sys.path.insert(0, str(HERE))
 from arm_commander.cell.planning_scene import cell_objects  # noqa: E402
 from arm_commander.geometry.transforms import make_transform  # noqa: E402
 from arm_commander.planning.kinematics import solve_ik  # noqa: E402
-from arm_commander.planning.planner import JointGoal, MotionPlanner, PoseGoal  # noqa: E402
+from arm_commander.planning.planner import JointGoal, MotionPlanner, PlannerOptions, PoseGoal  # noqa: E402
 from arm_commander.planning.scene import PlanningScene  # noqa: E402
 from arm_commander.planning.setup_assistant import RobotConfig  # noqa: E402
 from arm_commander.planning.worker import PlanningWorker  # noqa: E402
@@ -159,37 +159,54 @@ def bench_backends(config, robot, cell, queries):
 
 def bench_searched(config, robot, cell, scene, queries, repeats=5):
     """The queries the default planner really searches (no straight joint path), planned on coal
-    and, alternately with it in the same run, by the same planner on PyBullet checks (the
-    baseline): wall and CPU time per plan, their ratios, and the coal paths' dense re-check."""
+    (the default discrete motion checks, and with the edge certifier of planning/edge_certify.py)
+    and, alternately with them in the same run, by the same planner on PyBullet checks (the
+    baseline): wall and CPU time per plan, their ratios, the checks per motion, and the coal
+    paths' dense re-check."""
     baseline = build_scene(config, robot, cell, "pybullet")
-    planners = {"coal": MotionPlanner(scene), "pybullet": MotionPlanner(baseline)}
+    planners = {"coal": MotionPlanner(scene),
+                "coal_certified": MotionPlanner(scene, PlannerOptions(certify_edges=True)),
+                "pybullet": MotionPlanner(baseline)}
     searched = [(n, s, g) for n, s, g in queries if planners["coal"].plan(s, g).method == "planner"]
-    wall: dict = {"coal": [], "pybullet": []}
-    cpu: dict = {"coal": [], "pybullet": []}
-    ok: dict = {"coal": 0, "pybullet": 0}
+    wall: dict = {name: [] for name in planners}
+    cpu: dict = {name: [] for name in planners}
+    ok: dict = {name: 0 for name in planners}
+    checks: dict = {name: [] for name in planners}
     paths = []
     for _, start, goal in searched:
         for _ in range(repeats):
-            for name, planner in planners.items():  # alternately: both see the same load
+            for name, planner in planners.items():  # alternately: all see the same load
                 c0 = time.process_time()
                 result = planner.plan(start, goal)
                 cpu[name].append(time.process_time() - c0)
                 wall[name].append(result.planning_time)
+                checks[name].append(planner.last_check_stats())
                 ok[name] += bool(result.success)
-                if name == "coal" and result.success:
+                if name.startswith("coal") and result.success:
                     paths.append(result.path)
     out = {"queries": [n for n, _, _ in searched], "repeats": repeats,
            "dense_recheck_failures": sum(dense_failures(scene, p) for p in paths)}
     for name in planners:
         plans = max(1, len(wall[name]))
-        out[name] = {"success_rate": ok[name] / plans,
+        motions = sum(c["motions"] for c in checks[name])
+        exact, clear, own = (sum(c[k] for c in checks[name]) for k in ("exact_states", "clear_checks", "self_states"))
+        out[name] = {"success_rate": ok[name] / plans, "validator": checks[name][0]["validator"],
                      **{f"{k}_ms": percentile(wall[name], q) * 1e3 for k, q in (("median", 50), ("p90", 90),
                                                                                 ("p99", 99))},
-                     "cpu_median_ms": percentile(cpu[name], 50) * 1e3, "cpu_p99_ms": percentile(cpu[name], 99) * 1e3}
-    c, p = out["coal"], out["pybullet"]
-    out["ratio_median"] = c["median_ms"] / p["median_ms"]
-    out["ratio_p99"] = c["p99_ms"] / p["p99_ms"]
-    out["ratio_cpu_median"] = c["cpu_median_ms"] / p["cpu_median_ms"]
+                     "cpu_median_ms": percentile(cpu[name], 50) * 1e3, "cpu_p99_ms": percentile(cpu[name], 99) * 1e3,
+                     "motions_per_plan": motions / plans, "exact_states_per_plan": exact / plans,
+                     "checks_per_motion": (exact + clear + own) / max(1, motions),
+                     "exact_states_per_motion": exact / max(1, motions),
+                     "clear_checks_per_motion": clear / max(1, motions),
+                     "self_states_per_motion": own / max(1, motions)}
+    p = out["pybullet"]
+    for name in ("coal", "coal_certified"):
+        c = out[name]
+        c["ratio_median"] = c["median_ms"] / p["median_ms"]
+        c["ratio_p99"] = c["p99_ms"] / p["p99_ms"]
+        c["ratio_cpu_median"] = c["cpu_median_ms"] / p["cpu_median_ms"]
+    out["ratio_median"], out["ratio_p99"] = out["coal"]["ratio_median"], out["coal"]["ratio_p99"]
+    out["ratio_cpu_median"] = out["coal"]["ratio_cpu_median"]
     return out
 
 
@@ -325,11 +342,21 @@ def main():
                "timer_starvation_1ms": starvation, "trajectory_duration_vs_optimal": durations}
     write_result("planning", figures)
     c, p = backends["coal"], backends["pybullet"]
-    sc, sp = searched["coal"], searched["pybullet"]
+    sc, sp, sx = searched["coal"], searched["pybullet"], searched["coal_certified"]
     print_table("planning", [
         ("searched queries: coal / same planner on PyBullet checks, median", searched["ratio_median"], "<= 0.3"),
         ("  p99 ratio / CPU-time median ratio", f"{searched['ratio_p99']:.3f} / {searched['ratio_cpu_median']:.3f}",
          None),
+        ("  with certified edges: median / p99 / CPU ratio",
+         f"{sx['ratio_median']:.3f} / {sx['ratio_p99']:.3f} / {sx['ratio_cpu_median']:.3f}", None),
+        ("searched: validator, checks per motion (coal / certified / pybullet)",
+         f"{sc['validator']} {sc['checks_per_motion']:.1f} / {sx['validator']} {sx['checks_per_motion']:.1f} "
+         f"(exact {sx['exact_states_per_motion']:.1f}, clear {sx['clear_checks_per_motion']:.1f}, "
+         f"self {sx['self_states_per_motion']:.1f}) / {sp['checks_per_motion']:.1f}", None),
+        ("searched: exact states per plan (coal / certified / pybullet)",
+         f"{sc['exact_states_per_plan']:.0f} / {sx['exact_states_per_plan']:.0f} / {sp['exact_states_per_plan']:.0f}",
+         None),
+        ("searched queries median / p99, certified edges [ms]", f"{sx['median_ms']:.1f} / {sx['p99_ms']:.1f}", None),
         (f"searched queries ({len(searched['queries'])} x{searched['repeats']}) median coal / pybullet [ms]",
          f"{sc['median_ms']:.1f} / {sp['median_ms']:.1f}", "<= 20 (coal)"),
         ("searched queries p99 coal / pybullet [ms]", f"{sc['p99_ms']:.1f} / {sp['p99_ms']:.1f}", "<= 150 (coal)"),

@@ -288,8 +288,7 @@ def _make_motion_validator(ob, si, state_checker: StateChecker, resolution: floa
         def checkMotion(self, s1, s2, *last_valid):
             a = np.array(s1[0:n])
             b = np.array(s2[0:n])
-            states = state_checker.segment_states(a, b, resolution, ee_step)
-            return state_checker.first_invalid(states) < 0
+            return state_checker.motion_free(a, b, resolution, ee_step)
 
     return BatchMotionValidator(si)
 

@@ -179,6 +179,12 @@ class PlannerOptions:
             limit. With ``seed`` the result then does not depend on the machine's load (the
             time limit still bounds the call). None (default): they optimise until the time
             is up.
+        certify_edges: check motions (search, simplification, dense re-check) with the edge
+            certifier of :mod:`.edge_certify` where the backend supports it (coal) and there are
+            no path constraints: stretches proven free by clearance and motion bounds at every
+            instant, dense states checked only where the robot passes closer than the bounds
+            can prove. False (default; on the benchmark cell the certifier checks about as many
+            states and is slower, bench/planning.py): every dense state is checked.
     """
 
     planner: str = DEFAULT_PLANNER
@@ -196,6 +202,7 @@ class PlannerOptions:
     planner_range: float | None = 1.0
     constrained_range: float = 0.15
     optimize_iterations: int | None = None
+    certify_edges: bool = False
 
     def validated(self) -> "PlannerOptions":
         """This object, once every field is checked (UnknownNameError/InvalidInputError)."""
@@ -214,6 +221,8 @@ class PlannerOptions:
         _integer("dense_retries", self.dense_retries, 0, "a non-negative integer")
         if self.optimize_iterations is not None:
             _integer("optimize_iterations", self.optimize_iterations, 1, "None or a positive integer")
+        if not isinstance(self.certify_edges, bool):
+            raise InvalidInputError(f"planner option certify_edges: {self.certify_edges!r} must be True or False")
         v = self.seed
         if v is not None and (not _is_int(v) or not 0 < v < 2 ** 32):
             raise InvalidInputError(f"planner option seed: {v!r} must be None or an integer in [1, 2**32)")

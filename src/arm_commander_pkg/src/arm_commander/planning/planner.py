@@ -101,6 +101,8 @@ class MotionPlanner:
         #: the OMPL runs of this planner (its counters say how often a simplification fell back)
         self.ompl = OmplSearch(self.robot)
         self._search = self.ompl.search
+        #: the StateChecker.stats of the last plan call (validator, motions, states checked)
+        self.last_check_stats: Callable[[], dict] = dict
 
     # -- public --------------------------------------------------------------------------------
 
@@ -130,7 +132,9 @@ class MotionPlanner:
         checker = ConstraintChecker(robot, constraints)
         goal_fn = self._goal_resolver(goal)  # validates the goal's fields
         cancelled = cancel_fn(cancel)
-        state_checker = StateChecker(self.scene, checker, opts.dense_joint_step, opts.dense_ee_step)
+        state_checker = StateChecker(self.scene, checker, opts.dense_joint_step, opts.dense_ee_step,
+                                     certify=opts.certify_edges)
+        self.last_check_stats = state_checker.stats  # what the checks of the last plan call did
         deadline = t0 + opts.time_limit
         if opts.seed is not None:
             seed_ompl(opts.seed)

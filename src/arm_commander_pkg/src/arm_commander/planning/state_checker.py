@@ -12,6 +12,7 @@ from typing import Sequence, Tuple
 import numpy as np
 
 from arm_commander.planning.constraints import ConstraintChecker
+from arm_commander.planning.edge_certify import EdgeCertifier
 
 __all__ = ["StateChecker", "reach_bounds", "reach_sphere", "collision_phrase"]
 
@@ -31,10 +32,16 @@ class StateChecker:
     conservative and needs no forward kinematics: a joint's motion moves the end-effector by at
     most |dq| times its reach (the length of the chain from the joint to the end-effector), so
     ``n >= sum_i reach_i |dq_i| / ee_step`` guarantees it.
+
+    With ``certify`` (and no path constraints, on a backend that supports it: coal), motions are
+    checked by :class:`~.edge_certify.EdgeCertifier` instead: stretches proven free by clearance
+    and motion bounds (free at every instant), the dense states checked only on stretches it
+    cannot prove free. A motion it rejects is checked densely again where the first invalid
+    state is asked for, so the reported state is the same.
     """
 
     def __init__(self, scene, constraints: ConstraintChecker, dense_joint_step: float = 0.01,
-                 dense_ee_step: float = 0.015, ee_link: str | None = None) -> None:
+                 dense_ee_step: float = 0.015, ee_link: str | None = None, certify: bool = False) -> None:
         self.scene = scene
         self.robot = scene.robot
         self.constraints = constraints
@@ -44,11 +51,40 @@ class StateChecker:
         self._reach = _cached_reach(self.robot, self.ee_link)
         self._data = self.robot.new_data()
         self.checks = 0
+        #: motions (segments) checked
+        self.motions = 0
+        self.certifier = EdgeCertifier.for_scene(scene) if certify and constraints.empty else None
+        self._certifier_start = self._certifier_counts()
         # Dense results of segments already checked, keyed by their end states' bytes: the
         # simplifier's steps and the final re-check look at the same segments again and again
         # (bench/planning.py). Valid while the scene keeps its version.
         self._segments: dict = {}
         self._segments_version = scene.version
+
+    def _certifier_counts(self) -> Tuple[int, int, int]:
+        c = self.certifier
+        return (0, 0, 0) if c is None else (c.clear_checks, c.exact_states, c.self_states)
+
+    def stats(self) -> dict:
+        """What this checker did: ``validator`` ("certified" or "discrete"), ``motions`` checked,
+        ``exact_states`` (states given to the exact collision check), ``clear_checks`` (the
+        certifier's margin checks of the world pairs) and ``self_states`` (states of certified
+        stretches checked for self-collision only)."""
+        clear, exact, own = (now - then for now, then in zip(self._certifier_counts(), self._certifier_start,
+                                                              strict=True))
+        return {"validator": "discrete" if self.certifier is None else "certified", "motions": self.motions,
+                "exact_states": self.checks + exact, "clear_checks": clear, "self_states": own}
+
+    def motion_free(self, a: np.ndarray, b: np.ndarray, joint_step: float | None = None,
+                    ee_step: float | None = None) -> bool:
+        """Whether the motion a -> b (``a`` taken as checked) is collision free: certified (see the
+        class docstring) or every state of :meth:`segment_states` valid."""
+        self.motions += 1
+        js = self.joint_step if joint_step is None else joint_step
+        es = self.ee_step if ee_step is None else ee_step
+        if self.certifier is not None:
+            return self.certifier.motion_free(a, b, js, es, self._reach)
+        return self.first_invalid(self.segment_states(a, b, js, es)) < 0
 
     def valid(self, q: np.ndarray) -> bool:
         """Collision free and within the constraints (``q`` a validated array within limits)."""
@@ -99,6 +135,10 @@ class StateChecker:
         segments = self._remembered()
         if key in segments:
             return segments[key]
+        if self.certifier is not None and self.motion_free(a, b):
+            segments[key] = None
+            return None
+        self.motions += 1
         states = self.segment_states(a, b)
         k = self.first_invalid(states)
         bad = None if k < 0 else states[k].copy()
@@ -124,6 +164,12 @@ class StateChecker:
         segments = self._remembered()
         if key in segments:
             return segments[key] is None
+        if self.certifier is not None:
+            free = self.motion_free(a, b)
+            if free:
+                segments[key] = None
+            return free
+        self.motions += 1
         states = self.segment_states(a, b)
         if len(states) > 2 * _COARSE_STRIDE:
             coarse = np.arange(_COARSE_STRIDE - 1, len(states), _COARSE_STRIDE)

@@ -281,6 +281,61 @@ class CoalBackend(CollisionBackend):
         _configure_requests(self._gd_broadphase, self._margins)
         self._broadphase = (pin.BroadPhaseManager_NaiveCollisionManager(model, gm, self._gd_broadphase)
                             if self.use_broadphase and pairs else None)
+        self._margin_managers: dict = {}  # margin -> broad phase with inflated pairs (see clear_by)
+
+    def checked_pairs(self) -> list[Tuple[str, str, str]]:
+        """The checked pairs as (robot-side body, other body, kind of the other body), kinds
+        "robot", "world", "attached" or "bound"; one entry per pair of bodies (the edge
+        certifier of :mod:`..edge_certify` bounds exactly these pairs' distances)."""
+        seen: dict[Tuple[str, str, str], None] = {}
+        for i, j in self._pairs:
+            seen[(self._owners[i], self._owners[j], self._kinds[j])] = None
+        return list(seen)
+
+    def clear_by(self, q: np.ndarray, margin: float) -> bool:
+        """Whether at ``q`` every checked pair of a robot body (or the workspace bounds) with a
+        world body is more than ``margin`` [m] apart: the boolean check of those pairs with their
+        security margin grown by ``margin`` (one broad phase per margin value, built on first use:
+        use a few fixed values; the broad phase honours the margins). Robot-robot pairs are not
+        looked at: see :meth:`self_collides`. The edge certifier's primitive (:mod:`..edge_certify`)."""
+        manager = self._margin_managers.get(margin)
+        if manager is None:
+            manager = self._manager_of([k for k, (i, j) in enumerate(self._pairs) if self._kinds[i] != "robot"
+                                        or self._kinds[j] != "robot"], float(margin))
+            self._margin_managers[margin] = manager
+        if manager is None:
+            return True
+        return not self._pin.computeCollisions(self.robot.model, self._data, manager[0], q, True)
+
+    def self_collides(self, states: np.ndarray) -> int:
+        """Index of the first of ``states`` at which a checked robot-robot pair collides (with the
+        self-collision margin), or -1: the part of :meth:`first_collision` that the edge
+        certifier does not bound."""
+        manager = self._margin_managers.get("self")
+        if manager is None:
+            manager = self._manager_of([k for k, (i, j) in enumerate(self._pairs)
+                                        if self._kinds[i] == self._kinds[j] == "robot"], 0.0)
+            self._margin_managers["self"] = manager
+        if manager is None:
+            return -1
+        compute, model, data = self._pin.computeCollisions, self.robot.model, self._data
+        for k in range(len(states)):
+            if compute(model, data, manager[0], states[k], True):
+                return k
+        return -1
+
+    def _manager_of(self, active: list[int], margin: float):
+        """(naive broad phase, its GeometryData) checking only the pairs ``active`` with their
+        margins grown by ``margin``; None when ``active`` is empty."""
+        if not active:
+            return None
+        pin = self._pin
+        data = pin.GeometryData(self._gm)
+        _configure_requests(data, [m + margin for m in self._margins])
+        data.deactivateAllCollisionPairs()
+        for k in active:
+            data.activateCollisionPair(k)
+        return pin.BroadPhaseManager_NaiveCollisionManager(self.robot.model, self._gm, data), data
 
     # -- queries -------------------------------------------------------------------------------
 
