@@ -25,11 +25,13 @@ is a robot link). Figures:
 * Trajectory duration of time_parameterize (TOPP-RA) on the planned paths relative to the
   time-optimal reference of bench/kinematics.py (reference_duration, reused, not duplicated).
 
-Run: scripts/with-env.sh python bench/planning.py
+Run: scripts/with-env.sh python bench/planning.py  (``--levers``: only the table of the searched queries'
+levers: planner, resolution, range, certified edges, each against the same options on PyBullet)
 """
 from __future__ import annotations
 
 import math
+import os
 import pathlib
 import sys
 import threading
@@ -210,6 +212,51 @@ def bench_searched(config, robot, cell, scene, queries, repeats=5):
     return out
 
 
+#: The levers of the searched queries compared by ``--levers``: (change, coal options, baseline
+#: options); the baseline is the same planner on PyBullet checks, with the same options.
+LEVERS = (("default (RRTConnect, discrete checks)", {}),
+          ("certified edges (planning/edge_certify.py)", {"certify_edges": True}),
+          ("search resolution 0.1 rad (0.05)", {"resolution": 0.1}),
+          ("planner_range 2.0 rad (1.0)", {"planner_range": 2.0}),
+          ("planner_range 0.5 rad (1.0)", {"planner_range": 0.5}),
+          ("RRT", {"planner": "RRT"}),
+          ("LBKPIECE1 (lazy motion checks)", {"planner": "LBKPIECE1"}))
+
+
+def bench_levers(config, robot, cell, scene, queries, repeats=3):
+    """Per lever, the searched queries planned on coal and, alternately, on PyBullet checks with
+    the same options: median, p99, their ratios, exact states per plan."""
+    baseline = build_scene(config, robot, cell, "pybullet")
+    default = MotionPlanner(scene)
+    searched = [(s, g) for _, s, g in queries if default.plan(s, g).method == "planner"]
+    rows = []
+    for change, options in LEVERS:
+        coal = MotionPlanner(scene, PlannerOptions(**options))
+        other = MotionPlanner(baseline, PlannerOptions(**{k: v for k, v in options.items() if k != "certify_edges"}))
+        times: dict = {"coal": [], "pybullet": []}
+        states, ok = [], 0
+        for start, goal in searched:
+            for _ in range(repeats):
+                result = coal.plan(start, goal)
+                times["coal"].append(result.planning_time)
+                states.append(coal.last_check_stats()["exact_states"])
+                ok += bool(result.success)
+                times["pybullet"].append(other.plan(start, goal).planning_time)
+        c, p = times["coal"], times["pybullet"]
+        rows.append({"change": change, "median_ms": percentile(c, 50) * 1e3, "p99_ms": percentile(c, 99) * 1e3,
+                     "ratio_median": percentile(c, 50) / percentile(p, 50),
+                     "ratio_p99": percentile(c, 99) / percentile(p, 99),
+                     "exact_states_per_plan": float(np.mean(states)), "success_rate": ok / max(1, len(c))})
+    return rows
+
+
+def print_levers(rows) -> None:
+    print_table("planning levers (searched queries; ratio: coal / same options on PyBullet checks)", [
+        (r["change"], f"{r['median_ms']:.1f}", f"{r['p99_ms']:.1f}", f"{r['ratio_median']:.3f}",
+         f"{r['ratio_p99']:.3f}", f"{r['exact_states_per_plan']:.0f}", f"{r['success_rate']:.2f}") for r in rows],
+        headers=("change", "median ms", "p99 ms", "ratio", "p99 ratio", "exact states/plan", "success"))
+
+
 def dense_failures(scene, path, step=0.004):
     for a, b in zip(path[:-1], path[1:], strict=False):
         n = max(1, int(math.ceil(float(np.max(np.abs(b - a))) / step)))
@@ -331,6 +378,11 @@ def main():
     cell = load_cell(CELL)
     scene = build_scene(config, robot, cell)
     queries, infeasible = make_queries(config, robot, cell, scene)
+    if "--levers" in sys.argv[1:]:  # only the levers table (about a minute)
+        rows = bench_levers(config, robot, cell, scene, queries)
+        write_result("planning_levers", {"levers": rows, "load": os.getloadavg()})
+        print_levers(rows)
+        return
     searched = bench_searched(config, robot, cell, scene, queries)
     backends = bench_backends(config, robot, cell, queries)
     planning, paths = bench_planning(scene, queries)

@@ -9,6 +9,7 @@ import pinocchio as pin
 import pytest
 
 from arm_commander.planning.arm_spheres import SphereModel
+from arm_commander.planning.collision.coal_backend import SELF_COLLISION_MARGIN
 from arm_commander.planning.constraints import ConstraintChecker
 from arm_commander.planning.edge_certify import MARGINS, EdgeCertifier, MotionBounds
 from arm_commander.planning.planner import JointGoal, MotionPlanner, PlannerOptions, PoseGoal, StateChecker
@@ -52,19 +53,24 @@ def test_motion_bound_covers_sampled_points_of_every_link(robot):
     assert worst > 0.3  # the bound is not vacuous: real motions reach a good part of it
 
 
-def test_clear_by_agrees_with_the_distance_to_the_world(scene, robot):
+def test_clear_by_agrees_with_coal_distances(scene, robot):
     backend = scene.backend
+    own = tuple(sorted({(a, b) for a, b, kind in backend.checked_pairs() if kind == "robot"}))
     rng = np.random.default_rng(5)
-    states = [q for q in (robot.random_configuration(rng) for _ in range(300)) if not scene.in_collision(q)]
+    states = [q for q in (robot.random_configuration(rng) for _ in range(200)) if not scene.in_collision(q)]
     clear = not_clear = 0
     for q in states:
-        d = scene.min_distance(q).distance
+        world = scene.min_distance(q).distance
+        nearest = min(world, min(backend.self_pair_distances(q).values()) - SELF_COLLISION_MARGIN)
         for margin in MARGINS:
-            answer = backend.clear_by(q, margin)
-            if abs(d - margin) > 1e-4:
-                assert answer == (d > margin), (d, margin)
-            clear += answer
-            not_clear += not answer
+            world_only = backend.clear_by(q, margin, own)  # the robot-robot pairs left out
+            every_pair = backend.clear_by(q, margin)
+            if abs(world - margin) > 1e-4:
+                assert world_only == (world > margin), (world, margin)
+            if abs(nearest - margin) > 1e-4:
+                assert every_pair == (nearest > margin), (nearest, margin)
+            clear += world_only
+            not_clear += not world_only
     assert clear > 50 and not_clear > 50
 
 
@@ -93,6 +99,8 @@ def _near_obstacle_edges(scene, robot, cell, rng, count: int):
 def test_certified_edges_are_free_under_a_four_times_denser_check(scene, robot, cell):
     certifier = EdgeCertifier.for_scene(scene)
     assert certifier is not None
+    # the pairs the bounds cannot help with (1.4 to 3 cm apart, see edge_certify.py) are found
+    assert ("base_link", "upper_arm_link") in certifier.close and len(certifier.close) <= 8
     reach = StateChecker(scene, ConstraintChecker(robot, None))._reach
     fine = StateChecker(scene, ConstraintChecker(robot, None), DENSE_JOINT / 4, DENSE_EE / 4)
     rng = np.random.default_rng(9)

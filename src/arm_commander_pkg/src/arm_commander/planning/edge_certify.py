@@ -12,11 +12,15 @@ stretch of at most :data:`DISCRETE_BELOW` dense steps is checked the discrete wa
 check of its dense states), which keeps the discrete check's own guarantee where the robot
 passes close to something.
 
-Robot-robot (self-collision) pairs are not bounded: on certified stretches they are checked at
-the dense states (:meth:`CoalBackend.self_collides`). On the UR10 of the benchmark cell some
-checked self pairs stay 1.4 to 1.6 cm apart in every configuration (by the symmetry of their
-cylinders, which a motion bound cannot see), so no stretch longer than a few dense steps could be
-certified for them.
+Robot-robot (self-collision) pairs are bounded the same way (by their motion relative to each
+other, through the joints not common to their chains), except the *close* pairs: those at less
+than :data:`CLOSE_PAIR_DISTANCE` in a tenth of random configurations (on the UR10 of the
+benchmark cell five pairs stay 1.4 to 3 cm apart, by the symmetry of their cylinders, which a
+motion bound cannot see). On certified stretches the close pairs alone are checked exactly at
+the dense states (:meth:`CoalBackend.first_collision_of`). Checking the pairs' states only as
+densely as their own joints move would not help: two of them depend on the shoulder joints,
+which move the most; and a check of the 26 geometry pairs of the close links costs as much as
+the whole broad-phase check (their bounding boxes always overlap: the narrow phase is the cost).
 
 The motion bound: a revolute joint turning by ``dq`` moves a point by at most ``|dq|`` times its
 distance from the joint's axis, which is at most the chain length from the joint to the point
@@ -36,10 +40,12 @@ from __future__ import annotations
 import bisect
 import math
 import weakref
+from typing import Tuple
 
 import numpy as np
 
 from arm_commander.planning.arm_spheres import SphereModel
+from arm_commander.planning.collision.coal_backend import SELF_COLLISION_MARGIN
 
 __all__ = ["EdgeCertifier", "MotionBounds", "DISCRETE_BELOW", "MARGINS", "SAFETY"]
 
@@ -49,6 +55,8 @@ MARGINS = tuple(0.01 * 2.0 ** k for k in range(7))  # 0.01 .. 0.64
 SAFETY = 1e-4
 #: Stretches of at most this many dense steps are checked state by state.
 DISCRETE_BELOW = 4
+#: [m] robot-robot pairs nearer than this in a tenth of random configurations are "close".
+CLOSE_PAIR_DISTANCE = 0.1
 
 _ONE_DOF = {"JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned",
             "JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned"}
@@ -88,12 +96,18 @@ class MotionBounds:
             self.rho[link] = np.maximum(self.rho.get(link, rho), rho)
             self.chain[link] = self.chain.get(link, chain) | chain
 
+    def relative_rho(self, a: str, b: str) -> np.ndarray:
+        """Per-joint bound on the motion of links ``a`` and ``b`` relative to each other: the
+        joints common to their chains move both rigidly."""
+        return self.rho[a] * (self.chain[a] & ~self.chain[b]) + self.rho[b] * (self.chain[b] & ~self.chain[a])
+
     def link_motion(self, link: str, dq: np.ndarray) -> float:
         """Bound on the displacement of any point of ``link`` along the straight motion ``dq``."""
         return float(self.rho[link] @ np.abs(dq))
 
 
 _BOUNDS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+_CLOSE: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 _CERTIFIERS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 
 
@@ -106,6 +120,29 @@ def _motion_bounds(robot) -> MotionBounds | None:
     return _BOUNDS[robot]
 
 
+def close_pairs(robot, backend, pairs: Tuple[Tuple[str, str], ...], samples: int = 60) -> Tuple[Tuple[str, str], ...]:
+    """The robot-robot ``pairs`` at less than :data:`CLOSE_PAIR_DISTANCE` in a tenth of ``samples``
+    seeded random configurations free of self-collision (once per robot and pair set)."""
+    per_robot = _CLOSE.setdefault(robot, {})
+    if pairs not in per_robot:
+        rng = np.random.default_rng(0)
+        found: dict = {pair: [] for pair in pairs}
+        kept = 0
+        for _ in range(10 * samples):
+            distances = backend.self_pair_distances(robot.random_configuration(rng))
+            if min(distances.values(), default=1.0) <= SELF_COLLISION_MARGIN:
+                continue  # in self-collision: every state the planner keeps is free of it
+            for pair, d in distances.items():
+                if pair in found:
+                    found[pair].append(d)
+            kept += 1
+            if kept >= samples:
+                break
+        per_robot[pairs] = tuple(pair for pair, d in found.items()
+                                 if not d or float(np.percentile(d, 10)) < CLOSE_PAIR_DISTANCE)
+    return per_robot[pairs]
+
+
 class EdgeCertifier:
     """Certification of straight motions in one scene version (see the module docstring).
 
@@ -116,11 +153,20 @@ class EdgeCertifier:
         self.scene = scene
         self.version = scene.version
         self.bounds = bounds
-        rows = [bounds.rho[a] for a, _, kind in pairs if kind != "robot" and a in bounds.rho]
+        own = tuple(sorted({(a, b) for a, b, kind in pairs if kind == "robot"}))
+        #: robot-robot pairs checked exactly on certified stretches (see the module docstring)
+        self.close = close_pairs(scene.robot, scene.backend, own)
+        bodies = {a for a, _, _ in pairs} | {b for _, b, kind in pairs if kind == "robot"}
+        unknown = sorted(body for body in bodies if body not in bounds.rho)
+        if unknown:  # a body the motion bound does not cover (the caller falls back to dense checks)
+            raise NotImplementedError(f"no motion bound for {unknown}")
+        rows = [bounds.rho[a] for a, _, kind in pairs if kind != "robot"]
+        rows += [bounds.relative_rho(a, b) for a, b in own if (a, b) not in self.close]
+
         #: (pairs, nq): per checked pair, its per-joint motion bound (the certificate takes the max)
         self._rho = np.unique(np.array(rows).reshape(-1, bounds.nq), axis=0)
         self._clear_by = scene.backend.clear_by
-        self._self_collides = scene.backend.self_collides
+        self._close_collide = scene.backend.first_collision_of
         self.edges = self.certified = self.clear_checks = self.exact_states = self.self_states = 0
 
     @classmethod
@@ -136,7 +182,10 @@ class EdgeCertifier:
         bounds = _motion_bounds(scene.robot)
         if bounds is None:
             return None
-        certifier = cls(scene, bounds, backend.checked_pairs())
+        try:
+            certifier = cls(scene, bounds, backend.checked_pairs())
+        except NotImplementedError:
+            return None
         _CERTIFIERS[scene] = certifier
         return certifier
 
@@ -175,15 +224,16 @@ class EdgeCertifier:
             k = bisect.bisect_left(MARGINS, need)
             if k < len(MARGINS):
                 self.clear_checks += 1
-                if clear_by(a + mid * delta, MARGINS[k]):
-                    certified.append(x + (np.arange(1, steps + 1) / steps) * (y - x))
+                if clear_by(a + mid * delta, MARGINS[k], self.close):
+                    if self.close:
+                        certified.append(x + (np.arange(1, steps + 1) / steps) * (y - x))
                     continue
             stack.append((mid, y))
             stack.append((x, mid))
-        if certified:  # robot-robot pairs: not bounded, checked at the dense states
+        if certified:  # the close robot-robot pairs: not bounded, checked at the dense states
             states = a + np.concatenate(certified)[:, None] * delta
             self.self_states += len(states)
-            if self._self_collides(states) >= 0:
+            if self._close_collide(states, self.close) >= 0:
                 return False
         self.certified += 1
         return True

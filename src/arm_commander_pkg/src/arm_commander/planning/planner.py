@@ -108,6 +108,8 @@ class MotionPlanner:
 
     def plan(self, start, goal: Goal, constraints: PathConstraints | None = None, *,
              cancel: CancelSource = None, options: PlannerOptions | None = None, **overrides) -> PlanResult:
+        # long: the pipeline of the module docstring in order (start, goals, direct, projected,
+        # search), one call per step; split, its shared state would need passing around
         """Plan from ``start`` to ``goal``.
 
         Args:

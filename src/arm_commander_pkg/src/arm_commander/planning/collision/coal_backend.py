@@ -292,30 +292,35 @@ class CoalBackend(CollisionBackend):
             seen[(self._owners[i], self._owners[j], self._kinds[j])] = None
         return list(seen)
 
-    def clear_by(self, q: np.ndarray, margin: float) -> bool:
-        """Whether at ``q`` every checked pair of a robot body (or the workspace bounds) with a
-        world body is more than ``margin`` [m] apart: the boolean check of those pairs with their
-        security margin grown by ``margin`` (one broad phase per margin value, built on first use:
-        use a few fixed values; the broad phase honours the margins). Robot-robot pairs are not
-        looked at: see :meth:`self_collides`. The edge certifier's primitive (:mod:`..edge_certify`)."""
-        manager = self._margin_managers.get(margin)
-        if manager is None:
-            manager = self._manager_of([k for k, (i, j) in enumerate(self._pairs) if self._kinds[i] != "robot"
-                                        or self._kinds[j] != "robot"], float(margin))
-            self._margin_managers[margin] = manager
+    def clear_by(self, q: np.ndarray, margin: float, unbounded: Tuple[Tuple[str, str], ...] = ()) -> bool:
+        """Whether at ``q`` every checked pair, except the robot-robot pairs of links named in
+        ``unbounded``, is more than ``margin`` [m] farther apart than its own margin (the
+        self-collision margin for robot-robot pairs): the boolean check of those pairs with their
+        security margins grown by ``margin`` (one broad phase per ``(margin, unbounded)``, built on
+        first use: use a few fixed values; the broad phase honours the margins). The edge
+        certifier's primitive (:mod:`..edge_certify`)."""
+        key = (float(margin), unbounded)
+        manager = self._margin_managers.get(key)
+        if key not in self._margin_managers:
+            skip = {frozenset(pair) for pair in unbounded}
+            manager = self._manager_of([k for k, (i, j) in enumerate(self._pairs)
+                                        if frozenset((self._owners[i], self._owners[j])) not in skip], float(margin))
+            self._margin_managers[key] = manager
         if manager is None:
             return True
         return not self._pin.computeCollisions(self.robot.model, self._data, manager[0], q, True)
 
-    def self_collides(self, states: np.ndarray) -> int:
-        """Index of the first of ``states`` at which a checked robot-robot pair collides (with the
-        self-collision margin), or -1: the part of :meth:`first_collision` that the edge
-        certifier does not bound."""
-        manager = self._margin_managers.get("self")
-        if manager is None:
-            manager = self._manager_of([k for k, (i, j) in enumerate(self._pairs)
-                                        if self._kinds[i] == self._kinds[j] == "robot"], 0.0)
-            self._margin_managers["self"] = manager
+    def first_collision_of(self, states: np.ndarray, pairs: Tuple[Tuple[str, str], ...]) -> int:
+        """Index of the first of ``states`` at which one of the checked pairs of the bodies named
+        in ``pairs`` collides (with its margin), or -1: :meth:`first_collision` restricted to those
+        pairs (the edge certifier checks the pairs it does not bound this way)."""
+        key = ("pairs", pairs)
+        if key not in self._margin_managers:
+            wanted = {frozenset(pair) for pair in pairs}
+            self._margin_managers[key] = self._manager_of(
+                [k for k, (i, j) in enumerate(self._pairs) if frozenset((self._owners[i], self._owners[j])) in wanted],
+                0.0)
+        manager = self._margin_managers[key]
         if manager is None:
             return -1
         compute, model, data = self._pin.computeCollisions, self.robot.model, self._data
@@ -323,6 +328,24 @@ class CoalBackend(CollisionBackend):
             if compute(model, data, manager[0], states[k], True):
                 return k
         return -1
+
+    def self_pair_distances(self, q: np.ndarray) -> dict:
+        """Distance [m] between the checked pairs of robot links at ``q``, by (link, link)."""
+        if "self_distances" not in self._margin_managers:
+            data = self._pin.GeometryData(self._gm)
+            data.deactivateAllCollisionPairs()
+            for k, (i, j) in enumerate(self._pairs):
+                if self._kinds[i] == self._kinds[j] == "robot":
+                    data.activateCollisionPair(k)
+            self._margin_managers["self_distances"] = data
+        data = self._margin_managers["self_distances"]
+        self._pin.computeDistances(self.robot.model, self._data, self._gm, data, q)
+        out: dict = {}
+        for k, (i, j) in enumerate(self._pairs):
+            if self._kinds[i] == self._kinds[j] == "robot":
+                key = (self._owners[i], self._owners[j])
+                out[key] = min(out.get(key, math.inf), float(data.distanceResults[k].min_distance))
+        return out
 
     def _manager_of(self, active: list[int], margin: float):
         """(naive broad phase, its GeometryData) checking only the pairs ``active`` with their
