@@ -147,7 +147,8 @@ class EdgeCertifier:
     """Certification of straight motions in one scene version (see the module docstring).
 
     Counters: ``edges`` (motions asked about), ``certified`` (motions found free), ``clear_checks``
-    (margin checks made), ``exact_states`` (states given to the exact check)."""
+    (margin checks made), ``exact_states`` (states given to the exact check of every pair) and
+    ``self_states`` (states of certified stretches given to the exact check of the close pairs)."""
 
     def __init__(self, scene, bounds: MotionBounds, pairs: list[tuple[str, str, str]]) -> None:
         self.scene = scene
@@ -162,7 +163,6 @@ class EdgeCertifier:
             raise NotImplementedError(f"no motion bound for {unknown}")
         rows = [bounds.rho[a] for a, _, kind in pairs if kind != "robot"]
         rows += [bounds.relative_rho(a, b) for a, b in own if (a, b) not in self.close]
-
         #: (pairs, nq): per checked pair, its per-joint motion bound (the certificate takes the max)
         self._rho = np.unique(np.array(rows).reshape(-1, bounds.nq), axis=0)
         self._clear_by = scene.backend.clear_by
@@ -190,8 +190,9 @@ class EdgeCertifier:
         return certifier
 
     def motion_bound(self, dq: np.ndarray) -> float:
-        """Bound [m] on how far any point of a robot link checked against the world moves along
-        the straight motion ``dq``."""
+        """Bound [m] on how far any point of a robot link checked against the world moves, or the
+        links of a bounded robot-robot pair move relative to each other, along the straight
+        motion ``dq``."""
         return float((self._rho @ np.abs(dq)).max()) if len(self._rho) else 0.0
 
     def motion_free(self, a: np.ndarray, b: np.ndarray, joint_step: float, ee_step: float,
