@@ -25,11 +25,13 @@ is a robot link). Figures:
 * Trajectory duration of time_parameterize (TOPP-RA) on the planned paths relative to the
   time-optimal reference of bench/kinematics.py (reference_duration, reused, not duplicated).
 
-Run: scripts/with-env.sh python bench/planning.py
+Run: scripts/with-env.sh python bench/planning.py  (``--levers``: only the table of the searched queries'
+levers: planner, resolution, range, certified edges, each against the same options on PyBullet)
 """
 from __future__ import annotations
 
 import math
+import os
 import pathlib
 import sys
 import threading
@@ -44,7 +46,7 @@ sys.path.insert(0, str(HERE))
 from arm_commander.cell.planning_scene import cell_objects  # noqa: E402
 from arm_commander.geometry.transforms import make_transform  # noqa: E402
 from arm_commander.planning.kinematics import solve_ik  # noqa: E402
-from arm_commander.planning.planner import JointGoal, MotionPlanner, PoseGoal  # noqa: E402
+from arm_commander.planning.planner import JointGoal, MotionPlanner, PlannerOptions, PoseGoal  # noqa: E402
 from arm_commander.planning.scene import PlanningScene  # noqa: E402
 from arm_commander.planning.setup_assistant import RobotConfig  # noqa: E402
 from arm_commander.planning.worker import PlanningWorker  # noqa: E402
@@ -159,38 +161,100 @@ def bench_backends(config, robot, cell, queries):
 
 def bench_searched(config, robot, cell, scene, queries, repeats=5):
     """The queries the default planner really searches (no straight joint path), planned on coal
-    and, alternately with it in the same run, by the same planner on PyBullet checks (the
-    baseline): wall and CPU time per plan, their ratios, and the coal paths' dense re-check."""
+    (the default discrete motion checks, and with the edge certifier of planning/edge_certify.py)
+    and, alternately with them in the same run, by the same planner on PyBullet checks (the
+    baseline): wall and CPU time per plan, their ratios, the checks per motion, and the coal
+    paths' dense re-check."""
     baseline = build_scene(config, robot, cell, "pybullet")
-    planners = {"coal": MotionPlanner(scene), "pybullet": MotionPlanner(baseline)}
+    planners = {"coal": MotionPlanner(scene),
+                "coal_certified": MotionPlanner(scene, PlannerOptions(certify_edges=True)),
+                "pybullet": MotionPlanner(baseline)}
     searched = [(n, s, g) for n, s, g in queries if planners["coal"].plan(s, g).method == "planner"]
-    wall: dict = {"coal": [], "pybullet": []}
-    cpu: dict = {"coal": [], "pybullet": []}
-    ok: dict = {"coal": 0, "pybullet": 0}
+    wall: dict = {name: [] for name in planners}
+    cpu: dict = {name: [] for name in planners}
+    ok: dict = {name: 0 for name in planners}
+    checks: dict = {name: [] for name in planners}
     paths = []
     for _, start, goal in searched:
         for _ in range(repeats):
-            for name, planner in planners.items():  # alternately: both see the same load
+            for name, planner in planners.items():  # alternately: all see the same load
                 c0 = time.process_time()
                 result = planner.plan(start, goal)
                 cpu[name].append(time.process_time() - c0)
                 wall[name].append(result.planning_time)
+                checks[name].append(planner.last_check_stats())
                 ok[name] += bool(result.success)
-                if name == "coal" and result.success:
+                if name.startswith("coal") and result.success:
                     paths.append(result.path)
     out = {"queries": [n for n, _, _ in searched], "repeats": repeats,
            "dense_recheck_failures": sum(dense_failures(scene, p) for p in paths)}
     for name in planners:
         plans = max(1, len(wall[name]))
-        out[name] = {"success_rate": ok[name] / plans,
+        motions = sum(c["motions"] for c in checks[name])
+        exact, clear, own = (sum(c[k] for c in checks[name]) for k in ("exact_states", "clear_checks", "self_states"))
+        out[name] = {"success_rate": ok[name] / plans, "validator": checks[name][0]["validator"],
                      **{f"{k}_ms": percentile(wall[name], q) * 1e3 for k, q in (("median", 50), ("p90", 90),
                                                                                 ("p99", 99))},
-                     "cpu_median_ms": percentile(cpu[name], 50) * 1e3, "cpu_p99_ms": percentile(cpu[name], 99) * 1e3}
-    c, p = out["coal"], out["pybullet"]
-    out["ratio_median"] = c["median_ms"] / p["median_ms"]
-    out["ratio_p99"] = c["p99_ms"] / p["p99_ms"]
-    out["ratio_cpu_median"] = c["cpu_median_ms"] / p["cpu_median_ms"]
+                     "cpu_median_ms": percentile(cpu[name], 50) * 1e3, "cpu_p99_ms": percentile(cpu[name], 99) * 1e3,
+                     "motions_per_plan": motions / plans, "exact_states_per_plan": exact / plans,
+                     "checks_per_motion": (exact + clear + own) / max(1, motions),
+                     "exact_states_per_motion": exact / max(1, motions),
+                     "clear_checks_per_motion": clear / max(1, motions),
+                     "self_states_per_motion": own / max(1, motions)}
+    p = out["pybullet"]
+    for name in ("coal", "coal_certified"):
+        c = out[name]
+        c["ratio_median"] = c["median_ms"] / p["median_ms"]
+        c["ratio_p99"] = c["p99_ms"] / p["p99_ms"]
+        c["ratio_cpu_median"] = c["cpu_median_ms"] / p["cpu_median_ms"]
+    out["ratio_median"], out["ratio_p99"] = out["coal"]["ratio_median"], out["coal"]["ratio_p99"]
+    out["ratio_cpu_median"] = out["coal"]["ratio_cpu_median"]
     return out
+
+
+#: The levers of the searched queries compared by ``--levers``: (change, coal options, baseline
+#: options); the baseline is the same planner on PyBullet checks, with the same options.
+LEVERS = (("default (RRTConnect, discrete checks)", {}),
+          ("certified edges (planning/edge_certify.py)", {"certify_edges": True}),
+          ("search resolution 0.1 rad (0.05)", {"resolution": 0.1}),
+          ("planner_range 2.0 rad (1.0)", {"planner_range": 2.0}),
+          ("planner_range 0.5 rad (1.0)", {"planner_range": 0.5}),
+          ("RRT", {"planner": "RRT"}),
+          ("LBKPIECE1 (lazy motion checks)", {"planner": "LBKPIECE1"}))
+
+
+def bench_levers(config, robot, cell, scene, queries, repeats=3):
+    """Per lever, the searched queries planned on coal and, alternately, on PyBullet checks with
+    the same options: median, p99, their ratios, exact states per plan."""
+    baseline = build_scene(config, robot, cell, "pybullet")
+    default = MotionPlanner(scene)
+    searched = [(s, g) for _, s, g in queries if default.plan(s, g).method == "planner"]
+    rows = []
+    for change, options in LEVERS:
+        coal = MotionPlanner(scene, PlannerOptions(**options))
+        other = MotionPlanner(baseline, PlannerOptions(**{k: v for k, v in options.items() if k != "certify_edges"}))
+        times: dict = {"coal": [], "pybullet": []}
+        states, ok = [], 0
+        for start, goal in searched:
+            for _ in range(repeats):
+                result = coal.plan(start, goal)
+                times["coal"].append(result.planning_time)
+                states.append(coal.last_check_stats()["exact_states"])
+                ok += bool(result.success)
+                times["pybullet"].append(other.plan(start, goal).planning_time)
+        c, p = times["coal"], times["pybullet"]
+        rows.append({"change": change, "median_ms": percentile(c, 50) * 1e3, "p99_ms": percentile(c, 99) * 1e3,
+                     "ratio_median": percentile(c, 50) / percentile(p, 50),
+                     "ratio_p99": percentile(c, 99) / percentile(p, 99),
+                     "exact_states_per_plan": float(np.mean(states)), "success_rate": ok / max(1, len(c))})
+    return rows
+
+
+def print_levers(rows) -> None:
+    print_table("planning levers (searched queries; ratio: coal / same options on PyBullet checks)", [
+        (r["change"], f"{r['median_ms']:.1f}", f"{r['p99_ms']:.1f}", f"{r['ratio_median']:.3f}",
+         f"{r['ratio_p99']:.3f}", f"{r['exact_states_per_plan']:.0f}", f"{r['success_rate']:.2f}") for r in rows],
+        headers=("change", "median ms", "p99 ms", "ratio", "p99 ratio", "exact states/plan", "success"))
 
 
 def dense_failures(scene, path, step=0.004):
@@ -314,6 +378,11 @@ def main():
     cell = load_cell(CELL)
     scene = build_scene(config, robot, cell)
     queries, infeasible = make_queries(config, robot, cell, scene)
+    if "--levers" in sys.argv[1:]:  # only the levers table (about a minute)
+        rows = bench_levers(config, robot, cell, scene, queries)
+        write_result("planning_levers", {"levers": rows, "load": os.getloadavg()})
+        print_levers(rows)
+        return
     searched = bench_searched(config, robot, cell, scene, queries)
     backends = bench_backends(config, robot, cell, queries)
     planning, paths = bench_planning(scene, queries)
@@ -325,11 +394,21 @@ def main():
                "timer_starvation_1ms": starvation, "trajectory_duration_vs_optimal": durations}
     write_result("planning", figures)
     c, p = backends["coal"], backends["pybullet"]
-    sc, sp = searched["coal"], searched["pybullet"]
+    sc, sp, sx = searched["coal"], searched["pybullet"], searched["coal_certified"]
     print_table("planning", [
         ("searched queries: coal / same planner on PyBullet checks, median", searched["ratio_median"], "<= 0.3"),
         ("  p99 ratio / CPU-time median ratio", f"{searched['ratio_p99']:.3f} / {searched['ratio_cpu_median']:.3f}",
          None),
+        ("  with certified edges: median / p99 / CPU ratio",
+         f"{sx['ratio_median']:.3f} / {sx['ratio_p99']:.3f} / {sx['ratio_cpu_median']:.3f}", None),
+        ("searched: validator, checks per motion (coal / certified / pybullet)",
+         f"{sc['validator']} {sc['checks_per_motion']:.1f} / {sx['validator']} {sx['checks_per_motion']:.1f} "
+         f"(exact {sx['exact_states_per_motion']:.1f}, clear {sx['clear_checks_per_motion']:.1f}, "
+         f"self {sx['self_states_per_motion']:.1f}) / {sp['checks_per_motion']:.1f}", None),
+        ("searched: exact states per plan (coal / certified / pybullet)",
+         f"{sc['exact_states_per_plan']:.0f} / {sx['exact_states_per_plan']:.0f} / {sp['exact_states_per_plan']:.0f}",
+         None),
+        ("searched queries median / p99, certified edges [ms]", f"{sx['median_ms']:.1f} / {sx['p99_ms']:.1f}", None),
         (f"searched queries ({len(searched['queries'])} x{searched['repeats']}) median coal / pybullet [ms]",
          f"{sc['median_ms']:.1f} / {sp['median_ms']:.1f}", "<= 20 (coal)"),
         ("searched queries p99 coal / pybullet [ms]", f"{sc['p99_ms']:.1f} / {sp['p99_ms']:.1f}", "<= 150 (coal)"),

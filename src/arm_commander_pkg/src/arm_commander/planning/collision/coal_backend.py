@@ -281,6 +281,84 @@ class CoalBackend(CollisionBackend):
         _configure_requests(self._gd_broadphase, self._margins)
         self._broadphase = (pin.BroadPhaseManager_NaiveCollisionManager(model, gm, self._gd_broadphase)
                             if self.use_broadphase and pairs else None)
+        self._margin_managers: dict = {}  # margin -> broad phase with inflated pairs (see clear_by)
+
+    def checked_pairs(self) -> list[Tuple[str, str, str]]:
+        """The checked pairs as (robot-side body, other body, kind of the other body), kinds
+        "robot", "world", "attached" or "bound"; one entry per pair of bodies (the edge
+        certifier of :mod:`..edge_certify` bounds exactly these pairs' distances)."""
+        seen: dict[Tuple[str, str, str], None] = {}
+        for i, j in self._pairs:
+            seen[(self._owners[i], self._owners[j], self._kinds[j])] = None
+        return list(seen)
+
+    def clear_by(self, q: np.ndarray, margin: float, unbounded: Tuple[Tuple[str, str], ...] = ()) -> bool:
+        """Whether at ``q`` every checked pair, except the robot-robot pairs of links named in
+        ``unbounded``, is more than ``margin`` [m] farther apart than its own margin (the
+        self-collision margin for robot-robot pairs): the boolean check of those pairs with their
+        security margins grown by ``margin`` (one broad phase per ``(margin, unbounded)``, built on
+        first use: use a few fixed values; the broad phase honours the margins). The edge
+        certifier's primitive (:mod:`..edge_certify`)."""
+        key = (float(margin), unbounded)
+        manager = self._margin_managers.get(key)
+        if key not in self._margin_managers:
+            skip = {frozenset(pair) for pair in unbounded}
+            manager = self._manager_of([k for k, (i, j) in enumerate(self._pairs)
+                                        if frozenset((self._owners[i], self._owners[j])) not in skip], float(margin))
+            self._margin_managers[key] = manager
+        if manager is None:
+            return True
+        return not self._pin.computeCollisions(self.robot.model, self._data, manager[0], q, True)
+
+    def first_collision_of(self, states: np.ndarray, pairs: Tuple[Tuple[str, str], ...]) -> int:
+        """Index of the first of ``states`` at which one of the checked pairs of the bodies named
+        in ``pairs`` collides (with its margin), or -1: :meth:`first_collision` restricted to those
+        pairs (the edge certifier checks the pairs it does not bound this way)."""
+        key = ("pairs", pairs)
+        if key not in self._margin_managers:
+            wanted = {frozenset(pair) for pair in pairs}
+            self._margin_managers[key] = self._manager_of(
+                [k for k, (i, j) in enumerate(self._pairs) if frozenset((self._owners[i], self._owners[j])) in wanted],
+                0.0)
+        manager = self._margin_managers[key]
+        if manager is None:
+            return -1
+        compute, model, data = self._pin.computeCollisions, self.robot.model, self._data
+        for k in range(len(states)):
+            if compute(model, data, manager[0], states[k], True):
+                return k
+        return -1
+
+    def self_pair_distances(self, q: np.ndarray) -> dict:
+        """Distance [m] between the checked pairs of robot links at ``q``, by (link, link)."""
+        if "self_distances" not in self._margin_managers:
+            data = self._pin.GeometryData(self._gm)
+            data.deactivateAllCollisionPairs()
+            for k, (i, j) in enumerate(self._pairs):
+                if self._kinds[i] == self._kinds[j] == "robot":
+                    data.activateCollisionPair(k)
+            self._margin_managers["self_distances"] = data
+        data = self._margin_managers["self_distances"]
+        self._pin.computeDistances(self.robot.model, self._data, self._gm, data, q)
+        out: dict = {}
+        for k, (i, j) in enumerate(self._pairs):
+            if self._kinds[i] == self._kinds[j] == "robot":
+                key = (self._owners[i], self._owners[j])
+                out[key] = min(out.get(key, math.inf), float(data.distanceResults[k].min_distance))
+        return out
+
+    def _manager_of(self, active: list[int], margin: float):
+        """(naive broad phase, its GeometryData) checking only the pairs ``active`` with their
+        margins grown by ``margin``; None when ``active`` is empty."""
+        if not active:
+            return None
+        pin = self._pin
+        data = pin.GeometryData(self._gm)
+        _configure_requests(data, [m + margin for m in self._margins])
+        data.deactivateAllCollisionPairs()
+        for k in active:
+            data.activateCollisionPair(k)
+        return pin.BroadPhaseManager_NaiveCollisionManager(self.robot.model, self._gm, data), data
 
     # -- queries -------------------------------------------------------------------------------
 
