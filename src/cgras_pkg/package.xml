@@ -40,6 +40,7 @@
   <test_depend>tf2_msgs</test_depend>
   <test_depend>rosservice</test_depend>
   <test_depend>rosgraph</test_depend>
+  <test_depend>rosgraph_msgs</test_depend>
   <test_depend>rosnode</test_depend>
   <test_depend>std_srvs</test_depend>
   <test_depend>ur_msgs</test_depend>

@@ -23,6 +23,8 @@
 
   <exec_depend>message_runtime</exec_depend>
   <exec_depend>rospy</exec_depend>
+  <exec_depend>rosbag</exec_depend>
+  <exec_depend>rosgraph</exec_depend>
   <exec_depend>actionlib</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>arm_commander_pkg</exec_depend>
@@ -33,6 +35,5 @@
        scripts/apt-packages.txt, not a rosdep key, so it is not listed here. -->
 
   <test_depend>rostest</test_depend>
-  <test_depend>rosgraph</test_depend>
   <test_depend>control_msgs</test_depend>
 </package>

@@ -42,8 +42,8 @@ STARTUP = 240.0        # wall s: sim, commander, task server up and the arm at s
 TASK_TIMEOUT = 400.0   # wall s per task
 NOTHING_MOVED = 1e-4   # rad: joint change allowed across a rejected goal
 
-REPORT_SECTIONS = ["Joint positions", "Joint velocities", "End-effector path", "Timeline", "Tile mosaic",
-                   "Calibration", "Range finder"]
+REPORT_SECTIONS = ["Joint positions", "Joint velocities", "End-effector path", "Timeline", "Behaviour tree",
+                   "Tile mosaic", "Calibration", "Range finder"]
 
 
 class TestCGRASMission(unittest.TestCase):
@@ -228,7 +228,11 @@ class TestCGRASMission(unittest.TestCase):
                 self.assertIn(f"src='{plot['path']}'", html)
                 drawn = {k: v for k, v in plot["series"].items() if k not in ("cell_objects", "detected", "image")}
                 self.assertTrue(drawn and all(v > 0 for v in drawn.values()), f"{section['title']}: {plot}")
-        plots = {pathlib.Path(p["path"]).name: p["series"] for s in record["sections"] for p in s["plots"]}
+        tree = next(s for s in record["sections"] if s["title"] == "Behaviour tree")
+        self.assertTrue(all(p["path"].startswith("tree/") for p in tree["plots"]), tree)
+        self.assertIn("<td>. . . ", html)   # the tabulated view's rows, indented by depth
+        plots = {pathlib.Path(p["path"]).name: p["series"] for s in record["sections"] for p in s["plots"]
+                 if s["title"] != "Behaviour tree"}
         self.assertEqual(set(plots), {"joint_positions.png", "joint_velocities.png", "ee_path_3d.png",
                                       "ee_top_view.png", "timeline.png", "cgras_mosaic.png",
                                       "cgras_calibration.png", "cgras_range.png"})

@@ -160,8 +160,8 @@ class TestPickPlaceMission(unittest.TestCase):
         self.assertEqual(result.errors, [])
         record = json.loads((self.output_dir / "report.json").read_text())
         self.assertEqual([s["title"] for s in record["sections"]],
-                         ["Joint positions", "Joint velocities", "End-effector path", "Timeline", "Objects",
-                          "Tracking error at grasp"])
+                         ["Joint positions", "Joint velocities", "End-effector path", "Timeline", "Behaviour tree",
+                          "Objects", "Tracking error at grasp"])
         for section in record["sections"]:
             self.assertFalse(section["empty"], section)
             for plot in section["plots"]:

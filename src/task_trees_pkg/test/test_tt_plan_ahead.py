@@ -15,6 +15,7 @@ from arm_commander.api.states import GeneralCommanderStates
 from arm_commander.inprocess.core import InProcessCore
 from task_trees.behaviours import plan_ahead
 from task_trees.behaviours.move import DoMoveJointPose, DoMoveXYZ
+from task_trees.behaviours.utility import SimDetachObject
 
 WAIT = 60.0
 START = [0.0, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2, 0.0]
@@ -129,3 +130,53 @@ def test_target_functions_are_called_ahead_only_when_declared_pure(core, command
     assert calls == [0, 1] and store.ahead_hits == ahead + 1
     with pytest.raises(TypeError, match="plan_ahead"):
         DoMoveJointPose("bad", arm_commander=commander, joint_pose=START, plan_ahead="yes")
+
+
+def test_a_behaviour_that_is_not_a_move_ends_the_look_ahead_and_never_runs_early(core, commander):
+    """A detach (and removal) of a held tool between two moves: the look-ahead stops at it (the move
+    after it is planned at its own tick), and the detach happens at its own tick, after the first
+    move, once."""
+    store = core.move_context.plans
+    commander.add_box_to_scene("ahead_tool", [0.05, 0.05, 0.05], [0.0, 0.0, 0.0], [0, 0, 0],
+                               reference_frame=commander.get_end_effector_link())
+    commander.attach_object_to_end_effector("ahead_tool")
+    detach = SimDetachObject("detach", arm_commander=commander, object_name="ahead_tool", to_remove=True)
+    attached_when_detached = []
+    original = detach.update_when_ready
+
+    def watched():
+        attached_when_detached.append((commander.get_commander_state(), list(commander.list_attached_object_names())))
+        return original()
+    detach.update_when_ready = watched
+    first = DoMoveJointPose("first", arm_commander=commander, joint_pose=_pose([0.25, 0.0, 0.0, 0.0, 0.0, 0.0]))
+    last = DoMoveJointPose("last", arm_commander=commander, joint_pose=_pose([0.25, 0.15, 0.0, 0.0, 0.0, 0.0]))
+    root = py_trees.composites.Sequence("moves", memory=True, children=[first, detach, last])
+    ahead = store.ahead_hits
+    try:
+        assert run(root) == Status.SUCCESS, (first.failure_message, detach.failure_message, last.failure_message)
+        assert len(attached_when_detached) == 1, attached_when_detached       # called once, at its tick
+        assert attached_when_detached[0][1] == ["ahead_tool"], attached_when_detached
+        assert store.ahead_hits == ahead        # nothing after the first move was planned ahead
+        assert commander.list_attached_object_names() == [] and "ahead_tool" not in commander.list_object_names()
+    finally:
+        if "ahead_tool" in commander.list_attached_object_names():
+            commander.detach_object_from_end_effector("ahead_tool")
+        if "ahead_tool" in commander.list_object_names():
+            commander.remove_object("ahead_tool")
+
+
+def test_the_commander_refuses_world_changes_while_planning_ahead(commander):
+    end = commander.current_joint_positions_as_list()
+    before = (commander.list_object_names(), commander.list_custom_transforms(), commander.list_named_poses())
+    with commander.planning_ahead(end):
+        with pytest.raises(RuntimeError, match="add_box_to_scene: not while planning ahead"):
+            commander.add_box_to_scene("early", [0.1, 0.1, 0.1], [0.5, 0.0, 0.5], [0, 0, 0])
+        with pytest.raises(RuntimeError, match="add_custom_transform: not while planning ahead"):
+            commander.add_custom_transform("early_frame", [0.5, 0.0, 0.5], [0, 0, 0])
+        with pytest.raises(RuntimeError, match="add_named_pose: not while planning ahead"):
+            commander.add_named_pose("early_pose", end)
+        with pytest.raises(RuntimeError, match="reset_state: not while planning ahead"):
+            commander.reset_state()
+    assert (commander.list_object_names(), commander.list_custom_transforms(), commander.list_named_poses()) == before
+    commander.add_named_pose("after_the_block", end)     # outside the block: as always
+    commander.forget_named_pose("after_the_block")

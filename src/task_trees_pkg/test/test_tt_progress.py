@@ -96,6 +96,9 @@ def test_report_progress_refuses_what_is_not_a_count():
         ReportProgress("r", done="3")
     with pytest.raises(TypeError, match="unit must be a string"):
         ReportProgress("r", done=1, unit=3)
+    # Outside a manager: no task, only its feedback. (The blackboard is process-wide: a test run
+    # before this one in the same worker may have left a task key behind.)
+    py_trees.blackboard.Blackboard.clear()
     leaf = ReportProgress("r", done=lambda: 2, total=5, unit="tile")
-    leaf.tick_once()      # outside a manager: no task, only its feedback
+    leaf.tick_once()
     assert leaf.status == py_trees.common.Status.SUCCESS and leaf.feedback_message == "tile 2/5"

@@ -1,6 +1,7 @@
 """The run report's ROS-free core (task_trees.report): the timeline derived from status and action
 records, the plots and the page on data built here, plug-ins, and refusing empty plots."""
 import json
+import pathlib
 
 import numpy as np
 import pytest
@@ -105,11 +106,26 @@ class _BrokenPlugin:
         return []
 
 
+def _tree_pictures(run_dir):
+    """The picture set a task server's snapshot_dir gets, of a real (small) py_trees tree."""
+    import py_trees
+
+    from task_trees.views.display import snapshot
+    leaves = [py_trees.behaviours.Success(f"leaf_{i}") for i in range(4)]
+    root = py_trees.composites.Sequence("demo_root", memory=True, children=[
+        py_trees.composites.Selector("left", memory=False, children=leaves[:2]),
+        py_trees.composites.Sequence("right", memory=True, children=leaves[2:])])
+    root.tick_once()
+    return snapshot(root, str(run_dir / "tree"), max_width=2000)
+
+
 def test_the_report_has_every_section_each_plot_drew_points_and_the_targets_table_says_not_met(tmp_path):
     data = _run_data(tmp_path)
+    paths = _tree_pictures(tmp_path)
     result = build_report(data, tmp_path / "report.html", [_DemoPlugin()])
     html = result.html.read_text()
-    titles = ["Joint positions", "Joint velocities", "End-effector path", "Timeline", "Demo section"]
+    titles = ["Joint positions", "Joint velocities", "End-effector path", "Timeline", "Behaviour tree",
+              "Demo section"]
     for title in titles:
         assert f">{title}</h2>" in html
     record = json.loads((tmp_path / "report.json").read_text())
@@ -117,12 +133,18 @@ def test_the_report_has_every_section_each_plot_drew_points_and_the_targets_tabl
     for section in record["sections"]:
         assert not section["empty"] and section["plots"], section
         for plot in section["plots"]:
-            assert (tmp_path / plot["path"]).is_file() and plot["path"].startswith("report/")
+            assert (tmp_path / plot["path"]).is_file() and plot["path"].startswith(("report/", "tree/"))
             assert f"src='{plot['path']}'" in html
             assert all(v > 0 for k, v in plot["series"].items() if k != "cell_objects"), plot
     joints = record["sections"][0]["plots"][0]["series"]
     assert joints == {"j1": 200, "j2": 200}
     assert record["sections"][3]["plots"][0]["series"] == {"tasks": 2, "behaviour": 3, "commander": 5, "move": 2}
+    # The tree: its part picture(s) and the tabulated view, every node a row with its status.
+    tree = record["sections"][4]
+    assert [p["path"] for p in tree["plots"]][0] == "tree/" + pathlib.Path(paths["png"]).name
+    assert sum(p["series"]["behaviours"] for p in tree["plots"]) >= 7
+    assert "<td>. . leaf_3</td>" in html and "demo_root.svg" in tree["text"]
+    assert html.count("<td>SUCCESS</td>") == 6 and html.count("<td>INVALID</td>") == 1   # leaf_1: not ticked
     assert not result.met and not record["met"]
     assert "NOT MET: 3 of 4 targets met" in html and "demo target" in html
     assert {t["target"] for t in record["targets"]} >= {"every task of the mission SUCCEEDED", "no protective stop"}

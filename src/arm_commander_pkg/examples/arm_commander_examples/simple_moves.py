@@ -16,6 +16,10 @@ It demonstrates:
       list (None = keep) and a dict (the poses from pose_tools.list_to_pose / list_to_pose_stamped;
       the outcome of a pose move carries its target PoseStamped, as the published returned it);
       execute_request with a ready-made MoveRequest
+    - planning ahead: while a move executes, trajectory_end() says where it ends; plan_ahead(request,
+      start_state) plans the next move from there without moving, and planning_ahead(end) does the
+      same for ordinary move commands issued inside it (what the tree's plan-ahead uses); the
+      next move then executes the stored plan if it still applies
 """
 from __future__ import annotations
 
@@ -60,6 +64,7 @@ class SimpleMovesExample:
         self.rotations_and_displacements()
         self.pose_forms()
         self.joint_moves()
+        self.planned_ahead_moves()
 
     def position_moves(self) -> None:
         arm_commander, site = self.arm_commander, self.site
@@ -179,6 +184,34 @@ class SimpleMovesExample:
         expect_true(arm_commander.get_latest_moveit_feedback().command_id == outcome.command_id,
                     "get_latest_moveit_feedback() is the latest outcome")
         expect_at(arm_commander, self.site.offset(0, 0, 1), what="after execute_request")
+        arm_commander.reset_state()
+
+    def planned_ahead_moves(self) -> None:
+        arm_commander, site = self.arm_commander, self.site
+        (x1, y1, z1), (x2, y2, z2) = site.offset(1, 0, 0), site.offset(1, 1, 0)
+        arm_commander.move_to_position(x=x1, y=y1, z=z1, wait=False)
+        deadline, end = time.monotonic() + 30.0, None
+        while end is None and time.monotonic() < deadline:
+            end = arm_commander.trajectory_end()    # None until the move's trajectory executes
+            time.sleep(0.01)
+        expect_true(end is not None, "trajectory_end() of the executing move")
+        # A ready-made request planned from the end state: nothing moves.
+        request = MoveRequest.position(x2, y2, z2, velocity_scaling=arm_commander.get_scaling()[0])
+        result = arm_commander.plan_ahead(request, start_state=end).wait(30.0)
+        expect_true(result is not None and result.state is S.SUCCEEDED and not result.moved,
+                    f"plan_ahead(request, start_state) planned without moving: {result}")
+        # The commander's view from the end state: a move command inside it is planned, not run.
+        with arm_commander.planning_ahead(end) as ahead:
+            arm_commander.move_to_position(x=x2, y=y2, z=z2)
+        expect_true(len(ahead.handles) == 1 and not ahead.refused, f"planning_ahead: {ahead.refused}")
+        expect_true(arm_commander.wait_for_busy_end(30.0) is not S.BUSY, "the first move ends")
+        expect(arm_commander.get_latest_outcome(), "the move planned ahead from")
+        expect_at(arm_commander, [x1, y1, z1], what="after the first move")
+        arm_commander.reset_state()
+        # Issued now, from where the first move ended: it runs the plan made ahead (the core
+        # re-checks that it applies: same request, same scene, the arm where the plan starts).
+        expect(arm_commander.move_to_position(x=x2, y=y2, z=z2, wait=True), "the move planned ahead")
+        expect_at(arm_commander, [x2, y2, z2], what="after the move planned ahead")
         arm_commander.reset_state()
 
     def _expect_joints(self, want, what: str, tolerance: float = 0.01) -> None:

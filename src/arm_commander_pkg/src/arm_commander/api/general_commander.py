@@ -36,6 +36,7 @@ Rules, and the choices made where the report leaves one open:
 from __future__ import annotations
 
 import collections
+import functools
 import logging
 import threading
 import time
@@ -1109,6 +1110,33 @@ class GeneralCommander:
 
     def load_named_poses(self, path: str, replace: bool = False) -> List[str]:
         return self.core.load_named_poses(path, replace)
+
+
+# What changes the commander's world, the arm or a file: refused inside a planning_ahead block of
+# the calling thread. Code runs there ahead of its time only to learn which move it would issue
+# (arm_commander.api.plan_ahead); a side effect would happen before its behaviour runs (a detach
+# before the move that precedes it ends) and again when it does.
+_CHANGES_THE_WORLD = (
+    "reset_state", "reset_robot", "abort_move", "controller_select", "invoke_service", "servo_update",
+    "track_update", "stop_tracking", "reset_world", "add_object_to_scene", "add_box_to_scene",
+    "add_sphere_to_scene", "add_cylinder_to_scene", "remove_object", "attach_object_to_end_effector",
+    "detach_object_from_end_effector", "detach_all_from_end_effector", "set_workspace_walls",
+    "clear_workspace_walls", "add_custom_transform", "update_custom_transform_pose", "remove_custom_transform",
+    "set_cell_frame_pose", "add_named_pose", "forget_named_pose", "save_named_poses", "load_named_poses")
+
+
+def _refused_while_planning_ahead(method: Callable[..., Any]) -> Callable[..., Any]:
+    @functools.wraps(method)
+    def guarded(self: GeneralCommander, *args: Any, **kwargs: Any) -> Any:
+        if getattr(self._ahead, "view", None) is not None:
+            raise RuntimeError(f"{method.__name__}: not while planning ahead (it would act before the "
+                               "behaviour that calls it runs)")
+        return method(self, *args, **kwargs)
+    return guarded
+
+
+for _name in _CHANGES_THE_WORLD:
+    setattr(GeneralCommander, _name, _refused_while_planning_ahead(getattr(GeneralCommander, _name)))
 
 
 def _motion(velocity: Any, stamp: Any) -> Tuple[Optional[List[float]], Optional[float]]:

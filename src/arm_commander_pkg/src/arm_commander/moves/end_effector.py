@@ -181,16 +181,20 @@ class EndEffectorController:
             if not ok:
                 return False, (f"{command} {state}: {self.driver} refused {call.describe()}: {why}; "
                                + self._undo(calls[:i], before))
+        missing = self._wait_shown(calls)
+        if not missing:
+            return True, f"{command} {state} ({', '.join(c.describe() for c in calls)})"
+        return False, (f"{command} {state}: {self.driver} accepted the calls but its I/O does not show "
+                       f"{', '.join(missing)} within {self.confirm_timeout:g} s")
+
+    def _wait_shown(self, calls: Sequence[IoCall]) -> List[str]:
+        """Wait (at most confirm_timeout) until the I/O shows every call; those it does not show."""
         deadline = time.monotonic() + self.confirm_timeout
         while True:
             reading = self.read_io()
             shown = [reading.shows(c) if reading is not None else False for c in calls]
-            if all(s is not False for s in shown):
-                return True, f"{command} {state} ({', '.join(c.describe() for c in calls)})"
-            if time.monotonic() >= deadline:
-                missing = [c.describe() for c, s in zip(calls, shown, strict=True) if s is False]
-                return False, (f"{command} {state}: {self.driver} accepted the calls but its I/O does not show "
-                               f"{', '.join(missing)} within {self.confirm_timeout:g} s")
+            if all(s is not False for s in shown) or time.monotonic() >= deadline:
+                return [c.describe() for c, s in zip(calls, shown, strict=True) if s is False]
             time.sleep(0.01)
 
     def _call(self, call: IoCall) -> Tuple[bool, str]:
@@ -200,16 +204,23 @@ class EndEffectorController:
             return False, f"{type(exc).__name__}: {exc}"
 
     def _undo(self, done: Sequence[IoCall], before: IoReading) -> str:
+        """Set the outputs of ``done`` back to ``before``'s; returns once the I/O shows it (bounded:
+        the caller's state query right after must not see the half-switched outputs: the I/O lags
+        the service call), saying what was undone and what was not."""
         if not done:
             return "nothing switched"
-        restored, failed = [], []
+        restored, failed, undone = [], [], []
         for call in reversed(done):
             undo = before.undo(call)
             if undo is not None and self._call(undo)[0]:
                 restored.append(undo.describe())
+                undone.append(undo)
             else:
                 failed.append(call.describe())
         text = f"undone: {', '.join(restored)}" if restored else ""
+        unseen = self._wait_shown(undone) if undone else []
+        if unseen:
+            text += f" (the I/O does not show {', '.join(unseen)} within {self.confirm_timeout:g} s)"
         return text + (f"{'; ' if text else ''}could NOT undo {', '.join(failed)}" if failed else "")
 
     def _detach(self, command: str) -> List[str]:

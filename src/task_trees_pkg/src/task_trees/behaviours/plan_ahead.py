@@ -24,8 +24,10 @@ evaluated as always and its ``update_when_ready()`` issues its move as always; t
 the pre-planned trajectory only if it still applies (the same request, the scene unchanged, the
 measured start within tolerance: ``arm_commander.moves.plan_store``), else it plans afresh. A
 pre-planned move whose behaviour is skipped, or whose target changed meanwhile, is never executed.
-Behaviours other than commander behaviours (a capture, a cursor) end the look-ahead: what they do
-may change the next target. ``ENABLED`` (or a commander's ``plan_ahead_enabled = False``)
+Behaviours other than moves (a capture, a cursor, attaching an object: any behaviour that is not
+a MoveBehaviour and does not declare ``plan_ahead=True``) end the look-ahead: what they do may
+change the next target, and nothing of theirs may run early (the commander refuses its
+world-changing calls inside the view). ``ENABLED`` (or a commander's ``plan_ahead_enabled = False``)
 switches it off.
 """
 from __future__ import annotations
@@ -43,8 +45,16 @@ _log = logging.getLogger(__name__)
 
 
 def _is_mover(behaviour: Any, commander: Any) -> bool:
-    return getattr(behaviour, "arm_commander", None) is commander and callable(
-        getattr(behaviour, "update_when_ready", None)) and hasattr(behaviour, "is_condition_satisfied")
+    """A move of the same commander: a behaviour of the move library, or a commander behaviour
+    that declares itself one (``plan_ahead=True``). Any other commander behaviour (attaching an
+    object, switching the end-effector) ends the look-ahead: what it does may change the next move,
+    and it must not run early (the commander refuses such calls inside the view as well)."""
+    from task_trees.behaviours.move_base import MoveBehaviour
+
+    if getattr(behaviour, "arm_commander", None) is not commander or not callable(
+            getattr(behaviour, "update_when_ready", None)) or not hasattr(behaviour, "is_condition_satisfied"):
+        return False
+    return isinstance(behaviour, MoveBehaviour) or getattr(behaviour, "plan_ahead", None) is True
 
 
 def next_mover(current: Any) -> Iterator[Any]:

@@ -8,6 +8,7 @@ section and in ``errors``; the rest of the report is still written.
 from __future__ import annotations
 
 import json
+import os
 import pathlib
 import traceback
 from dataclasses import dataclass, field
@@ -17,6 +18,7 @@ from task_trees.report import plots
 from task_trees.report.data import RunData
 from task_trees.report.html import render
 from task_trees.report.plugins import ReportPlugin, Section, Target
+from task_trees.report.tree_section import tree_section
 
 __all__ = ["build_report", "ReportResult", "generic_sections", "summary_targets", "plot_section"]
 
@@ -72,7 +74,7 @@ def _footprints(data: RunData, plugins: Sequence[ReportPlugin]) -> list:
 
 
 def generic_sections(data: RunData, img: pathlib.Path, plugins: Sequence[ReportPlugin] = ()) -> List[Section]:
-    """The arm's and the tasks' sections: joints, end-effector path, timeline."""
+    """The arm's and the tasks' sections: joints, end-effector path, timeline, behaviour tree."""
     t0 = _t0(data)
     lim = data.limits.source if data.limits else "no joint limits found"
     sections = [
@@ -107,6 +109,7 @@ def generic_sections(data: RunData, img: pathlib.Path, plugins: Sequence[ReportP
     if len(cmd_rows) > 1:
         timeline.table = (timeline.table or []) + [[""] * 5] + [r + [""] * 2 for r in cmd_rows]
     sections.append(timeline)
+    sections.append(tree_section(data.run_dir, data.namespace))
     return sections
 
 
@@ -173,7 +176,7 @@ def build_report(data: RunData, out_html: pathlib.Path, plugins: Sequence[Report
     record = {"html": out_html.name, "bag": data.source, "met": met, "errors": errors, "notes": notes,
               "targets": [vars(t) for t in targets],
               "sections": [{"title": s.title, "empty": s.empty, "text": s.text,
-                            "plots": [{"path": pathlib.Path(p.path).relative_to(out_html.parent).as_posix(),
+                            "plots": [{"path": pathlib.Path(os.path.relpath(p.path, out_html.parent)).as_posix(),
                                        "series": p.series, "points": p.points} for p in s.plots]}
                            for s in sections]}
     out_json = out_html.with_suffix(".json")

@@ -9,11 +9,14 @@ Files, for a tree drawn under the name ``<base>`` (see :func:`task_trees.views.d
   ``<base>.partNN.<node>.svg``: every part as SVG, its stubs linking to their parts;
 * ``<base>.html``: the parts in order, each stub linking to its part, and the table with the
   status of every node when drawn and the part that draws it;
-* ``<base>.md``: links to the pictures, then the table.
+* ``<base>.md``: links to the pictures, then the table;
+* ``<base>.json``: the same for programs (the run report): the parts (picture files, root,
+  behaviours) and the table's rows with each node's status and part.
 """
 from __future__ import annotations
 
 import html
+import json
 import os
 import struct
 import xml.etree.ElementTree as ElementTree
@@ -55,6 +58,7 @@ def write_parts(root: py_trees.behaviour.Behaviour, base: str, max_width_px: flo
                                      part_file(base, part, "svg"))
     paths["html"] = write(base + ".html", index_html(root, parts, base))
     paths["md"] = write(base + ".md", index_markdown(root, parts, base))
+    paths["json"] = write(base + ".json", index_json(root, parts, base, max_width_px))
     _remove_stale_parts(base, set(paths.values()))
     return paths
 
@@ -82,6 +86,25 @@ def index_markdown(root: py_trees.behaviour.Behaviour, parts: list[tree_parts.Pa
         lines.append(f"| {part.index:02d} | {part.root.name} | {len(part.nodes())} | [{picture}]({picture}) "
                      f"| [{vector}]({vector}) |")
     return "\n".join(lines) + "\n\n## Table\n\n" + tabulate.as_markdown(root)
+
+
+def index_json(root: py_trees.behaviour.Behaviour, parts: list[tree_parts.Part], base: str,
+               max_width_px: float) -> str:
+    """The picture set's index for programs: the files, the parts and the table (report 5.5) with
+    each node's status when drawn and the part that draws it."""
+    part_of = tree_parts.part_of_nodes(parts)
+    table = []
+    for depth, node in tabulate.walk(root):
+        row = tabulate.row_of(node, depth)
+        table.append({"depth": depth, "name": row.name, "behaviour_class": row.behaviour_class,
+                      "condition": row.condition, "parameters": row.parameters, "status": node.status.name,
+                      "part": part_of.get(node.id)})
+    return json.dumps({"root": root.name, "max_width_px": max_width_px, "svg": _rel(base) + ".svg",
+                       "html": _rel(base) + ".html", "md": _rel(base) + ".md",
+                       "parts": [{"index": part.index, "root": part.root.name, "png": _rel(part_file(base, part)),
+                                  "svg": _rel(part_file(base, part, "svg")), "behaviours": len(part.nodes())}
+                                 for part in parts],
+                       "table": table}, indent=1) + "\n"
 
 
 _CSS = ("body{font-family:sans-serif;margin:1em 2em}img{max-width:100%;border:1px solid #ccc}"
