@@ -150,7 +150,7 @@ def test_tracking_ends_when_the_frame_goes_stale_or_disappears(commander, mover)
     m = mover(0.55, 0.1)
     assert commander.track_pose(ABOVE, m.name, stale_after=STALE, wait=True, timeout=30.0).state is S.BUSY
     m.pause()
-    assert _wait_final(commander) is S.ABORTED
+    assert _wait_final(commander) is S.ABORTED, commander.get_latest_outcome()
     latest = commander.get_latest_outcome()
     assert latest.error_code is C.UNKNOWN_NAME and "stale" in latest.message and m.name in latest.message, latest
     assert commander.core.wait_until_at_rest(10.0)
@@ -158,7 +158,7 @@ def test_tracking_ends_when_the_frame_goes_stale_or_disappears(commander, mover)
     m2 = mover(0.6, 0.05, name=P + "belt_obj2")
     assert commander.track_pose(ABOVE, m2.name, stale_after=STALE, wait=True, timeout=30.0).state is S.BUSY
     commander.remove_custom_transform(m2.name)
-    assert _wait_final(commander) is S.ABORTED
+    assert _wait_final(commander) is S.ABORTED, commander.get_latest_outcome()
     latest = commander.get_latest_outcome()
     assert latest.error_code is C.UNKNOWN_NAME and "disappeared" in latest.message, latest
     assert commander.core.wait_until_at_rest(10.0)

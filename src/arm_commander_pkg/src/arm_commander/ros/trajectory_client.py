@@ -124,9 +124,12 @@ class FollowJointTrajectoryExecutor:
         """Send ``trajectory`` and wait for its end (see the protocol). ``on_progress`` gets the
         fraction of the trajectory's duration elapsed (trajectory time: the driver's feedback,
         else ROS time x speed scaling) and the speed scaling."""
-        if not self.server_connected():
+        # A driver whose action is connecting (the commander's first move right after both started,
+        # a driver respawning) gets the state timeout to connect before the move fails.
+        if not self.server_connected() and not self.wait_for_server(self.state_timeout):
             return ExecutionResult(ExecutionStatus.UNAVAILABLE,
-                                   f"the driver's trajectory action {self.action_name} is not available")
+                                   f"the driver's trajectory action {self.action_name} is not available "
+                                   f"(not connected within {self.state_timeout:g} s)")
         self.robot_state.wait_until_reported(self.state_timeout)
         stopped = self.robot_state.blocking_reason()
         if stopped:
