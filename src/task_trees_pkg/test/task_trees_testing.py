@@ -1,9 +1,11 @@
 """Real (non-commander) behaviours and helpers for the task_trees tests.
 
-They exercise the ConditionalBehaviour machinery; none stands in for a GeneralCommander.
+They exercise the ConditionalBehaviour machinery; none stands in for a GeneralCommander. The
+commander tests share `ur10_core`: the real in-process core (planning library + PyBullet).
 """
 from __future__ import annotations
 
+import math
 import threading
 import time
 from typing import Callable, Optional
@@ -66,3 +68,16 @@ def tick(root: py_trees.behaviour.Behaviour, times: int = 1) -> Status:
     for _ in range(times):
         root.tick_once()
     return root.status
+
+
+#: The UR10's joint positions the commander tests start from (the in-process core's default arm).
+UR10_START = [0.0, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2, 0.0]
+
+
+def ur10_core():
+    """A module fixture's body (``core = pytest.fixture(scope="module", name="core")(ur10_core)``):
+    the real in-process core at UR10_START, 4x real time, shut down after the module."""
+    from arm_commander.inprocess.core import InProcessCore
+
+    with InProcessCore(real_time_factor=4.0, initial_positions=UR10_START) as core:
+        yield core

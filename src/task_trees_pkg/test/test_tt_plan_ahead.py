@@ -3,7 +3,6 @@ plan_ahead.py) over the REAL in-process core (planning library + PyBullet SimDri
 counted with the core's PlanStore counters."""
 from __future__ import annotations
 
-import math
 import time
 
 import py_trees
@@ -12,13 +11,13 @@ from py_trees.common import Status
 
 from arm_commander.api.general_commander import GeneralCommander
 from arm_commander.api.states import GeneralCommanderStates
-from arm_commander.inprocess.core import InProcessCore
 from task_trees.behaviours import plan_ahead
 from task_trees.behaviours.move import DoMoveJointPose, DoMoveXYZ
 from task_trees.behaviours.utility import SimDetachObject
+from task_trees_testing import UR10_START, ur10_core
 
 WAIT = 60.0
-START = [0.0, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2, 0.0]
+START = UR10_START
 S = GeneralCommanderStates
 
 
@@ -26,11 +25,7 @@ def _pose(offsets):
     return [s + d for s, d in zip(START, offsets, strict=True)]
 
 
-@pytest.fixture(scope="module")
-def core():
-    c = InProcessCore(real_time_factor=4.0, initial_positions=START)
-    yield c
-    c.shutdown(10.0)
+core = pytest.fixture(scope="module", name="core")(ur10_core)
 
 
 @pytest.fixture

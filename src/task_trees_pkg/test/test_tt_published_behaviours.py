@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import itertools
 import logging
-import math
 import time
 
 import numpy as np
@@ -18,7 +17,6 @@ from py_trees.common import Status
 from arm_commander.api.constraints import OrientationConstraintSpec
 from arm_commander.api.general_commander import GeneralCommander
 from arm_commander.api.states import GeneralCommanderStates
-from arm_commander.inprocess.core import InProcessCore
 from task_trees.behaviours.base import ConditionalBehaviour, ConditionalCommanderBehaviour
 from task_trees.behaviours.move import (
     DoMoveDisplaceXYZ,
@@ -31,20 +29,17 @@ from task_trees.behaviours.move import (
 )
 from task_trees.behaviours.utility import Print, PrintPose, SimAttachObject, SimDetachObject
 from task_trees.scene.published_format import Scene
+from task_trees_testing import UR10_START, ur10_core
 
 WAIT = 60.0
 POS_TOL = 5e-3
-START = [0.0, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2, 0.0]
+START = UR10_START
 STOW = [0.3, -1.4, 1.4, -1.6, -1.5, 0.0]
 S = GeneralCommanderStates
 _names = itertools.count()
 
 
-@pytest.fixture(scope="module")
-def core():
-    core = InProcessCore(real_time_factor=4.0, initial_positions=START)
-    yield core
-    core.shutdown(10.0)
+core = pytest.fixture(scope="module", name="core")(ur10_core)
 
 
 @pytest.fixture
