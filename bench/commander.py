@@ -14,6 +14,16 @@ wall time are then what a real cell sees), and measures:
   node is idle and while it plans a long RRTstar plan (the plan runs in the worker process, so
   the node's callbacks are served meanwhile).
 
+Each figure has its baseline measured in the same run, and the table leads with the ratios:
+
+* abort latency against the braking time the driver's cancel ramp needs from the speed the arm
+  had at the call (max over the joints of |v| / (cancel_deceleration_scale x acceleration limit),
+  config/sim_driver.yaml): what the commander, the actions and the settling add to physics;
+* a move, call to result, against its execution time (the result's robot time): the per-move
+  form of the missions' overhead ratio (mission time / sum of trajectory durations);
+* the node's service round trip idle against a service that does no work over the same rospy
+  transport (the driver's dashboard/get_robot_mode), and while planning against idle.
+
 Run: scripts/with-env.sh python bench/commander.py [--rtf 1.0] [--repeats 5]
 """
 from __future__ import annotations
@@ -131,10 +141,29 @@ def ok(outcome, what):
         raise RuntimeError(f"{what}: {outcome}")
 
 
+def braking_time(velocity, config) -> float:
+    """Sim s the driver's cancel ramp needs to stop joints moving at `velocity` (the baseline of
+    the abort latency)."""
+    limits = config.joints.acceleration_limits
+    scale = config.stop.cancel_deceleration_scale
+    return max(abs(v) / (scale * limits[n]) for n, v in zip(config.joints.names, velocity, strict=True))
+
+
+def driver_config():
+    """The sim driver's parameters arm.launch loads (config/sim_driver.yaml)."""
+    import yaml
+
+    from arm_commander.sim.config import SimDriverConfig
+
+    return SimDriverConfig.from_mapping(yaml.safe_load((ROOT / "config" / "sim_driver.yaml").read_text()),
+                                        "config/sim_driver.yaml")
+
+
 def measure_abort(gc, core, watch, repeats):
     import rospy
 
-    sim, wall = [], []
+    sim, wall, braking = [], [], []
+    config = driver_config()
     for i in range(repeats):
         target = FAR if i % 2 == 0 else START
         gc.reset_state()
@@ -143,20 +172,22 @@ def measure_abort(gc, core, watch, repeats):
                             max(abs(v) for v in core.joint_states.latest().velocity) > 0.3), what="the arm at speed")
         watch.clear()
         t_wall, t_sim = time.monotonic(), rospy.get_time()
+        speed = core.joint_states.latest().velocity
         gc.abort_move(wait=False)
         arrived, s = wait_until(lambda t_wall=t_wall: watch.first_after(t_wall, at_rest), what="the arm at rest")
         sim.append(s.time - t_sim)
         wall.append(arrived - t_wall)
+        braking.append(braking_time(speed, config))
         gc.wait_for_busy_end(60.0)
         core.wait_until_at_rest(20.0)
     gc.reset_state()
-    return sim, wall
+    return sim, wall, braking
 
 
 def measure_overhead(gc, core, watch, repeats):
     import rospy
 
-    sim, wall, planning = [], [], []
+    sim, wall, planning, whole, execution = [], [], [], [], []
     for i in range(repeats):
         target = FAR if i % 2 == 0 else START
         gc.reset_state()
@@ -164,6 +195,7 @@ def measure_overhead(gc, core, watch, repeats):
         watch.clear()
         t_wall, t_sim = time.monotonic(), rospy.get_time()
         outcome = gc.move_to_joint_pose(target, wait=True)
+        t_end = rospy.get_time()
         ok(outcome, "overhead move")
         found = watch.first_after(t_wall, moving)
         if found is None:
@@ -172,8 +204,10 @@ def measure_overhead(gc, core, watch, repeats):
         planning.append(outcome.planning_time)
         wall.append(arrived - t_wall - outcome.planning_time)
         sim.append(s.time - t_sim - outcome.planning_time)
+        whole.append(t_end - t_sim)
+        execution.append(outcome.execution_time)
     gc.reset_state()
-    return sim, wall, planning
+    return sim, wall, planning, whole, execution
 
 
 def round_trips(call, n):
@@ -198,11 +232,17 @@ def measure_callbacks(gc, core, n):
         if not r.success:
             raise RuntimeError(r.message)
 
+    trivial = trivial_service()
+
     gc.reset_state()
     ok(gc.move_to_joint_pose(START), "back to START")
     core.wait_until_at_rest(20.0)
     round_trips(call, 5)
-    idle = round_trips(call, n)
+    round_trips(trivial, 5)
+    idle, baseline = [], []
+    for _ in range(n):    # interleaved: the same load for both
+        idle.extend(round_trips(call, 1))
+        baseline.extend(round_trips(trivial, 1))
     # A long plan: the straight path to FAR blocked by a box, RRTstar optimising for 30 s.
     mid = [(a + b) / 2 for a, b in zip(START, FAR, strict=False)]
     centre = core.forward_kinematics(mid)[:3, 3]
@@ -234,7 +274,26 @@ def measure_callbacks(gc, core, n):
     gc.set_planning_time(5.0)
     gc.reset_world()
     proxy.close()
-    return idle, planning, still_planning
+    return idle, planning, still_planning, baseline
+
+
+def trivial_service():
+    """A round trip of a service that does no work (the sim driver's dashboard/get_robot_mode,
+    answered from a lock): the rospy transport alone, the baseline of the node's service."""
+    import rosgraph
+    import rospy
+    from ur_dashboard_msgs.srv import GetRobotMode
+
+    _, _, services = rosgraph.Master("/bench_commander").getSystemState()
+    names = [name for name, _ in services if name.endswith("dashboard/get_robot_mode")]
+    if not names:
+        raise RuntimeError("no dashboard/get_robot_mode service (the sim driver's) to take as the baseline")
+    proxy = rospy.ServiceProxy(names[0], GetRobotMode, persistent=True)
+
+    def call():
+        if not proxy().success:
+            raise RuntimeError(f"{names[0]} failed")
+    return call
 
 
 def main(argv=None) -> int:
@@ -265,9 +324,9 @@ def main(argv=None) -> int:
             raise RuntimeError("the commander did not become ready")
         ok(gc.move_to_joint_pose(START), "start")
         watch = Watch(core)
-        abort_sim, abort_wall = measure_abort(gc, core, watch, args.repeats)
-        over_sim, over_wall, plan_times = measure_overhead(gc, core, watch, args.repeats)
-        idle, planning, still = measure_callbacks(gc, core, args.calls)
+        abort_sim, abort_wall, abort_braking = measure_abort(gc, core, watch, args.repeats)
+        over_sim, over_wall, plan_times, move_sim, move_exec = measure_overhead(gc, core, watch, args.repeats)
+        idle, planning, still, trivial = measure_callbacks(gc, core, args.calls)
         core.shutdown()
     finally:
         launch.stop()
@@ -276,8 +335,21 @@ def main(argv=None) -> int:
         return {"median": percentile(values, 50), "p95": percentile(values, 95),
                 "max": max(values) if values else math.nan, "n": len(values)}
 
+    abort_ratio = [a / b for a, b in zip(abort_sim, abort_braking, strict=True) if b > 0]
+    move_ratio = [a / b for a, b in zip(move_sim, move_exec, strict=True) if b > 0]
+    idle_ratio = percentile(idle, 50) / percentile(trivial, 50)
+    planning_ratio = percentile(planning, 50) / percentile(idle, 50)
     figures = {
         "real_time_factor": args.rtf,
+        "abort_latency.ratio_to_braking_time": stats(abort_ratio),
+        "abort_latency.baseline_braking_time_sim_s": stats(abort_braking),
+        "move.ratio_call_to_result_over_execution_time": stats(move_ratio),
+        "move.call_to_result_sim_s": stats(move_sim),
+        "move.baseline_execution_time_s": stats(move_exec),
+        "service_round_trip_idle.ratio_to_trivial_service": idle_ratio,
+        "service_round_trip_idle.baseline_trivial_service_s": stats(trivial),
+        "service_round_trip_while_planning.ratio_to_idle": planning_ratio,
+        "load_average_1min": os.getloadavg()[0],
         "abort_latency_sim_s": stats(abort_sim),
         "abort_latency_wall_s": stats(abort_wall),
         "command_overhead_wall_s": stats(over_wall),
@@ -289,17 +361,28 @@ def main(argv=None) -> int:
     }
     write_result("commander", figures)
     rows = [
+        ("abort latency / braking time from its speed, sim (median / max)",
+         f"{percentile(abort_ratio, 50):.2f} / {max(abort_ratio):.2f}", "near 1"),
+        ("move call -> result / its execution time, sim (median / max)",
+         f"{percentile(move_ratio, 50):.3f} / {max(move_ratio):.3f}", "near 1 (missions: 1.05)"),
+        ("service round trip idle / a trivial service's (median)", idle_ratio, "near 1"),
+        ("service round trip planning / idle (median)", planning_ratio, "near 1"),
         ("real_time_factor", args.rtf, ""),
         ("abort latency, sim s (median / max)", f"{percentile(abort_sim, 50):.3f} / {max(abort_sim):.3f}", "< 0.5"),
         ("abort latency, wall s (median / max)", f"{percentile(abort_wall, 50):.3f} / {max(abort_wall):.3f}",
          "< 0.5 x 1/rtf"),
+        ("  baseline: braking time, sim s (median)", f"{percentile(abort_braking, 50):.3f}", ""),
         ("command overhead, wall s (median / max)", f"{percentile(over_wall, 50):.3f} / {max(over_wall):.3f}", "< 0.1"),
         ("command overhead, sim s (median)", f"{percentile(over_sim, 50):.3f}", ""),
+        ("move call -> result, sim s (median)", f"{percentile(move_sim, 50):.3f}", ""),
+        ("  baseline: execution time, s (median)", f"{percentile(move_exec, 50):.3f}", ""),
         ("service round trip idle, ms (median / p95)",
          f"{1e3 * percentile(idle, 50):.2f} / {1e3 * percentile(idle, 95):.2f}", ""),
+        ("  baseline: trivial service round trip, ms (median)", f"{1e3 * percentile(trivial, 50):.2f}", ""),
         ("service round trip planning, ms (median / p95)",
          f"{1e3 * percentile(planning, 50):.2f} / {1e3 * percentile(planning, 95):.2f} (n={len(planning)})",
          "same order as idle"),
+        ("load average (1 min) at the end", figures["load_average_1min"], ""),
     ]
     print_table("commander", rows)
     return 0

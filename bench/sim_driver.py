@@ -1,4 +1,4 @@
-"""Benchmark of the PyBullet UR10 driver, measured through ROS.
+"""Benchmark of the PyBullet UR10 driver, measured through ROS against the bare loop.
 
 Starts its own roscore on a free port and runs launch/sim.launch (driver + robot_state_publisher,
 use_sim_time) twice:
@@ -7,9 +7,15 @@ use_sim_time) twice:
    in wall time, messages lost (gaps longer than one period), and the real-time factor reached.
 2. real_time_factor 0 (as fast as possible, headless): the real-time factor reached (/clock
    against the wall clock) and the /joint_states rate in sim time; then the latency of the
-   CaptureImage service (640x480 rgb8 round trip) and, in-process, the render time alone.
+   CaptureImage service (640x480 rgb8 round trip).
 
-Usage: scripts/with-env.sh python bench/sim_driver.py [--seconds S]
+Baselines measured in the same run, in this process, without ROS: the bare loop (the same
+SimDriver with the same config file, cell and physics step, `SimDriver.run` unpaced with no
+listener) for the same wall time, half before and half after the unlimited run (the load
+changes), and the render alone of the same camera in the same cell. The table leads with the
+ratios: real-time factor through ROS / bare loop, capture service / render alone.
+
+Usage: scripts/with-env.sh python bench/sim_driver.py [--seconds S] [--cell SPEC --cell-arg ARG]
 """
 from __future__ import annotations
 
@@ -92,11 +98,12 @@ def rates(stamps, clock):
     return sim_rate, wall_rate, lost, rtf
 
 
-def launch(env, real_time_factor: float, log_path: pathlib.Path) -> subprocess.Popen:
+def launch(env, real_time_factor: float, log_path: pathlib.Path, cell_spec: str = "",
+           cell_arg: str = "") -> subprocess.Popen:
     log = open(log_path, "w")
     return subprocess.Popen(
         ["roslaunch", str(ROOT / "launch" / "sim.launch"), "use_sim_time:=true",
-         f"real_time_factor:={real_time_factor}"],
+         f"real_time_factor:={real_time_factor}", f"cell_config:={cell_spec}", f"cell_arg:={cell_arg}"],
         cwd=ROOT, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
 
 
@@ -110,14 +117,37 @@ def stop(proc: subprocess.Popen) -> None:
             proc.wait(timeout=10)
 
 
-def render_only_ms(samples: int = 10):
-    """Camera render time in-process, without ROS (median, ms)."""
+def _bare_driver(cell_spec: str, cell_arg: str):
+    """The driver the launch starts (config/sim_driver.yaml, the launch's URDF, the same cell),
+    in this process, unpaced and without a listener: the baseline without ROS."""
+    import yaml
+
+    from arm_commander.cell import resolve_cell
     from arm_commander.sim.config import SimDriverConfig
     from arm_commander.sim.driver import SimDriver
-    from cgras.cell import cell_description
 
-    driver = SimDriver(SimDriverConfig(), (ROOT / "urdf" / "ur10_camera.urdf").read_text(),
-                       cell=cell_description(ROOT / "config" / "cgras_cell.yaml"))
+    params = yaml.safe_load((ROOT / "config" / "sim_driver.yaml").read_text())
+    config = SimDriverConfig.from_mapping(params, "config/sim_driver.yaml").replace(real_time_factor=0.0)
+    return SimDriver(config, (ROOT / "urdf" / "ur10_camera.urdf").read_text(),
+                     cell=resolve_cell(cell_spec, cell_arg))
+
+
+def bare_loop_rtf(seconds: float, cell_spec: str = "", cell_arg: str = "") -> float:
+    """Real-time factor of the bare loop: `SimDriver.run` (the loop the node runs) for `seconds`
+    wall seconds after 0.5 s of warm-up; sim seconds over wall seconds."""
+    driver = _bare_driver(cell_spec, cell_arg)
+    try:
+        for duration in (0.5, seconds):
+            t0, s0 = time.monotonic(), driver.time
+            driver.run(lambda end=t0 + duration: time.monotonic() >= end)
+        return (driver.time - s0) / (time.monotonic() - t0)
+    finally:
+        driver.close()
+
+
+def render_only_ms(samples: int = 10, cell_spec: str = "", cell_arg: str = ""):
+    """Camera render time in-process, without ROS, in the cell the launch has (median, ms)."""
+    driver = _bare_driver(cell_spec, cell_arg)
     try:
         driver.run_for(0.05)
         times = []
@@ -203,6 +233,8 @@ def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=6.0, help="wall seconds recorded per run")
     parser.add_argument("--captures", type=int, default=10)
+    parser.add_argument("--cell", default="", help="cell_config of the launch and the baselines (default: robot alone)")
+    parser.add_argument("--cell-arg", default="", help="cell_arg of the launch and the baselines")
     args = parser.parse_args(argv if argv is not None else [])
 
     port = free_port()
@@ -236,8 +268,12 @@ def main(argv=None) -> dict:
         rospy.Subscriber("/clock", Clock, rec.on_clock, queue_size=1000)
 
         figures = {}
+        cell = (args.cell, args.cell_arg)
+        bare = []
         for label, factor in (("rtf_1", 1.0), ("unlimited", 0.0)):
-            driver = launch(env, factor, log_dir / f"sim_{label}.log")
+            if label == "unlimited":   # half of the baseline before the run, half after
+                bare.append(bare_loop_rtf(args.seconds / 2, *cell))
+            driver = launch(env, factor, log_dir / f"sim_{label}.log", *cell)
             rospy.wait_for_service(capture_service, timeout=60.0)
             time.sleep(1.0)  # past start-up
             stamps, clock = rec.take(args.seconds)
@@ -259,7 +295,15 @@ def main(argv=None) -> dict:
                 figures["capture_service_ms_p95"] = percentile(latencies, 95)
             stop(driver)
             driver = None
-        figures["render_only_ms_p50"] = render_only_ms()
+            if label == "unlimited":
+                bare.append(bare_loop_rtf(args.seconds / 2, *cell))
+        figures["unlimited.bare_loop_real_time_factor"] = sum(bare) / len(bare)
+        figures["unlimited.bare_loop_real_time_factor_before_after"] = bare
+        figures["unlimited.ratio_ros_to_bare"] = figures["unlimited.real_time_factor"] / (sum(bare) / len(bare))
+        figures["render_only_ms_p50"] = render_only_ms(cell_spec=args.cell, cell_arg=args.cell_arg)
+        figures["capture_service.ratio_to_render_only"] = (figures["capture_service_ms_p50"]
+                                                           / figures["render_only_ms_p50"])
+        figures["load_average_1min"] = os.getloadavg()[0]
         figures.update(slider_figures())
         rospy.signal_shutdown("benchmark done")
     finally:
@@ -268,11 +312,16 @@ def main(argv=None) -> dict:
         stop(master)
 
     rows = [
+        ("real-time factor unlimited: through ROS / bare loop", figures["unlimited.ratio_ros_to_bare"],
+         ">= 0.6 (15 of 25)"),
+        ("  real-time factor reached, unlimited, through ROS", figures["unlimited.real_time_factor"], ">= 15 quiet"),
+        ("  real-time factor of the bare loop (no ROS, same run)",
+         figures["unlimited.bare_loop_real_time_factor"], "about 25 quiet"),
+        ("capture service / render alone, p50", figures["capture_service.ratio_to_render_only"], None),
         ("/joint_states rate, sim time, rtf 1 (Hz)", figures["rtf_1.joint_states_rate_sim_hz"], "125 +- 1 %"),
         ("/joint_states rate, wall time, rtf 1 (Hz)", figures["rtf_1.joint_states_rate_wall_hz"], "125"),
         ("/joint_states lost, rtf 1", figures["rtf_1.joint_states_lost"], "0"),
         ("real-time factor reached, rtf 1", figures["rtf_1.real_time_factor"], "1.0"),
-        ("real-time factor reached, unlimited", figures["unlimited.real_time_factor"], "> 1"),
         ("/joint_states rate, sim time, unlimited (Hz)", figures["unlimited.joint_states_rate_sim_hz"], "125 +- 1 %"),
         ("/joint_states lost, unlimited", figures["unlimited.joint_states_lost"], "0"),
         ("capture service 640x480, p50 (ms)", figures["capture_service_ms_p50"], None),
@@ -284,7 +333,7 @@ def main(argv=None) -> dict:
          figures["trajectory_first_motion_latency.ratio_to_step"], None),
         ("trajectory accepted -> first motion, wall (ms)", figures["trajectory_first_motion_latency_wall_ms"], None),
     ] + [(f"slider {s:g}: duration / nominal x s", figures[f"slider_{s:g}.ratio_times_slider"], "1 +- 2 %")
-         for s in (0.25, 0.5, 1.0)]
+         for s in (0.25, 0.5, 1.0)] + [("load average (1 min) at the end", figures["load_average_1min"], None)]
     write_result("sim_driver", figures)
     print_table("sim_driver", rows)
     return figures

@@ -175,7 +175,10 @@ def test_a_target_faster_than_the_arm_is_refused_and_nothing_moves(commander, mo
 
 
 def test_a_target_leaving_the_reach_ends_the_tracking(commander, mover):
-    m = mover(0.7, 0.15)
+    # From 0.6 m the frame needs about 4 s of robot time to leave the reach (1.24 m at this
+    # height): tracking has that long to start. From 0.7 m a loaded machine once used it up before
+    # the goal began (refused at once: "leaves the reachable workspace 0.5 s ahead").
+    m = mover(0.6, 0.15)
     assert commander.track_pose(ABOVE, m.name, stale_after=STALE, wait=True, timeout=30.0).state is S.BUSY
     assert _wait_final(commander, timeout=60.0) is S.ABORTED
     latest = commander.get_latest_outcome()

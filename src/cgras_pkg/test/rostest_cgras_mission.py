@@ -187,7 +187,10 @@ class TestCGRASMission(unittest.TestCase):
         capture_all = self.run_task("CaptureAllTask")
         self.assertEqual(capture_all.state, "SUCCEEDED", capture_all.text)
         # Progress came as feedback while it ran: tile k/12 for every k, increasing, to 12/12.
+        # (The last feedback and the result come on two topics: the result may be handled first,
+        # so the final feedback gets a bounded while to arrive.)
         tiles = len(self.scene.capture_order())
+        wait_for(lambda: any(f.progress.done == tiles for f in list(capture_all.feedback)), 10.0)
         done = [f.progress.done for f in capture_all.feedback if f.progress.unit == "tile"]
         self.assertEqual(done, sorted(done), done)
         self.assertEqual(sorted(set(done) - {0}), list(range(1, tiles + 1)), done)
