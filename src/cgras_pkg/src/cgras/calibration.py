@@ -25,8 +25,13 @@ import numpy as np
 from arm_commander.geometry import transforms as tf
 from cgras.cell_model import Cell
 
-__all__ = ["CalibrationResult", "TagDetection", "detect_tags", "marker_object_points", "estimate_tank_pose",
-           "pose_error"]
+__all__ = ["POSITION_TOLERANCE_M", "ROTATION_TOLERANCE_DEG", "CalibrationResult", "TagDetection", "detect_tags",
+           "marker_object_points", "estimate_tank_pose", "pose_error"]
+
+#: How close a calibration must come to the tank's true pose for a mission to count it good (the
+#: mission runner's acceptance check and the run report's target).
+POSITION_TOLERANCE_M = 0.005
+ROTATION_TOLERANCE_DEG = 0.5
 
 _DICTIONARIES = {"tag36h11": "DICT_APRILTAG_36h11"}
 

@@ -24,6 +24,7 @@ from typing import Any, Dict, List, Optional, Tuple
 import numpy as np
 
 from arm_commander.geometry import transforms as tf
+from cgras.calibration import POSITION_TOLERANCE_M, ROTATION_TOLERANCE_DEG
 from task_trees.report import plots
 from task_trees.report.build import plot_section
 from task_trees.report.data import Interval, RunData
@@ -34,8 +35,8 @@ __all__ = ["CGRASReport", "plugin", "RANGE_TOPIC", "CALIBRATION_TOPIC"]
 RANGE_TOPIC = "sim/range_finder"
 CALIBRATION_TOPIC = "tank_calibration"
 DESCENT_BEHAVIOUR = "submerge"        # the CGRAS tree's behaviours that descend into the water
-# The mission's calibration tolerance (cgras.ros.mission) when the summary does not record it.
-DEFAULT_TOLERANCE = {"position_m": 0.005, "rotation_deg": 0.5}
+# The mission's calibration tolerance when the summary does not record it.
+DEFAULT_TOLERANCE = {"position_m": POSITION_TOLERANCE_M, "rotation_deg": ROTATION_TOLERANCE_DEG}
 
 
 def _scene(data: RunData) -> Any:

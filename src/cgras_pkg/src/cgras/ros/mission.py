@@ -33,6 +33,7 @@ from typing import Any, Callable
 import numpy as np
 
 from arm_commander.ros.arm_observer import ArmObserver, wait_for
+from cgras.calibration import POSITION_TOLERANCE_M, ROTATION_TOLERANCE_DEG
 from task_trees.ros.mission_runner import (
     ARM_BAG_TOPICS,
     MissionError,
@@ -51,8 +52,6 @@ CELL_CONFIG = ROOT / "config" / "cgras_cell.yaml"
 
 MISSION = (("CalibrateTask", {}), ("CaptureAllTask", {}), ("MoveNamedPoseTask", {"named_pose": "stow"}))
 BAG_TOPICS = ARM_BAG_TOPICS + ("sim/range_finder", "tank_calibration")
-POSITION_TOLERANCE_M = 0.005
-ROTATION_TOLERANCE_DEG = 0.5
 
 
 def calibration_error(estimate: np.ndarray, cell_config: pathlib.Path = CELL_CONFIG) -> dict:
