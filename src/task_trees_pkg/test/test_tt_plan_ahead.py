@@ -175,3 +175,92 @@ def test_the_commander_refuses_world_changes_while_planning_ahead(commander):
     assert (commander.list_object_names(), commander.list_custom_transforms(), commander.list_named_poses()) == before
     commander.add_named_pose("after_the_block", end)     # outside the block: as always
     commander.forget_named_pose("after_the_block")
+
+
+class _Mark(py_trees.behaviour.Behaviour):
+    """A behaviour that neither moves the arm nor changes the scene (declared transparent): records
+    the commander's state and the arm's joints at each of its ticks."""
+
+    plan_ahead_transparent = True
+
+    def __init__(self, name, commander):
+        super().__init__(name)
+        self.commander = commander
+        self.seen = []
+
+    def update(self):
+        self.seen.append((self.commander.get_commander_state(), self.commander.current_joint_positions_as_list()))
+        return Status.SUCCESS
+
+
+def test_the_look_ahead_passes_transparent_behaviours_and_the_end_of_a_sequence(core, commander):
+    store = core.move_context.plans
+    first = DoMoveJointPose("first", arm_commander=commander, joint_pose=_pose([0.2, 0.0, 0.0, 0.0, 0.0, 0.0]))
+    mark = _Mark("mark", commander)
+    last = DoMoveJointPose("last", arm_commander=commander, joint_pose=_pose([0.2, 0.15, 0.0, 0.0, 0.0, 0.0]))
+    inner = py_trees.composites.Sequence("inner", memory=True, children=[first, mark])
+    root = py_trees.composites.Sequence("outer", memory=True, children=[inner, last])
+    ahead = store.ahead_hits
+    assert run(root) == Status.SUCCESS, (first.failure_message, last.failure_message)
+    assert store.ahead_hits == ahead + 1, "the move after the transparent behaviour was not planned ahead"
+    assert len(mark.seen) == 1, mark.seen   # ticked once, at its own turn: after the first move ended
+    state, q = mark.seen[0]
+    assert state is not S.BUSY and q[0] == pytest.approx(START[0] + 0.2, abs=1e-2) and \
+        q[1] == pytest.approx(START[1], abs=1e-2), mark.seen
+    assert commander.current_joint_positions_as_list()[1] == pytest.approx(START[1] + 0.15, abs=1e-2)
+
+
+def test_a_cycle_plans_the_first_move_of_its_next_round_ahead(core, commander):
+    from task_trees.behaviours.flow import CycleUntil
+    store = core.move_context.plans
+    rounds = []
+    there = DoMoveJointPose("there", arm_commander=commander, joint_pose=_pose([0.15, 0.0, 0.0, 0.0, 0.0, 0.0]))
+    back = DoMoveJointPose("back", arm_commander=commander, joint_pose=START)
+    mark = _Mark("count", commander)
+    original = mark.update
+
+    def count():
+        rounds.append(1)
+        return original()
+    mark.update = count
+    loop = CycleUntil("twice", py_trees.composites.Sequence("round", memory=True, children=[there, back, mark]),
+                      lambda: len(rounds) >= 2)
+    ahead = store.ahead_hits
+    assert run(loop) == Status.SUCCESS, (there.failure_message, back.failure_message)
+    # back (round 1), there (round 2, planned while round 1's back executed), back (round 2)
+    assert store.ahead_hits == ahead + 3
+    assert len(rounds) == 2
+
+
+def test_the_look_ahead_follows_the_flow_only_where_it_can_be_predicted(core, commander):
+    first = DoMoveJointPose("first", arm_commander=commander, joint_pose=START)
+    second = DoMoveJointPose("second", arm_commander=commander, joint_pose=START)
+    third = DoMoveJointPose("third", arm_commander=commander, joint_pose=START)
+    opaque = py_trees.decorators.Inverter("inverted", py_trees.behaviours.Success("leaf"))
+    py_trees.composites.Sequence("s", memory=True, children=[
+        py_trees.composites.Selector("sel", memory=True, children=[first]), second, opaque, third])
+    assert list(plan_ahead.next_mover(first)) == [second]   # a decorator (not a loop) ends it
+    plain = py_trees.composites.Sequence("p", memory=True, children=[
+        DoMoveJointPose("a", arm_commander=commander, joint_pose=START), py_trees.behaviours.Success("plain"),
+        DoMoveJointPose("b", arm_commander=commander, joint_pose=START)])
+    assert list(plan_ahead.next_mover(plain.children[0])) == []   # not declared transparent
+
+
+def test_a_task_manager_ticks_when_a_command_ends_not_at_its_next_period(core, commander):
+    """A manager ticking every 1000 s runs a task of two moves: each move's end wakes its tick thread
+    (GeneralCommander.add_command_end_listener), so the task completes."""
+    from task_trees.manager.task import Task, TaskStates
+    from task_trees.manager.task_manager import TaskManager
+
+    manager = TaskManager("wake_on_command_end", tick_rate_hz=0.001, arm_commander=commander)
+    manager.register_task("TwoMoves", lambda: py_trees.composites.Sequence("two", memory=True, children=[
+        DoMoveJointPose("out", arm_commander=commander, joint_pose=_pose([0.1, 0.0, 0.0, 0.0, 0.0, 0.0])),
+        DoMoveJointPose("in", arm_commander=commander, joint_pose=START)]))
+    manager.start()
+    try:
+        task = manager.submit_task(Task("TwoMoves"))
+        assert task.wait_for_completion(WAIT), f"not completed within {WAIT} s: {task.get_state()}"
+        assert task.get_state() is TaskStates.SUCCEEDED, task.get_result() if hasattr(task, "get_result") else task
+    finally:
+        assert manager.shutdown(timeout=10.0)
+    assert manager._on_command_end not in commander._end_listeners   # removed at shutdown

@@ -386,3 +386,23 @@ def test_feedback_names_the_running_behaviour(make_manager):
     assert wait_until(lambda: task.running_behaviour == "second_step")
     task.cancel(wait=True, timeout=WAIT)
     assert task.get_state() is TaskStates.CANCELLED
+
+
+def test_a_submitted_task_is_picked_up_at_once_not_at_the_next_period(make_manager):
+    """A manager ticking every 1000 s: the task still runs, because submitting wakes the tick thread."""
+    manager = make_manager(tick_rate_hz=0.001)
+    manager.register_task("MoveNamedPoseTask", Work("at_once", ticks=0))
+    manager.start()
+    assert wait_until(lambda: manager.tick_count >= 1, WAIT)   # the first tick runs at start
+    task = manager.submit_task(MoveNamedPoseTask())
+    assert task.wait_for_completion(WAIT), f"the task was not picked up within {WAIT} s: {task.get_state()}"
+    assert task.get_state() is TaskStates.SUCCEEDED
+
+
+def test_wake_ticks_at_once_from_any_thread(make_manager):
+    manager = make_manager(tick_rate_hz=0.001)
+    manager.start()
+    assert wait_until(lambda: manager.tick_count >= 1, WAIT)
+    before = manager.tick_count
+    threading.Thread(target=manager.wake).start()
+    assert wait_until(lambda: manager.tick_count > before, WAIT), "wake() did not tick the tree"

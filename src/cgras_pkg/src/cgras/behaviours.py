@@ -89,6 +89,7 @@ class _AsyncSensing(ConditionalBehaviour):
             if self.camera is None:
                 return self.fail("no camera: the task manager was built without one")
             self._capture = self.camera.capture()
+            self._capture.add_done_callback(lambda _f: self.wake_tree())   # tick as soon as it is in
             self._started = now
             self.feedback_message = "capturing"
             return Status.RUNNING
@@ -106,6 +107,7 @@ class _AsyncSensing(ConditionalBehaviour):
                 self._executor = ThreadPoolExecutor(max_workers=1, thread_name_prefix=f"cgras_{self.name}")
             inputs = self.prepare(frame)
             self._work = self._executor.submit(self.work, frame, inputs)
+            self._work.add_done_callback(lambda _f: self.wake_tree())
             self._started = now
             self.feedback_message = "processing the image"
             return Status.RUNNING
@@ -225,6 +227,10 @@ class DoCapture(_AsyncSensing):
     ``<task id>/tile_<x>_<y>.png`` and ``.json`` (tile, end-effector pose in the tank and world
     frames, camera pose, tank pose, K, sim and wall time, task id). RUNNING while capturing and
     writing (worker thread); SUCCESS when both files exist; FAILURE with the reason otherwise."""
+
+    #: it neither moves the arm nor changes the scene: the move after it is planned during the
+    #: move before it (task_trees.behaviours.plan_ahead)
+    plan_ahead_transparent = True
 
     def __init__(self, name: str, condition_fn: Form = True, policy: Optional[Policy] = None, *,
                  camera: Any, context: TaskContext, conditions: CGRASConditions, output_dir: str,

@@ -159,6 +159,10 @@ class CGRASTreeBuilder:
                 return py_trees.common.Status.SUCCESS
 
         class _AdvanceCursor(py_trees.behaviour.Behaviour):
+            # It changes only the cursor: the look-ahead passes over it (a move planned ahead
+            # from the old cursor is dropped at its tick if its target changed).
+            plan_ahead_transparent = True
+
             def update(self) -> py_trees.common.Status:
                 self.feedback_message = f"tile {context.advance_cursor()} done"
                 return py_trees.common.Status.SUCCESS

@@ -158,6 +158,7 @@ class GeneralCommander:
         self._constraints_enabled = True
         self._eef_result: Tuple[bool, str] = (True, "")
         self._ahead = threading.local()   # the planning_ahead view of the calling thread
+        self._end_listeners: List[Callable[[int], None]] = []
         self._refresh_init()
 
     # ================================================================== published attributes
@@ -177,6 +178,21 @@ class GeneralCommander:
         return self.name
 
     # ================================================================== states
+    def add_command_end_listener(self, listener: Callable[[int], None]) -> None:
+        """Call ``listener(command_id)`` each time a command ends, in the thread that ends it (the
+        core's), after its outcome is recorded; it must not block. A task manager uses it to tick
+        its tree at once instead of at its next period. Exceptions are logged, never raised."""
+        if not callable(listener):
+            raise TypeError(f"{self.name}: add_command_end_listener: expected a callable, got {listener!r}")
+        with self._lock:
+            self._end_listeners.append(listener)
+
+    def remove_command_end_listener(self, listener: Callable[[int], None]) -> None:
+        """Stop calling ``listener`` (one added with :meth:`add_command_end_listener`; others: no-op)."""
+        with self._lock:
+            if listener in self._end_listeners:
+                self._end_listeners.remove(listener)
+
     def _refresh_init(self) -> None:
         with self._lock:
             if self._state is S.INIT and self.core.is_ready():
@@ -301,8 +317,15 @@ class GeneralCommander:
                 self._active_id = None
                 self._state = state
             self._changed.notify_all()
+            listeners = list(self._end_listeners)
         log = _log.info if state is S.SUCCEEDED else _log.warning
         log("%s: %s", self.name, outcome)
+        for listener in listeners:
+            try:
+                listener(command_id)
+            except Exception as exc:  # noqa: BLE001 - a listener never breaks the command's end
+                _log.warning("%s: command end listener %r failed: %s: %s", self.name, listener,
+                             type(exc).__name__, exc)
 
     def _on_result(self, command_id: int, result: MoveResult) -> None:
         self._end(command_id, result.state, result.error_code, result.message, result.planning_time,

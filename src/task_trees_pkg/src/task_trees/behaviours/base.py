@@ -110,12 +110,22 @@ class ConditionalBehaviour(py_trees.behaviour.Behaviour):
 
     # -- py_trees lifecycle ------------------------------------------------------------------
     def setup(self, **kwargs: Any) -> None:
-        """Takes `blackboard_namespace` (the task manager's) unless one was given at construction."""
+        """Takes `blackboard_namespace` (the task manager's) unless one was given at construction,
+        and `task_manager` (for :meth:`wake_tree`)."""
+        self._task_manager = kwargs.get("task_manager", getattr(self, "_task_manager", None))
         namespace = kwargs.get("blackboard_namespace")
         if namespace and not self._namespace_fixed and namespace != self._namespace:
             self._namespace = namespace
             self._drop_client()
         self.resolved_policy = self._resolve_policy()
+
+    def wake_tree(self) -> None:
+        """Ask the task manager ticking this behaviour (if any) to tick at once: for work that
+        ends in another thread (a sensor's answer), so the tree sees it without waiting out the
+        tick period. Never blocks; callable from any thread."""
+        wake = getattr(getattr(self, "_task_manager", None), "wake", None)
+        if callable(wake):
+            wake()
 
     def initialise(self) -> None:
         self._condition_checked = False

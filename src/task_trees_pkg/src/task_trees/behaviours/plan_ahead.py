@@ -24,11 +24,21 @@ evaluated as always and its ``update_when_ready()`` issues its move as always; t
 the pre-planned trajectory only if it still applies (the same request, the scene unchanged, the
 measured start within tolerance: ``arm_commander.moves.plan_store``), else it plans afresh. A
 pre-planned move whose behaviour is skipped, or whose target changed meanwhile, is never executed.
-Behaviours other than moves (a capture, a cursor, attaching an object: any behaviour that is not
-a MoveBehaviour and does not declare ``plan_ahead=True``) end the look-ahead: what they do may
-change the next target, and nothing of theirs may run early (the commander refuses its
-world-changing calls inside the view). ``ENABLED`` (or a commander's ``plan_ahead_enabled = False``)
-switches it off.
+Behaviours other than moves (attaching an object, switching the end-effector: any behaviour that
+is not a MoveBehaviour and does not declare ``plan_ahead=True``) end the look-ahead: what they do
+may change the next target, and nothing of theirs may run early (the commander refuses its
+world-changing calls inside the view). A behaviour that neither moves the arm nor changes the
+scene (a camera capture, a progress report, a cursor) may say so with
+``plan_ahead_transparent = True``: the look-ahead passes over it (never calling it) to the move
+after it. ``ENABLED`` (or a commander's ``plan_ahead_enabled = False``) switches it off.
+
+Where the next move is: the look-ahead follows the tree's flow after ``current`` succeeds (only
+as far as :data:`MAX_STEPS` behaviours): the next child of a Sequence, else on past the end of
+the Sequence; a Selector whose child succeeds succeeds; a :class:`~task_trees.behaviours.flow.CycleUntil`
+whose child succeeds runs it again (predicted: the loop's condition is not evaluated ahead; when
+the loop ends instead, the plan is simply never used). Entering a Sequence starts at its first
+child; any other composite or decorator met ends the look-ahead. A prediction is only ever a
+plan: a move whose request, scene or start differs from it at its tick plans afresh.
 """
 from __future__ import annotations
 
@@ -37,10 +47,14 @@ from typing import Any, Iterator
 
 import py_trees
 
-__all__ = ["ENABLED", "offer", "next_mover", "may_plan_ahead"]
+__all__ = ["ENABLED", "MAX_STEPS", "TRANSPARENT", "offer", "next_mover", "may_plan_ahead"]
 
 #: switch for every tree of this process (the commander node's param ``plan_ahead`` is the other)
 ENABLED = True
+#: the attribute by which a behaviour that neither moves the arm nor changes the scene lets the look-ahead pass
+TRANSPARENT = "plan_ahead_transparent"
+#: behaviours the look-ahead follows the flow over at most (a loop of transparent behaviours ends)
+MAX_STEPS = 64
 _log = logging.getLogger(__name__)
 
 
@@ -58,16 +72,43 @@ def _is_mover(behaviour: Any, commander: Any) -> bool:
 
 
 def next_mover(current: Any) -> Iterator[Any]:
-    """The siblings after ``current`` in its Sequence that are commander behaviours of the same
-    commander, in order, up to the first that is not (a generator)."""
-    parent = current.parent
-    if not isinstance(parent, py_trees.composites.Sequence):
-        return
-    children = list(parent.children)
-    for behaviour in children[children.index(current) + 1:]:
-        if not _is_mover(behaviour, current.arm_commander):
+    """The commander behaviours of the same commander that would tick after ``current`` succeeds,
+    in the order of the tree's flow (see the module docstring), passing over transparent
+    behaviours, up to the first behaviour that is neither (a generator)."""
+    node = _next_leaf(current)
+    for _ in range(MAX_STEPS):
+        if node is None:
             return
-        yield behaviour
+        if _is_mover(node, current.arm_commander):
+            yield node
+        elif getattr(node, TRANSPARENT, False) is not True:
+            return
+        node = _next_leaf(node)
+
+
+def _next_leaf(node: Any) -> Any:
+    """The behaviour that ticks after ``node`` succeeds, or None where the flow cannot be followed
+    ahead (the root, a composite other than a Sequence, a decorator other than CycleUntil)."""
+    from task_trees.behaviours.flow import CycleUntil
+
+    while True:
+        parent = node.parent
+        if isinstance(parent, py_trees.composites.Sequence):
+            children = list(parent.children)
+            at = children.index(node)
+            if at + 1 < len(children):
+                return _first_leaf(children[at + 1])
+        elif isinstance(parent, CycleUntil):
+            return _first_leaf(parent.decorated)
+        elif not isinstance(parent, py_trees.composites.Selector):
+            return None
+        node = parent   # the end of a Sequence, or a Selector's child succeeded: the parent succeeds
+
+
+def _first_leaf(node: Any) -> Any:
+    while isinstance(node, py_trees.composites.Sequence) and node.children:
+        node = node.children[0]
+    return node
 
 
 def offer(current: Any) -> list:

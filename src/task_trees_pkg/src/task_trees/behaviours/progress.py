@@ -31,6 +31,9 @@ __all__ = ["ReportProgress"]
 class ReportProgress(ConditionalBehaviour):
     """Sets the running task's progress to `done` of `total` `unit` (see the module docstring)."""
 
+    #: it neither moves the arm nor changes the scene: planning ahead passes over it
+    plan_ahead_transparent = True
+
     def __init__(self, name: str, condition_fn: Union[ConditionForm, Condition] = True,
                  policy: Optional[Policy] = None, *, done: Any, total: Any = 0, unit: str = "",
                  text: Any = "", **kwargs: Any) -> None:

@@ -14,6 +14,9 @@ Guarantees:
   priority branch, or shutdown) or GUARD_ABORTED (the e-stop);
 * the tick thread never blocks: it waits between ticks on an Event with a timeout and
   `shutdown()` stops it;
+* it ticks every `tick_period`, and at once when woken (`wake()`): when a task is submitted and
+  when a command of its `arm_commander` ends (``add_command_end_listener``), so the tree reacts to
+  a finished move without waiting out the period (the next move starts sooner);
 * two managers in one process share nothing: each has its own blackboard namespace and clients.
 """
 from __future__ import annotations
@@ -70,6 +73,7 @@ class TaskManager:
         self._current: Optional[Task] = None
         self._started_monotonic: Optional[float] = None
         self._stop = threading.Event()
+        self._wake = threading.Event()   # set by wake() and shutdown(): the tick thread ticks at once
         self._shutdown_done = threading.Event()
         self._thread: Optional[threading.Thread] = None
         self._client: Optional[py_trees.blackboard.Client] = None
@@ -180,6 +184,9 @@ class TaskManager:
         for node in self.tree.root.iterate():
             node.setup(blackboard_namespace=self.namespace, task_manager=self)
         self._started_monotonic = time.monotonic()
+        add_listener = getattr(self.arm_commander, "add_command_end_listener", None)
+        if callable(add_listener):
+            add_listener(self._on_command_end)
         self._thread = threading.Thread(target=self._run, name=f"task_manager_{self.name}", daemon=True)
         self._thread.start()
 
@@ -212,7 +219,16 @@ class TaskManager:
                 raise TaskRefused(str(exc)) from None
             self._current = task
             self._pending = task
+        self.wake()
         return task
+
+    def wake(self) -> None:
+        """Tick at once instead of at the next period (from any thread; never blocks): what changed
+        (a command ended, a sensor answered) is seen by the tree without waiting out the period."""
+        self._wake.set()
+
+    def _on_command_end(self, _command_id: int) -> None:
+        self._wake.set()
 
     @property
     def current_task(self) -> Optional[Task]:
@@ -260,6 +276,10 @@ class TaskManager:
                 return True
             self._closed = True
         self._stop.set()
+        self._wake.set()
+        remove_listener = getattr(self.arm_commander, "remove_command_end_listener", None)
+        if callable(remove_listener):
+            remove_listener(self._on_command_end)
         stopped = True
         if self._thread is not None:
             self._thread.join(timeout)
@@ -291,7 +311,9 @@ class TaskManager:
             if delay < 0:   # overran: do not try to catch up with a burst of ticks
                 next_tick = time.monotonic()
                 delay = 0.0
-            self._stop.wait(delay)
+            if self._wake.wait(delay):   # woken: tick now, and count the period from this tick
+                self._wake.clear()
+                next_tick = time.monotonic()
 
     def _tick_once(self) -> None:
         assert self.tree is not None and self._client is not None
