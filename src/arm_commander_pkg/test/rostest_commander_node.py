@@ -715,3 +715,34 @@ if __name__ == "__main__":
     from rostest_commander_runner import run_pytest_node
 
     sys.exit(run_pytest_node(__file__, "rostest_commander_node", sys.argv[1:]))
+
+
+def test_a_move_planned_ahead_over_ros_is_executed_from_its_plan(at_start, joints):
+    """MoveIt's plan_only + start_state over the Move action: planned while another move executes,
+    from where that move ends; the next move of the same request executes that plan (its result
+    names it). The client learns from the node's params that it plans ahead."""
+    from arm_commander.api.general_commander import GeneralCommander
+    from arm_commander.ros.client_core import RosCore
+
+    core = RosCore("commander")
+    try:
+        gc = GeneralCommander(core, name="ahead")
+        gc.set_scaling(1.0, 1.0)
+        assert core.plans_ahead() is True and gc.plan_ahead_enabled is True   # the node's default
+        assert gc.wait_for_ready_to_move(WALL)
+        going = gc.move_to_joint_pose(FAR, wait=False)
+        assert going.state is S.BUSY, going
+        wait_for(lambda: gc.trajectory_end() is not None, "the trajectory's end in the move's feedback")
+        end = list(gc.trajectory_end())
+        assert np.allclose(end, FAR, atol=1e-3), end
+        planned = gc.plan_ahead(MoveRequest.joint(START), start_state=end).wait(WALL)
+        assert planned is not None and planned.state is S.SUCCEEDED and not planned.moved, planned
+        assert planned.plan_id, planned
+        wait_for(lambda: gc.get_commander_state() is not S.BUSY, "the first move's end")
+        assert gc.get_latest_outcome().state is S.SUCCEEDED, gc.get_latest_outcome()
+        back = core.execute(MoveRequest.joint(START)).wait(WALL)
+        assert back is not None and back.state is S.SUCCEEDED and back.plan_id == planned.plan_id, (back, planned)
+        gc.plan_ahead_enabled = False
+        assert gc.plan_ahead_enabled is False   # switched off here, whatever the core says
+    finally:
+        core.shutdown()

@@ -166,3 +166,20 @@ def test_requests_match_within_the_tolerance_only():
     assert requests_match(a, MoveRequest.pose([0.5 + 1e-6, 0.1, 0.6, math.pi, 0.0, 0.0], description="x"))
     assert not requests_match(a, MoveRequest.pose([0.501, 0.1, 0.6, math.pi, 0.0, 0.0]))
     assert not requests_match(a, MoveRequest.pose([0.5, 0.1, 0.6, math.pi, 0.0, 0.0], cartesian=True))
+
+
+def test_whether_a_commander_plans_ahead_follows_its_core_unless_switched_off(core):
+    gc = GeneralCommander(core, name="plans_ahead_switch")
+    assert core.plans_ahead() is True and gc.plan_ahead_enabled is True
+    plans = core.move_context.plans
+    core.move_context.plans = None            # a core without a plan store: its plan-only runs end NOT_READY
+    try:
+        assert core.plans_ahead() is False and gc.plan_ahead_enabled is False
+    finally:
+        core.move_context.plans = plans
+    gc.plan_ahead_enabled = False
+    assert gc.plan_ahead_enabled is False and core.plans_ahead() is True
+    gc.plan_ahead_enabled = True
+    assert gc.plan_ahead_enabled is True
+    with pytest.raises(TypeError, match="plan_ahead_enabled.*'no'"):
+        gc.plan_ahead_enabled = "no"

@@ -352,6 +352,11 @@ class CommanderCore(abc.ABC):
         are reported through the handle (ERROR), not raised, so every accepted call yields a
         handle and a result."""
 
+    def plans_ahead(self) -> bool:
+        """Whether :meth:`plan_ahead` can plan (False: it ends every handle NOT_READY, so a tree
+        should not offer; e.g. the commander node's param ``plan_ahead`` false)."""
+        return type(self).plan_ahead is not CommanderCore.plan_ahead
+
     def plan_ahead(self, request: MoveRequest, start_state: Optional[Sequence[float]] = None) -> MoveHandle:
         """Plan ``request`` from ``start_state`` (joint positions in :meth:`joint_names` order; None:
         the measured state) without executing it, asynchronously (MoveIt's ``plan_only`` with a

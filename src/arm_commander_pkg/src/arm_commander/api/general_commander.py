@@ -159,6 +159,7 @@ class GeneralCommander:
         self._eef_result: Tuple[bool, str] = (True, "")
         self._ahead = threading.local()   # the planning_ahead view of the calling thread
         self._end_listeners: List[Callable[[int], None]] = []
+        self._plan_ahead_switch = True
         self._refresh_init()
 
     # ================================================================== published attributes
@@ -555,6 +556,22 @@ class GeneralCommander:
             n = len(self.core.joint_names())
             start_state = [float(v) for v in finite_vector(start_state, n, "plan_ahead: start_state")]
         return self.core.plan_ahead(request, start_state)
+
+    @property
+    def plan_ahead_enabled(self) -> bool:
+        """Whether trees offer to plan this commander's next move ahead: the core's
+        ``plans_ahead()`` (an in-process core with a plan store; a commander node whose param
+        ``plan_ahead`` is not false) unless set here (False: never; True: as the core says)."""
+        if self._plan_ahead_switch is False:
+            return False
+        plans_ahead = getattr(self.core, "plans_ahead", None)
+        return bool(plans_ahead()) if callable(plans_ahead) else True
+
+    @plan_ahead_enabled.setter
+    def plan_ahead_enabled(self, value: bool) -> None:
+        if not isinstance(value, bool):
+            raise TypeError(f"{self.name}: plan_ahead_enabled: expected True or False, got {value!r}")
+        self._plan_ahead_switch = value
 
     def planning_ahead(self, start_state: Sequence[float]) -> AheadView:
         """A context manager: in the calling thread, queries answer at ``start_state`` and move

@@ -410,6 +410,10 @@ class InProcessCore(InProcessControllerSwitch, InProcessEndEffector, CommanderCo
     def execute(self, request: MoveRequest) -> MoveHandle:
         return start_move(self.move_context, request, self.robot_time(), self._new_id("move"))
 
+    def plans_ahead(self) -> bool:
+        # a shared workspace refuses plan-only runs (moves/pipeline.py): do not offer them there
+        return self.move_context.plans is not None and self.move_context.workspace is None
+
     def plan_ahead(self, request: MoveRequest, start_state: Optional[Sequence[float]] = None) -> MoveHandle:
         return start_move(self.move_context, request, self.robot_time(), self._new_id("plan"), plan_only=True,
                           start_state=start_state)
