@@ -113,3 +113,34 @@ def test_clear_errors_for_a_folder_without_a_bag_and_a_bag_without_joint_states(
     assert main([str(empty)]) == 2
     assert f"run_report: error: {empty}: no bag" in capsys.readouterr().err
     assert main([str(tmp_path), "--plugin", "nope"]) == 2
+
+
+def test_plan_only_move_goals_get_a_lane_of_their_own(tmp_path):
+    from arm_commander_pkg.msg import MoveActionGoal, MoveActionResult
+    with rosbag.Bag(str(tmp_path / "mission.bag"), "w") as bag:
+        from sensor_msgs.msg import JointState
+        for i in range(10):
+            msg = JointState(name=UR, position=[0.0] * 6, velocity=[0.0] * 6)
+            msg.header.stamp = rospy.Time.from_sec(0.2 * i)
+            bag.write("/joint_states", msg, rospy.Time.from_sec(0.2 * i))
+        _write_move(bag)
+        goal = MoveActionGoal()
+        goal.header.stamp = rospy.Time.from_sec(1.4)
+        goal.goal_id.id = "ahead1"
+        goal.goal.kind = 1
+        goal.goal.named_pose = "stow"
+        goal.goal.plan_only = True
+        bag.write("/commander/move/goal", goal, rospy.Time.from_sec(1.4))
+        result = MoveActionResult()
+        result.header.stamp = rospy.Time.from_sec(1.45)
+        result.status.goal_id.id = "ahead1"
+        result.status.status = 3
+        result.result.state = "SUCCEEDED"
+        result.result.plan_id = "plan7"
+        bag.write("/commander/move/result", result, rospy.Time.from_sec(1.45))
+    data = read_run(tmp_path)
+    assert [(c.lane, c.label, round(c.start, 6), round(c.end, 6), c.outcome) for c in data.commands] == [
+        ("move", "named pose", 1.3, 1.9, "ABORTED"), ("plan ahead", "named pose", 1.4, 1.45, "SUCCEEDED")]
+    # the commander's state follows its own moves only: the plan made ahead is not a command
+    states = [(c.label, round(c.start, 6), round(c.end, 6)) for c in data.commander]
+    assert states == [("BUSY", 1.3, 1.8)], data.commander

@@ -31,6 +31,8 @@ __all__ = ["find_bag", "read_run", "to_plain", "SKIPPED_TOPICS", "COMMAND_ACTION
 SKIPPED_TOPICS = ("/tf", "/tf_static", "speed_scaling_factor")
 #: The commander's actions (lane name -> action namespace relative to the run's namespace).
 COMMAND_ACTIONS = {"move": "commander/move", "servo": "commander/servo", "track": "commander/track"}
+#: the timeline lane of the Move goals with plan_only (planned while another move executes; no motion)
+PLAN_AHEAD_LANE = "plan ahead"
 #: The driver's trajectory actions (either name, as the robot configs use one or the other).
 TRAJECTORY_ACTIONS = ("scaled_pos_joint_traj_controller/follow_joint_trajectory",
                       "position_joint_trajectory_controller/follow_joint_trajectory")
@@ -111,6 +113,7 @@ class _Reader:
         self.v: List[Any] = []
         self.goals: Dict[str, List[Tuple[float, str, str]]] = {}
         self.results: Dict[str, List[Tuple[float, str, str, str]]] = {}
+        self.plan_only_goals: set = set()   # Move goals with plan_only: their own lane (no motion)
         self.action_of: Dict[str, Tuple[str, str]] = {}
         self.tf_topics = {"/tf": 0, "/tf_static": 0}
         self.tf_frames: set = set()
@@ -143,6 +146,11 @@ class _Reader:
             self.tf_frames.update(t.child_frame_id for t in msg.transforms)
 
     def action(self, lane: str, part: str, msg: Any, received: float) -> None:
+        if part == "goal" and lane == "move" and getattr(msg.goal, "plan_only", False):
+            self.plan_only_goals.add(msg.goal_id.id)
+        goal_id = msg.goal_id.id if part == "goal" else msg.status.goal_id.id
+        if lane == "move" and goal_id in self.plan_only_goals:
+            lane = PLAN_AHEAD_LANE
         if part == "goal":
             self.goals.setdefault(lane, []).append((_stamp_or(msg.header, received), msg.goal_id.id,
                                                     _goal_label(lane, msg.goal)))
@@ -164,7 +172,7 @@ def _goal_label(lane: str, goal: Any) -> str:
     description = getattr(goal, "description", "")
     if description:
         return description
-    if lane == "move":
+    if lane in ("move", PLAN_AHEAD_LANE):
         return MOVE_KINDS.get(goal.kind, f"kind {goal.kind}")
     return lane
 
@@ -188,7 +196,7 @@ def _timeline(reader: _Reader, end: float) -> None:
     status = data.records("task_status")
     data.tasks = rd.task_intervals(status, end)
     data.behaviours = rd.behaviour_intervals(status, end)
-    for lane in list(COMMAND_ACTIONS) + ["driver trajectory"]:
+    for lane in list(COMMAND_ACTIONS) + [PLAN_AHEAD_LANE, "driver trajectory"]:
         if lane in reader.goals:
             data.commands += rd.command_intervals(lane, reader.goals[lane], reader.results.get(lane, []), end)
     own = [c for c in data.commands if c.lane in COMMAND_ACTIONS]
