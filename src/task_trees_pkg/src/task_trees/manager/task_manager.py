@@ -15,8 +15,9 @@ Guarantees:
 * the tick thread never blocks: it waits between ticks on an Event with a timeout and
   `shutdown()` stops it;
 * it ticks every `tick_period`, and at once when woken (`wake()`): when a task is submitted and
-  when a command of its `arm_commander` ends (``add_command_end_listener``), so the tree reacts to
-  a finished move without waiting out the period (the next move starts sooner);
+  when a command of its `arm_commander` or of a behaviour's commander ends
+  (``add_command_end_listener``), so the tree reacts to a finished move without waiting out the
+  period (the next move starts sooner);
 * two managers in one process share nothing: each has its own blackboard namespace and clients.
 """
 from __future__ import annotations
@@ -74,6 +75,7 @@ class TaskManager:
         self._started_monotonic: Optional[float] = None
         self._stop = threading.Event()
         self._wake = threading.Event()   # set by wake() and shutdown(): the tick thread ticks at once
+        self._woken_by: list = []        # the commanders whose command ends wake it (start())
         self._shutdown_done = threading.Event()
         self._thread: Optional[threading.Thread] = None
         self._client: Optional[py_trees.blackboard.Client] = None
@@ -184,9 +186,9 @@ class TaskManager:
         for node in self.tree.root.iterate():
             node.setup(blackboard_namespace=self.namespace, task_manager=self)
         self._started_monotonic = time.monotonic()
-        add_listener = getattr(self.arm_commander, "add_command_end_listener", None)
-        if callable(add_listener):
-            add_listener(self._on_command_end)
+        self._woken_by = self._commanders_of(self.tree.root)
+        for commander in self._woken_by:
+            commander.add_command_end_listener(self._on_command_end)
         self._thread = threading.Thread(target=self._run, name=f"task_manager_{self.name}", daemon=True)
         self._thread.start()
 
@@ -229,6 +231,16 @@ class TaskManager:
 
     def _on_command_end(self, _command_id: int) -> None:
         self._wake.set()
+
+    def _commanders_of(self, root: py_trees.behaviour.Behaviour) -> list:
+        """The commanders whose command ends wake the tick thread: the manager's and those of the
+        tree's behaviours (a tree may command several arms), each once."""
+        found: list = []
+        for commander in [self.arm_commander] + [getattr(n, "arm_commander", None) for n in root.iterate()]:
+            if callable(getattr(commander, "add_command_end_listener", None)) and \
+                    not any(commander is c for c in found):
+                found.append(commander)
+        return found
 
     @property
     def current_task(self) -> Optional[Task]:
@@ -277,9 +289,8 @@ class TaskManager:
             self._closed = True
         self._stop.set()
         self._wake.set()
-        remove_listener = getattr(self.arm_commander, "remove_command_end_listener", None)
-        if callable(remove_listener):
-            remove_listener(self._on_command_end)
+        for commander in self._woken_by:
+            commander.remove_command_end_listener(self._on_command_end)
         stopped = True
         if self._thread is not None:
             self._thread.join(timeout)
