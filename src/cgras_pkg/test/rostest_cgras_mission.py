@@ -186,12 +186,14 @@ class TestCGRASMission(unittest.TestCase):
         self.assertEqual(calibrate.state, "SUCCEEDED", calibrate.text)
         capture_all = self.run_task("CaptureAllTask")
         self.assertEqual(capture_all.state, "SUCCEEDED", capture_all.text)
-        # Progress came as feedback while it ran: tile k/12 for every k, increasing, to 12/12.
-        # (The last feedback and the result come on two topics: the result may be handled first,
-        # so the final feedback gets a bounded while to arrive.)
+        # Progress came as feedback while it ran: tile k/12 for every k, increasing, and the
+        # result says 12/12 (the last feedback and the result come on two topics: when the result
+        # is handled first, actionlib drops that feedback).
         tiles = len(self.scene.capture_order())
-        wait_for(lambda: any(f.progress.done == tiles for f in list(capture_all.feedback)), 10.0)
-        done = [f.progress.done for f in capture_all.feedback if f.progress.unit == "tile"]
+        final = capture_all.final_progress
+        self.assertEqual((final.done, final.total, final.unit, final.text),
+                         (tiles, tiles, "tile", f"tile {tiles}/{tiles}"))
+        done = [f.progress.done for f in capture_all.feedback if f.progress.unit == "tile"] + [final.done]
         self.assertEqual(done, sorted(done), done)
         self.assertEqual(sorted(set(done) - {0}), list(range(1, tiles + 1)), done)
         self.assertEqual({f.progress.total for f in capture_all.feedback if f.progress.unit == "tile"}, {tiles})

@@ -123,10 +123,11 @@ class TestPickPlaceMission(unittest.TestCase):
             self.assertIsNotNone(record["truth_id"], f"track {record['track_id']} is no true object: {record}")
         self.assertEqual(len({r["truth_id"] for r in placed}), self.objects, f"one object placed twice: {records}")
         self.assertTrue(self.observer.wait_at_rest(None, 30.0), "the arm still moves after the task")
-        # Progress came as feedback while it ran: object k/6, increasing, to 6/6 (the last
-        # feedback may be handled after the result: it gets a bounded while to arrive).
-        wait_for(lambda: any(f.progress.done == self.objects for f in list(goal.feedback)), 10.0)
-        done = [f.progress.done for f in goal.feedback if f.progress.unit == "object"]
+        # Progress came as feedback while it ran: object k/6, increasing, and the result says 6/6
+        # (when the result is handled before the last feedback, actionlib drops that feedback).
+        final = goal.final_progress
+        self.assertEqual((final.done, final.total, final.unit), (self.objects, self.objects, "object"))
+        done = [f.progress.done for f in goal.feedback if f.progress.unit == "object"] + [final.done]
         self.assertEqual(done, sorted(done), done)
         self.assertEqual(done[-1], self.objects, done)
         self.assertGreaterEqual(len(set(done)), 3, done)     # it was seen advancing, not only at the end

@@ -45,18 +45,29 @@ class TaskGoal:
         import rospy
         if handle.get_comm_state() == self._actionlib.CommState.DONE and not self.done.is_set():
             self.sim_end, self.wall_end = rospy.get_time(), time.monotonic()
+            # The final progress comes with the result (its last feedback may come after it and
+            # is then dropped by actionlib).
+            self._record_progress(getattr(handle.get_result(), "progress", None))
             self.done.set()
 
     def _on_feedback(self, _handle: Any, feedback: Any) -> None:
-        import rospy
         self.feedback.append(feedback)
         del self.feedback[:-MAX_FEEDBACK]
         self.latest = feedback
-        progress = getattr(feedback, "progress", None)
+        self._record_progress(getattr(feedback, "progress", None))
+
+    def _record_progress(self, progress: Any) -> None:
+        import rospy
         key = (progress.done, progress.total, progress.text) if progress is not None else None
         if key is not None and key != self._progress_key and (progress.text or progress.total):
             self._progress_key = key
             self.progress.append([round(rospy.get_time() - self.sim_start, 3), progress.text])
+
+    @property
+    def final_progress(self) -> Any:
+        """The task_trees_pkg/TaskProgress of the result (None before it, or from an older server)."""
+        result = self.result
+        return getattr(result, "progress", None) if result is not None else None
 
     def elapsed(self) -> float:
         """Sim s since the goal was sent (until its result, once it came)."""

@@ -158,7 +158,7 @@ class RosTaskServer:
         self._status_pub.publish(status_message(status, goal_id))
         if handle is None:
             return
-        result = TaskResult(state=status.state, result=status.result)
+        result = TaskResult(state=status.state, result=status.result, progress=progress_message(status.progress))
         text = f"task {task.id} {status.state}: {status.result}"[:1000]
         state = task.get_state()
         if handle.get_goal_status().status not in (GoalStatus.ACTIVE, GoalStatus.PREEMPTING):
