@@ -45,7 +45,7 @@ report: setup
 # Two workers: every ROS-master test in one group, in order on one worker; the other tests by
 # file on the other (conftest.py).
 test: setup
-	@$(ENV) python -m pytest -n 2 --dist loadgroup $(PYTEST_ARGS)
+	@$(ENV) python -m pytest -n 2 --dist loadgroup --durations=15 $(PYTEST_ARGS)
 
 # The tests that need no ROS master (no rostest files): the developer's inner loop, on two
 # workers; a file's tests stay together and in order (some share a module-scoped rig).
