@@ -31,6 +31,32 @@ generate_messages(DEPENDENCIES actionlib_msgs geometry_msgs sensor_msgs std_msgs
 # etc/ros (a roscore.xml starting our Python rosout). README: "Network exposure".
 catkin_add_env_hooks(50.arm_commander_loopback SHELLS sh DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/env-hooks)
 
+# The compiled batch check of the coal backend (csrc/edge_batch.cpp, loaded by
+# arm_commander.planning.collision.edge_batch from devel/lib): built against the coal of the
+# workspace's .venv (its cmeel prefix) or of ARM_COMMANDER_COAL_PREFIX; without coal's headers
+# it is skipped and the planner checks states from Python, with the same answers.
+set(ARM_COMMANDER_COAL_PREFIX "" CACHE PATH "prefix holding include/coal and lib/libcoal.so")
+set(_coal_prefix "${ARM_COMMANDER_COAL_PREFIX}")
+if(NOT _coal_prefix)
+  file(GLOB _coal_prefixes "${CMAKE_SOURCE_DIR}/.venv/lib/python3*/site-packages/cmeel.prefix")
+  if(_coal_prefixes)
+    list(GET _coal_prefixes 0 _coal_prefix)
+  endif()
+endif()
+find_path(EIGEN3_INCLUDE_DIR Eigen/Core PATH_SUFFIXES eigen3 HINTS "${_coal_prefix}/include")
+if(_coal_prefix AND EXISTS "${_coal_prefix}/include/coal/collision.h" AND EXISTS "${_coal_prefix}/lib/libcoal.so"
+   AND EIGEN3_INCLUDE_DIR)
+  add_library(arm_commander_edge_batch SHARED csrc/edge_batch.cpp)
+  set_target_properties(arm_commander_edge_batch PROPERTIES CXX_STANDARD 17 BUILD_RPATH "${_coal_prefix}/lib")
+  # Eigen's run-time assertions make it 7x slower: this library is built optimised whatever the build type.
+  target_compile_options(arm_commander_edge_batch PRIVATE -O3 -Wno-deprecated-declarations)
+  target_compile_definitions(arm_commander_edge_batch PRIVATE NDEBUG)
+  target_include_directories(arm_commander_edge_batch SYSTEM PRIVATE "${_coal_prefix}/include" "${EIGEN3_INCLUDE_DIR}")
+  target_link_libraries(arm_commander_edge_batch "${_coal_prefix}/lib/libcoal.so")
+else()
+  message(STATUS "arm_commander_pkg: coal headers not found, the compiled batch check is not built")
+endif()
+
 catkin_package(CATKIN_DEPENDS message_runtime actionlib_msgs geometry_msgs sensor_msgs std_msgs
   trajectory_msgs)
 

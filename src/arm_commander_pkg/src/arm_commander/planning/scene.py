@@ -409,6 +409,11 @@ class PlanningScene:
         order), or -1; batched in the backend (dense path checks)."""
         return self._backend.first_collision(states)
 
+    def first_collision_on_segment(self, a, b, n: int) -> int:
+        """Index of the first colliding state of ``a + (k / n) (b - a)``, k = 1 .. n (validated ends,
+        both within limits), or -1; interpolated in the backend."""
+        return self._backend.first_collision_on_segment(a, b, n)
+
     def is_state_valid(self, q) -> StateValidity:
         """Validity of configuration ``q`` with every colliding pair and limit violation named."""
         q = self._robot.check_configuration(q)

@@ -84,6 +84,10 @@ class StateChecker:
         es = self.ee_step if ee_step is None else ee_step
         if self.certifier is not None:
             return self.certifier.motion_free(a, b, js, es, self._reach)
+        if self.constraints.empty:  # interpolated by the backend: one call, no state array
+            n = self.segment_count(a, b, js, es)
+            self.checks += n
+            return self.scene.first_collision_on_segment(a, b, n) < 0
         return self.first_invalid(self.segment_states(a, b, js, es)) < 0
 
     def valid(self, q: np.ndarray) -> bool:
@@ -108,12 +112,16 @@ class StateChecker:
     def segment_states(self, a: np.ndarray, b: np.ndarray, joint_step: float | None = None,
                        ee_step: float | None = None) -> np.ndarray:
         """States strictly after ``a`` up to and including ``b`` (see the class docstring)."""
-        delta = b - a
+        n = self.segment_count(a, b, joint_step, ee_step)
+        return a + (np.arange(1, n + 1) / n)[:, None] * (b - a)
+
+    def segment_count(self, a: np.ndarray, b: np.ndarray, joint_step: float | None = None,
+                      ee_step: float | None = None) -> int:
+        """How many states :meth:`segment_states` gives for a -> b."""
         js = self.joint_step if joint_step is None else joint_step
         es = self.ee_step if ee_step is None else ee_step
-        size = np.abs(delta)  # few numpy calls: this runs once per motion the search checks
-        n = max(1, math.ceil(float(size.max()) / js), math.ceil(float(size @ self._reach) / es))
-        return a + (np.arange(1, n + 1) / n)[:, None] * delta
+        size = np.abs(b - a)  # few numpy calls: this runs once per motion the search checks
+        return max(1, math.ceil(float(size.max()) / js), math.ceil(float(size @ self._reach) / es))
 
     def first_invalid(self, states: np.ndarray) -> int:
         """Index of the first invalid state of ``states`` (in order), or -1."""
@@ -139,9 +147,15 @@ class StateChecker:
             segments[key] = None
             return None
         self.motions += 1
-        states = self.segment_states(a, b)
-        k = self.first_invalid(states)
-        bad = None if k < 0 else states[k].copy()
+        if self.constraints.empty:  # interpolated by the backend; the bad state as numpy gives it
+            n = self.segment_count(a, b)
+            self.checks += n
+            k = self.scene.first_collision_on_segment(a, b, n)
+            bad = None if k < 0 else a + ((k + 1) / n) * (b - a)
+        else:
+            states = self.segment_states(a, b)
+            k = self.first_invalid(states)
+            bad = None if k < 0 else states[k].copy()
         segments[key] = bad
         return bad
 

@@ -60,6 +60,11 @@ class CollisionBackend(abc.ABC):
                 return k
         return -1
 
+    def first_collision_on_segment(self, a: np.ndarray, b: np.ndarray, n: int) -> int:
+        """:meth:`first_collision` of the ``n`` states ``a + (k / n) (b - a)``, k = 1 .. n (a motion's
+        dense states); backends override it to interpolate on their side."""
+        return self.first_collision(a + (np.arange(1, n + 1) / n)[:, None] * (b - a))
+
     @abc.abstractmethod
     def colliding_pairs(self, q: np.ndarray) -> list[Tuple[str, str]]:
         """Every checked pair that collides at ``q``, as (robot-side body, other body) names."""

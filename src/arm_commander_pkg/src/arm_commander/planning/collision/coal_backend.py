@@ -9,6 +9,7 @@ from typing import Sequence, Tuple
 import numpy as np
 
 from arm_commander.planning.collision.base import CollisionBackend, allowed
+from arm_commander.planning.collision.edge_batch import EdgeBatch
 from arm_commander.planning.collision.shapes import (
     AttachedBody,
     Box,
@@ -132,14 +133,17 @@ class CoalBackend(CollisionBackend):
     ``robot.model``); world objects hang on the universe joint, attached objects on the joint
     of their link. Robot meshes are replaced by their convex hulls when ``convex_robot_meshes``
     (conservative; makes distance queries on mesh robots such as the Panda ~100x faster).
+    ``edge_batch``: batched checks (:meth:`first_collision`) go through the compiled checker of
+    :mod:`.edge_batch` when it is built and the geometry qualifies (same answers, one C call).
     """
 
     name = "coal"
 
     def __init__(self, robot, acm=None, *, convex_robot_meshes: bool = True,
-                 use_broadphase: bool = True) -> None:
+                 use_broadphase: bool = True, edge_batch: bool = True) -> None:
         super().__init__(robot, acm)
         self.use_broadphase = use_broadphase
+        self.use_edge_batch = edge_batch
         import pinocchio as pin
 
         self._pin = pin
@@ -282,6 +286,7 @@ class CoalBackend(CollisionBackend):
         self._broadphase = (pin.BroadPhaseManager_NaiveCollisionManager(model, gm, self._gd_broadphase)
                             if self.use_broadphase and pairs else None)
         self._margin_managers: dict = {}  # margin -> broad phase with inflated pairs (see clear_by)
+        self.edge_batch = EdgeBatch.build(model, gm, pairs, self._margins) if self.use_edge_batch else None
 
     def checked_pairs(self) -> list[Tuple[str, str, str]]:
         """The checked pairs as (robot-side body, other body, kind of the other body), kinds
@@ -365,6 +370,8 @@ class CoalBackend(CollisionBackend):
     def in_collision(self, q: np.ndarray) -> bool:
         if not self._pairs:
             return False
+        if self.edge_batch is not None:
+            return self.edge_batch.first_collision(q) >= 0
         if self._broadphase is not None:
             return bool(self._pin.computeCollisions(self.robot.model, self._data, self._broadphase, q, True))
         return bool(self._pin.computeCollisions(self.robot.model, self._data, self._gm, self._gd, q, True))
@@ -373,6 +380,8 @@ class CoalBackend(CollisionBackend):
         states = np.asarray(states, dtype=float).reshape(-1, self.robot.nq)
         if not self._pairs or len(states) == 0:
             return -1
+        if self.edge_batch is not None:
+            return self.edge_batch.first_collision(states)
         if self._broadphase is None:
             return super().first_collision(states)
         # A Python loop over the naive broad phase: 6.8 us per path state, where the batched
@@ -383,6 +392,11 @@ class CoalBackend(CollisionBackend):
             if compute(model, data, manager, states[k], True):
                 return k
         return -1
+
+    def first_collision_on_segment(self, a: np.ndarray, b: np.ndarray, n: int) -> int:
+        if self.edge_batch is not None:
+            return self.edge_batch.first_collision_on_segment(a, b, n)
+        return super().first_collision_on_segment(a, b, n)
 
     def colliding_pairs(self, q: np.ndarray) -> list[Tuple[str, str]]:
         if not self._pairs or not self.in_collision(q):
