@@ -5,7 +5,8 @@ CGRAS cell of config/cgras_cell.yaml (floor, tank floor and four walls, tank sta
 is a robot link). Figures:
 
 * Searched queries (leading figure): the queries the default planner really searches, planned
-  on coal and, alternately in the same run, by the same planner on PyBullet checks: the ratio
+  on coal (with the compiled batch check, and from Python without it, the lever's figure) and,
+  alternately in the same run, by the same planner on PyBullet checks: the ratio
   of the median planning times (target <= 0.3), medians and p99 (targets 20 ms / 150 ms on
   coal), CPU-time medians (less sensitive to the machine's load), dense re-check failures.
 * Collision backends: time per state-validity check (the boolean check the planner calls) for
@@ -166,8 +167,13 @@ def bench_searched(config, robot, cell, scene, queries, repeats=5):
     baseline): wall and CPU time per plan, their ratios, the checks per motion, and the coal
     paths' dense re-check."""
     baseline = build_scene(config, robot, cell, "pybullet")
+    # The same coal checks from Python (a broad phase per state; the fallback without the
+    # compiled batch check of planning/collision/edge_batch.py): what that lever gives.
+    python_checked = build_scene(config, robot, cell)
+    python_checked.backend.edge_batch = None  # stays off: this scene's bodies do not change
     planners = {"coal": MotionPlanner(scene),
                 "coal_certified": MotionPlanner(scene, PlannerOptions(certify_edges=True)),
+                "coal_python": MotionPlanner(python_checked),
                 "pybullet": MotionPlanner(baseline)}
     searched = [(n, s, g) for n, s, g in queries if planners["coal"].plan(s, g).method == "planner"]
     wall: dict = {name: [] for name in planners}
@@ -202,7 +208,8 @@ def bench_searched(config, robot, cell, scene, queries, repeats=5):
                      "clear_checks_per_motion": clear / max(1, motions),
                      "self_states_per_motion": own / max(1, motions)}
     p = out["pybullet"]
-    for name in ("coal", "coal_certified"):
+    out["compiled_batch_check"] = scene.backend.edge_batch is not None
+    for name in ("coal", "coal_certified", "coal_python"):
         c = out[name]
         c["ratio_median"] = c["median_ms"] / p["median_ms"]
         c["ratio_p99"] = c["p99_ms"] / p["p99_ms"]
@@ -399,6 +406,9 @@ def main():
         ("searched queries: coal / same planner on PyBullet checks, median", searched["ratio_median"], "<= 0.3"),
         ("  p99 ratio / CPU-time median ratio", f"{searched['ratio_p99']:.3f} / {searched['ratio_cpu_median']:.3f}",
          None),
+        ("  compiled batch check (edge_batch) on / off (Python broad phase per state): median ratio",
+         f"{'on' if searched['compiled_batch_check'] else 'NOT BUILT'}: {sc['ratio_median']:.3f} / "
+         f"{searched['coal_python']['ratio_median']:.3f} ({searched['coal_python']['median_ms']:.1f} ms)", None),
         ("  with certified edges: median / p99 / CPU ratio",
          f"{sx['ratio_median']:.3f} / {sx['ratio_p99']:.3f} / {sx['ratio_cpu_median']:.3f}", None),
         ("searched: validator, checks per motion (coal / certified / pybullet)",

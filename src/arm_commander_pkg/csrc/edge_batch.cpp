@@ -57,7 +57,9 @@ struct Pair {
   double margin;
   double reach;  // sphere_a + sphere_b + margin: centres farther apart cannot collide
   coal::CollisionRequest request;
-  std::shared_ptr<coal::ComputeCollision> narrow;  // keeps its GJK solver (the cost of coal::collide)
+  // Keeps its GJK solver (building one is the cost of coal::collide); made on the pair's first
+  // narrow-phase call: most pairs never get there, and a scene is rebuilt on every change.
+  std::shared_ptr<coal::ComputeCollision> narrow;
   long calls = 0;  // narrow-phase calls of this pair
 };
 
@@ -269,7 +271,10 @@ void* eb_create(int nq, int njoints, const int* parent, const int* joint_type, c
     P.reach = b->geometries[P.a].sphere + b->geometries[P.b].sphere + P.margin;
     P.request = coal::CollisionRequest(coal::CONTACT, 1);
     P.request.security_margin = pair_margin[k];
-    P.narrow = std::make_shared<coal::ComputeCollision>(b->geometries[P.a].shape.get(), b->geometries[P.b].shape.get());
+    // GJK starts from the pair's last separating direction: consecutive states of a motion are
+    // close, so it converges in a few iterations (12 % of the time per state in the benchmark
+    // cell); the answer is GJK's either way.
+    P.request.gjk_initial_guess = coal::GJKInitialGuess::CachedGuess;
   }
   return b;
 }
@@ -287,8 +292,11 @@ int eb_first_collision(void* handle, const double* states, int n) {
       if (apart(b.geometries[P.a], A, b.geometries[P.b], B, P.margin, P.reach)) continue;
       ++b.narrow;
       ++P.calls;
+      if (!P.narrow)
+        P.narrow = std::make_shared<coal::ComputeCollision>(b.geometries[P.a].shape.get(), b.geometries[P.b].shape.get());
       coal::CollisionResult result;
       (*P.narrow)(A, B, P.request, result);
+      P.request.updateGuess(result);
       if (result.isCollision()) return k;
     }
   }

@@ -31,7 +31,9 @@ class StateChecker:
     the end-effector moves no more than the end-effector step. The end-effector bound is
     conservative and needs no forward kinematics: a joint's motion moves the end-effector by at
     most |dq| times its reach (the length of the chain from the joint to the end-effector), so
-    ``n >= sum_i reach_i |dq_i| / ee_step`` guarantees it.
+    ``n >= sum_i reach_i |dq_i| / ee_step`` guarantees it. Without path constraints the backend
+    interpolates and checks the states in one call (:meth:`PlanningScene.first_collision_on_segment`;
+    compiled on coal, :mod:`.collision.edge_batch`).
 
     With ``certify`` (and no path constraints, on a backend that supports it: coal), motions are
     checked by :class:`~.edge_certify.EdgeCertifier` instead: stretches proven free by clearance

@@ -6,15 +6,19 @@ update of every geometry object, coal's naive broad phase and the narrow phase (
 state on the UR10 of the benchmark cell, 4.6 of them with no pair left to the narrow phase).
 ``libarm_commander_edge_batch.so`` (``csrc/edge_batch.cpp``, built by catkin when coal's
 headers are found) does the same per state in C++: forward kinematics of the one-dof joints,
-the placement of every primitive, a bounding-sphere test per checked pair (same pair list,
-margins and coal requests as the Python check, so the same answers) and coal's narrow phase on
-the pairs it cannot rule out.
+the placement of every primitive, then per checked pair (the same pairs, margins and coal
+requests as the Python check, so the same answers) cheap proofs that the pair is farther apart
+than its margin (bounding spheres, oriented bounding boxes with the separating axis test, the
+distance of two cylinders' axis segments) and coal's narrow phase, warm-started from the pair's
+last separating direction, on the pairs they leave: about 2.3 of 207 per path state there,
+3.5 us per state in all (bench/planning.py). :meth:`EdgeBatch.first_collision_on_segment`
+also interpolates the motion's states in C++ (the values numpy gives).
 
 Used when the library is found (``ARM_COMMANDER_EDGE_BATCH_LIB`` names it, else the
 ``LD_LIBRARY_PATH`` directories, where catkin's devel/lib is) and the model qualifies: one-dof
 revolute / prismatic joints and primitive geometry only (boxes, cylinders, spheres, capsules,
-half spaces; a mesh robot such as the Panda keeps the Python path). ``ARM_COMMANDER_EDGE_BATCH=0``
-turns it off.
+half spaces; a mesh robot such as the Panda, or a mesh in the scene, keeps the Python path).
+``ARM_COMMANDER_EDGE_BATCH=0`` turns it off. Calls hold the GIL, as the Pinocchio calls do.
 """
 from __future__ import annotations
 
