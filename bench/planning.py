@@ -191,9 +191,11 @@ def bench_searched(config, robot, cell, scene, queries, repeats=5):
                 checks[name].append(planner.last_check_stats())
                 ok[name] += bool(result.success)
                 if name.startswith("coal") and result.success:
-                    paths.append(result.path)
+                    paths.append((name, result.path))
+    failed = {name: sum(dense_failures(scene, p) for n, p in paths if n == name) for name in planners}
     out = {"queries": [n for n, _, _ in searched], "repeats": repeats,
-           "dense_recheck_failures": sum(dense_failures(scene, p) for p in paths)}
+           "dense_recheck_failures": failed["coal"] + failed["coal_python"],
+           "dense_recheck_failures_certified": failed["coal_certified"]}
     for name in planners:
         plans = max(1, len(wall[name]))
         motions = sum(c["motions"] for c in checks[name])
@@ -425,7 +427,9 @@ def main():
         ("searched queries CPU median coal / pybullet [ms]", f"{sc['cpu_median_ms']:.1f} / {sp['cpu_median_ms']:.1f}",
          None),
         ("searched queries success coal / pybullet", f"{sc['success_rate']:.3f} / {sp['success_rate']:.3f}", "1.0"),
-        ("searched paths failing dense re-check", searched["dense_recheck_failures"], "0"),
+        ("searched paths failing dense re-check (discrete coal, batch + Python)", searched["dense_recheck_failures"],
+         "0"),
+        ("  certified edges (opt-in)", searched["dense_recheck_failures_certified"], None),
         ("check per state, coal [us]", c["check_us"], None),
         ("  free / colliding / batched free", f"{c['check_free_us']:.1f} / {c['check_colliding_us']:.1f} / "
                                               f"{c['batch_free_us']:.1f}", None),

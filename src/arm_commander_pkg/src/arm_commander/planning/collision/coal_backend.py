@@ -372,6 +372,9 @@ class CoalBackend(CollisionBackend):
             return False
         if self.edge_batch is not None:
             return self.edge_batch.first_collision(q) >= 0
+        return self._broadphase_collision(q)
+
+    def _broadphase_collision(self, q: np.ndarray) -> bool:
         if self._broadphase is not None:
             return bool(self._pin.computeCollisions(self.robot.model, self._data, self._broadphase, q, True))
         return bool(self._pin.computeCollisions(self.robot.model, self._data, self._gm, self._gd, q, True))
@@ -399,8 +402,11 @@ class CoalBackend(CollisionBackend):
         return super().first_collision_on_segment(a, b, n)
 
     def colliding_pairs(self, q: np.ndarray) -> list[Tuple[str, str]]:
-        if not self._pairs or not self.in_collision(q):
-            return []  # the broad-phase answer is 50x cheaper than reading every pair's result
+        # The broad-phase answer is 50x cheaper than reading every pair's result. Not the batch
+        # check's: this named check (is_state_valid, the benchmark's dense re-check) stays
+        # independent of it.
+        if not self._pairs or not self._broadphase_collision(q):
+            return []
         self._pin.computeCollisions(self.robot.model, self._data, self._gm, self._gd, q, False)
         found: dict[Tuple[str, str], None] = {}
         for k, result in enumerate(self._gd.collisionResults):
