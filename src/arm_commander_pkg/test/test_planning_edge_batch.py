@@ -13,6 +13,7 @@ import pytest
 
 from arm_commander.planning.collision.edge_batch import EdgeBatch, library_path
 from arm_commander.planning.constraints import ConstraintChecker
+from arm_commander.planning.errors import InvalidInputError
 from arm_commander.planning.planner import JointGoal, MotionPlanner, PlannerOptions, StateChecker
 from test_planning_planner import Q_OVER_TANK
 
@@ -138,8 +139,8 @@ def test_a_mesh_in_the_world_falls_back_to_the_python_check(scene, robot):
 
 def test_bad_batch_input_names_the_shapes(scene):
     batch = scene.backend.edge_batch
-    with pytest.raises(ValueError, match="6"):
+    with pytest.raises(InvalidInputError, match="6"):
         batch.first_collision(np.zeros(5))
-    with pytest.raises(ValueError, match="states"):
+    with pytest.raises(InvalidInputError, match="states"):
         batch.first_collision_on_segment(np.zeros(6), np.zeros(6), 0)
     assert isinstance(batch, EdgeBatch)

@@ -29,6 +29,8 @@ from typing import Optional, Sequence, Tuple
 
 import numpy as np
 
+from arm_commander.planning.errors import InvalidInputError
+
 __all__ = ["EdgeBatch", "library_path", "LIBRARY"]
 
 #: File name of the compiled library (catkin puts it in devel/lib).
@@ -174,7 +176,7 @@ class EdgeBatch:
         or -1."""
         states = np.ascontiguousarray(states, dtype=float)
         if states.size % self.nq:
-            raise ValueError(f"states: {states.shape} is not a sequence of {self.nq}-vectors")
+            raise InvalidInputError(f"states: {states.shape} is not a sequence of {self.nq}-vectors")
         return int(self._lib.eb_first_collision(self._handle, states.ctypes.data, states.size // self.nq))
 
     def first_collision_on_segment(self, a: np.ndarray, b: np.ndarray, n: int) -> int:
@@ -183,7 +185,8 @@ class EdgeBatch:
         a = np.ascontiguousarray(a, dtype=float)
         b = np.ascontiguousarray(b, dtype=float)
         if a.size != self.nq or b.size != self.nq or n < 1:
-            raise ValueError(f"segment: ends of {a.size} and {b.size} values and {n} states; want {self.nq}, >= 1")
+            raise InvalidInputError(f"segment: ends of {a.size} and {b.size} values and {n} states; "
+                                    f"want {self.nq} values and >= 1 state")
         return int(self._lib.eb_first_collision_on_segment(self._handle, a.ctypes.data, b.ctypes.data, int(n)))
 
     @property
