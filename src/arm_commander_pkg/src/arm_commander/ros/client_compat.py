@@ -63,6 +63,16 @@ def core_for_robot(cls, robot_name: str, *, robot_config_dirs: Optional[Sequence
     return core
 
 
+def core_plans_ahead(core) -> bool:
+    """RosCore.plans_ahead: from the commander node's params (read once), ``plan_ahead`` not false
+    and no ``shared_workspace`` (which refuses plan-only goals)."""
+    known = getattr(core, "_plans_ahead", None)
+    if known is None:
+        known = core._plans_ahead = bool(rospy.get_param(core.ns + "/plan_ahead", True)) and \
+            not rospy.get_param(core.ns + "/shared_workspace", "")
+    return known
+
+
 def invoke_service(name: str, service_class: Any, fields: Dict[str, Any], timeout: float) -> Any:
     """The response of service ``name`` called with ``fields`` (waiting for the service and its
     answer within ``timeout`` wall s in all); CommanderNodeError naming the service otherwise."""

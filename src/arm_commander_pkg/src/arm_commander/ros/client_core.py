@@ -124,7 +124,6 @@ class RosCore(client_end_effector.EndEffectorClient, TrackingCore, CommanderCore
         self._closed = False
         self._moves = itertools.count(1)
         self._proxies: Dict[str, rospy.ServiceProxy] = {}
-        self._plans_ahead: Optional[bool] = None
 
         deadline = time.monotonic() + connect_timeout
         try:
@@ -462,13 +461,7 @@ class RosCore(client_end_effector.EndEffectorClient, TrackingCore, CommanderCore
             request = dataclasses.replace(request, link=self._ee)
         return self.motion.start(rid, request, MoveRequest, goal_from_request)
 
-    def plans_ahead(self) -> bool:
-        """From the commander node's params (read once): ``plan_ahead`` not false and no
-        ``shared_workspace`` (which refuses plan-only goals)."""
-        if self._plans_ahead is None:
-            self._plans_ahead = bool(rospy.get_param(self.ns + "/plan_ahead", True)) and \
-                not rospy.get_param(self.ns + "/shared_workspace", "")
-        return self._plans_ahead
+    plans_ahead = client_compat.core_plans_ahead
 
     def plan_ahead(self, request: MoveRequest, start_state=None) -> MoveHandle:
         rid = f"{self.core_id}-plan{next(self._moves)}"
