@@ -18,7 +18,8 @@ real_time_factor: 1.0       # 1 = wall clock; > 1 faster than real time; <= 0 as
 publish_clock: true         # publish /clock when /use_sim_time is true (one driver per master!)
 physics_rate: 500.0         # fixed physics step 1/500 s
 joint_state_rate: 125.0     # like the CB-series controller; must divide physics_rate
-clock_rate: 500.0           # /clock messages per sim second
+clock_rate: 500.0           # /clock messages per sim second (up to clock_max_wall_rate / clock_rate x real time)
+clock_max_wall_rate: 1000.0 # faster: /clock at most this often per wall s, and before every joint state; 0 = no bound
 feedback_rate: 25.0         # trajectory action feedback
 status_rate: 2.0            # sim/robot_status (deprecated) is also re-published on every change
 gravity: [0.0, 0.0, -9.81]

@@ -39,6 +39,7 @@
   <arg name="respawn" default="true" doc="restart a dead node (robot_state_publisher; the driver: see respawn_driver)"/>
   <arg name="respawn_driver" default="$(arg respawn)" doc="restart a dead sim driver: a new sim world, arm at its initial positions, clock from 0"/>
   <arg name="respawn_delay" default="2.0" doc="wall s between a node's death and its restart"/>
+  <arg name="driver_launch_prefix" default="" doc="roslaunch launch-prefix of the sim driver (e.g. 'python3 -m cProfile -o /tmp/sim_driver.prof' or 'py-spy record -o /tmp/sim_driver.svg --')"/>
 
   <param name="launch_checks/state_publisher" command="$(find arm_commander_pkg)/nodes/launch_check choice state_publisher $(arg state_publisher) state_publisher robot_state_publisher"/>
   <param name="/use_sim_time" value="$(arg use_sim_time)"/>
@@ -47,7 +48,7 @@
     <param name="robot_description" textfile="$(arg urdf_file)"/>
 
     <node name="sim_driver" pkg="arm_commander_pkg" type="sim_driver" output="screen"
-          respawn="$(arg respawn_driver)" respawn_delay="$(arg respawn_delay)">
+          respawn="$(arg respawn_driver)" respawn_delay="$(arg respawn_delay)" launch-prefix="$(arg driver_launch_prefix)">
       <rosparam command="load" file="$(arg driver_config)"/>
       <!-- launch arguments override the config file -->
       <param name="gui" value="$(arg gui)"/>

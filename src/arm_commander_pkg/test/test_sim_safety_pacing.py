@@ -1,7 +1,7 @@
-"""The safety latch's rules, and the pacing of sim time against a (fake) wall clock."""
+"""The safety latch's rules, the pacing of sim time against a (fake) wall clock, and the /clock bound."""
 import pytest
 
-from arm_commander.sim.pacing import MAX_LAG, Pacer
+from arm_commander.sim.pacing import MAX_LAG, ClockGate, Pacer
 from arm_commander.sim.safety import SafetyMode, SafetyState
 
 
@@ -71,3 +71,25 @@ def test_unlimited_pacer_never_sleeps():
     for k in range(10):
         pacer.wait_until(k)
     assert clock.slept == []
+
+
+def test_clock_gate_bounds_the_wall_rate_but_keeps_every_must_step():
+    clock = FakeClock()
+    gate = ClockGate(1000.0, clock)         # at most one a wall ms, besides the joint-state steps
+    published = []
+    for step in range(1, 41):               # 40 steps 0.25 wall ms apart (a fast sim)
+        clock.now += 0.00025
+        if gate.admit(must=step % 4 == 0):
+            published.append(step)
+    assert published[0] == 1
+    assert all(s in published for s in range(4, 41, 4))       # every joint-state step
+    assert set(published) == set(range(4, 41, 4)) | {1}        # nothing else within 1 ms of the last
+    slow = ClockGate(1000.0, clock)         # 2 wall ms a step (real time): every step publishes
+    for _ in range(10):
+        clock.now += 0.002
+        assert slow.admit(must=False)
+
+
+def test_clock_gate_without_a_bound_admits_every_step():
+    gate = ClockGate(0.0, FakeClock())       # the clock never moves: still every step
+    assert all(gate.admit(must=False) for _ in range(100))

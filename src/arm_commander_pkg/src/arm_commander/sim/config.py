@@ -187,6 +187,7 @@ class SimDriverConfig:
     physics_rate: float = spec(500.0, positive=True)
     joint_state_rate: float = spec(125.0, positive=True)
     clock_rate: float = spec(500.0, positive=True)
+    clock_max_wall_rate: float = spec(1000.0, non_negative=True)  # /clock per wall s when fast; 0: no bound
     feedback_rate: float = spec(25.0, positive=True)
     status_rate: float = spec(2.0, positive=True)
     gravity: Tuple[float, float, float] = (0.0, 0.0, -9.81)

@@ -111,7 +111,7 @@ class ContactMonitor:
         w = self.world
         robot = w.robot
         deepest: Dict[FrozenSet[str], Contact] = {}
-        for point in w.client.getContactPoints(bodyA=robot):
+        for point in w.contact_points(bodyA=robot):
             body_a, body_b, link_a, link_b, distance = point[1], point[2], point[3], point[4], point[8]
             if distance > self.contact_distance:
                 continue

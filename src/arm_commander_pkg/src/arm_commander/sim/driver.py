@@ -48,7 +48,7 @@ from arm_commander.sim.joint_limits import JointLimits, limits_from_urdf
 from arm_commander.sim.listener import CapturedImage, DriverListener, DriverStatus, Feedback
 from arm_commander.sim.lockstep import VelocityLockstep
 from arm_commander.sim.motion import GoalSpec, GoalStatus, MotionController, MotionMode, Outcome
-from arm_commander.sim.pacing import Pacer
+from arm_commander.sim.pacing import ClockGate, Pacer
 from arm_commander.sim.prepared import PreparedTrajectory, prepare_trajectory
 from arm_commander.sim.range_finder import RangeFinder
 from arm_commander.sim.robot_modes import RobotMode, RobotModes, URSafetyMode
@@ -155,6 +155,7 @@ class SimDriver(SimOnlyBodies, CameraCaptures, URController):
         self._requests: "queue.SimpleQueue[Callable[[], None]]" = queue.SimpleQueue()
         self._joint_state_steps = config.steps_per(config.joint_state_rate)
         self._clock_steps = config.steps_per(config.clock_rate)
+        self._clock_gate = ClockGate(config.clock_max_wall_rate)
         self._feedback_steps = config.steps_per(config.feedback_rate)
         self._range_steps = max(1, int(round(config.physics_rate / config.range_finder.rate)))
         self._status_steps = max(1, int(round(config.physics_rate / config.status_rate)))
@@ -443,9 +444,10 @@ class SimDriver(SimOnlyBodies, CameraCaptures, URController):
 
     def _publish_due(self, m: JointMeasurement) -> None:
         steps, listener = self.steps, self.listener
-        if steps % self._clock_steps == 0:
+        joint_state_due = steps % self._joint_state_steps == 0
+        if steps % self._clock_steps == 0 and self._clock_gate.admit(must=joint_state_due):
             listener.on_clock(self.time)
-        if steps % self._joint_state_steps == 0:
+        if joint_state_due:
             listener.on_joint_state(self.time, self.limits.names, m)
         if self.range_finder is not None and steps % self._range_steps == 0:
             listener.on_range(self.time, self.range_finder.measure())

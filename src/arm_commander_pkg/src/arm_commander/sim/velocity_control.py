@@ -10,7 +10,7 @@ JointGroupVelocityController keeps the last command).
 from __future__ import annotations
 
 import math
-from typing import Sequence, Tuple
+from typing import Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -32,6 +32,8 @@ class VelocityIntegrator:
         self.v = np.zeros(n)
         self.target = np.zeros(n)
         self.command_time = -math.inf
+        self._moving_of: Optional[np.ndarray] = None   # the v that `_moving` was computed of
+        self._moving = False
 
     def start(self, q, v) -> None:
         """Take over from the measured state with a zero command (as the controller's starting())."""
@@ -75,5 +77,8 @@ class VelocityIntegrator:
     @property
     def moving(self) -> bool:
         """Any joint with a non-zero reference velocity."""
-        return bool(np.any(np.abs(self.v) > 1e-9))
+        v = self.v    # asked every step (the status); v is only ever replaced, never changed in place
+        if v is not self._moving_of:
+            self._moving_of, self._moving = v, bool(np.abs(v).max(initial=0.0) > 1e-9)
+        return self._moving
 

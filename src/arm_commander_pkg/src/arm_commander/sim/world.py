@@ -10,6 +10,8 @@ through the cell's objects).
 """
 from __future__ import annotations
 
+import functools
+import math
 import os
 import re
 import tempfile
@@ -100,6 +102,7 @@ class SimWorld:
         self.owns_client = client is None
         self.client = open_client(physics_dt, gravity, gui) if client is None else client
         self.client_id = self.client._client
+        self._bind_hot_calls()
         self.physics_dt = float(physics_dt)
         c = self.client
         text = resolve_package_uris(resolve_relative_paths(urdf_text, urdf_dir), package_resolver)
@@ -184,21 +187,36 @@ class SimWorld:
         for j, q in zip(self.joints, positions, strict=False):
             self.client.resetJointState(self.robot, j, float(q), 0.0)
 
+    def _bind_hot_calls(self) -> None:
+        """The calls of every step bound to this client once: BulletClient looks each attribute
+        up again (getattr, inspect, functools.partial) on every access, a fifth of the loop's
+        Python time otherwise."""
+        cid = self.client_id
+        self._set_motors = functools.partial(pybullet.setJointMotorControlArray, physicsClientId=cid)
+        self._step_physics = functools.partial(pybullet.stepSimulation, physicsClientId=cid)
+        self._joint_states = functools.partial(pybullet.getJointStates, physicsClientId=cid)
+        self.contact_points = functools.partial(pybullet.getContactPoints, physicsClientId=cid)
+        self._gains: Tuple[float, float, List[float], List[float]] = (math.nan, math.nan, [], [])
+
     def command(self, positions, velocities, position_gain: float, velocity_gain: float) -> None:
         """Set the joint motors' targets for the next step (see the module docstring)."""
-        n = len(self.joints)
-        self.client.setJointMotorControlArray(
-            self.robot, self.joints, self.client.POSITION_CONTROL,
-            targetPositions=[float(x) for x in positions], targetVelocities=[float(x) for x in velocities],
-            positionGains=[position_gain] * n, velocityGains=[velocity_gain] * n, forces=self.max_forces)
+        gains = self._gains
+        if gains[0] != position_gain or gains[1] != velocity_gain:
+            n = len(self.joints)
+            gains = self._gains = (position_gain, velocity_gain, [position_gain] * n, [velocity_gain] * n)
+        self._set_motors(
+            self.robot, self.joints, pybullet.POSITION_CONTROL,
+            targetPositions=np.asarray(positions, float).tolist(),
+            targetVelocities=np.asarray(velocities, float).tolist(),
+            positionGains=gains[2], velocityGains=gains[3], forces=self.max_forces)
 
     def step(self) -> None:
         """Advance the physics by one fixed step."""
-        self.client.stepSimulation()
+        self._step_physics()
 
     def measure(self) -> JointMeasurement:
         """Joint positions, velocities and applied motor torques after the last step."""
-        states = self.client.getJointStates(self.robot, self.joints)
+        states = self._joint_states(self.robot, self.joints)
         return JointMeasurement(np.array([s[0] for s in states]), np.array([s[1] for s in states]),
                                 np.array([s[3] for s in states]))
 

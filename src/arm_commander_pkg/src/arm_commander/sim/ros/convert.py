@@ -39,9 +39,15 @@ def goal_from_msg(goal, stamp_to_sim: StampToSim) -> TrajectoryGoal:
 
 def joint_state_msg(stamp: rospy.Time, names: Sequence[str], m: JointMeasurement) -> JointState:
     """sensor_msgs/JointState with measured positions, velocities and efforts."""
-    msg = JointState()
+    return fill_joint_state(JointState(), stamp, names, m)
+
+
+def fill_joint_state(msg: JointState, stamp: rospy.Time, names: Sequence[str], m: JointMeasurement) -> JointState:
+    """`msg` (a JointState, reused by the driver node) set to the measurement; returned. The
+    names list is replaced only when they differ (they never do in the driver)."""
     msg.header.stamp = stamp
-    msg.name = list(names)
+    if len(msg.name) != len(names) or tuple(msg.name) != tuple(names):
+        msg.name = list(names)
     msg.position = m.position.tolist()
     msg.velocity = m.velocity.tolist()
     msg.effort = m.effort.tolist()

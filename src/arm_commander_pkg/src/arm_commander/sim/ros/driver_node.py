@@ -30,7 +30,11 @@ SimDriver and its loaded sim plug-ins once the node is up, in this process (e.g.
 speed service); what it returns is kept, and its ``shutdown()`` (if any) called at the end.
 
 ROS callbacks only queue requests for the simulation thread; the services that need an answer
-(reset, capture) wait for it with a wall-clock timeout.
+(reset, capture) wait for it with a wall-clock timeout. The simulation thread's output (joint
+states, /clock, feedback, results, status) is published from an output thread, in the order the
+loop makes it (`output_thread.py`): the socket writes overlap the next physics steps. With sim
+time, /clock goes out at most ``clock_max_wall_rate`` times a wall second and before every joint
+state (`arm_commander.sim.pacing.ClockGate`); up to 2x real time that is every physics step.
 """
 from __future__ import annotations
 
@@ -64,6 +68,7 @@ from arm_commander.sim.ros import convert
 from arm_commander.sim.ros.controller_manager import ControllerManagerServer
 from arm_commander.sim.ros.fixed_camera_publisher import FixedCameraPublisher
 from arm_commander.sim.ros.hardware_interface import HardwareInterfaceServer
+from arm_commander.sim.ros.output_thread import OutputThread
 from arm_commander.sim.trajectory import ErrorCode, TrajectoryRejected
 from arm_commander.sim.validation import MAX_TRAJECTORY_POINTS
 from arm_commander.validation.checks import short_text
@@ -83,11 +88,14 @@ def _invalid_goal_result(reason: str):
 class SimDriverNode(DriverListener):
     """Publishers, subscribers, services and the action server around one SimDriver."""
 
-    def __init__(self, hosted: Optional[SimDriverConfig] = None, publish_clock: bool = True):
+    def __init__(self, hosted: Optional[SimDriverConfig] = None, publish_clock: bool = True,
+                 output: Optional[OutputThread] = None):
         """Alone (`hosted` None): read the private parameters and build the driver. Hosted (one
         robot of a shared world, `multi_driver_node.py`): `hosted` is the robot's config (topic
         names already in its namespace); `attach(driver)` once the world is built. Only one
-        robot of a world publishes /clock (`publish_clock`)."""
+        robot of a world publishes /clock (`publish_clock`). The driver's output is published
+        from `output`'s thread (`output_thread.py`; alone: one of its own); give the driver
+        `self.driver_listener`."""
         if hosted is None:
             params = rospy.get_param("~", {})
             hosted = SimDriverConfig.from_mapping(params, f"{rospy.get_name()} private parameters")
@@ -104,11 +112,13 @@ class SimDriverNode(DriverListener):
         self._goal_queue: "queue.SimpleQueue[Tuple[actionlib.ServerGoalHandle, Any]]" = queue.SimpleQueue()
         self._preparing: Set[str] = set()
         self._cancelled: Set[str] = set()
+        self.output = output if output is not None else OutputThread()
+        self.driver_listener = self.output.listener(self)
         if alone:
             urdf = self._robot_description(config.robot_description_param)
             cell = resolve_cell(config.cell_config, config.cell_arg)
-            self.attach(SimDriver(config, urdf, self, cell=cell, package_resolver=rospkg.RosPack().get_path,
-                                  urdf_dir=config.urdf_dir or None))
+            self.attach(SimDriver(config, urdf, self.driver_listener, cell=cell,
+                                  package_resolver=rospkg.RosPack().get_path, urdf_dir=config.urdf_dir or None))
 
     def attach(self, driver: SimDriver) -> None:
         """Serve `driver`'s ROS interfaces (the names of ``config.topics``)."""
@@ -117,13 +127,21 @@ class SimDriverNode(DriverListener):
         self.driver = driver
 
         t = config.topics
-        self.hardware = HardwareInterfaceServer(self.driver, t)
+        # The publishers of the simulation thread's 125 Hz outputs write synchronously with sim
+        # time: a queued publisher hands each message to a writer thread per subscriber and
+        # yields the GIL after each (time.sleep(0) in rospy), which costs more than the physics
+        # step when the sim runs fast. A subscriber that stops reading would block the loop once
+        # its socket buffer is full, as it would on /clock (which every sim-time node reads).
+        hot_queue = None if self.use_sim_time else 20
+        self.hardware = HardwareInterfaceServer(self.driver, t, speed_queue_size=hot_queue)
         self.controller_manager = ControllerManagerServer(self.driver, t)
-        self.joint_pub = rospy.Publisher(t.joint_states, JointState, queue_size=20)
-        # /clock goes out every physics step: a queued publisher wakes a writer thread per message
-        # and the GIL hand-offs cost more than the physics (real-time factor 3 instead of 9 when
-        # unlimited). Clock subscribers only read 8 bytes; the socket buffer absorbs a slow one.
+        self.joint_pub = rospy.Publisher(t.joint_states, JointState, queue_size=hot_queue)
+        self._joint_msg = JointState()
+        self._joint_msg.name = list(config.joints.names)
+        # /clock goes out synchronously, at most clock_max_wall_rate a wall second and before
+        # every joint state (`arm_commander.sim.pacing.ClockGate`): one message object reused.
         self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=None) if self.publish_clock else None
+        self._clock_msg = Clock()
         self.range_pub = rospy.Publisher(t.range, Range, queue_size=5)
         # latched: a viewer started later (RViz) still shows the last captured image
         self.image_pub = rospy.Publisher(t.image, Image, queue_size=2, latch=True)
@@ -185,6 +203,7 @@ class SimDriverNode(DriverListener):
         try:
             self.driver.run(rospy.is_shutdown)
         finally:
+            self.output.stop()
             for plugin in self.ros_plugins:
                 getattr(plugin, "shutdown", lambda: None)()
             self.driver.close()
@@ -379,11 +398,14 @@ class SimDriverNode(DriverListener):
                                                          msgs.FollowJointTrajectoryFeedback))
 
     def on_joint_state(self, time, names, measurement) -> None:
-        self.joint_pub.publish(convert.joint_state_msg(self._stamp(time), names, measurement))
+        if self.joint_pub.get_num_connections():   # rospy serialises at publish: the message is reused
+            msg = convert.fill_joint_state(self._joint_msg, self._stamp(time), names, measurement)
+            self.joint_pub.publish(msg)
 
     def on_clock(self, time: float) -> None:
-        if self.clock_pub is not None:
-            self.clock_pub.publish(Clock(clock=rospy.Time.from_sec(time)))
+        if self.clock_pub is not None and self.clock_pub.get_num_connections():
+            self._clock_msg.clock = rospy.Time.from_sec(time)
+            self.clock_pub.publish(self._clock_msg)
 
     def on_range(self, time: float, distance: float) -> None:
         rf = self.config.range_finder

@@ -14,6 +14,8 @@ Every service answers from the driver's state lock; none waits for the simulatio
 """
 from __future__ import annotations
 
+from typing import Optional
+
 import rospy
 from std_msgs.msg import Bool, Float64
 from std_srvs.srv import Trigger, TriggerResponse
@@ -54,13 +56,16 @@ def io_states_msg(io: IOSnapshot) -> IOStates:
 class HardwareInterfaceServer:
     """Publishers and services of ur_hardware_interface and its dashboard client."""
 
-    def __init__(self, driver: SimDriver, topics: TopicsConfig):
+    def __init__(self, driver: SimDriver, topics: TopicsConfig, speed_queue_size: Optional[int] = 20):
+        """`speed_queue_size`: of speed_scaling_factor, published at 125 Hz of sim time from the
+        simulation thread (None: synchronous, see `SimDriverNode.attach`)."""
         self.driver = driver
+        self._speed_msg = Float64()
         hw, dash = topics.hardware_interface, topics.dashboard
         self.robot_mode_pub = rospy.Publisher(_join(hw, "robot_mode"), RobotMode, queue_size=5, latch=True)
         self.safety_mode_pub = rospy.Publisher(_join(hw, "safety_mode"), SafetyMode, queue_size=5, latch=True)
         self.program_pub = rospy.Publisher(_join(hw, "robot_program_running"), Bool, queue_size=5, latch=True)
-        self.speed_pub = rospy.Publisher(topics.speed_scaling, Float64, queue_size=20)
+        self.speed_pub = rospy.Publisher(topics.speed_scaling, Float64, queue_size=speed_queue_size)
         self.io_pub = rospy.Publisher(_join(hw, "io_states"), IOStates, queue_size=5)
         rospy.Service(_join(hw, "set_speed_slider"), SetSpeedSliderFraction, self._on_slider)
         rospy.Service(_join(hw, "set_io"), SetIO, self._on_set_io)
@@ -128,7 +133,9 @@ class HardwareInterfaceServer:
         self.program_pub.publish(Bool(data=m.program_running))
 
     def publish_speed_scaling(self, factor: float) -> None:
-        self.speed_pub.publish(Float64(data=factor))
+        if self.speed_pub.get_num_connections():   # serialised at once: one message object reused
+            self._speed_msg.data = factor
+            self.speed_pub.publish(self._speed_msg)
 
     def publish_io(self, io: IOSnapshot) -> None:
         self.io_pub.publish(io_states_msg(io))

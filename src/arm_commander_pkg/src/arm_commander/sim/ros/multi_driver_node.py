@@ -31,6 +31,7 @@ from arm_commander.cell import resolve_cell
 from arm_commander.sim.config import ConfigError, SimDriverConfig, TopicsConfig
 from arm_commander.sim.multi import MultiRobotSim, RobotSpec, prefix_driver_config, urdf_link_names
 from arm_commander.sim.ros.driver_node import SimDriverNode
+from arm_commander.sim.ros.output_thread import OutputThread
 from arm_commander.validation.checks import check_name, finite_float, short_repr
 from arm_commander.validation.config_loader import read_yaml_file
 
@@ -129,12 +130,14 @@ class MultiSimDriverNode:
         world = SimDriverConfig.from_mapping(params, source)
         cell = resolve_cell(world.cell_config, world.cell_arg)
         specs, self.nodes = [], {}
+        self.output = OutputThread()   # one output thread for the world: the robots' output in step order
         for i, entry in enumerate(entries):
             config = robot_config(entry, params, i == 0, f"{source}: robots[{i}]")
             urdf = SimDriverNode._robot_description(entry.robot_description)
             config = prefix_driver_config(config, entry.prefix, urdf_link_names(urdf))
-            node = self.nodes[entry.name] = SimDriverNode(hosted=config, publish_clock=i == 0)
-            specs.append(RobotSpec(entry.name, config, urdf, config.urdf_dir or None, node, prefix=entry.prefix,
+            node = self.nodes[entry.name] = SimDriverNode(hosted=config, publish_clock=i == 0, output=self.output)
+            specs.append(RobotSpec(entry.name, config, urdf, config.urdf_dir or None, node.driver_listener,
+                                   prefix=entry.prefix,
                                    package_resolver=rospkg.RosPack().get_path))
         self.sim = MultiRobotSim(specs, cell=cell, real_time_factor=world.real_time_factor)
         for name, node in self.nodes.items():
@@ -147,6 +150,7 @@ class MultiSimDriverNode:
         try:
             self.sim.run(rospy.is_shutdown)
         finally:
+            self.output.stop()
             for node in self.nodes.values():
                 for plugin in node.ros_plugins:
                     getattr(plugin, "shutdown", lambda: None)()

@@ -1,0 +1,84 @@
+"""OutputThread: the driver's output runs in another thread, in order, with a bounded backlog."""
+import threading
+
+import pytest
+
+from arm_commander.sim.listener import DriverListener
+from arm_commander.sim.ros.output_thread import OutputThread
+
+
+class Recording(DriverListener):
+    def __init__(self, gate=None):
+        self.calls = []
+        self.threads = set()
+        self.gate = gate
+
+    def on_clock(self, time):
+        if self.gate is not None:
+            assert self.gate.wait(30.0)
+        self.threads.add(threading.get_ident())
+        self.calls.append(("clock", time))
+
+    def on_joint_state(self, time, names, measurement):
+        self.calls.append(("joint_state", time, names, measurement))
+
+    def on_log(self, level, message):
+        raise RuntimeError("a failing handler")
+
+
+def test_calls_run_in_the_output_thread_in_the_order_made():
+    output = OutputThread()
+    target = Recording()
+    listener = output.listener(target)
+    expected = []
+    for k in range(500):
+        listener.on_clock(k * 0.002)
+        expected.append(("clock", k * 0.002))
+        if k % 4 == 0:
+            listener.on_log("info", "fails, and the output goes on")
+            listener.on_joint_state(k * 0.002, ("a",), k)
+            expected.append(("joint_state", k * 0.002, ("a",), k))
+    assert output.flush(30.0)
+    output.stop()
+    assert target.calls == expected
+    assert target.threads and threading.get_ident() not in target.threads
+
+
+def test_two_drivers_share_one_thread_in_step_order():
+    output = OutputThread()
+    first, second = Recording(), Recording()
+    a, b = output.listener(first), output.listener(second)
+    for k in range(50):
+        a.on_clock(k)
+        b.on_clock(k)
+    assert output.flush(30.0)
+    output.stop()
+    assert [c[1] for c in first.calls] == list(range(50)) == [c[1] for c in second.calls]
+
+
+def test_the_loop_waits_when_the_backlog_is_full():
+    gate = threading.Event()
+    output = OutputThread(max_pending=5)
+    target = Recording(gate)
+    listener = output.listener(target)
+    done = threading.Event()
+
+    def loop():
+        for k in range(20):
+            listener.on_clock(k)
+        done.set()
+
+    thread = threading.Thread(target=loop, daemon=True)
+    thread.start()
+    assert not done.wait(0.5)            # blocked: the handler is held and the queue is full
+    assert output.pending <= 5
+    gate.set()
+    assert done.wait(30.0)
+    assert output.flush(30.0)
+    output.stop()
+    assert [c[1] for c in target.calls] == list(range(20))   # nothing dropped
+
+
+def test_max_pending_must_be_positive():
+    with pytest.raises(ValueError, match="max_pending must be >= 1, got 0"):
+        OutputThread(max_pending=0)
