@@ -14,8 +14,12 @@ ARGS = ["--core", "ros", "--robot", "ur10", "--velocity-scaling", "0.5", "--read
 
 
 def test_every_arm_commander_example_on_the_ros_core():
+    import rospy
+
     from arm_commander_examples.run_all import main
-    assert main(ARGS) == 0
+
+    only = str(rospy.get_param("~only", "") or "").split()   # examples_ros.test's arg "only"
+    assert main(ARGS + (["--only", *only] if only else [])) == 0
 
 
 def test_every_task_trees_example_on_the_ros_core():

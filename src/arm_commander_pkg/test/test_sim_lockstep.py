@@ -92,3 +92,32 @@ def test_without_the_lockstep_the_sim_never_waits(running_driver):
     commanded = d.velocity.command_time
     assert wait_for(lambda: d.time > commanded + 0.3)
     assert d.lockstep.waits == 0
+
+
+class HeldWallClock:
+    """A wall clock that stands still until moved on (the sim's own clock keeps running)."""
+
+    def __init__(self) -> None:
+        self.now = time.monotonic()
+
+    def __call__(self) -> float:
+        return self.now
+
+
+def test_running_free_a_command_expires_in_wall_time_too(running_driver):
+    # As fast as it can the sim runs many times real time: a stream's wall-clock latency (here
+    # the wall clock held still) must not expire a command after timeout / factor wall s.
+    d = running_driver(0.0)
+    wall = HeldWallClock()
+    d.velocity._wall_clock = wall
+    assert wait_for(lambda: d._claiming == d.controllers.velocity)
+    assert d.velocity.free_running
+    assert d.velocity_command([0, 0, 0, 0, 0, 0.3])[0]
+    assert wait_for(lambda: np.isfinite(d.velocity.command_time))
+    commanded = d.velocity.command_time
+    assert wait_for(lambda: d.time > commanded + 5 * TIMEOUT)      # far past the timeout in sim time
+    assert not d.velocity.stale(d.time)
+    assert abs(d.measurement.velocity[5] - 0.3) < 0.05              # still moving as commanded
+    wall.now += 2 * TIMEOUT                                          # now old in wall time too
+    assert wait_for(lambda: d.velocity.stale(d.time))
+    assert wait_for(lambda: np.all(np.abs(d.measurement.velocity) < 1e-2))   # braked

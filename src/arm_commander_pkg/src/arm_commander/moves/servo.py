@@ -134,7 +134,11 @@ class ServoSession:
             self._end(S.ERROR, C.NOT_READY, f"servo: {problem}", moved=False)
             return
         self._prepared = True
-        t_start = start_sample.time
+        # The duration counts from the first joint state after prepare: the controller switch
+        # takes wall time, which at a high real-time factor is seconds of robot time (counted
+        # from before it, a 1 s servo could end before its first command).
+        after = io.joint_states.latest()
+        t_start = start_sample.time if after is None else max(start_sample.time, after.time)
         last = t_start - PERIOD
         self.handle._set_phase(MovePhase.EXECUTING)
         moved = False

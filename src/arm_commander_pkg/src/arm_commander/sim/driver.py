@@ -316,14 +316,19 @@ class SimDriver(SimOnlyBodies, CameraCaptures, URController):
         return contacts
 
     def run(self, should_stop: Callable[[], bool]) -> None:
-        """Step until should_stop() is true, paced by the real-time factor."""
+        """Step until should_stop() is true, paced by the real-time factor. Meanwhile a velocity
+        command expires in sim and wall time (`arm_commander.sim.velocity_control`)."""
         self.pacer.anchor(self.time)
-        while not should_stop():
-            if self._claiming == self.controllers.velocity and self.lockstep.wait(
-                    self.velocity, self.time, lambda: not self._requests.empty()):
-                self.pacer.anchor(self.time)    # the wait is not lag to catch up on
-            self.step()
-            self.pacer.wait_until(self.time)
+        self.velocity.free_running = True
+        try:
+            while not should_stop():
+                if self._claiming == self.controllers.velocity and self.lockstep.wait(
+                        self.velocity, self.time, lambda: not self._requests.empty()):
+                    self.pacer.anchor(self.time)    # the wait is not lag to catch up on
+                self.step()
+                self.pacer.wait_until(self.time)
+        finally:
+            self.velocity.free_running = False
 
     def run_for(self, duration: float) -> None:
         """Step (unpaced) for `duration` seconds of sim time; for tests and tools."""

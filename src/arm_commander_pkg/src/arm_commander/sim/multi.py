@@ -187,16 +187,22 @@ class MultiRobotSim:
         """Step until should_stop() is true, paced by the real-time factor (a robot streaming
         velocities with a lockstep wait holds the world, bounded, as a single driver does)."""
         self.pacer.anchor(self.time)
-        while not should_stop():
-            waited = False
+        for driver in self.drivers.values():
+            driver.velocity.free_running = True     # commands expire in sim and wall time
+        try:
+            while not should_stop():
+                waited = False
+                for driver in self.drivers.values():
+                    if driver._claiming == driver.controllers.velocity and driver.lockstep.wait(
+                            driver.velocity, driver.time, _has_requests(driver)):
+                        waited = True
+                if waited:
+                    self.pacer.anchor(self.time)    # the wait is not lag to catch up on
+                self.step()
+                self.pacer.wait_until(self.time)
+        finally:
             for driver in self.drivers.values():
-                if driver._claiming == driver.controllers.velocity and driver.lockstep.wait(
-                        driver.velocity, driver.time, _has_requests(driver)):
-                    waited = True
-            if waited:
-                self.pacer.anchor(self.time)    # the wait is not lag to catch up on
-            self.step()
-            self.pacer.wait_until(self.time)
+                driver.velocity.free_running = False
 
     def run_for(self, duration: float) -> None:
         """Step (unpaced) for `duration` seconds of sim time; for tests and tools."""

@@ -9,9 +9,18 @@ The socket writes release the GIL, so in a thread of their own they overlap the 
 Every listener call of the loop (joint states, /clock, feedback, results, status, logs) is
 queued as it is and run by the output thread in the order the loop made it, so what a client
 sees in what order does not change (a result still follows the joint states before it). The
-queue is bounded: when the output thread is `max_pending` calls behind, the loop waits for it
-(the sim slows down to what ROS carries; no message is dropped). The objects handed over are
-the loop's fresh ones each step (measurements, feedback), never reused by the loop.
+objects handed over are the loop's fresh ones each step (measurements, feedback), never reused
+by the loop.
+
+The backlog is bounded in calls (`max_pending`) and in time (`max_latency` wall s since the
+oldest queued call was made): beyond either the loop waits for the output thread, so the sim
+slows down to what ROS carries and a joint state reaches its subscribers at most about
+`max_latency` after the loop measured it (a servo loop answering it stays close to the sim).
+Nothing that counts is dropped: a joint state the loop made is always published ("lost" would
+be one made and never published; the benchmark counts gaps in the stamps). Only /clock is
+coalesced: a /clock still queued when the next one comes is replaced by it (a clock's
+subscribers need its newest time, not every tick; the /clock before a joint state is never one
+replaced, as the joint state is queued after it).
 """
 from __future__ import annotations
 
@@ -28,7 +37,8 @@ from arm_commander.sim.listener import DriverListener
 # at the interpreter's switch interval only (5 ms by default), which would let one message out
 # per interval. 0.5 ms lets the output thread keep up at real-time factors of 20 and more.
 SWITCH_INTERVAL = 0.0005
-BACKLOG_WAIT = 0.0005   # s the loop sleeps while the output thread is max_pending calls behind
+BACKLOG_WAIT = 0.0005   # s the loop sleeps while the backlog is over its bound
+MAX_LATENCY = 0.02      # wall s the oldest queued call may wait (a fifth of the velocity command timeout)
 
 
 class OutputThread:
@@ -36,11 +46,17 @@ class OutputThread:
     that queues a driver's output for `target` (one thread may serve several drivers of a world)."""
 
     def __init__(self, max_pending: int = 200, name: str = "sim-output",
-                 switch_interval: float = SWITCH_INTERVAL):
+                 switch_interval: float = SWITCH_INTERVAL, max_latency: float = MAX_LATENCY):
         if max_pending < 1:
             raise ValueError(f"max_pending must be >= 1, got {max_pending!r}")
+        if not max_latency > 0:
+            raise ValueError(f"max_latency must be > 0 s, got {max_latency!r}")
         self.max_pending = int(max_pending)
-        self._items: Deque[Tuple[Callable[..., None], tuple]] = collections.deque()
+        self.max_latency = float(max_latency)
+        # (method, args, wall time queued, is a /clock call)
+        self._items: Deque[Tuple[Callable[..., None], tuple, float, bool]] = collections.deque()
+        self.coalesced = 0      # /clock calls replaced by a newer one before they ran
+        self.waits = 0          # times the loop waited for the backlog to shrink
         self._wake = threading.Event()
         self._idle = True
         self._stopped = False
@@ -52,12 +68,49 @@ class OutputThread:
     # ------------------------------------------------------------------ loop side
 
     def put(self, method: Callable[..., None], *args: Any) -> None:
-        """Queue `method(*args)` (the loop waits while `max_pending` calls are queued)."""
+        """Queue `method(*args)` (the loop waits while the backlog is over its bound)."""
+        now = time.monotonic()
+        self._wait_for_room(now)
+        self._items.append((method, args, now, False))   # deque.append is atomic
+        self._wake_up()
+
+    def put_clock(self, method: Callable[..., None], *args: Any) -> None:
+        """Queue a /clock call: it replaces the newest queued call if that is a /clock call of
+        the same `method` not yet run (coalescing), else as `put`."""
         items = self._items
-        while len(items) >= self.max_pending and not self._stopped and self._thread.is_alive():
+        now = time.monotonic()
+        try:
+            last = items[-1]
+        except IndexError:
+            last = None
+        if last is not None and last[3] and last[0] == method:
+            try:
+                # The output thread only pops from the left: the newest entry is still there,
+                # or the deque is empty (IndexError), never another call in its place.
+                items[-1] = (method, args, last[2], True)
+                self.coalesced += 1
+                return
+            except IndexError:
+                pass
+        self._wait_for_room(now)
+        items.append((method, args, now, True))
+        self._wake_up()
+
+    def _wait_for_room(self, now: float) -> None:
+        items = self._items
+        while not self._stopped and self._thread.is_alive():
+            try:
+                oldest = items[0][2] if items else now
+            except IndexError:      # emptied meanwhile by the output thread
+                oldest = now
+            if len(items) < self.max_pending and now - oldest <= self.max_latency:
+                return
+            self.waits += 1
             self._wake.set()
             time.sleep(BACKLOG_WAIT)
-        items.append((method, args))   # deque.append is atomic
+            now = time.monotonic()
+
+    def _wake_up(self) -> None:
         if self._idle:
             self._idle = False
             self._wake.set()
@@ -92,7 +145,7 @@ class OutputThread:
         items = self._items
         while not self._stopped:
             while items:
-                method, args = items.popleft()
+                method, args, _, _ = items.popleft()
                 try:
                     method(*args)
                 except Exception:  # noqa: BLE001 - one failed publication must not end the output
@@ -111,6 +164,7 @@ class QueuedListener(DriverListener):
 
     def __init__(self, output: OutputThread, target: DriverListener):
         self._put = output.put
+        self._put_clock = output.put_clock
         self._target = target
 
     def on_goal_accepted(self, goal_id) -> None:
@@ -129,7 +183,7 @@ class QueuedListener(DriverListener):
         self._put(self._target.on_joint_state, time, names, measurement)
 
     def on_clock(self, time) -> None:
-        self._put(self._target.on_clock, time)
+        self._put_clock(self._target.on_clock, time)
 
     def on_range(self, time, distance) -> None:
         self._put(self._target.on_range, time, distance)

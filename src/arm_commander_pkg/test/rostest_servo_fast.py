@@ -1,0 +1,81 @@
+#!/usr/bin/env python3
+"""Servoing through the ROS core with the sim at a high real-time factor (run by servo_fast.test).
+
+The commander node switches the driver to its velocity controller (wall time: seconds of robot
+time at 20x) and streams velocity commands answering joint states (their latency is wall time
+too). A servo for 1 s of robot time must move the arm about as far as commanded, and a servo
+kept alive by twist updates must keep moving (a stream whose commands expired in sim time,
+or a duration counted from before the switch, left the arm where it was)."""
+import os
+import sys
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+import pytest  # noqa: E402
+
+from arm_commander.api.states import GeneralCommanderStates as S  # noqa: E402
+
+WALL = 60.0                 # s: bound of every wait (never asserted on)
+SPEED = 0.04                # m/s along z
+START = [0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0]
+
+
+@pytest.fixture(scope="module")
+def commander():
+    from arm_commander.api.general_commander import GeneralCommander
+    from arm_commander.ros.client_core import RosCore
+
+    core = RosCore("commander")
+    try:
+        gc = GeneralCommander(core, name="servo_fast")
+        gc.set_scaling(1.0, 1.0)
+        assert gc.wait_for_ready_to_move(WALL)
+        assert gc.move_to_joint_pose(START, wait=True).state is S.SUCCEEDED
+        gc.reset_state()
+        yield gc
+    finally:
+        core.shutdown()
+
+
+def test_a_timed_servo_moves_the_arm_as_far_as_commanded(commander):
+    gc = commander
+    start = gc.pose_in_frame_as_xyzrpy()
+    outcome = gc.servo_robot([0.0, 0.0, -SPEED, 0.0, 0.0, 0.0], time=1.0, wait=True)
+    assert outcome.state is S.SUCCEEDED, outcome
+    gc.reset_state()
+    here = gc.pose_in_frame_as_xyzrpy()
+    dz = here[2] - start[2]
+    # 1 s at 4 cm/s plus the ramps (up and the final brake): about -0.04 m
+    assert -1.5 * SPEED < dz < -0.7 * SPEED, (start, here)
+    assert abs(here[0] - start[0]) < 0.01 and abs(here[1] - start[1]) < 0.01, (start, here)
+
+
+def test_a_servo_kept_alive_by_updates_keeps_moving(commander):
+    gc = commander
+    twist = [0.0, 0.0, SPEED / 4, 0.0, 0.0, 0.0]
+    z_start = gc.pose_in_frame_as_xyzrpy()[2]
+    outcome = gc.servo_robot(twist, wait=False, deadman_timeout=0.5)
+    assert outcome.state is S.BUSY
+
+    def update_while(condition, wall: float) -> None:
+        deadline = time.monotonic() + wall
+        while time.monotonic() < deadline and gc.get_commander_state() is S.BUSY and condition():
+            gc.servo_update(twist)
+            time.sleep(0.05)
+
+    update_while(lambda: gc.pose_in_frame_as_xyzrpy()[2] < z_start + 0.002, WALL)   # until it moves
+    t0, z0 = gc.core.robot_time(), gc.pose_in_frame_as_xyzrpy()[2]
+    update_while(lambda: True, 0.5)          # 10 s of robot time at 20x
+    t1, z1 = gc.core.robot_time(), gc.pose_in_frame_as_xyzrpy()[2]
+    assert gc.get_commander_state() is S.BUSY, gc.get_latest_outcome()
+    assert gc.abort_move(wait=True, timeout=WALL) is True
+    gc.reset_state()
+    # From its first motion on, up at 1 cm/s of robot time (no stop between the commands)
+    assert t1 > t0 and z1 - z0 > 0.7 * SPEED / 4 * (t1 - t0), (z1 - z0, t1 - t0)
+
+
+if __name__ == "__main__":
+    from rostest_commander_runner import run_pytest_node
+
+    sys.exit(run_pytest_node(__file__, "rostest_servo_fast", sys.argv[1:]))
