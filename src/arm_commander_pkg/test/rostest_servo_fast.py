@@ -2,7 +2,7 @@
 """Servoing through the ROS core with the sim at a high real-time factor (run by servo_fast.test).
 
 The commander node switches the driver to its velocity controller (wall time: seconds of robot
-time at 20x) and streams velocity commands answering joint states (their latency is wall time
+time at 20x real time) and streams velocity commands answering joint states (their latency is wall time
 too). A servo for 1 s of robot time must move the arm about as far as commanded, and a servo
 kept alive by twist updates must keep moving (a stream whose commands expired in sim time,
 or a duration counted from before the switch, left the arm where it was)."""
@@ -66,7 +66,7 @@ def test_a_servo_kept_alive_by_updates_keeps_moving(commander):
 
     update_while(lambda: gc.pose_in_frame_as_xyzrpy()[2] < z_start + 0.002, WALL)   # until it moves
     t0, z0 = gc.core.robot_time(), gc.pose_in_frame_as_xyzrpy()[2]
-    update_while(lambda: True, 0.5)          # 10 s of robot time at 20x
+    update_while(lambda: True, 0.5)          # 0.5 wall s: seconds of robot time
     t1, z1 = gc.core.robot_time(), gc.pose_in_frame_as_xyzrpy()[2]
     assert gc.get_commander_state() is S.BUSY, gc.get_latest_outcome()
     assert gc.abort_move(wait=True, timeout=WALL) is True
