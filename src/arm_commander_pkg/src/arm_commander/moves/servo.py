@@ -134,11 +134,7 @@ class ServoSession:
             self._end(S.ERROR, C.NOT_READY, f"servo: {problem}", moved=False)
             return
         self._prepared = True
-        # The duration counts from the first joint state after prepare: the controller switch
-        # takes wall time, which at a high real-time factor is seconds of robot time (counted
-        # from before it, a 1 s servo could end before its first command).
-        after = io.joint_states.latest()
-        t_start = start_sample.time if after is None else max(start_sample.time, after.time)
+        t_start = self._start_time(start_sample)
         last = t_start - PERIOD
         self.handle._set_phase(MovePhase.EXECUTING)
         moved = False
@@ -175,6 +171,13 @@ class ServoSession:
                 moved = moved or bool(np.any(qd != 0))
         except Exception as exc:  # never leave the arm streaming without a stop
             self._brake_and_end(S.ERROR, C.INTERNAL, f"servo failed: {type(exc).__name__}: {exc}", moved)
+
+    def _start_time(self, start_sample) -> float:
+        """Robot time the session's duration counts from: the newest joint state after prepare.
+        The controller switch takes wall time, seconds of robot time at a high real-time factor
+        (counted from before it, a 1 s servo could end before its first command)."""
+        after = self.io.joint_states.latest()
+        return start_sample.time if after is None else max(start_sample.time, after.time)
 
     # -------------------------------------------------------------- hooks (a tracking session overrides them)
     def _precheck(self, sample) -> Optional[Tuple[GeneralCommanderStates, CommanderErrorCode, str]]:
