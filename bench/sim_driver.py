@@ -5,6 +5,9 @@ use_sim_time) twice:
 
 1. real_time_factor 1: the /joint_states rate in sim time (target 125 Hz within 1 %), the rate
    in wall time, messages lost (gaps longer than one period), and the real-time factor reached.
+   Lost: a joint state the driver's loop made and this subscriber never got (a gap in the
+   stamps); the driver never drops one (its output thread makes the loop wait instead), it only
+   coalesces a queued /clock, which is no loss (sim/ros/output_thread.py).
 2. real_time_factor 0 (as fast as possible, headless): the real-time factor reached (/clock
    against the wall clock) and the /joint_states rate in sim time; then the latency of the
    CaptureImage service (640x480 rgb8 round trip).

@@ -92,7 +92,7 @@ robot_controller:           # the UR controller the sim imitates
   start_program_running: true     # false: play (dashboard) before a trajectory is accepted
   speed_slider: 1.0               # 0.01 .. 1.0; trajectory time runs at slider x safety scaling
   unlock_delay: 0.0               # s after a protective stop before unlock works (real controller: 5)
-  velocity_command_timeout: 0.1   # a velocity command older than this brakes to zero; 0: never
+  velocity_command_timeout: 0.1   # a velocity command older than this (sim s, and wall s when running) brakes to zero; 0: never
   speed_scaling_rate: 125.0       # speed_scaling_factor messages per sim second
   io_rate: 10.0                   # io_states messages per sim second (and on every change)
 

@@ -126,7 +126,7 @@ class RobotControllerConfig:
     start_program_running: bool = True   # False: the External Control program must be played first
     speed_slider: float = spec(1.0, minimum=0.01, maximum=1.0)
     unlock_delay: float = spec(0.0, non_negative=True)  # the real controller refuses an unlock for 5 s
-    velocity_command_timeout: float = spec(0.1, non_negative=True)  # stale velocity command brakes; 0: never
+    velocity_command_timeout: float = spec(0.1, non_negative=True)  # stale (sim s; running: and wall s) brakes
     # > 0: the sim waits up to this many wall s for a servo loop lagging in sim time (sim/lockstep.py); 0: never
     velocity_lockstep_wait: float = spec(0.0, non_negative=True)
     speed_scaling_rate: float = spec(125.0, positive=True)  # speed_scaling_factor messages per sim second
