@@ -18,6 +18,7 @@ import actionlib
 import rospy
 from actionlib_msgs.msg import GoalStatus
 from arm_commander_pkg.msg import MoveAction, MoveFeedback, ServoAction, ServoTwist
+from std_msgs.msg import String
 
 from arm_commander.api.core import JointStateBuffer, MoveHandle, MovePhase, MoveResult
 from arm_commander.api.poses import TargetError, parse_twist
@@ -69,6 +70,10 @@ class MotionClient:
         # stops beating; either ends the moves in flight (their result can never arrive).
         self._heartbeat = StatusHeartbeat(self._move_client, names["move"], timeout=lost_node_timeout)
         self._watchdog: Optional[threading.Thread] = None
+        # The node's ~status (latched): "READY", or "ERROR: <why>" while it refuses moves (its
+        # driver not connected yet, or gone); None until the first message.
+        self.node_status: Optional[str] = None
+        self._status_sub = rospy.Subscriber(names["status"], String, self._on_status, queue_size=2)
 
     def connect(self, deadline: float) -> bool:
         """Wait (until the wall-clock ``deadline``) for the move action (and, as long, the servo
@@ -83,6 +88,14 @@ class MotionClient:
     def connected(self) -> bool:
         return action_server_connected(self._move_client)
 
+    def _on_status(self, msg: String) -> None:
+        self.node_status = msg.data
+
+    def node_accepts_moves(self) -> bool:
+        """The node's ~status says READY (a node starting up says ERROR until its driver's
+        trajectory action is connected, and refuses moves NOT_READY meanwhile)."""
+        return self.node_status == "READY"
+
     def shutdown(self, timeout: float) -> None:
         """Cancel every move of this core and wait (at most ``timeout`` s) for their ends."""
         self._closed = True
@@ -94,6 +107,7 @@ class MotionClient:
         for h in handles:
             h.wait(max(0.0, deadline - time.monotonic()))
         self._twist_pub.unregister()
+        self._status_sub.unregister()
 
     # ------------------------------------------------------------------ goals
     def start(self, rid: str, request: Any, request_type: type, to_goal: Callable[[Any], Any],
