@@ -3,9 +3,11 @@
 
 The commander node switches the driver to its velocity controller (wall time: seconds of robot
 time at 20x real time) and streams velocity commands answering joint states (their latency is wall time
-too). A servo for 1 s of robot time must move the arm about as far as commanded, and a servo
-kept alive by twist updates must keep moving (a stream whose commands expired in sim time,
-or a duration counted from before the switch, left the arm where it was)."""
+too). A servo for 1 s of robot time must move the arm about as far as commanded, a servo kept
+alive by twist updates must keep moving, and a velocity stream at 50 Hz of wall time (well within
+the driver's velocity_command_timeout on a real robot) must hold the arm's velocity between its
+commands (a command expiring in sim time, 0.1 s there, braked it between them; a duration counted
+from before the switch left the arm where it was)."""
 import os
 import sys
 import time
@@ -13,7 +15,11 @@ import time
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 import pytest  # noqa: E402
+import rospy  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+from std_msgs.msg import Float64MultiArray  # noqa: E402
 
+from arm_commander.api.published_names import ControllerState  # noqa: E402
 from arm_commander.api.states import GeneralCommanderStates as S  # noqa: E402
 
 WALL = 60.0                 # s: bound of every wait (never asserted on)
@@ -73,6 +79,42 @@ def test_a_servo_kept_alive_by_updates_keeps_moving(commander):
     gc.reset_state()
     # From its first motion on, up at 1 cm/s of robot time (no stop between the commands)
     assert t1 > t0 and z1 - z0 > 0.7 * SPEED / 4 * (t1 - t0), (z1 - z0, t1 - t0)
+
+
+def test_a_velocity_stream_at_50_hz_wall_holds_the_velocity_between_commands(commander):
+    gc = commander
+    joint, speed = 5, 0.1           # the last joint (wrist 3) at 0.1 rad/s
+    controller_joints = rospy.get_param("joint_group_vel_controller/joints", None)
+    name = (controller_joints or list(gc.core.joint_names()))[joint]
+    samples = []                    # (stamp, position) of the joint
+
+    def on_joint_state(msg):
+        if name in msg.name:
+            samples.append((msg.header.stamp.to_sec(), msg.position[list(msg.name).index(name)]))
+
+    sub = rospy.Subscriber("joint_states", JointState, on_joint_state, queue_size=2000)
+    pub = rospy.Publisher("joint_group_vel_controller/command", Float64MultiArray, queue_size=10, tcp_nodelay=True)
+    command = [0.0] * len(controller_joints or gc.core.joint_names())
+    command[joint] = speed
+    assert gc.controller_select(ControllerState.SERVO)
+    try:
+        deadline = time.monotonic() + WALL
+        while pub.get_num_connections() == 0 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        stamps = []
+        for _ in range(30):         # 0.6 wall s: 10 s of robot time or more
+            pub.publish(Float64MultiArray(data=command))
+            stamps.append(gc.core.robot_time())
+            time.sleep(0.02)
+        t0, t1 = stamps[2], stamps[-1]      # past the ramp up (0.1 rad/s: within 2 commands)
+    finally:
+        pub.publish(Float64MultiArray(data=[0.0] * len(command)))
+        time.sleep(0.2)
+        assert gc.controller_select(ControllerState.TRAJECTORY)
+        sub.unregister()
+        pub.unregister()
+    moved = [q for t, q in samples if t >= t1][0] - [q for t, q in samples if t >= t0][0]
+    assert t1 > t0 and moved > 0.8 * speed * (t1 - t0), (moved, t1 - t0)
 
 
 if __name__ == "__main__":
