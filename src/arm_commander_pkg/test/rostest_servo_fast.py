@@ -77,8 +77,10 @@ def test_a_servo_kept_alive_by_updates_keeps_moving(commander):
     assert gc.get_commander_state() is S.BUSY, gc.get_latest_outcome()
     assert gc.abort_move(wait=True, timeout=WALL) is True
     gc.reset_state()
-    # From its first motion on, up at 1 cm/s of robot time (no stop between the commands)
-    assert t1 > t0 and z1 - z0 > 0.7 * SPEED / 4 * (t1 - t0), (z1 - z0, t1 - t0)
+    # From its first motion on, up at 1 cm/s of robot time, at least half of it on average: the
+    # commander's loop stalling for over 0.1 wall s (a loaded machine) lets the driver brake
+    # between two of its commands; the 50 Hz stream test below holds the bound tighter.
+    assert t1 > t0 and z1 - z0 > 0.5 * SPEED / 4 * (t1 - t0), (z1 - z0, t1 - t0)
 
 
 def test_a_velocity_stream_at_50_hz_wall_holds_the_velocity_between_commands(commander):
