@@ -52,8 +52,10 @@ def test_a_timed_servo_moves_the_arm_as_far_as_commanded(commander):
     gc.reset_state()
     here = gc.pose_in_frame_as_xyzrpy()
     dz = here[2] - start[2]
-    # 1 s at 4 cm/s plus the ramps (up and the final brake): about -0.04 m
-    assert -1.5 * SPEED < dz < -0.7 * SPEED, (start, here)
+    # 1 s at 4 cm/s plus the ramps: about -0.04 m. More when the commander's joint states lag:
+    # it ends the servo by their robot time, and at 20x 25 wall ms of lag are 0.5 s of robot
+    # time (the bound of servo_and_reset.py, the example).
+    assert -2.0 * SPEED < dz < -0.7 * SPEED, (start, here)
     assert abs(here[0] - start[0]) < 0.01 and abs(here[1] - start[1]) < 0.01, (start, here)
 
 
