@@ -18,7 +18,8 @@ real_time_factor: 1.0       # 1 = wall clock; > 1 faster than real time; <= 0 as
 publish_clock: true         # publish /clock when /use_sim_time is true (one driver per master!)
 physics_rate: 500.0         # fixed physics step 1/500 s
 joint_state_rate: 125.0     # like the CB-series controller; must divide physics_rate
-clock_rate: 500.0           # /clock messages per sim second
+clock_rate: 500.0           # /clock messages per sim second (up to clock_max_wall_rate / clock_rate x real time)
+clock_max_wall_rate: 1000.0 # faster: /clock at most this often per wall s, and before every joint state; 0 = no bound
 feedback_rate: 25.0         # trajectory action feedback
 status_rate: 2.0            # sim/robot_status (deprecated) is also re-published on every change
 gravity: [0.0, 0.0, -9.81]
@@ -91,7 +92,7 @@ robot_controller:           # the UR controller the sim imitates
   start_program_running: true     # false: play (dashboard) before a trajectory is accepted
   speed_slider: 1.0               # 0.01 .. 1.0; trajectory time runs at slider x safety scaling
   unlock_delay: 0.0               # s after a protective stop before unlock works (real controller: 5)
-  velocity_command_timeout: 0.1   # a velocity command older than this brakes to zero; 0: never
+  velocity_command_timeout: 0.1   # a velocity command older than this (sim s, and wall s when running) brakes to zero; 0: never
   speed_scaling_rate: 125.0       # speed_scaling_factor messages per sim second
   io_rate: 10.0                   # io_states messages per sim second (and on every change)
 
