@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import os
 import threading
+import time
 from typing import Any, Dict, Optional, Sequence, Tuple
 
 import rospy
@@ -61,6 +62,19 @@ def core_for_robot(cls, robot_name: str, *, robot_config_dirs: Optional[Sequence
                                  f"{core._robot_name!r}, not {wanted.robot_name!r} ({wanted.source}); start "
                                  f"the node with that robot config or pass commander_ns")
     return core
+
+
+def core_wait_until_ready(core, timeout: float) -> bool:
+    """RosCore.wait_until_ready: ready (joint states, frame registry, move action) and the node
+    accepting moves, within ``timeout`` wall s."""
+    deadline = time.monotonic() + max(0.0, float(timeout))
+    while time.monotonic() < deadline and not rospy.is_shutdown() and not (
+            core.is_ready() and core.motion.node_accepts_moves()):
+        if core.is_ready():     # only the node's status to wait for (latched, 10 Hz)
+            time.sleep(min(0.02, max(0.0, deadline - time.monotonic())))
+        core.joint_states.wait_for_sample(-float("inf"), min(0.1, max(0.0, deadline - time.monotonic())))
+        core.frames.wait_for_registry(0.05)
+    return core.is_ready() and core.motion.node_accepts_moves()
 
 
 def core_plans_ahead(core) -> bool:

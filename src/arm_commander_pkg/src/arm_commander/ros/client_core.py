@@ -209,16 +209,7 @@ class RosCore(client_end_effector.EndEffectorClient, TrackingCore, CommanderCore
         return np.asarray(s.position, dtype=float)
 
     # ================================================================== lifecycle
-    def wait_until_ready(self, timeout: float) -> bool:
-        """Ready (joint states, frame registry, move action) and the node accepting moves."""
-        deadline = time.monotonic() + max(0.0, float(timeout))
-        while time.monotonic() < deadline and not rospy.is_shutdown() and not (
-                self.is_ready() and self.motion.node_accepts_moves()):
-            if self.is_ready():     # only the node's status to wait for (latched, 10 Hz)
-                time.sleep(min(0.02, max(0.0, deadline - time.monotonic())))
-            self.joint_states.wait_for_sample(-float("inf"), min(0.1, max(0.0, deadline - time.monotonic())))
-            self.frames.wait_for_registry(0.05)
-        return self.is_ready() and self.motion.node_accepts_moves()
+    wait_until_ready = client_compat.core_wait_until_ready
 
     def is_ready(self) -> bool:
         return (not self._closed and self.joint_states.latest() is not None and self.frames.have_registry()
