@@ -10,7 +10,7 @@ import struct
 from typing import Any, Dict, List, Tuple
 
 import rospy
-from std_msgs.msg import Float64MultiArray
+from std_msgs.msg import Float64MultiArray, String
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from fuzz_cases_move import Ctx
@@ -213,6 +213,10 @@ def topic_messages(ctx: Ctx, n: int) -> Dict[str, List[Tuple[str, Any]]]:
         (HUGE_STRING[:10000], [0, 0, inf, 0, 0, 0, 1]), ("fuzz-no-such-goal", [0.0] * 7),
         ("", [1e308, -1e308, 0, 0, 0, 0, 1]))]
     out["sim/estop"] = [("estop release while not stopped", Bool(data=False))] * 3
+    # The commander's latched ~status, which its clients read (RosCore.wait_until_ready): spoofed
+    # values must not break them; the node's own value is restored last.
+    out["commander/status"] = [(f"status spoof {v[:12]!r}", String(data=v)) for v in (
+        "", "ERROR: fuzz", "READY\x00", HUGE_STRING[:10000], "READY")]
     out["speed_scaling_factor"] = [(f"scaling {v}", Float64(data=v)) for v in BAD_PARAMETERS]
     out["ur_hardware_interface/safety_mode"] = [(f"safety mode {m}", SafetyMode(mode=m)) for m in (99, 200)]
     out["ur_hardware_interface/robot_mode"] = [(f"robot mode {m}", RobotMode(mode=m)) for m in (-5, 99)]

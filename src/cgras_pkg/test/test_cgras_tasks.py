@@ -279,3 +279,27 @@ def test_raised_object_on_the_tank_floor_trips_the_range_finder_abort(rig):
         remove_sim_body(rig.core, body)
     task = run(rig, MoveNamedPoseTask("home"))
     assert task.state is TaskStates.SUCCEEDED, task.result
+
+
+def test_the_predictive_range_check_uses_the_pose_at_the_readings_time(rig):
+    """A reading is compared with where the arm was when it was taken: a stalled graph may deliver
+    readings ahead of the joint states, and a new reading against an old (higher) pose would see the
+    surface closer by the distance moved in between."""
+    from cgras.tank_moves import DoMoveUpDown
+    assert run(rig, MoveNamedPoseTask("home")).state is TaskStates.SUCCEEDED   # the manager idle after it
+    put_arm(rig, (1, 1), "hover", "alpha")
+    move = DoMoveUpDown("probe", arm_commander=rig.commander, conditions=rig.c, z_level_pose="submerged")
+    move._descending, move._target_z = True, rig.scene.lookup_z_level_pose("submerged")
+    then = rig.core.robot_time()
+    at_hover = move.predicted_end_distance(0.3)
+    assert at_hover is not None and move.predicted_end_distance(0.3, then) == pytest.approx(at_hover, abs=1e-6)
+    # a reading stamped after the newest joint state: not judged until a joint state of its time is in
+    assert move.predicted_end_distance(0.3, then + 1.0) is None
+    # after 4 cm down, a reading stamped 'then' is still judged from the pose at 'then'
+    outcome = rig.commander.move_displacement(0.0, 0.0, -0.04, wait=True)
+    assert outcome.state.name == "SUCCEEDED", outcome
+    rig.commander.reset_state()
+    assert move.predicted_end_distance(0.3, then) == pytest.approx(at_hover, abs=2e-3)
+    assert move.predicted_end_distance(0.3) > at_hover + 0.03       # the latest pose: 4 cm less to go
+    put_arm(rig, (1, 1), "hover", "alpha")
+    assert run(rig, MoveNamedPoseTask("home")).state is TaskStates.SUCCEEDED

@@ -210,7 +210,16 @@ class SimpleMovesExample:
         arm_commander.reset_state()
         # Issued now, from where the first move ended: it runs the plan made ahead (the core
         # re-checks that it applies: same request, same scene, the arm where the plan starts).
-        expect(arm_commander.move_to_position(x=x2, y=y2, z=z2, wait=True), "the move planned ahead")
+        # A command end listener hears it end (a task manager wakes its tree with one).
+        ended: list = []
+        arm_commander.add_command_end_listener(ended.append)
+        outcome = arm_commander.move_to_position(x=x2, y=y2, z=z2, wait=True)
+        deadline = time.monotonic() + 5.0     # it is called in the core's thread, right after the end
+        while not ended and time.monotonic() < deadline:
+            time.sleep(0.01)
+        arm_commander.remove_command_end_listener(ended.append)
+        expect(outcome, "the move planned ahead")
+        expect_true(ended == [outcome.command_id], f"the command end listener heard {ended}")
         expect_at(arm_commander, [x2, y2, z2], what="after the move planned ahead")
         arm_commander.reset_state()
 

@@ -133,12 +133,19 @@ class TaskContext:
 
     # -- blackboard keys of the application -------------------------------------------------
     def range_reading(self) -> Optional[float]:
+        """The latest range-finder distance [m] (None before the first)."""
+        return self.range_sample()[0]
+
+    def range_sample(self) -> tuple:
+        """(distance [m], robot time of the measurement [s]) of the latest reading; (None, None)
+        before the first, stamp None when the writer did not know it."""
         try:
             value = self._client.get(RANGE_FINDER_KEY)
         except KeyError:
-            return None
-        value = getattr(value, "distance", value)
-        return None if value is None else float(value)
+            return None, None
+        distance = getattr(value, "distance", value)
+        stamp = getattr(value, "stamp", None)
+        return (None if distance is None else float(distance)), (None if stamp is None else float(stamp))
 
     def write_range(self, distance: float) -> None:
         self._client.set(RANGE_FINDER_KEY, float(distance))

@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 from concurrent.futures import Future
 from dataclasses import dataclass, field
-from typing import Any, Callable, Protocol, runtime_checkable
+from typing import Any, Callable, NamedTuple, Optional, Protocol, runtime_checkable
 
 import numpy as np
 import py_trees
@@ -24,7 +24,8 @@ from py_trees.common import Access
 from arm_commander.geometry import transforms as tf
 from cgras.conditions import RANGE_FINDER_KEY
 
-__all__ = ["CameraFrame", "Camera", "SimDriverCamera", "commander_link_pose", "RangeFinderBlackboardWriter"]
+__all__ = ["CameraFrame", "Camera", "SimDriverCamera", "commander_link_pose", "RangeFinderBlackboardWriter",
+           "RangeReading"]
 
 CAMERA_FRAME = "camera_optical_frame"
 
@@ -89,6 +90,14 @@ class SimDriverCamera:
         return result
 
 
+class RangeReading(NamedTuple):
+    """A range-finder reading on the blackboard: the distance [m] and the robot time [s] of its
+    measurement (None: unknown), so that it is compared with the arm's pose of the same instant."""
+
+    distance: float
+    stamp: Optional[float] = None
+
+
 class RangeFinderBlackboardWriter:
     """Writes range readings to ``<namespace>/range_finder`` (the key the behaviours read).
 
@@ -102,9 +111,10 @@ class RangeFinderBlackboardWriter:
         self._client.register_key(key=RANGE_FINDER_KEY, access=Access.WRITE)
         self.count = 0
 
-    def write(self, distance: float) -> None:
-        self._client.set(RANGE_FINDER_KEY, float(distance))
+    def write(self, distance: float, stamp: Optional[float] = None) -> None:
+        """Write a reading and the robot time it was taken at (None: unknown), as a RangeReading."""
+        self._client.set(RANGE_FINDER_KEY, RangeReading(float(distance), None if stamp is None else float(stamp)))
         self.count += 1
 
     def on_range(self, time: float, distance: float) -> None:  # noqa: A002 (DriverListener signature)
-        self.write(distance if not math.isnan(distance) else math.inf)
+        self.write(distance if not math.isnan(distance) else math.inf, time)

@@ -37,6 +37,9 @@ from task_trees.behaviours import binding
 from task_trees.behaviours.base import ConditionalCommanderBehaviour, Policy
 from task_trees.behaviours.conditions import Condition, ConditionForm
 
+#: [s] robot time: a joint state this close to a range reading's stamp shows the arm at the reading
+STAMP_TOLERANCE = 0.01
+
 __all__ = ["TankMoveBehaviour", "DoMoveUpDown", "DoMovePoseAtTank", "DoMoveXYAtTankFixedYOrientation",
            "DoRotateAtTankFixedPosition"]
 
@@ -124,7 +127,7 @@ class TankMoveBehaviour(ConditionalCommanderBehaviour):
         """
         if not self.range_check:
             return None
-        distance = self.context.range_reading()
+        distance, stamp = self.context.range_sample()
         if distance is None or not self.range_applies():
             return None
         limit = self.tank_scene.range_min_distance
@@ -134,7 +137,7 @@ class TankMoveBehaviour(ConditionalCommanderBehaviour):
             return (f"INTERRUPTED BY RANGE-FINDER COLLISION DETECTION: distance to the surface below "
                     f"{distance:.3f} m is less than {limit:.3f} m"
                     + (f" + {allowance:.3f} m stopping allowance" if allowance else ""))
-        predicted = self.predicted_end_distance(distance)
+        predicted = self.predicted_end_distance(distance, stamp)
         if moving and predicted is not None and predicted < limit:
             self.range_alert = distance
             return (f"INTERRUPTED BY RANGE-FINDER COLLISION DETECTION: distance to the surface below "
@@ -142,18 +145,38 @@ class TankMoveBehaviour(ConditionalCommanderBehaviour):
                     f"less than {limit:.3f} m")
         return None
 
-    def predicted_end_distance(self, distance: float) -> Optional[float]:
+    def predicted_end_distance(self, distance: float, stamp: Optional[float] = None) -> Optional[float]:
         """The reading expected at the end of the descent in progress if the beam keeps hitting
         the same (flat, level) surface: `distance` minus the remaining drop measured along the
-        beam. None when not descending, for a beam near horizontal or without a finite reading."""
+        beam, from where the arm was when the reading was taken (robot time `stamp`; None: the
+        latest pose). None when not descending, for a beam near horizontal, without a finite
+        reading, or while no joint state of the reading's time has come in yet (a stalled graph
+        delivers readings ahead of the joint states: comparing a new reading with an old pose
+        would see the surface closer by the distance moved in between; the reactive test stays)."""
         if not self._descending or self._target_z is None or not math.isfinite(distance):
             return None
-        T = self.conditions.ee_in_tank()
+        T = self.conditions.ee_in_tank() if stamp is None else self._ee_in_tank_at(stamp)
+        if T is None:
+            return None
         down = -float(T[2, 2])          # the beam is the tip's z axis: its downward component
         if down < 0.2:
             return None
         remaining = max(0.0, float(T[2, 3]) - self._target_z)
         return distance - remaining / down
+
+    def _ee_in_tank_at(self, stamp: float) -> Optional[np.ndarray]:
+        """T_tank_ee at the joint state nearest robot time `stamp`, or None while the latest joint
+        state is older than `stamp` by more than STAMP_TOLERANCE."""
+        core = getattr(self.arm_commander, "core", None)
+        history = getattr(core, "joint_state_history", None)
+        if history is None:
+            return self.conditions.ee_in_tank()
+        samples = history(stamp - STAMP_TOLERANCE)
+        if not samples:   # the newest joint state is older than the reading
+            return None
+        nearest = min(samples, key=lambda s: abs(s.time - stamp))
+        world = core.forward_kinematics(list(nearest.position), self.arm_commander.get_end_effector_link())
+        return self.tank_scene.world_to_tank(world)
 
     def range_applies(self) -> bool:
         """Whether the check is on: going down, or moving with the tip below the rim."""
@@ -196,6 +219,20 @@ class DoMoveUpDown(TankMoveBehaviour):
         z = self.tank_scene.lookup_z_level_pose(level)
         current = self.current_in_tank()
         return self.send(current[:2] + [z] + current[3:], cartesian=True)
+
+    def _ee_in_tank_at(self, stamp: float) -> Optional[np.ndarray]:
+        """T_tank_ee at the joint state nearest robot time `stamp`, or None while the latest joint
+        state is older than `stamp` by more than STAMP_TOLERANCE."""
+        core = getattr(self.arm_commander, "core", None)
+        history = getattr(core, "joint_state_history", None)
+        if history is None:
+            return self.conditions.ee_in_tank()
+        samples = history(stamp - STAMP_TOLERANCE)
+        if not samples:   # the newest joint state is older than the reading
+            return None
+        nearest = min(samples, key=lambda s: abs(s.time - stamp))
+        world = core.forward_kinematics(list(nearest.position), self.arm_commander.get_end_effector_link())
+        return self.tank_scene.world_to_tank(world)
 
     def range_applies(self) -> bool:
         return self._descending

@@ -49,8 +49,9 @@ class RangeListener:
         return self.writer.count
 
     def _on_range(self, msg: Range) -> None:
-        self.writer.write(range_value(msg))
-        self.last_stamp = msg.header.stamp.to_sec()
+        stamp = msg.header.stamp.to_sec()
+        self.writer.write(range_value(msg), stamp if stamp > 0 else None)
+        self.last_stamp = stamp
 
     def shutdown(self) -> None:
         self._sub.unregister()
