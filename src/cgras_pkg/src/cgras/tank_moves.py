@@ -167,7 +167,7 @@ class TankMoveBehaviour(ConditionalCommanderBehaviour):
     def _ee_in_tank_at(self, stamp: float) -> Optional[np.ndarray]:
         """T_tank_ee at the joint state nearest robot time `stamp`, or None while the latest joint
         state is older than `stamp` by more than STAMP_TOLERANCE."""
-        core = getattr(self.arm_commander, "core", None)
+        core: Any = getattr(self.arm_commander, "core", None)
         history = getattr(core, "joint_state_history", None)
         if history is None:
             return self.conditions.ee_in_tank()
@@ -219,20 +219,6 @@ class DoMoveUpDown(TankMoveBehaviour):
         z = self.tank_scene.lookup_z_level_pose(level)
         current = self.current_in_tank()
         return self.send(current[:2] + [z] + current[3:], cartesian=True)
-
-    def _ee_in_tank_at(self, stamp: float) -> Optional[np.ndarray]:
-        """T_tank_ee at the joint state nearest robot time `stamp`, or None while the latest joint
-        state is older than `stamp` by more than STAMP_TOLERANCE."""
-        core = getattr(self.arm_commander, "core", None)
-        history = getattr(core, "joint_state_history", None)
-        if history is None:
-            return self.conditions.ee_in_tank()
-        samples = history(stamp - STAMP_TOLERANCE)
-        if not samples:   # the newest joint state is older than the reading
-            return None
-        nearest = min(samples, key=lambda s: abs(s.time - stamp))
-        world = core.forward_kinematics(list(nearest.position), self.arm_commander.get_end_effector_link())
-        return self.tank_scene.world_to_tank(world)
 
     def range_applies(self) -> bool:
         return self._descending
