@@ -45,21 +45,25 @@ def _write_bag(path, typed=True, joints=True):
         _write_move(bag)
 
 
-def _write_move(bag):
+def _write_move(bag, goal_id="g1", start=1.3, end=1.9, named_pose="home", status=4, state="ABORTED",
+                message="stopped by the test", plan_only=False, plan_id=""):
+    """A named-pose Move goal at `start` and its result at `end`."""
     from arm_commander_pkg.msg import MoveActionGoal, MoveActionResult
     goal = MoveActionGoal()
-    goal.header.stamp = rospy.Time.from_sec(1.3)
-    goal.goal_id.id = "g1"
+    goal.header.stamp = rospy.Time.from_sec(start)
+    goal.goal_id.id = goal_id
     goal.goal.kind = 1
-    goal.goal.named_pose = "home"
-    bag.write("/commander/move/goal", goal, rospy.Time.from_sec(1.3))
+    goal.goal.named_pose = named_pose
+    goal.goal.plan_only = plan_only
+    bag.write("/commander/move/goal", goal, rospy.Time.from_sec(start))
     result = MoveActionResult()
-    result.header.stamp = rospy.Time.from_sec(1.9)
-    result.status.goal_id.id = "g1"
-    result.status.status = 4
-    result.result.state = "ABORTED"
-    result.result.message = "stopped by the test"
-    bag.write("/commander/move/result", result, rospy.Time.from_sec(1.9))
+    result.header.stamp = rospy.Time.from_sec(end)
+    result.status.goal_id.id = goal_id
+    result.status.status = status
+    result.result.state = state
+    result.result.message = message
+    result.result.plan_id = plan_id
+    bag.write("/commander/move/result", result, rospy.Time.from_sec(end))
 
 
 def test_typed_and_json_status_bags_give_the_same_run(tmp_path):
@@ -116,7 +120,6 @@ def test_clear_errors_for_a_folder_without_a_bag_and_a_bag_without_joint_states(
 
 
 def test_plan_only_move_goals_get_a_lane_of_their_own(tmp_path):
-    from arm_commander_pkg.msg import MoveActionGoal, MoveActionResult
     with rosbag.Bag(str(tmp_path / "mission.bag"), "w") as bag:
         from sensor_msgs.msg import JointState
         for i in range(10):
@@ -124,20 +127,8 @@ def test_plan_only_move_goals_get_a_lane_of_their_own(tmp_path):
             msg.header.stamp = rospy.Time.from_sec(0.2 * i)
             bag.write("/joint_states", msg, rospy.Time.from_sec(0.2 * i))
         _write_move(bag)
-        goal = MoveActionGoal()
-        goal.header.stamp = rospy.Time.from_sec(1.4)
-        goal.goal_id.id = "ahead1"
-        goal.goal.kind = 1
-        goal.goal.named_pose = "stow"
-        goal.goal.plan_only = True
-        bag.write("/commander/move/goal", goal, rospy.Time.from_sec(1.4))
-        result = MoveActionResult()
-        result.header.stamp = rospy.Time.from_sec(1.45)
-        result.status.goal_id.id = "ahead1"
-        result.status.status = 3
-        result.result.state = "SUCCEEDED"
-        result.result.plan_id = "plan7"
-        bag.write("/commander/move/result", result, rospy.Time.from_sec(1.45))
+        _write_move(bag, "ahead1", 1.4, 1.45, "stow", status=3, state="SUCCEEDED", message="", plan_only=True,
+                    plan_id="plan7")
     data = read_run(tmp_path)
     assert [(c.lane, c.label, round(c.start, 6), round(c.end, 6), c.outcome) for c in data.commands] == [
         ("move", "named pose", 1.3, 1.9, "ABORTED"), ("plan ahead", "named pose", 1.4, 1.45, "SUCCEEDED")]
