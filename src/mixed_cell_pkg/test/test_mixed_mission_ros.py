@@ -45,3 +45,12 @@ def test_both_applications_run_at_once_in_one_world(tmp_path):
     assert types["/arm2/pick_report"] == "pickplace_pkg/PickReport"
     assert types["/arm2/objects"] == "pickplace_pkg/DetectedObjects"
     assert reports[-1].placed == 2 and calibrations[-1].success and calibrations[-1].detections
+    # Each arm's run report draws its joint limits and end-effector path: the summary names each
+    # arm's robot config (its commander's ~robot_config; the prefixed joints match no plain config).
+    for arm in ("arm1", "arm2"):
+        tool = "camera" if arm == "arm1" else "suction"
+        assert summary["arms"][arm]["robot_config"].endswith(f"{arm}_ur10_{tool}.yaml"), summary["arms"][arm]
+        record = json.loads((tmp_path / "run" / arm / "report.json").read_text())
+        sections = {s["title"]: s for s in record["sections"]}
+        assert not sections["End-effector path"]["empty"], (arm, record["notes"], record["errors"])
+        assert any("summary.json robot_config" in n for n in record["notes"]), record["notes"]

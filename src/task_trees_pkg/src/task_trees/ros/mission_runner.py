@@ -57,6 +57,13 @@ class MissionError(RuntimeError):
     """The graph did not come up, or the application's readiness check failed."""
 
 
+def commander_robot_config(node: str) -> str:
+    """The robot config file of the commander node ``node`` (its param ``~robot_config``; "" when
+    unset): the run report's joint limits and end-effector path come from it."""
+    import rospy
+    return str(rospy.get_param("/" + node.strip("/") + "/robot_config", ""))
+
+
 def node_deaths(events: List[dict]) -> List[dict]:
     """The deaths (and clean exits: a node should not end while the mission runs) among roslaunch's
     node events."""
@@ -89,6 +96,8 @@ class MissionRunner:
     bag_topics: Sequence[str] = ARM_BAG_TOPICS
     #: The run report's plug-ins (``module:attr``, task_trees.report.plugins), recorded in the summary.
     report_plugins: Sequence[str] = ()
+    #: the commander node's name (in each arm's namespace): its ``~robot_config`` goes into the summary
+    commander_node = "commander"
 
     def __init__(self, run_dir: pathlib.Path, launch_file: pathlib.Path, mission: Sequence[Task], *,
                  launch_args: Optional[Mapping[str, str]] = None, settings: Optional[Mapping[str, Any]] = None,
@@ -229,6 +238,7 @@ class MissionRunner:
         ros.wait_for_topic(f"/{self.action}/status", timeout=self.startup_timeout)
         if not client.wait_for_server(self.startup_timeout):
             raise MissionError(f"no task server at /{self.action} within {self.startup_timeout:g} s")
+        summary["robot_config"] = commander_robot_config(self.commander_node)
         self.wait_until_ready()
         sim0, wall_tasks0 = rospy.get_time(), time.monotonic()
         ok = True

@@ -39,6 +39,7 @@ from task_trees.ros.mission_runner import (
     MissionError,
     MissionRunner,
     Task,
+    commander_robot_config,
     mission_arguments,
     node_deaths,
     report_node_events,
@@ -199,6 +200,7 @@ class MultiArmMissionRunner(MissionRunner):
             ros.wait_for_topic(f"{action}/status", timeout=self.startup_timeout)
             if not self.clients[arm].wait_for_server(self.startup_timeout):
                 raise MissionError(f"no task server at {action} within {self.startup_timeout:g} s")
+            summary["arms"][arm]["robot_config"] = commander_robot_config(f"{arm}/{self.commander_node}")
         for arm in self.arms:
             self.wait_until_arm_ready(arm)
         sim0, wall0 = rospy.get_time(), time.monotonic()
