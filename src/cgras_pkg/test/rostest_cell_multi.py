@@ -180,9 +180,14 @@ class TestCellMulti(unittest.TestCase):
         a1, a2 = self.commanders["arm1"], self.commanders["arm2"]
         self.assert_succeeded("arm1", self.move("arm1", tank_pose(-0.15, -0.1)), "move over the tank")
         q2 = self.observers["arm2"].joint_positions()
-        # a move of arm1, cancelled in the middle
-        outcome = self.move("arm1", tank_pose(-0.15, 0.2), wait=False)
-        self.assertTrue(wait_for(lambda: self.observers["arm1"].max_joint_speed() > 0.05, 60.0, 0.02),
+        # a move of arm1, cancelled in the middle: slow, so that at the sim's real 4x it cannot end
+        # (at full speed, 0.15 s wall) before the abort arrives
+        a1.set_scaling(0.1, 0.1)
+        try:
+            outcome = self.move("arm1", tank_pose(-0.15, 0.2), wait=False)
+        finally:
+            a1.set_scaling(1.0, 1.0)   # copied into the request when issued: the move keeps 0.1
+        self.assertTrue(wait_for(lambda: self.observers["arm1"].max_joint_speed() > 0.01, 60.0, 0.02),
                         "arm1 did not start moving")
         a1.abort_move(wait=True)
         outcome = self.wait_end("arm1", outcome, "the cancelled move")
