@@ -171,7 +171,12 @@ class TankMoveBehaviour(ConditionalCommanderBehaviour):
         history = getattr(core, "joint_state_history", None)
         if history is None:
             return self.conditions.ee_in_tank()
-        samples = history(stamp - STAMP_TOLERANCE)
+        latest = core.robot_time()
+        if latest < stamp - STAMP_TOLERANCE:   # the newest joint state is older than the reading
+            return None
+        if latest <= stamp + STAMP_TOLERANCE:  # the usual case: the current pose is the reading's
+            return self.conditions.ee_in_tank()
+        samples = history(stamp - STAMP_TOLERANCE)   # a reading older than the pose: look it up
         if not samples:   # the newest joint state is older than the reading
             return None
         nearest = min(samples, key=lambda s: abs(s.time - stamp))

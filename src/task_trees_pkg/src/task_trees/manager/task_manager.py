@@ -230,7 +230,7 @@ class TaskManager:
         self._wake.set()
 
     def _on_command_end(self, _command_id: int) -> None:
-        self._wake.set()
+        self.wake()
 
     def _commanders_of(self, root: py_trees.behaviour.Behaviour) -> list:
         """The commanders whose command ends wake the tick thread: the manager's and those of the
