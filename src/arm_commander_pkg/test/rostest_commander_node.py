@@ -783,9 +783,15 @@ def test_a_move_planned_ahead_over_ros_is_executed_from_its_plan(at_start, joint
         wait_for(lambda: gc.trajectory_end() is not None, "the trajectory's end in the move's feedback")
         end = list(gc.trajectory_end())
         assert np.allclose(end, FAR, atol=1e-3), end
-        planned = gc.plan_ahead(MoveRequest.joint(START), start_state=end).wait(WALL)
+        ahead = gc.plan_ahead(MoveRequest.joint(START), start_state=end)
+        planned = ahead.wait(WALL)
         assert planned is not None and planned.state is S.SUCCEEDED and not planned.moved, planned
         assert planned.plan_id, planned
+        # Where the plan ends comes with its result (a tree plans the move after it from there).
+        assert np.allclose(planned.trajectory_end, START, atol=1e-6), planned
+        assert ahead.trajectory_end == planned.trajectory_end
+        again = gc.plan_ahead(MoveRequest.joint(START), start_state=end).wait(WALL)
+        assert again is not None and again.plan_id == planned.plan_id, (again, planned)   # the plan it has
         wait_for(lambda: gc.get_commander_state() is not S.BUSY, "the first move's end")
         assert gc.get_latest_outcome().state is S.SUCCEEDED, gc.get_latest_outcome()
         back = core.execute(MoveRequest.joint(START)).wait(WALL)
@@ -793,9 +799,10 @@ def test_a_move_planned_ahead_over_ros_is_executed_from_its_plan(at_start, joint
         gc.plan_ahead_enabled = False
         assert gc.plan_ahead_enabled is False   # switched off here, whatever the core says
         # A core never reads a result's points: its goals (move, plan-ahead) leave them out.
-        wait_for(lambda: len(results) >= 3, "the three results on the topic")
-        assert len(goals) == 3 and all(g.goal.omit_trajectory for g in goals), [g.goal for g in goals]
+        wait_for(lambda: len(results) >= 4, "the four results on the topic")
+        assert len(goals) == 4 and all(g.goal.omit_trajectory for g in goals), [g.goal for g in goals]
         assert goals[1].goal.plan_only and all(not r.result.trajectory.points for r in results), results
+        assert np.allclose(back.trajectory_end, START, atol=1e-6), back   # a move's result says it too
     finally:
         for sub in subs:
             sub.unregister()

@@ -63,6 +63,30 @@ def test_a_pre_planned_move_executes_without_planning_again(core, store):
     assert np.allclose(_q(core), [v for v in request.joint_positions], atol=1e-2)
 
 
+def test_a_plan_asked_for_again_is_the_one_made_ahead_and_says_where_it_ends(core, store):
+    """A tree planning two moves ahead asks for the second again once the first starts: the core
+    answers with the plan it has (no second search); a plan's result and handle say where it ends."""
+    _at_start(core)
+    target = [s + d for s, d in zip(START, [-0.25, 0.1, 0.0, 0.0, 0.1, 0.0], strict=True)]
+    request = MoveRequest.joint(target)
+    count = store.planned
+    handle = core.plan_ahead(request, _q(core))
+    first = _run(handle)
+    assert first.state is S.SUCCEEDED and first.plan_id, first
+    assert first.trajectory_end is not None and np.allclose(first.trajectory_end, target, atol=1e-6), first
+    assert handle.trajectory_end == first.trajectory_end   # where a move after it may be planned from
+    again = _run(core.plan_ahead(request, _q(core)))
+    assert again.state is S.SUCCEEDED and again.plan_id == first.plan_id, (again, first)
+    assert store.planned == count + 1, "the same plan was searched for twice"
+    elsewhere = list(_q(core))
+    elsewhere[0] += 0.1
+    other = _run(core.plan_ahead(request, elsewhere))   # another start: another plan
+    assert other.state is S.SUCCEEDED and other.plan_id != first.plan_id and store.planned == count + 2
+    result = _run(core.execute(request))
+    assert result.state is S.SUCCEEDED and result.plan_id == first.plan_id, result
+    assert np.allclose(result.trajectory_end, target, atol=1e-6), result   # a move's result says it too
+
+
 def test_a_pre_planned_move_is_planned_again_when_the_arm_is_elsewhere(core, store):
     _at_start(core)
     request = _joint([-0.3, 0.0, 0.1, 0.0, 0.0, 0.0])

@@ -210,6 +210,54 @@ def test_the_look_ahead_passes_transparent_behaviours_and_the_end_of_a_sequence(
     assert commander.current_joint_positions_as_list()[1] == pytest.approx(START[1] + 0.15, abs=1e-2)
 
 
+def test_the_move_after_a_short_one_is_planned_two_ahead_while_the_first_executes(core, commander):
+    """While a long move executes, the next (short) move is planned, then the one after it from
+    where that plan ends; when the short move starts, the core answers the look-ahead's request
+    for the third again with the plan it has: three plans in all, two executed from ahead."""
+    store = core.move_context.plans
+    commander.set_scaling(0.1, 0.1)   # a long first move: both plans are made while it executes
+    first = DoMoveJointPose("first", arm_commander=commander, joint_pose=_pose([0.6, 0.0, 0.0, 0.0, 0.0, 0.0]))
+    second = DoMoveJointPose("second", arm_commander=commander, joint_pose=_pose([0.6, 0.05, 0.0, 0.0, 0.0, 0.0]))
+    third = DoMoveJointPose("third", arm_commander=commander, joint_pose=_pose([0.6, 0.05, 0.05, 0.0, 0.0, 0.0]))
+    root = py_trees.composites.Sequence("moves", memory=True, children=[first, second, third])
+    planned, ahead = store.planned, store.ahead_hits
+    during_first = []
+
+    def watch():
+        if first.status == Status.RUNNING:
+            during_first.append(store.planned - planned)
+
+    assert run(root, timeout=120.0, on_tick=watch) == Status.SUCCESS, \
+        (first.failure_message, second.failure_message, third.failure_message)
+    assert max(during_first) == 3, f"plans made while the first move executed: {sorted(set(during_first))}"
+    assert store.planned == planned + 3 and store.ahead_hits == ahead + 2, (store.planned - planned,
+                                                                             store.ahead_hits - ahead)
+    assert commander.current_joint_positions_as_list()[2] == pytest.approx(START[2] + 0.05, abs=1e-2)
+
+
+def test_the_look_ahead_plans_two_ahead_only_where_nothing_but_moves_lies_between(core, commander):
+    """A transparent behaviour between the next move and the one after it (a cursor's advance
+    may change that one's target) ends the look-ahead at the next move: the move after it is
+    planned once the next one executes, as before."""
+    store = core.move_context.plans
+    commander.set_scaling(0.1, 0.1)
+    first = DoMoveJointPose("first", arm_commander=commander, joint_pose=_pose([-0.6, 0.0, 0.0, 0.0, 0.0, 0.0]))
+    second = DoMoveJointPose("second", arm_commander=commander, joint_pose=_pose([-0.6, 0.05, 0.0, 0.0, 0.0, 0.0]))
+    mark = _Mark("mark", commander)
+    third = DoMoveJointPose("third", arm_commander=commander, joint_pose=_pose([-0.6, 0.05, 0.05, 0.0, 0.0, 0.0]))
+    root = py_trees.composites.Sequence("moves", memory=True, children=[first, second, mark, third])
+    planned, ahead = store.planned, store.ahead_hits
+    when_first_ended = []
+
+    def watch():
+        if first.status == Status.SUCCESS and not when_first_ended:
+            when_first_ended.append(store.planned - planned)
+
+    assert run(root, timeout=120.0, on_tick=watch) == Status.SUCCESS
+    assert when_first_ended == [2], when_first_ended   # the first move and the second one: not the third
+    assert store.planned == planned + 3 and store.ahead_hits == ahead + 2
+
+
 def test_a_cycle_plans_the_first_move_of_its_next_round_ahead(core, commander):
     from task_trees.behaviours.flow import CycleUntil
     store = core.move_context.plans

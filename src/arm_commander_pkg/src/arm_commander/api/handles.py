@@ -42,6 +42,8 @@ class MoveResult:
     moved: whether a trajectory was sent to the robot.
     final_positions: measured joint positions at the end (None if unknown).
     plan_id: the stored plan it made (``plan_only``) or executed ("" when none; :mod:`arm_commander.moves.plan_store`).
+    trajectory_end: the joint positions its planned trajectory ends in (None when nothing was
+        planned): for a ``plan_only`` move, where a move after it may be planned from.
     """
 
     state: GeneralCommanderStates
@@ -52,6 +54,7 @@ class MoveResult:
     moved: bool = False
     final_positions: Optional[Tuple[float, ...]] = None
     plan_id: str = ""
+    trajectory_end: Optional[Tuple[float, ...]] = None
 
     def __post_init__(self) -> None:
         if not self.state.is_final:
@@ -86,7 +89,8 @@ class MoveHandle:
     @property
     def trajectory_end(self) -> Optional[Tuple[float, ...]]:
         """The joint positions the trajectory being executed ends in (None before it executes,
-        or when the core does not say): where a move planned ahead of the next one starts."""
+        or when the core does not say): where a move planned ahead of the next one starts. A
+        ``plan_only`` move's handle says where its stored plan ends once it is planned."""
         return self._trajectory_end
 
     @property

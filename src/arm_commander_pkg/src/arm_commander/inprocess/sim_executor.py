@@ -50,9 +50,11 @@ class ExecutionBudget:
 class _Goal:
     """The driver-side state of one submitted goal (written by the simulation thread)."""
 
-    def __init__(self, duration: float, on_progress: Optional[ProgressFn]) -> None:
+    def __init__(self, duration: float, on_progress: Optional[ProgressFn],
+                 on_started: Optional[Callable[[], None]] = None) -> None:
         self.duration = duration
         self.on_progress = on_progress
+        self.on_started = on_started
         self.finished = threading.Event()
         self.rejection: Optional[str] = None
         self.outcome: Any = None
@@ -97,7 +99,8 @@ class SimTrajectoryExecutor:
 
     # ------------------------------------------------------------------ protocol
     def execute(self, trajectory: Trajectory, cancel: CancelToken, *, goal_joint_tolerance: float = 0.0,
-                on_progress: Optional[ProgressFn] = None) -> ExecutionResult:
+                on_progress: Optional[ProgressFn] = None,
+                on_started: Optional[Callable[[], None]] = None) -> ExecutionResult:
         if self._failure is not None:
             return ExecutionResult(ExecutionStatus.UNAVAILABLE, self._failure)
         stopped = self.robot_state.blocking_reason()
@@ -105,7 +108,7 @@ class SimTrajectoryExecutor:
             return ExecutionResult(ExecutionStatus.ROBOT_STOPPED, f"{stopped}; the trajectory was not sent")
         goal_id = f"{self._prefix}{next(self._count)}"
         goal = self._goal(trajectory, goal_joint_tolerance)
-        state = self._goals[goal_id] = _Goal(float(trajectory.duration), on_progress)
+        state = self._goals[goal_id] = _Goal(float(trajectory.duration), on_progress, on_started)
         start = self._clock()
         try:
             self._driver.submit_goal(goal_id, goal)
@@ -171,6 +174,8 @@ class SimTrajectoryExecutor:
         state = self._goals.get(goal_id)
         if state is not None:
             state.started_time = self._clock()
+            if state.on_started is not None:
+                state.on_started()
 
     def rejected(self, goal_id: Hashable, code: Any, message: str) -> None:
         state = self._goals.get(goal_id)

@@ -78,7 +78,8 @@ class TrajectoryExecutor(Protocol):
         ...
 
     def execute(self, trajectory: Trajectory, cancel: CancelToken, *, goal_joint_tolerance: float = 0.0,
-                on_progress: Optional[ProgressFn] = None) -> ExecutionResult:
+                on_progress: Optional[ProgressFn] = None,
+                on_started: Optional[Callable[[], None]] = None) -> ExecutionResult:
         """Start ``trajectory`` (first point: the current state) and block until it ends.
 
         Setting ``cancel`` (from any thread, before or during the call) stops the motion with
@@ -87,7 +88,9 @@ class TrajectoryExecutor(Protocol):
         time where the executor has it); past the bound the goal is cancelled and TIMEOUT
         returned. ``goal_joint_tolerance`` > 0: the goal position tolerance of every joint
         [rad] (0 = the driver's default). ``on_progress`` must return at once (it may run in
-        the driver's thread). Never raises for a driver failure: that is the status.
+        the driver's thread); so must ``on_started``, called once when the driver has accepted
+        the trajectory (never for one it rejects). Never raises for a driver failure: that is
+        the status.
         """
         ...
 

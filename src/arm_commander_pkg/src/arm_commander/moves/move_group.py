@@ -38,6 +38,7 @@ from arm_commander.geometry.poses import check_transform, pose_matrix
 from arm_commander.moves.backends import CancelToken, LocalBackend, PlanningBackend, WorkerBackend
 from arm_commander.moves.bounds import check_problem_bounds
 from arm_commander.moves.frames import FrameTree
+from arm_commander.moves.move_plan import MovePlan
 from arm_commander.moves.named_poses import NamedPoses
 from arm_commander.moves.outcomes import cartesian_code, plan_code
 from arm_commander.moves.resolve import MoveError, PlanningProblem, error_from_exception, resolve_request
@@ -50,28 +51,12 @@ from arm_commander.planning.errors import InvalidInputError, UnknownNameError
 from arm_commander.planning.planner import PlanStatus
 from arm_commander.planning.scene import PlanningScene, with_obstacles
 from arm_commander.planning.time_parameterization import Trajectory
+from arm_commander.planning.trajectory_decimation import decimate
 from arm_commander.planning.workspace_bound import WorkspaceBound, default_bound
 
 __all__ = ["MoveGroup", "MovePlan", "MoveError"]
 
 C = CommanderErrorCode
-
-
-@dataclasses.dataclass(frozen=True)
-class MovePlan:
-    """A planned, timed move.
-
-    trajectory: what to execute. problem: the resolved problem (target pose, link, constraints).
-    method: "direct" / "planner" (OMPL) / "cartesian". message: notes for the outcome (a partial
-    cartesian fraction, a timing fallback). planning_time: wall time of resolve + plan + timing.
-    """
-
-    trajectory: Trajectory
-    problem: PlanningProblem
-    method: str
-    planning_time: float
-    message: str = ""
-    fraction: float = 1.0
 
 
 def _shape_info(shape) -> Tuple[str, Tuple[float, ...], Optional[str]]:
@@ -456,7 +441,9 @@ class MoveGroup:
             message = f"{message}; {note}" if message else note
         if token.is_set():
             raise MoveError(C.CANCELLED, "cancelled after planning")
-        return MovePlan(trajectory, problem, method, time.perf_counter() - t0, message, fraction)
+        # Made here, with the plan (often ahead of its move), not when the move starts.
+        execution = decimate(trajectory)
+        return MovePlan(trajectory, problem, method, time.perf_counter() - t0, message, fraction, execution)
 
     # ------------------------------------------------------------------ timing
     def _time(self, path: np.ndarray, request: MoveRequest, problem: PlanningProblem,

@@ -127,7 +127,7 @@ class MoveRun:
         self._last_progress = 0.0
         self._last_scaling = 1.0
         self.reservation: Optional[str] = None
-        #: the last point of the trajectory being executed (None before execution starts)
+        #: the last point of the trajectory being executed (None until the driver has accepted it)
         self.trajectory_end: Optional[tuple] = None
         #: wall seconds of each step: state (the wait for a state to plan from), plan, execute, rest
         self.timings: dict = {}
@@ -231,6 +231,13 @@ class MoveRun:
                 raise MoveError(C.NOT_READY, "planning ahead is switched off (no plan store: param plan_ahead false)")
             return group.plan_move(self.request, q, self.token)
         if self.plan_only:
+            # Asked again for a plan it has (a tree planning two moves ahead asks for the second
+            # again while the first executes): that plan, not a second search.
+            store.wait_pending(self.request, self.request.planning_time + 5.0, self.token.is_set)
+            stored = store.find_ahead(self.request, q, scene_revision(group))
+            if stored is not None:
+                self.plan_id = stored.plan_id
+                return dataclasses.replace(stored.plan, planning_time=self._elapsed())
             with store.planning_ahead(self.request):
                 revision = scene_revision(group)
                 plan = group.plan_move(self.request, q, self.token)
@@ -267,11 +274,19 @@ class MoveRun:
         if self.token.is_set():
             return self._outcome(S.ABORTED, C.CANCELLED, "cancelled before execution", planning_time=planning_time,
                                  plan=plan, trajectory=traj)
-        self.trajectory_end = tuple(float(v) for v in traj.positions[-1])
         self._feedback(MovePhase.EXECUTING, 0.0, f"executing a {traj.duration:.2f} s trajectory")
+        traj = plan.to_execute
+        end = tuple(float(v) for v in traj.positions[-1])
+
+        def started() -> None:
+            # Where it ends is said once the driver has the trajectory, not before: a client that
+            # plans its next move from there then does not compete with this one's hand-over.
+            self.trajectory_end = end
+            self._feedback(MovePhase.EXECUTING, 0.0, f"the driver executes a {traj.duration:.2f} s trajectory")
+
         t0 = time.perf_counter()
         result = ctx.executor.execute(traj, self.token, goal_joint_tolerance=request.goal_joint_tolerance,
-                                      on_progress=self._progress)
+                                      on_progress=self._progress, on_started=started)
         self.timings["execute"] = time.perf_counter() - t0
         return self._finish_execution(plan, result)
 
@@ -300,7 +315,7 @@ class MoveRun:
                      result: ExecutionResult) -> MoveOutcome:
         execution_time = result.execution_time if row.moved else 0.0
         return self._outcome(row.state, row.code, message, row.moved, plan.planning_time, execution_time,
-                             plan=plan, trajectory=plan.trajectory)
+                             plan=plan, trajectory=plan.to_execute)
 
     # ------------------------------------------------------------------ helpers
     def _elapsed(self) -> float:
@@ -324,8 +339,10 @@ class MoveRun:
         if self.abort_reason and code is C.CANCELLED:
             state, code, message = S.ABORTED, C.EXECUTION_FAILED, f"aborted: {self.abort_reason} ({message})"
         s = self.context.states.latest()
+        end = None if trajectory is None or len(trajectory) == 0 else tuple(float(v) for v in trajectory.positions[-1])
         result = MoveResult(state, code, message, planning_time, execution_time, moved,
-                            None if s is None else tuple(s.position), plan_id=self.plan_id or self.used_plan)
+                            None if s is None else tuple(s.position), plan_id=self.plan_id or self.used_plan,
+                            trajectory_end=end)
         return MoveOutcome(result, plan, trajectory, 0.0 if s is None else s.time)
 
 
@@ -344,5 +361,12 @@ def start_move(context: MoveContext, request: MoveRequest, request_time: float, 
                   plan_only=plan_only, start_state=start_state)
     holder["run"] = run
     handle = MoveHandle(rid, request, cancel_fn=run.cancel)
-    threading.Thread(target=lambda: handle._finish(run.run().result), name=f"move-{rid}", daemon=True).start()
+
+    def run_and_finish() -> None:
+        result = run.run().result
+        if plan_only and result.trajectory_end is not None:
+            handle._set_trajectory_end(result.trajectory_end)   # where the stored plan ends
+        handle._finish(result)
+
+    threading.Thread(target=run_and_finish, name=f"move-{rid}", daemon=True).start()
     return handle

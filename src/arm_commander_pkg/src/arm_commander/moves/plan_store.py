@@ -195,6 +195,17 @@ class PlanStore:
         with self._lock:
             self._plans.clear()
 
+    def find_ahead(self, request: MoveRequest, q, revision: str) -> Optional[StoredPlan]:
+        """The most recent plan made ahead (and not used yet) for ``request`` from state ``q`` at
+        ``revision``, left in the store and not counted: a plan_only run asked for a plan that is
+        already there."""
+        q = np.asarray(q, dtype=float)
+        with self._lock:
+            for entry in reversed(self._plans.values()):
+                if entry.ahead and not _mismatch(entry, request, q, revision):
+                    return entry
+        return None
+
     def lookup(self, request: MoveRequest, q, revision: str, plan_id: str = "") -> Tuple[Optional[StoredPlan], str]:
         """The stored plan for ``request`` from measured state ``q`` at ``revision`` (``plan_id``:
         that one only), the most recent first, and why none applies ("" on a hit)."""

@@ -163,11 +163,12 @@ class MotionClient:
 
     # ------------------------------------------------------------------ results
     def _result(self, state, code, message: str, moved: bool = False, planning_time: float = 0.0,
-                execution_time: float = 0.0, final=None, plan_id: str = "") -> MoveResult:
+                execution_time: float = 0.0, final=None, plan_id: str = "", end=None) -> MoveResult:
         if final is None:
             s = self.joint_states.latest()
             final = None if s is None else tuple(s.position)
-        return MoveResult(state, code, message, planning_time, execution_time, moved, final, plan_id=plan_id)
+        return MoveResult(state, code, message, planning_time, execution_time, moved, final, plan_id=plan_id,
+                          trajectory_end=end)
 
     def _finish(self, rid: str, handle: MoveHandle, gh) -> None:
         """Turn the terminal status and result of goal ``gh`` into the handle's MoveResult, once
@@ -184,7 +185,10 @@ class MotionClient:
                     latest = self.joint_states.latest()
                     rospy.logwarn(f"RosCore: joint state still at t = {latest.time if latest else None} "
                                   f"after the move ended at t = {final_time:.3f}")
-            handle._finish(self._move_result(gh, result))
+            move_result = self._move_result(gh, result)
+            if getattr(gh.comm_state_machine.action_goal.goal, "plan_only", False) and move_result.trajectory_end:
+                handle._set_trajectory_end(move_result.trajectory_end)   # where the stored plan ends
+            handle._finish(move_result)
 
         threading.Thread(target=finish, name=f"{rid}-finish", daemon=True).start()
 
@@ -195,7 +199,8 @@ class MotionClient:
             return self._result(S[result.state], C(int(result.error_code)), result.message, bool(result.moved),
                                 float(getattr(result, "planning_time", 0.0)),
                                 float(getattr(result, "execution_time", 0.0)),
-                                tuple(result.final_joint_positions) or None, getattr(result, "plan_id", ""))
+                                tuple(result.final_joint_positions) or None, getattr(result, "plan_id", ""),
+                                tuple(getattr(result, "trajectory_end", ())) or None)
         if status == GoalStatus.RECALLED:
             return self._result(S.ABORTED, C.CANCELLED, "cancelled before the node started it")
         if status == GoalStatus.REJECTED:

@@ -120,10 +120,12 @@ class FollowJointTrajectoryExecutor:
         return self.server_connected()
 
     def execute(self, trajectory: Trajectory, cancel: CancelToken, *, goal_joint_tolerance: float = 0.0,
-                on_progress: Optional[ProgressFn] = None) -> ExecutionResult:
+                on_progress: Optional[ProgressFn] = None,
+                on_started: Optional[Callable[[], None]] = None) -> ExecutionResult:
         """Send ``trajectory`` and wait for its end (see the protocol). ``on_progress`` gets the
         fraction of the trajectory's duration elapsed (trajectory time: the driver's feedback,
-        else ROS time x speed scaling) and the speed scaling."""
+        else ROS time x speed scaling) and the speed scaling; ``on_started`` runs (in actionlib's
+        thread) when the driver reports the goal ACTIVE."""
         # A driver whose action is connecting (the commander's first move right after both started,
         # a driver respawning) gets the state timeout to connect before the move fails.
         if not self.server_connected() and not self.wait_for_server(self.state_timeout):
@@ -136,7 +138,7 @@ class FollowJointTrajectoryExecutor:
             return ExecutionResult(ExecutionStatus.ROBOT_STOPPED, f"{stopped}; the trajectory was not sent")
         msg = trajectory_to_msg(trajectory)
         run = _Run(msg.points[-1].time_from_start.to_sec() if msg.points else 0.0, rospy.get_time(),
-                   self.robot_state, on_progress)
+                   self.robot_state, on_progress, on_started)
         tolerance = ([JointTolerance(name=n, position=goal_joint_tolerance) for n in msg.joint_names]
                      if goal_joint_tolerance > 0 else [])
         goal = FollowJointTrajectoryGoal(trajectory=msg, goal_tolerance=tolerance)
@@ -234,7 +236,7 @@ class _Run:
     """The client-side state of one trajectory goal: done flag, trajectory time, progress."""
 
     def __init__(self, duration: float, start_ros: float, robot_state: RobotStateMonitor,
-                 on_progress: Optional[ProgressFn]) -> None:
+                 on_progress: Optional[ProgressFn], on_started: Optional[Callable[[], None]] = None) -> None:
         self.duration = duration
         self.start_ros = start_ros
         self.done = threading.Event()
@@ -246,6 +248,7 @@ class _Run:
         self._last_ros = start_ros
         self._driver_time = 0.0
         self._on_progress = on_progress
+        self._on_started = on_started
 
     def advance(self, now_ros: float) -> None:
         """Integrate trajectory time (ROS time x speed scaling, at least MIN_SCALING) up to now."""
@@ -257,8 +260,12 @@ class _Run:
             self._on_progress(max(0.0, min(1.0, self.trajectory_time / self.duration)), self.scaling)
 
     def on_transition(self, handle) -> None:
+        state = handle.get_comm_state()
+        if state == actionlib.CommState.ACTIVE and self._on_started is not None:
+            started, self._on_started = self._on_started, None
+            started()
         # DONE = the result has arrived (a terminal status alone may precede it).
-        if handle.get_comm_state() == actionlib.CommState.DONE:
+        if state == actionlib.CommState.DONE:
             self.done.set()
 
     def on_feedback(self, _handle, feedback) -> None:

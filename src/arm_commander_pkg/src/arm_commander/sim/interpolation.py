@@ -10,6 +10,8 @@ from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from arm_commander.geometry.splines import quintic_coefficients
+
 State = Tuple[np.ndarray, np.ndarray, np.ndarray]  # positions, velocities, accelerations
 
 
@@ -63,13 +65,7 @@ def cubic_segment(t0: float, q0, v0, t1: float, q1, v1) -> SplineSegment:
 
 def quintic_segment(t0: float, q0, v0, a0, t1: float, q1, v1, a1) -> SplineSegment:
     """Quintic segment matching positions, velocities and accelerations at both ends."""
-    q0, v0, a0, q1, v1, a1 = (np.asarray(x, float) for x in (q0, v0, a0, q1, v1, a1))
-    T = t1 - t0
-    T2, T3, T4, T5 = T ** 2, T ** 3, T ** 4, T ** 5
-    c3 = (20 * (q1 - q0) - (8 * v1 + 12 * v0) * T - (3 * a0 - a1) * T2) / (2 * T3)
-    c4 = (30 * (q0 - q1) + (14 * v1 + 16 * v0) * T + (3 * a0 - 2 * a1) * T2) / (2 * T4)
-    c5 = (12 * (q1 - q0) - (6 * v1 + 6 * v0) * T - (a0 - a1) * T2) / (2 * T5)
-    return SplineSegment(t0, t1, np.vstack([q0, v0, a0 / 2, c3, c4, c5]))
+    return SplineSegment(t0, t1, quintic_coefficients(t1 - t0, q0, v0, a0, q1, v1, a1))
 
 
 def segment_between(t0: float, s0: State, t1: float, s1: State, order: str) -> SplineSegment:
@@ -144,12 +140,7 @@ def segment_coefficients(times: np.ndarray, positions: np.ndarray, velocities: O
         return np.stack([q0, v0, c2, c3], axis=1)
     if order == "quintic":
         acc = accelerations if accelerations is not None else zeros
-        a0, a1 = acc[:-1], acc[1:]
-        T2, T3, T4, T5 = T ** 2, T ** 3, T ** 4, T ** 5
-        c3 = (20 * (q1 - q0) - (8 * v1 + 12 * v0) * T - (3 * a0 - a1) * T2) / (2 * T3)
-        c4 = (30 * (q0 - q1) + (14 * v1 + 16 * v0) * T + (3 * a0 - 2 * a1) * T2) / (2 * T4)
-        c5 = (12 * (q1 - q0) - (6 * v1 + 6 * v0) * T - (a0 - a1) * T2) / (2 * T5)
-        return np.stack([q0, v0, a0 / 2, c3, c4, c5], axis=1)
+        return quintic_coefficients(T, q0, v0, acc[:-1], q1, v1, acc[1:])
     raise ValueError(f"unknown interpolation order {order!r} (known: linear, cubic, quintic)")
 
 

@@ -19,6 +19,14 @@ state the current trajectory ends in*, without executing it:
   view: the move it would issue becomes a plan-only request from ``end``; the behaviour's
   attributes are restored afterwards (it has not started).
 
+Two ahead: a move shorter than the planning of the move after it would end before that plan is
+ready, and the tree would wait for it. So once the next move's plan is made (its handle says
+where the plan ends), the look-ahead plans the move after it from there, in the same way, while
+the current move still executes (at most :data:`MAX_DEPTH` moves ahead). It does so only where
+nothing but moves lies between them: a transparent behaviour passed over (a cursor's advance)
+may change what follows it. When the next move starts, its own look-ahead asks for the move
+after it again, and the core answers with the plan it already has.
+
 Nothing of the tree's semantics changes: when the next behaviour ticks, its condition is
 evaluated as always and its ``update_when_ready()`` issues its move as always; the core executes
 the pre-planned trajectory only if it still applies (the same request, the scene unchanged, the
@@ -47,7 +55,9 @@ from typing import Any, Iterator
 
 import py_trees
 
-__all__ = ["ENABLED", "MAX_STEPS", "TRANSPARENT", "offer", "next_mover", "may_plan_ahead"]
+from arm_commander.api.states import GeneralCommanderStates
+
+__all__ = ["ENABLED", "MAX_STEPS", "MAX_DEPTH", "TRANSPARENT", "offer", "next_mover", "may_plan_ahead"]
 
 #: switch for every tree of this process (the commander node's param ``plan_ahead`` is the other)
 ENABLED = True
@@ -55,6 +65,8 @@ ENABLED = True
 TRANSPARENT = "plan_ahead_transparent"
 #: behaviours the look-ahead follows the flow over at most (a loop of transparent behaviours ends)
 MAX_STEPS = 64
+#: moves planned ahead of the executing one at most (the next one, and the one after it)
+MAX_DEPTH = 2
 _log = logging.getLogger(__name__)
 
 
@@ -75,14 +87,24 @@ def next_mover(current: Any) -> Iterator[Any]:
     """The commander behaviours of the same commander that would tick after ``current`` succeeds,
     in the order of the tree's flow (see the module docstring), passing over transparent
     behaviours, up to the first behaviour that is neither (a generator)."""
+    for node, _passed in _movers_after(current, True):
+        yield node
+
+
+def _movers_after(current: Any, through_transparent: bool) -> Iterator[tuple]:
+    """(mover, whether a transparent behaviour lies between ``current`` and it), in flow order;
+    a transparent behaviour ends it unless ``through_transparent``."""
     node = _next_leaf(current)
+    passed = False
     for _ in range(MAX_STEPS):
         if node is None:
             return
         if _is_mover(node, current.arm_commander):
-            yield node
-        elif getattr(node, TRANSPARENT, False) is not True:
+            yield node, passed
+        elif getattr(node, TRANSPARENT, False) is not True or not through_transparent:
             return
+        else:
+            passed = True
         node = _next_leaf(node)
 
 
@@ -113,21 +135,48 @@ def _first_leaf(node: Any) -> Any:
 
 def offer(current: Any) -> list:
     """Plan ahead the move that follows ``current`` (see the module docstring), once per command
-    of ``current``; the plan-only handles started (empty when nothing was planned). Never raises."""
+    of ``current``, and on a later call (a later tick of ``current``) the move after that one
+    once its plan is made; the plan-only handles started (empty when nothing was planned).
+    Never raises."""
     commander = current.arm_commander
-    if not ENABLED or not getattr(commander, "plan_ahead_enabled", True) or \
-            getattr(current, "_ahead_offered_for", None) == current.command_id:
+    if not ENABLED or not getattr(commander, "plan_ahead_enabled", True):
         return []
-    end_of = getattr(commander, "trajectory_end", None)
-    end = end_of() if callable(end_of) else None
-    if end is None:
-        return []   # not executing yet: the next tick offers again
-    current._ahead_offered_for = current.command_id
     try:
-        return _plan_next(current, commander, end)
+        if getattr(current, "_ahead_offered_for", None) == current.command_id:
+            return _plan_further(current, commander)
+        end_of = getattr(commander, "trajectory_end", None)
+        end = end_of() if callable(end_of) else None
+        if end is None:
+            return []   # not executing yet: the next tick offers again
+        current._ahead_offered_for = current.command_id
+        planned, handles, passed = _plan_next(current, commander, end, through_transparent=True)
+        current._ahead_chain = [(planned, handles, passed)]
+        return handles
     except Exception as exc:  # noqa: BLE001 - planning ahead is an optimisation: never break the tick
+        current._ahead_chain = []
         _log.warning("%s: planning ahead failed: %s: %s", current.name, type(exc).__name__, exc)
         return []
+
+
+def _plan_further(current: Any, commander: Any) -> list:
+    """The next step of ``current``'s look-ahead: the move after the last one planned, from where
+    that plan ends, once it is made (see "Two ahead" in the module docstring)."""
+    chain = getattr(current, "_ahead_chain", None)
+    if not chain or len(chain) >= MAX_DEPTH:
+        return []
+    planned, handles, passed = chain[-1]
+    if planned is None or passed or len(handles) != 1:
+        return []
+    handle = handles[0]
+    if not handle.done():
+        return []   # a later tick looks again
+    end, result = handle.trajectory_end, handle.result()
+    if end is None or result is None or result.state is not GeneralCommanderStates.SUCCEEDED:
+        chain.append((None, [], False))
+        return []
+    step = _plan_next(planned, commander, list(end), through_transparent=False)
+    chain.append(step)
+    return step[1]
 
 
 def may_plan_ahead(behaviour: Any) -> bool:
@@ -151,19 +200,21 @@ def _has_function(value: Any, binding: Any) -> bool:
     return binding.is_function(value)
 
 
-def _plan_next(current: Any, commander: Any, end: list) -> list:
+def _plan_next(current: Any, commander: Any, end: list, through_transparent: bool) -> tuple:
+    """(the behaviour planned ahead from ``end`` or None, its plan-only handles, whether a
+    transparent behaviour lies between ``current`` and it)."""
     from task_trees.behaviours.base import Policy
 
     with commander.planning_ahead(end) as ahead:
-        for behaviour in next_mover(current):
+        for behaviour, passed in _movers_after(current, through_transparent):
             if not may_plan_ahead(behaviour):
-                return []
+                return None, [], False
             saved = dict(behaviour.__dict__)
             try:
                 if not behaviour.is_condition_satisfied():
                     if behaviour._resolve_policy() is Policy.SUCCESS_IF_FALSE:
                         continue   # predicted to be skipped: the one after it may move
-                    return []
+                    return None, [], False
                 behaviour.update_when_ready()
             finally:
                 behaviour.__dict__.clear()
@@ -172,5 +223,5 @@ def _plan_next(current: Any, commander: Any, end: list) -> list:
                 _log.debug("%s: %s not planned ahead: %s", current.name, behaviour.name, ahead.refused)
             elif ahead.handles:
                 _log.debug("%s: planning %s ahead", current.name, behaviour.name)
-            return list(ahead.handles)
-    return []
+            return behaviour, list(ahead.handles), passed
+    return None, [], False

@@ -98,6 +98,8 @@ def result_msg(result: MoveResult, trajectory=None, final_time: float = 0.0) -> 
         msg.final_joint_positions = [float(v) for v in result.final_positions]
     msg.final_time = float(final_time)
     msg.plan_id = result.plan_id
+    if result.trajectory_end is not None:
+        msg.trajectory_end = [float(v) for v in result.trajectory_end]
     return msg
 
 

@@ -124,21 +124,30 @@ class PathShowingExecutor:
     def available(self) -> bool:
         return self._executor.available()
 
-    def execute(self, trajectory, cancel, *, goal_joint_tolerance: float = 0.0, on_progress=None):
-        """Run ``trajectory`` (see TrajectoryExecutor.execute) and show it at its first progress
-        report: the driver has it then, and building the display costs it no time."""
+    def execute(self, trajectory, cancel, *, goal_joint_tolerance: float = 0.0, on_progress=None,
+                on_started=None):
+        """Run ``trajectory`` (see TrajectoryExecutor.execute) and show it once the driver has
+        it (accepted, or its first progress report): building the display then costs it no time."""
         shown = False
 
-        def progress(fraction: float, scaling: float) -> None:
+        def show() -> None:
             nonlocal shown
             if not shown:
                 shown = True
                 self._path.publish_soon(trajectory)
+
+        def started() -> None:
+            if on_started is not None:
+                on_started()
+            show()
+
+        def progress(fraction: float, scaling: float) -> None:
+            show()
             if on_progress is not None:
                 on_progress(fraction, scaling)
 
         result = self._executor.execute(trajectory, cancel, goal_joint_tolerance=goal_joint_tolerance,
-                                        on_progress=progress)
+                                        on_progress=progress, on_started=started)
         if not shown and result.execution_time > 0:   # it ran, shorter than a progress period
             self._path.publish_soon(trajectory)
         return result
