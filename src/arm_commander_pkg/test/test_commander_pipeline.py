@@ -144,13 +144,17 @@ def test_a_run_reports_planning_then_execution_progress(core):
     target[0] += 0.2
     feedback = []
     run = MoveRun(core.move_context, MoveRequest.joint(list(target)), core.robot_time(),
-                  lambda phase, progress, text: feedback.append((phase, progress)))
+                  lambda phase, progress, text: feedback.append((phase, progress, run.trajectory_end)))
     outcome = run.run()
     assert outcome.result.state is S.SUCCEEDED, outcome.result
     assert outcome.trajectory is not None and outcome.plan is not None and outcome.result.moved
-    phases = [p for p, _ in feedback]
+    phases = [p for p, _, _ in feedback]
     assert phases[0] is MovePhase.PLANNING and MovePhase.EXECUTING in phases
-    progress = [f for p, f in feedback if p is MovePhase.EXECUTING]
+    # Where the trajectory ends is known from the second EXECUTING report on: the driver has it.
+    ends = [end for p, f, end in feedback if p is MovePhase.EXECUTING and f == 0.0]
+    assert ends[0] is None and np.allclose(ends[1], outcome.result.trajectory_end), ends
+    assert np.allclose(outcome.result.trajectory_end, target, atol=1e-6)
+    progress = [f for p, f, _ in feedback if p is MovePhase.EXECUTING]
     assert progress == sorted(progress) and progress[-1] > 0.9
     assert core.states.last_end_time >= outcome.final_time - 1.0   # the at-rest state ended it
     back = MoveRun(core.move_context, MoveRequest.joint(list(q0)), core.robot_time()).run()
@@ -181,14 +185,17 @@ def test_the_sim_executor_brakes_on_cancel_and_refuses_a_wrong_start(core):
     traj = time_parameterize(core.move_group.robot, np.array([q0, q1]), 0.2, 0.2, sample_period=0.01)
     token = CancelToken()
     threading.Timer(0.4 * traj.duration / core.sim_config.real_time_factor, token.set).start()
-    result = core.executor.execute(traj, token)
+    started = []
+    result = core.executor.execute(traj, token, on_started=lambda: started.append(core.robot_time()))
     assert result.status is ExecutionStatus.CANCELLED, result
+    assert len(started) == 1   # once, when the driver accepted it
     assert result.result_stamp > 0 and 0 < result.execution_time < traj.duration
     assert core.states.wait_for_rest(result.result_stamp) is None
     far = q0.copy()
     far[1] += 0.5                      # the first point is not where the arm is
     wrong = time_parameterize(core.move_group.robot, np.array([far, q0]), 0.5, 0.5, sample_period=0.01)
-    refused = core.executor.execute(wrong, CancelToken())
+    refused = core.executor.execute(wrong, CancelToken(), on_started=lambda: started.append("rejected"))
     assert refused.status is ExecutionStatus.REJECTED and refused.message
+    assert started[1:] == [], "a rejected trajectory never started"
     time.sleep(0.05)
     assert core.arm_at_rest()
