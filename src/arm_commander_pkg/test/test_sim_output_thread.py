@@ -6,7 +6,7 @@ import time
 import pytest
 
 from arm_commander.sim.listener import DriverListener
-from arm_commander.sim.ros.output_thread import OutputThread
+from arm_commander.sim.ros.output_thread import MAX_LATENCY, OutputThread, latency_bound
 
 
 class Recording(DriverListener):
@@ -141,3 +141,12 @@ def test_max_pending_must_be_positive():
         OutputThread(max_pending=0)
     with pytest.raises(ValueError, match="max_latency must be > 0 s, got 0"):
         OutputThread(max_latency=0)
+
+
+def test_a_paced_sim_is_held_within_one_joint_state_of_its_subscribers():
+    # 125 Hz at 4x real time: one joint-state period is 2 ms of wall time; slower, the 5 ms bound.
+    assert latency_bound(4.0, 125.0) == pytest.approx(0.002)
+    assert latency_bound(1.0, 125.0) == MAX_LATENCY and latency_bound(1.5, 125.0) == MAX_LATENCY
+    assert latency_bound(10.0, 500.0) == pytest.approx(0.0002)
+    # As fast as possible there is no real time to keep close to: the throughput's bound.
+    assert latency_bound(0.0, 125.0) == MAX_LATENCY and latency_bound(-1.0, 125.0) == MAX_LATENCY

@@ -69,7 +69,7 @@ from arm_commander.sim.ros import convert
 from arm_commander.sim.ros.controller_manager import ControllerManagerServer
 from arm_commander.sim.ros.fixed_camera_publisher import FixedCameraPublisher
 from arm_commander.sim.ros.hardware_interface import HardwareInterfaceServer
-from arm_commander.sim.ros.output_thread import OutputThread
+from arm_commander.sim.ros.output_thread import OutputThread, latency_bound
 from arm_commander.sim.trajectory import ErrorCode, TrajectoryRejected
 from arm_commander.sim.validation import MAX_TRAJECTORY_POINTS
 from arm_commander.validation.checks import short_text
@@ -113,7 +113,8 @@ class SimDriverNode(DriverListener):
         self._goal_queue: "queue.SimpleQueue[Tuple[actionlib.ServerGoalHandle, Any]]" = queue.SimpleQueue()
         self._preparing: Set[str] = set()
         self._cancelled: Set[str] = set()
-        self.output = output if output is not None else OutputThread()
+        self.output = output if output is not None else OutputThread(
+            max_latency=latency_bound(config.real_time_factor, config.joint_state_rate))
         self.driver_listener = self.output.listener(self)
         if alone:
             urdf = self._robot_description(config.robot_description_param)

@@ -31,7 +31,7 @@ from arm_commander.cell import resolve_cell
 from arm_commander.sim.config import ConfigError, SimDriverConfig, TopicsConfig
 from arm_commander.sim.multi import MultiRobotSim, RobotSpec, prefix_driver_config, urdf_link_names
 from arm_commander.sim.ros.driver_node import SimDriverNode
-from arm_commander.sim.ros.output_thread import OutputThread
+from arm_commander.sim.ros.output_thread import OutputThread, latency_bound
 from arm_commander.validation.checks import check_name, finite_float, short_repr
 from arm_commander.validation.config_loader import read_yaml_file
 
@@ -130,7 +130,8 @@ class MultiSimDriverNode:
         world = SimDriverConfig.from_mapping(params, source)
         cell = resolve_cell(world.cell_config, world.cell_arg)
         specs, self.nodes = [], {}
-        self.output = OutputThread()   # one output thread for the world: the robots' output in step order
+        # One output thread for the world: the robots' output in step order.
+        self.output = OutputThread(max_latency=latency_bound(world.real_time_factor, world.joint_state_rate))
         for i, entry in enumerate(entries):
             config = robot_config(entry, params, i == 0, f"{source}: robots[{i}]")
             urdf = SimDriverNode._robot_description(entry.robot_description)

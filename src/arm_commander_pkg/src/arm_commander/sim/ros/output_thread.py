@@ -40,9 +40,20 @@ SWITCH_INTERVAL = 0.0005
 BACKLOG_WAIT = 0.0005   # s the loop sleeps while the backlog is over its bound
 # Wall s the oldest queued call may wait. When the sim runs faster than ROS can carry its output,
 # this is how stale every message is on arrival: at 4x real time 20 ms were 80 ms of sim time
-# between a driver's result and the joint states a commander waits for; 5 ms keep it near one
-# joint-state period and leave the output thread as busy (it never waits while calls are queued).
+# between a driver's result and the joint states a commander waits for. 5 ms leave the output
+# thread as busy (it never waits while calls are queued); a paced sim is held closer still
+# (latency_bound).
 MAX_LATENCY = 0.005
+
+
+def latency_bound(real_time_factor: float, joint_state_rate: float) -> float:
+    """The output backlog's bound [wall s] for a sim paced at ``real_time_factor`` (<= 0: as fast
+    as possible): MAX_LATENCY, or one joint-state period of sim time where that is shorter, so
+    that a subscriber sees the sim at most one joint state late (at 4x real time and 125 Hz:
+    2 ms). Unpaced there is no real time to keep close to, and the bound is the throughput's."""
+    if real_time_factor <= 0 or joint_state_rate <= 0:
+        return MAX_LATENCY
+    return min(MAX_LATENCY, 1.0 / (joint_state_rate * real_time_factor))
 
 
 class OutputThread:
