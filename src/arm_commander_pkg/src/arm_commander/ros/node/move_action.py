@@ -203,6 +203,10 @@ class MoveActionServer:
             wanted = outcome.trajectory is not None and not handle.get_goal().omit_trajectory
             trajectory = trajectory_to_msg(outcome.trajectory) if wanted else None
             send_result(handle, outcome.result, trajectory, outcome.final_time)
+            if run.plan_only and outcome.plan is not None:
+                # The driver's message of a plan made ahead, built now (kept by trajectory_to_msg):
+                # not when its move starts.
+                trajectory_to_msg(outcome.plan.to_execute)
             # after the result: the client's next goal does not wait for a log line
             rospy.loginfo(f"commander: {'plan' if run.plan_only else 'move'} goal {goal_id}: "
                           f"{outcome.result.state.name}: {run.describe_timings()}")
