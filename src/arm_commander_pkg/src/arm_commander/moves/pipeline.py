@@ -339,7 +339,7 @@ class MoveRun:
         if self.abort_reason and code is C.CANCELLED:
             state, code, message = S.ABORTED, C.EXECUTION_FAILED, f"aborted: {self.abort_reason} ({message})"
         s = self.context.states.latest()
-        end = None if trajectory is None or len(trajectory) == 0 else tuple(float(v) for v in trajectory.positions[-1])
+        end = None if trajectory is None else tuple(float(v) for v in trajectory.positions[-1])
         result = MoveResult(state, code, message, planning_time, execution_time, moved,
                             None if s is None else tuple(s.position), plan_id=self.plan_id or self.used_plan,
                             trajectory_end=end)

@@ -4,10 +4,11 @@ interpolation needs to follow it (ROS-free).
 The move pipeline times a path at a fine sample period (10 ms, :data:`arm_commander.moves.timing.SAMPLE_PERIOD`)
 and checks every sample against the scene. The driver does not need them all: a
 joint_trajectory_controller interpolates between points with quintic polynomials when they have
-positions, velocities and accelerations, and between samples of a smooth trajectory those
-polynomials lie within micro-radians of the samples. A trajectory of a few hundred points costs
-milliseconds to serialise, send, parse and prepare on every move; MoveIt's time
-parameterisation resamples every 100 ms for the same reason.
+positions, velocities and accelerations, and between samples of a smooth trajectory 0.1 s
+apart those polynomials stay within tens of micro-radians of the samples (the CGRAS moves:
+1.8e-5 rad at most). A trajectory of a few hundred points costs milliseconds to serialise, send,
+parse and prepare on every move; MoveIt's time-optimal parameterisation resamples at 0.1 s by
+default.
 
 :func:`decimate` keeps the first and last point and at least one point every ``max_period``
 seconds, and adds back, where the quintic between two kept points strays from a dropped sample
