@@ -5,7 +5,7 @@ The move pipeline times a path at a fine sample period (10 ms, :data:`arm_comman
 and checks every sample against the scene. The driver does not need them all: a
 joint_trajectory_controller interpolates between points with quintic polynomials when they have
 positions, velocities and accelerations, and between samples of a smooth trajectory 0.1 s
-apart those polynomials stay within tens of micro-radians of the samples (the CGRAS moves:
+apart those polynomials stay within tens of micro-radians of the samples (a recorded mission's moves:
 1.8e-5 rad at most). A trajectory of a few hundred points costs milliseconds to serialise, send,
 parse and prepare on every move; MoveIt's time-optimal parameterisation resamples at 0.1 s by
 default.
